@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from fmpy import simulate_fmu  # noqa: E402
 
-from cosim.master import run_scenario  # noqa: E402
+from cosim.runner import run_scenario  # noqa: E402
 from cosim.master.component import cleanup_extracted  # noqa: E402
 
 

@@ -20,9 +20,9 @@ def _path(arg: str) -> Path:
 
 
 def cmd_run(args) -> int:
-    from .analysis.expect import evaluate
     from .analysis.report import summary, write_results
-    from .master import MasterError, load_plan, run_plan
+    from .master import MasterError, load_plan
+    from .runner import run
     from .scenario import ScenarioError
     worst = 0
     verdicts = []
@@ -35,13 +35,12 @@ def cmd_run(args) -> int:
             verdicts.append((arg, "INVALID"))
             continue
         try:
-            res = run_plan(plan, progress=None if not args.quiet else False)
+            res = run(plan, progress=None if not args.quiet else False)
         except MasterError as e:
             print(f"{plan.scenario.file}: run failed: {e}", file=sys.stderr)
             worst = max(worst, 1)
             verdicts.append((plan.scenario.name, "RUN FAILED"))
             continue
-        evaluate(plan, res)
         out = write_results(plan, res, args.out)
         print(summary(plan, res))
         print(f"  results in {out}/")

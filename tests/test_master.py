@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from cosim.master import run_scenario
+from cosim.runner import run_scenario
 from tests.master_models import bouncing_ball, build, timed_kick
 
 

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cosim.fmi import build_fmu
-from cosim.master import run_scenario
+from cosim.runner import run_scenario
 from models.dip_payload import model as dip_model
 from tests.master_models import OUT
 

@@ -1,11 +1,13 @@
-"""Co-simulation master: run FMI 2.0 FMUs wired by a YAML scenario.
+"""Co-simulation master: run FMI 2.0 FMUs wired by a resolved scenario plan.
 
-    from cosim.master import run_scenario
-    res = run_scenario("scenarios/lqi_120deg.yaml")   # no files written
-    res.time, res.signals["plant.phi_dot"], res.metrics, res.verdicts, res.passed
+    from cosim.master import load_plan, run_plan
+    plan = load_plan("scenarios/lqi_120deg.yaml")   # stage 1 (YAML) + stage 2 (names vs FMUs)
+    res = run_plan(plan)                             # no files written, nothing judged
+    res.time, res.signals["plant.phi_dot"]
 
-`load_plan(path)` validates a scenario (stage 1: YAML; stage 2: names against the model
-descriptions) without running it; both raise cosim.scenario.ScenarioError.
+The master returns results and never judges them: verdicts are `cosim.analysis`, applied by
+whoever runs it (`cosim.runner.run` is the one entry for a whole run).
+`load_plan` raises cosim.scenario.ScenarioError for a bad file or a name the FMUs lack.
 """
 from __future__ import annotations
 
@@ -13,20 +15,10 @@ from pathlib import Path
 
 from .engine import Master, MasterError, Result, run_plan
 
-__all__ = ["run_scenario", "load_plan", "run_plan", "Master", "MasterError", "Result"]
+__all__ = ["load_plan", "run_plan", "Master", "MasterError", "Result"]
 
 
 def load_plan(path):
-    from ..scenario.resolve import resolve
     from ..scenario.schema import load
-    return resolve(load(path))
-
-
-def run_scenario(path, progress=None, analyse=True) -> Result:
-    """Validate and run a scenario; with `analyse`, fill result.metrics and result.verdicts."""
-    plan = load_plan(Path(path))
-    res = run_plan(plan, progress=progress)
-    if analyse:
-        from ..analysis.expect import evaluate
-        evaluate(plan, res)
-    return res
+    from .plan import resolve
+    return resolve(load(Path(path)))

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scenario.resolve import Plan
+from .plan import Plan
 from ..scenario.signals import Constant
 from .component import Component, FMUCallError, ptr
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data

@@ -56,7 +56,7 @@ def as_reference(name: str, result) -> Reference:
 
 
 def run_one(name: str):
-    from cosim.master import run_scenario
+    from cosim.runner import run_scenario
     return as_reference(name, run_scenario(SCENARIOS / f"{name}.yaml", progress=False))
 
 

@@ -1,6 +1,6 @@
 """Scenario file schema: parse and check a YAML scenario without touching any FMU.
 
-Stage 1 of loading (stage 2, `resolve.py`, checks names against model descriptions). Every
+Stage 1 of loading (stage 2, `cosim/master/plan.py`, checks names against model descriptions). Every
 mistake raises ScenarioError(file, line, message) pointing at the offending line.
 """
 from __future__ import annotations

@@ -11,10 +11,10 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..master.graph import AlgebraicLoop, schedule
-from . import units
-from .errors import ScenarioError, did_you_mean
-from .schema import Quantity, Ref, Scenario
+from .graph import AlgebraicLoop, schedule
+from ..scenario import units
+from ..scenario.errors import ScenarioError, did_you_mean
+from ..scenario.schema import Quantity, Ref, Scenario
 
 _ELEM = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
 

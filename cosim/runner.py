@@ -1,0 +1,33 @@
+"""One run: scenario file -> plan -> master -> verdicts.
+
+The single entry that the CLI, the sweeps, the regression and the report all call, so that a
+run means the same thing everywhere:
+
+    from cosim.runner import run
+    res = run("scenarios/lqi_120deg.yaml")          # judged: res.verdicts, res.passed
+    res = run(plan, analyse=False)                  # an already-loaded plan, unjudged
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .master import Result, load_plan, run_plan
+from .master.plan import Plan
+
+
+def run(scenario, progress=None, analyse=True) -> Result:
+    """Run a scenario (a path or a resolved Plan); with `analyse`, fill metrics and verdicts.
+
+    Raises cosim.scenario.ScenarioError for a bad file (before any FMU is touched) and
+    cosim.master.MasterError when an FMU call fails during the run."""
+    plan = scenario if isinstance(scenario, Plan) else load_plan(Path(scenario))
+    res = run_plan(plan, progress=progress)
+    if analyse:
+        from .analysis.expect import evaluate
+        evaluate(plan, res)
+    return res
+
+
+def run_scenario(path, progress=None, analyse=True) -> Result:
+    """Alias of `run` for a scenario path (the name older callers use)."""
+    return run(path, progress=progress, analyse=analyse)
