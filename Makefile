@@ -36,7 +36,7 @@ design: $(STAMP)
 
 # Scenarios (issue 5): `make scenario NAME=lqi_120deg` builds the FMUs that scenario needs
 # that are missing or out of date, runs it and writes results/<NAME>/ (CSV, JSON, PNG); the exit code
-# says whether every expectation held. `make scenarios` runs them all (an FMU that cannot be
+# is 0 when every expectation holds or fails as its known_disagreement documents (STRICT=1: those fail too). `make scenarios` runs them all (an FMU that cannot be
 # built makes its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(1))" || exit 2; \
@@ -48,7 +48,7 @@ SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(1))" || exit 2; \
 scenario: $(STAMP)
 	@test -n "$(NAME)" || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
 	@$(call SCENARIO_FMUS,$(NAME))
-	$(PYTHON) -m cosim run $(NAME)
+	$(PYTHON) -m cosim run $(if $(STRICT),--strict) $(NAME)
 
 scenarios: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml)

@@ -1,7 +1,9 @@
 """`python -m cosim run|list|plot|compare|needs ...` — the scenario command line.
 
-Exit codes: 0 every expectation holds; 1 an expectation fails or the run failed;
-2 the scenario file is wrong (reported as file:line: message, no traceback).
+Exit codes (like pytest's xfail): 0 every expectation holds or is a documented known
+disagreement that still disagrees; 1 any other expectation fails, or the run failed;
+2 the scenario file is wrong (reported as file:line: message, no traceback). With --strict
+known disagreements fail too, and so do those that now hold (their note is out of date).
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ def _path(arg: str) -> Path:
 
 
 def cmd_run(args) -> int:
+    from .analysis import outcome
     from .analysis.report import summary, write_results
     from .master import MasterError, load_plan
     from .runner import run
@@ -41,14 +44,13 @@ def cmd_run(args) -> int:
             worst = max(worst, 1)
             verdicts.append((plan.scenario.name, "RUN FAILED"))
             continue
+        strict = getattr(args, "strict", False)
         out = write_results(plan, res, args.out)
-        print(summary(plan, res))
+        print(summary(plan, res, strict))
         print(f"  results in {out}/")
-        if not res.passed:
-            worst = max(worst, 1)
-        known = any(v["known_disagreement"] for v in res.verdicts if not v["holds"])
-        verdicts.append((plan.scenario.name, "PASS" if res.passed else
-                         "FAIL (known disagreement)" if known else "FAIL"))
+        worst = max(worst, outcome.exit_code(res.verdicts, strict))
+        verdicts.append((plan.scenario.name, outcome.verdict_word(res.verdicts, strict)
+                         + f": {outcome.summary_line(res.verdicts)}"))
     if len(verdicts) > 1:
         w = max(len(n) for n, _ in verdicts)
         print(f"\n{len(verdicts)} scenarios:")
@@ -177,6 +179,8 @@ def main(argv=None) -> int:
     r.add_argument("scenarios", nargs="+", help="scenario name (scenarios/<name>.yaml) or path")
     r.add_argument("--out", default="results")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    r.add_argument("--strict", action="store_true",
+                   help="known disagreements (and those that now hold) fail too")
     r.set_defaults(fn=cmd_run)
     c = sub.add_parser("check", help="validate scenarios against the FMUs without running")
     c.add_argument("scenarios", nargs="+")

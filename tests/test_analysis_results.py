@@ -64,3 +64,44 @@ def test_compare_overlays_two_runs(tmp_path, capsys):
     png = tmp_path / "cmp.png"
     assert main(["compare", str(a), str(a), "--out", str(out), "-o", str(png)]) == 0
     assert png.stat().st_size > 10_000
+
+
+# exit codes follow pytest's xfail: a documented disagreement that still disagrees passes,
+# one that now holds is reported (and fails under --strict, so its note gets updated)
+KNOWN = ('\n- {metric: overshoot, signal: "plant.x[1]", window: [0.5, 2], above: 5, claim: "x",'
+         ' known_disagreement: "first-order lag: no overshoot"}')
+NOW_HOLDS = ('\n- {metric: overshoot, signal: "plant.x[1]", window: [0.5, 2], below: 5, claim: "x",'
+             ' known_disagreement: "was 7 %"}')
+
+
+def test_a_known_disagreement_passes_and_fails_under_strict(tmp_path, capsys):
+    f = _scenario(tmp_path, GOOD + KNOWN)
+    assert main(["run", "-q", str(f), "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "PASS: 2 hold, 1 known disagreement" in out
+    assert "fails (known disagreement)" in out
+    assert main(["run", "-q", "--strict", str(f), "--out", str(tmp_path / "r")]) == 1
+    assert "FAIL: 2 hold, 1 known disagreement" in capsys.readouterr().out
+
+
+def test_a_known_disagreement_that_now_holds_is_reported(tmp_path, capsys):
+    f = _scenario(tmp_path, GOOD + NOW_HOLDS)
+    assert main(["run", "-q", str(f), "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "2 hold, 1 known disagreement now holds" in out and "update" in out
+    assert main(["run", "-q", "--strict", str(f), "--out", str(tmp_path / "r")]) == 1
+
+
+def test_an_undocumented_failure_beside_a_known_one_fails(tmp_path, capsys):
+    bad = '\n- {metric: final_value, signal: "plant.x[1]", unit: deg, above: 6, claim: "y"}'
+    f = _scenario(tmp_path, GOOD + KNOWN + bad)
+    assert main(["run", "-q", str(f), "--out", str(tmp_path / "r")]) == 1
+    assert "FAIL: 2 hold, 1 fails, 1 known disagreement" in capsys.readouterr().out
+
+
+def test_status_from_the_evaluator_wins_over_holds():
+    from cosim.analysis import outcome
+    v = {"holds": False, "known_disagreement": "band", "status": "depends_on_band"}
+    assert outcome.status(v) == "depends_on_band"
+    assert outcome.exit_code([v]) == 0 and outcome.exit_code([v], strict=True) == 1
+    assert outcome.summary_line([v, {"holds": True}]) == "1 holds, 1 depends on the band"

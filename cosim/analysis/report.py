@@ -59,7 +59,8 @@ def _fmt(v):
     return str(v)
 
 
-def summary(plan, res) -> str:
+def summary(plan, res, strict: bool = False) -> str:
+    from . import outcome
     sc = plan.scenario
     st = res.stats
     lines = [f"{sc.name}: {sc.stop_time:g} s simulated in {st.get('wall_time_s', 0):.2f} s "
@@ -73,8 +74,7 @@ def summary(plan, res) -> str:
     for v in res.verdicts:
         unit = f" {v['unit']}" if v["unit"] else ""
         wanted = f"{v['comparison']} {_fmt(v['threshold'])}{unit}"
-        verdict = "holds" if v["holds"] else ("FAILS (known disagreement)"
-                                              if v["known_disagreement"] else "FAILS")
+        verdict = outcome.label(outcome.status(v))
         rows.append((v["expect"], _fmt(v["value"]) + unit, wanted, verdict))
     if len(rows) > 1:
         w = [max(len(r[i]) for r in rows) for i in range(4)]
@@ -84,8 +84,12 @@ def summary(plan, res) -> str:
                 lines.append("  " + "  ".join("-" * x for x in w))
     seen = set()
     for v in res.verdicts:
-        if not v["holds"] and v["known_disagreement"] and v["known_disagreement"] not in seen:
+        if v["known_disagreement"] and v["known_disagreement"] not in seen:
             seen.add(v["known_disagreement"])
-            lines.append(f"  known disagreement (line {v['line']}): {v['known_disagreement']}")
-    lines.append("  PASS" if res.passed else "  FAIL")
+            now = " (now holds: update this note)" if outcome.status(v) == outcome.NOW_HOLDS else ""
+            lines.append(f"  known disagreement{now} (line {v['line']}): {v['known_disagreement']}")
+    word = "FAIL" if outcome.failed(res.verdicts, strict) else "PASS"
+    lines.append(f"  {word}: {outcome.summary_line(res.verdicts)}"
+                 + (" (--strict: documented disagreements fail)" if strict and word == "FAIL"
+                    and not outcome.failed(res.verdicts) else ""))
     return "\n".join(lines)
