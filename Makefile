@@ -5,6 +5,13 @@ VENV    := .venv
 PYTHON  := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
+# User values (NAME, FORCE) never reach a shell as text: `quoted` gives the variable's raw
+# value (not expanded by make, so `$(shell ...)` stays text) inside single quotes, and they
+# are not exported (make would expand them for the environment).
+unexport NAME FORCE STRICT
+quoted = '$(subst ','\'',$(value $(1)))'
+name_arg = $(if $(value NAME),$(call quoted,NAME))
+
 .PHONY: venv test test-slow fmus design scenario scenarios regress bless bench clean
 
 venv: $(STAMP)
@@ -39,19 +46,19 @@ design: $(STAMP)
 # is 0 when every expectation holds or fails as its known_disagreement documents (STRICT=1: those fail too). `make scenarios` runs them all (an FMU that cannot be
 # built makes its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
-SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(1))" || exit 2; \
+SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) $(1))" || exit 2; \
 	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
-	missing="$$($(PYTHON) -m cosim needs $(1))"; \
+	missing="$$($(PYTHON) -m cosim needs $(2) $(1))"; \
 	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
 	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
 
 scenario: $(STAMP)
-	@test -n "$(NAME)" || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
-	@$(call SCENARIO_FMUS,$(NAME))
-	$(PYTHON) -m cosim run $(if $(STRICT),--strict) $(NAME)
+	@test -n $(call quoted,NAME) || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
+	@$(call SCENARIO_FMUS,$(call quoted,NAME))
+	$(PYTHON) -m cosim run $(if $(value STRICT),--strict) $(call quoted,NAME)
 
 scenarios: $(STAMP)
-	-@$(call SCENARIO_FMUS,scenarios/*.yaml)
+	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim run -q scenarios/*.yaml
 
 # Benchmarks (not tests): master overhead against fmpy on one CS FMU, lqi_120deg vs real time.
@@ -64,8 +71,8 @@ bench: $(STAMP)
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
 	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress check $(NAME)
+	$(PYTHON) -m cosim.regress check $(name_arg)
 
 bless: $(STAMP)
 	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress bless $(NAME)
+	$(PYTHON) -m cosim.regress bless $(name_arg) $(if $(filter 1,$(value FORCE)),--force)

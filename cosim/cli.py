@@ -15,9 +15,15 @@ SCENARIOS = Path("scenarios")
 
 
 def _path(arg: str) -> Path:
+    """A scenario file from a path (ends in .yaml/.yml or holds a /) or a checked name."""
+    from .scenario.names import bad_name_error, name_problem
     p = Path(arg)
-    if p.suffix in (".yaml", ".yml") or p.exists():
+    if p.suffix in (".yaml", ".yml"):
         return p
+    problem = name_problem(arg) if "/" not in arg else \
+        "give a scenario by name or as a path ending in .yaml"
+    if problem:
+        raise bad_name_error(arg, problem)
     return SCENARIOS / f"{arg}.yaml"
 
 
@@ -77,19 +83,22 @@ def cmd_needs(args) -> int:
     """Print the fmus/<name>.fmu files a scenario needs that do not exist yet (for make);
     with --all every fmus/ FMU it uses (make rebuilds the stale ones)."""
     from .scenario import ScenarioError, load
-    names = []
+    names, rc = [], 0
     for arg in args.scenarios:
         try:
             sc = load(_path(arg))
         except ScenarioError as e:
             print(e, file=sys.stderr)
-            return 2
+            if not args.keep_going:
+                return 2
+            rc = 2      # the others' FMUs are still listed (make scenarios builds them)
+            continue
         for c in sc.components.values():
             wanted = args.all or not c.fmu.exists()
             if wanted and c.fmu.parent.name == "fmus" and c.fmu.stem not in names:
                 names.append(c.fmu.stem)
     print(" ".join(names))
-    return 0
+    return 0 if args.keep_going else rc
 
 
 def cmd_list(args) -> int:
@@ -188,6 +197,8 @@ def main(argv=None) -> int:
     n = sub.add_parser("needs", help="print missing fmus/<name>.fmu a scenario uses")
     n.add_argument("scenarios", nargs="+")
     n.add_argument("--all", action="store_true", help="every fmus/ FMU used, missing or not")
+    n.add_argument("--keep-going", action="store_true",
+                   help="report a bad scenario file and list the others' FMUs (exit 0)")
     n.set_defaults(fn=cmd_needs)
     ls = sub.add_parser("list", help="list the scenarios in scenarios/")
     ls.set_defaults(fn=cmd_list)

@@ -6,6 +6,7 @@ in the master shows up as a difference.
 """
 from __future__ import annotations
 
+import re
 import textwrap
 
 import numpy as np
@@ -18,8 +19,9 @@ from tests.master_models import OUT
 
 
 def _write(tmp_path, text):
-    p = tmp_path / "s.yaml"
-    p.write_text(textwrap.dedent(text))
+    text = textwrap.dedent(text)
+    p = tmp_path / f"{re.search(r'^name: (\S+)', text, re.M).group(1)}.yaml"   # name = stem
+    p.write_text(text)
     return p
 
 

@@ -85,7 +85,7 @@ def _text(case):
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_malformed_scenario(case, tmp_path, capsys):
     what, _, line, words = case
-    f = tmp_path / "bad.yaml"
+    f = tmp_path / "ok.yaml"
     f.write_text(_text(case))
     rc = main(["check", str(f)])
     err = capsys.readouterr().err.strip().splitlines()
@@ -103,14 +103,14 @@ def test_malformed_scenario(case, tmp_path, capsys):
 
 
 def test_good_scenario_is_accepted(tmp_path, capsys):
-    f = tmp_path / "good.yaml"
+    f = tmp_path / "ok.yaml"
     f.write_text(good())
     assert main(["check", str(f)]) == 0
 
 
 def test_cli_exit_code_and_no_traceback(tmp_path):
     """The real command line: exit code 2, one line, no Python traceback."""
-    f = tmp_path / "bad.yaml"
+    f = tmp_path / "ok.yaml"
     f.write_text(_text(CASES[3]))
     p = subprocess.run([sys.executable, "-m", "cosim", "run", str(f), "--out", str(tmp_path)],
                        cwd=ROOT, capture_output=True, text=True, timeout=120)

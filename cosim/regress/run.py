@@ -92,7 +92,7 @@ def check(names=None, out=sys.stdout) -> int:
     return 1 if failed else 0
 
 
-def bless(names=None, out=sys.stdout) -> int:
+def bless(names=None, out=sys.stdout, force=False) -> int:
     tols = load_tolerances(TOLERANCES)
     for name in scenario_names(names):
         path = REFERENCES / f"{name}.csv"
@@ -133,8 +133,17 @@ def main(argv=None) -> int:
         print("usage: python -m cosim.regress check|bless [scenario ...]", file=sys.stderr)
         return 2
     from cosim.scenario.errors import ScenarioError
+    from cosim.scenario.names import bad_name_error, name_problem
+    force = "--force" in argv[1:]
+    # make passes NAME as one quoted argument: several names in it are split here, on spaces
+    names = [n for a in argv[1:] if a != "--force" for n in a.split()]
     try:
-        return (check if argv[0] == "check" else bless)(argv[1:])
+        for n in names:
+            if name_problem(n):
+                raise bad_name_error(n, name_problem(n))
+        if argv[0] == "check":
+            return check(names)
+        return bless(names, force=force)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2

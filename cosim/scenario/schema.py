@@ -13,6 +13,7 @@ from pathlib import Path
 from . import signals as sig
 from . import units
 from .errors import ScenarioError, did_you_mean
+from .names import name_problem
 from .yamlnodes import MDict, MList, load_yaml
 
 INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "cs",
@@ -242,18 +243,38 @@ def load(path: str | Path) -> Scenario:
     if not path.is_file():
         near = [p.stem for p in path.parent.glob("*.yaml")] if path.parent.is_dir() else []
         raise ScenarioError(file, 0, "no such scenario file" + did_you_mean(path.stem, near))
-    return parse(path.read_text(), file, base=path.parent)
+    stem = path.stem if path.suffix in (".yaml", ".yml") else None
+    return parse(read_text(path, file), file, base=path.parent, stem=stem)
 
 
-def parse(text: str, file: str, base: Path | None = None) -> Scenario:
+def read_text(path: Path, file: str) -> str:
+    """The file as UTF-8 text; undecodable bytes or an unreadable file are a one-line error."""
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ScenarioError(file, 0, f"cannot read the file: {e.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise ScenarioError(file, line, f"not UTF-8 text (byte 0x{data[e.start]:02x} at "
+                            f"offset {e.start}); save the file as UTF-8") from None
+
+
+def parse(text: str, file: str, base: Path | None = None, stem: str | None = None) -> Scenario:
     c = _Checker(file)
     doc = load_yaml(text, file)
     doc = c.mapping(doc, 1, "a scenario file")
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
     L = doc.line_of
     name = c.string(doc["name"], L("name"), "name")
-    if not re.match(r"^[A-Za-z0-9_.-]+$", name):
-        c.fail(L("name"), f"name {name!r} must be a file-name-safe word (letters, digits, _ . -)")
+    bad = name_problem(name)
+    if bad:
+        c.fail(L("name"), f"name {name[:40]!r}: {bad}")
+    if stem is not None and name != stem:
+        # results go to results/<name>/: a name unlike the file's would overwrite another's
+        c.fail(L("name"), f"name {name!r} differs from the file name {stem!r}; they must be "
+               "equal (rename one)")
     stop = c.number(doc["stop_time"], L("stop_time"), "stop_time", positive=True)
     step = c.number(doc.get("step", 1e-3), L("step"), "step", positive=True)
     if stop < step:
