@@ -20,7 +20,8 @@ from tests.master_models import OUT
 
 def _write(tmp_path, text):
     text = textwrap.dedent(text)
-    p = tmp_path / f"{re.search(r'^name: (\S+)', text, re.M).group(1)}.yaml"   # name = stem
+    name = re.search(r"^name: (\S+)", text, re.M).group(1)
+    p = tmp_path / f"{name}.yaml"       # a scenario's name equals its file's stem
     p.write_text(text)
     return p
 
