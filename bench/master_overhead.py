@@ -56,7 +56,7 @@ def main():
         if not f.exists():
             sys.exit(f"{f} missing: run `make fmus` (or `make bench`, which builds it)")
     tmp = Path(tempfile.mkdtemp(prefix="cosim_bench_"))
-    sc = tmp / "trlm_cs.yaml"
+    sc = tmp / "trlm_cs_bench.yaml"
     sc.write_text(textwrap.dedent(f"""
         name: trlm_cs_bench
         stop_time: {STOP}
@@ -80,7 +80,7 @@ def main():
     print(f"  ratio ours/fmpy   : {t_ours / t_fmpy:.2f}  (target <= 1)")
 
     t_lqi = best(lambda: ours(lqi))
-    fine = tmp / "lqi_1ms.yaml"
+    fine = tmp / "lqi_120deg_1ms.yaml"
     fine.write_text(lqi.read_text().replace("record_step: 1.0e-2", "record_step: 1.0e-3")
                     .replace("name: lqi_120deg", "name: lqi_120deg_1ms"))
     t_fine = best(lambda: ours(fine))

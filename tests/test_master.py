@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 import textwrap
 
 import numpy as np
@@ -12,9 +13,11 @@ from cosim.runner import run_scenario
 from tests.master_models import bouncing_ball, build, timed_kick
 
 
-def scenario(tmp_path, text, name="s"):
-    p = tmp_path / f"{name}.yaml"
-    p.write_text(textwrap.dedent(text))
+def scenario(tmp_path, text):
+    text = textwrap.dedent(text)
+    name = re.search(r"^name: (\S+)", text, re.M).group(1)
+    p = tmp_path / f"{name}.yaml"       # a scenario's name equals its file's stem
+    p.write_text(text)
     return p
 
 

@@ -1,0 +1,99 @@
+"""results/<name>/ written as a whole: built in a temporary folder beside it, then swapped in.
+
+A reader sees either the previous complete folder or the new complete one, never a mix: the
+swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
+that call is missing). A lock file per results folder (`results/.<name>.lock`, flock) makes a
+second run of the same name wait for the first instead of writing into the same files.
+"""
+from __future__ import annotations
+
+import ctypes
+import errno
+import fcntl
+import os
+import shutil
+import sys
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+from ..master.interrupt import deferred
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+class ResultsError(Exception):
+    """The results folder cannot be used (one-line message)."""
+
+
+def check_out_root(out_root) -> Path:
+    """The results root as a folder (created); a file in its place is a one-line error."""
+    root = Path(out_root)
+    if root.exists() and not root.is_dir():
+        raise ResultsError(f"--out {root}: is a file, not a folder for results")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ResultsError(f"--out {root}: cannot create the folder ({e.strerror})") from None
+    return root
+
+
+@contextmanager
+def locked(out_root, name: str, wait: bool = True):
+    """Hold results/.<name>.lock for a whole run; a second run waits (or, without `wait`,
+    raises ResultsError)."""
+    root = check_out_root(out_root)
+    lock = root / f".{name}.lock"
+    fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if not wait:
+                raise ResultsError(f"{root / name}: another run of {name!r} is writing it") \
+                    from None
+            print(f"  waiting: another run of {name!r} holds {lock}", file=sys.stderr)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)        # releases the lock; the file stays (removing it would race)
+
+
+def staging(out_root, name: str) -> Path:
+    """A fresh temporary folder beside results/<name>/ (same file system: rename works)."""
+    return Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    if ctypes.get_errno() in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()), str(b))
+
+
+def publish(tmp: Path, target: Path) -> None:
+    """Put the complete folder `tmp` at `target`, replacing what was there, atomically."""
+    with deferred():
+        if target.is_dir() and _exchange(tmp, target):
+            shutil.rmtree(tmp, ignore_errors=True)      # tmp now holds the old results
+            return
+        old = None
+        if target.exists():
+            old = target.with_name(f".{target.name}.old-{os.getpid()}")
+            shutil.rmtree(old, ignore_errors=True)
+            os.rename(target, old)
+        os.rename(tmp, target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def discard(tmp: Path) -> None:
+    shutil.rmtree(tmp, ignore_errors=True)
