@@ -103,17 +103,50 @@ def cmd_needs(args) -> int:
 
 def cmd_list(args) -> int:
     from .scenario import ScenarioError, load
+    if args.claims:
+        return cmd_list_claims(args)
     rows = []
     for p in sorted(SCENARIOS.glob("*.yaml")):
         try:
             sc = load(p)
             comps = ", ".join(f"{c.fmu.stem}({c.interface})" for c in sc.components.values())
-            rows.append((sc.name, f"{sc.stop_time:g} s", comps, sc.description[:70]))
+            n_fit = sum(e.kind == "fit" for e in sc.expect)
+            kinds = f"{len(sc.expect) - n_fit} claims" + (f", {n_fit} fits" if n_fit else "")
+            rows.append((sc.name, f"{sc.stop_time:g} s", comps, kinds, sc.description[:60]))
         except ScenarioError as e:
-            rows.append((p.stem, "", "INVALID", str(e)[:70]))
-    w = [max((len(r[i]) for r in rows), default=0) for i in range(3)]
+            rows.append((p.stem, "", "INVALID", "", str(e)[:70]))
+    w = [max((len(r[i]) for r in rows), default=0) for i in range(4)]
     for r in rows:
-        print(f"{r[0].ljust(w[0])}  {r[1].ljust(w[1])}  {r[2].ljust(w[2])}  {r[3]}")
+        print("  ".join(c.ljust(w[i]) for i, c in enumerate(r[:4])) + f"  {r[4]}")
+    return 0
+
+
+def cmd_list_claims(args) -> int:
+    """Counts of claims (reproduced out of sample, depending on the band, known
+    disagreements, failing) and fits over every scenario and cross-run claim; runs the
+    scenarios whose results are missing or stale unless --no-run."""
+    from .analysis.claims import claims_table, counts
+    from .master import MasterError
+    from .scenario import ScenarioError
+    try:
+        rows = claims_table(args.out, run_missing=not args.no_run)
+    except ScenarioError as e:
+        print(e, file=sys.stderr)
+        return 2
+    except MasterError as e:
+        print(f"run failed: {e}", file=sys.stderr)
+        return 1
+    for k, v in counts(rows).items():
+        print(f"{k:26s} {v}")
+    bad = [r for r in rows if r["status"] not in ("holds", "not_run")]
+    if bad:
+        print("\nnot reproduced as stated:")
+    for r in bad:
+        wanted = f" (paper: {r['paper_value']})" if r["paper_value"] is not None else ""
+        print(f"  [{r['status']}] {r['paper']} {'+'.join(r['scenarios'])} ({r['kind']}): "
+              f"{r['expect']}{wanted}; ours {r['ours']}")
+        if r["note"]:
+            print(f"      {r['note']}")
     return 0
 
 
@@ -201,6 +234,11 @@ def main(argv=None) -> int:
                    help="report a bad scenario file and list the others' FMUs (exit 0)")
     n.set_defaults(fn=cmd_needs)
     ls = sub.add_parser("list", help="list the scenarios in scenarios/")
+    ls.add_argument("--claims", action="store_true",
+                    help="count claims reproduced out of sample, known disagreements and fits "
+                         "(runs scenarios whose results are missing or stale)")
+    ls.add_argument("--no-run", action="store_true", help="with --claims: run nothing")
+    ls.add_argument("--out", default="results")
     ls.set_defaults(fn=cmd_list)
     p = sub.add_parser("plot", help="redraw results/<name>/<name>.png from the CSV")
     p.add_argument("scenarios", nargs="+")

@@ -29,7 +29,7 @@ connections:
 events:
   - {{at: 0.5, set: {{plant.k: 3.0}}}}
 expect:
-  - {{metric: max_abs, signal: ctrl.u, below: 5}}
+  - {{metric: max_abs, signal: ctrl.u, below: 5, claim: "bounded"}}
 """
 
 
@@ -61,7 +61,11 @@ CASES = [
     ("unknown unit", ("unit: deg}", "unit: degree_f}"), 8, ["unknown unit"]),
     ("missing required key", ("stop_time: 1\n", ""), 1, ["needs 'stop_time'"]),
     ("start value of a calculated output", ("plant: {fmu: {lag}}", 'plant: {fmu: {lag}, start: {"x[1]": 1}}'), 5, ["cannot be given a start value", "calculated"]),
-    ("expect window after stop_time", ("below: 5}", "below: 5, window: [0, 3]}"), 16, ["after stop_time"]),
+    ("expect window after stop_time", ("below: 5,", "below: 5, window: [0, 3],"), 16, ["after stop_time"]),
+    ("expectation neither claim nor fit", (', claim: "bounded"', ""), 16, ["claim:", "fit:"]),
+    ("expectation both claim and fit", ('claim: "bounded"', 'claim: "bounded", fit: "b"'), 16, ["not claim and fit"]),
+    ("about without a tolerance", ("below: 5,", "about: 5,"), 16, ["needs tol"]),
+    ("settling band not a percentage", ("metric: max_abs, signal: ctrl.u,", "metric: settling_time, band: 2 pc, signal: ctrl.u,"), 16, ["band '2 pc'", "2%"]),
     ("wrong interface on a step", ("plant: {fmu: {lag}}", "plant: {fmu: {lag}, interface: model-exchange, step: 0.01}"), 5, ["only applies to co-simulation"]),
 ]
 

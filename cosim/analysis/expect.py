@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from ..scenario import units
-from ..scenario.schema import Ref
+from ..scenario.schema import ALT_BAND, DEFAULT_BAND, Ref, band_fraction
 from . import metrics as M
 
 # balanced = upright throughout (|angle| <= 45 deg) and back within 3 deg at the end; the
@@ -35,25 +35,59 @@ def _series(plan, res, ref: Ref, unit):
 
 def evaluate(plan, res):
     """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers)."""
-    verdicts = []
-    for e in plan.scenario.expect:
-        mask = _window(res, e.window)
-        t = res.time[mask]
-        series = [(lab, y[mask]) for r in e.signals for lab, y in _series(plan, res, r, e.unit)]
-        value = _metric(plan, res, e, t, series, mask)
-        holds = _compare(e.comparison, value, e.threshold, e.options.get("tol"))
-        if res.failure and e.metric != "balanced":
-            holds = False
-        verdicts.append({
-            "expect": e.describe(), "metric": e.metric,
-            "signals": [lab for lab, _ in series], "window": e.window,
-            "value": value, "unit": _metric_unit(e), "comparison": e.comparison,
-            "threshold": e.threshold, "holds": bool(holds), "claim": e.claim,
-            "known_disagreement": e.known_disagreement, "line": e.line,
-        })
-    res.verdicts = verdicts
+    res.verdicts = [judge(plan, res, e) for e in plan.scenario.expect]
     res.metrics = summary_metrics(plan, res)
-    return verdicts
+    return res.verdicts
+
+
+def judge(plan, res, e):
+    """The verdict dict of one expectation on one run."""
+    mask = _window(res, e.window)
+    t = res.time[mask]
+    series = [(lab, y[mask]) for r in e.signals for lab, y in _series(plan, res, r, e.unit)]
+    value = _metric(plan, res, e, t, series, mask)
+    holds = _holds(e, value, failed=bool(res.failure))
+    band_values = None
+    if e.metric == "settling_time" and band_fraction(e.options.get("band")) is not None:
+        band_values = {}
+        for b in (DEFAULT_BAND, ALT_BAND):
+            band_values[b] = value if b == e.options["band"] else \
+                _metric(plan, res, e, t, series, mask, band=b)
+    return verdict(e, value, holds, [lab for lab, _ in series], band_values,
+                   failed=bool(res.failure))
+
+
+def _holds(e, value, failed=False):
+    holds = _compare(e.comparison, value, e.threshold, e.options.get("tol"))
+    return bool(holds) and not (failed and e.metric != "balanced")
+
+
+def verdict(e, value, holds, signals, band_values=None, failed=False):
+    """A verdict dict: what was checked, the number, whether it holds, and its status:
+    holds / fails / known_disagreement / known_disagreement_now_holds / depends_on_band
+    (a settling time whose verdict differs between the 2 % and 5 % bands; both values in
+    band_values). `kind` says whether it counts as a reproduced claim or is a fit."""
+    status = status_of(holds, e.known_disagreement)
+    out = {
+        "expect": e.describe(), "metric": e.metric, "signals": signals, "window": e.window,
+        "value": value, "unit": _metric_unit(e), "comparison": e.comparison,
+        "threshold": e.threshold, "holds": bool(holds), "claim": e.claim,
+        "known_disagreement": e.known_disagreement, "line": e.line,
+        "kind": e.kind, "paper_value": e.paper_value, "status": status,
+    }
+    if band_values is not None:
+        out["band"] = e.options["band"]
+        flips = {_holds(e, v, failed) for v in band_values.values()}
+        if len(flips) > 1:
+            out["status"] = "depends_on_band"
+            out["band_values"] = band_values
+    return out
+
+
+def status_of(holds, known_disagreement):
+    if known_disagreement:
+        return "known_disagreement_now_holds" if holds else "known_disagreement"
+    return "holds" if holds else "fails"
 
 
 def _metric_unit(e):
@@ -76,7 +110,7 @@ def _target(plan, res, e, series, mask):
     return float(ref)
 
 
-def _metric(plan, res, e, t, series, mask):
+def _metric(plan, res, e, t, series, mask, band=None):
     m = e.metric
     if m == "balanced":
         lim = e.options.get("limit", math.degrees(BALANCE_LIMIT) if e.unit == "deg" else BALANCE_LIMIT)
@@ -92,7 +126,10 @@ def _metric(plan, res, e, t, series, mask):
             return math.nan
         tgt = tgt0 if tgt0 is not None else float(y[-1])
         if m == "settling_time":
-            vals.append(M.settling_time(t, y, tgt, e.options.get("band")))
+            b = band or e.options.get("band", DEFAULT_BAND)
+            frac = band_fraction(b)
+            vals.append(M.settling_time(t, y, tgt, None, frac) if frac is not None
+                        else M.settling_time(t, y, tgt, b))
         elif m == "overshoot":
             vals.append(M.overshoot(t, y, tgt))
         elif m == "rise_time":
@@ -111,7 +148,6 @@ def _metric(plan, res, e, t, series, mask):
             vals.append(M.final_value(t, y))
         elif m == "value_at":
             i = int(np.argmin(np.abs(res.time - e.options["at"])))
-            yy = dict(series)
             vals.append(float(_series(plan, res, e.signals[0], e.unit)[0][1][i]))
             break
     # several signals: the worst (largest) value decides
@@ -131,6 +167,8 @@ def _compare(kind, value, thr, tol):
         return value > thr
     if kind == "between":
         return thr[0] <= value <= thr[1]
+    if kind == "about":
+        return abs(value - thr) <= tol
     if kind == "equals":
         return abs(value - thr) <= (tol if tol is not None else 1e-9 * max(1.0, abs(thr)))
     return False

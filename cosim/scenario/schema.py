@@ -21,7 +21,10 @@ INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs")
-COMPARISONS = ("below", "above", "equals", "between", "is")
+COMPARISONS = ("below", "above", "equals", "between", "is", "about")
+KINDS = ("claim", "fit")   # a paper statement tested out of sample / a target a design was tuned to
+DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
+ALT_BAND = "5%"            # the other common band: a verdict that flips between them says so
 _REF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*(?:\[[0-9, ]+\])?))?$")
 _CONN = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
 
@@ -87,6 +90,8 @@ class ExpectSpec:
     claim: str
     known_disagreement: str | None
     line: int
+    kind: str = "claim"            # "claim" (tested out of sample) or "fit" (a tuning target)
+    paper_value: object = None     # the paper's number or statement (None: our own check)
 
     def describe(self) -> str:
         s = ",".join(r.text for r in self.signals)
@@ -100,6 +105,11 @@ class ExpectSpec:
             u = ""
         u = f" {u}" if u else ""
         w = f" in [{self.window[0]:g}, {self.window[1]:g}] s" if self.window else ""
+        if self.comparison == "about":
+            thr = f"{thr:g} +- {self.options['tol']:g}"
+        b = self.options.get("band")
+        if self.metric == "settling_time":
+            w += f", band {b}" if isinstance(b, str) else f", band {b:g} {self.unit or ''}".rstrip()
         return f"{self.metric}({s}){w} {self.comparison} {thr}{u}"
 
 
@@ -611,74 +621,115 @@ def _plots(c, v, line):
     return out
 
 
-_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "known_disagreement",
-                "band", "reference", "at", "limit", "tol") + COMPARISONS
+_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit", "paper",
+                "known_disagreement", "band", "reference", "at", "limit", "tol") + COMPARISONS
 
 
 def _expects(c, v, line, stop):
-    out = []
-    for ln, item in _mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
-                              "an expectation"):
-        c.keys(item, _EXPECT_KEYS, "an expectation", required=("metric",))
-        E = item.line_of
-        metric = item["metric"]
-        if metric not in METRICS:
-            c.fail(E("metric"), f"unknown metric {metric!r}" + did_you_mean(metric, METRICS))
-        if ("signal" in item) == ("signals" in item):
-            c.fail(ln, "an expectation needs exactly one of signal: or signals:")
-        refs = _reflist(c, item.get("signal", item.get("signals")), E("signal") if "signal" in item
-                        else E("signals"), "expectation signal")
-        comps = [k for k in COMPARISONS if k in item]
-        if len(comps) != 1:
-            c.fail(ln, "an expectation needs exactly one of " + ", ".join(COMPARISONS))
-        comp = comps[0]
-        thr = item[comp]
-        if comp == "between":
-            if not isinstance(thr, list) or len(thr) != 2:
-                c.fail(E(comp), "between must be [low, high]")
-            thr = [c.number(x, E(comp), "between bound") for x in thr]
-            if thr[0] > thr[1]:
-                c.fail(E(comp), f"between [{thr[0]:g}, {thr[1]:g}]: low is above high")
-        elif comp == "is":
-            if not isinstance(thr, bool):
-                c.fail(E(comp), f"`is` takes true or false, got {thr!r}")
+    return [expect_item(c, item, ln, stop)
+            for ln, item in _mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
+                                      "an expectation")]
+
+
+def _band(c, v, line):
+    """`band: 2%` (of the step, as stepinfo) or an absolute number in the expectation's unit."""
+    if isinstance(v, str):
+        m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*%\s*", v)
+        if not m or not 0 < float(m.group(1)) < 100:
+            c.fail(line, f"band {v!r}: give a percentage of the step like 2% or an absolute "
+                         "number in the expectation's unit")
+        return f"{float(m.group(1)):g}%"
+    return c.number(v, line, "band", positive=True)
+
+
+def band_fraction(band) -> float | None:
+    """0.02 for '2%'; None for an absolute band."""
+    return float(band[:-1]) / 100.0 if isinstance(band, str) else None
+
+
+def expect_item(c, item, ln, stop, extra_keys=()):
+    """One expectation mapping -> ExpectSpec (scenarios and cross-run claims share this)."""
+    c.keys(item, _EXPECT_KEYS + tuple(extra_keys), "an expectation", required=("metric",))
+    E = item.line_of
+    metric = item["metric"]
+    if metric not in METRICS:
+        c.fail(E("metric"), f"unknown metric {metric!r}" + did_you_mean(metric, METRICS))
+    if ("signal" in item) == ("signals" in item):
+        c.fail(ln, "an expectation needs exactly one of signal: or signals:")
+    refs = _reflist(c, item.get("signal", item.get("signals")), E("signal") if "signal" in item
+                    else E("signals"), "expectation signal")
+    comps = [k for k in COMPARISONS if k in item]
+    if len(comps) != 1:
+        c.fail(ln, "an expectation needs exactly one of " + ", ".join(COMPARISONS))
+    comp = comps[0]
+    thr = item[comp]
+    if comp == "between":
+        if not isinstance(thr, list) or len(thr) != 2:
+            c.fail(E(comp), "between must be [low, high]")
+        thr = [c.number(x, E(comp), "between bound") for x in thr]
+        if thr[0] > thr[1]:
+            c.fail(E(comp), f"between [{thr[0]:g}, {thr[1]:g}]: low is above high")
+    elif comp == "about":
+        thr = c.number(thr, E(comp), "about")
+        if "tol" not in item:
+            c.fail(E(comp), f"about {thr:g} needs tol: the stated tolerance around it "
+                            "(in the expectation's unit)")
+    elif comp == "is":
+        if not isinstance(thr, bool):
+            c.fail(E(comp), f"`is` takes true or false, got {thr!r}")
+    else:
+        thr = c.number(thr, E(comp), comp)
+    if metric == "balanced" and comp != "is":
+        c.fail(E(comp), "metric balanced is checked with `is: true` or `is: false`")
+    if metric != "balanced" and comp == "is":
+        c.fail(E(comp), f"metric {metric} is a number; compare it with below/above/equals/between")
+    window = None
+    if "window" in item:
+        w = item["window"]
+        if not isinstance(w, list) or len(w) != 2:
+            c.fail(E("window"), "window must be [t_start, t_end] in s")
+        window = (c.number(w[0], E("window"), "window start", nonneg=True),
+                  c.number(w[1], E("window"), "window end", nonneg=True))
+        if window[1] <= window[0]:
+            c.fail(E("window"), f"window [{window[0]:g}, {window[1]:g}] is empty")
+        if window[1] > stop * (1 + 1e-12):
+            c.fail(E("window"), f"window ends at {window[1]:g} s, after stop_time ({stop:g} s)")
+    opts = {}
+    for k in ("limit", "tol"):
+        if k in item:
+            opts[k] = c.number(item[k], E(k), k, positive=True)
+    if "band" in item:
+        if metric != "settling_time":
+            c.fail(E("band"), f"band applies to settling_time, not to {metric}")
+        opts["band"] = _band(c, item["band"], E("band"))
+    elif metric == "settling_time":
+        opts["band"] = DEFAULT_BAND
+    if "at" in item:
+        opts["at"] = c.number(item["at"], E("at"), "at", nonneg=True)
+        if opts["at"] > stop:
+            c.fail(E("at"), f"at {opts['at']:g} s is after stop_time ({stop:g} s)")
+    elif metric == "value_at":
+        c.fail(ln, "metric value_at needs at: <time in s>")
+    if "reference" in item:
+        r = item["reference"]
+        if isinstance(r, str):
+            opts["reference"] = c.ref(r, E("reference"), "reference")
         else:
-            thr = c.number(thr, E(comp), comp)
-        if metric == "balanced" and comp != "is":
-            c.fail(E(comp), "metric balanced is checked with `is: true` or `is: false`")
-        if metric != "balanced" and comp == "is":
-            c.fail(E(comp), f"metric {metric} is a number; compare it with below/above/equals/between")
-        window = None
-        if "window" in item:
-            w = item["window"]
-            if not isinstance(w, list) or len(w) != 2:
-                c.fail(E("window"), "window must be [t_start, t_end] in s")
-            window = (c.number(w[0], E("window"), "window start", nonneg=True),
-                      c.number(w[1], E("window"), "window end", nonneg=True))
-            if window[1] <= window[0]:
-                c.fail(E("window"), f"window [{window[0]:g}, {window[1]:g}] is empty")
-            if window[1] > stop * (1 + 1e-12):
-                c.fail(E("window"), f"window ends at {window[1]:g} s, after stop_time ({stop:g} s)")
-        opts = {}
-        for k in ("band", "limit", "tol"):
-            if k in item:
-                opts[k] = c.number(item[k], E(k), k, positive=True)
-        if "at" in item:
-            opts["at"] = c.number(item["at"], E("at"), "at", nonneg=True)
-            if opts["at"] > stop:
-                c.fail(E("at"), f"at {opts['at']:g} s is after stop_time ({stop:g} s)")
-        elif metric == "value_at":
-            c.fail(ln, "metric value_at needs at: <time in s>")
-        if "reference" in item:
-            r = item["reference"]
-            if isinstance(r, str):
-                opts["reference"] = c.ref(r, E("reference"), "reference")
-            else:
-                opts["reference"] = c.number(r, E("reference"), "reference")
-        kd = item.get("known_disagreement")
-        if kd is not None:
-            c.string(kd, E("known_disagreement"), "known_disagreement")
-        out.append(ExpectSpec(metric, refs, comp, thr,
-                              c.unit(item.get("unit"), E("unit")), window, opts,
-                              str(item.get("claim", "")), kd, ln))
-    return out
+            opts["reference"] = c.number(r, E("reference"), "reference")
+    kd = item.get("known_disagreement")
+    if kd is not None:
+        c.string(kd, E("known_disagreement"), "known_disagreement")
+    kinds = [k for k in KINDS if k in item]
+    if len(kinds) != 1:
+        c.fail(ln, "an expectation is either a claim: (a paper statement, tested on a run "
+                   "whose design did not use it) or a fit: (a target a design was tuned "
+                   "to); give exactly one" + (f", not {' and '.join(kinds)}" if kinds else ""))
+    kind = kinds[0]
+    text = c.string(item[kind], E(kind), kind)
+    paper = item.get("paper")
+    if paper is not None and not isinstance(paper, (str, int, float)) or isinstance(paper, bool):
+        c.fail(E("paper"), "paper: the paper's number or statement (a number or a string)")
+    if paper is None and comp == "about":
+        paper = thr
+    return ExpectSpec(metric, refs, comp, thr, c.unit(item.get("unit"), E("unit")), window,
+                      opts, text, kd, ln, kind, paper)
