@@ -44,7 +44,8 @@ def cmd_run(args) -> int:
             verdicts.append((arg, "INVALID"))
             continue
         try:
-            res = run(plan, progress=None if not args.quiet else False)
+            res = run(plan, progress=None if not args.quiet else False,
+                      engine=getattr(args, "engine", "c"))
         except MasterError as e:
             print(f"{plan.scenario.file}: run failed: {e}", file=sys.stderr)
             worst = max(worst, 1)
@@ -223,6 +224,8 @@ def main(argv=None) -> int:
     r.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     r.add_argument("--strict", action="store_true",
                    help="known disagreements (and those that now hold) fail too")
+    r.add_argument("--engine", choices=("c", "python"), default="c",
+                   help="c: compiled kernel where it applies (default); python: reference loop")
     r.set_defaults(fn=cmd_run)
     c = sub.add_parser("check", help="validate scenarios against the FMUs without running")
     c.add_argument("scenarios", nargs="+")

@@ -15,19 +15,20 @@ from .master import Result, load_plan, run_plan
 from .master.plan import Plan
 
 
-def run(scenario, progress=None, analyse=True) -> Result:
+def run(scenario, progress=None, analyse=True, engine="c") -> Result:
     """Run a scenario (a path or a resolved Plan); with `analyse`, fill metrics and verdicts.
+    `engine`: "c" (compiled kernel where it applies, the default) or "python".
 
     Raises cosim.scenario.ScenarioError for a bad file (before any FMU is touched) and
     cosim.master.MasterError when an FMU call fails during the run."""
     plan = scenario if isinstance(scenario, Plan) else load_plan(Path(scenario))
-    res = run_plan(plan, progress=progress)
+    res = run_plan(plan, progress=progress, engine=engine)
     if analyse:
         from .analysis.expect import evaluate
         evaluate(plan, res)
     return res
 
 
-def run_scenario(path, progress=None, analyse=True) -> Result:
+def run_scenario(path, progress=None, analyse=True, engine="c") -> Result:
     """Alias of `run` for a scenario path (the name older callers use)."""
-    return run(path, progress=progress, analyse=analyse)
+    return run(path, progress=progress, analyse=analyse, engine=engine)

@@ -75,6 +75,7 @@ class Component:
         self._getReal, self._setReal = dll.fmi2GetReal, dll.fmi2SetReal
         self._getInteger, self._setInteger = dll.fmi2GetInteger, dll.fmi2SetInteger
         self._getBoolean, self._setBoolean = dll.fmi2GetBoolean, dll.fmi2SetBoolean
+        self._reset = dll.fmi2Reset
         self.needs_completed_step = bool(interface == "me" and
                                          md.modelExchange.needsCompletedIntegratorStep)
         self.nx = md.numberOfContinuousStates if interface == "me" else 0
@@ -137,6 +138,11 @@ class Component:
                 vr = (c_uint * len(items))(*[r[0] for r in items])
                 val = (c_int * len(items))(*[r[1] for r in items])
                 self.check(fn(self.c, vr, len(items), val), what + kind)
+
+    def reset(self):
+        """fmi2Reset: back to the state fmi2Instantiate left (a new run on this instance)."""
+        self.log.clear()
+        self.check(self._reset(self.c), "fmi2Reset")
 
     def terminate(self):
         try:

@@ -50,6 +50,7 @@ _noinact = _fn(sundials_cvode, "CVodeSetNoInactiveRootWarn", [c_void_p])
 _cvode = _fn(sundials_cvode, "CVode", [c_void_p, c_double, c_void_p, c_void_p, c_int])
 _rootinfo = _fn(sundials_cvode, "CVodeGetRootInfo", [c_void_p, c_void_p])
 _free = _fn(sundials_cvode, "CVodeFree", [c_void_p], None)
+_userdata = _fn(sundials_cvode, "CVodeSetUserData", [c_void_p, c_void_p])
 _nsteps = _fn(sundials_cvode, "CVodeGetNumSteps", [c_void_p, c_void_p])
 _nrhs = _fn(sundials_cvode, "CVodeGetNumRhsEvals", [c_void_p, c_void_p])
 _tcur = _fn(sundials_cvode, "CVodeGetCurrentTime", [c_void_p, c_void_p])
@@ -69,7 +70,9 @@ class Cvode:
     """CVODE with a dense direct linear solver (difference-quotient Jacobian)."""
 
     def __init__(self, n, nz, rhs, root, t0, y0, rtol, atol, method="bdf", max_step=np.inf,
-                 max_num_steps=50_000):
+                 max_num_steps=50_000, user_data=None):
+        """rhs/root: Python callables or addresses of C functions (then `user_data` is the
+        pointer CVODE passes them)."""
         self.n, self.nz = n, nz
         self.ctx = c_void_p()
         if _ctx_create(0, byref(self.ctx)) != 0:
@@ -88,6 +91,8 @@ class Cvode:
         self._rhs = RHS(rhs)       # kept referenced: CVODE holds the raw pointers
         self._root = ROOT(root)
         self._ok(_init(self.mem, self._rhs, t0, self.y), "CVodeInit")
+        if user_data is not None:
+            self._ok(_userdata(self.mem, user_data), "CVodeSetUserData")
         self._ok(_svtol(self.mem, rtol, self.abstol), "CVodeSVtolerances")
         if nz:
             self._ok(_rootinit(self.mem, nz, self._root), "CVodeRootInit")

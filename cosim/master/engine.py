@@ -70,13 +70,26 @@ class Result:
         return all(v.get("holds") for v in self.verdicts)
 
 
+ENGINES = ("c", "python")
+
+
 class Master:
-    def __init__(self, plan: Plan, progress: bool | None = None):
+    """One scenario's FMU instances and the algorithm. `engine`: "c" runs the stretches
+    between events in the compiled kernel (kernel.c) where it applies, "python" the
+    reference implementation below; both give the same numbers."""
+
+    def __init__(self, plan: Plan, progress: bool | None = None, engine: str = "c"):
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
         self.plan = plan
         self.sc = plan.scenario
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.comps: dict[str, Component] = {}
         self.events: list[tuple[float, str]] = []
+        self.engine = engine
+        self.kernel = None
+        self.kernel_reason = "engine python requested" if engine == "python" else None
+        self.overrides: dict[str, list] = {}    # per run: component -> [(Var, value)]
 
     # ------------------------------------------------------------------ set-up ----------
     def _instantiate(self):
@@ -114,11 +127,13 @@ class Master:
         self.slot = slot
         by_dst = {(ln.dst_comp, ln.dst_vr): ln for ln in plan.links}
         self.full_ops, self.rhs_ops = [], []
+        self._op_specs = []     # the same actions as plain data, for the compiled kernel
         V = self.V
         for a in actions:
             comp = self.comps[a.comp]
             if a.kind == "get":
                 op = ("get", comp.real_reader(a.vrs, V, slot[(a.comp, a.vrs[0])]))
+                self._op_specs.append(("get", a.comp, list(a.vrs), slot[(a.comp, a.vrs[0])]))
             else:
                 idx, gains = [], []
                 for vr in a.vrs:
@@ -129,6 +144,7 @@ class Master:
                         idx.append(self.sig_slots[ln.signal][0] + ln.index)
                     gains.append(ln.gain)
                 buf = np.zeros(len(a.vrs))
+                self._op_specs.append(("set", a.comp, list(a.vrs), list(idx), list(gains)))
                 idx = np.array(idx)
                 gains = np.array(gains)
                 write = comp.real_writer(a.vrs, buf)
@@ -297,16 +313,52 @@ class Master:
 
     # --------------------------------------------------------------------- run ---------
     def run(self) -> Result:
+        """One run from instantiation to freeInstance."""
         wall0 = _time.perf_counter()
         try:
-            self._instantiate()
-            self._wire()
+            self.open()
             return self._run(wall0)
         except FMUCallError as e:
             raise MasterError(str(e)) from None
         finally:
-            for c in self.comps.values():
-                c.terminate()
+            self.close()
+
+    def open(self):
+        """Instantiate every component and wire the plan (once per Master)."""
+        try:
+            self._instantiate()
+        except BaseException:
+            self.close()
+            raise
+        self._wire()
+        self._recorders()
+        if self.engine == "c":
+            from .kernel import Kernel, KernelUnavailable
+            try:
+                self.kernel = Kernel(self)
+            except KernelUnavailable as e:
+                self.kernel, self.kernel_reason = None, str(e)
+
+    def close(self):
+        for c in self.comps.values():
+            c.terminate()
+        self.comps = {}
+        self.kernel = None
+
+    def run_again(self, overrides=None, reset=True) -> Result:
+        """A run on the open instances: fmi2Reset (unless `reset` is false: the first run),
+        then the same algorithm as a fresh run. `overrides`: {component: [(Var, value)]}
+        replacing or adding start values. Raises MasterError (then close the instances)."""
+        wall0 = _time.perf_counter()
+        self.overrides = overrides or {}
+        self.events = []
+        try:
+            if reset:
+                for c in self.comps.values():
+                    c.reset()
+            return self._run(wall0)
+        except FMUCallError as e:
+            raise MasterError(str(e)) from None
 
     def _init(self):
         sc = self.sc
@@ -317,8 +369,9 @@ class Master:
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance
             c.setup(0.0, sc.stop_time, tol)
-            if cp.start_values:
-                c.set_values(cp.start_values, what="start value: fmi2Set")
+            starts = _with_overrides(cp.start_values, self.overrides.get(name, ()))
+            if starts:
+                c.set_values(starts, what="start value: fmi2Set")
         for c in self.comps.values():
             c.enter_init()
         self._propagate(0.0, self.full_ops)
@@ -393,7 +446,6 @@ class Master:
             grid = np.append(grid, stop)
         self.grid = grid
         tol_t = 1e-9 * step
-        self._recorders()
         rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
         self.n_rhs = 0
@@ -423,8 +475,12 @@ class Master:
             n = max(self.NX, 1)
             if self.NX == 0:
                 self.nx8 = 0
-            solver = Cvode(n, self.NZ, self._rhs, self._root, 0.0, y0, sc.solver.rtol, atol,
-                           method, sc.solver.max_step)
+            if self.kernel is not None:      # CVODE calls the kernel's C functions directly
+                rhs, root, ud = self.kernel.rhs_fn, self.kernel.root_fn, self.kernel.ptr
+            else:
+                rhs, root, ud = self._rhs, self._root, None
+            solver = Cvode(n, self.NZ, rhs, root, 0.0, y0, sc.solver.rtol, atol,
+                           method, sc.solver.max_step, user_data=ud)
             self._set_domains(0.0)
         t = 0.0
         sets0 = sets_at.pop(0.0, [])
@@ -447,7 +503,13 @@ class Master:
         has_ops = bool(self.full_ops or self.signals_used)
         me, NX, X, row = bool(self.me), self.NX, self.X, self.row
         try:
-            while True:
+            if self.kernel is not None:
+                self.kernel.start(grid, is_rec, self.data, static_times, cs_due, solver,
+                                  pending_sets[0][0] if (pending_sets and not me) else math.inf,
+                                  tol_t)
+                diverged, failure = self.kernel.run_loop(sets_at, pending_sets, static_times)
+            # the reference loop (the kernel mirrors it; it does not run after the kernel)
+            while self.kernel is None:
                 # --- at grid point k (time t): record, then step CS components ---------
                 if not me and pending_sets:
                     due = []
@@ -503,6 +565,8 @@ class Master:
             failure = f"solver stopped: {e}"
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": self.n_rhs,
                  "events": len(self.events), "realtime_factor": None,
+                 "engine": "c" if self.kernel is not None else "python",
+                 "engine_note": self.kernel_reason,
                  "solver": {"method": sc.solver.method, "rtol": sc.solver.rtol,
                             "atol": sc.solver.atol, "step": sc.step,
                             "record_step": sc.record_step or sc.step},
@@ -625,5 +689,24 @@ class Master:
         return ", ".join(names) or "indicator"
 
 
-def run_plan(plan: Plan, progress=None) -> Result:
-    return Master(plan, progress).run()
+def _with_overrides(starts, overrides):
+    """Start values with each override replacing the entry of the same variable (or
+    appended), so that the FMU sees the same calls as a plan written with that value."""
+    if not overrides:
+        return starts
+    out = list(starts)
+    pos = {(v.type, v.vr): i for i, (v, _) in enumerate(out)}
+    for v, x in overrides:
+        key = (v.type, v.vr)
+        if key in pos:
+            out[pos[key]] = (v, x)
+        else:
+            pos[key] = len(out)
+            out.append((v, x))
+    return out
+
+
+def run_plan(plan: Plan, progress=None, engine: str = "c") -> Result:
+    """One run of a resolved plan. `engine`: "c" (the compiled kernel where it applies;
+    `stats["engine"]` says which ran and `stats["engine_note"]` why not) or "python"."""
+    return Master(plan, progress, engine).run()

@@ -1,0 +1,538 @@
+/* The master's compiled fast path: a generic interpreter of a resolved co-simulation plan.
+ *
+ * cosim/master/kernel.py fills one KPlan (component handles and FMI function pointers taken
+ * from the loaded FMU libraries, value references, the connection schedule with gains,
+ * signal tables, record columns, the communication grid) and hands kernel_rhs/kernel_root
+ * to CVODE with the plan as user data. kernel_advance runs the stretch between events:
+ * CVode calls up to the next record point or hard stop, fmi2CompletedIntegratorStep,
+ * co-simulation steps with propagation, records and the divergence check. It returns to
+ * Python for everything Python handles (a root, a time or step event, an event iteration
+ * after a co-simulation step, scenario sets, the end, an error) and is re-entered where it
+ * left. It mirrors cosim/master/engine.py operation for operation so that both paths give
+ * the same numbers; any change to the algorithm there must be made here too.
+ *
+ * No FMI header is needed: only the FMI 2.0 C calling convention (status as int, values as
+ * double/int arrays, value references as unsigned int). Errors never abort: they set
+ * err_* fields and a return code, and Python raises a MasterError with the FMU's message.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+typedef int64_t i64;
+typedef unsigned int fmi2VR;
+
+typedef int (*f_setTime)(void *, double);
+typedef int (*f_vec)(void *, double *, size_t);                 /* set/get states, der, z */
+typedef int (*f_real)(void *, const fmi2VR *, size_t, double *);
+typedef int (*f_int)(void *, const fmi2VR *, size_t, int *);
+typedef int (*f_completed)(void *, int, int *, int *);
+typedef int (*f_doStep)(void *, double, double, int);
+typedef double *(*f_nvdata)(void *);
+typedef int (*f_cvode)(void *, double, void *, double *, int);
+typedef int (*f_setstop)(void *, double);
+typedef int (*f_gettcur)(void *, double *);
+
+/* every field is 8 bytes wide (i64, double or pointer): the ctypes mirror has no padding */
+typedef struct {
+    void *c;
+    void *setTime, *setX, *getX, *getDx, *getZ, *completed, *getReal, *setReal;
+    void *getInteger, *getBoolean, *doStep;
+    i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due;
+} KComp;
+
+typedef struct {
+    i64 kind;            /* 0: get outputs into V[slot..], 1: set inputs from V[idx]*gain */
+    i64 comp, n;
+    fmi2VR *vrs;
+    i64 slot;
+    i64 *idx;
+    double *gain, *buf;
+} KOp;
+
+enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
+
+typedef struct {
+    i64 kind, width, slot, rhs;   /* rhs: feeds a model-exchange input */
+    i64 n;                        /* number of times */
+    double *t;                    /* times (PWC, tables) */
+    double *v;                    /* PWC: (n+1) x width rows [initial, v0..]; tables n x width */
+    i64 nbp;
+    double *bp;                   /* sorted breakpoints (Signal.left of Square) */
+    double *a, *b;                /* width-vectors: square lo/hi, ramp from/to, sine amplitude */
+    double p[6];                  /* square: period duty start stop; ramp: t0 t1; sine: f ph off start */
+} KSig;
+
+enum { R_V = 0, R_REAL, R_INT, R_BOOL, R_SIG };
+
+typedef struct {
+    i64 kind, comp, n;
+    fmi2VR *vrs;
+    i64 *src;            /* R_V: V slots; R_SIG: signal index */
+    i64 *elem;           /* R_SIG: element */
+    i64 *col;            /* row columns */
+    double *dbuf;
+    int *ibuf;
+} KRec;
+
+enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_GETINT,
+       W_GETBOOL, W_COMPLETED, W_DOSTEP };
+
+enum { RET_END = 0, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS,
+       RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD };
+
+enum { P_TOP = 0, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT };
+
+typedef struct {
+    i64 ncomp, nfull, nrhs, nsig, nrec;
+    KComp *comps;
+    KOp *full, *rhs;
+    KSig *sigs;
+    KRec *recs;
+    double *V, *X, *DX, *Z, *zoff, *row, *data;
+    i64 NX, NZ, nrow, ncols;           /* nrow: len(row); ncols: recorded labels */
+    /* grid */
+    double *grid;
+    int8_t *is_rec;
+    i64 last, k, rec_i;
+    double tol_t;
+    /* CVODE */
+    void *cvmem, *y, *nvdata, *cvode, *setstop, *gettcur;
+    i64 stop_set;
+    double stop_val, last_tcur;
+    /* time events */
+    double *static_times;
+    i64 nstatic;
+    double *next_event;
+    i64 nnext, hard_valid;
+    double hard_cache, seg_end;
+    /* loop state */
+    i64 phase, has_me, has_ops, cs_every, terminated, term_comp, n_rhs, yield_every;
+    double t, ti, t_end, tr, next_pending, term_t;
+    i64 hard_end, cvflag;
+    /* errors (first one wins until Python clears err_comp) */
+    i64 err_comp, err_what, err_status, cb_err;
+    double err_t, err_h;
+} KPlan;
+
+#define DIVERGED 1e8
+
+static int fail(KPlan *p, i64 comp, i64 what, int status) {
+    if (p->err_comp < 0) {
+        p->err_comp = comp;
+        p->err_what = what;
+        p->err_status = status;
+    }
+    return -1;
+}
+
+/* ---- signals (cosim/scenario/signals.py, value for value) -------------------------- */
+static i64 bisect_right(const double *a, i64 n, double x) {
+    i64 lo = 0, hi = n;
+    while (lo < hi) {
+        i64 mid = (lo + hi) / 2;
+        if (x < a[mid]) hi = mid; else lo = mid + 1;
+    }
+    return lo;
+}
+
+static i64 bisect_left(const double *a, i64 n, double x) {
+    i64 lo = 0, hi = n;
+    while (lo < hi) {
+        i64 mid = (lo + hi) / 2;
+        if (a[mid] < x) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+}
+
+static int in_sorted(const double *a, i64 n, double x) {
+    i64 i = bisect_left(a, n, x);
+    return i < n && a[i] == x;
+}
+
+/* numpy.interp for one column (compiled_base.c semantics for an increasing xp) */
+static double interp(double x, const double *xp, const double *fp, i64 n, i64 stride) {
+    i64 j;
+    double slope, r;
+    if (isnan(x)) return x;
+    if (n == 1) return fp[0];
+    if (x < xp[0]) return fp[0];
+    if (x > xp[n - 1]) return fp[(n - 1) * stride];
+    j = bisect_right(xp, n, x) - 1;         /* xp[j] <= x < xp[j+1] */
+    if (j >= n - 1) return fp[(n - 1) * stride];
+    if (xp[j] == x) return fp[j * stride];
+    slope = (fp[(j + 1) * stride] - fp[j * stride]) / (xp[j + 1] - xp[j]);
+    r = slope * (x - xp[j]) + fp[j * stride];
+    if (isnan(r)) {
+        r = slope * (x - xp[j + 1]) + fp[(j + 1) * stride];
+        if (isnan(r) && fp[j * stride] == fp[(j + 1) * stride]) r = fp[j * stride];
+    }
+    return r;
+}
+
+static void sig_eval(const KSig *s, double t, int left, double *out) {
+    i64 w = s->width, j, i;
+    switch (s->kind) {
+    case S_PWC:
+        i = left ? bisect_left(s->t, s->n, t) : bisect_right(s->t, s->n, t);
+        memcpy(out, s->v + i * w, 8 * w);
+        return;
+    case S_HOLD:
+        i = (left ? bisect_left(s->t, s->n, t) : bisect_right(s->t, s->n, t)) - 1;
+        if (i < 0) i = 0;
+        memcpy(out, s->v + i * w, 8 * w);
+        return;
+    case S_LINEAR:
+        for (j = 0; j < w; j++) out[j] = interp(t, s->t, s->v + j, s->n, w);
+        return;
+    case S_SQUARE: {
+        double period = s->p[0], duty = s->p[1], start = s->p[2], stop = s->p[3], ph;
+        const double *v;
+        if (left && in_sorted(s->bp, s->nbp, t))       /* Signal.left */
+            t = t - 1e-12 * fmax(1.0, fabs(t));
+        if (t < start || t >= stop) v = s->a;
+        else {
+            ph = (t - start) / period;
+            v = (ph - floor(ph) < duty) ? s->b : s->a;
+        }
+        memcpy(out, v, 8 * w);
+        return;
+    }
+    case S_RAMP: {
+        double t0 = s->p[0], t1 = s->p[1];
+        if (t <= t0) memcpy(out, s->a, 8 * w);
+        else if (t >= t1) memcpy(out, s->b, 8 * w);
+        else for (j = 0; j < w; j++) out[j] = s->a[j] + (s->b[j] - s->a[j]) * (t - t0) / (t1 - t0);
+        return;
+    }
+    case S_SINE: {
+        double f = s->p[0], ph = s->p[1], off = s->p[2], start = s->p[3], x;
+        x = t < start ? sin(ph) : sin(2 * M_PI * f * (t - start) + ph);
+        for (j = 0; j < w; j++) out[j] = off + s->a[j] * x;
+        return;
+    }
+    }
+}
+
+static void signals(KPlan *p, double t, int rhs_only) {
+    int left = t >= p->seg_end;
+    i64 i;
+    for (i = 0; i < p->nsig; i++) {
+        const KSig *s = &p->sigs[i];
+        if (s->rhs < 0 || (rhs_only && !s->rhs)) continue;     /* -1: recorded only */
+        sig_eval(s, t, left, p->V + s->slot);
+    }
+}
+
+/* ---- evaluation primitives (engine.py: _put_state, _propagate, ...) ----------------- */
+static int run_ops(KPlan *p, const KOp *ops, i64 n) {
+    i64 i, j;
+    int s;
+    for (i = 0; i < n; i++) {
+        const KOp *o = &ops[i];
+        KComp *c = &p->comps[o->comp];
+        if (o->kind == 0) {
+            s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
+            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
+        } else {
+            for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
+            s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
+            if (s > 1) return fail(p, o->comp, W_SETREAL, s);
+        }
+    }
+    return 0;
+}
+
+static int put_state(KPlan *p, double t) {
+    i64 i;
+    int s;
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me) continue;
+        s = ((f_setTime)c->setTime)(c->c, t);
+        if (s > 1) return fail(p, i, W_SETTIME, s);
+    }
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me || !c->nx) continue;
+        s = ((f_vec)c->setX)(c->c, p->X + c->xoff, (size_t)c->nx);
+        if (s > 1) return fail(p, i, W_SETX, s);
+    }
+    return 0;
+}
+
+static int propagate(KPlan *p, double t, const KOp *ops, i64 n) {
+    signals(p, t, 0);
+    return run_ops(p, ops, n);
+}
+
+int kernel_rhs(double t, void *y, void *ydot, void *user) {
+    KPlan *p = (KPlan *)user;
+    f_nvdata nv = (f_nvdata)p->nvdata;
+    double *yd = nv(y), *dd = nv(ydot);
+    i64 i;
+    int s;
+    memcpy(p->X, yd, 8 * p->NX);
+    if (put_state(p, t)) goto bad;
+    signals(p, t, 1);
+    if (run_ops(p, p->rhs, p->nrhs)) goto bad;
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me || !c->nx) continue;
+        s = ((f_vec)c->getDx)(c->c, p->DX + c->xoff, (size_t)c->nx);
+        if (s > 1) { fail(p, i, W_GETDX, s); goto bad; }
+    }
+    if (p->NX) memcpy(dd, p->DX, 8 * p->NX);
+    else dd[0] = 0.0;        /* no continuous state: one dummy state, x' = 0 */
+    p->n_rhs++;
+    return 0;
+bad:
+    p->cb_err = 1;
+    return -1;
+}
+
+static int read_z(KPlan *p) {
+    i64 i;
+    int s;
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me || !c->nz) continue;
+        s = ((f_vec)c->getZ)(c->c, p->Z + c->zoff, (size_t)c->nz);
+        if (s > 1) return fail(p, i, W_GETZ, s);
+    }
+    return 0;
+}
+
+int kernel_root(double t, void *y, double *gout, void *user) {
+    KPlan *p = (KPlan *)user;
+    f_nvdata nv = (f_nvdata)p->nvdata;
+    i64 i;
+    memcpy(p->X, nv(y), 8 * p->NX);
+    if (put_state(p, t) || propagate(p, t, p->rhs, p->nrhs) || read_z(p)) {
+        p->cb_err = 1;
+        return -1;
+    }
+    for (i = 0; i < p->NZ; i++) gout[i] = p->Z[i] + p->zoff[i];
+    return 0;
+}
+
+/* ---- records ------------------------------------------------------------------------- */
+static int record(KPlan *p, double t) {
+    i64 g, j;
+    int s;
+    double tmp[64];
+    for (g = 0; g < p->nrec; g++) {
+        KRec *r = &p->recs[g];
+        KComp *c = r->kind == R_V || r->kind == R_SIG ? NULL : &p->comps[r->comp];
+        switch (r->kind) {
+        case R_V:
+            for (j = 0; j < r->n; j++) p->row[r->col[j]] = p->V[r->src[j]];
+            break;
+        case R_REAL:
+            s = ((f_real)c->getReal)(c->c, r->vrs, (size_t)r->n, r->dbuf);
+            if (s > 1) return fail(p, r->comp, W_GETREAL, s);
+            for (j = 0; j < r->n; j++) p->row[r->col[j]] = r->dbuf[j];
+            break;
+        case R_INT:
+        case R_BOOL:
+            s = ((f_int)(r->kind == R_INT ? c->getInteger : c->getBoolean))(
+                c->c, r->vrs, (size_t)r->n, r->ibuf);
+            if (s > 1) return fail(p, r->comp, r->kind == R_INT ? W_GETINT : W_GETBOOL, s);
+            for (j = 0; j < r->n; j++) p->row[r->col[j]] = (double)r->ibuf[j];
+            break;
+        case R_SIG:
+            for (j = 0; j < r->n; j++) {
+                const KSig *sg = &p->sigs[r->src[j]];
+                if (sg->width > 64) return fail(p, -1, 0, 3);
+                sig_eval(sg, t, 0, tmp);
+                p->row[r->col[j]] = tmp[r->elem[j]];
+            }
+            break;
+        }
+    }
+    memcpy(p->data + p->rec_i * p->ncols, p->row, 8 * p->ncols);
+    p->rec_i++;
+    return 0;
+}
+
+static int diverged(KPlan *p) {
+    double sum = 0.0;
+    i64 i;
+    for (i = 0; i < p->nrow; i++) sum += p->row[i];
+    if (!(fabs(sum) < INFINITY)) return 1;
+    for (i = 0; i < p->NX; i++)
+        if (!(fabs(p->X[i]) < DIVERGED)) return 1;
+    return 0;
+}
+
+/* ---- the stretch between events ------------------------------------------------------ */
+static int is_event_time(KPlan *p, double t) {
+    i64 i = bisect_left(p->static_times, p->nstatic, t - p->tol_t);
+    if (i < p->nstatic && fabs(p->static_times[i] - t) <= p->tol_t) return 1;
+    for (i = 0; i < p->nnext; i++)
+        if (fabs(p->next_event[i] - t) <= p->tol_t) return 1;
+    return 0;
+}
+
+static int set_stop(KPlan *p, double t) {
+    if (!p->stop_set || p->stop_val != t) {
+        int f = ((f_setstop)p->setstop)(p->cvmem, t);
+        if (f < 0) { p->cvflag = f; return -1; }
+        p->stop_set = 1;
+        p->stop_val = t;
+    }
+    return 0;
+}
+
+static int took_step(KPlan *p) {
+    double tc = 0.0;
+    int changed;
+    ((f_gettcur)p->gettcur)(p->cvmem, &tc);
+    changed = tc != p->last_tcur;
+    p->last_tcur = tc;
+    return changed;
+}
+
+/* engine.py Master._integrate: one pass of its loop per iteration here */
+static int integrate(KPlan *p) {
+    double tol = p->tol_t;
+    f_nvdata nv = (f_nvdata)p->nvdata;
+    while (p->ti < p->t_end - tol) {
+        double t_hard, tout, tr = 0.0;
+        int flag, at_hard, step_event = 0;
+        i64 i;
+        if (!p->hard_valid || p->hard_cache <= p->ti + tol) {
+            double th = INFINITY;
+            for (i = 0; i < p->nnext; i++)
+                if (p->next_event[i] > p->ti + tol && p->next_event[i] < th) th = p->next_event[i];
+            i = bisect_right(p->static_times, p->nstatic, p->ti + tol);
+            if (i < p->nstatic && p->static_times[i] < th) th = p->static_times[i];
+            p->hard_cache = th;
+            p->hard_valid = 1;
+        }
+        t_hard = p->hard_cache;
+        if (p->hard_end && p->t_end < t_hard) t_hard = p->t_end;
+        tout = p->t_end < t_hard ? p->t_end : t_hard;
+        if (t_hard < INFINITY) {
+            if (set_stop(p, t_hard)) { p->tr = p->ti; return RET_BAD; }
+            p->seg_end = t_hard - tol;
+        } else {
+            p->seg_end = INFINITY;
+        }
+        flag = ((f_cvode)p->cvode)(p->cvmem, tout, p->y, &tr, 1);
+        if (flag == 1) p->stop_set = 0;       /* CVODE drops a stop time once reached */
+        p->tr = tr;
+        if (flag < 0) { p->cvflag = flag; return RET_CVODE; }
+        if (p->NX) memcpy(p->X, nv(p->y), 8 * p->NX);
+        at_hard = fabs(tr - t_hard) <= tol && !(p->hard_end && fabs(tr - p->t_end) <= tol &&
+                                                !is_event_time(p, tr));
+        if (put_state(p, tr)) return RET_FMU;
+        {
+            int any = 0;
+            for (i = 0; i < p->ncomp; i++) any |= (int)p->comps[i].needs_completed;
+            if (any && took_step(p)) {
+                for (i = 0; i < p->ncomp; i++) {
+                    KComp *c = &p->comps[i];
+                    int ev = 0, term = 0, s;
+                    if (!c->needs_completed) continue;
+                    s = ((f_completed)c->completed)(c->c, 1, &ev, &term);
+                    if (s > 1) { fail(p, i, W_COMPLETED, s); return RET_FMU; }
+                    step_event |= ev != 0;
+                    if (term) { p->terminated = 1; p->term_comp = i; p->term_t = tr; }
+                }
+            }
+        }
+        if (flag == 2) return RET_ROOT;
+        if (at_hard && tr < INFINITY) { p->seg_end = INFINITY; return RET_TIME; }
+        if (step_event) return RET_STEP;
+        p->seg_end = INFINITY;
+        if (propagate(p, tr, p->rhs, p->nrhs)) return RET_FMU;
+        p->ti = tr;
+        if (p->terminated) break;
+    }
+    return -1;      /* reached t_end */
+}
+
+/* engine.py Master._run's loop over the communication grid, from where it was left */
+int kernel_advance(KPlan *p) {
+    for (;;) {
+        i64 k = p->k, i;
+        if (p->phase == P_AFTER_EVENT) {       /* Python handled the event at tr */
+            p->ti = p->tr;
+            p->phase = P_INTEGRATE;
+            if (p->terminated) goto integrated;
+        }
+        if (p->phase == P_INTEGRATE) {
+            int r = integrate(p);
+            if (r >= 0) return r;
+            goto integrated;
+        }
+        if (p->phase == P_INTEG_START) goto start_integrate;
+        /* P_TOP: at grid point k (time t) */
+        if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
+        if (p->is_rec[k] && record(p, p->t)) return RET_FMU;
+        if ((k % 10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
+        if (k == p->last || p->terminated) return RET_END;
+        {
+            double t = p->t, t_next = p->grid[k + 1];
+            int stepping = 0;
+            for (i = 0; i < p->ncomp; i++)
+                if (!p->comps[i].is_me && (p->cs_every || k % p->comps[i].cs_due == 0))
+                    stepping = 1;
+            if (stepping) {
+                if (p->has_ops && propagate(p, t, p->full, p->nfull)) return RET_FMU;
+                for (i = 0; i < p->ncomp; i++) {
+                    KComp *c = &p->comps[i];
+                    i64 d = c->cs_due, kk;
+                    double h;
+                    int s;
+                    if (c->is_me || !(p->cs_every || k % d == 0)) continue;
+                    kk = k + d < p->last ? k + d : p->last;
+                    h = (d == 1 ? t_next : p->grid[kk]) - t;
+                    s = ((f_doStep)c->doStep)(c->c, t, h, 1);
+                    if (s > 1) {
+                        fail(p, i, W_DOSTEP, s);
+                        p->err_t = t;
+                        p->err_h = h;
+                        return RET_FMU;
+                    }
+                }
+                if (p->has_me) {
+                    p->phase = P_INTEG_START;
+                    return RET_CS;     /* Python: propagate, event iteration, restart */
+                } else if (p->has_ops && propagate(p, t_next, p->full, p->nfull)) {
+                    return RET_FMU;
+                }
+            }
+        }
+    start_integrate:
+        if (p->has_me) {
+            p->ti = p->t;
+            p->t_end = p->grid[k + 1];
+            p->hard_end = 0;
+            for (i = 0; i < p->ncomp; i++)
+                if (!p->comps[i].is_me && (k + 1) % p->comps[i].cs_due == 0) p->hard_end = 1;
+            p->phase = P_INTEGRATE;
+            {
+                int r = integrate(p);
+                if (r >= 0) return r;
+            }
+        } else {
+            p->ti = p->grid[k + 1];
+        }
+    integrated:
+        p->t = p->ti;
+        p->k++;
+        p->phase = P_TOP;
+        if (p->yield_every && p->k % p->yield_every == 0) return RET_PROGRESS;
+    }
+}
+
+/* struct sizes, checked against the ctypes mirror when the library is loaded */
+void kernel_sizes(i64 *out) {
+    out[0] = (i64)sizeof(KPlan);
+    out[1] = (i64)sizeof(KComp);
+    out[2] = (i64)sizeof(KOp);
+    out[3] = (i64)sizeof(KSig);
+    out[4] = (i64)sizeof(KRec);
+}

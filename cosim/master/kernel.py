@@ -1,0 +1,459 @@
+"""The compiled fast path of the master: build kernel.c, fill its plan, drive its loop.
+
+kernel.c is compiled with gcc at first use into a per-user cache directory
+($COSIM_CACHE, else $XDG_CACHE_HOME/cosim, else ~/.cache/cosim), named by the hash of its
+source and flags, so an edited kernel is rebuilt and an unchanged one loaded. `prepare`
+turns a wired Master into one KPlan (or says why the kernel does not apply); `run_loop`
+replaces the Python loop of Master._run: the kernel runs the stretches between events and
+returns here for what Python handles (events, event iterations after co-simulation steps,
+scenario sets, errors), with the same Master methods the Python path uses.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time as _time
+from ctypes import POINTER, Structure, c_double, c_int, c_int64, c_int8, c_uint, c_void_p
+from pathlib import Path
+
+import numpy as np
+
+from ..scenario import signals as S
+from .component import FMUCallError
+from .cvode import _FLAGS, CVodeError, sundials_core, sundials_cvode
+
+SRC = Path(__file__).with_name("kernel.c")
+CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11"]
+
+_P = c_void_p
+_I64P, _DP, _UP = POINTER(c_int64), POINTER(c_double), POINTER(c_uint)
+
+
+class KComp(Structure):
+    _fields_ = [("c", _P)] + [(n, _P) for n in (
+        "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
+        "getInteger", "getBoolean", "doStep")] + [(n, c_int64) for n in (
+            "nx", "nz", "xoff", "zoff", "is_me", "needs_completed", "cs_due")]
+
+
+class KOp(Structure):
+    _fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
+                ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP)]
+
+
+class KSig(Structure):
+    _fields_ = [("kind", c_int64), ("width", c_int64), ("slot", c_int64), ("rhs", c_int64),
+                ("n", c_int64), ("t", _DP), ("v", _DP), ("nbp", c_int64), ("bp", _DP),
+                ("a", _DP), ("b", _DP), ("p", c_double * 6)]
+
+
+class KRec(Structure):
+    _fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
+                ("src", _I64P), ("elem", _I64P), ("col", _I64P), ("dbuf", _DP),
+                ("ibuf", POINTER(c_int))]
+
+
+def _f(names, t):
+    return [(n, t) for n in names.split()]
+
+
+class KPlan(Structure):
+    _fields_ = (_f("ncomp nfull nrhs nsig nrec", c_int64) +
+                [("comps", POINTER(KComp)), ("full", POINTER(KOp)), ("rhs", POINTER(KOp)),
+                 ("sigs", POINTER(KSig)), ("recs", POINTER(KRec))] +
+                _f("V X DX Z zoff row data", _DP) + _f("NX NZ nrow ncols", c_int64) +
+                [("grid", _DP), ("is_rec", POINTER(c_int8))] + _f("last k rec_i", c_int64) +
+                [("tol_t", c_double)] + _f("cvmem y nvdata cvode setstop gettcur", _P) +
+                [("stop_set", c_int64), ("stop_val", c_double), ("last_tcur", c_double),
+                 ("static_times", _DP), ("nstatic", c_int64), ("next_event", _DP),
+                 ("nnext", c_int64), ("hard_valid", c_int64), ("hard_cache", c_double),
+                 ("seg_end", c_double)] +
+                _f("phase has_me has_ops cs_every terminated term_comp n_rhs yield_every",
+                   c_int64) + _f("t ti t_end tr next_pending term_t", c_double) +
+                _f("hard_end cvflag err_comp err_what err_status cb_err", c_int64) +
+                _f("err_t err_h", c_double))
+
+
+RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
+    RET_PROGRESS, RET_BAD = range(11)
+P_TOP, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT = range(4)
+WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousStates",
+        4: "fmi2GetDerivatives", 5: "fmi2GetEventIndicators", 6: "fmi2GetReal",
+        7: "fmi2SetReal", 8: "fmi2GetInteger", 9: "fmi2GetBoolean",
+        10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep"}
+SIG_KIND = {S.PiecewiseConstant: 1, S.Square: 4, S.Ramp: 5, S.Sine: 6}
+
+
+class KernelUnavailable(Exception):
+    """The kernel does not apply (its message says why); the Python path runs instead."""
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("COSIM_CACHE")
+    if base:
+        return Path(base) / "kernel"
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(xdg) / "cosim" / "kernel"
+
+
+_lib = None
+
+
+def library():
+    """The compiled kernel (ctypes.CDLL), built on first use."""
+    global _lib
+    if _lib is not None:
+        return _lib
+    src = SRC.read_bytes()
+    key = hashlib.sha256(src + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    d = cache_dir()
+    so = d / f"kernel_{key}.so"
+    if not so.is_file():
+        if shutil.which("gcc") is None:
+            raise KernelUnavailable("gcc not found on PATH (needed once to compile the kernel)")
+        d.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".kernel_", suffix=".so", dir=d)
+        os.close(fd)
+        try:
+            r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, str(SRC), "-lm"],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                raise KernelUnavailable(f"compiling {SRC.name} failed: {r.stderr.strip()[:300]}")
+            os.replace(tmp, so)          # atomic: concurrent processes never load half a file
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    lib = ctypes.CDLL(str(so))
+    sizes = (c_int64 * 5)()
+    lib.kernel_sizes(sizes)
+    want = [ctypes.sizeof(x) for x in (KPlan, KComp, KOp, KSig, KRec)]
+    if list(sizes) != want:
+        raise KernelUnavailable(f"kernel struct sizes {list(sizes)} != ctypes mirror {want}")
+    lib.kernel_advance.argtypes = [c_void_p]
+    lib.kernel_advance.restype = c_int
+    _lib = lib
+    return lib
+
+
+def _addr(fn) -> int:
+    return ctypes.cast(fn, c_void_p).value
+
+
+class Kernel:
+    """One KPlan for one wired Master, and the arrays it points into (kept alive here)."""
+
+    def __init__(self, m):
+        self.lib = library()
+        self.m = m
+        self._keep = []
+        K = self.K = KPlan()
+        self.ptr = ctypes.addressof(K)
+        names = list(m.comps)
+        self.index = {n: i for i, n in enumerate(names)}
+        self.names = names
+        comps = (KComp * max(len(names), 1))()
+        xoff = zoff = 0
+        for i, n in enumerate(names):
+            c, kc = m.comps[n], comps[i]
+            kc.c = c.c
+            dll = c.fmu.dll
+            for field, fn in (("getReal", "fmi2GetReal"), ("setReal", "fmi2SetReal"),
+                              ("getInteger", "fmi2GetInteger"), ("getBoolean", "fmi2GetBoolean")):
+                setattr(kc, field, _addr(getattr(dll, fn)))
+            if c.interface == "me":
+                kc.is_me = 1
+                for field, fn in (("setTime", "fmi2SetTime"), ("setX", "fmi2SetContinuousStates"),
+                                  ("getX", "fmi2GetContinuousStates"),
+                                  ("getDx", "fmi2GetDerivatives"),
+                                  ("getZ", "fmi2GetEventIndicators"),
+                                  ("completed", "fmi2CompletedIntegratorStep")):
+                    setattr(kc, field, _addr(getattr(dll, fn)))
+                kc.nx, kc.nz, kc.xoff, kc.zoff = c.nx, c.nz, xoff, zoff
+                kc.needs_completed = int(c.needs_completed_step)
+                xoff += c.nx
+                zoff += c.nz
+            else:
+                kc.doStep = _addr(dll.fmi2DoStep)
+                kc.cs_due = 1          # per run (depends on the grid step)
+        self.comps = comps
+        K.ncomp = len(names)
+        K.comps = comps
+        full, rhs = [], []
+        for spec in m._op_specs:
+            op = KOp()
+            kind, comp, vrs = spec[0], spec[1], spec[2]
+            op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
+            op.vrs = self._arr(c_uint, vrs)
+            if kind == "get":
+                op.slot = spec[3]
+            else:
+                op.idx = self._arr(c_int64, spec[3])
+                op.gain = self._arr(c_double, spec[4])
+                op.buf = self._arr(c_double, [0.0] * len(vrs))
+            full.append(op)
+            if m.comps[comp].interface == "me":
+                rhs.append(op)
+        K.full, K.nfull = self._structs(KOp, full), len(full)
+        K.rhs, K.nrhs = self._structs(KOp, rhs), len(rhs)
+        self._signals()
+        self._records()
+        for f in ("V", "X", "DX", "Z", "zoff", "row"):
+            setattr(K, f, ctypes.cast(getattr(m, f).ctypes.data, _DP))
+        K.NX, K.NZ, K.nrow, K.ncols = m.NX, m.NZ, len(m.row), len(m.rec_labels)
+        K.nvdata = _addr(sundials_core.N_VGetArrayPointer)
+        K.cvode = _addr(sundials_cvode.CVode)
+        K.setstop = _addr(sundials_cvode.CVodeSetStopTime)
+        K.gettcur = _addr(sundials_cvode.CVodeGetCurrentTime)
+        me = [c for c in m.comps.values() if c.interface == "me"]
+        self.next_names = [c.name for c in me]
+        self.next_event = np.full(max(len(me), 1), math.inf)
+        K.next_event, K.nnext = ctypes.cast(self.next_event.ctypes.data, _DP), len(me)
+        self.rhs_fn = _addr(self.lib.kernel_rhs)
+        self.root_fn = _addr(self.lib.kernel_root)
+
+    # -- packing helpers --------------------------------------------------------------------
+    def _arr(self, t, values):
+        a = (t * max(len(values), 1))(*values)
+        self._keep.append(a)
+        return ctypes.cast(a, POINTER(t))
+
+    def _np(self, a):
+        a = np.ascontiguousarray(a, dtype=float)
+        self._keep.append(a)
+        return ctypes.cast(a.ctypes.data, _DP)
+
+    def _structs(self, t, items):
+        a = (t * max(len(items), 1))(*items)
+        self._keep.append(a)
+        return ctypes.cast(a, POINTER(t))
+
+    def _signals(self):
+        m, sc = self.m, self.m.sc
+        rhs_names = {s.name for s, _, _ in m.signals_rhs}
+        entries = [(s, a, 1 if s.name in rhs_names else 0) for s, a, _ in m.signals_used]
+        self.sig_index = {s.name: i for i, (s, _, _) in enumerate(entries)}
+        for r in m.plan.record:
+            if r.signal is not None and r.signal not in self.sig_index:
+                self.sig_index[r.signal] = len(entries)
+                entries.append((sc.signals[r.signal], 0, -1))     # recorded, never in V
+        out = []
+        for s, slot, rhs in entries:
+            k = KSig()
+            k.width, k.slot, k.rhs = s.width, slot, rhs
+            typ = type(s)
+            if typ is S.Constant:
+                k.kind, k.n = 1, 0
+                k.t = self._np([0.0])
+                k.v = self._np(s.v)
+            elif typ is S.PiecewiseConstant:
+                k.kind, k.n = 1, len(s._t)
+                k.t = self._np(s._t)
+                k.v = self._np(np.array([np.broadcast_to(v, (s.width,)) for v in s._v]))
+            elif typ is S.Table:
+                k.kind, k.n = (2 if s.hold else 3), len(s.t)
+                if not np.all(np.diff(s.t) > 0):
+                    raise KernelUnavailable(f"signal {s.name!r}: table times not increasing")
+                k.t, k.v = self._np(s.t), self._np(s.v)
+            elif typ is S.Square:
+                k.kind = 4
+                k.a, k.b = self._np(s.lo), self._np(s.hi)
+                k.p[:4] = [s.period, s.duty, s.start, s.stop]
+                bp = sorted(s.breakpoints)
+                k.bp, k.nbp = self._np(bp or [0.0]), len(bp)
+            elif typ is S.Ramp:
+                k.kind = 5
+                k.a, k.b = self._np(s.a), self._np(s.b)
+                k.p[:2] = [s.t0, s.t1]
+            elif typ is S.Sine:
+                k.kind = 6
+                k.a = self._np(np.broadcast_to(s.A, (s.width,)))
+                k.p[:4] = [s.f, s.ph, s.off, s.start]
+                if np.ndim(s.off) or np.ndim(s.ph):
+                    raise KernelUnavailable(f"signal {s.name!r}: vector sine offset/phase")
+            else:
+                raise KernelUnavailable(f"signal {s.name!r} is a {typ.__name__}, "
+                                        "which the kernel does not evaluate")
+            if rhs < 0 and s.width > 64:
+                raise KernelUnavailable(f"recorded signal {s.name!r} wider than 64")
+            out.append(k)
+        self.K.sigs, self.K.nsig = self._structs(KSig, out), len(out)
+
+    def _records(self):
+        """The record columns as engine.Master._recorders reads them (same values)."""
+        m = self.m
+        groups = []
+        from_v, by_comp, sigs = [], {}, []
+        for col, r in enumerate(m.plan.record):
+            if r.var is not None:
+                if r.var.type == "Real" and (r.comp, r.var.vr) in m.slot:
+                    from_v.append((col, m.slot[(r.comp, r.var.vr)]))
+                else:
+                    by_comp.setdefault((r.comp, r.var.type), []).append((col, r.var.vr))
+            elif r.signal is not None:
+                sigs.append((col, self.sig_index[r.signal], r.index))
+        if from_v:
+            g = KRec()
+            g.kind, g.n = 0, len(from_v)
+            g.col = self._arr(c_int64, [c for c, _ in from_v])
+            g.src = self._arr(c_int64, [s for _, s in from_v])
+            groups.append(g)
+        for (comp, typ), items in by_comp.items():
+            g = KRec()
+            g.kind = {"Real": 1, "Integer": 2, "Boolean": 3}[typ]
+            g.comp, g.n = self.index[comp], len(items)
+            g.vrs = self._arr(c_uint, [vr for _, vr in items])
+            g.col = self._arr(c_int64, [c for c, _ in items])
+            g.dbuf = self._arr(c_double, [0.0] * len(items))
+            g.ibuf = self._arr(c_int, [0] * len(items))
+            groups.append(g)
+        if sigs:
+            g = KRec()
+            g.kind, g.n = 4, len(sigs)
+            g.col = self._arr(c_int64, [c for c, _, _ in sigs])
+            g.src = self._arr(c_int64, [s for _, s, _ in sigs])
+            g.elem = self._arr(c_int64, [e for _, _, e in sigs])
+            groups.append(g)
+        self.K.recs, self.K.nrec = self._structs(KRec, groups), len(groups)
+
+    # -- one run ------------------------------------------------------------------------------
+    def start(self, grid, is_rec, data, static_times, cs_due, solver, next_pending, tol_t):
+        m, K = self.m, self.K
+        self._run_keep = [np.ascontiguousarray(grid, float), np.asarray(is_rec, np.int8),
+                          np.asarray(static_times or [0.0], float)]
+        K.grid = ctypes.cast(self._run_keep[0].ctypes.data, _DP)
+        K.is_rec = ctypes.cast(self._run_keep[1].ctypes.data, POINTER(c_int8))
+        K.static_times = ctypes.cast(self._run_keep[2].ctypes.data, _DP)
+        K.nstatic = len(static_times)
+        K.data = ctypes.cast(data.ctypes.data, _DP)
+        K.last, K.k, K.rec_i = len(grid) - 1, 0, 0
+        K.tol_t = tol_t
+        for i, n in enumerate(self.names):
+            if n in cs_due:
+                self.comps[i].cs_due = cs_due[n]
+        K.cs_every = int(all(d == 1 for d in cs_due.values()))
+        K.has_me = int(bool(m.me))
+        K.has_ops = int(bool(m.full_ops or m.signals_used))
+        K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, 0.0, 0, -1, 0
+        K.yield_every = 256 if m.progress else 0
+        K.err_comp, K.cb_err, K.cvflag = -1, 0, 0
+        K.next_pending = next_pending
+        K.hard_valid = 0
+        self.solver = solver
+        if solver is not None:
+            K.cvmem, K.y = solver.mem, solver.y
+
+    def _to_c(self):
+        m, K, s = self.m, self.K, self.solver
+        K.seg_end = m.seg_end
+        if m.terminated:
+            K.terminated = 1
+        if m._hard_cache is None:        # an event was handled: the next hard stop changes
+            K.hard_valid = 0
+            m._hard_cache = 0.0
+        ne = m.next_event
+        for i, n in enumerate(self.next_names):
+            self.next_event[i] = ne.get(n, math.inf)
+        if s is not None:
+            K.stop_set = int(s.stop is not None)
+            K.stop_val = s.stop if s.stop is not None else 0.0
+            K.last_tcur = s._last_tcur
+
+    def _to_py(self):
+        m, K, s = self.m, self.K, self.solver
+        m.seg_end = K.seg_end
+        if K.term_comp >= 0:
+            m.terminated = f"{self.names[K.term_comp]} asked to terminate at t = {K.term_t:.9g} s"
+            K.term_comp = -1
+        if s is not None:
+            s.stop = K.stop_val if K.stop_set else None
+            s._last_tcur = K.last_tcur
+
+    def _fmu_error(self):
+        K = self.K
+        c = self.m.comps[self.names[K.err_comp]]
+        what = WHAT.get(K.err_what, "FMI call")
+        if K.err_what == 11:
+            what = f"fmi2DoStep(t={K.err_t:g}, h={K.err_h:g})"
+        try:
+            c._fail(what, int(K.err_status))
+        except FMUCallError as e:
+            return e
+        return FMUCallError(f"{c.name}: {what} failed")
+
+    def run_loop(self, sets_at, pending_sets, static_times):
+        """Master._run's loop on the kernel. Returns (diverged_at, failure)."""
+        from .engine import MasterError
+        m, K, solver, lib = self.m, self.K, self.solver, self.lib
+        tol_t = K.tol_t
+        last_report = _time.perf_counter()
+        NX = m.NX
+        try:
+            while True:
+                self._to_c()
+                code = lib.kernel_advance(self.ptr)
+                self._to_py()
+                if code == RET_END:
+                    break
+                if code == RET_DIVERGED:
+                    return K.t, None
+                tr = K.tr
+                if code == RET_ROOT:
+                    names = m._root_names(solver.roots())
+                    m._handle_time_event(tr, (), solver, what="state event: " + names)
+                    K.phase = P_AFTER_EVENT
+                elif code == RET_TIME:
+                    t_key = min((x for x in sets_at if abs(x - tr) <= tol_t), default=None)
+                    sets = sets_at.get(t_key, []) if t_key is not None else []
+                    fmu_ev = [n for n, x in m.next_event.items() if abs(x - tr) <= tol_t]
+                    what = ", ".join((["time event: " + ", ".join(fmu_ev)] if fmu_ev else [])
+                                     + (["scenario event"] if sets else []))
+                    m._handle_time_event(tr, sets, solver, what or "signal breakpoint")
+                    K.phase = P_AFTER_EVENT
+                elif code == RET_STEP:
+                    m._handle_time_event(tr, (), solver, what="step event")
+                    K.phase = P_AFTER_EVENT
+                elif code == RET_CS:
+                    t = K.t
+                    m._propagate(t, m.full_ops)
+                    m._event_iteration(t)
+                    solver.reinit(t, m.X[:NX] if NX else [0.0])
+                    m._set_domains(t)
+                elif code == RET_SETS:
+                    t = K.t
+                    due = []
+                    while pending_sets and pending_sets[0][0] <= t + tol_t:
+                        due += pending_sets.pop(0)[1]
+                        m.events.append((t, "scenario event"))
+                    if due:
+                        m._apply_sets(due)
+                        m._propagate(t, m.full_ops)
+                    K.next_pending = pending_sets[0][0] if pending_sets else math.inf
+                elif code == RET_PROGRESS:
+                    if _time.perf_counter() - last_report > 2.0:
+                        last_report = _time.perf_counter()
+                        print(f"  {m.sc.name}: t = {K.t:.3f} / {m.sc.stop_time:g} s "
+                              f"({100 * K.t / m.sc.stop_time:.0f} %)", file=sys.stderr,
+                              flush=True)
+                elif code == RET_FMU:
+                    raise self._fmu_error()
+                elif code == RET_CVODE:
+                    if K.cb_err:
+                        raise MasterError(f"at t = {K.t:.9g} s: {self._fmu_error()}")
+                    flag = int(K.cvflag)
+                    return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
+                                  + f" at t = {tr:.9g} s")
+                elif code == RET_BAD:
+                    return None, f"solver stopped: CVodeSetStopTime failed (flag {K.cvflag})"
+                else:
+                    raise MasterError(f"kernel returned unknown code {code}")
+        except CVodeError as e:       # a restart (CVodeReInit) failed in an event handler
+            return None, f"solver stopped: {e}"
+        finally:
+            m.n_rhs = K.n_rhs
+        return None, None
