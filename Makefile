@@ -61,11 +61,11 @@ scenarios: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim run -q scenarios/*.yaml
 
-# Benchmarks (not tests): master overhead against fmpy on one CS FMU, lqi_120deg vs real time.
+# Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
+# a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP)
-	@missing="$$($(PYTHON) -m cosim needs lqi_120deg)"; \
-	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.fmi $$missing coaxial_arm; fi
-	$(PYTHON) bench/master_overhead.py
+	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
+	$(PYTHON) bench/kernel_speed.py
 
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.

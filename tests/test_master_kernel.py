@@ -3,6 +3,7 @@ reuse (cosim.master.Session) against fresh runs. Both must agree bit for bit."""
 from __future__ import annotations
 
 import math
+import re
 import textwrap
 from pathlib import Path
 
@@ -18,9 +19,11 @@ from tests.master_models import build
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def scenario(tmp_path, text, name="s"):
-    p = tmp_path / f"{name}.yaml"
-    p.write_text(textwrap.dedent(text))
+def scenario(tmp_path, text):
+    text = textwrap.dedent(text)
+    name = re.search(r"^name: (\S+)", text, re.M).group(1)
+    p = tmp_path / f"{name}.yaml"       # a scenario's name equals its file's stem
+    p.write_text(text)
     return p
 
 
@@ -73,7 +76,7 @@ def _lag_loop(tmp_path, signal, ctrl="model-exchange", extra="", name="loop", st
           - plant.x -> ctrl.x
         record: ["plant.x[1]", "ctrl.u[1]", ref]
         {extra}
-        """, name)
+        """)
 
 
 SIGNALS = {
@@ -148,7 +151,7 @@ def _fails(tmp_path, iface="model-exchange", extra="", name="fails"):
         components:
           p: {{fmu: {build_fmu_cached("fails_at_one")}, interface: {iface}{extra}}}
         record: ["p.x[1]", "p.x[2]"]
-        """, name)
+        """)
 
 
 @pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])

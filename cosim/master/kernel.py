@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..scenario import signals as S
+from . import interrupt
 from .component import FMUCallError
 from .cvode import _FLAGS, CVodeError, sundials_core, sundials_cvode
 
@@ -340,7 +341,7 @@ class Kernel:
         K.has_me = int(bool(m.me))
         K.has_ops = int(bool(m.full_ops or m.signals_used))
         K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, 0.0, 0, -1, 0
-        K.yield_every = 256 if m.progress else 0
+        K.yield_every = 256     # back in Python now and then: progress lines, Ctrl-C
         K.err_comp, K.cb_err, K.cvflag = -1, 0, 0
         K.next_pending = next_pending
         K.hard_valid = 0
@@ -398,6 +399,7 @@ class Kernel:
                 self._to_c()
                 code = lib.kernel_advance(self.ptr)
                 self._to_py()
+                interrupt.check()        # a signal during the C stretch stops here
                 if code == RET_END:
                     break
                 if code == RET_DIVERGED:
@@ -435,7 +437,7 @@ class Kernel:
                         m._propagate(t, m.full_ops)
                     K.next_pending = pending_sets[0][0] if pending_sets else math.inf
                 elif code == RET_PROGRESS:
-                    if _time.perf_counter() - last_report > 2.0:
+                    if m.progress and _time.perf_counter() - last_report > 2.0:
                         last_report = _time.perf_counter()
                         print(f"  {m.sc.name}: t = {K.t:.3f} / {m.sc.stop_time:g} s "
                               f"({100 * K.t / m.sc.stop_time:.0f} %)", file=sys.stderr,
