@@ -259,3 +259,24 @@ def test_cli_engine_option(tmp_path):
         outs.append((out / "loop" / "loop.csv").read_text())
     assert outs[0] == outs[1] and len(outs[0].splitlines()) > 100
     assert math.isfinite(float(outs[0].splitlines()[-1].split(",")[1]))
+
+
+def test_kernel_is_compiled_into_the_cache_and_without_gcc_the_python_path_runs(
+        tmp_path, monkeypatch):
+    """First use compiles kernel.c into $COSIM_CACHE/kernel/ (named by the source hash); with
+    no compiler and no cached library, runs fall back to Python and say why."""
+    from cosim.master import kernel
+    plan = load_plan(_lag_loop(tmp_path, SIGNALS["sine"]))
+    ref = run_plan(plan, progress=False, engine="python")
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(kernel, "_lib", None)
+    res = run_plan(plan, progress=False)
+    assert res.stats["engine"] == "c"
+    assert len(list((tmp_path / "cache" / "kernel").glob("kernel_*.so"))) == 1
+    same(ref, res)
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "empty"))
+    monkeypatch.setattr(kernel, "_lib", None)
+    monkeypatch.setattr(kernel.shutil, "which", lambda name: None)
+    res = run_plan(plan, progress=False)
+    assert res.stats["engine"] == "python" and "gcc not found" in res.stats["engine_note"]
+    same(ref, res)

@@ -114,11 +114,15 @@ def library():
     src = SRC.read_bytes()
     key = hashlib.sha256(src + " ".join(CFLAGS).encode()).hexdigest()[:16]
     d = cache_dir()
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError:     # no writable cache (read-only home): a per-user temporary folder
+        d = Path(tempfile.gettempdir()) / f"cosim-kernel-{os.getuid()}"
+        d.mkdir(mode=0o700, exist_ok=True)
     so = d / f"kernel_{key}.so"
     if not so.is_file():
         if shutil.which("gcc") is None:
             raise KernelUnavailable("gcc not found on PATH (needed once to compile the kernel)")
-        d.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=".kernel_", suffix=".so", dir=d)
         os.close(fd)
         try:
