@@ -280,3 +280,25 @@ def test_kernel_is_compiled_into_the_cache_and_without_gcc_the_python_path_runs(
     res = run_plan(plan, progress=False)
     assert res.stats["engine"] == "python" and "gcc not found" in res.stats["engine_note"]
     same(ref, res)
+
+
+def test_session_signal_override_equals_a_fresh_run(tmp_path):
+    """A signal replaced for one run (a constant, then another Signal), then the plan's own
+    again: each equals a fresh run of a scenario file written with that signal."""
+    base = _lag_loop(tmp_path, SIGNALS["steps"])
+    const = _lag_loop(tmp_path, "{constant: 0.15, unit: rad}", name="const")
+    sq = _lag_loop(tmp_path, SIGNALS["square"], name="sq")
+    fresh = {k: run_plan(load_plan(p), progress=False) for k, p in
+             (("base", base), ("const", const), ("sq", sq))}
+    square = load_plan(sq).scenario.signals["ref"]
+    for engine in ("c", "python"):
+        with Session(load_plan(base), engine=engine) as s:
+            same(s.run(signals={"ref": 0.15}), fresh["const"])
+            same(s.run(), fresh["base"])
+            same(s.run(signals={"ref": square}), fresh["sq"])
+            same(s.run(signals={"ref": 0.15}), fresh["const"])
+            with pytest.raises(ValueError, match="width 1"):
+                s.run(signals={"ref": [1.0, 2.0]})
+            with pytest.raises(ValueError, match="no such signal"):
+                s.run(signals={"nope": 1.0})
+    assert fresh["const"].signals["ref"][-1] == 0.15

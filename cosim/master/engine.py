@@ -90,6 +90,7 @@ class Master:
         self.kernel = None
         self.kernel_reason = "engine python requested" if engine == "python" else None
         self.overrides: dict[str, list] = {}    # per run: component -> [(Var, value)]
+        self.signals = dict(self.sc.signals)     # a Session may swap one for a run
 
     # ------------------------------------------------------------------ set-up ----------
     def _instantiate(self):
@@ -120,7 +121,7 @@ class Master:
         self.sig_slots = {}
         for ln in plan.links:
             if ln.signal is not None and ln.signal not in self.sig_slots:
-                w = self.sc.signals[ln.signal].width
+                w = self.signals[ln.signal].width
                 self.sig_slots[ln.signal] = (n, w)
                 n += w
         self.V = np.zeros(max(n, 1))
@@ -160,18 +161,7 @@ class Master:
             self.full_ops.append(op[1])
             if comp.interface == "me":
                 self.rhs_ops.append(op[1])
-        # constant signals are written into V once, here; the others at every evaluation
-        self.signals_used = []
-        for s, (a, w) in self.sig_slots.items():
-            sig = self.sc.signals[s]
-            if isinstance(sig, Constant):
-                self.V[a:a + w] = sig(0.0)
-            else:
-                self.signals_used.append((sig, a, w))
-        # in a right-hand side only the signals feeding model-exchange inputs matter
-        me_names = {c.name for c in self.me}
-        to_me = {ln.signal for ln in plan.links if ln.signal and ln.dst_comp in me_names}
-        self.signals_rhs = [x for x in self.signals_used if x[0].name in to_me]
+        self._wire_signals()
         # states, derivatives, event indicators
         self.NX = sum(c.nx for c in self.me)
         self.NZ = sum(c.nz for c in self.me)
@@ -196,6 +186,39 @@ class Master:
         self._xaddr = self.X.ctypes.data
         self._dxaddr = self.DX.ctypes.data
         self._zaddr = self.Z.ctypes.data
+
+    def _wire_signals(self):
+        # constant signals are written into V once, here; the others at every evaluation
+        self.signals_used = []
+        for s, (a, w) in self.sig_slots.items():
+            sig = self.signals[s]
+            if isinstance(sig, Constant):
+                self.V[a:a + w] = sig(0.0)
+            else:
+                self.signals_used.append((sig, a, w))
+        # in a right-hand side only the signals feeding model-exchange inputs matter
+        me_names = {c.name for c in self.me}
+        to_me = {ln.signal for ln in self.plan.links if ln.signal and ln.dst_comp in me_names}
+        self.signals_rhs = [x for x in self.signals_used if x[0].name in to_me]
+
+    def use_signals(self, signals: dict):
+        """Run with these Signal objects (name -> Signal, same width and unit as the plan's)
+        from the next run on; rewires only what depends on signals."""
+        if all(self.signals[k] is v for k, v in signals.items()):
+            return
+        self.signals.update(signals)
+        self._wire_signals()
+        self._recorders()
+        if self.engine == "c":
+            from .kernel import Kernel, KernelUnavailable
+            try:
+                if self.kernel is not None:
+                    self.kernel.rewire_signals()
+                else:
+                    self.kernel = Kernel(self)
+                self.kernel_reason = None
+            except KernelUnavailable as e:
+                self.kernel, self.kernel_reason = None, str(e)
 
     # --------------------------------------------------------- evaluation primitives ---
     def _put_state(self, t):
@@ -421,7 +444,7 @@ class Master:
                     rdi = c.int_reader([vr for _, vr in group], boolean)
                     idx = np.array([i for i, _ in group])
                     ops.append(lambda rdi=rdi, idx=idx: self.row.__setitem__(idx, rdi()))
-        sigs = [(i, self.sc.signals[r.signal], r.index) for i, r in enumerate(rec)
+        sigs = [(i, self.signals[r.signal], r.index) for i, r in enumerate(rec)
                 if r.signal is not None]
         self.rec_ops, self.rec_sigs = ops, sigs
 
@@ -463,7 +486,7 @@ class Master:
         breaks = set()
         for ln in plan.links:
             if ln.signal is not None and ln.dst_comp in me_names:
-                breaks.update(b for b in sc.signals[ln.signal].breakpoints if 0 < b <= stop)
+                breaks.update(b for b in self.signals[ln.signal].breakpoints if 0 < b <= stop)
         static_times = sorted(set(sets_at) | breaks)
         # every how many communication steps each CS component steps
         cs_due = {c.name: max(1, int(round(self.cs_step[c.name] / step))) for c in self.cs}

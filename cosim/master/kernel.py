@@ -206,6 +206,7 @@ class Kernel:
                 rhs.append(op)
         K.full, K.nfull = self._structs(KOp, full), len(full)
         K.rhs, K.nrhs = self._structs(KOp, rhs), len(rhs)
+        self._n_static = len(self._keep)     # what follows depends on signals (rewired)
         self._signals()
         self._records()
         for f in ("V", "X", "DX", "Z", "zoff", "row"):
@@ -221,6 +222,13 @@ class Kernel:
         K.next_event, K.nnext = ctypes.cast(self.next_event.ctypes.data, _DP), len(me)
         self.rhs_fn = _addr(self.lib.kernel_rhs)
         self.root_fn = _addr(self.lib.kernel_root)
+
+    def rewire_signals(self):
+        """After Master.use_signals: the signal tables and record columns again."""
+        del self._keep[self._n_static:]      # the old tables (the kernel is not running)
+        self._signals()
+        self._records()
+        self.K.row = ctypes.cast(self.m.row.ctypes.data, _DP)
 
     # -- packing helpers --------------------------------------------------------------------
     def _arr(self, t, values):
@@ -239,14 +247,14 @@ class Kernel:
         return ctypes.cast(a, POINTER(t))
 
     def _signals(self):
-        m, sc = self.m, self.m.sc
+        m = self.m
         rhs_names = {s.name for s, _, _ in m.signals_rhs}
         entries = [(s, a, 1 if s.name in rhs_names else 0) for s, a, _ in m.signals_used]
         self.sig_index = {s.name: i for i, (s, _, _) in enumerate(entries)}
         for r in m.plan.record:
             if r.signal is not None and r.signal not in self.sig_index:
                 self.sig_index[r.signal] = len(entries)
-                entries.append((sc.signals[r.signal], 0, -1))     # recorded, never in V
+                entries.append((m.signals[r.signal], 0, -1))      # recorded, never in V
         out = []
         for s, slot, rhs in entries:
             k = KSig()

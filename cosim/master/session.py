@@ -6,6 +6,7 @@
         base = s.run()                             # == run_plan(plan), bit for bit
         r = s.run(overrides={"plant.m3": 0.8, "ctrl.Ke": 0.9})
         r = s.run(overrides=[(s.var("plant.theta"), 0.12)])   # (Var, value) pairs
+        r = s.run(signals={"cart_ref": 0.05})        # a signal: a number (constant) or a Signal
 
 Each run starts with fmi2Reset on every instance (the state fmi2Instantiate left), then does
 exactly what a fresh run does, so a result equals a fresh run of a plan whose start values
@@ -15,6 +16,9 @@ next run instantiates them anew). FMUs are extracted once per process (component
 """
 from __future__ import annotations
 
+import numpy as np
+
+from ..scenario import signals as S
 from .engine import Master, MasterError, Result
 from .plan import Plan, Var
 
@@ -30,6 +34,7 @@ class Session:
         self._master: Master | None = None
         self._used = False
         self.runs = 0
+        self._constants: dict = {}
 
     # -- variables ---------------------------------------------------------------------
     def var(self, name: str) -> Var:
@@ -63,20 +68,50 @@ class Session:
             out.setdefault(v.comp, []).append((v, x))
         return out
 
+    def _signals(self, signals) -> dict:
+        """The plan's signals with these replaced: {name: Signal or number(s)}."""
+        base = self.plan.scenario.signals
+        out = dict(base)
+        for name, new in (signals or {}).items():
+            if name not in base:
+                raise ValueError(f"signal {name!r}: no such signal in the plan (have: "
+                                 f"{', '.join(sorted(base)) or 'none'})")
+            old = base[name]
+            if not isinstance(new, S.Signal):
+                vals = np.atleast_1d(np.asarray(new, dtype=float)).ravel()
+                if vals.size not in (1, old.width):
+                    raise ValueError(f"signal {name!r}: a replacement must have width "
+                                     f"{old.width} (got {vals.size} values)")
+                vals = np.broadcast_to(vals, (old.width,)).copy()
+                key = (name, tuple(vals))
+                if key not in self._constants:      # same value, same object: no rewiring
+                    self._constants[key] = S.Constant(name, old.unit, vals)
+                new = self._constants[key]
+            if new.width != old.width or new.unit != old.unit:
+                raise ValueError(f"signal {name!r}: a replacement must have width {old.width} "
+                                 f"and unit {old.unit!r} as in the plan (got width "
+                                 f"{new.width}, unit {new.unit!r})")
+            out[name] = new
+        return out
+
     # -- runs --------------------------------------------------------------------------
-    def run(self, overrides=None) -> Result:
+    def run(self, overrides=None, signals=None) -> Result:
         """One run. `overrides`: {"comp.var": value} or [(Var or "comp.var", value), ...],
         values in the FMU's unit: parameter values, start values of states, controller
         gains (parameters of a controller FMU). They replace the plan's start value of the
-        same variable for this run only. Raises MasterError as run_plan
-        does; the Result of a diverged or failed solver run is returned as usual."""
+        same variable for this run only. `signals`: {name: Signal, or a number / list for a
+        constant} replacing the plan's signal of that name (same width and unit) for this
+        run. Raises MasterError as run_plan does; the Result of a diverged or failed
+        solver run is returned as usual."""
         ov = self._overrides(overrides)
+        sigs = self._signals(signals)
         if self._master is None:
             self._master = Master(self.plan, self.progress, self.engine)
             self._master.open()
             self._used = False
         m = self._master
         try:
+            m.use_signals(sigs)
             if self._used:
                 res = m.run_again(ov)
             else:
