@@ -200,16 +200,30 @@ def cmd_plot(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .analysis.plots import plot_compare
+    """Overlay two or more runs that recorded the same signals (seed 002's Fig. 11:
+    lq_120deg lqi_120deg) into results/compare_<a>_vs_<b>.png."""
+    import json
+    from .analysis.plots import SignalMismatch, plot_compare
     from .scenario import ScenarioError
+    if len(args.scenarios) < 2:
+        print("compare needs two or more runs, e.g. lq_120deg lqi_120deg", file=sys.stderr)
+        return 2
     try:
         results = [_result_for(a, args.out) for a in args.scenarios]
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    docs = {}
+    for name, _ in results:
+        j = Path(args.out) / name / f"{name}.json"
+        if j.is_file():
+            docs[name] = json.loads(j.read_text())
     out = Path(args.output or Path(args.out) / ("compare_" + "_vs_".join(n for n, _ in results) + ".png"))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    plot_compare(results, out, args.signals, args.unit)
+    try:
+        plot_compare(results, out, args.signals, args.unit, docs=docs)
+    except SignalMismatch as e:
+        print(f"cannot overlay {' and '.join(n for n, _ in results)}: {e}", file=sys.stderr)
+        return 2
     print(out)
     return 0
 

@@ -1,0 +1,135 @@
+"""The papers' figures, declared in scenarios/figures/<paper>.yaml and checked with file:line
+messages (the scenario format's checker, so mistakes read the same):
+
+    paper: "seed 002"                  # the prefix of the scenarios' `paper:` field
+    title: "Coaxial two-wheel robot with a 2-DOF arm"
+    figures:
+      - name: fig11_lq_vs_lqi          # report/figures/<name>.png
+        title: "Fig. 11: LQ and LQI, 120 deg/s wheel-speed pulse"
+        runs: {LQ: lq_120deg, LQI: lqi_120deg}        # legend label: scenario (overlaid)
+        panels:                                        # top to bottom
+          - {title: "body 3 (arm tip)", signal: plant.theta_tip, unit: deg}
+          - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s}
+          - {title: "error", signal: "plant.x[1]", setpoint: "setpoint[1]", error: true}
+
+A panel draws `signal` of every run (unit: the displayed unit, default degrees for angles),
+with `setpoint` dashed; `error: true` draws setpoint - signal instead. `quantity` names the
+axis (default: the title).
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..scenario import ScenarioError
+from ..scenario.errors import did_you_mean
+from ..scenario.schema import _Checker, _kind, _mappings
+from ..scenario.yamlnodes import load_yaml
+
+FIGURES_DIR = Path("scenarios") / "figures"
+_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+_SIGNAL = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w.]*)?(\[\d+\])?$")
+
+
+@dataclass
+class PanelSpec:
+    title: str
+    signal: str
+    setpoint: str | None
+    unit: str | None
+    error: bool
+    quantity: str
+    line: int
+
+
+@dataclass
+class FigureSpec:
+    name: str
+    title: str
+    runs: dict[str, str]            # legend label -> scenario name, in drawing order
+    panels: list[PanelSpec]
+    file: str
+    line: int
+    caption: str = ""
+
+
+@dataclass
+class PaperFigures:
+    paper: str
+    title: str
+    figures: list[FigureSpec] = field(default_factory=list)
+    file: str = ""
+
+
+def _signal(c, v, line, what):
+    if not isinstance(v, str) or not _SIGNAL.match(v.strip()):
+        c.fail(line, f"{what} must be a recorded signal like plant.phi_dot or \"plant.x[2]\", "
+                     f"got {_kind(v)} {v!r}")
+    return v.strip()
+
+
+def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigures:
+    c = _Checker(file)
+    doc = c.mapping(load_yaml(text, file), 1, "a figure file")
+    c.keys(doc, ("paper", "title", "figures"), "a figure file", required=("paper", "figures"))
+    paper = c.string(doc["paper"], doc.line_of("paper"), "paper")
+    out = PaperFigures(paper, str(doc.get("title", "")), file=file)
+    known = sorted(p.stem for p in scenarios_dir.glob("*.yaml")) if scenarios_dir else None
+    names = {}
+    for ln, item in _mappings(c, doc["figures"], doc.line_of("figures"), "figures",
+                              "{name, title, runs, panels}", "a figure"):
+        c.keys(item, ("name", "title", "caption", "runs", "panels"), "a figure",
+               required=("name", "runs", "panels"))
+        name = c.string(item["name"], item.line_of("name"), "figure name")
+        if not _NAME.match(name):
+            c.fail(item.line_of("name"), f"figure name {name!r} must be a file-name-safe word")
+        if name in names:
+            c.fail(item.line_of("name"), f"figure {name!r} is declared twice (first on line "
+                                         f"{names[name]})")
+        names[name] = item.line_of("name")
+        runs_doc = c.mapping(item["runs"], item.line_of("runs"), "runs (label: scenario)")
+        if not runs_doc:
+            c.fail(item.line_of("runs"), "runs is empty; give label: scenario pairs")
+        runs = {}
+        for label, scen in runs_doc.items():
+            sl = runs_doc.line_of(label)
+            scen = c.string(scen, sl, f"scenario of run {label!r}")
+            if known is not None and scen not in known:
+                c.fail(sl, f"no scenario {scen!r} in {scenarios_dir}/" + did_you_mean(scen, known))
+            runs[str(label)] = scen
+        panels = []
+        for pl, p in _mappings(c, item["panels"], item.line_of("panels"), "panels",
+                               "{title, signal, setpoint, unit, error}", "a panel"):
+            c.keys(p, ("title", "signal", "setpoint", "unit", "error", "quantity"), "a panel",
+                   required=("signal",))
+            err = p.get("error", False)
+            if not isinstance(err, bool):
+                c.fail(p.line_of("error"), f"error takes true or false, got {err!r}")
+            sp = p.get("setpoint")
+            if err and sp is None:
+                c.fail(p.line_of("error"), "error: true needs a setpoint: to subtract from")
+            title = str(p.get("title", ""))
+            panels.append(PanelSpec(
+                title, _signal(c, p["signal"], p.line_of("signal"), "signal"),
+                _signal(c, sp, p.line_of("setpoint"), "setpoint") if sp is not None else None,
+                c.unit(p.get("unit"), p.line_of("unit")), err,
+                str(p.get("quantity", title)), pl))
+        if not panels:
+            c.fail(item.line_of("panels"), "a figure needs at least one panel")
+        out.figures.append(FigureSpec(name, str(item.get("title", name)), runs, panels, file, ln,
+                                      str(item.get("caption", ""))))
+    return out
+
+
+def load(path, scenarios_dir: Path | None = None) -> PaperFigures:
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(str(path), 0, "no such figure file")
+    sd = scenarios_dir if scenarios_dir is not None else path.parent.parent
+    return parse(path.read_text(), str(path), sd)
+
+
+def load_all(figures_dir: Path = FIGURES_DIR) -> list[PaperFigures]:
+    """Every scenarios/figures/*.yaml, sorted by file name; a bad one raises ScenarioError."""
+    return [load(p) for p in sorted(Path(figures_dir).glob("*.yaml"))]

@@ -1,0 +1,142 @@
+"""Draw the papers' figures (scenarios/figures/*.yaml) from the runs' results.
+
+One PNG per declared figure: its panels top to bottom, the runs overlaid in fixed colours, each
+panel at its own scale with its unit; set-points dashed (in the colour of their signal when one
+run is drawn, one grey line when all runs share it); a failed run ends at its failure, marked;
+settling claims show band and time, the paper's value where it states one.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import figstyle as S
+from ..analysis.marks import claim_note, draw_paper_value, draw_settling, settling_geometry
+from ..scenario import ScenarioError
+from .figspec import FigureSpec
+
+SHARED_SETPOINT = "#444444"
+
+
+def _series(run, label, spec_file, line):
+    if label not in run.signals:
+        have = ", ".join(run.signals)
+        raise ScenarioError(spec_file, line, f"{label!r} is not recorded in {run.csv_path} "
+                                             f"(recorded: {have})")
+    return run.signals[label], run.units.get(label, "")
+
+
+def _panel_data(fig: FigureSpec, p, runs):
+    """[(label, run, t, y displayed, t_fail, how)], the set-points, and the shown unit."""
+    lines, sps, shown = [], [], p.unit
+    for label, scen in fig.runs.items():
+        run = runs[scen]
+        y, unit = _series(run, p.signal, fig.file, p.line)
+        f, shown = S.display(unit, p.unit)
+        y = y * f
+        r = None
+        if p.setpoint is not None:
+            ry, runit = _series(run, p.setpoint, fig.file, p.line)
+            fr, _ = S.display(runit, shown)
+            r = ry * fr
+            if p.error:
+                y = r - y
+        t_fail, how = S.failure_time(run.doc, run.time, run.signals)
+        lines.append((label, run, y, f, t_fail, how))
+        if r is not None and not p.error:
+            sps.append((label, run, r, t_fail))
+    return lines, sps, shown
+
+
+def _legend_entries(fig, p, runs):
+    n = []
+    for label, scen in fig.runs.items():
+        n.append(S.wrap(label).count("\n") + 1)
+        if p.error:
+            continue
+        for v in runs[scen].doc.get("expectations") or []:
+            if p.signal in (v.get("signals") or []):
+                n += [2, 2, 1] if v.get("metric") == "settling_time" else []
+                note = claim_note(v, label)
+                if note:
+                    n.append(S.wrap(note).count("\n") + 1)
+        n.append(1)
+    return n + [1, 1]
+
+
+def draw(fig: FigureSpec, runs: dict, path: Path):
+    """Draw `fig` from `runs` ({scenario: cosim.report.runs.Run}) into `path` (PNG)."""
+    with S.style():
+        import matplotlib.pyplot as plt
+        heights = [S.panel_height(_legend_entries(fig, p, runs), 1.7) for p in fig.panels]
+        mpl_fig, axes = plt.subplots(len(fig.panels), 1, figsize=(7.4, sum(heights) + 0.7),
+                                     sharex=True, squeeze=False,
+                                     gridspec_kw={"height_ratios": heights})
+        cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        colour = {label: cycle[i % len(cycle)] for i, label in enumerate(fig.runs)}
+        spans = []
+        for ax, p in zip(axes[:, 0], fig.panels):
+            lines, sps, shown = _panel_data(fig, p, runs)
+            drawn = []
+            for label, run, y, f, t_fail, how in lines:
+                t, yy = S.cut(run.time, y, t_fail)
+                ax.plot(t, yy, color=colour[label], lw=1.3, label=S.wrap(label))
+                drawn.append(yy)
+                spans.append(S.time_span(run.time, t_fail))
+                if t_fail is not None:
+                    S.mark_failure(ax, t_fail, how, colour[label], label)
+                    ax.plot([t[-1]], [yy[-1]], "x", color=colour[label], ms=6)
+            drawn += _setpoints(ax, sps, colour)
+            if not p.error:
+                _claims(ax, fig, p, lines, colour)
+            S.readable_limits(ax, drawn)
+            ax.set_title(S.wrap(p.title, 75), loc="left")
+            ax.set_ylabel(S.wrap(S.axis_label(p.quantity, shown), 24))
+            ax.grid(True, lw=0.4, alpha=0.6)
+            if p.error:
+                ax.axhline(0.0, color="k", lw=0.5)
+            S.legend(ax)
+        axes[-1, 0].set_xlabel("time [s]")
+        axes[-1, 0].set_xlim(min(a for a, _ in spans), max(b for _, b in spans))
+        mpl_fig.tight_layout()
+        mpl_fig.suptitle(S.wrap(fig.title, 90), x=0.02, y=1.0, ha="left", va="bottom")
+        S.save_png(mpl_fig, path)
+
+
+def _setpoints(ax, sps, colour):
+    """One grey set-point when every run has the same, else one per run in its colour."""
+    if not sps:
+        return []
+    first = sps[0][2]
+    same = all(len(r) == len(first) and np.allclose(r, first, equal_nan=True) for _, _, r, _ in sps)
+    if same and len(sps) > 1:
+        _, run, r, _ = sps[0]
+        ax.plot(run.time, r, color=SHARED_SETPOINT, lw=1.0, ls="--", label="set-point")
+        return [r]
+    out = []
+    for label, run, r, t_fail in sps:
+        t, rr = S.cut(run.time, r, t_fail)
+        ax.plot(t, rr, color=colour[label], lw=1.0, ls="--",
+                label=S.wrap(f"set-point ({label})" if len(sps) > 1 else "set-point"))
+        out.append(rr)
+    return out
+
+
+def _claims(ax, fig, p, lines, colour):
+    paper_done = set()
+    for label, run, _y, f, _tf, _how in lines:
+        for v in run.doc.get("expectations") or []:
+            if p.signal not in (v.get("signals") or []):
+                continue
+            who = label if len(lines) > 1 else ""
+            geom = settling_geometry(v, run.spec_of(v), run.time, run.signals[p.signal],
+                                     run.units.get(p.signal, ""), run.signals)
+            if geom is not None:
+                draw_settling(ax, geom, f, colour[label], who)
+                key = (v.get("paper_value"), geom[0])
+                if key not in paper_done and draw_paper_value(ax, v, geom[0]):
+                    paper_done.add(key)
+            note = claim_note(v, who)
+            if note:
+                ax.plot([], [], " ", label=S.wrap(note))

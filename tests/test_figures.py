@@ -1,0 +1,97 @@
+"""The figures: paper layouts declared in scenarios/figures/, failed runs cut at their failure,
+each panel at its own scale, byte-identical PNGs for the same data, overlays of two runs."""
+from __future__ import annotations
+
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+from cosim.analysis import figstyle as S
+from cosim.cli import main
+from cosim.report import figspec
+from cosim.scenario import ScenarioError
+from tests.test_analysis_results import GOOD, _scenario
+
+
+def test_the_committed_figure_files_are_valid_and_name_existing_scenarios():
+    papers = figspec.load_all()
+    assert [p.paper for p in papers] == ["seed 000", "seed 001", "seed 002"]
+    fig11 = next(f for f in papers[2].figures if f.name == "fig11_lq_vs_lqi")
+    assert fig11.runs == {"LQ": "lq_120deg", "LQI": "lqi_120deg"}
+    # seed 002's order: body 3, body 2, body 1, wheel speed
+    assert [p.signal for p in fig11.panels] == ["plant.theta_tip", "plant.x[2]", "plant.x[1]",
+                                                "plant.phi_dot"]
+
+
+@pytest.mark.parametrize("body, line, words", [
+    ("    runs: {LQ: lq_120degg}\n    panels: [{signal: plant.phi_dot}]", 5, "did you mean 'lq_120deg'"),
+    ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, colour: red}]", 6, "unknown key 'colour'"),
+    ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, error: true}]", 6, "needs a setpoint"),
+    ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, unit: dgr}]", 6, "unit"),
+])
+def test_a_wrong_figure_file_is_reported_at_its_line(tmp_path, body, line, words):
+    f = tmp_path / "figures" / "x.yaml"
+    f.parent.mkdir()
+    f.write_text('paper: "seed 002"\nfigures:\n  - name: a\n    title: t\n' + body + "\n")
+    with pytest.raises(ScenarioError) as e:
+        figspec.load(f, scenarios_dir=figspec.FIGURES_DIR.parent)
+    assert e.value.line == line and words in str(e.value)
+
+
+def test_a_fall_ends_the_drawn_part_of_a_run():
+    t = np.linspace(0, 6, 601)
+    theta = 0.1 * np.exp(3 * t)                  # leaves 45 deg at ln(7.854)/3 = 0.687 s
+    doc = {"expectations": [{"metric": "balanced", "value": False, "signals": ["th"]}]}
+    tf, how = S.failure_time(doc, t, {"th": theta})
+    assert how == "fell" and tf == pytest.approx(math.log(math.radians(45) / 0.1) / 3, abs=0.011)
+    tc, yc = S.cut(t, theta, tf)
+    assert tc[-1] <= tf + 0.011 and yc.max() < math.radians(60)   # not scaled to the blow-up
+    assert S.failure_time({"diverged_at": 2.5}, t)[0] == 2.5
+    assert S.failure_time({"expectations": [{"metric": "balanced", "value": True,
+                                             "signals": ["th"]}]}, t, {"th": theta}) == (None, "")
+
+
+def test_a_tiny_signal_keeps_a_readable_scale_of_its_own():
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    tip = 0.0076 * np.sin(np.linspace(0, 6, 200))     # the arm tip, deg
+    S.readable_limits(ax, [tip])
+    lo, hi = ax.get_ylim()
+    assert -0.0087 < lo < -0.0076 and 0.0076 < hi < 0.0087     # 6 % margins
+    S.readable_limits(ax, [np.zeros(10)])               # flat: a span, not a degenerate axis
+    lo, hi = ax.get_ylim()
+    assert hi > lo
+    plt.close(fig)
+
+
+def test_legends_wrap_and_never_cut():
+    text = "plant.x[3]: body 3 absolute angle theta1 + theta2 + theta3"
+    w = S.wrap(text)
+    assert w.replace("\n", " ") == text and max(len(x) for x in w.splitlines()) <= S.LEGEND_WIDTH
+
+
+def test_png_bytes_depend_only_on_the_data(tmp_path):
+    import matplotlib.pyplot as plt
+    paths = []
+    for i in range(2):
+        with S.style():
+            fig, ax = plt.subplots()
+            ax.plot([0, 1, 2], [0, 1, 0], label="a")
+            S.legend(ax)
+            paths.append(tmp_path / f"{i}.png")
+            S.save_png(fig, paths[-1])
+    data = [p.read_bytes() for p in paths]
+    assert data[0] == data[1] and b"Software" not in data[0] and b"matplotlib" not in data[0]
+
+
+def test_compare_of_runs_without_common_signals_says_so(tmp_path, capsys):
+    out = tmp_path / "results"
+    a = _scenario(tmp_path, GOOD)
+    assert main(["run", "-q", str(a), "--out", str(out)]) == 0
+    rc = main(["compare", str(a), str(a), "--signals", "plant.phi_dot", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "plant.phi_dot is not recorded in loop" in err and "plant.x[1]" in err
+    assert main(["compare", str(a), str(a), "--out", str(out)]) == 0
+    assert (out / "compare_loop_vs_loop.png").stat().st_size > 10_000
