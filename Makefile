@@ -12,7 +12,7 @@ unexport NAME FORCE STRICT
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless bench clean
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless bench clean report browser
 
 venv: $(STAMP)
 
@@ -22,14 +22,25 @@ $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m pip install --quiet -r requirements.lock
 	touch $@
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PYTHON) -m pytest -q
+
+# The browser test (tests/test_report.py) renders a report in Debian's chromium, headless:
+# installed here when missing (as root, from Debian's archive); where it cannot be, the test
+# skips and says why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	{ echo "installing chromium for the browser test (apt-get install -y chromium)"; \
+	  { DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null 2>&1 || \
+	    { apt-get update -q >/dev/null 2>&1 && \
+	      DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; } || \
+	  echo "chromium could not be installed (needs root and Debian's archive): the browser test will skip"; }
 
 test-slow: $(STAMP)
 	$(PYTHON) -m pytest -q -m slow
 
 clean:
-	rm -rf fmus results build
+	rm -rf fmus results build report
 
 # FMUs (issue 3): every plant and designed controller into fmus/; a model whose generated
 # content (hash = GUID) is unchanged is not recompiled.
@@ -42,9 +53,10 @@ design: $(STAMP)
 	$(PYTHON) -m cosim.control.design_all
 
 # Scenarios (issue 5): `make scenario NAME=lqi_120deg` builds the FMUs that scenario needs
-# that are missing or out of date, runs it and writes results/<NAME>/ (CSV, JSON, PNG); the exit code
-# is 0 when every expectation holds or fails as its known_disagreement documents (STRICT=1: those fail too). `make scenarios` runs them all (an FMU that cannot be
-# built makes its scenarios INVALID, not the whole target) and lists the verdicts.
+# that are missing or out of date, runs it and writes results/<NAME>/ (CSV, JSON, PNG); the exit
+# code is 0 when every expectation holds or fails as its known_disagreement documents
+# (STRICT=1: those fail too). `make scenarios` runs them all (an FMU that cannot be built makes
+# its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) $(1))" || exit 2; \
 	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
@@ -60,6 +72,13 @@ scenario: $(STAMP)
 scenarios: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim run -q scenarios/*.yaml
+
+# The reproduction report (issue 11): builds stale FMUs, runs the scenarios whose results are
+# out of date (by content: scenario bytes, tables, FMU GUIDs and bytes), draws the papers'
+# figures (scenarios/figures/*.yaml) and writes report/index.html and report/claims.md.
+report: $(STAMP)
+	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
+	$(PYTHON) -m cosim.report
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).

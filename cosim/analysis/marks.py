@@ -54,19 +54,35 @@ def settling_geometry(v, spec, time, y, rec_unit, signals=None):
     return t0, t1, target, half, (t0 + ts if ts is not None else None)
 
 
-def draw_settling(ax, geom, factor, colour, who=""):
-    """Shade the band over the window, mark when the response stays inside it."""
-    t0, t1, target, half, t_set = geom
+def draw_band(ax, geom, factor, colour, unit="", who=""):
+    """Shade the settling band over the claim's window."""
+    t0, t1, target, half, _ = geom
     lo, hi = (target - half) * factor, (target + half) * factor
-    ax.fill_between([t0, t1], [lo, lo], [hi, hi], color=colour, alpha=0.13, lw=0,
-                    label=wrap(f"{who + ' ' if who else ''}settling band +-{half * factor:.3g}"))
+    u = f" {unit}" if unit else ""
+    ax.fill_between([t0, t1], [lo, lo], [hi, hi], color=colour, alpha=0.15, lw=0,
+                    label=wrap(f"{who + ' ' if who else ''}settling band +-{half * factor:.3g}{u}"))
+
+
+def draw_settled(ax, geom, colour, who=""):
+    """Mark when the response enters the band for good (or say that it never does)."""
+    t0, _, _, _, t_set = geom
+    after = f" after {t0:g} s" if t0 else ""
     if t_set is not None:
         ax.axvline(t_set, color=colour, lw=0.9, ls="--",
-                   label=wrap(f"{who + ' ' if who else ''}settled {t_set - t0:.3g} s after "
-                              f"{t0:g} s"))
+                   label=wrap(f"{who + ' ' if who else ''}settled in {t_set - t0:.3g} s{after}"))
     else:
-        ax.text(0.99, 0.04, wrap(f"{who + ': ' if who else ''}never settles in the band"),
-                transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color=colour)
+        ax.plot([], [], " ", label=wrap(f"{who + ': ' if who else ''}never settles in the band"))
+
+
+def draw_settling(ax, geom, factor, colour, who="", unit=""):
+    """Band and settling time of one run."""
+    draw_band(ax, geom, factor, colour, unit, who)
+    draw_settled(ax, geom, colour, who)
+
+
+def same_band(a, b) -> bool:
+    """Two runs judged against the same band (same window, target and width)."""
+    return all(abs(x - y) <= 1e-9 * max(1.0, abs(x)) for x, y in zip(a[:4], b[:4]))
 
 
 def draw_paper_value(ax, v, t0):
@@ -74,7 +90,8 @@ def draw_paper_value(ax, v, t0):
     pv = _number(v.get("paper_value"))
     if pv is None or v.get("metric") not in _TIME_METRICS:
         return False
-    ax.axvline(t0 + pv, color="k", lw=1.0, ls=":", label=wrap(f"paper: {pv:g} s after {t0:g} s"))
+    after = f" after {t0:g} s" if t0 else ""
+    ax.axvline(t0 + pv, color="k", lw=1.0, ls=":", label=wrap(f"paper: {pv:g} s{after}"))
     return True
 
 

@@ -47,7 +47,7 @@ def label(s: str) -> str:
     """How a status reads in a table: FAILS stands out, the documented ones say what they are."""
     return {HOLDS: "holds", FAILS: "FAILS", KNOWN: "fails (known disagreement)",
             NOW_HOLDS: "holds (known disagreement now holds: update its note)",
-            BAND: "depends on the band"}.get(s, s)
+            BAND: "depends on the band", "not_run": "not run"}.get(s, s)
 
 
 def counts(verdicts) -> dict[str, int]:

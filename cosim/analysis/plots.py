@@ -107,7 +107,7 @@ def plot_result(plan, res, path):
                 ax.plot(t, y * f, color=c, lw=1.0 if rec.signal else 1.3,
                         ls="--" if rec.signal else "-", label=S.wrap(_legend(rec)))
                 drawn.append(y * f)
-                _claims(ax, res, specs, rec, f, c)
+                _claims(ax, res, specs, rec, f, c, unit)
             S.readable_limits(ax, drawn)
             ax.set_ylabel(S.axis_label(None, shown))
             ax.set_title(S.wrap(title, 70), loc="left")
@@ -143,7 +143,7 @@ def _legend_lines(res, recs):
     return out + [1]          # the failure mark, if any
 
 
-def _claims(ax, res, specs, rec, f, colour):
+def _claims(ax, res, specs, rec, f, colour, unit=None):
     """Settling band and time, and size notes, of the verdicts about this record."""
     notes = []
     for v in res.verdicts:
@@ -152,7 +152,7 @@ def _claims(ax, res, specs, rec, f, colour):
         geom = settling_geometry(v, specs.get(v.get("line")), res.time, res.signals[rec.label],
                                  rec.unit, res.signals)
         if geom is not None:
-            draw_settling(ax, geom, f, colour)
+            draw_settling(ax, geom, f, colour, unit=S.display(rec.unit, unit)[1])
         note = claim_note(v)
         if note:
             notes.append(note)

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import figstyle as S
-from ..analysis.marks import claim_note, draw_paper_value, draw_settling, settling_geometry
+from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_settled, same_band, \
+    settling_geometry
 from ..scenario import ScenarioError
 from .figspec import FigureSpec
 
@@ -57,7 +58,7 @@ def _legend_entries(fig, p, runs):
             continue
         for v in runs[scen].doc.get("expectations") or []:
             if p.signal in (v.get("signals") or []):
-                n += [2, 2, 1] if v.get("metric") == "settling_time" else []
+                n += [2, 2] if v.get("metric") == "settling_time" else []
                 note = claim_note(v, label)
                 if note:
                     n.append(S.wrap(note).count("\n") + 1)
@@ -89,7 +90,7 @@ def draw(fig: FigureSpec, runs: dict, path: Path):
                     ax.plot([t[-1]], [yy[-1]], "x", color=colour[label], ms=6)
             drawn += _setpoints(ax, sps, colour)
             if not p.error:
-                _claims(ax, fig, p, lines, colour)
+                _claims(ax, fig, p, lines, colour, shown)
             S.readable_limits(ax, drawn)
             ax.set_title(S.wrap(p.title, 75), loc="left")
             ax.set_ylabel(S.wrap(S.axis_label(p.quantity, shown), 24))
@@ -123,8 +124,10 @@ def _setpoints(ax, sps, colour):
     return out
 
 
-def _claims(ax, fig, p, lines, colour):
-    paper_done = set()
+def _claims(ax, fig, p, lines, colour, unit):
+    """Settling bands (one grey band when the runs share it), each run's settling time, the
+    paper's value, and notes of the size claims about this panel's signal."""
+    geoms, notes, paper_done = [], [], set()
     for label, run, _y, f, _tf, _how in lines:
         for v in run.doc.get("expectations") or []:
             if p.signal not in (v.get("signals") or []):
@@ -133,10 +136,19 @@ def _claims(ax, fig, p, lines, colour):
             geom = settling_geometry(v, run.spec_of(v), run.time, run.signals[p.signal],
                                      run.units.get(p.signal, ""), run.signals)
             if geom is not None:
-                draw_settling(ax, geom, f, colour[label], who)
-                key = (v.get("paper_value"), geom[0])
-                if key not in paper_done and draw_paper_value(ax, v, geom[0]):
-                    paper_done.add(key)
+                geoms.append((label, who, geom, f, v))
             note = claim_note(v, who)
             if note:
-                ax.plot([], [], " ", label=S.wrap(note))
+                notes.append(note)
+    shared = len(geoms) > 1 and all(same_band(g[2], geoms[0][2]) for g in geoms)
+    if shared:
+        draw_band(ax, geoms[0][2], geoms[0][3], "#777777", unit)
+    for label, who, geom, f, v in geoms:
+        if not shared:
+            draw_band(ax, geom, f, colour[label], unit, who)
+        draw_settled(ax, geom, colour[label], who)
+        key = (str(v.get("paper_value")), geom[0])
+        if key not in paper_done and draw_paper_value(ax, v, geom[0]):
+            paper_done.add(key)
+    for note in notes:
+        ax.plot([], [], " ", label=S.wrap(note))

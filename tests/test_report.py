@@ -1,0 +1,188 @@
+"""`make report` on a small fixture (two runs of a first-order loop, one figure): the report is
+self-contained, byte-identical when rebuilt from unchanged results, rebuilt only where the
+content changed, and renders in a real browser (Debian's chromium, headless): a screenshot
+that is not blank, every image loaded, no console message, nothing fetched from the network.
+
+`make test` installs chromium when it is missing (apt-get install -y chromium); the browser
+test skips, saying why, only where no browser is installed.
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.report.__main__ import build
+from tests.master_models import build as build_test_fmu
+
+LOOP = """
+name: {name}
+description: "first-order loop, plant gain {k}"
+paper: "seed 002 (fixture), Fig. 11"
+stop_time: 2
+step: 0.01
+components:
+  plant: {{fmu: {lag}, parameters: {{k: {k}}}}}
+  ctrl: {{fmu: {gain}}}
+solver: {{rtol: 1.0e-10, atol: 1.0e-12}}
+signals:
+  ref: {{step: {{at: 0.5, after: 10}}, unit: deg}}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u", "ref -> ctrl.r[1]"]
+record: [plant.x, ctrl.u, ref]
+expect:
+  - {{metric: settling_time, signal: "plant.x[1]", window: [0.5, 2], below: 0.6, claim: "settles fast"}}
+  - {{metric: overshoot, signal: "plant.x[1]", window: [0.5, 2], above: 5, claim: "overshoots",
+     known_disagreement: "a first-order loop cannot overshoot"}}
+"""
+
+FIGURE = """
+paper: "seed 002"
+title: "fixture"
+figures:
+  - name: fig_loop
+    title: "the two loops overlaid"
+    runs: {low gain: loop_a, high gain: loop_b}
+    panels:
+      - {title: "response", signal: "plant.x[1]", setpoint: ref, unit: deg, quantity: x}
+      - {title: "error", signal: "plant.x[1]", setpoint: ref, error: true, unit: deg, quantity: e}
+"""
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    """A project directory: scenarios/ with two loops and a figure file; results/ run."""
+    root = tmp_path_factory.mktemp("proj")
+    sc = root / "scenarios"
+    (sc / "figures").mkdir(parents=True)
+    lag, gain = build_test_fmu("lag"), build_test_fmu("gain")
+    for name, k in (("loop_a", 2), ("loop_b", 4)):
+        (sc / f"{name}.yaml").write_text(LOOP.format(name=name, k=k, lag=lag, gain=gain))
+    (sc / "figures" / "seed002.yaml").write_text(textwrap.dedent(FIGURE))
+    return root
+
+
+def _build(root, **kw):
+    logs = []
+    page = build(root / "results", root / "report", root / "scenarios", log=logs.append, **kw)
+    return page, logs
+
+
+def _tree(d: Path):
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_the_report_holds_the_claims_the_figures_and_the_files(project):
+    page, logs = _build(project)
+    assert "2 run, 0 up to date" in logs[-1]
+    text = page.read_text()
+    # the claims table: our value, claim, verdict and the known-disagreement note
+    assert "settles fast" in text and "a first-order loop cannot overshoot" in text
+    assert "fails (known disagreement)" in text and "claims: 2 hold, 2 known disagreements" in text
+    imgs = re.findall(r'<img src="([^"]+)"', text)
+    assert imgs == ["figures/fig_loop.png"] and (project / "report" / imgs[0]).stat().st_size > 20_000
+    assert 'href="../results/loop_a/loop_a.csv"' in text and 'href="../results/loop_b/loop_b.json"' in text
+    assert "http://" not in text and "https://" not in text and "<script" not in text
+    guid = json.loads((project / "results/loop_a/loop_a.json").read_text())  # a run was written
+    assert guid["scenario"] == "loop_a"
+    assert "GUID" in text and re.search(r"<code>\{?[0-9a-f-]{32,}\}?</code>", text)
+    md = (project / "report" / "claims.md").read_text()
+    assert "| loop_a | settles fast |" in md
+
+
+def test_rebuilding_from_unchanged_results_gives_identical_files(project):
+    _build(project)
+    before = _tree(project / "report")
+    _, logs = _build(project)
+    assert "0 run, 2 up to date" in logs[-1]           # cached by content
+    assert _tree(project / "report") == before          # byte for byte, PNGs included
+
+
+def test_a_changed_scenario_file_is_run_again_and_only_it(project):
+    _build(project)
+    f = project / "scenarios" / "loop_b.yaml"
+    f.write_text(f.read_text().replace("gain 4", "gain four"))
+    _, logs = _build(project)
+    assert logs[:2] == ["  ran loop_b", "  1 run, 1 up to date"]
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    pytest.skip("no chromium on this machine: `make test` installs it (apt-get install -y "
+                "chromium) and could not here (no root or no Debian package source)")
+
+
+# injected into a copy of the page: after load, records which images failed and which
+# resources did not come from the local files
+PROBE = """<script>
+window.addEventListener("load", function () {
+  var imgs = Array.prototype.slice.call(document.images);
+  var broken = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); })
+                   .map(function (i) { return i.getAttribute("src"); });
+  var remote = performance.getEntriesByType("resource").map(function (r) { return r.name; })
+                   .filter(function (n) { return n.indexOf("file:") !== 0; });
+  var pre = document.createElement("pre");
+  pre.id = "probe";
+  pre.textContent = JSON.stringify({images: imgs.length, broken: broken, remote: remote});
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def _run_browser(browser, tmp, args):
+    cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+           f"--user-data-dir={tmp / 'profile'}", "--enable-logging=stderr", "--v=0",
+           "--virtual-time-budget=10000"] + args
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+
+
+def _probe(browser, page: Path, tmp: Path):
+    probe = page.with_name("probe.html")
+    probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
+    p = _run_browser(browser, tmp, ["--dump-dom", probe.as_uri()])
+    m = re.search(r'<pre id="probe">(.*?)</pre>', p.stdout, re.S)
+    assert m, f"the page did not finish loading: {p.stderr[-2000:]}"
+    console = [ln for ln in p.stderr.splitlines() if ":CONSOLE" in ln]
+    return json.loads(m.group(1).replace("&quot;", '"')), console
+
+
+def _ink(png: Path) -> float:
+    import matplotlib.image as mpimg
+    a = mpimg.imread(png)[..., :3]
+    return float((a.min(axis=2) < 0.9).mean())        # share of pixels that are not white
+
+
+def test_the_report_renders_in_a_real_browser(project, tmp_path):
+    browser = _chromium()
+    page, _ = _build(project)
+    report = tmp_path / "report"
+    shutil.copytree(project / "report", report)
+    result, console = _probe(browser, report / "index.html", tmp_path)
+    assert result["images"] == 1 and result["broken"] == [] and result["remote"] == []
+    assert console == []
+    shot = tmp_path / "shot.png"
+    p = _run_browser(browser, tmp_path, ["--window-size=1200,1800", f"--screenshot={shot}",
+                                         (report / "index.html").as_uri()])
+    assert shot.is_file(), p.stderr[-2000:]
+    assert _ink(shot) > 0.02                           # text, tables and the figure drawn
+    # the probe catches a broken image (so its empty list above means something)
+    (report / "figures" / "fig_loop.png").unlink()
+    result, _ = _probe(browser, report / "index.html", tmp_path)
+    assert result["broken"] == ["figures/fig_loop.png"]
+
+
+def test_a_blank_page_has_no_ink(tmp_path):
+    browser = _chromium()
+    blank = tmp_path / "blank.html"
+    blank.write_text("<!DOCTYPE html><html><body></body></html>")
+    shot = tmp_path / "blank.png"
+    _run_browser(browser, tmp_path, ["--window-size=400,300", f"--screenshot={shot}", blank.as_uri()])
+    assert _ink(shot) < 0.001
