@@ -192,6 +192,11 @@ def cmd_plot(args) -> int:
             print(e, file=sys.stderr)
             return 2
         name, res = _result_for(arg, args.out)
+        j = Path(args.out) / name / f"{name}.json"
+        if j.is_file():          # how the run ended is in its JSON, not in the CSV
+            import json
+            doc = json.loads(j.read_text())
+            res.failure, res.diverged_at = doc.get("failure"), doc.get("diverged_at")
         evaluate(plan, res)
         p = Path(args.out) / name / f"{name}.png"
         plot_result(plan, res, p)

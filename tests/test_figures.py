@@ -95,3 +95,16 @@ def test_compare_of_runs_without_common_signals_says_so(tmp_path, capsys):
     assert rc == 2 and "plant.phi_dot is not recorded in loop" in err and "plant.x[1]" in err
     assert main(["compare", str(a), str(a), "--out", str(out)]) == 0
     assert (out / "compare_loop_vs_loop.png").stat().st_size > 10_000
+
+
+def test_a_solver_stop_ends_the_run_where_the_solver_stopped():
+    t = np.linspace(0, 10, 1001)
+    y = np.where(t < 2.0, 0.0, np.exp(np.minimum(200 * (t - 2.0), 700)))   # blows up after 2 s
+    y[t > 2.01] = np.nan
+    doc = {"failure": "solver stopped: too much work (...) at t = 2.00850085 s"}
+    tf, how = S.failure_time(doc, t, {"y": y})
+    assert (tf, how) == (2.00850085, "solver stopped")
+    part = S.scale_part(t, y, tf)                 # the scale ignores the last 2 % (the blow-up)
+    assert part.max() == 0.0
+    first_nan = t[np.isnan(y)][0]                # no time in the message: the first NaN
+    assert S.failure_time({"failure": "an FMU call failed"}, t, {"y": y})[0] == first_nan

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
 import textwrap
 from contextlib import contextmanager
@@ -74,9 +75,14 @@ def failure_time(doc: dict, time: np.ndarray, signals: dict | None = None) -> tu
     doc: the run's JSON (or a dict with the same keys: diverged_at, failure, expectations)."""
     if doc.get("diverged_at") is not None:
         return float(doc["diverged_at"]), "diverged"
-    if doc.get("failure"):
-        return float(time[-1]) if len(time) else None, "run failed"
     signals = signals or {}
+    if doc.get("failure"):
+        m = re.search(r"at t = ([-+0-9.eE]+)", str(doc["failure"]))
+        if m:
+            return float(m.group(1)), "solver stopped"
+        bad = [int(np.nonzero(~np.isfinite(y))[0][0]) for y in signals.values()
+               if len(y) and not np.isfinite(y).all()]
+        return (float(time[min(bad)]) if bad else float(time[-1])), "run failed"
     first = None
     for v in doc.get("expectations") or []:
         # a fall, expected (`is: false`) or not, ends the readable part of the run
@@ -103,6 +109,16 @@ def cut(time: np.ndarray, y: np.ndarray, t_fail: float | None):
     return time[keep], y[keep]
 
 
+def scale_part(time, y, t_fail):
+    """The samples a panel's scale is taken from: a failed run without its last 2 % before the
+    failure, so that the blow-up leaves the axes instead of flattening every other curve."""
+    if t_fail is None:
+        return y
+    t0 = float(time[0])
+    keep = (time <= t_fail - 0.02 * (t_fail - t0)) & np.isfinite(y)
+    return y[keep] if keep.any() else y[np.isfinite(y)][:1]
+
+
 def readable_limits(ax, ys):
     """Own scale per panel; a flat signal still gets a visible span (not +-1e-16)."""
     vals = np.concatenate([np.asarray(y, float) for y in ys if len(y)]) if ys else np.array([])
@@ -111,7 +127,9 @@ def readable_limits(ax, ys):
     lo, hi = float(vals.min()), float(vals.max())
     span = hi - lo
     floor = max(abs(lo), abs(hi)) * 1e-3 + 1e-9
-    if span < floor:
+    if max(abs(lo), abs(hi)) < 1e-12:
+        ax.set_ylim(-1.0, 1.0)          # identically zero: a unit span, not +-1e-9
+    elif span < floor:
         mid = 0.5 * (lo + hi)
         ax.set_ylim(mid - floor, mid + floor)
     else:

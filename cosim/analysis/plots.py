@@ -57,11 +57,12 @@ def _span(y):
     return float(y.max() - y.min()) if len(y) else 0.0
 
 
-def _split(panels, res):
+def _split(panels, res, t_fail=None):
     """Give a signal that would be a flat line at its panel's scale a panel of its own."""
     out = []
     for title, recs, unit in panels:
-        spans = {r.label: _span(res.signals[r.label] * S.display(r.unit, unit)[0]) for r in recs}
+        spans = {r.label: _span(S.scale_part(res.time, res.signals[r.label], t_fail)
+                                * S.display(r.unit, unit)[0]) for r in recs}
         big = max(spans.values(), default=0.0)
         small = [r for r in recs if not r.signal and 0 < spans[r.label] * SPLIT_RATIO < big]
         keep = [r for r in recs if r not in small]
@@ -87,8 +88,8 @@ def _doc(res):
 
 
 def plot_result(plan, res, path):
-    panels = _split(_declared(plan), res)
     t_fail, how = S.failure_time(_doc(res), res.time, res.signals)
+    panels = _split(_declared(plan), res, t_fail)
     specs = {e.line: e for e in plan.scenario.expect}
     with S.style():
         import matplotlib.pyplot as plt
@@ -102,11 +103,12 @@ def plot_result(plan, res, path):
             shown, drawn = None, []
             for rec in recs:
                 f, shown = S.display(rec.unit, unit)
-                t, y = S.cut(res.time, res.signals[rec.label], t_fail)
+                # a set-point is an input: drawn whole; a response ends at the failure
+                t, y = S.cut(res.time, res.signals[rec.label], None if rec.signal else t_fail)
                 c = cycle[colour[rec.label] % len(cycle)]
                 ax.plot(t, y * f, color=c, lw=1.0 if rec.signal else 1.3,
                         ls="--" if rec.signal else "-", label=S.wrap(_legend(rec)))
-                drawn.append(y * f)
+                drawn.append(S.scale_part(res.time, res.signals[rec.label] * f, t_fail))
                 _claims(ax, res, specs, rec, f, c, unit)
             S.readable_limits(ax, drawn)
             ax.set_ylabel(S.axis_label(None, shown))
@@ -209,7 +211,7 @@ def plot_compare(results, path, labels_wanted=None, unit=None, title="", docs=No
                 t_fail, how = fails[name]
                 t, y = S.cut(r.time, r.signals[lab], t_fail)
                 ax.plot(t, y * f, color=cycle[i % len(cycle)], lw=1.2, label=S.wrap(name))
-                drawn.append(y * f)
+                drawn.append(S.scale_part(r.time, r.signals[lab] * f, t_fail))
                 if t_fail is not None:
                     S.mark_failure(ax, t_fail, how, cycle[i % len(cycle)], name)
             S.readable_limits(ax, drawn)

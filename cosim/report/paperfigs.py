@@ -79,19 +79,23 @@ def draw(fig: FigureSpec, runs: dict, path: Path):
         spans = []
         for ax, p in zip(axes[:, 0], fig.panels):
             lines, sps, shown = _panel_data(fig, p, runs)
-            drawn = []
+            drawn, ends = [], []
             for label, run, y, f, t_fail, how in lines:
                 t, yy = S.cut(run.time, y, t_fail)
                 ax.plot(t, yy, color=colour[label], lw=1.3, label=S.wrap(label))
-                drawn.append(yy)
+                drawn.append(S.scale_part(run.time, y, t_fail))
                 spans.append(S.time_span(run.time, t_fail))
                 if t_fail is not None:
                     S.mark_failure(ax, t_fail, how, colour[label], label)
-                    ax.plot([t[-1]], [yy[-1]], "x", color=colour[label], ms=6)
+                    ends.append((t[-1], yy[-1], colour[label]))
             drawn += _setpoints(ax, sps, colour)
             if not p.error:
                 _claims(ax, fig, p, lines, colour, shown)
             S.readable_limits(ax, drawn)
+            lo, hi = ax.get_ylim()
+            for te, ye, c in ends:          # where a failed run ends, if inside the axes
+                if lo <= ye <= hi:
+                    ax.plot([te], [ye], "x", color=c, ms=6)
             ax.set_title(S.wrap(p.title, 75), loc="left")
             ax.set_ylabel(S.wrap(S.axis_label(p.quantity, shown), 24))
             ax.grid(True, lw=0.4, alpha=0.6)
@@ -109,12 +113,22 @@ def _setpoints(ax, sps, colour):
     """One grey set-point when every run has the same, else one per run in its colour."""
     if not sps:
         return []
-    first = sps[0][2]
-    same = all(len(r) == len(first) and np.allclose(r, first, equal_nan=True) for _, _, r, _ in sps)
-    if same and len(sps) > 1:
-        _, run, r, _ = sps[0]
-        ax.plot(run.time, r, color=SHARED_SETPOINT, lw=1.0, ls="--", label="set-point")
-        return [r]
+    _, run0, first, _ = sps[0]
+    ok0 = np.isfinite(first)
+
+    def agree(run, r):          # equal where both are finite (a failed run's end in NaN),
+        ok = np.isfinite(r)     # compared on the first run's time grid
+        if not ok.any() or not ok0.any():
+            return False
+        t = run0.time[ok0]
+        inside = (t >= run.time[ok][0]) & (t <= run.time[ok][-1])
+        return bool(np.allclose(np.interp(t[inside], run.time[ok], r[ok]), first[ok0][inside],
+                                atol=1e-9 * (1 + np.abs(first[ok0]).max())))
+    if len(sps) > 1 and all(agree(run, r) for _, run, r, _ in sps):
+        _, run, r, _ = max(sps, key=lambda s: float(s[1].time[np.isfinite(s[2])][-1]))
+        ok = np.isfinite(r)
+        ax.plot(run.time[ok], r[ok], color=SHARED_SETPOINT, lw=1.0, ls="--", label="set-point")
+        return [r[ok]]
     out = []
     for label, run, r, t_fail in sps:
         t, rr = S.cut(run.time, r, t_fail)
