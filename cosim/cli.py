@@ -273,6 +273,8 @@ def main(argv=None) -> int:
     cp.add_argument("--out", default="results")
     cp.add_argument("-o", "--output", help="PNG file (default results/compare_<a>_vs_<b>.png)")
     cp.set_defaults(fn=cmd_compare)
+    from .batch.cli import add_parser as add_sweep
+    add_sweep(sub)
     args = ap.parse_args(argv)
     try:
         return args.fn(args)

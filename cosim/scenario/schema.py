@@ -272,8 +272,12 @@ def read_text(path: Path, file: str) -> str:
 
 
 def parse(text: str, file: str, base: Path | None = None, stem: str | None = None) -> Scenario:
+    return parse_doc(load_yaml(text, file), file, base, stem)
+
+
+def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None) -> Scenario:
+    """Check an already-read YAML document (cosim.batch edits one per sweep point)."""
     c = _Checker(file)
-    doc = load_yaml(text, file)
     doc = c.mapping(doc, 1, "a scenario file")
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
     L = doc.line_of

@@ -1,0 +1,174 @@
+"""Sweep axes: what varies, over which values, and the points they span.
+
+An axis names a target (`plant.m3`, `ctrl.Ke`, `cart_ref.high`) and its values:
+
+    0:1.2:25            25 points from 0 to 1.2, both ends included
+    0.1,0.15,0.2        a list
+    normal(0.43,0.05)   Monte Carlo: drawn `samples` times with the sweep's seed
+    uniform(0.3,0.6)
+
+optionally followed by a unit (`"0:10:5 deg"`), converted as scenario files convert units.
+Grid axes span their Cartesian product (the first axis varies slowest); Monte Carlo axes
+are drawn together, `samples` draws per grid point, from one seeded generator, so a sweep
+is the same points on every machine.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scenario import units
+
+_RANGE = re.compile(r"^\s*([^:]+):([^:]+):([^:]+)\s*$")
+_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
+_TARGET = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?$")
+DISTRIBUTIONS = ("normal", "uniform")
+
+
+class AxisError(ValueError):
+    """A malformed axis; the message says what would be valid (the caller adds file:line)."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    target: str                     # comp.var or signal.setting
+    values: tuple | None            # grid values (None for a Monte Carlo axis)
+    dist: tuple | None = None       # ("normal", mu, sigma) | ("uniform", lo, hi)
+    unit: str | None = None         # the unit the values are written in
+
+    @property
+    def random(self) -> bool:
+        return self.dist is not None
+
+
+def _num(text: str, what: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise AxisError(f"{what} {text.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise AxisError(f"{what} must be finite, got {text.strip()}")
+    return v
+
+
+def parse_values(target: str, text, unit: str | None = None) -> Axis:
+    """An axis from its target and value text (or a YAML list of numbers)."""
+    if not isinstance(target, str) or not _TARGET.match(target):
+        raise AxisError(f"axis {target!r} must name comp.var (a start value or parameter, "
+                        "e.g. plant.m3) or signal.setting (e.g. cart_ref.high)")
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
+        text = [text]
+    if isinstance(text, list):
+        if not text:
+            raise AxisError(f"{target}: the list of values is empty")
+        vals = tuple(_num(str(v), f"{target}: value") if not isinstance(v, bool) else
+                     _raise(f"{target}: value {v!r} is not a number") for v in text)
+        return Axis(target, vals, None, _unit(target, unit))
+    if not isinstance(text, str) or not text.strip():
+        raise AxisError(f"{target}: give values as lo:hi:n, a,b,c, normal(mu,sigma) or "
+                        "uniform(lo,hi)")
+    body = text.strip()
+    parts = body.rsplit(None, 1)
+    if len(parts) == 2 and not _looks_numeric_tail(parts[1]):
+        if unit is not None:
+            raise AxisError(f"{target}: unit given twice ({parts[1]!r} and {unit!r})")
+        body, unit = parts
+    unit = _unit(target, unit)
+    m = _DIST.match(body)
+    if m:
+        a, b = _num(m.group(2), f"{target}: {m.group(1)}"), _num(m.group(3), f"{target}: {m.group(1)}")
+        if m.group(1) == "normal" and b < 0:
+            raise AxisError(f"{target}: normal(mu, sigma) needs sigma >= 0, got {b:g}")
+        if m.group(1) == "uniform" and b < a:
+            raise AxisError(f"{target}: uniform(lo, hi) needs lo <= hi, got ({a:g}, {b:g})")
+        return Axis(target, None, (m.group(1), a, b), unit)
+    m = _RANGE.match(body)
+    if m:
+        lo, hi = _num(m.group(1), f"{target}: lo"), _num(m.group(2), f"{target}: hi")
+        n = _num(m.group(3), f"{target}: n")
+        if n != int(n) or n < 1:
+            raise AxisError(f"{target}: lo:hi:n needs a whole number of points n >= 1, got "
+                            f"{m.group(3).strip()}")
+        n = int(n)
+        if n == 1 and lo != hi:
+            raise AxisError(f"{target}: one point cannot span {lo:g}..{hi:g}; use n >= 2 or lo:lo:1")
+        if n > 100000:
+            raise AxisError(f"{target}: {n} points on one axis is too many (at most 100000)")
+        vals = tuple(float(v) for v in np.linspace(lo, hi, n))
+        return Axis(target, vals, None, unit)
+    if "(" in body:
+        raise AxisError(f"{target}: unknown distribution in {body!r}; known: "
+                        + ", ".join(f"{d}(a,b)" for d in DISTRIBUTIONS))
+    vals = tuple(_num(v, f"{target}: value") for v in body.split(",") if v.strip() or
+                 _raise(f"{target}: empty entry in the list {body!r}"))
+    return Axis(target, vals, None, unit)
+
+
+def _raise(msg):
+    raise AxisError(msg)
+
+
+def _looks_numeric_tail(s: str) -> bool:
+    return bool(re.match(r"^[-+0-9.,:eE()]+$", s)) or s.startswith(("normal", "uniform"))
+
+
+def _unit(target, unit):
+    if unit is None:
+        return None
+    try:
+        units.check_known(unit)
+    except units.UnitError as e:
+        raise AxisError(f"{target}: unit: {e}") from None
+    return units.canonical(unit)
+
+
+def parse_cli(spec: str) -> Axis:
+    """`--vary target=values`."""
+    if "=" not in spec:
+        raise AxisError(f"--vary {spec!r} must read target=values, e.g. plant.m3=0:1.2:25")
+    target, text = spec.split("=", 1)
+    return parse_values(target.strip(), text)
+
+
+def points(axes: list[Axis], samples: int | None = None, seed: int = 0) -> list[dict]:
+    """Every point of the sweep, in index order: {target: value} in the axes' units."""
+    grid = [a for a in axes if not a.random]
+    rand = [a for a in axes if a.random]
+    seen = set()
+    for a in axes:
+        if a.target in seen:
+            raise AxisError(f"{a.target} is varied twice")
+        seen.add(a.target)
+    if rand and not samples:
+        raise AxisError(f"{rand[0].target} is drawn at random: give the number of draws "
+                        "(--samples N, or samples: in the sweep file)")
+    if samples and not rand:
+        raise AxisError("samples is given but no axis is drawn at random "
+                        "(use normal(mu,sigma) or uniform(lo,hi))")
+    shape = [len(a.values) for a in grid]
+    n_grid = int(np.prod(shape)) if shape else 1
+    n = n_grid * (samples or 1)
+    if n > 1_000_000:
+        raise AxisError(f"the sweep has {n} points; at most 1000000")
+    draws = {}
+    if rand:
+        rng = np.random.default_rng(seed)
+        for a in rand:   # one array per axis, in axis order: adding an axis keeps the others
+            kind, p, q = a.dist
+            x = rng.normal(p, q, n) if kind == "normal" else rng.uniform(p, q, n)
+            draws[a.target] = x
+    out = []
+    for i in range(n):
+        g, s = divmod(i, samples or 1)
+        idx = np.unravel_index(g, shape) if shape else ()
+        pt = {}
+        for a in axes:
+            if a.random:
+                pt[a.target] = float(draws[a.target][i])
+            else:
+                pt[a.target] = a.values[idx[grid.index(a)]]
+        out.append(pt)
+    return out

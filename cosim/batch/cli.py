@@ -1,0 +1,76 @@
+"""`python -m cosim sweep SCENARIO|SWEEP_FILE --vary target=values ...`
+
+Exit codes: 0 the sweep ran (every point is a row, whatever its verdicts); 1 the cluster
+could not be used; 2 a bad sweep (file:line: message, or the flag); 130 interrupted, every
+finished point kept (run the same command again to resume).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    s = sub.add_parser("sweep", help="run a scenario over many points (grid, list, Monte "
+                       "Carlo) on Dask; table + pictures in results/<sweep>/")
+    s.add_argument("target", help="a scenario (name or file) with --vary, or a sweep file "
+                   "(scenarios/sweeps/<name>.yaml, by path or name)")
+    s.add_argument("--vary", action="append", default=[], metavar="TARGET=VALUES",
+                   help="plant.m3=0:1.2:25 (lo:hi:n, ends included), a,b,c, "
+                   "normal(mu,sigma) or uniform(lo,hi); a trailing unit: \"0:10:5 deg\"")
+    s.add_argument("--samples", type=int, help="draws of the random axes")
+    s.add_argument("--seed", type=int, default=None, help="seed of the draws (default 0)")
+    s.add_argument("--name", help="results/<name>/ (default sweep_<scenario>)")
+    s.add_argument("--out", default="results")
+    s.add_argument("--engine", help="passed to the runner (e.g. python)")
+    s.add_argument("--workers", type=int, help="workers of the embedded cluster (default: one "
+                   "per core)")
+    s.add_argument("--scheduler", help="address of a Dask scheduler (tcp://host:port); "
+                   "default $COSIM_SCHEDULER, else an embedded LocalCluster")
+    s.add_argument("--serial", action="store_true", help="run every point in this process")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(fn=cmd_sweep)
+
+
+def cmd_sweep(args) -> int:
+    from ..scenario import ScenarioError
+    from . import spec
+    from .cluster import ClusterError
+    from .sweep import run
+    if args.workers is not None and args.workers < 1:
+        print(f"--workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        f = spec.sweep_path(args.target)
+        if f is not None:
+            if args.vary or args.samples is not None:
+                print(f"{f}: a sweep file sets its own axes; drop --vary/--samples or sweep "
+                      "the scenario itself", file=sys.stderr)
+                return 2
+            sw = spec.from_file(f)
+            if args.seed is not None:
+                sw.seed = args.seed
+            if args.name:
+                sw.name = spec._name("--name", 0, args.name)
+        else:
+            sw = spec.from_args(args.target, args.vary, args.samples,
+                                0 if args.seed is None else args.seed, args.name)
+        out = run(sw, Path(args.out), args.engine, args.scheduler, args.workers, args.serial,
+                  progress=not args.quiet)
+    except ScenarioError as e:
+        print(str(e).replace("command line:0: ", ""), file=sys.stderr)
+        return 2
+    except ClusterError as e:
+        print(e, file=sys.stderr)
+        return 1
+    counts = ", ".join(f"{v} {k}" for k, v in sorted(out.counts.items()))
+    print(f"{sw.name}: {out.points} points: {out.reused} reused, {out.ran} run"
+          + (f" ({counts})" if counts else ""))
+    for p in [out.csv, out.parquet, *out.pictures]:
+        if p is not None:
+            print(f"  {p}")
+    if out.interrupted:
+        print(f"interrupted: {len(out.rows)} of {out.points} points kept; run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    return 0

@@ -1,0 +1,125 @@
+"""Where the points run: in this process, on an embedded Dask LocalCluster, or on a cluster.
+
+    with backend(scheduler=None, workers=None) as b:     # LocalCluster, one worker per core
+        for rows in b.stream(chunks, blobs): ...           # as they finish
+        rows = b.map(jobs, blobs)                          # in job order (for optimisers)
+
+`scheduler` (or the COSIM_SCHEDULER environment variable) is the address of a running
+Dask scheduler (`tcp://host:8786`); its workers need the cosim package, not the files:
+the FMU bytes are scattered to them once per content hash and travel with the tasks.
+A task whose worker dies (an FMU that crashes its process) becomes error rows.
+"""
+from __future__ import annotations
+
+import logging
+import os
+from contextlib import contextmanager
+
+from .worker import run_jobs
+
+
+class ClusterError(RuntimeError):
+    """The cluster could not be reached or started (reported in one line)."""
+
+
+def scheduler_address(option: str | None) -> str | None:
+    return option or os.environ.get("COSIM_SCHEDULER") or None
+
+
+class Serial:
+    """Every point in this process, in order (the reference the distributed runs equal)."""
+    workers = 1
+    where = "this process"
+
+    def stream(self, chunks, blobs):
+        for chunk in chunks:
+            yield chunk, run_jobs(chunk, blobs)
+
+    def map(self, jobs, blobs, chunk=None):
+        return run_jobs(list(jobs), blobs)
+
+
+class Dask:
+    def __init__(self, client, where: str):
+        self.client = client
+        self.where = where
+        self._scattered: dict[str, object] = {}
+
+    @property
+    def workers(self) -> int:
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
+
+    def _blobs(self, blobs):
+        new = {k: v for k, v in blobs.items() if k not in self._scattered}
+        if new:
+            futs = self.client.scatter(new, broadcast=True, hash=False)
+            self._scattered.update(futs)
+        return {k: self._scattered[k] for k in blobs}
+
+    def stream(self, chunks, blobs):
+        from distributed import as_completed
+        remote = self._blobs(blobs)
+        futs = {}
+        for chunk in chunks:
+            f = self.client.submit(run_jobs, chunk, remote, pure=False)
+            futs[f] = chunk
+        try:
+            for f in as_completed(list(futs)):
+                chunk = futs[f]
+                try:
+                    rows = f.result()
+                except Exception as e:  # noqa: BLE001 - a worker died: the points become rows
+                    rows = [_lost(j, e) for j in chunk]
+                yield chunk, rows
+        finally:
+            pending = [f for f in futs if not f.done()]
+            if pending:
+                self.client.cancel(pending)
+
+    def map(self, jobs, blobs, chunk=None):
+        jobs = list(jobs)
+        size = chunk or max(1, -(-len(jobs) // (4 * self.workers)))
+        chunks = [jobs[i:i + size] for i in range(0, len(jobs), size)]
+        got = {}
+        for ch, rows in self.stream(chunks, blobs):
+            for j, r in zip(ch, rows):
+                got[j.index] = r
+        return [got[j.index] for j in jobs]
+
+
+def _lost(job, e):
+    from .worker import _failed, _why
+    row = {"point": job.point, "scenario": job.scenario}
+    row.update(dict(job.inputs))
+    return _failed(row, "error", "worker lost: " + _why(e))
+
+
+@contextmanager
+def backend(scheduler: str | None = None, workers: int | None = None, serial: bool = False):
+    if serial:
+        yield Serial()
+        return
+    from distributed import Client, LocalCluster
+    address = scheduler_address(scheduler)
+    cluster = None
+    try:
+        if address:
+            try:
+                client = Client(address, timeout="10s")
+            except (OSError, TimeoutError) as e:
+                raise ClusterError(f"cannot reach the Dask scheduler {address}: {e}") from None
+            where = f"the cluster at {address}"
+        else:
+            n = workers or os.cpu_count() or 1
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+            where = f"a local cluster of {n} worker{'s' if n > 1 else ''}"
+    except ClusterError:
+        raise
+    try:
+        yield Dask(client, where)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,79 @@
+"""Named measures of one run, computed where the run happened (for costs and tables).
+
+A measure is {metric, signals, window, scale, ...} over recorded labels (`plant.x[2]`),
+in the FMU's units:
+
+    sum_sq     scale * sum over samples in the window of y^2, summed over the signals
+               (seed 000's F = 1000 (sum e_y^2 + sum e_theta^2 + sum e_phi^2) on a 10 ms grid)
+    ise, iae   scale * integral of y^2 / |y| (trapezoid), summed over the signals
+    max_abs    largest |y| in the window over the signals
+    final_abs  largest |y| at the window's last sample over the signals
+
+A run that diverged (NaN samples) gives NaN, which a cost treats as failed.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+METRICS = ("sum_sq", "ise", "iae", "max_abs", "final_abs")
+KEYS = ("metric", "signals", "window", "scale")
+
+
+class MeasureError(ValueError):
+    pass
+
+
+def check(name: str, spec: dict) -> dict:
+    """A measure spec with defaults filled; MeasureError names the field that is wrong."""
+    if not isinstance(spec, dict):
+        raise MeasureError(f"measure {name!r} must be a mapping {{metric, signals, window}}")
+    for k in spec:
+        if k not in KEYS:
+            raise MeasureError(f"measure {name!r}: unknown key {k!r} (valid: {', '.join(KEYS)})")
+    m = spec.get("metric")
+    if m not in METRICS:
+        raise MeasureError(f"measure {name!r}: metric {m!r} unknown (valid: {', '.join(METRICS)})")
+    sig = spec.get("signals")
+    if isinstance(sig, str):
+        sig = [sig]
+    if not isinstance(sig, list) or not sig or not all(isinstance(s, str) for s in sig):
+        raise MeasureError(f"measure {name!r}: signals must be a list of recorded names, "
+                           "e.g. [\"plant.x[2]\"]")
+    w = spec.get("window")
+    if w is not None and (not isinstance(w, list) or len(w) != 2 or w[1] <= w[0]):
+        raise MeasureError(f"measure {name!r}: window must be [t_start, t_end] with start < end")
+    scale = spec.get("scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)):
+        raise MeasureError(f"measure {name!r}: scale must be a number")
+    return {"metric": m, "signals": list(sig), "window": None if w is None else
+            (float(w[0]), float(w[1])), "scale": float(scale)}
+
+
+def evaluate(spec: dict, res) -> float:
+    """The measure's value on a Result."""
+    t = res.time
+    mask = np.ones(len(t), bool)
+    if spec["window"]:
+        a, b = spec["window"]
+        mask = (t >= a - 1e-9) & (t <= b + 1e-9)
+    ys = []
+    for lab in spec["signals"]:
+        if lab not in res.signals:
+            raise MeasureError(f"measure signal {lab!r} is not recorded (recorded: "
+                               + ", ".join(sorted(res.signals)) + ")")
+        ys.append(np.asarray(res.signals[lab], float)[mask])
+    tt = t[mask]
+    if not len(tt) or any(not np.all(np.isfinite(y)) for y in ys):
+        return math.nan
+    m, k = spec["metric"], spec["scale"]
+    if m == "sum_sq":
+        return k * float(sum(np.sum(y * y) for y in ys))
+    if m == "ise":
+        return k * float(sum(np.trapz(y * y, tt) for y in ys))
+    if m == "iae":
+        return k * float(sum(np.trapz(np.abs(y), tt) for y in ys))
+    if m == "max_abs":
+        return k * float(max(np.max(np.abs(y)) for y in ys))
+    return k * float(max(abs(y[-1]) for y in ys))          # final_abs

@@ -1,0 +1,106 @@
+"""Run a sweep: points -> cached or run (on a backend) -> table and pictures.
+
+Each finished point is stored as soon as it arrives (cache.PointStore), so Ctrl-C keeps
+every finished point and running the same sweep again only runs the rest.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import axes as ax
+from . import cache, cluster, jobs, plots, table
+from .spec import Sweep
+
+
+@dataclass
+class Outcome:
+    out_dir: Path
+    csv: Path | None
+    parquet: Path | None
+    pictures: list
+    points: int
+    reused: int
+    ran: int
+    interrupted: bool
+    rows: list
+    where: str = ""
+
+    @property
+    def counts(self) -> dict:
+        out = {}
+        for r in self.rows:
+            out[r.get("status", "?")] = out.get(r.get("status", "?"), 0) + 1
+        return out
+
+
+def input_columns(sweep: Sweep) -> list[str]:
+    return [a.target + (f" [{a.unit}]" if a.unit else "") for a, _ in sweep.axes]
+
+
+def plan_jobs(sweep: Sweep, engine=None):
+    """All jobs of the sweep in table order, and the FMU bytes they need."""
+    pts = ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed)
+    cols = input_columns(sweep)
+    out, blobs = [], {}
+    for s, (path, line) in enumerate(sweep.scenarios):
+        t = jobs.target(path, sweep.axes, sweep.file, sweep.expect, (), engine, line)
+        blobs.update(t.blobs)
+        for p, pt in enumerate(pts):
+            vals = [pt[a.target] for a, _ in sweep.axes]
+            out.append(t.job(s * len(pts) + p, p, vals, zip(cols, vals)))
+    return out, blobs
+
+
+def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=None,
+        workers=None, serial=False, progress=True, log=None) -> Outcome:
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    all_jobs, blobs = plan_jobs(sweep, engine)
+    out_dir = Path(out_root) / sweep.name
+    store = cache.PointStore(out_dir)
+    rows: dict[int, dict] = {}
+    todo = []
+    for j in all_jobs:
+        r = store.get(j.key)
+        if r is None:
+            todo.append(j)
+        else:
+            rows[j.index] = r
+    reused = len(rows)
+    interrupted = False
+    where = ""
+    try:
+        if todo:
+            with cluster.backend(scheduler, workers, serial) as b:
+                where = b.where
+                log(f"{sweep.name}: {len(all_jobs)} points, {reused} reused from "
+                    f"{store.dir}, {len(todo)} to run on {where}")
+                _run_todo(b, todo, blobs, store, rows, progress)
+        else:
+            log(f"{sweep.name}: {len(all_jobs)} points, all {reused} reused from {store.dir}")
+    except KeyboardInterrupt:
+        interrupted = True
+    ordered = [rows[i] for i in sorted(rows)]
+    csv_p = pq_p = None
+    pictures = []
+    if ordered:
+        csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
+        if not interrupted:
+            pictures = plots.draw(sweep, ordered, out_dir)
+    return Outcome(out_dir, csv_p, pq_p, pictures, len(all_jobs), reused,
+                   len(ordered) - reused, interrupted, ordered, where)
+
+
+def _run_todo(b, todo, blobs, store, rows, progress):
+    from tqdm import tqdm
+    bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not progress,
+               dynamic_ncols=True, smoothing=0.1)
+    try:
+        for chunk, got in b.stream([[j] for j in todo], blobs):
+            for j, r in zip(chunk, got):
+                store.put(j.key, r)
+                rows[j.index] = r
+            bar.update(len(chunk))
+    finally:
+        bar.close()

@@ -1,0 +1,142 @@
+"""What a worker does with one sweep point: FMU bytes in, one table row out.
+
+Everything a point needs travels with it (the scenario file's text, the FMU bytes by
+content hash, the values and where they go), so a worker needs no shared file system: FMUs
+are written once per content hash into the worker's temp directory and reused. Whatever
+happens in the run, the point becomes a row: `status` is ok, diverged, failed (the solver
+or the run reported a failure), error (an FMU call failed, or anything unexpected) or
+invalid (the value is not acceptable to the scenario, e.g. outside the FMU's min/max).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import measures, overrides
+
+
+@dataclass(frozen=True)
+class Job:
+    index: int                       # place in the sweep's table (rows are sorted by it)
+    point: int                       # the point's index among the axes' points
+    scenario: str                    # the scenario's name (a table column)
+    file: str                        # where the scenario came from (for messages)
+    text: str                        # the scenario file's content
+    fmus: tuple                      # ((component, sha256), ...)
+    assignments: tuple               # overrides.Assignment per axis
+    values: tuple                    # the point, one value per axis (axis units)
+    inputs: tuple                    # ((column, value), ...) as the table shows them
+    expect: tuple = ()               # the sweep's extra expectations (YAML mappings)
+    measures: tuple = ()             # ((name, spec), ...)
+    engine: str | None = None
+    key: str = ""                    # cache key (cache.point_key)
+    extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+
+def fmu_cache_dir() -> Path:
+    d = Path(os.environ.get("COSIM_FMU_CACHE") or Path(tempfile.gettempdir()) / "cosim-fmus")
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def materialise(sha: str, data: bytes | None) -> Path:
+    """The worker-local file of an FMU, written (atomically) on first use."""
+    p = fmu_cache_dir() / f"{sha}.fmu"
+    if not p.is_file():
+        if data is None:
+            raise FileNotFoundError(f"FMU {sha[:12]} is not in the worker cache and was not sent")
+        if hashlib.sha256(data).hexdigest() != sha:
+            raise ValueError(f"FMU bytes do not match their hash {sha[:12]}")
+        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, p)
+    return p
+
+
+def run_jobs(jobs: list, blobs: dict) -> list[dict]:
+    """Run several points (one Dask task); `blobs` maps sha256 -> FMU bytes."""
+    return [run_job(j, blobs) for j in jobs]
+
+
+def run_job(job: Job, blobs: dict) -> dict:
+    row = {"point": job.point, "scenario": job.scenario}
+    row.update(dict(job.inputs))
+    try:
+        plan = _plan(job, blobs)
+    except Exception as e:  # noqa: BLE001 - a bad point is a row, never a crash of the sweep
+        return _failed(row, "invalid", _why(e))
+    try:
+        res = _run(plan, job.engine)
+    except Exception as e:  # noqa: BLE001 - an FMU error, a Zeno burst, anything: a row
+        return _failed(row, "error", _why(e))
+    row["status"] = ("diverged" if res.diverged_at is not None else
+                     "failed" if res.failure else "ok")
+    row["diverged"] = res.diverged_at is not None
+    row["diverged_at"] = math.nan if res.diverged_at is None else float(res.diverged_at)
+    row["failure"] = res.failure or ""
+    row["passed"] = bool(res.passed) and row["status"] == "ok"
+    _verdict_columns(row, res.verdicts)
+    for lab, m in res.metrics.items():
+        for k in ("max_abs", "final", "iae", "ise"):
+            if k in m:
+                row[f"{lab} {k}"] = _float(m[k])
+    for name, spec in job.measures:
+        try:
+            row[name] = measures.evaluate(spec, res)
+        except measures.MeasureError as e:
+            return _failed(row, "invalid", str(e))
+    row["_wall_time_s"] = float(res.stats.get("wall_time_s", math.nan))   # not in the table
+    return row
+
+
+def _plan(job: Job, blobs: dict):
+    from ..master.plan import resolve
+    from ..scenario.schema import parse_doc
+    paths = {c: str(materialise(sha, blobs.get(sha))) for c, sha in job.fmus}
+    doc = overrides.read(job.text, job.file)
+    overrides.apply(doc, list(job.assignments), list(job.values))
+    overrides.set_fmus(doc, paths)
+    overrides.add_expectations(doc, list(job.expect))
+    base = Path(job.file).parent
+    return resolve(parse_doc(doc, job.file, base if base.is_dir() else None))
+
+
+def _run(plan, engine):
+    from ..runner import run
+    if engine is None:
+        return run(plan, progress=False)
+    return run(plan, progress=False, engine=engine)
+
+
+def _verdict_columns(row, verdicts):
+    seen = {}
+    for v in verdicts:
+        name = v.get("expect") or v.get("metric")
+        if name in seen:
+            name = f"{name} (line {v.get('line')})"
+        seen[name] = True
+        val = v.get("value")
+        row[name] = val if isinstance(val, bool) else _float(val)
+        row[f"{name} holds"] = bool(v.get("holds"))
+
+
+def _failed(row, status, why):
+    row.update({"status": status, "diverged": False, "diverged_at": math.nan, "failure": why,
+                "passed": False})
+    return row
+
+
+def _why(e: BaseException) -> str:
+    msg = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {msg[0] if msg else ''}"[:500]
+
+
+def _float(x):
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
