@@ -96,6 +96,8 @@ def draw(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
         a = grid[0]
         cols = sweep.plot.get("lines") or ([color] if color else [])
         cols = [c for c in cols if _numeric(rows, c)] or cols[:1]
+        if not cols:
+            return []
         fig, axs = plt.subplots(max(1, len(cols)), 1, figsize=(6.4, 2.6 * max(1, len(cols))),
                                 squeeze=False, sharex=True, layout="constrained")
         for k, c in enumerate(cols):

@@ -5,7 +5,10 @@ every finished point and running the same sweep again only runs the rest.
 """
 from __future__ import annotations
 
+import logging
+import signal
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,6 +73,7 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
     reused = len(rows)
     interrupted = False
     where = ""
+    restore = _first_interrupt_only()
     try:
         if todo:
             with cluster.backend(scheduler, workers, serial) as b:
@@ -81,15 +85,34 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
             log(f"{sweep.name}: {len(all_jobs)} points, all {reused} reused from {store.dir}")
     except KeyboardInterrupt:
         interrupted = True
-    ordered = [rows[i] for i in sorted(rows)]
-    csv_p = pq_p = None
-    pictures = []
-    if ordered:
-        csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
-        if not interrupted:
-            pictures = plots.draw(sweep, ordered, out_dir)
+        logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
+    try:
+        ordered = [rows[i] for i in sorted(rows)]
+        csv_p = pq_p = None
+        pictures = []
+        if ordered:
+            csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
+            if not interrupted:
+                pictures = plots.draw(sweep, ordered, out_dir)
+    finally:
+        restore()
     return Outcome(out_dir, csv_p, pq_p, pictures, len(all_jobs), reused,
                    len(ordered) - reused, interrupted, ordered, where)
+
+
+def _first_interrupt_only():
+    """Ctrl-C stops the sweep once; a second one while the finished points are being
+    written is ignored, so the table is never left half-written. Returns the undo."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    return lambda: signal.signal(signal.SIGINT, previous)
 
 
 def _run_todo(b, todo, blobs, store, rows, progress):

@@ -77,7 +77,8 @@ def run_job(job: Job, blobs: dict) -> dict:
                      "failed" if res.failure else "ok")
     row["diverged"] = res.diverged_at is not None
     row["diverged_at"] = math.nan if res.diverged_at is None else float(res.diverged_at)
-    row["failure"] = res.failure or ""
+    row["failure"] = res.failure or (f"diverged at t = {res.diverged_at:.6g} s (a state "
+                                     "beyond 1e8 or not finite)" if row["diverged"] else "")
     row["passed"] = bool(res.passed) and row["status"] == "ok"
     _verdict_columns(row, res.verdicts)
     for lab, m in res.metrics.items():
