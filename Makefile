@@ -12,7 +12,7 @@ unexport NAME FORCE STRICT
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless bench clean report browser
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser
 
 venv: $(STAMP)
 
@@ -79,6 +79,14 @@ scenarios: $(STAMP)
 report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim.report
+
+# Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster
+# (one worker per core); results/<sweep>/ holds the table (CSV, Parquet) and the picture.
+# A rerun reuses every finished point (Ctrl-C keeps them too).
+sweeps: $(STAMP)
+	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_tuned_ic1)
+	$(PYTHON) -m cosim sweep dip_payload_range
+	$(PYTHON) -m cosim sweep dip_working_range
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).

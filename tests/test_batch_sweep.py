@@ -272,3 +272,42 @@ def test_real_scheduler_and_workers_without_the_files_give_the_serial_table(tmp_
                 pr.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 pr.kill()
+
+
+def test_sweep_file_names_its_expectation_columns(tmp_path, monkeypatch):
+    p = _folder(tmp_path)
+    monkeypatch.chdir(p.parent)
+    f = p.parent / "named.yaml"
+    f.write_text(f"""sweep:
+  name: named
+  scenario: {p}
+  vary:
+    ctrl.K[1,1]: 0.5,1.5
+  expect:
+    - {{name: small at 1 s, metric: final_value, signal: "plant.x[1]", below: 0.05,
+       claim: "decays below 0.05 within 1 s"}}
+""")
+    out = sweep.run(spec.from_file(f), tmp_path / "res", serial=True, progress=False,
+                    log=lambda m: None)
+    slow, fast = out.rows
+    # x(1) = exp(-(1 + 2K)/0.5): K = 0.5 -> 0.018, K = 1.5 -> 0.0003 (both below 0.05)
+    assert slow["small at 1 s"] == pytest.approx(math.exp(-4.0), rel=1e-6)
+    assert fast["small at 1 s"] == pytest.approx(math.exp(-8.0), rel=1e-5)
+    assert slow["small at 1 s holds"] and fast["small at 1 s holds"]
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "scenarios" / "sweeps").glob("*.yaml")))
+def test_committed_sweeps_are_valid(name, monkeypatch, fmu):
+    monkeypatch.chdir(ROOT)
+    sw = spec.from_file(ROOT / "scenarios" / "sweeps" / f"{name}.yaml")
+    for path, _ in sw.scenarios:
+        for c in ("dip_payload", "dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_tuned"):
+            fmu(c)
+    jobs, blobs = sweep.plan_jobs(sw)
+    n = math.prod(len(a.values) for a, _ in sw.axes)
+    assert len(jobs) == len(sw.scenarios) * n
+    assert all(sha in blobs for j in jobs for _, sha in j.fmus)
+    # a parameter goes under parameters:, a state under start:
+    where = {"plant.m3": "parameters", "plant.theta": "start", "plant.phi": "start"}
+    for a, (axis, _) in zip(jobs[0].assignments, sw.axes):
+        assert a.section == where[axis.target]

@@ -28,25 +28,36 @@ class Target:
     expect: tuple
     measures: tuple
     engine: str | None
+    names: tuple = ()           # table columns of the extra expectations (None: their text)
 
     def job(self, index: int, point: int, values, inputs) -> Job:
-        key = cache.point_key(self.text, self.guids, self.assignments, values, self.expect,
-                              self.measures, self.engine)
+        key = cache.point_key(self.text, self.guids, self.assignments, values,
+                              self.expect + self.names, self.measures, self.engine)
         return Job(index, point, self.name, self.file, self.text, self.fmus, self.assignments,
-                   tuple(float(v) for v in values), tuple(inputs), self.expect, self.measures,
-                   self.engine, key)
+                   tuple(float(v) for v in values), tuple((c, float(v)) for c, v in inputs),
+                   self.expect, self.measures,
+                   self.engine, key, self.names)
 
 
 def target(path: Path, axes: list, axis_file: str, expect=(), measures=(), engine=None,
            line: int = 0) -> Target:
     """Read and check one scenario for a sweep over `axes` [(Axis, line), ...]."""
-    from ..master.plan import resolve
-    from ..scenario.schema import parse_doc
     file = str(path)
     try:
         text = path.read_text()
     except OSError as e:
         raise ScenarioError(axis_file, line, f"cannot read {file}: {e.strerror}") from None
+    return target_from_text(file, text, axes, axis_file, expect, measures, engine)
+
+
+def target_from_text(file: str, text: str, axes: list, axis_file: str = "", expect=(),
+                     measures=(), engine=None) -> Target:
+    """As `target`, for a scenario given as text (`file` names it in messages; relative
+    FMU paths are taken from the working directory or the folder `file` is in)."""
+    from ..master.plan import resolve
+    from ..scenario.schema import parse_doc
+    path = Path(file)
+    axis_file = axis_file or file
     doc = overrides.read(text, file)
     plan = resolve(parse_doc(doc, file, path.parent))
     assignments = []
@@ -55,6 +66,8 @@ def target(path: Path, axes: list, axis_file: str, expect=(), measures=(), engin
             assignments.append(overrides.classify(overrides.read(text, file), plan, a.target, a.unit))
         except overrides.OverrideError as e:
             raise ScenarioError(axis_file, ln, f"{e} (in {file})") from None
+    names = tuple(e.get("name") for e in expect)
+    expect = [_without(e, "name") for e in expect]
     if expect:   # the sweep's own expectations must make sense on this scenario
         doc = overrides.read(text, file)
         overrides.add_expectations(doc, list(expect))
@@ -72,4 +85,11 @@ def target(path: Path, axes: list, axis_file: str, expect=(), measures=(), engin
         guids.append(cp.md.guid)
     return Target(plan.scenario.name, file, text, tuple(fmus), tuple(guids), tuple(assignments),
                   blobs, tuple(overrides.marked(e) for e in expect),
-                  tuple(measures), engine)
+                  tuple(measures), engine, names)
+
+
+def _without(m, key):
+    """A copy of a YAML mapping without `key`, keeping its line numbers."""
+    out = overrides.marked(m)
+    out.pop(key, None)
+    return out

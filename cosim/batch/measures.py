@@ -71,9 +71,9 @@ def evaluate(spec: dict, res) -> float:
     if m == "sum_sq":
         return k * float(sum(np.sum(y * y) for y in ys))
     if m == "ise":
-        return k * float(sum(np.trapz(y * y, tt) for y in ys))
+        return k * float(sum(np.trapezoid(y * y, tt) for y in ys))
     if m == "iae":
-        return k * float(sum(np.trapz(np.abs(y), tt) for y in ys))
+        return k * float(sum(np.trapezoid(np.abs(y), tt) for y in ys))
     if m == "max_abs":
         return k * float(max(np.max(np.abs(y)) for y in ys))
     return k * float(max(abs(y[-1]) for y in ys))          # final_abs

@@ -109,9 +109,9 @@ def draw(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
                               for r in rs], float)
                 ok = np.array([_ok(r, mark) for r in rs])
                 line, = axp.plot(x, np.where(ok, y, np.nan), ".-", label=s)
-                if (~ok).any():
-                    axp.plot(x[~ok], np.where(np.isfinite(y[~ok]), y[~ok], 0.0), "x",
-                             color=line.get_color())
+                if (~ok).any():     # at the bottom edge: a fallen run's numbers are no scale
+                    axp.plot(x[~ok], np.full((~ok).sum(), 0.03), "x", color=line.get_color(),
+                             transform=axp.get_xaxis_transform(), clip_on=False)
             axp.set_ylabel(_short(c), fontsize=8)
             axp.grid(True, alpha=0.3)
         axs[-1][0].set_xlabel(inputs[0])

@@ -11,7 +11,8 @@ A sweep file (scenarios/sweeps/<name>.yaml):
         plant.theta: {values: "0:10:5", unit: deg}
       samples: 200                         # draws of the random axes (Monte Carlo)
       seed: 1
-      expect: [...]                        # extra expectations, as in a scenario, at every point
+      expect: [...]                        # extra expectations, as in a scenario, at every point;
+                                           # `name:` sets their table column (default: the text)
       plot: {color: <column>, mark: <boolean column>, lines: [<column>, ...]}
 
 Every mistake is a ScenarioError (`file:line: message`), so the command exits 2 with one line.
@@ -122,6 +123,10 @@ def from_file(path: Path) -> Sweep:
     if not isinstance(expect, list) or not all(isinstance(e, dict) for e in expect):
         raise ScenarioError(file, L("expect"), "expect must be a list of expectations, as in a "
                             "scenario file")
+    for e in expect:
+        if "name" in e and (not isinstance(e["name"], str) or not e["name"].strip()):
+            raise ScenarioError(file, e.line_of("name"), "an expectation's name: is the column "
+                                "it gets in the table, a non-empty string")
     plot = s.get("plot", MDict())
     if not isinstance(plot, dict):
         raise ScenarioError(file, L("plot"), "plot must be a mapping {color, mark, lines}")

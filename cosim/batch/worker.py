@@ -13,6 +13,7 @@ import hashlib
 import math
 import os
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +35,7 @@ class Job:
     measures: tuple = ()             # ((name, spec), ...)
     engine: str | None = None
     key: str = ""                    # cache key (cache.point_key)
+    names: tuple = ()                # table columns of the extra expectations
     extra: dict = field(default_factory=dict, compare=False, hash=False)
 
 
@@ -65,12 +67,17 @@ def run_jobs(jobs: list, blobs: dict) -> list[dict]:
 def run_job(job: Job, blobs: dict) -> dict:
     row = {"point": job.point, "scenario": job.scenario}
     row.update(dict(job.inputs))
+    reuse = all(a.section != "signal" for a in job.assignments)
     try:
-        plan = _plan(job, blobs)
+        if reuse:       # values of variables: one resolved plan and its instances per process
+            base = _base(job, blobs)
+            plan, over = base.plan, base.overrides(job)
+        else:           # a signal setting changes the plan itself: resolve this point's file
+            plan, over = _plan(job, blobs), []
     except Exception as e:  # noqa: BLE001 - a bad point is a row, never a crash of the sweep
         return _failed(row, "invalid", _why(e))
     try:
-        res = _run(plan, job.engine)
+        res = base.run(over) if reuse else _run(plan, job.engine)
     except Exception as e:  # noqa: BLE001 - an FMU error, a Zeno burst, anything: a row
         return _failed(row, "error", _why(e))
     row["status"] = ("diverged" if res.diverged_at is not None else
@@ -80,7 +87,7 @@ def run_job(job: Job, blobs: dict) -> dict:
     row["failure"] = res.failure or (f"diverged at t = {res.diverged_at:.6g} s (a state "
                                      "beyond 1e8 or not finite)" if row["diverged"] else "")
     row["passed"] = bool(res.passed) and row["status"] == "ok"
-    _verdict_columns(row, res.verdicts)
+    _verdict_columns(row, res.verdicts, job.names)
     for lab, m in res.metrics.items():
         for k in ("max_abs", "final", "iae", "ise"):
             if k in m:
@@ -90,16 +97,87 @@ def run_job(job: Job, blobs: dict) -> dict:
             row[name] = measures.evaluate(spec, res)
         except measures.MeasureError as e:
             return _failed(row, "invalid", str(e))
+        except Exception as e:  # noqa: BLE001 - still a row
+            return _failed(row, "error", _why(e))
     row["_wall_time_s"] = float(res.stats.get("wall_time_s", math.nan))   # not in the table
     return row
 
 
-def _plan(job: Job, blobs: dict):
+class _Base:
+    """A scenario resolved once per process, run point after point with new values.
+
+    With the master's Session (instances kept, reset between runs) when it is there, else
+    a fresh run of a copy of the plan whose start values are the point's."""
+
+    def __init__(self, plan, engine):
+        self.plan, self.engine = plan, engine
+        self.session = None
+        try:
+            from ..master.session import Session
+        except ImportError:
+            Session = None
+        if Session is not None:
+            self.session = Session(plan, engine=engine or "c")
+
+    def overrides(self, job: Job) -> list:
+        """[(Var, value in the FMU's unit)], checked as a value in the file would be."""
+        from ..master.plan import _convert
+        from ..scenario.schema import Quantity
+        out = []
+        for a, x in zip(job.assignments, job.values):
+            v = self.plan.components[a.owner].vars[a.key]
+            out.append((v, _convert(job.file, Quantity(float(x), a.unit, 0), v)))
+        return out
+
+    def run(self, over: list):
+        from ..analysis.expect import evaluate
+        if self.session is not None:
+            res = self.session.run(over)
+            evaluate(self.plan, res)
+            return res
+        return _run(_with_starts(self.plan, over), self.engine)
+
+
+def _with_starts(plan, over: list):
+    """A shallow copy of the plan whose components start from the point's values."""
+    import copy
+    import dataclasses
+    p = copy.copy(plan)
+    p.components = dict(plan.components)
+    for name, cp in plan.components.items():
+        mine = {v.vr: (v, x) for v, x in over if v.comp == name}
+        if mine:
+            starts = [(v, mine.pop(v.vr)[1] if v.vr in mine else x) for v, x in cp.start_values]
+            starts += list(mine.values())
+            p.components[name] = dataclasses.replace(cp, start_values=starts)
+    return p
+
+
+_local = threading.local()      # Sessions are not thread-safe: one cache per worker thread
+_KEEP = 8
+
+
+def _base(job: Job, blobs: dict) -> _Base:
+    cache = getattr(_local, "bases", None)
+    if cache is None:
+        cache = _local.bases = {}
+    key = (job.text, job.fmus, repr(job.expect), job.engine)
+    if key not in cache:
+        if len(cache) >= _KEEP:
+            old = cache.pop(next(iter(cache)))
+            if old.session is not None:
+                old.session.close()
+        cache[key] = _Base(_plan(job, blobs, values=False), job.engine)
+    return cache[key]
+
+
+def _plan(job: Job, blobs: dict, values: bool = True):
     from ..master.plan import resolve
     from ..scenario.schema import parse_doc
     paths = {c: str(materialise(sha, blobs.get(sha))) for c, sha in job.fmus}
     doc = overrides.read(job.text, job.file)
-    overrides.apply(doc, list(job.assignments), list(job.values))
+    if values:
+        overrides.apply(doc, list(job.assignments), list(job.values))
     overrides.set_fmus(doc, paths)
     overrides.add_expectations(doc, list(job.expect))
     base = Path(job.file).parent
@@ -113,10 +191,11 @@ def _run(plan, engine):
     return run(plan, progress=False, engine=engine)
 
 
-def _verdict_columns(row, verdicts):
+def _verdict_columns(row, verdicts, names=()):
     seen = {}
-    for v in verdicts:
-        name = v.get("expect") or v.get("metric")
+    own = [None] * (len(verdicts) - len(names)) + list(names)   # the sweep's come last
+    for v, given in zip(verdicts, own):
+        name = given or v.get("expect") or v.get("metric")
         if name in seen:
             name = f"{name} (line {v.get('line')})"
         seen[name] = True

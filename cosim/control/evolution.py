@@ -23,13 +23,16 @@ class GAResult:
 def genetic_search(cost, bounds, islands: int = 2, population: int = 25,
                    generations: int = 100, seed: int = 0, migrate_every: int = 10,
                    migrants: int = 2, elite: int = 2, crossover_rate: float = 0.8,
-                   mutation_scale: float = 0.1, stall_generations: int = 30,
-                   initial=None) -> GAResult:
+                   mutation_scale: float = 0.1, stall_generations: int | None = 30,
+                   initial=None, batch_cost=None) -> GAResult:
     """Minimise cost(x) over the box `bounds` [(lo, hi), ...].
 
     `initial`, if given, is put into every island (e.g. the untuned Ke = Kec = Ku = 1), so the
     result can only improve on it. Stops after `generations`, or after `stall_generations`
-    without improvement of the best cost.
+    without improvement of the best cost (None: never). `batch_cost(X)`, if given, replaces
+    `cost`: it gets the candidates of every island of a generation at once (an array, one row
+    per candidate) and returns their costs, so that they can run in parallel; the search is
+    the same either way (evaluating draws no random numbers).
     """
     rng = np.random.default_rng(seed)
     lo, hi = np.array(bounds, dtype=float).T
@@ -37,20 +40,25 @@ def genetic_search(cost, bounds, islands: int = 2, population: int = 25,
     n = len(lo)
     evaluations = 0
 
-    def evaluate(P):
+    def evaluate(Ps):
+        """Costs of several islands' candidates, in one batch."""
         nonlocal evaluations
-        evaluations += len(P)
-        return np.array([cost(x) for x in P], dtype=float)
+        X = np.concatenate(Ps) if Ps else np.zeros((0, n))
+        evaluations += len(X)
+        f = (np.asarray(batch_cost(X), dtype=float) if batch_cost is not None else
+             np.array([cost(x) for x in X], dtype=float))
+        return np.split(f, np.cumsum([len(P) for P in Ps])[:-1])
 
     pops = [lo + rng.random((population, n)) * span for _ in range(islands)]
     if initial is not None:
         for P in pops:
             P[0] = np.clip(initial, lo, hi)
-    fits = [evaluate(P) for P in pops]
+    fits = evaluate(pops)
     best_x, best_f = None, np.inf
     history, stall = [], 0
     gen = 0
     for gen in range(1, generations + 1):
+        offspring = []
         for k in range(islands):
             P, f = pops[k], fits[k]
             order = np.argsort(f, kind="stable")
@@ -65,9 +73,10 @@ def genetic_search(cost, bounds, islands: int = 2, population: int = 25,
                     mask = rng.random(n) < 1.0 / n
                     x[mask] += rng.normal(0, mutation_scale, mask.sum()) * span[mask]
                     children.append(np.clip(x, lo, hi))
-            children = np.array(children[:population])
-            fc = np.concatenate([f[order[:elite]], evaluate(children[elite:])])
-            pops[k], fits[k] = children, fc
+            offspring.append((np.array(children[:population]), f[order[:elite]]))
+        new = evaluate([c[elite:] for c, _ in offspring])
+        for k, ((children, f_elite), fc) in enumerate(zip(offspring, new)):
+            pops[k], fits[k] = children, np.concatenate([f_elite, fc])
         if islands > 1 and gen % migrate_every == 0:
             bests = [pops[k][np.argsort(fits[k], kind="stable")[:migrants]] for k in range(islands)]
             bestf = [np.sort(fits[k], kind="stable")[:migrants] for k in range(islands)]
@@ -83,7 +92,7 @@ def genetic_search(cost, bounds, islands: int = 2, population: int = 25,
         else:
             stall += 1
         history.append(best_f)
-        if stall >= stall_generations:
+        if stall_generations is not None and stall >= stall_generations:
             break
     return GAResult(best_x, best_f, gen, evaluations, history)
 

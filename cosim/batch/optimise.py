@@ -1,0 +1,145 @@
+"""Optimisation on the sweep runner: a cost written from scenario measures, minimised by the
+island GA (seed 000) or by scipy's differential evolution (seed 001), every candidate run as
+FMU co-simulations on the same backends as a sweep (serial, LocalCluster, a scheduler).
+
+    problem = Problem(
+        scenarios=[("ic1", text1), ("ic2", text2)],           # scenario files' text (or paths)
+        parameters=[("ctrl.Ke", 0.5, 2.0), ("ctrl.Kec", 0.5, 2.0), ("ctrl.Ku", 0.5, 2.0)],
+        measures={"F": {"metric": "sum_sq", "signals": [...], "window": [0, 5], "scale": 1000},
+                  "upright": {"metric": "final_abs", "signals": [...], "window": [0, 5]}},
+        cost="F", fail_if=("upright", 0.01), fail_cost=1e6)
+    with cluster.backend() as b:
+        res = ga(problem, b, islands=2, population=25, generations=1000, seed=0)
+
+The cost of a candidate is the sum over scenarios of the `cost` measure; a scenario run
+that did not finish ok (diverged, failed, FMU error) or whose `fail_if` measure reaches the
+threshold costs `fail_cost` instead. Same seed, same result, on any number of workers.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import axes as ax
+from . import measures as ms
+from .jobs import target_from_text
+
+
+@dataclass
+class Problem:
+    scenarios: list                  # [(name or path, text or None), ...] or [path, ...]
+    parameters: list                 # [(target, lo, hi), ...] in the FMU's units
+    measures: dict
+    cost: str
+    fail_if: tuple | None = None     # (measure, threshold): at or above it the run failed
+    fail_cost: float = 1.0e6
+    engine: str | None = None
+
+    def __post_init__(self):
+        for name, spec in list(self.measures.items()):
+            self.measures[name] = ms.check(name, spec)
+        if self.cost not in self.measures:
+            raise ms.MeasureError(f"cost {self.cost!r} is not one of the measures "
+                                  f"({', '.join(self.measures)})")
+        if self.fail_if and self.fail_if[0] not in self.measures:
+            raise ms.MeasureError(f"fail_if {self.fail_if[0]!r} is not one of the measures")
+        for t, lo, hi in self.parameters:
+            ax.parse_values(t, [lo, hi])       # the target's form
+            if not lo < hi:
+                raise ValueError(f"{t}: bounds ({lo}, {hi}) must have lo < hi")
+
+    @property
+    def bounds(self):
+        return [(float(lo), float(hi)) for _, lo, hi in self.parameters]
+
+
+@dataclass
+class Evaluator:
+    """cost(X) for many candidates at once, each candidate one run per scenario."""
+    problem: Problem
+    backend: object
+    evaluations: int = 0
+    runs: int = 0
+    failures: dict = field(default_factory=dict)     # status -> count
+
+    def __post_init__(self):
+        p = self.problem
+        axes = [(ax.parse_values(t, [lo, hi]), 0) for t, lo, hi in p.parameters]
+        self.targets = []
+        for item in p.scenarios:
+            name, text = (item, None) if isinstance(item, (str, Path)) else item
+            if text is None:
+                text = Path(name).read_text()
+            self.targets.append(target_from_text(str(name), text, axes,
+                                                 measures=tuple(p.measures.items()),
+                                                 engine=p.engine))
+        self.blobs = {}
+        for t in self.targets:
+            self.blobs.update(t.blobs)
+
+    def rows(self, X) -> list[list[dict]]:
+        """The table rows of each candidate (one per scenario)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        cols = [t for t, _, _ in self.problem.parameters]
+        jobs = []
+        n = len(self.targets)
+        for i, x in enumerate(X):
+            for s, tg in enumerate(self.targets):
+                jobs.append(tg.job(i * n + s, i, x, zip(cols, x)))
+        got = self.backend.map(jobs, self.blobs)
+        self.evaluations += len(X)
+        self.runs += len(jobs)
+        return [got[i * n:(i + 1) * n] for i in range(len(X))]
+
+    def __call__(self, X) -> np.ndarray:
+        return np.array([self.cost(rs) for rs in self.rows(X)], float)
+
+    def cost(self, rows) -> float:
+        p = self.problem
+        total = 0.0
+        for r in rows:
+            bad = r.get("status") != "ok"
+            v = r.get(p.cost, math.nan)
+            if p.fail_if and not bad:
+                f = r.get(p.fail_if[0], math.nan)
+                bad = not (isinstance(f, float) and f < p.fail_if[1])
+            if bad or not (isinstance(v, float) and math.isfinite(v)):
+                self.failures[r.get("status")] = self.failures.get(r.get("status"), 0) + 1
+                total += p.fail_cost
+            else:
+                total += v
+        return total
+
+
+def ga(problem: Problem, backend, seed: int = 0, initial=None, **options):
+    """Seed 000's island GA (cosim.control.evolution) with every generation's candidates
+    of all islands evaluated in one batch."""
+    from ..control.evolution import genetic_search
+    ev = Evaluator(problem, backend)
+    res = genetic_search(None, problem.bounds, seed=seed, initial=initial, batch_cost=ev,
+                         **options)
+    res.runs = ev.runs
+    return res, ev
+
+
+def de(problem: Problem, backend, seed: int = 0, **options):
+    """scipy's differential evolution, its population evaluated by the batch runner
+    (`workers` is a map over the candidates; `updating='deferred'` as scipy requires)."""
+    from scipy.optimize import differential_evolution
+    ev = Evaluator(problem, backend)
+
+    def one(x):           # scipy calls it only for the final polish, if asked
+        return float(ev([x])[0])
+
+    def batch_map(func, candidates):
+        return list(ev(list(candidates)))
+
+    opts = {"polish": False, "tol": 1e-8, "maxiter": 100, "popsize": 15}
+    opts.update(options)
+    res = differential_evolution(one, problem.bounds, workers=batch_map, updating="deferred",
+                                 rng=seed, **opts)
+    res.runs = ev.runs
+    return res, ev

@@ -1,0 +1,80 @@
+"""GA and DE on the sweep runner find a gain through the FMUs, the same on any backend.
+
+The lag x' = (-x + 2u)/0.5 under u = -K x from x0 = 1 has J(K) = int x^2 + u^2 dt
+= (1 + K^2) tau / (2 (1 + 2K)) (for a long run), minimal at K = (sqrt(5) - 1)/2.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+
+import pytest
+
+from cosim.batch import cluster, optimise
+from tests.master_models import build
+
+SCENARIO = """name: lag_lq
+stop_time: 4.0
+step: 0.01
+components:
+  plant: {fmu: FMUDIR/lag.fmu, interface: model-exchange}
+  ctrl: {fmu: FMUDIR/gain.fmu, interface: model-exchange}
+solver: {method: cvode-bdf, rtol: 1.0e-10, atol: 1.0e-12}
+signals:
+  r: {constant: 0, unit: rad}
+connections:
+  - plant.x -> ctrl.x
+  - r -> ctrl.r[1]
+  - ctrl.u -> plant.u
+record: [plant.x, ctrl.u]
+"""
+K_OPT = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def _problem(tmp_path, **kw):
+    d = tmp_path / "fmus"
+    d.mkdir(exist_ok=True)
+    for n in ("lag", "gain"):
+        shutil.copy(build(n), d / f"{n}.fmu")
+    text = SCENARIO.replace("FMUDIR", str(d))
+    return optimise.Problem(
+        scenarios=[(str(tmp_path / "lag_lq.yaml"), text)],
+        parameters=[("ctrl.K[1,1]", -0.4, 3.0)],
+        measures={"J": {"metric": "ise", "signals": ["plant.x[1]", "ctrl.u[1]"]},
+                  "end": {"metric": "final_abs", "signals": ["plant.x[1]"]}},
+        cost="J", fail_if=("end", 0.5), **kw)
+
+
+def _j(K):
+    return (1 + K * K) * 0.5 / (2 * (1 + 2 * K))
+
+
+def test_ga_finds_the_analytic_optimum_the_same_serially_and_on_a_cluster(tmp_path):
+    p = _problem(tmp_path)
+    opts = dict(islands=2, population=8, generations=12, migrate_every=3, stall_generations=None)
+    res, ev = optimise.ga(p, cluster.Serial(), seed=4, **opts)
+    assert res.x[0] == pytest.approx(K_OPT, abs=0.02)
+    assert res.fun == pytest.approx(_j(K_OPT), rel=2e-3)
+    assert ev.runs == 16 + 12 * 2 * 6
+    with cluster.backend(workers=2) as b:
+        res2, _ = optimise.ga(p, b, seed=4, **opts)
+    assert list(res2.x) == list(res.x) and res2.history == res.history
+
+
+def test_de_uses_the_batch_runner_and_is_deterministic(tmp_path):
+    p = _problem(tmp_path)
+    a, ev = optimise.de(p, cluster.Serial(), seed=2, maxiter=15, popsize=6)
+    b, _ = optimise.de(p, cluster.Serial(), seed=2, maxiter=15, popsize=6)
+    assert a.x[0] == pytest.approx(K_OPT, abs=0.01)
+    assert a.fun == pytest.approx(_j(K_OPT), rel=2e-3)
+    assert list(a.x) == list(b.x) and a.fun == b.fun
+    assert ev.runs == a.nfev
+
+
+def test_a_failing_candidate_costs_the_penalty(tmp_path):
+    p = _problem(tmp_path, fail_cost=1.0e6)
+    ev = optimise.Evaluator(p, cluster.Serial())
+    # K = -0.9: pole at +1.6/s, x grows past the 0.5 bound; K = 1: fine
+    c = ev([[-0.9], [1.0]])
+    assert c[0] == 1.0e6
+    assert c[1] == pytest.approx(_j(1.0), rel=2e-3)
