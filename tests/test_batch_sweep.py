@@ -40,7 +40,7 @@ connections:
   - ctrl.u -> plant.u
 record: [plant.x]
 expect:
-  - {{metric: final_value, signal: "plant.x[1]", below: 0.5}}
+  - {{metric: final_value, signal: "plant.x[1]", below: 0.5, claim: "decays below 0.5"}}
 """
 
 
