@@ -30,13 +30,15 @@ class Target:
     engine: str | None
     names: tuple = ()           # table columns of the extra expectations (None: their text)
 
-    def job(self, index: int, point: int, values, inputs) -> Job:
+    def job(self, index: int, point: int, values, inputs, cached: bool = True,
+            summary: bool = True) -> Job:
         key = cache.point_key(self.text, self.guids, self.assignments, values,
-                              self.expect + self.names, self.measures, self.engine)
+                              self.expect + self.names, self.measures,
+                              self.engine) if cached else ""
         return Job(index, point, self.name, self.file, self.text, self.fmus, self.assignments,
                    tuple(float(v) for v in values), tuple((c, float(v)) for c, v in inputs),
                    self.expect, self.measures,
-                   self.engine, key, self.names)
+                   self.engine, key, self.names, summary)
 
 
 def target(path: Path, axes: list, axis_file: str, expect=(), measures=(), engine=None,

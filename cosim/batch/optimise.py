@@ -88,7 +88,7 @@ class Evaluator:
         n = len(self.targets)
         for i, x in enumerate(X):
             for s, tg in enumerate(self.targets):
-                jobs.append(tg.job(i * n + s, i, x, zip(cols, x)))
+                jobs.append(tg.job(i * n + s, i, x, zip(cols, x), cached=False, summary=False))
         got = self.backend.map(jobs, self.blobs)
         self.evaluations += len(X)
         self.runs += len(jobs)

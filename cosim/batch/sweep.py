@@ -100,6 +100,14 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
                    len(ordered) - reused, interrupted, ordered, where)
 
 
+def chunks(todo: list, workers: int) -> list[list]:
+    """Points grouped into tasks: a run takes milliseconds, a Dask task about one, so a few
+    points per task (at least 16 tasks per worker, at most 32 points each) keep the
+    workers busy without making Ctrl-C lose much."""
+    size = max(1, min(32, len(todo) // (16 * max(1, workers))))
+    return [todo[i:i + size] for i in range(0, len(todo), size)]
+
+
 def _first_interrupt_only():
     """Ctrl-C stops the sweep once; a second one while the finished points are being
     written is ignored, so the table is never left half-written. Returns the undo."""
@@ -120,7 +128,7 @@ def _run_todo(b, todo, blobs, store, rows, progress):
     bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not progress,
                dynamic_ncols=True, smoothing=0.1)
     try:
-        for chunk, got in b.stream([[j] for j in todo], blobs):
+        for chunk, got in b.stream(chunks(todo, b.workers), blobs):
             for j, r in zip(chunk, got):
                 store.put(j.key, r)
                 rows[j.index] = r

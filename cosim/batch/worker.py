@@ -36,6 +36,7 @@ class Job:
     engine: str | None = None
     key: str = ""                    # cache key (cache.point_key)
     names: tuple = ()                # table columns of the extra expectations
+    summary: bool = True             # per-signal metric columns (optimisers need only measures)
     extra: dict = field(default_factory=dict, compare=False, hash=False)
 
 
@@ -77,7 +78,7 @@ def run_job(job: Job, blobs: dict) -> dict:
     except Exception as e:  # noqa: BLE001 - a bad point is a row, never a crash of the sweep
         return _failed(row, "invalid", _why(e))
     try:
-        res = base.run(over) if reuse else _run(plan, job.engine)
+        res = base.run(over, job.summary) if reuse else _run(plan, job.engine)
     except Exception as e:  # noqa: BLE001 - an FMU error, a Zeno burst, anything: a row
         return _failed(row, "error", _why(e))
     row["status"] = ("diverged" if res.diverged_at is not None else
@@ -88,7 +89,7 @@ def run_job(job: Job, blobs: dict) -> dict:
                                      "beyond 1e8 or not finite)" if row["diverged"] else "")
     row["passed"] = bool(res.passed) and row["status"] == "ok"
     _verdict_columns(row, res.verdicts, job.names)
-    for lab, m in res.metrics.items():
+    for lab, m in (res.metrics.items() if job.summary else ()):
         for k in ("max_abs", "final", "iae", "ise"):
             if k in m:
                 row[f"{lab} {k}"] = _float(m[k])
@@ -129,11 +130,12 @@ class _Base:
             out.append((v, _convert(job.file, Quantity(float(x), a.unit, 0), v)))
         return out
 
-    def run(self, over: list):
+    def run(self, over: list, judge: bool = True):
         from ..analysis.expect import evaluate
         if self.session is not None:
             res = self.session.run(over)
-            evaluate(self.plan, res)
+            if judge or self.plan.scenario.expect:
+                evaluate(self.plan, res)
             return res
         return _run(_with_starts(self.plan, over), self.engine)
 
