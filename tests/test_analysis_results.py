@@ -105,3 +105,13 @@ def test_status_from_the_evaluator_wins_over_holds():
     assert outcome.status(v) == "depends_on_band"
     assert outcome.exit_code([v]) == 0 and outcome.exit_code([v], strict=True) == 1
     assert outcome.summary_line([v, {"holds": True}]) == "1 holds, 1 depends on the band"
+
+
+def test_the_readmes_main_command_exits_zero_with_its_documented_disagreement(fmu, tmp_path, capsys):
+    """`make scenario NAME=lqi_120deg` (README): the run works and its one failing claim is a
+    documented known disagreement, so the exit code is 0 and the summary says so."""
+    fmu("coaxial_arm"), fmu("coaxial_arm_lqi")
+    assert main(["run", "-q", "lqi_120deg", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "PASS:" in out and "1 known disagreement" in out
+    assert main(["run", "-q", "--strict", "lqi_120deg", "--out", str(tmp_path)]) == 1

@@ -108,3 +108,9 @@ def test_a_solver_stop_ends_the_run_where_the_solver_stopped():
     assert part.max() == 0.0
     first_nan = t[np.isnan(y)][0]                # no time in the message: the first NaN
     assert S.failure_time({"failure": "an FMU call failed"}, t, {"y": y})[0] == first_nan
+
+
+def test_the_papers_time_is_read_from_a_number_or_its_text():
+    from cosim.analysis.marks import paper_seconds
+    assert paper_seconds(2.5) == 2.5 and paper_seconds("about 3 s") == 3.0
+    assert paper_seconds("stable after 2.5 sec") == 2.5 and paper_seconds("faster") is None

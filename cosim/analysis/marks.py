@@ -7,6 +7,7 @@ Inputs are a verdict dict (cosim.analysis.expect) and, when known, the expectati
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -21,18 +22,12 @@ def _number(x):
         and math.isfinite(float(x)) else None
 
 
-def settling_geometry(v, spec, time, y, rec_unit, signals=None):
-    """(t0, t1, target, half-band, t_settled) in the recorded unit, or None.
-
-    v: verdict; spec: its ExpectSpec (band, reference); y: the recorded series over `time`."""
-    if v.get("metric") != "settling_time" or spec is None:
-        return None
+def _window_target(v, spec, time, y, rec_unit, signals):
+    """(mask, target, factor spec unit -> recorded unit) of an expectation on a series."""
     win = v.get("window") or (float(time[0]), float(time[-1]))
-    t0, t1 = float(win[0]), float(win[1])
-    mask = (time >= t0 - 1e-12) & (time <= t1 + 1e-12)
+    mask = (time >= float(win[0]) - 1e-12) & (time <= float(win[1]) + 1e-12)
     if not mask.any():
         return None
-    yw = y[mask]
     eu = spec.unit
     f = units.factor(eu, rec_unit) if eu and rec_unit else 1.0
     ref = spec.options.get("reference")
@@ -41,7 +36,24 @@ def settling_geometry(v, spec, time, y, rec_unit, signals=None):
     elif ref is not None and signals is not None and ref.text in signals:
         target = float(np.asarray(signals[ref.text])[mask][-1])
     else:
-        target = float(yw[-1])
+        target = float(y[mask][-1])
+    return mask, target, f
+
+
+def settling_geometry(v, spec, time, y, rec_unit, signals=None):
+    """(t0, t1, target, half-band, t_settled) in the recorded unit, or None.
+
+    v: verdict; spec: its ExpectSpec (band, reference); y: the recorded series over `time`."""
+    if v.get("metric") != "settling_time" or spec is None:
+        return None
+    wt = _window_target(v, spec, time, y, rec_unit, signals)
+    if wt is None:
+        return None
+    mask, target, f = wt
+    t0, t1 = float(time[mask][0]), float(time[mask][-1])
+    if v.get("window"):
+        t0, t1 = float(v["window"][0]), float(v["window"][1])
+    yw = y[mask]
     band = spec.options.get("band", v.get("band"))
     step = abs(target - float(yw[0])) or max(abs(target), 1e-12)
     if isinstance(band, str) and band.strip().endswith("%"):
@@ -52,6 +64,32 @@ def settling_geometry(v, spec, time, y, rec_unit, signals=None):
         half = 0.02 * step                                   # the metric's default
     ts = _number(v.get("value"))
     return t0, t1, target, half, (t0 + ts if ts is not None else None)
+
+
+def rise_interval(v, spec, time, y, rec_unit, signals=None):
+    """(t at 10 %, t at 90 %) of the step towards the target, as the rise-time metric
+    measures it, or None."""
+    if v.get("metric") != "rise_time" or spec is None:
+        return None
+    wt = _window_target(v, spec, time, y, rec_unit, signals)
+    if wt is None:
+        return None
+    mask, target, _ = wt
+    t, yw = time[mask], y[mask]
+    d = target - yw[0]
+    if d == 0 or not np.isfinite(yw).all():
+        return None
+    frac = (yw - yw[0]) / d
+    lo, hi = np.nonzero(frac >= 0.1)[0], np.nonzero(frac >= 0.9)[0]
+    if not len(lo) or not len(hi):
+        return None
+    return float(t[lo[0]]), float(t[hi[0]])
+
+
+def draw_rise(ax, interval, colour, who=""):
+    t10, t90 = interval
+    ax.axvspan(t10, t90, color=colour, alpha=0.10, lw=0,
+               label=wrap(f"{who + ' ' if who else ''}rise 10-90 %: {t90 - t10:.3g} s"))
 
 
 def draw_band(ax, geom, factor, colour, unit="", who=""):
@@ -85,9 +123,18 @@ def same_band(a, b) -> bool:
     return all(abs(x - y) <= 1e-9 * max(1.0, abs(x)) for x, y in zip(a[:4], b[:4]))
 
 
+def paper_seconds(pv):
+    """The paper's time as a number: 2.5, or 'about 2.5 s' -> 2.5 (None if it states none)."""
+    n = _number(pv)
+    if n is not None:
+        return n
+    m = re.search(r"(\d+(?:\.\d+)?)\s*(?:s|sec|seconds?)\b", str(pv or ""))
+    return float(m.group(1)) if m else None
+
+
 def draw_paper_value(ax, v, t0):
     """The paper's number for a time claim, as a vertical line after the window start."""
-    pv = _number(v.get("paper_value"))
+    pv = paper_seconds(v.get("paper_value"))
     if pv is None or v.get("metric") not in _TIME_METRICS:
         return False
     after = f" after {t0:g} s" if t0 else ""

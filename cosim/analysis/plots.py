@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import figstyle as S
-from .marks import claim_note, draw_settling, settling_geometry
+from .marks import claim_note, draw_rise, draw_settling, rise_interval, settling_geometry
 
 SPLIT_RATIO = 25.0     # a signal whose range is this much smaller than its panel's gets its own
 
@@ -139,6 +139,8 @@ def _legend_lines(res, recs):
             if rec.label in (v.get("signals") or []):
                 if v.get("metric") == "settling_time":
                     out += [1, 1]
+                if v.get("metric") == "rise_time":
+                    out += [1]
                 note = claim_note(v)
                 if note:
                     out.append(S.wrap(note).count("\n") + 1)
@@ -155,6 +157,10 @@ def _claims(ax, res, specs, rec, f, colour, unit=None):
                                  rec.unit, res.signals)
         if geom is not None:
             draw_settling(ax, geom, f, colour, unit=S.display(rec.unit, unit)[1])
+        rise = rise_interval(v, specs.get(v.get("line")), res.time, res.signals[rec.label],
+                             rec.unit, res.signals)
+        if rise is not None:
+            draw_rise(ax, rise, colour)
         note = claim_note(v)
         if note:
             notes.append(note)

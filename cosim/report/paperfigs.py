@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import figstyle as S
-from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_settled, same_band, \
-    settling_geometry
+from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_rise, draw_settled, \
+    rise_interval, same_band, settling_geometry
 from ..scenario import ScenarioError
 from .figspec import FigureSpec
 
@@ -59,6 +59,7 @@ def _legend_entries(fig, p, runs):
         for v in runs[scen].doc.get("expectations") or []:
             if p.signal in (v.get("signals") or []):
                 n += [2, 2] if v.get("metric") == "settling_time" else []
+                n += [1, 1] if v.get("metric") == "rise_time" else []
                 note = claim_note(v, label)
                 if note:
                     n.append(S.wrap(note).count("\n") + 1)
@@ -151,6 +152,13 @@ def _claims(ax, fig, p, lines, colour, unit):
                                      run.units.get(p.signal, ""), run.signals)
             if geom is not None:
                 geoms.append((label, who, geom, f, v))
+            rise = rise_interval(v, run.spec_of(v), run.time, run.signals[p.signal],
+                                 run.units.get(p.signal, ""), run.signals)
+            if rise is not None:
+                draw_rise(ax, rise, colour[label], who)
+                key = (str(v.get("paper_value")), "rise")
+                if key not in paper_done and draw_paper_value(ax, v, rise[0]):
+                    paper_done.add(key)
             note = claim_note(v, who)
             if note:
                 notes.append(note)
