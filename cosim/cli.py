@@ -224,6 +224,8 @@ def cmd_compare(args) -> int:
         if j.is_file():
             docs[name] = json.loads(j.read_text())
     out = Path(args.output or Path(args.out) / ("compare_" + "_vs_".join(n for n, _ in results) + ".png"))
+    if not args.signals and not args.unit and _paper_layout(results, args.out, out):
+        return 0
     try:
         plot_compare(results, out, args.signals, args.unit, docs=docs)
     except SignalMismatch as e:
@@ -231,6 +233,31 @@ def cmd_compare(args) -> int:
         return 2
     print(out)
     return 0
+
+
+def _paper_layout(results, out_root, out) -> bool:
+    """Draw the overlay in a paper's layout when a figure file declares these runs in this
+    order (lq_120deg lqi_120deg: seed 002's Fig. 11); False when none does."""
+    from .report import figspec, paperfigs
+    from .report.runs import load_run
+    from .scenario import ScenarioError
+    names = [n for n, _ in results]
+    try:
+        papers = figspec.load_all()
+    except ScenarioError:
+        return False
+    fig = next((f for p in papers for f in p.figures if list(f.runs.values()) == names), None)
+    if fig is None:
+        return False
+    runs = {n: load_run(n, out_root) for n in names}
+    if any(r is None for r in runs.values()):
+        return False
+    try:
+        paperfigs.draw(fig, runs, out)
+    except ScenarioError:
+        return False
+    print(f"{out} (the layout of {fig.title}, {fig.file}:{fig.line})")
+    return True
 
 
 def main(argv=None) -> int:

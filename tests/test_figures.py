@@ -114,3 +114,18 @@ def test_the_papers_time_is_read_from_a_number_or_its_text():
     from cosim.analysis.marks import paper_seconds
     assert paper_seconds(2.5) == 2.5 and paper_seconds("about 3 s") == 3.0
     assert paper_seconds("stable after 2.5 sec") == 2.5 and paper_seconds("faster") is None
+
+
+def test_compare_lq_and_lqi_draws_the_papers_fig_11(fmu, tmp_path, capsys):
+    """`cosim compare lq_120deg lqi_120deg`: seed 002's Fig. 11 layout from the figure file
+    (body 3, body 2, body 1, wheel speed) into results/; another order gets one panel per
+    shared signal."""
+    for name in ("coaxial_arm", "coaxial_arm_lq", "coaxial_arm_lqi"):
+        fmu(name)
+    out = tmp_path / "results"
+    assert main(["compare", "lq_120deg", "lqi_120deg", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "the layout of Fig. 11" in printed
+    assert (out / "compare_lq_120deg_vs_lqi_120deg.png").stat().st_size > 50_000
+    assert main(["compare", "lqi_120deg", "lq_120deg", "--out", str(out)]) == 0
+    assert "layout" not in capsys.readouterr().out.splitlines()[-1]

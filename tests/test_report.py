@@ -64,6 +64,16 @@ def project(tmp_path_factory):
     for name, k in (("loop_a", 2), ("loop_b", 4)):
         (sc / f"{name}.yaml").write_text(LOOP.format(name=name, k=k, lag=lag, gain=gain))
     (sc / "figures" / "seed002.yaml").write_text(textwrap.dedent(FIGURE))
+    sweep = root / "results" / "gain_sweep"          # what a sweep leaves: a picture, a table
+    sweep.mkdir(parents=True)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot([1, 2, 4], [0.8, 0.5, 0.3], "o-")
+    fig.savefig(sweep / "gain_sweep.png", metadata={"Software": None})
+    plt.close(fig)
+    (sweep / "gain_sweep.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
     return root
 
 
@@ -85,7 +95,11 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert "settles fast" in text and "a first-order loop cannot overshoot" in text
     assert "fails (known disagreement)" in text and "claims: 2 hold, 2 known disagreements" in text
     imgs = re.findall(r'<img src="([^"]+)"', text)
-    assert imgs == ["figures/fig_loop.png"] and (project / "report" / imgs[0]).stat().st_size > 20_000
+    assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png"]
+    assert (project / "report" / imgs[0]).stat().st_size > 20_000
+    assert (project / "report" / imgs[1]).read_bytes() == \
+        (project / "results/gain_sweep/gain_sweep.png").read_bytes()
+    assert 'href="../results/gain_sweep/gain_sweep.csv"' in text
     assert 'href="../results/loop_a/loop_a.csv"' in text and 'href="../results/loop_b/loop_b.json"' in text
     assert "http://" not in text and "https://" not in text and "<script" not in text
     guid = json.loads((project / "results/loop_a/loop_a.json").read_text())  # a run was written
@@ -166,7 +180,7 @@ def test_the_report_renders_in_a_real_browser(project, tmp_path):
     report = tmp_path / "report"
     shutil.copytree(project / "report", report)
     result, console = _probe(browser, report / "index.html", tmp_path)
-    assert result["images"] == 1 and result["broken"] == [] and result["remote"] == []
+    assert result["images"] == 2 and result["broken"] == [] and result["remote"] == []
     assert console == []
     shot = tmp_path / "shot.png"
     p = _run_browser(browser, tmp_path, ["--window-size=1200,1800", f"--screenshot={shot}",

@@ -1,0 +1,149 @@
+"""`python -m cosim.report` (make report): run what is out of date, draw the papers' figures,
+write report/index.html and report/claims.md.
+
+    python -m cosim.report [--out results] [--report report] [--no-run] [SCENARIO ...]
+
+Exit codes: 0 report written; 2 a scenario or figure file is wrong (file:line: message).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from ..scenario import ScenarioError
+from . import cache, figspec, paperfigs
+from .claims_source import claims_rows, paper_key
+from .page import write
+from .runs import load_run
+
+VERSIONED = ("numpy", "scipy", "casadi", "fmpy", "control", "matplotlib", "PyYAML", "libcosimpy",
+             "dask", "distributed", "pyarrow", "tqdm", "hypothesis", "pytest")
+
+
+def versions():
+    from importlib import metadata
+    out = [("python", sys.version.split()[0])]
+    for n in VERSIONED:
+        try:
+            out.append((n, metadata.version(n)))
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def _write_text(path: Path, text: str):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _copy_if_changed(src: Path, dst: Path):
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    if not dst.is_file() or dst.read_bytes() != src.read_bytes():
+        shutil.copyfile(src, dst)
+
+
+def sweeps(out_root: Path, scenario_names, report_dir: Path):
+    """results/<sweep>/*.png of directories that are not a scenario's, copied into report/."""
+    found = []
+    for d in sorted(p for p in Path(out_root).iterdir() if p.is_dir()) if Path(out_root).is_dir() else []:
+        if d.name in scenario_names:
+            continue
+        pngs = sorted(d.glob("*.png"))       # the sweep's pictures, not its per-point files
+        if not pngs:
+            continue
+        copies = []
+        for p in pngs:
+            dst = report_dir / "sweeps" / d.name / p.name
+            _copy_if_changed(p, dst)
+            copies.append(dst)
+        data = sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet"))
+        found.append((d.name, copies, data))
+    return found
+
+
+def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
+          only=None, log=print) -> Path:
+    out_root, report_dir, scenarios_dir = Path(out_root), Path(report_dir), Path(scenarios_dir)
+    files = sorted(scenarios_dir.glob("*.yaml"))
+    if only:
+        files = [f for f in files if f.stem in only]
+    papers_figs = figspec.load_all(scenarios_dir / "figures")
+    if run:
+        done = cache.ensure(files, out_root, log)
+        ran = sum(v == "ran" for v in done.values())
+        log(f"  {ran} run, {sum(v == 'cached' for v in done.values())} up to date"
+            + "".join(f"; {n}: {v}" for n, v in done.items() if v not in ("ran", "cached")))
+    names = [f.stem for f in files]
+    docs = {}
+    for n in names:
+        j = out_root / n / f"{n}.json"
+        docs[n] = json.loads(j.read_text()) if j.is_file() else None
+    rows = claims_rows(str(out_root), names, scenarios_dir)
+    fig_dir = report_dir / "figures"
+    papers = []
+    keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
+                  | {p.paper for p in papers_figs})
+    for key in keys:
+        pf = next((p for p in papers_figs if p.paper == key), None)
+        figs = []
+        for fig in (pf.figures if pf else []):
+            if only and not set(fig.runs.values()) <= set(only):
+                continue
+            runs = {s: load_run(s, out_root, scenarios_dir) for s in fig.runs.values()}
+            missing = [s for s, r in runs.items() if r is None]
+            if missing:
+                figs.append((fig, None, "no results for " + ", ".join(missing)))
+                continue
+            png = fig_dir / f"{fig.name}.png"
+            paperfigs.draw(fig, runs, png)
+            figs.append((fig, png, ""))
+        scen = [(n, docs[n]) for n in names if docs[n] and paper_key(docs[n].get("paper", "")) == key]
+        prow = [r for r in rows if r.get("paper") == key]
+        if not (figs or scen or prow):
+            continue
+        papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
+                       "figures": figs, "scenarios": scen})
+    used = sorted({Path(c.fmu) for f in files for c in _components(f)})
+    fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
+    page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
+                     fmus, out_root)
+    _write_text(report_dir / "index.html", page)
+    _write_text(report_dir / "claims.md", md)
+    return report_dir / "index.html"
+
+
+def _components(f):
+    from ..scenario import load
+    try:
+        return list(load(f).components.values())
+    except ScenarioError:
+        return []
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cosim.report", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
+    ap.add_argument("--out", default="results", help="results directory (default results)")
+    ap.add_argument("--report", default="report", help="report directory (default report)")
+    ap.add_argument("--no-run", action="store_true", help="use the results as they are")
+    args = ap.parse_args(argv)
+    try:
+        page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None)
+    except ScenarioError as e:
+        print(e, file=sys.stderr)
+        return 2
+    print(f"report: {page} (claims: {Path(args.report) / 'claims.md'})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

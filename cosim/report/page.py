@@ -1,0 +1,159 @@
+"""report/index.html and report/claims.md: per paper the claims table, the figures, the runs'
+files; then sweeps, versions and FMU GUIDs. No script, no network, no date: the same inputs
+give the same bytes."""
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+from ..analysis import outcome
+
+CSS = """
+body{font-family:"DejaVu Sans",Verdana,sans-serif;margin:1.5em auto;max-width:84em;padding:0 1em;
+color:#111;line-height:1.4}
+h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #999;margin-top:2em}
+h3{font-size:1.05em;margin-top:1.5em}
+table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
+th,td{border:1px solid #bbb;padding:.25em .45em;vertical-align:top;text-align:left}
+th{background:#eee}td{overflow-wrap:anywhere}
+table.claims{width:100%;table-layout:fixed}
+table.claims th:nth-child(1){width:11%}table.claims th:nth-child(2){width:17%}
+table.claims th:nth-child(3){width:17%}table.claims th:nth-child(4){width:13%}
+table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
+table.claims th:nth-child(7){width:9%}table.claims th:nth-child(8){width:19%}
+.holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
+.known_disagreement_now_holds{background:#dde9fb}.depends_on_band{background:#efe3f7}
+.fit{color:#555}.note{font-size:.92em;color:#333}
+figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#333}
+code{font-size:.92em}.small{font-size:.85em;color:#444}
+"""
+
+
+def _e(x) -> str:
+    return html.escape("" if x is None else str(x), quote=True)
+
+
+def _paper_value(v):
+    return "" if v is None else (f"{v:g}" if isinstance(v, float) else str(v))
+
+
+def _rel(path: Path, start: Path) -> str:
+    return Path(os.path.relpath(Path(path).resolve(), Path(start).resolve())).as_posix()
+
+
+def counts_line(rows) -> str:
+    claims = [r for r in rows if r.get("kind", "claim") == "claim"]
+    fits = [r for r in rows if r.get("kind") == "fit"]
+    s = f"claims: {outcome.summary_line(claims)}" if claims else "no claims"
+    if fits:
+        s += f"; fits (targets a design was tuned to, not counted as reproduced): " \
+             f"{outcome.summary_line(fits)}"
+    return s
+
+
+def claims_table_html(rows) -> str:
+    out = ['<table class="claims"><tr><th>scenario</th><th>claim</th><th>check</th><th>paper</th><th>ours</th>'
+           '<th>claim or fit</th><th>verdict</th><th>known disagreement</th></tr>']
+    for r in rows:
+        st = r.get("status", "")
+        kind = r.get("kind", "claim")
+        out.append(
+            f'<tr class="{_e(kind)}"><td>{_e(", ".join(r.get("scenarios") or []))}</td>'
+            f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("check", ""))}</code></td>'
+            f'<td class="num">{_e(_paper_value(r.get("paper_value")))}</td>'
+            f'<td class="num">{_e(r.get("ours", ""))}</td><td>{_e(kind)}</td>'
+            f'<td class="{_e(st)}">{_e(outcome.label(st))}</td>'
+            f'<td class="note">{_e(r.get("note", ""))}</td></tr>')
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _md(x) -> str:
+    return str("" if x is None else x).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_table_md(rows) -> str:
+    out = ["| scenario | claim | check | paper | ours | claim or fit | verdict | known disagreement |",
+           "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append("| " + " | ".join(_md(x) for x in (
+            ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('check', '')}`",
+            _paper_value(r.get("paper_value")), r.get("ours", ""), r.get("kind", "claim"),
+            outcome.label(r.get("status", "")), r.get("note", ""))) + " |")
+    return "\n".join(out)
+
+
+def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[str, str]:
+    """(index.html text, claims.md text).
+
+    papers: [{key, title, rows, figures: [(FigureSpec, png path or None, problem)], scenarios}]
+    sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
+    fmus: [(name, guid, sha256)]. Nothing about this build (what ran, when) goes in: the page
+    depends on the results alone."""
+    rd = Path(report_dir)
+    h = ['<!DOCTYPE html>', '<html lang="en"><head><meta charset="utf-8">',
+         '<meta name="viewport" content="width=device-width, initial-scale=1">',
+         '<title>cosim: reproduction report</title>', f'<style>{CSS}</style></head><body>',
+         '<h1>Reproduction report: three robot papers, co-simulated</h1>',
+         '<p class="small">Built by <code>make report</code> from the runs in '
+         f'<code>{_e(out_root)}/</code>. A <b>claim</b> is a paper\'s statement tested on a run '
+         'whose design never saw it; a <b>fit</b> is a target a design was tuned to (reported, '
+         'not counted as reproduced). A <b>known disagreement</b> fails as its note documents.</p>',
+         '<ul>']
+    md = ["# Reproduction report: claims", "",
+          "Built by `make report` (see report/index.html for the figures). "
+          "A claim is a paper's statement tested on a run whose design never saw it; a fit is a "
+          "target a design was tuned to (not counted as reproduced).", ""]
+    for p in papers:
+        h.append(f'<li><a href="#{_e(p["key"].replace(" ", "-"))}">{_e(p["key"])}: '
+                 f'{_e(p["title"])}</a> ({_e(counts_line(p["rows"]))})</li>')
+    if sweeps:
+        h.append('<li><a href="#sweeps">sweeps</a></li>')
+    h.append('<li><a href="#versions">versions and FMUs</a></li></ul>')
+    for p in papers:
+        anchor = p["key"].replace(" ", "-")
+        h.append(f'<h2 id="{_e(anchor)}">{_e(p["key"])}: {_e(p["title"])}</h2>')
+        h.append(f'<p>{_e(counts_line(p["rows"]))}</p>')
+        h.append(claims_table_html(p["rows"]))
+        md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), "",
+               claims_table_md(p["rows"]), ""]
+        for fig, png, problem in p["figures"]:
+            h.append(f'<h3>{_e(fig.title)}</h3>')
+            runs = ", ".join(f"{k}: {v}" for k, v in fig.runs.items())
+            if png is None:
+                h.append(f'<p class="fails">not drawn: {_e(problem)}</p>')
+                continue
+            h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(fig.title)}">'
+                     f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}runs: '
+                     f'{_e(runs)}; declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
+        h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
+                 '<th>files</th></tr>')
+        for name, doc in p["scenarios"]:
+            d = Path(out_root) / name
+            links = " ".join(f'<a href="{_e(_rel(d / f"{name}.{ext}", rd))}">{ext.upper()}</a>'
+                             for ext in ("csv", "json", "png") if (d / f"{name}.{ext}").is_file())
+            verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
+            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td></tr>')
+        h.append('</table>')
+    if sweeps:
+        h.append('<h2 id="sweeps">Sweeps</h2>')
+        for name, pngs, data in sweeps:
+            h.append(f'<h3>{_e(name)}</h3>')
+            if data:
+                h.append("<p>" + " ".join(f'<a href="{_e(_rel(f, rd))}">{_e(f.name)}</a>'
+                                          for f in data) + "</p>")
+            for png in pngs:
+                h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(name)}: '
+                         f'{_e(png.stem)}"><figcaption>{_e(png.name)}</figcaption></figure>')
+    h.append('<h2 id="versions">Versions and FMUs</h2><table><tr><th>library</th>'
+             '<th>version</th></tr>')
+    h += [f'<tr><td>{_e(n)}</td><td>{_e(v)}</td></tr>' for n, v in versions]
+    h.append('</table><table><tr><th>FMU</th><th>GUID</th><th>sha256</th></tr>')
+    h += [f'<tr><td>{_e(n)}</td><td><code>{_e(g)}</code></td><td><code>{_e(s[:16])}</code></td>'
+          f'</tr>' for n, g, s in fmus]
+    h.append('</table></body></html>')
+    md += ["## Versions", ""] + [f"- {n} {v}" for n, v in versions] + ["", "## FMUs", ""] + \
+          [f"- {n}: GUID `{g}`, sha256 `{s[:16]}`" for n, g, s in fmus] + [""]
+    return "\n".join(h) + "\n", "\n".join(md)
