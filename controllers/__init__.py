@@ -6,7 +6,8 @@ stored numbers). `cosim.control.designs.load_design(name)` reads a stored design
 
 Every law takes the measured plant state x[1..n] and references r[...], outputs u[1..m]:
 
-    dip_payload_lqr, _anfis, _anfis_tuned   r[1] cart position set-point (m)       u[1] force
+    dip_payload_lqr, _anfis, _anfis_paper, _anfis_tuned
+                                            r[1] cart position set-point (m)       u[1] force
     trlm_pid                                r[1..3] joint angle set-points (rad)   u[1..3] torques
     coaxial_arm_lq, _lqi, _pd, _lq_d1ms     r[1] arm-tip angle set-point (rad),
                                             r[2] wheel-speed set-point (rad/s)     u[1..3]

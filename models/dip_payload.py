@@ -1,12 +1,14 @@
 """Cart double inverted pendulum with a payload at the tip of link 2 (seed paper 000).
 
 Mehrez & Ramadan, "A Control Strategy for Designing an Intelligent Controller for Highly
-Dynamic/Perturbed Systems". Values: the paper's Table 1. Both link angles are absolute, from
-the upward vertical (the paper's equations use cos(theta - phi)).
+Dynamic/Perturbed Systems". Values: the paper's Table 1, except that link 1 is 0.37 m and
+link 2 0.36 m long (Table 1's L and L0 swapped): with that reading the Lagrangian of a payload
+at the tip of link 2 reproduces every printed entry of A and B (section 2.2) to the printed
+digits (A[4,6] = 0.022 excepted, a misprint) and the LQR gain of eq. (10) to 0.6 %; with the
+values as labelled the large entries miss by up to 5 % (SEED_NOTES.md). Both link angles are
+absolute, from the upward vertical (the paper's equations use cos(theta - phi)).
 
-The equations come from the energies, not from the printed eqs. (2)-(4): the printed d2 has
-m3*L0^2 where the Lagrangian of a payload at the tip of link 2 gives m3*L^2 (SEED_NOTES.md),
-so our A and B differ from the printed ones by a few percent.
+The equations come from the energies, not from the printed eqs. (2)-(4).
 
 End stops: the cart runs on a rail |y| <= rail_half_length. Leaving it fires the state event
 `end_stop` (FMU output `end_stop_count`). Its reset is the impulse of a rigid stop on the cart:
@@ -38,8 +40,9 @@ def model() -> System:
                       tunable=True, min=0.0)
     l1 = mm.parameter("l1", 0.178, "m", "cart joint to centre of mass of link 1", positive=True)
     l2 = mm.parameter("l2", 0.115, "m", "elbow to centre of mass of link 2", positive=True)
-    L = mm.parameter("L", 0.36, "m", "length of link 1", positive=True)
-    L0 = mm.parameter("L0", 0.37, "m", "length of link 2 (payload sits at its tip)",
+    # Table 1 prints L = 0.36 and L0 = 0.37: swapped (the printed A and B need this reading).
+    L = mm.parameter("L", 0.37, "m", "length of link 1", positive=True)
+    L0 = mm.parameter("L0", 0.36, "m", "length of link 2 (payload sits at its tip)",
                       positive=True)
     J1 = mm.parameter("J1", 0.0041, "kg.m2", "inertia of link 1 about its centre", min=0.0)
     J2 = mm.parameter("J2", 0.0024, "kg.m2", "inertia of link 2 about its centre", min=0.0)

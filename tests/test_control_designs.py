@@ -14,7 +14,7 @@ from cosim.control.designs import DesignFileError, design_path, dump_design, loa
 from cosim.control.loop import Loop
 from cosim.control.sampling import SampledLoopWarning, check_sampled, plant_of
 
-FAST = ["dip_payload_lqr", "dip_payload_anfis", "coaxial_arm_lq", "coaxial_arm_lqi",
+FAST = ["dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_paper", "coaxial_arm_lq", "coaxial_arm_lqi",
         "coaxial_arm_lq_d1ms"]
 
 
@@ -65,12 +65,11 @@ def test_committed_design_gives_a_stable_linearised_loop(name):
     assert np.max(np.real(eigs)) < 0
 
 
-def test_dip_lqr_matches_the_printed_gain_within_the_foundation_tolerance():
+def test_dip_lqr_matches_the_printed_gain_entry_by_entry():
     K = np.asarray(load_design("dip_payload_lqr")["K"]).ravel()
-    printed = np.array([36.18, -498.75, 661.54, 37.55, -5.30, 69.36])
+    printed = np.array([36.18, -498.75, 661.54, 37.55, -5.30, 69.36])   # eq. (10)
     rel = np.abs(K - printed) / np.abs(printed)
-    assert np.all(rel[[0, 1, 2, 3, 5]] < 0.03), rel
-    assert np.all(np.sign(K) == np.sign(printed))
+    assert np.all(rel < 0.01), rel
 
 
 def test_coaxial_lqi_matches_table_3():

@@ -64,20 +64,36 @@ def test_printed_A_B_give_the_printed_gain():
     assert rel[4] < 1.5e-3
 
 
-def test_our_linearisation_matches_the_printed_A(dip):
-    """Every entry with |a| > 1 within 6 % (the printed d2 typo costs about 5 % on row 6)."""
+def test_our_linearisation_reproduces_the_printed_A_and_B_to_their_digits(dip):
+    """With link 1 0.37 m and link 2 0.36 m (Table 1's L and L0 swapped, SEED_NOTES.md), every
+    printed entry of A and B is matched to within one unit of its third decimal, except A[4,6]
+    (printed 0.022; the Lagrangian gives -0.0038, a misprint: no reading of Table 1 gives it)."""
     A, B, _, _ = dip.linearize()
+    ok = np.ones_like(A, dtype=bool)
+    ok[3, 5] = False
+    err = np.abs(A - A_PRINTED)
+    assert np.all(err[ok] < 1e-3), err
+    assert abs(A[3, 5] - (-0.0038)) < 1e-4 and abs(A[3, 5] - A_PRINTED[3, 5]) > 0.02
+    assert np.all(np.abs(B - B_PRINTED) < 1e-3), B.ravel()
+
+
+def test_the_lengths_as_labelled_miss_the_printed_A():
+    """The other reading (L = 0.36, L0 = 0.37 as Table 1 labels them) misses the large entries
+    by up to 5 %: the swap is what the printed linearisation needs."""
+    dip = load("dip_payload")
+    A, _, _, _ = dip.linearize(np.zeros(6), [0.0], dip.params(L=0.36, L0=0.37))
     big = np.abs(A_PRINTED) > 1
     rel = np.abs(A - A_PRINTED)[big] / np.abs(A_PRINTED)[big]
-    assert np.all(rel < 0.06), rel
-    assert np.abs(B[3, 0] - B_PRINTED[3, 0]) / B_PRINTED[3, 0] < 0.01   # the cart's 1/mass
+    assert rel.max() > 0.03
 
 
-def test_our_lqr_gain_matches_the_printed_K(dip):
+def test_our_lqr_gain_matches_the_printed_K_entry_by_entry(dip):
+    """python-control on our A, B with the paper's Q, R: every entry of eq. (10) within 1 %
+    (k5 the largest, 0.6 %)."""
     A, B, _, _ = dip.linearize()
     K, _, E = lqr(A, B, Q, R)
     rel = np.abs(K.ravel() - K_PRINTED) / np.abs(K_PRINTED)
-    assert np.all(rel[[0, 1, 2, 3, 5]] < 0.03), rel
+    assert np.all(rel < 0.01), rel
     assert np.all(E.real < 0)
 
 
