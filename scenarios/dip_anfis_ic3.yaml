@@ -24,4 +24,6 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false, claim: "only the tuned ANFIS balances from (0.1, 0.15, -0.19): untuned ANFIS fails"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false,
+     claim: "the untuned ANFIS does not balance from (0.1, 0.15, -0.19)",
+     paper: "the range extension is the effect of the gain optimisation (section 4.2)"}

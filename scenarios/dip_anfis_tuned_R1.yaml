@@ -24,5 +24,9 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "the paper: ANFIS balances at every payload R(1)..R(5); the paper tunes Ke, Kec, Ku at R(3) only, so this extends its claim to the tuned controller, here R(1)",
-     known_disagreement: "measured: the GA (tuned at R(3) on F, which only counts errors) lowered Kec to 0.61, i.e. less derivative action; at the light R(1) payload the loop is left with a slow oscillation (period 1.75 s, amplitude ratio about 0.8 a period: 9 deg, 7 deg, 6 deg), still 5 deg at 6 s. It would balance given time, not within the 6 s of the experiment"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "our GA-tuned ANFIS balances at R(1) (the GA ran from other initial states)",
+     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)",
+     known_disagreement: "our GA-tuned ANFIS (40 of 1000 generations, tuned at R(3); Kec lowered to 0.59, Ku on its bound 2.0) leaves a slow, lightly damped oscillation at the light R(1) payload: link 1 is still at 3.2 deg at 6 s (6 deg after 4 s), outside the 3 deg of `balanced`. The paper's gains balance R(1) (dip_anfis_paper_R1)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

@@ -24,4 +24,8 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "the paper: ANFIS balances at every payload R(1)..R(5); the paper tunes Ke, Kec, Ku at R(3) only, so this extends its claim to the tuned controller, here R(3)"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "our GA-tuned ANFIS balances at R(3) (the GA ran from other initial states)",
+     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

@@ -24,7 +24,11 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "anfis_tuned balances from (0.1 m, 0.1 rad, -0.1 rad)"}
-  - {metric: settling_time, signals: ["plant.x[2]", "plant.x[3]"], reference: 0, band: 0.01, below: 3.0,
-     claim: "settles in about 2.5 s (angles within 0.01 rad)"}
-  - {metric: event_count, signal: plant.end_stop_count, equals: 0, claim: "the cart never hits the rail end stops"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     fit: "our GA-tuned ANFIS balances from (0.1, 0.1, -0.1) (a nominal state of the GA's cost)"}
+  - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 2.5, tol: 0.5,
+     fit: "our GA-tuned ANFIS settles in about 2.5 s (its GA cost runs from this state)",
+     paper: "2.5 s (section 5)",
+     known_disagreement: "our GA-tuned ANFIS (40 of the paper's 1000 generations, Ku on its bound 2.0, Kec 0.59) settles the cart in 5.33 s and link 1 in 4.64 s (2 % band; 3.91 / 3.00 s at 5 %): the GA's cost F sums squared errors only, and a low Kec gives a slow, lightly damped return. The full-size GA on the nominal states replaces this design"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

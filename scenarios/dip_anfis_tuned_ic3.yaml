@@ -24,4 +24,12 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "the GA-tuned ANFIS balances from (0.1, 0.15, -0.19) (working range +26 %)"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "our GA-tuned ANFIS balances from (0.1, 0.15, -0.19): working range +0.04 rad (26 %)",
+     paper: "extends the working range by 26 % (0.04 rad), Fig. 8"}
+  - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 3.0, tol: 0.6,
+     claim: "our GA-tuned ANFIS settles in about 3 s from (0.1, 0.15, -0.19)",
+     paper: "the settling time is kept constant at 3 s (Fig. 8)",
+     known_disagreement: "our GA-tuned ANFIS (40 generations, cost over the three test points including this one, Ku on its bound 2.0, Kec 0.59) settles link 1 in 3.83 s at 2 % (3.38 s at 5 %, the cart's), the cart in 3.48 s: slower than the paper's 3 s. The full-size GA on the nominal states replaces this design; the paper's own gains settle in 3.59 s (dip_anfis_paper_ic3)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

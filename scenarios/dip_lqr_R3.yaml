@@ -24,4 +24,8 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "LQR (designed at R(3)) balances at R(3)"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "the LQR (designed at R(3), K fixed) balances at R(3)",
+     paper: "the LQR balances R(1)-R(4) and fails at R(5) (Fig. 9)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

@@ -24,6 +24,8 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false, claim: "LQR (designed at R(3)) fails at R(5)"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false,
+     claim: "the LQR (designed at R(3), K fixed) fails at R(5)",
+     paper: "the LQR balances R(1)-R(4) and fails at R(5) (Fig. 9)"}
   - {metric: event_count, signal: plant.end_stop_count, above: 0,
      claim: "(our check, not the paper's) as the pendulum falls the cart runs into the rail end stops: a state event"}

@@ -24,7 +24,11 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "lqr balances from (0.1 m, 0.15 rad, -0.15 rad)"}
-  - {metric: settling_time, signals: ["plant.x[2]", "plant.x[3]"], reference: 0, band: 0.01, below: 3.0,
-     claim: "settles in about 2.5 s (angles within 0.01 rad)"}
-  - {metric: event_count, signal: plant.end_stop_count, equals: 0, claim: "the cart never hits the rail end stops"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "the LQR balances from (0.1, 0.15, -0.15)",
+     paper: "balances (Fig. 7)"}
+  - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 2.5, tol: 0.5,
+     claim: "the LQR settles in about 2.5 s",
+     paper: "settling 2.5 s for the cart position and the links' angles (section 4.1; 2 % band, +-20 %)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

@@ -24,6 +24,8 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false, claim: "only the tuned ANFIS balances from (0.1, 0.15, -0.19): LQR fails"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false,
+     claim: "the LQR does not balance from (0.1, 0.15, -0.19) (outside its working range)",
+     paper: "only the tuned ANFIS extends the working range to this point (section 4.2)"}
   - {metric: event_count, signal: plant.end_stop_count, above: 0,
      claim: "(our check, not the paper's) as the pendulum falls the cart runs into the rail end stops: a state event"}

@@ -1,0 +1,35 @@
+name: dip_anfis_paper_ic3
+description: "DIP, untuned ANFIS with the paper's gains from (0.1 m, 0.15 rad, -0.19 rad)."
+paper: "seed 000 (double inverted pendulum with payload), Section 4"
+stop_time: 6
+step: 1.0e-3
+record_step: 1.0e-2                 # samples in the CSV; the solver steps on its own
+components:
+  plant:
+    fmu: dip_payload
+    interface: model-exchange
+    parameters: {m3: {value: 0.432, unit: kg}}
+    start: {y: {value: 0.1, unit: m}, theta: {value: 0.15, unit: rad}, phi: {value: -0.19, unit: rad}}
+  ctrl: {fmu: dip_payload_anfis_paper, interface: model-exchange}
+solver: {method: cvode-bdf, rtol: 1.0e-7, atol: 1.0e-9}
+signals:
+  cart_ref: {constant: 0, unit: m}
+connections:
+  - plant.x -> ctrl.x
+  - cart_ref -> ctrl.r[1]
+  - ctrl.u -> plant.u
+record: [plant.x, ctrl.u, plant.end_stop_count]
+plots:
+  - {title: "cart position y", signals: ["plant.x[1]"], unit: m}
+  - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
+  - {title: "force f on the cart", signals: [ctrl.u], unit: N}
+expect:
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
+     claim: "the ANFIS with the paper's gains balances from (0.1, 0.15, -0.19): working range +0.04 rad (26 %)",
+     paper: "extends the working range of the links' initial angles by 26 % (0.04 rad), Fig. 8"}
+  - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 3.0, tol: 0.6,
+     claim: "the ANFIS with the paper's gains settles in about 3 s from (0.1, 0.15, -0.19)",
+     paper: "the settling time is kept constant at 3 s (Fig. 8)",
+     known_disagreement: "with the paper's gains the links settle in 2.53 / 2.50 s and the cart in 3.59 s at the 2 % band (holds, the cart decides), but at 5 % everything is in by 2.28 s: the verdict depends on the band the paper does not state"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0,
+     claim: "(our check, not the paper's) the cart never hits the rail end stops"}

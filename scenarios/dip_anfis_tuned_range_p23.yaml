@@ -1,0 +1,30 @@
+name: dip_anfis_tuned_range_p23
+description: "DIP working range: our GA-tuned ANFIS from (0.1 m, 0.15 rad, -0.23 rad), payload R(3)."
+paper: "seed 000 (double inverted pendulum with payload), Section 4"
+stop_time: 6
+step: 1.0e-3
+record_step: 1.0e-2                 # samples in the CSV; the solver steps on its own
+components:
+  plant:
+    fmu: dip_payload
+    interface: model-exchange
+    parameters: {m3: {value: 0.432, unit: kg}}
+    start: {y: {value: 0.1, unit: m}, theta: {value: 0.15, unit: rad}, phi: {value: -0.23, unit: rad}}
+  ctrl: {fmu: dip_payload_anfis_tuned, interface: model-exchange}
+solver: {method: cvode-bdf, rtol: 1.0e-7, atol: 1.0e-9}
+signals:
+  cart_ref: {constant: 0, unit: m}
+connections:
+  - plant.x -> ctrl.x
+  - cart_ref -> ctrl.r[1]
+  - ctrl.u -> plant.u
+record: [plant.x, ctrl.u, plant.end_stop_count]
+plots:
+  - {title: "cart position y", signals: ["plant.x[1]"], unit: m}
+  - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
+  - {title: "force f on the cart", signals: [ctrl.u], unit: N}
+expect:
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false,
+     claim: "our GA-tuned ANFIS extends the working range by about 0.04 rad, not 0.08: it falls from phi0 = -0.23 rad",
+     paper: "working range of the LQR (and the ANFIS trained from it): initial link angles up to 0.15 rad, the edge of the training set (section 3.2, Fig. 7); the tuned ANFIS extends it by 0.04 rad to 0.19 rad (26 %, section 5)",
+     known_disagreement: "our GA-tuned ANFIS balances from phi0 = -0.23 rad: its working range at theta0 = 0.15 rad reaches 0.234 rad (bisection, tests/test_dip_working_range.py), 0.068 rad beyond the untuned ANFIS's 0.166 rad, where the paper's gains give 0.207 rad (+0.041, the paper's +0.04). The 40-generation GA pushed Ku to its bound 2.0: more gain, a wider basin, a slower settling (dip_anfis_tuned_ic3)"}
