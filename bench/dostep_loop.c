@@ -2,8 +2,9 @@
  *
  * Loads an unpacked FMU's binary, instantiates it for co-simulation, sets start values,
  * initialises, then times N calls of fmi2DoStep on a fixed grid (t = k*h as a difference of
- * grid times, like the master) twice: the bare loop, and the loop that also reads the
- * recorded outputs after every step (what the master records). Prints both times in seconds.
+ * grid times, like the master): the bare loop, and the loop that also reads the recorded
+ * outputs after every step (what the master records), best of 3 alternating runs each.
+ * Prints both times in seconds.
  *
  *   dostep_loop LIB GUID RESOURCE_URI N H "vr=value,..." "vr,vr,..."
  */
@@ -94,7 +95,16 @@ int main(int argc, char **argv) {
     for (tok = strtok_r(s, ",", &save); tok && nout < 64; tok = strtok_r(NULL, ",", &save))
         outs[nout++] = (unsigned)atoi(tok);
     free(s);
-    printf("%.9f %.9f\n", run(lib, argv[2], argv[3], n, h, argv[6], outs, nout, 0),
-           run(lib, argv[2], argv[3], n, h, argv[6], outs, nout, 1));
+    {   /* best of 3 of each, alternating (the first run in a new process pays cold caches) */
+        double bare = 1e30, read = 1e30, x;
+        int r;
+        for (r = 0; r < 3; r++) {
+            x = run(lib, argv[2], argv[3], n, h, argv[6], outs, nout, 0);
+            if (x < bare) bare = x;
+            x = run(lib, argv[2], argv[3], n, h, argv[6], outs, nout, 1);
+            if (x < read) read = x;
+        }
+        printf("%.9f %.9f\n", bare, read);
+    }
     return 0;
 }

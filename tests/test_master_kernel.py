@@ -302,3 +302,21 @@ def test_session_signal_override_equals_a_fresh_run(tmp_path):
             with pytest.raises(ValueError, match="no such signal"):
                 s.run(signals={"nope": 1.0})
     assert fresh["const"].signals["ref"][-1] == 0.15
+
+
+def test_fresh_run_on_a_kept_library_equals_a_newly_loaded_one(tmp_path):
+    """Freed instances leave their loaded library for the next instance of the same FMU
+    (component._spare): a run on it equals one after the library was unloaded and loaded
+    again, and it is the same wrapper object (no second ~10 ms fmpy wrapper build)."""
+    from cosim.master import component
+    plan = load_plan(_lag_loop(tmp_path, SIGNALS["table"]))
+    for pool in component._spare.values():
+        for f in pool:
+            f.freeLibrary()
+    component._spare.clear()
+    first = run_plan(plan, progress=False)
+    kept = {k: list(v) for k, v in component._spare.items()}
+    assert len(kept) == 2 and all(len(v) == 1 for v in kept.values())
+    again = run_plan(plan, progress=False)
+    assert all(component._spare[k][0] is v[0] for k, v in kept.items())
+    same(first, again)

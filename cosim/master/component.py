@@ -46,8 +46,22 @@ def _unzip(path: Path) -> str:
     return _extract_cache[key]
 
 
+# fmpy's wrapper of a loaded FMU library costs ~10 ms to build (it introspects every binding),
+# more than a whole run on the compiled kernel. A freed instance's wrapper (library still
+# loaded) is kept here and instantiated again by the next Component of the same FMU, so a
+# fresh run pays fmi2Instantiate only. Keyed by unzip directory, model identifier, interface.
+_spare: dict[tuple, list] = {}
+
+
 @atexit.register
 def cleanup_extracted():
+    for pool in _spare.values():
+        for fmu in pool:
+            try:
+                fmu.freeLibrary()
+            except Exception:
+                pass
+    _spare.clear()
     for d in _extract_cache.values():
         shutil.rmtree(d, ignore_errors=True)
     _extract_cache.clear()
@@ -62,8 +76,15 @@ class Component:
         unzip = _unzip(path)
         part = md.modelExchange if interface == "me" else md.coSimulation
         cls = FMU2Model if interface == "me" else FMU2Slave
-        self.fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=part.modelIdentifier,
-                       instanceName=name)
+        self._key = (unzip, part.modelIdentifier, interface, md.guid)
+        self._released = False
+        pool = _spare.get(self._key)
+        if pool:
+            self.fmu = pool.pop()
+            self.fmu.instanceName = name
+        else:
+            self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
+                           modelIdentifier=part.modelIdentifier, instanceName=name)
         self._callbacks = fmi2CallbackFunctions()
         self._logger = fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.logger = self._logger
@@ -145,14 +166,21 @@ class Component:
         self.check(self._reset(self.c), "fmi2Reset")
 
     def terminate(self):
+        """fmi2Terminate and fmi2FreeInstance; the loaded library is kept for the next
+        instance of this FMU (see _spare)."""
+        if self._released:
+            return
+        self._released = True
         try:
             self.fmu.terminate()
         except Exception:
             pass
         try:
-            self.fmu.freeInstance()
+            self.fmu.fmi2FreeInstance(self.fmu.component)
         except Exception:
-            pass
+            return      # an instance that failed to free: its wrapper is not reused
+        self.fmu.component = None
+        _spare.setdefault(self._key, []).append(self.fmu)
 
     # -- fast vectorised access ------------------------------------------------------------
     def real_reader(self, vrs, out: np.ndarray, offset: int = 0):
