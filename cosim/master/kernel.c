@@ -28,17 +28,27 @@ typedef int (*f_real)(void *, const fmi2VR *, size_t, double *);
 typedef int (*f_int)(void *, const fmi2VR *, size_t, int *);
 typedef int (*f_completed)(void *, int, int *, int *);
 typedef int (*f_doStep)(void *, double, double, int);
+typedef int (*f_comp_t)(void *);
 typedef double *(*f_nvdata)(void *);
 typedef int (*f_cvode)(void *, double, void *, double *, int);
 typedef int (*f_setstop)(void *, double);
 typedef int (*f_gettcur)(void *, double *);
+typedef int (*f_reinit)(void *, double, void *);
+typedef int (*f_initstep)(void *, double);
+
+typedef struct {            /* fmi2EventInfo */
+    int newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged;
+    int valuesOfContinuousStatesChanged, nextEventTimeDefined;
+    double nextEventTime;
+} EventInfo;
+typedef int (*f_newdiscrete)(void *, EventInfo *);
 
 /* every field is 8 bytes wide (i64, double or pointer): the ctypes mirror has no padding */
 typedef struct {
     void *c;
     void *setTime, *setX, *getX, *getDx, *getZ, *completed, *getReal, *setReal;
-    void *getInteger, *getBoolean, *doStep;
-    i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due;
+    void *getInteger, *getBoolean, *doStep, *enterEvent, *enterCont, *newDiscrete;
+    i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due, me_index;
 } KComp;
 
 typedef struct {
@@ -76,10 +86,10 @@ typedef struct {
 } KRec;
 
 enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_GETINT,
-       W_GETBOOL, W_COMPLETED, W_DOSTEP };
+       W_GETBOOL, W_COMPLETED, W_DOSTEP, W_ENTEREVENT, W_NEWDISCRETE, W_ENTERCONT };
 
 enum { RET_END = 0, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS,
-       RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD };
+       RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT };
 
 enum { P_TOP = 0, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT };
 
@@ -97,7 +107,7 @@ typedef struct {
     i64 last, k, rec_i;
     double tol_t;
     /* CVODE */
-    void *cvmem, *y, *nvdata, *cvode, *setstop, *gettcur;
+    void *cvmem, *y, *nvdata, *cvode, *setstop, *gettcur, *reinit, *initstep;
     i64 stop_set;
     double stop_val, last_tcur;
     /* time events */
@@ -116,6 +126,7 @@ typedef struct {
 } KPlan;
 
 #define DIVERGED 1e8
+#define Z_EPS 1e-10
 
 static int fail(KPlan *p, i64 comp, i64 what, int status) {
     if (p->err_comp < 0) {
@@ -393,6 +404,66 @@ static int took_step(KPlan *p) {
     return changed;
 }
 
+/* engine.py, the model-exchange restart after a co-simulation step of a mixed run:
+ * _propagate(t, full), _event_iteration(t), solver.reinit(t, X), _set_domains(t). */
+static int cs_restart(KPlan *p, double t) {
+    f_nvdata nv = (f_nvdata)p->nvdata;
+    i64 i, j;
+    int s, round, more = 0, f;
+    if (propagate(p, t, p->full, p->nfull)) return RET_FMU;
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me) continue;
+        s = ((f_comp_t)c->enterEvent)(c->c);
+        if (s > 1) { fail(p, i, W_ENTEREVENT, s); return RET_FMU; }
+    }
+    if (propagate(p, t, p->full, p->nfull)) return RET_FMU;
+    for (round = 0; round < 100; round++) {
+        more = 0;
+        for (i = 0; i < p->ncomp; i++) {
+            KComp *c = &p->comps[i];
+            EventInfo ei;
+            if (!c->is_me) continue;
+            memset(&ei, 0, sizeof ei);
+            s = ((f_newdiscrete)c->newDiscrete)(c->c, &ei);
+            if (s > 1) { fail(p, i, W_NEWDISCRETE, s); return RET_FMU; }
+            p->next_event[c->me_index] = ei.nextEventTimeDefined ? ei.nextEventTime : INFINITY;
+            if (ei.terminateSimulation) { p->terminated = 1; p->term_comp = i; p->term_t = t; }
+            more |= ei.newDiscreteStatesNeeded != 0;
+        }
+        if (propagate(p, t, p->full, p->nfull)) return RET_FMU;
+        if (!more) break;
+    }
+    if (more) { p->tr = t; return RET_NOCONV; }
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me) continue;
+        s = ((f_comp_t)c->enterCont)(c->c);
+        if (s > 1) { fail(p, i, W_ENTERCONT, s); return RET_FMU; }
+    }
+    for (i = 0; i < p->ncomp; i++) {
+        KComp *c = &p->comps[i];
+        if (!c->is_me || !c->nx) continue;
+        s = ((f_vec)c->getX)(c->c, p->X + c->xoff, (size_t)c->nx);
+        if (s > 1) { fail(p, i, W_GETX, s); return RET_FMU; }
+    }
+    if (p->NX) memcpy(nv(p->y), p->X, 8 * p->NX);
+    else nv(p->y)[0] = 0.0;
+    f = ((f_reinit)p->reinit)(p->cvmem, t, p->y);
+    if (f < 0) { p->cvflag = f; return RET_REINIT; }
+    ((f_initstep)p->initstep)(p->cvmem, 0.0);
+    p->stop_set = 0;
+    p->last_tcur = t;
+    if (p->NZ) {
+        if (put_state(p, t) || propagate(p, t, p->rhs, p->nrhs) || read_z(p)) return RET_FMU;
+        for (j = 0; j < p->NZ; j++) {
+            double z = p->Z[j];
+            p->zoff[j] = (z <= 0 && z > -Z_EPS) ? -Z_EPS : ((z > 0 && z < Z_EPS) ? Z_EPS : 0.0);
+        }
+    }
+    return -1;
+}
+
 /* engine.py Master._integrate: one pass of its loop per iteration here */
 static int integrate(KPlan *p) {
     double tol = p->tol_t;
@@ -498,8 +569,8 @@ int kernel_advance(KPlan *p) {
                     }
                 }
                 if (p->has_me) {
-                    p->phase = P_INTEG_START;
-                    return RET_CS;     /* Python: propagate, event iteration, restart */
+                    int r = cs_restart(p, t);
+                    if (r >= 0) { p->phase = P_INTEG_START; return r; }
                 } else if (p->has_ops && propagate(p, t_next, p->full, p->nfull)) {
                     return RET_FMU;
                 }

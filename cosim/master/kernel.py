@@ -6,7 +6,9 @@ source and flags, so an edited kernel is rebuilt and an unchanged one loaded. `p
 turns a wired Master into one KPlan (or says why the kernel does not apply); `run_loop`
 replaces the Python loop of Master._run: the kernel runs the stretches between events and
 returns here for what Python handles (events, event iterations after co-simulation steps,
-scenario sets, errors), with the same Master methods the Python path uses.
+scenario sets of a co-simulation-only run, errors), with the same Master methods the
+Python path uses; the model-exchange restart after a co-simulation step (event iteration,
+CVodeReInit) runs in the kernel, as engine.py does it.
 """
 from __future__ import annotations
 
@@ -39,8 +41,9 @@ _I64P, _DP, _UP = POINTER(c_int64), POINTER(c_double), POINTER(c_uint)
 class KComp(Structure):
     _fields_ = [("c", _P)] + [(n, _P) for n in (
         "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
-        "getInteger", "getBoolean", "doStep")] + [(n, c_int64) for n in (
-            "nx", "nz", "xoff", "zoff", "is_me", "needs_completed", "cs_due")]
+        "getInteger", "getBoolean", "doStep", "enterEvent", "enterCont", "newDiscrete")] + [
+            (n, c_int64) for n in ("nx", "nz", "xoff", "zoff", "is_me", "needs_completed",
+                                   "cs_due", "me_index")]
 
 
 class KOp(Structure):
@@ -70,7 +73,7 @@ class KPlan(Structure):
                  ("sigs", POINTER(KSig)), ("recs", POINTER(KRec))] +
                 _f("V X DX Z zoff row data", _DP) + _f("NX NZ nrow ncols", c_int64) +
                 [("grid", _DP), ("is_rec", POINTER(c_int8))] + _f("last k rec_i", c_int64) +
-                [("tol_t", c_double)] + _f("cvmem y nvdata cvode setstop gettcur", _P) +
+                [("tol_t", c_double)] + _f("cvmem y nvdata cvode setstop gettcur reinit initstep", _P) +
                 [("stop_set", c_int64), ("stop_val", c_double), ("last_tcur", c_double),
                  ("static_times", _DP), ("nstatic", c_int64), ("next_event", _DP),
                  ("nnext", c_int64), ("hard_valid", c_int64), ("hard_cache", c_double),
@@ -82,12 +85,13 @@ class KPlan(Structure):
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
-    RET_PROGRESS, RET_BAD = range(11)
+    RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT = range(13)
 P_TOP, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT = range(4)
 WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousStates",
         4: "fmi2GetDerivatives", 5: "fmi2GetEventIndicators", 6: "fmi2GetReal",
         7: "fmi2SetReal", 8: "fmi2GetInteger", 9: "fmi2GetBoolean",
-        10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep"}
+        10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep", 12: "fmi2EnterEventMode",
+        13: "fmi2NewDiscreteStates", 14: "fmi2EnterContinuousTimeMode"}
 SIG_KIND = {S.PiecewiseConstant: 1, S.Square: 4, S.Ramp: 5, S.Sine: 6}
 
 
@@ -163,7 +167,7 @@ class Kernel:
         self.index = {n: i for i, n in enumerate(names)}
         self.names = names
         comps = (KComp * max(len(names), 1))()
-        xoff = zoff = 0
+        xoff = zoff = n_me = 0
         for i, n in enumerate(names):
             c, kc = m.comps[n], comps[i]
             kc.c = c.c
@@ -177,10 +181,15 @@ class Kernel:
                                   ("getX", "fmi2GetContinuousStates"),
                                   ("getDx", "fmi2GetDerivatives"),
                                   ("getZ", "fmi2GetEventIndicators"),
-                                  ("completed", "fmi2CompletedIntegratorStep")):
+                                  ("completed", "fmi2CompletedIntegratorStep"),
+                                  ("enterEvent", "fmi2EnterEventMode"),
+                                  ("enterCont", "fmi2EnterContinuousTimeMode"),
+                                  ("newDiscrete", "fmi2NewDiscreteStates")):
                     setattr(kc, field, _addr(getattr(dll, fn)))
                 kc.nx, kc.nz, kc.xoff, kc.zoff = c.nx, c.nz, xoff, zoff
                 kc.needs_completed = int(c.needs_completed_step)
+                kc.me_index = n_me
+                n_me += 1
                 xoff += c.nx
                 zoff += c.nz
             else:
@@ -216,6 +225,8 @@ class Kernel:
         K.cvode = _addr(sundials_cvode.CVode)
         K.setstop = _addr(sundials_cvode.CVodeSetStopTime)
         K.gettcur = _addr(sundials_cvode.CVodeGetCurrentTime)
+        K.reinit = _addr(sundials_cvode.CVodeReInit)
+        K.initstep = _addr(sundials_cvode.CVodeSetInitStep)
         me = [c for c in m.comps.values() if c.interface == "me"]
         self.next_names = [c.name for c in me]
         self.next_event = np.full(max(len(me), 1), math.inf)
@@ -360,6 +371,8 @@ class Kernel:
         self.solver = solver
         if solver is not None:
             K.cvmem, K.y = solver.mem, solver.y
+        else:
+            K.cvmem = K.y = None
 
     def _to_c(self):
         m, K, s = self.m, self.K, self.solver
@@ -380,6 +393,8 @@ class Kernel:
     def _to_py(self):
         m, K, s = self.m, self.K, self.solver
         m.seg_end = K.seg_end
+        for i, n in enumerate(self.next_names):     # the kernel's event iterations set them
+            m.next_event[n] = float(self.next_event[i])
         if K.term_comp >= 0:
             m.terminated = f"{self.names[K.term_comp]} asked to terminate at t = {K.term_t:.9g} s"
             K.term_comp = -1
@@ -432,12 +447,6 @@ class Kernel:
                 elif code == RET_STEP:
                     m._handle_time_event(tr, (), solver, what="step event")
                     K.phase = P_AFTER_EVENT
-                elif code == RET_CS:
-                    t = K.t
-                    m._propagate(t, m.full_ops)
-                    m._event_iteration(t)
-                    solver.reinit(t, m.X[:NX] if NX else [0.0])
-                    m._set_domains(t)
                 elif code == RET_SETS:
                     t = K.t
                     due = []
@@ -462,6 +471,11 @@ class Kernel:
                     flag = int(K.cvflag)
                     return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
                                   + f" at t = {tr:.9g} s")
+                elif code == RET_NOCONV:
+                    raise MasterError(f"event iteration at t = {tr:.9g} s did not converge "
+                                      "in 100 rounds")
+                elif code == RET_REINIT:
+                    return None, f"solver stopped: CVodeReInit failed (flag {K.cvflag})"
                 elif code == RET_BAD:
                     return None, f"solver stopped: CVodeSetStopTime failed (flag {K.cvflag})"
                 else:
