@@ -15,12 +15,16 @@ in the same process. Run: `make bench`.
 The machine is shared: every number is the best of REPEAT interleaved rounds (each round
 runs every contender once in turn), so load spikes hit all contenders alike.
 
-Measured 2026-12-14 on the 2-core machine with other engineers' jobs running (best of 7):
-  DIP: kernel Session 1.53 ms/run; Python fresh 43.6 ms (28x), Python Session 40.7 ms (27x)
-  CS trlm: kernel Session 1.73 us/step; bare C doStep loop 1.47 us/step (1.18x), with the
-           outputs read 1.60 us (1.08x); fmpy fresh 9.5 us/step (0.18x), fmpy reusing its
-           instance 8.4 us/step (0.21x); our fresh run (unzip cached) 2.9 us/step
-  lqi_120deg: Session 1.44 ms -> 6900x real time; fresh run_plan 7.6 ms -> 1300x
+Measured 2026-12-14, 2-core machine shared with five other engineers' test suites (load
+high and varying: single runs of the same thing spread 2.5x), best of 7 rounds, last run:
+  DIP: kernel Session 1.62 ms/run; Python fresh 84.3 ms (52x), Python Session 72.5 ms (45x)
+       (earlier runs: 1.61-1.65 ms, 52-58x; on a quieter machine the Python path took 44 ms)
+  CS trlm: kernel Session 2.41 us/step; bare C doStep loop 1.50 us/step (ratio 1.60), with
+           the outputs read 1.56 us (1.54); fmpy fresh 17.7 us/step (0.14), fmpy reusing its
+           instance 15.0 us/step (0.16); our fresh run_plan 1.88 us/step
+           (earlier runs: ratio to the C loop 1.06-1.57, to fmpy 0.08-0.16)
+  lqi_120deg: Session 1.66 ms -> 6000x real time; fresh run_plan 2.79 ms -> 3600x
+           (earlier runs: 5900-6100x reused, 1160-3600x fresh)
 """
 from __future__ import annotations
 
