@@ -31,6 +31,12 @@ class Reference:
     integral_of: int | None = None
 
 
+# The shortest sample period a controller FMU accepts (modelDescription min, enforced by
+# fmi2SetReal): below it a communication step would hold more samples than one fmi2DoStep
+# runs (CS_MAX_SAMPLES in the wrapper), and 1 us is far below any sampled law here.
+SAMPLE_PERIOD_MIN = 1e-6
+
+
 def controller_builder(name: str, description: str, plant: System, refs: list[Reference],
                        sample_period: float = 1e-3):
     """A builder with the measured-state and reference inputs declared; returns (b, x, r)."""
@@ -46,7 +52,8 @@ def controller_builder(name: str, description: str, plant: System, refs: list[Re
         unit = plant.states[ref.state].unit
         rs.append(b.input(f"r[{j}]", unit, ref.description))
     b.parameter("sample_period", sample_period, "s",
-                "sample period of the Co-Simulation (zero-order hold) law", positive=True)
+                "sample period of the Co-Simulation (zero-order hold) law",
+                min=SAMPLE_PERIOD_MIN)
     b.sample_period_parameter = "sample_period"
     return b, ca.vertcat(*xs), (ca.vertcat(*rs) if rs else ca.SX(0, 1))
 

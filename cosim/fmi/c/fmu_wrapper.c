@@ -40,6 +40,7 @@
 #define CS_ATOL 1e-12
 #define CS_EVENT_TOL 1e-12
 #define CS_MAX_SUBSTEPS 10000000L
+#define CS_MAX_SAMPLES 1000000L /* sampled law: samples within one fmi2DoStep */
 
 /* ---- state machine -------------------------------------------------------------------- */
 enum {
@@ -109,7 +110,12 @@ typedef struct {
     double k[7][ATLEAST1(NX)];
     double xs[ATLEAST1(NX)], x5[ATLEAST1(NX)], xe[ATLEAST1(NX)], err[ATLEAST1(NX)];
     double ztmp[ATLEAST1(NZ)];
+    /* FMU states this instance made (see fmi2SetFMUstate) */
+    void **states;
+    size_t n_states, cap_states;
 } Instance;
+
+static void states_free_all(Instance *c);
 
 static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ...) {
     char buf[1024], msg[2048];
@@ -365,6 +371,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
 void fmi2FreeInstance(fmi2Component comp) {
     Instance *c = (Instance *)comp;
     if (!c) return;
+    states_free_all(c);
     free(c->name);
     free(c);
 }
@@ -609,6 +616,79 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 
 /* ---- FMU state -------------------------------------------------------------------------- */
 #define STATE_MAGIC "cosimFM2"
+#define STATE_TIME_LIMIT 1e10 /* s: a stored time beyond this is no state of a real run */
+
+/* fmi2SetFMUstate and the serialisation take only states this instance made (by
+ * fmi2GetFMUstate or fmi2DeSerializeFMUstate), kept in a list: a pointer from another
+ * instance, another FMU or freed memory is refused instead of copied from. */
+static long state_index(Instance *c, const void *s) {
+    size_t i;
+    for (i = 0; i < c->n_states; i++)
+        if (c->states[i] == s) return (long)i;
+    return -1;
+}
+
+static Snapshot *state_new(Instance *c) {
+    Snapshot *s;
+    if (c->n_states == c->cap_states) {
+        size_t cap = c->cap_states ? 2 * c->cap_states : 8;
+        void **grown = (void **)realloc(c->states, cap * sizeof(void *));
+        if (!grown) return NULL;
+        c->states = grown;
+        c->cap_states = cap;
+    }
+    s = (Snapshot *)malloc(sizeof(Snapshot));
+    if (s) c->states[c->n_states++] = s;
+    return s;
+}
+
+static void states_free_all(Instance *c) {
+    size_t i;
+    for (i = 0; i < c->n_states; i++) free(c->states[i]);
+    free(c->states);
+    c->states = NULL;
+    c->n_states = c->cap_states = 0;
+}
+
+/* Why a stored state cannot be one of this FMU's runs (NULL when it can): every number
+ * finite, parameters within their declared bounds, counters and flags in range. */
+static const char *state_problem(const Snapshot *s, char *buf, size_t len) {
+    int i;
+    if (!isfinite(s->time) || fabs(s->time) > STATE_TIME_LIMIT) {
+        snprintf(buf, len, "time %g is not finite or beyond %g s", s->time, STATE_TIME_LIMIT);
+        return buf;
+    }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(s->x[i])) {
+            snprintf(buf, len, "state %s is %g", X_NAMES[i], s->x[i]);
+            return buf;
+        }
+    for (i = 0; i < NU; i++)
+        if (!isfinite(s->u[i])) {
+            snprintf(buf, len, "input %s is %g", U_NAMES[i], s->u[i]);
+            return buf;
+        }
+    for (i = 0; i < NP; i++) {
+        double v = s->p[i];
+        int below = P_HAS_MIN[i] && (P_MIN_EXCLUSIVE[i] ? !(v > P_MIN[i]) : v < P_MIN[i]);
+        if (!isfinite(v) || below || (P_HAS_MAX[i] && v > P_MAX[i])) {
+            snprintf(buf, len, "parameter %s = %g is outside its declared bounds", P_NAMES[i], v);
+            return buf;
+        }
+    }
+    for (i = 0; i < NE; i++)
+        if (s->count[i] < 0) {
+            snprintf(buf, len, "event counter %s is negative", EVENT_NAMES[i]);
+            return buf;
+        }
+    for (i = 0; i < NT; i++)
+        if (s->t_fired[i] != 0 && s->t_fired[i] != 1) return "a time-event flag is not 0 or 1";
+    if (!all_finite(s->z_prev, NZ)) return "an event indicator is not finite";
+    if (!all_finite(s->y_held, NY)) return "a held output is not finite";
+    if (!(s->rtol > 0 && s->rtol <= 1)) return "the integrator tolerance is not in (0, 1]";
+    if (!isfinite(s->sample_origin) || s->sample_k < 0) return "the sample clock is invalid";
+    return NULL;
+}
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     Instance *c = (Instance *)comp;
@@ -616,10 +696,9 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     CHECK("fmi2GetFMUstate", M_ANY, M_ANY);
     if (!state) return ERR(c, "fmi2GetFMUstate: NULL state pointer");
     s = (Snapshot *)*state;
-    if (!s) {
-        s = (Snapshot *)malloc(sizeof(Snapshot));
-        if (!s) return ERR(c, "fmi2GetFMUstate: out of memory");
-    }
+    if (s && state_index(c, s) < 0)
+        return ERR(c, "fmi2GetFMUstate: *state is neither NULL nor a state of this instance");
+    if (!s && !(s = state_new(c))) return ERR(c, "fmi2GetFMUstate: out of memory");
     memcpy(s, &c->s, sizeof(Snapshot));
     *state = s;
     return fmi2OK;
@@ -627,8 +706,15 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     Instance *c = (Instance *)comp;
+    char buf[160];
+    const char *why;
     CHECK("fmi2SetFMUstate", M_ANY, M_ANY);
     if (!state) return ERR(c, "fmi2SetFMUstate: NULL state");
+    if (state_index(c, state) < 0)
+        return ERR(c, "fmi2SetFMUstate: not a state made by this instance's fmi2GetFMUstate "
+                   "or fmi2DeSerializeFMUstate");
+    if ((why = state_problem((const Snapshot *)state, buf, sizeof buf)))
+        return ERR(c, "fmi2SetFMUstate: invalid state: %s", why);
     memcpy(&c->s, state, sizeof(Snapshot));
     if (c->mode & (M_STEP_FAILED | M_ERROR))
         c->mode = c->type == fmi2ModelExchange ? M_EVENT : M_STEP_COMPLETE;
@@ -637,9 +723,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
 
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     Instance *c = (Instance *)comp;
+    long i;
     CHECK("fmi2FreeFMUstate", M_ANY, M_ANY);
     if (!state) return ERR(c, "fmi2FreeFMUstate: NULL state pointer");
+    if (!*state) return fmi2OK;
+    if ((i = state_index(c, *state)) < 0)
+        return ERR(c, "fmi2FreeFMUstate: not a state of this instance");
     free(*state);
+    c->states[i] = c->states[--c->n_states];
     *state = NULL;
     return fmi2OK;
 }
@@ -648,6 +739,8 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, si
     Instance *c = (Instance *)comp;
     CHECK("fmi2SerializedFMUstateSize", M_ANY, M_ANY);
     if (!state || !size) return ERR(c, "fmi2SerializedFMUstateSize: NULL argument");
+    if (state_index(c, state) < 0)
+        return ERR(c, "fmi2SerializedFMUstateSize: not a state of this instance");
     *size = 8 + sizeof(MODEL_GUID) + sizeof(Snapshot);
     return fmi2OK;
 }
@@ -657,6 +750,8 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byt
     Instance *c = (Instance *)comp;
     CHECK("fmi2SerializeFMUstate", M_ANY, M_ANY);
     if (!state || !data) return ERR(c, "fmi2SerializeFMUstate: NULL argument");
+    if (state_index(c, state) < 0)
+        return ERR(c, "fmi2SerializeFMUstate: not a state of this instance");
     if (size < 8 + sizeof(MODEL_GUID) + sizeof(Snapshot))
         return ERR(c, "fmi2SerializeFMUstate: buffer of %zu bytes is too small", size);
     memcpy(data, STATE_MAGIC, 8);
@@ -668,18 +763,26 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byt
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte data[], size_t size,
                                    fmi2FMUstate *state) {
     Instance *c = (Instance *)comp;
-    Snapshot *s;
+    Snapshot tmp, *s;
+    char buf[160];
+    const char *why;
     CHECK("fmi2DeSerializeFMUstate", M_ANY, M_ANY);
     if (!data || !state) return ERR(c, "fmi2DeSerializeFMUstate: NULL argument");
-    if (size != 8 + sizeof(MODEL_GUID) + sizeof(Snapshot) || memcmp(data, STATE_MAGIC, 8) ||
-        memcmp(data + 8, MODEL_GUID, sizeof(MODEL_GUID)))
-        return ERR(c, "fmi2DeSerializeFMUstate: data is not a serialized state of this FMU");
+    if (size != 8 + sizeof(MODEL_GUID) + sizeof(Snapshot))
+        return ERR(c, "fmi2DeSerializeFMUstate: %zu bytes; a state of this FMU has %zu", size,
+                   8 + sizeof(MODEL_GUID) + sizeof(Snapshot));
+    if (memcmp(data, STATE_MAGIC, 8) || memcmp(data + 8, MODEL_GUID, sizeof(MODEL_GUID)))
+        return ERR(c, "fmi2DeSerializeFMUstate: data is not a serialized state of this FMU "
+                   "(magic or model GUID differs)");
+    memcpy(&tmp, data + 8 + sizeof(MODEL_GUID), sizeof(Snapshot));   /* aligned copy */
+    if ((why = state_problem(&tmp, buf, sizeof buf)))
+        return ERR(c, "fmi2DeSerializeFMUstate: invalid state: %s", why);
     s = (Snapshot *)*state;
-    if (!s) {
-        s = (Snapshot *)malloc(sizeof(Snapshot));
-        if (!s) return ERR(c, "fmi2DeSerializeFMUstate: out of memory");
-    }
-    memcpy(s, data + 8 + sizeof(MODEL_GUID), sizeof(Snapshot));
+    if (s && state_index(c, s) < 0)
+        return ERR(c, "fmi2DeSerializeFMUstate: *state is neither NULL nor a state of this "
+                   "instance");
+    if (!s && !(s = state_new(c))) return ERR(c, "fmi2DeSerializeFMUstate: out of memory");
+    memcpy(s, &tmp, sizeof(Snapshot));
     *state = s;
     return fmi2OK;
 }
@@ -860,7 +963,14 @@ static const double DP_A[7][6] = {
 static const double DP_E[7] = {71.0 / 57600, 0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200,
                                22.0 / 525, -1.0 / 40};
 
-/* One step of size h from x0: x5 = 5th-order solution, c->err = error estimate. */
+/* f at a trial point of a step: no log message, since a failure there (a singular mass
+ * matrix at a wild intermediate point of a too long step) only makes the step shorter. */
+static int trial_f(Instance *c, const double *x, double *dx) {
+    return model_f(x, c->s.u, c->s.p, dx, &c->work) || !all_finite(dx, NX);
+}
+
+/* One step of size h from x0: x5 = 5th-order solution, c->err = error estimate.  Returns -1
+ * if f fails at x0 itself (logged), 1 if it fails at a trial point (retry with a smaller h). */
 static int dp_step(Instance *c, const double *x0, double h, double *x5) {
     int s, j, i;
     if (eval_f(c, x0, c->k[0])) return -1;
@@ -870,7 +980,7 @@ static int dp_step(Instance *c, const double *x0, double h, double *x5) {
             for (j = 0; j < s; j++) acc += DP_A[s][j] * c->k[j][i];
             c->xs[i] = x0[i] + h * acc;
         }
-        if (eval_f(c, c->xs, c->k[s])) return -1;
+        if (trial_f(c, c->xs, c->k[s])) return 1;
     }
     for (i = 0; i < NX; i++) {
         double e = 0;
@@ -879,6 +989,15 @@ static int dp_step(Instance *c, const double *x0, double h, double *x5) {
         c->err[i] = h * e;
     }
     return 0;
+}
+
+/* dp_step where a failure at a trial point is final too (the step length is fixed). */
+static int dp_step_fixed(Instance *c, const double *x0, double h, double *x5) {
+    int r = dp_step(c, x0, h, x5);
+    if (r > 0)
+        logmsg(c, fmi2Error, LOG_ERROR, "derivatives are not finite within the step from "
+               "t=%.17g (h=%g): singular mass matrix or invalid state?", c->s.time, h);
+    return r;
 }
 
 static double err_norm(Instance *c, const double *x0, const double *x1) {
@@ -905,7 +1024,7 @@ static int locate(Instance *c, const double *x0, double h, const double *z1, dou
             double m = (fb != fa) ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
             double fm;
             if (!(m > a && m < b)) m = 0.5 * (a + b);
-            if (dp_step(c, x0, m, c->xe) || eval_z(c, c->xe, c->ztmp)) return -2;
+            if (dp_step_fixed(c, x0, m, c->xe) || eval_z(c, c->xe, c->ztmp)) return -2;
             fm = c->ztmp[k];
             if ((fa > 0 && fm <= 0) || (fa < 0 && fm >= 0)) {
                 b = m;
@@ -947,10 +1066,13 @@ static int integrate(Instance *c, double t_end) {
                    c->s.time);
             return -1;
         }
-        if (dp_step(c, c->s.x, h, c->x5)) return -1;
-        en = err_norm(c, c->s.x, c->x5);
-        if (en > 1.0) {
-            h *= fmax(0.2, 0.9 * pow(en, -0.2));
+        k = dp_step(c, c->s.x, h, c->x5);
+        if (k < 0) return -1;
+        /* a long communication step is subdivided: a trial point where f fails, or a
+         * non-finite error estimate, rejects the step like a too large error */
+        en = k ? INFINITY : err_norm(c, c->s.x, c->x5);
+        if (!(en <= 1.0)) {
+            h *= isfinite(en) ? fmax(0.2, 0.9 * pow(en, -0.2)) : 0.25;
             continue;
         }
         k = -1;
@@ -961,7 +1083,7 @@ static int integrate(Instance *c, double t_end) {
         }
         if (k >= 0) {
             /* re-integrate exactly to the located crossing, then apply the reset */
-            if (dp_step(c, c->s.x, tau, c->x5)) return -1;
+            if (dp_step_fixed(c, c->s.x, tau, c->x5)) return -1;
             c->s.time += tau;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
             if (fire(c, k) || eval_z(c, c->s.x, c->s.z_prev)) return -1;
@@ -984,7 +1106,15 @@ static int integrate(Instance *c, double t_end) {
 static int run_samples(Instance *c, double t_end) {
 #if SAMPLE_PERIOD_INDEX >= 0
     double ts = c->s.p[SAMPLE_PERIOD_INDEX];
+    double n_samples = (t_end - next_sample_time(c)) / ts;
     int i;
+    /* a bound on the work of one call: a tiny period would never return */
+    if (!(ts > 0) || n_samples > (double)CS_MAX_SAMPLES) {
+        logmsg(c, fmi2Error, LOG_ERROR, "fmi2DoStep: %.3g samples of sample_period %g s in "
+               "one step to t=%.17g (at most %ld): raise sample_period or shorten the step",
+               n_samples, ts, t_end, CS_MAX_SAMPLES);
+        return -1;
+    }
     for (;;) {
         double tn = next_sample_time(c);
         if (!(tn < t_end - 1e-9 * fmax(1.0, fabs(tn)))) break;
