@@ -8,6 +8,7 @@ known disagreements fail too, and so do those that now hold (their note is out o
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -29,10 +30,12 @@ def _path(arg: str) -> Path:
 
 def cmd_run(args) -> int:
     from .analysis import outcome
-    from .analysis.report import summary, write_results
+    from .analysis.report import summary, write_failure, write_results
+    from .analysis.results_dir import check_out_root, locked
     from .master import MasterError, load_plan
     from .runner import run
     from .scenario import ScenarioError
+    check_out_root(args.out)            # --out naming a file: one line before any run
     worst = 0
     verdicts = []
     for arg in args.scenarios:
@@ -43,20 +46,29 @@ def cmd_run(args) -> int:
             worst = max(worst, 2)
             verdicts.append((arg, "INVALID"))
             continue
-        try:
-            res = run(plan, progress=None if not args.quiet else False,
-                      engine=getattr(args, "engine", "c"))
-        except MasterError as e:
-            print(f"{plan.scenario.file}: run failed: {e}", file=sys.stderr)
-            worst = max(worst, 1)
-            verdicts.append((plan.scenario.name, "RUN FAILED"))
-            continue
-        strict = getattr(args, "strict", False)
-        out = write_results(plan, res, args.out)
+        name = plan.scenario.name
+        # one run of a name at a time: a second waits, then replaces the folder as a whole
+        with locked(args.out, name):
+            try:
+                res = run(plan, progress=None if not args.quiet else False,
+                          engine=getattr(args, "engine", "c"))
+            except MasterError as e:
+                t = getattr(e, "time_reached", None)
+                out = write_failure(plan, str(e), t, args.out)
+                print(f"{plan.scenario.file}: run failed"
+                      + (f" at t = {t:g} of {plan.scenario.stop_time:g} s" if t is not None
+                         else "") + f": {e}", file=sys.stderr)
+                print(f"  {out}/{name}.json records the failure (no CSV, no figure)",
+                      file=sys.stderr)
+                worst = max(worst, 1)
+                verdicts.append((name, "RUN FAILED"))
+                continue
+            strict = getattr(args, "strict", False)
+            out = write_results(plan, res, args.out)
         print(summary(plan, res, strict))
         print(f"  results in {out}/")
         worst = max(worst, outcome.exit_code(res.verdicts, strict))
-        verdicts.append((plan.scenario.name, outcome.verdict_word(res.verdicts, strict)
+        verdicts.append((name, outcome.verdict_word(res.verdicts, strict)
                          + f": {outcome.summary_line(res.verdicts)}"))
     if len(verdicts) > 1:
         w = max(len(n) for n, _ in verdicts)
@@ -152,13 +164,12 @@ def cmd_list_claims(args) -> int:
 
 
 def _load_csv(name, out):
-    import numpy as np
+    from .analysis.results_dir import read_checked
     from .master.engine import Result
-    f = Path(out) / name / f"{name}.csv"
-    if not f.is_file():
+    got = read_checked(out, name)       # ResultsError for a truncated or stale CSV
+    if got is None:
         return None
-    header = f.read_text().splitlines()[0].split(",")
-    data = np.loadtxt(f, delimiter=",", skiprows=1, ndmin=2)
+    header, data = got
     sigs, units = {}, {}
     for i, h in enumerate(header[1:], start=1):
         lab, unit = h[: h.rindex("[")], h[h.rindex("[") + 1:-1]
@@ -199,7 +210,9 @@ def cmd_plot(args) -> int:
             res.failure, res.diverged_at = doc.get("failure"), doc.get("diverged_at")
         evaluate(plan, res)
         p = Path(args.out) / name / f"{name}.png"
-        plot_result(plan, res, p)
+        tmp = p.with_name(f".{name}.tmp.png")       # replaced whole, never half-drawn
+        plot_result(plan, res, tmp)
+        os.replace(tmp, p)
         print(p)
     return 0
 
@@ -303,11 +316,21 @@ def main(argv=None) -> int:
     from .batch.cli import add_parser as add_sweep
     add_sweep(sub)
     args = ap.parse_args(argv)
+    from .analysis.results_dir import ResultsError
+    from .master import interrupt
     try:
-        return args.fn(args)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
+        # inside a ctypes callback would be dropped); results are then left as they were
+        with interrupt.handling():
+            return args.fn(args)
+    except (KeyboardInterrupt, interrupt.Interrupted) as e:
+        what = getattr(e, "args", None) and e.args[0] or "SIGINT"
+        print(f"interrupted ({what}): results of the interrupted run not written; "
+              "earlier results are unchanged", file=sys.stderr)
+        return 128 + getattr(e, "signum", 2)       # 130 for Ctrl-C, 143 for SIGTERM
+    except ResultsError as e:
+        print(e, file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -21,6 +21,8 @@ plots:
   - {title: "wheel speed and its reference", signals: [plant.phi_dot, wheel_speed_ref], unit: deg/s}
   - {title: "body angles theta1, theta1+theta2, theta1+theta2+theta3", signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
+# the loop diverges until the solver gives up (about t = 2 s): that is the result shown
+ending: diverges
 expect:
   - {metric: balanced, signals: ["plant.x[1]", "plant.x[3]"], is: false,
      claim: "our analysis (SEED_NOTES): the continuous LQ gains through a 1 ms zero-order hold are unstable (spectral radius > 1); the paper ran a continuous loop"}

@@ -35,7 +35,9 @@ def _series(plan, res, ref: Ref, unit):
 
 def evaluate(plan, res):
     """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers)."""
-    res.verdicts = [judge(plan, res, e) for e in plan.scenario.expect]
+    verdicts = [judge(plan, res, e) for e in plan.scenario.expect]
+    _judge_ending(plan, res, verdicts)
+    res.verdicts = verdicts
     res.metrics = summary_metrics(plan, res)
     return res.verdicts
 
@@ -90,6 +92,45 @@ def status_of(holds, known_disagreement):
     return "holds" if holds else "fails"
 
 
+def early_end(plan, res) -> tuple[str, float] | None:
+    """(how, time reached) when the run stopped before stop_time, else None."""
+    stop = plan.scenario.stop_time
+    t = res.stats.get("time_reached")
+    t = float(res.time[-1]) if t is None and len(res.time) else (t if t is not None else 0.0)
+    terminated = res.stats.get("terminated")
+    if res.diverged_at is not None or res.failure:
+        return "diverges", (res.diverged_at if res.diverged_at is not None else t)
+    if terminated or t < stop - 1e-9 * max(1.0, stop):
+        return "terminates" if terminated else "diverges", t
+    return None
+
+
+def _judge_ending(plan, res, verdicts):
+    """A run that ends early fails all its verdicts unless the scenario's `ending:` expects
+    that ending (a tiny max_step that stops the solver at 5e-8 s must not pass as "not
+    balanced"); an expected ending is a verdict of its own."""
+    sc = plan.scenario
+    expected = getattr(sc, "ending", None)
+    ended = early_end(plan, res)
+    if ended is None and expected is None:
+        return
+    how, t = ended if ended else (None, sc.stop_time)
+    holds = ended is not None and how == expected
+    if ended and not holds:
+        for v in verdicts:
+            v["holds"] = False
+            v["status"] = "fails"       # not excused by a known disagreement either
+            v["note"] = f"the run ended at t = {t:g} s of {sc.stop_time:g} s"
+    verdicts.append({
+        "expect": f"run {expected} before stop_time" if expected else "run reaches stop_time",
+        "metric": "ending", "signals": [], "window": None, "value": t, "unit": "s",
+        "comparison": "below" if expected else "equals", "threshold": sc.stop_time,
+        "holds": bool(holds), "claim": "", "known_disagreement": None,
+        "line": sc.line_of.get("ending", 0), "status": "holds" if holds else "fails",
+        "kind": "fit", "paper_value": None,     # a check of the run, not a paper's claim
+    })
+
+
 def _metric_unit(e):
     if e.metric in ("settling_time", "rise_time"):
         return "s"
@@ -105,8 +146,8 @@ def _target(plan, res, e, series, mask):
     if ref is None:
         return None
     if isinstance(ref, Ref):
-        lab, y = _series(plan, res, ref, e.unit)[0]
-        return float(y[mask][-1])
+        # a vector reference pairs element by element with the signals (ctrl.r -> plant.x)
+        return [float(y[mask][-1]) for _, y in _series(plan, res, ref, e.unit)]
     return float(ref)
 
 
@@ -121,10 +162,13 @@ def _metric(plan, res, e, t, series, mask, band=None):
         return float(sum(y[-1] - (y[0] if e.window else 0) for _, y in series))
     vals = []
     tgt0 = _target(plan, res, e, series, mask)
-    for _, y in series:
+    for j, (_, y) in enumerate(series):
         if len(y) == 0:
             return math.nan
-        tgt = tgt0 if tgt0 is not None else float(y[-1])
+        if isinstance(tgt0, list):      # one target per element (last if fewer)
+            tgt = tgt0[min(j, len(tgt0) - 1)]
+        else:
+            tgt = tgt0 if tgt0 is not None else float(y[-1])
         if m == "settling_time":
             b = band or e.options.get("band", DEFAULT_BAND)
             frac = band_fraction(b)
@@ -137,9 +181,9 @@ def _metric(plan, res, e, t, series, mask, band=None):
         elif m == "steady_state_error":
             vals.append(M.steady_state_error(t, y, tgt))
         elif m == "iae":
-            vals.append(M.iae(t, y, tgt0 or 0.0))
+            vals.append(M.iae(t, y, tgt if tgt0 is not None else 0.0))
         elif m == "ise":
-            vals.append(M.ise(t, y, tgt0 or 0.0))
+            vals.append(M.ise(t, y, tgt if tgt0 is not None else 0.0))
         elif m == "max_abs":
             vals.append(M.max_abs(t, y))
         elif m == "mean_abs":

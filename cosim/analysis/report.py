@@ -1,6 +1,7 @@
 """Write results/<name>/: <name>.csv, <name>.json, <name>.png; print the summary table."""
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -22,9 +23,16 @@ def _jsonable(v):
 
 def write_csv(res, path: Path):
     labels = list(res.signals)
-    header = ["time[s]"] + [f"{lab}[{res.units.get(lab) or '1'}]" for lab in labels]
+    header = csv_header(res)
     data = np.column_stack([res.time] + [res.signals[lab] for lab in labels])
-    np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    with open(path, "w", newline="") as fh:
+        # RFC 4180: a label holding a comma or a quote (ctrl.K[1,2]) is quoted
+        csv.writer(fh, lineterminator="\n").writerow(header)
+        np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+
+
+def csv_header(res) -> list[str]:
+    return ["time[s]"] + [f"{lab}[{res.units.get(lab) or '1'}]" for lab in res.signals]
 
 
 def write_json(plan, res, path: Path):
@@ -35,18 +43,48 @@ def write_json(plan, res, path: Path):
         "passed": res.passed, "diverged_at": res.diverged_at, "failure": res.failure,
         "events": [{"time": t, "what": w} for t, w in res.events[:1000]],
         "stats": res.stats, "expectations": res.verdicts, "metrics": res.metrics,
+        "time_reached": res.stats.get("time_reached"), "stop_time": sc.stop_time,
+        # what a reader checks the CSV against (a truncated or foreign file is refused)
+        "csv": {"file": f"{sc.name}.csv", "rows": int(len(res.time)), "header": csv_header(res)},
     }
     path.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
 
 
 def write_results(plan, res, out_root="results") -> Path:
+    """results/<name>/ as a whole: written into a temporary folder beside it and swapped in
+    when complete (see results_dir); the caller holds results_dir.locked(out_root, name)."""
+    from ..master import interrupt
     from .plots import plot_result
-    out = Path(out_root) / plan.scenario.name
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(res, out / f"{plan.scenario.name}.csv")
-    write_json(plan, res, out / f"{plan.scenario.name}.json")
-    plot_result(plan, res, out / f"{plan.scenario.name}.png")
-    return out
+    from .results_dir import discard, publish, staging
+    name = plan.scenario.name
+    tmp = staging(out_root, name)
+    try:
+        write_csv(res, tmp / f"{name}.csv")
+        write_json(plan, res, tmp / f"{name}.json")
+        plot_result(plan, res, tmp / f"{name}.png")
+        interrupt.check()           # interrupted while writing: the old results stay
+        publish(tmp, Path(out_root) / name)
+    except BaseException:
+        discard(tmp)
+        raise
+    return Path(out_root) / name
+
+
+def write_failure(plan, message: str, time_reached, out_root="results") -> Path:
+    """A run that failed replaces results/<name>/ by its JSON alone (failure, time reached):
+    the previous run's CSV and PNG would otherwise pass for this one's."""
+    from .results_dir import discard, publish, staging
+    sc = plan.scenario
+    tmp = staging(out_root, sc.name)
+    try:
+        doc = {"scenario": sc.name, "file": sc.file, "passed": False, "failure": message,
+               "time_reached": time_reached, "stop_time": sc.stop_time, "csv": None}
+        (tmp / f"{sc.name}.json").write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
+        publish(tmp, Path(out_root) / sc.name)
+    except BaseException:
+        discard(tmp)
+        raise
+    return Path(out_root) / sc.name
 
 
 def _fmt(v):
@@ -63,7 +101,11 @@ def summary(plan, res, strict: bool = False) -> str:
     from . import outcome
     sc = plan.scenario
     st = res.stats
-    lines = [f"{sc.name}: {sc.stop_time:g} s simulated in {st.get('wall_time_s', 0):.2f} s "
+    from .expect import early_end
+    ended = early_end(plan, res)
+    how_far = (f"{sc.stop_time:g} s simulated" if ended is None else
+               f"ended early at t = {ended[1]:.6g} s of {sc.stop_time:g} s")
+    lines = [f"{sc.name}: {how_far} in {st.get('wall_time_s', 0):.2f} s "
              f"({st.get('realtime_factor') or 0:.0f}x real time, {st.get('rhs_evals', 0)} rhs, "
              f"{len(res.events)} events)"]
     if res.diverged_at is not None:

@@ -62,7 +62,11 @@ def locked(out_root, name: str, wait: bool = True):
 
 def staging(out_root, name: str) -> Path:
     """A fresh temporary folder beside results/<name>/ (same file system: rename works)."""
-    return Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o777 & ~umask)       # mkdtemp makes it private; results are ordinary folders
+    return tmp
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -97,3 +101,39 @@ def publish(tmp: Path, target: Path) -> None:
 
 def discard(tmp: Path) -> None:
     shutil.rmtree(tmp, ignore_errors=True)
+
+
+def read_checked(out_root, name: str):
+    """(header, data) of results/<name>/<name>.csv, checked against the JSON written with it:
+    the header and the row count must match, else ResultsError (a truncated, half-written or
+    stale file is not used). None when there are no results at all."""
+    import csv
+    import json
+
+    import numpy as np
+    folder = Path(out_root) / name
+    f, j = folder / f"{name}.csv", folder / f"{name}.json"
+    if not f.exists() and not j.exists():
+        return None
+    try:
+        doc = json.loads(j.read_text())
+    except (OSError, ValueError):
+        raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
+    info = doc.get("csv") if isinstance(doc, dict) else None
+    if not info:
+        why = doc.get("failure") if isinstance(doc, dict) else None
+        raise ResultsError(f"{folder}: the last run has no usable CSV"
+                           + (f" (it failed: {why})" if why else "") + "; rerun the scenario")
+    try:
+        with open(f, newline="") as fh:
+            header = next(csv.reader(fh))
+            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    except (OSError, StopIteration, ValueError, UnicodeDecodeError) as e:
+        raise ResultsError(f"{f}: not a complete results CSV ({type(e).__name__}); "
+                           "rerun the scenario") from None
+    if header != info.get("header") or data.shape != (info.get("rows"), len(header)):
+        raise ResultsError(f"{f}: {data.shape[0]} rows of {data.shape[1] if data.ndim > 1 else 0}"
+                           f" columns, the JSON says {info.get('rows')} of "
+                           f"{len(info.get('header') or [])}: incomplete or from another run; "
+                           "rerun the scenario")
+    return header, data

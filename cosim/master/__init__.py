@@ -25,5 +25,8 @@ __all__ = ["load_plan", "run_plan", "Session", "Master", "MasterError", "Result"
 
 def load_plan(path):
     from ..scenario.schema import load
+    from .limits import check_size
     from .plan import resolve
-    return resolve(load(Path(path)))
+    plan = resolve(load(Path(path)))
+    check_size(plan)        # before anything is allocated
+    return plan

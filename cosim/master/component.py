@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import os
 import shutil
 import tempfile
 from ctypes import POINTER, byref, c_double, c_int, c_uint
@@ -34,15 +35,52 @@ def ptr(arr: np.ndarray, offset: int = 0):
 
 
 # Extracted FMUs are reused within a process (many scenarios on the same FMU) while the file
-# is unchanged, and removed when the process exits.
+# is unchanged, and removed when the process exits: normally, on an error, and on SIGINT /
+# SIGTERM (cosim.master.interrupt turns those into a normal unwinding). Folders are named
+# cosim_<pid>_...; those of processes that no longer exist (killed with SIGKILL) are removed
+# by the next run.
 _extract_cache: dict[tuple, str] = {}
+_swept = False
+
+
+def _sweep_stale():
+    global _swept
+    if _swept:
+        return
+    _swept = True
+    for d in Path(tempfile.gettempdir()).glob("cosim_*_*"):
+        pid = d.name.split("_")[1]
+        if pid.isdigit() and not Path(f"/proc/{pid}").exists() and d.is_dir():
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _check_members(path: Path):
+    """Refuse an archive that is not a zip or whose member names escape the folder."""
+    import zipfile
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+    except (zipfile.BadZipFile, OSError) as e:
+        raise FMUCallError(f"{path}: not an FMU (not a readable zip archive: {e})") from None
+    for n in names:
+        parts = n.replace("\\", "/").split("/")
+        if n.startswith(("/", "\\")) or ".." in parts or (len(n) > 1 and n[1] == ":"):
+            raise FMUCallError(f"{path}: member {n[:80]!r} is an absolute path or contains "
+                               "'..'; refusing to extract it")
 
 
 def _unzip(path: Path) -> str:
     st = path.stat()
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
     if key not in _extract_cache:
-        _extract_cache[key] = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="cosim_"))
+        _sweep_stale()
+        _check_members(path)
+        d = tempfile.mkdtemp(prefix=f"cosim_{os.getpid()}_")
+        try:
+            _extract_cache[key] = extract(str(path), unzipdir=d)
+        except Exception as e:
+            shutil.rmtree(d, ignore_errors=True)
+            raise FMUCallError(f"{path}: cannot extract ({e})") from None
     return _extract_cache[key]
 
 
@@ -83,8 +121,13 @@ class Component:
             self.fmu = pool.pop()
             self.fmu.instanceName = name
         else:
-            self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
-                           modelIdentifier=part.modelIdentifier, instanceName=name)
+            try:
+                self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
+                               modelIdentifier=part.modelIdentifier, instanceName=name)
+            except Exception as e:      # no binary for this platform, a broken library, ...
+                raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
+                                   f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
+                                   ) from None
         self._callbacks = fmi2CallbackFunctions()
         self._logger = fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.logger = self._logger

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import interrupt
 from .plan import Plan
 from ..scenario.signals import Constant
 from .component import Component, FMUCallError, ptr
@@ -338,11 +339,17 @@ class Master:
     def run(self) -> Result:
         """One run from instantiation to freeInstance."""
         wall0 = _time.perf_counter()
+        self.t_reached = 0.0
         try:
             self.open()
             return self._run(wall0)
         except FMUCallError as e:
-            raise MasterError(str(e)) from None
+            err = MasterError(str(e))
+            err.time_reached = self.t_reached
+            raise err from None
+        except MasterError as e:
+            e.time_reached = self.t_reached
+            raise
         finally:
             self.close()
 
@@ -564,6 +571,7 @@ class Master:
                         st = do_step(cptr, t, h, 1)
                         if st > 1:
                             c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+                    interrupt.check()       # Ctrl-C/SIGTERM: stop here, between steps
                     if me:
                         self._propagate(t, self.full_ops)
                         self._event_iteration(t)
@@ -576,6 +584,7 @@ class Master:
                     t = self._integrate(solver, t, t_next, static_times, sets_at, cs_next, tol_t)
                 else:
                     t = t_next
+                self.t_reached = t
                 k += 1
                 if self.progress and k % 256 == 0 and _time.perf_counter() - last_report > 2.0:
                     last_report = _time.perf_counter()
@@ -586,7 +595,9 @@ class Master:
                 err = self.callback_error
                 raise MasterError(f"at t = {t:.9g} s: {err}") from None
             failure = f"solver stopped: {e}"
+            t = max(t, solver.tret.value)       # how far the solver got
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": self.n_rhs,
+                 "time_reached": t,
                  "events": len(self.events), "realtime_factor": None,
                  "engine": "c" if self.kernel is not None else "python",
                  "engine_note": self.kernel_reason,
@@ -659,6 +670,7 @@ class Master:
             else:
                 self.seg_end = math.inf
             flag, tr = solver.advance(tout)
+            interrupt.check()       # never raised inside CVODE's callbacks: checked here
             if self.NX:
                 self.X[: self.NX] = solver.yarr
             # a real event instant (not merely the stop at a CS communication point)
@@ -697,7 +709,7 @@ class Master:
         return t
 
     def _is_event_time(self, t, static_times, tol_t):
-        i = np.searchsorted(static_times, t - tol_t)
+        i = bisect.bisect_left(static_times, t - tol_t)     # a sorted list: no array per call
         if i < len(static_times) and abs(static_times[i] - t) <= tol_t:
             return True
         return any(abs(x - t) <= tol_t for x in self.next_event.values())

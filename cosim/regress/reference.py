@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -21,6 +22,10 @@ import cosim
 # Versions that results depend on: a change of any is worth seeing in the reference header.
 TRACKED_PACKAGES = ("casadi", "fmpy", "numpy", "scipy", "control")
 COMPACT_PERIOD = 0.02  # s: the reference grid (every k-th recorded sample)
+
+
+class BadReference(ValueError):
+    """A reference file that cannot be read (one-line message)."""
 
 
 @dataclass
@@ -76,7 +81,9 @@ def write(path: Path, ref: Reference) -> None:
     for row in zip(*cols):
         w.writerow([f"{v:.10g}" for v in row])
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(buf.getvalue())
+    tmp = path.with_name(f".{path.name}.tmp")      # replaced whole: never half a reference
+    tmp.write_text(buf.getvalue())
+    os.replace(tmp, path)
 
 
 def read(path: Path) -> Reference:
@@ -88,9 +95,14 @@ def read(path: Path) -> Reference:
         elif line.strip():
             lines.append(line)
     rows = list(csv.reader(lines))
-    names = rows[0][1:]
-    data = np.array(rows[1:], dtype=float).reshape(-1, len(names) + 1)
-    metrics = json.loads(header.pop("metrics", "{}"))
-    verdicts = json.loads(header.pop("verdicts", "{}"))
+    try:
+        names = rows[0][1:]
+        if any(len(r) != len(names) + 1 for r in rows[1:]):
+            raise ValueError("rows of different lengths (truncated?)")
+        data = np.array(rows[1:], dtype=float).reshape(-1, len(names) + 1)
+        metrics = json.loads(header.pop("metrics", "{}"))
+        verdicts = json.loads(header.pop("verdicts", "{}"))
+    except (IndexError, ValueError) as e:
+        raise BadReference(f"{path}: not a complete reference ({e}); re-bless it") from None
     return Reference(path.stem, data[:, 0], {n: data[:, i + 1] for i, n in enumerate(names)},
                      metrics, verdicts, header)

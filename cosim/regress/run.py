@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .compare import Deviation, compare, format_table, load_tolerances
-from .reference import Reference, compact, provenance, read, write
+from .reference import Reference, BadReference, compact, provenance, read, write
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
@@ -60,6 +60,16 @@ def run_one(name: str):
     return as_reference(name, run_scenario(SCENARIOS / f"{name}.yaml", progress=False))
 
 
+def _run_or_report(name, out):
+    """run_one, or None after one line saying why the run failed."""
+    from cosim.master import MasterError
+    try:
+        return run_one(name)
+    except MasterError as e:
+        print(f"{name:<32} FAIL  the run failed: {e}", file=out)
+        return None
+
+
 def check(names=None, out=sys.stdout) -> int:
     tols = load_tolerances(TOLERANCES)
     devs: list[Deviation] = []
@@ -72,7 +82,10 @@ def check(names=None, out=sys.stdout) -> int:
             failed.append(name)
             continue
         t1 = _time.perf_counter()
-        new = run_one(name)
+        new = _run_or_report(name, out)
+        if new is None:
+            failed.append(name)
+            continue
         ref = read(ref_path)
         d = compare(ref, new, tols)
         devs += d
@@ -93,15 +106,49 @@ def check(names=None, out=sys.stdout) -> int:
 
 
 def bless(names=None, out=sys.stdout, force=False) -> int:
+    """Rewrite references; print what changed and every verdict that flipped. A run that
+    failed, diverged or ended early is refused (exit 1) unless `force` (make bless FORCE=1):
+    such a reference would bless the failure itself."""
+    from cosim.master import MasterError
     tols = load_tolerances(TOLERANCES)
+    refused = []
     for name in scenario_names(names):
         path = REFERENCES / f"{name}.csv"
-        new = run_one(name)
-        what = describe_change(compare(read(path), new, tols)) if path.exists() \
-            else "new reference"
+        try:
+            new = run_one(name)
+        except MasterError as e:
+            print(f"{name:<32} REFUSED: the run failed ({e}); reference unchanged", file=out)
+            refused.append(name)
+            continue
+        old = read(path) if path.exists() else None
+        ended = new.metrics.get("run", {})
+        bad_end = ended.get("diverged_at") is not None or ended.get("failure")
+        # an ending the scenario declares (`ending: diverges`) and that happened is its result
+        declared = any(k.split(":", 1)[-1].startswith("run ") and ok and "before" in k
+                       for k, ok in new.verdicts.items())
+        if bad_end and not declared and not force:
+            why = (f"diverged at t = {ended['diverged_at']:g} s" if ended.get("diverged_at")
+                   is not None else ended["failure"])
+            print(f"{name:<32} REFUSED: the run {why}; reference unchanged "
+                  "(make bless FORCE=1 if this ending is what the scenario shows)", file=out)
+            refused.append(name)
+            continue
+        what = describe_change(compare(old, new, tols)) if old else "new reference"
         write(path, new)
         print(f"{name:<32} {what}", file=out)
-    return 0
+        for key in sorted(set(old.verdicts if old else {}) | set(new.verdicts)):
+            a = old.verdicts.get(key) if old else None
+            b = new.verdicts.get(key)
+            if old and a != b:
+                print(f"  verdict flipped: {key.split(':', 1)[-1]}: {_word(a)} -> {_word(b)}",
+                      file=out)
+    if refused:
+        print(f"\n{len(refused)} refused: {', '.join(refused)}", file=out)
+    return 1 if refused else 0
+
+
+def _word(v) -> str:
+    return {True: "holds", False: "FAILS", None: "(absent)"}[v]
 
 
 def describe_change(devs: list[Deviation]) -> str:
@@ -141,9 +188,21 @@ def main(argv=None) -> int:
         for n in names:
             if name_problem(n):
                 raise bad_name_error(n, name_problem(n))
-        if argv[0] == "check":
-            return check(names)
-        return bless(names, force=force)
+        from cosim.master import interrupt
+        with interrupt.handling():
+            if argv[0] == "check":
+                return check(names)
+            return bless(names, force=force)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    except BadReference as e:
+        print(e, file=sys.stderr)
+        return 2
+    except BaseException as e:
+        from cosim.master.interrupt import Interrupted
+        if isinstance(e, (Interrupted, KeyboardInterrupt)):
+            print("interrupted: the reference being written, if any, is unchanged",
+                  file=sys.stderr)
+            return 128 + getattr(e, "signum", 2)
+        raise

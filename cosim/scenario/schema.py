@@ -150,9 +150,16 @@ class Scenario:
     known_disagreement: str | None
     line_of: dict[str, int] = field(default_factory=dict)
     record_step: float = 0.0
+    ending: str | None = None       # None: the run must reach stop_time (see ENDINGS)
 
+
+# How a run may end before stop_time and still be judged (`ending:`); without it a run that
+# stops early fails every verdict, however its expectations read.
+ENDINGS = {"diverges": "the states blow up or the solver gives up",
+           "terminates": "an FMU asks to terminate"}
 
 TOP_KEYS = {
+    "ending": "how the run is expected to end before stop_time: diverges or terminates",
     "name": "the scenario's name (results go to results/<name>/)",
     "description": "what the experiment shows",
     "paper": "which seed paper, figure and claim it reproduces",
@@ -321,6 +328,7 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     # Names used anywhere must be a component or a signal (stage 1 can check that much).
     for r in ([x.src for x in conns] + [x.dst for x in conns] + record
               + [s for p in plots for s in p.signals] + [s for e in expect for s in e.signals]
+              + [e.options["reference"] for e in expect if isinstance(e.options.get("reference"), Ref)]
               + [s.target for e in events for s in e.sets]):
         if r.var is None:
             if r.comp not in signals:
@@ -338,7 +346,17 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                 c.fail(s.value.line, f"events set component variables, not signals: {s.target.text!r}")
     return Scenario(file, name, doc.get("description", "") or "", doc.get("paper", "") or "",
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
-                    expect, known, dict(doc.lines), rstep)
+                    expect, known, dict(doc.lines), rstep, _ending(c, doc))
+
+
+def _ending(c, doc):
+    if "ending" not in doc:
+        return None
+    v = doc["ending"]
+    if v not in ENDINGS:
+        c.fail(doc.line_of("ending"), f"ending {v!r} must be one of: "
+               + "; ".join(f"{k} ({w})" for k, w in ENDINGS.items()))
+    return v
 
 
 def _components(c, v, line, base, step):
@@ -422,6 +440,7 @@ _SIGNAL_KINDS = {
     "square": ("period",), "ramp": ("start", "stop"), "sine": ("amplitude", "frequency"),
     "steps": (), "table": (),
 }
+MAX_BREAKPOINTS = 1e6   # discontinuities of one signal within a run (each a time event)
 _SIGNAL_ARGS = {
     "step": ("at", "before", "after"), "pulse": ("low", "high", "start", "stop"),
     "square": ("low", "high", "period", "duty", "start", "stop"),
@@ -501,9 +520,15 @@ def _make_signal(c, name, kind, args, ln, unit, base, stop):
         duty = num("duty", 0.5)
         if not 0 < duty < 1:
             c.fail(A("duty"), f"{what}: duty must be in (0, 1), got {duty:g}")
-        return sig.Square(name, unit, nums("low", 0.0), nums("high", 1.0),
-                          num("period", positive=True), duty, num("start", 0.0, nonneg=True),
-                          num("stop", math.inf), horizon=stop)
+        period, t0, t1 = num("period", positive=True), num("start", 0.0, nonneg=True), \
+            num("stop", math.inf)
+        # every edge is a time event of the run: bound their number before listing them
+        edges = 2 * max(0.0, min(t1, stop) - t0) / period
+        if edges > MAX_BREAKPOINTS:
+            c.fail(A("period"), f"{what}: period {period:g} s gives {edges:.3g} edges before "
+                   f"stop_time (at most {MAX_BREAKPOINTS:g}); use a longer period")
+        return sig.Square(name, unit, nums("low", 0.0), nums("high", 1.0), period, duty, t0,
+                          t1, horizon=stop)
     if kind == "ramp":
         t0, t1 = num("start", nonneg=True), num("stop", nonneg=True)
         if t1 <= t0:

@@ -28,13 +28,18 @@ class Signal:
     def __call__(self, t: float) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def __post_init__(self):
+        # sorted once: `left` is called at every evaluation, so a lookup is a bisection
+        self.breakpoints = sorted(self.breakpoints)
+
     def left(self, t: float) -> np.ndarray:
         """Limit from the left at t (differs from __call__ only at a breakpoint)."""
-        return self(t - 1e-12 * max(1.0, abs(t))) if t in self._bp else self(t)
+        return self(t - 1e-12 * max(1.0, abs(t))) if self.is_breakpoint(t) else self(t)
 
-    @property
-    def _bp(self):
-        return set(self.breakpoints)
+    def is_breakpoint(self, t: float) -> bool:
+        bp = self.breakpoints
+        i = bisect.bisect_left(bp, t)
+        return i < len(bp) and bp[i] == t
 
 
 class Constant(Signal):

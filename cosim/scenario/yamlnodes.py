@@ -36,7 +36,10 @@ def load_yaml(text: str, file: str):
         if node is None:
             raise ScenarioError(file, 1, "the file is empty; a scenario is a mapping with "
                                 "name, stop_time, components, ...")
-        return _build(node, loader, file)
+        return _Builder(loader, file).build(node)
+    except RecursionError:
+        raise ScenarioError(file, 0, "the YAML is nested too deeply (a scenario needs a few "
+                            "levels)") from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark else 0
@@ -51,24 +54,70 @@ def load_yaml(text: str, file: str):
         loader.dispose()
 
 
-def _build(node, loader, file):
-    if isinstance(node, yaml.MappingNode):
-        out = MDict()
-        out.line = node.start_mark.line + 1
-        out.lines = {}
-        for knode, vnode in node.value:
-            key = _build(knode, loader, file)
-            if isinstance(key, (dict, list)):
-                raise ScenarioError(file, knode.start_mark.line + 1, "a key must be a plain name")
-            if key in out:
-                raise ScenarioError(file, knode.start_mark.line + 1,
-                                    f"duplicate key {key!r} (first given on line {out.lines[key]})")
-            out[key] = _build(vnode, loader, file)
-            out.lines[key] = knode.start_mark.line + 1
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        out = MList(_build(n, loader, file) for n in node.value)
-        out.line = node.start_mark.line + 1
-        out.lines = [n.start_mark.line + 1 for n in node.value]
-        return out
-    return loader.construct_object(node, deep=True)
+# A scenario has at most some thousand values (a table of points a few ten thousand); aliases
+# (*name) are built once and shared, but their expanded size counts, so that a 300-byte
+# "billion laughs" document is refused at once instead of being walked for minutes.
+MAX_VALUES = 1_000_000
+
+
+class _Builder:
+    def __init__(self, loader, file):
+        self.loader, self.file = loader, file
+        self.done: dict[int, tuple[object, int]] = {}      # node id -> (value, expanded size)
+        self.open: set[int] = set()
+        self.total = 0
+
+    def build(self, node):
+        return self._build(node)[0]
+
+    def _count(self, n, node):
+        self.total += n
+        if self.total > MAX_VALUES:
+            raise ScenarioError(self.file, node.start_mark.line + 1,
+                                f"the YAML expands to more than {MAX_VALUES:,} values "
+                                "(aliases repeating aliases?); write the values out")
+
+    def _build(self, node):
+        key = id(node)
+        if key in self.done:                    # an alias: the same node again
+            value, size = self.done[key]
+            self._count(size, node)
+            return value, size
+        if key in self.open:
+            raise ScenarioError(self.file, node.start_mark.line + 1,
+                                "a YAML alias refers to itself")
+        self.open.add(key)
+        file = self.file
+        size = 1
+        self._count(1, node)
+        if isinstance(node, yaml.MappingNode):
+            out = MDict()
+            out.line = node.start_mark.line + 1
+            out.lines = {}
+            for knode, vnode in node.value:
+                key_v, n = self._build(knode)
+                size += n
+                if isinstance(key_v, (dict, list)):
+                    raise ScenarioError(file, knode.start_mark.line + 1,
+                                        "a key must be a plain name")
+                if key_v in out:
+                    raise ScenarioError(file, knode.start_mark.line + 1,
+                                        f"duplicate key {key_v!r} (first given on line "
+                                        f"{out.lines[key_v]})")
+                out[key_v], n = self._build(vnode)
+                size += n
+                out.lines[key_v] = knode.start_mark.line + 1
+        elif isinstance(node, yaml.SequenceNode):
+            items = []
+            for n_ in node.value:
+                v, n = self._build(n_)
+                items.append(v)
+                size += n
+            out = MList(items)
+            out.line = node.start_mark.line + 1
+            out.lines = [n_.start_mark.line + 1 for n_ in node.value]
+        else:
+            out = self.loader.construct_object(node, deep=True)
+        self.open.discard(key)
+        self.done[key] = (out, size)
+        return out, size

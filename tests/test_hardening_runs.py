@@ -1,0 +1,222 @@
+"""Runs that are interrupted, concurrent, cut short or blessed when they should not be
+(issue 13): results/<name>/ is always either the previous complete folder or the new one."""
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from cosim.cli import _load_csv, main
+from tests.conftest import build_fmu_cached
+from tests.master_models import ROOT, build
+
+LOOP = """\
+name: {name}
+stop_time: {stop}
+step: {step}
+components:
+  plant: {{fmu: {lag}, interface: {iface}, parameters: {{k: {k}}}}}
+  ctrl: {{fmu: {gain}}}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+"""
+
+
+def _loop(tmp_path, name="loop", stop=2.0, step=0.01, k=2.0, extra="", iface="co-simulation"):
+    p = tmp_path / f"{name}.yaml"
+    p.write_text(LOOP.format(name=name, stop=stop, step=step, k=k, lag=build("lag"), iface=iface,
+                             gain=build("gain")) + textwrap.dedent(extra))
+    return p
+
+
+def _consistent(folder, name):
+    """The folder is one complete run: JSON, CSV and PNG of the same run."""
+    doc = json.loads((folder / f"{name}.json").read_text())
+    assert (folder / f"{name}.png").stat().st_size > 0
+    res = _load_csv(name, folder.parent)        # header and rows as the JSON says
+    for lab, m in doc["metrics"].items():       # and the JSON's numbers are this CSV's
+        assert res.signals[lab][-1] == pytest.approx(m["final"], rel=1e-9, abs=1e-12), lab
+    return doc
+
+
+def _cli(args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _leftovers(out):
+    return [p.name for p in out.iterdir() if p.name.startswith(".") and ".tmp-" in p.name]
+
+
+def test_sigint_at_random_moments_never_mixes_results(tmp_path):
+    out = tmp_path / "results"
+    rng = random.Random(13)
+    scen = _loop(tmp_path, stop=12.0, step=1e-3, k=2.0)     # a run of about 2-3 s
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    final0 = _consistent(out / "loop", "loop")["metrics"]["ctrl.u[1]"]["final"]
+    outcomes = []
+    for i in range(10):
+        # each try changes the loop gain, so a folder mixing two runs would show
+        scen = _loop(tmp_path, stop=12.0, step=1e-3, k=2.0 + 0.1 * (i + 1))
+        p = _cli(["run", "-q", str(scen), "--out", str(out)])
+        time.sleep(rng.uniform(0.2, 3.5))      # start-up, stepping, writing or done
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert "Traceback" not in err, err
+        assert p.returncode in (0, 130), (p.returncode, err)
+        outcomes.append(p.returncode)
+        doc = _consistent(out / "loop", "loop")
+        if p.returncode == 130:
+            assert "interrupted" in err
+        assert not _leftovers(out)
+        assert not [d for d in os.listdir("/tmp") if d.startswith(f"cosim_{p.pid}_")]
+        del doc
+    assert 130 in outcomes, outcomes           # the signal did land during runs
+    assert final0 is not None
+
+
+def test_sigterm_stops_a_run_and_removes_extracted_fmus(tmp_path):
+    out = tmp_path / "results"
+    p = _cli(["run", "-q", str(_loop(tmp_path, stop=200.0, step=1e-3)), "--out", str(out)])
+    time.sleep(2.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143 and "interrupted (SIGTERM)" in err, (p.returncode, err)
+    assert not (out / "loop").exists()
+    assert not [d for d in os.listdir("/tmp") if d.startswith(f"cosim_{p.pid}_")]
+
+
+def test_two_concurrent_runs_of_one_name(tmp_path):
+    out = tmp_path / "results"
+    scen = _loop(tmp_path, stop=10.0, step=1e-3)      # about 2 s: the runs overlap
+    a = _cli(["run", "-q", str(scen), "--out", str(out)])
+    b = _cli(["run", "-q", str(scen), "--out", str(out)])
+    (_, ea), (_, eb) = a.communicate(timeout=120), b.communicate(timeout=120)
+    assert a.returncode == b.returncode == 0, (ea, eb)
+    assert "waiting: another run" in ea + eb        # the lock made one wait
+    csv = (out / "loop" / "loop.csv").read_bytes()
+    assert b"\0" not in csv
+    _consistent(out / "loop", "loop")
+    assert not _leftovers(out)
+
+
+def test_failed_run_replaces_stale_results_with_its_failure(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main(["run", "-q", str(_loop(tmp_path)), "--out", str(out)]) == 0
+    assert (out / "loop" / "loop.csv").exists()
+    # the same name now fails at run time: the plant's tau parameter refuses 0
+    bad = _loop(tmp_path, extra="events:\n  - {at: 0.5, set: {plant.k: .nan}}\n")
+    rc = main(["run", "-q", str(bad), "--out", str(out)])
+    err = capsys.readouterr().err
+    if rc == 2:                       # refused as a scenario mistake: results untouched
+        assert (out / "loop" / "loop.csv").exists()
+        return
+    assert rc == 1 and "run failed" in err
+    assert sorted(p.name for p in (out / "loop").iterdir()) == ["loop.json"]
+    doc = json.loads((out / "loop" / "loop.json").read_text())
+    assert doc["passed"] is False and doc["failure"] and doc["csv"] is None
+    assert main(["plot", str(bad), "--out", str(out)]) == 2     # no stale CSV is used
+    assert "no usable CSV" in capsys.readouterr().err
+
+
+def test_truncated_csv_is_refused_by_readers(tmp_path, capsys):
+    out = tmp_path / "results"
+    scen = _loop(tmp_path)
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    f = out / "loop" / "loop.csv"
+    f.write_bytes(f.read_bytes()[: len(f.read_bytes()) // 2].rsplit(b"\n", 1)[0] + b"\n")
+    capsys.readouterr()
+    assert main(["plot", str(scen), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rows" in err[0] and "rerun" in err[0]
+    assert main(["compare", str(scen), str(scen), "--out", str(out)]) == 2
+
+
+def test_out_pointing_at_a_file(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    assert main(["run", "-q", str(_loop(tmp_path)), "--out", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"--out {f}: is a file, not a folder for results"]
+
+
+def test_csv_header_with_commas_round_trips(tmp_path):
+    pi = build_fmu_cached("sampled_pi")
+    p = tmp_path / "pi.yaml"
+    p.write_text(textwrap.dedent(f"""\
+        name: pi
+        stop_time: 0.1
+        step: 0.01
+        components:
+          ctrl: {{fmu: {pi}, parameters: {{"K[1,2]": 7.5}}}}
+        record: ["ctrl.K[1,2]", "ctrl.u[1]"]
+        """))
+    out = tmp_path / "results"
+    assert main(["run", "-q", str(p), "--out", str(out)]) == 0
+    head = (out / "pi" / "pi.csv").read_text().splitlines()[0]
+    assert head == 'time[s],"ctrl.K[1,2][N/(m.s)]",ctrl.u[1][N]'
+    res = _load_csv("pi", out)
+    assert np.all(res.signals["ctrl.K[1,2]"] == 7.5) and res.units["ctrl.K[1,2]"] == "N/(m.s)"
+
+
+def test_run_cut_short_fails_even_a_holding_expectation(tmp_path, capsys):
+    """A solver that gives up at t = 5e-8 s does not PASS "not balanced"."""
+    p = tmp_path / "tiny.yaml"
+    p.write_text(textwrap.dedent(f"""\
+        name: tiny
+        stop_time: 1
+        step: 0.01
+        components:
+          plant: {{fmu: {build("lag")}}}
+          ctrl: {{fmu: {build("gain")}}}
+        connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+        solver: {{max_step: 1.0e-12}}
+        expect:
+          - {{metric: max_abs, signal: "plant.x[1]", below: 10}}
+        """))
+    out = tmp_path / "results"
+    assert main(["run", str(p), "--out", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "ended early at t = " in text and "PASS" not in text
+    doc = json.loads((out / "tiny" / "tiny.json").read_text())
+    assert doc["time_reached"] < 1e-3
+    assert [v["holds"] for v in doc["expectations"]] == [False, False]
+
+
+def test_expected_ending_is_a_verdict(tmp_path, capsys):
+    ok = _loop(tmp_path, name="grows", stop=5.0, k=-5.0, extra="ending: diverges\n",
+                iface="model-exchange")
+    out = tmp_path / "results"
+    assert main(["run", str(ok), "--out", str(out)]) == 0
+    assert "run diverges before stop_time" in capsys.readouterr().out
+
+
+def test_bless_refuses_a_diverged_run(tmp_path, monkeypatch, capsys):
+    from cosim.regress import run as R
+    monkeypatch.setattr(R, "SCENARIOS", tmp_path)
+    monkeypatch.setattr(R, "REFERENCES", tmp_path / "reference")
+    monkeypatch.setattr(R, "TOLERANCES", tmp_path / "reference" / "tolerances.yaml")
+    _loop(tmp_path, name="grows", stop=5.0, k=-5.0,     # 1 + kK < 0: x grows as e^(13 t)
+          iface="model-exchange")
+    assert R.bless(["grows"], out=sys.stdout) == 1
+    assert "REFUSED: the run diverged at t = " in capsys.readouterr().out
+    assert not (tmp_path / "reference" / "grows.csv").exists()
+    assert R.bless(["grows"], out=sys.stdout, force=True) == 0
+    assert (tmp_path / "reference" / "grows.csv").exists()
+    # a changed gain flips the verdict: bless names it
+    _loop(tmp_path, name="stable", stop=2.0, extra="expect:\n  - {metric: max_abs, "
+          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01}\n")
+    assert R.bless(["stable"], out=sys.stdout) == 0
+    _loop(tmp_path, name="stable", stop=2.0, k=0.0, extra="expect:\n  - {metric: max_abs, "
+          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01}\n")
+    capsys.readouterr()
+    assert R.bless(["stable"], out=sys.stdout) == 0
+    assert "verdict flipped: max_abs" in capsys.readouterr().out
