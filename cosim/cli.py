@@ -57,9 +57,7 @@ def cmd_run(args) -> int:
                 out = write_failure(plan, str(e), t, args.out)
                 print(f"{plan.scenario.file}: run failed"
                       + (f" at t = {t:g} of {plan.scenario.stop_time:g} s" if t is not None
-                         else "") + f": {e}", file=sys.stderr)
-                print(f"  {out}/{name}.json records the failure (no CSV, no figure)",
-                      file=sys.stderr)
+                         else "") + f": {e} (recorded in {out}/{name}.json)", file=sys.stderr)
                 worst = max(worst, 1)
                 verdicts.append((name, "RUN FAILED"))
                 continue

@@ -10,6 +10,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np   # finite checks of table data
+
 from . import signals as sig
 from . import units
 from .errors import ScenarioError, did_you_mean
@@ -198,8 +200,11 @@ class _Checker:
 
     def number(self, v, line, what, positive=False, nonneg=False) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(line, f"{what} must be a number, got {_kind(v)} {v!r}")
-        v = float(v)
+            self.fail(line, f"{what} must be a number, got {_kind(v)} {str(v)[:40]!r}")
+        try:
+            v = float(v)
+        except OverflowError:           # an integer of hundreds of digits
+            self.fail(line, f"{what} is too large a number ({len(str(v))} digits)")
         if not math.isfinite(v):
             self.fail(line, f"{what} must be finite, got {v}")
         if positive and v <= 0:
@@ -575,6 +580,9 @@ def _make_signal(c, name, kind, args, ln, unit, base, stop):
         if arr.shape[0] < 2 or not cols:
             c.fail(A("file"), f"{what}: {f} needs a time column, a value column and two rows")
         ts, vs = list(arr[:, 0]), arr[:, cols]
+    if not all(math.isfinite(float(x)) for row in [ts, *vs] for x in np.ravel(row)):
+        c.fail(A("file") if "file" in args else ln, f"{what}: times and values must be finite "
+               "(no NaN or inf)")
     for i in range(1, len(ts)):
         if ts[i] <= ts[i - 1]:
             c.fail(ln, f"{what}: times must increase (row {i + 1}: {ts[i]:g} after {ts[i-1]:g})")

@@ -48,8 +48,8 @@ def load_yaml(text: str, file: str):
         if "[" in src and "{" in src:
             msg += ("; inside { } a name with [ ] must be quoted, e.g. {signal: \"ctrl.u[1]\"}")
         raise ScenarioError(file, line, msg) from None
-    except yaml.YAMLError as e:  # pragma: no cover - unmarked PyYAML errors are rare
-        raise ScenarioError(file, 0, f"YAML error: {e}") from None
+    except yaml.YAMLError as e:     # unmarked (a NUL byte, a bad character): one line
+        raise ScenarioError(file, 0, "YAML error: " + " ".join(str(e).split())) from None
     finally:
         loader.dispose()
 

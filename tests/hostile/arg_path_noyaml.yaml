@@ -1,0 +1,13 @@
+# a path that is not a .yaml file
+# expect: exit2
+# args: run ../etc/passwd
+name: arg_path_noyaml
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

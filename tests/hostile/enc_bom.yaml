@@ -1,0 +1,3 @@
+﻿# expect: exit2
+name: enc_bom
+stop_time: x

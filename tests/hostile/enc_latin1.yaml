@@ -1,0 +1,10 @@
+# expect: exit2
+name: enc_latin1
+description: café
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]

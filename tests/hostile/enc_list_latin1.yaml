@@ -1,0 +1,4 @@
+# expect: list
+# args: list
+name: enc_list_latin1
+ÿþ

@@ -1,0 +1,14 @@
+# event after stop_time
+# expect: exit2
+name: event_after_stop
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+events:
+  - {at: 100, set: {plant.k: 1}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

@@ -1,0 +1,14 @@
+# NaN set by an event
+# expect: exit2
+name: event_nan_value
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+events:
+  - {at: 0.5, set: {plant.k: .nan}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

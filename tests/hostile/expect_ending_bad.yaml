@@ -1,0 +1,13 @@
+# unknown ending
+# expect: exit2
+name: expect_ending_bad
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+ending: explodes
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

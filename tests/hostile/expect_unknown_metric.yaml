@@ -1,0 +1,12 @@
+# unknown metric
+# expect: exit2
+name: expect_unknown_metric
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: happiness, signal: "plant.x[1]", below: 1}

@@ -1,0 +1,12 @@
+# modelDescription.xml is not XML
+# expect: exit2
+name: fmu_badxml
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/badxml.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

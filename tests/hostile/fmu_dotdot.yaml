@@ -1,0 +1,12 @@
+# a member ../evil.txt inside the zip
+# expect: exit2|runfail
+name: fmu_dotdot
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/dotdot.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

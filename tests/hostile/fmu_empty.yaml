@@ -1,0 +1,12 @@
+# an empty .fmu
+# expect: exit2
+name: fmu_empty
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/empty.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

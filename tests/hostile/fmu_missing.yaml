@@ -1,0 +1,12 @@
+# an FMU file that does not exist
+# expect: exit2
+name: fmu_missing
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/missing.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

@@ -1,0 +1,12 @@
+# a text file named .fmu
+# expect: exit2
+name: fmu_notzip
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/notzip.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

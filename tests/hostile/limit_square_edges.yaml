@@ -1,0 +1,14 @@
+# a square signal with 2e9 edges
+# expect: exit2
+name: limit_square_edges
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u", "s -> ctrl.r[1]"]
+record: [plant.x, ctrl.u]
+signals:
+  s: {square: {period: 1.0e-9}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

@@ -1,0 +1,12 @@
+# name: differs from the file's stem
+# expect: exit2
+name: lqi_120deg
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

@@ -1,0 +1,13 @@
+# --out pointing at a file
+# expect: exit2
+# args: run out_is_file --out scenarios/out_is_file.yaml
+name: out_is_file
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

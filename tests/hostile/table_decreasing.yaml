@@ -1,0 +1,14 @@
+# times going back
+# expect: exit2
+name: table_decreasing
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u", "s -> ctrl.r[1]"]
+record: [plant.x, ctrl.u]
+signals:
+  s: {table: {points: [[0, 1], [0.5, 2], [0.2, 3]]}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

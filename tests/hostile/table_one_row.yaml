@@ -1,0 +1,14 @@
+# a table of one row
+# expect: exit2
+name: table_one_row
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u", "s -> ctrl.r[1]"]
+record: [plant.x, ctrl.u]
+signals:
+  s: {table: {file: tables/one_row.csv}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

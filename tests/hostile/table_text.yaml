@@ -1,0 +1,14 @@
+# text in a numeric column
+# expect: exit2
+name: table_text
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u", "s -> ctrl.r[1]"]
+record: [plant.x, ctrl.u]
+signals:
+  s: {table: {file: tables/text.csv}}
+expect:
+  - {metric: max_abs, signal: "plant.x[1]", below: 10}

@@ -1,0 +1,11 @@
+# duplicate key
+# expect: exit2
+name: yaml_dupkey
+name: yaml_dupkey
+stop_time: 1
+step: 0.01
+components:
+  plant: {fmu: fmus/lag.fmu}
+  ctrl: {fmu: fmus/gain.fmu}
+connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
+record: [plant.x, ctrl.u]

@@ -1,0 +1,2 @@
+# an empty file
+# expect: exit2

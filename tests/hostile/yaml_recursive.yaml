@@ -1,0 +1,4 @@
+# self-reference
+# expect: exit2
+name: yaml_recursive
+a: &a [1, *a]

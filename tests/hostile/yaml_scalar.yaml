@@ -1,0 +1,3 @@
+# a scalar
+# expect: exit2
+just text
