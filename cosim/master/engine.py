@@ -345,13 +345,19 @@ class Master:
             return self._run(wall0)
         except FMUCallError as e:
             err = MasterError(str(e))
-            err.time_reached = self.t_reached
+            err.time_reached = self._time_now()
             raise err from None
         except MasterError as e:
-            e.time_reached = self.t_reached
+            e.time_reached = self._time_now()
             raise
         finally:
             self.close()
+
+    def _time_now(self) -> float:
+        """How far the run got (for a failure's message and JSON)."""
+        k = getattr(self, "kernel", None)
+        return float(k.K.t) if k is not None and getattr(k, "K", None) is not None \
+            else self.t_reached
 
     def open(self):
         """Instantiate every component and wire the plan (once per Master)."""
@@ -538,6 +544,9 @@ class Master:
                                   pending_sets[0][0] if (pending_sets and not me) else math.inf,
                                   tol_t)
                 diverged, failure = self.kernel.run_loop(sets_at, pending_sets, static_times)
+                t = self.kernel.K.t         # how far the run got (the end, or where it stopped)
+                if failure and solver is not None:
+                    t = max(t, solver.tret.value)
             # the reference loop (the kernel mirrors it; it does not run after the kernel)
             while self.kernel is None:
                 # --- at grid point k (time t): record, then step CS components ---------
