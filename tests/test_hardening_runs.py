@@ -180,7 +180,7 @@ def test_run_cut_short_fails_even_a_holding_expectation(tmp_path, capsys):
         connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
         solver: {{max_step: 1.0e-12}}
         expect:
-          - {{metric: max_abs, signal: "plant.x[1]", below: 10}}
+          - {{metric: max_abs, signal: "plant.x[1]", below: 10, claim: "bounded"}}
         """))
     out = tmp_path / "results"
     assert main(["run", str(p), "--out", str(out)]) == 1
@@ -213,10 +213,33 @@ def test_bless_refuses_a_diverged_run(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "reference" / "grows.csv").exists()
     # a changed gain flips the verdict: bless names it
     _loop(tmp_path, name="stable", stop=2.0, extra="expect:\n  - {metric: max_abs, "
-          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01}\n")
+          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01, fit: \"decay\"}\n")
     assert R.bless(["stable"], out=sys.stdout) == 0
     _loop(tmp_path, name="stable", stop=2.0, k=0.0, extra="expect:\n  - {metric: max_abs, "
-          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01}\n")
+          "signal: \"plant.x[1]\", window: [1.5, 2], below: 0.01, fit: \"decay\"}\n")
     capsys.readouterr()
     assert R.bless(["stable"], out=sys.stdout) == 0
     assert "verdict flipped: max_abs" in capsys.readouterr().out
+
+
+def test_vector_reference_is_compared_element_by_element(tmp_path, capsys):
+    """steady_state_error of a 2-vector against a 2-vector reference: element k against
+    element k (comparing both with element 1 would give an error of 1 on the second)."""
+    p = tmp_path / "vec.yaml"
+    p.write_text(textwrap.dedent(f"""\
+        name: vec
+        stop_time: 1
+        step: 0.1
+        components:
+          plant: {{fmu: {build("lag")}, interface: co-simulation}}
+        signals:
+          a: {{constant: [1, 2]}}
+          b: {{constant: [1, 2]}}
+        record: [a, b, plant.x]
+        expect:
+          - {{metric: steady_state_error, signal: a, reference: b, below: 1.0e-9, fit: "same"}}
+        """))
+    out = tmp_path / "results"
+    assert main(["run", str(p), "--out", str(out)]) == 0
+    doc = json.loads((out / "vec" / "vec.json").read_text())
+    assert doc["expectations"][0]["value"] == 0.0

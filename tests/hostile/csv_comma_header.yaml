@@ -7,4 +7,4 @@ components:
   ctrl: {fmu: fmus/sampled_pi.fmu}
 record: ["ctrl.K[1,2]", "ctrl.u[1]"]
 expect:
-  - {metric: max_abs, signal: "ctrl.K[1,2]", below: 100}
+  - {metric: max_abs, signal: "ctrl.K[1,2]", below: 100, fit: "hostile corpus"}

@@ -11,4 +11,4 @@ record: [plant.x, ctrl.u]
 events:
   - {at: 0.5, set: {"plant.x[1]": 1}}
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}

@@ -9,4 +9,4 @@ components:
 connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 expect:
-  - {metric: settling_time, signal: "plant.x[1]", reference: nosuchsignal, below: 1}
+  - {metric: settling_time, signal: "plant.x[1]", reference: nosuchsignal, below: 1, fit: "hostile corpus"}

@@ -9,4 +9,4 @@ components:
 connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 expect:
-  - {metric: steady_state_error, signal: plant.x, reference: ctrl.u, below: 100}
+  - {metric: steady_state_error, signal: plant.x, reference: ctrl.u, below: 100, fit: "hostile corpus"}

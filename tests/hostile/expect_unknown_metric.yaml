@@ -9,4 +9,4 @@ components:
 connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 expect:
-  - {metric: happiness, signal: "plant.x[1]", below: 1}
+  - {metric: happiness, signal: "plant.x[1]", below: 1, fit: "hostile corpus"}

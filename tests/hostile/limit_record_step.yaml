@@ -10,4 +10,4 @@ connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 record_step: 0.015
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}

@@ -10,4 +10,4 @@ connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 solver: {max_step: 1.0e-12}
 expect:
-  - {metric: balanced, signals: ["plant.x[1]"], is: false}
+  - {metric: balanced, signals: ["plant.x[1]"], is: false, fit: "hostile corpus"}

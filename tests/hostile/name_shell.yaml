@@ -9,4 +9,4 @@ components:
 connections: ["plant.x -> ctrl.x", "ctrl.u -> plant.u"]
 record: [plant.x, ctrl.u]
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}

@@ -11,4 +11,4 @@ record: [plant.x, ctrl.u]
 signals:
   s: {table: {points: [[0, 1], [0.5, 2], [0.2, 3]]}}
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}

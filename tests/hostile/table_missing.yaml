@@ -11,4 +11,4 @@ record: [plant.x, ctrl.u]
 signals:
   s: {table: {file: tables/nope.csv}}
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}

@@ -16,4 +16,4 @@ v: &v [*w, *w, *w, *w, *w, *w, *w, *w, *w, *w]
 u: &u [*v, *v, *v, *v, *v, *v, *v, *v, *v, *v]
 t: [*u, *u, *u, *u, *u, *u, *u, *u, *u, *u]
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", below: 10}
+  - {metric: max_abs, signal: "plant.x[1]", below: 10, fit: "hostile corpus"}
