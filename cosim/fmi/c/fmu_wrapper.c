@@ -1051,6 +1051,7 @@ static int locate(Instance *c, const double *x0, double h, const double *z1, dou
 static int integrate(Instance *c, double t_end) {
     double h = t_end - c->s.time;
     long steps = 0;
+    int trial_failed = 0;   /* the last step tried failed at a trial point (for the message) */
     /* inputs or parameters may have changed since the last step: restart cleanly */
     if (fire_due_time_events(c) < 0) return -1;
     if (NZ && eval_z(c, c->s.x, c->s.z_prev)) return -1;
@@ -1062,12 +1063,14 @@ static int integrate(Instance *c, double t_end) {
         if (h > target - c->s.time || target - c->s.time - h < 1e-14 * fmax(1.0, fabs(target)))
             h = target - c->s.time;
         if (h <= 1e-15 * fmax(1.0, fabs(c->s.time)) || ++steps > CS_MAX_SUBSTEPS) {
-            logmsg(c, fmi2Error, LOG_ERROR, "integrator: step size underflow at t=%.17g",
-                   c->s.time);
+            logmsg(c, fmi2Error, LOG_ERROR, "integrator: step size underflow at t=%.17g%s",
+                   c->s.time, trial_failed ? " (derivatives are not finite within every step "
+                   "tried: singular mass matrix or invalid state?)" : "");
             return -1;
         }
         k = dp_step(c, c->s.x, h, c->x5);
         if (k < 0) return -1;
+        trial_failed = k > 0;
         /* a long communication step is subdivided: a trial point where f fails, or a
          * non-finite error estimate, rejects the step like a too large error */
         en = k ? INFINITY : err_norm(c, c->s.x, c->x5);
