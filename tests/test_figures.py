@@ -129,3 +129,19 @@ def test_compare_lq_and_lqi_draws_the_papers_fig_11(fmu, tmp_path, capsys):
     assert (out / "compare_lq_120deg_vs_lqi_120deg.png").stat().st_size > 50_000
     assert main(["compare", "lqi_120deg", "lq_120deg", "--out", str(out)]) == 0
     assert "layout" not in capsys.readouterr().out.splitlines()[-1]
+
+
+def test_a_figure_naming_a_signal_the_run_did_not_record_is_reported_at_its_line(tmp_path):
+    from cosim.report import paperfigs
+    from cosim.report.runs import Run
+    f = tmp_path / "figures" / "x.yaml"
+    f.parent.mkdir()
+    f.write_text('paper: "seed 002"\nfigures:\n  - name: a\n    runs: {LQ: lq_120deg}\n'
+                 '    panels:\n      - {signal: plant.phi_dott}\n')
+    fig = figspec.load(f, scenarios_dir=figspec.FIGURES_DIR.parent).figures[0]
+    t = np.linspace(0, 1, 11)
+    run = Run("lq_120deg", t, {"plant.phi_dot": t}, {"plant.phi_dot": "rad/s"}, {},
+              csv_path=tmp_path / "lq_120deg.csv")
+    with pytest.raises(ScenarioError) as e:
+        paperfigs.draw(fig, {"lq_120deg": run}, tmp_path / "a.png")
+    assert e.value.line == 6 and "did you mean 'plant.phi_dot'" in str(e.value)

@@ -16,12 +16,12 @@ h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:1px solid #999;margin-top:2
 h3{font-size:1.05em;margin-top:1.5em}
 table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
 th,td{border:1px solid #bbb;padding:.25em .45em;vertical-align:top;text-align:left}
-th{background:#eee}td{overflow-wrap:anywhere}
+th{background:#eee}td{overflow-wrap:break-word}
 table.claims{width:100%;table-layout:fixed}
 table.claims th:nth-child(1){width:11%}table.claims th:nth-child(2){width:17%}
-table.claims th:nth-child(3){width:17%}table.claims th:nth-child(4){width:13%}
+table.claims th:nth-child(3){width:16%}table.claims th:nth-child(4){width:13%}
 table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
-table.claims th:nth-child(7){width:9%}table.claims th:nth-child(8){width:19%}
+table.claims th:nth-child(7){width:11%}table.claims th:nth-child(8){width:18%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
 .known_disagreement_now_holds{background:#dde9fb}.depends_on_band{background:#efe3f7}
 .fit{color:#555}.note{font-size:.92em;color:#333}

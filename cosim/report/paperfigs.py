@@ -15,6 +15,7 @@ from ..analysis import figstyle as S
 from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_rise, draw_settled, \
     rise_interval, same_band, settling_geometry
 from ..scenario import ScenarioError
+from ..scenario.errors import did_you_mean
 from .figspec import FigureSpec
 
 SHARED_SETPOINT = "#444444"
@@ -22,9 +23,9 @@ SHARED_SETPOINT = "#444444"
 
 def _series(run, label, spec_file, line):
     if label not in run.signals:
-        have = ", ".join(run.signals)
-        raise ScenarioError(spec_file, line, f"{label!r} is not recorded in {run.csv_path} "
-                                             f"(recorded: {have})")
+        hint = did_you_mean(label, run.signals)
+        raise ScenarioError(spec_file, line, f"{label!r} is not recorded in {run.csv_path}"
+                            + (hint or f" (recorded: {', '.join(run.signals)})"))
     return run.signals[label], run.units.get(label, "")
 
 
