@@ -22,13 +22,18 @@ def _jsonable(v):
 
 
 def write_csv(res, path: Path):
+    """Numbers as repr (the shortest text that reads back to the same double: the file
+    equals the run bit for bit); String columns as CSV text fields."""
     labels = list(res.signals)
     header = csv_header(res)
-    data = np.column_stack([res.time] + [res.signals[lab] for lab in labels])
+    cols = [np.asarray(res.time)] + [np.asarray(res.signals[lab]) for lab in labels]
+    text = [c.tolist() if c.dtype == object else [repr(float(x)) for x in c.tolist()]
+            for c in cols]
     with open(path, "w", newline="") as fh:
-        # RFC 4180: a label holding a comma or a quote (ctrl.K[1,2]) is quoted
-        csv.writer(fh, lineterminator="\n").writerow(header)
-        np.savetxt(fh, data, delimiter=",", fmt="%.10g")
+        # RFC 4180: a label holding a comma or a quote (ctrl.K[1,2]) is quoted, so is text
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        w.writerows(zip(*text))
 
 
 def csv_header(res) -> list[str]:

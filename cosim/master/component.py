@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import math
 import os
 import shutil
 import tempfile
@@ -188,10 +189,12 @@ class Component:
         self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
 
     def set_values(self, pairs, what="fmi2Set"):
-        """Set (Var, value) pairs, Real and Integer, one call per type."""
+        """Set (Var, value) pairs, one call per type, each with its type's accessor
+        (an Enumeration is set with fmi2SetInteger, as FMI 2.0 says)."""
         reals = [(v.vr, x) for v, x in pairs if v.type == "Real"]
-        ints = [(v.vr, int(round(x))) for v, x in pairs if v.type == "Integer"]
+        ints = [(v.vr, int(round(x))) for v, x in pairs if v.type in ("Integer", "Enumeration")]
         bools = [(v.vr, int(bool(x))) for v, x in pairs if v.type == "Boolean"]
+        strs = [(v.vr, str(x)) for v, x in pairs if v.type == "String"]
         if reals:
             vr = (c_uint * len(reals))(*[r[0] for r in reals])
             val = (c_double * len(reals))(*[r[1] for r in reals])
@@ -202,6 +205,8 @@ class Component:
                 vr = (c_uint * len(items))(*[r[0] for r in items])
                 val = (c_int * len(items))(*[r[1] for r in items])
                 self.check(fn(self.c, vr, len(items), val), what + kind)
+        if strs:
+            self.string_writer([r[0] for r in strs])([r[1] for r in strs])
 
     def reset(self):
         """fmi2Reset: back to the state fmi2Instantiate left (a new run on this instance)."""
@@ -265,6 +270,60 @@ class Component:
             return list(buf)
         return read
 
+    def typed_reader(self, type_, vrs, out: np.ndarray, offset: int = 0):
+        """Like real_reader for any non-String type: reads `vrs` with the accessor of
+        `type_` (Integer and Enumeration: fmi2GetInteger, Boolean: fmi2GetBoolean) and
+        stores them as float64 (exact) in out[offset:offset+n]."""
+        if type_ == "Real":
+            return self.real_reader(vrs, out, offset)
+        rd = self.int_reader(vrs, boolean=type_ == "Boolean")
+        sl = slice(offset, offset + len(vrs))
+
+        def read():
+            out[sl] = rd()
+        return read
+
+    def typed_writer(self, type_, vrs, buf: np.ndarray):
+        """Like real_writer for any non-String type: buf holds the values as float64."""
+        if type_ == "Real":
+            return self.real_writer(vrs, buf)
+        n = len(vrs)
+        vra = (c_uint * n)(*vrs)
+        ibuf = (c_int * n)()
+        boolean = type_ == "Boolean"
+        f = self._setBoolean if boolean else self._setInteger
+        what = "fmi2SetBoolean" if boolean else "fmi2SetInteger"
+        c = self.c
+
+        def write():
+            for i in range(n):
+                ibuf[i] = int(buf[i] != 0) if boolean else int(round(buf[i]))
+            self.check(f(c, vra, n, ibuf), what)
+        return write
+
+    def string_reader(self, vrs):
+        """A function returning the Strings `vrs` (fmi2GetString) as a list of str."""
+        n = len(vrs)
+        vra = (c_uint * n)(*vrs)
+        buf = (ctypes.c_char_p * n)()
+        f, c = self.fmu.dll.fmi2GetString, self.c
+
+        def read():
+            self.check(f(c, vra, n, buf), "fmi2GetString")
+            return [(b or b"").decode("utf-8", "replace") for b in buf]
+        return read
+
+    def string_writer(self, vrs):
+        """A function setting the Strings `vrs` from a list of str (fmi2SetString)."""
+        n = len(vrs)
+        vra = (c_uint * n)(*vrs)
+        f, c = self.fmu.dll.fmi2SetString, self.c
+
+        def write(values):
+            buf = (ctypes.c_char_p * n)(*[str(x).encode("utf-8") for x in values])
+            self.check(f(c, vra, n, buf), "fmi2SetString")
+        return write
+
     # -- model exchange --------------------------------------------------------------------
     def enter_event_mode(self):
         self.check(self._enterEvent(self.c), "fmi2EnterEventMode")
@@ -291,3 +350,15 @@ class Component:
         s = self._doStep(self.c, t, h, 1)
         if s > 1:
             self._fail(f"fmi2DoStep(t={t:g}, h={h:g})", s)
+
+    def cs_terminated(self):
+        """After fmi2DoStep returned fmi2Discard: the time the FMU reached if it asks to end
+        the simulation (fmi2GetBooleanStatus(fmi2Terminated)), else None."""
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+        flag, t = ctypes.c_int(0), ctypes.c_double(math.nan)
+        dll = self.fmu.dll
+        if dll.fmi2GetBooleanStatus(self.c, fmi2Terminated, byref(flag)) > 1 or not flag.value:
+            return None
+        if dll.fmi2GetRealStatus(self.c, fmi2LastSuccessfulTime, byref(t)) > 1:
+            t.value = math.nan
+        return t.value

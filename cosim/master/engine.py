@@ -38,7 +38,6 @@ from .plan import Plan
 from ..scenario.signals import Constant
 from .component import Component, FMUCallError, ptr
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data
-from .graph import schedule
 
 DIVERGED = 1e8      # |state| beyond this: the run is stopped and marked diverged
 # An event indicator within this of zero at a (re)start is moved clearly into its domain
@@ -105,20 +104,27 @@ class Master:
         self.cs_step = {c.name: c.step for c in self.plan.cs}
 
     def _wire(self):
-        """Slots of the value vector V, vectorised readers/writers, the two schedules."""
+        """Slots of the value vector V, vectorised readers/writers, the two schedules.
+
+        Every connected output has a slot in V (float64; Integer, Boolean and Enumeration
+        values are exact there) or, for a String, in S. Each get/set action is split per
+        type and uses that type's accessor. Set actions on discrete inputs of ME components
+        (Link.dst_discrete) run only in initialisation and event mode, never in a
+        right-hand side (rhs_ops) or another continuous-time propagation (ct_ops).
+        CS outputs are read into V only at initialisation (full_ops) and right after their
+        step (cs_get_ops): V holds them over the step (the zero-order hold the ME part and
+        the other CS components see), so the propagations at communication points (ct_ops)
+        and in event iterations (event_ops) leave them alone."""
         plan = self.plan
-        ft = {}
-        for cp in plan.components.values():
-            for vr, deps in cp.feedthrough.items():
-                ft[(cp.name, vr)] = set() if cp.interface == "cs" else deps
-        actions = schedule(plan.links, ft)
+        actions = plan.schedule()
         slot = {}
         n = 0
         for a in actions:
             if a.kind == "get":
-                for vr in a.vrs:
-                    slot[(a.comp, vr)] = n
-                    n += 1
+                for type_, keys in _by_type(a.vrs):
+                    for key in keys if type_ != "String" else ():
+                        slot[(a.comp, key)] = n
+                        n += 1
         self.sig_slots = {}
         for ln in plan.links:
             if ln.signal is not None and ln.signal not in self.sig_slots:
@@ -126,42 +132,46 @@ class Master:
                 self.sig_slots[ln.signal] = (n, w)
                 n += w
         self.V = np.zeros(max(n, 1))
+        self.S: dict[tuple, str] = {}     # String outputs by (comp, key)
         self.slot = slot
-        by_dst = {(ln.dst_comp, ln.dst_vr): ln for ln in plan.links}
-        self.full_ops, self.rhs_ops = [], []
-        self._op_specs = []     # the same actions as plain data, for the compiled kernel
-        V = self.V
+        by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
+        self.full_ops, self.rhs_ops, self.ct_ops, self.cs_get_ops = [], [], [], []
+        self.event_ops = []
+        # the same actions as plain data, for the compiled kernel (Real, continuous only)
+        self._op_specs, self.kernel_blocker = [], None
         for a in actions:
             comp = self.comps[a.comp]
-            if a.kind == "get":
-                op = ("get", comp.real_reader(a.vrs, V, slot[(a.comp, a.vrs[0])]))
-                self._op_specs.append(("get", a.comp, list(a.vrs), slot[(a.comp, a.vrs[0])]))
-            else:
-                idx, gains = [], []
-                for vr in a.vrs:
-                    ln = by_dst[(a.comp, vr)]
-                    if ln.signal is None:
-                        idx.append(slot[(ln.src_comp, ln.src_vr)])
-                    else:
-                        idx.append(self.sig_slots[ln.signal][0] + ln.index)
-                    gains.append(ln.gain)
-                buf = np.zeros(len(a.vrs))
-                self._op_specs.append(("set", a.comp, list(a.vrs), list(idx), list(gains)))
-                idx = np.array(idx)
-                gains = np.array(gains)
-                write = comp.real_writer(a.vrs, buf)
-                if np.all(gains == 1.0):
-                    def op_fn(idx=idx, buf=buf, write=write):
-                        V.take(idx, out=buf)
-                        write()
+            groups = _by_type(a.vrs) if a.kind == "get" else [
+                (t, ks, d) for (t, d), ks in _by_type(
+                    a.vrs, lambda k: (k[0], by_dst[(a.comp, k)].dst_discrete))]
+            for type_, keys, *disc in groups:
+                vrs = [k[1] for k in keys]
+                if a.kind == "get":
+                    fn = self._getter(comp, a.comp, type_, keys, vrs)
                 else:
-                    def op_fn(idx=idx, buf=buf, gains=gains, write=write):
-                        np.multiply(V[idx], gains, out=buf)
-                        write()
-                op = ("set", op_fn)
-            self.full_ops.append(op[1])
-            if comp.interface == "me":
-                self.rhs_ops.append(op[1])
+                    fn = self._setter(comp, type_, [by_dst[(a.comp, k)] for k in keys], vrs)
+                discrete = bool(disc and disc[0])
+                if type_ != "Real" or discrete:
+                    self.kernel_blocker = (f"{a.comp} has {type_} {'inputs' if a.kind == 'set' else 'outputs'} "
+                                           "connected" if type_ != "Real" else
+                                           f"{a.comp} has discrete inputs (set at events only)")
+                elif a.kind == "get":
+                    self._op_specs.append(("get", a.comp, vrs, self.slot[(a.comp, keys[0])]))
+                else:
+                    lns = [by_dst[(a.comp, k)] for k in keys]
+                    self._op_specs.append(("set", a.comp, vrs, [
+                        self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
+                        else self.sig_slots[ln.signal][0] + ln.index for ln in lns],
+                        [ln.gain for ln in lns]))
+                self.full_ops.append(fn)
+                if a.kind == "get" and comp.interface == "cs":
+                    self.cs_get_ops.append(fn)
+                    continue
+                self.event_ops.append(fn)
+                if not discrete:
+                    self.ct_ops.append(fn)
+                    if comp.interface == "me":
+                        self.rhs_ops.append(fn)
         self._wire_signals()
         # states, derivatives, event indicators
         self.NX = sum(c.nx for c in self.me)
@@ -210,7 +220,7 @@ class Master:
         self.signals.update(signals)
         self._wire_signals()
         self._recorders()
-        if self.engine == "c":
+        if self.engine == "c" and not (self.kernel_blocker or self.rec_strings):
             from .kernel import Kernel, KernelUnavailable
             try:
                 if self.kernel is not None:
@@ -220,6 +230,38 @@ class Master:
                 self.kernel_reason = None
             except KernelUnavailable as e:
                 self.kernel, self.kernel_reason = None, str(e)
+
+    def _getter(self, comp, name, type_, keys, vrs):
+        if type_ == "String":
+            rd, S = comp.string_reader(vrs), self.S
+
+            def get_str():
+                for k, x in zip(keys, rd()):
+                    S[(name, k)] = x
+            return get_str
+        # slots of one action and type are consecutive (assigned in this order)
+        return comp.typed_reader(type_, vrs, self.V, self.slot[(name, keys[0])])
+
+    def _setter(self, comp, type_, lns, vrs):
+        V = self.V
+        if type_ == "String":
+            wr, S = comp.string_writer(vrs), self.S
+            src = [(ln.src_comp, ln.src_key) for ln in lns]
+            return lambda: wr([S.get(k, "") for k in src])
+        idx = np.array([self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
+                        else self.sig_slots[ln.signal][0] + ln.index for ln in lns])
+        gains = np.array([ln.gain for ln in lns])
+        buf = np.zeros(len(vrs))
+        write = comp.typed_writer(type_, vrs, buf)
+        if np.all(gains == 1.0):
+            def op_fn(idx=idx, buf=buf, write=write):
+                V.take(idx, out=buf)
+                write()
+        else:
+            def op_fn(idx=idx, buf=buf, gains=gains, write=write):
+                np.multiply(V[idx], gains, out=buf)
+                write()
+        return op_fn
 
     # --------------------------------------------------------- evaluation primitives ---
     def _put_state(self, t):
@@ -315,7 +357,7 @@ class Master:
             for c in self.me:
                 c.enter_event_mode()
         self._apply_sets(sets)
-        self._propagate(t, self.full_ops)
+        self._propagate(t, self.event_ops)
         self._changed = False
         for _ in range(100):
             more = False
@@ -324,9 +366,10 @@ class Master:
                 self._changed |= changed
                 self.next_event[c.name] = nxt
                 if term:
-                    self.terminated = f"{c.name} asked to terminate at t = {t:.9g} s"
+                    self._terminate(t, f"{c.name} asked to terminate at t = {t:.9g} s "
+                                    "(fmi2NewDiscreteStates: terminateSimulation)")
                 more |= needed
-            self._propagate(t, self.full_ops)
+            self._propagate(t, self.event_ops)
             if not more:
                 break
         else:
@@ -334,6 +377,26 @@ class Master:
         for c in self.me:
             c.enter_continuous_mode()
         self._read_x()
+
+    def _cs_restart(self, t, solver, me_slots, me_strs):
+        """After CS steps at t: restart the ME part only if a CS output it reads changed
+        (bit for bit) since its last restart."""
+        held_s = [self.S.get(x) for x in me_strs]
+        if np.array_equal(self.V[me_slots], self._held_me, equal_nan=True) and \
+                held_s == self._held_me_s:
+            return False
+        self._held_me[:] = self.V[me_slots]       # in place: the kernel shares this array
+        self._held_me_s = held_s
+        self._event_iteration(t)
+        solver.reinit(t, self.X[: self.NX] if self.NX else [0.0])
+        self._set_domains(t)
+        return True
+
+    def _terminate(self, t, why):
+        """An FMU ended the simulation (FMI 2.0: ME terminateSimulation, CS fmi2Discard with
+        fmi2Terminated): a clean end, not a failure; results stop at t."""
+        if self.terminated is None:
+            self.terminated, self.terminated_at = why, t
 
     # --------------------------------------------------------------------- run ---------
     def run(self) -> Result:
@@ -368,7 +431,10 @@ class Master:
             raise
         self._wire()
         self._recorders()
-        if self.engine == "c":
+        if self.engine == "c" and (self.kernel_blocker or self.rec_strings):
+            # typed links, discrete inputs and String records are the Python engine's
+            self.kernel_reason = self.kernel_blocker or "String variables recorded"
+        elif self.engine == "c":
             from .kernel import Kernel, KernelUnavailable
             try:
                 self.kernel = Kernel(self)
@@ -400,7 +466,7 @@ class Master:
         sc = self.sc
         self.seg_end = math.inf
         self.next_event = {}
-        self.terminated = None
+        self.terminated = self.terminated_at = None
         for name, cp in self.plan.components.items():
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance
@@ -420,6 +486,9 @@ class Master:
             self._propagate(0.0, self.full_ops)
 
     def _recorders(self):
+        """Readers of the recorded variables, each with its type's accessor. Outputs of ME
+        components already in V are copied; CS outputs are read from the FMU after the
+        inputs of the instant were set (see the ordering rule in README.md)."""
         rec = self.plan.record
         self.rec_labels = [r.label for r in rec]
         self.rec_units = {r.label: r.unit for r in rec}
@@ -430,33 +499,30 @@ class Master:
         for i, r in enumerate(rec):
             if r.var is not None:
                 by_comp.setdefault(r.comp, []).append((i, r.var))
-        # values already read by the propagation (in V) are copied, not read again
-        from_v = [(i, self.slot[(comp, v.vr)]) for comp, items in by_comp.items()
-                  for i, v in items if v.type == "Real" and (comp, v.vr) in self.slot]
+        me = {c.name for c in self.me}
+        from_v = [(i, self.slot[(comp, v.key)]) for comp, items in by_comp.items()
+                  if comp in me for i, v in items if (comp, v.key) in self.slot]
         if from_v:
             ri = np.array([a for a, _ in from_v])
             vi = np.array([b for _, b in from_v])
             V, row = self.V, self.row
             ops.append(lambda: row.__setitem__(ri, V[vi]))
         in_v = {i for i, _ in from_v}
+        self.rec_strings = []
         for comp, items in by_comp.items():
-            reals = [(i, v.vr) for i, v in items if v.type == "Real" and i not in in_v]
-            ints = [(i, v.vr) for i, v in items if v.type == "Integer"]
-            bools = [(i, v.vr) for i, v in items if v.type == "Boolean"]
             c = self.comps[comp]
-            if reals:
-                idx = np.array([i for i, _ in reals])
-                if np.all(np.diff(idx) == 1):       # contiguous: read straight into the row
-                    ops.append(c.real_reader([vr for _, vr in reals], self.row, int(idx[0])))
+            todo = [(i, v) for i, v in items if i not in in_v]
+            for type_, group in _by_type(todo, lambda iv: iv[1].type):
+                idx = np.array([i for i, _ in group])
+                vrs = [v.vr for _, v in group]
+                if type_ == "String":
+                    self.rec_strings.append((list(idx), c.string_reader(vrs)))
+                elif np.all(np.diff(idx) == 1):     # contiguous: read straight into the row
+                    ops.append(c.typed_reader(type_, vrs, self.row, int(idx[0])))
                 else:
-                    buf = np.zeros(len(reals))
-                    rd = c.real_reader([vr for _, vr in reals], buf)
+                    buf = np.zeros(len(group))
+                    rd = c.typed_reader(type_, vrs, buf)
                     ops.append(lambda rd=rd, buf=buf, idx=idx: (rd(), self.row.__setitem__(idx, buf)))
-            for group, boolean in ((ints, False), (bools, True)):
-                if group:
-                    rdi = c.int_reader([vr for _, vr in group], boolean)
-                    idx = np.array([i for i, _ in group])
-                    ops.append(lambda rdi=rdi, idx=idx: self.row.__setitem__(idx, rdi()))
         sigs = [(i, self.signals[r.signal], r.index) for i, r in enumerate(rec)
                 if r.signal is not None]
         self.rec_ops, self.rec_sigs = ops, sigs
@@ -467,6 +533,9 @@ class Master:
         for i, s, j in self.rec_sigs:
             self.row[i] = s(t)[j]
         self.data[k] = self.row[: len(self.rec_labels)]
+        for idx, rd in self.rec_strings:
+            for i, x in zip(idx, rd()):
+                self.str_data[i].append(x)
 
     def _run(self, wall0) -> Result:
         sc, plan = self.sc, self.plan
@@ -484,6 +553,7 @@ class Master:
         tol_t = 1e-9 * step
         rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
+        self.str_data = {i: [] for idx, _ in self.rec_strings for i in idx}
         self.n_rhs = 0
         self.nx8 = 8 * self.NX
         self.callback_error = None
@@ -538,6 +608,18 @@ class Master:
         cs_every_step = all(x[1] == 1 for x in cs_list)
         has_ops = bool(self.full_ops or self.signals_used)
         me, NX, X, row = bool(self.me), self.NX, self.X, self.row
+        # CS outputs that feed ME inputs: only a change of one of them after a step
+        # restarts the ME part (plan.cs_outputs_to_me)
+        to_me = self.plan.cs_outputs_to_me()
+        me_slots = np.array([self.slot[(cn, key)] for cn, keys in to_me.items()
+                             for key in keys if key[0] != "String"], dtype=int)
+        me_strs = [(cn, key) for cn, keys in to_me.items() for key in keys if key[0] == "String"]
+        self._me_slots, self._me_strs = me_slots, me_strs
+        feeds_me = [cs_due[cn] for cn, keys in to_me.items() if keys]
+        cs_gets, ct_ops = self.cs_get_ops, self.ct_ops
+        # the values held for the ME part, as of its last restart (event iteration)
+        self._held_me = self.V[me_slots].copy()
+        self._held_me_s = [self.S.get(x) for x in me_strs]
         try:
             if self.kernel is not None:
                 self.kernel.start(grid, is_rec, self.data, static_times, cs_due, solver,
@@ -547,9 +629,12 @@ class Master:
                 t = self.kernel.K.t         # how far the run got (the end, or where it stopped)
                 if failure and solver is not None:
                     t = max(t, solver.tret.value)
+                rec_i = self.kernel.K.rec_i
             # the reference loop (the kernel mirrors it; it does not run after the kernel)
             while self.kernel is None:
-                # --- at grid point k (time t): record, then step CS components ---------
+                # --- at grid point k (time t): CS inputs, record, then step CS -----------
+                if self.terminated and t < gl[k] - tol_t:
+                    break           # an FMU ended the run between grid points
                 if not me and pending_sets:
                     due = []
                     while pending_sets and pending_sets[0][0] <= t + tol_t:
@@ -558,6 +643,12 @@ class Master:
                     if due:
                         self._apply_sets(due)
                         self._propagate(t, self.full_ops)
+                stepping = () if k == last else (
+                    cs_list if cs_every_step else [x for x in cs_list if k % x[1] == 0])
+                if cs_list and has_ops and (stepping or is_rec[k]):
+                    # the values of this instant reach every CS input before CS outputs are
+                    # recorded (a feedthrough output sees them) and before the CS step
+                    self._propagate(t, ct_ops)
                 if is_rec[k]:
                     self._record(rec_i, t)
                     rec_i += 1
@@ -569,27 +660,28 @@ class Master:
                 if k == last or self.terminated:
                     break
                 t_next = gl[k + 1]
-                stepping = cs_list if cs_every_step else [x for x in cs_list if k % x[1] == 0]
                 if stepping:
-                    if has_ops:
-                        self._propagate(t, self.full_ops)
                     for c, d, do_step, cptr in stepping:
                         # h as a difference of grid times (as fmpy does), not the nominal
                         # step: the same FMU then gives bit-identical results
                         h = (t_next if d == 1 else gl[min(k + d, last)]) - t
                         st = do_step(cptr, t, h, 1)
                         if st > 1:
-                            c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+                            t_end = c.cs_terminated() if st == 2 else None
+                            if t_end is None:
+                                c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+                            self._terminate(t_end, f"{c.name} ended the simulation in "
+                                            f"fmi2DoStep(t={t:.9g}, h={h:g}) at t = {t_end:.9g} s "
+                                            "(fmi2Discard, fmi2Terminated)")
                     interrupt.check()       # Ctrl-C/SIGTERM: stop here, between steps
+                    if self.terminated:
+                        break       # results up to the last completed communication point
+                    for op in cs_gets:
+                        op()
                     if me:
-                        self._propagate(t, self.full_ops)
-                        self._event_iteration(t)
-                        solver.reinit(t, X[:NX] if NX else [0.0])
-                        self._set_domains(t)
-                    elif has_ops:
-                        self._propagate(t_next, self.full_ops)
+                        self._cs_restart(t, solver, me_slots, me_strs)
                 if me:
-                    cs_next = bool(cs_list) and any((k + 1) % x[1] == 0 for x in cs_list)
+                    cs_next = any((k + 1) % d == 0 for d in feeds_me)
                     t = self._integrate(solver, t, t_next, static_times, sets_at, cs_next, tol_t)
                 else:
                     t = t_next
@@ -613,13 +705,18 @@ class Master:
                  "solver": {"method": sc.solver.method, "rtol": sc.solver.rtol,
                             "atol": sc.solver.atol, "step": sc.step,
                             "record_step": sc.record_step or sc.step},
-                 "terminated": self.terminated}
+                 "terminated": self.terminated, "terminated_at": self.terminated_at}
         if solver is not None:
             stats.update(solver.stats())
             solver.close()
         stats["realtime_factor"] = stop / stats["wall_time_s"] if stats["wall_time_s"] else None
-        signals = {lab: self.data[:, i].copy() for i, lab in enumerate(self.rec_labels)}
-        return Result(sc.name, grid[rec_k], signals, self.rec_units, self.events,
+        n_rec = rec_i if self.terminated else len(rec_k)     # an FMU's end: up to there
+        signals = {lab: self.data[:n_rec, i].copy() for i, lab in enumerate(self.rec_labels)}
+        for i, vals in self.str_data.items():     # String columns: text, "" where not reached
+            col = np.full(n_rec, "", dtype=object)
+            col[: len(vals)] = vals[:n_rec]
+            signals[self.rec_labels[i]] = col
+        return Result(sc.name, grid[rec_k][:n_rec], signals, self.rec_units, self.events,
                       diverged, failure, stats)
 
     def _abstol(self):
@@ -694,7 +791,8 @@ class Master:
                     ev, term = c.completed_step()
                     step_event |= ev
                     if term:
-                        self.terminated = f"{c.name} asked to terminate at t = {tr:.9g} s"
+                        self._terminate(tr, f"{c.name} asked to terminate at t = {tr:.9g} s "
+                                        "(fmi2CompletedIntegratorStep)")
             if flag == CV_ROOT_RETURN:
                 roots = solver.roots()
                 names = self._root_names(roots)
@@ -748,6 +846,14 @@ def _with_overrides(starts, overrides):
             pos[key] = len(out)
             out.append((v, x))
     return out
+
+
+def _by_type(keys, group=lambda k: k[0]):
+    """[(type, [keys of that type])] (or by another grouping), in first-seen order."""
+    groups: dict = {}
+    for k in keys:
+        groups.setdefault(group(k), []).append(k)
+    return list(groups.items())
 
 
 def run_plan(plan: Plan, progress=None, engine: str = "c") -> Result:

@@ -49,6 +49,7 @@ typedef struct {
     void *setTime, *setX, *getX, *getDx, *getZ, *completed, *getReal, *setReal;
     void *getInteger, *getBoolean, *doStep, *enterEvent, *enterCont, *newDiscrete;
     i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due, me_index;
+    i64 feeds_me;        /* CS: an output feeds an ME input (its steps are hard stops) */
 } KComp;
 
 typedef struct {
@@ -123,6 +124,14 @@ typedef struct {
     /* errors (first one wins until Python clears err_comp) */
     i64 err_comp, err_what, err_status, cb_err;
     double err_t, err_h;
+    /* CS outputs, read into V only right after their step (held over it) */
+    KOp *csget;
+    i64 ncsget, has_cs;
+    /* V slots of the CS outputs feeding ME inputs, and their values as of the last ME
+     * restart (Master._held_me, shared): only a change restarts the ME part */
+    i64 *me_slots;
+    i64 nme;
+    double *held;
 } KPlan;
 
 #define DIVERGED 1e8
@@ -404,13 +413,19 @@ static int took_step(KPlan *p) {
     return changed;
 }
 
-/* engine.py, the model-exchange restart after a co-simulation step of a mixed run:
- * _propagate(t, full), _event_iteration(t), solver.reinit(t, X), _set_domains(t). */
+/* engine.py Master._cs_restart, the model-exchange restart after a co-simulation step of
+ * a mixed run, only when a CS output the ME part reads changed since its last restart:
+ * _event_iteration(t), solver.reinit(t, X), _set_domains(t). */
 static int cs_restart(KPlan *p, double t) {
     f_nvdata nv = (f_nvdata)p->nvdata;
     i64 i, j;
-    int s, round, more = 0, f;
-    if (propagate(p, t, p->full, p->nfull)) return RET_FMU;
+    int s, round, more = 0, f, changed = 0;
+    for (j = 0; j < p->nme; j++) {
+        double a = p->V[p->me_slots[j]], b = p->held[j];
+        if (!(a == b || (isnan(a) && isnan(b)))) changed = 1;
+    }
+    if (!changed) return -1;
+    for (j = 0; j < p->nme; j++) p->held[j] = p->V[p->me_slots[j]];
     for (i = 0; i < p->ncomp; i++) {
         KComp *c = &p->comps[i];
         if (!c->is_me) continue;
@@ -539,8 +554,19 @@ int kernel_advance(KPlan *p) {
             goto integrated;
         }
         if (p->phase == P_INTEG_START) goto start_integrate;
-        /* P_TOP: at grid point k (time t) */
+        /* P_TOP: at grid point k (time t); the ordering rule of master/README.md */
+        if (p->terminated && p->t < p->grid[k] - p->tol_t) return RET_END;
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
+        {
+            int stepping = 0;
+            for (i = 0; i < p->ncomp && k != p->last; i++)
+                if (!p->comps[i].is_me && (p->cs_every || k % p->comps[i].cs_due == 0))
+                    stepping = 1;
+            /* the values of t reach the CS inputs before records and steps */
+            if (p->has_cs && p->has_ops && (stepping || p->is_rec[k]) &&
+                propagate(p, p->t, p->full, p->nfull))
+                return RET_FMU;
+        }
         if (p->is_rec[k] && record(p, p->t)) return RET_FMU;
         if ((k % 10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
         if (k == p->last || p->terminated) return RET_END;
@@ -551,7 +577,6 @@ int kernel_advance(KPlan *p) {
                 if (!p->comps[i].is_me && (p->cs_every || k % p->comps[i].cs_due == 0))
                     stepping = 1;
             if (stepping) {
-                if (p->has_ops && propagate(p, t, p->full, p->nfull)) return RET_FMU;
                 for (i = 0; i < p->ncomp; i++) {
                     KComp *c = &p->comps[i];
                     i64 d = c->cs_due, kk;
@@ -568,11 +593,10 @@ int kernel_advance(KPlan *p) {
                         return RET_FMU;
                     }
                 }
+                if (run_ops(p, p->csget, p->ncsget)) return RET_FMU;
                 if (p->has_me) {
                     int r = cs_restart(p, t);
                     if (r >= 0) { p->phase = P_INTEG_START; return r; }
-                } else if (p->has_ops && propagate(p, t_next, p->full, p->nfull)) {
-                    return RET_FMU;
                 }
             }
         }
@@ -582,7 +606,9 @@ int kernel_advance(KPlan *p) {
             p->t_end = p->grid[k + 1];
             p->hard_end = 0;
             for (i = 0; i < p->ncomp; i++)
-                if (!p->comps[i].is_me && (k + 1) % p->comps[i].cs_due == 0) p->hard_end = 1;
+                if (!p->comps[i].is_me && p->comps[i].feeds_me &&
+                    (k + 1) % p->comps[i].cs_due == 0)
+                    p->hard_end = 1;
             p->phase = P_INTEGRATE;
             {
                 int r = integrate(p);

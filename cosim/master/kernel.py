@@ -43,7 +43,7 @@ class KComp(Structure):
         "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
         "getInteger", "getBoolean", "doStep", "enterEvent", "enterCont", "newDiscrete")] + [
             (n, c_int64) for n in ("nx", "nz", "xoff", "zoff", "is_me", "needs_completed",
-                                   "cs_due", "me_index")]
+                                   "cs_due", "me_index", "feeds_me")]
 
 
 class KOp(Structure):
@@ -81,7 +81,9 @@ class KPlan(Structure):
                 _f("phase has_me has_ops cs_every terminated term_comp n_rhs yield_every",
                    c_int64) + _f("t ti t_end tr next_pending term_t", c_double) +
                 _f("hard_end cvflag err_comp err_what err_status cb_err", c_int64) +
-                _f("err_t err_h", c_double))
+                _f("err_t err_h", c_double) + [("csget", POINTER(KOp))] +
+                _f("ncsget has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
+                                                 ("held", _DP)])
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
@@ -198,7 +200,7 @@ class Kernel:
         self.comps = comps
         K.ncomp = len(names)
         K.comps = comps
-        full, rhs = [], []
+        full, rhs, csget = [], [], []
         for spec in m._op_specs:
             op = KOp()
             kind, comp, vrs = spec[0], spec[1], spec[2]
@@ -210,10 +212,18 @@ class Kernel:
                 op.idx = self._arr(c_int64, spec[3])
                 op.gain = self._arr(c_double, spec[4])
                 op.buf = self._arr(c_double, [0.0] * len(vrs))
+            if kind == "get" and m.comps[comp].interface == "cs":
+                csget.append(op)        # read only right after the step (Master.cs_get_ops)
+                continue
             full.append(op)
             if m.comps[comp].interface == "me":
                 rhs.append(op)
         K.full, K.nfull = self._structs(KOp, full), len(full)
+        K.csget, K.ncsget = self._structs(KOp, csget), len(csget)
+        K.has_cs = int(any(c.interface == "cs" for c in m.comps.values()))
+        fed = {cn for cn, keys in m.plan.cs_outputs_to_me().items() if keys}
+        for i, n in enumerate(names):
+            comps[i].feeds_me = int(n in fed)
         K.rhs, K.nrhs = self._structs(KOp, rhs), len(rhs)
         self._n_static = len(self._keep)     # what follows depends on signals (rewired)
         self._signals()
@@ -315,8 +325,11 @@ class Kernel:
         from_v, by_comp, sigs = [], {}, []
         for col, r in enumerate(m.plan.record):
             if r.var is not None:
-                if r.var.type == "Real" and (r.comp, r.var.vr) in m.slot:
-                    from_v.append((col, m.slot[(r.comp, r.var.vr)]))
+                # ME outputs from V; CS outputs read from the FMU at the record instant
+                if m.comps[r.comp].interface == "me" and (r.comp, r.var.key) in m.slot:
+                    from_v.append((col, m.slot[(r.comp, r.var.key)]))
+                elif r.var.type == "String":
+                    raise KernelUnavailable(f"{r.label} is a String")
                 else:
                     by_comp.setdefault((r.comp, r.var.type), []).append((col, r.var.vr))
             elif r.signal is not None:
@@ -329,7 +342,7 @@ class Kernel:
             groups.append(g)
         for (comp, typ), items in by_comp.items():
             g = KRec()
-            g.kind = {"Real": 1, "Integer": 2, "Boolean": 3}[typ]
+            g.kind = {"Real": 1, "Integer": 2, "Enumeration": 2, "Boolean": 3}[typ]
             g.comp, g.n = self.index[comp], len(items)
             g.vrs = self._arr(c_uint, [vr for _, vr in items])
             g.col = self._arr(c_int64, [c for c, _ in items])
@@ -368,6 +381,13 @@ class Kernel:
         K.err_comp, K.cb_err, K.cvflag = -1, 0, 0
         K.next_pending = next_pending
         K.hard_valid = 0
+        # what the ME part reads from CS outputs, and its values at the last restart
+        # (the same array Master._cs_restart updates)
+        slots = np.ascontiguousarray(m._me_slots, dtype=np.int64)
+        self._run_keep.append(slots)
+        K.me_slots = ctypes.cast(slots.ctypes.data, _I64P)
+        K.nme = len(slots)
+        K.held = ctypes.cast(m._held_me.ctypes.data, _DP)
         self.solver = solver
         if solver is not None:
             K.cvmem, K.y = solver.mem, solver.y
@@ -396,7 +416,8 @@ class Kernel:
         for i, n in enumerate(self.next_names):     # the kernel's event iterations set them
             m.next_event[n] = float(self.next_event[i])
         if K.term_comp >= 0:
-            m.terminated = f"{self.names[K.term_comp]} asked to terminate at t = {K.term_t:.9g} s"
+            m._terminate(K.term_t, f"{self.names[K.term_comp]} asked to terminate at t = "
+                         f"{K.term_t:.9g} s (fmi2CompletedIntegratorStep)")
             K.term_comp = -1
         if s is not None:
             s.stop = K.stop_val if K.stop_set else None
@@ -420,7 +441,6 @@ class Kernel:
         m, K, solver, lib = self.m, self.K, self.solver, self.lib
         tol_t = K.tol_t
         last_report = _time.perf_counter()
-        NX = m.NX
         try:
             while True:
                 self._to_c()
@@ -464,6 +484,14 @@ class Kernel:
                               f"({100 * K.t / m.sc.stop_time:.0f} %)", file=sys.stderr,
                               flush=True)
                 elif code == RET_FMU:
+                    if K.err_what == 11 and K.err_status == 2:       # fmi2Discard in DoStep
+                        c = m.comps[self.names[K.err_comp]]
+                        t_end = c.cs_terminated()
+                        if t_end is not None:
+                            m._terminate(t_end, f"{c.name} ended the simulation in fmi2DoStep("
+                                         f"t={K.err_t:.9g}, h={K.err_h:g}) at t = {t_end:.9g} s "
+                                         "(fmi2Discard, fmi2Terminated)")
+                            break
                     raise self._fmu_error()
                 elif code == RET_CVODE:
                     if K.cb_err:

@@ -6,6 +6,7 @@ The result is a `Plan`: everything the master needs, with value references and f
 """
 from __future__ import annotations
 
+import math
 import re
 import zipfile
 from dataclasses import dataclass, field
@@ -17,6 +18,7 @@ from ..scenario.errors import ScenarioError, did_you_mean
 from ..scenario.schema import Quantity, Ref, Scenario
 
 _ELEM = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
+TYPES = ("Real", "Integer", "Boolean", "Enumeration", "String")
 
 
 @dataclass
@@ -24,7 +26,7 @@ class Var:
     comp: str
     name: str
     vr: int
-    type: str            # Real, Integer, Boolean
+    type: str            # Real, Integer, Boolean, Enumeration, String
     causality: str
     variability: str
     unit: str
@@ -32,6 +34,20 @@ class Var:
     min: float | None = None
     max: float | None = None
     initial: str | None = None
+    declared: str = ""           # declaredType name (Enumerations: which enumeration)
+    items: dict = field(default_factory=dict)    # Enumeration: item name -> value
+
+    @property
+    def key(self) -> tuple[str, int]:
+        """(type, value reference): value references are unique per type only (FMI 2.0
+        2.2.7), e.g. dip_payload's Real y and Integer end_stop_count are both 0."""
+        return (self.type, self.vr)
+
+    @property
+    def discrete(self) -> bool:
+        """Set only in initialisation or event mode (FMI 2.0 3.2.3): every non-Real, and a
+        Real of variability discrete (or fixed/tunable/constant)."""
+        return self.type != "Real" or self.variability != "continuous"
 
 
 @dataclass
@@ -43,12 +59,17 @@ class CompPlan:
     vars: dict[str, Var]
     start_values: list[tuple[Var, float]]
     step: float | None
-    feedthrough: dict[int, set | None]     # output vr -> input vrs it depends on (None: all)
+    feedthrough: dict[tuple, set | None]   # output key -> input keys it depends on (None: all)
     line: int
 
 
 @dataclass
 class Link:
+    """One scalar connection. Values travel as float64 (exact for Integer, Boolean and
+    Enumeration), except String links (src_type == dst_type == "String"). Read with the
+    accessor of src_type, written with that of dst_type; `conversion` says what happens
+    between: "" (same type), "to_real" (Integer/Boolean/Enumeration into Real: the number,
+    Boolean as 0/1), and `gain` (unit factor, Real only) is applied after it."""
     src_comp: str | None      # None: a signal
     src_vr: int | None
     signal: str | None
@@ -58,12 +79,24 @@ class Link:
     gain: float
     line: int
     text: str
+    src_type: str = "Real"    # a signal is Real
+    dst_type: str = "Real"
+    conversion: str = ""
+    dst_discrete: bool = False    # a discrete input of an ME component: set in event mode only
+
+    @property
+    def src_key(self):
+        return None if self.src_comp is None else (self.src_type, self.src_vr)
+
+    @property
+    def dst_key(self):
+        return (self.dst_type, self.dst_vr)
 
 
 @dataclass
 class SetAction:
     var: Var
-    value: float
+    value: object             # float (Real), int (Integer, Enumeration), bool, str
     text: str
 
 
@@ -93,6 +126,40 @@ class Plan:
     @property
     def cs(self):
         return [c for c in self.components.values() if c.interface == "cs"]
+
+    def cs_outputs_to_me(self) -> dict[str, list[tuple]]:
+        """Per CS component, the keys of its outputs that feed ME inputs directly. Only a
+        change of one of these after fmi2DoStep restarts the ME part (event iteration and
+        solver restart); a CS output feeding only CS inputs or records never does."""
+        kinds = {c.name: c.interface for c in self.components.values()}
+        out: dict[str, list[tuple]] = {c.name: [] for c in self.cs}
+        for ln in self.links:
+            if ln.src_comp is not None and kinds[ln.src_comp] == "cs" and \
+                    kinds[ln.dst_comp] == "me" and ln.src_key not in out[ln.src_comp]:
+                out[ln.src_comp].append(ln.src_key)
+        return out
+
+    def feedthrough_keys(self) -> dict[tuple, set | None]:
+        """{(comp, output key): input keys} for the evaluation order. A CS output is held
+        over a step, so it depends on nothing within an evaluation (no loop through it)."""
+        ft = {}
+        for cp in self.components.values():
+            for key, deps in cp.feedthrough.items():
+                ft[(cp.name, key)] = set() if cp.interface == "cs" else deps
+        return ft
+
+    def schedule(self):
+        """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys."""
+        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys())
+
+
+class _KeyLink:
+    """A Link seen by graph.schedule with typed keys in place of value references."""
+
+    def __init__(self, ln: Link):
+        self.link, self.line, self.text = ln, ln.line, ln.text
+        self.src_comp, self.src_vr = ln.src_comp, ln.src_key
+        self.dst_comp, self.dst_vr = ln.dst_comp, ln.dst_key
 
 
 def _unit_of(v) -> str:
@@ -137,20 +204,25 @@ def resolve(sc: Scenario) -> Plan:
                                 "co-simulation interface; use interface: model-exchange")
         vars_ = {}
         for v in md.modelVariables:
-            if v.type not in ("Real", "Integer", "Boolean"):
+            if v.type not in TYPES:
                 continue
+            dt = getattr(v, "declaredType", None)
+            items = {}
+            if v.type == "Enumeration" and dt is not None:
+                items = {it.name: int(it.value) for it in dt.items}
             vars_[v.name] = Var(spec.name, v.name, v.valueReference, v.type, v.causality,
-                                v.variability, _unit_of(v), v.description or "",
-                                _num(v.min), _num(v.max), v.initial)
+                                v.variability, _unit_of(v) if v.type == "Real" else "",
+                                v.description or "", _num(v.min), _num(v.max), v.initial,
+                                getattr(dt, "name", "") or "", items)
         ft = {}
-        in_vrs = {v.vr for v in vars_.values() if v.causality == "input"}
+        in_keys = {v.key for v in vars_.values() if v.causality == "input"}
         for u in md.outputs:
+            key = (u.variable.type, u.variable.valueReference)
             if u.dependencies is None:
-                ft[u.variable.valueReference] = None
+                ft[key] = None
             else:
-                ft[u.variable.valueReference] = {d.valueReference for d in u.dependencies
-                                                 if d.valueReference in in_vrs
-                                                 and d.causality == "input"}
+                ft[key] = {(d.type, d.valueReference) for d in u.dependencies
+                           if (d.type, d.valueReference) in in_keys and d.causality == "input"}
         cp = CompPlan(spec.name, spec.fmu, spec.interface, md, vars_, [],
                       spec.step or (sc.step if spec.interface == "cs" else None), ft, spec.line)
         for kind, entries in (("parameter", spec.parameters), ("start", spec.start)):
@@ -178,18 +250,25 @@ def resolve(sc: Scenario) -> Plan:
                 what = "an output" if d.causality == "output" else f"a {d.causality}"
                 raise ScenarioError(file, con.line, f"{con.dst.comp}.{d.name} is {what}, not an "
                                     f"input: a connection goes output -> input ({con.text!r})")
-            if d.type != "Real":
-                raise ScenarioError(file, con.line, f"{con.dst.comp}.{d.name} is {d.type}; "
-                                    "only Real inputs can be connected")
         if con.src.var is None:
             s = sc.signals[con.src.comp]
             if s.width != len(dsts) and s.width != 1:
                 raise ScenarioError(file, con.line, f"signal {s.name!r} has {s.width} values "
                                     f"but {con.dst.text} has {len(dsts)} inputs")
             for i, d in enumerate(dsts):
+                if d.type != "Real":
+                    raise ScenarioError(file, con.line, f"signal {s.name!r} is Real but "
+                                        f"{d.comp}.{d.name} is {d.type}; a signal feeds Real "
+                                        "inputs only (connect an output of that type instead)")
+                me_disc = d.discrete and comps[d.comp].interface == "me"
+                if me_disc and not _piecewise_constant(s):
+                    raise ScenarioError(file, con.line, f"{d.comp}.{d.name} is a discrete "
+                                        f"input (set only at events) but signal {s.name!r} "
+                                        "changes continuously; use constant, step, pulse, "
+                                        "square, piecewise or a table with hold")
                 gain = _factor(file, con.line, s.unit, d, f"signal {s.name!r}")
                 links.append(Link(None, None, s.name, i if s.width > 1 else 0, d.comp, d.vr,
-                                  gain, con.line, con.text))
+                                  gain, con.line, con.text, "Real", "Real", "", me_disc))
         else:
             srcs = _expand(file, comps, con.src)
             for s in srcs:
@@ -204,12 +283,22 @@ def resolve(sc: Scenario) -> Plan:
             for s, d in zip(srcs, dsts):
                 if s.comp == d.comp:
                     pass  # a component feeding itself is legal if not direct feedthrough
-                gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}")
-                links.append(Link(s.comp, s.vr, None, 0, d.comp, d.vr, gain, con.line, con.text))
+                conv = _conversion(file, con, s, d)
+                gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}") \
+                    if s.type == d.type == "Real" else 1.0
+                me_disc = d.discrete and comps[d.comp].interface == "me"
+                if me_disc and comps[s.comp].interface == "me" and not s.discrete:
+                    raise ScenarioError(file, con.line, f"{d.comp}.{d.name} is a discrete "
+                                        f"input (set only at events) but {s.comp}.{s.name} is "
+                                        "continuous; feed it a discrete output or a "
+                                        "co-simulation output (held between steps)")
+                links.append(Link(s.comp, s.vr, None, 0, d.comp, d.vr, gain, con.line,
+                                  con.text, s.type, d.type, conv, me_disc))
         for ln in links[-len(dsts):]:
-            key = (ln.dst_comp, ln.dst_vr)
+            key = (ln.dst_comp, ln.dst_key)
             if key in fed:
-                name = next(v.name for v in comps[ln.dst_comp].vars.values() if v.vr == ln.dst_vr)
+                name = next(v.name for v in comps[ln.dst_comp].vars.values()
+                            if v.key == ln.dst_key)
                 raise ScenarioError(file, con.line, f"{ln.dst_comp}.{name} is already connected "
                                     f"on line {fed[key].line} ({fed[key].text!r})")
             fed[key] = ln
@@ -226,9 +315,9 @@ def resolve(sc: Scenario) -> Plan:
                                         "parameter; only tunable ones change during a run "
                                         "(set it under the component's parameters: instead)")
             elif v.causality == "input":
-                if (cp.name, v.vr) in fed:
+                if (cp.name, v.key) in fed:
                     raise ScenarioError(file, s.value.line, f"{s.target.text} is connected "
-                                        f"(line {fed[(cp.name, v.vr)].line}); an event cannot set it")
+                                        f"(line {fed[(cp.name, v.key)].line}); an event cannot set it")
             else:
                 raise ScenarioError(file, s.value.line, f"{s.target.text} is a {v.causality}; "
                                     "events set tunable parameters or unconnected inputs")
@@ -259,7 +348,8 @@ def resolve(sc: Scenario) -> Plan:
     if not sc.record:
         for cp in comps.values():
             for v in cp.vars.values():
-                if v.causality in ("output", "input") and v.type in ("Real", "Integer"):
+                # every type but String (text is recorded when asked for by name)
+                if v.causality in ("output", "input") and v.type != "String":
                     add(Ref(cp.name, v.name, cp.line, f"{cp.name}.{v.name}"))
         for s in sc.signals:
             add(Ref(s, None, 0, s))
@@ -291,18 +381,13 @@ def resolve(sc: Scenario) -> Plan:
 
 
 def check_loops(plan: Plan):
-    ft = {}
-    for cp in plan.components.values():
-        for vr, deps in cp.feedthrough.items():
-            # A co-simulation component's outputs are held over a step: no loop through it.
-            ft[(cp.name, vr)] = set() if cp.interface == "cs" else deps
     try:
-        return schedule(plan.links, ft)
+        return plan.schedule()
     except AlgebraicLoop as loop:
         names = {}
         for cp in plan.components.values():
             for v in cp.vars.values():
-                names[(cp.name, v.vr)] = f"{cp.name}.{v.name}"
+                names[(cp.name, v.key)] = f"{cp.name}.{v.name}"
         path = " -> ".join(names[(n[1], n[2])] for n in loop.cycle)
         line = loop.links[0].line if loop.links else 0
         raise ScenarioError(plan.scenario.file, line, f"algebraic loop: {path} -> ... (each "
@@ -348,23 +433,91 @@ def _num(text):
         return None
 
 
-def _convert(file, q: Quantity, v: Var) -> float:
+def _piecewise_constant(s) -> bool:
+    from ..scenario import signals as sig
+    return isinstance(s, (sig.Constant, sig.PiecewiseConstant, sig.Square)) or (
+        isinstance(s, sig.Table) and getattr(s, "hold", False))
+
+
+def _conversion(file, con, s: Var, d: Var) -> str:
+    """Which type conversions a connection may make: none between equal types (the same
+    enumeration for Enumerations), Integer/Boolean/Enumeration into Real explicitly."""
+    if s.type == d.type:
+        if s.type == "Enumeration" and s.declared != d.declared:
+            raise ScenarioError(file, con.line, f"{s.comp}.{s.name} is the enumeration "
+                                f"{s.declared!r} but {d.comp}.{d.name} is {d.declared!r}; "
+                                "an Enumeration connects to the same enumeration (or to Real)")
+        return ""
+    if d.type == "Real" and s.type in ("Integer", "Boolean", "Enumeration"):
+        return "to_real"
+    raise ScenarioError(file, con.line, f"cannot connect {s.comp}.{s.name} ({s.type}) to "
+                        f"{d.comp}.{d.name} ({d.type}): connections join equal types, or "
+                        "Integer/Boolean/Enumeration into Real")
+
+
+def _convert(file, q: Quantity, v: Var):
+    """A start or event value as the variable's type (float, int, bool or str)."""
     if isinstance(q.value, list):
-        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} takes one number, got a list")
+        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} takes one value, got a list")
+    if v.type != "Real":
+        return _convert_typed(file, q, v)
+    if isinstance(q.value, (bool, str)):
+        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} is Real; give a number, got "
+                            f"{q.value!r}")
     x = float(q.value)
     if q.unit is not None:
         x *= _factor_units(file, q.line, q.unit, v.unit, f"{v.comp}.{v.name}")
     # bounds the model description declares (min/max attributes), in the FMU's unit
     if v.min is not None and x < v.min or v.max is not None and x > v.max:
-        lo = "-inf" if v.min is None else f"{v.min:g}"
+        lo = "[-inf" if v.min is None else f"[{v.min:g}"
+        if v.min is not None and v.min != 0 and math.nextafter(v.min, -math.inf) in (
+                0.0, round(v.min, 12)):
+            lo = f"({math.nextafter(v.min, -math.inf):g}"   # an exclusive bound, as declared
         hi = "inf" if v.max is None else f"{v.max:g}"
-        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} = {x:g} {v.unit} is outside its "
-                            f"declared range [{lo}, {hi}] {v.unit}".rstrip())
+        u = "" if v.unit in ("", "1") else f" {v.unit}"
+        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} = {x:g}{u} is outside its "
+                            f"declared range {lo}, {hi}]{u}")
     return x
 
 
+def _convert_typed(file, q: Quantity, v: Var):
+    x, where = q.value, f"{v.comp}.{v.name} ({v.type})"
+    if q.unit is not None:
+        raise ScenarioError(file, q.line, f"{where} takes no unit")
+    if v.type == "String":
+        if not isinstance(x, str):
+            raise ScenarioError(file, q.line, f"{where} takes a text, got {x!r}")
+        return x
+    if v.type == "Boolean":
+        if isinstance(x, bool) or x in (0, 1):
+            return bool(x)
+        raise ScenarioError(file, q.line, f"{where} takes true or false, got {x!r}")
+    if v.type == "Enumeration" and isinstance(x, str):
+        if x not in v.items:
+            raise ScenarioError(file, q.line, f"{where}: {x!r} is not an item of "
+                                f"{v.declared!r}" + did_you_mean(x, v.items))
+        return v.items[x]
+    if isinstance(x, (bool, str)) or float(x) != int(x):
+        raise ScenarioError(file, q.line, f"{where} takes a whole number, got {x!r}")
+    x = int(x)
+    if v.type == "Enumeration" and v.items and x not in v.items.values():
+        raise ScenarioError(file, q.line, f"{where}: {x} is not a value of {v.declared!r} "
+                            f"(items: {', '.join(f'{k}={n}' for k, n in v.items.items())})")
+    if v.min is not None and x < v.min or v.max is not None and x > v.max:
+        raise ScenarioError(file, q.line, f"{where} = {x} is outside its declared range "
+                            f"[{_bound(v.min, '-inf')}, {_bound(v.max, 'inf')}]")
+    return x
+
+
+def _bound(b, none):
+    return none if b is None else f"{b:g}"
+
+
 def _factor(file, line, from_unit, dst: Var, what) -> float:
-    if not from_unit:      # a signal without a unit is given in the FMU's unit
+    # Symmetric rule: a side that declares no unit is taken to be in the other side's
+    # unit (no conversion, no check), whichever side it is; two declared units must have
+    # the same dimension and are converted.
+    if not from_unit or not dst.unit:
         return 1.0
     return _factor_units(file, line, from_unit, dst.unit, f"{what} -> {dst.comp}.{dst.name}")
 

@@ -249,6 +249,9 @@ class _Checker:
             self.keys(v, ("value", "unit"), what, required=("value",))
             return Quantity(self.numbers(v["value"], v.line_of("value"), what),
                             self.unit(v.get("unit"), v.line_of("unit")), v.line)
+        if isinstance(v, (bool, str)):
+            # Boolean, String and Enumeration-item values: the plan checks them by type
+            return Quantity(v if isinstance(v, bool) else str(v), None, line)
         return Quantity(self.numbers(v, line, what), None, line)
 
 

@@ -1,0 +1,41 @@
+"""Hand-written C test FMUs (tests/fmi_models/c/<name>.c + <name>.xml), for cases the
+casadi-generated FMUs cannot express (typed inputs, discrete inputs, termination).
+
+    path = build_c_fmu("typed_probe")     # build/test-fmus/typed_probe.fmu
+
+Rebuilt only when the source or the model description changed.
+"""
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+from cosim.fmi.build import fmi_headers_dir
+
+HERE = Path(__file__).resolve().parent / "c"
+OUT = Path(__file__).resolve().parents[2] / "build" / "test-fmus"
+
+
+def build_c_fmu(name: str) -> Path:
+    src, xml = HERE / f"{name}.c", HERE / f"{name}.xml"
+    digest = hashlib.sha256(src.read_bytes() + xml.read_bytes()).hexdigest()[:16]
+    fmu = OUT / f"{name}.fmu"
+    stamp = OUT / f"{name}.fmu.src"
+    if fmu.is_file() and stamp.is_file() and stamp.read_text() == digest:
+        return fmu
+    OUT.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        so = Path(tmp) / f"{name}.so"
+        subprocess.run(["gcc", "-shared", "-fPIC", "-O1", "-Wall", "-Werror",
+                        f"-I{fmi_headers_dir()}", "-o", str(so), str(src), "-lm"], check=True)
+        part = Path(tmp) / "part.fmu"
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(xml, "modelDescription.xml")
+            z.write(so, f"binaries/linux64/{name}.so")
+            z.write(src, f"sources/{name}.c")
+        part.replace(fmu)
+    stamp.write_text(digest)
+    return fmu
