@@ -2,15 +2,12 @@
 (DaeBuilder on the unpacked FMU) against the System the FMU came from."""
 from __future__ import annotations
 
-import copy
-import dataclasses
 import zipfile
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from cosim.fmi import build_fmu
 from tests.conftest import load_any_system
 from tests.fmi_models.harness import ME, RawFMU
 
@@ -57,45 +54,58 @@ def test_directional_derivatives_equal_casadi_jacobian(fmu, name):
     assert worst < 1e-10
 
 
-def _unpacked_variant(system, x0, tmp_path):
-    """The FMU of `system` with other state start values, unpacked (for DaeBuilder)."""
-    s = copy.copy(system)
-    s.states = [dataclasses.replace(v, start=float(xi)) for v, xi in zip(system.states, x0)]
-    d = tmp_path / f"x{abs(hash(tuple(x0))) % 10**8}"
-    path = build_fmu(s, d / "fmu")
+def _unpacked(path, tmp_path):
     with zipfile.ZipFile(path) as z:
-        z.extractall(d / "unpacked")
-    return d / "unpacked"
+        z.extractall(tmp_path / "unpacked")
+    return tmp_path / "unpacked"
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_casadi_fmi2_import_reproduces_derivatives_and_jacobian(name, tmp_path, capfd):
-    """casadi's FMU import sets the states with fmi2SetReal in continuous-time mode, which
-    FMI 2.0 forbids (only continuous inputs may be set there) and our FMU refuses. So casadi
-    evaluates over the inputs u, at states fixed by the FMU's start values: we build the FMU
-    with a few different start states and take 20 random inputs at each."""
+def test_casadi_fmi2_import_reproduces_derivatives_and_jacobian(name, fmu, tmp_path):
+    """casadi's FMU import (DaeBuilder on the unpacked FMU) sets the states with fmi2SetReal
+    in continuous-time mode, which our FMU accepts as fmi2SetContinuousStates would: f and
+    its Jacobians over random states and inputs equal the System's."""
     system = load_any_system(name)
-    xs, _ = random_points(system, 3, seed=11)
-    rng = np.random.default_rng(5)
+    dae = ca.DaeBuilder(system.name, str(_unpacked(fmu(name), tmp_path)))
+    assert dae.x() == [s.name for s in system.states]
+    assert dae.u() == [v.name for v in system.inputs]
+    f = dae.create("f", ["x", "u"], ["ode"])
+    jac = dae.create("J", ["x", "u"], ["jac_ode_x", "jac_ode_u"])
+    xs, us = random_points(system, 30, seed=11)
     worst_f = worst_j = 0.0
-    for x0 in xs:
-        folder = _unpacked_variant(system, x0, tmp_path)
-        dae = ca.DaeBuilder(system.name, str(folder))
-        assert dae.x() == [s.name for s in system.states]
-        assert dae.u() == [v.name for v in system.inputs]
-        f = dae.create("f", ["u"], ["ode"])
-        jac = dae.create("J", ["u"], ["jac_ode_u"])
-        for _ in range(20):
-            u = rng.uniform(-2.0, 2.0, system.nu)
-            ode = np.asarray(f(u)).ravel()
-            Ju = np.asarray(jac(u))
-            ref_f = system.rhs(x0, u)
-            _, B, _, _ = system.linearize(x0, u)
-            worst_f = max(worst_f, np.max(np.abs(ode - ref_f) / np.maximum(1, np.abs(ref_f))))
-            worst_j = max(worst_j, np.max(np.abs(Ju - B) / np.maximum(1, np.abs(B))))
+    for x, u in zip(xs, us):
+        ode = np.asarray(f(x, u)).ravel()
+        Jx, Ju = (np.asarray(m) for m in jac(x, u))
+        ref_f = system.rhs(x, u)
+        A, B, _, _ = system.linearize(x, u)
+        worst_f = max(worst_f, np.max(np.abs(ode - ref_f) / np.maximum(1, np.abs(ref_f))))
+        worst_j = max(worst_j, np.max(np.abs(Jx - A) / np.maximum(1, np.abs(A))),
+                      np.max(np.abs(Ju - B) / np.maximum(1, np.abs(B))))
     assert worst_f < 1e-10 and worst_j < 1e-10
-    # ...and setting a state in continuous-time mode is refused, with the reason logged.
-    f_x = dae.create("fx", ["x", "u"], ["ode"])
-    with pytest.raises(RuntimeError):
-        f_x(xs[0], np.zeros(system.nu))
-    assert "can only be set (as a start value) before initialization ends" in capfd.readouterr().out
+
+
+PLANTS = ["dip_payload", "trlm", "coaxial_arm"]
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_casadi_integrator_on_the_imported_fmu_matches_the_model(name, fmu, tmp_path):
+    """A casadi integrator (CVODES) over the DaeBuilder import of each plant FMU against
+    one over the casadi model itself: 5 s from a perturbed state, to 1e-8."""
+    system = load_any_system(name)
+    dae = ca.DaeBuilder(system.name, str(_unpacked(fmu(name), tmp_path)))
+    f_fmu = dae.create("f", ["x", "u"], ["ode"])
+    x, u = ca.MX.sym("x", system.nx), ca.MX.sym("u", system.nu)
+    p0 = system.p0
+    opts = {"abstol": 1e-12, "reltol": 1e-12, "max_num_steps": 200000}
+    tgrid = np.linspace(0.0, 5.0, 11)
+    I_fmu = ca.integrator("I_fmu", "cvodes", {"x": x, "p": u, "ode": f_fmu(x, u)},
+                          0.0, tgrid, opts)
+    I_ref = ca.integrator("I_ref", "cvodes", {"x": x, "p": u, "ode": system.f(x, u, p0)},
+                          0.0, tgrid, opts)
+    x0 = system.x0.copy()
+    x0[: max(1, system.nx // 2)] += 0.05          # off the equilibrium: it moves
+    u0 = np.zeros(system.nu)
+    a = np.asarray(I_fmu(x0=x0, p=u0)["xf"])
+    b = np.asarray(I_ref(x0=x0, p=u0)["xf"])
+    assert np.max(np.abs(b - x0[:, None])) > 1e-3
+    assert np.max(np.abs(a - b)) < 1e-8

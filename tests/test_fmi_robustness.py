@@ -57,7 +57,8 @@ def test_calls_in_the_wrong_state(cs, me):
     assert me.set_states([0.1, 0.2]) == ERROR
     assert "not allowed in EventMode" in me.last_error()
     assert me.set({"theta": 0.1}) == ERROR
-    assert "can only be set (as a start value)" in me.last_error()
+    assert "can only be set before initialization ends or in continuous-time mode" in \
+        me.last_error()
     assert me.call("fmi2EnterContinuousTimeMode") == OK
     assert me.call("fmi2NewDiscreteStates", None) == ERROR
     # a tunable parameter cannot change in continuous-time mode, a fixed one not after init
@@ -240,3 +241,19 @@ def test_wrong_sizes_and_log_categories(fmu):
     _run_cs_ball(g, 0.6, 60)
     assert any("event bounce at t=1.17" in m for _, m in g.messages)
     g.free()
+
+
+def test_set_real_on_a_state_in_continuous_time_mode_acts_as_set_continuous_states(fmu):
+    """FMI 2.0 is ambiguous here; importers such as casadi's DaeBuilder rely on it."""
+    from tests.fmi_models.harness import ME, OK, RawFMU
+    a, b = RawFMU(fmu("pendulum"), ME, "a"), RawFMU(fmu("pendulum"), ME, "b")
+    for f in (a, b):
+        f.init()
+        assert f.call("fmi2EnterContinuousTimeMode") == OK
+    assert a.set_states([0.3, -0.7]) == OK
+    names = [v.name for v in a.md.modelVariables if v.causality == "local"
+             and v.initial == "exact"][:2]
+    assert b.set(dict(zip(names, [0.3, -0.7]))) == OK, b.last_error()
+    assert a.derivatives(2) == b.derivatives(2) and b.get(names) == [0.3, -0.7]
+    a.free()
+    b.free()

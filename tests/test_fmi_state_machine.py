@@ -36,7 +36,9 @@ def probe(f: RawFMU, call: str) -> int:
 
 ME_TABLE = {  # call -> modes in which FMI 2.0 allows it (for this kind of variable)
     "GetReal": {"init", "event", "ct", "terminated"},
-    "SetState": {"instantiated", "init"},
+    # a state in continuous-time mode: accepted as fmi2SetContinuousStates would (FMI 2.0
+    # is ambiguous there; casadi's DaeBuilder import relies on it)
+    "SetState": {"instantiated", "init", "ct"},
     "SetInput": {"instantiated", "init", "event", "ct"},
     "SetTunable": {"instantiated", "init", "event"},
     "SetFixed": {"instantiated", "init"},

@@ -216,9 +216,10 @@ def test_stateless_me_component_follows_its_input(tmp_path):
     np.testing.assert_allclose(res.signals["g.u[1]"], 2 * res.time, atol=1e-12)
 
 
-def test_invalid_parameter_value_at_run_time_is_reported_not_crashed(tmp_path):
-    """The FMU refuses e = 2 (its declared bound) with fmi2Error: a MasterError names it."""
-    from cosim.master import MasterError
+def test_invalid_parameter_value_is_refused_before_the_run(tmp_path):
+    """e = 2 is outside the bound the FMU enforces and declares (min/max in its
+    modelDescription): refused at load time with the event's line, before any FMU runs."""
+    from cosim.scenario.errors import ScenarioError
     p = scenario(tmp_path, f"""
         name: ball_bad
         stop_time: 1
@@ -228,7 +229,8 @@ def test_invalid_parameter_value_at_run_time_is_reported_not_crashed(tmp_path):
         events:
           - {{at: 0.2, set: {{ball.e: 2.0}}}}
         """)
-    with pytest.raises(MasterError, match=r"ball\.e = 2"):
+    with pytest.raises(ScenarioError, match=r"s\.yaml:8: ball\.e = 2 is outside its "
+                       r"declared range \[0, 1\]$"):
         run_scenario(p, progress=False, analyse=False)
 
 

@@ -7,6 +7,7 @@ value reference is its index - 1), then the Integer event counters (value refere
 from __future__ import annotations
 
 import html
+import math
 import re
 from dataclasses import dataclass
 
@@ -36,6 +37,8 @@ class ScalarVariable:
     unit: str = ""
     start: float | None = None
     derivative: int | None = None  # 1-based index of the state, for der(x)
+    min: float | None = None       # the bounds the binary enforces (fmi2SetReal refuses
+    max: float | None = None       # values outside them)
 
 
 def derivative_unit(unit: str) -> str:
@@ -75,9 +78,13 @@ def variables(system: System) -> list[ScalarVariable]:
         vr += 1
     for q in system.parameters:
         desc = q.description or q.name
+        lo = q.min
+        if lo is not None and q.min_exclusive:
+            # FMI 2.0 bounds are inclusive: "> m" is ">= the next double above m"
+            lo = math.nextafter(lo, math.inf)
         vs.append(ScalarVariable(q.name, "Real", vr, "parameter",
                                  "tunable" if q.tunable else "fixed", "exact", desc, q.unit,
-                                 q.value))
+                                 q.value, min=lo, max=q.max))
         vr += 1
     for k, e in enumerate(list(system.events) + list(system.time_events)):
         vs.append(ScalarVariable(f"{e.name}_count", "Integer", k, "output", "discrete",
@@ -154,6 +161,10 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
         inner = {}
         if v.type == "Real" and v.unit:
             inner["unit"] = v.unit
+        if v.min is not None:
+            inner["min"] = _num(v.min)
+        if v.max is not None:
+            inner["max"] = _num(v.max)
         if v.start is not None:
             inner["start"] = _num(v.start)
         if v.derivative is not None:

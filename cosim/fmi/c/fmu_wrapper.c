@@ -328,6 +328,24 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean on, size_t n,
     return fmi2OK;
 }
 
+/* A message from fmi2Instantiate, before an instance exists: formatted here, '%' escaped
+ * (the logger's message is itself a format string). */
+static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
+                              const char *fmt, ...) {
+    char buf[512], msg[1024];
+    size_t i, j = 0;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    for (i = 0; buf[i] && j + 2 < sizeof msg; i++) {
+        if (buf[i] == '%') msg[j++] = '%';
+        msg[j++] = buf[i];
+    }
+    msg[j] = 0;
+    cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", msg);
+}
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging_on) {
@@ -336,19 +354,17 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     (void)visible;
     if (!cb || !cb->logger) return NULL;
     if (!name || !name[0]) {
-        cb->logger(cb->componentEnvironment, "?", fmi2Error, "logStatusError",
-                   "fmi2Instantiate: missing instance name");
+        instantiate_error(cb, "?", "fmi2Instantiate: missing instance name");
         return NULL;
     }
     if (type != fmi2ModelExchange && type != fmi2CoSimulation) {
-        cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
-                   "fmi2Instantiate: unknown fmuType %d", (int)type);
+        instantiate_error(cb, name, "fmi2Instantiate: unknown fmuType %d (valid: 0 Model "
+                          "Exchange, 1 Co-Simulation)", (int)type);
         return NULL;
     }
     if (!guid || strcmp(guid, MODEL_GUID) != 0) {
-        cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
-                   "fmi2Instantiate: GUID %s does not match this binary (%s)",
-                   guid ? guid : "(null)", MODEL_GUID);
+        instantiate_error(cb, name, "fmi2Instantiate: GUID %s does not match this binary (%s)",
+                          guid ? guid : "(null)", MODEL_GUID);
         return NULL;
     }
     c = (Instance *)calloc(1, sizeof(Instance));
@@ -507,10 +523,12 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
         snprintf(buf, len, "unknown value reference %u (Real references are 0..%d)", r,
                  VR_END - 1);
     } else if (r < VR_DX) {
-        if (!init)
-            snprintf(buf, len, "state %s can only be set (as a start value) before "
-                     "initialization ends, not in %s%s", X_NAMES[r - VR_X], mode_name(c->mode),
-                     me ? " (use fmi2SetContinuousStates in continuous-time mode)" : "");
+        /* In continuous-time mode a state is set as fmi2SetContinuousStates would set it:
+         * FMI 2.0 is ambiguous there and importers (casadi's DaeBuilder) rely on it. */
+        if (!init && !(me && (c->mode & M_CT)))
+            snprintf(buf, len, "state %s can only be set before initialization ends%s, not "
+                     "in %s", X_NAMES[r - VR_X], me ? " or in continuous-time mode" : "",
+                     mode_name(c->mode));
         else if (!isfinite(v))
             snprintf(buf, len, "state %s must be finite, got %g", X_NAMES[r - VR_X], v);
         else
