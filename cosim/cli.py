@@ -271,6 +271,23 @@ def _paper_layout(results, out_root, out) -> bool:
     return True
 
 
+def cmd_export_ssp(args) -> int:
+    from .scenario import ScenarioError
+    from .ssp import export_ssp
+    rc = 0
+    for arg in args.scenarios:
+        try:
+            path, warnings = export_ssp(_path(arg), args.out)
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            rc = 2
+            continue
+        for w in warnings:
+            print(f"warning: {_path(arg)}: {w}", file=sys.stderr)
+        print(path)
+    return rc
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cosim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -313,6 +330,10 @@ def main(argv=None) -> int:
     cp.set_defaults(fn=cmd_compare)
     from .batch.cli import add_parser as add_sweep
     add_sweep(sub)
+    ex = sub.add_parser("export-ssp", help="write results/<name>/<name>.ssp (SSP 1.0) of a scenario")
+    ex.add_argument("scenarios", nargs="+")
+    ex.add_argument("--out", default="results")
+    ex.set_defaults(fn=cmd_export_ssp)
     args = ap.parse_args(argv)
     from .analysis.results_dir import ResultsError
     from .master import interrupt

@@ -1,0 +1,151 @@
+"""SSP export (cosim.ssp): the archive validates against the SSP 1.0 schema (fmpy's reader),
+runs in fmpy's SSP support and in libcosim (libcosimpy from_ssp_file), and both agree with
+our own master's co-simulation run of the same system: the DIP with its LQR controller (its
+CS interface, the sampled law), driven to a constant cart set-point."""
+from __future__ import annotations
+
+import textwrap
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim.runner import run_scenario
+from cosim.ssp import export_ssp
+
+STOP, STEP = 2.0, 1e-3
+SIGNALS = ["plant.x[1]", "plant.x[2]", "plant.x[3]", "ctrl.u[1]"]
+REGRESSION = {"atol": 1e-7, "rtol": 1e-6}       # cosim.regress DEFAULT_TOLERANCE
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory):
+    from tests.conftest import build_fmu_cached
+    plant, ctrl = build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
+    d = tmp_path_factory.mktemp("ssp")
+    p = d / "dip_ssp.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: dip_ssp
+        stop_time: {STOP}
+        step: {STEP}
+        components:
+          plant: {{fmu: {plant}, interface: co-simulation, parameters: {{m3: 0.3}}}}
+          ctrl: {{fmu: {ctrl}, interface: co-simulation}}
+        signals:
+          cart_ref: {{constant: 0.2, unit: m}}
+        connections:
+          - plant.x -> ctrl.x
+          - cart_ref -> ctrl.r[1]
+          - ctrl.u -> plant.u
+        record: [plant.x, ctrl.u]
+        """))
+    return p
+
+
+@pytest.fixture(scope="module")
+def exported(scenario):
+    return export_ssp(scenario, scenario.parent / "results")
+
+
+@pytest.fixture(scope="module")
+def ours(scenario):
+    return run_scenario(scenario, progress=False, analyse=False)
+
+
+def test_archive_is_valid_ssd(exported, scenario):
+    from fmpy.ssp.ssd import read_ssd
+    path, warnings = exported
+    assert path == scenario.parent / "results" / "dip_ssp" / "dip_ssp.ssp"
+    ssd = read_ssd(str(path), validate=True)      # the SSP 1.0 XML schema
+    comps = {c.name: c for c in ssd.system.elements}
+    assert set(comps) == {"plant", "ctrl"}
+    assert {c.name for c in comps["plant"].connectors} >= {"u[1]", "x[1]", "end_stop_count"}
+    # unconnected r[1] is no connector: the constant set-point is its start value
+    assert "r[1]" not in {c.name for c in comps["ctrl"].connectors}
+    assert len(ssd.system.connections) == 7        # x[1..6] -> ctrl, u[1] -> plant
+    assert ssd.units and {u.name for u in ssd.units} >= {"m", "rad", "N"}
+    with zipfile.ZipFile(path) as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/dip_payload.fmu",
+                                        "resources/dip_payload_lqr.fmu"]
+        text = z.read("SystemStructure.ssd").decode()
+    assert 'name="m3"' in text and 'name="r[1]"' in text and 'value="0.2"' in text
+    assert f'stopTime="{STOP!r}"' in text and '<ssc:Real unit="rad"' in text
+    assert warnings == []
+    again, _ = export_ssp(scenario, path.parents[1])
+    assert again.read_bytes() == path.read_bytes()      # deterministic
+
+
+def test_what_ssp_cannot_carry_is_named(tmp_path, scenario):
+    text = scenario.read_text().replace(
+        "  cart_ref: {constant: 0.2, unit: m}",
+        "  cart_ref: {sine: {amplitude: 0.1, frequency: 1}, unit: m}").replace(
+        "record:", "events:\n  - {at: 1.0, set: {plant.m3: 0.5}}\nrecord:")
+    p = tmp_path / "dip_ssp_more.yaml"
+    p.write_text(text)
+    _, warnings = export_ssp(p, tmp_path)
+    assert any("signal 'cart_ref'" in w and "not carried" in w for w in warnings)
+    assert any("event at t = 1 s" in w and "plant.m3" in w for w in warnings)
+
+
+def test_libcosim_runs_the_ssp_within_regression_tolerance(exported, ours, tmp_path):
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    path, _ = exported
+    ex = CosimExecution.from_ssp_file(str(path), step_size=round(STEP * 1e9))
+    slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
+    n = round(STOP / STEP)
+    obs = CosimObserver.create_time_series(buffer_size=n + 10)
+    ex.add_observer(obs)
+    refs = {}
+    for lab in SIGNALS:
+        comp, var = lab.split(".", 1)
+        vr = {v.name.decode(): v.reference for v in ex.slave_variables(slaves[comp])}[var]
+        refs[lab] = (slaves[comp], vr)
+        obs.start_time_series(slaves[comp], vr, CosimVariableType.REAL)
+    assert ex.simulate_until(round(STOP * 1e9))
+    for lab, (idx, vr) in refs.items():
+        t, _, v = obs.time_series_real_samples(idx, vr, from_step=1, sample_count=n)
+        k = np.rint(np.asarray(t) * 1e-9 / STEP).astype(int)
+        assert len(k) >= n - 1
+        if lab.startswith("ctrl."):
+            # libcosim observes an output after the step to t, before the inputs of t
+            # arrive; our rule (master/README.md) records it after: the sample taken at t
+            k = k - 1
+        b = ours.signals[lab][k]
+        bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
+        assert np.all(np.abs(np.asarray(v) - b) <= bound), lab
+    assert np.ptp(ours.signals["plant.x[1]"]) > 0.1         # the cart moved to 0.2 m
+
+
+def _fmpy_bindings(path):
+    """fmpy's simulate_ssp takes the parameter set as an argument (it reads, but does not
+    apply, the SSD's bindings): pass it the archive's own bindings, by component path."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+    params = [Parameter(name=f"{comp.name}.{p.name}", type=p.type, value=p.value)
+              for comp in read_ssd(str(path)).system.elements
+              for pb in comp.parameterBindings for ps in pb.parameterValues
+              for p in ps.parameters]
+    return ParameterSet(name="bindings", parameters=params)
+
+
+def test_fmpy_runs_the_ssp_like_our_master_one_step_later(exported, ours):
+    """fmpy's loop starts every connector at 0, so its first step runs the plant with u = 0
+    where ours and libcosim pass the controller's initial output; from rest that step changes
+    nothing, and fmpy's run is ours one communication step later. fmpy labels the values
+    after the step from t_k with t_k. So fmpy's plant outputs in row k are ours at t_k, its
+    controller output in row k (the sample of t_(k-1)) ours at t_(k-1): within the
+    regression tolerance."""
+    from fmpy.ssp.simulation import simulate_ssp
+    path, _ = exported
+    ref = simulate_ssp(str(path), stop_time=STOP, step_size=STEP,
+                       parameter_set=_fmpy_bindings(path))
+    n = len(ref)
+    assert n >= round(STOP / STEP) - 1
+    for lab in SIGNALS:
+        if lab.startswith("ctrl."):
+            a, b = ref[lab][1:n], ours.signals[lab][: n - 1]
+        else:
+            a, b = ref[lab][:n], ours.signals[lab][:n]
+        bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
+        assert np.all(np.abs(a - b) <= bound), (lab, np.max(np.abs(a - b)))
