@@ -79,7 +79,8 @@ def test_what_ssp_cannot_carry_is_named(tmp_path, scenario):
     text = scenario.read_text().replace(
         "  cart_ref: {constant: 0.2, unit: m}",
         "  cart_ref: {sine: {amplitude: 0.1, frequency: 1}, unit: m}").replace(
-        "record:", "events:\n  - {at: 1.0, set: {plant.m3: 0.5}}\nrecord:")
+        "record:", "events:\n  - {at: 1.0, set: {plant.m3: 0.5}}\nrecord:").replace(
+        "name: dip_ssp", "name: dip_ssp_more")
     p = tmp_path / "dip_ssp_more.yaml"
     p.write_text(text)
     _, warnings = export_ssp(p, tmp_path)
