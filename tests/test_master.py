@@ -229,7 +229,7 @@ def test_invalid_parameter_value_is_refused_before_the_run(tmp_path):
         events:
           - {{at: 0.2, set: {{ball.e: 2.0}}}}
         """)
-    with pytest.raises(ScenarioError, match=r"s\.yaml:8: ball\.e = 2 is outside its "
+    with pytest.raises(ScenarioError, match=r"ball_bad\.yaml:8: ball\.e = 2 is outside its "
                        r"declared range \[0, 1\]$"):
         run_scenario(p, progress=False, analyse=False)
 
