@@ -241,8 +241,9 @@ def test_session_rejects_bad_overrides(tmp_path):
                        ({"nocomp.x": 1}, "no such variable")):
         with pytest.raises(ValueError, match=words):
             s.run(bad)
-    # a value the FMU itself refuses: its message, and the session goes on
-    with pytest.raises(MasterError, match="tau must be > 0"):
+    # a value outside the bound the FMU enforces and declares (min in its
+    # modelDescription): refused before the run, and the session goes on
+    with pytest.raises(ValueError, match="tau = -1 s is outside its declared range"):
         s.run({"plant.tau": -1.0})
     assert s.run({"plant.tau": 0.25}).diverged_at is None
     s.close()
