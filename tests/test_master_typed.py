@@ -178,6 +178,7 @@ def test_terminating_run_writes_results_and_exits_by_verdicts(tmp_path, probe):
         components:
           p: {{fmu: {probe}, interface: co-simulation, start: {{k_in: 2, t_end: 0.5}}}}
         record: [p.x]
+        ending: terminates            # the FMU ends the run at t_end: expected, so judged
         expect:
           - {{metric: final_value, signal: p.x, between: [0.99, 1.01], claim: "x = 2 t up to the end"}}
         """))
@@ -186,6 +187,7 @@ def test_terminating_run_writes_results_and_exits_by_verdicts(tmp_path, probe):
     assert out.returncode == 0, out.stdout + out.stderr
     doc = json.loads((tmp_path / "term_cli" / "term_cli.json").read_text())
     assert "fmi2Terminated" in doc["stats"]["terminated"]
+    assert doc["stats"]["terminated_at"] == 0.5 and doc["time_reached"] == 0.5
     rows = (tmp_path / "term_cli" / "term_cli.csv").read_text().splitlines()
     assert rows[-1].startswith("0.5,") and float(rows[-1].split(",")[1]) == pytest.approx(1.0)
 
