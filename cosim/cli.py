@@ -206,6 +206,7 @@ def cmd_plot(args) -> int:
             import json
             doc = json.loads(j.read_text())
             res.failure, res.diverged_at = doc.get("failure"), doc.get("diverged_at")
+            res.stats["time_reached"] = doc.get("time_reached")
         evaluate(plan, res)
         p = Path(args.out) / name / f"{name}.png"
         tmp = p.with_name(f".{name}.tmp.png")       # replaced whole, never half-drawn

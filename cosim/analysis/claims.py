@@ -133,15 +133,10 @@ def _run(scenario_file: Path, out_root) -> None:
 
 
 def read_csv(name, out_root):
-    """results/<name>/<name>.csv -> (time, {label: values}, {label: unit})."""
-    f = Path(out_root) / name / f"{name}.csv"
-    header = f.read_text().split("\n", 1)[0].split(",")
-    data = np.loadtxt(f, delimiter=",", skiprows=1, ndmin=2)
-    sigs, units = {}, {}
-    for i, h in enumerate(header[1:], start=1):
-        lab, unit = h[: h.rindex("[")], h[h.rindex("[") + 1:-1]
-        sigs[lab], units[lab] = data[:, i], ("" if unit == "1" else unit)
-    return data[:, 0], sigs, units
+    """results/<name>/<name>.csv -> (time, {label: values}, {label: unit}), checked against
+    its JSON (a truncated or stale CSV is a ResultsError, not silently short data)."""
+    from .results_dir import read_signals
+    return read_signals(out_root, name)
 
 
 def _stored(name, out_root):

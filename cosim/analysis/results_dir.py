@@ -119,7 +119,9 @@ def read_checked(out_root, name: str):
         doc = json.loads(j.read_text())
     except (OSError, ValueError):
         raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
-    info = doc.get("csv") if isinstance(doc, dict) else None
+    if not isinstance(doc, dict):
+        raise ResultsError(f"{j}: not a results JSON; rerun the scenario")
+    info = doc.get("csv", "unchecked")     # results written before the JSON described its CSV
     if not info:
         why = doc.get("failure") if isinstance(doc, dict) else None
         raise ResultsError(f"{folder}: the last run has no usable CSV"
@@ -131,9 +133,29 @@ def read_checked(out_root, name: str):
     except (OSError, StopIteration, ValueError, UnicodeDecodeError) as e:
         raise ResultsError(f"{f}: not a complete results CSV ({type(e).__name__}); "
                            "rerun the scenario") from None
+    if info == "unchecked":
+        if data.shape[1] != len(header):
+            raise ResultsError(f"{f}: {data.shape[1]} columns under a header of {len(header)}; "
+                               "rerun the scenario")
+        return header, data
     if header != info.get("header") or data.shape != (info.get("rows"), len(header)):
         raise ResultsError(f"{f}: {data.shape[0]} rows of {data.shape[1] if data.ndim > 1 else 0}"
                            f" columns, the JSON says {info.get('rows')} of "
                            f"{len(info.get('header') or [])}: incomplete or from another run; "
                            "rerun the scenario")
     return header, data
+
+
+def read_signals(out_root, name: str):
+    """(time, {label: values}, {label: unit}) of a checked results CSV (see read_checked);
+    ResultsError when it is missing, truncated or not the one its JSON describes."""
+    got = read_checked(out_root, name)
+    if got is None:
+        raise ResultsError(f"{Path(out_root) / name}: no results; run the scenario first")
+    header, data = got
+    sigs, units = {}, {}
+    for i, h in enumerate(header[1:], start=1):
+        j = h.rindex("[")           # 'ctrl.K[1,2][N/m]': the unit is the last bracket
+        lab, unit = h[:j], h[j + 1:-1]
+        sigs[lab], units[lab] = data[:, i], ("" if unit == "1" else unit)
+    return data[:, 0], sigs, units

@@ -2,7 +2,6 @@
 scenario file it came from (parsed, never run: for the expectations' bands and references)."""
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,22 +32,10 @@ class Run:
         return next((e for e in self.scenario.expect if e.line == verdict.get("line")), None)
 
 
-def _split_header(cell: str) -> tuple[str, str]:
-    """'plant.x[1][rad]' -> ('plant.x[1]', 'rad'); the unit is the last bracket."""
-    i = cell.rindex("[")
-    unit = cell[i + 1:-1]
-    return cell[:i], "" if unit == "1" else unit
-
-
 def read_csv(path: Path):
-    with open(path, newline="") as f:
-        header = next(csv.reader(f))
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    sigs, units = {}, {}
-    for i, h in enumerate(header[1:], start=1):
-        lab, unit = _split_header(h)
-        sigs[lab], units[lab] = data[:, i], unit
-    return data[:, 0], sigs, units
+    """A results CSV, checked against the JSON written with it (header, rows)."""
+    from ..analysis.results_dir import read_signals
+    return read_signals(Path(path).parent.parent, Path(path).stem)
 
 
 def load_run(name: str, out_root="results", scenarios_dir: Path = SCENARIOS) -> Run | None:
