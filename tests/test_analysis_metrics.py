@@ -52,3 +52,24 @@ def test_balanced():
     assert M.balanced(T, [small, -small], limit=0.5, tol=0.01)
     assert not M.balanced(T, [small, np.linspace(0, 1, len(T))], limit=0.5, tol=0.01)
     assert not M.balanced(T, [small + 0.05], limit=0.5, tol=0.01)   # does not come back up
+
+
+def test_reach_time_of_an_underdamped_second_order_step_is_its_closed_form():
+    """y = 1 - e^(-z w t) (cos(wd t) + z/sqrt(1-z^2) sin(wd t)) first reaches 1 at
+    t = (pi - atan(sqrt(1-z^2)/z)) / wd."""
+    z, w = 0.5, 4.0
+    wd = w * np.sqrt(1 - z * z)
+    t = np.linspace(0, 5, 500001)
+    y = 1 - np.exp(-z * w * t) * (np.cos(wd * t) + z / np.sqrt(1 - z * z) * np.sin(wd * t))
+    expected = (np.pi - np.arctan(np.sqrt(1 - z * z) / z)) / wd
+    assert M.reach_time(t, y, 1.0) == pytest.approx(expected, abs=2e-5)
+    assert M.reach_time(t, 1 - np.exp(-t), 1.0) == np.inf       # a first-order lag never does
+
+
+def test_correlation_of_mirror_images_and_of_a_shifted_sine():
+    t = np.linspace(0, 2 * np.pi, 2001)
+    assert M.correlation(np.sin(t), -0.3 * np.sin(t)) == pytest.approx(-1.0, abs=1e-12)
+    # sin and cos over whole periods are uncorrelated; sin(t) vs sin(t - a): cos(a)
+    assert M.correlation(np.sin(t[:-1]), np.cos(t[:-1])) == pytest.approx(0.0, abs=1e-9)
+    assert M.correlation(np.sin(t[:-1]), np.sin(t[:-1] - 1.0)) == pytest.approx(np.cos(1.0), abs=1e-9)
+    assert np.isnan(M.correlation(np.ones(5), np.arange(5.0)))

@@ -65,6 +65,7 @@ CASES = [
     ("expectation neither claim nor fit", (', claim: "bounded"', ""), 16, ["claim:", "fit:"]),
     ("expectation both claim and fit", ('claim: "bounded"', 'claim: "bounded", fit: "b"'), 16, ["not claim and fit"]),
     ("about without a tolerance", ("below: 5,", "about: 5,"), 16, ["needs tol"]),
+    ("correlation of one signal", ("metric: max_abs, signal: ctrl.u,", "metric: correlation, signal: ctrl.u,"), 16, ["two scalar signals"]),
     ("settling band not a percentage", ("metric: max_abs, signal: ctrl.u,", "metric: settling_time, band: 2 pc, signal: ctrl.u,"), 16, ["band '2 pc'", "2%"]),
     ("wrong interface on a step", ("plant: {fmu: {lag}}", "plant: {fmu: {lag}, interface: model-exchange, step: 0.01}"), 5, ["only applies to co-simulation"]),
 ]

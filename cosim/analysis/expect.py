@@ -132,11 +132,11 @@ def _judge_ending(plan, res, verdicts):
 
 
 def _metric_unit(e):
-    if e.metric in ("settling_time", "rise_time"):
+    if e.metric in ("settling_time", "rise_time", "reach_time"):
         return "s"
     if e.metric == "overshoot":
         return "%"
-    if e.metric in ("balanced", "event_count"):
+    if e.metric in ("balanced", "event_count", "correlation", "ratio_max_abs"):
         return ""
     return e.unit or ""
 
@@ -160,6 +160,13 @@ def _metric(plan, res, e, t, series, mask, band=None):
         return bool(ok and M.balanced(t, [y for _, y in series], lim, tol))
     if m == "event_count":
         return float(sum(y[-1] - (y[0] if e.window else 0) for _, y in series))
+    if m in ("correlation", "ratio_max_abs"):     # signals [a, b]: one number from the pair
+        if len(series) != 2:
+            return math.nan
+        (_, a), (_, b) = series
+        if m == "correlation":
+            return M.correlation(a, b)
+        return M.max_abs(t, a) / M.max_abs(t, b) if M.max_abs(t, b) else math.inf
     vals = []
     tgt0 = _target(plan, res, e, series, mask)
     for j, (_, y) in enumerate(series):
@@ -178,6 +185,8 @@ def _metric(plan, res, e, t, series, mask, band=None):
             vals.append(M.overshoot(t, y, tgt))
         elif m == "rise_time":
             vals.append(M.rise_time(t, y, tgt))
+        elif m == "reach_time":
+            vals.append(M.reach_time(t, y, tgt))
         elif m == "steady_state_error":
             vals.append(M.steady_state_error(t, y, tgt))
         elif m == "iae":

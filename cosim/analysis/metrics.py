@@ -4,7 +4,8 @@ Conventions (control textbook): for a response y from y0 = y(t_start) towards a 
 the step size is d = r - y0; rise time is from 10 % to 90 % of d; overshoot is the largest
 excursion beyond r in the direction of d, in % of |d|; settling time is measured from the
 window start until y stays within the band (default 2 % of |d|) of r; steady-state error
-is |r - mean(y over the last 5 % of the window)|. A signal that never settles has an
+is |r - mean(y over the last 5 % of the window)|; reach time is from the window start to the
+first sample at or beyond r. A signal that never settles has an
 infinite settling time; NaN samples (a diverged run) make every metric infinite/NaN.
 """
 from __future__ import annotations
@@ -54,6 +55,25 @@ def rise_time(t, y, target, lo=0.1, hi=0.9):
     if not len(i_lo) or not len(i_hi):
         return math.inf
     return float(t[i_hi[0]] - t[i_lo[0]])
+
+
+def reach_time(t, y, target):
+    """Time from the window start until y first reaches the target (the step's full size)."""
+    if not _finite(y):
+        return math.inf
+    d = target - y[0]
+    if d == 0:
+        return 0.0
+    hit = np.nonzero((y - y[0]) / d >= 1.0)[0]
+    return float(t[hit[0]] - t[0]) if len(hit) else math.inf
+
+
+def correlation(ya, yb):
+    """Pearson correlation of two signals over the window: -1 when they move as mirror
+    images (symmetrically, in opposite directions), +1 when in step; NaN if one is constant."""
+    if not (_finite(ya) and _finite(yb)) or np.std(ya) == 0 or np.std(yb) == 0:
+        return math.nan
+    return float(np.corrcoef(ya, yb)[0, 1])
 
 
 def steady_state_error(t, y, target, tail=0.05):

@@ -22,7 +22,9 @@ INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "
               "auto": "auto"}    # auto: model exchange if the FMU has it, else co-simulation
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
-           "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs")
+           "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
+           "reach_time", "correlation", "ratio_max_abs")
+TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 KINDS = ("claim", "fit")   # a paper statement tested out of sample / a target a design was tuned to
 DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
@@ -99,11 +101,11 @@ class ExpectSpec:
         s = ",".join(r.text for r in self.signals)
         thr = self.threshold
         u = self.unit or ""
-        if self.metric in ("settling_time", "rise_time"):
+        if self.metric in ("settling_time", "rise_time", "reach_time"):
             u = "s"
         elif self.metric == "overshoot":
             u = "%"
-        elif self.metric in ("balanced", "event_count"):
+        elif self.metric in ("balanced", "event_count", "correlation", "ratio_max_abs"):
             u = ""
         u = f" {u}" if u else ""
         w = f" in [{self.window[0]:g}, {self.window[1]:g}] s" if self.window else ""
@@ -698,6 +700,9 @@ def expect_item(c, item, ln, stop, extra_keys=()):
         c.fail(ln, "an expectation needs exactly one of signal: or signals:")
     refs = _reflist(c, item.get("signal", item.get("signals")), E("signal") if "signal" in item
                     else E("signals"), "expectation signal")
+    if metric in TWO_SIGNAL_METRICS and len(refs) != 2:
+        c.fail(E("signals") if "signals" in item else E("signal"),
+               f"metric {metric} compares two scalar signals: signals: [a, b]")
     comps = [k for k in COMPARISONS if k in item]
     if len(comps) != 1:
         c.fail(ln, "an expectation needs exactly one of " + ", ".join(COMPARISONS))
