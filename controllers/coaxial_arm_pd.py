@@ -5,10 +5,16 @@ rates (no filter: the rates are measured states):
   u_p2: body 2 absolute angle theta12 -> 0,
   u_p3: arm tip (body 3) absolute angle theta123 -> r[1],
   u_c : wheel angle -> integral of r[2] (the wheel-speed set-point), D on (r[2] - phi_dot).
-Gains: scipy differential_evolution on the linearised closed loop (exact ZOH-free matrix
-exponential step response) of a 3 deg/s wheel-speed step, cost = integral of the squared
-wheel-speed error (relative to the step) + 100 x squared arm-tip angle (same scale) + 1e-3 x
-squared inputs; unstable candidates cost 1e6.
+Gains in two stages, both scipy differential_evolution on the linearised closed loop (exact
+matrix-exponential step response of a 3 deg/s wheel-speed step; unstable candidates 1e6):
+  1. all six gains, cost = integral of the squared wheel-speed error (relative to the step)
+     + 100 x squared arm-tip angle (same scale) + 1e-3 x squared inputs. This drives the
+     wheel channel to its bounds: a near-instant wheel speed, unlike the paper's PD;
+  2. the two wheel gains (Kp, Kd of u_c) refitted, the body and arm gains held, to the
+     paper's description of its PD response (Fig. 10): the wheel speed first reaches the
+     set-point 1 s after the step and stays within 2 % of it from 2.5 s on (it overshoots
+     on the way). Those two numbers are fits; the sway of bodies 1 and 2 and the level arm
+     tip, which no cost here contains, are the claims tested against LQ.
 """
 from __future__ import annotations
 
@@ -28,6 +34,8 @@ HORIZON, SAMPLE = 5.0, 0.005
 BOUNDS = [(0.0, 20.0), (0.0, 2.0)] * 3   # (Kp, Kd): fastest pole comparable to the LQ loop
 DE = {"seed": 0, "popsize": 10, "maxiter": 40, "tol": 1e-9, "polish": False,
       "init": "latinhypercube"}
+REACH_S, STEADY_S, BAND = 1.0, 2.5, 0.02    # the paper's PD wheel speed (Fig. 10); 2 % band
+FIT_SCALE = 0.05                            # s: cost scale of the two fitted times
 REFS = lq.REFS
 
 
@@ -78,6 +86,29 @@ class LinearStep:
             U.append(Cu @ x + Du @ r)
         return np.array(X), np.array(U)
 
+    def wheel_times(self, gains):
+        """(first time the wheel speed reaches the set-point, 2 % settling time, overshoot %)
+        after the step, or None for an unstable loop."""
+        out = self.response(gains)
+        if out is None:
+            return None
+        y = out[0][:, 7] / STEP
+        t = np.arange(len(y)) * SAMPLE
+        reached = np.flatnonzero(y >= 1.0)
+        outside = np.flatnonzero(np.abs(y - 1.0) > BAND)
+        settle = 0.0 if not outside.size else (t[outside[-1] + 1] if outside[-1] + 1 < len(t)
+                                               else np.inf)
+        return (t[reached[0]] if reached.size else np.inf, settle,
+                100.0 * max(0.0, float(y.max()) - 1.0))
+
+    def fit_cost(self, wheel_gains, others) -> float:
+        """Stage 2: squared misfit of the reach and settling times to the paper's 1 s, 2.5 s."""
+        m = self.wheel_times(np.concatenate([others, wheel_gains]))
+        if m is None:
+            return 1e6
+        reach, settle = min(m[0], HORIZON), min(m[1], HORIZON)
+        return float(((reach - REACH_S) / FIT_SCALE) ** 2 + ((settle - STEADY_S) / FIT_SCALE) ** 2)
+
     def cost(self, gains) -> float:
         out = self.response(gains)
         if out is None:
@@ -91,8 +122,11 @@ class LinearStep:
 def design() -> dict:
     step = LinearStep()
     res = differential_evolution(step.cost, BOUNDS, **DE)
-    g = res.x.reshape(3, 2)
-    A = np.asarray(step.lin(_pc(step, res.x))[0])
+    fit = differential_evolution(step.fit_cost, BOUNDS[4:], args=(res.x[:4],), **DE)
+    gains = np.concatenate([res.x[:4], fit.x])
+    g = gains.reshape(3, 2)
+    reach, settle, overshoot = step.wheel_times(gains)
+    A = np.asarray(step.lin(_pc(step, gains))[0])
     return {
         "controller": NAME,
         "law": "three PD channels: u_p2 on theta12 -> 0, u_p3 on theta123 -> r[1], "
@@ -107,6 +141,16 @@ def design() -> dict:
             "bounds_Kp_Kd": BOUNDS[:2],
             "optimiser": {"method": "scipy.optimize.differential_evolution", **DE},
             "evaluations": int(res.nfev), "iterations": int(res.nit), "final_cost": res.fun,
+            "stage_1_wheel_gains_Kp_Kd": res.x[4:],
+        },
+        "wheel_fit": {
+            "what": "stage 2: Kp, Kd of u_c refitted (others held) to the paper's PD wheel "
+                    f"speed: reaches the set-point {REACH_S} s after the step, within "
+                    f"{100 * BAND:g} % from {STEADY_S} s on",
+            "cost": f"((t_reach - {REACH_S} s)/{FIT_SCALE} s)^2 + ((t_settle - {STEADY_S} s)/"
+                    f"{FIT_SCALE} s)^2 on the linearised 3 deg/s step",
+            "evaluations": int(fit.nfev), "final_cost": fit.fun,
+            "achieved": {"reach_s": reach, "settling_s": settle, "overshoot_pct": overshoot},
         },
         "closed_loop_eigenvalues": lq.eig_dict(np.linalg.eigvals(A)),
     }

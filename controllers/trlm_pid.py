@@ -1,29 +1,20 @@
 """The "modified PID" of the three-link manipulator (seed 001, eq. 18-21), tuned by DE.
 
-Per joint i: v_i = Kp_i e_i + Ki_i int e_i + Kd_i (r_ref_i' - th_i'_f) (measured rate through
-a first-order filter Tf, output limit v_max with back-calculation anti-windup), and the
-paper's modification: v is an acceleration command added to the free dynamics,
+Per joint i, eq. (21) as printed (one degree of freedom, no set-point prefilter): with the
+error e_i = r_i - th_i, v_i = Kp_i e_i + Ki_i int e_i - Kd_i th_i'_f (the measured rate through
+a first-order filter Tf; a step set-point has zero rate, so the D term acts on the rate alone
+and does not kick), an output limit v_max with back-calculation anti-windup, and the paper's
+modification: v is an acceleration command added to the free dynamics,
 q'' = M^-1(-V - G) + v, i.e. the torque tau = M(q) v (no gravity compensation: the integral
 action removes the steady-state error). References r[1..3] are the joint set-points.
 
-Two degrees of freedom (cosim/control/pid.py): the set-point r_i passes a critically damped
-second-order prefilter of natural frequency wr_i, r_ref'' = wr^2 (r - r_ref) - 2 wr r_ref',
-and the PID acts on e = r_ref - th. With one degree of freedom (the error r - th alone) a
-PID on this loop cannot have all the claims at once: strong feedback is needed against the
-Coriolis and centrifugal torques of the step (~30 rad/s^2 at 5 rad/s, which the paper's
-simplified model drops) and a prompt integral against the gravity torque that changes with
-the pose, but then the integrator's zero -Ki/Kp makes the step overshoot and rise faster than
-0.6 s; a slow, nearly cancelled integral (the previous design) left 0.3-0.5 deg 5 s after a
-set-point change. The prefilter sets the rise time, the feedback the disturbance rejection.
-The prefilter states x_ref[1..3] must start where the arm starts (bumpless start): their
-default start is the hanging rest (0, the plant's default state), and a master starting the
-arm elsewhere sets their start values to the arm's start angles, as the trlm_pid scenarios
-do for (45, 90, -90) deg; the tuning runs with them started there.
-
-Tuning: scipy's differential_evolution over (Kp_i, Ki_i, Kd_i, wr_i) of the three joints
-(fixed acceleration limit v_max) for the paper's step (45, 90, -90) deg -> (90, 30, 30) deg,
-against the claims: rise time (10-90 %) 0.6 s on every joint (targeted), overshoot <= 0.2 %,
-settling (2 % band) < 4 s, no steady-state error (the largest error 2 s after the step).
+Tuning: the paper gives neither the gains nor the DE cost. We use a standard one, fixed
+before any claim was looked at: scipy's differential_evolution over (Kp_i, Ki_i, Kd_i) of the
+three joints minimising the ITAE of the joint errors plus a torque penalty,
+J = sum_i int t |e_i| dt + RHO int |tau|^2 dt, on the paper's step (45, 90, -90) deg ->
+(90, 30, 30) deg. The cost names no rise time, overshoot or settling target, and never runs
+the multi-step experiment on which the paper states them (Figs. 8-10), so those are tested
+out of sample. `trlm_pid_2dof` is the 2-DOF variant (prefilter, cost on the 0.6 s rise).
 """
 from __future__ import annotations
 
@@ -39,30 +30,25 @@ from models.trlm import model
 NAME = "trlm_pid"
 START_DEG = [45.0, 90.0, -90.0]
 TARGET_DEG = [90.0, 30.0, 30.0]
-HORIZON, SAMPLE = 6.0, 0.005
+HORIZON, SAMPLE = 5.0, 0.005
 TF, TT, V_MAX = 0.01, 0.1, 200.0   # s, s, rad/s^2
-RISE_TARGET, OVERSHOOT_MAX, SETTLING_MAX = 0.6, 0.2, 4.0
-RISE_SCALE, ERROR_SCALE, SETTLED_BY = 0.02, 0.01, 2.0   # s, deg, s (cost scales)
-BOUNDS = [(10.0, 1000.0), (0.0, 3000.0), (1.0, 60.0), (3.0, 15.0)] * 3  # (Kp, Ki, Kd, wr)
-PER_JOINT = 4
-DE = {"seed": 0, "popsize": 6, "maxiter": 30, "tol": 1e-8, "mutation": (0.5, 1.0),
+RHO = 1.0e-4                       # torque penalty, rad.s / (N.m)^2 (ITAE in rad.s^2)
+BOUNDS = [(1.0, 400.0), (0.0, 1500.0), (0.5, 60.0)] * 3   # (Kp, Ki, Kd) per joint
+PER_JOINT = 3
+DE = {"seed": 0, "popsize": 5, "maxiter": 18, "tol": 1e-8, "mutation": (0.5, 1.0),
       "recombination": 0.7, "polish": False, "init": "latinhypercube"}
 REFS = [Reference(0, "set-point of joint 1 angle th1"), Reference(2, "set-point of th2"),
         Reference(4, "set-point of th3")]
 
 
-def build(gains, v_max=(V_MAX,) * 3, name: str = NAME, start_deg=(0.0, 0.0, 0.0)):
-    """The law for gains [Kp1, Ki1, Kd1, wr1, Kp2, ...] and acceleration limits v_max; the
-    prefilter states start at `start_deg` (default: the hanging rest, the plant's default
-    state, so that the default controller state is an equilibrium of the loop there)."""
+def build(gains, v_max=(V_MAX,) * 3, name: str = NAME):
+    """The law for gains [Kp1, Ki1, Kd1, Kp2, ...] and acceleration limits v_max."""
     g = np.asarray(gains, dtype=float).reshape(3, PER_JOINT)
     plant = model()
     channels = [Channel(pos=2 * i, rate=2 * i + 1, ref=i, kp=g[i, 0], ki=g[i, 1], kd=g[i, 2],
-                        wr=g[i, 3], r0=float(np.radians(start_deg[i])), tf=TF, tt=TT,
-                        v_max=float(v_max[i])) for i in range(3)]
-    return pid_law(name, "Modified PID with a set-point prefilter (2-DOF) of the three-link "
-                   "manipulator (seed 001)", plant,
-                   channels, REFS, acceleration_through=plant.extras["mass_matrix"],
+                        tf=TF, tt=TT, v_max=float(v_max[i])) for i in range(3)]
+    return pid_law(name, "Modified PID (eq. 21) of the three-link manipulator (seed 001)",
+                   plant, channels, REFS, acceleration_through=plant.extras["mass_matrix"],
                    coordinates=[0, 2, 4])
 
 
@@ -71,13 +57,12 @@ class StepResponse:
 
     def __init__(self):
         self.plant = model()
-        self.ctrl = build(np.ones(3 * PER_JOINT), start_deg=START_DEG)
+        self.ctrl = build(np.ones(3 * PER_JOINT))
         self.loop = Loop(self.plant, self.ctrl)
         self.t = np.arange(0.0, HORIZON + SAMPLE / 2, SAMPLE)
-        self.F = self.loop.integrator(self.t, rtol=1e-7, atol=1e-9)
+        self.F = self.loop.integrator(self.t, rtol=1e-6, atol=1e-8)
         names = [q.name for q in self.ctrl.parameters]
-        self.idx = [names.index(f"{k}[{i}]") for i in (1, 2, 3)
-                    for k in ("Kp", "Ki", "Kd", "wr")]
+        self.idx = [names.index(f"{k}[{i}]") for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
         self.idx_vmax = [names.index(f"v_max[{i}]") for i in (1, 2, 3)]
         self.x0 = np.zeros(6)
         self.x0[[0, 2, 4]] = np.radians(START_DEG)
@@ -87,82 +72,59 @@ class StepResponse:
         pc = self.ctrl.p0.copy()
         pc[self.idx] = gains
         pc[self.idx_vmax] = v_max
-        X, U = self.loop.simulate(self.t, self.x0, r=self.r, pc=pc, integrator=self.F)
-        return X, U
+        return self.loop.simulate(self.t, self.x0, r=self.r, pc=pc, integrator=self.F)
 
     def metrics(self, gains, v_max=(V_MAX,) * 3) -> list[dict]:
         X, _ = self.run(gains, v_max)
         return [step_metrics(self.t, X[:, 2 * i], self.x0[2 * i], self.r[i]) for i in range(3)]
 
     def cost(self, gains) -> float:
-        """Penalties on the claims; a response that never rises or settles gets the horizon
-        for those times, so the cost stays graded (DE needs a slope, not a plateau).
-
-        The rise time is targeted (0.6 s on each joint); "no steady-state error" is the
-        largest error once the step is over (t >= SETTLED_BY), which the gravity and
-        coupling torques leave unless the integral action removes them promptly."""
+        """ITAE of the three joint errors (rad.s^2) + RHO * integral of |tau|^2."""
         try:
-            X, _ = self.run(gains)
+            X, U = self.run(gains)
         except RuntimeError:
             return 1e6
         if not np.all(np.isfinite(X)):
             return 1e6
-        c = 0.0
-        after = self.t >= SETTLED_BY
-        for i in range(3):
-            m = step_metrics(self.t, X[:, 2 * i], self.x0[2 * i], self.r[i])
-            rise = min(m["rise_time"], HORIZON)
-            settle = min(m["settling_time"], HORIZON)
-            c += ((rise - RISE_TARGET) / RISE_SCALE) ** 2
-            c += (max(0.0, min(m["overshoot_pct"], 1e3) - 0.5 * OVERSHOOT_MAX) / 0.05) ** 2
-            c += (max(0.0, settle - 0.5 * SETTLING_MAX) / 0.2) ** 2
-            c += (np.degrees(np.max(np.abs(X[after, 2 * i] - self.r[i]))) / ERROR_SCALE) ** 2
-        return float(c)
+        err = np.abs(X[:, [0, 2, 4]] - self.r)
+        itae = float(np.sum(np.trapezoid(self.t[:, None] * err, self.t, axis=0)))
+        return itae + RHO * float(np.trapezoid(np.sum(U ** 2, axis=1), self.t))
 
 
 def design() -> dict:
     resp = StepResponse()
     res = differential_evolution(resp.cost, BOUNDS, **DE)
     gains, v_max = res.x, np.full(3, V_MAX)
-    ms = resp.metrics(gains, v_max)
     return {
         "controller": NAME,
-        "law": "2-DOF: r_ref'' = wr^2 (r - r_ref) - 2 wr r_ref' (prefilter), e = r_ref - th, "
-               "v = Kp e + I + Kd (r_ref' - rate_f) (limited, anti-windup), tau = M(q) v "
-               "(seed 001 eq. 21)",
+        "law": "e = r - th, v = Kp e + I - Kd rate_f (limited, anti-windup), tau = M(q) v "
+               "(seed 001 eq. 21, no set-point prefilter)",
         "model": "models/trlm.py",
-        "channels": [{"joint": i + 1, "Kp": gains[4 * i], "Ki": gains[4 * i + 1],
-                      "Kd": gains[4 * i + 2], "wr": gains[4 * i + 3], "v_max": v_max[i]}
-                     for i in range(3)],
-        "filter_and_antiwindup": {"Tf_s": TF, "Tt_s": TT, "v_max_unit": "rad/s2",
-                                  "wr_unit": "rad/s",
-                                  "prefilter_start_in_tuning_deg": START_DEG},
+        "channels": [{"joint": i + 1, "Kp": gains[3 * i], "Ki": gains[3 * i + 1],
+                      "Kd": gains[3 * i + 2], "v_max": v_max[i]} for i in range(3)],
+        "filter_and_antiwindup": {"Tf_s": TF, "Tt_s": TT, "v_max_unit": "rad/s2"},
         "tuning": {
             "step_deg": {"from": START_DEG, "to": TARGET_DEG}, "horizon_s": HORIZON,
             "sample_s": SAMPLE,
-            "targets": {"rise_time_s": RISE_TARGET, "overshoot_max_pct": OVERSHOOT_MAX,
-                        "settling_max_s": SETTLING_MAX},
-            "cost": f"sum over joints of ((tr-0.6 s)/{RISE_SCALE} s)^2 + "
-                    "(max(0, OS-0.1%)/0.05%)^2 + (max(0, ts-2 s)/0.2 s)^2 + "
-                    f"(max |error| for t >= {SETTLED_BY} s/{ERROR_SCALE} deg)^2",
-            "bounds_Kp_Ki_Kd_wr": BOUNDS[:PER_JOINT],
+            "cost": f"sum over joints of int t |e| dt (rad.s^2) + {RHO:g} int |tau|^2 dt "
+                    "(ITAE with a torque penalty; no rise, overshoot or settling target)",
+            "bounds_Kp_Ki_Kd": BOUNDS[:PER_JOINT],
             "optimiser": {"method": "scipy.optimize.differential_evolution",
                           **{k: (list(v) if isinstance(v, tuple) else v) for k, v in DE.items()}},
             "evaluations": int(res.nfev), "iterations": int(res.nit), "final_cost": res.fun,
-            "achieved": ms,
+            "step_metrics": resp.metrics(gains, v_max),
         },
     }
 
 
-def gains_of(design: dict) -> np.ndarray:
+def gains_of(design: dict):
     ch = require(design, "channels")
     try:
-        return (np.array([[c["Kp"], c["Ki"], c["Kd"], c["wr"]] for c in ch],
-                         dtype=float).ravel(),
+        return (np.array([[c["Kp"], c["Ki"], c["Kd"]] for c in ch], dtype=float).ravel(),
                 np.array([c["v_max"] for c in ch], dtype=float))
     except (KeyError, TypeError):
         raise ValueError(f"controllers/designs/{NAME}.yaml: 'channels' must list three "
-                         "mappings with Kp, Ki, Kd, wr, v_max") from None
+                         "mappings with Kp, Ki, Kd, v_max") from None
 
 
 def system(design: dict):

@@ -23,6 +23,6 @@ plots:
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
 expect:
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays at 0 deg throughout"}
-  - {metric: settling_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, band: 2.4, between: [2.5, 3.5],
-     claim: "LQ reaches the steady wheel speed after about 3 s"}
+     claim: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 10)"}
+  - {metric: settling_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, band: 2%, about: 3.0, tol: 0.3,
+     claim: "LQ: the wheel speed is steady (2 % band) about 3 s after the step", paper: "in LQ control, the target value is reached and stable after 3 s (Fig. 10)"}

@@ -23,9 +23,11 @@ plots:
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
 expect:
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays at 0 deg throughout"}
-  - {metric: settling_time, signal: plant.phi_dot, window: [2, 7], reference: 3, unit: deg/s, band: 0.06, below: 1.6,
-     claim: "LQI settles the wheel speed sooner than LQ",
-     known_disagreement: "with the designs committed at 6ca44bb, LQI settles the 3 deg/s wheel speed in 2.39 s; the paper's claim (1.7 s sooner than LQ's ~3 s) is not reproduced; LQI gains match Table 3"}
-  - {metric: steady_state_error, signal: plant.phi_dot, window: [2, 7], reference: 3, unit: deg/s, below: 0.03,
-     claim: "no steady-state wheel-speed error under LQI"}
+     claim: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 9 (3 deg/s))"}
+  - {metric: ratio_max_abs, signals: ["plant.x[1]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
+     claim: "body 1 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
+  - {metric: ratio_max_abs, signals: ["plant.x[2]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
+     claim: "body 2 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
+  - {metric: correlation, signals: ["plant.x[1]", "plant.x[2]"], window: [2, 10], below: -0.5,
+     claim: "bodies 1 and 2 change symmetrically: their angles move in opposite directions (correlation below -0.5)", paper: "the angles of Body1 and Body2 change symmetrically (Fig. 9)",
+     known_disagreement: "bodies 1 and 2 do move in opposite directions (correlation of theta1 with theta1 + theta2 -0.47 over 2-10 s), but less strictly than the -0.5 we read into 'symmetrically': body 2's absolute angle also follows the slower wheel-speed transient"}

@@ -23,12 +23,11 @@ plots:
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
 expect:
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays at 0 deg throughout"}
-  - {metric: overshoot, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, above: 0,
-     claim: "PD overshoots the wheel speed"}
-  - {metric: rise_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, between: [0.5, 1.5],
-     claim: "PD reaches the wheel speed after about 1 s",
-     known_disagreement: "the paper gives no PD gains; ours (controllers/designs/coaxial_arm_pd.yaml, DE-tuned with Kp <= 20 and Kd <= 2 so that the fastest pole stays near the LQ loop) drive the wheel speed to the set-point almost at once: within the 2 % band 20 ms after the step, overshoot 0.35 %. The wheel motor acts on the wheel directly, so a PD on its speed is this fast unless detuned; the paper's 1 s rise and 2.5 s settling need its unpublished gains. Body 1 does sway far more than under LQ (23.5 deg against 10.8 deg at 120 deg/s), as the paper says"}
-  - {metric: settling_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, band: 2.4, between: [2.0, 3.0],
-     claim: "PD is steady after 2.5 s",
-     known_disagreement: "the paper gives no PD gains; ours (controllers/designs/coaxial_arm_pd.yaml, DE-tuned with Kp <= 20 and Kd <= 2 so that the fastest pole stays near the LQ loop) drive the wheel speed to the set-point almost at once: within the 2 % band 20 ms after the step, overshoot 0.35 %. The wheel motor acts on the wheel directly, so a PD on its speed is this fast unless detuned; the paper's 1 s rise and 2.5 s settling need its unpublished gains. Body 1 does sway far more than under LQ (23.5 deg against 10.8 deg at 120 deg/s), as the paper says"}
+     claim: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 10)"}
+  - {metric: reach_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, about: 1.0, tol: 0.2,
+     fit: "PD: the wheel speed first reaches 120 deg/s about 1 s after the step (the wheel gains were fitted to this)", paper: "the target value is reached after 1 s (Fig. 10)"}
+  - {metric: settling_time, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, band: 2%, about: 2.5, tol: 0.25,
+     fit: "PD: the wheel speed is steady (2 % band) about 2.5 s after the step (the wheel gains were fitted to this)", paper: "and is stable after 2.5 s (Fig. 10)",
+     known_disagreement: "the PD wheel gains were fitted on the linearised 3 deg/s step (reach 1.04 s, steady 2.50 s); at 120 deg/s the nonlinear run reaches the set-point in 1.05 s but leaves the 2 % band for the last time at 3.16 s (0.92 s at 5 %): the slow mode of the body swing feeds back into the wheel speed more at the large speed"}
+  - {metric: overshoot, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, above: 1.0,
+     fit: "PD overshoots the wheel speed (by more than 1 %, visibly; implied by the fitted reach and settling times)", paper: "PD control has overshoot (Fig. 10)"}

@@ -15,7 +15,12 @@ plots:
   - {title: "joint angles th1 (from the downward vertical), th2, th3 (relative)", signals: ["plant.x[1]", "plant.x[3]", "plant.x[5]"], unit: deg}
   - {title: "joint rates", signals: ["plant.x[2]", "plant.x[4]", "plant.x[6]"], unit: deg/s}
 expect:
-  - {metric: max_abs, signal: "plant.x[1]", window: [7, 10], above: 0.1, unit: rad,
-     claim: "undamped: the oscillation does not decay (no friction, energy conserved)"}
-  - {metric: max_abs, signal: "plant.x[1]", below: 0.5, unit: rad,
-     claim: "a bounded oscillation about the hanging equilibrium"}
+  - {metric: max_abs, signal: "plant.x[1]", window: [7, 10], above: 0.1575, unit: rad,
+     claim: "undamped: th1 still swings at least 90 % of its 0.175 rad start after 7 s (no friction, energy conserved)",
+     paper: "free response from x(0) = [0.175, 0, 0.25, 0, 0.275, 0]: an undamped oscillation (Figs. 2-4)"}
+  - {metric: max_abs, signal: "plant.x[3]", window: [7, 10], above: 0.225, unit: rad,
+     claim: "undamped: th2 still swings at least 90 % of its 0.25 rad start after 7 s",
+     paper: "an undamped oscillation (Figs. 2-4)"}
+  - {metric: max_abs, signal: "plant.x[5]", window: [7, 10], above: 0.2475, unit: rad,
+     claim: "undamped: th3 still swings at least 90 % of its 0.275 rad start after 7 s",
+     paper: "an undamped oscillation (Figs. 2-4)"}

@@ -12,8 +12,6 @@ components:
   ctrl:
     fmu: trlm_pid
     interface: model-exchange
-    # the set-point prefilter starts where the arm starts (bumpless start)
-    start: {"x_ref[1]": {value: 45, unit: deg}, "x_ref[2]": {value: 90, unit: deg}, "x_ref[3]": {value: -90, unit: deg}}
 solver: {method: cvode-bdf, rtol: 1.0e-7, atol: 1.0e-9}
 signals:
   setpoint: {constant: [90, 30, 30], unit: deg}
@@ -26,15 +24,16 @@ plots:
   - {title: "joint angles and set-points", signals: ["plant.x[1]", "plant.x[3]", "plant.x[5]", setpoint], unit: deg}
   - {title: "joint torques", signals: [ctrl.u], unit: N.m}
 expect:
-  - {metric: settling_time, signal: "plant.x[1]", reference: 90, unit: deg, below: 4.0, claim: "th1 reaches 90 deg in less than 4 s"}
-  - {metric: settling_time, signal: "plant.x[3]", reference: 30, unit: deg, below: 4.0, claim: "th2 reaches 30 deg in less than 4 s"}
-  - {metric: settling_time, signal: "plant.x[5]", reference: 30, unit: deg, below: 4.0, claim: "th3 reaches 30 deg in less than 4 s"}
-  - {metric: rise_time, signal: "plant.x[1]", reference: 90, unit: deg, between: [0.4, 0.8], claim: "rise time about 0.6 s"}
-  - {metric: rise_time, signal: "plant.x[3]", reference: 30, unit: deg, between: [0.4, 0.8], claim: "rise time about 0.6 s"}
-  - {metric: rise_time, signal: "plant.x[5]", reference: 30, unit: deg, between: [0.4, 0.8], claim: "rise time about 0.6 s"}
-  - {metric: overshoot, signal: "plant.x[1]", reference: 90, unit: deg, below: 0.2, claim: "overshoot 0.2 %"}
-  - {metric: overshoot, signal: "plant.x[3]", reference: 30, unit: deg, below: 0.2, claim: "overshoot 0.2 %"}
-  - {metric: overshoot, signal: "plant.x[5]", reference: 30, unit: deg, below: 0.1, claim: "overshoot 0.1 %"}
-  - {metric: steady_state_error, signal: "plant.x[1]", reference: 90, unit: deg, below: 0.1, claim: "no steady-state error"}
-  - {metric: steady_state_error, signal: "plant.x[3]", reference: 30, unit: deg, below: 0.1, claim: "no steady-state error"}
-  - {metric: steady_state_error, signal: "plant.x[5]", reference: 30, unit: deg, below: 0.1, claim: "no steady-state error"}
+  - {metric: settling_time, signal: "plant.x[1]", reference: 90, unit: deg, band: 2%, below: 4.0,
+     fit: "th1 reaches 90 deg (2 % band) in less than 4 s (the DE cost ran this step)", paper: "gets the links to the desired positions in a short time (less than 4 seconds) (Figs. 5-7)"}
+  - {metric: steady_state_error, signal: "plant.x[1]", reference: 90, unit: deg, below: 0.1,
+     fit: "th1: no steady-state error (within 0.1 deg at the end; the DE cost ran this step)", paper: "a rapid response for the system with no steady state error (Figs. 5-7)",
+     known_disagreement: "th1 is 0.14 deg short of 90 deg at 6 s (inside the 2 % band from 2.77 s on, so it settles in time): the small integral gain our DE gave joint 1 (Ki = 43.6) removes the gravity error slowly"}
+  - {metric: settling_time, signal: "plant.x[3]", reference: 30, unit: deg, band: 2%, below: 4.0,
+     fit: "th2 reaches 30 deg (2 % band) in less than 4 s (the DE cost ran this step)", paper: "gets the links to the desired positions in a short time (less than 4 seconds) (Figs. 5-7)"}
+  - {metric: steady_state_error, signal: "plant.x[3]", reference: 30, unit: deg, below: 0.1,
+     fit: "th2: no steady-state error (within 0.1 deg at the end; the DE cost ran this step)", paper: "a rapid response for the system with no steady state error (Figs. 5-7)"}
+  - {metric: settling_time, signal: "plant.x[5]", reference: 30, unit: deg, band: 2%, below: 4.0,
+     fit: "th3 reaches 30 deg (2 % band) in less than 4 s (the DE cost ran this step)", paper: "gets the links to the desired positions in a short time (less than 4 seconds) (Figs. 5-7)"}
+  - {metric: steady_state_error, signal: "plant.x[5]", reference: 30, unit: deg, below: 0.1,
+     fit: "th3: no steady-state error (within 0.1 deg at the end; the DE cost ran this step)", paper: "a rapid response for the system with no steady state error (Figs. 5-7)"}

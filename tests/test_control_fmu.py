@@ -11,7 +11,8 @@ from fmpy.validation import validate_fmu
 from tests.conftest import load_any_system
 from tests.fmi_models.harness import ME, RawFMU
 
-CONTROLLERS = ["dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_tuned", "trlm_pid",
+CONTROLLERS = ["dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_paper",
+               "dip_payload_anfis_tuned", "trlm_pid", "trlm_pid_2dof",
                "coaxial_arm_lq", "coaxial_arm_lqi", "coaxial_arm_pd", "coaxial_arm_lq_d1ms"]
 
 

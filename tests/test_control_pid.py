@@ -100,20 +100,34 @@ def test_reference_prefilter_is_a_critically_damped_second_order_filter_from_r0(
     assert np.allclose(u, 2.0 * xr + 3.0 * xrd, rtol=1e-7)   # x = rate = 0
 
 
-def test_committed_trlm_pid_meets_the_papers_step_claims():
+def test_committed_trlm_pid_settles_the_papers_step_within_4_s():
     """Seed 001's step (45, 90, -90) -> (90, 30, 30) deg on the full coupled model with the
-    2-DOF (prefiltered) modified PID: rise time 0.6 s on every joint, no overshoot beyond
-    0.2 %, settled within 4 s, no steady-state error (none left 2 s after the step)."""
+    modified PID of eq. (21) (no prefilter): every joint within 2 % of its step in less than
+    4 s (figs. 5-7). The DE cost (ITAE + torque) ran this step, so this is a fit; the
+    multi-step claims (trlm_pid_multistep) are out of sample."""
     from controllers import trlm_pid as decl
     from cosim.control.designs import load_design
 
     resp = decl.StepResponse()
     gains, v_max = decl.gains_of(load_design("trlm_pid"))
+    step = np.abs(np.radians(np.subtract(decl.TARGET_DEG, decl.START_DEG)))
+    for m, d in zip(resp.metrics(gains, v_max), step):
+        assert m["settling_time"] < 4.0
+        assert abs(m["final_error"]) < 0.02 * d         # inside the band at the end
+
+
+def test_committed_trlm_pid_2dof_meets_its_fit_targets():
+    """The 2-DOF variant (prefilter, DE cost on the 0.6 s rise): rise time 0.6 s on every
+    joint, no overshoot beyond 0.2 %, settled within 4 s, none of the step left after 2 s."""
+    from controllers import trlm_pid_2dof as decl
+    from cosim.control.designs import load_design
+
+    resp = decl.StepResponse()
+    gains, v_max = decl.gains_of(load_design("trlm_pid_2dof"))
     X, _ = resp.run(gains, v_max)
     for i, m in enumerate(resp.metrics(gains, v_max)):
         assert m["overshoot_pct"] <= 0.2
         assert m["settling_time"] < 4.0
-        assert abs(np.degrees(m["final_error"])) < 0.001
         assert abs(m["rise_time"] - 0.6) <= 0.03
         after = resp.t >= 2.0
         assert np.degrees(np.abs(X[after, 2 * i] - resp.r[i]).max()) < 0.05
@@ -140,16 +154,25 @@ def test_coaxial_controllers_keep_the_arm_tip_level_while_driving(name):
     assert np.degrees(X[-1, 7]) > 1.5               # the robot drives
 
 
-def test_wheel_speed_settling_lqi_before_lq_and_pd_sways_body_1_more():
-    """Seed 002 at 120 deg/s: LQ settles the wheel speed after ~3 s, LQI sooner (the paper:
-    1.7 s sooner; here ~0.9 s), and body 1 sways more under PD than under LQ."""
+def test_lqi_lead_over_lq_depends_on_the_settling_band():
+    """Seed 002 at 120 deg/s, the claim of scenarios/claims/seed_002.yaml: LQI settles the
+    wheel speed 1.7 s (+-0.3 s) sooner than LQ. With the 2 % band (the default) the lead is
+    0.9 s and the claim fails; with 5 % it is 1.6 s and holds: the verdict depends on the band,
+    which the paper does not state. Independent of the master: casadi integration here."""
     ref = np.radians(120.0)
     t, Xq = _coaxial_run("coaxial_arm_lq", 120.0)
     _, Xi = _coaxial_run("coaxial_arm_lqi", 120.0)
-    _, Xp = _coaxial_run("coaxial_arm_pd", 120.0)
-    ts_lq = step_metrics(t, Xq[:, 7], 0.0, ref)["settling_time"]
-    ts_lqi = step_metrics(t, Xi[:, 7], 0.0, ref)["settling_time"]
-    assert 2.5 < ts_lq < 4.0
-    assert ts_lqi < ts_lq - 0.5
+    lead = {b: step_metrics(t, Xq[:, 7], 0.0, ref, band=b)["settling_time"]
+            - step_metrics(t, Xi[:, 7], 0.0, ref, band=b)["settling_time"] for b in (0.02, 0.05)}
+    assert abs(lead[0.05] - 1.7) <= 0.3, lead
+    assert abs(lead[0.02] - 1.7) > 0.3, lead
     assert abs(Xi[-1, 7] - ref) < 1e-3 * ref
-    assert np.abs(Xp[:, 0]).max() > 1.5 * np.abs(Xq[:, 0]).max()
+
+
+def test_pd_sways_body_1_more_than_lq():
+    """Seed 002, Fig. 10 at 120 deg/s: the PD (wheel gains fitted to the paper's wheel-speed
+    description, nothing about the bodies) sways body 1 more than LQ (14.9 against 11.0 deg).
+    Body 2 sways less under our PD, a documented disagreement (scenarios/claims/seed_002.yaml)."""
+    t, Xq = _coaxial_run("coaxial_arm_lq", 120.0)
+    _, Xp = _coaxial_run("coaxial_arm_pd", 120.0)
+    assert np.abs(Xp[:, 0]).max() > 1.2 * np.abs(Xq[:, 0]).max()

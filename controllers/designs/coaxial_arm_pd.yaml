@@ -16,8 +16,8 @@ channels:
   Kp: 19.5182565608
   Kd: 1.95860149366
 - output: u[3]
-  Kp: 19.9997111385
-  Kd: 1.99988386991
+  Kp: 0.243727334515
+  Kd: 0.0428660055179
 tuning:
   response: linearised closed loop, wheel-speed step 3 deg/s, 5.0 s, sampled every 0.005 s
   cost: sum dt*[((phi_dot - r)/r)^2 + 100 (theta123/r)^2 + 1e-3 |u|^2]
@@ -35,7 +35,18 @@ tuning:
   evaluations: 2460
   iterations: 40
   final_cost: 0.00506667991231
+  stage_1_wheel_gains_Kp_Kd: [19.9997111385, 1.99988386991]
+wheel_fit:
+  what: 'stage 2: Kp, Kd of u_c refitted (others held) to the paper''s PD wheel speed: reaches the set-point
+    1.0 s after the step, within 2 % from 2.5 s on'
+  cost: ((t_reach - 1.0 s)/0.05 s)^2 + ((t_settle - 2.5 s)/0.05 s)^2 on the linearised 3 deg/s step
+  evaluations: 820
+  final_cost: 0.64
+  achieved:
+    reach_s: 1.04
+    settling_s: 2.5
+    overshoot_pct: 4.44699075568
 closed_loop_eigenvalues:
-  real: [-16142.9952161, -1846.25539982, -590.824724708, -9.94589289639, -9.83554449195, -0.371306042279,
-    -0.371306042279, -0.0695904494569, 0.0]
-  imag: [0.0, 0.0, 0.0, 0.0, 0.0, -3.74780659445, 3.74780659445, 0.0, 0.0]
+  real: [-16143.2258987, -1821.48716837, -31.9321074944, -9.94588534527, -2.59120935278, -0.644870277031,
+    -0.644870277031, -0.0695904492119, 0.0]
+  imag: [0.0, 0.0, 0.0, 0.0, 0.0, -3.44798967725, 3.44798967725, 0.0, 0.0]
