@@ -108,10 +108,14 @@ def test_status_from_the_evaluator_wins_over_holds():
 
 
 def test_the_readmes_main_command_exits_zero_with_its_documented_disagreement(fmu, tmp_path, capsys):
-    """`make scenario NAME=lqi_120deg` (README): the run works and its one failing claim is a
-    documented known disagreement, so the exit code is 0 and the summary says so."""
-    fmu("coaxial_arm"), fmu("coaxial_arm_lqi")
+    """`make scenario NAME=lqi_120deg` (README) works and exits 0 (its 1.7 s lead over LQ is a
+    cross-run claim now, scenarios/claims/seed_002.yaml); a run whose one failing claim is a
+    documented known disagreement (lq_3deg) exits 0 too and the summary says so; --strict
+    fails it."""
+    fmu("coaxial_arm"), fmu("coaxial_arm_lqi"), fmu("coaxial_arm_lq")
     assert main(["run", "-q", "lqi_120deg", "--out", str(tmp_path)]) == 0
+    assert "PASS:" in capsys.readouterr().out
+    assert main(["run", "-q", "lq_3deg", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "PASS:" in out and "1 known disagreement" in out
-    assert main(["run", "-q", "--strict", "lqi_120deg", "--out", str(tmp_path)]) == 1
+    assert main(["run", "-q", "--strict", "lq_3deg", "--out", str(tmp_path)]) == 1
