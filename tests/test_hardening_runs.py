@@ -71,7 +71,9 @@ def test_sigint_at_random_moments_never_mixes_results(tmp_path):
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=60)
         assert "Traceback" not in err, err
-        assert p.returncode in (0, 130), (p.returncode, err)
+        # -SIGINT: the signal came before Python had started (no handler yet, nothing
+        # touched); the folder must then still be the previous complete run
+        assert p.returncode in (0, 130, -signal.SIGINT), (p.returncode, err)
         outcomes.append(p.returncode)
         doc = _consistent(out / "loop", "loop")
         if p.returncode == 130:
