@@ -145,3 +145,18 @@ def test_a_figure_naming_a_signal_the_run_did_not_record_is_reported_at_its_line
     with pytest.raises(ScenarioError) as e:
         paperfigs.draw(fig, {"lq_120deg": run}, tmp_path / "a.png")
     assert e.value.line == 6 and "did you mean 'plant.phi_dot'" in str(e.value)
+
+
+def test_each_signal_of_a_settling_claim_shows_its_own_settling_time():
+    """A verdict over several signals keeps the worst time; each panel marks its own
+    (exp(-a t) enters a 2 % band at ln(50)/a), and the band is 2 % of that signal's step."""
+    from types import SimpleNamespace
+    from cosim.analysis.marks import settling_geometry
+    t = np.linspace(0, 6, 6001)
+    fast, slow = np.exp(-4 * t), 2 * np.exp(-2 * t)
+    spec = SimpleNamespace(unit=None, options={"reference": 0, "band": "2%"})
+    v = {"metric": "settling_time", "value": math.log(50) / 2, "window": None}
+    t0, t1, target, half, ts = settling_geometry(v, spec, t, fast, "rad")
+    assert (t0, t1, target) == (0.0, 6.0, 0.0) and half == pytest.approx(0.02)
+    assert ts == pytest.approx(math.log(50) / 4, abs=2e-3)
+    assert settling_geometry(v, spec, t, slow, "rad")[4] == pytest.approx(math.log(50) / 2, abs=2e-3)

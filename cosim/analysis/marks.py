@@ -12,6 +12,7 @@ import re
 import numpy as np
 
 from ..scenario import units
+from . import metrics as M
 from .figstyle import wrap
 
 _TIME_METRICS = ("settling_time", "rise_time")
@@ -62,7 +63,9 @@ def settling_geometry(v, spec, time, y, rec_unit, signals=None):
         half = float(band) * f                               # absolute, in the spec's unit
     else:
         half = 0.02 * step                                   # the metric's default
-    ts = _number(v.get("value"))
+    # this signal's own settling time (a verdict over several signals keeps the worst one)
+    ts = M.settling_time(time[mask], yw, target, band=half)
+    ts = ts if math.isfinite(ts) else None
     return t0, t1, target, half, (t0 + ts if ts is not None else None)
 
 
