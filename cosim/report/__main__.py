@@ -66,6 +66,10 @@ def sweeps(out_root: Path, scenario_names, report_dir: Path):
             copies.append(dst)
         data = sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet"))
         found.append((d.name, copies, data))
+    kept = {c for _, copies, _ in found for c in copies}
+    for old in (report_dir / "sweeps").rglob("*.png") if (report_dir / "sweeps").is_dir() else []:
+        if old not in kept:
+            old.unlink()
     return found
 
 
@@ -111,6 +115,10 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
             continue
         papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
                        "figures": figs, "scenarios": scen})
+    drawn = {png for p in papers for _, png, _ in p["figures"] if png is not None}
+    for old in fig_dir.glob("*.png") if fig_dir.is_dir() else []:
+        if old not in drawn:            # a figure no longer declared leaves the report
+            old.unlink()
     used = sorted({Path(c.fmu) for f in files for c in _components(f)})
     fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis import figstyle as S
 from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_rise, draw_settled, \
-    rise_interval, same_band, settling_geometry
+    paper_seconds, rise_interval, same_band, settling_geometry
 from ..scenario import ScenarioError
 from ..scenario.errors import did_you_mean
 from .figspec import FigureSpec
@@ -59,7 +59,7 @@ def _legend_entries(fig, p, runs):
             continue
         for v in runs[scen].doc.get("expectations") or []:
             if p.signal in (v.get("signals") or []):
-                n += [2, 2] if v.get("metric") == "settling_time" else []
+                n += [1, 2] if v.get("metric") == "settling_time" else []
                 n += [1, 1] if v.get("metric") == "rise_time" else []
                 note = claim_note(v, label)
                 if note:
@@ -84,7 +84,11 @@ def draw(fig: FigureSpec, runs: dict, path: Path):
             drawn, ends = [], []
             for label, run, y, f, t_fail, how in lines:
                 t, yy = S.cut(run.time, y, t_fail)
-                ax.plot(t, yy, color=colour[label], lw=1.3, label=S.wrap(label))
+                # the first run drawn wider: where two runs coincide (LQR and ANFIS in Fig. 6)
+                # the first shows as a rim around the other instead of vanishing under it
+                first = label == next(iter(fig.runs))
+                ax.plot(t, yy, color=colour[label], lw=2.6 if first and len(lines) > 1 else 1.3,
+                        alpha=0.75 if first and len(lines) > 1 else 1.0, label=S.wrap(label))
                 drawn.append(S.scale_part(run.time, y, t_fail))
                 spans.append(S.time_span(run.time, t_fail))
                 if t_fail is not None:
@@ -157,7 +161,7 @@ def _claims(ax, fig, p, lines, colour, unit):
                                  run.units.get(p.signal, ""), run.signals)
             if rise is not None:
                 draw_rise(ax, rise, colour[label], who)
-                key = (str(v.get("paper_value")), "rise")
+                key = (paper_seconds(v.get("paper_value")), "rise")
                 if key not in paper_done and draw_paper_value(ax, v, rise[0]):
                     paper_done.add(key)
             note = claim_note(v, who)
@@ -170,7 +174,7 @@ def _claims(ax, fig, p, lines, colour, unit):
         if not shared:
             draw_band(ax, geom, f, colour[label], unit, who)
         draw_settled(ax, geom, colour[label], who)
-        key = (str(v.get("paper_value")), geom[0])
+        key = (paper_seconds(v.get("paper_value")), geom[0])     # the paper's line once
         if key not in paper_done and draw_paper_value(ax, v, geom[0]):
             paper_done.add(key)
     for note in notes:

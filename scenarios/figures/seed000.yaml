@@ -5,7 +5,7 @@ title: "Double inverted pendulum with payload: LQR and ANFIS"
 figures:
   - name: fig06_ic1
     title: "Fig. 6: LQR and ANFIS from (0.1 m, 0.1 rad, -0.1 rad)"
-    runs: {LQR: dip_lqr_ic1, ANFIS: dip_anfis_ic1, "ANFIS, GA-tuned gains": dip_anfis_tuned_ic1}
+    runs: {LQR: dip_lqr_ic1, ANFIS: dip_anfis_ic1, "ANFIS, the paper's gains": dip_anfis_paper_ic1, "ANFIS, our GA gains": dip_anfis_tuned_ic1}
     panels:
       - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
       - {title: "b) first link", signal: "plant.x[2]", unit: deg, quantity: link 1 angle theta}
@@ -13,7 +13,7 @@ figures:
 
   - name: fig07_ic2
     title: "Fig. 7: a point at the boundary of the training data, (0.1 m, 0.15 rad, -0.15 rad)"
-    runs: {LQR: dip_lqr_ic2, ANFIS: dip_anfis_ic2, "ANFIS, GA-tuned gains": dip_anfis_tuned_ic2}
+    runs: {LQR: dip_lqr_ic2, ANFIS: dip_anfis_ic2, "ANFIS, the paper's gains": dip_anfis_paper_ic2, "ANFIS, our GA gains": dip_anfis_tuned_ic2}
     panels:
       - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
       - {title: "b) first link", signal: "plant.x[2]", unit: deg, quantity: link 1 angle theta}
@@ -21,7 +21,7 @@ figures:
 
   - name: fig08_ic3
     title: "Fig. 8: working range extension, (0.1 m, 0.15 rad, -0.19 rad)"
-    runs: {LQR: dip_lqr_ic3, ANFIS: dip_anfis_ic3, "ANFIS, GA-tuned gains": dip_anfis_tuned_ic3}
+    runs: {LQR: dip_lqr_ic3, ANFIS: dip_anfis_ic3, "ANFIS, the paper's gains": dip_anfis_paper_ic3, "ANFIS, our GA gains": dip_anfis_tuned_ic3}
     panels:
       - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
       - {title: "b) first link", signal: "plant.x[2]", unit: deg, quantity: link 1 angle theta}
@@ -35,8 +35,16 @@ figures:
       - {title: "b) first link", signal: "plant.x[2]", unit: deg, quantity: link 1 angle theta}
       - {title: "c) second link", signal: "plant.x[3]", unit: deg, quantity: link 2 angle phi}
 
-  - name: fig10_anfis_load
-    title: "Fig. 10: ANFIS against load variation, R(1)-R(5)"
+  - name: fig10_anfis_paper_load
+    title: "Fig. 10: ANFIS with the paper's gains (eq. 15) against load variation, R(1)-R(5)"
+    runs: {"R(1)": dip_anfis_paper_R1, "R(2)": dip_anfis_paper_R2, "R(3)": dip_anfis_paper_R3, "R(4)": dip_anfis_paper_R4, "R(5)": dip_anfis_paper_R5}
+    panels:
+      - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
+      - {title: "b) first link", signal: "plant.x[2]", unit: deg, quantity: link 1 angle theta}
+      - {title: "c) second link", signal: "plant.x[3]", unit: deg, quantity: link 2 angle phi}
+
+  - name: fig10a_anfis_load
+    title: "Fig. 10 with unit scaling gains (the trained ANFIS alone), R(1)-R(5)"
     runs: {"R(1)": dip_anfis_R1, "R(2)": dip_anfis_R2, "R(3)": dip_anfis_R3, "R(4)": dip_anfis_R4, "R(5)": dip_anfis_R5}
     panels:
       - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
@@ -44,7 +52,7 @@ figures:
       - {title: "c) second link", signal: "plant.x[3]", unit: deg, quantity: link 2 angle phi}
 
   - name: fig10b_anfis_tuned_load
-    title: "Fig. 10 with the GA-tuned ANFIS gains, R(1)-R(5)"
+    title: "Fig. 10 with our GA-tuned ANFIS gains, R(1)-R(5)"
     runs: {"R(1)": dip_anfis_tuned_R1, "R(2)": dip_anfis_tuned_R2, "R(3)": dip_anfis_tuned_R3, "R(4)": dip_anfis_tuned_R4, "R(5)": dip_anfis_tuned_R5}
     panels:
       - {title: "a) cart", signal: "plant.x[1]", unit: m, quantity: cart position y}
