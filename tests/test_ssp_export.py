@@ -150,3 +150,43 @@ def test_fmpy_runs_the_ssp_like_our_master_one_step_later(exported, ours):
             a, b = ref[lab][:n], ours.signals[lab][:n]
         bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
         assert np.all(np.abs(a - b) <= bound), (lab, np.max(np.abs(a - b)))
+
+
+def test_typed_links_through_ssp_in_fmpy_equal_our_master(tmp_path):
+    """Integer, Boolean, Integer-into-Real (the Integer `count`, value reference 0 like Real
+    `x`) and a discrete Real link between two typed_probe CS FMUs: fmpy's SSP loop, reading
+    and writing each connector with its type's accessor, gives our master's result (one step
+    later, from its zero-started connectors; the receiver is at rest on that first step)."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from tests.fmi_models.c_fmu import build_c_fmu
+    probe = build_c_fmu("typed_probe")
+    p = tmp_path / "typed_ssp.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: typed_ssp
+        stop_time: 1
+        step: 0.01
+        components:
+          src: {{fmu: {probe}, interface: co-simulation,
+                 start: {{k_in: 3, b_in: true, mode_in: fast, x: 2.0}}}}
+          dst: {{fmu: {probe}, interface: co-simulation}}
+        signals:
+          r: {{constant: 0.5}}
+        connections:
+          - r -> src.u
+          - src.k_out -> dst.k_in
+          - src.b_out -> dst.b_in
+          - src.count -> dst.u
+          - src.yf -> dst.ud
+        record: [src.x, dst.x]
+        """))
+    ours = run_scenario(p, progress=False, analyse=False)
+    path, _ = export_ssp(p, tmp_path)
+    ref = simulate_ssp(str(path), stop_time=1, step_size=0.01,
+                       parameter_set=_fmpy_bindings(path))
+    n = len(ref)
+    # x' = u + ud + k_in + (b_in ? bias : 0) + 0.5 (mode_in - 1): src 0.5 + 3 + 1 + 1,
+    # dst 0 + 1.5 + 6 + 0 + 0 (count 0 into u, yf = 3 * 0.5 into ud, k 2*3, b not true)
+    np.testing.assert_allclose(ours.signals["src.x"], 2.0 + 5.5 * ours.time, atol=1e-12)
+    np.testing.assert_allclose(ours.signals["dst.x"], 7.5 * ours.time, atol=1e-12)
+    np.testing.assert_allclose(ref["src.x"][: n - 1], ours.signals["src.x"][1:n], atol=1e-12)
+    np.testing.assert_allclose(ref["dst.x"][: n - 1], ours.signals["dst.x"][: n - 1], atol=1e-12)

@@ -94,11 +94,14 @@ def ssd_text(plan: Plan) -> tuple[str, dict[str, Path], list[str]]:
             "implementation": "CoSimulation"})
         cons = ET.SubElement(comp, _q("ssd:Connectors"))
         fed = {ln.dst_key for ln in plan.links if ln.dst_comp == cp.name and ln.src_comp}
+        used = {ln.src_key for ln in plan.links if ln.src_comp == cp.name}
         for v in cp.vars.values():
-            # every output; an input only when a connection feeds it (an unconnected input
-            # keeps its start value, and readers pair each input connector with a
-            # connection: fmpy would wire it to an unrelated output)
-            if v.causality == "output" or (v.causality == "input" and v.key in fed):
+            # every output (a String one only when connected: fmpy's SSP loop reads every
+            # output connector and has no String accessor); an input only when a connection
+            # feeds it (an unconnected input keeps its start value, and readers pair each
+            # input connector with a connection: fmpy would wire it to an unrelated output)
+            if (v.causality == "output" and (v.type != "String" or v.key in used)) or (
+                    v.causality == "input" and v.key in fed):
                 c = ET.SubElement(cons, _q("ssd:Connector"), {"name": v.name,
                                                                "kind": v.causality})
                 _type_elem(c, v)
