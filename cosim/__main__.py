@@ -3,8 +3,10 @@ import sys
 
 
 def _early(signum, frame):
-    # a signal before the run's own handling starts (during imports): nothing is written yet
-    print(f"interrupted ({signal.Signals(signum).name}) before the run started", file=sys.stderr)
+    # a signal outside a run's own handling (during imports, before or after the command):
+    # nothing is half-written then
+    print(f"interrupted ({signal.Signals(signum).name}) outside a run; results, if any, "
+          "are complete", file=sys.stderr)
     raise SystemExit(128 + signum)
 
 
@@ -13,4 +15,7 @@ for _s in (signal.SIGINT, signal.SIGTERM):
 
 from .cli import main  # noqa: E402  (after the handlers: imports take a second)
 
-sys.exit(main())
+rc = main()
+for _s in (signal.SIGINT, signal.SIGTERM):      # done and written: a late signal changes nothing
+    signal.signal(_s, signal.SIG_IGN)
+sys.exit(rc)

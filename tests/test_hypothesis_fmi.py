@@ -16,22 +16,26 @@ from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
 from tests.fmi_models.harness import CS, ME, unpack
 from tests.master_models import ROOT
 
-FMUS = ["dip_payload", "trlm", "coaxial_arm", "dip_payload_lqr", "dip_payload_anfis",
-        "trlm_pid", "coaxial_arm_lqi", "bouncing_ball", "sampled_pi", "singular_pendulum"]
+from cosim.fmi.__main__ import controller_names, plant_names  # noqa: E402
+
+# every plant and controller of the project, and the exporter's test models
+FMUS = plant_names() + controller_names() + ["bouncing_ball", "kicked_oscillator",
+                                             "sampled_pi", "singular_pendulum"]
 
 
-def _run(path, kind, examples, so=None, env=None, timeout=300):
-    args = [sys.executable, "-m", "tests.fmi_models.hypo_calls", str(path), str(kind),
-            str(examples)] + ([str(so)] if so else [])
+def _run(specs, kind, examples, env=None, timeout=300):
+    args = [sys.executable, "-m", "tests.fmi_models.hypo_calls", str(kind), str(examples),
+            *specs]
     return subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=timeout,
                           env={**os.environ, **(env or {})})
 
 
 @pytest.mark.parametrize("kind", [ME, CS], ids=["me", "cs"])
-@pytest.mark.parametrize("name", FMUS)
-def test_random_call_sequences(fmu, name, kind):
-    p = _run(fmu(name), kind, examples=8, timeout=120)
+def test_random_call_sequences(fmu, kind):
+    """Every FMU in one child process per interface (start-up once), 8 sequences each."""
+    p = _run([str(fmu(n)) for n in FMUS], kind, examples=8, timeout=600)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    assert p.stdout.count(": ok") == len(FMUS), p.stdout
 
 
 def _asan_build(fmu_path, out_dir):
@@ -54,7 +58,7 @@ def test_random_call_sequences_under_asan(fmu, name, kind, tmp_path):
     so = _asan_build(fmu(name), tmp_path)
     libasan = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
                              text=True).stdout.strip()
-    p = _run(fmu(name), kind, examples=200, so=so, timeout=1800,
+    p = _run([f"{fmu(name)}={so}"], kind, examples=200, timeout=1800,
              env={"LD_PRELOAD": libasan, "ASAN_OPTIONS": "detect_leaks=0:abort_on_error=1"})
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-4000:]
     assert "AddressSanitizer" not in p.stderr

@@ -12,4 +12,7 @@ for _s in (signal.SIGINT, signal.SIGTERM):
 
 from .run import main  # noqa: E402
 
-sys.exit(main())
+rc = main()
+for _s in (signal.SIGINT, signal.SIGTERM):      # references written: a late signal is moot
+    signal.signal(_s, signal.SIG_IGN)
+sys.exit(rc)

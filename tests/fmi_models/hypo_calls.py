@@ -1,10 +1,10 @@
 """Hypothesis: random FMI call sequences on one FMU binary, in this (child) process.
 
-    python -m tests.fmi_models.hypo_calls FMU_OR_DIR {0|1} EXAMPLES [SO_OVERRIDE]
+    python -m tests.fmi_models.hypo_calls {0|1} EXAMPLES FMU[=SO] [FMU[=SO] ...]
 
 Every call must return OK, Warning, Discard or Error (never Fatal, never a crash or a hang),
-and an instance in Error still answers the next calls. Exit 0 when all examples pass.
-SO_OVERRIDE: a binary to load instead of the FMU's own (an ASan build in the slow suite)."""
+and an instance in Error still answers the next calls. Exit 0 when all examples of every FMU
+pass. SO: a binary to load instead of the FMU's own (an ASan build in the slow suite)."""
 from __future__ import annotations
 
 import ctypes as C
@@ -131,16 +131,19 @@ def run_sequence(fmu, kind, calls, so=None):
 
 
 def main(argv):
-    fmu, kind, examples = argv[0], int(argv[1]), int(argv[2])
-    so = argv[3] if len(argv) > 3 else None
+    kind, examples = int(argv[0]), int(argv[1])
+    for spec in argv[2:]:
+        fmu, _, so = spec.partition("=")
 
-    @settings(max_examples=examples, deadline=None, derandomize=True, database=None,
-              suppress_health_check=list(HealthCheck))
-    @given(st.lists(CALL, min_size=1, max_size=40))
-    def prop(calls):
-        run_sequence(fmu, kind, calls, so)
+        @settings(max_examples=examples, deadline=None, derandomize=True, database=None,
+                  suppress_health_check=list(HealthCheck))
+        @given(st.lists(CALL, min_size=1, max_size=40))
+        def prop(calls):
+            run_sequence(fmu, kind, calls, so or None)
 
-    prop()
+        print(f"{fmu}: ", end="", flush=True)
+        prop()
+        print("ok", flush=True)
     return 0
 
 
