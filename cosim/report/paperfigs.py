@@ -82,13 +82,14 @@ def draw(fig: FigureSpec, runs: dict, path: Path):
         for ax, p in zip(axes[:, 0], fig.panels):
             lines, sps, shown = _panel_data(fig, p, runs)
             drawn, ends = [], []
+            rim = _coincides(lines)
             for label, run, y, f, t_fail, how in lines:
                 t, yy = S.cut(run.time, y, t_fail)
-                # the first run drawn wider: where two runs coincide (LQR and ANFIS in Fig. 6)
-                # the first shows as a rim around the other instead of vanishing under it
-                first = label == next(iter(fig.runs))
-                ax.plot(t, yy, color=colour[label], lw=2.6 if first and len(lines) > 1 else 1.3,
-                        alpha=0.75 if first and len(lines) > 1 else 1.0, label=S.wrap(label))
+                # where the first run coincides with another (LQR and ANFIS in Fig. 6) it is
+                # drawn wider, a rim around the other instead of vanishing under it
+                wide = rim and label == lines[0][0]
+                ax.plot(t, yy, color=colour[label], lw=2.6 if wide else 1.3,
+                        alpha=0.75 if wide else 1.0, label=S.wrap(label))
                 drawn.append(S.scale_part(run.time, y, t_fail))
                 spans.append(S.time_span(run.time, t_fail))
                 if t_fail is not None:
@@ -113,6 +114,21 @@ def draw(fig: FigureSpec, runs: dict, path: Path):
         mpl_fig.tight_layout()
         mpl_fig.suptitle(S.wrap(fig.title, 90), x=0.02, y=1.0, ha="left", va="bottom")
         S.save_png(mpl_fig, path)
+
+
+def _coincides(lines) -> bool:
+    """Does another run follow the first within 2 % of the panel's range (same time grid)?"""
+    if len(lines) < 2:
+        return False
+    y0 = lines[0][2]
+    ok0 = np.isfinite(y0)
+    span = float(np.ptp(y0[ok0])) if ok0.any() else 0.0
+    for _, _, y, _, _, _ in lines[1:]:
+        if len(y) == len(y0):
+            ok = ok0 & np.isfinite(y)
+            if ok.sum() > 0.9 * ok0.sum() and np.abs(y[ok] - y0[ok]).max() <= 0.02 * span:
+                return True
+    return False
 
 
 def _setpoints(ax, sps, colour):
