@@ -321,3 +321,59 @@ def test_fresh_run_on_a_kept_library_equals_a_newly_loaded_one(tmp_path):
     again = run_plan(plan, progress=False)
     assert all(component._spare[k][0] is v[0] for k, v in kept.items())
     same(first, again)
+
+
+def _num(x: float) -> str:
+    return format(x, ".17e")        # exact, and a float to YAML 1.1 (1e-12 would be a string)
+
+
+def _signal_text(draw, st):
+    kind = draw(st.sampled_from(["square", "ramp", "sine", "table", "hold", "steps"]))
+    t = sorted(draw(st.lists(st.floats(0.0, 1.4), min_size=2, max_size=4, unique=True)))
+    v = [_num(x) for x in draw(st.lists(st.floats(-0.5, 0.5), min_size=len(t),
+                                        max_size=len(t)))]
+    if kind == "square":
+        return (f"{{square: {{low: {v[0]}, high: {v[1]}, period: {_num(0.05 + t[1])}, "
+                f"duty: {_num(draw(st.floats(0.1, 0.9)))}, start: {_num(t[0])}}}}}")
+    if kind == "ramp":
+        t[1] = max(t[1], t[0] + 0.01)
+        return f"{{ramp: {{start: {_num(t[0])}, stop: {_num(t[1])}, from: {v[0]}, to: {v[1]}}}}}"
+    if kind == "sine":
+        return (f"{{sine: {{amplitude: {v[0]}, frequency: {_num(1 + 3 * t[1])}, "
+                f"phase: {v[1]}, start: {_num(t[0])}}}}}")
+    pts = ", ".join(f"[{_num(a)}, {b}]" for a, b in zip(t, v))
+    if kind == "steps":
+        return f"{{steps: [{pts}]}}"
+    return f"{{table: {{points: [{pts}]{', interpolation: hold' if kind == 'hold' else ''}}}}}"
+
+
+def test_kernel_equals_python_on_random_loops():
+    """Property: random signals (kind, breakpoints on or off the grid, values), controller
+    as ME or sampled CS with its own period, a tunable-gain event: kernel == Python, bit
+    for bit."""
+    import tempfile
+
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=12, deadline=None, derandomize=True, database=None)
+    @given(st.data())
+    def check(data):
+        sig = _signal_text(data.draw, st)
+        ctrl = data.draw(st.sampled_from(["model-exchange", "co-simulation"]))
+        extra = ""
+        if ctrl == "co-simulation":
+            extra = f"step: {data.draw(st.sampled_from([0.01, 0.02, 0.05]))}"
+        t_ev = data.draw(st.floats(0.05, 1.9))
+        with tempfile.TemporaryDirectory() as d:
+            p = _lag_loop(Path(d), sig, ctrl, name="prop",
+                          extra=f"events: [{{at: {_num(t_ev)}, set: {{plant.k: 3.0}}}}]")
+            if extra:
+                p.write_text(p.read_text().replace("interface: co-simulation",
+                                                   f"interface: co-simulation, {extra}"))
+            plan = load_plan(p)
+            py, c = (run_plan(plan, progress=False, engine=e) for e in ("python", "c"))
+        assert c.stats["engine"] == "c"
+        same(py, c)
+
+    check()
