@@ -15,16 +15,19 @@ in the same process. Run: `make bench`.
 The machine is shared: every number is the best of REPEAT interleaved rounds (each round
 runs every contender once in turn), so load spikes hit all contenders alike.
 
-Measured 2026-12-14, 2-core machine shared with five other engineers' test suites (load
-high and varying: single runs of the same thing spread 2.5x), best of 7 rounds, last run:
-  DIP: kernel Session 1.62 ms/run; Python fresh 84.3 ms (52x), Python Session 72.5 ms (45x)
-       (earlier runs: 1.61-1.65 ms, 52-58x; on a quieter machine the Python path took 44 ms)
-  CS trlm: kernel Session 2.41 us/step; bare C doStep loop 1.50 us/step (ratio 1.60), with
-           the outputs read 1.56 us (1.54); fmpy fresh 17.7 us/step (0.14), fmpy reusing its
-           instance 15.0 us/step (0.16); our fresh run_plan 1.88 us/step
-           (earlier runs: ratio to the C loop 1.06-1.57, to fmpy 0.08-0.16)
-  lqi_120deg: Session 1.66 ms -> 6000x real time; fresh run_plan 2.79 ms -> 3600x
-           (earlier runs: 5900-6100x reused, 1160-3600x fresh)
+Measured 2026-12-14 18:25 UTC, 2-core machine shared with five other engineers' test
+suites (load high and varying: single runs of the same thing spread 2.5x), best of 7:
+  DIP: kernel Session 1.56 ms/run; Python fresh 107 ms (69x), Python Session 98 ms (63x)
+       (earlier runs 1.60-1.65 ms and 52-58x; on a quieter machine the Python path took
+       44 ms, i.e. ~28x)
+  CS trlm: kernel Session 2.17 us/step; bare C doStep loop 1.51 us/step (ratio 1.43), with
+           the outputs read 1.45 us (1.50); fmpy fresh 18.7 us/step (0.12), fmpy reusing its
+           instance 18.2 us/step (0.12); our fresh run_plan 2.28 us/step. Timed inside a
+           Session run, the kernel's C loop takes the bare loop's time (20.7 ms each on one
+           occasion) and Python 3 % on top; the ratio's spread (1.06-2.15 over six runs) is
+           the machine's load.
+  lqi_120deg: Session 1.90 ms -> 5300x real time; fresh run_plan 2.68 ms -> 3700x
+           (earlier runs: 5900-6100x reused, 1160-4300x fresh)
 """
 from __future__ import annotations
 
@@ -126,7 +129,8 @@ def trlm_cs(tmp: Path):
                                           output=outputs, model_description=md,
                                           fmu_instance=inst, terminate=False))
 
-    b = rounds({"ours": lambda: timed(ses.run), "bare": bare,
+    # the C driver takes the best of 3 loops per call: ours too (same number of samples)
+    b = rounds({"ours": lambda: min(timed(ses.run) for _ in range(3)), "bare": bare,
                 "ours_fresh": lambda: timed(lambda: run_plan(plan, progress=False)),
                 "fmpy": lambda: timed(lambda: simulate_fmu(
                     str(fmu), fmi_type="CoSimulation", stop_time=STOP, output_interval=STEP,

@@ -545,13 +545,9 @@ class Master:
         if not self.plan.cs:
             # model exchange only: the solver needs to stop only where samples are recorded
             step, rec_every = rstep, 1
-        N = int(math.floor(stop / step + 1e-9))
-        grid = np.arange(N + 1) * step
-        if stop - grid[-1] > 1e-9 * step:
-            grid = np.append(grid, stop)
+        grid, rec_k, gl, is_rec = self._grid(step, stop, rec_every)
         self.grid = grid
         tol_t = 1e-9 * step
-        rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
         self.str_data = {i: [] for idx, _ in self.rec_strings for i in idx}
         self.n_rhs = 0
@@ -598,11 +594,7 @@ class Master:
         # CS-only runs apply scenario events at the first grid point at or after them
         pending_sets = sorted(sets_at.items())
         # loop invariants bound to locals: this loop runs once per communication step
-        gl = grid.tolist()
         last = len(gl) - 1
-        is_rec = [False] * len(gl)
-        for i, kk in enumerate(rec_k):
-            is_rec[kk] = True
         rec_i = 0
         cs_list = [(c, cs_due[c.name], c._doStep, c.c) for c in self.cs]
         cs_every_step = all(x[1] == 1 for x in cs_list)
@@ -718,6 +710,23 @@ class Master:
             signals[self.rec_labels[i]] = col
         return Result(sc.name, grid[rec_k][:n_rec], signals, self.rec_units, self.events,
                       diverged, failure, stats)
+
+    def _grid(self, step, stop, rec_every):
+        """Communication grid, recorded indices, the grid as a list, and whether each point
+        is recorded; the same for every run of this Master (kept: a Session reuses them)."""
+        key = (step, stop, rec_every)
+        cached = getattr(self, "_grid_cache", None)
+        if cached is None or cached[0] != key:
+            N = int(math.floor(stop / step + 1e-9))
+            grid = np.arange(N + 1) * step
+            if stop - grid[-1] > 1e-9 * step:
+                grid = np.append(grid, stop)
+            rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]
+            is_rec = [False] * len(grid)
+            for kk in rec_k:
+                is_rec[kk] = True
+            cached = self._grid_cache = (key, grid, rec_k, grid.tolist(), is_rec)
+        return cached[1:]
 
     def _abstol(self):
         atol = np.full(max(self.NX, 1), self.sc.solver.atol)

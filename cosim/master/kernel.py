@@ -361,8 +361,10 @@ class Kernel:
     # -- one run ------------------------------------------------------------------------------
     def start(self, grid, is_rec, data, static_times, cs_due, solver, next_pending, tol_t):
         m, K = self.m, self.K
-        self._run_keep = [np.ascontiguousarray(grid, float), np.asarray(is_rec, np.int8),
-                          np.asarray(static_times or [0.0], float)]
+        if getattr(self, "_grid_of", None) is not grid:      # the same grid run after run
+            self._grid_of = grid
+            self._grid_keep = [np.ascontiguousarray(grid, float), np.asarray(is_rec, np.int8)]
+        self._run_keep = self._grid_keep + [np.asarray(static_times or [0.0], float)]
         K.grid = ctypes.cast(self._run_keep[0].ctypes.data, _DP)
         K.is_rec = ctypes.cast(self._run_keep[1].ctypes.data, POINTER(c_int8))
         K.static_times = ctypes.cast(self._run_keep[2].ctypes.data, _DP)
