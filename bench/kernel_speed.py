@@ -15,19 +15,17 @@ in the same process. Run: `make bench`.
 The machine is shared: every number is the best of REPEAT interleaved rounds (each round
 runs every contender once in turn), so load spikes hit all contenders alike.
 
-Measured 2026-12-14 18:25 UTC, 2-core machine shared with five other engineers' test
-suites (load high and varying: single runs of the same thing spread 2.5x), best of 7:
-  DIP: kernel Session 1.56 ms/run; Python fresh 107 ms (69x), Python Session 98 ms (63x)
-       (earlier runs 1.60-1.65 ms and 52-58x; on a quieter machine the Python path took
-       44 ms, i.e. ~28x)
-  CS trlm: kernel Session 2.17 us/step; bare C doStep loop 1.51 us/step (ratio 1.43), with
-           the outputs read 1.45 us (1.50); fmpy fresh 18.7 us/step (0.12), fmpy reusing its
-           instance 18.2 us/step (0.12); our fresh run_plan 2.28 us/step. Timed inside a
-           Session run, the kernel's C loop takes the bare loop's time (20.7 ms each on one
-           occasion) and Python 3 % on top; the ratio's spread (1.06-2.15 over six runs) is
-           the machine's load.
-  lqi_120deg: Session 1.90 ms -> 5300x real time; fresh run_plan 2.68 ms -> 3700x
-           (earlier runs: 5900-6100x reused, 1160-4300x fresh)
+Measured 2026-12-14 19:02 UTC on the 2-core machine (other engineers' jobs running, a
+quieter moment), best of 7 interleaved rounds:
+  DIP: kernel Session 1.56 ms/run; Python fresh run 42.9 ms (27x), Python Session 42.4 ms
+       (27x). Under heavy load earlier: 1.56-1.65 ms against 84-110 ms (52-69x).
+  CS trlm: kernel Session 1.03 us/step; bare C doStep loop 0.86 us/step (ratio 1.19), with
+           the outputs read 0.92 us (1.12); fmpy fresh 8.26 us/step (0.12), fmpy reusing its
+           instance 7.71 us/step (0.13); our fresh run_plan 1.22 us/step. Under heavy load
+           the ratio to the C loop spread 1.06-2.15 (timed inside a Session run, the
+           kernel's C loop took the bare loop's time and Python 3 % on top).
+  lqi_120deg: Session 1.50 ms -> 6700x real time; fresh run_plan 2.36 ms -> 4200x
+           (under heavy load: 5300-6100x reused, 1160-4300x fresh)
 """
 from __future__ import annotations
 
