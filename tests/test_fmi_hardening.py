@@ -111,7 +111,11 @@ def test_samples_per_step_are_capped(fmu):
 
 
 def test_controller_sample_period_has_a_minimum(fmu):
-    f = RawFMU(fmu("trlm_pid"), CS)
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu("trlm_pid")))
+    ts = next(v for v in md.modelVariables if v.name == "sample_period")
+    assert float(ts.min) == 1e-6                 # declared in the modelDescription ...
+    f = RawFMU(fmu("trlm_pid"), CS)              # ... and enforced by the binary
     assert f.set({"sample_period": 1e-12}) == ERROR
     assert "sample_period" in f.last_error()
     assert f.set({"sample_period": 1e-6}) == OK
