@@ -26,7 +26,6 @@ plots:
 expect:
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
      claim: "our GA-tuned ANFIS balances at R(1) (the GA ran from other initial states)",
-     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)",
-     known_disagreement: "our GA-tuned ANFIS (40 of 1000 generations, tuned at R(3); Kec lowered to 0.59, Ku on its bound 2.0) leaves a slow, lightly damped oscillation at the light R(1) payload: link 1 is still at 3.2 deg at 6 s (6 deg after 4 s), outside the 3 deg of `balanced`. The paper's gains balance R(1) (dip_anfis_paper_R1)"}
+     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
      claim: "(our check, not the paper's) the cart never hits the rail end stops"}

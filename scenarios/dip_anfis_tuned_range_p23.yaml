@@ -26,5 +26,4 @@ plots:
 expect:
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: false,
      claim: "our GA-tuned ANFIS extends the working range by about 0.04 rad, not 0.08: it falls from phi0 = -0.23 rad",
-     paper: "working range of the LQR (and the ANFIS trained from it): initial link angles up to 0.15 rad, the edge of the training set (section 3.2, Fig. 7); the tuned ANFIS extends it by 0.04 rad to 0.19 rad (26 %, section 5)",
-     known_disagreement: "our GA-tuned ANFIS balances from phi0 = -0.23 rad: its working range at theta0 = 0.15 rad reaches 0.234 rad (bisection, tests/test_dip_working_range.py), 0.068 rad beyond the untuned ANFIS's 0.166 rad, where the paper's gains give 0.207 rad (+0.041, the paper's +0.04). The 40-generation GA pushed Ku to its bound 2.0: more gain, a wider basin, a slower settling (dip_anfis_tuned_ic3)"}
+     paper: "working range of the LQR (and the ANFIS trained from it): initial link angles up to 0.15 rad, the edge of the training set (section 3.2, Fig. 7); the tuned ANFIS extends it by 0.04 rad to 0.19 rad (26 %, section 5)"}

@@ -58,6 +58,24 @@ def test_paper_gains_balance_every_test_point_of_the_papers_objective():
     assert untuned[2] == tuned_decl.DIVERGED
 
 
+def test_ga_cost_through_the_fmus_equals_casadi_integration():
+    """The GA scored its candidates by FMU co-simulation (cosim.batch); CVODES on the casadi
+    model of the same loop (an independent integrator and code path) gives the same F, point
+    by point, for the tuned gains and for the paper's."""
+    d = load_design("dip_payload_anfis_tuned")
+    t = d["tuning"]
+    # the cost holds only the nominal initial states: the range-extension point and the
+    # payloads R(1)-R(5) are claims tested out of sample (issue 10)
+    assert [tuple(p) for p in t["test_points"]] == [(0.1, 0.1, -0.1), (0.1, 0.15, -0.15)]
+    objective = tuned_decl.Objective(load_design("dip_payload_anfis"), t["test_points"])
+    s = d["scaling"]
+    assert objective.per_point([s["Ke"], s["Kec"], s["Ku"]]) == \
+        pytest.approx(t["F_tuned_per_point"], rel=1e-5)
+    paper = tuned_decl.PAPER
+    assert objective.per_point([paper["Ke"], paper["Kec"], paper["Ku"]]) == \
+        pytest.approx(t["F_with_paper_gains_per_point"], rel=1e-5)
+
+
 def test_tuned_anfis_extends_the_working_range_lqr_does_not():
     """(0.1, 0.15, -0.19): the paper's range-extension point (section 4.2)."""
     from controllers import dip_payload_lqr as lqr_decl

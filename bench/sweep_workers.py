@@ -1,0 +1,57 @@
+"""Benchmark (not a test): a 200-point sweep on a LocalCluster of 2 workers against 1 worker.
+
+    .venv/bin/python bench/sweep_workers.py [--points 200] [--scenario dip_anfis_tuned_ic1]
+
+The sweep is dip_anfis_tuned_ic1 over 200 payload masses inside the balanced range (every
+point a full 6 s closed loop). Each cluster is started and warmed up (modules imported,
+kernel compiled, FMUs cached on the workers) before the clock starts; then the same 200
+points run on it, as the sweep command sends them (chunks of points, as completed). Best
+of `--rounds`, alternating 1 and 2 workers. Also checks that both give the same rows.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.chdir(ROOT)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--scenario", default="dip_anfis_tuned_ic1")
+    ap.add_argument("--rounds", type=int, default=2)
+    a = ap.parse_args()
+    from cosim.batch import cluster, spec, sweep
+    sw = spec.from_args(a.scenario, [f"plant.m3=0.25:0.6:{a.points}"])
+    jobs, blobs = sweep.plan_jobs(sw)
+    best, rows = {}, {}
+    for _ in range(a.rounds):
+        for n in (1, 2):
+            with cluster.backend(workers=n) as b:
+                b.map(jobs[: 4 * n], blobs)                        # warm-up
+                t0 = time.perf_counter()
+                got = []
+                for _, r in b.stream(sweep.chunks(jobs, b.workers), blobs):
+                    got += r
+                dt = time.perf_counter() - t0
+            best[n] = min(best.get(n, float("inf")), dt)
+            rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
+    same = rows[1] == rows[2]
+    print(f"{a.points}-point sweep of {a.scenario} (best of {a.rounds}, load "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
+    for n in (1, 2):
+        print(f"  {n} worker{'s' if n > 1 else ' '}: {best[n]:6.2f} s  "
+              f"({best[n] / a.points * 1e3:.1f} ms per point)")
+    print(f"  speed-up 2 vs 1 workers: {best[1] / best[2]:.2f}x (target >= 1.7x); "
+          f"same rows: {same}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
