@@ -93,6 +93,7 @@ sweeps: $(STAMP)
 bench: $(STAMP)
 	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
 	$(PYTHON) bench/kernel_speed.py
+	$(PYTHON) bench/sweep_workers.py
 
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.

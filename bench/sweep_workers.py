@@ -7,6 +7,11 @@ point a full 6 s closed loop). Each cluster is started and warmed up (modules im
 kernel compiled, FMUs cached on the workers) before the clock starts; then the same 200
 points run on it, as the sweep command sends them (chunks of points, as completed). Best
 of `--rounds`, alternating 1 and 2 workers. Also checks that both give the same rows.
+
+Measured 19:08 UTC on the 2-core machine (load about 2 from other work), best of 3:
+1 worker 0.49 s (2.4 ms per point), 2 workers 0.29 s (1.4-1.5 ms per point): 1.65-1.70x in
+two runs. With 2-3 ms per point the fixed cost per Dask task is what is left between 1.7x
+and 2x; heavier points (falling runs in dip_working_range) scale better.
 """
 from __future__ import annotations
 

@@ -101,10 +101,11 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
 
 
 def chunks(todo: list, workers: int) -> list[list]:
-    """Points grouped into tasks: a run takes milliseconds, a Dask task about one, so a few
-    points per task (at least 16 tasks per worker, at most 32 points each) keep the
-    workers busy without making Ctrl-C lose much."""
-    size = max(1, min(32, len(todo) // (16 * max(1, workers))))
+    """Points grouped into tasks: a reused-instance run takes 2-3 ms and a Dask task costs
+    about as much in the scheduler, so points go in groups (4 tasks per worker, at most 64
+    points each; bench/sweep_workers.py): the workers stay busy and Ctrl-C loses at most
+    the groups in flight."""
+    size = max(1, min(64, len(todo) // (4 * max(1, workers))))
     return [todo[i:i + size] for i in range(0, len(todo), size)]
 
 
