@@ -87,7 +87,10 @@ def test_sigint_at_random_moments_never_mixes_results(tmp_path):
 
 def test_sigterm_stops_a_run_and_removes_extracted_fmus(tmp_path):
     out = tmp_path / "results"
-    p = _cli(["run", "-q", str(_loop(tmp_path, stop=200.0, step=1e-3)), "--out", str(out)])
+    # 5 million steps: several seconds even for the compiled kernel (~1 us a step), so the
+    # signal lands mid-run; coarse records keep the run's arrays small
+    scen = _loop(tmp_path, stop=5000.0, step=1e-3, extra="record_step: 1.0\n")
+    p = _cli(["run", "-q", str(scen), "--out", str(out)])
     time.sleep(2.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
