@@ -99,4 +99,6 @@ def model() -> System:
     mm.output("theta3", a3 - a2, "rad", "joint angle of body 3 relative to body 2")
     mm.output("travel", xw, "m", "axle position r (phi + theta1)")
     mm.output("speed", mm.rate(xw), "m/s", "axle speed")
+    # the paper's "Body 3 sways vertically" (Fig. 9, section 5): the height of what it carries
+    mm.output("tip_height", tray[1], "m", "height of the tray on body 3 above the ground")
     return mm.build()

@@ -16,7 +16,7 @@ connections:
   - tip_ref -> ctrl.r[1]            # r[1]: arm-tip (body 3) absolute angle
   - wheel_speed_ref -> ctrl.r[2]    # r[2]: wheel speed
   - ctrl.u -> plant.u
-record: [plant.x, plant.theta_tip, plant.phi_dot, ctrl.u, wheel_speed_ref]
+record: [plant.x, plant.theta_tip, plant.tip_height, plant.phi_dot, ctrl.u, wheel_speed_ref]
 plots:
   - {title: "wheel speed and its reference", signals: [plant.phi_dot, wheel_speed_ref], unit: deg/s}
   - {title: "body angles theta1, theta1+theta2, theta1+theta2+theta3", signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], unit: deg}
@@ -31,3 +31,7 @@ expect:
   - {metric: correlation, signals: ["plant.x[1]", "plant.x[2]"], window: [2, 10], below: -0.5,
      claim: "bodies 1 and 2 change symmetrically: their angles move in opposite directions (correlation below -0.5)", paper: "the angles of Body1 and Body2 change symmetrically (Fig. 9)",
      known_disagreement: "bodies 1 and 2 do move in opposite directions (correlation of theta1 with theta1 + theta2 -0.47 over 2-10 s), but less strictly than the -0.5 we read into 'symmetrically': body 2's absolute angle also follows the slower wheel-speed transient"}
+  - {metric: peak_to_peak, signal: plant.tip_height, window: [2, 10], above: 1.0, unit: mm,
+     claim: "body 3 sways vertically: the tray's height swings by more than 1 mm (our reading of a visible sway; the paper gives no number)",
+     paper: "Body3 sways vertically by adjusting the position of the center of gravity (Fig. 9)",
+     known_disagreement: "the tray's height swings by 0.0007 mm over 2-10 s at 3 deg/s (0.92 mm under LQ and 1.67 mm under PD at 120 deg/s). A height is second order in the body angles, and at 3 deg/s bodies 1 and 2 sway by at most 0.27 and 0.16 deg, so no reading of 'sways vertically' as a height fits this run; the other reading, body 3's angle swaying about the vertical, contradicts the paper's own 'Body 3 maintains 0 deg' (it stays within 2e-4 deg here). The paper's Fig. 9 sway may be larger because its Table 2 parameters (missing from the text) differ from our identified set"}

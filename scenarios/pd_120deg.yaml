@@ -16,7 +16,7 @@ connections:
   - tip_ref -> ctrl.r[1]            # r[1]: arm-tip (body 3) absolute angle
   - wheel_speed_ref -> ctrl.r[2]    # r[2]: wheel speed
   - ctrl.u -> plant.u
-record: [plant.x, plant.theta_tip, plant.phi_dot, ctrl.u, wheel_speed_ref]
+record: [plant.x, plant.theta_tip, plant.tip_height, plant.phi_dot, ctrl.u, wheel_speed_ref]
 plots:
   - {title: "wheel speed and its reference", signals: [plant.phi_dot, wheel_speed_ref], unit: deg/s}
   - {title: "body angles theta1, theta1+theta2, theta1+theta2+theta3", signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], unit: deg}

@@ -73,3 +73,16 @@ def test_correlation_of_mirror_images_and_of_a_shifted_sine():
     assert M.correlation(np.sin(t[:-1]), np.cos(t[:-1])) == pytest.approx(0.0, abs=1e-9)
     assert M.correlation(np.sin(t[:-1]), np.sin(t[:-1] - 1.0)) == pytest.approx(np.cos(1.0), abs=1e-9)
     assert np.isnan(M.correlation(np.ones(5), np.arange(5.0)))
+
+
+def test_peak_to_peak_of_a_sway_about_an_offset():
+    # 0.3 + 0.002 sin(2 pi t) - 0.001 cos(6 pi t): the extremes are not those of either term
+    y = 0.3 + 0.002 * np.sin(2 * np.pi * T) - 0.001 * np.cos(6 * np.pi * T)
+    # on a fine grid the exact extremes of this sum, found by scipy independently
+    from scipy.optimize import minimize_scalar
+    f = lambda t: 0.3 + 0.002 * np.sin(2 * np.pi * t) - 0.001 * np.cos(6 * np.pi * t)
+    hi = -minimize_scalar(lambda t: -f(t), bounds=(0.0, 0.5), method="bounded").fun
+    lo = minimize_scalar(f, bounds=(0.5, 1.0), method="bounded").fun
+    assert M.peak_to_peak(T, y) == pytest.approx(hi - lo, rel=1e-6)
+    assert M.peak_to_peak(T, np.full_like(T, 0.3)) == 0.0
+    assert M.peak_to_peak(T, np.array([0.0, np.nan])) == math.inf

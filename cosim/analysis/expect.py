@@ -197,6 +197,8 @@ def _metric(plan, res, e, t, series, mask, band=None):
             vals.append(M.max_abs(t, y))
         elif m == "mean_abs":
             vals.append(M.mean_abs(t, y))
+        elif m == "peak_to_peak":
+            vals.append(M.peak_to_peak(t, y))
         elif m == "final_value":
             vals.append(M.final_value(t, y))
         elif m == "value_at":

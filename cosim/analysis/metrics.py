@@ -99,6 +99,12 @@ def max_abs(t, y):
     return float(np.max(np.abs(y))) if _finite(y) else math.inf
 
 
+def peak_to_peak(t, y):
+    """max(y) - min(y) over the window: how far a signal swings, whatever its offset (a height
+    that sways about a non-zero level)."""
+    return float(np.max(y) - np.min(y)) if _finite(y) else math.inf
+
+
 def mean_abs(t, y):
     return float(np.mean(np.abs(y))) if _finite(y) else math.inf
 

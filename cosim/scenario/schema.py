@@ -23,7 +23,7 @@ INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
-           "reach_time", "correlation", "ratio_max_abs")
+           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak")
 TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 KINDS = ("claim", "fit")   # a paper statement tested out of sample / a target a design was tuned to

@@ -18,6 +18,11 @@ claims:
      above: 1.0,
      claim: "the arm tip's largest angle is larger under PD than under LQ (PD / LQ)",
      paper: "the maximum posture angle of each body is larger in PD control (Fig. 10)"}
+  # section 5: "PD contains more instability due to swaying vertically"
+  - {runs: [pd_120deg, lq_120deg], combine: ratio, metric: peak_to_peak, signal: plant.tip_height,
+     window: [2, 10], unit: mm, above: 1.0,
+     claim: "body 3 sways more vertically under PD than under LQ (tray height peak-to-peak, PD / LQ)",
+     paper: "PD contains more instability due to swaying vertically (section 5)"}
   # "PD control has overshoot, but the rising speed is faster"; LQ "has a poorer followability"
   - {runs: [pd_120deg, lq_120deg], combine: ratio, metric: rise_time, signal: plant.phi_dot, window: [2, 7],
      reference: 120, unit: deg/s, below: 1.0,
