@@ -30,6 +30,6 @@ expect:
   - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 3.0, tol: 0.6,
      claim: "our GA-tuned ANFIS settles in about 3 s from (0.1, 0.15, -0.19)",
      paper: "the settling time is kept constant at 3 s (Fig. 8)",
-     known_disagreement: "our GA-tuned ANFIS (40 generations, cost over the three test points including this one, Ku on its bound 2.0, Kec 0.59) settles link 1 in 3.83 s at 2 % (3.38 s at 5 %, the cart's), the cart in 3.48 s: slower than the paper's 3 s. The full-size GA on the nominal states replaces this design; the paper's own gains settle in 3.59 s (dip_anfis_paper_ic3)"}
+     known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) balances out of sample from here but settles the cart in 5.61 s, link 1 in 5.59 s, link 2 in 5.06 s (2 % band; 5.35 / 4.96 / 4.84 s at 5 %): slower than the paper's 3 s under either band. F sums squared errors only, and a low Kec gives a slow, lightly damped return; the paper's own gains settle in 3.59 s (dip_anfis_paper_ic3)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
      claim: "(our check, not the paper's) the cart never hits the rail end stops"}
