@@ -32,6 +32,26 @@ def _default_color(rows, inputs):
     return None
 
 
+_TIME_METRICS = ("settling_time", "rise_time", "reach_time")
+
+
+def _unit_of(sweep, col):
+    """The unit of a named extra expectation's value column (time metrics are in s)."""
+    for e in sweep.expect:
+        if e.get("name") == col:
+            if e.get("metric") in _TIME_METRICS:
+                return "s"
+            if e.get("metric") == "overshoot":
+                return "%"
+            return e.get("unit")
+    return None
+
+
+def _label(sweep, col):
+    u = _unit_of(sweep, col)
+    return _short(col) + (f" [{u}]" if u else "")
+
+
 def _ok(r, mark):
     if r.get("status") != "ok":
         return False
@@ -89,7 +109,7 @@ def draw(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
                 axp.set_ylabel(inputs[0])
         if mesh is not None and color:
             cb = fig.colorbar(mesh, ax=axs[0].tolist(), shrink=0.9)
-            cb.set_label(_short(color), fontsize=8)
+            cb.set_label(_label(sweep, color), fontsize=8)
         fig.suptitle(title + ("  (grey x: " + (f"not {_short(mark)}" if mark else "failed")
                               + " or diverged)"), fontsize=9)
     else:
@@ -112,7 +132,7 @@ def draw(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
                 if (~ok).any():     # at the bottom edge: a fallen run's numbers are no scale
                     axp.plot(x[~ok], np.full((~ok).sum(), 0.03), "x", color=line.get_color(),
                              transform=axp.get_xaxis_transform(), clip_on=False)
-            axp.set_ylabel(_short(c), fontsize=8)
+            axp.set_ylabel(_label(sweep, c), fontsize=8)
             axp.grid(True, alpha=0.3)
         axs[-1][0].set_xlabel(inputs[0])
         axs[0][0].legend(fontsize=7)

@@ -8,8 +8,8 @@ sweep:
   description: "DIP working range: settling time from initial (theta, phi)"
   scenarios: [dip_lqr_ic1, dip_anfis_ic1, dip_anfis_tuned_ic1]
   vary:
-    plant.theta: "0:0.3:13"          # rad
-    plant.phi: "-0.3:0:13"           # rad
+    plant.theta: "0:0.3:13 rad"
+    plant.phi: "-0.3:0:13 rad"
   expect:
     - {name: balanced, metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
        claim: "balances from this initial state (working-range map)"}
