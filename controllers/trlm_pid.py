@@ -53,16 +53,20 @@ def build(gains, v_max=(V_MAX,) * 3, name: str = NAME):
 
 
 class StepResponse:
-    """The paper's step with given gains: metrics per joint, and the tuning cost."""
+    """The paper's step with given gains: metrics per joint, and the tuning cost.
 
-    def __init__(self):
+    The arguments let a variant law (trlm_pid_2dof: one more gain per joint, a longer horizon)
+    reuse the same step; by default it is this module's eq. (21) PID."""
+
+    def __init__(self, ctrl=None, gain_keys=("Kp", "Ki", "Kd"), horizon=HORIZON,
+                 rtol=1e-6, atol=1e-8):
         self.plant = model()
-        self.ctrl = build(np.ones(3 * PER_JOINT))
+        self.ctrl = build(np.ones(3 * PER_JOINT)) if ctrl is None else ctrl
         self.loop = Loop(self.plant, self.ctrl)
-        self.t = np.arange(0.0, HORIZON + SAMPLE / 2, SAMPLE)
-        self.F = self.loop.integrator(self.t, rtol=1e-6, atol=1e-8)
+        self.t = np.arange(0.0, horizon + SAMPLE / 2, SAMPLE)
+        self.F = self.loop.integrator(self.t, rtol=rtol, atol=atol)
         names = [q.name for q in self.ctrl.parameters]
-        self.idx = [names.index(f"{k}[{i}]") for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
+        self.idx = [names.index(f"{k}[{i}]") for i in (1, 2, 3) for k in gain_keys]
         self.idx_vmax = [names.index(f"v_max[{i}]") for i in (1, 2, 3)]
         self.x0 = np.zeros(6)
         self.x0[[0, 2, 4]] = np.radians(START_DEG)

@@ -34,17 +34,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import differential_evolution
 
+from controllers import trlm_pid
 from cosim.control.designs import require
 from cosim.control.laws import Reference
-from cosim.control.loop import Loop
 from cosim.control.pid import Channel, pid_law, step_metrics
 from models.trlm import model
 
 NAME = "trlm_pid_2dof"
-START_DEG = [45.0, 90.0, -90.0]
-TARGET_DEG = [90.0, 30.0, 30.0]
+START_DEG, TARGET_DEG = trlm_pid.START_DEG, trlm_pid.TARGET_DEG   # the paper's step
 HORIZON, SAMPLE = 6.0, 0.005
-TF, TT, V_MAX = 0.01, 0.1, 200.0   # s, s, rad/s^2
+TF, TT, V_MAX = trlm_pid.TF, trlm_pid.TT, trlm_pid.V_MAX   # s, s, rad/s^2 (the same channels)
 RISE_TARGET, OVERSHOOT_MAX, SETTLING_MAX = 0.6, 0.2, 4.0
 RISE_SCALE, ERROR_SCALE, SETTLED_BY = 0.02, 0.01, 2.0   # s, deg, s (cost scales)
 BOUNDS = [(10.0, 1000.0), (0.0, 3000.0), (1.0, 60.0), (3.0, 15.0)] * 3  # (Kp, Ki, Kd, wr)
@@ -70,33 +69,13 @@ def build(gains, v_max=(V_MAX,) * 3, name: str = NAME, start_deg=(0.0, 0.0, 0.0)
                    coordinates=[0, 2, 4])
 
 
-class StepResponse:
-    """The paper's step with given gains: metrics per joint, and the tuning cost."""
+class StepResponse(trlm_pid.StepResponse):
+    """The paper's step (trlm_pid's) with the prefilter starting where the arm starts, and
+    this design's cost on the claims."""
 
     def __init__(self):
-        self.plant = model()
-        self.ctrl = build(np.ones(3 * PER_JOINT), start_deg=START_DEG)
-        self.loop = Loop(self.plant, self.ctrl)
-        self.t = np.arange(0.0, HORIZON + SAMPLE / 2, SAMPLE)
-        self.F = self.loop.integrator(self.t, rtol=1e-7, atol=1e-9)
-        names = [q.name for q in self.ctrl.parameters]
-        self.idx = [names.index(f"{k}[{i}]") for i in (1, 2, 3)
-                    for k in ("Kp", "Ki", "Kd", "wr")]
-        self.idx_vmax = [names.index(f"v_max[{i}]") for i in (1, 2, 3)]
-        self.x0 = np.zeros(6)
-        self.x0[[0, 2, 4]] = np.radians(START_DEG)
-        self.r = np.radians(TARGET_DEG)
-
-    def run(self, gains, v_max=(V_MAX,) * 3):
-        pc = self.ctrl.p0.copy()
-        pc[self.idx] = gains
-        pc[self.idx_vmax] = v_max
-        X, U = self.loop.simulate(self.t, self.x0, r=self.r, pc=pc, integrator=self.F)
-        return X, U
-
-    def metrics(self, gains, v_max=(V_MAX,) * 3) -> list[dict]:
-        X, _ = self.run(gains, v_max)
-        return [step_metrics(self.t, X[:, 2 * i], self.x0[2 * i], self.r[i]) for i in range(3)]
+        super().__init__(build(np.ones(3 * PER_JOINT), start_deg=START_DEG),
+                         ("Kp", "Ki", "Kd", "wr"), HORIZON, rtol=1e-7, atol=1e-9)
 
     def cost(self, gains) -> float:
         """Penalties on the claims; a response that never rises or settles gets the horizon
