@@ -344,6 +344,17 @@ class Master:
                 chk(s, "fmi2GetContinuousStates")
 
     # ------------------------------------------------------------------- events --------
+    def _apply_due_sets(self, t, pending_sets, tol_t):
+        """Co-simulation-only runs: apply the scenario events due at grid time t (the first grid
+        point at or after them), popping them from the sorted `pending_sets`."""
+        due = []
+        while pending_sets and pending_sets[0][0] <= t + tol_t:
+            due += pending_sets.pop(0)[1]
+            self.events.append((t, "scenario event"))
+        if due:
+            self._apply_sets(due)
+            self._propagate(t, self.full_ops)
+
     def _apply_sets(self, sets):
         for a in sets:
             try:
@@ -628,13 +639,7 @@ class Master:
                 if self.terminated and t < gl[k] - tol_t:
                     break           # an FMU ended the run between grid points
                 if not me and pending_sets:
-                    due = []
-                    while pending_sets and pending_sets[0][0] <= t + tol_t:
-                        due += pending_sets.pop(0)[1]
-                        self.events.append((t, "scenario event"))
-                    if due:
-                        self._apply_sets(due)
-                        self._propagate(t, self.full_ops)
+                    self._apply_due_sets(t, pending_sets, tol_t)
                 stepping = () if k == last else (
                     cs_list if cs_every_step else [x for x in cs_list if k % x[1] == 0])
                 if cs_list and has_ops and (stepping or is_rec[k]):

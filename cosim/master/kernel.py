@@ -470,14 +470,7 @@ class Kernel:
                     m._handle_time_event(tr, (), solver, what="step event")
                     K.phase = P_AFTER_EVENT
                 elif code == RET_SETS:
-                    t = K.t
-                    due = []
-                    while pending_sets and pending_sets[0][0] <= t + tol_t:
-                        due += pending_sets.pop(0)[1]
-                        m.events.append((t, "scenario event"))
-                    if due:
-                        m._apply_sets(due)
-                        m._propagate(t, m.full_ops)
+                    m._apply_due_sets(K.t, pending_sets, tol_t)
                     K.next_pending = pending_sets[0][0] if pending_sets else math.inf
                 elif code == RET_PROGRESS:
                     if m.progress and _time.perf_counter() - last_report > 2.0:

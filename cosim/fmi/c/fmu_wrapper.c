@@ -117,9 +117,19 @@ typedef struct {
 
 static void states_free_all(Instance *c);
 
+/* The logger's message is itself a format string: copy `in` with every '%' doubled, so that
+ * loggers that format (C) and loggers that cannot take varargs (ctypes) both show the text. */
+static void escape_percent(const char *in, char *out, size_t n) {
+    size_t i, j = 0;
+    for (i = 0; in[i] && j + 2 < n; i++) {
+        if (in[i] == '%') out[j++] = '%';
+        out[j++] = in[i];
+    }
+    out[j] = 0;
+}
+
 static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ...) {
     char buf[1024], msg[2048];
-    size_t i, j = 0;
     va_list ap;
     if (!c || !c->logger) return;
     /* Errors are always reported: a refused call must say why. */
@@ -127,13 +137,7 @@ static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ..
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    /* The logger's message is a format string: pass the text with '%' escaped, so that
-     * loggers that format (C) and loggers that cannot take varargs (ctypes) both show it. */
-    for (i = 0; buf[i] && j + 2 < sizeof msg; i++) {
-        if (buf[i] == '%') msg[j++] = '%';
-        msg[j++] = buf[i];
-    }
-    msg[j] = 0;
+    escape_percent(buf, msg, sizeof msg);
     c->logger(c->env, c->name, st, LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
                                                   cat == LOG_ERROR ? 2 : 3], msg);
 }
@@ -333,16 +337,11 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean on, size_t n,
 static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
                               const char *fmt, ...) {
     char buf[512], msg[1024];
-    size_t i, j = 0;
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    for (i = 0; buf[i] && j + 2 < sizeof msg; i++) {
-        if (buf[i] == '%') msg[j++] = '%';
-        msg[j++] = buf[i];
-    }
-    msg[j] = 0;
+    escape_percent(buf, msg, sizeof msg);
     cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", msg);
 }
 
