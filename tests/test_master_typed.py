@@ -262,9 +262,9 @@ def test_unit_rule_is_symmetric_and_csv_round_trips(tmp_path, probe):
         record: [b.x, b.u, b.ud, a.label_out]
         """)
     assert np.all(res.signals["b.ud"] == 0.25)
-    # b.u holds a.yf as it came out of the step that ended at t (3 u of the step before),
-    # switched to the new one right after the CS step at t (ordering rule, master/README.md)
-    np.testing.assert_allclose(res.signals["b.u"][1:], 3 * res.time[:-1], atol=1e-12)
+    # b.u is a.yf sampled at t after a's inputs of t were set (3 u(t): yf has direct
+    # feedthrough), held over the step: the sampled-hold rule of master/README.md
+    np.testing.assert_allclose(res.signals["b.u"], 3 * res.time, atol=1e-12)
     f = tmp_path / "units.csv"
     write_csv(res, f)
     import csv

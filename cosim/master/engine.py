@@ -110,11 +110,12 @@ class Master:
         values are exact there) or, for a String, in S. Each get/set action is split per
         type and uses that type's accessor. Set actions on discrete inputs of ME components
         (Link.dst_discrete) run only in initialisation and event mode, never in a
-        right-hand side (rhs_ops) or another continuous-time propagation (ct_ops).
-        CS outputs are read into V only at initialisation (full_ops) and right after their
-        step (cs_get_ops): V holds them over the step (the zero-order hold the ME part and
-        the other CS components see), so the propagations at communication points (ct_ops)
-        and in event iterations (event_ops) leave them alone."""
+        right-hand side (rhs_ops) or another continuous-time propagation (comm_ops).
+        CS outputs are read into V only at initialisation (full_ops) and at their own
+        communication points, after the inputs of that instant were set (comm_ops, in
+        schedule order): V holds that sample over the step (the zero-order hold the ME part
+        and the other CS components see, and what the CSV records), so right-hand sides
+        (rhs_ops) and event iterations (event_ops) leave them alone."""
         plan = self.plan
         actions = plan.schedule()
         slot = {}
@@ -135,7 +136,7 @@ class Master:
         self.S: dict[tuple, str] = {}     # String outputs by (comp, key)
         self.slot = slot
         by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
-        self.full_ops, self.rhs_ops, self.ct_ops, self.cs_get_ops = [], [], [], []
+        self.full_ops, self.rhs_ops, self.comm_ops = [], [], []
         self.event_ops = []
         # the same actions as plain data, for the compiled kernel (Real, continuous only)
         self._op_specs, self.kernel_blocker = [], None
@@ -165,11 +166,13 @@ class Master:
                         [ln.gain for ln in lns]))
                 self.full_ops.append(fn)
                 if a.kind == "get" and comp.interface == "cs":
-                    self.cs_get_ops.append(fn)
+                    # read at its communication points only, after its inputs were set
+                    self.comm_ops.append((fn, a.comp))
                     continue
+                if not discrete:
+                    self.comm_ops.append((fn, None))
                 self.event_ops.append(fn)
                 if not discrete:
-                    self.ct_ops.append(fn)
                     if comp.interface == "me":
                         self.rhs_ops.append(fn)
         self._wire_signals()
@@ -390,8 +393,8 @@ class Master:
         self._read_x()
 
     def _cs_restart(self, t, solver, me_slots, me_strs):
-        """After CS steps at t: restart the ME part only if a CS output it reads changed
-        (bit for bit) since its last restart."""
+        """After the CS outputs were sampled at t: restart the ME part only if one it reads
+        changed (bit for bit) since its last restart."""
         held_s = [self.S.get(x) for x in me_strs]
         if np.array_equal(self.V[me_slots], self._held_me, equal_nan=True) and \
                 held_s == self._held_me_s:
@@ -619,7 +622,7 @@ class Master:
         me_strs = [(cn, key) for cn, keys in to_me.items() for key in keys if key[0] == "String"]
         self._me_slots, self._me_strs = me_slots, me_strs
         feeds_me = [cs_due[cn] for cn, keys in to_me.items() if keys]
-        cs_gets, ct_ops = self.cs_get_ops, self.ct_ops
+        comm_cache: dict[tuple, list] = {}      # the ops at a point, by who is due there
         # the values held for the ME part, as of its last restart (event iteration)
         self._held_me = self.V[me_slots].copy()
         self._held_me_s = [self.S.get(x) for x in me_strs]
@@ -640,12 +643,24 @@ class Master:
                     break           # an FMU ended the run between grid points
                 if not me and pending_sets:
                     self._apply_due_sets(t, pending_sets, tol_t)
-                stepping = () if k == last else (
-                    cs_list if cs_every_step else [x for x in cs_list if k % x[1] == 0])
+                # CS components at a communication point of theirs (every one at the end)
+                due = cs_list if (cs_every_step or k == last) else [
+                    x for x in cs_list if k % x[1] == 0]
+                stepping = () if k == last else due
                 if cs_list and has_ops and (stepping or is_rec[k]):
-                    # the values of this instant reach every CS input before CS outputs are
-                    # recorded (a feedthrough output sees them) and before the CS step
-                    self._propagate(t, ct_ops)
+                    # the values of this instant reach every CS input, then the due CS
+                    # outputs are sampled (in dependency order: a feedthrough output sees the
+                    # inputs of t): this sample is held over [t, t + h) for every consumer
+                    # and is what the CSV records at t
+                    key = tuple(x[0].name for x in due)
+                    ops = comm_cache.get(key)
+                    if ops is None:
+                        names = set(key)
+                        ops = comm_cache[key] = [f for f, cn in self.comm_ops
+                                                 if cn is None or cn in names]
+                    self._propagate(t, ops)
+                    if me and due:
+                        self._cs_restart(t, solver, me_slots, me_strs)
                 if is_rec[k]:
                     self._record(rec_i, t)
                     rec_i += 1
@@ -673,10 +688,6 @@ class Master:
                     interrupt.check()       # Ctrl-C/SIGTERM: stop here, between steps
                     if self.terminated:
                         break       # results up to the last completed communication point
-                    for op in cs_gets:
-                        op()
-                    if me:
-                        self._cs_restart(t, solver, me_slots, me_strs)
                 if me:
                     cs_next = any((k + 1) % d == 0 for d in feeds_me)
                     t = self._integrate(solver, t, t_next, static_times, sets_at, cs_next, tol_t)

@@ -124,9 +124,10 @@ typedef struct {
     /* errors (first one wins until Python clears err_comp) */
     i64 err_comp, err_what, err_status, cb_err;
     double err_t, err_h;
-    /* CS outputs, read into V only right after their step (held over it) */
-    KOp *csget;
-    i64 ncsget, has_cs;
+    /* the propagation at a communication point, CS output reads included (read into V
+     * only at their component's communication points, after its inputs: held over it) */
+    KOp *comm;
+    i64 ncomm, has_cs;
     /* V slots of the CS outputs feeding ME inputs, and their values as of the last ME
      * restart (Master._held_me, shared): only a change restarts the ME part */
     i64 *me_slots;
@@ -252,6 +253,32 @@ static int run_ops(KPlan *p, const KOp *ops, i64 n) {
         const KOp *o = &ops[i];
         KComp *c = &p->comps[o->comp];
         if (o->kind == 0) {
+            s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
+            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
+        } else {
+            for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
+            s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
+            if (s > 1) return fail(p, o->comp, W_SETREAL, s);
+        }
+    }
+    return 0;
+}
+
+/* a CS component at one of its communication points (every one at the end of the run) */
+static int cs_due_at(const KPlan *p, const KComp *c, i64 k) {
+    return !c->is_me && (p->cs_every || k % c->cs_due == 0 || k == p->last);
+}
+
+/* engine.py comm_ops: the propagation at communication point k; a CS output is read only
+ * where its component is due (elsewhere V holds its last sample) */
+static int run_comm_ops(KPlan *p, i64 k) {
+    i64 i, j;
+    int s;
+    for (i = 0; i < p->ncomm; i++) {
+        const KOp *o = &p->comm[i];
+        KComp *c = &p->comps[o->comp];
+        if (o->kind == 0) {
+            if (!c->is_me && !cs_due_at(p, c, k)) continue;
             s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
             if (s > 1) return fail(p, o->comp, W_GETREAL, s);
         } else {
@@ -553,19 +580,24 @@ int kernel_advance(KPlan *p) {
             if (r >= 0) return r;
             goto integrated;
         }
-        if (p->phase == P_INTEG_START) goto start_integrate;
         /* P_TOP: at grid point k (time t); the ordering rule of master/README.md */
         if (p->terminated && p->t < p->grid[k] - p->tol_t) return RET_END;
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
         {
-            int stepping = 0;
-            for (i = 0; i < p->ncomp && k != p->last; i++)
-                if (!p->comps[i].is_me && (p->cs_every || k % p->comps[i].cs_due == 0))
-                    stepping = 1;
-            /* the values of t reach the CS inputs before records and steps */
-            if (p->has_cs && p->has_ops && (stepping || p->is_rec[k]) &&
-                propagate(p, p->t, p->full, p->nfull))
-                return RET_FMU;
+            int stepping = 0, due = 0;
+            for (i = 0; i < p->ncomp; i++)
+                if (cs_due_at(p, &p->comps[i], k)) due = 1;
+            stepping = due && k != p->last;
+            /* the values of t reach the CS inputs, then the due CS outputs are sampled:
+             * held over [t, t + h) for every consumer, and what the record shows */
+            if (p->has_cs && p->has_ops && (stepping || p->is_rec[k])) {
+                signals(p, p->t, 0);
+                if (run_comm_ops(p, k)) return RET_FMU;
+                if (p->has_me && due) {
+                    int r = cs_restart(p, p->t);
+                    if (r >= 0) return r;
+                }
+            }
         }
         if (p->is_rec[k] && record(p, p->t)) return RET_FMU;
         if ((k % 10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
@@ -593,14 +625,8 @@ int kernel_advance(KPlan *p) {
                         return RET_FMU;
                     }
                 }
-                if (run_ops(p, p->csget, p->ncsget)) return RET_FMU;
-                if (p->has_me) {
-                    int r = cs_restart(p, t);
-                    if (r >= 0) { p->phase = P_INTEG_START; return r; }
-                }
             }
         }
-    start_integrate:
         if (p->has_me) {
             p->ti = p->t;
             p->t_end = p->grid[k + 1];

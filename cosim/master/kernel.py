@@ -81,8 +81,8 @@ class KPlan(Structure):
                 _f("phase has_me has_ops cs_every terminated term_comp n_rhs yield_every",
                    c_int64) + _f("t ti t_end tr next_pending term_t", c_double) +
                 _f("hard_end cvflag err_comp err_what err_status cb_err", c_int64) +
-                _f("err_t err_h", c_double) + [("csget", POINTER(KOp))] +
-                _f("ncsget has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
+                _f("err_t err_h", c_double) + [("comm", POINTER(KOp))] +
+                _f("ncomm has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
                                                  ("held", _DP)])
 
 
@@ -200,7 +200,7 @@ class Kernel:
         self.comps = comps
         K.ncomp = len(names)
         K.comps = comps
-        full, rhs, csget = [], [], []
+        full, rhs, comm = [], [], []
         for spec in m._op_specs:
             op = KOp()
             kind, comp, vrs = spec[0], spec[1], spec[2]
@@ -212,14 +212,14 @@ class Kernel:
                 op.idx = self._arr(c_int64, spec[3])
                 op.gain = self._arr(c_double, spec[4])
                 op.buf = self._arr(c_double, [0.0] * len(vrs))
+            comm.append(op)             # Master.comm_ops (the kernel has no discrete sets)
             if kind == "get" and m.comps[comp].interface == "cs":
-                csget.append(op)        # read only right after the step (Master.cs_get_ops)
-                continue
+                continue                # read at its communication points only
             full.append(op)
             if m.comps[comp].interface == "me":
                 rhs.append(op)
         K.full, K.nfull = self._structs(KOp, full), len(full)
-        K.csget, K.ncsget = self._structs(KOp, csget), len(csget)
+        K.comm, K.ncomm = self._structs(KOp, comm), len(comm)
         K.has_cs = int(any(c.interface == "cs" for c in m.comps.values()))
         fed = {cn for cn, keys in m.plan.cs_outputs_to_me().items() if keys}
         for i, n in enumerate(names):

@@ -129,7 +129,7 @@ class Plan:
 
     def cs_outputs_to_me(self) -> dict[str, list[tuple]]:
         """Per CS component, the keys of its outputs that feed ME inputs directly. Only a
-        change of one of these after fmi2DoStep restarts the ME part (event iteration and
+        change of one of these when sampled restarts the ME part (event iteration and
         solver restart); a CS output feeding only CS inputs or records never does."""
         kinds = {c.name: c.interface for c in self.components.values()}
         out: dict[str, list[tuple]] = {c.name: [] for c in self.cs}
@@ -140,13 +140,11 @@ class Plan:
         return out
 
     def feedthrough_keys(self) -> dict[tuple, set | None]:
-        """{(comp, output key): input keys} for the evaluation order. A CS output is held
-        over a step, so it depends on nothing within an evaluation (no loop through it)."""
-        ft = {}
-        for cp in self.components.values():
-            for key, deps in cp.feedthrough.items():
-                ft[(cp.name, key)] = set() if cp.interface == "cs" else deps
-        return ft
+        """{(comp, output key): input keys} for the evaluation order. A CS output is sampled
+        at its communication points after its inputs were set (then held), so it depends on
+        the inputs its ModelStructure names, as an ME output does."""
+        return {(cp.name, key): deps for cp in self.components.values()
+                for key, deps in cp.feedthrough.items()}
 
     def schedule(self):
         """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys."""
