@@ -158,12 +158,14 @@ def test_fmu_termination_ends_the_run_cleanly_like_fmpy(tmp_path, probe, interfa
     assert "p " in res.stats["terminated"] + " " and "0.55" in res.stats["terminated"]
     ref = simulate_fmu(str(probe), fmi_type=fmi_type, stop_time=1, output_interval=0.01,
                        start_values={"k_in": 2, "t_end": 0.55}, output=["x"])
-    # samples up to the end; fmpy also lists the end instant itself
-    n = len(res.time)
-    assert res.time[-1] <= 0.55 + 1e-12 and ref["time"][-1] == pytest.approx(0.55)
-    np.testing.assert_allclose(ref["time"][:n], res.time, atol=1e-12)
-    np.testing.assert_allclose(ref["x"][:n], res.signals["p.x"], atol=1e-9)
-    assert res.time[-1] >= 0.54 - 1e-12
+    # samples up to the end instant itself, the last valid sample included (as fmpy)
+    # (fmpy may list the end instant twice: its grid point and the final sample)
+    keep = np.append(np.diff(ref["time"]) > 1e-12, True)
+    rt, rx = ref["time"][keep], ref["x"][keep]
+    assert res.time[-1] == pytest.approx(0.55, abs=1e-12) and rt[-1] == pytest.approx(0.55)
+    assert len(res.time) == len(rt)
+    np.testing.assert_allclose(rt, res.time, atol=1e-12)
+    np.testing.assert_allclose(rx, res.signals["p.x"], atol=1e-9)
 
 
 def test_terminating_run_writes_results_and_exits_by_verdicts(tmp_path, probe):
@@ -281,3 +283,51 @@ def test_unit_rule_is_symmetric_and_csv_round_trips(tmp_path, probe):
                  f"connections: [a.x -> b.u]\n")
     with pytest.raises(ScenarioError, match=r"bad.yaml:7: a.x -> b.u: unit mismatch"):
         run_scenario(p, progress=False, analyse=False)
+
+
+@ENGINES
+def test_cs_termination_off_the_record_grid_keeps_the_last_sample(tmp_path, probe, engine):
+    """A CS FMU ends the run at 0.55 s, between records (every 0.1 s), beside an ME
+    component: the result still ends with the sample at 0.55 s (x = 2 t of the CS probe;
+    the ME probe integrates 1 + 0.5 (mode - 1) = 1 up to there)."""
+    res = run(tmp_path, engine=engine, text=f"""
+        name: term_grid
+        stop_time: 1
+        step: 0.01
+        record_step: 0.1
+        components:
+          p: {{fmu: {probe}, interface: co-simulation, start: {{k_in: 2, t_end: 0.55}}}}
+          q: {{fmu: {probe}, interface: model-exchange, start: {{k_in: 1}}}}
+        record: [p.x, q.x]
+        """)
+    assert res.stats["engine"] == engine, res.stats["engine_note"]
+    np.testing.assert_allclose(res.time, [0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.55], atol=1e-12)
+    np.testing.assert_allclose(res.signals["p.x"], 2 * res.time, atol=1e-9)
+    np.testing.assert_allclose(res.signals["q.x"], res.time, atol=1e-7)
+
+
+def test_recorded_string_is_kept_and_has_no_numeric_measure(tmp_path, probe):
+    """A String output recorded in a judged run: its text in the CSV, no numeric metric
+    (was a traceback in the summary metrics); a metric or plot of it is refused at load."""
+    from cosim.analysis.report import write_csv
+    text = f"""
+        name: strs
+        stop_time: 0.1
+        step: 0.01
+        components:
+          a: {{fmu: {probe}, interface: co-simulation, start: {{label_in: "x,y"}}}}
+        record: [a.x, a.label_out]
+        """
+    p = tmp_path / "strs.yaml"
+    p.write_text(textwrap.dedent(text))
+    res = run_scenario(p, progress=False)
+    assert list(res.signals["a.label_out"]) == ["seen:x,y"] * len(res.time)
+    assert res.metrics["a.label_out"] == {"unit": res.units["a.label_out"], "type": "String",
+                                          "final": "seen:x,y"}
+    assert res.metrics["a.x"]["max_abs"] == 0.0
+    write_csv(res, tmp_path / "strs.csv")
+    assert (tmp_path / "strs.csv").read_text().splitlines()[1].endswith(',"seen:x,y"')
+    bad = textwrap.dedent(text) + "expect:\n  - {metric: max_abs, signal: a.label_out, below: 1, claim: t}\n"
+    p.write_text(bad)
+    with pytest.raises(ScenarioError, match=r"strs.yaml:9: a.label_out is a String"):
+        run_scenario(p, progress=False)

@@ -230,10 +230,14 @@ def _compare(kind, value, thr, tol):
 
 
 def summary_metrics(plan, res):
-    """Per recorded Real signal: max |y|, final value, and (for angles) the deg versions."""
+    """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
+    no numeric measure: it is listed with its type and final text only."""
     out = {}
     for lab, y in res.signals.items():
         u = res.units.get(lab, "")
+        if getattr(y, "dtype", None) == object:
+            out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
+            continue
         out[lab] = {"unit": u, "max_abs": M.max_abs(res.time, y), "final": M.final_value(res.time, y),
                     "iae": M.iae(res.time, y), "ise": M.ise(res.time, y)}
     return out

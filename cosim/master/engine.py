@@ -406,6 +406,24 @@ class Master:
         self._set_domains(t)
         return True
 
+    def _last_sample(self, k, t, rec_i, is_rec, grid, tol_t):
+        """A run an FMU ended keeps its last valid sample: the instant where it stands
+        (grid point k) is recorded even off the record grid. Both engines record it when
+        they get there after the end (the top of the loop); a CS FMU that ended at the start
+        of its step (fmi2Discard, lastSuccessfulTime = t_k) is recorded here."""
+        n_grid = int(np.count_nonzero(is_rec[: k + 1]))
+        if rec_i == n_grid and not is_rec[k] and abs(t - grid[k]) <= tol_t:
+            self._record(rec_i, t)
+            rec_i += 1
+        if rec_i > n_grid:
+            self._final_k = k
+        return rec_i
+
+    def _ends_at(self, t_next, tol_t):
+        """A CS FMU that ended the run in its step to t_next reached it (fmi2Terminated with
+        lastSuccessfulTime = t_next): the run goes on to t_next for its last valid sample."""
+        return self.terminated_at is not None and abs(self.terminated_at - t_next) <= tol_t
+
     def _terminate(self, t, why):
         """An FMU ended the simulation (FMI 2.0: ME terminateSimulation, CS fmi2Discard with
         fmi2Terminated): a clean end, not a failure; results stop at t."""
@@ -481,6 +499,7 @@ class Master:
         self.seg_end = math.inf
         self.next_event = {}
         self.terminated = self.terminated_at = None
+        self._final_k = None
         for name, cp in self.plan.components.items():
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance
@@ -636,6 +655,7 @@ class Master:
                 if failure and solver is not None:
                     t = max(t, solver.tret.value)
                 rec_i = self.kernel.K.rec_i
+                k = int(self.kernel.K.k)
             # the reference loop (the kernel mirrors it; it does not run after the kernel)
             while self.kernel is None:
                 # --- at grid point k (time t): CS inputs, record, then step CS -----------
@@ -647,7 +667,8 @@ class Master:
                 due = cs_list if (cs_every_step or k == last) else [
                     x for x in cs_list if k % x[1] == 0]
                 stepping = () if k == last else due
-                if cs_list and has_ops and (stepping or is_rec[k]):
+                final = bool(self.terminated)   # the last valid sample, recorded
+                if cs_list and has_ops and (stepping or is_rec[k] or final):
                     # the values of this instant reach every CS input, then the due CS
                     # outputs are sampled (in dependency order: a feedthrough output sees the
                     # inputs of t): this sample is held over [t, t + h) for every consumer
@@ -661,7 +682,7 @@ class Master:
                     self._propagate(t, ops)
                     if me and due:
                         self._cs_restart(t, solver, me_slots, me_strs)
-                if is_rec[k]:
+                if is_rec[k] or final:
                     self._record(rec_i, t)
                     rec_i += 1
                 if (k % 10 == 0 or k == last) and not (
@@ -686,7 +707,7 @@ class Master:
                                             f"fmi2DoStep(t={t:.9g}, h={h:g}) at t = {t_end:.9g} s "
                                             "(fmi2Discard, fmi2Terminated)")
                     interrupt.check()       # Ctrl-C/SIGTERM: stop here, between steps
-                    if self.terminated:
+                    if self.terminated and not self._ends_at(t_next, tol_t):
                         break       # results up to the last completed communication point
                 if me:
                     cs_next = any((k + 1) % d == 0 for d in feeds_me)
@@ -705,6 +726,8 @@ class Master:
                 raise MasterError(f"at t = {t:.9g} s: {err}") from None
             failure = f"solver stopped: {e}"
             t = max(t, solver.tret.value)       # how far the solver got
+        if self.terminated and failure is None and diverged is None:
+            rec_i = self._last_sample(k, t, rec_i, is_rec, grid, tol_t)
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": self.n_rhs,
                  "time_reached": t,
                  "events": len(self.events), "realtime_factor": None,
@@ -719,12 +742,16 @@ class Master:
             solver.close()
         stats["realtime_factor"] = stop / stats["wall_time_s"] if stats["wall_time_s"] else None
         n_rec = rec_i if self.terminated else len(rec_k)     # an FMU's end: up to there
+        times = grid[rec_k][:n_rec]
+        if self.terminated and n_rec and self._final_k is not None:
+            times = times.copy()
+            times[-1] = grid[self._final_k]   # the end instant, on the grid if not recorded
         signals = {lab: self.data[:n_rec, i].copy() for i, lab in enumerate(self.rec_labels)}
         for i, vals in self.str_data.items():     # String columns: text, "" where not reached
             col = np.full(n_rec, "", dtype=object)
             col[: len(vals)] = vals[:n_rec]
             signals[self.rec_labels[i]] = col
-        return Result(sc.name, grid[rec_k][:n_rec], signals, self.rec_units, self.events,
+        return Result(sc.name, times, signals, self.rec_units, self.events,
                       diverged, failure, stats)
 
     def _grid(self, step, stop, rec_every):

@@ -580,6 +580,8 @@ int kernel_advance(KPlan *p) {
             if (r >= 0) return r;
             goto integrated;
         }
+        /* Python finished the steps at k after a CS FMU ended the run at t_k+1 */
+        if (p->phase == P_INTEG_START) goto start_integrate;
         /* P_TOP: at grid point k (time t); the ordering rule of master/README.md */
         if (p->terminated && p->t < p->grid[k] - p->tol_t) return RET_END;
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
@@ -590,7 +592,7 @@ int kernel_advance(KPlan *p) {
             stepping = due && k != p->last;
             /* the values of t reach the CS inputs, then the due CS outputs are sampled:
              * held over [t, t + h) for every consumer, and what the record shows */
-            if (p->has_cs && p->has_ops && (stepping || p->is_rec[k])) {
+            if (p->has_cs && p->has_ops && (stepping || p->is_rec[k] || p->terminated)) {
                 signals(p, p->t, 0);
                 if (run_comm_ops(p, k)) return RET_FMU;
                 if (p->has_me && due) {
@@ -599,7 +601,8 @@ int kernel_advance(KPlan *p) {
                 }
             }
         }
-        if (p->is_rec[k] && record(p, p->t)) return RET_FMU;
+        /* the last valid sample of a run an FMU ended is recorded, on the grid or not */
+        if ((p->is_rec[k] || p->terminated) && record(p, p->t)) return RET_FMU;
         if ((k % 10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
         if (k == p->last || p->terminated) return RET_END;
         {
@@ -627,6 +630,7 @@ int kernel_advance(KPlan *p) {
                 }
             }
         }
+    start_integrate:
         if (p->has_me) {
             p->ti = p->t;
             p->t_end = p->grid[k + 1];

@@ -437,6 +437,25 @@ class Kernel:
             return e
         return FMUCallError(f"{c.name}: {what} failed")
 
+    def _finish_steps(self, failed):
+        """fmi2DoStep of the CS components due at K.k that come after `failed` (the one
+        that ended the run), in the kernel's order."""
+        K, m = self.K, self.m
+        k, t = int(K.k), float(K.t)
+        for i in range(failed + 1, len(self.names)):
+            kc = self.comps[i]
+            if kc.is_me or not (K.cs_every or k % kc.cs_due == 0):
+                continue
+            kk = min(k + kc.cs_due, int(K.last))
+            g = self._run_keep[0]
+            h = (g[k + 1] if kc.cs_due == 1 else g[kk]) - t
+            c = m.comps[self.names[i]]
+            st = c._doStep(c.c, t, h, 1)
+            if st > 1:
+                t_end = c.cs_terminated() if st == 2 else None
+                if t_end is None:
+                    c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+
     def run_loop(self, sets_at, pending_sets, static_times):
         """Master._run's loop on the kernel. Returns (diverged_at, failure)."""
         from .engine import MasterError
@@ -486,7 +505,13 @@ class Kernel:
                             m._terminate(t_end, f"{c.name} ended the simulation in fmi2DoStep("
                                          f"t={K.err_t:.9g}, h={K.err_h:g}) at t = {t_end:.9g} s "
                                          "(fmi2Discard, fmi2Terminated)")
-                            break
+                            if not m._ends_at(self._run_keep[0][K.k + 1], tol_t):
+                                break
+                            # it reached t_k+1: the other due steps at k, as Master._run
+                            # makes them, then on to t_k+1 for the last valid sample
+                            self._finish_steps(int(K.err_comp))
+                            K.terminated, K.phase, K.err_comp = 1, P_INTEG_START, -1
+                            continue
                     raise self._fmu_error()
                 elif code == RET_CVODE:
                     if K.cb_err:

@@ -351,13 +351,20 @@ def resolve(sc: Scenario) -> Plan:
                     add(Ref(cp.name, v.name, cp.line, f"{cp.name}.{v.name}"))
         for s in sc.signals:
             add(Ref(s, None, 0, s))
+    def numeric(recs, line, what):
+        for rec in recs:
+            if rec.var is not None and rec.var.type == "String":
+                raise ScenarioError(file, line, f"{rec.label} is a String: {what} needs a "
+                                    "numeric signal (record it to keep its text)")
+        return recs
+
     expect_signals = {}
     for e in sc.expect:
         for r in e.signals:
-            expect_signals[r.text] = add(r)
+            expect_signals[r.text] = numeric(add(r), e.line, f"metric {e.metric}")
         ref = e.options.get("reference")
         if isinstance(ref, Ref):
-            expect_signals[ref.text] = add(ref)
+            expect_signals[ref.text] = numeric(add(ref), e.line, "a reference")
         if e.metric == "event_count":
             for r in e.signals:
                 for rec in expect_signals[r.text]:
@@ -370,7 +377,7 @@ def resolve(sc: Scenario) -> Plan:
                     _factor_units(file, e.line, rec.unit, e.unit, rec.label)
     for p in sc.plots:
         for r in p.signals:
-            for rec in add(r):
+            for rec in numeric(add(r), p.line, "a plot"):
                 if p.unit:
                     _factor_units(file, p.line, rec.unit, p.unit, rec.label)
     plan = Plan(sc, comps, links, events, record, expect_signals)
