@@ -331,3 +331,57 @@ def test_recorded_string_is_kept_and_has_no_numeric_measure(tmp_path, probe):
     p.write_text(bad)
     with pytest.raises(ScenarioError, match=r"strs.yaml:9: a.label_out is a String"):
         run_scenario(p, progress=False)
+
+
+TYPED_SIGNALS = """
+    name: typed_sig
+    stop_time: 1
+    step: 0.01
+    components:
+      p: {{fmu: {probe}, interface: {iface}}}
+    signals:
+      k: {{steps: [[0, 1], [0.5, 3]]}}
+      b: {{step: {{at: 0.3, before: false, after: true}}}}
+      m: {{steps: [[0, "off"], [0.7, fast]]}}   # quoted: YAML 1.1 reads off as false
+    connections: [k -> p.k_in, b -> p.b_in, m -> p.mode_in]
+    record: [p.x, p.k_in, p.b_in, p.mode_in]
+    """
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_signals_drive_integer_boolean_and_enumeration_inputs(tmp_path, probe, iface):
+    """x' = k_in + (b_in ? 1 : 0) + 0.5 (mode_in - 1) with k 1 -> 3 at 0.5 s, b on at 0.3 s,
+    mode off (1) -> fast (3) at 0.7 s, the enumeration given by item names."""
+    res = run(tmp_path, TYPED_SIGNALS.format(probe=probe, iface=iface))
+    t, s = res.time, res.signals
+    k = np.where(t >= 0.5 - 1e-12, 3, 1)
+    np.testing.assert_array_equal(s["p.k_in"], k)
+    np.testing.assert_array_equal(s["p.b_in"], (t >= 0.3 - 1e-12).astype(float))
+    np.testing.assert_array_equal(s["p.mode_in"], np.where(t >= 0.7 - 1e-12, 3, 1))
+    ramp = lambda a: np.maximum(t - a, 0)       # noqa: E731
+    x = t + 2 * ramp(0.5) + ramp(0.3) + 0.5 * 2 * ramp(0.7)
+    np.testing.assert_allclose(s["p.x"], x, atol=1e-9)
+
+
+@pytest.mark.parametrize("change, message", [
+    ("k: {{steps: [[0, 1], [0.5, 3]]}}", None),
+    ("k: {{ramp: {{start: 0, stop: 1, from: 0, to: 3}}}}", "must be piecewise constant"),
+    ("k: {{constant: 1.5}}", "Integer takes integer values, got 1.5"),
+    ("b: {{constant: 2}}", "Boolean takes true/false or 0/1, got 2"),
+    ("m: {{constant: medium}}", "'medium' is not an item of"),
+    ("m: {{constant: 4}}", "4 is not a value of"),
+    ("m: {{step: {{at: 0.7, after: fast}}}}", "give 'before'"),
+    ("k: {{constant: fast}}", "drive Enumeration inputs only; k_in is Integer"),
+    ("k: {{constant: 1.0e+12}}", "Integer takes integer values, got 1e+12 (a 32-bit integer)"),
+])
+def test_wrong_typed_signals_are_refused_with_their_line(tmp_path, probe, change, message):
+    name = change.split(":")[0]
+    lines = TYPED_SIGNALS.format(probe=probe, iface="co-simulation").splitlines()
+    text = "\n".join(f"      {change.format()}" if ln.strip().startswith(name + ":") else ln
+                     for ln in lines)
+    if message is None:
+        run(tmp_path, text)
+        return
+    with pytest.raises(ScenarioError, match=re.escape(message)) as e:
+        run(tmp_path, text)
+    assert re.search(r"typed_sig\.yaml:(8|9|10|11): ", str(e.value)), str(e.value)

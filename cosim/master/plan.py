@@ -12,6 +12,8 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .graph import AlgebraicLoop, schedule
 from ..scenario import units
 from ..scenario.errors import ScenarioError, did_you_mean
@@ -254,10 +256,13 @@ def resolve(sc: Scenario) -> Plan:
                 raise ScenarioError(file, con.line, f"signal {s.name!r} has {s.width} values "
                                     f"but {con.dst.text} has {len(dsts)} inputs")
             for i, d in enumerate(dsts):
-                if d.type != "Real":
-                    raise ScenarioError(file, con.line, f"signal {s.name!r} is Real but "
-                                        f"{d.comp}.{d.name} is {d.type}; a signal feeds Real "
-                                        "inputs only (connect an output of that type instead)")
+                elem = i if s.width > 1 else 0
+                if d.type != "Real" or s.names:
+                    _typed_signal(file, con.line, s, elem, d)
+                    me_disc = d.discrete and comps[d.comp].interface == "me"
+                    links.append(Link(None, None, s.name, elem, d.comp, d.vr, 1.0, con.line,
+                                      con.text, "Real", d.type, "", me_disc))
+                    continue
                 me_disc = d.discrete and comps[d.comp].interface == "me"
                 if me_disc and not _piecewise_constant(s):
                     raise ScenarioError(file, con.line, f"{d.comp}.{d.name} is a discrete "
@@ -436,6 +441,56 @@ def _num(text):
         return None if text is None else float(text)
     except ValueError:
         return None
+
+
+def _typed_signal(file, line, s, elem, d: Var):
+    """A signal into an Integer, Boolean or Enumeration input: piecewise constant, every
+    level an integer the input accepts (Boolean 0/1 or true/false; an Enumeration's item
+    values, or its item names, which are mapped here), no unit conversion."""
+    where = f"signal {s.name!r} -> {d.comp}.{d.name}"
+    if s.names and d.type != "Enumeration":
+        raise ScenarioError(file, line, f"{where}: item names ({', '.join(s.names)}) drive "
+                            f"Enumeration inputs only; {d.name} is {d.type}")
+    lv = s.levels()
+    if lv is None:
+        raise ScenarioError(file, line, f"{where}: {d.name} is {d.type}, so the signal must "
+                            "be piecewise constant (constant, step, pulse, steps, square or "
+                            "a table with interpolation: hold)")
+    if s.unit and d.unit and s.unit != d.unit:
+        raise ScenarioError(file, line, f"{where}: {d.type} values are not converted; give "
+                            f"the signal in {d.unit!r} or no unit (it has {s.unit!r})")
+    if s.names:
+        missing = [n for n in s.names if n not in d.items]
+        if missing:
+            raise ScenarioError(file, line, f"{where}: {missing[0]!r} is not an item of "
+                                f"{d.declared or d.name} (items: {', '.join(d.items)})"
+                                + did_you_mean(missing[0], list(d.items)))
+        done = getattr(s, "mapped_for", None)
+        if done is None:
+            s.map_levels(np.array([float(d.items[n]) for n in s.names]))
+            s.mapped_for = d.declared
+        elif done != d.declared:
+            raise ScenarioError(file, line, f"{where}: this signal already drives the "
+                                f"enumeration {done}; item names map to one enumeration only")
+        return
+    vals = lv[:, elem] if lv.shape[1] > 1 else lv[:, 0]
+    for v in vals:
+        if d.type == "Boolean":
+            if v not in (0.0, 1.0):
+                raise ScenarioError(file, line, f"{where}: Boolean takes true/false or 0/1, "
+                                    f"got {v:.6g}")
+            continue
+        if v != math.floor(v) or abs(v) > 2**31 - 1:
+            raise ScenarioError(file, line, f"{where}: {d.type} takes integer values, got "
+                                f"{v:.6g}" + (" (a 32-bit integer)" if v == math.floor(v) else ""))
+        if d.min is not None and v < d.min or d.max is not None and v > d.max:
+            raise ScenarioError(file, line, f"{where}: {v:.0f} is outside {d.name}'s declared "
+                                f"range [{d.min if d.min is not None else '-inf'}, "
+                                f"{d.max if d.max is not None else 'inf'}]")
+        if d.type == "Enumeration" and d.items and v not in d.items.values():
+            raise ScenarioError(file, line, f"{where}: {v:.0f} is not a value of "
+                                f"{d.declared or d.name} (items: " + ", ".join(
+                                    f"{k}={x}" for k, x in d.items.items()) + ")")
 
 
 def _piecewise_constant(s) -> bool:

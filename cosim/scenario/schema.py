@@ -223,6 +223,27 @@ class _Checker:
             return [self.number(x, v.line_of(i), what) for i, x in enumerate(v)]
         return self.number(v, line, what)
 
+    def levels(self, v, line, what, names: list):
+        """Values of a piecewise-constant signal: numbers, true/false (1/0) for Boolean
+        inputs, or Enumeration item names (coded 0, 1, ... in `names`, mapped to the items'
+        values once the master knows which enumeration the signal drives)."""
+        def one(x, ln):
+            if isinstance(x, bool):
+                return 1.0 if x else 0.0
+            if isinstance(x, str):
+                if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", x):
+                    self.fail(ln, f"{what} must be a number, true/false or an enumeration "
+                              f"item name, got {x[:40]!r}")
+                if x not in names:
+                    names.append(x)
+                return float(names.index(x))
+            return self.number(x, ln, what)
+        if isinstance(v, list):
+            if not v:
+                self.fail(line, f"{what} must not be an empty list")
+            return [one(x, v.line_of(i)) for i, x in enumerate(v)]
+        return one(v, line)
+
     def string(self, v, line, what) -> str:
         if not isinstance(v, str) or not v.strip():
             self.fail(line, f"{what} must be a non-empty string, got {_kind(v)}")
@@ -486,9 +507,27 @@ def _signals(c, v, line, base, stop):
 
 
 def _make_signal(c, name, kind, args, ln, unit, base, stop):
+    names: list[str] = []
+    s = _make_signal_of(c, name, kind, args, ln, unit, base, stop, names)
+    if names:
+        s.names = names
+    return s
+
+
+def _make_signal_of(c, name, kind, args, ln, unit, base, stop, names):
     what = f"signal {name!r} ({kind})"
+    numeric = []            # whether each level given so far was a number (or a default)
+
+    def levels(v, line, w):
+        out = c.levels(v, line, w, names)
+        numeric.extend(not isinstance(x, str) for x in (v if isinstance(v, list) else [v]))
+        if names and any(numeric):
+            c.fail(line, f"{w}: an enumeration signal takes item names only, for every "
+                   "level (no numbers, no defaults)")
+        return out
+
     if kind == "constant":
-        return sig.Constant(name, unit, c.numbers(args, ln, what))
+        return sig.Constant(name, unit, levels(args, ln, what))
     if kind == "steps":
         # [[t, value], ...]: value from t on (piecewise constant), e.g. a multi-step reference
         if not isinstance(args, list) or not args:
@@ -499,7 +538,7 @@ def _make_signal(c, name, kind, args, ln, unit, base, stop):
             if not isinstance(pair, list) or len(pair) != 2:
                 c.fail(pl, f"{what}: entry {i + 1} must be [time, value]")
             ts.append(c.number(pair[0], pl, f"{what} time", nonneg=True))
-            vs.append(c.numbers(pair[1], pl, f"{what} value"))
+            vs.append(levels(pair[1], pl, f"{what} value"))
             if i and ts[-1] <= ts[-2]:
                 c.fail(pl, f"{what}: times must increase ({ts[-1]:g} after {ts[-2]:g})")
         _same_width(c, vs, ln, what)
@@ -516,14 +555,23 @@ def _make_signal(c, name, kind, args, ln, unit, base, stop):
     def nums(k, default):
         return c.numbers(args[k], A(k), f"{what} {k}") if k in args else default
 
+    def lev(k, default):        # a level of a piecewise-constant kind (names allowed)
+        if k in args:
+            return levels(args[k], A(k), f"{what} {k}")
+        numeric.append(True)
+        if names:
+            c.fail(ln, f"{what}: an enumeration signal takes item names only, for every "
+                   f"level: give {k!r}")
+        return default
+
     if kind == "step":
-        return sig.PiecewiseConstant(name, unit, [num("at", nonneg=True)], [nums("after", 1.0)],
-                                     initial=nums("before", 0.0))
+        return sig.PiecewiseConstant(name, unit, [num("at", nonneg=True)], [lev("after", 1.0)],
+                                     initial=lev("before", 0.0))
     if kind == "pulse":
         t0, t1 = num("start", nonneg=True), num("stop", nonneg=True)
         if t1 <= t0:
             c.fail(A("stop"), f"{what}: stop ({t1:g}) must be after start ({t0:g})")
-        lo, hi = nums("low", 0.0), nums("high", 1.0)
+        lo, hi = lev("low", 0.0), lev("high", 1.0)
         _same_width(c, [lo, hi], ln, what)
         return sig.PiecewiseConstant(name, unit, [t0, t1], [hi, lo], initial=lo)
     if kind == "square":
@@ -537,7 +585,7 @@ def _make_signal(c, name, kind, args, ln, unit, base, stop):
         if edges > MAX_BREAKPOINTS:
             c.fail(A("period"), f"{what}: period {period:g} s gives {edges:.3g} edges before "
                    f"stop_time (at most {MAX_BREAKPOINTS:g}); use a longer period")
-        return sig.Square(name, unit, nums("low", 0.0), nums("high", 1.0), period, duty, t0,
+        return sig.Square(name, unit, lev("low", 0.0), lev("high", 1.0), period, duty, t0,
                           t1, horizon=stop)
     if kind == "ramp":
         t0, t1 = num("start", nonneg=True), num("stop", nonneg=True)

@@ -32,6 +32,19 @@ class Signal:
         # sorted once: `left` is called at every evaluation, so a lookup is a bisection
         self.breakpoints = sorted(self.breakpoints)
 
+    # Enumeration item names a piecewise-constant signal was written with, in code order:
+    # its values are then the codes 0, 1, ... until the master maps them to the items
+    names: list[str] = field(default_factory=list, init=False, repr=False)
+
+    def levels(self) -> np.ndarray | None:
+        """Every value the signal takes (rows of width values), or None when it is not
+        piecewise constant (then it cannot drive an Integer, Boolean or Enumeration)."""
+        return None
+
+    def map_levels(self, values: np.ndarray) -> None:
+        """Replace each level by values[int(level)] (item codes -> enumeration values)."""
+        raise TypeError(f"signal {self.name!r} has no discrete levels")
+
     def left(self, t: float) -> np.ndarray:
         """Limit from the left at t (differs from __call__ only at a breakpoint)."""
         return self(t - 1e-12 * max(1.0, abs(t))) if self.is_breakpoint(t) else self(t)
@@ -54,6 +67,12 @@ class Constant(Signal):
     def left(self, t):
         return self.v
 
+    def levels(self):
+        return self.v[None, :]
+
+    def map_levels(self, values):
+        self.v[:] = values[self.v.astype(int)]
+
 
 class PiecewiseConstant(Signal):
     """Value values[i] from times[i] on (values[0] before times[0] if `initial` is None)."""
@@ -75,6 +94,14 @@ class PiecewiseConstant(Signal):
 
     def left(self, t):
         return self._v[bisect.bisect_left(self._t, t)]
+
+    def levels(self):
+        return np.vstack([self.initial[None, :], self.vals])
+
+    def map_levels(self, values):
+        # new arrays (the initial row may be a view of the first value row)
+        self._v = [values[v.astype(int)] for v in self._v]
+        self.initial, self.vals = self._v[0], np.array(self._v[1:])
 
 
 class Square(Signal):
@@ -101,6 +128,13 @@ class Square(Signal):
             return self.lo
         ph = (t - self.start) / self.period
         return self.hi if ph - math.floor(ph) < self.duty else self.lo
+
+    def levels(self):
+        return np.vstack([self.lo, self.hi])
+
+    def map_levels(self, values):
+        self.lo = values[self.lo.astype(int)]
+        self.hi = values[self.hi.astype(int)]
 
 
 class Ramp(Signal):
@@ -160,6 +194,9 @@ class Table(Signal):
             i = max(int(np.searchsorted(self.t, t, side="left")) - 1, 0)
             return self.v[i]
         return self(t)
+
+    def levels(self):
+        return self.v if self.hold else None
 
 
 def read_csv_table(path: Path, column=None):
