@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import pytest
 
-from cosim.master.graph import AlgebraicLoop, schedule
+from cosim.master.graph import schedule
 
 
 @dataclass
@@ -31,13 +31,25 @@ def test_plant_controller_loop_is_ordered_by_feedthrough():
     assert acts[-1] == ("set", "plant", (2,))
 
 
-def test_loop_through_feedthrough_is_an_algebraic_loop():
-    links = [L("a", 10, "b", 1, line=7), L("b", 20, "a", 2, line=8)]
+def test_loop_through_feedthrough_is_one_loop_action():
+    """a.out depends on a.in, b.out on b.in, and they feed each other: one loop action
+    holding both sets and both gets, its nodes in cycle order; a reader outside comes after."""
+    links = [L("a", 10, "b", 1, line=7), L("b", 20, "a", 2, line=8), L("a", 10, "c", 5)]
     ft = {("a", 10): {2}, ("b", 20): {1}}
-    with pytest.raises(AlgebraicLoop) as e:
-        schedule(links, ft)
-    assert {ln.line for ln in e.value.links} == {7, 8}
-    assert len(e.value.cycle) == 4          # a.in -> a.out -> b.in -> b.out
+    acts = schedule(links, ft)
+    kinds = [a.kind for a in acts]
+    assert kinds.count("loop") == 1
+    loop = acts[kinds.index("loop")]
+    assert order(loop.members) == [("set", "a", (2,)), ("set", "b", (1,)),
+                                   ("get", "a", (10,)), ("get", "b", (20,))]
+    assert len(loop.nodes) == 4 and set(loop.nodes) == {
+        ("in", "a", 2), ("out", "a", 10), ("in", "b", 1), ("out", "b", 20)}
+    # the cycle is in dependency order: each node depends on the one before it
+    cyc = loop.nodes + loop.nodes[:1]
+    deps = {("out", "a", 10): ("in", "a", 2), ("in", "b", 1): ("out", "a", 10),
+            ("out", "b", 20): ("in", "b", 1), ("in", "a", 2): ("out", "b", 20)}
+    assert all(deps[cyc[i + 1]] == cyc[i] for i in range(4))
+    assert order(acts[kinds.index("loop") + 1:]) == [("set", "c", (5,))]
 
 
 def test_no_loop_at_variable_level_although_components_form_a_cycle():
@@ -51,5 +63,5 @@ def test_no_loop_at_variable_level_although_components_form_a_cycle():
 
 def test_missing_dependencies_mean_all_inputs():
     links = [L("a", 10, "b", 1), L("b", 20, "a", 2)]
-    with pytest.raises(AlgebraicLoop):
-        schedule(links, {("a", 10): None, ("b", 20): None})
+    acts = schedule(links, {("a", 10): None, ("b", 20): None})
+    assert [a.kind for a in acts] == ["loop"]

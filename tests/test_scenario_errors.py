@@ -50,7 +50,7 @@ CASES = [
     ("event after stop_time", ("{at: 0.5, set", "{at: 5, set"), 14, ["after stop_time"]),
     ("duplicate component", ("  ctrl: {fmu:", "  plant: {fmu:"), 6, ["duplicate key 'plant'"]),
     ("YAML syntax error", ("connections:", "connections: ["), 10, ["YAML syntax error"]),
-    ("algebraic loop", None, 10, ["algebraic loop"]),
+    ("unknown loop setting", ("step: 0.01", "step: 0.01\nsolver: {loops: {maxiter: 3}}"), 4, ["unknown key 'maxiter' in solver.loops", "max_iter"]),
     ("unknown component", ("ctrl.u -> plant.u", "ctrl.u -> plnt.u"), 11, ["unknown component 'plnt'", "did you mean 'plant'"]),
     ("unknown signal kind", ("{step: {at: 0.5, after: 10}", "{stpe: {at: 0.5, after: 10}"), 8, ["unknown key 'stpe'", "step"]),
     ("unknown metric", ("metric: max_abs", "metric: maxabs"), 16, ["unknown metric 'maxabs'", "max_abs"]),
@@ -74,12 +74,6 @@ CASES = [
 def _text(case):
     what, edit, _, _ = case
     text = good()
-    if what == "algebraic loop":
-        # ctrl.u depends on ctrl.x directly; feed it back through a direct-feedthrough gain
-        text = text.replace("  - plant.x -> ctrl.x\n", "  - ctrl.u -> fb.u\n  - fb.y -> ctrl.x\n")
-        text = text.replace("  ctrl: {fmu:", f"  fb: {{fmu: {build('passthrough')}}}\n  ctrl: {{fmu:")
-        text = text.replace("  - ctrl.u -> plant.u\n", "")
-        return text
     old, new = edit
     if "{lag}" in old:
         old, new = old.replace("{lag}", str(build("lag"))), new.replace("{lag}", str(build("lag")))
@@ -99,10 +93,7 @@ def test_malformed_scenario(case, tmp_path, capsys):
     prefix = f"{f}:"
     assert err[0].startswith(prefix), err[0]
     got_line = int(err[0][len(prefix):].split(":")[0])
-    if what == "algebraic loop":
-        assert got_line in (11, 12), err[0]      # one of the connections on the loop
-    else:
-        assert got_line == line, err[0]
+    assert got_line == line, err[0]
     for w in words:
         assert w in err[0], (w, err[0])
 

@@ -38,6 +38,7 @@ from .plan import Plan
 from ..scenario.signals import Constant
 from .component import Component, FMUCallError, ptr
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data
+from .loops import LoopNotConverged, LoopSolver
 
 DIVERGED = 1e8      # |state| beyond this: the run is stopped and marked diverged
 # An event indicator within this of zero at a (re)start is moved clearly into its domain
@@ -118,9 +119,10 @@ class Master:
         (rhs_ops) and event iterations (event_ops) leave them alone."""
         plan = self.plan
         actions = plan.schedule()
+        self._has_loops = any(a.kind == "loop" for a in actions)
         slot = {}
         n = 0
-        for a in actions:
+        for a in _flat(actions):
             if a.kind == "get":
                 for type_, keys in _by_type(a.vrs):
                     for key in keys if type_ != "String" else ():
@@ -135,46 +137,37 @@ class Master:
         self.V = np.zeros(max(n, 1))
         self.S: dict[tuple, str] = {}     # String outputs by (comp, key)
         self.slot = slot
-        by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
+        self._by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
         self.full_ops, self.rhs_ops, self.comm_ops = [], [], []
         self.event_ops = []
+        self._loop_solvers, self.loop_stats = [], {"solves": 0, "iterations": 0, "evaluations": 0}
+        self._comm_cache: dict[tuple, list] = {}
         # the same actions as plain data, for the compiled kernel (Real, continuous only)
         self._op_specs, self.kernel_blocker = [], None
         for a in actions:
-            comp = self.comps[a.comp]
-            groups = _by_type(a.vrs) if a.kind == "get" else [
-                (t, ks, d) for (t, d), ks in _by_type(
-                    a.vrs, lambda k: (k[0], by_dst[(a.comp, k)].dst_discrete))]
-            for type_, keys, *disc in groups:
-                vrs = [k[1] for k in keys]
-                if a.kind == "get":
-                    fn = self._getter(comp, a.comp, type_, keys, vrs)
-                else:
-                    fn = self._setter(comp, type_, [by_dst[(a.comp, k)] for k in keys], vrs)
-                discrete = bool(disc and disc[0])
-                if type_ != "Real" or discrete:
-                    self.kernel_blocker = (f"{a.comp} has {type_} {'inputs' if a.kind == 'set' else 'outputs'} "
-                                           "connected" if type_ != "Real" else
-                                           f"{a.comp} has discrete inputs (set at events only)")
-                elif a.kind == "get":
-                    self._op_specs.append(("get", a.comp, vrs, self.slot[(a.comp, keys[0])]))
-                else:
-                    lns = [by_dst[(a.comp, k)] for k in keys]
-                    self._op_specs.append(("set", a.comp, vrs, [
-                        self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
-                        else self.sig_slots[ln.signal][0] + ln.index for ln in lns],
-                        [ln.gain for ln in lns]))
+            if a.kind == "loop":
+                recs = [r for m in a.members for r in self._action_ops(m)]
+                self._op_specs.append(("loop", [r["spec"] for r in recs], self._loop_names(recs)))
+                self.full_ops.append(self._loop_op(recs, lambda r: True))
+                self.event_ops.append(self._loop_op(recs, lambda r: not r["cs_get"]))
+                self.rhs_ops.append(self._loop_op(
+                    recs, lambda r: r["iface"] == "me" and not r["discrete"]))
+                self.comm_ops.append((recs, "loop"))
+                continue
+            for r in self._action_ops(a):
+                self._op_specs.append(r["spec"])
+                fn = r["fn"]
                 self.full_ops.append(fn)
-                if a.kind == "get" and comp.interface == "cs":
+                if r["cs_get"]:
                     # read at its communication points only, after its inputs were set
                     self.comm_ops.append((fn, a.comp))
                     continue
-                if not discrete:
+                if not r["discrete"]:
                     self.comm_ops.append((fn, None))
                 self.event_ops.append(fn)
-                if not discrete:
-                    if comp.interface == "me":
-                        self.rhs_ops.append(fn)
+                if not r["discrete"] and r["iface"] == "me":
+                    self.rhs_ops.append(fn)
+        self._op_specs = [x for x in self._op_specs if x is not None]
         self._wire_signals()
         # states, derivatives, event indicators
         self.NX = sum(c.nx for c in self.me)
@@ -200,6 +193,62 @@ class Master:
         self._xaddr = self.X.ctypes.data
         self._dxaddr = self.DX.ctypes.data
         self._zaddr = self.Z.ctypes.data
+
+    def _action_ops(self, a):
+        """The get/set operations of one action, one per type (and, for sets, per discrete
+        flag), each with what decides where it runs and its plain-data spec for the kernel."""
+        comp, by_dst = self.comps[a.comp], self._by_dst
+        groups = _by_type(a.vrs) if a.kind == "get" else [
+            (t, ks, d) for (t, d), ks in _by_type(
+                a.vrs, lambda k: (k[0], by_dst[(a.comp, k)].dst_discrete))]
+        out = []
+        for type_, keys, *disc in groups:
+            vrs = [k[1] for k in keys]
+            if a.kind == "get":
+                fn = self._getter(comp, a.comp, type_, keys, vrs)
+            else:
+                fn = self._setter(comp, type_, [by_dst[(a.comp, k)] for k in keys], vrs)
+            discrete = bool(disc and disc[0])
+            spec = None
+            if type_ != "Real" or discrete:
+                self.kernel_blocker = (f"{a.comp} has {type_} {'inputs' if a.kind == 'set' else 'outputs'} "
+                                       "connected" if type_ != "Real" else
+                                       f"{a.comp} has discrete inputs (set at events only)")
+            elif a.kind == "get":
+                spec = ("get", a.comp, vrs, self.slot[(a.comp, keys[0])])
+            else:
+                lns = [by_dst[(a.comp, k)] for k in keys]
+                spec = ("set", a.comp, vrs, [
+                    self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
+                    else self.sig_slots[ln.signal][0] + ln.index for ln in lns],
+                    [ln.gain for ln in lns])
+            out.append({"fn": fn, "kind": a.kind, "comp": a.comp, "iface": comp.interface,
+                        "discrete": discrete, "cs_get": a.kind == "get" and comp.interface == "cs",
+                        "keys": keys, "spec": spec})
+        return out
+
+    def _loop_names(self, recs):
+        """Labels of a loop's unknowns (its outputs), in slot order."""
+        names = {}
+        for cp in self.plan.components.values():
+            for v in cp.vars.values():
+                names[(cp.name, v.key)] = f"{cp.name}.{v.name}"
+        return [names[(r["comp"], k)] for r in recs if r["kind"] == "get" for k in r["keys"]]
+
+    def _loop_op(self, recs, keep):
+        """The operation that solves a loop in one context: its members for which `keep`
+        holds; without outputs left it is only the sets (nothing to iterate)."""
+        recs = [r for r in recs if keep(r)]
+        sets = [r["fn"] for r in recs if r["kind"] == "set"]
+        gets = [r for r in recs if r["kind"] == "get"]
+        if not gets:
+            return _sequence(sets)
+        slots = [self.slot[(r["comp"], k)] for r in gets for k in r["keys"]]
+        sc = self.sc.solver
+        solver = LoopSolver(self.V, slots, sets, [r["fn"] for r in gets], self._loop_names(gets),
+                            sc.loop_tol, sc.loop_max_iter, self.loop_stats)
+        self._loop_solvers.append(solver)
+        return solver
 
     def _wire_signals(self):
         # constant signals are written into V once, here; the others at every evaluation
@@ -445,6 +494,10 @@ class Master:
         except MasterError as e:
             e.time_reached = self._time_now()
             raise
+        except LoopNotConverged as e:
+            err = MasterError(f"at t = {self._time_now():.9g} s: {e}")
+            err.time_reached = self._time_now()
+            raise err from None
         finally:
             self.close()
 
@@ -493,6 +546,8 @@ class Master:
             return self._run(wall0)
         except FMUCallError as e:
             raise MasterError(str(e)) from None
+        except LoopNotConverged as e:
+            raise MasterError(f"at t = {self._time_now():.9g} s: {e}") from None
 
     def _init(self):
         sc = self.sc
@@ -500,6 +555,9 @@ class Master:
         self.next_event = {}
         self.terminated = self.terminated_at = None
         self._final_k = None
+        for ls in self._loop_solvers:
+            ls.reset()
+        self.loop_stats.update(solves=0, iterations=0, evaluations=0)
         for name, cp in self.plan.components.items():
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance
@@ -641,7 +699,7 @@ class Master:
         me_strs = [(cn, key) for cn, keys in to_me.items() for key in keys if key[0] == "String"]
         self._me_slots, self._me_strs = me_slots, me_strs
         feeds_me = [cs_due[cn] for cn, keys in to_me.items() if keys]
-        comm_cache: dict[tuple, list] = {}      # the ops at a point, by who is due there
+        comm_cache = self._comm_cache           # the ops at a point, by who is due there
         # the values held for the ME part, as of its last restart (event iteration)
         self._held_me = self.V[me_slots].copy()
         self._held_me_s = [self.S.get(x) for x in me_strs]
@@ -677,8 +735,10 @@ class Master:
                     ops = comm_cache.get(key)
                     if ops is None:
                         names = set(key)
-                        ops = comm_cache[key] = [f for f, cn in self.comm_ops
-                                                 if cn is None or cn in names]
+                        ops = comm_cache[key] = [
+                            self._loop_op(f, lambda r, names=names: not r["discrete"] and (
+                                not r["cs_get"] or r["comp"] in names)) if cn == "loop" else f
+                            for f, cn in self.comm_ops if cn in (None, "loop") or cn in names]
                     self._propagate(t, ops)
                     if me and due:
                         self._cs_restart(t, solver, me_slots, me_strs)
@@ -737,6 +797,8 @@ class Master:
                             "atol": sc.solver.atol, "step": sc.step,
                             "record_step": sc.record_step or sc.step},
                  "terminated": self.terminated, "terminated_at": self.terminated_at}
+        if self._has_loops:
+            stats["loops"] = dict(self.loop_stats)
         if solver is not None:
             stats.update(solver.stats())
             solver.close()
@@ -898,6 +960,19 @@ def _with_overrides(starts, overrides):
             pos[key] = len(out)
             out.append((v, x))
     return out
+
+
+def _flat(actions):
+    """Actions with each loop replaced by its members."""
+    for a in actions:
+        yield from (a.members if a.kind == "loop" else [a])
+
+
+def _sequence(ops):
+    def run():
+        for op in ops:
+            op()
+    return run
 
 
 def _by_type(keys, group=lambda k: k[0]):

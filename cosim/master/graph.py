@@ -4,9 +4,12 @@ Nodes are variables: ("out", comp, vr) for an output used as a source, ("in", co
 a connected input. Edges: a connection out -> in, and inside a component in -> out when the
 output depends directly on the input (ModelStructure/Outputs dependencies; an output with
 no `dependencies` attribute is assumed to depend on every input, as the standard says).
-A cycle is an algebraic loop. Otherwise the nodes are grouped into rounds: in each round
-every ready input is set, then every ready output is read, batched per component, which
-turns into a short list of vectorised get/set calls per right-hand-side evaluation.
+A cycle is an algebraic loop: each strongly connected set of nodes becomes one `loop`
+action (its inputs set, then its outputs read, as members), which the engines solve as a
+whole wherever it is evaluated (Newton on y = G(y) over the loop's output values). The
+other nodes are grouped into rounds: in each round every ready input is set, then every
+ready output is read, batched per component, then every loop whose outside dependencies are
+known is solved; this turns into a short list of vectorised get/set calls per evaluation.
 """
 from __future__ import annotations
 
@@ -16,9 +19,11 @@ from dataclasses import dataclass
 
 @dataclass
 class Action:
-    kind: str            # "set" (inputs from their sources) or "get" (outputs)
-    comp: str
-    vrs: list[int]
+    kind: str            # "set" (inputs from their sources), "get" (outputs) or "loop"
+    comp: str | None     # None for a loop
+    vrs: list | None     # None for a loop
+    members: list["Action"] | None = None    # a loop: its set actions, then its get actions
+    nodes: list | None = None                # a loop: its nodes, in a cycle's order first
 
 
 class AlgebraicLoop(Exception):
@@ -51,10 +56,18 @@ def schedule(links, feedthrough, extra_outputs=()):
         key = ("in", ln.dst_comp, ln.dst_vr)
         by_input[key] = ln
         deps[key] = set() if ln.src_comp is None else {("out", ln.src_comp, ln.src_vr)}
+    comp_of = _components(deps)
+    loops = {}                       # scc id -> its nodes, for the strongly connected sets
+    for n, k in comp_of.items():
+        loops.setdefault(k, []).append(n)
+    loops = {k: sorted(ns) for k, ns in loops.items()
+             if len(ns) > 1 or any(comp_of.get(d) == k and d == n for n in ns for d in deps[n])}
+    in_loop = {n for ns in loops.values() for n in ns}
     done: set = set()
     actions: list[Action] = []
-    pending = set(deps)
-    while pending:
+    pending = set(deps) - in_loop
+    todo_loops = dict(loops)
+    while pending or todo_loops:
         ready_in = sorted(n for n in pending if n[0] == "in" and deps[n] <= done)
         _emit(actions, "set", ready_in)
         done |= set(ready_in)
@@ -63,10 +76,58 @@ def schedule(links, feedthrough, extra_outputs=()):
         _emit(actions, "get", ready_out)
         done |= set(ready_out)
         pending -= set(ready_out)
-        if not ready_in and not ready_out:
+        ready_loops = [k for k, ns in sorted(todo_loops.items(), key=lambda kv: kv[1][0])
+                       if all(d in done or d in ns for n in ns for d in deps[n])]
+        for k in ready_loops:
+            ns = todo_loops.pop(k)
+            members: list[Action] = []
+            _emit(members, "set", [n for n in ns if n[0] == "in"])
+            _emit(members, "get", [n for n in ns if n[0] == "out"])
+            cyc = _find_cycle(set(ns), deps)
+            actions.append(Action("loop", None, None, members, cyc + [n for n in ns if n not in cyc]))
+            done |= set(ns)
+        if not ready_in and not ready_out and not ready_loops:      # cannot happen
             cyc = _find_cycle(pending, deps)
             raise AlgebraicLoop(cyc, [by_input[n] for n in cyc if n in by_input])
     return _merge_sets(actions)
+
+
+def _components(deps):
+    """Strongly connected components (Tarjan, iterative): node -> component id."""
+    index, low, comp, stack, on = {}, {}, {}, [], set()
+    counter = [0]
+    for root in sorted(deps):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(d for d in deps[root] if d in deps)))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(d for d in deps[w] if d in deps))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    comp[w] = index[v]
+                    if w == v:
+                        break
+    return comp
 
 
 def _merge_sets(actions):
@@ -76,6 +137,8 @@ def _merge_sets(actions):
     for i, a in enumerate(actions):
         if a.kind == "set":
             for b in actions[i + 1:]:
+                if b.kind == "loop":
+                    break           # a loop reads and writes components of its own
                 if b.comp == a.comp:
                     if b.kind == "set":
                         b.vrs[:0] = a.vrs

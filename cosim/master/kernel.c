@@ -52,13 +52,22 @@ typedef struct {
     i64 feeds_me;        /* CS: an output feeds an ME input (its steps are hard stops) */
 } KComp;
 
-typedef struct {
-    i64 kind;            /* 0: get outputs into V[slot..], 1: set inputs from V[idx]*gain */
+typedef struct KOp_ {
+    i64 kind;            /* 0: get outputs into V[slot..], 1: set inputs from V[idx]*gain,
+                          * 2: an algebraic loop (loops.py): n unknowns at V[idx[..]],
+                          *    solved over its members; buf: n*(2n+6) doubles of work space */
     i64 comp, n;
     fmi2VR *vrs;
-    i64 slot;
+    i64 slot;            /* get: first V slot; loop: its number (for messages) */
     i64 *idx;
     double *gain, *buf;
+    struct KOp_ *members;   /* loop: its get/set operations in this context */
+    i64 nmembers;
+    struct KOp_ *alt;       /* loop at a communication point: the variant used when its CS
+                             * components are not due (their outputs held) */
+    i64 due_comp;           /* loop: one of its CS components (all share one step), or -1 */
+    i64 max_iter, jac_ok;
+    double tol;
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -133,6 +142,10 @@ typedef struct {
     i64 *me_slots;
     i64 nme;
     double *held;
+    /* algebraic loops: the one that did not converge (-1: none), its residual; counters */
+    i64 loop_fail;
+    double loop_err;
+    i64 loop_solves, loop_iters, loop_evals;
 } KPlan;
 
 #define DIVERGED 1e8
@@ -246,22 +259,122 @@ static void signals(KPlan *p, double t, int rhs_only) {
 }
 
 /* ---- evaluation primitives (engine.py: _put_state, _propagate, ...) ----------------- */
-static int run_ops(KPlan *p, const KOp *ops, i64 n) {
-    i64 i, j;
+static int solve_loop(KPlan *p, KOp *L);
+
+static int run_op(KPlan *p, KOp *o) {
+    i64 j;
     int s;
-    for (i = 0; i < n; i++) {
-        const KOp *o = &ops[i];
-        KComp *c = &p->comps[o->comp];
-        if (o->kind == 0) {
-            s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
-            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
-        } else {
-            for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
-            s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
-            if (s > 1) return fail(p, o->comp, W_SETREAL, s);
-        }
+    KComp *c;
+    if (o->kind == 2) return solve_loop(p, o);
+    c = &p->comps[o->comp];
+    if (o->kind == 0) {
+        s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
+        if (s > 1) return fail(p, o->comp, W_GETREAL, s);
+    } else {
+        for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
+        s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
+        if (s > 1) return fail(p, o->comp, W_SETREAL, s);
     }
     return 0;
+}
+
+static int run_ops(KPlan *p, KOp *ops, i64 n) {
+    i64 i;
+    for (i = 0; i < n; i++)
+        if (run_op(p, &ops[i])) return -1;
+    return 0;
+}
+
+/* ---- algebraic loops: loops.py LoopSolver, operation for operation ------------------ */
+#define SQRT_EPS 1.4901161193847656e-08
+
+/* G(y): y into V, the members, the outputs back from V */
+static int loop_eval(KPlan *p, KOp *L, const double *y, double *g) {
+    i64 j;
+    for (j = 0; j < L->n; j++) p->V[L->idx[j]] = y[j];
+    if (run_ops(p, L->members, L->nmembers)) return -1;
+    for (j = 0; j < L->n; j++) g[j] = p->V[L->idx[j]];
+    p->loop_evals++;
+    return 0;
+}
+
+/* loops.py lu_solve: A (n x n, row-major) x = b, partial pivoting; 1 if singular */
+static int lin_solve(double *A, double *b, double *x, i64 n) {
+    i64 c, r, k;
+    for (c = 0; c < n; c++) {
+        i64 pv = c;
+        double best = fabs(A[c * n + c]);
+        for (r = c + 1; r < n; r++)
+            if (fabs(A[r * n + c]) > best) { pv = r; best = fabs(A[r * n + c]); }
+        if (best == 0.0 || !isfinite(best)) return 1;
+        if (pv != c) {
+            for (k = 0; k < n; k++) {
+                double t = A[pv * n + k];
+                A[pv * n + k] = A[c * n + k];
+                A[c * n + k] = t;
+            }
+            { double t = b[pv]; b[pv] = b[c]; b[c] = t; }
+        }
+        for (r = c + 1; r < n; r++) {
+            double f = A[r * n + c] / A[c * n + c];
+            for (k = c; k < n; k++) A[r * n + k] = A[r * n + k] - f * A[c * n + k];
+            b[r] = b[r] - f * b[c];
+        }
+    }
+    for (r = n - 1; r >= 0; r--) {
+        double s = b[r];
+        for (k = r + 1; k < n; k++) s = s - A[r * n + k] * x[k];
+        x[r] = s / A[r * n + r];
+    }
+    return 0;
+}
+
+static int solve_loop(KPlan *p, KOp *L) {
+    i64 n = L->n, i, j, it;
+    double *y, *g, *r, *dy, *yj, *gj, *J, *A;
+    double prev = INFINITY, err = 0.0;
+    if (n == 0) return run_ops(p, L->members, L->nmembers);   /* sets only */
+    y = L->buf; g = y + n; r = g + n; dy = r + n; yj = dy + n; gj = yj + n;
+    J = gj + n; A = J + n * n;
+    for (j = 0; j < n; j++) y[j] = p->V[L->idx[j]];
+    p->loop_solves++;
+    L->jac_ok = 0;          /* a Jacobian per solve: each solve depends on its start only */
+    for (it = 0; it < L->max_iter; it++) {
+        if (loop_eval(p, L, y, g)) return -1;
+        err = 0.0;
+        for (i = 0; i < n; i++) {
+            double e;
+            r[i] = g[i] - y[i];
+            e = fabs(r[i]) / fmax(1.0, fabs(g[i]));
+            if (!(e <= err)) err = e;
+        }
+        if (err <= L->tol) { p->loop_iters += it + 1; return 0; }
+        if (err != err) break;                          /* NaN: no iteration can help */
+        if (!L->jac_ok || err > 0.5 * prev) {
+            for (j = 0; j < n; j++) {
+                double h = SQRT_EPS * fmax(1.0, fabs(y[j]));
+                for (i = 0; i < n; i++) yj[i] = y[i];
+                yj[j] = y[j] + h;
+                if (loop_eval(p, L, yj, gj)) return -1;
+                for (i = 0; i < n; i++)
+                    J[i * n + j] = (gj[i] - g[i]) / h - (i == j ? 1.0 : 0.0);
+            }
+            L->jac_ok = 1;
+        }
+        for (i = 0; i < n * n; i++) A[i] = J[i];
+        for (i = 0; i < n; i++) gj[i] = -r[i];
+        if (lin_solve(A, gj, dy, n)) {
+            L->jac_ok = 0;
+            for (i = 0; i < n; i++) y[i] = g[i];        /* fixed-point step */
+        } else {
+            for (i = 0; i < n; i++) y[i] = y[i] + dy[i];
+        }
+        prev = err;
+    }
+    p->loop_iters += it < L->max_iter ? it + 1 : L->max_iter;
+    for (j = 0; j < n; j++) p->V[L->idx[j]] = y[j];   /* the last iterate, for the message */
+    if (p->loop_fail < 0) { p->loop_fail = L->slot; p->loop_err = err; }
+    return fail(p, -1, 0, 3);
 }
 
 /* a CS component at one of its communication points (every one at the end of the run) */
@@ -272,20 +385,16 @@ static int cs_due_at(const KPlan *p, const KComp *c, i64 k) {
 /* engine.py comm_ops: the propagation at communication point k; a CS output is read only
  * where its component is due (elsewhere V holds its last sample) */
 static int run_comm_ops(KPlan *p, i64 k) {
-    i64 i, j;
-    int s;
+    i64 i;
     for (i = 0; i < p->ncomm; i++) {
-        const KOp *o = &p->comm[i];
-        KComp *c = &p->comps[o->comp];
-        if (o->kind == 0) {
+        KOp *o = &p->comm[i];
+        if (o->kind == 2) {         /* a loop with CS members: held unless they are due */
+            if (o->due_comp >= 0 && !cs_due_at(p, &p->comps[o->due_comp], k)) o = o->alt;
+        } else if (o->kind == 0) {
+            KComp *c = &p->comps[o->comp];
             if (!c->is_me && !cs_due_at(p, c, k)) continue;
-            s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
-            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
-        } else {
-            for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
-            s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
-            if (s > 1) return fail(p, o->comp, W_SETREAL, s);
         }
+        if (run_op(p, o)) return -1;
     }
     return 0;
 }
@@ -308,7 +417,7 @@ static int put_state(KPlan *p, double t) {
     return 0;
 }
 
-static int propagate(KPlan *p, double t, const KOp *ops, i64 n) {
+static int propagate(KPlan *p, double t, KOp *ops, i64 n) {
     signals(p, t, 0);
     return run_ops(p, ops, n);
 }

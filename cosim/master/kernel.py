@@ -47,8 +47,14 @@ class KComp(Structure):
 
 
 class KOp(Structure):
-    _fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
-                ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP)]
+    pass
+
+
+KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
+                ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP),
+                ("members", POINTER(KOp)), ("nmembers", c_int64), ("alt", POINTER(KOp)),
+                ("due_comp", c_int64), ("max_iter", c_int64), ("jac_ok", c_int64),
+                ("tol", c_double)]
 
 
 class KSig(Structure):
@@ -83,7 +89,9 @@ class KPlan(Structure):
                 _f("hard_end cvflag err_comp err_what err_status cb_err", c_int64) +
                 _f("err_t err_h", c_double) + [("comm", POINTER(KOp))] +
                 _f("ncomm has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
-                                                 ("held", _DP)])
+                                                 ("held", _DP)] +
+                [("loop_fail", c_int64), ("loop_err", c_double)] +
+                _f("loop_solves loop_iters loop_evals", c_int64))
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
@@ -201,17 +209,16 @@ class Kernel:
         K.ncomp = len(names)
         K.comps = comps
         full, rhs, comm = [], [], []
+        self.loop_names = []           # per loop KOp (its .slot): its unknowns' labels
         for spec in m._op_specs:
-            op = KOp()
-            kind, comp, vrs = spec[0], spec[1], spec[2]
-            op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
-            op.vrs = self._arr(c_uint, vrs)
-            if kind == "get":
-                op.slot = spec[3]
-            else:
-                op.idx = self._arr(c_int64, spec[3])
-                op.gain = self._arr(c_double, spec[4])
-                op.buf = self._arr(c_double, [0.0] * len(vrs))
+            if spec[0] == "loop":
+                op_comm, op_event, op_rhs = self._loop_ops(spec)
+                comm.append(op_comm)
+                full.append(op_event)
+                rhs.append(op_rhs)
+                continue
+            op = self._plain_op(spec)
+            kind, comp = spec[0], spec[1]
             comm.append(op)             # Master.comm_ops (the kernel has no discrete sets)
             if kind == "get" and m.comps[comp].interface == "cs":
                 continue                # read at its communication points only
@@ -220,6 +227,72 @@ class Kernel:
                 rhs.append(op)
         K.full, K.nfull = self._structs(KOp, full), len(full)
         K.comm, K.ncomm = self._structs(KOp, comm), len(comm)
+        K.loop_fail = -1
+        self._after_ops(names, comps, rhs)
+
+    def _plain_op(self, spec):
+        op = KOp()
+        kind, comp, vrs = spec[0], spec[1], spec[2]
+        op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
+        op.vrs = self._arr(c_uint, vrs)
+        if kind == "get":
+            op.slot = spec[3]
+        else:
+            op.idx = self._arr(c_int64, spec[3])
+            op.gain = self._arr(c_double, spec[4])
+            op.buf = self._arr(c_double, [0.0] * len(vrs))
+        return op
+
+    def _loop_op(self, specs, names):
+        """One loop variant: its members, unknowns (the members' get slots, in order)."""
+        m, sc = self.m, self.m.sc.solver
+        op = KOp()
+        op.kind, op.comp, op.due_comp = 2, -1, -1
+        members = [self._plain_op(x) for x in specs]
+        slots = [x[3] + i for x in specs if x[0] == "get" for i in range(len(x[2]))]
+        n = len(slots)
+        op.n, op.idx = n, self._arr(c_int64, slots)
+        op.members, op.nmembers = self._structs(KOp, members), len(members)
+        op.buf = self._arr(c_double, [0.0] * max(n * (2 * n + 6), 1))
+        op.max_iter, op.tol = sc.loop_max_iter, sc.loop_tol
+        self._loop_by_id = getattr(self, "_loop_by_id", [])
+        self._loop_by_id.append(op)
+        op.slot = len(self.loop_names)
+        self.loop_names.append(list(names))
+        return op
+
+    def _loop_ops(self, spec):
+        """A loop's variants as engine.py builds them: at a communication point (all
+        members; its CS components held, i.e. the event variant, when they are not due),
+        in event iterations (no CS outputs read) and in right-hand sides (ME members only)."""
+        m = self.m
+        specs, names = spec[1], spec[2]
+        get_names = iter(names)
+        named = [(x, [next(get_names) for _ in x[2]] if x[0] == "get" else []) for x in specs]
+
+        def variant(keep):
+            kept = [(x, nm) for x, nm in named if keep(x)]
+            return self._loop_op([x for x, _ in kept], [n for _, nms in kept for n in nms])
+
+        iface = {x[1]: m.comps[x[1]].interface for x in specs}
+        cs = sorted({x[1] for x in specs if iface[x[1]] == "cs"})
+        steps = {m.cs_step.get(c) or m.sc.step for c in cs}
+        if len(steps) > 1:
+            raise KernelUnavailable("an algebraic loop joins co-simulation components with "
+                                    "different steps (the Python engine solves it)")
+        full = variant(lambda x: True)
+        event = variant(lambda x: not (x[0] == "get" and iface[x[1]] == "cs"))
+        rhs = variant(lambda x: iface[x[1]] == "me")
+        if cs:
+            full.due_comp = self.index[cs[0]]
+            full.alt = ctypes.pointer(event)
+            self._keep.append(full.alt)
+        else:
+            full = event
+        return full, event, rhs
+
+    def _after_ops(self, names, comps, rhs):
+        K, m = self.K, self.m
         K.has_cs = int(any(c.interface == "cs" for c in m.comps.values()))
         fed = {cn for cn, keys in m.plan.cs_outputs_to_me().items() if keys}
         for i, n in enumerate(names):
@@ -371,6 +444,7 @@ class Kernel:
         K.nstatic = len(static_times)
         K.data = ctypes.cast(data.ctypes.data, _DP)
         K.last, K.k, K.rec_i = len(grid) - 1, 0, 0
+        K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
             if n in cs_due:
@@ -425,8 +499,20 @@ class Kernel:
             s.stop = K.stop_val if K.stop_set else None
             s._last_tcur = K.last_tcur
 
+    def _loop_error(self):
+        """The loop the kernel could not solve, in the words of loops.LoopSolver."""
+        from .loops import LoopNotConverged, not_converged_message
+        K, i = self.K, int(self.K.loop_fail)
+        names = self.loop_names[i]
+        op = self._loop_by_id[i]
+        y = [float(self.m.V[op.idx[j]]) for j in range(op.n)]
+        return LoopNotConverged(not_converged_message(names, int(op.max_iter), float(K.loop_err),
+                                                      float(op.tol), y))
+
     def _fmu_error(self):
         K = self.K
+        if K.loop_fail >= 0:
+            return self._loop_error()
         c = self.m.comps[self.names[K.err_comp]]
         what = WHAT.get(K.err_what, "FMI call")
         if K.err_what == 11:
@@ -532,4 +618,8 @@ class Kernel:
             return None, f"solver stopped: {e}"
         finally:
             m.n_rhs = K.n_rhs
+            for key, f in (("solves", "loop_solves"), ("iterations", "loop_iters"),
+                           ("evaluations", "loop_evals")):
+                m.loop_stats[key] += int(getattr(K, f))
+                setattr(K, f, 0)
         return None, None

@@ -391,18 +391,34 @@ def resolve(sc: Scenario) -> Plan:
 
 
 def check_loops(plan: Plan):
-    try:
-        return plan.schedule()
-    except AlgebraicLoop as loop:
-        names = {}
-        for cp in plan.components.values():
-            for v in cp.vars.values():
-                names[(cp.name, v.key)] = f"{cp.name}.{v.name}"
-        path = " -> ".join(names[(n[1], n[2])] for n in loop.cycle)
-        line = loop.links[0].line if loop.links else 0
-        raise ScenarioError(plan.scenario.file, line, f"algebraic loop: {path} -> ... (each "
-                            "output depends directly on the input before it); break it with "
-                            "a co-simulation component or a state") from None
+    """The schedule, with every algebraic loop checked to be solvable: Real continuous
+    variables only (Newton needs them; an Integer, Boolean or String or a discrete input
+    on a loop is refused with the line of a connection on it)."""
+    actions = plan.schedule()
+    names = {}
+    for cp in plan.components.values():
+        for v in cp.vars.values():
+            names[(cp.name, v.key)] = f"{cp.name}.{v.name}"
+    by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
+    for a in actions:
+        if a.kind != "loop":
+            continue
+        path = " -> ".join(names[(n[1], n[2])] for n in a.nodes)
+        for m in a.members:
+            for key in m.vrs:
+                bad = key[0] != "Real"
+                ln = by_dst.get((m.comp, key)) if m.kind == "set" else None
+                if ln is not None and ln.dst_discrete:
+                    bad = True
+                if bad:
+                    line = ln.line if ln is not None else next(
+                        (x.line for x in plan.links if x.src_comp == m.comp and x.src_key == key), 0)
+                    raise ScenarioError(plan.scenario.file, line, f"algebraic loop {path}: "
+                                        f"{names[(m.comp, key)]} is {key[0]}"
+                                        f"{' and discrete' if ln is not None and ln.dst_discrete else ''}"
+                                        "; a loop is solved over Real continuous variables only "
+                                        "(break it with a state or an output without direct feedthrough)")
+    return actions
 
 
 def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:

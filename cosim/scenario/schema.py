@@ -132,6 +132,8 @@ class Solver:
     atol: float = 1e-8
     max_step: float = math.inf
     line: int = 0
+    loop_tol: float = 1e-12      # algebraic loops: |G(y) - y| <= tol * max(1, |G(y)|)
+    loop_max_iter: int = 50      # Newton iterations per solve before the run stops
 
 
 @dataclass
@@ -453,7 +455,7 @@ def _solver(c, v, line):
     if v is None:
         return Solver(line=line)
     v = c.mapping(v, line, "solver")
-    c.keys(v, ("method", "rtol", "atol", "max_step"), "solver")
+    c.keys(v, ("method", "rtol", "atol", "max_step", "loops"), "solver")
     m = v.get("method", "cvode-bdf")
     if m not in SOLVERS:
         c.fail(v.line_of("method"), f"solver method {m!r} unknown" + did_you_mean(m, SOLVERS))
@@ -463,7 +465,22 @@ def _solver(c, v, line):
         c.fail(v.line_of("rtol"), f"solver.rtol must be < 1, got {rtol:g}")
     ms = c.number(v.get("max_step", math.inf), v.line_of("max_step"), "solver.max_step",
                   positive=True) if "max_step" in v else math.inf
-    return Solver(m, rtol, atol, ms, v.line)
+    loop_tol, loop_iter = Solver.loop_tol, Solver.loop_max_iter
+    if "loops" in v:
+        lp = c.mapping(v["loops"], v.line_of("loops"), "solver.loops")
+        c.keys(lp, ("tol", "max_iter"), "solver.loops")
+        if "tol" in lp:
+            loop_tol = c.number(lp["tol"], lp.line_of("tol"), "solver.loops.tol", positive=True)
+            if loop_tol >= 1:
+                c.fail(lp.line_of("tol"), f"solver.loops.tol must be < 1, got {loop_tol:g}")
+        if "max_iter" in lp:
+            n = c.number(lp["max_iter"], lp.line_of("max_iter"), "solver.loops.max_iter",
+                         positive=True)
+            if n != int(n) or n > 10000:
+                c.fail(lp.line_of("max_iter"), "solver.loops.max_iter must be a whole number "
+                       f"from 1 to 10000, got {n:g}")
+            loop_iter = int(n)
+    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter)
 
 
 _SIGNAL_KINDS = {

@@ -1,0 +1,134 @@
+"""Algebraic loops: the strongly connected sets of direct-feedthrough variables.
+
+A loop (graph.py's `loop` action) is solved wherever it is evaluated: in right-hand sides,
+at communication points, in event iterations and at initialisation. Its unknowns y are the
+values of the loop's outputs (their slots in V); one evaluation G(y) writes y into V, sets
+every input of the loop from V and reads the loop's outputs back. The solution is a fixed
+point y = G(y), found by Newton's method on r(y) = G(y) - y:
+
+* the Jacobian of r by forward differences (h_j = sqrt(eps) max(1, |y_j|)), computed at the
+  first iteration of each solve that needs one and kept while the residual at least halves
+  (each solve then depends on its starting point only: engines and runs agree bit for bit);
+* the start is the loop's last solution (what V holds): a loop whose inputs did not change
+  is confirmed by one evaluation;
+* a singular Jacobian falls back to the fixed-point step y <- G(y) (OMSimulator's order);
+* converged when |r_i| <= tol max(1, |G_i(y)|) for every i (`solver: {loops: {tol, max_iter}}`).
+
+The compiled kernel (kernel.c `solve_loop`) performs the same operations in the same order
+(plain IEEE doubles, no fused multiply-add), so both engines give the same bits.
+"""
+from __future__ import annotations
+
+import math
+
+SQRT_EPS = 1.4901161193847656e-08      # sqrt(DBL_EPSILON)
+
+
+class LoopNotConverged(Exception):
+    """A loop left unsolved: the message names its variables, residual and iterations."""
+
+
+def lu_solve(A, b):
+    """x with A x = b by Gaussian elimination with partial pivoting (A, b overwritten);
+    None when A is singular. Mirrors kernel.c `lin_solve` operation for operation."""
+    n = len(b)
+    for c in range(n):
+        p, best = c, abs(A[c][c])
+        for r in range(c + 1, n):
+            if abs(A[r][c]) > best:
+                p, best = r, abs(A[r][c])
+        if best == 0.0 or not math.isfinite(best):
+            return None
+        if p != c:
+            A[p], A[c] = A[c], A[p]
+            b[p], b[c] = b[c], b[p]
+        for r in range(c + 1, n):
+            f = A[r][c] / A[c][c]
+            for k in range(c, n):
+                A[r][k] = A[r][k] - f * A[c][k]
+            b[r] = b[r] - f * b[c]
+    x = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s = s - A[i][k] * x[k]
+        x[i] = s / A[i][i]
+    return x
+
+
+class LoopSolver:
+    """One loop in one evaluation context (its member set/get operations for that context).
+
+    `slots`: V indices of the unknowns; `sets`, `gets`: the member operations (closures);
+    `names`: labels of the unknowns for messages; `stats`: a dict shared by every loop of a
+    run (solves, iterations, evaluations)."""
+
+    def __init__(self, V, slots, sets, gets, names, tol, max_iter, stats):
+        self.V, self.slots = V, [int(i) for i in slots]
+        self.sets, self.gets = sets, gets
+        self.names, self.tol, self.max_iter = names, tol, max_iter
+        self.J = None
+        self.stats = stats
+
+    def reset(self):
+        """Forget the kept Jacobian (each run starts afresh: runs are reproducible)."""
+        self.J = None
+
+    def G(self, y):
+        V = self.V
+        for i, v in zip(self.slots, y):
+            V[i] = v
+        for op in self.sets:
+            op()
+        for op in self.gets:
+            op()
+        self.stats["evaluations"] += 1
+        return [float(V[i]) for i in self.slots]
+
+    def __call__(self):
+        n, tol = len(self.slots), self.tol
+        y = [float(self.V[i]) for i in self.slots]
+        prev = math.inf
+        self.stats["solves"] += 1
+        self.J = None
+        it = 0
+        for it in range(self.max_iter):
+            g = self.G(y)
+            r = [gi - yi for gi, yi in zip(g, y)]
+            err = 0.0
+            for gi, ri in zip(g, r):
+                e = abs(ri) / max(1.0, abs(gi))
+                if not e <= err:         # NaN propagates into err
+                    err = e
+            if err <= tol:
+                self.stats["iterations"] += it + 1
+                return
+            if err != err:
+                break                    # NaN: no iteration can help
+            if self.J is None or err > 0.5 * prev:
+                cols = []
+                for j in range(n):
+                    h = SQRT_EPS * max(1.0, abs(y[j]))
+                    yj = list(y)
+                    yj[j] = y[j] + h
+                    gj = self.G(yj)
+                    cols.append([(gj[i] - g[i]) / h - (1.0 if i == j else 0.0) for i in range(n)])
+                J = [[cols[j][i] for j in range(n)] for i in range(n)]
+                self.J = J
+            dy = lu_solve([list(row) for row in self.J], [-ri for ri in r])
+            if dy is None:
+                self.J = None
+                y = g                    # fixed-point step
+            else:
+                y = [yi + di for yi, di in zip(y, dy)]
+            prev = err
+        self.stats["iterations"] += it + 1
+        raise LoopNotConverged(not_converged_message(self.names, self.max_iter, err, tol, y))
+
+
+def not_converged_message(names, max_iter, err, tol, y):
+    vals = ", ".join(f"{nm} = {v:.6g}" for nm, v in zip(names, y))
+    return (f"algebraic loop {' -> '.join(names)} did not converge in {max_iter} iterations "
+            f"(residual max |G(y) - y| / max(1, |G(y)|) = {err:.3g}, tol {tol:g}): {vals}; "
+            "loosen solver.loops.tol, raise max_iter, or break the loop with a state or an "
+            "output without direct feedthrough")
