@@ -208,6 +208,33 @@ class Component:
         if strs:
             self.string_writer([r[0] for r in strs])([r[1] for r in strs])
 
+    def get_value(self, v):
+        """The current value of one variable (Var), with its type's accessor."""
+        if v.type == "String":
+            return self.string_reader([v.vr])()[0]
+        out = np.zeros(1)
+        self.typed_reader(v.type, [v.vr], out)()
+        return bool(out[0]) if v.type == "Boolean" else (
+            int(out[0]) if v.type in ("Integer", "Enumeration") else float(out[0]))
+
+    def get_state(self):
+        """fmi2GetFMUstate: an opaque handle (free it with free_state)."""
+        if not self.md.modelExchange and self.interface == "me" or not getattr(
+                self.md.modelExchange if self.interface == "me" else self.md.coSimulation,
+                "canGetAndSetFMUstate", False):
+            raise FMUCallError(f"{self.name}: the FMU cannot get and set its state "
+                               "(canGetAndSetFMUstate is false)")
+        st = ctypes.c_void_p()
+        self.check(self.fmu.dll.fmi2GetFMUstate(self.c, ctypes.byref(st)), "fmi2GetFMUstate")
+        return st
+
+    def set_state(self, st):
+        self.check(self.fmu.dll.fmi2SetFMUstate(self.c, st), "fmi2SetFMUstate")
+
+    def free_state(self, st):
+        if not self._released and st:
+            self.fmu.dll.fmi2FreeFMUstate(self.c, ctypes.byref(st))
+
     def reset(self):
         """fmi2Reset: back to the state fmi2Instantiate left (a new run on this instance)."""
         self.log.clear()

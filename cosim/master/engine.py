@@ -555,6 +555,7 @@ class Master:
         self.next_event = {}
         self.terminated = self.terminated_at = None
         self._final_k = None
+        self._kernel_paused = False
         for ls in self._loop_solvers:
             ls.reset()
         self.loop_stats.update(solves=0, iterations=0, evaluations=0)
@@ -629,6 +630,138 @@ class Master:
                 self.str_data[i].append(x)
 
     def _run(self, wall0) -> Result:
+        """One whole run: the stepping generator without pauses."""
+        self._pause_k = math.inf
+        try:
+            next(self._run_steps(wall0))
+        except StopIteration as e:
+            return e.value
+        raise RuntimeError("a run paused without a pause point")   # pragma: no cover
+
+    def steps(self, overrides=None, reset=True):
+        """The run as a generator (Session.start/advance): it pauses at the top of grid
+        point k whenever k >= self._pause_k (before anything of that instant happens: inputs
+        set then act at t_k) and returns the Result when the run is over."""
+        self.overrides = overrides or {}
+        self.events = []
+        if reset:
+            for c in self.comps.values():
+                c.reset()
+        return self._run_steps(_time.perf_counter())
+
+    # ---------------------------------------------------- a paused run (Session) ------
+    def paused_k(self) -> int:
+        """The grid index the run is paused before."""
+        if self._kernel_paused:
+            return int(self.kernel.K.k)
+        return self._at[0]
+
+    def paused_t(self) -> float:
+        if self._kernel_paused:
+            return float(self.kernel.K.t)
+        return self._at[1]
+
+    def _sync_kernel(self):
+        """Before Python acts on a paused kernel run: its fields into the Master (the
+        kernel then takes them back when it resumes)."""
+        if self._kernel_paused:
+            K = self.kernel.K
+            self.kernel._to_py()
+            self._at = (int(K.k), float(K.t), int(K.rec_i))
+            self._kernel_paused = False
+
+    def paused_set(self, pairs, what="set by the session"):
+        self._sync_kernel()
+        """Set (Var, value) pairs at the instant the run is paused at. Model-exchange
+        variables change in an event iteration (a discontinuity: the solver restarts), as a
+        scenario event does; co-simulation ones are set now and act from this instant."""
+        k, t, _ = self._at
+        me = [(v, x) for v, x in pairs if self.comps[v.comp].interface == "me"]
+        cs = [(v, x) for v, x in pairs if self.comps[v.comp].interface == "cs"]
+        for v, x in cs:
+            self.comps[v.comp].set_values([(v, x)], what="fmi2Set")
+        if me:
+            from .plan import SetAction
+            acts = [SetAction(v, x, f"{v.comp}.{v.name}") for v, x in me]
+            self._handle_time_event(t, acts, self._solver, what)
+        if cs and not self.me:
+            self._propagate(t, self.full_ops)
+
+    def partial_result(self) -> Result:
+        """What a paused run has recorded so far (the instants before the pause)."""
+        self._sync_kernel()
+        k, t, rec_i = self._at
+        times = self.grid[self._rec_k][:rec_i]
+        signals = {lab: self.data[:rec_i, i].copy() for i, lab in enumerate(self.rec_labels)}
+        for i, vals in self.str_data.items():
+            col = np.full(rec_i, "", dtype=object)
+            col[: min(len(vals), rec_i)] = vals[:rec_i]
+            signals[self.rec_labels[i]] = col
+        stats = {"time_reached": t, "events": len(self.events), "paused": True,
+                 "engine": "c" if self.kernel is not None else "python"}
+        return Result(self.sc.name, times, signals, self.rec_units, list(self.events),
+                      None, None, stats)
+
+    def paused_state(self):
+        """Everything a paused run depends on: every FMU's state and the master's own."""
+        self._sync_kernel()
+        fmus = {}
+        try:
+            for name, c in self.comps.items():
+                fmus[name] = c.get_state()
+        except BaseException:
+            for name, st in fmus.items():
+                self.comps[name].free_state(st)
+            raise
+        k, t, rec_i = self._at
+        return {"fmus": fmus, "at": self._at, "V": self.V.copy(), "S": dict(self.S),
+                "X": self.X.copy(), "held": self._held_me.copy(),
+                "held_s": list(self._held_me_s), "events": len(self.events),
+                "str": {i: len(v) for i, v in self.str_data.items()},
+                "next_event": dict(self.next_event), "terminated": (self.terminated,
+                                                                    self.terminated_at),
+                "pending": [(te, list(a)) for te, a in self._pending_sets],
+                "zoff": self.zoff.copy()}
+
+    def paused_restore(self, st):
+        self._sync_kernel()
+        k, t, rec_i = st["at"]
+        for name, c in self.comps.items():
+            c.set_state(st["fmus"][name])
+        self.V[:] = st["V"]
+        self.S.clear()
+        self.S.update(st["S"])
+        self.X[:] = st["X"]
+        self._held_me[:] = st["held"]
+        self._held_me_s = list(st["held_s"])
+        del self.events[st["events"]:]
+        for i, n in st["str"].items():
+            del self.str_data[i][n:]
+        self.data[rec_i:] = np.nan
+        self.next_event.clear()
+        self.next_event.update(st["next_event"])
+        self.terminated, self.terminated_at = st["terminated"]
+        self._pending_sets[:] = [(te, list(a)) for te, a in st["pending"]]
+        self.zoff[:] = st["zoff"]
+        self._at = (k, t, rec_i)
+        self._hard_cache = None
+        self.seg_end = math.inf
+        if self._solver is not None:        # the ME part restarts here, as after an event
+            self._solver.reinit(t, self.X[: self.NX] if self.NX else [0.0])
+            self._set_domains(t)
+        if self.kernel is not None:
+            K = self.kernel.K
+            K.hard_valid, K.terminated = 0, int(bool(self.terminated))
+            K.next_pending = self._pending_sets[0][0] if (
+                self._pending_sets and not self.me) else math.inf
+
+    def free_state(self, st):
+        for name, h in st.get("fmus", {}).items():
+            if name in self.comps:
+                self.comps[name].free_state(h)
+        st["fmus"] = {}
+
+    def _run_steps(self, wall0):
         sc, plan = self.sc, self.plan
         step, stop = sc.step, sc.stop_time
         rstep = sc.record_step or step
@@ -637,7 +770,7 @@ class Master:
             # model exchange only: the solver needs to stop only where samples are recorded
             step, rec_every = rstep, 1
         grid, rec_k, gl, is_rec = self._grid(step, stop, rec_every)
-        self.grid = grid
+        self.grid, self._rec_k = grid, rec_k
         tol_t = 1e-9 * step
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
         self.str_data = {i: [] for idx, _ in self.rec_strings for i in idx}
@@ -704,11 +837,15 @@ class Master:
         self._held_me = self.V[me_slots].copy()
         self._held_me_s = [self.S.get(x) for x in me_strs]
         try:
+            self._solver, self._sets_at, self._static_times = solver, sets_at, static_times
+            self._pending_sets, self._tol_t = pending_sets, tol_t
+            self._at = (0, 0.0, 0)
             if self.kernel is not None:
                 self.kernel.start(grid, is_rec, self.data, static_times, cs_due, solver,
                                   pending_sets[0][0] if (pending_sets and not me) else math.inf,
                                   tol_t)
-                diverged, failure = self.kernel.run_loop(sets_at, pending_sets, static_times)
+                diverged, failure = yield from self.kernel.run_loop(
+                    sets_at, pending_sets, static_times)
                 t = self.kernel.K.t         # how far the run got (the end, or where it stopped)
                 if failure and solver is not None:
                     t = max(t, solver.tret.value)
@@ -716,6 +853,10 @@ class Master:
                 k = int(self.kernel.K.k)
             # the reference loop (the kernel mirrors it; it does not run after the kernel)
             while self.kernel is None:
+                if k >= self._pause_k:      # Session.advance: paused before instant k
+                    self._at = (k, t, rec_i)
+                    yield
+                    k, t, rec_i = self._at  # Session.restore may have moved the run
                 # --- at grid point k (time t): CS inputs, record, then step CS -----------
                 if self.terminated and t < gl[k] - tol_t:
                     break           # an FMU ended the run between grid points

@@ -99,7 +99,7 @@ enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_G
        W_GETBOOL, W_COMPLETED, W_DOSTEP, W_ENTEREVENT, W_NEWDISCRETE, W_ENTERCONT };
 
 enum { RET_END = 0, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS,
-       RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT };
+       RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT, RET_PAUSE };
 
 enum { P_TOP = 0, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT };
 
@@ -146,6 +146,7 @@ typedef struct {
     i64 loop_fail;
     double loop_err;
     i64 loop_solves, loop_iters, loop_evals;
+    i64 k_stop;          /* Session.advance: pause before grid point k_stop (RET_PAUSE) */
 } KPlan;
 
 #define DIVERGED 1e8
@@ -692,6 +693,7 @@ int kernel_advance(KPlan *p) {
         /* Python finished the steps at k after a CS FMU ended the run at t_k+1 */
         if (p->phase == P_INTEG_START) goto start_integrate;
         /* P_TOP: at grid point k (time t); the ordering rule of master/README.md */
+        if (k >= p->k_stop) return RET_PAUSE;          /* Session.advance: paused here */
         if (p->terminated && p->t < p->grid[k] - p->tol_t) return RET_END;
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
         {

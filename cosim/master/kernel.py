@@ -91,11 +91,11 @@ class KPlan(Structure):
                 _f("ncomm has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
                                                  ("held", _DP)] +
                 [("loop_fail", c_int64), ("loop_err", c_double)] +
-                _f("loop_solves loop_iters loop_evals", c_int64))
+                _f("loop_solves loop_iters loop_evals k_stop", c_int64))
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
-    RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT = range(13)
+    RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT, RET_PAUSE = range(14)
 P_TOP, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT = range(4)
 WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousStates",
         4: "fmi2GetDerivatives", 5: "fmi2GetEventIndicators", 6: "fmi2GetReal",
@@ -543,17 +543,42 @@ class Kernel:
                     c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
 
     def run_loop(self, sets_at, pending_sets, static_times):
-        """Master._run's loop on the kernel. Returns (diverged_at, failure)."""
+        """Master._run's loop on the kernel, a generator like it: it pauses (yields) before
+        grid point m._pause_k. Returns (diverged_at, failure)."""
         from .engine import MasterError
         m, K, solver, lib = self.m, self.K, self.solver, self.lib
+        advance, ptr = lib.kernel_advance, self.ptr
         tol_t = K.tol_t
         last_report = _time.perf_counter()
         try:
+            fast = False
             while True:
-                self._to_c()
-                code = lib.kernel_advance(self.ptr)
+                K.k_stop = int(min(m._pause_k, 2 ** 62))
+                if fast:
+                    # resumed from a pause where Python touched nothing (Master._sync_kernel
+                    # was not called): the kernel's fields are the truth, go straight on
+                    code = advance(ptr)
+                    if code == RET_PAUSE:
+                        interrupt.check()
+                        m._kernel_paused = True
+                        yield
+                        fast = m._kernel_paused
+                        continue
+                else:
+                    self._to_c()
+                    code = advance(ptr)
+                m._kernel_paused = False
                 self._to_py()
                 interrupt.check()        # a signal during the C stretch stops here
+                if code == RET_PAUSE:
+                    m._at = (int(K.k), float(K.t), int(K.rec_i))
+                    m._kernel_paused = True        # the fast path, until Python syncs
+                    yield
+                    fast = m._kernel_paused
+                    if not fast:
+                        K.k, K.t, K.rec_i = m._at[0], m._at[1], m._at[2]
+                    continue
+                fast = False
                 if code == RET_END:
                     break
                 if code == RET_DIVERGED:

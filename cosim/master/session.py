@@ -35,6 +35,9 @@ class Session:
         self._used = False
         self.runs = 0
         self._constants: dict = {}
+        self._steps = None           # a run step by step (start/advance): its generator
+        self._final: Result | None = None
+        self._states: list = []
 
     # -- variables ---------------------------------------------------------------------
     def var(self, name: str) -> Var:
@@ -105,6 +108,8 @@ class Session:
         solver run is returned as usual."""
         ov = self._overrides(overrides)
         sigs = self._signals(signals)
+        self._close_steps()
+        self._final = None
         if self._master is None:
             self._master = Master(self.plan, self.progress, self.engine)
             self._master.open()
@@ -124,8 +129,162 @@ class Session:
         self.runs += 1
         return res
 
+    # -- a run step by step ----------------------------------------------------------
+    def start(self, overrides=None, signals=None) -> float:
+        """Begin a run and pause at t = 0, before the first instant (set inputs there).
+        `overrides`, `signals` as for run(). Returns the time (0.0)."""
+        self._close_steps()
+        ov = self._overrides(overrides)
+        sigs = self._signals(signals)
+        self._start_args = (overrides, signals)
+        if self._master is None:
+            self._master = Master(self.plan, self.progress, self.engine)
+            self._master.open()
+            self._used = False
+        m = self._master
+        try:
+            m.use_signals(sigs)
+            m._pause_k = 0
+            self._steps = m.steps(ov, reset=self._used)
+            self._n_of = {}             # advance(dt): grid steps per dt (this run's grid)
+            self._used = True
+            self._final = None
+            next(self._steps)
+        except StopIteration as e:          # pragma: no cover - a run has grid point 0
+            self._final, self._steps = e.value, None
+        except BaseException as e:
+            self._steps = None
+            self._discard()
+            raise _as_master_error(e) from None
+        return self.time
+
+    @property
+    def time(self) -> float:
+        """Where the run stands: the instant it is paused before (stop_time once over)."""
+        if self._master is None or (self._steps is None and self._final is None):
+            raise RuntimeError("no run started: call start() first")
+        if self._steps is None:
+            return float(self._final.stats.get("time_reached", self.plan.scenario.stop_time))
+        return self._master.paused_t()
+
+    @property
+    def done(self) -> bool:
+        return self._steps is None and self._final is not None
+
+    def advance(self, dt: float) -> float:
+        """Run the coupled system on by dt seconds (a whole number of communication steps;
+        past stop_time the run ends there). Signals, events and records behave as in run():
+        advancing to stop_time in pieces of any size gives run()'s result bit for bit."""
+        steps = self._steps
+        if steps is None:
+            self._need_paused()
+        m = self._master
+        n = self._n_of.get(dt)
+        if n is None:
+            h = float(m.grid[1] - m.grid[0]) if len(m.grid) > 1 else self.plan.scenario.step
+            x = dt / h
+            if not (x > 0.5 and abs(x - round(x)) <= 1e-6 * max(1.0, x)):
+                raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
+                                 f"step {h:g} s")
+            n = self._n_of[dt] = int(round(x))
+        m._pause_k = m.paused_k() + n
+        try:
+            next(steps)
+        except StopIteration as e:
+            self._final, self._steps = e.value, None
+        except BaseException as e:
+            self._steps = None
+            self._discard()
+            raise _as_master_error(e) from None
+        return self.time
+
+    def set(self, name: str, value) -> None:
+        """Set an unconnected input or a tunable parameter at the paused instant (in the
+        FMU's unit). It holds until set again; an ME variable changes in an event."""
+        self._need_paused()
+        v = self.var(name)
+        connected = {(ln.dst_comp, ln.dst_key) for ln in self.plan.links}
+        if v.causality == "input":
+            if (v.comp, v.key) in connected:
+                raise ValueError(f"{name}: this input is driven by a connection; set an "
+                                 "unconnected input or a tunable parameter")
+        elif not (v.causality == "parameter" and v.variability == "tunable"):
+            raise ValueError(f"{name}: only inputs and tunable parameters can be set during a "
+                             f"run (it is a {v.variability} {v.causality})")
+        x = value if v.type == "String" else float(value)
+        if v.type != "String" and (v.min is not None and x < v.min or
+                                   v.max is not None and x > v.max):
+            raise ValueError(f"{name} = {x:g} is outside its declared range [{v.min}, {v.max}]")
+        try:
+            self._master.paused_set([(v, x)])
+        except BaseException as e:
+            self._steps = None
+            self._discard()
+            raise _as_master_error(e) from None
+
+    def get(self, name: str):
+        """The current value of a component variable (in the FMU's unit)."""
+        if self._master is None:
+            raise RuntimeError("no run started: call start() first")
+        v = self.var(name)
+        return self._master.comps[v.comp].get_value(v)
+
+    def state(self):
+        """The whole coupled system's state at the paused instant (every FMU's
+        fmi2GetFMUstate and the master's own); give it to restore()."""
+        self._need_paused()
+        st = self._master.paused_state()
+        st["session"] = id(self._steps)
+        self._states.append(st)
+        return st
+
+    def restore(self, st) -> float:
+        """Back to a state() of this run: FMUs, values, records after it dropped. The ME
+        solver restarts there (as after an event), so continuing equals the first pass to
+        within the solver's tolerance; co-simulation-only runs repeat it bit for bit."""
+        self._need_paused()
+        if st.get("session") != id(self._steps) or not st.get("fmus"):
+            raise ValueError("restore(): not a state of this run (take it with state() after "
+                             "start())")
+        self._master.paused_restore(st)
+        return self.time
+
+    def __repr__(self):
+        return f"<Session {self.plan.scenario.name}: " + (
+            f"paused at t = {self.time:g} s>" if self._steps is not None else
+            "run over>" if self._final is not None else "idle>")
+
+    def result(self) -> Result:
+        """What has been recorded so far; after the end, the run's Result."""
+        if self._final is not None:
+            return self._final
+        self._need_paused()
+        return self._master.partial_result()
+
+    def reset(self) -> float:
+        """Start the run afresh (start() with the same overrides and signals)."""
+        ov, sigs = getattr(self, "_start_args", (None, None))
+        return self.start(ov, sigs)
+
+    def _need_paused(self):
+        if self._steps is None:
+            raise RuntimeError("the run is over (result() has it; reset() starts again)"
+                               if self._final is not None else "no run started: call start()")
+
+    def _close_steps(self):
+        for st in getattr(self, "_states", []):
+            if self._master is not None:
+                self._master.free_state(st)
+        self._states = []
+        if getattr(self, "_steps", None) is not None:
+            self._steps.close()
+        self._steps = None
+
     def _discard(self):
         if self._master is not None:
+            for st in self._states:
+                self._master.free_state(st)
+            self._states = []
             self._master.close()
         self._master = None
 
@@ -144,6 +303,15 @@ class Session:
             self.close()
         except Exception:
             pass
+
+
+def _as_master_error(e):
+    """An FMU call or loop failure inside a stepped run, as run() reports it."""
+    from .component import FMUCallError
+    from .loops import LoopNotConverged
+    if isinstance(e, (FMUCallError, LoopNotConverged)):
+        return MasterError(str(e))
+    return e
 
 
 __all__ = ["Session", "MasterError"]
