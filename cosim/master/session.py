@@ -16,6 +16,8 @@ next run instantiates them anew). FMUs are extracted once per process (component
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..scenario import signals as S
@@ -187,7 +189,9 @@ class Session:
                 raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
                                  f"step {h:g} s")
             n = self._n_of[dt] = int(round(x))
-        m._pause_k = m.paused_k() + n
+        k = m.paused_k() + n
+        # at or past the last grid point: finish (its instant is the run's last record)
+        m._pause_k = k if k < len(m.grid) - 1 else math.inf
         try:
             next(steps)
         except StopIteration as e:
