@@ -157,6 +157,18 @@ class Scenario:
     line_of: dict[str, int] = field(default_factory=dict)
     record_step: float = 0.0
     ending: str | None = None       # None: the run must reach stop_time (see ENDINGS)
+    gym: "GymSpec | None" = None    # the scenario as a Gymnasium environment (cosim.gym)
+
+
+@dataclass
+class GymSpec:
+    """`gym:` of a scenario: what an agent sees and sets, and what it is paid."""
+    step: float                                  # seconds of simulation per env step
+    observations: list[Ref]
+    actions: list[tuple[Ref, float, float]]      # (input, low, high) in the FMU's unit
+    reward: dict[str, float]                     # quadratic: -dt sum w y^2 per step
+    terminate: dict[str, float]                  # |y| above the limit ends the episode
+    line: int = 0
 
 
 # How a run may end before stop_time and still be judged (`ending:`); without it a run that
@@ -176,6 +188,7 @@ TOP_KEYS = {
     "events": "parameter/input changes at given times", "record": "what to save",
     "plots": "figure panels", "expect": "the paper's claims, checked",
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
+    "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
 }
 
 
@@ -379,7 +392,54 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                 c.fail(s.value.line, f"events set component variables, not signals: {s.target.text!r}")
     return Scenario(file, name, doc.get("description", "") or "", doc.get("paper", "") or "",
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
-                    expect, known, dict(doc.lines), rstep, _ending(c, doc))
+                    expect, known, dict(doc.lines), rstep, _ending(c, doc),
+                    _gym(c, doc.get("gym"), L("gym"), step, comps))
+
+
+def _gym(c, v, line, step, comps):
+    if v is None:
+        return None
+    v = c.mapping(v, line, "gym")
+    c.keys(v, ("step", "observations", "actions", "reward", "terminate"), "gym",
+           required=("observations", "actions"))
+    h = c.number(v.get("step", step), v.line_of("step"), "gym.step", positive=True)
+    n = h / step
+    if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
+        c.fail(v.line_of("step"), f"gym.step ({h:g} s) must be a whole multiple of step ({step:g} s)")
+    obs = _reflist(c, v["observations"], v.line_of("observations"), "gym observation")
+    acts = []
+    for ln, item in _mappings(c, v["actions"], v.line_of("actions"), "gym.actions",
+                              "{name, low, high}", "an action"):
+        c.keys(item, ("name", "low", "high"), "an action", required=("name", "low", "high"))
+        ref = c.ref(item["name"], item.line_of("name"), "action")
+        lo = c.number(item["low"], item.line_of("low"), "action low")
+        hi = c.number(item["high"], item.line_of("high"), "action high")
+        if not lo < hi:
+            c.fail(item.line_of("high"), f"action {ref.text}: high ({hi:g}) must be above "
+                   f"low ({lo:g})")
+        acts.append((ref, lo, hi))
+    if not acts:
+        c.fail(v.line_of("actions"), "gym.actions must list at least one input")
+
+    def weights(key, what, positive):
+        if key not in v:
+            return {}
+        m = c.mapping(v[key], v.line_of(key), f"gym.{key}")
+        if key == "reward":
+            c.keys(m, ("quadratic",), "gym.reward", required=("quadratic",))
+            m = c.mapping(m["quadratic"], m.line_of("quadratic"), "gym.reward.quadratic")
+        out = {}
+        for name, w in m.items():
+            r = c.ref(name, m.line_of(name), what)
+            out[r.text] = c.number(w, m.line_of(name), f"{what} {r.text}", positive=positive,
+                                   nonneg=not positive)
+        return out
+    for r in obs + [a[0] for a in acts]:
+        if r.var is None or r.comp not in comps:
+            c.fail(r.line, f"gym: {r.text!r} must be comp.var of a component"
+                   + did_you_mean(r.comp, comps))
+    return GymSpec(h, obs, acts, weights("reward", "reward weight", False),
+                   weights("terminate", "termination limit", True), v.line)
 
 
 def _ending(c, doc):

@@ -1,0 +1,89 @@
+"""The scenario as a Gymnasium environment (cosim.gym) over Session's step API."""
+from __future__ import annotations
+
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cosim.scenario.errors import ScenarioError
+
+gymnasium = pytest.importorskip("gymnasium", reason="gymnasium is in requirements.lock")
+from cosim.gym import ScenarioEnv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "gym" / "dip_balance.yaml"
+K = np.array(yaml.safe_load((ROOT / "controllers" / "designs" /
+                             "dip_payload_lqr.yaml").read_text())["K"][0])
+
+
+@pytest.fixture
+def env(fmu):
+    fmu("dip_payload")
+    e = ScenarioEnv(SCENARIO)
+    yield e
+    e.close()
+
+
+def test_gymnasium_accepts_the_environment(env):
+    from gymnasium.utils.env_checker import check_env
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # advice on unbounded/unnormalised boxes
+        check_env(env, skip_render_check=True)
+    assert env.observation_space.shape == (6,) and env.action_space.shape == (1,)
+
+
+def test_lqr_policy_balances_and_the_reward_is_the_quadratic_measure(env):
+    obs, info = env.reset(seed=0)
+    total, steps, w = 0.0, 0, np.array([1, 10, 10, 0, 0, 0])
+    while True:
+        u = float(np.clip(-K @ obs, -100, 100))
+        obs, r, term, trunc, info = env.step([u])
+        # the measure, recomputed from what the agent sees (and the force it applied)
+        want = -0.01 * (float(w @ obs ** 2) + 1e-4 * env.session.get("plant.u[1]") ** 2)
+        assert r == pytest.approx(want, rel=1e-12, abs=1e-15)
+        total, steps = total + r, steps + 1
+        assert not term
+        if trunc:
+            break
+    assert steps == 500 and info["time"] == pytest.approx(5.0)
+    assert np.all(np.abs(obs[:3]) < 1e-3)               # balanced at the end
+    # the same episode through the session directly: the environment adds nothing
+    s = env.session
+    s.start()
+    while not s.done:
+        x = np.array([s.get(f"plant.x[{i}]") for i in range(1, 7)])
+        s.set("plant.u[1]", float(np.clip(-K @ x, -100, 100)))
+        s.advance(0.01)
+    assert s.get("plant.x[2]") == obs[1]
+
+
+def test_without_control_the_pendulum_falls_and_the_episode_ends(env):
+    env.reset()
+    for n in range(1, 500):
+        obs, r, term, trunc, info = env.step([0.0])
+        if term:
+            break
+    assert term and not trunc and 0.2 < info["time"] < 5
+    assert max(abs(obs[1]), abs(obs[2])) > 0.5
+
+
+def test_bad_gym_sections_name_the_line(tmp_path, fmu):
+    fmu("dip_payload")
+    text = SCENARIO.read_text()
+    cases = [
+        ('low: -100, high: 100', 'low: 100, high: -100', "must be above low"),
+        ("step: 1.0e-2                          #", "step: 1.5e-2  #", "whole multiple of step"),
+        ('name: "plant.u[1]"', 'name: "plant.m3"', "an action sets an unconnected input"),
+        ("observations: [plant.x]", "observations: [plant.nothing]", "no variable"),
+    ]
+    for old, new, msg in cases:
+        assert old in text, old
+        f = tmp_path / "dip_balance.yaml"
+        f.write_text(text.replace(old, new, 1))
+        with pytest.raises(ScenarioError, match=re.escape(msg)) as e:
+            ScenarioEnv(f)
+        assert re.search(r"dip_balance\.yaml:\d+: ", str(e.value)), str(e.value)
