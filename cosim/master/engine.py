@@ -194,6 +194,19 @@ class Master:
         self._dxaddr = self.DX.ctypes.data
         self._zaddr = self.Z.ctypes.data
 
+    def _comm_ops_for(self, due):
+        """The propagation at a communication point where the CS components `due` (names)
+        are sampled (cached per set of names)."""
+        key = tuple(due)
+        ops = self._comm_cache.get(key)
+        if ops is None:
+            names = set(key)
+            ops = self._comm_cache[key] = [
+                self._loop_op(f, lambda r, names=names: not r["discrete"] and (
+                    not r["cs_get"] or r["comp"] in names)) if cn == "loop" else f
+                for f, cn in self.comm_ops if cn in (None, "loop") or cn in names]
+        return ops
+
     def _action_ops(self, a):
         """The get/set operations of one action, one per type (and, for sets, per discrete
         flag), each with what decides where it runs and its plain-data spec for the kernel."""
@@ -762,6 +775,9 @@ class Master:
         st["fmus"] = {}
 
     def _run_steps(self, wall0):
+        if self.sc.adaptive is not None:      # error-controlled CS steps (adaptive.py)
+            from .adaptive import run_adaptive
+            return run_adaptive(self, wall0)
         sc, plan = self.sc, self.plan
         step, stop = sc.step, sc.stop_time
         rstep = sc.record_step or step
@@ -875,11 +891,7 @@ class Master:
                     key = tuple(x[0].name for x in due)
                     ops = comm_cache.get(key)
                     if ops is None:
-                        names = set(key)
-                        ops = comm_cache[key] = [
-                            self._loop_op(f, lambda r, names=names: not r["discrete"] and (
-                                not r["cs_get"] or r["comp"] in names)) if cn == "loop" else f
-                            for f, cn in self.comm_ops if cn in (None, "loop") or cn in names]
+                        ops = self._comm_ops_for(key)
                     self._propagate(t, ops)
                     if me and due:
                         self._cs_restart(t, solver, me_slots, me_strs)

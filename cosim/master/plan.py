@@ -387,6 +387,10 @@ def resolve(sc: Scenario) -> Plan:
                     _factor_units(file, p.line, rec.unit, p.unit, rec.label)
     plan = Plan(sc, comps, links, events, record, expect_signals)
     check_loops(plan)
+    from .adaptive import check_adaptive
+    why = check_adaptive(plan)
+    if why:
+        raise ScenarioError(file, sc.adaptive.line, why)
     return plan
 
 

@@ -136,6 +136,9 @@ class Session:
         """Begin a run and pause at t = 0, before the first instant (set inputs there).
         `overrides`, `signals` as for run(). Returns the time (0.0)."""
         self._close_steps()
+        if self.plan.scenario.adaptive is not None:
+            raise ValueError("step-by-step runs use fixed communication steps; this scenario "
+                             "chooses its steps (communication.adaptive): use run()")
         ov = self._overrides(overrides)
         sigs = self._signals(signals)
         self._start_args = (overrides, signals)

@@ -158,6 +158,17 @@ class Scenario:
     record_step: float = 0.0
     ending: str | None = None       # None: the run must reach stop_time (see ENDINGS)
     gym: "GymSpec | None" = None    # the scenario as a Gymnasium environment (cosim.gym)
+    adaptive: "Adaptive | None" = None   # error-controlled communication steps (opt-in)
+
+
+@dataclass
+class Adaptive:
+    """`communication: {adaptive: {tol, min_step, max_step}}`: co-simulation steps chosen
+    by step doubling on the coupling variables (cosim/master/adaptive.py)."""
+    tol: float
+    min_step: float
+    max_step: float
+    line: int = 0
 
 
 @dataclass
@@ -189,6 +200,7 @@ TOP_KEYS = {
     "plots": "figure panels", "expect": "the paper's claims, checked",
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
     "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
+    "communication": "how co-simulation steps are chosen: {adaptive: {tol, min_step, max_step}}",
 }
 
 
@@ -393,7 +405,26 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     return Scenario(file, name, doc.get("description", "") or "", doc.get("paper", "") or "",
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
-                    _gym(c, doc.get("gym"), L("gym"), step, comps))
+                    _gym(c, doc.get("gym"), L("gym"), step, comps),
+                    _communication(c, doc.get("communication"), L("communication"), step, rstep))
+
+
+def _communication(c, v, line, step, rstep):
+    if v is None:
+        return None
+    v = c.mapping(v, line, "communication")
+    c.keys(v, ("adaptive",), "communication", required=("adaptive",))
+    a = c.mapping(v["adaptive"], v.line_of("adaptive"), "communication.adaptive")
+    c.keys(a, ("tol", "min_step", "max_step"), "communication.adaptive", required=("tol",))
+    tol = c.number(a["tol"], a.line_of("tol"), "communication.adaptive.tol", positive=True)
+    lo = c.number(a.get("min_step", step * 1e-3), a.line_of("min_step"),
+                  "communication.adaptive.min_step", positive=True)
+    hi = c.number(a.get("max_step", rstep), a.line_of("max_step"),
+                  "communication.adaptive.max_step", positive=True)
+    if not lo <= step <= hi:
+        c.fail(a.line, f"communication.adaptive: need min_step <= step <= max_step "
+               f"({lo:g} <= {step:g} <= {hi:g} s; step is the first step tried)")
+    return Adaptive(tol, lo, hi, a.line)
 
 
 def _gym(c, v, line, step, comps):

@@ -11,11 +11,12 @@ OUT = ROOT / "build" / "master-test-fmus"
 
 
 def systems():
-    from . import bouncing_ball, first_order, loops, timed_kick
+    from . import bouncing_ball, first_order, loops, timed_kick, two_mass
     return {"bouncing_ball": bouncing_ball.model, "timed_kick": timed_kick.model,
             "lag": first_order.plant, "gain": first_order.gain,
             "passthrough": first_order.gain_loop, "affine": loops.affine,
-            "sine_block": loops.sine_block, "lag_d": loops.lag_d}
+            "sine_block": loops.sine_block, "lag_d": loops.lag_d,
+            "mass_a": two_mass.mass_a, "mass_b": two_mass.mass_b}
 
 
 _built: dict[str, Path] = {}

@@ -1,0 +1,79 @@
+"""Error-controlled communication steps (communication.adaptive) on the split two-mass
+oscillator (tests/master_models/two_mass.py): two CS FMUs coupled by force and position."""
+from __future__ import annotations
+
+import re
+import textwrap
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from cosim.runner import run_scenario
+from cosim.scenario.errors import ScenarioError
+from tests.master_models import build
+
+K1 = K2 = 10.0
+KC = 100.0
+
+
+def run(tmp_path, extra="", name="two_mass", iface="co-simulation"):
+    p = tmp_path / f"{name}.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: {name}
+        stop_time: 2
+        step: 1.0e-2
+        record_step: 0.1
+        components:
+          a: {{fmu: {build("mass_a")}, interface: {iface}}}
+          b: {{fmu: {build("mass_b")}, interface: co-simulation}}
+        connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]
+        record: [a.x1, a.v1, b.x2, b.v2]
+        """) + textwrap.dedent(extra))
+    return run_scenario(p, progress=False, analyse=False)
+
+
+def energy(r):
+    s = r.signals
+    return 0.5 * (s["a.v1"] ** 2 + K1 * s["a.x1"] ** 2 + s["b.v2"] ** 2 + K2 * s["b.x2"] ** 2
+                  + KC * (s["b.x2"] - s["a.x1"]) ** 2)
+
+
+def exact(t):
+    def f(_, z):
+        x1, v1, x2, v2 = z
+        F = KC * (x2 - x1)
+        return [v1, -K1 * x1 + F, v2, -K2 * x2 - F]
+    return solve_ivp(f, (0, t[-1]), [0.1, 0, 0, 0], t_eval=t, rtol=1e-11, atol=1e-13).y
+
+
+def test_fixed_steps_drift_and_adaptive_steps_hold_the_energy(tmp_path):
+    e0 = 0.5 * (K1 + KC) * 0.1 ** 2
+    fixed = run(tmp_path, name="fixed")
+    assert np.max(np.abs(energy(fixed) - e0)) / e0 > 1.0       # more than doubles in 2 s
+    tol = 0.05
+    ad = run(tmp_path, f"communication: {{adaptive: {{tol: {tol}}}}}\n", name="adaptive")
+    drift = np.max(np.abs(energy(ad) - e0)) / e0
+    assert drift < 2 * tol * 2.0, drift                         # within 2 tol stop_time
+    steps = ad.stats["steps"]
+    assert steps["accepted"] > 200 and steps["rejected"] > 0 and steps["accepted_at_min_step"] == 0
+    # the positions against the monolithic system: ten times closer than fixed steps
+    ref = exact(ad.time)
+    err_ad = np.max(np.abs(ad.signals["a.x1"] - ref[0]))
+    err_fixed = np.max(np.abs(fixed.signals["a.x1"] - exact(fixed.time)[0]))
+    assert err_ad < 0.1 * err_fixed and err_ad < tol * 2.0 * 0.1
+    np.testing.assert_allclose(ad.time, np.arange(21) * 0.1, atol=1e-12)   # records on grid
+
+
+@pytest.mark.parametrize("extra, iface, words", [
+    ("communication: {adaptive: {tol: 0.01}}\n", "model-exchange",
+     "co-simulation components only, and a is model exchange"),
+    ("communication: {adaptive: {tol: 0.01, min_step: 0.1}}\n", "co-simulation",
+     "need min_step <= step <= max_step"),
+    ("communication: {adaptive: {tol: -1}}\n", "co-simulation", "must be > 0"),
+    ("communication: {adaptive: {}}\n", "co-simulation", "needs 'tol'"),
+])
+def test_adaptive_refusals_name_the_line(tmp_path, extra, iface, words):
+    with pytest.raises(ScenarioError, match=re.escape(words)) as e:
+        run(tmp_path, extra, iface=iface)
+    assert re.search(r"two_mass\.yaml:1[1-3]: ", str(e.value)), str(e.value)
