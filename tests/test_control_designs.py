@@ -4,6 +4,7 @@ still give stable loops with the current plant models."""
 from __future__ import annotations
 
 import importlib
+import re
 import warnings
 
 import numpy as np
@@ -31,15 +32,48 @@ def test_every_design_is_committed_and_loads(name):
     assert ctrl.sample_period_parameter == "sample_period"
 
 
+def _same_design(text, committed):
+    """The recomputed design file against the committed one: the same keys, lists and
+    text; numbers equal to 1e-6 relative. (Bytes differ from the tenth digit on between CPUs:
+    LAPACK takes other kernel paths on other processors, and ANFIS training amplifies it.)"""
+    import yaml
+
+    def scale(x):
+        if isinstance(x, list):
+            return max([scale(y) for y in x] or [0.0])
+        return abs(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else 0.0
+
+    def same(a, b, path, atol=1e-12):
+        if isinstance(a, dict):
+            assert isinstance(b, dict) and list(a) == list(b), path
+            for k in a:
+                same(a[k], b[k], f"{path}.{k}")
+        elif isinstance(a, list):
+            assert isinstance(b, list) and len(a) == len(b), path
+            tol = max(atol, 1e-6 * scale(b))         # entries of one array: its scale
+            for i, (x, y) in enumerate(zip(a, b)):
+                same(x, y, f"{path}[{i}]", tol)
+        elif isinstance(a, float) or isinstance(b, float):
+            assert a == pytest.approx(b, rel=1e-6, abs=atol), path
+        else:
+            assert a == b, path
+    same(yaml.safe_load(text), yaml.safe_load(committed), "design")
+    # comments and layout: only digits may differ
+    strip = lambda s: re.sub(r"[-+0-9.e]+", "#", s)        # noqa: E731
+    assert strip(text) == strip(committed)
+
+
 @pytest.mark.parametrize("name", FAST)
-def test_fast_designs_recompute_to_the_committed_bytes(name):
-    assert dump_design(decl(name).design()) == design_path(name).read_text()
+def test_fast_designs_recompute_to_the_committed_files(name):
+    text = dump_design(decl(name).design())
+    assert dump_design(decl(name).design()) == text          # deterministic on this machine
+    _same_design(text, design_path(name).read_text())
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(set(DESIGNS) - set(FAST)))
-def test_slow_designs_recompute_to_the_committed_bytes(name):
-    assert dump_design(decl(name).design()) == design_path(name).read_text()
+def test_slow_designs_recompute_to_the_committed_files(name):
+    _same_design(dump_design(decl(name).design()), design_path(name).read_text())
 
 
 def closed_loop_eigenvalues(name, r=None):

@@ -142,12 +142,16 @@ class Master:
         self.event_ops = []
         self._loop_solvers, self.loop_stats = [], {"solves": 0, "iterations": 0, "evaluations": 0}
         self._comm_cache: dict[tuple, list] = {}
+        self._loop_cache: dict[tuple, object] = {}
+        self._loop_recs: list[list] = []        # each loop's member records (kernel.py)
         # the same actions as plain data, for the compiled kernel (Real, continuous only)
         self._op_specs, self.kernel_blocker = [], None
         for a in actions:
             if a.kind == "loop":
                 recs = [r for m in a.members for r in self._action_ops(m)]
-                self._op_specs.append(("loop", [r["spec"] for r in recs], self._loop_names(recs)))
+                self._loop_recs.append(recs)
+                self._op_specs.append(("loop", [r["spec"] for r in recs], self._loop_names(recs),
+                                       len(self._loop_recs) - 1))
                 self.full_ops.append(self._loop_op(recs, lambda r: True))
                 self.event_ops.append(self._loop_op(recs, lambda r: not r["cs_get"]))
                 self.rhs_ops.append(self._loop_op(
@@ -250,8 +254,16 @@ class Master:
 
     def _loop_op(self, recs, keep):
         """The operation that solves a loop in one context: its members for which `keep`
-        holds; without outputs left it is only the sets (nothing to iterate)."""
-        recs = [r for r in recs if keep(r)]
+        holds; without outputs left it is only the sets (nothing to iterate). One object per
+        loop and set of members, whichever context asks (its kept Jacobian is shared by
+        every context that solves the same equations, and by the kernel's loop)."""
+        key = (id(recs), tuple(i for i, r in enumerate(recs) if keep(r)))
+        got = self._loop_cache.get(key)
+        if got is None:
+            got = self._loop_cache[key] = self._make_loop_op([recs[i] for i in key[1]])
+        return got
+
+    def _make_loop_op(self, recs):
         sets = [r["fn"] for r in recs if r["kind"] == "set"]
         gets = [r for r in recs if r["kind"] == "get"]
         if not gets:
@@ -704,7 +716,7 @@ class Master:
         """What a paused run has recorded so far (the instants before the pause)."""
         self._sync_kernel()
         k, t, rec_i = self._at
-        times = self.grid[self._rec_k][:rec_i]
+        times = self._rec_times[:rec_i].copy()
         signals = {lab: self.data[:rec_i, i].copy() for i, lab in enumerate(self.rec_labels)}
         for i, vals in self.str_data.items():
             col = np.full(rec_i, "", dtype=object)
@@ -957,9 +969,8 @@ class Master:
             solver.close()
         stats["realtime_factor"] = stop / stats["wall_time_s"] if stats["wall_time_s"] else None
         n_rec = rec_i if self.terminated else len(rec_k)     # an FMU's end: up to there
-        times = grid[rec_k][:n_rec]
+        times = self._rec_times[:n_rec].copy()
         if self.terminated and n_rec and self._final_k is not None:
-            times = times.copy()
             times[-1] = grid[self._final_k]   # the end instant, on the grid if not recorded
         signals = {lab: self.data[:n_rec, i].copy() for i, lab in enumerate(self.rec_labels)}
         for i, vals in self.str_data.items():     # String columns: text, "" where not reached
@@ -984,6 +995,7 @@ class Master:
             for kk in rec_k:
                 is_rec[kk] = True
             cached = self._grid_cache = (key, grid, rec_k, grid.tolist(), is_rec)
+            self._rec_times = grid[np.asarray(rec_k, dtype=np.int64)]   # once, not per run
         return cached[1:]
 
     def _abstol(self):

@@ -18,6 +18,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 typedef int64_t i64;
 typedef unsigned int fmi2VR;
@@ -66,8 +67,10 @@ typedef struct KOp_ {
     struct KOp_ *alt;       /* loop at a communication point: the variant used when its CS
                              * components are not due (their outputs held) */
     i64 due_comp;           /* loop: one of its CS components (all share one step), or -1 */
-    i64 max_iter, jac_ok;
+    i64 max_iter;
     double tol;
+    double *jac;            /* loop: the kept Jacobian, n x n (loops.LoopSolver.J, shared) */
+    i64 *jac_ok;            /* loop: whether it is kept (LoopSolver.jac_ok, shared) */
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -147,6 +150,8 @@ typedef struct {
     double loop_err;
     i64 loop_solves, loop_iters, loop_evals;
     i64 k_stop;          /* Session.advance: pause before grid point k_stop (RET_PAUSE) */
+    double last_yield;   /* monotonic clock at the last RET_PROGRESS */
+    i64 k10;             /* k % 10, counted along (the divergence check's period) */
 } KPlan;
 
 #define DIVERGED 1e8
@@ -336,10 +341,10 @@ static int solve_loop(KPlan *p, KOp *L) {
     double prev = INFINITY, err = 0.0;
     if (n == 0) return run_ops(p, L->members, L->nmembers);   /* sets only */
     y = L->buf; g = y + n; r = g + n; dy = r + n; yj = dy + n; gj = yj + n;
-    J = gj + n; A = J + n * n;
+    A = gj + n + n * n;
+    J = L->jac;
     for (j = 0; j < n; j++) y[j] = p->V[L->idx[j]];
     p->loop_solves++;
-    L->jac_ok = 0;          /* a Jacobian per solve: each solve depends on its start only */
     for (it = 0; it < L->max_iter; it++) {
         if (loop_eval(p, L, y, g)) return -1;
         err = 0.0;
@@ -351,7 +356,7 @@ static int solve_loop(KPlan *p, KOp *L) {
         }
         if (err <= L->tol) { p->loop_iters += it + 1; return 0; }
         if (err != err) break;                          /* NaN: no iteration can help */
-        if (!L->jac_ok || err > 0.5 * prev) {
+        if (!*L->jac_ok || err > 0.5 * prev) {
             for (j = 0; j < n; j++) {
                 double h = SQRT_EPS * fmax(1.0, fabs(y[j]));
                 for (i = 0; i < n; i++) yj[i] = y[i];
@@ -360,12 +365,12 @@ static int solve_loop(KPlan *p, KOp *L) {
                 for (i = 0; i < n; i++)
                     J[i * n + j] = (gj[i] - g[i]) / h - (i == j ? 1.0 : 0.0);
             }
-            L->jac_ok = 1;
+            *L->jac_ok = 1;
         }
         for (i = 0; i < n * n; i++) A[i] = J[i];
         for (i = 0; i < n; i++) gj[i] = -r[i];
         if (lin_solve(A, gj, dy, n)) {
-            L->jac_ok = 0;
+            *L->jac_ok = 0;
             for (i = 0; i < n; i++) y[i] = g[i];        /* fixed-point step */
         } else {
             for (i = 0; i < n; i++) y[i] = y[i] + dy[i];
@@ -698,8 +703,10 @@ int kernel_advance(KPlan *p) {
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
         {
             int stepping = 0, due = 0;
-            for (i = 0; i < p->ncomp; i++)
-                if (cs_due_at(p, &p->comps[i], k)) due = 1;
+            if (p->cs_every) due = (int)p->has_cs;
+            else
+                for (i = 0; i < p->ncomp; i++)
+                    if (cs_due_at(p, &p->comps[i], k)) due = 1;
             stepping = due && k != p->last;
             /* the values of t reach the CS inputs, then the due CS outputs are sampled:
              * held over [t, t + h) for every consumer, and what the record shows */
@@ -714,14 +721,16 @@ int kernel_advance(KPlan *p) {
         }
         /* the last valid sample of a run an FMU ended is recorded, on the grid or not */
         if ((p->is_rec[k] || p->terminated) && record(p, p->t)) return RET_FMU;
-        if ((k % 10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
+        /* every 10th point (k10 = k % 10, kept by counting: no division per step) */
+        if ((p->k10 == 0 || k == p->last) && diverged(p)) return RET_DIVERGED;
         if (k == p->last || p->terminated) return RET_END;
         {
             double t = p->t, t_next = p->grid[k + 1];
             int stepping = 0;
-            for (i = 0; i < p->ncomp; i++)
-                if (!p->comps[i].is_me && (p->cs_every || k % p->comps[i].cs_due == 0))
-                    stepping = 1;
+            if (p->cs_every) stepping = (int)p->has_cs;
+            else
+                for (i = 0; i < p->ncomp; i++)
+                    if (!p->comps[i].is_me && k % p->comps[i].cs_due == 0) stepping = 1;
             if (stepping) {
                 for (i = 0; i < p->ncomp; i++) {
                     KComp *c = &p->comps[i];
@@ -761,8 +770,21 @@ int kernel_advance(KPlan *p) {
     integrated:
         p->t = p->ti;
         p->k++;
+        if (++p->k10 == 10) p->k10 = 0;
         p->phase = P_TOP;
-        if (p->yield_every && p->k % p->yield_every == 0) return RET_PROGRESS;
+        /* back in Python now and then (progress lines, Ctrl-C): every yield_every points,
+         * looked at, and taken only when 50 ms have passed since the last time, so cheap
+         * steps do not pay Python's round trip */
+        if ((p->k & (p->yield_every - 1)) == 0) {      /* yield_every: a power of 2 */
+            struct timespec ts;
+            double now;
+            clock_gettime(CLOCK_MONOTONIC, &ts);
+            now = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+            if (now - p->last_yield >= 0.05) {
+                p->last_yield = now;
+                return RET_PROGRESS;
+            }
+        }
     }
 }
 

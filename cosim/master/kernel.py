@@ -53,8 +53,8 @@ class KOp(Structure):
 KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
                 ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP),
                 ("members", POINTER(KOp)), ("nmembers", c_int64), ("alt", POINTER(KOp)),
-                ("due_comp", c_int64), ("max_iter", c_int64), ("jac_ok", c_int64),
-                ("tol", c_double)]
+                ("due_comp", c_int64), ("max_iter", c_int64), ("tol", c_double),
+                ("jac", _DP), ("jac_ok", _I64P)]
 
 
 class KSig(Structure):
@@ -91,7 +91,8 @@ class KPlan(Structure):
                 _f("ncomm has_cs", c_int64) + [("me_slots", _I64P), ("nme", c_int64),
                                                  ("held", _DP)] +
                 [("loop_fail", c_int64), ("loop_err", c_double)] +
-                _f("loop_solves loop_iters loop_evals k_stop", c_int64))
+                _f("loop_solves loop_iters loop_evals k_stop", c_int64) +
+                [("last_yield", c_double), ("k10", c_int64)])
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
@@ -173,6 +174,7 @@ class Kernel:
         self._keep = []
         K = self.K = KPlan()
         self.ptr = ctypes.addressof(K)
+        self.advance_fn = self.lib.kernel_advance
         names = list(m.comps)
         self.index = {n: i for i, n in enumerate(names)}
         self.names = names
@@ -243,8 +245,9 @@ class Kernel:
             op.buf = self._arr(c_double, [0.0] * len(vrs))
         return op
 
-    def _loop_op(self, specs, names):
-        """One loop variant: its members, unknowns (the members' get slots, in order)."""
+    def _loop_op(self, specs, names, solver=None):
+        """One loop variant: its members, unknowns (the members' get slots, in order), and
+        the kept Jacobian of the Python engine's solver of the same members (shared)."""
         m, sc = self.m, self.m.sc.solver
         op = KOp()
         op.kind, op.comp, op.due_comp = 2, -1, -1
@@ -255,6 +258,10 @@ class Kernel:
         op.members, op.nmembers = self._structs(KOp, members), len(members)
         op.buf = self._arr(c_double, [0.0] * max(n * (2 * n + 6), 1))
         op.max_iter, op.tol = sc.loop_max_iter, sc.loop_tol
+        if n:
+            self._keep += [solver.J, solver.jac_ok]
+            op.jac = ctypes.cast(solver.J.ctypes.data, _DP)
+            op.jac_ok = ctypes.cast(solver.jac_ok.ctypes.data, _I64P)
         self._loop_by_id = getattr(self, "_loop_by_id", [])
         self._loop_by_id.append(op)
         op.slot = len(self.loop_names)
@@ -266,13 +273,16 @@ class Kernel:
         members; its CS components held, i.e. the event variant, when they are not due),
         in event iterations (no CS outputs read) and in right-hand sides (ME members only)."""
         m = self.m
-        specs, names = spec[1], spec[2]
+        specs, names, recs = spec[1], spec[2], m._loop_recs[spec[3]]
         get_names = iter(names)
         named = [(x, [next(get_names) for _ in x[2]] if x[0] == "get" else []) for x in specs]
 
         def variant(keep):
             kept = [(x, nm) for x, nm in named if keep(x)]
-            return self._loop_op([x for x, _ in kept], [n for _, nms in kept for n in nms])
+            # the Python engine's solver of the same members (Master._loop_op: by members)
+            py = m._loop_op(recs, lambda r: keep(r["spec"]))
+            return self._loop_op([x for x, _ in kept], [n for _, nms in kept for n in nms],
+                                 py if hasattr(py, "jac_ok") else None)
 
         iface = {x[1]: m.comps[x[1]].interface for x in specs}
         cs = sorted({x[1] for x in specs if iface[x[1]] == "cs"})
@@ -443,7 +453,7 @@ class Kernel:
         K.static_times = ctypes.cast(self._run_keep[2].ctypes.data, _DP)
         K.nstatic = len(static_times)
         K.data = ctypes.cast(data.ctypes.data, _DP)
-        K.last, K.k, K.rec_i = len(grid) - 1, 0, 0
+        K.last, K.k, K.rec_i, K.k10 = len(grid) - 1, 0, 0, 0
         K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
@@ -453,7 +463,8 @@ class Kernel:
         K.has_me = int(bool(m.me))
         K.has_ops = int(bool(m.full_ops or m.signals_used))
         K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, 0.0, 0, -1, 0
-        K.yield_every = 256     # back in Python now and then: progress lines, Ctrl-C
+        K.yield_every = 256     # back in Python now and then: progress lines, Ctrl-C (2^n)
+        K.last_yield = 0.0      # (kernel.c: at most every 50 ms)
         K.err_comp, K.cb_err, K.cvflag = -1, 0, 0
         K.next_pending = next_pending
         K.hard_valid = 0
@@ -547,48 +558,49 @@ class Kernel:
         grid point m._pause_k. Returns (diverged_at, failure)."""
         from .engine import MasterError
         m, K, solver, lib = self.m, self.K, self.solver, self.lib
-        advance, ptr = lib.kernel_advance, self.ptr
+        advance, ptr = self.advance_fn, self.ptr
         tol_t = K.tol_t
         last_report = _time.perf_counter()
         try:
-            fast = False
+            # fast: resumed from a pause where Python touched nothing (Master._sync_kernel
+            # was not called): the kernel's fields are the truth, go straight on. `code`:
+            # what Session.advance got from the kernel itself (its own fast path), if any.
+            fast, code = False, None
             while True:
-                K.k_stop = int(min(m._pause_k, 2 ** 62))
-                if fast:
-                    # resumed from a pause where Python touched nothing (Master._sync_kernel
-                    # was not called): the kernel's fields are the truth, go straight on
+                if code is None:
+                    K.k_stop = int(min(m._pause_k, 2 ** 62))
+                    if not fast:
+                        self._to_c()
                     code = advance(ptr)
-                    if code == RET_PAUSE:
-                        interrupt.check()
-                        m._kernel_paused = True
-                        yield
-                        fast = m._kernel_paused
-                        continue
-                else:
-                    self._to_c()
-                    code = advance(ptr)
+                if fast and code == RET_PAUSE:
+                    interrupt.check()
+                    m._kernel_paused = True
+                    code = yield
+                    fast = m._kernel_paused
+                    continue
                 m._kernel_paused = False
                 self._to_py()
                 interrupt.check()        # a signal during the C stretch stops here
                 if code == RET_PAUSE:
                     m._at = (int(K.k), float(K.t), int(K.rec_i))
                     m._kernel_paused = True        # the fast path, until Python syncs
-                    yield
+                    code = yield
                     fast = m._kernel_paused
                     if not fast:
                         K.k, K.t, K.rec_i = m._at[0], m._at[1], m._at[2]
+                        K.k10 = m._at[0] % 10
                     continue
-                fast = False
-                if code == RET_END:
+                fast, code, cur = False, None, code
+                if cur == RET_END:
                     break
-                if code == RET_DIVERGED:
+                if cur == RET_DIVERGED:
                     return K.t, None
                 tr = K.tr
-                if code == RET_ROOT:
+                if cur == RET_ROOT:
                     names = m._root_names(solver.roots())
                     m._handle_time_event(tr, (), solver, what="state event: " + names)
                     K.phase = P_AFTER_EVENT
-                elif code == RET_TIME:
+                elif cur == RET_TIME:
                     t_key = min((x for x in sets_at if abs(x - tr) <= tol_t), default=None)
                     sets = sets_at.get(t_key, []) if t_key is not None else []
                     fmu_ev = [n for n, x in m.next_event.items() if abs(x - tr) <= tol_t]
@@ -596,19 +608,19 @@ class Kernel:
                                      + (["scenario event"] if sets else []))
                     m._handle_time_event(tr, sets, solver, what or "signal breakpoint")
                     K.phase = P_AFTER_EVENT
-                elif code == RET_STEP:
+                elif cur == RET_STEP:
                     m._handle_time_event(tr, (), solver, what="step event")
                     K.phase = P_AFTER_EVENT
-                elif code == RET_SETS:
+                elif cur == RET_SETS:
                     m._apply_due_sets(K.t, pending_sets, tol_t)
                     K.next_pending = pending_sets[0][0] if pending_sets else math.inf
-                elif code == RET_PROGRESS:
+                elif cur == RET_PROGRESS:
                     if m.progress and _time.perf_counter() - last_report > 2.0:
                         last_report = _time.perf_counter()
                         print(f"  {m.sc.name}: t = {K.t:.3f} / {m.sc.stop_time:g} s "
                               f"({100 * K.t / m.sc.stop_time:.0f} %)", file=sys.stderr,
                               flush=True)
-                elif code == RET_FMU:
+                elif cur == RET_FMU:
                     if K.err_what == 11 and K.err_status == 2:       # fmi2Discard in DoStep
                         c = m.comps[self.names[K.err_comp]]
                         t_end = c.cs_terminated()
@@ -624,21 +636,21 @@ class Kernel:
                             K.terminated, K.phase, K.err_comp = 1, P_INTEG_START, -1
                             continue
                     raise self._fmu_error()
-                elif code == RET_CVODE:
+                elif cur == RET_CVODE:
                     if K.cb_err:
                         raise MasterError(f"at t = {K.t:.9g} s: {self._fmu_error()}")
                     flag = int(K.cvflag)
                     return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
                                   + f" at t = {tr:.9g} s")
-                elif code == RET_NOCONV:
+                elif cur == RET_NOCONV:
                     raise MasterError(f"event iteration at t = {tr:.9g} s did not converge "
                                       "in 100 rounds")
-                elif code == RET_REINIT:
+                elif cur == RET_REINIT:
                     return None, f"solver stopped: CVodeReInit failed (flag {K.cvflag})"
-                elif code == RET_BAD:
+                elif cur == RET_BAD:
                     return None, f"solver stopped: CVodeSetStopTime failed (flag {K.cvflag})"
                 else:
-                    raise MasterError(f"kernel returned unknown code {code}")
+                    raise MasterError(f"kernel returned unknown code {cur}")
         except CVodeError as e:       # a restart (CVodeReInit) failed in an event handler
             return None, f"solver stopped: {e}"
         finally:

@@ -6,20 +6,24 @@ values of the loop's outputs (their slots in V); one evaluation G(y) writes y in
 every input of the loop from V and reads the loop's outputs back. The solution is a fixed
 point y = G(y), found by Newton's method on r(y) = G(y) - y:
 
-* the Jacobian of r by forward differences (h_j = sqrt(eps) max(1, |y_j|)), computed at the
-  first iteration of each solve that needs one and kept while the residual at least halves
-  (each solve then depends on its starting point only: engines and runs agree bit for bit);
+* the Jacobian of r by forward differences (h_j = sqrt(eps) max(1, |y_j|)), kept from one
+  solve to the next (a loop's Jacobian changes slowly: a linear loop then costs two
+  evaluations per solve) and recomputed when the residual does not at least halve;
 * the start is the loop's last solution (what V holds): a loop whose inputs did not change
   is confirmed by one evaluation;
 * a singular Jacobian falls back to the fixed-point step y <- G(y) (OMSimulator's order);
 * converged when |r_i| <= tol max(1, |G_i(y)|) for every i (`solver: {loops: {tol, max_iter}}`).
 
 The compiled kernel (kernel.c `solve_loop`) performs the same operations in the same order
-(plain IEEE doubles, no fused multiply-add), so both engines give the same bits.
+(plain IEEE doubles, no fused multiply-add) on the same kept Jacobian (the C loop of a
+context points at this object's arrays), so both engines give the same bits; each run
+starts without a kept Jacobian (reset), so runs on a reused Session repeat exactly.
 """
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 SQRT_EPS = 1.4901161193847656e-08      # sqrt(DBL_EPSILON)
 
@@ -67,12 +71,14 @@ class LoopSolver:
         self.V, self.slots = V, [int(i) for i in slots]
         self.sets, self.gets = sets, gets
         self.names, self.tol, self.max_iter = names, tol, max_iter
-        self.J = None
+        n = len(self.slots)
+        self.J = np.zeros((max(n, 1), max(n, 1)))      # shared with the kernel's loop
+        self.jac_ok = np.zeros(1, dtype=np.int64)
         self.stats = stats
 
     def reset(self):
         """Forget the kept Jacobian (each run starts afresh: runs are reproducible)."""
-        self.J = None
+        self.jac_ok[0] = 0
 
     def G(self, y):
         V = self.V
@@ -90,7 +96,7 @@ class LoopSolver:
         y = [float(self.V[i]) for i in self.slots]
         prev = math.inf
         self.stats["solves"] += 1
-        self.J = None
+        J, ok = self.J, self.jac_ok
         it = 0
         for it in range(self.max_iter):
             g = self.G(y)
@@ -105,19 +111,18 @@ class LoopSolver:
                 return
             if err != err:
                 break                    # NaN: no iteration can help
-            if self.J is None or err > 0.5 * prev:
-                cols = []
+            if not ok[0] or err > 0.5 * prev:
                 for j in range(n):
                     h = SQRT_EPS * max(1.0, abs(y[j]))
                     yj = list(y)
                     yj[j] = y[j] + h
                     gj = self.G(yj)
-                    cols.append([(gj[i] - g[i]) / h - (1.0 if i == j else 0.0) for i in range(n)])
-                J = [[cols[j][i] for j in range(n)] for i in range(n)]
-                self.J = J
-            dy = lu_solve([list(row) for row in self.J], [-ri for ri in r])
+                    for i in range(n):
+                        J[i, j] = (gj[i] - g[i]) / h - (1.0 if i == j else 0.0)
+                ok[0] = 1
+            dy = lu_solve([[float(x) for x in J[i, :n]] for i in range(n)], [-ri for ri in r])
             if dy is None:
-                self.J = None
+                ok[0] = 0
                 y = g                    # fixed-point step
             else:
                 y = [yi + di for yi, di in zip(y, dy)]

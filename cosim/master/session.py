@@ -22,6 +22,8 @@ import numpy as np
 
 from ..scenario import signals as S
 from .engine import Master, MasterError, Result
+from .interrupt import check as _check_interrupt
+from .kernel import RET_PAUSE as _RET_PAUSE
 from .plan import Plan, Var
 
 
@@ -152,9 +154,11 @@ class Session:
             m._pause_k = 0
             self._steps = m.steps(ov, reset=self._used)
             self._n_of = {}             # advance(dt): grid steps per dt (this run's grid)
+            self._last = math.inf
             self._used = True
             self._final = None
             next(self._steps)
+            self._last = len(m.grid) - 1    # the grid exists once the run has begun
         except StopIteration as e:          # pragma: no cover - a run has grid point 0
             self._final, self._steps = e.value, None
         except BaseException as e:
@@ -192,11 +196,27 @@ class Session:
                 raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
                                  f"step {h:g} s")
             n = self._n_of[dt] = int(round(x))
-        k = m.paused_k() + n
+        if m._kernel_paused:
+            # the kernel paused and Python touched nothing since: call it straight from here
+            kern = m.kernel
+            K = kern.K
+            k = K.k + n
+            if k < self._last:
+                m._pause_k = K.k_stop = k
+                code = kern.advance_fn(kern.ptr)
+                if code == _RET_PAUSE:
+                    _check_interrupt()
+                    return K.t
+                return self._resume(steps, code)       # events, errors, the end: as usual
+        else:
+            k = m.paused_k() + n
         # at or past the last grid point: finish (its instant is the run's last record)
-        m._pause_k = k if k < len(m.grid) - 1 else math.inf
+        m._pause_k = k if k < self._last else math.inf
+        return self._resume(steps, None)
+
+    def _resume(self, steps, code):
         try:
-            next(steps)
+            steps.send(code)
         except StopIteration as e:
             self._final, self._steps = e.value, None
         except BaseException as e:

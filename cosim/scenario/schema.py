@@ -229,7 +229,13 @@ class _Checker:
 
     def number(self, v, line, what, positive=False, nonneg=False) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(line, f"{what} must be a number, got {_kind(v)} {str(v)[:40]!r}")
+            hint = ""
+            if isinstance(v, str) and re.fullmatch(r"[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+", v.strip()):
+                # YAML 1.1 needs a dot and a signed exponent: 1e-5 and 1e5 are text
+                m = re.fullmatch(r"([-+]?[0-9]+)(\.[0-9]*)?[eE]([-+]?)([0-9]+)", v.strip())
+                hint = (f" (YAML reads {v.strip()} as text: write "
+                        f"{m.group(1)}{m.group(2) or '.0'}e{m.group(3) or '+'}{m.group(4)})")
+            self.fail(line, f"{what} must be a number, got {_kind(v)} {str(v)[:40]!r}{hint}")
         try:
             v = float(v)
         except OverflowError:           # an integer of hundreds of digits
