@@ -798,7 +798,7 @@ class Master:
             # model exchange only: the solver needs to stop only where samples are recorded
             step, rec_every = rstep, 1
         grid, rec_k, gl, is_rec = self._grid(step, stop, rec_every)
-        self.grid, self._rec_k = grid, rec_k
+        self.grid, self._rec_k, self._gl = grid, rec_k, gl
         tol_t = 1e-9 * step
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
         self.str_data = {i: [] for idx, _ in self.rec_strings for i in idx}

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..scenario import signals as S
 from .engine import Master, MasterError, Result
+from .interrupt import _state as _interrupt_state
 from .interrupt import check as _check_interrupt
 from .kernel import RET_PAUSE as _RET_PAUSE
 from .plan import Plan, Var
@@ -40,6 +41,7 @@ class Session:
         self.runs = 0
         self._constants: dict = {}
         self._steps = None           # a run step by step (start/advance): its generator
+        self._n_of: dict = {}
         self._final: Result | None = None
         self._states: list = []
 
@@ -159,6 +161,7 @@ class Session:
             self._final = None
             next(self._steps)
             self._last = len(m.grid) - 1    # the grid exists once the run has begun
+            self._note_pause()
         except StopIteration as e:          # pragma: no cover - a run has grid point 0
             self._final, self._steps = e.value, None
         except BaseException as e:
@@ -183,12 +186,26 @@ class Session:
     def advance(self, dt: float) -> float:
         """Run the coupled system on by dt seconds (a whole number of communication steps;
         past stop_time the run ends there). Signals, events and records behave as in run():
-        advancing to stop_time in pieces of any size gives run()'s result bit for bit."""
-        steps = self._steps
-        if steps is None:
-            self._need_paused()
-        m = self._master
+        advancing to stop_time in pieces of any size gives run()'s result bit for bit.
+        Returns the time reached."""
         n = self._n_of.get(dt)
+        m = self._master
+        if n is not None and m is not None and m._kernel_paused:
+            # the kernel paused and Python touched nothing since: call it straight from here
+            # (a few attribute reads and one C call: this is what an RL loop pays per step)
+            k = self._kp + n
+            if k < self._last:
+                self._K.k_stop = k
+                m._pause_k = k
+                code = self._advance_fn(self._kptr)
+                if code == _RET_PAUSE:
+                    self._kp = k
+                    if _interrupt_state["signal"] is not None:
+                        _check_interrupt()
+                    return self._gl[k]
+                return self._resume(self._steps, code)     # events, errors, the end
+        if self._steps is None:
+            self._need_paused()
         if n is None:
             h = float(m.grid[1] - m.grid[0]) if len(m.grid) > 1 else self.plan.scenario.step
             x = dt / h
@@ -196,23 +213,10 @@ class Session:
                 raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
                                  f"step {h:g} s")
             n = self._n_of[dt] = int(round(x))
-        if m._kernel_paused:
-            # the kernel paused and Python touched nothing since: call it straight from here
-            kern = m.kernel
-            K = kern.K
-            k = K.k + n
-            if k < self._last:
-                m._pause_k = K.k_stop = k
-                code = kern.advance_fn(kern.ptr)
-                if code == _RET_PAUSE:
-                    _check_interrupt()
-                    return K.t
-                return self._resume(steps, code)       # events, errors, the end: as usual
-        else:
-            k = m.paused_k() + n
+        k = m.paused_k() + n
         # at or past the last grid point: finish (its instant is the run's last record)
         m._pause_k = k if k < self._last else math.inf
-        return self._resume(steps, None)
+        return self._resume(self._steps, None)
 
     def _resume(self, steps, code):
         try:
@@ -223,7 +227,16 @@ class Session:
             self._steps = None
             self._discard()
             raise _as_master_error(e) from None
+        self._note_pause()
         return self.time
+
+    def _note_pause(self):
+        """Where a paused run stands, for advance's fast path (kernel runs)."""
+        m = self._master
+        if self._steps is not None and m is not None and m.kernel is not None:
+            self._kp = m.paused_k()
+            self._K, self._kptr = m.kernel.K, m.kernel.ptr
+            self._advance_fn, self._gl = m.kernel.advance_fn, m._gl
 
     def set(self, name: str, value) -> None:
         """Set an unconnected input or a tunable parameter at the paused instant (in the
