@@ -141,8 +141,11 @@ def test_sampled_law_is_announced_in_vendor_annotations(fmu):
     tool = root.find("VendorAnnotations/Tool")
     assert tool.get("name") == "cosim.fmi"
     assert tool.find("SampledCoSimulation").get("periodParameter") == "Ts"
+    assert int(tool.find("SampledCoSimulation").get("maxSamplesPerDoStep")) > 0
     plant = ET.fromstring(zipfile.ZipFile(fmu("pendulum")).read("modelDescription.xml"))
-    assert plant.find("VendorAnnotations") is None
+    tool = plant.find("VendorAnnotations/Tool")
+    assert tool.find("SampledCoSimulation") is None
+    assert int(tool.find("DoStepBudget").get("maxInternalStepsPerDoStep")) > 0
 
 
 def test_fmpy_rebuilds_the_binary_from_the_sources_with_its_own_cmake(fmu, tmp_path):

@@ -7,6 +7,7 @@ import math
 import struct
 
 import numpy as np
+import pytest
 
 from tests.fmi_models.harness import CS, ERROR, OK, RawFMU
 
@@ -119,4 +120,24 @@ def test_controller_sample_period_has_a_minimum(fmu):
     assert f.set({"sample_period": 1e-12}) == ERROR
     assert "sample_period" in f.last_error()
     assert f.set({"sample_period": 1e-6}) == OK
+    f.free()
+
+
+@pytest.mark.parametrize("name", ["dip_payload", "trlm", "coaxial_arm"])
+def test_a_step_beyond_the_internal_step_budget_returns_an_error_quickly(fmu, name):
+    """fmi2DoStep of 1e297 s would take forever: past the declared budget of internal steps
+    it returns fmi2Error, says so, and the call ends within seconds."""
+    import time
+    import xml.etree.ElementTree as ET
+    import zipfile
+    path = fmu(name)
+    root = ET.fromstring(zipfile.ZipFile(path).read("modelDescription.xml"))
+    budget = int(root.find("VendorAnnotations/Tool/DoStepBudget").get(
+        "maxInternalStepsPerDoStep"))
+    f = RawFMU(path, CS)
+    f.init(values={f.md.modelVariables[1].name: 0.3})   # a second state off equilibrium
+    t0 = time.perf_counter()
+    assert f.do_step(0.0, 1e297) == ERROR
+    assert time.perf_counter() - t0 < 20.0
+    assert f"{budget} internal integrator steps" in f.last_error(), f.last_error()
     f.free()

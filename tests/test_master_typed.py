@@ -66,7 +66,8 @@ def test_typed_connections_use_each_types_accessor(tmp_path, probe):
 
 
 def test_dip_payload_integer_output_is_not_the_cart_position(tmp_path, fmu, probe):
-    """dip_payload: Real y and Integer end_stop_count share value reference 0."""
+    """dip_payload: Real y and Integer end_stop_count (which once shared value reference 0;
+    each type has its own range now) are read with their own accessors."""
     plant = fmu("dip_payload")
     res = run(tmp_path, f"""
         name: dip_vr0

@@ -138,6 +138,16 @@ def state_feedback(name: str, description: str, plant: System, K, refs: list[Ref
     return finish_law(b, plant, u, u_max, sample_period)
 
 
+def integral_unit(unit: str) -> str:
+    """Unit of the time integral of a quantity in `unit`: "rad/s" -> "rad", "rad" -> "rad.s".
+
+    In a unit expression '/' divides by the one factor after it, so "rad/s.s" would also read
+    as rad; the simplified form is what readers expect to see."""
+    if unit.endswith("/s") and "(" not in unit:
+        return unit[:-2]
+    return f"{unit}.s" if unit and unit != "1" else "s"
+
+
 def integral_state_feedback(name: str, description: str, plant: System, K, refs: list[Reference],
                             u_max=None, sample_period: float = 1e-3) -> System:
     """LQI (seed 002, eq. 20-27): e_j' = r_j - x[refs[j].state], u = -K [x - x_ref; e].
@@ -153,7 +163,7 @@ def integral_state_feedback(name: str, description: str, plant: System, K, refs:
     es = []
     for j, ref in enumerate(refs, start=1):
         s = plant.states[ref.state]
-        e = b.state(f"e[{j}]", f"{s.unit}.s", f"integral of r[{j}] - {s.name}")
+        e = b.state(f"e[{j}]", integral_unit(s.unit), f"integral of r[{j}] - {s.name}")
         b.derivative(e, r[j - 1] - x[ref.state])
         es.append(e)
     xr = reference_trajectory(b, plant, r, refs)

@@ -15,6 +15,11 @@ import casadi as ca
 from cosim.modeling import System
 
 GUID_PLACEHOLDER = "@GUID@"
+# Work limits of one fmi2DoStep, declared in modelDescription.xml (VendorAnnotations) and
+# enforced by the wrapper: internal integrator steps (accepted or rejected) of a continuous
+# model, samples of a sampled law.  Past them fmi2DoStep returns fmi2Error.
+CS_MAX_INTERNAL_STEPS = 100000
+CS_MAX_SAMPLES = 1000000
 
 
 def casadi_functions(system: System) -> dict[str, ca.Function]:
@@ -83,6 +88,8 @@ def config_h(system: System, funcs: dict[str, ca.Function]) -> str:
         f"#define NZ {len(system.events)}  /* state event indicators */",
         f"#define NT {len(system.time_events)}  /* time events */",
         f"#define SAMPLE_PERIOD_INDEX {sp_index}  /* parameter index of Ts, -1: continuous CS */",
+        f"#define CS_MAX_INTERNAL_STEPS {CS_MAX_INTERNAL_STEPS}L  /* per fmi2DoStep */",
+        f"#define CS_MAX_SAMPLES {CS_MAX_SAMPLES}L  /* per fmi2DoStep (sampled law) */",
     ]
     lines += [f"#define {k} {v}" for k, v in sizes.items()]
     lines += ["#endif", ""]

@@ -2,7 +2,8 @@
 
 Variable order (and so the 1-based indices used by ModelStructure) follows the value-reference
 layout of c/model.h: states, derivatives, inputs, outputs, parameters (all Real, so a Real's
-value reference is its index - 1), then the Integer event counters (value references 0..).
+value reference is its index - 1), then the Integer event counters, whose value references
+follow the last Real's (each type its own range).
 """
 from __future__ import annotations
 
@@ -15,8 +16,8 @@ import casadi as ca
 
 from cosim.modeling import System
 
-from .codegen import sparsity
-from .units import BASE_ORDER, base_units
+from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
+from .units import BASE_ORDER, DISPLAY_UNITS, base_units, per_second
 
 GENERATION_TOOL = "cosim.fmi"
 LOG_CATEGORIES = (("logEvents", "state and time events"),
@@ -43,17 +44,7 @@ class ScalarVariable:
 
 def derivative_unit(unit: str) -> str:
     """Unit of d/dt of a quantity in `unit`: "rad" -> "rad/s", "rad/s" -> "rad/s2"."""
-    if not unit or unit == "1":
-        return "1/s"
-    num, slash, den = unit.partition("/")
-    if not slash:
-        return f"{unit}/s"
-    m = re.fullmatch(r"(.*?)(?:^|\.)s(\d*)", den)
-    if m:
-        k = int(m.group(2) or 1) + 1
-        head = den[: len(den) - len(f"s{m.group(2)}")]
-        return f"{num}/{head}s{k}"
-    return f"{num}/{den}.s"
+    return per_second(unit)
 
 
 def variables(system: System) -> list[ScalarVariable]:
@@ -86,8 +77,11 @@ def variables(system: System) -> list[ScalarVariable]:
                                  "tunable" if q.tunable else "fixed", "exact", desc, q.unit,
                                  q.value, min=lo, max=q.max))
         vr += 1
+    # Integers get their own value references, after the last Real's: FMI 2.0 allows types
+    # to share numbers, but importers that key variables by number alone (casadi) then mix
+    # an event counter up with a Real.
     for k, e in enumerate(list(system.events) + list(system.time_events)):
-        vs.append(ScalarVariable(f"{e.name}_count", "Integer", k, "output", "discrete",
+        vs.append(ScalarVariable(f"{e.name}_count", "Integer", vr + k, "output", "discrete",
                                  "calculated", f"number of {e.name} events so far"
                                  + (f" ({e.description})" if e.description else "")))
     return vs
@@ -138,7 +132,11 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
             attrs = {k: exps[k] for k in BASE_ORDER if k in exps}
             if factor != 1.0:
                 attrs["factor"] = _num(factor)
-            out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/></Unit>')
+            disp = ""
+            if u in DISPLAY_UNITS:
+                dname, dfactor = DISPLAY_UNITS[u]
+                disp = f"<DisplayUnit{_attr(name=dname, factor=_num(dfactor))}/>"
+            out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/>{disp}</Unit>')
         out.append("  </UnitDefinitions>")
     out.append("  <LogCategories>")
     for name, desc in LOG_CATEGORIES:
@@ -146,12 +144,16 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     out.append("  </LogCategories>")
     out.append(f'  <DefaultExperiment{_attr(startTime="0.0", stopTime=_num(system.default_stop_time), stepSize=_num(system.default_step))}/>')
 
+    # Tells a master how Co-Simulation works inside: a sampled law with this period
+    # parameter, and the work one fmi2DoStep may do before it returns fmi2Error.
+    out.append("  <VendorAnnotations>")
     if system.sample_period_parameter:
-        # Tells a master that Co-Simulation runs the law sampled with this period parameter.
-        out.append("  <VendorAnnotations>")
         out.append(f'    <Tool name="{GENERATION_TOOL}"><SampledCoSimulation'
-                   f'{_attr(periodParameter=system.sample_period_parameter)}/></Tool>')
-        out.append("  </VendorAnnotations>")
+                   f'{_attr(periodParameter=system.sample_period_parameter, maxSamplesPerDoStep=CS_MAX_SAMPLES)}/></Tool>')
+    else:
+        out.append(f'    <Tool name="{GENERATION_TOOL}">'
+                   f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
+    out.append("  </VendorAnnotations>")
     out.append("  <ModelVariables>")
     for i, v in enumerate(vs, start=1):
         out.append(f"    <!-- index {i} -->")
@@ -161,6 +163,8 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
         inner = {}
         if v.type == "Real" and v.unit:
             inner["unit"] = v.unit
+            if v.unit in DISPLAY_UNITS:
+                inner["displayUnit"] = DISPLAY_UNITS[v.unit][0]
         if v.min is not None:
             inner["min"] = _num(v.min)
         if v.max is not None:
@@ -242,7 +246,9 @@ def documentation(system: System) -> str:
 <p>FMI 2.0 Model Exchange and Co-Simulation FMU generated by {GENERATION_TOOL} from a casadi
 model. Co-Simulation integrates with an embedded adaptive Dormand&ndash;Prince 5(4) method
 (rtol 1e-10, atol 1e-12, no step-size memory across communication steps); state events are
-located to 1e-12 s, time events are hit exactly. Tunable parameters may change in event mode
+located to 1e-12 s, time events are hit exactly. One fmi2DoStep takes at most
+{CS_MAX_INTERNAL_STEPS} internal steps (accepted or rejected; a sampled law at most
+{CS_MAX_SAMPLES} samples) and returns fmi2Error past that. Tunable parameters may change in event mode
 (Model Exchange) or between steps (Co-Simulation); values outside their bounds are refused with
 fmi2Error.</p>
 {sampled}

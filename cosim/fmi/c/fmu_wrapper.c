@@ -39,8 +39,8 @@
 #define CS_RTOL 1e-10
 #define CS_ATOL 1e-12
 #define CS_EVENT_TOL 1e-12
-#define CS_MAX_SUBSTEPS 10000000L
-#define CS_MAX_SAMPLES 1000000L /* sampled law: samples within one fmi2DoStep */
+/* CS_MAX_INTERNAL_STEPS and CS_MAX_SAMPLES (the work one fmi2DoStep may do) come from
+ * config.h: modelDescription.xml declares the same numbers. */
 
 /* ---- state machine -------------------------------------------------------------------- */
 enum {
@@ -92,6 +92,7 @@ typedef struct {
     double rtol;                   /* CS integrator relative tolerance (atol = rtol / 100) */
     double sample_origin;          /* sampled CS: t_k = sample_origin + k * Ts */
     long long sample_k;
+    int mode;                      /* the instance's mode when the state was taken */
 } Snapshot;
 
 typedef struct {
@@ -487,10 +488,10 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     NONNULL(vr, n, "fmi2GetInteger");
     NONNULL(value, n, "fmi2GetInteger");
     for (i = 0; i < n; i++)
-        if (vr[i] >= (unsigned)NE)
-            return ERR(c, "fmi2GetInteger: unknown value reference %u (this FMU has %d "
-                       "Integer variables)", vr[i], NE);
-    for (i = 0; i < n; i++) value[i] = c->s.count[vr[i]];
+        if (vr[i] < VR_INT || vr[i] >= VR_INT_END)
+            return ERR(c, "fmi2GetInteger: unknown value reference %u (Integer references are "
+                       "%d..%d)", vr[i], VR_INT, VR_INT_END - 1);
+    for (i = 0; i < n; i++) value[i] = c->s.count[vr[i] - VR_INT];
     return fmi2OK;
 }
 
@@ -611,6 +612,9 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     (void)value;
     CHECK("fmi2SetInteger", M_ANY, M_ANY);
     NONNULL(vr, n, "fmi2SetInteger");
+    if (n > 0 && (vr[0] < VR_INT || vr[0] >= VR_INT_END))
+        return ERR(c, "fmi2SetInteger: unknown value reference %u (Integer references are "
+                   "%d..%d, event counters)", vr[0], VR_INT, VR_INT_END - 1);
     if (n > 0)
         return ERR(c, "fmi2SetInteger: value reference %u is an event counter (an output), "
                    "which cannot be set", vr[0]);
@@ -704,6 +708,8 @@ static const char *state_problem(const Snapshot *s, char *buf, size_t len) {
     if (!all_finite(s->y_held, NY)) return "a held output is not finite";
     if (!(s->rtol > 0 && s->rtol <= 1)) return "the integrator tolerance is not in (0, 1]";
     if (!isfinite(s->sample_origin) || s->sample_k < 0) return "the sample clock is invalid";
+    if (s->mode <= 0 || s->mode > M_ERROR || (s->mode & (s->mode - 1)))
+        return "the stored mode is not one of the FMI states";
     return NULL;
 }
 
@@ -717,8 +723,20 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
         return ERR(c, "fmi2GetFMUstate: *state is neither NULL nor a state of this instance");
     if (!s && !(s = state_new(c))) return ERR(c, "fmi2GetFMUstate: out of memory");
     memcpy(s, &c->s, sizeof(Snapshot));
+    s->mode = c->mode;
     *state = s;
     return fmi2OK;
+}
+
+/* The mode a stored state resumes in, for this instance's interface: the mode it was taken
+ * in (a state taken after initialisation resumes stepping in a fresh instance), except that a
+ * failed or erroneous mode, or one of the other interface, resumes where a run can go on. */
+static int restored_mode(const Instance *c, int stored) {
+    int me = c->type == fmi2ModelExchange;
+    int valid = me ? (M_INSTANTIATED | M_INIT | M_EVENT | M_CT | M_TERMINATED)
+                   : (M_INSTANTIATED | M_INIT | M_STEP_COMPLETE | M_TERMINATED);
+    if (stored & valid) return stored;
+    return me ? M_EVENT : M_STEP_COMPLETE;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
@@ -733,8 +751,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     if ((why = state_problem((const Snapshot *)state, buf, sizeof buf)))
         return ERR(c, "fmi2SetFMUstate: invalid state: %s", why);
     memcpy(&c->s, state, sizeof(Snapshot));
-    if (c->mode & (M_STEP_FAILED | M_ERROR))
-        c->mode = c->type == fmi2ModelExchange ? M_EVENT : M_STEP_COMPLETE;
+    c->mode = restored_mode(c, c->s.mode);
     return fmi2OK;
 }
 
@@ -1079,7 +1096,14 @@ static int integrate(Instance *c, double t_end) {
         if (defined && tnext < target) target = tnext;
         if (h > target - c->s.time || target - c->s.time - h < 1e-14 * fmax(1.0, fabs(target)))
             h = target - c->s.time;
-        if (h <= 1e-15 * fmax(1.0, fabs(c->s.time)) || ++steps > CS_MAX_SUBSTEPS) {
+        if (++steps > CS_MAX_INTERNAL_STEPS) {
+            logmsg(c, fmi2Error, LOG_ERROR, "fmi2DoStep: %ld internal integrator steps (the "
+                   "declared budget per fmi2DoStep) reached at t=%.17g, %.17g s before the end "
+                   "of the step at %.17g: shorten the communication step", CS_MAX_INTERNAL_STEPS,
+                   c->s.time, t_end - c->s.time, t_end);
+            return -1;
+        }
+        if (h <= 1e-15 * fmax(1.0, fabs(c->s.time))) {
             logmsg(c, fmi2Error, LOG_ERROR, "integrator: step size underflow at t=%.17g%s",
                    c->s.time, trial_failed ? " (derivatives are not finite within every step "
                    "tried: singular mass matrix or invalid state?)" : "");

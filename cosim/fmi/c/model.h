@@ -21,8 +21,11 @@
 #define VR_Y  (VR_U + NU)
 #define VR_P  (VR_Y + NY)
 #define VR_END (VR_P + NP)
-/* Integer value references: event counters, state events first, then time events. */
+/* Integer value references, after the Reals (a range of their own): the event counters,
+ * state events first, then time events. */
 #define NE (NZ + NT)
+#define VR_INT VR_END
+#define VR_INT_END (VR_INT + NE)
 
 /* Scratch memory for one casadi call (sizes: maxima over all generated functions). */
 typedef struct {
