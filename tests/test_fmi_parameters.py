@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tests.conftest import load_any_system
-from tests.fmi_models.harness import CS, ME, OK, RawFMU
+from tests.fmi_models.harness import CS, ERROR, ME, OK, RawFMU
 
 # (model, tunable mass, value before, value after, start state avoiding end stops)
 CASES = [
@@ -148,4 +148,25 @@ def test_model_exchange_exposes_the_continuous_law(fmu):
     assert f.set_states([0.1]) == OK
     assert f.derivatives(1) == pytest.approx([0.3])
     assert f.get(["u[1]"])[0] == pytest.approx(-(KP * 0.3 + KI * 0.1))
+    f.free()
+
+
+def test_a_state_start_parameter_sets_the_state_and_defaults_do_not_undo_it(fmu):
+    """theta_start (fixed parameter) is theta's initial value for tools that bind values to
+    parameters only; writing every default after the user's start values (fmpy's
+    apply_default_start_values) leaves theta as the user set it."""
+    from fmpy import simulate_fmu
+    path = str(fmu("dip_payload"))
+    for kind in ("ModelExchange", "CoSimulation"):
+        a = simulate_fmu(path, fmi_type=kind, stop_time=0.01, output_interval=0.01,
+                         start_values={"theta_start": 0.05}, output=["theta"])
+        b = simulate_fmu(path, fmi_type=kind, stop_time=0.01, output_interval=0.01,
+                         start_values={"theta": 0.05}, apply_default_start_values=True,
+                         output=["theta"])
+        assert a["theta"][0] == b["theta"][0] == 0.05
+        assert np.array_equal(a["theta"], b["theta"])
+    f = RawFMU(fmu("dip_payload"), CS)
+    f.init()
+    assert f.set({"theta_start": 0.3}) == ERROR          # fixed: before initialisation only
+    assert "start parameter of state theta" in f.last_error()
     f.free()

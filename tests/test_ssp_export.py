@@ -88,35 +88,74 @@ def test_what_ssp_cannot_carry_is_named(tmp_path, scenario):
     assert any("event at t = 1 s" in w and "plant.m3" in w for w in warnings)
 
 
-def test_libcosim_runs_the_ssp_within_regression_tolerance(exported, ours, tmp_path):
+def _libcosim_run(path, signals, stop=STOP, step=STEP):
+    """libcosim (from_ssp_file) over the archive: {label: (step indices k, values)}."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
-    path, _ = exported
-    ex = CosimExecution.from_ssp_file(str(path), step_size=round(STEP * 1e9))
+    ex = CosimExecution.from_ssp_file(str(path), step_size=round(step * 1e9))
     slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
-    n = round(STOP / STEP)
+    n = round(stop / step)
     obs = CosimObserver.create_time_series(buffer_size=n + 10)
     ex.add_observer(obs)
     refs = {}
-    for lab in SIGNALS:
+    for lab in signals:
         comp, var = lab.split(".", 1)
         vr = {v.name.decode(): v.reference for v in ex.slave_variables(slaves[comp])}[var]
         refs[lab] = (slaves[comp], vr)
         obs.start_time_series(slaves[comp], vr, CosimVariableType.REAL)
-    assert ex.simulate_until(round(STOP * 1e9))
+    assert ex.simulate_until(round(stop * 1e9))
+    out = {}
     for lab, (idx, vr) in refs.items():
         t, _, v = obs.time_series_real_samples(idx, vr, from_step=1, sample_count=n)
-        k = np.rint(np.asarray(t) * 1e-9 / STEP).astype(int)
+        k = np.rint(np.asarray(t) * 1e-9 / step).astype(int)
         assert len(k) >= n - 1
         if lab.startswith("ctrl."):
             # libcosim observes an output after the step to t, before the inputs of t
             # arrive; our rule (master/README.md) records it after: the sample taken at t
             k = k - 1
+        out[lab] = (k, np.asarray(v))
+    return out
+
+
+def _assert_libcosim_equals_ours(path, ours, stop=STOP):
+    for lab, (k, v) in _libcosim_run(path, SIGNALS, stop).items():
         b = ours.signals[lab][k]
         bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
-        assert np.all(np.abs(np.asarray(v) - b) <= bound), lab
+        assert np.all(np.abs(v - b) <= bound), (lab, np.max(np.abs(v - b)))
+
+
+def test_libcosim_runs_the_ssp_within_regression_tolerance(exported, ours, tmp_path):
+    path, _ = exported
+    _assert_libcosim_equals_ours(path, ours)
     assert np.ptp(ours.signals["plant.x[1]"]) > 0.1         # the cart moved to 0.2 m
+
+
+def test_libcosim_starts_dip_lqr_ic1_from_its_initial_state(tmp_path):
+    """The scenario's start values of the states (y, theta, phi) are bound to the FMU's start
+    parameters (y_start, ...): libcosim applies bindings to parameters and inputs only, and
+    used to run from rest. Its run (both FMUs as co-simulation) equals our master's."""
+    import yaml
+    from tests.conftest import build_fmu_cached
+    from cosim.fmi.__main__ import ROOT
+    build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
+    doc = yaml.safe_load((ROOT / "scenarios" / "dip_lqr_ic1.yaml").read_text())
+    doc.update(name="dip_lqr_ic1_cs", stop_time=1.0, step=STEP, expect=[], plots=[])
+    doc.pop("record_step", None)
+    for c in doc["components"].values():
+        c["fmu"] = str(ROOT / "fmus" / f"{c['fmu']}.fmu")
+        c["interface"] = "co-simulation"
+    p = tmp_path / "dip_lqr_ic1_cs.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    ours = run_scenario(p, progress=False, analyse=False)
+    path, warnings = export_ssp(p, tmp_path)
+    text = zipfile.ZipFile(path).read("SystemStructure.ssd").decode()
+    assert 'name="theta_start"' in text and 'name="theta"' not in text
+    assert not any("start values of" in w for w in warnings)
+    got = _libcosim_run(path, SIGNALS, stop=1.0)
+    k, theta = got["plant.x[2]"]
+    assert abs(theta[0] - 0.1) < 1e-3 and abs(got["plant.x[1]"][1][0] - 0.1) < 1e-3
+    _assert_libcosim_equals_ours(path, ours, stop=1.0)
 
 
 def _fmpy_bindings(path):

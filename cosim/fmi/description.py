@@ -1,7 +1,8 @@
 """modelDescription.xml and the documentation page of an FMU, from a `System`.
 
 Variable order (and so the 1-based indices used by ModelStructure) follows the value-reference
-layout of c/model.h: states, derivatives, inputs, outputs, parameters (all Real, so a Real's
+layout of c/model.h: states, derivatives, inputs, outputs, parameters, the states' start
+parameters (all Real, so a Real's
 value reference is its index - 1), then the Integer event counters, whose value references
 follow the last Real's (each type its own range).
 """
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from cosim.modeling import System
+from cosim.modeling import ModelError, System
 
 from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
 from .units import BASE_ORDER, DISPLAY_UNITS, base_units, per_second
@@ -47,6 +48,12 @@ def derivative_unit(unit: str) -> str:
     return per_second(unit)
 
 
+def start_parameter_name(state: str) -> str:
+    """"theta" -> "theta_start", "e[2]" -> "e_start[2]" (a valid structured name)."""
+    base, bracket, index = state.partition("[")
+    return f"{base}_start{bracket}{index}"
+
+
 def variables(system: System) -> list[ScalarVariable]:
     vs: list[ScalarVariable] = []
     vr = 0
@@ -77,6 +84,18 @@ def variables(system: System) -> list[ScalarVariable]:
                                  "tunable" if q.tunable else "fixed", "exact", desc, q.unit,
                                  q.value, min=lo, max=q.max))
         vr += 1
+    # The states' initial values as parameters: SSP tools bind values to parameters and
+    # inputs only (libcosim), so a state's start is reachable there through its parameter.
+    taken = {v.name for v in vs}
+    for s in system.states:
+        name = start_parameter_name(s.name)
+        if name in taken:
+            raise ModelError(f"{system.name}: the start parameter {name!r} of state {s.name!r} "
+                             "has the name of another variable; rename one of them")
+        vs.append(ScalarVariable(name, "Real", vr, "parameter", "fixed", "exact",
+                                 f"initial value of state {s.name} (setting it before "
+                                 "initialisation sets the state)", s.unit, s.start))
+        vr += 1
     # Integers get their own value references, after the last Real's: FMI 2.0 allows types
     # to share numbers, but importers that key variables by number alone (casadi) then mix
     # an event counter up with a Real.
@@ -102,7 +121,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     ne = len(system.events)
     idx_state, idx_der = 1, 1 + nx
     idx_in, idx_out, idx_par = 1 + 2 * nx, 1 + 2 * nx + nu, 1 + 2 * nx + nu + ny
-    idx_cnt = idx_par + np_
+    idx_cnt = idx_par + np_ + nx           # after the states' start parameters
 
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            "<fmiModelDescription" + _attr(

@@ -5,7 +5,9 @@ resources/, run through the FMU's Co-Simulation interface, as SSP tools do: a co
 CS interface is its sampled law), a typed Connector with unit for every input and output,
 a Connection per scalar link (a unit factor other than 1 as a LinearTransformation), the
 component's parameters and start values as an inline ParameterBinding, the units, and the
-DefaultExperiment. A constant signal feeding an input becomes that input's start value
+DefaultExperiment. A state's start value is bound to the state's start parameter
+(``<state>_start``, which our FMUs declare), since tools apply bindings to parameters and inputs
+only. A constant signal feeding an input becomes that input's start value
 (never set again, it holds). What SSP 1.0 cannot carry is named in the warnings: timed
 scenario events, time-varying signals, records, expectations, the ME solver settings.
 Written with xml.etree and zipfile only; entries are written in a fixed order with a fixed
@@ -60,6 +62,24 @@ def _type_elem(parent, v, ns="ssc"):
     return ET.SubElement(parent, _q(f"{ns}:{v.type}"), attrs)
 
 
+def _start_parameter_name(state: str) -> str:
+    base, bracket, index = state.partition("[")
+    return f"{base}_start{bracket}{index}"
+
+
+def _bindable(cp, v):
+    """The variable a start value of `v` is bound to: a state's start parameter when the FMU
+    declares one (``theta_start`` for ``theta``; SSP tools such as libcosim apply bindings to
+    parameters and inputs only), else `v` itself."""
+    if v.causality in ("parameter", "input"):
+        return v
+    name = _start_parameter_name(v.name)
+    for w in cp.vars.values():
+        if w.name == name and w.causality == "parameter" and w.type == v.type:
+            return w
+    return v
+
+
 def ssd_text(plan: Plan) -> tuple[str, dict[str, Path], list[str]]:
     """(SystemStructure.ssd text, {resource name: FMU path}, warnings)."""
     sc = plan.scenario
@@ -107,7 +127,7 @@ def ssd_text(plan: Plan) -> tuple[str, dict[str, Path], list[str]]:
                 _type_elem(c, v)
                 if v.type == "Real" and v.unit:
                     units.add(v.unit)
-        values = [(v, x) for v, x in cp.start_values]
+        values = [(_bindable(cp, v), x) for v, x in cp.start_values]
         odd = [v.name for v, _ in values if v.causality not in ("parameter", "input")]
         if odd:
             warnings.append(f"component {cp.name!r}: start values of {', '.join(odd)} (not "

@@ -85,6 +85,7 @@ typedef struct {
     double x[ATLEAST1(NX)];
     double u[ATLEAST1(NU)];
     double p[ATLEAST1(NP)];
+    double x_start[ATLEAST1(NX)];  /* the start parameters of the states */
     int count[ATLEAST1(NE)];
     int t_fired[ATLEAST1(NT)];
     double z_prev[ATLEAST1(NZ)];   /* CS: indicators at the last accepted point; ME: signs */
@@ -175,6 +176,7 @@ static int all_finite(const double *v, int n) {
 static void snapshot_defaults(Snapshot *s) {
     memset(s, 0, sizeof *s);
     if (NX) memcpy(s->x, X_START, sizeof(double) * NX);
+    if (NX) memcpy(s->x_start, X_START, sizeof(double) * NX);
     if (NU) memcpy(s->u, U_START, sizeof(double) * NU);
     if (NP) memcpy(s->p, P_START, sizeof(double) * NP);
     s->rtol = CS_RTOL;
@@ -473,8 +475,10 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             if (!have_y && eval_outputs(c)) return fmi2Error;
             have_y = 1;
             value[i] = c->y[r - VR_Y];
-        } else {
+        } else if (r < VR_XS) {
             value[i] = c->s.p[r - VR_P];
+        } else {
+            value[i] = c->s.x_start[r - VR_XS];
         }
     }
     return fmi2OK;
@@ -546,6 +550,15 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
             return NULL;
     } else if (r < VR_P) {
         snprintf(buf, len, "output %s is calculated and cannot be set", Y_NAMES[r - VR_Y]);
+    } else if (r >= VR_XS) {
+        if (!init)
+            snprintf(buf, len, "start parameter of state %s can only be set before "
+                     "initialization ends, not in %s", X_NAMES[r - VR_XS], mode_name(c->mode));
+        else if (!isfinite(v))
+            snprintf(buf, len, "start parameter of state %s must be finite, got %g",
+                     X_NAMES[r - VR_XS], v);
+        else
+            return NULL;
     } else {
         int k = (int)(r - VR_P);
         int ok = init || (P_TUNABLE[k] && (c->mode & (me ? M_EVENT : M_STEP_COMPLETE)));
@@ -590,6 +603,12 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             c->s.x[r - VR_X] = value[i];
         } else if (r >= VR_U && r < VR_Y) {
             c->s.u[r - VR_U] = value[i];
+        } else if (r >= VR_XS) {
+            /* A changed start parameter sets its state (so a tool that writes every default
+             * after the user's start values does not undo them); the last change wins. */
+            int k = (int)(r - VR_XS);
+            if (value[i] != c->s.x_start[k]) c->s.x[k] = value[i];
+            c->s.x_start[k] = value[i];
         } else {
             int k = (int)(r - VR_P);
 #if SAMPLE_PERIOD_INDEX >= 0
@@ -682,6 +701,11 @@ static const char *state_problem(const Snapshot *s, char *buf, size_t len) {
     for (i = 0; i < NX; i++)
         if (!isfinite(s->x[i])) {
             snprintf(buf, len, "state %s is %g", X_NAMES[i], s->x[i]);
+            return buf;
+        }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(s->x_start[i])) {
+            snprintf(buf, len, "start parameter of state %s is %g", X_NAMES[i], s->x_start[i]);
             return buf;
         }
     for (i = 0; i < NU; i++)

@@ -14,13 +14,16 @@
 /* C has no zero-length arrays: every table is sized at least 1. */
 #define ATLEAST1(n) ((n) > 0 ? (n) : 1)
 
-/* Real value references: [states | derivatives | inputs | outputs | parameters]. */
+/* Real value references: [states | derivatives | inputs | outputs | parameters |
+ * start parameters of the states].  A start parameter (<state>_start) is the state's initial
+ * value as a parameter, for tools that bind values to parameters and inputs only. */
 #define VR_X  0
 #define VR_DX (VR_X + NX)
 #define VR_U  (VR_DX + NX)
 #define VR_Y  (VR_U + NU)
 #define VR_P  (VR_Y + NY)
-#define VR_END (VR_P + NP)
+#define VR_XS (VR_P + NP)
+#define VR_END (VR_XS + NX)
 /* Integer value references, after the Reals (a range of their own): the event counters,
  * state events first, then time events. */
 #define NE (NZ + NT)
