@@ -1,4 +1,5 @@
-"""`python -m cosim.fmi [name ...]`: build FMUs into fmus/ (only those whose content changed).
+"""`python -m cosim.fmi [--fmi 3] [name ...]`: build FMUs into fmus/ (FMI 3.0: fmus/fmi3/), only
+those whose content changed.
 
 A name is looked up as models/<name>.py (a plant: `model()`) or controllers/<name>.py (a
 controller: `system(design)`, the design read from controllers/designs/<name>.yaml). With no
@@ -84,13 +85,16 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="models/<name>.py or controllers/<name>.py")
     ap.add_argument("--out", default=str(ROOT / "fmus"), help="output folder (default fmus/)")
     ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help="FMI version (default 2; 3 builds into <out>/fmi3/)")
     args = ap.parse_args(argv)
+    out = Path(args.out) / "fmi3" if args.fmi == 3 else Path(args.out)
     names = args.names or plant_names() + controller_names()
     failed = 0
     for name in names:
         try:
             system = load_system(name)
-            build_fmu(system, args.out, force=args.force, verbose=True)
+            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi)
         except SkipBuild as e:
             print(e)
             continue

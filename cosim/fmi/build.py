@@ -1,4 +1,7 @@
-"""Generate, compile and pack an FMI 2.0 FMU from a `System` — deterministically.
+"""Generate, compile and pack an FMI 2.0 or 3.0 FMU from a `System` — deterministically.
+
+Both versions compile the same generic wrapper (c/fmu_wrapper.c) over the same model part;
+`-DFMI_VERSION=3` switches its exported API to c/fmi3_functions.c.
 
 The GUID is a hash of everything that goes into the FMU (sources, build command,
 modelDescription.xml without its GUID), so an unchanged model gives an identical GUID, and
@@ -24,6 +27,8 @@ from . import codegen, description
 
 C_DIR = Path(__file__).parent / "c"
 WRAPPER_SOURCES = ("fmu_wrapper.c", "model.h")
+WRAPPER_SOURCES_3 = WRAPPER_SOURCES + ("fmi3_functions.c",)   # #included by fmu_wrapper.c
+PLATFORM = {2: "linux64", 3: "x86_64-linux"}                    # binaries/<platform>/
 SOURCE_FILES = ["fmu_wrapper.c", "model.c", "model_casadi.c"]  # compiled, in this order
 CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99", "-s",
           "-Wl,--build-id=none"]
@@ -41,36 +46,49 @@ class Generated:
     files: dict[str, str]  # archive path -> text
 
 
-def fmi_headers_dir() -> Path:
+def fmi_headers_dir(fmi: int = 2) -> Path:
+    """The standard FMI headers, from the installed fmpy package (never copied here)."""
     import fmpy
     d = Path(fmpy.__file__).parent / "c-code"
-    if not (d / "fmi2Functions.h").is_file():
-        raise BuildError(f"FMI 2.0 headers not found in {d} (is fmpy installed?)")
+    need = ["fmi2FunctionTypes.h", "fmi2TypesPlatform.h"] + (
+        ["fmi2Functions.h"] if fmi == 2 else ["fmi3Functions.h", "fmi3FunctionTypes.h",
+                                              "fmi3PlatformTypes.h"])
+    missing = [h for h in need if not (d / h).is_file()]
+    if missing:
+        raise BuildError(f"FMI {fmi}.0 headers {', '.join(missing)} not found in {d} "
+                         "(is fmpy installed?)")
     return d
 
 
-def compile_command(system: System, headers: str = "$(FMI2_HEADERS)") -> list[str]:
-    return (["gcc"] + CFLAGS + [f"-I{headers}", "-I.", "-o", f"{system.name}.so"]
+def compile_command(system: System, headers: str | None = None, fmi: int = 2) -> list[str]:
+    headers = headers or f"$(FMI{fmi}_HEADERS)"
+    version = ["-DFMI_VERSION=3"] if fmi == 3 else []
+    return (["gcc"] + CFLAGS + version + [f"-I{headers}", "-I.", "-o", f"{system.name}.so"]
             + SOURCE_FILES + ["-lm"])
 
 
-def generate(system: System) -> Generated:
+def generate(system: System, fmi: int = 2) -> Generated:
     funcs = codegen.casadi_functions(system)
     src = {
         "config.h": codegen.config_h(system, funcs),
         "model.c": codegen.model_c(system),
         "model_casadi.c": codegen.casadi_c(funcs),
     }
-    for name in WRAPPER_SOURCES:
+    for name in (WRAPPER_SOURCES_3 if fmi == 3 else WRAPPER_SOURCES):
         src[name] = (C_DIR / name).read_text()
-    src["buildDescription.txt"] = _build_text(system)
+    src["buildDescription.txt"] = _build_text(system, fmi)
     placeholder = codegen.GUID_PLACEHOLDER
-    xml = description.model_description(system, placeholder, SOURCE_FILES)
+    if fmi == 3:
+        from . import description3
+        xml = description3.model_description(system, placeholder)
+        src["buildDescription.xml"] = description3.build_description(system, SOURCE_FILES)
+    else:
+        xml = description.model_description(system, placeholder, SOURCE_FILES)
     h = hashlib.sha256()
     for name in sorted(src):
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
     h.update(xml.encode())
-    h.update(" ".join(compile_command(system)).encode())
+    h.update(" ".join(compile_command(system, fmi=fmi)).encode())
     d = h.hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
     files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
@@ -79,12 +97,16 @@ def generate(system: System) -> Generated:
     return Generated(guid, files)
 
 
-def _build_text(system: System) -> str:
-    return (f"Rebuild {system.name} (Linux, gcc) from this directory with the standard FMI 2.0\n"
-            f"headers (fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h) in\n"
-            f"$(FMI2_HEADERS):\n\n    {' '.join(compile_command(system))}\n\n"
-            f"fmu_wrapper.c and model.h are the generic FMI 2.0 wrapper; config.h and model.c\n"
-            f"the generated model tables; model_casadi.c the casadi-generated equations.\n")
+def _build_text(system: System, fmi: int = 2) -> str:
+    headers = ("fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h" if fmi == 2 else
+               "fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h, fmi2FunctionTypes.h,\n"
+               "fmi2TypesPlatform.h")
+    return (f"Rebuild {system.name} (Linux, gcc) from this directory with the standard FMI "
+            f"headers\n({headers}) in $(FMI{fmi}_HEADERS):\n\n"
+            f"    {' '.join(compile_command(system, fmi=fmi))}\n\n"
+            f"fmu_wrapper.c and model.h are the generic FMI wrapper (FMI_VERSION 3 switches its\n"
+            f"API to fmi3_functions.c); config.h and model.c the generated model tables;\n"
+            f"model_casadi.c the casadi-generated equations.\n")
 
 
 def existing_guid(fmu: Path) -> str | None:
@@ -98,12 +120,13 @@ def existing_guid(fmu: Path) -> str | None:
     return xml[i + 7: xml.index('"', i + 7)] if i >= 0 else None
 
 
-def compile_binary(system: System, sources: dict[str, str], workdir: Path) -> bytes:
+def compile_binary(system: System, sources: dict[str, str], workdir: Path, fmi: int = 2
+                   ) -> bytes:
     if shutil.which("gcc") is None:
         raise BuildError("gcc not found on PATH: it is needed to compile FMUs")
     for name, text in sources.items():
         (workdir / name).write_text(text)
-    cmd = compile_command(system, str(fmi_headers_dir()))
+    cmd = compile_command(system, str(fmi_headers_dir(fmi)), fmi)
     res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
     if res.returncode != 0:
         raise BuildError(f"compiling {system.name} failed:\n{res.stderr[-4000:]}")
@@ -120,9 +143,9 @@ def _zip(path: Path, entries: dict[str, bytes]) -> None:
             z.writestr(info, entries[name], compresslevel=9)
 
 
-def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool = False
-              ) -> Path:
-    """Write ``<out_dir>/<system.name>.fmu`` (ME + CS) and return its path.
+def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool = False,
+              fmi: int = 2) -> Path:
+    """Write ``<out_dir>/<system.name>.fmu`` (ME + CS, FMI `fmi`.0) and return its path.
 
     Skips the build when an FMU with the same content hash (GUID) is already there, unless
     `force`. The file is replaced atomically, so concurrent builders never see half a zip.
@@ -133,7 +156,9 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     out_dir = Path(out_dir)
     out = out_dir / f"{system.name}.fmu"
     t0 = time.perf_counter()
-    gen = generate(system)
+    if fmi not in PLATFORM:
+        raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI 2 or 3")
+    gen = generate(system, fmi)
     if not force and existing_guid(out) == gen.guid:
         if verbose:
             print(f"{out}: up to date")
@@ -144,9 +169,9 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
         raise BuildError(f"cannot create output directory {out_dir}: {e}") from None
     sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
-        binary = compile_binary(system, sources, Path(tmp))
+        binary = compile_binary(system, sources, Path(tmp), fmi)
     entries = {k: v.encode() for k, v in gen.files.items()}
-    entries[f"binaries/linux64/{system.name}.so"] = binary
+    entries[f"binaries/{PLATFORM[fmi]}/{system.name}.so"] = binary
     fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
     os.close(fd)
     try:

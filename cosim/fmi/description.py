@@ -96,6 +96,13 @@ def variables(system: System) -> list[ScalarVariable]:
                                  f"initial value of state {s.name} (setting it before "
                                  "initialisation sets the state)", s.unit, s.start))
         vr += 1
+    # The event indicators (FMI 3.0 declares them as variables; 2.0 shows them as locals).
+    for e in system.events:
+        vs.append(ScalarVariable(f"{e.name}_indicator", "Real", vr, "local", "continuous",
+                                 "calculated", f"event indicator of {e.name}: the event fires "
+                                 "when it crosses zero"
+                                 + {1: " upwards", -1: " downwards"}.get(int(e.direction), "")))
+        vr += 1
     # Integers get their own value references, after the last Real's: FMI 2.0 allows types
     # to share numbers, but importers that key variables by number alone (casadi) then mix
     # an event counter up with a Real.
@@ -104,6 +111,31 @@ def variables(system: System) -> list[ScalarVariable]:
                                  "calculated", f"number of {e.name} events so far"
                                  + (f" ({e.description})" if e.description else "")))
     return vs
+
+
+def unit_definitions(vs: list[ScalarVariable]) -> list[str]:
+    """<UnitDefinitions> lines (the same in FMI 2.0 and 3.0): base units, display units."""
+    out: list[str] = []
+    units = sorted({v.unit for v in vs if v.unit})
+    if not units:
+        return out
+    out.append("  <UnitDefinitions>")
+    for u in units:
+        b = base_units(u)
+        if b is None:
+            out.append(f'    <Unit{_attr(name=u)}/>')
+            continue
+        factor, exps = b
+        attrs = {k: exps[k] for k in BASE_ORDER if k in exps}
+        if factor != 1.0:
+            attrs["factor"] = _num(factor)
+        disp = ""
+        if u in DISPLAY_UNITS:
+            dname, dfactor = DISPLAY_UNITS[u]
+            disp = f"<DisplayUnit{_attr(name=dname, factor=_num(dfactor))}/>"
+        out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/>{disp}</Unit>')
+    out.append("  </UnitDefinitions>")
+    return out
 
 
 def _num(v: float) -> str:
@@ -121,7 +153,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     ne = len(system.events)
     idx_state, idx_der = 1, 1 + nx
     idx_in, idx_out, idx_par = 1 + 2 * nx, 1 + 2 * nx + nu, 1 + 2 * nx + nu + ny
-    idx_cnt = idx_par + np_ + nx           # after the states' start parameters
+    idx_cnt = idx_par + np_ + nx + ne      # after the start parameters and the indicators
 
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            "<fmiModelDescription" + _attr(
@@ -139,24 +171,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     out.append(f"    <SourceFiles>{files}</SourceFiles>")
     out.append("  </CoSimulation>")
 
-    units = sorted({v.unit for v in vs if v.unit})
-    if units:
-        out.append("  <UnitDefinitions>")
-        for u in units:
-            b = base_units(u)
-            if b is None:
-                out.append(f'    <Unit{_attr(name=u)}/>')
-                continue
-            factor, exps = b
-            attrs = {k: exps[k] for k in BASE_ORDER if k in exps}
-            if factor != 1.0:
-                attrs["factor"] = _num(factor)
-            disp = ""
-            if u in DISPLAY_UNITS:
-                dname, dfactor = DISPLAY_UNITS[u]
-                disp = f"<DisplayUnit{_attr(name=dname, factor=_num(dfactor))}/>"
-            out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/>{disp}</Unit>')
-        out.append("  </UnitDefinitions>")
+    out += unit_definitions(vs)
     out.append("  <LogCategories>")
     for name, desc in LOG_CATEGORIES:
         out.append(f"    <Category{_attr(name=name, description=desc)}/>")

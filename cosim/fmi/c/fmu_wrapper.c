@@ -33,7 +33,20 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifndef FMI_VERSION
+#define FMI_VERSION 2
+#endif
+#if FMI_VERSION == 3
+/* FMI 3.0: the fmi2* functions below are the shared core (not exported: only the types are
+ * taken from the 2.0 headers); fmi3_functions.c, included at the end, is the exported API. */
+#include "fmi2TypesPlatform.h"
+#include "fmi2FunctionTypes.h"
+#include "fmi3Functions.h"
+#define fmi2TypesPlatform "default"
+#define fmi2Version "2.0"
+#else
 #include "fmi2Functions.h"
+#endif
 #include "model.h"
 
 #define CS_RTOL 1e-10
@@ -103,6 +116,10 @@ typedef struct {
     char *name;
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
+#if FMI_VERSION == 3
+    fmi3LogMessageCallback log3;   /* FMI 3.0 logger (no instance name, no format string) */
+#endif
+    int early_return;              /* CS: return from a step at a state event inside it */
     unsigned log_mask;
     ModelWork work;
     double y[ATLEAST1(NY)];
@@ -132,16 +149,23 @@ static void escape_percent(const char *in, char *out, size_t n) {
 
 static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ...) {
     char buf[1024], msg[2048];
+    const char *category = LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
+                                     cat == LOG_ERROR ? 2 : 3];
     va_list ap;
-    if (!c || !c->logger) return;
+    if (!c) return;
     /* Errors are always reported: a refused call must say why. */
     if (st != fmi2Error && !(c->log_mask & cat)) return;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+#if FMI_VERSION == 3
+    (void)msg;
+    if (c->log3) c->log3(c->env, (fmi3Status)st, category, buf);  /* plain text in 3.0 */
+#else
+    if (!c->logger) return;
     escape_percent(buf, msg, sizeof msg);
-    c->logger(c->env, c->name, st, LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
-                                                  cat == LOG_ERROR ? 2 : 3], msg);
+    c->logger(c->env, c->name, st, category, msg);
+#endif
 }
 
 #define ERR(c, ...) (logmsg((c), fmi2Error, LOG_ERROR, __VA_ARGS__), fmi2Error)
@@ -348,6 +372,23 @@ static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
     cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", msg);
 }
 
+/* A fresh instance in mode Instantiated (the caller sets its logger). */
+static Instance *new_instance(const char *name, fmi2Type type, int logging_on) {
+    Instance *c = (Instance *)calloc(1, sizeof(Instance));
+    if (!c) return NULL;
+    c->name = (char *)malloc(strlen(name) + 1);
+    if (!c->name) {
+        free(c);
+        return NULL;
+    }
+    strcpy(c->name, name);
+    c->type = type;
+    c->log_mask = logging_on ? (LOG_EVENTS | LOG_WARNING | LOG_ERROR | LOG_CALLS) : 0;
+    c->mode = M_INSTANTIATED;
+    snapshot_defaults(&c->s);
+    return c;
+}
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging_on) {
@@ -369,20 +410,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                           guid ? guid : "(null)", MODEL_GUID);
         return NULL;
     }
-    c = (Instance *)calloc(1, sizeof(Instance));
+    c = new_instance(name, type, logging_on);
     if (!c) return NULL;
-    c->name = (char *)malloc(strlen(name) + 1);
-    if (!c->name) {
-        free(c);
-        return NULL;
-    }
-    strcpy(c->name, name);
-    c->type = type;
     c->logger = cb->logger;
     c->env = cb->componentEnvironment;
-    c->log_mask = logging_on ? (LOG_EVENTS | LOG_WARNING | LOG_ERROR | LOG_CALLS) : 0;
-    c->mode = M_INSTANTIATED;
-    snapshot_defaults(&c->s);
     return c;
 }
 
@@ -454,6 +485,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     Instance *c = (Instance *)comp;
     size_t i;
     int have_y = 0, have_dx = 0;
+    int have_z = 0;
     CHECK("fmi2GetReal", M_READABLE, M_READABLE);
     NONNULL(vr, n, "fmi2GetReal");
     NONNULL(value, n, "fmi2GetReal");
@@ -477,8 +509,12 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             value[i] = c->y[r - VR_Y];
         } else if (r < VR_XS) {
             value[i] = c->s.p[r - VR_P];
-        } else {
+        } else if (r < VR_Z) {
             value[i] = c->s.x_start[r - VR_XS];
+        } else {
+            if (!have_z && eval_z(c, c->s.x, c->z)) return fmi2Error;
+            have_z = 1;
+            value[i] = c->z[r - VR_Z];
         }
     }
     return fmi2OK;
@@ -550,6 +586,9 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
             return NULL;
     } else if (r < VR_P) {
         snprintf(buf, len, "output %s is calculated and cannot be set", Y_NAMES[r - VR_Y]);
+    } else if (r >= VR_Z) {
+        snprintf(buf, len, "event indicator %s is calculated and cannot be set",
+                 EVENT_NAMES[r - VR_Z]);
     } else if (r >= VR_XS) {
         if (!init)
             snprintf(buf, len, "start parameter of state %s can only be set before "
@@ -1155,6 +1194,7 @@ static int integrate(Instance *c, double t_end) {
             c->s.time += tau;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
             if (fire(c, k) || eval_z(c, c->s.x, c->s.z_prev)) return -1;
+            if (c->early_return && c->s.time < t_end) return 1;   /* FMI 3.0 early return */
         } else {
             c->s.time = (h == target - c->s.time) ? target : c->s.time + h;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
@@ -1208,9 +1248,10 @@ static int run_samples(Instance *c, double t_end) {
 #endif
 }
 
-fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
-    Instance *c = (Instance *)comp;
-    (void)no_set_prior;
+/* One communication step; *early = 1 if it ended early at a state event (c->early_return). */
+static fmi2Status do_step(Instance *c, double t, double h, int *early) {
+    int r;
+    *early = 0;
     CHECK("fmi2DoStep", 0, M_STEP_COMPLETE);
     if (!isfinite(t) || !isfinite(h) || h < 0)
         return ERR(c, "fmi2DoStep: invalid step t=%g, h=%g (need finite t and h >= 0)", t, h);
@@ -1219,11 +1260,19 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
                    "time %.17g", t, c->s.time);
     c->s.time = t;
     if (h == 0) return fmi2OK;
-    if (sampled() ? run_samples(c, t + h) : integrate(c, t + h)) {
+    r = sampled() ? run_samples(c, t + h) : integrate(c, t + h);
+    if (r < 0) {
         c->mode = M_ERROR;
         return fmi2Error;
     }
+    *early = r > 0;
     return fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
+    int early;
+    (void)no_set_prior;
+    return do_step((Instance *)comp, t, h, &early);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component comp) {
@@ -1303,3 +1352,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind kind,
     CHECK("fmi2GetStringStatus", 0, M_STEP_COMPLETE | M_STEP_FAILED | M_TERMINATED);
     return ERR(c, "fmi2GetStringStatus: no String status is provided");
 }
+
+#if FMI_VERSION == 3
+#include "fmi3_functions.c"
+#endif

@@ -1,4 +1,4 @@
-/* model.h - the contract between the generic FMI 2.0 wrapper (fmu_wrapper.c) and one
+/* model.h - the contract between the generic FMI 2.0 / 3.0 wrapper (fmu_wrapper.c) and one
  * generated model (config.h + model.c + model_casadi.c).
  *
  * The wrapper knows nothing about a particular model: sizes and value-reference layout come
@@ -15,7 +15,7 @@
 #define ATLEAST1(n) ((n) > 0 ? (n) : 1)
 
 /* Real value references: [states | derivatives | inputs | outputs | parameters |
- * start parameters of the states].  A start parameter (<state>_start) is the state's initial
+ * start parameters of the states | event indicators].  A start parameter (<state>_start) is the state's initial
  * value as a parameter, for tools that bind values to parameters and inputs only. */
 #define VR_X  0
 #define VR_DX (VR_X + NX)
@@ -23,12 +23,15 @@
 #define VR_Y  (VR_U + NU)
 #define VR_P  (VR_Y + NY)
 #define VR_XS (VR_P + NP)
-#define VR_END (VR_XS + NX)
+#define VR_Z  (VR_XS + NX)   /* event indicators (calculated, read-only) */
+#define VR_END (VR_Z + NZ)
 /* Integer value references, after the Reals (a range of their own): the event counters,
  * state events first, then time events. */
 #define NE (NZ + NT)
 #define VR_INT VR_END
 #define VR_INT_END (VR_INT + NE)
+/* FMI 3.0: the independent variable `time` (Float64), after every other reference. */
+#define VR_TIME VR_INT_END
 
 /* Scratch memory for one casadi call (sizes: maxima over all generated functions). */
 typedef struct {
@@ -67,5 +70,8 @@ int model_reset(int k, const double *x, const double *u, const double *p, double
 /* Forward directional derivative: (dxdot, dy) = J(x, u, p) * (dx, du). */
 int model_jvp(const double *x, const double *u, const double *p, const double *dx,
               const double *du, double *dxdot, double *dy, ModelWork *w);
+/* Reverse (adjoint) derivative: (bx, bu) = J(x, u, p)^T * (wdx, wy). */
+int model_vjp(const double *x, const double *u, const double *p, const double *wdx,
+              const double *wy, double *bx, double *bu, ModelWork *w);
 
 #endif

@@ -1,0 +1,542 @@
+/* fmi3_functions.c - the FMI 3.0 API over the core of fmu_wrapper.c (which #includes this file
+ * when compiled with -DFMI_VERSION=3).  The core keeps its FMI 2.0 shape (modes, checks,
+ * integrator, events, FMU states); here each fmi3* call is mapped onto it:
+ *
+ * - value references are the same numbers as in the 2.0 FMU; Float64 is Real, Int32 is the
+ *   Integer range (event counters).  Every variable is a scalar, so nValues == nValueReferences.
+ * - ModelExchange as in 2.0 (UpdateDiscreteStates is NewDiscreteStates).  CoSimulation has
+ *   no event mode (hasEventMode="false"); with earlyReturnAllowed a step ends at the first
+ *   state event inside it (the reset applied), lastSuccessfulTime at the event.
+ * - Adjoint derivatives from casadi's reverse mode (model_vjp), directional ones forward.
+ * - What this FMU does not have (clocks, structural parameters, scheduled execution, other
+ *   variable types) is refused with fmi3Error and a message, never ignored.
+ */
+
+#define F3(c) ((Instance *)(c))
+#define ST(x) ((fmi3Status)(x))
+
+static const char *kind_name(int type) {
+    return type == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation";
+}
+
+static fmi3Status refuse(fmi3Instance inst, const char *fn, const char *why) {
+    Instance *c = F3(inst);
+    if (!c) return fmi3Error;
+    logmsg(c, fmi2Error, LOG_ERROR, "%s: %s", fn, why);
+    return fmi3Error;
+}
+
+/* The 3.0 instantiation: same checks as fmi2Instantiate, the 3.0 logger. */
+static Instance *instantiate3(fmi3String name, fmi2Type type, fmi3String token,
+                              fmi3Boolean logging_on, fmi3InstanceEnvironment env,
+                              fmi3LogMessageCallback log) {
+    Instance *c;
+    if (!log) return NULL;
+    if (!name || !name[0]) {
+        log(env, fmi3Error, "logStatusError", "fmi3Instantiate: missing instance name");
+        return NULL;
+    }
+    if (!token || strcmp(token, MODEL_GUID) != 0) {
+        char buf[512];
+        snprintf(buf, sizeof buf, "fmi3Instantiate%s: instantiationToken %s does not match "
+                 "this binary (%s)", type == fmi2ModelExchange ? "ModelExchange" :
+                 "CoSimulation", token ? token : "(null)", MODEL_GUID);
+        log(env, fmi3Error, "logStatusError", buf);
+        return NULL;
+    }
+    c = new_instance(name, type, logging_on);
+    if (!c) return NULL;
+    c->log3 = log;
+    c->env = env;
+    return c;
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean on, size_t n,
+                               const fmi3String categories[]) {
+    return ST(fmi2SetDebugLogging(inst, on, n, categories));
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
+                                          fmi3String resources, fmi3Boolean visible,
+                                          fmi3Boolean logging_on, fmi3InstanceEnvironment env,
+                                          fmi3LogMessageCallback log) {
+    (void)resources;
+    (void)visible;
+    return instantiate3(name, fmi2ModelExchange, token, logging_on, env, log);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
+                                         fmi3String resources, fmi3Boolean visible,
+                                         fmi3Boolean logging_on, fmi3Boolean event_mode_used,
+                                         fmi3Boolean early_return_allowed,
+                                         const fmi3ValueReference required[], size_t n_required,
+                                         fmi3InstanceEnvironment env,
+                                         fmi3LogMessageCallback log,
+                                         fmi3IntermediateUpdateCallback update) {
+    Instance *c;
+    (void)resources;
+    (void)visible;
+    (void)required;
+    (void)update;
+    if (event_mode_used) {
+        if (log) log(env, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: "
+                     "eventModeUsed requested, but this FMU declares hasEventMode=\"false\" "
+                     "(state events are handled inside fmi3DoStep)");
+        return NULL;
+    }
+    if (n_required > 0) {
+        if (log) log(env, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: no "
+                     "intermediate variables are provided (canReturnEarlyAfterIntermediateUpdate"
+                     "=\"false\")");
+        return NULL;
+    }
+    c = instantiate3(name, fmi2CoSimulation, token, logging_on, env, log);
+    if (c) c->early_return = early_return_allowed ? 1 : 0;
+    return c;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token,
+                                               fmi3String resources, fmi3Boolean visible,
+                                               fmi3Boolean logging_on,
+                                               fmi3InstanceEnvironment env,
+                                               fmi3LogMessageCallback log,
+                                               fmi3ClockUpdateCallback clock_update,
+                                               fmi3LockPreemptionCallback lock,
+                                               fmi3UnlockPreemptionCallback unlock) {
+    (void)name;
+    (void)token;
+    (void)resources;
+    (void)visible;
+    (void)logging_on;
+    (void)clock_update;
+    (void)lock;
+    (void)unlock;
+    if (log) log(env, fmi3Error, "logStatusError", "fmi3InstantiateScheduledExecution: this "
+                 "FMU has no Scheduled Execution interface (Model Exchange and Co-Simulation "
+                 "only)");
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance inst) { fmi2FreeInstance(inst); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance inst, fmi3Boolean tol_defined,
+                                       fmi3Float64 tol, fmi3Float64 t0,
+                                       fmi3Boolean stop_defined, fmi3Float64 t_stop) {
+    fmi2Status st = fmi2SetupExperiment(inst, tol_defined, tol, t0, stop_defined, t_stop);
+    if (st > fmi2Warning) return ST(st);
+    return ST(fmi2EnterInitializationMode(inst));
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance inst) {
+    return ST(fmi2ExitInitializationMode(inst));
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance inst) { return ST(fmi2EnterEventMode(inst)); }
+fmi3Status fmi3Terminate(fmi3Instance inst) { return ST(fmi2Terminate(inst)); }
+fmi3Status fmi3Reset(fmi3Instance inst) { return ST(fmi2Reset(inst)); }
+
+/* ---- values ----------------------------------------------------------------------------- */
+#define SCALARS(fn, nvr, nvalues) do { \
+        if ((nvr) != (nvalues)) \
+            return refuse(inst, fn, "nValues differs from nValueReferences (every variable " \
+                          "of this FMU is a scalar)"); \
+    } while (0)
+
+fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                          fmi3Float64 values[], size_t nvalues) {
+    size_t i;
+    if (!inst) return fmi3Error;
+    SCALARS("fmi3GetFloat64", nvr, nvalues);
+    for (i = 0; i < nvr && vr; i++)
+        if (vr[i] == VR_TIME) break;
+    if (!vr || i == nvr) return ST(fmi2GetReal(inst, vr, nvr, values));
+    /* `time` among them: element by element */
+    for (i = 0; i < nvr; i++) {
+        fmi2Status st;
+        if (vr[i] == VR_TIME) {
+            if (!values) return refuse(inst, "fmi3GetFloat64", "NULL values");
+            values[i] = F3(inst)->s.time;
+            continue;
+        }
+        st = fmi2GetReal(inst, &vr[i], 1, &values[i]);
+        if (st > fmi2Warning) return ST(st);
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                          const fmi3Float64 values[], size_t nvalues) {
+    size_t i;
+    if (!inst) return fmi3Error;
+    SCALARS("fmi3SetFloat64", nvr, nvalues);
+    for (i = 0; i < nvr && vr; i++)
+        if (vr[i] == VR_TIME)
+            return refuse(inst, "fmi3SetFloat64", "time is the independent variable: set it "
+                          "with fmi3SetTime (Model Exchange)");
+    return ST(fmi2SetReal(inst, vr, nvr, values));
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Int32 values[], size_t nvalues) {
+    if (!inst) return fmi3Error;
+    SCALARS("fmi3GetInt32", nvr, nvalues);
+    return ST(fmi2GetInteger(inst, vr, nvr, values));
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Int32 values[], size_t nvalues) {
+    if (!inst) return fmi3Error;
+    SCALARS("fmi3SetInt32", nvr, nvalues);
+    return ST(fmi2SetInteger(inst, vr, nvr, values));
+}
+
+/* A type this FMU has no variables of: any reference is unknown. */
+#define NO_TYPE(NAME, CT, CONST) \
+    fmi3Status fmi3Get##NAME(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, \
+                             CT values[], size_t nvalues) { \
+        (void)vr; (void)values; (void)nvalues; \
+        if (!inst) return fmi3Error; \
+        return nvr ? refuse(inst, "fmi3Get" #NAME, "this FMU has no " #NAME " variables") \
+                   : fmi3OK; \
+    } \
+    fmi3Status fmi3Set##NAME(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, \
+                             CONST CT values[], size_t nvalues) { \
+        (void)vr; (void)values; (void)nvalues; \
+        if (!inst) return fmi3Error; \
+        return nvr ? refuse(inst, "fmi3Set" #NAME, "this FMU has no " #NAME " variables") \
+                   : fmi3OK; \
+    }
+
+NO_TYPE(Float32, fmi3Float32, const)
+NO_TYPE(Int8, fmi3Int8, const)
+NO_TYPE(UInt8, fmi3UInt8, const)
+NO_TYPE(Int16, fmi3Int16, const)
+NO_TYPE(UInt16, fmi3UInt16, const)
+NO_TYPE(UInt32, fmi3UInt32, const)
+NO_TYPE(Int64, fmi3Int64, const)
+NO_TYPE(UInt64, fmi3UInt64, const)
+NO_TYPE(Boolean, fmi3Boolean, const)
+NO_TYPE(String, fmi3String, const)
+
+fmi3Status fmi3GetBinary(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                         size_t sizes[], fmi3Binary values[], size_t nvalues) {
+    (void)vr; (void)sizes; (void)values; (void)nvalues;
+    if (!inst) return fmi3Error;
+    return nvr ? refuse(inst, "fmi3GetBinary", "this FMU has no Binary variables") : fmi3OK;
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                         const size_t sizes[], const fmi3Binary values[], size_t nvalues) {
+    (void)vr; (void)sizes; (void)values; (void)nvalues;
+    if (!inst) return fmi3Error;
+    return nvr ? refuse(inst, "fmi3SetBinary", "this FMU has no Binary variables") : fmi3OK;
+}
+
+/* ---- clocks, configuration, dependencies: not provided -------------------------------- */
+#define NO_CLOCKS "this FMU has no clocks"
+
+fmi3Status fmi3GetClock(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Clock values[]) {
+    (void)vr; (void)values;
+    return nvr ? refuse(inst, "fmi3GetClock", NO_CLOCKS) : (inst ? fmi3OK : fmi3Error);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Clock values[]) {
+    (void)vr; (void)values;
+    return nvr ? refuse(inst, "fmi3SetClock", NO_CLOCKS) : (inst ? fmi3OK : fmi3Error);
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                  fmi3Float64 intervals[], fmi3IntervalQualifier q[]) {
+    (void)vr; (void)n; (void)intervals; (void)q;
+    return refuse(inst, "fmi3GetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                   fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier q[]) {
+    (void)vr; (void)n; (void)counters; (void)resolutions; (void)q;
+    return refuse(inst, "fmi3GetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                               fmi3Float64 shifts[]) {
+    (void)vr; (void)n; (void)shifts;
+    return refuse(inst, "fmi3GetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+    (void)vr; (void)n; (void)counters; (void)resolutions;
+    return refuse(inst, "fmi3GetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                  const fmi3Float64 intervals[]) {
+    (void)vr; (void)n; (void)intervals;
+    return refuse(inst, "fmi3SetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                   const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+    (void)vr; (void)n; (void)counters; (void)resolutions;
+    return refuse(inst, "fmi3SetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                               const fmi3Float64 shifts[]) {
+    (void)vr; (void)n; (void)shifts;
+    return refuse(inst, "fmi3SetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance inst, const fmi3ValueReference vr[], size_t n,
+                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+    (void)vr; (void)n; (void)counters; (void)resolutions;
+    return refuse(inst, "fmi3SetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance inst, fmi3ValueReference clock,
+                                      fmi3Float64 t) {
+    (void)clock; (void)t;
+    return refuse(inst, "fmi3ActivateModelPartition", "this FMU has no Scheduled Execution "
+                  "interface");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance inst) {
+    return refuse(inst, "fmi3EnterConfigurationMode", "this FMU has no structural "
+                  "parameters");
+}
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance inst) {
+    return refuse(inst, "fmi3ExitConfigurationMode", "this FMU has no structural parameters");
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance inst) {
+    return refuse(inst, "fmi3EvaluateDiscreteStates", "this FMU has no clocked partitions");
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance inst, fmi3ValueReference vr,
+                                               size_t *n) {
+    (void)vr; (void)n;
+    return refuse(inst, "fmi3GetNumberOfVariableDependencies", "not provided: the "
+                  "dependencies are in modelDescription.xml (providesPerElementDependencies="
+                  "\"false\")");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dependent,
+                                       size_t element_dependent[], fmi3ValueReference indep[],
+                                       size_t element_indep[], fmi3DependencyKind kinds[],
+                                       size_t n) {
+    (void)dependent; (void)element_dependent; (void)indep; (void)element_indep; (void)kinds;
+    (void)n;
+    return refuse(inst, "fmi3GetVariableDependencies", "not provided: the dependencies are in "
+                  "modelDescription.xml (providesPerElementDependencies=\"false\")");
+}
+
+/* ---- FMU state -------------------------------------------------------------------------- */
+fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state) {
+    return ST(fmi2GetFMUstate(inst, state));
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state) {
+    return ST(fmi2SetFMUstate(inst, state));
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state) {
+    return ST(fmi2FreeFMUstate(inst, state));
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, size_t *size) {
+    return ST(fmi2SerializedFMUstateSize(inst, state, size));
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte data[],
+                                 size_t size) {
+    return ST(fmi2SerializeFMUstate(inst, state, (fmi2Byte *)data, size));
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte data[], size_t size,
+                                   fmi3FMUState *state) {
+    return ST(fmi2DeSerializeFMUstate(inst, (const fmi2Byte *)data, size, state));
+}
+
+/* ---- derivatives ------------------------------------------------------------------------ */
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[],
+                                        size_t n_unknowns, const fmi3ValueReference knowns[],
+                                        size_t n_knowns, const fmi3Float64 seed[],
+                                        size_t n_seed, fmi3Float64 sensitivity[],
+                                        size_t n_sensitivity) {
+    if (!inst) return fmi3Error;
+    if (n_seed != n_knowns || n_sensitivity != n_unknowns)
+        return refuse(inst, "fmi3GetDirectionalDerivative", "nSeed must equal nKnowns and "
+                      "nSensitivity nUnknowns (every variable is a scalar)");
+    return ST(fmi2GetDirectionalDerivative(inst, unknowns, n_unknowns, knowns, n_knowns, seed,
+                                           sensitivity));
+}
+
+/* sensitivity[j] = sum_i seed[i] * d unknown_i / d known_j: one casadi reverse sweep. */
+static fmi2Status adjoint(fmi3Instance inst, const fmi3ValueReference unknowns[],
+                          size_t n_unknowns, const fmi3ValueReference knowns[], size_t n_knowns,
+                          const fmi3Float64 seed[], size_t n_seed, fmi3Float64 sensitivity[],
+                          size_t n_sensitivity) {
+    Instance *c = F3(inst);
+    double wdx[ATLEAST1(NX)] = {0}, wy[ATLEAST1(NY)] = {0}, wx_direct[ATLEAST1(NX)] = {0};
+    double bx[ATLEAST1(NX)], bu[ATLEAST1(NU)];
+    size_t i;
+    const char *fn = "fmi3GetAdjointDerivative";
+    CHECK(fn, M_READABLE, M_READABLE);
+    if (n_seed != n_unknowns || n_sensitivity != n_knowns)
+        return ERR(c, "%s: nSeed must equal nUnknowns and nSensitivity nKnowns (every "
+                   "variable is a scalar)", fn);
+    NONNULL(unknowns, n_unknowns, fn);
+    NONNULL(seed, n_seed, fn);
+    NONNULL(knowns, n_knowns, fn);
+    NONNULL(sensitivity, n_sensitivity, fn);
+    for (i = 0; i < n_unknowns; i++) {
+        unsigned r = unknowns[i];
+        if (!isfinite(seed[i])) return ERR(c, "%s: seed %zu is not finite", fn, i);
+        if (r < VR_DX) wx_direct[r - VR_X] += seed[i];        /* a state: identity row */
+        else if (r < VR_U) wdx[r - VR_DX] += seed[i];
+        else if (r >= VR_Y && r < VR_P) wy[r - VR_Y] += seed[i];
+        else
+            return ERR(c, "%s: unknown value reference %u is not a state, a derivative or an "
+                       "output", fn, r);
+    }
+    for (i = 0; i < n_knowns; i++) {
+        unsigned r = knowns[i];
+        if (!(r < VR_DX || (r >= VR_U && r < VR_Y)))
+            return ERR(c, "%s: known value reference %u is not a state or an input", fn, r);
+    }
+    if (model_vjp(c->s.x, c->s.u, c->s.p, wdx, wy, bx, bu, &c->work))
+        return ERR(c, "%s: evaluation failed", fn);
+    for (i = 0; i < n_knowns; i++) {
+        unsigned r = knowns[i];
+        sensitivity[i] = r < VR_DX ? bx[r - VR_X] + wx_direct[r - VR_X] : bu[r - VR_U];
+    }
+    return fmi2OK;
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[],
+                                    size_t n_unknowns, const fmi3ValueReference knowns[],
+                                    size_t n_knowns, const fmi3Float64 seed[], size_t n_seed,
+                                    fmi3Float64 sensitivity[], size_t n_sensitivity) {
+    return ST(adjoint(inst, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity,
+                      n_sensitivity));
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference vr[],
+                                    size_t nvr, const fmi3Int32 order[], fmi3Float64 values[],
+                                    size_t nvalues) {
+    (void)vr; (void)order; (void)values; (void)nvalues;
+    if (!inst) return fmi3Error;
+    return nvr ? refuse(inst, "fmi3GetOutputDerivatives", "not provided "
+                        "(maxOutputDerivativeOrder=\"0\")") : fmi3OK;
+}
+
+/* ---- Model Exchange --------------------------------------------------------------------- */
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance inst) {
+    return ST(fmi2EnterContinuousTimeMode(inst));
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance inst, fmi3Boolean *update_needed,
+                                    fmi3Boolean *terminate, fmi3Boolean *nominals_changed,
+                                    fmi3Boolean *values_changed, fmi3Boolean *next_defined,
+                                    fmi3Float64 *next_time) {
+    fmi2EventInfo info;
+    fmi2Status st;
+    Instance *c = F3(inst);
+    if (!c) return fmi3Error;
+    if (c->type != fmi2ModelExchange)
+        return refuse(inst, "fmi3UpdateDiscreteStates", "not in Event Mode: this "
+                      "Co-Simulation FMU has no event mode (hasEventMode=\"false\")");
+    st = fmi2NewDiscreteStates(inst, &info);
+    if (st > fmi2Warning) return ST(st);
+    if (update_needed) *update_needed = info.newDiscreteStatesNeeded != 0;
+    if (terminate) *terminate = info.terminateSimulation != 0;
+    if (nominals_changed) *nominals_changed = info.nominalsOfContinuousStatesChanged != 0;
+    if (values_changed) *values_changed = info.valuesOfContinuousStatesChanged != 0;
+    if (next_defined) *next_defined = info.nextEventTimeDefined != 0;
+    if (next_time) *next_time = info.nextEventTime;
+    return ST(st);
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance inst, fmi3Boolean no_set_prior,
+                                       fmi3Boolean *enter_event, fmi3Boolean *terminate) {
+    fmi2Boolean e = fmi2False, t = fmi2False;
+    fmi2Status st;
+    if (!inst) return fmi3Error;
+    if (!enter_event || !terminate)
+        return refuse(inst, "fmi3CompletedIntegratorStep", "NULL argument");
+    st = fmi2CompletedIntegratorStep(inst, no_set_prior, &e, &t);
+    *enter_event = e != 0;
+    *terminate = t != 0;
+    return ST(st);
+}
+
+fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 t) { return ST(fmi2SetTime(inst, t)); }
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance inst, const fmi3Float64 x[], size_t nx) {
+    return ST(fmi2SetContinuousStates(inst, x, nx));
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance inst, fmi3Float64 dx[], size_t nx) {
+    return ST(fmi2GetDerivatives(inst, dx, nx));
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 z[], size_t nz) {
+    return ST(fmi2GetEventIndicators(inst, z, nz));
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance inst, fmi3Float64 x[], size_t nx) {
+    return ST(fmi2GetContinuousStates(inst, x, nx));
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance inst, fmi3Float64 xn[], size_t nx) {
+    return ST(fmi2GetNominalsOfContinuousStates(inst, xn, nx));
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance inst, size_t *n) {
+    if (!inst) return fmi3Error;
+    if (!n) return refuse(inst, "fmi3GetNumberOfEventIndicators", "NULL argument");
+    *n = NZ;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance inst, size_t *n) {
+    if (!inst) return fmi3Error;
+    if (!n) return refuse(inst, "fmi3GetNumberOfContinuousStates", "NULL argument");
+    *n = NX;
+    return fmi3OK;
+}
+
+/* ---- Co-Simulation ---------------------------------------------------------------------- */
+fmi3Status fmi3EnterStepMode(fmi3Instance inst) {
+    return refuse(inst, "fmi3EnterStepMode", "this Co-Simulation FMU has no event mode "
+                  "(hasEventMode=\"false\"): it is in Step Mode after initialisation");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance inst, fmi3Float64 t, fmi3Float64 h,
+                      fmi3Boolean no_set_prior, fmi3Boolean *event_needed,
+                      fmi3Boolean *terminate, fmi3Boolean *early_return,
+                      fmi3Float64 *last_time) {
+    Instance *c = F3(inst);
+    int early = 0;
+    fmi2Status st;
+    (void)no_set_prior;
+    if (!c) return fmi3Error;
+    if (!event_needed || !terminate || !early_return || !last_time)
+        return refuse(inst, "fmi3DoStep", "NULL output argument");
+    st = do_step(c, t, h, &early);
+    *event_needed = fmi3False;     /* events are handled inside the step */
+    *terminate = fmi3False;
+    *early_return = early ? fmi3True : fmi3False;
+    *last_time = c->s.time;
+    if (early)
+        logmsg(c, fmi2OK, LOG_EVENTS, "fmi3DoStep: returned early at the state event at "
+               "t=%.17g", c->s.time);
+    (void)kind_name;
+    return ST(st);
+}
