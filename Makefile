@@ -43,9 +43,10 @@ clean:
 	rm -rf fmus results build report
 
 # FMUs (issue 3): every plant and designed controller into fmus/; a model whose generated
-# content (hash = GUID) is unchanged is not recompiled.
+# content (hash = GUID) is unchanged is not recompiled. FMI=3: the FMI 3.0 twins, fmus/fmi3/.
+FMI ?= 2
 fmus: $(STAMP)
-	$(PYTHON) -m cosim.fmi
+	$(PYTHON) -m cosim.fmi --fmi $(FMI)
 
 # Controller designs (issue 4): recompute every design into controllers/designs/*.yaml
 # (deterministic: fixed seeds; rerunning gives identical files).

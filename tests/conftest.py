@@ -54,6 +54,29 @@ def build_fmu_cached(name: str) -> Path:
     return _built[name]
 
 
+_built3: dict[str, Path] = {}
+
+
+def build_fmu3_cached(name: str) -> Path:
+    """The FMI 3.0 twin of build_fmu_cached(name), in <its folder>/fmi3/."""
+    if name not in _built3:
+        from cosim.fmi import build_fmu
+        from cosim.fmi.__main__ import SkipBuild
+        out = TEST_FMU_DIR if (TEST_MODEL_DIR / f"{name}.py").is_file() else FMU_DIR
+        try:
+            system = load_any_system(name)
+        except SkipBuild as e:
+            pytest.fail(str(e), pytrace=False)
+        _built3[name] = build_fmu(system, out / "fmi3", fmi=3)
+    return _built3[name]
+
+
+@pytest.fixture(scope="session")
+def fmu3():
+    """fmu3(name) -> Path of the FMI 3.0 FMU of a test model, plant or controller."""
+    return build_fmu3_cached
+
+
 @pytest.fixture(scope="session")
 def fmu():
     """fmu(name) -> Path of a built FMU (see the module docstring)."""

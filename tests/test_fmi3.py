@@ -1,0 +1,211 @@
+"""FMI 3.0 export (python -m cosim.fmi --fmi 3): the same wrapper and model as the 2.0 FMU
+behind the 3.0 API. fmpy validates every 3.0 FMU with no finding and runs it ME and CS with
+the 2.0 twin's results; casadi's DaeBuilder (FMI 3 import) reproduces each plant; adjoint
+derivatives are the transpose of the directional ones; a CS step returns early at a state
+event; a state serialised in one instance resumes in a fresh one."""
+from __future__ import annotations
+
+import math
+import zipfile
+
+import casadi as ca
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi3 import FMU3Model, FMU3Slave
+from fmpy.validation import validate_fmu
+
+from cosim.fmi import build_fmu
+from cosim.fmi.__main__ import controller_names, plant_names
+from tests.conftest import load_any_system
+
+PLANTS = plant_names()
+ALL = PLANTS + controller_names() + ["bouncing_ball", "sampled_pi"]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_fmpy_validates_every_3_0_fmu_with_no_finding(fmu3, name):
+    path = str(fmu3(name))
+    assert validate_fmu(path) == []
+    md = read_model_description(path)
+    assert md.fmiVersion == "3.0"
+    assert md.modelExchange.providesAdjointDerivatives and md.coSimulation is not None
+
+
+def _recorded(md):
+    """Outputs and the states (locals that are not derivatives or indicators)."""
+    return [v.name for v in md.modelVariables if v.causality == "output" or (
+        v.causality == "local" and v.derivative is None and v.variability == "continuous"
+        and not v.name.endswith("_indicator"))]
+
+
+@pytest.mark.parametrize("name", ["dip_payload", "trlm", "coaxial_arm", "bouncing_ball",
+                                  "dip_payload_lqr", "coaxial_arm_lqi", "trlm_pid",
+                                  "sampled_pi"])
+@pytest.mark.parametrize("kind", ["ModelExchange", "CoSimulation"])
+def test_fmpy_runs_the_3_0_fmu_like_its_2_0_twin(fmu, fmu3, name, kind):
+    p2, p3 = str(fmu(name)), str(fmu3(name))
+    md2 = read_model_description(p2)
+    names = _recorded(md2)
+    states = [v.name for v in md2.modelVariables if v.causality == "local"
+              and v.derivative is None and not v.name.endswith("_indicator")]
+    inputs = [v.name for v in md2.modelVariables if v.causality == "input"]
+    start = {states[min(1, len(states) - 1)]: 0.05} if states else {}
+    if inputs:
+        start[inputs[min(1, len(inputs) - 1)]] = 0.05          # a controller sees an error
+    kw = dict(fmi_type=kind, stop_time=1.5, output_interval=0.01, output=names,
+              start_values=start)
+    a, b = simulate_fmu(p2, **kw), simulate_fmu(p3, **kw)
+    assert len(a) == len(b) and np.array_equal(a["time"], b["time"])
+    moved = 0.0
+    for n in names:
+        assert np.max(np.abs(np.asarray(a[n], float) - np.asarray(b[n], float))) <= 1e-9, n
+        moved = max(moved, np.ptp(np.asarray(a[n], float)), abs(float(a[n][-1])))
+    assert moved > 1e-3
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_casadi_fmi3_import_integrates_like_the_model(fmu3, name, tmp_path):
+    """casadi's DaeBuilder on the unpacked 3.0 FMU: f and its Jacobian equal the System's,
+    and a CVODES integrator over it matches one over the casadi model to 1e-8 over 5 s."""
+    system = load_any_system(name)
+    with zipfile.ZipFile(fmu3(name)) as z:
+        z.extractall(tmp_path / "u")
+    dae = ca.DaeBuilder(system.name, str(tmp_path / "u"))
+    assert dae.x() == [s.name for s in system.states]
+    assert dae.u() == [v.name for v in system.inputs]
+    f_fmu = dae.create("f", ["x", "u"], ["ode"])
+    jac = dae.create("J", ["x", "u"], ["jac_ode_x", "jac_ode_u"])
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x, u = rng.uniform(-1, 1, system.nx), rng.uniform(-1, 1, system.nu)
+        A, B, _, _ = system.linearize(x, u)
+        Jx, Ju = (np.asarray(m) for m in jac(x, u))
+        assert np.allclose(np.asarray(f_fmu(x, u)).ravel(), system.rhs(x, u), rtol=1e-10,
+                           atol=1e-10)
+        assert np.allclose(Jx, A, rtol=1e-10, atol=1e-10)
+        assert np.allclose(Ju, B, rtol=1e-10, atol=1e-10)
+    x, u = ca.MX.sym("x", system.nx), ca.MX.sym("u", system.nu)
+    opts = {"abstol": 1e-12, "reltol": 1e-12, "max_num_steps": 200000}
+    tgrid = np.linspace(0.0, 5.0, 11)
+    I_fmu = ca.integrator("I_fmu", "cvodes", {"x": x, "p": u, "ode": f_fmu(x, u)}, 0.0, tgrid,
+                          opts)
+    I_ref = ca.integrator("I_ref", "cvodes", {"x": x, "p": u, "ode": system.f(x, u, system.p0)},
+                          0.0, tgrid, opts)
+    x0 = system.x0.copy()
+    x0[: max(1, system.nx // 2)] += 0.05
+    a = np.asarray(I_fmu(x0=x0, p=np.zeros(system.nu))["xf"])
+    b = np.asarray(I_ref(x0=x0, p=np.zeros(system.nu))["xf"])
+    assert np.max(np.abs(b - x0[:, None])) > 1e-3
+    assert np.max(np.abs(a - b)) < 1e-8
+
+
+def _model(path, cls=FMU3Model, **inst):
+    md = read_model_description(str(path))
+    f = cls(guid=md.guid, unzipDirectory=extract(str(path)),
+            modelIdentifier=md.modelExchange.modelIdentifier, instanceName="t")
+    f.instantiate(**inst)
+    return md, f
+
+
+@pytest.mark.parametrize("name", ["dip_payload", "coaxial_arm_lqi"])
+def test_adjoint_derivatives_are_the_transpose_of_the_directional_ones(fmu3, name):
+    system = load_any_system(name)
+    md, f = _model(fmu3(name))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.enterContinuousTimeMode()
+    rng = np.random.default_rng(2)
+    import ctypes
+    x0 = rng.uniform(-0.5, 0.5, system.nx)
+    f.setContinuousStates((ctypes.c_double * system.nx)(*x0), system.nx)
+    unknown = [vr[f"der({s.name})"] for s in system.states] + [vr[v.name] for v in
+                                                                system.outputs]
+    known = [vr[s.name] for s in system.states] + [vr[v.name] for v in system.inputs]
+    J = np.array([f.getDirectionalDerivative(unknown, known, list(np.eye(len(known))[j]))
+                  for j in range(len(known))]).T
+    # nSensitivity = nKnowns (fmpy defaults it to nUnknowns)
+    JT = np.array([f.getAdjointDerivative(unknown, known, list(np.eye(len(unknown))[i]),
+                                          nSensitivity=len(known))
+                   for i in range(len(unknown))])
+    assert np.abs(J).max() > 0.1
+    assert np.allclose(J, JT, rtol=1e-12, atol=1e-12)
+    f.terminate()
+    f.freeInstance()
+
+
+def test_co_simulation_step_returns_early_at_a_bounce(fmu3):
+    """Ball from 1 m: the bounce at sqrt(2/g) s lies inside a 1 s step; with early return
+    allowed the step ends there (reset applied), else it runs to the end."""
+    path = fmu3("bouncing_ball")
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    t_hit = math.sqrt(2 / 9.81)
+    for allowed in (True, False):
+        f = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="b")
+        f.instantiate(earlyReturnAllowed=allowed)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        _, _, early, t_last = f.doStep(0.0, 1.0)
+        if allowed:
+            assert early and abs(t_last - t_hit) < 1e-9
+            h, v = f.getFloat64([vr["h"], vr["v"]])
+            assert abs(h) < 1e-9 and abs(v - 0.8 * 9.81 * t_hit) < 1e-8
+            assert f.getInt32([vr["bounce_count"]]) == [1]
+            _, _, early2, t2 = f.doStep(t_last, 1.0 - t_last)
+            assert not early2 and t2 == 1.0
+        else:
+            assert not early and t_last == 1.0
+        f.terminate()
+        f.freeInstance()
+
+
+def test_a_3_0_state_resumes_in_a_fresh_instance(fmu3):
+    path = str(fmu3("dip_payload"))
+    md = read_model_description(path)
+    first_state = md.modelVariables[1].name          # after `time`
+    whole = simulate_fmu(path, fmi_type="CoSimulation", stop_time=1.0, output_interval=0.01,
+                         start_values={first_state: 0.05})
+    f = FMU3Slave(guid=md.guid, unzipDirectory=extract(path),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="s")
+    f.instantiate()
+    simulate_fmu(path, fmi_type="CoSimulation", stop_time=0.5, output_interval=0.01,
+                 start_values={first_state: 0.05}, fmu_instance=f, terminate=False)
+    blob = f.serializeFMUState(f.getFMUState())
+    f.terminate()
+    f.freeInstance()
+    cont = simulate_fmu(path, fmi_type="CoSimulation", start_time=0.5, stop_time=1.0,
+                        output_interval=0.01, fmu_state=bytes(blob))
+    sel = whole["time"] >= 0.5 - 1e-12
+    for n in whole.dtype.names[1:]:
+        assert np.allclose(whole[n][sel], cont[n], rtol=1e-12, atol=1e-12), n
+
+
+def test_what_the_3_0_fmu_does_not_have_is_refused_with_a_message(fmu3):
+    from fmpy.fmi1 import FMICallException
+    messages = []
+
+    def log(env, status, category, message):
+        messages.append((status, message.decode()))
+
+    md, f = _model(fmu3("dip_payload"), logMessage=log)
+    for call, words in ((f.enterConfigurationMode, "no structural parameters"),
+                        (lambda: f.getClock([0]), "no clocks"),
+                        (lambda: f.getBoolean([0]), "no Boolean variables")):
+        with pytest.raises(FMICallException):
+            call()
+        assert messages and messages[-1][0] == 3 and words in messages[-1][1], messages[-1:]
+    f.freeInstance()
+
+
+def test_3_0_builds_are_byte_identical(tmp_path):
+    system = load_any_system("pendulum")
+    a = build_fmu(system, tmp_path / "a", force=True, fmi=3).read_bytes()
+    b = build_fmu(load_any_system("pendulum"), tmp_path / "b", force=True, fmi=3).read_bytes()
+    assert a == b
+    with zipfile.ZipFile(tmp_path / "a" / "pendulum.fmu") as z:
+        names = z.namelist()
+    assert "binaries/x86_64-linux/pendulum.so" in names
+    assert "sources/buildDescription.xml" in names and "sources/fmi3_functions.c" in names
