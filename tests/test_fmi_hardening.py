@@ -80,6 +80,23 @@ def test_set_state_takes_only_this_instances_states(fmu):
     f.free(), g.free()
 
 
+def test_free_state_given_the_state_itself_frees_it_and_says_so(fmu):
+    """Some importers (the Reference FMUs' fmusim) pass the state, not its address, to
+    fmi2/fmi3FreeFMUstate: it is one of our allocations, so it is freed with a warning; a
+    second call with the same pointer is refused (it is no state of this instance any more)."""
+    f = RawFMU(fmu("pendulum"), CS)
+    f.init()
+    st = C.c_void_p()
+    assert f.call("fmi2GetFMUstate", C.byref(st)) == OK
+    f.lib.fmi2SetDebugLogging.argtypes = [C.c_void_p, C.c_int, C.c_size_t, C.c_void_p]
+    assert f.call("fmi2SetDebugLogging", 1, 0, None) == OK
+    f.lib.fmi2FreeFMUstate.argtypes = [C.c_void_p, C.c_void_p]
+    assert f.call("fmi2FreeFMUstate", st) == OK
+    assert any("the FMU state itself" in m for _, m in f.messages)
+    assert f.call("fmi2SetFMUstate", st) == ERROR
+    f.free()
+
+
 def test_long_step_from_a_large_angle_is_subdivided(fmu):
     """One fmi2DoStep of 1000 s from near the top ends where physics says: the damped
     pendulum at rest, hanging down (the integrator first tries the whole step at once; a

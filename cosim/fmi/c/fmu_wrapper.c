@@ -823,6 +823,16 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     long i;
     CHECK("fmi2FreeFMUstate", M_ANY, M_ANY);
     if (!state) return ERR(c, "fmi2FreeFMUstate: NULL state pointer");
+    if ((i = state_index(c, (void *)state)) >= 0) {
+        /* Passed the state itself instead of its address (some importers do): a variable
+         * holding a state is never one of our allocations, so this is unambiguous. */
+        free(c->states[i]);
+        c->states[i] = c->states[--c->n_states];
+        logmsg(c, fmi2Warning, LOG_WARNING, "fmi2FreeFMUstate: given the FMU state itself, "
+               "not the address of a variable holding it; freed it (the caller's variable "
+               "still points to it)");
+        return fmi2OK;      /* tolerated (logged): the caller's intent is clear */
+    }
     if (!*state) return fmi2OK;
     if ((i = state_index(c, *state)) < 0)
         return ERR(c, "fmi2FreeFMUstate: not a state of this instance");
