@@ -6,6 +6,7 @@ event; a state serialised in one instance resumes in a fresh one."""
 from __future__ import annotations
 
 import math
+import re
 import zipfile
 
 import casadi as ca
@@ -55,11 +56,30 @@ def test_fmpy_runs_the_3_0_fmu_like_its_2_0_twin(fmu, fmu3, name, kind):
         start[inputs[min(1, len(inputs) - 1)]] = 0.05          # a controller sees an error
     kw = dict(fmi_type=kind, stop_time=1.5, output_interval=0.01, output=names,
               start_values=start)
-    a, b = simulate_fmu(p2, **kw), simulate_fmu(p3, **kw)
+    arrays = {v.name: v for v in read_model_description(p3).modelVariables if v.dimensions}
+    elem = re.compile(r"^(.+)\[(\d+)\]$")
+    names3, start3 = [], {}
+    for n in names:          # a controller's r[k], u[k] are elements of 3.0 arrays r, u
+        m = elem.match(n)
+        base = m.group(1) if m and m.group(1) in arrays else n
+        if base not in names3:
+            names3.append(base)
+    for k, x in kw["start_values"].items():
+        m = elem.match(k)
+        if m and m.group(1) in arrays:
+            vals = [float(t) for t in arrays[m.group(1)].start.split()]
+            vals[int(m.group(2)) - 1] = x
+            start3[m.group(1)] = start3.get(m.group(1), vals)
+        else:
+            start3[k] = x
+    a = simulate_fmu(p2, **kw)
+    b = simulate_fmu(p3, **{**kw, "output": names3, "start_values": start3})
     assert len(a) == len(b) and np.array_equal(a["time"], b["time"])
     moved = 0.0
     for n in names:
-        assert np.max(np.abs(np.asarray(a[n], float) - np.asarray(b[n], float))) <= 1e-9, n
+        m = elem.match(n)
+        bn = b[m.group(1)][:, int(m.group(2)) - 1] if m and m.group(1) in arrays else b[n]
+        assert np.max(np.abs(np.asarray(a[n], float) - np.asarray(bn, float))) <= 1e-9, n
         moved = max(moved, np.ptp(np.asarray(a[n], float)), abs(float(a[n][-1])))
     assert moved > 1e-3
 
@@ -120,15 +140,28 @@ def test_adjoint_derivatives_are_the_transpose_of_the_directional_ones(fmu3, nam
     import ctypes
     x0 = rng.uniform(-0.5, 0.5, system.nx)
     f.setContinuousStates((ctypes.c_double * system.nx)(*x0), system.nx)
-    unknown = [vr[f"der({s.name})"] for s in system.states] + [vr[v.name] for v in
-                                                                system.outputs]
-    known = [vr[s.name] for s in system.states] + [vr[v.name] for v in system.inputs]
-    J = np.array([f.getDirectionalDerivative(unknown, known, list(np.eye(len(known))[j]))
-                  for j in range(len(known))]).T
-    # nSensitivity = nKnowns (fmpy defaults it to nUnknowns)
-    JT = np.array([f.getAdjointDerivative(unknown, known, list(np.eye(len(unknown))[i]),
-                                          nSensitivity=len(known))
-                   for i in range(len(unknown))])
+    size = {v.valueReference: int(np.prod([d.start for d in v.dimensions])) if v.dimensions
+            else 1 for v in md.modelVariables}
+
+    def refs(names):
+        """3.0 value references of 2.0 names (r[k] -> the array r once) and their values."""
+        out = []
+        for n in names:
+            r = vr.get(n, vr.get(n.split("[")[0]))
+            if r not in out:
+                out.append(r)
+        return out, sum(size[r] for r in out)
+
+    unknown, n_unknown = refs([f"der({s.name})" for s in system.states]
+                              + [v.name for v in system.outputs])
+    known, n_known = refs([s.name for s in system.states] + [v.name for v in system.inputs])
+    J = np.array([f.getDirectionalDerivative(unknown, known, list(np.eye(n_known)[j]),
+                                             nSensitivity=n_unknown)
+                  for j in range(n_known)]).T
+    # nSensitivity = the knowns' values (fmpy defaults it to len(unknowns))
+    JT = np.array([f.getAdjointDerivative(unknown, known, list(np.eye(n_unknown)[i]),
+                                          nSensitivity=n_known)
+                   for i in range(n_unknown)])
     assert np.abs(J).max() > 0.1
     assert np.allclose(J, JT, rtol=1e-12, atol=1e-12)
     f.terminate()
@@ -209,3 +242,24 @@ def test_3_0_builds_are_byte_identical(tmp_path):
         names = z.namelist()
     assert "binaries/x86_64-linux/pendulum.so" in names
     assert "sources/buildDescription.xml" in names and "sources/fmi3_functions.c" in names
+
+
+def test_controller_references_and_commands_are_arrays(fmu3):
+    """trlm_pid: r and u are 1-D Float64 arrays of 3 (the 2.0 scalars r[k], u[k]); reading u
+    gives its 3 values, an element's own value reference or a wrong nValues is refused."""
+    from fmpy.fmi1 import FMICallException
+    md, f = _model(fmu3("trlm_pid"))
+    v = {x.name: x for x in md.modelVariables}
+    assert [d.start for d in v["u"].dimensions] == [3] and v["u"].unit == "N.m"
+    assert [d.start for d in v["r"].dimensions] == [3] and v["r"].causality == "input"
+    f.enterInitializationMode()
+    f.setFloat64([v["r"].valueReference], [0.1, 0.2, 0.3])
+    f.exitInitializationMode()
+    u = f.getFloat64([v["u"].valueReference], nValues=3)
+    assert len(u) == 3 and all(abs(x) > 0 for x in u)
+    with pytest.raises(FMICallException):
+        f.getFloat64([v["u"].valueReference + 1], nValues=1)     # an element, no variable
+    with pytest.raises(FMICallException):
+        f.getFloat64([v["u"].valueReference], nValues=1)         # 3 values, not 1
+    f.terminate()
+    f.freeInstance()

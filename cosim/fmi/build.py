@@ -71,7 +71,7 @@ def generate(system: System, fmi: int = 2) -> Generated:
     funcs = codegen.casadi_functions(system)
     src = {
         "config.h": codegen.config_h(system, funcs),
-        "model.c": codegen.model_c(system),
+        "model.c": codegen.model_c(system, _lengths3(system) if fmi == 3 else None),
         "model_casadi.c": codegen.casadi_c(funcs),
     }
     for name in (WRAPPER_SOURCES_3 if fmi == 3 else WRAPPER_SOURCES):
@@ -95,6 +95,11 @@ def generate(system: System, fmi: int = 2) -> Generated:
     files["modelDescription.xml"] = xml.replace(placeholder, guid)
     files["documentation/index.html"] = description.documentation(system)
     return Generated(guid, files)
+
+
+def _lengths3(system: System) -> dict[int, int]:
+    from . import description3
+    return description3.array_lengths(system)
 
 
 def _build_text(system: System, fmi: int = 2) -> str:

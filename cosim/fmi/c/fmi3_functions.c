@@ -3,7 +3,8 @@
  * integrator, events, FMU states); here each fmi3* call is mapped onto it:
  *
  * - value references are the same numbers as in the 2.0 FMU; Float64 is Real, Int32 is the
- *   Integer range (event counters).  Every variable is a scalar, so nValues == nValueReferences.
+ *   Integer range (event counters).  A 1-D Float64 array (inputs and outputs u, r: V3_LEN) is
+ *   the 2.0 scalars u[1..n] at consecutive references, the array at the first one's.
  * - ModelExchange as in 2.0 (UpdateDiscreteStates is NewDiscreteStates).  CoSimulation has
  *   no event mode (hasEventMode="false"); with earlyReturnAllowed a step ends at the first
  *   state event inside it (the reset applied), lastSuccessfulTime at the event.
@@ -144,38 +145,89 @@ fmi3Status fmi3Reset(fmi3Instance inst) { return ST(fmi2Reset(inst)); }
                           "of this FMU is a scalar)"); \
     } while (0)
 
+/* ---- Float64: scalars and 1-D arrays over consecutive 2.0 references ------------------- */
+#define EXPAND_MAX 4096   /* elements of one call (a bound on the work, repeats included) */
+
+/* Length of the 3.0 variable at `vr` (Float64), 0 if no such variable. */
+static int length3(fmi3ValueReference vr) {
+    if (vr < VR_END) return V3_LEN[vr];
+    return vr == VR_TIME;
+}
+
+/* The 2.0 references of vr[0..nvr) element by element into out (at most EXPAND_MAX);
+ * returns their number, or -1 after logging why (unknown reference, too many, nValues). */
+static long expand(Instance *c, const char *fn, const fmi3ValueReference vr[], size_t nvr,
+                   size_t nvalues, unsigned *out) {
+    size_t i;
+    long n = 0;
+    int k;
+    if (nvr && !vr) {
+        logmsg(c, fmi2Error, LOG_ERROR, "%s: NULL valueReferences", fn);
+        return -1;
+    }
+    for (i = 0; i < nvr; i++) {
+        int len = length3(vr[i]);
+        if (len == 0) {
+            logmsg(c, fmi2Error, LOG_ERROR, "%s: %u is no Float64 variable of this FMU%s", fn,
+                   vr[i], vr[i] < VR_END ? " (it is an element of an array: use the array's "
+                   "value reference)" : "");
+            return -1;
+        }
+        if (n + len > EXPAND_MAX) {
+            logmsg(c, fmi2Error, LOG_ERROR, "%s: more than %d values in one call", fn,
+                   EXPAND_MAX);
+            return -1;
+        }
+        for (k = 0; k < len; k++) out[n++] = vr[i] + (unsigned)k;
+    }
+    if ((size_t)n != nvalues) {
+        logmsg(c, fmi2Error, LOG_ERROR, "%s: nValues is %zu, the variables given hold %ld "
+               "values", fn, nvalues, n);
+        return -1;
+    }
+    return n;
+}
+
 fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nvalues) {
-    size_t i;
-    if (!inst) return fmi3Error;
-    SCALARS("fmi3GetFloat64", nvr, nvalues);
-    for (i = 0; i < nvr && vr; i++)
-        if (vr[i] == VR_TIME) break;
-    if (!vr || i == nvr) return ST(fmi2GetReal(inst, vr, nvr, values));
-    /* `time` among them: element by element */
-    for (i = 0; i < nvr; i++) {
-        fmi2Status st;
-        if (vr[i] == VR_TIME) {
-            if (!values) return refuse(inst, "fmi3GetFloat64", "NULL values");
-            values[i] = F3(inst)->s.time;
-            continue;
+    Instance *c = F3(inst);
+    unsigned e[EXPAND_MAX];
+    long n, i, start = 0;
+    if (!c) return fmi3Error;
+    if ((n = expand(c, "fmi3GetFloat64", vr, nvr, nvalues, e)) < 0) return fmi3Error;
+    if (n && !values) return refuse(inst, "fmi3GetFloat64", "NULL values");
+    /* one fmi2GetReal per run between `time` references (outputs evaluated once a run) */
+    for (i = 0; i <= n; i++) {
+        if (i == n || e[i] == VR_TIME) {
+            if (i > start) {
+                fmi2Status st = fmi2GetReal(inst, e + start, (size_t)(i - start),
+                                            values + start);
+                if (st > fmi2Warning) return ST(st);
+            }
+            if (i < n) {
+                if (!allowed(c, "fmi3GetFloat64", M_READABLE | M_INSTANTIATED,
+                             M_READABLE | M_INSTANTIATED))
+                    return fmi3Error;
+                values[i] = c->s.time;
+            }
+            start = i + 1;
         }
-        st = fmi2GetReal(inst, &vr[i], 1, &values[i]);
-        if (st > fmi2Warning) return ST(st);
     }
     return fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nvalues) {
-    size_t i;
-    if (!inst) return fmi3Error;
-    SCALARS("fmi3SetFloat64", nvr, nvalues);
-    for (i = 0; i < nvr && vr; i++)
-        if (vr[i] == VR_TIME)
+    Instance *c = F3(inst);
+    unsigned e[EXPAND_MAX];
+    long n, i;
+    if (!c) return fmi3Error;
+    if ((n = expand(c, "fmi3SetFloat64", vr, nvr, nvalues, e)) < 0) return fmi3Error;
+    for (i = 0; i < n; i++)
+        if (e[i] == VR_TIME)
             return refuse(inst, "fmi3SetFloat64", "time is the independent variable: set it "
                           "with fmi3SetTime (Model Exchange)");
-    return ST(fmi2SetReal(inst, vr, nvr, values));
+    return ST(fmi2SetReal(inst, e, (size_t)n, values));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
@@ -369,31 +421,41 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance inst, const fmi3ValueRefere
                                         size_t n_knowns, const fmi3Float64 seed[],
                                         size_t n_seed, fmi3Float64 sensitivity[],
                                         size_t n_sensitivity) {
-    if (!inst) return fmi3Error;
-    if (n_seed != n_knowns || n_sensitivity != n_unknowns)
-        return refuse(inst, "fmi3GetDirectionalDerivative", "nSeed must equal nKnowns and "
-                      "nSensitivity nUnknowns (every variable is a scalar)");
-    return ST(fmi2GetDirectionalDerivative(inst, unknowns, n_unknowns, knowns, n_knowns, seed,
+    Instance *c = F3(inst);
+    unsigned eu[EXPAND_MAX], ek[EXPAND_MAX];
+    long nu, nk;
+    const char *fn = "fmi3GetDirectionalDerivative";
+    if (!c) return fmi3Error;
+    if ((nk = expand(c, fn, knowns, n_knowns, n_seed, ek)) < 0 ||
+        (nu = expand(c, fn, unknowns, n_unknowns, n_sensitivity, eu)) < 0)
+        return fmi3Error;
+    return ST(fmi2GetDirectionalDerivative(inst, eu, (size_t)nu, ek, (size_t)nk, seed,
                                            sensitivity));
 }
 
 /* sensitivity[j] = sum_i seed[i] * d unknown_i / d known_j: one casadi reverse sweep. */
-static fmi2Status adjoint(fmi3Instance inst, const fmi3ValueReference unknowns[],
-                          size_t n_unknowns, const fmi3ValueReference knowns[], size_t n_knowns,
-                          const fmi3Float64 seed[], size_t n_seed, fmi3Float64 sensitivity[],
-                          size_t n_sensitivity) {
+static fmi2Status adjoint(fmi3Instance inst, const fmi3ValueReference unknowns_in[],
+                          size_t n_unknowns_in, const fmi3ValueReference knowns_in[],
+                          size_t n_knowns_in, const fmi3Float64 seed[], size_t n_seed,
+                          fmi3Float64 sensitivity[], size_t n_sensitivity) {
+    const unsigned *unknowns, *knowns;
+    size_t n_unknowns, n_knowns;
     Instance *c = F3(inst);
     double wdx[ATLEAST1(NX)] = {0}, wy[ATLEAST1(NY)] = {0}, wx_direct[ATLEAST1(NX)] = {0};
     double bx[ATLEAST1(NX)], bu[ATLEAST1(NU)];
     size_t i;
     const char *fn = "fmi3GetAdjointDerivative";
+    unsigned eu[EXPAND_MAX], ek[EXPAND_MAX];
+    long nu, nk;
     CHECK(fn, M_READABLE, M_READABLE);
-    if (n_seed != n_unknowns || n_sensitivity != n_knowns)
-        return ERR(c, "%s: nSeed must equal nUnknowns and nSensitivity nKnowns (every "
-                   "variable is a scalar)", fn);
-    NONNULL(unknowns, n_unknowns, fn);
+    if ((nu = expand(c, fn, unknowns_in, n_unknowns_in, n_seed, eu)) < 0 ||
+        (nk = expand(c, fn, knowns_in, n_knowns_in, n_sensitivity, ek)) < 0)
+        return fmi2Error;
+    unknowns = eu;
+    knowns = ek;
+    n_unknowns = (size_t)nu;
+    n_knowns = (size_t)nk;
     NONNULL(seed, n_seed, fn);
-    NONNULL(knowns, n_knowns, fn);
     NONNULL(sensitivity, n_sensitivity, fn);
     for (i = 0; i < n_unknowns; i++) {
         unsigned r = unknowns[i];

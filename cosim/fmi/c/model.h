@@ -59,6 +59,11 @@ extern const double P_MIN[ATLEAST1(NP)];
 extern const double P_MAX[ATLEAST1(NP)];
 extern const int Z_DIRECTION[ATLEAST1(NZ)];   /* +1: - to + only, -1: + to - only, 0: both */
 extern const int T_PARAM[ATLEAST1(NT)];       /* parameter index holding each time event's time */
+#if FMI_VERSION == 3
+/* 3.0 variables over the Real references: 1 a scalar, n > 1 (or 1) the first element of an
+ * array of n, 0 a further element (not a 3.0 variable by itself). */
+extern const int V3_LEN[ATLEAST1(VR_END)];
+#endif
 
 /* Each returns 0 on success, nonzero if casadi reported a failure. */
 int model_f(const double *x, const double *u, const double *p, double *xdot, ModelWork *w);
