@@ -93,7 +93,7 @@ def generate(system: System, fmi: int = 2) -> Generated:
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
     files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
     files["modelDescription.xml"] = xml.replace(placeholder, guid)
-    files["documentation/index.html"] = description.documentation(system)
+    files["documentation/index.html"] = description.documentation(system, fmi)
     return Generated(guid, files)
 
 
