@@ -263,3 +263,58 @@ def test_controller_references_and_commands_are_arrays(fmu3):
         f.getFloat64([v["u"].valueReference], nValues=1)         # 3 values, not 1
     f.terminate()
     f.freeInstance()
+
+
+def test_wrong_3_0_calls_return_an_error_and_never_crash(fmu3, tmp_path):
+    """A NULL instance, a call of the other interface, a call in the wrong mode, NULL output
+    pointers: fmi3Error (3), the instance still usable."""
+    import ctypes as C
+    path = fmu3("bouncing_ball")
+    with zipfile.ZipFile(path) as z:
+        z.extractall(tmp_path)
+    md = read_model_description(str(path))
+    lib = C.CDLL(str(tmp_path / "binaries" / "x86_64-linux" / "bouncing_ball.so"))
+    P, D, S, B = C.c_void_p, C.c_double, C.c_size_t, C.c_bool
+    for name, args in {"fmi3DoStep": [P, D, D, B, P, P, P, P],
+                       "fmi3GetFloat64": [P, P, S, P, S], "fmi3SetFloat64": [P, P, S, P, S],
+                       "fmi3UpdateDiscreteStates": [P, P, P, P, P, P, P],
+                       "fmi3EnterInitializationMode": [P, B, D, D, B, D],
+                       "fmi3ExitInitializationMode": [P], "fmi3EnterStepMode": [P],
+                       "fmi3GetContinuousStateDerivatives": [P, P, S],
+                       "fmi3GetNumberOfContinuousStates": [P, P], "fmi3FreeInstance": [P],
+                       "fmi3InstantiateCoSimulation": [C.c_char_p, C.c_char_p, C.c_char_p, B, B,
+                                                       B, B, P, S, P, P, P]}.items():
+        getattr(lib, name).argtypes = args
+    lib.fmi3InstantiateCoSimulation.restype = P
+    ERR = 3
+    assert lib.fmi3DoStep(None, 0.0, 0.1, True, None, None, None, None) == ERR
+    assert lib.fmi3GetFloat64(None, None, 0, None, 0) == ERR
+    assert lib.fmi3GetNumberOfContinuousStates(None, None) == ERR
+    assert lib.fmi3EnterStepMode(None) == ERR
+    messages = []
+    LOG = C.CFUNCTYPE(None, P, C.c_int, C.c_char_p, C.c_char_p)
+    log = LOG(lambda env, st, cat, msg: messages.append(msg.decode()))
+    inst = lib.fmi3InstantiateCoSimulation(b"b", md.guid.encode(), None, False, False, False,
+                                           False, None, 0, None, C.cast(log, P), None)
+    assert inst
+    b = (C.c_bool * 3)()
+    t = C.c_double()
+    # a step before initialisation, a Model Exchange call, NULL outputs
+    assert lib.fmi3DoStep(inst, 0.0, 0.1, True, C.byref(b, 0), C.byref(b, 1), C.byref(b, 2),
+                          C.byref(t)) == ERR
+    assert "not allowed in Instantiated" in messages[-1]
+    dx = (C.c_double * 2)()
+    assert lib.fmi3GetContinuousStateDerivatives(inst, dx, 2) == ERR
+    assert "not part of the Co-Simulation interface" in messages[-1]
+    assert lib.fmi3EnterInitializationMode(inst, False, 0.0, 0.0, False, 0.0) == 0
+    assert lib.fmi3ExitInitializationMode(inst) == 0
+    assert lib.fmi3DoStep(inst, 0.0, 0.1, True, None, None, None, None) == ERR
+    assert "NULL output argument" in messages[-1]
+    assert lib.fmi3UpdateDiscreteStates(inst, None, None, None, None, None, None) == ERR
+    vr = (C.c_uint * 1)(10 ** 6)
+    assert lib.fmi3GetFloat64(inst, vr, 1, (C.c_double * 1)(), 1) == ERR
+    assert "no Float64 variable" in messages[-1]
+    assert lib.fmi3DoStep(inst, 0.0, 0.1, True, C.byref(b, 0), C.byref(b, 1), C.byref(b, 2),
+                          C.byref(t)) == 0 and abs(t.value - 0.1) < 1e-15
+    lib.fmi3FreeInstance(inst)
+    lib.fmi3FreeInstance(None)
