@@ -7,6 +7,7 @@ import math
 import struct
 
 import numpy as np
+import pytest
 
 from tests.fmi_models.harness import CS, ERROR, OK, RawFMU
 
@@ -79,6 +80,23 @@ def test_set_state_takes_only_this_instances_states(fmu):
     f.free(), g.free()
 
 
+def test_free_state_given_the_state_itself_frees_it_and_says_so(fmu):
+    """Some importers (the Reference FMUs' fmusim) pass the state, not its address, to
+    fmi2/fmi3FreeFMUstate: it is one of our allocations, so it is freed with a warning; a
+    second call with the same pointer is refused (it is no state of this instance any more)."""
+    f = RawFMU(fmu("pendulum"), CS)
+    f.init()
+    st = C.c_void_p()
+    assert f.call("fmi2GetFMUstate", C.byref(st)) == OK
+    f.lib.fmi2SetDebugLogging.argtypes = [C.c_void_p, C.c_int, C.c_size_t, C.c_void_p]
+    assert f.call("fmi2SetDebugLogging", 1, 0, None) == OK
+    f.lib.fmi2FreeFMUstate.argtypes = [C.c_void_p, C.c_void_p]
+    assert f.call("fmi2FreeFMUstate", st) == OK
+    assert any("the FMU state itself" in m for _, m in f.messages)
+    assert f.call("fmi2SetFMUstate", st) == ERROR
+    f.free()
+
+
 def test_long_step_from_a_large_angle_is_subdivided(fmu):
     """One fmi2DoStep of 1000 s from near the top ends where physics says: the damped
     pendulum at rest, hanging down (the integrator first tries the whole step at once; a
@@ -119,4 +137,24 @@ def test_controller_sample_period_has_a_minimum(fmu):
     assert f.set({"sample_period": 1e-12}) == ERROR
     assert "sample_period" in f.last_error()
     assert f.set({"sample_period": 1e-6}) == OK
+    f.free()
+
+
+@pytest.mark.parametrize("name", ["dip_payload", "trlm", "coaxial_arm"])
+def test_a_step_beyond_the_internal_step_budget_returns_an_error_quickly(fmu, name):
+    """fmi2DoStep of 1e297 s would take forever: past the declared budget of internal steps
+    it returns fmi2Error, says so, and the call ends within seconds."""
+    import time
+    import xml.etree.ElementTree as ET
+    import zipfile
+    path = fmu(name)
+    root = ET.fromstring(zipfile.ZipFile(path).read("modelDescription.xml"))
+    budget = int(root.find("VendorAnnotations/Tool/DoStepBudget").get(
+        "maxInternalStepsPerDoStep"))
+    f = RawFMU(path, CS)
+    f.init(values={f.md.modelVariables[1].name: 0.3})   # a second state off equilibrium
+    t0 = time.perf_counter()
+    assert f.do_step(0.0, 1e297) == ERROR
+    assert time.perf_counter() - t0 < 20.0
+    assert f"{budget} internal integrator steps" in f.last_error(), f.last_error()
     f.free()

@@ -1,8 +1,10 @@
 """modelDescription.xml and the documentation page of an FMU, from a `System`.
 
 Variable order (and so the 1-based indices used by ModelStructure) follows the value-reference
-layout of c/model.h: states, derivatives, inputs, outputs, parameters (all Real, so a Real's
-value reference is its index - 1), then the Integer event counters (value references 0..).
+layout of c/model.h: states, derivatives, inputs, outputs, parameters, the states' start
+parameters (all Real, so a Real's
+value reference is its index - 1), then the Integer event counters, whose value references
+follow the last Real's (each type its own range).
 """
 from __future__ import annotations
 
@@ -13,10 +15,10 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from cosim.modeling import System
+from cosim.modeling import ModelError, System
 
-from .codegen import sparsity
-from .units import BASE_ORDER, base_units
+from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
+from .units import BASE_ORDER, DISPLAY_UNITS, base_units, per_second
 
 GENERATION_TOOL = "cosim.fmi"
 LOG_CATEGORIES = (("logEvents", "state and time events"),
@@ -43,17 +45,13 @@ class ScalarVariable:
 
 def derivative_unit(unit: str) -> str:
     """Unit of d/dt of a quantity in `unit`: "rad" -> "rad/s", "rad/s" -> "rad/s2"."""
-    if not unit or unit == "1":
-        return "1/s"
-    num, slash, den = unit.partition("/")
-    if not slash:
-        return f"{unit}/s"
-    m = re.fullmatch(r"(.*?)(?:^|\.)s(\d*)", den)
-    if m:
-        k = int(m.group(2) or 1) + 1
-        head = den[: len(den) - len(f"s{m.group(2)}")]
-        return f"{num}/{head}s{k}"
-    return f"{num}/{den}.s"
+    return per_second(unit)
+
+
+def start_parameter_name(state: str) -> str:
+    """"theta" -> "theta_start", "e[2]" -> "e_start[2]" (a valid structured name)."""
+    base, bracket, index = state.partition("[")
+    return f"{base}_start{bracket}{index}"
 
 
 def variables(system: System) -> list[ScalarVariable]:
@@ -86,11 +84,58 @@ def variables(system: System) -> list[ScalarVariable]:
                                  "tunable" if q.tunable else "fixed", "exact", desc, q.unit,
                                  q.value, min=lo, max=q.max))
         vr += 1
+    # The states' initial values as parameters: SSP tools bind values to parameters and
+    # inputs only (libcosim), so a state's start is reachable there through its parameter.
+    taken = {v.name for v in vs}
+    for s in system.states:
+        name = start_parameter_name(s.name)
+        if name in taken:
+            raise ModelError(f"{system.name}: the start parameter {name!r} of state {s.name!r} "
+                             "has the name of another variable; rename one of them")
+        vs.append(ScalarVariable(name, "Real", vr, "parameter", "fixed", "exact",
+                                 f"initial value of state {s.name} (setting it before "
+                                 "initialisation sets the state)", s.unit, s.start))
+        vr += 1
+    # The event indicators (FMI 3.0 declares them as variables; 2.0 shows them as locals).
+    for e in system.events:
+        vs.append(ScalarVariable(f"{e.name}_indicator", "Real", vr, "local", "continuous",
+                                 "calculated", f"event indicator of {e.name}: the event fires "
+                                 "when it crosses zero"
+                                 + {1: " upwards", -1: " downwards"}.get(int(e.direction), "")))
+        vr += 1
+    # Integers get their own value references, after the last Real's: FMI 2.0 allows types
+    # to share numbers, but importers that key variables by number alone (casadi) then mix
+    # an event counter up with a Real.
     for k, e in enumerate(list(system.events) + list(system.time_events)):
-        vs.append(ScalarVariable(f"{e.name}_count", "Integer", k, "output", "discrete",
+        vs.append(ScalarVariable(f"{e.name}_count", "Integer", vr + k, "output", "discrete",
                                  "calculated", f"number of {e.name} events so far"
                                  + (f" ({e.description})" if e.description else "")))
     return vs
+
+
+def unit_definitions(vs: list[ScalarVariable]) -> list[str]:
+    """<UnitDefinitions> lines (the same in FMI 2.0 and 3.0): base units, display units."""
+    out: list[str] = []
+    units = sorted({v.unit for v in vs if v.unit})
+    if not units:
+        return out
+    out.append("  <UnitDefinitions>")
+    for u in units:
+        b = base_units(u)
+        if b is None:
+            out.append(f'    <Unit{_attr(name=u)}/>')
+            continue
+        factor, exps = b
+        attrs = {k: exps[k] for k in BASE_ORDER if k in exps}
+        if factor != 1.0:
+            attrs["factor"] = _num(factor)
+        disp = ""
+        if u in DISPLAY_UNITS:
+            dname, dfactor = DISPLAY_UNITS[u]
+            disp = f"<DisplayUnit{_attr(name=dname, factor=_num(dfactor))}/>"
+        out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/>{disp}</Unit>')
+    out.append("  </UnitDefinitions>")
+    return out
 
 
 def _num(v: float) -> str:
@@ -108,7 +153,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     ne = len(system.events)
     idx_state, idx_der = 1, 1 + nx
     idx_in, idx_out, idx_par = 1 + 2 * nx, 1 + 2 * nx + nu, 1 + 2 * nx + nu + ny
-    idx_cnt = idx_par + np_
+    idx_cnt = idx_par + np_ + nx + ne      # after the start parameters and the indicators
 
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            "<fmiModelDescription" + _attr(
@@ -126,32 +171,23 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     out.append(f"    <SourceFiles>{files}</SourceFiles>")
     out.append("  </CoSimulation>")
 
-    units = sorted({v.unit for v in vs if v.unit})
-    if units:
-        out.append("  <UnitDefinitions>")
-        for u in units:
-            b = base_units(u)
-            if b is None:
-                out.append(f'    <Unit{_attr(name=u)}/>')
-                continue
-            factor, exps = b
-            attrs = {k: exps[k] for k in BASE_ORDER if k in exps}
-            if factor != 1.0:
-                attrs["factor"] = _num(factor)
-            out.append(f'    <Unit{_attr(name=u)}><BaseUnit{_attr(**attrs)}/></Unit>')
-        out.append("  </UnitDefinitions>")
+    out += unit_definitions(vs)
     out.append("  <LogCategories>")
     for name, desc in LOG_CATEGORIES:
         out.append(f"    <Category{_attr(name=name, description=desc)}/>")
     out.append("  </LogCategories>")
     out.append(f'  <DefaultExperiment{_attr(startTime="0.0", stopTime=_num(system.default_stop_time), stepSize=_num(system.default_step))}/>')
 
+    # Tells a master how Co-Simulation works inside: a sampled law with this period
+    # parameter, and the work one fmi2DoStep may do before it returns fmi2Error.
+    out.append("  <VendorAnnotations>")
     if system.sample_period_parameter:
-        # Tells a master that Co-Simulation runs the law sampled with this period parameter.
-        out.append("  <VendorAnnotations>")
         out.append(f'    <Tool name="{GENERATION_TOOL}"><SampledCoSimulation'
-                   f'{_attr(periodParameter=system.sample_period_parameter)}/></Tool>')
-        out.append("  </VendorAnnotations>")
+                   f'{_attr(periodParameter=system.sample_period_parameter, maxSamplesPerDoStep=CS_MAX_SAMPLES)}/></Tool>')
+    else:
+        out.append(f'    <Tool name="{GENERATION_TOOL}">'
+                   f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
+    out.append("  </VendorAnnotations>")
     out.append("  <ModelVariables>")
     for i, v in enumerate(vs, start=1):
         out.append(f"    <!-- index {i} -->")
@@ -161,6 +197,8 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
         inner = {}
         if v.type == "Real" and v.unit:
             inner["unit"] = v.unit
+            if v.unit in DISPLAY_UNITS:
+                inner["displayUnit"] = DISPLAY_UNITS[v.unit][0]
         if v.min is not None:
             inner["min"] = _num(v.min)
         if v.max is not None:
@@ -214,7 +252,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     return "\n".join(out) + "\n"
 
 
-def documentation(system: System) -> str:
+def documentation(system: System, fmi: int = 2) -> str:
     """documentation/index.html: the variable and parameter table."""
     e = html.escape
     rows = []
@@ -239,10 +277,12 @@ def documentation(system: System) -> str:
 <html><head><meta charset="utf-8"><title>{e(system.name)}</title></head><body>
 <h1>{e(system.name)}</h1>
 <p>{e(system.description)}</p>
-<p>FMI 2.0 Model Exchange and Co-Simulation FMU generated by {GENERATION_TOOL} from a casadi
+<p>FMI {fmi}.0 Model Exchange and Co-Simulation FMU generated by {GENERATION_TOOL} from a casadi
 model. Co-Simulation integrates with an embedded adaptive Dormand&ndash;Prince 5(4) method
 (rtol 1e-10, atol 1e-12, no step-size memory across communication steps); state events are
-located to 1e-12 s, time events are hit exactly. Tunable parameters may change in event mode
+located to 1e-12 s, time events are hit exactly. One fmi2DoStep takes at most
+{CS_MAX_INTERNAL_STEPS} internal steps (accepted or rejected; a sampled law at most
+{CS_MAX_SAMPLES} samples) and returns fmi2Error past that. Tunable parameters may change in event mode
 (Model Exchange) or between steps (Co-Simulation); values outside their bounds are refused with
 fmi2Error.</p>
 {sampled}

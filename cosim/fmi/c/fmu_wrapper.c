@@ -33,14 +33,27 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifndef FMI_VERSION
+#define FMI_VERSION 2
+#endif
+#if FMI_VERSION == 3
+/* FMI 3.0: the fmi2* functions below are the shared core (not exported: only the types are
+ * taken from the 2.0 headers); fmi3_functions.c, included at the end, is the exported API. */
+#include "fmi2TypesPlatform.h"
+#include "fmi2FunctionTypes.h"
+#include "fmi3Functions.h"
+#define fmi2TypesPlatform "default"
+#define fmi2Version "2.0"
+#else
 #include "fmi2Functions.h"
+#endif
 #include "model.h"
 
 #define CS_RTOL 1e-10
 #define CS_ATOL 1e-12
 #define CS_EVENT_TOL 1e-12
-#define CS_MAX_SUBSTEPS 10000000L
-#define CS_MAX_SAMPLES 1000000L /* sampled law: samples within one fmi2DoStep */
+/* CS_MAX_INTERNAL_STEPS and CS_MAX_SAMPLES (the work one fmi2DoStep may do) come from
+ * config.h: modelDescription.xml declares the same numbers. */
 
 /* ---- state machine -------------------------------------------------------------------- */
 enum {
@@ -85,6 +98,7 @@ typedef struct {
     double x[ATLEAST1(NX)];
     double u[ATLEAST1(NU)];
     double p[ATLEAST1(NP)];
+    double x_start[ATLEAST1(NX)];  /* the start parameters of the states */
     int count[ATLEAST1(NE)];
     int t_fired[ATLEAST1(NT)];
     double z_prev[ATLEAST1(NZ)];   /* CS: indicators at the last accepted point; ME: signs */
@@ -92,6 +106,7 @@ typedef struct {
     double rtol;                   /* CS integrator relative tolerance (atol = rtol / 100) */
     double sample_origin;          /* sampled CS: t_k = sample_origin + k * Ts */
     long long sample_k;
+    int mode;                      /* the instance's mode when the state was taken */
 } Snapshot;
 
 typedef struct {
@@ -101,6 +116,10 @@ typedef struct {
     char *name;
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
+#if FMI_VERSION == 3
+    fmi3LogMessageCallback log3;   /* FMI 3.0 logger (no instance name, no format string) */
+#endif
+    int early_return;              /* CS: return from a step at a state event inside it */
     unsigned log_mask;
     ModelWork work;
     double y[ATLEAST1(NY)];
@@ -130,16 +149,23 @@ static void escape_percent(const char *in, char *out, size_t n) {
 
 static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ...) {
     char buf[1024], msg[2048];
+    const char *category = LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
+                                     cat == LOG_ERROR ? 2 : 3];
     va_list ap;
-    if (!c || !c->logger) return;
+    if (!c) return;
     /* Errors are always reported: a refused call must say why. */
     if (st != fmi2Error && !(c->log_mask & cat)) return;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+#if FMI_VERSION == 3
+    (void)msg;
+    if (c->log3) c->log3(c->env, (fmi3Status)st, category, buf);  /* plain text in 3.0 */
+#else
+    if (!c->logger) return;
     escape_percent(buf, msg, sizeof msg);
-    c->logger(c->env, c->name, st, LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
-                                                  cat == LOG_ERROR ? 2 : 3], msg);
+    c->logger(c->env, c->name, st, category, msg);
+#endif
 }
 
 #define ERR(c, ...) (logmsg((c), fmi2Error, LOG_ERROR, __VA_ARGS__), fmi2Error)
@@ -174,6 +200,7 @@ static int all_finite(const double *v, int n) {
 static void snapshot_defaults(Snapshot *s) {
     memset(s, 0, sizeof *s);
     if (NX) memcpy(s->x, X_START, sizeof(double) * NX);
+    if (NX) memcpy(s->x_start, X_START, sizeof(double) * NX);
     if (NU) memcpy(s->u, U_START, sizeof(double) * NU);
     if (NP) memcpy(s->p, P_START, sizeof(double) * NP);
     s->rtol = CS_RTOL;
@@ -345,6 +372,23 @@ static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
     cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", msg);
 }
 
+/* A fresh instance in mode Instantiated (the caller sets its logger). */
+static Instance *new_instance(const char *name, fmi2Type type, int logging_on) {
+    Instance *c = (Instance *)calloc(1, sizeof(Instance));
+    if (!c) return NULL;
+    c->name = (char *)malloc(strlen(name) + 1);
+    if (!c->name) {
+        free(c);
+        return NULL;
+    }
+    strcpy(c->name, name);
+    c->type = type;
+    c->log_mask = logging_on ? (LOG_EVENTS | LOG_WARNING | LOG_ERROR | LOG_CALLS) : 0;
+    c->mode = M_INSTANTIATED;
+    snapshot_defaults(&c->s);
+    return c;
+}
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging_on) {
@@ -366,20 +410,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                           guid ? guid : "(null)", MODEL_GUID);
         return NULL;
     }
-    c = (Instance *)calloc(1, sizeof(Instance));
+    c = new_instance(name, type, logging_on);
     if (!c) return NULL;
-    c->name = (char *)malloc(strlen(name) + 1);
-    if (!c->name) {
-        free(c);
-        return NULL;
-    }
-    strcpy(c->name, name);
-    c->type = type;
     c->logger = cb->logger;
     c->env = cb->componentEnvironment;
-    c->log_mask = logging_on ? (LOG_EVENTS | LOG_WARNING | LOG_ERROR | LOG_CALLS) : 0;
-    c->mode = M_INSTANTIATED;
-    snapshot_defaults(&c->s);
     return c;
 }
 
@@ -451,6 +485,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     Instance *c = (Instance *)comp;
     size_t i;
     int have_y = 0, have_dx = 0;
+    int have_z = 0;
     CHECK("fmi2GetReal", M_READABLE, M_READABLE);
     NONNULL(vr, n, "fmi2GetReal");
     NONNULL(value, n, "fmi2GetReal");
@@ -472,8 +507,14 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             if (!have_y && eval_outputs(c)) return fmi2Error;
             have_y = 1;
             value[i] = c->y[r - VR_Y];
-        } else {
+        } else if (r < VR_XS) {
             value[i] = c->s.p[r - VR_P];
+        } else if (r < VR_Z) {
+            value[i] = c->s.x_start[r - VR_XS];
+        } else {
+            if (!have_z && eval_z(c, c->s.x, c->z)) return fmi2Error;
+            have_z = 1;
+            value[i] = c->z[r - VR_Z];
         }
     }
     return fmi2OK;
@@ -487,10 +528,10 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     NONNULL(vr, n, "fmi2GetInteger");
     NONNULL(value, n, "fmi2GetInteger");
     for (i = 0; i < n; i++)
-        if (vr[i] >= (unsigned)NE)
-            return ERR(c, "fmi2GetInteger: unknown value reference %u (this FMU has %d "
-                       "Integer variables)", vr[i], NE);
-    for (i = 0; i < n; i++) value[i] = c->s.count[vr[i]];
+        if (vr[i] < VR_INT || vr[i] >= VR_INT_END)
+            return ERR(c, "fmi2GetInteger: unknown value reference %u (Integer references are "
+                       "%d..%d)", vr[i], VR_INT, VR_INT_END - 1);
+    for (i = 0; i < n; i++) value[i] = c->s.count[vr[i] - VR_INT];
     return fmi2OK;
 }
 
@@ -545,6 +586,18 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
             return NULL;
     } else if (r < VR_P) {
         snprintf(buf, len, "output %s is calculated and cannot be set", Y_NAMES[r - VR_Y]);
+    } else if (r >= VR_Z) {
+        snprintf(buf, len, "event indicator %s is calculated and cannot be set",
+                 EVENT_NAMES[r - VR_Z]);
+    } else if (r >= VR_XS) {
+        if (!init)
+            snprintf(buf, len, "start parameter of state %s can only be set before "
+                     "initialization ends, not in %s", X_NAMES[r - VR_XS], mode_name(c->mode));
+        else if (!isfinite(v))
+            snprintf(buf, len, "start parameter of state %s must be finite, got %g",
+                     X_NAMES[r - VR_XS], v);
+        else
+            return NULL;
     } else {
         int k = (int)(r - VR_P);
         int ok = init || (P_TUNABLE[k] && (c->mode & (me ? M_EVENT : M_STEP_COMPLETE)));
@@ -589,6 +642,12 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             c->s.x[r - VR_X] = value[i];
         } else if (r >= VR_U && r < VR_Y) {
             c->s.u[r - VR_U] = value[i];
+        } else if (r >= VR_XS) {
+            /* A changed start parameter sets its state (so a tool that writes every default
+             * after the user's start values does not undo them); the last change wins. */
+            int k = (int)(r - VR_XS);
+            if (value[i] != c->s.x_start[k]) c->s.x[k] = value[i];
+            c->s.x_start[k] = value[i];
         } else {
             int k = (int)(r - VR_P);
 #if SAMPLE_PERIOD_INDEX >= 0
@@ -611,6 +670,9 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     (void)value;
     CHECK("fmi2SetInteger", M_ANY, M_ANY);
     NONNULL(vr, n, "fmi2SetInteger");
+    if (n > 0 && (vr[0] < VR_INT || vr[0] >= VR_INT_END))
+        return ERR(c, "fmi2SetInteger: unknown value reference %u (Integer references are "
+                   "%d..%d, event counters)", vr[0], VR_INT, VR_INT_END - 1);
     if (n > 0)
         return ERR(c, "fmi2SetInteger: value reference %u is an event counter (an output), "
                    "which cannot be set", vr[0]);
@@ -680,6 +742,11 @@ static const char *state_problem(const Snapshot *s, char *buf, size_t len) {
             snprintf(buf, len, "state %s is %g", X_NAMES[i], s->x[i]);
             return buf;
         }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(s->x_start[i])) {
+            snprintf(buf, len, "start parameter of state %s is %g", X_NAMES[i], s->x_start[i]);
+            return buf;
+        }
     for (i = 0; i < NU; i++)
         if (!isfinite(s->u[i])) {
             snprintf(buf, len, "input %s is %g", U_NAMES[i], s->u[i]);
@@ -704,6 +771,8 @@ static const char *state_problem(const Snapshot *s, char *buf, size_t len) {
     if (!all_finite(s->y_held, NY)) return "a held output is not finite";
     if (!(s->rtol > 0 && s->rtol <= 1)) return "the integrator tolerance is not in (0, 1]";
     if (!isfinite(s->sample_origin) || s->sample_k < 0) return "the sample clock is invalid";
+    if (s->mode <= 0 || s->mode > M_ERROR || (s->mode & (s->mode - 1)))
+        return "the stored mode is not one of the FMI states";
     return NULL;
 }
 
@@ -717,8 +786,20 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
         return ERR(c, "fmi2GetFMUstate: *state is neither NULL nor a state of this instance");
     if (!s && !(s = state_new(c))) return ERR(c, "fmi2GetFMUstate: out of memory");
     memcpy(s, &c->s, sizeof(Snapshot));
+    s->mode = c->mode;
     *state = s;
     return fmi2OK;
+}
+
+/* The mode a stored state resumes in, for this instance's interface: the mode it was taken
+ * in (a state taken after initialisation resumes stepping in a fresh instance), except that a
+ * failed or erroneous mode, or one of the other interface, resumes where a run can go on. */
+static int restored_mode(const Instance *c, int stored) {
+    int me = c->type == fmi2ModelExchange;
+    int valid = me ? (M_INSTANTIATED | M_INIT | M_EVENT | M_CT | M_TERMINATED)
+                   : (M_INSTANTIATED | M_INIT | M_STEP_COMPLETE | M_TERMINATED);
+    if (stored & valid) return stored;
+    return me ? M_EVENT : M_STEP_COMPLETE;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
@@ -733,8 +814,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     if ((why = state_problem((const Snapshot *)state, buf, sizeof buf)))
         return ERR(c, "fmi2SetFMUstate: invalid state: %s", why);
     memcpy(&c->s, state, sizeof(Snapshot));
-    if (c->mode & (M_STEP_FAILED | M_ERROR))
-        c->mode = c->type == fmi2ModelExchange ? M_EVENT : M_STEP_COMPLETE;
+    c->mode = restored_mode(c, c->s.mode);
     return fmi2OK;
 }
 
@@ -743,6 +823,16 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     long i;
     CHECK("fmi2FreeFMUstate", M_ANY, M_ANY);
     if (!state) return ERR(c, "fmi2FreeFMUstate: NULL state pointer");
+    if ((i = state_index(c, (void *)state)) >= 0) {
+        /* Passed the state itself instead of its address (some importers do): a variable
+         * holding a state is never one of our allocations, so this is unambiguous. */
+        free(c->states[i]);
+        c->states[i] = c->states[--c->n_states];
+        logmsg(c, fmi2Warning, LOG_WARNING, "fmi2FreeFMUstate: given the FMU state itself, "
+               "not the address of a variable holding it; freed it (the caller's variable "
+               "still points to it)");
+        return fmi2OK;      /* tolerated (logged): the caller's intent is clear */
+    }
     if (!*state) return fmi2OK;
     if ((i = state_index(c, *state)) < 0)
         return ERR(c, "fmi2FreeFMUstate: not a state of this instance");
@@ -1079,7 +1169,14 @@ static int integrate(Instance *c, double t_end) {
         if (defined && tnext < target) target = tnext;
         if (h > target - c->s.time || target - c->s.time - h < 1e-14 * fmax(1.0, fabs(target)))
             h = target - c->s.time;
-        if (h <= 1e-15 * fmax(1.0, fabs(c->s.time)) || ++steps > CS_MAX_SUBSTEPS) {
+        if (++steps > CS_MAX_INTERNAL_STEPS) {
+            logmsg(c, fmi2Error, LOG_ERROR, "fmi2DoStep: %ld internal integrator steps (the "
+                   "declared budget per fmi2DoStep) reached at t=%.17g, %.17g s before the end "
+                   "of the step at %.17g: shorten the communication step", CS_MAX_INTERNAL_STEPS,
+                   c->s.time, t_end - c->s.time, t_end);
+            return -1;
+        }
+        if (h <= 1e-15 * fmax(1.0, fabs(c->s.time))) {
             logmsg(c, fmi2Error, LOG_ERROR, "integrator: step size underflow at t=%.17g%s",
                    c->s.time, trial_failed ? " (derivatives are not finite within every step "
                    "tried: singular mass matrix or invalid state?)" : "");
@@ -1107,6 +1204,7 @@ static int integrate(Instance *c, double t_end) {
             c->s.time += tau;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
             if (fire(c, k) || eval_z(c, c->s.x, c->s.z_prev)) return -1;
+            if (c->early_return && c->s.time < t_end) return 1;   /* FMI 3.0 early return */
         } else {
             c->s.time = (h == target - c->s.time) ? target : c->s.time + h;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
@@ -1160,9 +1258,10 @@ static int run_samples(Instance *c, double t_end) {
 #endif
 }
 
-fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
-    Instance *c = (Instance *)comp;
-    (void)no_set_prior;
+/* One communication step; *early = 1 if it ended early at a state event (c->early_return). */
+static fmi2Status do_step(Instance *c, double t, double h, int *early) {
+    int r;
+    *early = 0;
     CHECK("fmi2DoStep", 0, M_STEP_COMPLETE);
     if (!isfinite(t) || !isfinite(h) || h < 0)
         return ERR(c, "fmi2DoStep: invalid step t=%g, h=%g (need finite t and h >= 0)", t, h);
@@ -1171,11 +1270,19 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
                    "time %.17g", t, c->s.time);
     c->s.time = t;
     if (h == 0) return fmi2OK;
-    if (sampled() ? run_samples(c, t + h) : integrate(c, t + h)) {
+    r = sampled() ? run_samples(c, t + h) : integrate(c, t + h);
+    if (r < 0) {
         c->mode = M_ERROR;
         return fmi2Error;
     }
+    *early = r > 0;
     return fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior) {
+    int early;
+    (void)no_set_prior;
+    return do_step((Instance *)comp, t, h, &early);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component comp) {
@@ -1255,3 +1362,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind kind,
     CHECK("fmi2GetStringStatus", 0, M_STEP_COMPLETE | M_STEP_FAILED | M_TERMINATED);
     return ERR(c, "fmi2GetStringStatus: no String status is provided");
 }
+
+#if FMI_VERSION == 3
+#include "fmi3_functions.c"
+#endif
