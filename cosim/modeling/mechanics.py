@@ -92,7 +92,16 @@ class MechanicalModel(SystemBuilder):
         self._Q.append((ca.SX(f), ca.SX(along)))
 
     # -- build ---------------------------------------------------------------------------
-    def build(self) -> System:
+    def generalised_forces(self) -> ca.SX:
+        """Q of the declared forces (virtual work), without dissipation."""
+        Q = ca.SX.zeros(self.q.shape[0], 1)
+        for f, along in self._Q:
+            Q += f * ca.gradient(along, self.q)
+        return Q
+
+    def build(self, qdd=None) -> System:
+        """`qdd`: accelerations formed elsewhere (a recursive back-end); by default they are
+        solved from Lagrange's equations on the declared energies."""
         if not self._coords:
             raise ModelError(f"{self.name}: no coordinates declared")
         q, qd = self.q, self.qd
@@ -100,12 +109,15 @@ class MechanicalModel(SystemBuilder):
         L = self.T - self.V
         M = ca.hessian(self.T, qd)[0]
         dTdqd = ca.gradient(self.T, qd)
-        Q = ca.SX.zeros(n, 1)
-        for f, along in self._Q:
-            Q += f * ca.gradient(along, q)
-        rhs = ca.gradient(L, q) - ca.jacobian(dTdqd, q) @ qd - ca.gradient(self.D, qd) + Q
-        # M depends only on q; an explicit symbolic solve is exact and small for n <= 4.
-        qdd = ca.solve(M, rhs)
+        # Rigid-body bias: M q'' + h(q, q') = forces; h from the energies alone.
+        h = ca.jacobian(dTdqd, q) @ qd - ca.gradient(L, q)
+        if qdd is None:
+            # (written as before the bias existed, so existing FMUs stay byte-identical)
+            rhs = (ca.gradient(L, q) - ca.jacobian(dTdqd, q) @ qd - ca.gradient(self.D, qd)
+                   + self.generalised_forces())
+            # M depends only on q; an explicit symbolic solve is exact and small for n <= 4.
+            qdd = ca.solve(M, rhs)
+        qdd_sym = ca.SX.sym("qdd", n)
         order = range(n)
         if self.state_order == "blocks":
             slots = [("q", i) for i in order] + [("qd", i) for i in order]
@@ -139,6 +151,9 @@ class MechanicalModel(SystemBuilder):
         sys.extras["kinetic_energy"] = ca.Function("T", [sys.x, p], [self.T], ["x", "p"], ["T"])
         sys.extras["potential_energy"] = ca.Function("V", [sys.x, p], [self.V], ["x", "p"], ["V"])
         sys.extras["dissipation"] = ca.Function("D", [sys.x, p], [self.D], ["x", "p"], ["D"])
+        # Inverse dynamics of the conservative part: the torques that give q'' (gravity included)
+        sys.extras["inverse_dynamics"] = ca.Function(
+            "ID", [q, qd, qdd_sym, p], [M @ qdd_sym + h], ["q", "qd", "qdd", "p"], ["tau"])
         return sys
 
 

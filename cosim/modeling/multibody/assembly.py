@@ -1,0 +1,271 @@
+"""An assembly: the world frame, the kinematic tree grown from it, and the `System` it becomes.
+
+Components (joints, bodies, forces, sensors, end stops: see components.py) add to the tree and
+to the energies of one `MechanicalModel`, which forms the equations (Lagrange, the default) —
+or, for tree robots with relative joints, the recursive articulated-body back-end
+(recursive.py) forms q'' while the energies still give the mass matrix and the energy checks.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..mechanics import GRAVITY, MechanicalModel
+from ..system import ModelError, System
+from .frames import Frame, rotation, unit_axis, vec3
+
+
+@dataclass(frozen=True)
+class Param:
+    """A parameter value with its declaration options (a plain number takes the defaults)."""
+    value: float
+    tunable: bool = False
+    min: float | None = None
+    max: float | None = None
+    unit: str | None = None
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class Const:
+    """A value that is not a parameter: it is folded into the equations (URDF geometry)."""
+    value: float
+
+
+def ident(name: str) -> str:
+    """An FMI-friendly identifier from any component name (URDF names may hold '-', '.')."""
+    s = re.sub(r"\W", "_", str(name))
+    return s if re.match(r"^[A-Za-z_]", s) else "_" + s
+
+
+class Joint:
+    """A joint owns its generalised coordinate (or, for a mimic joint, follows another's).
+
+    `relative` is the joint's displacement between the frames it connects (an expression of
+    q): springs, dampers, motors and end stops act on it. With ``absolute=True`` the coordinate
+    is the angle of the child frame from the world's reference instead of from its parent's.
+    """
+
+    def __init__(self, name, kind, axis, q, qd, relative, frame=None, absolute=False,
+                 unit="rad", index=None, mimic=None):
+        self.name, self.kind, self.axis = name, kind, axis
+        self.q, self.qd = q, qd
+        self.relative = relative
+        self.frame = frame
+        self.absolute = absolute
+        self.unit = unit
+        self.index = index          # coordinate index, None for a mimic joint
+        self.mimic = mimic          # (master joint, multiplier, offset) or None
+        self.armature = ca.SX(0)    # rotor inertia reflected to the joint (motors add to it)
+
+    def __repr__(self):
+        return f"Joint({self.name!r}, {self.kind})"
+
+
+class Assembly:
+    """The root of a multibody model. ``gravity``: the acceleration of free fall, m/s^2,
+    along ``-up`` (z up by default; the seed papers' planar models use the x-z plane)."""
+
+    def __init__(self, name, description="", gravity=GRAVITY, up=(0.0, 0.0, 1.0),
+                 state_order="blocks", parametrise=True):
+        self.mm = MechanicalModel(name, description, state_order=state_order)
+        self.name = name
+        self.parametrise = parametrise
+        self.g = -float(gravity) * unit_axis(up)
+        z = ca.SX.zeros(3, 1)
+        self.world = Frame(self, "world", ca.SX.eye(3), z, z, z, planar=(None, ca.SX(0),
+                                                                          ca.SX(0)))
+        self.joints: list[Joint] = []
+        self.bodies: list[tuple] = []      # (frame, mass, com (3,), inertia about com (3x3))
+        self.gravity_V = ca.SX(0)          # the gravity part of V (the recursive route's base)
+        self.end_stops: list[tuple] = []
+        self._frames = {"world"}
+        self._input_count = 0
+
+    # -- parameters -------------------------------------------------------------------------
+    def param(self, owner, key, value, unit="", description="", positive=False, min=None,
+              max=None):
+        """A component's parameter `<owner>_<key>` (a number or Param), or a given expression
+        (an SX: the user's own parameter), or a folded constant (Const)."""
+        if isinstance(value, ca.SX):
+            return value
+        if isinstance(value, Const):
+            return ca.SX(float(value.value))
+        if not isinstance(value, Param):
+            if not np.isfinite(float(value)):
+                raise ModelError(f"{owner}: {key} must be finite, got {value}")
+            if not self.parametrise:
+                return ca.SX(float(value))
+            value = Param(float(value))
+        lo = value.min if value.min is not None else min
+        return self.mm.parameter(f"{ident(owner)}_{key}", value.value,
+                                 value.unit or unit, value.description or f"{owner}: {description}",
+                                 tunable=value.tunable,
+                                 min=None if positive else lo, max=value.max if value.max
+                                 is not None else max, positive=positive and value.min is None)
+
+    def vector_param(self, owner, key, values, unit="", description=""):
+        """Nonzero entries of a numeric 3-vector become parameters <owner>_<key>_x/_y/_z; zeros
+        stay zeros (a frame offset along one axis has one parameter, not three)."""
+        if isinstance(values, ca.SX):
+            return vec3(values)
+        out = []
+        for c, v in zip("xyz", values):
+            if isinstance(v, ca.SX) or isinstance(v, (Param, Const)) or float(v) != 0.0:
+                out.append(self.param(owner, f"{key}_{c}", v, unit, f"{description} ({c})"))
+            else:
+                out.append(ca.SX(0.0))
+        return ca.vertcat(*out)
+
+    def next_input(self, description, unit, start=0.0):
+        self._input_count += 1
+        return self.mm.input(f"u[{self._input_count}]", unit, description, start)
+
+    # -- the tree ---------------------------------------------------------------------------
+    def _claim_frame(self, name):
+        if name in self._frames:
+            raise ModelError(f"{self.name}: two frames named {name!r}")
+        self._frames.add(name)
+
+    def _check_own(self, frame, what):
+        if not isinstance(frame, Frame):
+            raise ModelError(f"{self.name}: {what} needs a Frame, got {type(frame).__name__}")
+        if frame.assembly is not self:
+            raise ModelError(f"{self.name}: {what}: frame {frame.name!r} belongs to another "
+                             "assembly (kinematic loops and cross-model links are not supported)")
+
+    def _child_frame(self, parent, name, R0, p0, joint):
+        """The frame placed at (R0, p0) on `parent`, then moved by `joint` (or rigid)."""
+        self._check_own(parent, name)
+        self._claim_frame(name)
+        Rp = parent.R @ R0
+        p = parent.p + parent.R @ p0
+        v = parent.v + ca.cross(parent.w, parent.R @ p0)
+        w = parent.w
+        planar = parent.planar
+        if joint is None:
+            return Frame(self, name, Rp, p, w, v, parent, (R0, p0), None, planar)
+        a = ca.DM(joint.axis)
+        if joint.kind == "prismatic":
+            d = Rp @ a
+            p = p + d * joint.q
+            v = v + ca.cross(w, d * joint.q) + d * _rate(joint)
+            return Frame(self, name, Rp, p, w, v, parent, (R0, p0), joint, planar)
+        # revolute: planar chains keep angles additive (sin(th1 + th2), as one writes by hand)
+        n = _constant_vector(Rp @ a)
+        if planar is not None and n is not None and (planar[0] is None or
+                                                     abs(abs(float(np.dot(planar[0], n))) - 1)
+                                                     < 1e-12):
+            sign = 1.0 if planar[0] is None or np.dot(planar[0], n) > 0 else -1.0
+            n_ref = n if planar[0] is None else planar[0]
+            if joint.absolute:
+                ang, rate = joint.q * sign, joint.qd * sign
+                joint.relative = joint.q - sign * planar[1]
+            else:
+                ang = planar[1] + sign * joint.q
+                rate = planar[2] + sign * _rate(joint)
+            # R = Rot(n, ang) C with C constant: C = Rot(n, -ang) (R_parent R0 Rot(a, q_rel))
+            generic = Rp @ rotation(joint.axis, sign * (ang - planar[1]))
+            C = _constant_matrix(rotation(n_ref, -ang) @ generic)
+            if C is None:  # should not happen for a planar chain; fall back to the generic form
+                R = generic
+            else:
+                R = rotation(n_ref, ang) @ ca.SX(C)
+            w = ca.DM(n_ref) * rate
+            return Frame(self, name, R, p, w, v, parent, (R0, p0), joint, (n_ref, ang, rate))
+        if joint.absolute:
+            raise ModelError(f"{self.name}: joint {joint.name}: an absolute angle needs a "
+                             "parent that turns only about the same axis (a planar chain)")
+        R = Rp @ rotation(joint.axis, joint.q)
+        w = w + (Rp @ a) * _rate(joint)
+        return Frame(self, name, R, p, w, v, parent, (R0, p0), joint, None)
+
+    def add_joint(self, parent, name, kind, axis, origin, R0, absolute, start, unit,
+                  description, mimic=None):
+        self._check_own(parent, f"joint {name}")
+        if name in {j.name for j in self.joints}:
+            raise ModelError(f"{self.name}: two joints named {name!r}")
+        axis = unit_axis(axis) if kind != "fixed" else None
+        if mimic is not None:
+            master, mult, off = mimic
+            q = mult * master.q + off
+            qd = mult * master.qd
+            joint = Joint(name, kind, axis, q, qd, q, absolute=False, unit=unit, mimic=mimic)
+        else:
+            q, qd = self.mm.coordinate(ident(name), unit, description, start=start)
+            joint = Joint(name, kind, axis, q, qd, q, absolute=absolute, unit=unit,
+                          index=len([j for j in self.joints if j.index is not None]))
+        frame = self._child_frame(parent, ident(name), R0, vec3(origin), joint)
+        joint.frame = frame
+        self.joints.append(joint)
+        return frame
+
+    @property
+    def coordinates(self) -> list[Joint]:
+        return [j for j in self.joints if j.index is not None]
+
+    def add_body(self, frame, name, mass, com, inertia):
+        """Kinetic and potential energy of a rigid body fixed in `frame`."""
+        self._check_own(frame, f"body {name}")
+        mm = self.mm
+        rc = frame.R @ com
+        vc = frame.v + ca.cross(frame.w, rc)
+        pc = frame.p + rc
+        wb = frame.R.T @ frame.w
+        T = 0.5 * mass * ca.dot(vc, vc)
+        if not (isinstance(inertia, ca.SX) and inertia.nnz() == 0):
+            T += 0.5 * ca.dot(wb, inertia @ wb)
+        mm.kinetic_energy(T)
+        Vg = -mass * ca.dot(ca.DM(self.g), pc)
+        mm.potential_energy(Vg)
+        self.gravity_V += Vg
+        self.bodies.append((frame, mass, com, inertia))
+
+    # -- build ------------------------------------------------------------------------------
+    def build(self, backend: str = "energy") -> System:
+        """The System of this assembly. backend: "energy" (Lagrange on the energies) or
+        "recursive" (articulated-body algorithm; tree of relative joints only)."""
+        if not self.coordinates:
+            raise ModelError(f"{self.name}: no movable joint declared")
+        from .components import declare_end_stops
+        declare_end_stops(self)
+        if backend == "energy":
+            return self.mm.build()
+        if backend == "recursive":
+            from .recursive import forward_dynamics, inverse_dynamics
+            sys = self.mm.build(qdd=forward_dynamics(self))
+            qdd = ca.SX.sym("qdd", len(self.coordinates))
+            q, qd = self.mm.q, self.mm.qd
+            sys.extras["inverse_dynamics_recursive"] = ca.Function(
+                # springs count as in the energy route's extra (conservative part of the forces)
+                "RNEA", [q, qd, qdd, sys.p],
+                [inverse_dynamics(self, qdd) + ca.gradient(self.mm.V - self.gravity_V, q)],
+                ["q", "qd", "qdd", "p"], ["tau"])
+            return sys
+        raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
+
+
+def _rate(joint):
+    return joint.qd
+
+
+def _random_eval(expr, seed):
+    syms = ca.symvar(expr)
+    f = ca.Function("f", syms, [expr])
+    rng = np.random.default_rng(seed)
+    return np.array(f(*[rng.uniform(-2, 2) for _ in syms]).full()) if syms else \
+        np.array(ca.DM(expr).full())
+
+
+def _constant_vector(expr):
+    """The value of a 3-vector expression if it does not depend on its symbols, else None."""
+    a, b = _random_eval(expr, 1).ravel(), _random_eval(expr, 2).ravel()
+    return a if np.allclose(a, b, atol=1e-12, rtol=0) else None
+
+
+def _constant_matrix(expr):
+    a, b = _random_eval(expr, 3), _random_eval(expr, 4)
+    return a if np.allclose(a, b, atol=1e-12, rtol=0) else None

@@ -1,0 +1,310 @@
+"""The component library: functions that take frames (or joints) and return frames.
+
+    a = Assembly("furuta")
+    arm = revolute(a.world, "arm", axis="z")           # a joint: returns the frame it moves
+    body(arm, "arm", mass=0.3, com=(0.1, 0, 0), inertia=(1e-4, 1e-3, 1e-3))
+    tip = arm.at((0.2, 0, 0))                           # a rigid offset
+    pend = revolute(tip, "pendulum", axis="x")
+    effort(arm.joint)                                   # input u[1]: torque on the arm joint
+
+Numbers become parameters named `<component>_<key>` (unit, bounds and description kept); pass
+`Param(v, tunable=True)` to make one tunable, an SX to use a parameter of your own, or
+`Const(v)` to fold a value into the equations.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..system import ModelError
+from .assembly import Assembly, Const, Joint, Param, ident
+from .frames import Frame, as_rotation, rpy_matrix, vec3
+
+__all__ = ["revolute", "prismatic", "fixed", "mimic", "body", "point_mass", "spring_damper",
+           "effort", "dc_motor", "coulomb_friction", "end_stop", "position_sensor",
+           "velocity_sensor", "orientation_sensor", "angle_sensor", "joint_sensor",
+           "connect"]
+
+
+def _placement(frame, origin, rpy, R, name):
+    if rpy is not None and R is not None:
+        raise ModelError(f"{name}: give either rpy or R, not both")
+    R0 = rpy_matrix(rpy) if rpy is not None else as_rotation(R)
+    a = frame.assembly
+    o = a.vector_param(name, "origin", origin, "m", "joint position on its parent frame") \
+        if not isinstance(origin, ca.SX) else vec3(origin)
+    return R0, o
+
+
+def revolute(parent: Frame, name: str, axis="z", origin=(0.0, 0.0, 0.0), rpy=None, R=None,
+             absolute=False, start=0.0, description="") -> Frame:
+    """A revolute joint at `origin` of `parent` (then rotated by rpy/R), turning about `axis`
+    (in the joint's frame). Its coordinate is the angle relative to the parent, or with
+    ``absolute=True`` from the world's reference (planar chains, as the cart pendulum uses)."""
+    R0, o = _placement(parent, origin, rpy, R, name)
+    return parent.assembly.add_joint(parent, name, "revolute", axis, o, R0, absolute, start,
+                                     "rad", description or f"angle of joint {name}")
+
+
+def prismatic(parent: Frame, name: str, axis="x", origin=(0.0, 0.0, 0.0), rpy=None, R=None,
+              start=0.0, description="") -> Frame:
+    """A prismatic (sliding) joint along `axis`; its coordinate is the displacement, m."""
+    R0, o = _placement(parent, origin, rpy, R, name)
+    return parent.assembly.add_joint(parent, name, "prismatic", axis, o, R0, False, start,
+                                     "m", description or f"displacement of joint {name}")
+
+
+def fixed(parent: Frame, name: str, origin=(0.0, 0.0, 0.0), rpy=None, R=None) -> Frame:
+    """A rigid connection (no coordinate): the frame at `origin`, rotated by rpy/R."""
+    R0, o = _placement(parent, origin, rpy, R, name)
+    return parent.assembly._child_frame(parent, ident(name), R0, o, joint=None)
+
+
+def mimic(parent: Frame, name: str, master: Joint, multiplier=1.0, offset=0.0, axis="z",
+          origin=(0.0, 0.0, 0.0), rpy=None, R=None, kind="revolute") -> Frame:
+    """A joint driven by another: q = multiplier * q_master + offset (no coordinate of its own;
+    the coupling is ideal, so it does no work)."""
+    R0, o = _placement(parent, origin, rpy, R, name)
+    unit = "rad" if kind == "revolute" else "m"
+    return parent.assembly.add_joint(parent, name, kind, axis, o, R0, False, 0.0, unit, "",
+                                     mimic=(master, float(multiplier), float(offset)))
+
+
+def connect(a: Frame, b: Frame, name="loop"):
+    """Joining two frames that are both already in the tree would close a kinematic loop."""
+    raise ModelError(f"{name}: connecting {a.name!r} to {b.name!r} would close a kinematic loop;"
+                     " only trees are supported (each frame has one parent)")
+
+
+def _inertia(a: Assembly, name, inertia):
+    """A 3x3 inertia about the centre of mass: a scalar (same about every axis), 3 principal
+    values, 6 values (ixx, ixy, ixz, iyy, iyz, izz) or a 3x3 matrix; must be PSD."""
+    if isinstance(inertia, ca.SX) and inertia.shape == (3, 3):
+        return inertia
+    if inertia is None:
+        return ca.SX.zeros(3, 3)
+    arr = inertia
+    if np.isscalar(arr) or isinstance(arr, (Param, Const)):
+        arr = (arr, arr, arr)
+    arr = list(np.asarray(arr, dtype=object).ravel())
+    if len(arr) == 3:
+        vals = {"ixx": arr[0], "iyy": arr[1], "izz": arr[2], "ixy": 0, "ixz": 0, "iyz": 0}
+    elif len(arr) == 6:
+        vals = dict(zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), arr))
+    elif len(arr) == 9:
+        vals = {"ixx": arr[0], "ixy": arr[1], "ixz": arr[2], "iyy": arr[4], "iyz": arr[5],
+                "izz": arr[8]}
+        if any(not isinstance(arr[i], (ca.SX, Param, Const)) and float(arr[i]) != float(arr[j])
+               for i, j in ((1, 3), (2, 6), (5, 7))):
+            raise ModelError(f"body {name}: inertia matrix is not symmetric")
+    else:
+        raise ModelError(f"body {name}: inertia must be a scalar, 3, 6 or 9 values")
+    num = {}
+    for k, v in vals.items():
+        raw = v.value if isinstance(v, (Param, Const)) else v
+        if not isinstance(raw, ca.SX):
+            num[k] = float(raw)
+    if len(num) == 6:
+        I = np.array([[num["ixx"], num["ixy"], num["ixz"]], [num["ixy"], num["iyy"], num["iyz"]],
+                      [num["ixz"], num["iyz"], num["izz"]]])
+        if not np.all(np.isfinite(I)) or np.linalg.eigvalsh(I)[0] < -1e-12 * max(1.0, abs(I).max()):
+            raise ModelError(f"body {name}: inertia {I.tolist()} is not positive semi-definite")
+    s = {}
+    for k, v in vals.items():
+        diag = k in ("ixx", "iyy", "izz")
+        if not diag and not isinstance(v, (ca.SX, Param, Const)) and float(v) == 0.0:
+            s[k] = ca.SX(0.0)
+        else:
+            s[k] = a.param(name, k, v, "kg.m2", f"inertia {k} about the centre of mass",
+                           min=0.0 if diag else None)
+    return ca.vertcat(ca.horzcat(s["ixx"], s["ixy"], s["ixz"]),
+                      ca.horzcat(s["ixy"], s["iyy"], s["iyz"]),
+                      ca.horzcat(s["ixz"], s["iyz"], s["izz"]))
+
+
+def body(frame: Frame, name: str, mass, com=(0.0, 0.0, 0.0), inertia=None) -> Frame:
+    """A rigid body fixed in `frame`: mass (kg), centre of mass `com` (frame coordinates),
+    inertia about the centre of mass in the frame's axes. Returns the frame."""
+    a = frame.assembly
+    m = a.param(name, "m", mass, "kg", "mass", positive=True) if not _zero(mass) else ca.SX(0)
+    c = a.vector_param(name, "com", com, "m", "centre of mass in the body frame")
+    a.add_body(frame, name, m, c, _inertia(a, name, inertia))
+    return frame
+
+
+def point_mass(frame: Frame, name: str, mass, at=(0.0, 0.0, 0.0)) -> Frame:
+    """A point mass fixed in `frame` at `at`. Zero mass is allowed (a payload slot)."""
+    a = frame.assembly
+    if isinstance(mass, Param) and mass.min is None:
+        mass = Param(mass.value, mass.tunable, 0.0, mass.max, mass.unit, mass.description)
+    m = a.param(name, "m", mass, "kg", "point mass", min=0.0)
+    c = a.vector_param(name, "pos", at, "m", "position in the frame")
+    a.add_body(frame, name, m, c, ca.SX.zeros(3, 3))
+    return frame
+
+
+def _zero(v):
+    return not isinstance(v, (ca.SX, Param, Const)) and float(v) == 0.0
+
+
+def _joint(j, what):
+    if isinstance(j, Frame):
+        j = j.joint
+    if not isinstance(j, Joint):
+        raise ModelError(f"{what} needs a joint (or the frame a joint returned)")
+    return j
+
+
+def spring_damper(joint, name=None, stiffness=0.0, damping=0.0, rest=0.0):
+    """A linear spring (N/m or N.m/rad) and viscous damper on the joint's relative motion."""
+    j = _joint(joint, "spring_damper")
+    a = j.frame.assembly
+    name = name or j.name
+    lin = j.kind == "prismatic"
+    if not _zero(stiffness):
+        k = a.param(name, "k", stiffness, "N/m" if lin else "N.m/rad", "spring stiffness",
+                    min=0.0)
+        r0 = a.param(name, "rest", rest, j.unit, "spring rest position")
+        a.mm.potential_energy(0.5 * k * (j.relative - r0) ** 2)
+    if not _zero(damping):
+        c = a.param(name, "c", damping, "N.s/m" if lin else "N.m.s/rad", "viscous damping",
+                    min=0.0)
+        a.mm.damper(c, j.relative)
+
+
+def coulomb_friction(joint, name=None, friction=0.0, smoothing=1e-3):
+    """Dry friction -F tanh(v / v_s) on the joint's relative rate (smooth, so the ODE stays
+    one; `smoothing` v_s in rad/s or m/s)."""
+    j = _joint(joint, "coulomb_friction")
+    a = j.frame.assembly
+    name = name or j.name
+    if _zero(friction):
+        return
+    F = a.param(name, "friction", friction, "N" if j.kind == "prismatic" else "N.m",
+                "Coulomb friction", min=0.0)
+    vs = a.param(name, "friction_smoothing", smoothing, "m/s" if j.kind == "prismatic"
+                 else "rad/s", "velocity scale of the smoothed friction", positive=True)
+    a.mm.force(-F * ca.tanh(a.mm.rate(j.relative) / vs), j.relative)
+
+
+def effort(joint, description=None, scale=1.0):
+    """An input u[k]: force (prismatic) or torque (revolute) on the joint; returns it."""
+    j = _joint(joint, "effort")
+    a = j.frame.assembly
+    unit = "N" if j.kind == "prismatic" else "N.m"
+    u = a.next_input(description or f"{'force' if unit == 'N' else 'torque'} at joint {j.name}",
+                     unit if scale == 1.0 else "1")
+    a.mm.force(scale * u, j.relative)
+    return u
+
+
+def dc_motor(joint, name=None, resistance=1.0, torque_constant=0.05, back_emf=None, gear=1.0,
+             armature_inertia=0.0):
+    """A DC motor driving the joint through a gear (joint turns 1/gear per motor turn); input
+    u[k] is the armature voltage (V). Inductance is neglected (current settles at once):
+    tau_joint = gear k_t (V - k_e gear q_rel') / R; the rotor adds gear^2 J_a to the joint.
+    """
+    j = _joint(joint, "dc_motor")
+    if j.kind != "revolute":
+        raise ModelError(f"dc_motor on {j.name}: needs a revolute joint")
+    a = j.frame.assembly
+    name = name or f"{j.name}_motor"
+    Rm = a.param(name, "R", resistance, "Ohm", "armature resistance", positive=True)
+    kt = a.param(name, "kt", torque_constant, "N.m/A", "torque constant", positive=True)
+    ke = kt if back_emf is None else a.param(name, "ke", back_emf, "V.s/rad", "back-EMF constant",
+                                             min=0.0)
+    N = a.param(name, "gear", gear, "1", "gear ratio (motor turns per joint turn)", positive=True)
+    V = a.next_input(f"armature voltage of {name}", "V")
+    w = a.mm.rate(j.relative)
+    a.mm.force(N * kt * (V - ke * N * w) / Rm, j.relative)
+    if not _zero(armature_inertia):
+        Ja = a.param(name, "Ja", armature_inertia, "kg.m2", "rotor (armature) inertia", min=0.0)
+        a.mm.kinetic_energy(0.5 * Ja * (N * w) ** 2)
+        j.armature = j.armature + Ja * N * N
+    return V
+
+
+def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None):
+    """Rigid end stops at `lower`/`upper` of the joint's relative position: state events
+    whose reset is the impulse of the stop, -(1+e) times the joint's rate, spread over all
+    coordinates through the mass matrix (dq' = M^-1 J' * impulse)."""
+    j = _joint(joint, "end_stop")
+    a = j.frame.assembly
+    name = ident(name or f"{j.name}_stop")
+    lo = a.param(name, "lower", lower, j.unit, "lower end stop") if lower is not None else None
+    hi = a.param(name, "upper", upper, j.unit, "upper end stop") if upper is not None else None
+    if (lower is not None and upper is not None and not isinstance(lower, ca.SX)
+            and not isinstance(upper, ca.SX)):
+        lv = lower.value if isinstance(lower, (Param, Const)) else lower
+        uv = upper.value if isinstance(upper, (Param, Const)) else upper
+        if float(lv) > float(uv):
+            raise ModelError(f"end stop {name}: lower {lv} > upper {uv}")
+    e = a.param(name, "restitution", restitution, "1", "velocity after impact = -e * before",
+                min=0.0, max=1.0)
+    a.end_stops.append((name, j, lo, hi, e))
+
+
+def declare_end_stops(a: Assembly):
+    """At build: the impulse resets need the complete mass matrix."""
+    mm = a.mm
+    if not a.end_stops:
+        return
+    qd = mm.qd
+    M = ca.hessian(mm.T, qd)[0]
+    for name, j, lo, hi, e in a.end_stops:
+        J = ca.gradient(j.relative, mm.q)
+        MiJ = ca.solve(M, J)
+        v = ca.dot(J, qd)
+        qd_after = qd - (1 + e) * v * MiJ / ca.dot(J, MiJ)
+        for side, bound in (("upper", hi), ("lower", lo)):
+            if bound is None:
+                continue
+            out = v > 0 if side == "upper" else v < 0     # only when moving into the stop
+            reset = {mm.qd[i]: ca.if_else(out, qd_after[i], mm.qd[i])
+                     for i in range(qd.shape[0])}
+            ind = j.relative - bound if side == "upper" else bound - j.relative
+            mm.state_event(f"{name}_{side}", ind, reset, direction=+1,
+                           description=f"joint {j.name} reaches its {side} end stop")
+    a.end_stops = []
+
+
+# -- sensors (outputs) ----------------------------------------------------------------------
+def position_sensor(frame: Frame, name: str, at=(0.0, 0.0, 0.0)):
+    """Outputs <name>_x/_y/_z: world position of the point `at` of the frame, m."""
+    p = frame.point(at)
+    for i, c in enumerate("xyz"):
+        frame.assembly.mm.output(f"{name}_{c}", p[i], "m", f"{c} position of {frame.name}")
+
+
+def velocity_sensor(frame: Frame, name: str, at=(0.0, 0.0, 0.0)):
+    """Outputs <name>_vx/_vy/_vz (m/s) and <name>_wx/_wy/_wz (rad/s), world coordinates."""
+    v = frame.point_velocity(at)
+    for i, c in enumerate("xyz"):
+        frame.assembly.mm.output(f"{name}_v{c}", v[i], "m/s", f"{c} velocity of {frame.name}")
+    for i, c in enumerate("xyz"):
+        frame.assembly.mm.output(f"{name}_w{c}", frame.w[i], "rad/s",
+                                 f"angular velocity of {frame.name} about world {c}")
+
+
+def orientation_sensor(frame: Frame, name: str):
+    """Outputs <name>_R[i,j]: the frame's rotation matrix (columns: its axes in the world)."""
+    for i in range(3):
+        for k in range(3):
+            frame.assembly.mm.output(f"{name}_R[{i + 1},{k + 1}]", frame.R[i, k], "1",
+                                     f"rotation matrix entry ({i + 1},{k + 1}) of {frame.name}")
+
+
+def angle_sensor(frame: Frame, name: str):
+    """Output <name>: the frame's angle about the axis of its planar chain, rad."""
+    if frame.planar is None or frame.planar[0] is None:
+        raise ModelError(f"angle_sensor {name}: frame {frame.name!r} is not in a planar chain")
+    frame.assembly.mm.output(name, frame.planar[1], "rad", f"absolute angle of {frame.name}")
+
+
+def joint_sensor(joint, name=None):
+    """Outputs <name> and <name>_dot: the joint's relative position and rate."""
+    j = _joint(joint, "joint_sensor")
+    mm = j.frame.assembly.mm
+    name = name or f"{j.name}_rel"
+    mm.output(name, j.relative, j.unit, f"relative position of joint {j.name}")
+    mm.output(f"{name}_dot", mm.rate(j.relative), f"{j.unit}/s", f"relative rate of {j.name}")

@@ -1,0 +1,172 @@
+"""The recursive back-end: articulated-body forward dynamics (and Newton-Euler inverse
+dynamics) generated in casadi from an assembly's tree, for robots with many joints.
+
+Lagrange on the energies costs O(n^3) and more in expression size (M by second derivatives,
+then a symbolic solve); the articulated-body algorithm forms q'' in O(n) from the same tree and
+inertias. Spatial vectors are [angular; linear] in each link's own frame (Featherstone's
+convention). The generalised forces other than gravity (efforts, motors, springs, dampers,
+friction) are taken from the same declarations the energy route uses, so both routes model the
+same thing; tests hold them against each other and against an independent library.
+
+Restricted to trees of relative joints without mimic couplings: an absolute angle or a mimic
+joint needs the energy route (a clear error says so).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..system import ModelError
+from .frames import rotation, skew
+
+
+def _X(R, p):
+    """Motion transform from a parent frame to a child frame at (R, p) in parent coordinates."""
+    E = R.T
+    Z = ca.SX.zeros(3, 3)
+    return ca.vertcat(ca.horzcat(E, Z), ca.horzcat(-E @ skew(p), E))
+
+
+def _crm(v):
+    w, v0 = skew(v[:3]), skew(v[3:])
+    return ca.vertcat(ca.horzcat(w, ca.SX.zeros(3, 3)), ca.horzcat(v0, w))
+
+
+def _crf(v):
+    return -_crm(v).T
+
+
+def _spatial_inertia(m, c, Ic):
+    C = skew(c)
+    return ca.vertcat(ca.horzcat(Ic + m * (C @ C.T), m * C), ca.horzcat(m * C.T, m * ca.SX.eye(3)))
+
+
+class _Link:
+    def __init__(self, joint, parent, RT, pT):
+        self.joint, self.parent, self.RT, self.pT = joint, parent, RT, pT
+        a = ca.DM(joint.axis)
+        z = ca.DM.zeros(3, 1)
+        self.S = ca.vertcat(a, z) if joint.kind == "revolute" else ca.vertcat(z, a)
+        self.I = ca.SX.zeros(6, 6)
+
+    def transform(self):
+        j = self.joint
+        if j.kind == "revolute":
+            return _X(self.RT @ rotation(j.axis, j.q), self.pT)
+        return _X(self.RT, self.pT + self.RT @ ca.DM(j.axis) * j.q)
+
+
+def links(assembly):
+    """The movable links in tree order, each with its parent link, the constant placement of
+    its joint on the parent link's frame, and the spatial inertia of every body it carries."""
+    out, where = [], {}
+
+    def walk(frame, link, R, p):
+        # (R, p): pose of `frame` in the frame of `link` (None: the world/ground)
+        where[id(frame)] = (link, R, p)
+        for child in frame.children:
+            R0, p0 = child.placement
+            Rc, pc = R @ R0, p + R @ p0
+            j = child.joint
+            if j is None:
+                walk(child, link, Rc, pc)
+                continue
+            if j.mimic is not None:
+                raise ModelError(f"{assembly.name}: mimic joint {j.name} needs the energy "
+                                 "back-end (backend='energy')")
+            if j.absolute:
+                raise ModelError(f"{assembly.name}: joint {j.name} has an absolute angle; the "
+                                 "recursive back-end needs relative joints (backend='energy')")
+            new = _Link(j, link, Rc, pc)
+            out.append(new)
+            walk(child, new, ca.SX.eye(3), ca.SX.zeros(3, 1))
+
+    walk(assembly.world, None, ca.SX.eye(3), ca.SX.zeros(3, 1))
+    for frame, m, c, Ic in assembly.bodies:
+        link, R, p = where[id(frame)]
+        if link is not None:
+            link.I = link.I + _spatial_inertia(m, p + R @ c, R @ Ic @ R.T)
+    order = [l.joint.index for l in out]
+    if order != list(range(len(out))):
+        raise ModelError(f"{assembly.name}: internal: joints out of tree order")
+    return out
+
+
+def _taus(assembly):
+    """Generalised forces other than gravity, from the shared declarations."""
+    mm = assembly.mm
+    q, qd = mm.q, mm.qd
+    return (-ca.gradient(mm.V - assembly.gravity_V, q) - ca.gradient(mm.D, qd)
+            + mm.generalised_forces())
+
+
+def _gravity_acceleration(assembly):
+    # The base accelerates upward at g: gravity acts on every body without a force term.
+    return ca.vertcat(ca.SX.zeros(3, 1), -ca.DM(assembly.g))
+
+
+def forward_dynamics(assembly):
+    """q'' by the articulated-body algorithm (Featherstone 2008, table 7.1)."""
+    L = links(assembly)
+    tau = _taus(assembly)
+    idx = {id(l): i for i, l in enumerate(L)}
+    X, v, c, IA, pA = [], [], [], [], []
+    for l in L:
+        Xi = l.transform()
+        vJ = l.S * l.joint.qd
+        if l.parent is None:
+            vi, ci = vJ, ca.SX.zeros(6, 1)
+        else:
+            vi = Xi @ v[idx[id(l.parent)]] + vJ
+            ci = _crm(vi) @ vJ
+        X.append(Xi), v.append(vi), c.append(ci)
+        IA.append(l.I)
+        pA.append(_crf(vi) @ (l.I @ vi))
+    U, d, u = [None] * len(L), [None] * len(L), [None] * len(L)
+    for i in reversed(range(len(L))):
+        l = L[i]
+        U[i] = IA[i] @ l.S
+        d[i] = ca.dot(l.S, U[i]) + l.joint.armature
+        u[i] = tau[i] - ca.dot(l.S, pA[i])
+        if l.parent is not None:
+            k = idx[id(l.parent)]
+            Ia = IA[i] - (U[i] @ U[i].T) / d[i]
+            pa = pA[i] + Ia @ c[i] + U[i] * (u[i] / d[i])
+            IA[k] = IA[k] + X[i].T @ Ia @ X[i]
+            pA[k] = pA[k] + X[i].T @ pa
+    a0 = _gravity_acceleration(assembly)
+    acc, qdd = [None] * len(L), [None] * len(L)
+    for i, l in enumerate(L):
+        ap = a0 if l.parent is None else acc[idx[id(l.parent)]]
+        ai = X[i] @ ap + c[i]
+        qdd[i] = (u[i] - ca.dot(U[i], ai)) / d[i]
+        acc[i] = ai + l.S * qdd[i]
+    return ca.vertcat(*qdd)
+
+
+def inverse_dynamics(assembly, qdd):
+    """tau = M(q) q'' + h(q, q') by recursive Newton-Euler (conservative part, as the energy
+    route's `inverse_dynamics` extra)."""
+    L = links(assembly)
+    idx = {id(l): i for i, l in enumerate(L)}
+    X, f = [], []
+    v, a = [], []
+    a0 = _gravity_acceleration(assembly)
+    for i, l in enumerate(L):
+        Xi = l.transform()
+        vJ = l.S * l.joint.qd
+        if l.parent is None:
+            vi, ai = vJ, Xi @ a0 + l.S * qdd[i]
+        else:
+            k = idx[id(l.parent)]
+            vi = Xi @ v[k] + vJ
+            ai = Xi @ a[k] + l.S * qdd[i] + _crm(vi) @ vJ
+        X.append(Xi), v.append(vi), a.append(ai)
+        f.append(l.I @ ai + _crf(vi) @ (l.I @ vi))
+    tau = [None] * len(L)
+    for i in reversed(range(len(L))):
+        l = L[i]
+        tau[i] = ca.dot(l.S, f[i]) + l.joint.armature * qdd[i]
+        if l.parent is not None:
+            k = idx[id(l.parent)]
+            f[k] = f[k] + X[i].T @ f[i]
+    return ca.vertcat(*tau)
