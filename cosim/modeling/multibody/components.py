@@ -27,6 +27,9 @@ __all__ = ["revolute", "prismatic", "fixed", "mimic", "body", "point_mass", "spr
 
 
 def _placement(frame, origin, rpy, R, name):
+    if not isinstance(frame, Frame):
+        raise ModelError(f"{name}: the parent needs a Frame (assembly.world or one a component "
+                         f"returned), got {type(frame).__name__}")
     if rpy is not None and R is not None:
         raise ModelError(f"{name}: give either rpy or R, not both")
     R0 = rpy_matrix(rpy) if rpy is not None else as_rotation(R)
