@@ -184,7 +184,9 @@ class Assembly:
         return Frame(self, name, R, p, w, v, parent, (R0, p0), joint, None)
 
     def add_joint(self, parent, name, kind, axis, origin, R0, absolute, start, unit,
-                  description, mimic=None):
+                  description, mimic=None, coordinate=None):
+        """`coordinate`: (q, q', index) declared beforehand (URDF: states in file order while
+        the tree is grown parents first)."""
         self._check_own(parent, f"joint {name}")
         if name in {j.name for j in self.joints}:
             raise ModelError(f"{self.name}: two joints named {name!r}")
@@ -194,6 +196,9 @@ class Assembly:
             q = mult * master.q + off
             qd = mult * master.qd
             joint = Joint(name, kind, axis, q, qd, q, absolute=False, unit=unit, mimic=mimic)
+        elif coordinate is not None:
+            q, qd, index = coordinate
+            joint = Joint(name, kind, axis, q, qd, q, absolute=absolute, unit=unit, index=index)
         else:
             q, qd = self.mm.coordinate(ident(name), unit, description, start=start)
             joint = Joint(name, kind, axis, q, qd, q, absolute=absolute, unit=unit,
@@ -205,7 +210,7 @@ class Assembly:
 
     @property
     def coordinates(self) -> list[Joint]:
-        return [j for j in self.joints if j.index is not None]
+        return sorted((j for j in self.joints if j.index is not None), key=lambda j: j.index)
 
     def add_body(self, frame, name, mass, com, inertia):
         """Kinetic and potential energy of a rigid body fixed in `frame`."""

@@ -85,10 +85,7 @@ def links(assembly):
         link, R, p = where[id(frame)]
         if link is not None:
             link.I = link.I + _spatial_inertia(m, p + R @ c, R @ Ic @ R.T)
-    order = [l.joint.index for l in out]
-    if order != list(range(len(out))):
-        raise ModelError(f"{assembly.name}: internal: joints out of tree order")
-    return out
+    return out  # parents before children; coordinates by joint.index (any order)
 
 
 def _taus(assembly):
@@ -126,7 +123,7 @@ def forward_dynamics(assembly):
         l = L[i]
         U[i] = IA[i] @ l.S
         d[i] = ca.dot(l.S, U[i]) + l.joint.armature
-        u[i] = tau[i] - ca.dot(l.S, pA[i])
+        u[i] = tau[l.joint.index] - ca.dot(l.S, pA[i])
         if l.parent is not None:
             k = idx[id(l.parent)]
             Ia = IA[i] - (U[i] @ U[i].T) / d[i]
@@ -138,8 +135,8 @@ def forward_dynamics(assembly):
     for i, l in enumerate(L):
         ap = a0 if l.parent is None else acc[idx[id(l.parent)]]
         ai = X[i] @ ap + c[i]
-        qdd[i] = (u[i] - ca.dot(U[i], ai)) / d[i]
-        acc[i] = ai + l.S * qdd[i]
+        qdd[l.joint.index] = (u[i] - ca.dot(U[i], ai)) / d[i]
+        acc[i] = ai + l.S * qdd[l.joint.index]
     return ca.vertcat(*qdd)
 
 
@@ -154,18 +151,19 @@ def inverse_dynamics(assembly, qdd):
     for i, l in enumerate(L):
         Xi = l.transform()
         vJ = l.S * l.joint.qd
+        qi = qdd[l.joint.index]
         if l.parent is None:
-            vi, ai = vJ, Xi @ a0 + l.S * qdd[i]
+            vi, ai = vJ, Xi @ a0 + l.S * qi
         else:
             k = idx[id(l.parent)]
             vi = Xi @ v[k] + vJ
-            ai = Xi @ a[k] + l.S * qdd[i] + _crm(vi) @ vJ
+            ai = Xi @ a[k] + l.S * qi + _crm(vi) @ vJ
         X.append(Xi), v.append(vi), a.append(ai)
         f.append(l.I @ ai + _crf(vi) @ (l.I @ vi))
     tau = [None] * len(L)
     for i in reversed(range(len(L))):
         l = L[i]
-        tau[i] = ca.dot(l.S, f[i]) + l.joint.armature * qdd[i]
+        tau[l.joint.index] = ca.dot(l.S, f[i]) + l.joint.armature * qdd[l.joint.index]
         if l.parent is not None:
             k = idx[id(l.parent)]
             f[k] = f[k] + X[i].T @ f[i]

@@ -1,0 +1,281 @@
+"""URDF import: a robot description file becomes an assembly of our components.
+
+    from cosim.modeling.multibody.urdf import from_urdf
+    def model():
+        return from_urdf(Path(__file__).with_name("robot.urdf"))
+
+Conventions (those of the seed plants): one coordinate per movable joint (revolute, continuous,
+prismatic) in the file's order of joints, states `<joint>` then `<joint>_dot` (x = [q; q']),
+exposed as outputs x[1..2n]; inputs u[1..n] are the joint efforts (N.m or N) in the same order.
+`<dynamics damping>` is a viscous damper and `friction` a smoothed Coulomb friction, both
+tunable parameters `<joint>_damping` / `<joint>_friction`; `<limit>` becomes rigid end stops
+when asked (`end_stops=True`). Fixed joints weld links; mimic joints follow their master. The
+file is read with yourdfpy after a strict XML parse (yourdfpy would otherwise recover from
+malformed XML); every inconsistency is a `URDFError` naming the file, line and element.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..system import ModelError, System
+from .assembly import Assembly, Const, Param, ident
+from .components import body, coulomb_friction, effort, end_stop, fixed, mimic
+from .frames import rotation
+
+MOVABLE = ("revolute", "continuous", "prismatic")
+SUPPORTED = MOVABLE + ("fixed",)
+
+
+class URDFError(ModelError):
+    """The URDF cannot become a model: the message names file:line, the element and why."""
+
+
+def _lines(path: Path):
+    """Strict XML parse; line numbers of <link>/<joint> elements by name."""
+    from lxml import etree
+    try:
+        root = etree.parse(str(path), etree.XMLParser(remove_comments=True)).getroot()
+    except OSError as e:
+        raise URDFError(f"{path}: cannot read: {e}") from None
+    except etree.XMLSyntaxError as e:
+        line = e.lineno if getattr(e, "lineno", None) else (e.position[0] if e.position else 0)
+        raise URDFError(f"{path}:{line}: malformed XML: {e.msg}") from None
+    if root.tag != "robot":
+        raise URDFError(f"{path}:{root.sourceline}: root element is <{root.tag}>, "
+                        "a URDF needs <robot>")
+    where = {}
+    for el in root:
+        if el.tag in ("link", "joint") and el.get("name") is not None:
+            where[(el.tag, el.get("name"))] = el.sourceline
+    return root, where
+
+
+def _load(path: Path):
+    import yourdfpy
+    try:
+        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+                                  build_collision_scene_graph=False,
+                                  load_collision_meshes=False).robot
+    except Exception as e:  # yourdfpy's own complaints, as one line
+        raise URDFError(f"{path}: {type(e).__name__}: {e}") from None
+
+
+def _float(v):
+    return 0.0 if v is None else float(v)
+
+
+def _R_p(T):
+    T = np.eye(4) if T is None else np.asarray(T, dtype=float)
+    R = T[:3, :3]
+    # yourdfpy's rpy matrices carry cos(pi/2) = 6e-17: snap those so the equations stay clean
+    R = np.where(np.abs(R) < 1e-15, 0.0, R)
+    return R, T[:3, 3]
+
+
+def check_tree(robot, path, where):
+    """The kinematic structure: known links, one parent per link, one root, no loops."""
+    def at(kind, name):
+        line = where.get((kind, name))
+        return f"{path}:{line}" if line else str(path)
+
+    links = {l.name for l in robot.links}
+    if not links:
+        raise URDFError(f"{path}: <robot> has no <link>")
+    parent_of = {}
+    for j in robot.joints:
+        if j.type not in SUPPORTED:
+            why = {"floating": "a free-flying base needs 6 coordinates and a quaternion",
+                   "planar": "a planar joint needs 3 coordinates"}.get(j.type, "unknown type")
+            raise URDFError(f"{at('joint', j.name)}: joint {j.name!r}: type {j.type!r} is not "
+                            f"supported ({why}); use revolute, continuous, prismatic or fixed")
+        for role, link in (("parent", j.parent), ("child", j.child)):
+            if link not in links:
+                raise URDFError(f"{at('joint', j.name)}: joint {j.name!r}: {role} link "
+                                f"{link!r} is not declared")
+        if j.child in parent_of:
+            raise URDFError(f"{at('joint', j.name)}: joint {j.name!r}: link {j.child!r} already "
+                            f"has parent joint {parent_of[j.child].name!r}: a kinematic loop "
+                            "(only trees are supported)")
+        parent_of[j.child] = j
+    roots = [l.name for l in robot.links if l.name not in parent_of]
+    if len(roots) != 1:
+        if not roots:
+            raise URDFError(f"{path}: every link has a parent joint: a kinematic loop "
+                            "(only trees are supported)")
+        raise URDFError(f"{path}: several root links {roots}: the links are not one tree")
+    children = {}
+    for j in robot.joints:
+        children.setdefault(j.parent, []).append(j)
+    seen, stack = set(), [roots[0]]
+    while stack:
+        l = stack.pop()
+        seen.add(l)
+        stack += [j.child for j in children.get(l, [])]
+    lost = sorted(links - seen)
+    if lost:
+        j = parent_of[lost[0]]
+        raise URDFError(f"{at('joint', j.name)}: joint {j.name!r}: link {lost[0]!r} is on a "
+                        "kinematic loop, not reachable from the root")
+    return roots[0], children, parent_of
+
+
+def check_inertia(robot, path, where, children, movable_names):
+    def at(kind, name):
+        line = where.get((kind, name))
+        return f"{path}:{line}" if line else str(path)
+
+    mass = {}
+    for l in robot.links:
+        i = l.inertial
+        if i is None:
+            mass[l.name] = 0.0
+            continue
+        if i.mass is None:
+            raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertial> has no <mass>")
+        if i.inertia is None:
+            raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertial> has no <inertia>")
+        m, I = float(i.mass), np.asarray(i.inertia, dtype=float)
+        if not np.isfinite(m) or m < 0:
+            raise URDFError(f"{at('link', l.name)}: link {l.name!r}: mass {m} must be >= 0")
+        if m > 0:
+            ev = np.linalg.eigvalsh(0.5 * (I + I.T))
+            if not np.all(np.isfinite(I)) or ev[0] <= 0:
+                raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertia> is not "
+                                f"positive definite (eigenvalues {', '.join(f'{e:g}' for e in ev)})")
+        mass[l.name] = m
+
+    def subtree(link):
+        return mass[link] + sum(subtree(j.child) for j in children.get(link, []))
+
+    for j in robot.joints:
+        if j.name in movable_names and subtree(j.child) <= 0:
+            raise URDFError(f"{at('joint', j.name)}: joint {j.name!r} moves link {j.child!r}, "
+                            "which has zero mass (and so does everything beyond it): the "
+                            "joint's coordinate would have no inertia")
+
+
+def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0,
+                  gravity=9.81):
+    """The Assembly of a URDF (before build: add sensors or components to it), and the list
+    of its movable joints in file order. `locked`: {joint: position} welds joints (e.g. the
+    fingers of a gripper) at a fixed position."""
+    path = Path(path)
+    _, where = _lines(path)
+    robot = _load(path)
+    locked = dict(locked or {})
+    unknown = set(locked) - {j.name for j in robot.joints}
+    if unknown:
+        raise URDFError(f"{path}: locked joints {sorted(unknown)} are not in the file")
+    root, children, parent_of = check_tree(robot, path, where)
+    by_name = {j.name: j for j in robot.joints}
+    # a mimic of a locked joint is locked too
+    for j in robot.joints:
+        if j.mimic is not None and j.mimic.joint in locked and j.name not in locked:
+            locked[j.name] = (_float(j.mimic.multiplier) if j.mimic.multiplier is not None
+                              else 1.0) * locked[j.mimic.joint] + _float(j.mimic.offset)
+    movable = [j for j in robot.joints if j.type in MOVABLE and j.mimic is None
+               and j.name not in locked]
+    mimics = [j for j in robot.joints if j.type in MOVABLE and j.mimic is not None
+              and j.name not in locked]
+    for j in mimics:
+        if j.mimic.joint not in by_name or by_name[j.mimic.joint].type not in MOVABLE:
+            raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint {j.name!r}: "
+                            f"<mimic joint={j.mimic.joint!r}> must name a movable joint")
+    for j in robot.joints:
+        lim = j.limit
+        if j.type in ("revolute", "prismatic") and lim is not None and lim.lower is not None \
+                and lim.upper is not None and float(lim.lower) > float(lim.upper):
+            raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint {j.name!r}: "
+                            f"<limit> lower {float(lim.lower):g} > upper {float(lim.upper):g}")
+    check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
+    names = [ident(j.name) for j in robot.joints] + [ident(l.name) for l in robot.links]
+    model_name = ident(name or robot.name or path.stem)
+    a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
+                 "movable joints", gravity=gravity, parametrise=False)
+    mm = a.mm
+    coords = {}
+    for k, j in enumerate(movable):
+        unit = "m" if j.type == "prismatic" else "rad"
+        q, qd = mm.coordinate(ident(j.name), unit, f"{j.type} joint {j.name} "
+                              f"({j.parent} -> {j.child})")
+        coords[j.name] = (q, qd, k)
+    joints = {}
+    frames = {}
+
+    def grow(link, frame):
+        frames[link] = frame
+        l = next(x for x in robot.links if x.name == link)
+        if l.inertial is not None and float(l.inertial.mass or 0) > 0:
+            Ri, pi = _R_p(l.inertial.origin)
+            I = Ri @ np.asarray(l.inertial.inertia, dtype=float) @ Ri.T
+            I = 0.5 * (I + I.T)
+            body(frame, f"{ident(link)}_body", mass=Const(l.inertial.mass),
+                 com=tuple(Const(v) for v in pi), inertia=ca.SX(ca.DM(I)))
+        for j in children.get(link, []):
+            R0, p0 = _R_p(j.origin)
+            axis = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            kind = "prismatic" if j.type == "prismatic" else "revolute"
+            o = ca.DM(p0)
+            if j.type == "fixed" or j.name in locked:
+                if j.name in locked:
+                    v = float(locked[j.name])
+                    if kind == "revolute":
+                        R0 = R0 @ np.array(ca.DM(rotation(axis, v)).full())
+                    else:
+                        p0 = p0 + R0 @ (axis / np.linalg.norm(axis)) * v
+                child = fixed(frame, f"{ident(j.name)}", origin=ca.SX(ca.DM(p0)),
+                              R=ca.SX(ca.DM(R0)))
+            elif j.mimic is not None:
+                master = joints[j.mimic.joint] if j.mimic.joint in joints else None
+                if master is None:
+                    raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint "
+                                    f"{j.name!r}: its mimic master {j.mimic.joint!r} must come "
+                                    "before it in the tree")
+                mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
+                child = mimic(frame, j.name, master, mult, _float(j.mimic.offset), axis=axis,
+                              origin=ca.SX(o), R=ca.SX(ca.DM(R0)), kind=kind)
+            else:
+                child = a.add_joint(frame, j.name, kind, axis, ca.SX(o), ca.SX(ca.DM(R0)),
+                                    False, 0.0, "m" if kind == "prismatic" else "rad", "",
+                                    coordinate=coords[j.name])
+                joints[j.name] = child.joint
+            grow(j.child, child)
+
+    grow(root, a.world)
+    # Efforts, dissipation and end stops in file order of the movable joints.
+    for j in movable:
+        jt = joints[j.name]
+        lim = j.limit
+        bound = f" (URDF effort limit {float(lim.effort):g})" if lim is not None and \
+            lim.effort is not None else ""
+        effort(jt, f"{'force' if jt.kind == 'prismatic' else 'torque'} at joint {j.name}{bound}")
+    for j in movable:
+        jt = joints[j.name]
+        dyn = j.dynamics
+        damping = _float(dyn.damping) if dyn is not None else 0.0
+        friction = _float(dyn.friction) if dyn is not None else 0.0
+        lin = jt.kind == "prismatic"
+        c = a.param(j.name, "damping", Param(damping), "N.s/m" if lin else "N.m.s/rad",
+                    "viscous damping (URDF <dynamics damping>)", min=0.0)
+        mm.damper(c, jt.relative)
+        if friction > 0:
+            coulomb_friction(jt, j.name, Param(friction))
+        lim = j.limit
+        if end_stops and j.type in ("revolute", "prismatic") and lim is not None and \
+                lim.lower is not None and lim.upper is not None:
+            end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution))
+    del names
+    return a, movable
+
+
+def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gravity=9.81,
+              backend="auto") -> System:
+    """The System of a URDF robot (see the module doc). backend "auto": the recursive
+    articulated-body route for a tree without mimic joints, else Lagrange's."""
+    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity)
+    if backend == "auto":
+        backend = "energy" if any(j.mimic for j in a.joints) else "recursive"
+    return a.build(backend)
