@@ -12,7 +12,7 @@ unexport NAME FORCE STRICT
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots
 
 venv: $(STAMP)
 
@@ -22,7 +22,7 @@ $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m pip install --quiet -r requirements.lock
 	touch $@
 
-test: $(STAMP) browser
+test: $(STAMP) browser robots
 	$(PYTHON) -m pytest -q
 
 # The browser test (tests/test_report.py) renders a report in Debian's chromium, headless:
@@ -90,10 +90,11 @@ sweeps: $(STAMP)
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
-bench: $(STAMP)
+bench: $(STAMP) robots
 	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
 	$(PYTHON) bench/kernel_speed.py
 	$(PYTHON) bench/sweep_workers.py
+	$(PYTHON) bench/urdf_dynamics.py
 
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
@@ -104,3 +105,16 @@ regress: $(STAMP)
 bless: $(STAMP)
 	$(PYTHON) -m cosim.fmi
 	$(PYTHON) -m cosim.regress bless $(name_arg) $(if $(filter 1,$(value FORCE)),--force)
+
+# Third-party robot descriptions for the URDF tests and bench (issue 17): example-robot-data
+# (double pendulum, UR5, Panda; ~130 MB) installed once into a cache folder outside the venv,
+# keyed by version. Where it cannot be installed the tests that need it skip and say why.
+ROBOT_DATA_VERSION := 6.0.0
+ROBOT_CACHE ?= $(HOME)/.cache/cosim/example-robot-data-$(ROBOT_DATA_VERSION)
+export COSIM_ROBOT_DATA := $(ROBOT_CACHE)
+
+robots: $(STAMP)
+	@test -f $(ROBOT_CACHE)/.installed || { \
+	  $(PYTHON) -m pip install --quiet --no-deps --target $(ROBOT_CACHE) \
+	    example-robot-data==$(ROBOT_DATA_VERSION) && touch $(ROBOT_CACHE)/.installed; } || \
+	  echo "example-robot-data could not be installed into $(ROBOT_CACHE): the URDF tests against pinocchio will skip"

@@ -4,6 +4,10 @@ A name is looked up as models/<name>.py (a plant: `model()`) or controllers/<nam
 controller: `system(design)`, the design read from controllers/designs/<name>.yaml). With no
 names every plant and every controller is built; a controller without a design file is
 skipped with a message (run `make design` first).
+
+`--urdf robot.urdf [--name N] [--end-stops]` builds the FMU of a URDF robot instead (joint
+positions and velocities as states, joint efforts as inputs u[1..n]); a bad file gets one
+line naming the element and exit status 2.
 """
 from __future__ import annotations
 
@@ -84,7 +88,17 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="models/<name>.py or controllers/<name>.py")
     ap.add_argument("--out", default=str(ROOT / "fmus"), help="output folder (default fmus/)")
     ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    ap.add_argument("--urdf", metavar="FILE", help="build the FMU of a URDF robot")
+    ap.add_argument("--name", help="model (FMU) name for --urdf (default: the robot's name)")
+    ap.add_argument("--end-stops", action="store_true",
+                    help="--urdf: joint <limit>s become rigid end stops (state events)")
+    ap.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
+                    help="--urdf: weld a joint at VALUE (default 0), e.g. a gripper's fingers")
     args = ap.parse_args(argv)
+    if args.urdf:
+        return _build_urdf(args)
+    if args.name or args.end_stops or args.lock:
+        ap.error("--name, --end-stops and --lock go with --urdf")
     names = args.names or plant_names() + controller_names()
     failed = 0
     for name in names:
@@ -103,6 +117,32 @@ def main(argv=None) -> int:
             failed += 1
             continue
     return 1 if failed else 0
+
+
+def _build_urdf(args) -> int:
+    from cosim.modeling.multibody.urdf import from_urdf
+    if args.names:
+        print("error: give either --urdf FILE or model names, not both", file=sys.stderr)
+        return 2
+    locked = {}
+    for item in args.lock:
+        joint, _, value = item.partition("=")
+        try:
+            locked[joint] = float(value) if value else 0.0
+        except ValueError:
+            print(f"error: --lock {item}: the value after '=' must be a number", file=sys.stderr)
+            return 2
+    try:
+        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked)
+    except ModelError as e:  # URDFError included: one line, the element and what is wrong
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    try:
+        build_fmu(system, args.out, force=args.force, verbose=True)
+    except (BuildError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":
