@@ -1,7 +1,7 @@
 """The plant library: one declaration file per plant, each with `model() -> System`.
 
     from models import load
-    plant = load("dip_payload")          # or "trlm", "coaxial_arm"
+    plant = load("dip_payload")          # or "trlm", "coaxial_arm", "furuta"
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import importlib
 
 from cosim.modeling import ModelError, System, suggest
 
-PLANTS = ("dip_payload", "trlm", "coaxial_arm")
+PLANTS = ("dip_payload", "trlm", "coaxial_arm", "furuta")
 
 
 def load(name: str) -> System:

@@ -15,7 +15,7 @@ from .designs import DESIGN_DIR, suggest_name, write_design
 
 DESIGNS = ["dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_paper",
            "dip_payload_anfis_tuned", "trlm_pid", "trlm_pid_2dof", "coaxial_arm_lq",
-           "coaxial_arm_lqi", "coaxial_arm_pd", "coaxial_arm_lq_d1ms"]
+           "coaxial_arm_lqi", "coaxial_arm_pd", "coaxial_arm_lq_d1ms", "furuta_lqr"]
 SURFACES = {"dip_payload_anfis": "dip_payload_anfis_surface.png"}
 
 
