@@ -8,7 +8,8 @@ digits (A[4,6] = 0.022 excepted, a misprint) and the LQR gain of eq. (10) to 0.6
 values as labelled the large entries miss by up to 5 % (SEED_NOTES.md). Both link angles are
 absolute, from the upward vertical (the paper's equations use cos(theta - phi)).
 
-The equations come from the energies, not from the printed eqs. (2)-(4).
+The equations come from the energies of multibody components (a prismatic cart joint, two
+absolute-angle revolute joints, rigid bodies), not from the printed eqs. (2)-(4).
 
 End stops: the cart runs on a rail |y| <= rail_half_length. Leaving it fires the state event
 `end_stop` (FMU output `end_stop_count`). Its reset is the impulse of a rigid stop on the cart:
@@ -24,14 +25,15 @@ presses centimetres into the stop: the run has failed long before (see the verdi
 """
 from __future__ import annotations
 
-import casadi as ca
-
-from cosim.modeling import MechanicalModel, System
+from cosim.modeling import System
+from cosim.modeling.multibody import (Assembly, body, effort, end_stop, point_mass, prismatic,
+                                      revolute, spring_damper)
 
 
 def model() -> System:
-    mm = MechanicalModel("dip_payload", "Cart double inverted pendulum with payload (seed 000)",
-                         state_order="blocks")
+    a = Assembly("dip_payload", "Cart double inverted pendulum with payload (seed 000)",
+                 up=(0.0, 0.0, 1.0), state_order="blocks")
+    mm = a.mm
     # Table 1 of the paper.
     M = mm.parameter("M", 1.67, "kg", "mass of the cart assembly", positive=True)
     m1 = mm.parameter("m1", 0.205, "kg", "mass of the first link assembly", positive=True)
@@ -57,48 +59,33 @@ def model() -> System:
     e = mm.parameter("restitution", 0.5, "1",
                      "end-stop restitution: cart velocity after impact = -restitution * before",
                      min=0.0, max=1.0)
-
     k_stop = mm.parameter("stop_stiffness", 1e5, "N/m",
                           "stiffness of the end stop beyond the rail end", positive=True)
     c_stop = mm.parameter("stop_damping", 1e3, "N.s/m",
                           "damping of the end stop beyond the rail end", min=0.0)
 
-    y, yd = mm.coordinate("y", "m", "cart position")
-    th, thd = mm.coordinate("theta", "rad", "link 1 angle from the upward vertical")
-    ph, phd = mm.coordinate("phi", "rad", "link 2 angle from the upward vertical")
+    # The cart slides along x; both link angles are absolute, from the upward vertical
+    # (a rotation about +y takes the upward z axis towards +x).
+    cart = prismatic(a.world, "y", axis="x", description="cart position")
+    body(cart, "cart", mass=M)
+    link1 = revolute(cart, "theta", axis="y", absolute=True,
+                     description="link 1 angle from the upward vertical")
+    body(link1, "link1", mass=m1, com=(0, 0, l1), inertia=(0, J1, 0))
+    link2 = revolute(link1, "phi", axis="y", origin=(0, 0, L), absolute=True,
+                     description="link 2 angle from the upward vertical")
+    body(link2, "link2", mass=m2, com=(0, 0, l2), inertia=(0, J2, 0))
+    body(link2, "payload", mass=m3, com=(0, 0, L0), inertia=(0, J3, 0))
 
-    mm.body(M, (y, 0))
-    mm.body(m1, (y + l1 * ca.sin(th), l1 * ca.cos(th)), angle=th, inertia=J1)
-    mm.body(m2, (y + L * ca.sin(th) + l2 * ca.sin(ph), L * ca.cos(th) + l2 * ca.cos(ph)),
-            angle=ph, inertia=J2)
-    tip = (y + L * ca.sin(th) + L0 * ca.sin(ph), L * ca.cos(th) + L0 * ca.cos(ph))
-    mm.body(m3, tip, angle=ph, inertia=J3)
+    spring_damper(cart, damping=c1)
+    spring_damper(link1, damping=c2)
+    spring_damper(link2, damping=c3)            # on phi - theta: the joint's relative angle
+    effort(cart, "force f on the cart")
+    end_stop(cart, upper=rail, restitution=e, name="end_stop", stiffness=k_stop, damping=c_stop,
+             symmetric=True)
 
-    mm.damper(c1, y)
-    mm.damper(c2, th)
-    mm.damper(c3, ph - th)
-
-    f = mm.input("u[1]", "N", "force f on the cart")
-    mm.force(f, y)
-    # Backstop beyond the rail end (zero inside the rail, so the free dynamics are exact there).
-    beyond = ca.fabs(y) > rail
-    mm.force(ca.if_else(beyond, -ca.sign(y) * k_stop * (ca.fabs(y) - rail) - c_stop * yd, 0), y)
-
-    mm.output("cart_position", y, "m", "cart position y")
-    mm.output("cart_velocity", yd, "m/s", "cart velocity")
+    tip = link2.point((0, 0, L0))
+    mm.output("cart_position", cart.joint.q, "m", "cart position y")
+    mm.output("cart_velocity", cart.joint.qd, "m/s", "cart velocity")
     mm.output("payload_x", tip[0], "m", "horizontal position of the payload")
-    mm.output("payload_height", tip[1], "m", "height of the payload above the cart joint")
-
-    # Rigid end stop: impulse on the cart coordinate (the rail pushes only on the cart).
-    mass = ca.hessian(mm.T, mm.qd)[0]
-    col = ca.solve(mass, ca.DM([1.0, 0.0, 0.0]))  # M^-1 e_y
-    qd = mm.qd
-    qd_after = qd - (1 + e) * yd * col / col[0]
-    # Reset only when moving outward, so a master that ignores `direction` cannot bounce the
-    # cart back out when it re-enters the rail.
-    outward = y * yd > 0
-    reset = {s: ca.if_else(outward, new, s) for s, new in
-             ((yd, qd_after[0]), (thd, qd_after[1]), (phd, qd_after[2]))}
-    mm.state_event("end_stop", (y * y - rail * rail) / (2 * rail), reset, direction=+1,
-                   description="cart reaches either end of the rail (|y| = rail_half_length)")
-    return mm.build()
+    mm.output("payload_height", tip[2], "m", "height of the payload above the cart joint")
+    return a.build()

@@ -74,7 +74,9 @@ class Assembly:
         self.mm = MechanicalModel(name, description, state_order=state_order)
         self.name = name
         self.parametrise = parametrise
-        self.g = -float(gravity) * unit_axis(up)
+        self.up = unit_axis(up)
+        self.g_magnitude = float(gravity)
+        self.g = -self.g_magnitude * self.up
         z = ca.SX.zeros(3, 1)
         self.world = Frame(self, "world", ca.SX.eye(3), z, z, z, planar=(None, ca.SX(0),
                                                                           ca.SX(0)))
@@ -146,14 +148,21 @@ class Assembly:
         v = parent.v + ca.cross(parent.w, parent.R @ p0)
         w = parent.w
         planar = parent.planar
+        def at_origin(Rpar, ppar):
+            return ppar + Rpar @ p0
         if joint is None:
-            return Frame(self, name, Rp, p, w, v, parent, (R0, p0), None, planar)
+            f = Frame(self, name, Rp, p, w, v, parent, (R0, p0), None, planar)
+            f._pose = lambda Rpar, ppar: (Rpar @ R0, at_origin(Rpar, ppar))
+            return f
         a = ca.DM(joint.axis)
         if joint.kind == "prismatic":
             d = Rp @ a
             p = p + d * joint.q
             v = v + ca.cross(w, d * joint.q) + d * _rate(joint)
-            return Frame(self, name, Rp, p, w, v, parent, (R0, p0), joint, planar)
+            f = Frame(self, name, Rp, p, w, v, parent, (R0, p0), joint, planar)
+            f._pose = lambda Rpar, ppar: (Rpar @ R0, at_origin(Rpar, ppar)
+                                          + (Rpar @ R0 @ a) * joint.q)
+            return f
         # revolute: planar chains keep angles additive (sin(th1 + th2), as one writes by hand)
         n = _constant_vector(Rp @ a)
         if planar is not None and n is not None and (planar[0] is None or
@@ -170,18 +179,28 @@ class Assembly:
             # R = Rot(n, ang) C with C constant: C = Rot(n, -ang) (R_parent R0 Rot(a, q_rel))
             generic = Rp @ rotation(joint.axis, sign * (ang - planar[1]))
             C = _constant_matrix(rotation(n_ref, -ang) @ generic)
-            if C is None:  # should not happen for a planar chain; fall back to the generic form
-                R = generic
-            else:
-                R = rotation(n_ref, ang) @ ca.SX(C)
+            q_rel = sign * (ang - planar[1])
+
+            def planar_R(Rpar):
+                if C is None:  # should not happen for a planar chain: the generic form
+                    return Rpar @ R0 @ rotation(joint.axis, q_rel)
+                if np.array_equal(C, np.eye(3)):
+                    return rotation(n_ref, ang)
+                return rotation(n_ref, ang) @ ca.SX(ca.DM(C))
+            R = planar_R(parent.R)
             w = ca.DM(n_ref) * rate
-            return Frame(self, name, R, p, w, v, parent, (R0, p0), joint, (n_ref, ang, rate))
+            f = Frame(self, name, R, p, w, v, parent, (R0, p0), joint, (n_ref, ang, rate))
+            f._pose = lambda Rpar, ppar: (planar_R(Rpar), at_origin(Rpar, ppar))
+            return f
         if joint.absolute:
             raise ModelError(f"{self.name}: joint {joint.name}: an absolute angle needs a "
                              "parent that turns only about the same axis (a planar chain)")
         R = Rp @ rotation(joint.axis, joint.q)
         w = w + (Rp @ a) * _rate(joint)
-        return Frame(self, name, R, p, w, v, parent, (R0, p0), joint, None)
+        f = Frame(self, name, R, p, w, v, parent, (R0, p0), joint, None)
+        f._pose = lambda Rpar, ppar: (Rpar @ R0 @ rotation(joint.axis, joint.q),
+                                      at_origin(Rpar, ppar))
+        return f
 
     def add_joint(self, parent, name, kind, axis, origin, R0, absolute, start, unit,
                   description, mimic=None, coordinate=None):
@@ -216,17 +235,26 @@ class Assembly:
         """Kinetic and potential energy of a rigid body fixed in `frame`."""
         self._check_own(frame, f"body {name}")
         mm = self.mm
-        rc = frame.R @ com
-        vc = frame.v + ca.cross(frame.w, rc)
-        pc = frame.p + rc
-        wb = frame.R.T @ frame.w
-        T = 0.5 * mass * ca.dot(vc, vc)
-        if not (isinstance(inertia, ca.SX) and inertia.nnz() == 0):
-            T += 0.5 * ca.dot(wb, inertia @ wb)
-        mm.kinetic_energy(T)
-        Vg = -mass * ca.dot(ca.DM(self.g), pc)
+        pc = frame.p + frame.R @ com
+        # Velocities by differentiating the position, as a hand-written declaration does
+        # (MechanicalModel.body), so that a plant rebuilt from components forms the same
+        # expressions; the propagated frame velocity serves the sensors.
+        vc = mm.rate(pc)
+        mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
+        # (a fresh copy of the height: no nodes shared between bodies, as when each body's
+        # position is written out by hand; shared nodes change the rounding of dV/dq)
+        Vg = mass * self.g_magnitude * ca.dot(ca.DM(self.up), frame.fresh_point(com))
         mm.potential_energy(Vg)
         self.gravity_V += Vg
+        if not (isinstance(inertia, ca.SX) and inertia.nnz() == 0):
+            pl = frame.planar
+            if pl is not None and pl[0] is not None and _about_axis_only(inertia, pl[0]):
+                # planar motion: 1/2 I_nn w^2 about the chain's axis
+                Inn = ca.dot(ca.DM(pl[0]), inertia @ ca.DM(pl[0]))
+                mm.kinetic_energy(0.5 * Inn * pl[2] * pl[2])
+            else:
+                wb = frame.R.T @ frame.w
+                mm.kinetic_energy(0.5 * ca.dot(wb, inertia @ wb))
         self.bodies.append((frame, mass, com, inertia))
 
     # -- build ------------------------------------------------------------------------------
@@ -253,6 +281,26 @@ class Assembly:
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
 
 
+def _fresh(expr):
+    syms = ca.symvar(expr)
+    return ca.Function("fresh", syms, [expr])(*syms) if syms else expr
+
+
+def _about_axis_only(inertia, n):
+    """True when the inertia maps the axis n onto itself (n is a principal axis), so a
+    rotation about n has energy 1/2 (n.I.n) w^2 exactly."""
+    syms = ca.symvar(inertia)
+    for seed in (5, 6):
+        rng = np.random.default_rng(seed)
+        vals = ca.substitute([inertia @ ca.DM(n)], syms, [ca.SX(rng.uniform(0.5, 2))
+                                                          for _ in syms])[0] if syms else \
+            inertia @ ca.DM(n)
+        In = np.array(ca.evalf(vals).full()).ravel()
+        if np.linalg.norm(In - np.dot(n, In) * n) > 1e-14 * max(1.0, np.linalg.norm(In)):
+            return False
+    return True
+
+
 def _rate(joint):
     return joint.qd
 
@@ -272,5 +320,11 @@ def _constant_vector(expr):
 
 
 def _constant_matrix(expr):
+    """As _constant_vector, for a rotation matrix; entries within 1e-12 of 0 or +-1 are
+    snapped there (the sampling leaves round-off that would otherwise enter every equation)."""
     a, b = _random_eval(expr, 3), _random_eval(expr, 4)
-    return a if np.allclose(a, b, atol=1e-12, rtol=0) else None
+    if not np.allclose(a, b, atol=1e-12, rtol=0):
+        return None
+    for v in (0.0, 1.0, -1.0):
+        a = np.where(np.abs(a - v) < 1e-12, v, a)
+    return a

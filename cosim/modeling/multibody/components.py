@@ -115,7 +115,7 @@ def _inertia(a: Assembly, name, inertia):
     s = {}
     for k, v in vals.items():
         diag = k in ("ixx", "iyy", "izz")
-        if not diag and not isinstance(v, (ca.SX, Param, Const)) and float(v) == 0.0:
+        if not isinstance(v, (ca.SX, Param, Const)) and float(v) == 0.0:  # zeros stay zeros
             s[k] = ca.SX(0.0)
         else:
             s[k] = a.param(name, k, v, "kg.m2", f"inertia {k} about the centre of mass",
@@ -227,24 +227,57 @@ def dc_motor(joint, name=None, resistance=1.0, torque_constant=0.05, back_emf=No
     return V
 
 
-def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None):
+def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None, stiffness=None,
+             damping=None, one_event=False, symmetric=False):
     """Rigid end stops at `lower`/`upper` of the joint's relative position: state events
     whose reset is the impulse of the stop, -(1+e) times the joint's rate, spread over all
-    coordinates through the mass matrix (dq' = M^-1 J' * impulse)."""
+    coordinates through the mass matrix (dq' = M^-1 J' * impulse), applied only when moving
+    into the stop.
+
+    `stiffness`/`damping`: a spring-damper beyond the ends (zero inside), so that a joint
+    pressed against a stop rests there instead of slipping through an impulse of zero speed.
+    `one_event`: both ends share one event `<name>` (indicator (q - lo)(q - hi)/(hi - lo),
+    positive outside) instead of `<name>_upper` and `<name>_lower`. `symmetric`: stops at
+    +-upper (a rail centred on zero; lower not given), one event, indicator
+    (q^2 - upper^2)/(2 upper).
+    """
+    if symmetric:
+        if lower is not None or upper is None:
+            raise ModelError("end_stop: symmetric stops take upper (the half travel) only")
+        one_event = True
     j = _joint(joint, "end_stop")
     a = j.frame.assembly
     name = ident(name or f"{j.name}_stop")
     lo = a.param(name, "lower", lower, j.unit, "lower end stop") if lower is not None else None
     hi = a.param(name, "upper", upper, j.unit, "upper end stop") if upper is not None else None
+    if symmetric:
+        lo = -hi
     if (lower is not None and upper is not None and not isinstance(lower, ca.SX)
             and not isinstance(upper, ca.SX)):
         lv = lower.value if isinstance(lower, (Param, Const)) else lower
         uv = upper.value if isinstance(upper, (Param, Const)) else upper
         if float(lv) > float(uv):
             raise ModelError(f"end stop {name}: lower {lv} > upper {uv}")
+    if one_event and (lo is None or hi is None):
+        raise ModelError(f"end stop {name}: one_event needs both lower and upper")
     e = a.param(name, "restitution", restitution, "1", "velocity after impact = -e * before",
                 min=0.0, max=1.0)
-    a.end_stops.append((name, j, lo, hi, e))
+    if stiffness is not None:
+        lin = j.kind == "prismatic"
+        k = a.param(name, "stiffness", stiffness, "N/m" if lin else "N.m/rad",
+                    "stiffness beyond the end stops", positive=True)
+        c = a.param(name, "damping", 0.0 if damping is None else damping,
+                    "N.s/m" if lin else "N.m.s/rad", "damping beyond the end stops", min=0.0)
+        q, v = j.relative, a.mm.rate(j.relative)
+        push = ca.SX(0)
+        if symmetric:
+            push = ca.if_else(ca.fabs(q) > hi, -ca.sign(q) * k * (ca.fabs(q) - hi) - c * v, 0)
+        elif lo is not None:
+            push = ca.if_else(q < lo, -k * (q - lo) - c * v, push)
+        if hi is not None and not symmetric:
+            push = ca.if_else(q > hi, -k * (q - hi) - c * v, push)
+        a.mm.force(push, j.relative)
+    a.end_stops.append((name, j, lo, hi, e, "symmetric" if symmetric else one_event))
 
 
 def declare_end_stops(a: Assembly):
@@ -254,20 +287,33 @@ def declare_end_stops(a: Assembly):
         return
     qd = mm.qd
     M = ca.hessian(mm.T, qd)[0]
-    for name, j, lo, hi, e in a.end_stops:
+    for name, j, lo, hi, e, one_event in a.end_stops:
         J = ca.gradient(j.relative, mm.q)
+        if J.is_constant():
+            J = ca.DM(J)
         MiJ = ca.solve(M, J)
         v = ca.dot(J, qd)
         qd_after = qd - (1 + e) * v * MiJ / ca.dot(J, MiJ)
+        q = j.relative
+
+        def reset(moving_in):
+            return {mm.qd[i]: ca.if_else(moving_in, qd_after[i], mm.qd[i])
+                    for i in range(qd.shape[0])}
+        if one_event == "symmetric":
+            mm.state_event(name, (q * q - hi * hi) / (2 * hi), reset(q * v > 0), direction=+1,
+                           description=f"joint {j.name} reaches either end stop (|q| = upper)")
+            continue
+        if one_event:
+            mid = (lo + hi) / 2
+            mm.state_event(name, (q - lo) * (q - hi) / (hi - lo), reset((q - mid) * v > 0),
+                           direction=+1, description=f"joint {j.name} reaches either end stop")
+            continue
         for side, bound in (("upper", hi), ("lower", lo)):
             if bound is None:
                 continue
-            out = v > 0 if side == "upper" else v < 0     # only when moving into the stop
-            reset = {mm.qd[i]: ca.if_else(out, qd_after[i], mm.qd[i])
-                     for i in range(qd.shape[0])}
-            ind = j.relative - bound if side == "upper" else bound - j.relative
-            mm.state_event(f"{name}_{side}", ind, reset, direction=+1,
-                           description=f"joint {j.name} reaches its {side} end stop")
+            ind = q - bound if side == "upper" else bound - q
+            mm.state_event(f"{name}_{side}", ind, reset(v > 0 if side == "upper" else v < 0),
+                           direction=+1, description=f"joint {j.name} reaches its {side} end stop")
     a.end_stops = []
 
 

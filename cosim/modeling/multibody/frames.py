@@ -60,6 +60,13 @@ def rotation(axis, angle) -> ca.SX:
     """Rotation by `angle` about the unit `axis` (Rodrigues), as a 3x3 SX."""
     a = unit_axis(axis)
     c, s = ca.cos(angle), ca.sin(angle)
+    k = int(np.argmax(np.abs(a)))
+    if abs(abs(a[k]) - 1.0) < 1e-15:   # a principal axis: the textbook matrix, entries c, +-s
+        s = s if a[k] > 0 else -s
+        i, j = (k + 1) % 3, (k + 2) % 3
+        R = ca.SX.eye(3)
+        R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+        return R
     K = ca.SX(skew(a.tolist()))
     return ca.SX.eye(3) + s * K + (1 - c) * (K @ K)
 
@@ -116,6 +123,17 @@ class Frame:
     def point_velocity(self, r) -> ca.SX:
         """World velocity of the point fixed in this frame at `r`."""
         return self.v + ca.cross(self.w, self.R @ vec3(r))
+
+    def fresh_pose(self):
+        """(R, p) rebuilt from the world down, sharing no nodes with earlier expressions (as
+        if written out by hand for this one use)."""
+        if self.parent is None:
+            return ca.SX.eye(3), ca.SX.zeros(3, 1)
+        return self._pose(*self.parent.fresh_pose())
+
+    def fresh_point(self, r) -> ca.SX:
+        R, p = self.fresh_pose()
+        return p + R @ vec3(r)
 
     def angular_velocity_body(self) -> ca.SX:
         return self.R.T @ self.w
