@@ -8,17 +8,22 @@ Joint torques tau1..tau3 act on the relative joint angles. The paper's printed e
 
 The paper has no friction; viscous joint dampers b1..b3 (default 0) are available for
 experiments. State order is the paper's pairs [th1, th1_dot, th2, th2_dot, th3, th3_dot].
+
+Declared from multibody components: three relative revolute joints, each bar's end a frame
+that carries its point mass and the next joint.
 """
 from __future__ import annotations
 
-import casadi as ca
-
-from cosim.modeling import MechanicalModel, System
+from cosim.modeling import System
+from cosim.modeling.multibody import Assembly, effort, point_mass, revolute, spring_damper
 
 
 def model() -> System:
-    mm = MechanicalModel("trlm", "Three-link rigid manipulator, point masses (seed 001)",
-                         state_order="pairs")
+    # The vertical plane is the world's y-z plane, z up: a joint turning about +x takes a bar
+    # hanging along -z towards +y, so "horizontal" below is the world y coordinate.
+    a = Assembly("trlm", "Three-link rigid manipulator, point masses (seed 001)",
+                 state_order="pairs", shared_heights=True)
+    mm = a.mm
     # m3, the end-effector mass, may change during a run (a grasped object): tunable.
     m = [mm.parameter(f"m{i}", v, "kg", f"point mass at the end of bar {i}", positive=True,
                       tunable=(i == 3))
@@ -28,28 +33,22 @@ def model() -> System:
     b = [mm.parameter(f"b{i}", 0.0, "N.m.s/rad", f"viscous friction of joint {i}", min=0.0)
          for i in (1, 2, 3)]
 
-    th = [mm.coordinate(f"th{i}", "rad", desc)[0] for i, desc in
-          ((1, "bar 1 angle from the downward vertical"),
-           (2, "joint 2 angle, bar 2 relative to bar 1"),
-           (3, "joint 3 angle, bar 3 relative to bar 2"))]
+    end, joints = a.world, []
+    for i, desc in enumerate(("bar 1 angle from the downward vertical",
+                              "joint 2 angle, bar 2 relative to bar 1",
+                              "joint 3 angle, bar 3 relative to bar 2")):
+        bar = revolute(end, f"th{i + 1}", axis="x", description=desc)
+        end = bar.at((0, 0, -d[i]), name=f"bar{i + 1}_end")    # mass i and joint i + 1 sit here
+        point_mass(end, f"mass{i + 1}", m[i])
+        joints.append(bar)
 
-    # Absolute bar angles and the positions of the three masses (x right, z up).
-    absolute = [th[0], th[0] + th[1], th[0] + th[1] + th[2]]
-    x, z = ca.SX(0), ca.SX(0)
-    positions = []
-    for i in range(3):
-        x = x + d[i] * ca.sin(absolute[i])
-        z = z - d[i] * ca.cos(absolute[i])
-        positions.append((x, z))
-        mm.body(m[i], (x, z))
+    for i, j in enumerate(joints):
+        effort(j, f"torque tau{i + 1} at joint {i + 1}")
+        spring_damper(j, damping=b[i])
 
-    for i in range(3):
-        tau = mm.input(f"u[{i + 1}]", "N.m", f"torque tau{i + 1} at joint {i + 1}")
-        mm.force(tau, th[i])
-        mm.damper(b[i], th[i])
-
-    for i in range(3):
-        mm.output(f"joint{i + 1}_angle", th[i], "rad", f"joint angle th{i + 1}")
-    mm.output("tip_x", positions[2][0], "m", "end-effector (mass 3) horizontal position")
-    mm.output("tip_z", positions[2][1], "m", "end-effector (mass 3) height below the base")
-    return mm.build()
+    for i, j in enumerate(joints):
+        mm.output(f"joint{i + 1}_angle", j.joint.q, "rad", f"joint angle th{i + 1}")
+    tip = end.p
+    mm.output("tip_x", tip[1], "m", "end-effector (mass 3) horizontal position")
+    mm.output("tip_z", tip[2], "m", "end-effector (mass 3) height below the base")
+    return a.build()

@@ -8,7 +8,7 @@ import importlib
 import numpy as np
 import pytest
 
-PLANTS = ["dip_payload"]
+PLANTS = ["dip_payload", "trlm"]
 
 
 def pair(name):

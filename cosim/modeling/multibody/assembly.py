@@ -70,16 +70,22 @@ class Assembly:
     along ``-up`` (z up by default; the seed papers' planar models use the x-z plane)."""
 
     def __init__(self, name, description="", gravity=GRAVITY, up=(0.0, 0.0, 1.0),
-                 state_order="blocks", parametrise=True):
+                 state_order="blocks", parametrise=True, shared_heights=False):
         self.mm = MechanicalModel(name, description, state_order=state_order)
+        # Rounding only: the potential energy takes each body's height as a fresh expression
+        # (as positions written out one by one), or, shared_heights=True, as the expression
+        # its frame already holds (as positions accumulated link by link in a loop). dV/dq is
+        # the same function; its last bit follows the expression graph.
+        self.shared_heights = shared_heights
         self.name = name
         self.parametrise = parametrise
         self.up = unit_axis(up)
         self.g_magnitude = float(gravity)
         self.g = -self.g_magnitude * self.up
         z = ca.SX.zeros(3, 1)
-        self.world = Frame(self, "world", ca.SX.eye(3), z, z, z, planar=(None, ca.SX(0),
-                                                                          ca.SX(0)))
+        # planar bookkeeping: (axis, angle, rate, the angle's terms)
+        self.world = Frame(self, "world", ca.SX.eye(3), z, z, z,
+                           planar=(None, ca.SX(0), ca.SX(0), []))
         self.joints: list[Joint] = []
         self.bodies: list[tuple] = []      # (frame, mass, com (3,), inertia about com (3x3))
         self.gravity_V = ca.SX(0)          # the gravity part of V (the recursive route's base)
@@ -171,11 +177,16 @@ class Assembly:
             sign = 1.0 if planar[0] is None or np.dot(planar[0], n) > 0 else -1.0
             n_ref = n if planar[0] is None else planar[0]
             if joint.absolute:
-                ang, rate = joint.q * sign, joint.qd * sign
+                terms = [joint.q * sign]
+                rate = joint.qd * sign
                 joint.relative = joint.q - sign * planar[1]
             else:
-                ang = planar[1] + sign * joint.q
+                terms = planar[3] + [sign * joint.q]
                 rate = planar[2] + sign * _rate(joint)
+            # th1 + th2 + th3 summed afresh (not (th1 + th2) reused), as written by hand
+            ang = terms[0]
+            for t in terms[1:]:
+                ang = ang + t
             # R = Rot(n, ang) C with C constant: C = Rot(n, -ang) (R_parent R0 Rot(a, q_rel))
             generic = Rp @ rotation(joint.axis, sign * (ang - planar[1]))
             C = _constant_matrix(rotation(n_ref, -ang) @ generic)
@@ -189,7 +200,7 @@ class Assembly:
                 return rotation(n_ref, ang) @ ca.SX(ca.DM(C))
             R = planar_R(parent.R)
             w = ca.DM(n_ref) * rate
-            f = Frame(self, name, R, p, w, v, parent, (R0, p0), joint, (n_ref, ang, rate))
+            f = Frame(self, name, R, p, w, v, parent, (R0, p0), joint, (n_ref, ang, rate, terms))
             f._pose = lambda Rpar, ppar: (planar_R(Rpar), at_origin(Rpar, ppar))
             return f
         if joint.absolute:
@@ -243,7 +254,8 @@ class Assembly:
         mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
         # (a fresh copy of the height: no nodes shared between bodies, as when each body's
         # position is written out by hand; shared nodes change the rounding of dV/dq)
-        Vg = mass * self.g_magnitude * ca.dot(ca.DM(self.up), frame.fresh_point(com))
+        height = pc if self.shared_heights else frame.fresh_point(com)
+        Vg = mass * self.g_magnitude * ca.dot(ca.DM(self.up), height)
         mm.potential_energy(Vg)
         self.gravity_V += Vg
         if not (isinstance(inertia, ca.SX) and inertia.nnz() == 0):
