@@ -24,17 +24,21 @@ named outputs `phi` and `phi_dot` (the paper's wheel angle and speed) can keep t
 Payload: a point mass `m_tray` (tunable, default 0 kg, so the identified model is unchanged)
 at `l_tray` from the body-3 joint along body 3 — the tray at the arm tip. Body 3's length is
 not in the paper; l_tray = 0.06 m (twice its centre-of-gravity distance l3) is our guess.
+
+Declared from multibody components: the axle a joint driven by the rolling relation, the
+three bodies on absolute-angle revolute joints, the wheel a relative joint on body 1.
 """
 from __future__ import annotations
 
-import casadi as ca
-
-from cosim.modeling import MechanicalModel, System
+from cosim.modeling import System
+from cosim.modeling.multibody import (Assembly, body, driven, effort, point_mass, revolute,
+                                      rotor_inertia, spring_damper)
 
 
 def model() -> System:
-    mm = MechanicalModel("coaxial_arm", "Coaxial two-wheel robot with a two-link arm (seed 002)",
-                         state_order="blocks")
+    a = Assembly("coaxial_arm", "Coaxial two-wheel robot with a two-link arm (seed 002)",
+                 state_order="blocks", shared_heights=True)
+    mm = a.mm
     # The paper's Simulink step (0.1 ms): closed loops on this plant have poles near -2e4 rad/s.
     mm.default_step = 1e-4
     P = mm.parameter
@@ -64,34 +68,39 @@ def model() -> System:
     l_tray = P("l_tray", 0.06, "m", "body-3 joint to the tray (our guess, see module doc)",
                min=0.0)
 
-    a1, a1d = mm.coordinate("theta1", "rad", "body 1 posture angle (absolute)")
-    a2, a2d = mm.coordinate("theta12", "rad", "body 2 absolute angle theta1 + theta2")
-    a3, a3d = mm.coordinate("theta123", "rad", "body 3 absolute angle theta1 + theta2 + theta3")
-    ph, phd = mm.coordinate("wheel_angle", "rad", "wheel angle phi relative to body 1")
+    # The paper's state order; the wheel angle is declared before the axle that rolls on it.
+    c1 = a.coordinate("theta1", "rad", "body 1 posture angle (absolute)")
+    c12 = a.coordinate("theta12", "rad", "body 2 absolute angle theta1 + theta2")
+    c123 = a.coordinate("theta123", "rad", "body 3 absolute angle theta1 + theta2 + theta3")
+    cw = a.coordinate("wheel_angle", "rad", "wheel angle phi relative to body 1")
 
-    xw = r * (ph + a1)                      # axle position: rolling without slip
-    mm.body(Mc, (xw, r))
-    mm.kinetic_energy(0.5 * Jc * (phd + a1d) ** 2)
-    mm.body(Mp1, (xw - l1 * ca.sin(a1), r - l1 * ca.cos(a1)), angle=a1, inertia=Jp1)
-    j2 = (xw + d * ca.sin(a1), r + d * ca.cos(a1))            # body-2 joint
-    mm.body(Mp2, (j2[0] + l2 * ca.sin(a2), j2[1] + l2 * ca.cos(a2)), angle=a2, inertia=Jp2)
-    j3 = (j2[0] + L2 * ca.sin(a2), j2[1] + L2 * ca.cos(a2))   # body-3 joint
-    mm.body(Mp3, (j3[0] + l3 * ca.sin(a3), j3[1] + l3 * ca.cos(a3)), angle=a3, inertia=Jp3)
-    tray = (j3[0] + l_tray * ca.sin(a3), j3[1] + l_tray * ca.cos(a3))
-    mm.body(m_tray, tray)
+    xw = r * (cw[0] + c1[0])                  # axle position: rolling without slip
+    axle = driven(a.world.at((0, 0, r), name="axle_height"), "axle", xw, axis="x")
+    body(axle, "wheels", mass=Mc)
+    # Angles about +y from the upward vertical (a rotation about +y takes z towards +x).
+    body1 = revolute(axle, "theta1", axis="y", absolute=True, coordinate=c1)
+    wheel = revolute(body1, "wheel_angle", axis="y", coordinate=cw)
+    rotor_inertia(wheel, Jc)
+    body(body1, "body1", mass=Mp1, com=(0, 0, -l1), inertia=(0, Jp1, 0))
+    body2 = revolute(body1, "theta12", axis="y", origin=(0, 0, d), absolute=True,
+                     coordinate=c12)
+    body(body2, "body2", mass=Mp2, com=(0, 0, l2), inertia=(0, Jp2, 0))
+    body3 = revolute(body2, "theta123", axis="y", origin=(0, 0, L2), absolute=True,
+                     coordinate=c123)
+    body(body3, "body3", mass=Mp3, com=(0, 0, l3), inertia=(0, Jp3, 0))
+    point_mass(body3, "tray", m_tray, at=(0, 0, l_tray))
 
-    mm.damper(Cp1, a1)
-    mm.damper(Cp2, a2 - a1)
-    mm.damper(Cp3, a3 - a2)
-    mm.damper(Cc, ph)
+    spring_damper(body1, damping=Cp1)
+    spring_damper(body2, damping=Cp2)             # on the relative angles theta2, theta3
+    spring_damper(body3, damping=Cp3)
+    spring_damper(wheel, damping=Cc)
 
-    up2 = mm.input("u[1]", "1", "input u_p2 of the body-2 motor")
-    up3 = mm.input("u[2]", "1", "input u_p3 of the body-3 motor")
-    uc = mm.input("u[3]", "1", "input u_c of the wheel motor")
-    mm.force(ap2 * up2, a2 - a1)
-    mm.force(ap3 * up3, a3 - a2)
-    mm.force(ac * uc, ph)
+    effort(body2, "input u_p2 of the body-2 motor", scale=ap2)
+    effort(body3, "input u_p3 of the body-3 motor", scale=ap3)
+    effort(wheel, "input u_c of the wheel motor", scale=ac)
 
+    a1, a2, a3, ph, phd = c1[0], c12[0], c123[0], cw[0], cw[1]
+    tray = body3.point((0, 0, l_tray))
     mm.output("theta_tip", a3, "rad", "arm tip (body 3) absolute angle theta1+theta2+theta3")
     mm.output("phi", ph, "rad", "wheel angle relative to body 1")
     mm.output("phi_dot", phd, "rad/s", "wheel speed relative to body 1")
@@ -100,5 +109,5 @@ def model() -> System:
     mm.output("travel", xw, "m", "axle position r (phi + theta1)")
     mm.output("speed", mm.rate(xw), "m/s", "axle speed")
     # the paper's "Body 3 sways vertically" (Fig. 9, section 5): the height of what it carries
-    mm.output("tip_height", tray[1], "m", "height of the tray on body 3 above the ground")
-    return mm.build()
+    mm.output("tip_height", tray[2], "m", "height of the tray on body 3 above the ground")
+    return a.build()

@@ -8,7 +8,7 @@ import importlib
 import numpy as np
 import pytest
 
-PLANTS = ["dip_payload", "trlm"]
+PLANTS = ["dip_payload", "trlm", "coaxial_arm"]
 
 
 def pair(name):

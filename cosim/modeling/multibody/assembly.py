@@ -73,9 +73,9 @@ class Assembly:
                  state_order="blocks", parametrise=True, shared_heights=False):
         self.mm = MechanicalModel(name, description, state_order=state_order)
         # Rounding only: the potential energy takes each body's height as a fresh expression
-        # (as positions written out one by one), or, shared_heights=True, as the expression
-        # its frame already holds (as positions accumulated link by link in a loop). dV/dq is
-        # the same function; its last bit follows the expression graph.
+        # (as positions written out one by one), or, shared_heights=True, from the origin its
+        # frame already holds (as joint positions kept in variables and reused). dV/dq is the
+        # same function; its last bit follows the expression graph.
         self.shared_heights = shared_heights
         self.name = name
         self.parametrise = parametrise
@@ -221,7 +221,12 @@ class Assembly:
         if name in {j.name for j in self.joints}:
             raise ModelError(f"{self.name}: two joints named {name!r}")
         axis = unit_axis(axis) if kind != "fixed" else None
-        if mimic is not None:
+        if mimic is not None and mimic[0] == "expression":
+            # driven by a kinematic relation of other coordinates (rolling without slip)
+            q = ca.SX(mimic[1])
+            joint = Joint(name, kind, axis, q, self.mm.rate(q), q, absolute=False, unit=unit,
+                          mimic=mimic)
+        elif mimic is not None:
             master, mult, off = mimic
             q = mult * master.q + off
             qd = mult * master.qd
@@ -232,11 +237,18 @@ class Assembly:
         else:
             q, qd = self.mm.coordinate(ident(name), unit, description, start=start)
             joint = Joint(name, kind, axis, q, qd, q, absolute=absolute, unit=unit,
-                          index=len([j for j in self.joints if j.index is not None]))
+                          index=self.mm.q.shape[0] - 1)
         frame = self._child_frame(parent, ident(name), R0, vec3(origin), joint)
         joint.frame = frame
         self.joints.append(joint)
         return frame
+
+    def coordinate(self, name, unit="rad", description="", start=0.0):
+        """Declare a coordinate ahead of the joint that will own it (pass it to the joint as
+        `coordinate=`): fixes the state order when the tree is not grown in that order, and
+        lets a driven joint (a rolling wheel) use coordinates of joints further down."""
+        q, qd = self.mm.coordinate(ident(name), unit, description, start=start)
+        return (q, qd, self.mm.q.shape[0] - 1)
 
     @property
     def coordinates(self) -> list[Joint]:
@@ -254,7 +266,11 @@ class Assembly:
         mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
         # (a fresh copy of the height: no nodes shared between bodies, as when each body's
         # position is written out by hand; shared nodes change the rounding of dV/dq)
-        height = pc if self.shared_heights else frame.fresh_point(com)
+        if self.shared_heights:   # the frame's origin as it is, its rotation written afresh
+            R_own = frame._pose(frame.parent.R, frame.parent.p)[0] if frame.parent else frame.R
+            height = frame.p + R_own @ com
+        else:
+            height = frame.fresh_point(com)
         Vg = mass * self.g_magnitude * ca.dot(ca.DM(self.up), height)
         mm.potential_energy(Vg)
         self.gravity_V += Vg

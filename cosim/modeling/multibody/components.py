@@ -20,7 +20,7 @@ from ..system import ModelError
 from .assembly import Assembly, Const, Joint, Param, ident
 from .frames import Frame, as_rotation, rpy_matrix, vec3
 
-__all__ = ["revolute", "prismatic", "fixed", "mimic", "body", "point_mass", "spring_damper",
+__all__ = ["revolute", "prismatic", "fixed", "mimic", "driven", "rotor_inertia", "body", "point_mass", "spring_damper",
            "effort", "dc_motor", "coulomb_friction", "end_stop", "position_sensor",
            "velocity_sensor", "orientation_sensor", "angle_sensor", "joint_sensor",
            "connect"]
@@ -40,21 +40,23 @@ def _placement(frame, origin, rpy, R, name):
 
 
 def revolute(parent: Frame, name: str, axis="z", origin=(0.0, 0.0, 0.0), rpy=None, R=None,
-             absolute=False, start=0.0, description="") -> Frame:
+             absolute=False, start=0.0, description="", coordinate=None) -> Frame:
     """A revolute joint at `origin` of `parent` (then rotated by rpy/R), turning about `axis`
     (in the joint's frame). Its coordinate is the angle relative to the parent, or with
     ``absolute=True`` from the world's reference (planar chains, as the cart pendulum uses)."""
     R0, o = _placement(parent, origin, rpy, R, name)
     return parent.assembly.add_joint(parent, name, "revolute", axis, o, R0, absolute, start,
-                                     "rad", description or f"angle of joint {name}")
+                                     "rad", description or f"angle of joint {name}",
+                                     coordinate=coordinate)
 
 
 def prismatic(parent: Frame, name: str, axis="x", origin=(0.0, 0.0, 0.0), rpy=None, R=None,
-              start=0.0, description="") -> Frame:
+              start=0.0, description="", coordinate=None) -> Frame:
     """A prismatic (sliding) joint along `axis`; its coordinate is the displacement, m."""
     R0, o = _placement(parent, origin, rpy, R, name)
     return parent.assembly.add_joint(parent, name, "prismatic", axis, o, R0, False, start,
-                                     "m", description or f"displacement of joint {name}")
+                                     "m", description or f"displacement of joint {name}",
+                                     coordinate=coordinate)
 
 
 def fixed(parent: Frame, name: str, origin=(0.0, 0.0, 0.0), rpy=None, R=None) -> Frame:
@@ -71,6 +73,35 @@ def mimic(parent: Frame, name: str, master: Joint, multiplier=1.0, offset=0.0, a
     unit = "rad" if kind == "revolute" else "m"
     return parent.assembly.add_joint(parent, name, kind, axis, o, R0, False, 0.0, unit, "",
                                      mimic=(master, float(multiplier), float(offset)))
+
+
+def driven(parent: Frame, name: str, position, kind="prismatic", axis="x",
+           origin=(0.0, 0.0, 0.0), rpy=None, R=None) -> Frame:
+    """A joint whose displacement is a given expression of coordinates declared elsewhere
+    (`Assembly.coordinate`): a holonomic relation solved explicitly, e.g. a wheel's axle
+    rolling without slip, x = r (phi + theta). The relation is ideal: it does no work."""
+    R0, o = _placement(parent, origin, rpy, R, name)
+    unit = "rad" if kind == "revolute" else "m"
+    return parent.assembly.add_joint(parent, name, kind, axis, o, R0, False, 0.0, unit, "",
+                                     mimic=("expression", position))
+
+
+def rotor_inertia(joint, inertia, name=None):
+    """Rotational inertia J spinning with the joint's child frame about the joint axis,
+    1/2 J w^2 with w the frame's absolute rate (planar chains): a wheel or a rotor."""
+    j = _joint(joint, "rotor_inertia")
+    a = j.frame.assembly
+    pl = j.frame.planar
+    if pl is None or pl[0] is None:
+        raise ModelError(f"rotor_inertia on {j.name}: needs a planar chain (use body() in 3-D)")
+    J = a.param(name or j.name, "J", inertia, "kg.m2", "rotor inertia about the axis", min=0.0)
+    if j.absolute:
+        w = pl[2]
+    else:   # its own rate on the carrier's: phi' + theta1'
+        carrier = j.frame.parent.planar
+        w = j.qd * (1.0 if np.dot(carrier[0] if carrier[0] is not None else pl[0], pl[0]) > 0
+                    else -1.0) + carrier[2]
+    a.mm.kinetic_energy(0.5 * J * w ** 2)
 
 
 def connect(a: Frame, b: Frame, name="loop"):
@@ -195,8 +226,9 @@ def effort(joint, description=None, scale=1.0):
     j = _joint(joint, "effort")
     a = j.frame.assembly
     unit = "N" if j.kind == "prismatic" else "N.m"
+    unit_one = isinstance(scale, (int, float)) and float(scale) == 1.0
     u = a.next_input(description or f"{'force' if unit == 'N' else 'torque'} at joint {j.name}",
-                     unit if scale == 1.0 else "1")
+                     unit if unit_one else "1")
     a.mm.force(scale * u, j.relative)
     return u
 
