@@ -211,3 +211,23 @@ def test_kinematic_loops_and_bad_declarations_are_refused():
         body(f, "bad", mass=1.0, inertia=(1.0, -1.0, 1.0))
     with pytest.raises(ModelError, match="lower 1.0 > upper -1.0"):
         end_stop(f.joint, lower=1.0, upper=-1.0)
+
+
+def test_recursive_back_end_refuses_kinetic_energy_it_cannot_see():
+    """A rotor on a moving carrier is not a body: the recursive route says so (the energy
+    route includes it)."""
+    from cosim.modeling.multibody import rotor_inertia
+
+    def build(backend):
+        a = Assembly("wheel_on_arm")
+        arm = revolute(a.world, "arm", axis="y")
+        body(arm, "arm", mass=1.0, com=(0, 0, -0.3), inertia=(0.01, 0.01, 0.01))
+        wheel = revolute(arm, "wheel", axis="y", origin=(0, 0, -0.5))
+        body(wheel, "hub", mass=0.1, inertia=(1e-4, 1e-4, 1e-4))
+        rotor_inertia(wheel, 0.02)
+        return a.build(backend)
+    e = build("energy")
+    M = np.asarray(e.extras["mass_matrix"]([0.1, 0.2], e.p0))
+    assert M[1, 1] == pytest.approx(1e-4 + 0.02) and M[0, 1] == pytest.approx(1e-4 + 0.02)
+    with pytest.raises(ModelError, match="not a body or a joint armature"):
+        build("recursive")

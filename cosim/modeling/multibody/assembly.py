@@ -89,6 +89,7 @@ class Assembly:
         self.joints: list[Joint] = []
         self.bodies: list[tuple] = []      # (frame, mass, com (3,), inertia about com (3x3))
         self.gravity_V = ca.SX(0)          # the gravity part of V (the recursive route's base)
+        self.body_T = ca.SX(0)             # the bodies' part of T (what the recursive route sees)
         self.end_stops: list[tuple] = []
         self._frames = {"world"}
         self._input_count = 0
@@ -264,6 +265,7 @@ class Assembly:
         # expressions; the propagated frame velocity serves the sensors.
         vc = mm.rate(pc)
         mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
+        self.body_T += 0.5 * mass * ca.dot(vc, vc)
         # (a fresh copy of the height: no nodes shared between bodies, as when each body's
         # position is written out by hand; shared nodes change the rounding of dV/dq)
         if self.shared_heights:   # the frame's origin as it is, its rotation written afresh
@@ -279,10 +281,12 @@ class Assembly:
             if pl is not None and pl[0] is not None and _about_axis_only(inertia, pl[0]):
                 # planar motion: 1/2 I_nn w^2 about the chain's axis
                 Inn = ca.dot(ca.DM(pl[0]), inertia @ ca.DM(pl[0]))
-                mm.kinetic_energy(0.5 * Inn * pl[2] * pl[2])
+                Tr = 0.5 * Inn * pl[2] * pl[2]
             else:
                 wb = frame.R.T @ frame.w
-                mm.kinetic_energy(0.5 * ca.dot(wb, inertia @ wb))
+                Tr = 0.5 * ca.dot(wb, inertia @ wb)
+            mm.kinetic_energy(Tr)
+            self.body_T += Tr
         self.bodies.append((frame, mass, com, inertia))
 
     # -- build ------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ joint needs the energy route (a clear error says so).
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from ..system import ModelError
 from .frames import rotation, skew
@@ -101,8 +102,27 @@ def _gravity_acceleration(assembly):
     return ca.vertcat(ca.SX.zeros(3, 1), -ca.DM(assembly.g))
 
 
+def _check_kinetic_energy(assembly):
+    """The recursive route knows bodies and joint armatures only: any other kinetic energy a
+    component declared (a rotor on a moving carrier, a hand-written term) needs Lagrange."""
+    mm = assembly.mm
+    known = assembly.body_T
+    for j in assembly.coordinates:
+        known = known + 0.5 * j.armature * j.qd * j.qd
+    syms = ca.symvar(ca.vertcat(mm.T, known))
+    f = ca.Function("dT", syms, [mm.T - known, mm.T])
+    rng = np.random.default_rng(7)
+    for _ in range(2):
+        diff, T = (float(v) for v in f(*[rng.uniform(0.5, 1.5) for _ in syms]))
+        if abs(diff) > 1e-9 * max(1.0, abs(T)):
+            raise ModelError(f"{assembly.name}: a component added kinetic energy that is not a "
+                             "body or a joint armature (e.g. rotor_inertia); use "
+                             "backend='energy'")
+
+
 def forward_dynamics(assembly):
     """q'' by the articulated-body algorithm (Featherstone 2008, table 7.1)."""
+    _check_kinetic_energy(assembly)
     L = links(assembly)
     tau = _taus(assembly)
     idx = {id(l): i for i, l in enumerate(L)}
