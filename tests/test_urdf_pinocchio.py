@@ -97,11 +97,12 @@ def test_mass_matrix_inverse_and_forward_dynamics_equal_pinocchio(name, locked, 
     assert max(worst) < TOL, f"M, ID, FD relative errors {worst}"
 
 
-def test_panda_with_mimic_fingers_equals_pinocchio():
-    """The finger joints coupled by <mimic> (8 coordinates, the energy route); pinocchio's
-    aba refuses mimic joints, so forward dynamics is checked against crba \\ (tau - rnea)."""
+@pytest.mark.parametrize("backend", ["recursive", "energy"])
+def test_panda_with_mimic_fingers_equals_pinocchio(backend):
+    """The finger joints coupled by <mimic> (8 coordinates); pinocchio's aba refuses mimic
+    joints, so forward dynamics is checked against crba \\ (tau - rnea)."""
     path = robot("panda")
-    sys_ = from_urdf(path)
+    sys_ = from_urdf(path, backend=backend)
     assert sys_.nu == 8
     model, data = pinocchio_model(path, mimic=True)
     mp = Mapping(sys_, model)
@@ -114,7 +115,8 @@ def test_panda_with_mimic_fingers_equals_pinocchio():
         M = M[np.ix_(mp.vi, mp.vi)]
         assert rel(sys_.extras["mass_matrix"](q, p), M) < TOL
         tau = pin.rnea(model, data, qp, vp, mp.v(qdd))[mp.vi]
-        assert rel(np.asarray(sys_.extras["inverse_dynamics"](q, qd, qdd, p)).ravel(), tau) < TOL
+        ID = sys_.extras.get("inverse_dynamics_recursive", sys_.extras["inverse_dynamics"])
+        assert rel(np.asarray(ID(q, qd, qdd, p)).ravel(), tau) < TOL
         h = pin.rnea(model, data, qp, vp, np.zeros(model.nv))[mp.vi]
         assert rel(sys_.rhs(np.r_[q, qd], u, p)[8:], np.linalg.solve(M, u - h)) < TOL
 

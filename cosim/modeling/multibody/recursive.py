@@ -71,8 +71,8 @@ def links(assembly):
             if j is None:
                 walk(child, link, Rc, pc)
                 continue
-            if j.mimic is not None:
-                raise ModelError(f"{assembly.name}: mimic joint {j.name} needs the energy "
+            if j.mimic is not None and j.mimic[0] == "expression":
+                raise ModelError(f"{assembly.name}: driven joint {j.name} needs the energy "
                                  "back-end (backend='energy')")
             if j.absolute:
                 raise ModelError(f"{assembly.name}: joint {j.name} has an absolute angle; the "
@@ -122,6 +122,8 @@ def _check_kinetic_energy(assembly):
 
 def forward_dynamics(assembly):
     """q'' by the articulated-body algorithm (Featherstone 2008, table 7.1)."""
+    if any(j.mimic is not None for j in assembly.joints):
+        return forward_dynamics_coupled(assembly)
     _check_kinetic_energy(assembly)
     L = links(assembly)
     tau = _taus(assembly)
@@ -160,31 +162,59 @@ def forward_dynamics(assembly):
     return ca.vertcat(*qdd)
 
 
-def inverse_dynamics(assembly, qdd):
-    """tau = M(q) q'' + h(q, q') by recursive Newton-Euler (conservative part, as the energy
-    route's `inverse_dynamics` extra)."""
-    L = links(assembly)
+def _coupling(joint):
+    """(coordinate index, factor): a joint's motion is factor * that coordinate's (mimic)."""
+    if joint.mimic is None:
+        return joint.index, 1.0
+    master, mult, _ = joint.mimic
+    return master.index, mult
+
+
+def _rnea(assembly, L, qdd, velocities=True, gravity=True):
+    """Reduced joint forces G' tau(q, q', G q'') by Newton-Euler over the links; a mimic
+    link moves with (and loads) its master coordinate."""
+    n = len(assembly.coordinates)
     idx = {id(l): i for i, l in enumerate(L)}
-    X, f = [], []
-    v, a = [], []
-    a0 = _gravity_acceleration(assembly)
-    for i, l in enumerate(L):
+    X, f, v, a = [], [], [], []
+    a0 = _gravity_acceleration(assembly) if gravity else ca.SX.zeros(6, 1)
+    for l in L:
         Xi = l.transform()
-        vJ = l.S * l.joint.qd
-        qi = qdd[l.joint.index]
+        k, m = _coupling(l.joint)
+        vJ = l.S * l.joint.qd if velocities else ca.SX.zeros(6, 1)
+        qi = m * qdd[k]
         if l.parent is None:
             vi, ai = vJ, Xi @ a0 + l.S * qi
         else:
-            k = idx[id(l.parent)]
-            vi = Xi @ v[k] + vJ
-            ai = Xi @ a[k] + l.S * qi + _crm(vi) @ vJ
+            p = idx[id(l.parent)]
+            vi = Xi @ v[p] + vJ
+            ai = Xi @ a[p] + l.S * qi + (_crm(vi) @ vJ if velocities else 0)
         X.append(Xi), v.append(vi), a.append(ai)
-        f.append(l.I @ ai + _crf(vi) @ (l.I @ vi))
-    tau = [None] * len(L)
+        f.append(l.I @ ai + (_crf(vi) @ (l.I @ vi) if velocities else 0))
+    tau = [ca.SX(0)] * n
     for i in reversed(range(len(L))):
         l = L[i]
-        tau[l.joint.index] = ca.dot(l.S, f[i]) + l.joint.armature * qdd[l.joint.index]
+        k, m = _coupling(l.joint)
+        tau[k] = tau[k] + m * (ca.dot(l.S, f[i]) + l.joint.armature * m * qdd[k])
         if l.parent is not None:
-            k = idx[id(l.parent)]
-            f[k] = f[k] + X[i].T @ f[i]
+            p = idx[id(l.parent)]
+            f[p] = f[p] + X[i].T @ f[i]
     return ca.vertcat(*tau)
+
+
+def forward_dynamics_coupled(assembly):
+    """q'' for a tree with mimic couplings: M = G' M_tree G column by column and the bias
+    from Newton-Euler, then one symbolic solve (n Newton-Euler passes; ABA has no place for
+    a coupling between branches)."""
+    _check_kinetic_energy(assembly)
+    L = links(assembly)
+    n = len(assembly.coordinates)
+    h = _rnea(assembly, L, ca.SX.zeros(n, 1))
+    cols = [_rnea(assembly, L, ca.DM.eye(n)[:, k], velocities=False, gravity=False)
+            for k in range(n)]
+    return ca.solve(ca.horzcat(*cols), _taus(assembly) - h)
+
+
+def inverse_dynamics(assembly, qdd):
+    """tau = M(q) q'' + h(q, q') by recursive Newton-Euler (conservative part, as the energy
+    route's `inverse_dynamics` extra)."""
+    return _rnea(assembly, links(assembly), qdd)

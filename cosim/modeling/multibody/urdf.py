@@ -273,9 +273,7 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
 
 def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gravity=9.81,
               backend="auto") -> System:
-    """The System of a URDF robot (see the module doc). backend "auto": the recursive
-    articulated-body route for a tree without mimic joints, else Lagrange's."""
+    """The System of a URDF robot (see the module doc). backend "auto" is the recursive one
+    (articulated-body algorithm; with mimic joints, Newton-Euler and one solve)."""
     a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity)
-    if backend == "auto":
-        backend = "energy" if any(j.mimic for j in a.joints) else "recursive"
-    return a.build(backend)
+    return a.build("recursive" if backend == "auto" else backend)
