@@ -160,3 +160,33 @@ def integral_state_feedback(name: str, description: str, plant: System, K, refs:
     Ks = gain_matrix(b, "K", K, what="LQI gain (state then integrator)")
     u = -Ks @ ca.vertcat(x - xr, *es)
     return finish_law(b, plant, u, u_max, sample_period)
+
+
+def pd_gravity_compensation(name: str, description: str, plant: System, Kp, Kd,
+                            u_max=None, sample_period: float = 1e-3) -> System:
+    """Joint-space PD with gravity compensation for a robot plant x = [q; q']:
+    u = Kp (r - q) - Kd q' + g(q), r[1..n] the joint set-points, g(q) the plant's own gravity
+    torques (its inverse dynamics at q' = q'' = 0, parameters at their defaults). Kp, Kd are
+    tunable diagonal gains Kp[i], Kd[i]."""
+    n = plant.nu
+    if plant.nx != 2 * n:
+        raise ModelError(f"{name}: needs a plant with states [q; q'] and one effort per joint "
+                         f"(nx = 2 nu), got nx = {plant.nx}, nu = {plant.nu}")
+    ID = plant.extras.get("inverse_dynamics_recursive", plant.extras.get("inverse_dynamics"))
+    if ID is None:
+        raise ModelError(f"{name}: the plant exposes no inverse dynamics (a MechanicalModel)")
+    refs = [Reference(i, f"set-point of {plant.states[i].name}") for i in range(n)]
+    b, x, r = controller_builder(name, description, plant, refs, sample_period)
+    kp, kd = (np.broadcast_to(np.asarray(K, dtype=float), (n,)) for K in (Kp, Kd))
+    units = [v.unit for v in plant.inputs]
+    Kps = ca.vertcat(*[b.parameter(f"Kp[{i + 1}]", kp[i], f"{units[i]}/{plant.states[i].unit}",
+                                   f"stiffness gain of joint {i + 1}", tunable=True, min=0.0)
+                       for i in range(n)])
+    Kds = ca.vertcat(*[b.parameter(f"Kd[{i + 1}]", kd[i],
+                                   f"{units[i]}.s/{plant.states[i].unit}",
+                                   f"damping gain of joint {i + 1}", tunable=True, min=0.0)
+                       for i in range(n)])
+    q, qd = x[:n], x[n:]
+    g = ID(q, ca.DM.zeros(n), ca.DM.zeros(n), plant.p0)
+    u = Kps * (r - q) - Kds * qd + g
+    return finish_law(b, plant, u, u_max, sample_period)
