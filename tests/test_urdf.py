@@ -174,6 +174,10 @@ def test_urdf_fmu_derivatives_through_fmpy(arm, tmp_path):
     assert main(["--urdf", str(arm), "--name", "arm_fmu", "--end-stops",
                  "--out", str(tmp_path)]) == 0
     fmu = tmp_path / "arm_fmu.fmu"
+    again = tmp_path / "again"
+    assert main(["--urdf", str(arm), "--name", "arm_fmu", "--end-stops", "--force",
+                 "--out", str(again)]) == 0
+    assert (again / "arm_fmu.fmu").read_bytes() == fmu.read_bytes()     # deterministic
     md = read_model_description(fmu)
     assert md.coSimulation is not None and md.modelExchange is not None
     assert md.numberOfEventIndicators == 4

@@ -40,8 +40,8 @@ def test_gravity_compensation_equals_pinocchio(ur5):
 def test_ur5_holds_a_pose_in_co_simulation(ur5, tmp_path):
     from cosim.runner import run
     _, plant, ctrl = ur5
-    out = tmp_path / "fmus"
-    pf, cf = build_fmu(plant, out), build_fmu(ctrl, out)
+    from tests.conftest import TEST_FMU_DIR   # rebuilt only when their content changes
+    pf, cf = build_fmu(plant, TEST_FMU_DIR), build_fmu(ctrl, TEST_FMU_DIR)
     pose = [0.3, -1.2, 1.0, -0.5, 0.4, 0.2]
     start = [0.0, -1.0, 0.8, -0.3, 0.2, 0.0]
     names = [v.name for v in plant.states[:6]]
