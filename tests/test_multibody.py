@@ -231,3 +231,24 @@ def test_recursive_back_end_refuses_kinetic_energy_it_cannot_see():
     assert M[1, 1] == pytest.approx(1e-4 + 0.02) and M[0, 1] == pytest.approx(1e-4 + 0.02)
     with pytest.raises(ModelError, match="not a body or a joint armature"):
         build("recursive")
+
+
+def test_planar_chain_with_rotated_body_frames_equals_the_3d_route():
+    """Bodies on frames turned relative to the chain (fixed rpy offsets), with inertia that is
+    principal about the body's own x: the planar shortcut must use the axis in body axes."""
+    from cosim.modeling.multibody import fixed
+
+    def build(turned):
+        a = Assembly("turned")
+        f1 = revolute(a.world, "j1", axis="y")
+        b1 = fixed(f1, "b1", rpy=(0.0, 0.0, np.pi / 2)) if turned else f1
+        # about the body's x (turned: the world y, the axis of the chain) it is 0.05
+        I = (0.05, 0.02, 0.03) if turned else (0.02, 0.05, 0.03)
+        body(b1, "l1", mass=1.0, com=(0, 0, -0.4), inertia=I)
+        return a.build()
+    x = [0.4, 1.3]
+    np.testing.assert_allclose(build(True).extras["mass_matrix"](x[:1], build(True).p0),
+                               build(False).extras["mass_matrix"](x[:1], build(False).p0),
+                               rtol=1e-14)
+    assert float(build(True).extras["mass_matrix"]([0.0], build(True).p0)) == \
+        pytest.approx(0.05 + 0.16)

@@ -278,9 +278,15 @@ class Assembly:
         self.gravity_V += Vg
         if not (isinstance(inertia, ca.SX) and inertia.nnz() == 0):
             pl = frame.planar
-            if pl is not None and pl[0] is not None and _about_axis_only(inertia, pl[0]):
+            # the chain's axis in the body's own axes (constant in a planar chain)
+            nb = _constant_vector(frame.R.T @ ca.DM(pl[0])) if pl is not None and \
+                pl[0] is not None else None
+            if nb is not None:
+                nb = np.where(np.abs(nb) < 1e-12, 0.0, np.where(np.abs(np.abs(nb) - 1) < 1e-12,
+                                                                  np.sign(nb), nb))
+            if nb is not None and _about_axis_only(inertia, nb):
                 # planar motion: 1/2 I_nn w^2 about the chain's axis
-                Inn = ca.dot(ca.DM(pl[0]), inertia @ ca.DM(pl[0]))
+                Inn = ca.dot(ca.DM(nb), inertia @ ca.DM(nb))
                 Tr = 0.5 * Inn * pl[2] * pl[2]
             else:
                 wb = frame.R.T @ frame.w
