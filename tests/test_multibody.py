@@ -252,3 +252,40 @@ def test_planar_chain_with_rotated_body_frames_equals_the_3d_route():
                                rtol=1e-14)
     assert float(build(True).extras["mass_matrix"]([0.0], build(True).p0)) == \
         pytest.approx(0.05 + 0.16)
+
+
+def test_velocity_and_orientation_sensors_are_the_rates_of_the_pose():
+    """v = d/dt p and skew(w) = R' R^T, by central differences along q', on a 3-D chain."""
+    from cosim.modeling.multibody import orientation_sensor, velocity_sensor
+    a = Assembly("sensed")
+    f1 = revolute(a.world, "j1", axis="z", origin=(0.0, 0.0, 0.3))
+    f2 = revolute(f1, "j2", axis=(0.0, 1.0, 0.3), origin=(0.2, 0.0, 0.1), rpy=(0.2, 0.1, 0.4))
+    f3 = prismatic(f2, "j3", axis="x", origin=(0.3, 0.0, 0.0))
+    body(f3, "b3", mass=0.5, inertia=(1e-3, 1e-3, 1e-3))
+    body(f1, "b1", mass=0.5, inertia=(1e-3, 1e-3, 1e-3))
+    tip = (0.1, 0.05, -0.02)
+    position_sensor(f3, "tip", at=tip)
+    velocity_sensor(f3, "tip", at=tip)
+    orientation_sensor(f3, "tip")
+    sys_ = a.build()
+    names = [v.name for v in sys_.outputs]
+
+    def out(x, key):
+        y = sys_.output(x)
+        return np.array([y[names.index(k)] for k in key])
+    pos = ["tip_x", "tip_y", "tip_z"]
+    vel = ["tip_vx", "tip_vy", "tip_vz"]
+    ang = ["tip_wx", "tip_wy", "tip_wz"]
+    Rk = [f"tip_R[{i},{j}]" for i in (1, 2, 3) for j in (1, 2, 3)]
+    h = 1e-6
+    for x in random_states(sys_, 5):
+        q, qd = x[:3], x[3:]
+        xp, xm = np.r_[q + h * qd, qd], np.r_[q - h * qd, qd]
+        np.testing.assert_allclose(out(x, vel), (out(xp, pos) - out(xm, pos)) / (2 * h),
+                                   rtol=1e-7, atol=1e-8)
+        R = out(x, Rk).reshape(3, 3)
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-14)
+        Rd = (out(xp, Rk) - out(xm, Rk)).reshape(3, 3) / (2 * h)
+        W = Rd @ R.T
+        w = out(x, ang)
+        np.testing.assert_allclose([W[2, 1], W[0, 2], W[1, 0]], w, rtol=1e-7, atol=1e-8)
