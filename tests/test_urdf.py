@@ -189,3 +189,20 @@ def test_urdf_fmu_derivatives_through_fmpy(arm, tmp_path):
         u = rng.uniform(-1, 1, 3)
         np.testing.assert_allclose(f(x, u), sys_.rhs(x, u), rtol=1e-13, atol=1e-14)
     f.close()
+
+
+def test_urdf_limits_as_end_stops_bounce_in_the_fmu(arm, tmp_path):
+    """--end-stops: the elbow thrown at its upper <limit> (1.5 rad) bounces off it (fmpy,
+    Co-Simulation, whose integrator locates the state event)."""
+    from fmpy import simulate_fmu
+    assert main(["--urdf", str(arm), "--name", "arm_stops", "--end-stops",
+                 "--out", str(tmp_path)]) == 0
+    res = simulate_fmu(tmp_path / "arm_stops.fmu", fmi_type="CoSimulation", stop_time=0.3,
+                       output_interval=1e-3,
+                       start_values={"elbow": 1.4, "elbow_dot": 3.0,
+                                     "elbow_stop_restitution": 0.5},
+                       output=["elbow", "elbow_dot", "elbow_stop_upper_count"])
+    assert res["elbow_stop_upper_count"][-1] >= 1
+    assert np.max(res["elbow"]) <= 1.5 + 1e-9
+    hit = np.argmax(res["elbow_stop_upper_count"] > 0)
+    assert res["elbow_dot"][hit] < 0            # moving away from the stop after the impact
