@@ -26,8 +26,8 @@ presses centimetres into the stop: the run has failed long before (see the verdi
 from __future__ import annotations
 
 from cosim.modeling import System
-from cosim.modeling.multibody import (Assembly, body, effort, end_stop, point_mass, prismatic,
-                                      revolute, spring_damper)
+from cosim.modeling.multibody import (Assembly, body, effort, end_stop, prismatic, revolute,
+                                      spring_damper)
 
 
 def model() -> System:

@@ -319,11 +319,6 @@ class Assembly:
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
 
 
-def _fresh(expr):
-    syms = ca.symvar(expr)
-    return ca.Function("fresh", syms, [expr])(*syms) if syms else expr
-
-
 def _about_axis_only(inertia, n):
     """True when the inertia maps the axis n onto itself (n is a principal axis), so a
     rotation about n has energy 1/2 (n.I.n) w^2 exactly."""

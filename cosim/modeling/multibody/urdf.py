@@ -169,7 +169,7 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     unknown = set(locked) - {j.name for j in robot.joints}
     if unknown:
         raise URDFError(f"{path}: locked joints {sorted(unknown)} are not in the file")
-    root, children, parent_of = check_tree(robot, path, where)
+    root, children, _ = check_tree(robot, path, where)
     by_name = {j.name: j for j in robot.joints}
     # a mimic of a locked joint is locked too
     for j in robot.joints:
@@ -191,7 +191,6 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
             raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint {j.name!r}: "
                             f"<limit> lower {float(lim.lower):g} > upper {float(lim.upper):g}")
     check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
-    names = [ident(j.name) for j in robot.joints] + [ident(l.name) for l in robot.links]
     model_name = ident(name or robot.name or path.stem)
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
                  "movable joints", gravity=gravity, parametrise=False)
@@ -267,7 +266,6 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         if end_stops and j.type in ("revolute", "prismatic") and lim is not None and \
                 lim.lower is not None and lim.upper is not None:
             end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution))
-    del names
     return a, movable
 
 
