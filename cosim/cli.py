@@ -121,8 +121,8 @@ def cmd_list(args) -> int:
         try:
             sc = load(p)
             comps = ", ".join(f"{c.fmu.stem}({c.interface})" for c in sc.components.values())
-            n_fit = sum(e.kind == "fit" for e in sc.expect)
-            kinds = f"{len(sc.expect) - n_fit} claims" + (f", {n_fit} fits" if n_fit else "")
+            n = {k: sum(e.kind == k for e in sc.expect) for k in ("claim", "fit", "check")}
+            kinds = ", ".join(f"{v} {k}s" for k, v in n.items() if v) or "no expectations"
             rows.append((sc.name, f"{sc.stop_time:g} s", comps, kinds, sc.description[:60]))
         except ScenarioError as e:
             rows.append((p.stem, "", "INVALID", "", str(e)[:70]))
@@ -133,10 +133,10 @@ def cmd_list(args) -> int:
 
 
 def cmd_list_claims(args) -> int:
-    """Counts of claims (reproduced out of sample, depending on the band, known
-    disagreements, failing) and fits over every scenario and cross-run claim; runs the
-    scenarios whose results are missing or stale unless --no-run."""
-    from .analysis.claims import claims_table, counts
+    """Counts of the papers' claims per paper (reproduced out of sample, fragile, known
+    disagreements, failing), then fits and our own checks apart, over every scenario and
+    cross-run claim; runs the scenarios whose results are missing or stale unless --no-run."""
+    from .analysis.claims import claims_table, counts, counts_by_paper
     from .master import MasterError
     from .scenario import ScenarioError
     try:
@@ -147,8 +147,14 @@ def cmd_list_claims(args) -> int:
     except MasterError as e:
         print(f"run failed: {e}", file=sys.stderr)
         return 1
-    for k, v in counts(rows).items():
-        print(f"{k:26s} {v}")
+    per = counts_by_paper(rows)
+    total = counts(rows)
+    cols = list(per) + ["all"]
+    print(f"{'':28s}" + "".join(f"{c:>10s}" for c in cols))
+    for k in total:
+        print(f"{k:28s}" + "".join(f"{(per[c] if c in per else total)[k]:>10d}" for c in cols))
+    print("(a claim is a paper's statement on a run its design never saw; a fit is one the "
+          "design saw; a check is ours: neither counts as reproduced)")
     bad = [r for r in rows if r["status"] not in ("holds", "not_run")]
     if bad:
         print("\nnot reproduced as stated:")
@@ -313,7 +319,8 @@ def main(argv=None) -> int:
     n.set_defaults(fn=cmd_needs)
     ls = sub.add_parser("list", help="list the scenarios in scenarios/")
     ls.add_argument("--claims", action="store_true",
-                    help="count claims reproduced out of sample, known disagreements and fits "
+                    help="count the papers' claims reproduced out of sample per paper, fits and "
+                         "checks apart "
                          "(runs scenarios whose results are missing or stale)")
     ls.add_argument("--no-run", action="store_true", help="with --claims: run nothing")
     ls.add_argument("--out", default="results")

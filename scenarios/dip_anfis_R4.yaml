@@ -25,6 +25,6 @@ plots:
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
-     claim: "(our extension: the paper shows the tuned ANFIS) the untuned ANFIS balances at R(4)"}
+     check: "our extension (the paper shows the tuned ANFIS): the untuned ANFIS balances at R(4)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

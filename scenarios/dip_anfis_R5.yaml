@@ -25,5 +25,5 @@ plots:
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
-     claim: "(our extension: the paper shows the tuned ANFIS) the untuned ANFIS balances at R(5)",
+     check: "our extension (the paper shows the tuned ANFIS): the untuned ANFIS balances at R(5)",
      known_disagreement: "the untuned ANFIS (Ke = Kec = Ku = 1, trained on LQR runs at R(3)) lets the pendulum fall at R(5) like the LQR: the cart hits the end stops 14 times. The paper credits the robustness to the gain optimisation (section 4.2), and with its gains our ANFIS balances R(5) (dip_anfis_paper_R5)"}

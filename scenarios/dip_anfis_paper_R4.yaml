@@ -28,4 +28,4 @@ expect:
      claim: "the ANFIS with the paper's gains balances at R(4)",
      paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

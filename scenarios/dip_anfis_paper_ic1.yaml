@@ -32,4 +32,4 @@ expect:
      paper: "same settling time as the LQR, 2.5 s (section 5)",
      known_disagreement: "with the paper's gains the links settle in 2.82 / 2.35 s (2 % band) but the cart takes 3.37 s (2 %) or 2.90 s (5 %): the gains lower the cart's share of E, and the paper does not state its band. Read as printed (no other reading of the gains exists)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

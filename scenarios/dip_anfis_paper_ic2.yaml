@@ -32,4 +32,4 @@ expect:
      paper: "same settling time as the LQR, 2.5 s (section 5)",
      known_disagreement: "with the paper's gains the links settle in 2.13 / 2.16 s (2 % band) but the cart takes 3.21 s (2 %) or 2.65 s (5 %): the slower cart return of these gains; the paper does not state its band"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

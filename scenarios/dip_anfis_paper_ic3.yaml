@@ -32,4 +32,4 @@ expect:
      paper: "the settling time is kept constant at 3 s (Fig. 8)",
      known_disagreement: "with the paper's gains the links settle in 2.53 / 2.50 s and the cart in 3.59 s at the 2 % band (holds, the cart decides), but at 5 % everything is in by 2.28 s: the verdict depends on the band the paper does not state"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

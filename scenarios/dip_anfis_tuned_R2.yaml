@@ -28,4 +28,4 @@ expect:
      claim: "our GA-tuned ANFIS balances at R(2) (the GA ran from other initial states)",
      paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

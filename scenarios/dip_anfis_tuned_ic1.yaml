@@ -31,4 +31,4 @@ expect:
      paper: "2.5 s (section 5)",
      known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) settles the cart in 5.98 s, link 1 in 4.88 s and link 2 in 4.89 s (2 % band; 5.06 / 4.65 / 3.03 s at 5 %): F sums squared errors only, so the GA trades a slow, lightly damped return (low Kec) for small early errors. The paper's own gains settle in 3.37 s (dip_anfis_paper_ic1)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

@@ -31,4 +31,4 @@ expect:
      paper: "2.5 s (section 5)",
      known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) settles the cart in 5.78 s, link 1 in 5.03 s, link 2 in 4.50 s (2 % band; 4.02 / 3.87 / 3.83 s at 5 %): F sums squared errors only, and a low Kec gives a slow, lightly damped return. The paper's own gains settle in 3.21 s (dip_anfis_paper_ic2)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

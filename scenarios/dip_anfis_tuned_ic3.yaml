@@ -32,4 +32,4 @@ expect:
      paper: "the settling time is kept constant at 3 s (Fig. 8)",
      known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) balances out of sample from here but settles the cart in 5.61 s, link 1 in 5.59 s, link 2 in 5.06 s (2 % band; 5.35 / 4.96 / 4.84 s at 5 %): slower than the paper's 3 s under either band. F sums squared errors only, and a low Kec gives a slow, lightly damped return; the paper's own gains settle in 3.59 s (dip_anfis_paper_ic3)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

@@ -28,4 +28,4 @@ expect:
      claim: "the LQR (designed at R(3), K fixed) balances at R(1)",
      paper: "the LQR balances R(1)-R(4) and fails at R(5) (Fig. 9)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

@@ -28,4 +28,4 @@ expect:
      claim: "the LQR (designed at R(3), K fixed) fails at R(5)",
      paper: "the LQR balances R(1)-R(4) and fails at R(5) (Fig. 9)"}
   - {metric: event_count, signal: plant.end_stop_count, above: 0,
-     claim: "(our check, not the paper's) as the pendulum falls the cart runs into the rail end stops: a state event"}
+     check: "as the pendulum falls the cart runs into the rail end stops: a state event"}

@@ -31,4 +31,4 @@ expect:
      claim: "the LQR settles in about 2.5 s",
      paper: "settling 2.5 s for the cart position and the links' angles (section 4.1; 2 % band, +-20 %)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
-     claim: "(our check, not the paper's) the cart never hits the rail end stops"}
+     check: "the cart never hits the rail end stops"}

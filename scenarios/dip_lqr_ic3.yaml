@@ -28,4 +28,4 @@ expect:
      claim: "the LQR does not balance from (0.1, 0.15, -0.19) (outside its working range)",
      paper: "only the tuned ANFIS extends the working range to this point (section 4.2)"}
   - {metric: event_count, signal: plant.end_stop_count, above: 0,
-     claim: "(our check, not the paper's) as the pendulum falls the cart runs into the rail end stops: a state event"}
+     check: "as the pendulum falls the cart runs into the rail end stops: a state event"}

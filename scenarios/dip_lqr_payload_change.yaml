@@ -24,7 +24,7 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
-  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, claim: "LQR keeps the pendulum balanced through a payload change R(3) -> R(4)"}
-  - {metric: event_count, signal: plant.end_stop_count, equals: 0, claim: "no end-stop hit"}
+  - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true, check: "LQR keeps the pendulum balanced through a payload change R(3) -> R(4)"}
+  - {metric: event_count, signal: plant.end_stop_count, equals: 0, check: "no end-stop hit"}
 events:
   - {at: 3.0, set: {plant.m3: {value: 0.6865, unit: kg}}, note: "payload R(4) placed on the tip"}

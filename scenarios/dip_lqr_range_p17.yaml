@@ -28,4 +28,4 @@ expect:
      claim: "the LQR's working range ends near 0.15 rad: it falls from phi0 = -0.17 rad",
      paper: "working range of the LQR (and the ANFIS trained from it): initial link angles up to 0.15 rad, the edge of the training set (section 3.2, Fig. 7); the tuned ANFIS extends it by 0.04 rad to 0.19 rad (26 %, section 5)"}
   - {metric: event_count, signal: plant.end_stop_count, above: 0,
-     claim: "(our check, not the paper's) as the pendulum falls the cart runs into the rail end stops: a state event"}
+     check: "as the pendulum falls the cart runs into the rail end stops: a state event"}

@@ -23,8 +23,8 @@ plots:
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
 expect:
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays at 0 deg throughout"}
+     check: "body 3 (the arm tip) stays at 0 deg throughout"}
   - {metric: balanced, signals: ["plant.x[1]", "plant.x[3]"], is: true,
-     claim: "a discrete LQ design for the 1 ms period is stable when sampled"}
+     check: "a discrete LQ design for the 1 ms period is stable when sampled"}
   - {metric: steady_state_error, signal: plant.phi_dot, window: [2, 7], reference: 120, unit: deg/s, below: 12,
-     claim: "it still tracks the wheel speed (LQ has no integrator: a small error is allowed)"}
+     check: "it still tracks the wheel speed (LQ has no integrator: a small error is allowed)"}

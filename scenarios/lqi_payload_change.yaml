@@ -24,12 +24,12 @@ plots:
 expect:
   # the paper has no payload experiment on this robot: these are our claims, checked
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays level throughout, payload change included"}
+     check: "body 3 (the arm tip) stays level throughout, payload change included"}
   - {metric: steady_state_error, signal: plant.phi_dot, window: [2, 5], reference: 120, unit: deg/s, below: 2.4,
-     claim: "3 s after the speed step the wheel speed is within 2 % of its set-point"}
+     check: "3 s after the speed step the wheel speed is within 2 % of its set-point"}
   - {metric: steady_state_error, signal: plant.phi_dot, window: [5, 7], reference: 120, unit: deg/s, below: 2.4,
-     claim: "2 s after a 0.3 kg payload is placed the wheel speed is back within 2 % (the integrator)"}
+     check: "2 s after a 0.3 kg payload is placed the wheel speed is back within 2 % (the integrator)"}
   - {metric: max_abs, signal: "plant.x[1]", window: [5, 7], below: 5.0, unit: deg,
-     claim: "body 1 sways less than 5 deg when the payload is placed"}
+     check: "body 1 sways less than 5 deg when the payload is placed"}
 events:
   - {at: 5.0, set: {plant.m_tray: {value: 0.3, unit: kg}}, note: "payload placed on the tray"}

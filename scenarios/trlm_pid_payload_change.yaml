@@ -24,9 +24,9 @@ plots:
   - {title: "joint angles and set-points", signals: ["plant.x[1]", "plant.x[3]", "plant.x[5]", setpoint], unit: deg}
   - {title: "joint torques", signals: [ctrl.u], unit: N.m}
 expect:
-  - {metric: steady_state_error, signal: "plant.x[1]", window: [0, 5], reference: 90, unit: deg, below: 0.1, claim: "target held before the payload change",
+  - {metric: steady_state_error, signal: "plant.x[1]", window: [0, 5], reference: 90, unit: deg, below: 0.1, check: "target held before the payload change",
      known_disagreement: "th1 is 0.27 deg short of 90 deg at 5 s, before the payload change: the slow integral of joint 1 under eq. (21) with our DE gains (see trlm_pid_multistep)"}
-  - {metric: steady_state_error, signal: "plant.x[1]", window: [5, 10], reference: 90, unit: deg, below: 0.1, claim: "the integral action removes the error after the end mass grows 3 -> 4 kg"}
-  - {metric: steady_state_error, signal: "plant.x[5]", window: [5, 10], reference: 30, unit: deg, below: 0.1, claim: "and for joint 3"}
+  - {metric: steady_state_error, signal: "plant.x[1]", window: [5, 10], reference: 90, unit: deg, below: 0.1, check: "the integral action removes the error after the end mass grows 3 -> 4 kg"}
+  - {metric: steady_state_error, signal: "plant.x[5]", window: [5, 10], reference: 30, unit: deg, below: 0.1, check: "and for joint 3"}
 events:
   - {at: 5.0, set: {plant.m3: {value: 4.0, unit: kg}}, note: "a 1 kg payload is gripped"}

@@ -98,7 +98,7 @@ def test_cross_run_difference_ratio_and_identical_responses():
     ("  - {runs: [one], metric: max_abs, signal: p.y, below: 1, claim: x}\n", 3, ["two scenario names"]),
     ("  - {runs: [one, tow], metric: max_abs, signal: p.y, below: 1, claim: x}\n", 3, ["no scenario 'tow'", "two"]),
     ("  - {runs: [one, two], combine: sum, metric: max_abs, signal: p.y, below: 1, claim: x}\n", 3, ["combine 'sum'", "ratio"]),
-    ("  - runs: [one, two]\n    metric: max_abs\n    signal: p.y\n    below: 1\n", 3, ["claim:", "fit:"]),
+    ("  - runs: [one, two]\n    metric: max_abs\n    signal: p.y\n    below: 1\n", 3, ["claim:", "fit:", "check:"]),
     ("  - {runs: [one, two], metric: balanced, signal: p.y, is: true, claim: x}\n", 3, ["does not compare"]),
 ])
 def test_claims_file_mistakes_name_the_file_and_line(tmp_path, body, line, words):
@@ -123,13 +123,41 @@ def test_committed_claims_files_load():
         assert paper.startswith("seed ") and claims
 
 
-def test_counts_separate_fits_band_dependence_and_disagreements():
-    rows = [{"kind": "claim", "status": s} for s in
+def test_counts_count_paper_claims_only_and_fits_and_checks_apart():
+    rows = [{"kind": "claim", "status": s, "paper": "seed 000"} for s in
             ("holds", "holds", "fails", "known_disagreement", "depends_on_band",
-             "known_disagreement_now_holds")] + [{"kind": "fit", "status": "holds"}]
-    assert C.counts(rows) == {"claims tried": 6, "reproduced out of sample": 3,
-                              "depending on the band": 1, "known disagreements": 1,
-                              "failing": 1, "fits": 1, "not run": 0}
+             "known_disagreement_now_holds")] + \
+        [{"kind": "fit", "status": "holds", "paper": "seed 000"},
+         {"kind": "check", "status": "holds", "paper": "seed 001"},
+         {"kind": "check", "status": "fails", "paper": "seed 001"}]
+    c = C.counts(rows)
+    assert c == {"paper claims tried": 6, "reproduced out of sample": 3, "fragile": 1,
+                 "known disagreements": 1, "failing": 1, "not run": 0,
+                 "fits (not counted)": 1, "fits holding": 1,
+                 "checks (ours, not counted)": 2, "checks holding": 1}
+    per = C.counts_by_paper(rows)
+    assert list(per) == ["seed 000", "seed 001"]
+    assert per["seed 001"]["paper claims tried"] == 0          # only checks: nothing reproduced
+    assert per["seed 001"]["checks (ours, not counted)"] == 2
+    assert per["seed 000"]["reproduced out of sample"] == 3
+
+
+def test_a_check_is_its_own_kind_and_never_a_claim():
+    v = judge(spec('{metric: max_abs, signal: plant.y, below: 1.5, check: "stays below 1.5"}'),
+              lag("a"))
+    assert v["kind"] == "check" and v["status"] == "holds"
+    with pytest.raises(ScenarioError, match="check:"):
+        spec('{metric: max_abs, signal: plant.y, below: 1.5, check: "x", claim: "y"}')
+
+
+def test_committed_scenarios_label_our_own_checks_as_checks():
+    """An expectation that says it is ours (the rail has no place in the papers) is a check."""
+    from pathlib import Path
+    from cosim.scenario import load
+    for p in sorted(Path("scenarios").glob("*.yaml")):
+        for e in load(p).expect:
+            if "end stop" in e.claim or "end-stop" in e.claim or "our check" in e.claim:
+                assert e.kind == "check", f"{p}:{e.line}: {e.claim}"
 
 
 def test_claims_table_reads_stored_runs_and_judges_cross_run_claims(tmp_path):

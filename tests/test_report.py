@@ -39,6 +39,7 @@ expect:
   - {{metric: settling_time, signal: "plant.x[1]", window: [0.5, 2], below: 0.6, claim: "settles fast"}}
   - {{metric: overshoot, signal: "plant.x[1]", window: [0.5, 2], above: 5, claim: "overshoots",
      known_disagreement: "a first-order loop cannot overshoot"}}
+  - {{metric: overshoot, signal: "plant.x[1]", window: [0.5, 2], below: 1, check: "never beyond the set-point"}}
 """
 
 FIGURE = """
@@ -93,7 +94,13 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     text = page.read_text()
     # the claims table: our value, claim, verdict and the known-disagreement note
     assert "settles fast" in text and "a first-order loop cannot overshoot" in text
-    assert "fails (known disagreement)" in text and "claims: 2 hold, 2 known disagreements" in text
+    assert "fails (known disagreement)" in text
+    # only the papers' claims are counted; our checks are shown in a table of their own
+    assert "paper claims: 2 reproduced of 4 tried (2 hold, 2 known disagreements)" in text
+    assert "our checks (not the paper&#x27;s, not counted): 2 hold" in text
+    claims_part, checks_part = text.split("<h3>our checks")[:2]
+    assert "never beyond the set-point" not in claims_part.split("<h3>the paper")[1]
+    assert "never beyond the set-point" in checks_part
     imgs = re.findall(r'<img src="([^"]+)"', text)
     assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png"]
     assert (project / "report" / imgs[0]).stat().st_size > 20_000

@@ -5,10 +5,12 @@ One API for the report and for `python -m cosim list --claims`:
     from cosim.analysis.claims import claims_table, counts
     rows = claims_table(out_root="results", run_missing=True)
     # each row: {"paper": "seed 000", "scenarios": ["dip_lqr_ic1"], "expect": "...",
-    #            "kind": "claim" | "fit", "paper_value": 2.5 | "about 2.5 s" | None,
+    #            "computed": "settling_time(plant.y) ... below 3 s",
+    #            "kind": "claim" | "fit" | "check", "paper_value": 2.5 | "about 2.5 s" | None,
     #            "ours": "2.43 s", "status": "holds" | "fails" | "known_disagreement" |
     #            "known_disagreement_now_holds" | "depends_on_band", "note": "..."}
-    print(counts(rows))
+    print(counts(rows))             # paper claims only; fits and checks counted apart
+    print(counts_by_paper(rows))    # {"seed 000": {...}, ...}
 
 A scenario's rows come from its results/<name>/<name>.json; a scenario whose results are
 missing, older than its file, or written before the verdicts had a `status` is run first
@@ -60,6 +62,7 @@ CLAIMS_DIR = SCENARIOS / "claims"
 COMBINE = ("difference", "ratio", "signal_difference")
 STATUSES = ("holds", "fails", "known_disagreement", "known_disagreement_now_holds",
             "depends_on_band", "not_run")
+FRAGILE = ("depends_on_band",)    # verdicts that move with the band (or the window's end)
 
 
 # --- cross-run claim files -------------------------------------------------------------
@@ -244,7 +247,7 @@ def _row(paper, names, v):
     if v.get("status") == "depends_on_band" and not note:
         note = "depends on the band: " + _ours(v)
     return {"paper": paper, "scenarios": names, "expect": v["claim"] or v["expect"],
-            "check": v["expect"], "kind": v.get("kind", "claim"),
+            "computed": v["expect"], "kind": v.get("kind", "claim"),
             "paper_value": v.get("paper_value"), "ours": _ours(v),
             "status": v.get("status", "not_run"), "note": note}
 
@@ -261,7 +264,7 @@ def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) 
         if _stale(p, sc.name, out_root):
             if not run_missing:
                 rows += [{"paper": _paper_of(sc.paper), "scenarios": [sc.name],
-                          "expect": e.claim, "check": e.describe(), "kind": e.kind,
+                          "expect": e.claim, "computed": e.describe(), "kind": e.kind,
                           "paper_value": e.paper_value, "ours": "not run", "status": "not_run",
                           "note": e.known_disagreement or ""} for e in sc.expect]
                 continue
@@ -274,7 +277,7 @@ def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) 
         for runs, comb, e in claims:
             if not all(r in available for r in runs):
                 rows.append({"paper": paper, "scenarios": runs, "expect": e.claim,
-                             "check": e.describe(), "kind": e.kind, "paper_value": e.paper_value,
+                             "computed": e.describe(), "kind": e.kind, "paper_value": e.paper_value,
                              "ours": "not run", "status": "not_run",
                              "note": e.known_disagreement or ""})
                 continue
@@ -283,17 +286,33 @@ def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) 
     return rows
 
 
+REPRODUCED = ("holds", "known_disagreement_now_holds")
+
+
 def counts(rows) -> dict:
-    """The headline numbers: claims tried, reproduced out of sample, depending on the band,
-    known disagreements, failing, fits, not run."""
+    """The headline numbers, of the papers' claims only: tried, reproduced out of sample,
+    fragile (the verdict moves with the window or the band), known disagreements, failing,
+    not run; then fits (a design saw them) and checks (ours), counted apart and never as
+    reproduced."""
     claims = [r for r in rows if r["kind"] == "claim"]
     st = [r["status"] for r in claims]
+    fits = [r for r in rows if r["kind"] == "fit"]
+    checks = [r for r in rows if r["kind"] == "check"]
     return {
-        "claims tried": sum(s != "not_run" for s in st),
-        "reproduced out of sample": sum(s in ("holds", "known_disagreement_now_holds") for s in st),
-        "depending on the band": st.count("depends_on_band"),
+        "paper claims tried": sum(s != "not_run" for s in st),
+        "reproduced out of sample": sum(s in REPRODUCED for s in st),
+        "fragile": sum(s in FRAGILE for s in st),
         "known disagreements": st.count("known_disagreement"),
         "failing": st.count("fails"),
-        "fits": sum(r["kind"] == "fit" for r in rows),
         "not run": st.count("not_run"),
+        "fits (not counted)": len(fits),
+        "fits holding": sum(r["status"] in REPRODUCED for r in fits),
+        "checks (ours, not counted)": len(checks),
+        "checks holding": sum(r["status"] in REPRODUCED for r in checks),
     }
+
+
+def counts_by_paper(rows) -> dict[str, dict]:
+    """counts() per paper, papers in name order."""
+    return {p: counts([r for r in rows if r["paper"] == p])
+            for p in sorted({r["paper"] for r in rows})}

@@ -68,7 +68,8 @@ def verdict(e, value, holds, signals, band_values=None, failed=False):
     """A verdict dict: what was checked, the number, whether it holds, and its status:
     holds / fails / known_disagreement / known_disagreement_now_holds / depends_on_band
     (a settling time whose verdict differs between the 2 % and 5 % bands; both values in
-    band_values). `kind` says whether it counts as a reproduced claim or is a fit."""
+    band_values). `kind` says whether it is a paper's claim (counted as reproduced when it
+    holds), a fit (a design saw it) or a check (ours)."""
     status = status_of(holds, e.known_disagreement)
     out = {
         "expect": e.describe(), "metric": e.metric, "signals": signals, "window": e.window,
@@ -127,7 +128,7 @@ def _judge_ending(plan, res, verdicts):
         "comparison": "below" if expected else "equals", "threshold": sc.stop_time,
         "holds": bool(holds), "claim": "", "known_disagreement": None,
         "line": sc.line_of.get("ending", 0), "status": "holds" if holds else "fails",
-        "kind": "fit", "paper_value": None,     # a check of the run, not a paper's claim
+        "kind": "check", "paper_value": None,   # our check of the run, not a paper's claim
     })
 
 

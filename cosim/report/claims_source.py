@@ -1,7 +1,7 @@
 """The claims table the report shows, from cosim.analysis.claims (every expectation of every
 scenario and the cross-run claims), in one function so that its source changes in one line.
 
-Rows: {paper, scenarios, claim, check, kind, paper_value, ours, status, note}.
+Rows: {paper, scenarios, claim, computed, kind, paper_value, ours, status, note}.
 """
 from __future__ import annotations
 
@@ -17,12 +17,12 @@ def paper_key(paper: str) -> str:
 
 def claims_rows(out_root="results", scenario_names=None, scenarios_dir="scenarios") -> list[dict]:
     """The rows of the scenarios named (all when None), each with `claim` (the statement) and
-    `check` (what was computed). Scenarios whose results are stale are run first."""
+    `computed` (what was computed). Scenarios whose results are stale are run first."""
     from ..analysis.claims import claims_table
     rows = claims_table(out_root=out_root, run_missing=True, scenarios_dir=Path(scenarios_dir))
     if scenario_names is not None:
         rows = [r for r in rows if set(r.get("scenarios") or []) <= set(scenario_names)]
-    for r in rows:       # claims_table: expect = the claim's text, check = the computation
+    for r in rows:       # claims_table: expect = the claim's text, computed = the computation
         r.setdefault("claim", r.get("expect", ""))
-        r.setdefault("check", r.get("expect", ""))
+        r.setdefault("computed", r.get("expect", ""))
     return rows

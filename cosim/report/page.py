@@ -24,11 +24,16 @@ table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
 table.claims th:nth-child(7){width:11%}table.claims th:nth-child(8){width:18%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
 .known_disagreement_now_holds{background:#dde9fb}.depends_on_band{background:#efe3f7}
-.fit{color:#555}.note{font-size:.92em;color:#333}
+.fit,.check{color:#555}.note{font-size:.92em;color:#333}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#333}
 code{font-size:.92em}.small{font-size:.85em;color:#444}
 """
+
+
+KIND_HEADINGS = (("claim", "the paper's claims"),
+                 ("fit", "fits: targets the design was tuned to (not counted)"),
+                 ("check", "our checks: not the paper's statements (not counted)"))
 
 
 def _e(x) -> str:
@@ -44,24 +49,33 @@ def _rel(path: Path, start: Path) -> str:
 
 
 def counts_line(rows) -> str:
+    """'paper claims: 20 reproduced of 31 tried, ...; fits ...; our checks ...' (only the
+    papers' claims are counted as reproduced)."""
     claims = [r for r in rows if r.get("kind", "claim") == "claim"]
     fits = [r for r in rows if r.get("kind") == "fit"]
-    s = f"claims: {outcome.summary_line(claims)}" if claims else "no claims"
+    checks = [r for r in rows if r.get("kind") == "check"]
+    if claims:
+        rep = sum(r.get("status") in ("holds", "known_disagreement_now_holds") for r in claims)
+        tried = sum(r.get("status") != "not_run" for r in claims)
+        s = f"paper claims: {rep} reproduced of {tried} tried ({outcome.summary_line(claims)})"
+    else:
+        s = "no paper claims"
     if fits:
-        s += f"; fits (targets a design was tuned to, not counted as reproduced): " \
-             f"{outcome.summary_line(fits)}"
+        s += f"; fits (the design saw them, not counted): {outcome.summary_line(fits)}"
+    if checks:
+        s += f"; our checks (not the paper's, not counted): {outcome.summary_line(checks)}"
     return s
 
 
 def claims_table_html(rows) -> str:
-    out = ['<table class="claims"><tr><th>scenario</th><th>claim</th><th>check</th><th>paper</th><th>ours</th>'
-           '<th>claim or fit</th><th>verdict</th><th>known disagreement</th></tr>']
+    out = ['<table class="claims"><tr><th>scenario</th><th>statement</th><th>computed</th><th>paper</th><th>ours</th>'
+           '<th>kind</th><th>verdict</th><th>known disagreement</th></tr>']
     for r in rows:
         st = r.get("status", "")
         kind = r.get("kind", "claim")
         out.append(
             f'<tr class="{_e(kind)}"><td>{_e(", ".join(r.get("scenarios") or []))}</td>'
-            f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("check", ""))}</code></td>'
+            f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("computed", ""))}</code></td>'
             f'<td class="num">{_e(_paper_value(r.get("paper_value")))}</td>'
             f'<td class="num">{_e(r.get("ours", ""))}</td><td>{_e(kind)}</td>'
             f'<td class="{_e(st)}">{_e(outcome.label(st))}</td>'
@@ -75,11 +89,11 @@ def _md(x) -> str:
 
 
 def claims_table_md(rows) -> str:
-    out = ["| scenario | claim | check | paper | ours | claim or fit | verdict | known disagreement |",
+    out = ["| scenario | statement | computed | paper | ours | kind | verdict | known disagreement |",
            "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append("| " + " | ".join(_md(x) for x in (
-            ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('check', '')}`",
+            ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('computed', '')}`",
             _paper_value(r.get("paper_value")), r.get("ours", ""), r.get("kind", "claim"),
             outcome.label(r.get("status", "")), r.get("note", ""))) + " |")
     return "\n".join(out)
@@ -99,13 +113,16 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
          '<h1>Reproduction report: three robot papers, co-simulated</h1>',
          '<p class="small">Built by <code>make report</code> from the runs in '
          f'<code>{_e(out_root)}/</code>. A <b>claim</b> is a paper\'s statement tested on a run '
-         'whose design never saw it; a <b>fit</b> is a target a design was tuned to (reported, '
-         'not counted as reproduced). A <b>known disagreement</b> fails as its note documents.</p>',
+         'whose design never saw it; a <b>fit</b> is a target a design was tuned to or a run it '
+         'saw; a <b>check</b> is our own sanity check (end stops, energy, no divergence), not '
+         'a paper\'s statement. Only claims are counted as reproduced; fits and checks are '
+         'shown apart. A <b>known disagreement</b> fails as its note documents.</p>',
          '<ul>']
     md = ["# Reproduction report: claims", "",
           "Built by `make report` (see report/index.html for the figures). "
           "A claim is a paper's statement tested on a run whose design never saw it; a fit is a "
-          "target a design was tuned to (not counted as reproduced).", ""]
+          "target a design was tuned to or a run it saw; a check is our own sanity check (end "
+          "stops, energy, no divergence). Only claims are counted as reproduced.", ""]
     for p in papers:
         h.append(f'<li><a href="#{_e(p["key"].replace(" ", "-"))}">{_e(p["key"])}: '
                  f'{_e(p["title"])}</a> ({_e(counts_line(p["rows"]))})</li>')
@@ -116,9 +133,13 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
         anchor = p["key"].replace(" ", "-")
         h.append(f'<h2 id="{_e(anchor)}">{_e(p["key"])}: {_e(p["title"])}</h2>')
         h.append(f'<p>{_e(counts_line(p["rows"]))}</p>')
-        h.append(claims_table_html(p["rows"]))
-        md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), "",
-               claims_table_md(p["rows"]), ""]
+        md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), ""]
+        for kind, heading in KIND_HEADINGS:
+            part = [r for r in p["rows"] if r.get("kind", "claim") == kind]
+            if part:
+                h.append(f'<h3>{_e(heading)}</h3>')
+                h.append(claims_table_html(part))
+                md += [f"### {heading}", "", claims_table_md(part), ""]
         for fig, png, problem in p["figures"]:
             h.append(f'<h3>{_e(fig.title)}</h3>')
             runs = ", ".join(f"{k}: {v}" for k, v in fig.runs.items())

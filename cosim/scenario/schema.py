@@ -26,7 +26,10 @@ METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae
            "reach_time", "correlation", "ratio_max_abs", "peak_to_peak")
 TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
-KINDS = ("claim", "fit")   # a paper statement tested out of sample / a target a design was tuned to
+# claim: a paper's statement, tested on a run its controller's design never saw;
+# fit: a target a design was tuned to (or a run it saw); check: our own sanity check
+# (end stops, energy, no divergence), no paper's statement. Only claims count as reproduced.
+KINDS = ("claim", "fit", "check")
 DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
 ALT_BAND = "5%"            # the other common band: a verdict that flips between them says so
 _REF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*(?:\[[0-9, ]+\])?))?$")
@@ -94,7 +97,7 @@ class ExpectSpec:
     claim: str
     known_disagreement: str | None
     line: int
-    kind: str = "claim"            # "claim" (tested out of sample) or "fit" (a tuning target)
+    kind: str = "claim"            # one of KINDS: "claim", "fit" or "check"
     paper_value: object = None     # the paper's number or statement (None: our own check)
 
     def describe(self) -> str:
@@ -663,7 +666,7 @@ def _plots(c, v, line):
     return out
 
 
-_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit", "paper",
+_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit", "check", "paper",
                 "known_disagreement", "band", "reference", "at", "limit", "tol") + COMPARISONS
 
 
@@ -766,9 +769,10 @@ def expect_item(c, item, ln, stop, extra_keys=()):
         c.string(kd, E("known_disagreement"), "known_disagreement")
     kinds = [k for k in KINDS if k in item]
     if len(kinds) != 1:
-        c.fail(ln, "an expectation is either a claim: (a paper statement, tested on a run "
-                   "whose design did not use it) or a fit: (a target a design was tuned "
-                   "to); give exactly one" + (f", not {' and '.join(kinds)}" if kinds else ""))
+        c.fail(ln, "an expectation is a claim: (a paper's statement, tested on a run whose "
+                   "design did not use it), a fit: (a target a design was tuned to) or a "
+                   "check: (our own sanity check, not the paper's); give exactly one"
+                   + (f", not {' and '.join(kinds)}" if kinds else ""))
     kind = kinds[0]
     text = c.string(item[kind], E(kind), kind)
     paper = item.get("paper")
