@@ -49,6 +49,7 @@ def design() -> dict:
         "method": "continuous LQR (python-control lqr) on the model's linearisation",
         "K": K,
         "closed_loop_eigenvalues": eig_dict(E),
+        "saw": [],      # no closed-loop run: the weights alone decide the gains
     }
 
 

@@ -35,6 +35,7 @@ def design() -> dict:
         "method": "discrete LQR on the zero-order-hold discretisation",
         "K": K,
         "closed_loop_eigenvalues_z": lq.eig_dict(E),
+        "saw": [],      # no closed-loop run: the weights alone decide the gains
     }
 
 

@@ -57,6 +57,7 @@ def design() -> dict:
         "closed_loop_eigenvalues": lq.eig_dict(E),
         "paper_K": PAPER_K,
         "max_abs_deviation_from_paper_except_misprint": _deviation(K),
+        "saw": [],      # no closed-loop run: the weights alone decide the gains
     }
 
 

@@ -23,7 +23,7 @@ import scipy.linalg as sla
 from scipy.optimize import differential_evolution
 
 from controllers import coaxial_arm_lq as lq
-from cosim.control.designs import require
+from cosim.control.designs import require, seen_run
 from cosim.control.loop import Loop
 from cosim.control.pid import Channel, pid_law
 from models.coaxial_arm import model
@@ -153,7 +153,16 @@ def design() -> dict:
             "achieved": {"reach_s": reach, "settling_s": settle, "overshoot_pct": overshoot},
         },
         "closed_loop_eigenvalues": lq.eig_dict(np.linalg.eigvals(A)),
+        "saw": seen_step(),
     }
+
+
+def seen_step() -> list[dict]:
+    """Both DE stages ran the linearised wheel-speed step from rest (the small-signal copy of
+    the 3 deg/s experiment): the tip held at 0, the wheel speed stepped to STEP."""
+    return [seen_run(f"DE cost runs (stages 1 and 2): linearised {np.degrees(STEP):g} deg/s "
+                     "wheel-speed step from rest", "coaxial_arm", [0.0, HORIZON],
+                     inputs={"r[1]": 0.0, "r[2]": STEP})]
 
 
 def stable(eigs) -> bool:

@@ -16,7 +16,7 @@ import numpy as np
 
 from controllers import dip_payload_lqr as lqr_decl
 from cosim.control.anfis import Anfis, anfis_controller, train_hybrid
-from cosim.control.designs import require
+from cosim.control.designs import require, seen_run
 from cosim.control.loop import Loop
 from models.dip_payload import model
 
@@ -92,7 +92,17 @@ def design() -> dict:
         },
         "held_out": {"seed": HELD_OUT_SEED, "initial_states": held,
                      "relative_rms_error": relative_rms(fis, lqr_runs(held, K))},
+        "saw": seen_grid(),
     }
+
+
+def seen_grid() -> list[dict]:
+    """The LQR runs the ANFIS was trained on (the grid at R(3), at rest, cart set-point 0):
+    the ANFIS was fitted to reproduce the LQR's force along each of them."""
+    return [seen_run(f"ANFIS training run (LQR teacher) from ({y0:g}, {th0:g}, {ph0:g})",
+                     "dip_payload", [0.0, HORIZON], start={"y": y0, "theta": th0, "phi": ph0},
+                     inputs={"r[1]": 0.0}, parameters={"m3": lqr_decl.M3_R3})
+            for y0, th0, ph0 in itertools.product(GRID["y0"], GRID["theta0"], GRID["phi0"])]
 
 
 def fis_from(design: dict) -> Anfis:

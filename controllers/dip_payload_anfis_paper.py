@@ -23,6 +23,8 @@ def design() -> dict:
         "source": {"anfis": f"controllers/designs/{anfis_decl.NAME}.yaml",
                    "scaling": "the paper's GA result, eq. (15)"},
     })
+    out.pop("saw", None)
+    out["saw"] = anfis_decl.seen_grid()     # the same trained ANFIS saw the same runs
     return out
 
 

@@ -168,7 +168,18 @@ def design(ga_options=None, backend=None) -> dict:
             "paper_gains": PAPER, "F_with_paper_gains_per_point": paper,
         },
     })
+    out.pop("saw", None)
+    out["saw"] = anfis_decl.seen_grid() + seen_cost_runs()
     return out
+
+
+def seen_cost_runs() -> list[dict]:
+    """The GA's cost runs: the untuned ANFIS's FMU with trial gains from COST_POINTS."""
+    from cosim.control.designs import seen_run
+    return [seen_run(f"GA cost run from ({y0:g}, {th0:g}, {ph0:g})", "dip_payload",
+                     [0.0, HORIZON], start={"y": y0, "theta": th0, "phi": ph0},
+                     inputs={"r[1]": 0.0}, parameters={"m3": lqr_decl.M3_R3})
+            for y0, th0, ph0 in COST_POINTS]
 
 
 def system(design: dict):

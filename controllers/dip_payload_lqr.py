@@ -39,6 +39,7 @@ def design() -> dict:
         "closed_loop_eigenvalues": {"real": np.real(E), "imag": np.imag(E)},
         "paper_K": PRINTED_K,
         "relative_deviation_from_paper": (K.ravel() - PRINTED_K) / np.abs(PRINTED_K),
+        "saw": [],      # no closed-loop run: the weights alone decide the gains
     }
 
 

@@ -12,16 +12,16 @@ Tuning: the paper gives neither the gains nor the DE cost. We use a standard one
 before any claim was looked at: scipy's differential_evolution over (Kp_i, Ki_i, Kd_i) of the
 three joints minimising the ITAE of the joint errors plus a torque penalty,
 J = sum_i int t |e_i| dt + RHO int |tau|^2 dt, on the paper's step (45, 90, -90) deg ->
-(90, 30, 30) deg. The cost names no rise time, overshoot or settling target, and never runs
-the multi-step experiment on which the paper states them (Figs. 8-10), so those are tested
-out of sample. `trlm_pid_2dof` is the 2-DOF variant (prefilter, cost on the 0.6 s rise).
+(90, 30, 30) deg. The cost names no rise time, overshoot or settling target. The first 5 s of
+the multi-step experiment (Figs. 8-10) repeat this run exactly, so the claims judged there are
+fits; the later steps start from states the DE never ran and are tested out of sample. `trlm_pid_2dof` is the 2-DOF variant (prefilter, cost on the 0.6 s rise).
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from cosim.control.designs import require
+from cosim.control.designs import require, seen_run
 from cosim.control.laws import Reference
 from cosim.control.loop import Loop
 from cosim.control.pid import Channel, pid_law, step_metrics
@@ -118,7 +118,16 @@ def design() -> dict:
             "evaluations": int(res.nfev), "iterations": int(res.nit), "final_cost": res.fun,
             "step_metrics": resp.metrics(gains, v_max),
         },
+        "saw": seen_step(HORIZON, "DE cost run: the paper's step"),
     }
+
+
+def seen_step(horizon, what) -> list[dict]:
+    """The one run the DE computed: the step from START_DEG to TARGET_DEG over `horizon`."""
+    start = dict(zip(("th1", "th2", "th3"), np.radians(START_DEG)))
+    inputs = {f"r[{i + 1}]": v for i, v in enumerate(np.radians(TARGET_DEG))}
+    return [seen_run(f"{what} ({START_DEG} -> {TARGET_DEG} deg)", "trlm", [0.0, horizon],
+                     start=start, inputs=inputs)]
 
 
 def gains_of(design: dict):

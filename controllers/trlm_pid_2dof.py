@@ -134,6 +134,7 @@ def design() -> dict:
             "evaluations": int(res.nfev), "iterations": int(res.nit), "final_cost": res.fun,
             "achieved": ms,
         },
+        "saw": trlm_pid.seen_step(HORIZON, "DE cost run: the paper's step, prefiltered"),
     }
 
 

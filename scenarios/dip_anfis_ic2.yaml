@@ -24,11 +24,13 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
+  # (0.1, 0.15, -0.15) at R(3) is a run of the ANFIS's training grid (the LQR teacher's run
+  # the ANFIS was fitted to; controllers/designs/dip_payload_anfis.yaml, saw:): fits
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
-     claim: "the trained ANFIS balances from (0.1, 0.15, -0.15)",
+     fit: "the trained ANFIS balances from (0.1, 0.15, -0.15)",
      paper: "balances (Fig. 7)"}
   - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 2.5, tol: 0.5,
-     claim: "the trained ANFIS settles in about 2.5 s",
+     fit: "the trained ANFIS settles in about 2.5 s",
      paper: "settling 2.5 s for the cart position and the links' angles (section 4.1; 2 % band, +-20 %)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
      check: "the cart never hits the rail end stops"}

@@ -24,11 +24,13 @@ plots:
   - {title: "link angles theta, phi", signals: ["plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "force f on the cart", signals: [ctrl.u], unit: N}
 expect:
+  # (0.1, 0.15, -0.15) at R(3) is a run of the ANFIS's training grid (the LQR teacher's run
+  # the ANFIS was fitted to; controllers/designs/dip_payload_anfis.yaml, saw:): fits
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
-     claim: "the ANFIS with the paper's gains balances from (0.1, 0.15, -0.15)",
+     fit: "the ANFIS with the paper's gains balances from (0.1, 0.15, -0.15)",
      paper: "the tuned controller keeps the trained one's performance (section 5)"}
   - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 2.5, tol: 0.5,
-     claim: "the ANFIS with the paper's gains settles in about 2.5 s",
+     fit: "the ANFIS with the paper's gains settles in about 2.5 s",
      paper: "same settling time as the LQR, 2.5 s (section 5)",
      known_disagreement: "with the paper's gains the links settle in 2.13 / 2.16 s (2 % band) but the cart takes 3.21 s (2 %) or 2.65 s (5 %): the slower cart return of these gains; the paper does not state its band"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,

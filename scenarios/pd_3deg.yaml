@@ -22,12 +22,14 @@ plots:
   - {title: "body angles theta1, theta1+theta2, theta1+theta2+theta3", signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], unit: deg}
   - {title: "inputs u_p2, u_p3, u_c", signals: [ctrl.u]}
 expect:
+  # 2-7 s is the run both PD tuning stages computed (the linearised 3 deg/s step from rest;
+  # controllers/designs/coaxial_arm_pd.yaml, saw:): fits, not claims
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
-     claim: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 9 (3 deg/s))"}
+     fit: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 9 (3 deg/s))"}
   - {metric: ratio_max_abs, signals: ["plant.x[1]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
-     claim: "body 1 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
+     fit: "body 1 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
   - {metric: ratio_max_abs, signals: ["plant.x[2]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
-     claim: "body 2 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
+     fit: "body 2 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
   - {metric: correlation, signals: ["plant.x[1]", "plant.x[2]"], window: [2, 10], below: -0.5,
-     claim: "bodies 1 and 2 change symmetrically: their angles move in opposite directions (correlation below -0.5)", paper: "the angles of Body1 and Body2 change symmetrically (Fig. 9)",
+     fit: "bodies 1 and 2 change symmetrically: their angles move in opposite directions (correlation below -0.5)", paper: "the angles of Body1 and Body2 change symmetrically (Fig. 9)",
      known_disagreement: "under PD bodies 1 and 2 move together (correlation +0.67 over 2-10 s), not symmetrically: our PD holds body 2's absolute angle near 0 with stiff gains, so it follows body 1's small residual motion. The paper's Fig. 9 is the 'proposed model' (the LQ regulator), where they are anti-correlated (lq_3deg)"}

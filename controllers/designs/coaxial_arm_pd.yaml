@@ -50,3 +50,12 @@ closed_loop_eigenvalues:
   real: [-16143.2258987, -1821.48716837, -31.9321074944, -9.94588534527, -2.59120935278, -0.644870277031,
     -0.644870277031, -0.0695904492119, 0.0]
   imag: [0.0, 0.0, 0.0, 0.0, 0.0, -3.44798967725, 3.44798967725, 0.0, 0.0]
+saw:
+- what: 'DE cost runs (stages 1 and 2): linearised 3 deg/s wheel-speed step from rest'
+  plant: coaxial_arm
+  start: {}
+  parameters: {}
+  inputs:
+    r[1]: 0.0
+    r[2]: 0.0523598775598
+  window: [0.0, 5.0]

@@ -61,3 +61,301 @@ held_out:
   - [-0.0340536567002, 0.0865286110285, -0.0590415512125]
   - [-0.00930042210387, -0.109787490826, -0.0290661040659]
   relative_rms_error: 0.00104079442933
+saw:
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]

@@ -54,3 +54,301 @@ training:
 source:
   anfis: controllers/designs/dip_payload_anfis.yaml
   scaling: the paper's GA result, eq. (15)
+saw:
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]

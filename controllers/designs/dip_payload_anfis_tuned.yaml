@@ -241,3 +241,323 @@ tuning:
     Kec: 1.1048
     Ku: 1.1066
   F_with_paper_gains_per_point: [5612.46194554, 7912.51828009]
+saw:
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (-0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: -0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.0
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, -0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: -0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.0
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.0
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: ANFIS training run (LQR teacher) from (0.1, 0.15, 0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: 0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: GA cost run from (0.1, 0.1, -0.1)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.1
+    phi: -0.1
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]
+- what: GA cost run from (0.1, 0.15, -0.15)
+  plant: dip_payload
+  start:
+    y: 0.1
+    theta: 0.15
+    phi: -0.15
+  parameters:
+    m3: 0.432
+  inputs:
+    r[1]: 0.0
+  window: [0.0, 5.0]

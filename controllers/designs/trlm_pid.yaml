@@ -62,3 +62,16 @@ tuning:
     overshoot_pct: 2.89144337678
     settling_time: 1.265
     final_error: 5.44257192969e-06
+saw:
+- what: 'DE cost run: the paper''s step ([45.0, 90.0, -90.0] -> [90.0, 30.0, 30.0] deg)'
+  plant: trlm
+  start:
+    th1: 0.785398163397
+    th2: 1.57079632679
+    th3: -1.57079632679
+  parameters: {}
+  inputs:
+    r[1]: 1.57079632679
+    r[2]: 0.523598775598
+    r[3]: 0.523598775598
+  window: [0.0, 5.0]

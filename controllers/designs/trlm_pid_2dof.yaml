@@ -72,3 +72,16 @@ tuning:
     overshoot_pct: 1.33056277107e-07
     settling_time: 0.99
     final_error: 0.0
+saw:
+- what: 'DE cost run: the paper''s step, prefiltered ([45.0, 90.0, -90.0] -> [90.0, 30.0, 30.0] deg)'
+  plant: trlm
+  start:
+    th1: 0.785398163397
+    th2: 1.57079632679
+    th3: -1.57079632679
+  parameters: {}
+  inputs:
+    r[1]: 1.57079632679
+    r[2]: 0.523598775598
+    r[3]: 0.523598775598
+  window: [0.0, 6.0]

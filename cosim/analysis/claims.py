@@ -52,6 +52,7 @@ import numpy as np
 from ..scenario import ScenarioError
 from ..scenario import load as load_scenario
 from ..scenario.errors import did_you_mean
+from ..scenario.in_sample import in_sample_message, overlaps, seen_intervals
 from ..scenario.schema import ALT_BAND, DEFAULT_BAND, _Checker, _mappings, band_fraction, \
     expect_item
 from ..scenario.yamlnodes import load_yaml
@@ -100,8 +101,23 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
         spec = expect_item(c, item, ln, math.inf, extra_keys=("runs", "combine"))
         if spec.metric in ("balanced", "event_count"):
             c.fail(item.line_of("metric"), f"metric {spec.metric} does not compare two runs")
+        if spec.kind == "claim":
+            _refuse_in_sample(c, ln, runs, spec, path.parent.parent)
         out.append((list(runs), comb, spec))
     return paper, out
+
+
+def _refuse_in_sample(c, line, runs, spec, scenarios_dir):
+    """A cross-run claim on a window of a run its controller's design saw must be a fit."""
+    for r in runs:
+        f = Path(scenarios_dir) / f"{r}.yaml"
+        try:
+            sc = load_scenario(f)
+        except ScenarioError:
+            continue            # reported where that scenario is loaded itself
+        for ctrl, what, t0, t1 in seen_intervals(sc):
+            if overlaps(spec.window, sc.stop_time, t0, t1):
+                c.fail(line, f"run {r}: " + in_sample_message(ctrl, what, t0, t1))
 
 
 def claim_files(root=CLAIMS_DIR) -> list[Path]:

@@ -27,6 +27,8 @@ def run(names) -> None:
     for name in names:
         t0 = time.perf_counter()
         design = importlib.import_module(f"controllers.{name}").design()
+        # what the design ran (cosim.control.designs.seen_run); none for a pure LQR/LQI
+        design.setdefault("saw", [])
         path = write_design(design)
         if name in SURFACES:
             plot_rule_surface(Anfis.from_dict(design["anfis"]), DESIGN_DIR / SURFACES[name],

@@ -43,6 +43,19 @@ def load_design(name: str) -> dict:
     return data
 
 
+def seen_run(what: str, plant: str, window, start=None, inputs=None, parameters=None) -> dict:
+    """One closed-loop run a design computed (a cost term, a training run, a fitted target),
+    as the design file's `saw:` list records it: the plant FMU's name, its start values and
+    parameters and the controller inputs held over the run (all in SI units; start values not
+    listed are 0), and the window [0, T] s of the run's own time the design looked at. A
+    scenario claim judged on the same run is refused unless labelled fit
+    (cosim/scenario/in_sample.py). A design that ran no closed loop has `saw: []`."""
+    def plain(d):
+        return {k: float(v) for k, v in (d or {}).items()}
+    return {"what": what, "plant": plant, "start": plain(start), "parameters": plain(parameters),
+            "inputs": plain(inputs), "window": [float(window[0]), float(window[1])]}
+
+
 def require(design: dict, field: str, shape: tuple | None = None) -> np.ndarray | object:
     """A field of a design, as an array of `shape` if given; clear error naming the field."""
     name = design.get("controller", "?")

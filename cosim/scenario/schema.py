@@ -274,7 +274,10 @@ def load(path: str | Path) -> Scenario:
         near = [p.stem for p in path.parent.glob("*.yaml")] if path.parent.is_dir() else []
         raise ScenarioError(file, 0, "no such scenario file" + did_you_mean(path.stem, near))
     stem = path.stem if path.suffix in (".yaml", ".yml") else None
-    return parse(read_text(path, file), file, base=path.parent, stem=stem)
+    sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
+    from .in_sample import refuse_in_sample
+    refuse_in_sample(sc)        # a claim on a run its controller's design saw must be a fit
+    return sc
 
 
 def read_text(path: Path, file: str) -> str:

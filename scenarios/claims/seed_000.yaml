@@ -19,26 +19,28 @@ claims:
      signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], about: 1.0, tol: 0.05,
      claim: "LQR and ANFIS have the same overshoot from (0.1, 0.1, -0.1) (largest excursion within 5 %)",
      paper: "the same overshoot, for the cart position and the links' angles (Fig. 6)"}
+  # (0.1, 0.15, -0.15) is a point of the ANFIS's training grid (LQR runs at R(3) from it,
+  # controllers/designs/dip_payload_anfis.yaml, saw:): the comparisons from it are fits
   # --- 4.1, point 2: "the settling time is kept constant at 2.5 s and also the maximum
   # overshoot ... the two controllers are not identical ... The fuzzy controller has slightly
   # higher oscillations rather than the LQR one"
   - {runs: [dip_lqr_ic2, dip_anfis_ic2], combine: signal_difference, metric: max_abs,
      signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], above: 0.005,
-     claim: "LQR and ANFIS responses are not identical from (0.1, 0.15, -0.15): they differ by more than the 0.005 that makes them identical at (0.1, 0.1, -0.1)",
+     fit: "LQR and ANFIS responses are not identical from (0.1, 0.15, -0.15): they differ by more than the 0.005 that makes them identical at (0.1, 0.1, -0.1)",
      paper: "the two controllers are not identical to each other (Fig. 7)"}
   - {runs: [dip_lqr_ic2, dip_anfis_ic2], combine: difference, metric: settling_time,
      signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 0, tol: 0.25,
-     claim: "LQR and ANFIS settle at the same time from (0.1, 0.15, -0.15) (within 0.25 s)",
+     fit: "LQR and ANFIS settle at the same time from (0.1, 0.15, -0.15) (within 0.25 s)",
      paper: "the settling time is kept constant at 2.5 s (Fig. 7)"}
   - {runs: [dip_anfis_ic2, dip_lqr_ic2], combine: ratio, metric: max_abs,
      signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], about: 1.0, tol: 0.05,
-     claim: "LQR and ANFIS have the same maximum overshoot from (0.1, 0.15, -0.15) (within 5 %)",
+     fit: "LQR and ANFIS have the same maximum overshoot from (0.1, 0.15, -0.15) (within 5 %)",
      paper: "and also the maximum overshoot (Fig. 7)"}
   - {runs: [dip_anfis_ic2, dip_lqr_ic2], combine: ratio, metric: iae, signal: "plant.x[2]", between: [1.0, 1.3],
-     claim: "the ANFIS oscillates slightly more than the LQR from (0.1, 0.15, -0.15): link 1's integrated |theta| is 0-30 % larger",
+     fit: "the ANFIS oscillates slightly more than the LQR from (0.1, 0.15, -0.15): link 1's integrated |theta| is 0-30 % larger",
      paper: "the fuzzy controller has slightly higher oscillations rather than the LQR one (Fig. 7)"}
   - {runs: [dip_anfis_ic2, dip_lqr_ic2], combine: ratio, metric: iae, signal: "plant.x[3]", between: [1.0, 1.3],
-     claim: "the ANFIS oscillates slightly more than the LQR from (0.1, 0.15, -0.15): link 2's integrated |phi| is 0-30 % larger",
+     fit: "the ANFIS oscillates slightly more than the LQR from (0.1, 0.15, -0.15): link 2's integrated |phi| is 0-30 % larger",
      paper: "the fuzzy controller has slightly higher oscillations rather than the LQR one (Fig. 7)",
      known_disagreement: "link 1's integrated |theta| is 1.1 % larger under the ANFIS (the claim above holds) but link 2's is 0.3 % smaller: our trained ANFIS reproduces the LQR more closely than the paper's does at this point (held-out relative RMS error of the force 0.1 %), so its extra oscillation is within 1 %"}
   # --- 4.2, load variation R(1): "nearly the same settling time at each mass ratio R, but
