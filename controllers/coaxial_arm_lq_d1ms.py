@@ -1,6 +1,6 @@
 """Discrete LQ of the coaxial robot for a 1 ms sample period (the sampled scenario).
 
-The paper's continuous LQ gains are unstable when held for 1 ms (SEED_NOTES.md). This design
+The paper's continuous LQ gains are unstable when held for 1 ms (docs/reproduction.md, seed 002). This design
 minimises the same continuous cost (Q, R of coaxial_arm_lq, integrated over each period) for
 the plant discretised through a zero-order hold at T = 1 ms (`linear.dlqr`), so its
 Co-Simulation interface (sample_period = 1 ms) is stable. Its Model Exchange interface runs

@@ -25,7 +25,7 @@ Q = [25.0, 10.0, 110.0, 1.0, 1.0, 1.0, 160.0, 1.0, 130.0, 1.0]
 R = [20.0, 55.0, 80.0]
 REFS = lq.REFS   # r[1]: arm-tip angle, r[2]: wheel speed (integrated errors)
 # Table 3 of the paper (transposed: rows = inputs u_p2, u_p3, u_c). Entry [1][1] is misprinted
-# (repeats the entry above it; the model gives +0.098, SEED_NOTES.md).
+# (repeats the entry above it; the model gives +0.098: docs/reproduction.md, seed 002).
 PAPER_K = [[-0.2360, 0.8946, -0.8573, 0.0327, 0.0978, 0.2135, -0.5762, 0.0924, 0.5266, -0.0327],
            [-0.0286, -0.0286, 2.6679, 0.0042, 0.0113, 0.0322, 1.6674, 0.0122, -1.5043, -0.0042],
            [-0.4327, 0.0112, 0.0214, 0.0773, -0.0069, -0.0034, 0.0049, 0.0931, 0.0002, -0.0773]]

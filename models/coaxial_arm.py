@@ -4,9 +4,9 @@ Yasui, Sasaki, Matsushita, Muguro, Njeri & Mulembo, "Equilibrium Control of Robo
 Mounted on a Transfer Coaxial Two-Wheel Robot" (JNTE 2023). Geometry: eqs. (1)-(4).
 
 Parameters: the paper's Table 2 is missing from the text. The values below are the set
-identified in ../shared/SEED_NOTES.md by fitting this Lagrangian model to the paper's printed
+identified (docs/reproduction.md, seed 002) by fitting this Lagrangian model to the paper's printed
 LQI gains (Table 3): 29 of the 30 gains to print precision. Only 13 combinations of them are
-fixed by the gains (see SEED_NOTES.md); the split into raw masses and lengths is a choice.
+fixed by the gains (listed there); the split into raw masses and lengths is a choice.
 Friction: the paper's identified Cp1 = 0.045, Cp3 = 0.004, Cc = 0.430, and Cp2 = 0.028 (the
 text prints 0.004, but the printed gains need 0.028).
 

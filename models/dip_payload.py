@@ -5,7 +5,7 @@ Dynamic/Perturbed Systems". Values: the paper's Table 1, except that link 1 is 0
 link 2 0.36 m long (Table 1's L and L0 swapped): with that reading the Lagrangian of a payload
 at the tip of link 2 reproduces every printed entry of A and B (section 2.2) to the printed
 digits (A[4,6] = 0.022 excepted, a misprint) and the LQR gain of eq. (10) to 0.6 %; with the
-values as labelled the large entries miss by up to 5 % (SEED_NOTES.md). Both link angles are
+values as labelled the large entries miss by up to 5 % (docs/reproduction.md, seed 000). Both link angles are
 absolute, from the upward vertical (the paper's equations use cos(theta - phi)).
 
 The equations come from the energies, not from the printed eqs. (2)-(4).

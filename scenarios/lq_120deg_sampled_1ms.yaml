@@ -25,4 +25,4 @@ plots:
 ending: diverges
 expect:
   - {metric: balanced, signals: ["plant.x[1]", "plant.x[3]"], is: false,
-     check: "our analysis (SEED_NOTES): the continuous LQ gains through a 1 ms zero-order hold are unstable (spectral radius > 1); the paper ran a continuous loop"}
+     check: "our analysis (docs/reproduction.md, seed 002): the continuous LQ gains through a 1 ms zero-order hold are unstable (spectral radius > 1); the paper ran a continuous loop"}

@@ -104,7 +104,7 @@ def test_locked_robot_hangs_like_a_stable_pendulum(coax):
     """Static stability as the paper intends (its eq. 14): the whole robot rolls as one body."""
     pv = dict(zip([q.name for q in coax.parameters], coax.p0))
     m, c, k = locked_pendulum(coax, coax.p0)
-    # SEED_NOTES: Mp1 l1 - Mp2 (d + l2) - Mp3 (d + L2 + l3) = +0.066 kg.m
+    # docs/reproduction.md: Mp1 l1 - Mp2 (d + l2) - Mp3 (d + L2 + l3) = +0.066 kg.m
     assert k / GRAVITY == pytest.approx(0.066, abs=5e-4)
     # Inertia about the floor contact, by hand: each centre of gravity is on the vertical
     # through the contact point, at its height.
@@ -126,7 +126,7 @@ def test_lq_closed_loop_is_stable(linear):
     K, _, E = lqr(A, B, LQ_Q, LQ_R)
     ev = np.linalg.eigvals(A - B @ K)
     assert np.all(ev.real < 0)
-    # SEED_NOTES: a stiff pole near -23 000 rad/s (body 3's small inertia)
+    # docs/reproduction.md: a stiff pole near -23 000 rad/s (body 3's small inertia)
     assert np.min(ev.real) == pytest.approx(-23000, rel=0.02)
 
 
@@ -166,8 +166,9 @@ def test_table3_needs_cp2_0028_not_the_printed_0004(coax):
 
 
 def relative_coordinate_model(coax):
-    """The SEED_NOTES fit's own formulation, declared independently: Lagrange in the relative
-    coordinates (theta1, theta2, theta3, phi), friction and motors on the relative rates."""
+    """The parameter fit's own formulation (docs/reproduction.md, seed 002), declared
+    independently: Lagrange in the relative coordinates (theta1, theta2, theta3, phi),
+    friction and motors on the relative rates."""
     from cosim.modeling import MechanicalModel
 
     mm = MechanicalModel("coaxial_relative")

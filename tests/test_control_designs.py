@@ -75,7 +75,7 @@ def test_dip_lqr_matches_the_printed_gain_entry_by_entry():
 def test_coaxial_lqi_matches_table_3():
     d = load_design("coaxial_arm_lqi")
     dev = np.abs(np.asarray(d["K"]) - np.asarray(d["paper_K"]))
-    dev[1, 1] = 0.0      # the misprinted entry (SEED_NOTES.md)
+    dev[1, 1] = 0.0      # the misprinted entry (docs/reproduction.md)
     assert dev.max() < 1e-3
 
 
@@ -94,7 +94,7 @@ def test_coaxial_lq_sampled_unstable_at_1ms_and_100us_stable_at_20us():
         warnings.simplefilter("error")
         fast = check_sampled("coaxial_arm_lq", 20e-6)
     assert slow.spectral_radius > 1 and mid.spectral_radius > 1
-    assert mid.spectral_radius == pytest.approx(1.31, abs=0.01)   # SEED_NOTES.md
+    assert mid.spectral_radius == pytest.approx(1.31, abs=0.01)   # docs/reproduction.md, seed 002
     assert fast.stable
 
 

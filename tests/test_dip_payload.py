@@ -65,7 +65,7 @@ def test_printed_A_B_give_the_printed_gain():
 
 
 def test_our_linearisation_reproduces_the_printed_A_and_B_to_their_digits(dip):
-    """With link 1 0.37 m and link 2 0.36 m (Table 1's L and L0 swapped, SEED_NOTES.md), every
+    """With link 1 0.37 m and link 2 0.36 m (Table 1's L and L0 swapped, docs/reproduction.md), every
     printed entry of A and B is matched to within one unit of its third decimal, except A[4,6]
     (printed 0.022; the Lagrangian gives -0.0038, a misprint: no reading of Table 1 gives it)."""
     A, B, _, _ = dip.linearize()

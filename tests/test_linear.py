@@ -70,7 +70,7 @@ def test_dlqr_eigenvalues_are_those_of_the_sampled_loop(coax_ab):
 
 
 def test_coaxial_lq_needs_a_fast_sampler_but_a_discrete_design_does_not(coax_ab):
-    """SEED_NOTES: the continuous LQ gain through a ZOH is unstable at 1 ms and at 0.1 ms
+    """docs/reproduction.md (seed 002): the continuous LQ gain through a ZOH is unstable at 1 ms and at 0.1 ms
     (spectral radius 1.31), stable at 50 us; a design for the ZOH at 1 ms is stable."""
     A, B = coax_ab
     K, _, _ = lqr(A, B, COAX_LQ_Q, COAX_LQ_R)

@@ -8,7 +8,7 @@ The integral of a rate is not controllable: with e' = r - phi' the sum e + phi i
 whatever u does (seed 002's wheel-speed integrator). `lqi` detects such integrators, designs
 on the controllable subspace (e = -h x, the weight of e folded onto h x) and maps the gain back
 with the minimum-norm split (for e = -phi: half of the phi gain on phi, minus half on e), which
-is how the paper's Table 3 was computed (SEED_NOTES.md).
+is how the paper's Table 3 was computed (docs/reproduction.md, seed 002).
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 A continuous-time design says nothing about the sampled loop: the coaxial robot's LQ gains
 put a closed-loop pole near -23 000 rad/s and are unstable when held for 1 ms or 0.1 ms
-(SEED_NOTES.md). `check_sampled` gives the spectral radius of the sampled loop of a stored
+(docs/reproduction.md, seed 002). `check_sampled` gives the spectral radius of the sampled loop of a stored
 design at a period, and warns (`SampledLoopWarning`) when it is 1 or more.
 
 Command line: ``python -m cosim.control.sampling <design> <period_s> [<period_s> ...]``.
