@@ -26,6 +26,7 @@ plots:
 expect:
   - {metric: balanced, signals: ["plant.x[2]", "plant.x[3]"], is: true,
      claim: "our GA-tuned ANFIS balances at R(1) (the GA ran from other initial states)",
-     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)"}
+     paper: "the fuzzy controller balances at every R, R(5) included (Fig. 10)",
+     known_disagreement: "with the light payload our GA-tuned ANFIS (Kec 0.559, a low damping gain) keeps the links swinging: over the last 0.6 s of the 6 s run theta still reaches 6.5 deg and phi 5.2 deg (beyond the 3 deg of 'balanced'; they pass 2.7 and 2.1 deg at the last sample, which the former end-sample test read as balanced). It stays upright and the swing decays; it is not balanced by 6 s. The paper's gains balance here (dip_anfis_paper_R1)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
      check: "the cart never hits the rail end stops"}

@@ -29,6 +29,6 @@ expect:
   - {metric: settling_time, signals: ["plant.x[1]", "plant.x[2]", "plant.x[3]"], reference: 0, band: 2%, about: 2.5, tol: 0.5,
      fit: "our GA-tuned ANFIS settles in about 2.5 s (its GA cost runs from this state)",
      paper: "2.5 s (section 5)",
-     known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) settles the cart in 5.78 s, link 1 in 5.03 s, link 2 in 4.50 s (2 % band; 4.02 / 3.87 / 3.83 s at 5 %): F sums squared errors only, and a low Kec gives a slow, lightly damped return. The paper's own gains settle in 3.21 s (dip_anfis_paper_ic2)"}
+     known_disagreement: "our GA-tuned ANFIS (the paper's full GA: 1000 generations x 2 x 25, cost F on the two nominal states only; Ke 1.105, Kec 0.559, Ku 2.0 on its bound, against the paper's 1.0228, 1.1048, 1.1066) enters the 2 % band for good only at 5.78 s with the cart (within the run's last 10 %, so not counted as settled: inf), link 1 in 5.03 s, link 2 in 4.50 s (2 % band; 4.02 / 3.87 / 3.83 s at 5 %): F sums squared errors only, and a low Kec gives a slow, lightly damped return. The paper's own gains settle in 3.21 s (dip_anfis_paper_ic2)"}
   - {metric: event_count, signal: plant.end_stop_count, equals: 0,
      check: "the cart never hits the rail end stops"}

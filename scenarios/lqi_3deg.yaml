@@ -24,10 +24,12 @@ plots:
 expect:
   - {metric: max_abs, signal: plant.theta_tip, below: 1.0, unit: deg,
      claim: "body 3 (the arm tip) stays at 0 deg throughout (within 1 deg)", paper: "Body 3 maintains 0 deg (Fig. 9 (3 deg/s))"}
-  - {metric: ratio_max_abs, signals: ["plant.x[1]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
-     claim: "body 1 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
-  - {metric: ratio_max_abs, signals: ["plant.x[2]", plant.theta_tip], window: [2, 10], above: 10, unit: deg,
-     claim: "body 2 sways greatly: its largest angle is more than 10 times the arm tip's", paper: "Body1 and Body2 sway greatly (Fig. 9)"}
+  - {metric: peak_to_peak, signal: "plant.x[1]", window: [2, 10], above: 1.0, unit: deg,
+     claim: "body 1 sways greatly: its angle (theta1) swings by more than 1 deg peak to peak (our reading of a sway visible on the paper's figure in degrees; the paper gives no number)", paper: "Body1 and Body2 sway greatly (Fig. 9)",
+     known_disagreement: "under LQI at 3 deg/s body 1 swings by 0.52 deg peak to peak over 2-10 s (bodies 1 and 2: 0.52 and 0.19 deg; at 120 deg/s under LQ: 21.8 and 1.4 deg). The former test, a ratio against the arm tip held at about 1e-4 deg, could not fail; in degrees our 3 deg/s sway is small. The paper's Fig. 9 sway may be larger because its Table 2 parameters (missing from the text) differ from our identified set"}
+  - {metric: peak_to_peak, signal: "plant.x[2]", window: [2, 10], above: 1.0, unit: deg,
+     claim: "body 2 sways greatly: its angle (theta1 + theta2) swings by more than 1 deg peak to peak (our reading of a sway visible on the paper's figure in degrees; the paper gives no number)", paper: "Body1 and Body2 sway greatly (Fig. 9)",
+     known_disagreement: "under LQI at 3 deg/s body 2 swings by 0.19 deg peak to peak over 2-10 s (bodies 1 and 2: 0.52 and 0.19 deg; at 120 deg/s under LQ: 21.8 and 1.4 deg). The former test, a ratio against the arm tip held at about 1e-4 deg, could not fail; in degrees our 3 deg/s sway is small. The paper's Fig. 9 sway may be larger because its Table 2 parameters (missing from the text) differ from our identified set"}
   - {metric: correlation, signals: ["plant.x[1]", "plant.x[2]"], window: [2, 10], below: -0.5,
      claim: "bodies 1 and 2 change symmetrically: their angles move in opposite directions (correlation below -0.5)", paper: "the angles of Body1 and Body2 change symmetrically (Fig. 9)",
      known_disagreement: "bodies 1 and 2 do move in opposite directions (correlation of theta1 with theta1 + theta2 -0.47 over 2-10 s), but less strictly than the -0.5 we read into 'symmetrically': body 2's absolute angle also follows the slower wheel-speed transient"}

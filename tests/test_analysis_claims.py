@@ -50,7 +50,7 @@ def test_a_verdict_that_flips_between_2_and_5_percent_depends_on_the_band():
     # 2 %: 1.956 s, 5 %: 1.498 s; "settles within 1.7 s" holds at 5 % only
     e = spec('{metric: settling_time, signal: plant.y, reference: 1, below: 1.7, claim: "x"}')
     v = judge(e, lag("a"))
-    assert v["status"] == "depends_on_band" and v["holds"] is False
+    assert v["status"] == "fragile" and v["holds"] is False
     assert v["band_values"]["2%"] == pytest.approx(1.956, abs=2e-3)
     assert v["band_values"]["5%"] == pytest.approx(1.498, abs=2e-3)
     # a threshold both bands meet: no band dependence
@@ -85,7 +85,7 @@ def test_cross_run_difference_ratio_and_identical_responses():
              'claim: "b settles 1.96 s sooner"}')
     v = C.judge_cross(e, "difference", a, b)       # ln(50) (1.0 - 0.5)
     assert v["value"] == pytest.approx(1.956, abs=3e-3)
-    assert v["status"] == "depends_on_band"         # 5 %: ln(20) (1.0 - 0.5) = 1.50 s
+    assert v["status"] == "fragile"         # 5 %: ln(20) (1.0 - 0.5) = 1.50 s
     e = spec('{metric: rise_time, signal: plant.y, reference: 1, about: 2, tol: 0.01, claim: "x"}')
     assert C.judge_cross(e, "ratio", a, b)["value"] == pytest.approx(2.0, rel=1e-3)
     e = spec('{metric: max_abs, signal: plant.y, below: 1.0e-12, claim: "identical"}')
@@ -125,7 +125,7 @@ def test_committed_claims_files_load():
 
 def test_counts_count_paper_claims_only_and_fits_and_checks_apart():
     rows = [{"kind": "claim", "status": s, "paper": "seed 000"} for s in
-            ("holds", "holds", "fails", "known_disagreement", "depends_on_band",
+            ("holds", "holds", "fails", "known_disagreement", "fragile",
              "known_disagreement_now_holds")] + \
         [{"kind": "fit", "status": "holds", "paper": "seed 000"},
          {"kind": "check", "status": "holds", "paper": "seed 001"},
@@ -183,5 +183,61 @@ def test_claims_table_reads_stored_runs_and_judges_cross_run_claims(tmp_path):
     assert len(rows) == 1
     r = rows[0]
     assert r["paper"] == "seed 009" and r["scenarios"] == ["slow", "fast"]
-    assert r["status"] == "depends_on_band" and r["paper_value"] == 1.5   # 2 %: 1.96 s
-    assert r["ours"].startswith("2%: 1.95") and "5%: 1.49" in r["ours"]   # ln(20) * 0.5
+    assert r["status"] == "fragile" and r["paper_value"] == 1.5   # 2 %: 1.96 s
+    assert r["ours"].startswith("as stated (band 5%): 1.49")            # ln(20) * 0.5
+    assert "band 2%: 1.95" in r["ours"]                                  # ln(50) * 0.5
+
+
+def decaying_swing(name, rate=0.3, period=2.0, amp=10.0):
+    """theta = amp e^(-rate t) cos(2 pi t / period) deg: a slowly decaying swing."""
+    y = np.radians(amp) * np.exp(-rate * T) * np.cos(2 * np.pi * T / period)
+    return SimpleNamespace(name=name, time=T, signals={"plant.y": y}, units={"plant.y": "rad"},
+                           failure=None, diverged_at=None)
+
+
+def judge_run(e, res):
+    """The verdict as a scenario's judge() makes it, band and window variants included."""
+    value = C._one_metric(e, res)
+    variants = C.X.variant_values(e, res.time, lambda ev, band: C._one_metric(ev, res, band))
+    return C.X.verdict(e, value, C.X._holds(e, value), ["plant.y"], variants=variants)
+
+
+def test_balanced_judges_the_tail_not_the_last_sample():
+    # 10 e^(-0.3 t) cos(pi t) deg passes 0 at t = 6.5 s, the window's end; over its last
+    # 10 % (5.85-6.5 s) it still swings to 10 e^-1.8 = 1.65 deg (at 6 s)
+    res = decaying_swing("a")
+    assert abs(np.degrees(res.signals["plant.y"][6500])) < 1e-9
+    e = spec('{metric: balanced, signal: plant.y, window: [0, 6.5], unit: deg, tol: 1.5, '
+             'is: true, claim: "x"}')
+    assert judge_run(e, res)["value"] is False          # the last sample alone would pass
+    e = spec('{metric: balanced, signal: plant.y, window: [0, 6.5], unit: deg, tol: 1.7, '
+             'is: true, claim: "x"}')
+    assert judge_run(e, res)["value"] is True
+
+
+def test_a_verdict_that_flips_with_the_windows_end_is_fragile_with_both_values():
+    ramp = SimpleNamespace(name="r", time=T, signals={"plant.y": T.copy()}, units={"plant.y": "m"},
+                           failure=None, diverged_at=None)            # y = t
+    # max |y| over [0, 5] is 5: below 5.2 holds, but with the end at 5.5 s (+10 %) it is 5.5
+    v = judge_run(spec('{metric: max_abs, signal: plant.y, window: [0, 5], below: 5.2, '
+                       'claim: "x"}'), ramp)
+    assert v["status"] == "fragile" and v["holds"] is True
+    assert v["flips_with"] == ["window end 5.5 s"]
+    assert v["variants"] == pytest.approx({"as stated": 5.0, "window end 4.5 s": 4.5,
+                                           "window end 5.5 s": 5.5})
+    assert C.counts([{"kind": "claim", "status": v["status"], "paper": "p"}])[
+        "reproduced out of sample"] == 0                         # never counted as reproduced
+    v = judge_run(spec('{metric: max_abs, signal: plant.y, window: [0, 5], below: 6, '
+                       'claim: "x"}'), ramp)
+    assert v["status"] == "holds" and "variants" not in v
+    # a window ending at the end of the run is moved inwards only
+    v = judge_run(spec('{metric: max_abs, signal: plant.y, below: 9.5, claim: "x"}'), ramp)
+    assert v["status"] == "fragile" and v["flips_with"] == ["window end 9 s"]
+
+
+def test_sign_changes_counts_the_turns_of_a_swing():
+    e = spec('{metric: sign_changes, signal: plant.y, window: [0, 10], above: 9, claim: "x"}')
+    v = judge_run(e, decaying_swing("a"))       # cos(pi t): zero at 0.5, 1.5, ... 9.5 s
+    assert v["value"] == 10 and v["holds"]
+    flat = lag("b")                              # 1 - e^(-t / tau): never crosses 0
+    assert C._one_metric(e, flat) == 0

@@ -101,21 +101,21 @@ def test_an_undocumented_failure_beside_a_known_one_fails(tmp_path, capsys):
 
 def test_status_from_the_evaluator_wins_over_holds():
     from cosim.analysis import outcome
-    v = {"holds": False, "known_disagreement": "band", "status": "depends_on_band"}
-    assert outcome.status(v) == "depends_on_band"
+    v = {"holds": False, "known_disagreement": "band", "status": "fragile"}
+    assert outcome.status(v) == "fragile"
     assert outcome.exit_code([v]) == 0 and outcome.exit_code([v], strict=True) == 1
-    assert outcome.summary_line([v, {"holds": True}]) == "1 holds, 1 depends on the band"
+    assert outcome.summary_line([v, {"holds": True}]) == "1 holds, 1 fragile"
 
 
 def test_the_readmes_main_command_exits_zero_with_its_documented_disagreement(fmu, tmp_path, capsys):
     """`make scenario NAME=lqi_120deg` (README) works and exits 0 (its 1.7 s lead over LQ is a
     cross-run claim now, scenarios/claims/seed_002.yaml); a run whose one failing claim is a
-    documented known disagreement (lq_3deg) exits 0 too and the summary says so; --strict
-    fails it."""
+    documented known disagreement (lq_3deg: three of them) exits 0 too and the summary says so;
+    --strict fails it."""
     fmu("coaxial_arm"), fmu("coaxial_arm_lqi"), fmu("coaxial_arm_lq")
     assert main(["run", "-q", "lqi_120deg", "--out", str(tmp_path)]) == 0
     assert "PASS:" in capsys.readouterr().out
     assert main(["run", "-q", "lq_3deg", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "PASS:" in out and "1 known disagreement" in out
+    assert "PASS: 1 holds, 3 known disagreements" in out
     assert main(["run", "-q", "--strict", "lq_3deg", "--out", str(tmp_path)]) == 1

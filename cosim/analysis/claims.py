@@ -8,7 +8,7 @@ One API for the report and for `python -m cosim list --claims`:
     #            "computed": "settling_time(plant.y) ... below 3 s",
     #            "kind": "claim" | "fit" | "check", "paper_value": 2.5 | "about 2.5 s" | None,
     #            "ours": "2.43 s", "status": "holds" | "fails" | "known_disagreement" |
-    #            "known_disagreement_now_holds" | "depends_on_band", "note": "..."}
+    #            "known_disagreement_now_holds" | "fragile", "note": "..."}
     print(counts(rows))             # paper claims only; fits and checks counted apart
     print(counts_by_paper(rows))    # {"seed 000": {...}, ...}
 
@@ -53,8 +53,7 @@ from ..scenario import ScenarioError
 from ..scenario import load as load_scenario
 from ..scenario.errors import did_you_mean
 from ..scenario.in_sample import in_sample_message, overlaps, seen_intervals
-from ..scenario.schema import ALT_BAND, DEFAULT_BAND, _Checker, _mappings, band_fraction, \
-    expect_item
+from ..scenario.schema import _Checker, _mappings, expect_item
 from ..scenario.yamlnodes import load_yaml
 from . import expect as X
 
@@ -62,8 +61,8 @@ SCENARIOS = Path("scenarios")
 CLAIMS_DIR = SCENARIOS / "claims"
 COMBINE = ("difference", "ratio", "signal_difference")
 STATUSES = ("holds", "fails", "known_disagreement", "known_disagreement_now_holds",
-            "depends_on_band", "not_run")
-FRAGILE = ("depends_on_band",)    # verdicts that move with the band (or the window's end)
+            "fragile", "not_run")
+FRAGILE = ("fragile",)    # verdicts that move with the band or the window's end
 
 
 # --- cross-run claim files -------------------------------------------------------------
@@ -158,12 +157,14 @@ def read_csv(name, out_root):
     return read_signals(out_root, name)
 
 
-def _stored(name, out_root):
-    """A stored run as an object the verdict code reads (time, signals, units, failure)."""
+def _stored(name, out_root, scenario=None):
+    """A stored run as an object the verdict code reads (time, signals, units, failure, and
+    the scenario it ran, for where its inputs change)."""
     doc = json.loads(_json_path(name, out_root).read_text())
     t, sigs, units = read_csv(name, out_root)
     return SimpleNamespace(name=name, time=t, signals=sigs, units=units,
-                           failure=doc.get("failure"), diverged_at=doc.get("diverged_at"))
+                           failure=doc.get("failure"), diverged_at=doc.get("diverged_at"),
+                           scenario=scenario)
 
 
 # --- cross-run evaluation -------------------------------------------------------------------
@@ -221,12 +222,12 @@ def judge_cross(e, combine, a, b):
     failed = bool(a.failure or b.failure)
     value = cross_value(e, combine, a, b)
     holds = X._holds(e, value, failed)
-    band_values = None
-    if e.metric == "settling_time" and combine != "signal_difference" \
-            and band_fraction(e.options.get("band")) is not None:
-        band_values = {bd: value if bd == e.options["band"] else cross_value(e, combine, a, b, bd)
-                       for bd in (DEFAULT_BAND, ALT_BAND)}
-    v = X.verdict(e, value, holds, [r.text for r in e.signals], band_values, failed)
+    t = a.time if len(a.time) <= len(b.time) else b.time      # both runs must cover a window
+    variants = X.variant_values(e, t, lambda ev, band: cross_value(ev, combine, a, b, band),
+                                lambda t0, t1: min(X.steady_until(getattr(r, "scenario", None), t0, t1)
+                                                   for r in (a, b)))
+    v = X.verdict(e, value, holds, [r.text for r in e.signals], failed=failed,
+                  variants=variants)
     v["expect"] = f"{combine}[{a.name}, {b.name}]: {v['expect']}"
     if combine != "signal_difference" and v["unit"] and combine == "ratio":
         v["unit"] = ""
@@ -243,16 +244,24 @@ def _paper_of(text: str) -> str:
 def _fmt(v, unit):
     if isinstance(v, bool):
         return "true" if v else "false"
-    if v is None:
-        return "none"
+    if v is None:               # NaN, as the results JSON stores it
+        return "undefined"
     if isinstance(v, str):      # inf written to JSON as a string
         return v
     if isinstance(v, float) and math.isinf(v):
         return "inf" if v > 0 else "-inf"
+    if isinstance(v, float) and math.isnan(v):
+        return "undefined"          # e.g. the difference of two runs that never settle
     return f"{v:.4g}" + (f" {unit}" if unit else "")
 
 
 def _ours(v):
+    if v.get("variants"):      # a fragile verdict: the stated value and the ones that flip it
+        shown = ["as stated"] + list(v.get("flips_with") or [])
+        stated = f"as stated (band {v['band']})" if v.get("band") and "band " in \
+            " ".join(v["variants"]) else "as stated"
+        return ", ".join(f"{stated if k == 'as stated' else k}: {_fmt(v['variants'][k], v['unit'])}"
+                         for k in shown if k in v["variants"])
     if v.get("band_values"):
         return ", ".join(f"{b}: {_fmt(x, v['unit'])}" for b, x in v["band_values"].items())
     return _fmt(v["value"], v["unit"])
@@ -260,8 +269,9 @@ def _ours(v):
 
 def _row(paper, names, v):
     note = v.get("known_disagreement") or ""
-    if v.get("status") == "depends_on_band" and not note:
-        note = "depends on the band: " + _ours(v)
+    if v.get("status") == "fragile":
+        note = ("fragile, flips with " + " and ".join(v.get("flips_with") or []) + ": "
+                + _ours(v) + (f". {note}" if note else ""))
     return {"paper": paper, "scenarios": names, "expect": v["claim"] or v["expect"],
             "computed": v["expect"], "kind": v.get("kind", "claim"),
             "paper_value": v.get("paper_value"), "ours": _ours(v),
@@ -297,7 +307,7 @@ def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) 
                              "ours": "not run", "status": "not_run",
                              "note": e.known_disagreement or ""})
                 continue
-            a, b = (_stored(r, out_root) for r in runs)
+            a, b = (_stored(r, out_root, load_scenario(available[r])) for r in runs)
             rows.append(_row(paper, runs, judge_cross(e, comb, a, b)))
     return rows
 

@@ -1,6 +1,7 @@
 """Evaluate a scenario's `expect` entries on a run's result: one verdict per entry."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,6 +14,10 @@ from . import metrics as M
 # run must not diverge. Override with `limit:` and `tol:` (in the expectation's unit).
 BALANCE_LIMIT = math.radians(45.0)
 BALANCE_TOL = math.radians(3.0)
+# A verdict must not hang on where the window happens to end: it is judged again with the
+# window's end moved by this share of its length either way (within the run), and with the
+# other settling band; one that flips is "fragile" (both values shown, never reproduced).
+WINDOW_SHIFT = 0.10
 
 
 def _window(res, window):
@@ -44,19 +49,64 @@ def evaluate(plan, res):
 
 def judge(plan, res, e):
     """The verdict dict of one expectation on one run."""
+    value, labels = value_of(plan, res, e)
+    holds = _holds(e, value, failed=bool(res.failure))
+    variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
+                              lambda a, b: steady_until(plan.scenario, a, b))
+    return verdict(e, value, holds, labels, variants=variants, failed=bool(res.failure))
+
+
+def value_of(plan, res, e, band=None):
+    """(the metric's value, the recorded labels it read) of one expectation on one run."""
     mask = _window(res, e.window)
     t = res.time[mask]
     series = [(lab, y[mask]) for r in e.signals for lab, y in _series(plan, res, r, e.unit)]
-    value = _metric(plan, res, e, t, series, mask)
-    holds = _holds(e, value, failed=bool(res.failure))
-    band_values = None
+    return _metric(plan, res, e, t, series, mask, band=band), [lab for lab, _ in series]
+
+
+def steady_until(sc, t0, t1) -> float:
+    """The latest time in [t0, t1] up to which the scenario's inputs keep the value they had
+    just before t0 (no signal changes, no event): a window that ends at a set-point change or
+    a payload event is not moved past it (the experiment after it is another one)."""
+    if sc is None:
+        return t1
+    end = min([t1] + [ev.at for ev in sc.events if t0 - 1e-9 <= ev.at <= t1])
+    if end <= t0:
+        return t0
+    ts = np.linspace(t0, end, 201)
+    for s in sc.signals.values():
+        try:
+            v0 = np.ravel(s(max(0.0, t0 - 1e-9)))
+            changed = [t for t in ts if not np.allclose(np.ravel(s(t)), v0, rtol=0, atol=1e-12)]
+        except Exception:           # a signal that cannot be evaluated here: do not move
+            return t0
+        if changed:
+            end = min(end, changed[0])
+    return end
+
+
+def variant_values(e, time, value, steady=None) -> dict:
+    """{label: value} of the expectation judged with the other settling band and with its
+    window's end moved by +-WINDOW_SHIFT of its length (inside the recorded run, and not
+    past an input change: steady(a, b) gives how far the inputs stay as at a).
+    value(spec, band) computes one; the nominal judgement is not among them."""
+    out = {}
     if e.metric == "settling_time" and band_fraction(e.options.get("band")) is not None:
-        band_values = {}
         for b in (DEFAULT_BAND, ALT_BAND):
-            band_values[b] = value if b == e.options["band"] else \
-                _metric(plan, res, e, t, series, mask, band=b)
-    return verdict(e, value, holds, [lab for lab, _ in series], band_values,
-                   failed=bool(res.failure))
+            if b != e.options["band"]:
+                out[f"band {b}"] = value(e, b)
+    if e.metric == "value_at" or not len(time):
+        return out
+    a, b = e.window if e.window else (float(time[0]), float(time[-1]))
+    d = WINDOW_SHIFT * (b - a)
+    later = b + d
+    if steady is not None and later <= float(time[-1]) + 1e-9 and steady(b, later) < later - 1e-9:
+        later = math.inf                # the inputs change after the window: inwards only
+    for end in (b - d, later):
+        if a < end <= float(time[-1]) + 1e-9 and (time >= a - 1e-12).sum() > 2:
+            ev = dataclasses.replace(e, window=(a, end))
+            out[f"window end {end:.4g} s"] = value(ev, None)
+    return out
 
 
 def _holds(e, value, failed=False):
@@ -64,11 +114,11 @@ def _holds(e, value, failed=False):
     return bool(holds) and not (failed and e.metric != "balanced")
 
 
-def verdict(e, value, holds, signals, band_values=None, failed=False):
+def verdict(e, value, holds, signals, band_values=None, failed=False, variants=None):
     """A verdict dict: what was checked, the number, whether it holds, and its status:
-    holds / fails / known_disagreement / known_disagreement_now_holds / depends_on_band
-    (a settling time whose verdict differs between the 2 % and 5 % bands; both values in
-    band_values). `kind` says whether it is a paper's claim (counted as reproduced when it
+    holds / fails / known_disagreement / known_disagreement_now_holds / fragile (the verdict
+    flips with the other settling band or with the window's end moved by +-10 %; every
+    value in `variants`, the band ones also in band_values). `kind` says whether it is a paper's claim (counted as reproduced when it
     holds), a fit (a design saw it) or a check (ours)."""
     status = status_of(holds, e.known_disagreement)
     out = {
@@ -78,12 +128,21 @@ def verdict(e, value, holds, signals, band_values=None, failed=False):
         "known_disagreement": e.known_disagreement, "line": e.line,
         "kind": e.kind, "paper_value": e.paper_value, "status": status,
     }
-    if band_values is not None:
+    if band_values is not None:        # cross-run callers name the band values themselves
+        variants = dict(variants or {})
+        variants.update({f"band {b}": v for b, v in band_values.items()
+                         if b != e.options.get("band")})
+    if e.options.get("band") is not None:
         out["band"] = e.options["band"]
-        flips = {_holds(e, v, failed) for v in band_values.values()}
-        if len(flips) > 1:
-            out["status"] = "depends_on_band"
-            out["band_values"] = band_values
+    if variants:
+        flipped = {k: v for k, v in variants.items() if _holds(e, v, failed) != bool(holds)}
+        if flipped:
+            out["status"] = "fragile"
+            out["variants"] = {"as stated": value, **variants}
+            out["flips_with"] = sorted(flipped)
+            bands = {k[5:]: v for k, v in variants.items() if k.startswith("band ")}
+            if bands:
+                out["band_values"] = {e.options["band"]: value, **bands}
     return out
 
 
@@ -137,7 +196,7 @@ def _metric_unit(e):
         return "s"
     if e.metric == "overshoot":
         return "%"
-    if e.metric in ("balanced", "event_count", "correlation", "ratio_max_abs"):
+    if e.metric in ("balanced", "event_count", "correlation", "ratio_max_abs", "sign_changes"):
         return ""
     return e.unit or ""
 
@@ -200,6 +259,8 @@ def _metric(plan, res, e, t, series, mask, band=None):
             vals.append(M.mean_abs(t, y))
         elif m == "peak_to_peak":
             vals.append(M.peak_to_peak(t, y))
+        elif m == "sign_changes":      # about the reference, 0 by default
+            vals.append(M.sign_changes(t, y, tgt if tgt0 is not None else 0.0))
         elif m == "final_value":
             vals.append(M.final_value(t, y))
         elif m == "value_at":

@@ -6,7 +6,8 @@ excursion beyond r in the direction of d, in % of |d|; settling time is measured
 window start until y stays within the band (default 2 % of |d|) of r; steady-state error
 is |r - mean(y over the last 5 % of the window)|; reach time is from the window start to the
 first sample at or beyond r. A signal that never settles has an
-infinite settling time; NaN samples (a diverged run) make every metric infinite/NaN.
+infinite settling time, and so has one that enters the band only within the last 10 %
+of the window (TAIL: too late to tell it stays); NaN samples (a diverged run) make every metric infinite/NaN.
 """
 from __future__ import annotations
 
@@ -28,7 +29,9 @@ def settling_time(t, y, target, band=None, rel_band=0.02):
     if not outside.any():
         return 0.0
     last = int(np.nonzero(outside)[0][-1])
-    if last == len(y) - 1:
+    # settled means staying in the band over at least the window's tail (TAIL), not just
+    # entering it at the last samples
+    if last == len(y) - 1 or last + 1 > _tail(t):
         return math.inf
     return float(t[last + 1] - t[0])
 
@@ -113,9 +116,28 @@ def final_value(t, y):
     return float(y[-1])
 
 
+TAIL = 0.10   # the share of a window that "at the end" means: judged over it, not one sample
+
+
+def _tail(t, share=TAIL):
+    """Index where the last `share` of the window begins (at least the last sample)."""
+    return min(len(t) - 1, int(np.searchsorted(t, t[-1] - share * (t[-1] - t[0]), "left")))
+
+
 def balanced(t, ys, limit, tol):
-    """Stayed upright: every angle within `limit` throughout and within `tol` at the end."""
+    """Stayed upright: every angle within `limit` throughout and within `tol` over the last
+    TAIL of the window (a swing that happens to pass 0 at the last sample is not balanced)."""
     for y in ys:
-        if not _finite(y) or np.max(np.abs(y)) > limit or abs(y[-1]) > tol:
+        if not _finite(y) or np.max(np.abs(y)) > limit or np.max(np.abs(y[_tail(t):])) > tol:
             return False
     return True
+
+
+def sign_changes(t, y, target=0.0):
+    """How often y - target changes sign over the window (samples at the target skipped):
+    a link that turns back and forth, an oscillation."""
+    if not _finite(y):
+        return math.nan
+    s = np.sign(y - target)
+    s = s[s != 0]
+    return float(np.count_nonzero(s[1:] != s[:-1]))

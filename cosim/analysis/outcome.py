@@ -7,10 +7,11 @@ A verdict is one expectation's dict (cosim.analysis.expect). Its status is read 
     fails                          it fails, and no disagreement is documented
     known_disagreement             it fails as its note says (an expected failure, like xfail)
     known_disagreement_now_holds   it has a note but holds now: the note is out of date
-    depends_on_band                holds or not depending on an unstated band (documented)
+    fragile                        flips with the other settling band or with the window's
+                                   end moved by +-10 % (both values shown; never reproduced)
 
 Exit codes: 0 when nothing `fails`; 1 when something does (or the run failed); with
-`strict`, the documented ones (known disagreements, now-holding notes, band-dependent)
+`strict`, the documented ones (known disagreements, now-holding notes, fragile verdicts)
 fail too, so that a note is updated when the numbers move.
 """
 from __future__ import annotations
@@ -19,7 +20,7 @@ HOLDS = "holds"
 FAILS = "fails"
 KNOWN = "known_disagreement"
 NOW_HOLDS = "known_disagreement_now_holds"
-BAND = "depends_on_band"
+FRAGILE = "fragile"
 
 # the words of the summary line, singular and plural
 _WORDS = {
@@ -27,9 +28,9 @@ _WORDS = {
     FAILS: ("fails", "fail"),
     KNOWN: ("known disagreement", "known disagreements"),
     NOW_HOLDS: ("known disagreement now holds", "known disagreements now hold"),
-    BAND: ("depends on the band", "depend on the band"),
+    FRAGILE: ("fragile", "fragile"),
 }
-ORDER = (HOLDS, FAILS, KNOWN, NOW_HOLDS, BAND)
+ORDER = (HOLDS, FAILS, KNOWN, NOW_HOLDS, FRAGILE)
 
 
 def status(v: dict) -> str:
@@ -47,7 +48,7 @@ def label(s: str) -> str:
     """How a status reads in a table: FAILS stands out, the documented ones say what they are."""
     return {HOLDS: "holds", FAILS: "FAILS", KNOWN: "fails (known disagreement)",
             NOW_HOLDS: "holds (known disagreement now holds: update its note)",
-            BAND: "depends on the band", "not_run": "not run"}.get(s, s)
+            FRAGILE: "fragile (flips with the band or the window's end)", "not_run": "not run"}.get(s, s)
 
 
 def counts(verdicts) -> dict[str, int]:
@@ -66,7 +67,7 @@ def summary_line(verdicts) -> str:
 
 def failed(verdicts, strict: bool = False) -> bool:
     """True when the verdicts make the run fail (exit code 1)."""
-    bad = {FAILS, KNOWN, NOW_HOLDS, BAND} if strict else {FAILS}
+    bad = {FAILS, KNOWN, NOW_HOLDS, FRAGILE} if strict else {FAILS}
     return any(status(v) in bad for v in verdicts)
 
 

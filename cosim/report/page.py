@@ -23,7 +23,7 @@ table.claims th:nth-child(3){width:16%}table.claims th:nth-child(4){width:13%}
 table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
 table.claims th:nth-child(7){width:11%}table.claims th:nth-child(8){width:18%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
-.known_disagreement_now_holds{background:#dde9fb}.depends_on_band{background:#efe3f7}
+.known_disagreement_now_holds{background:#dde9fb}.fragile{background:#efe3f7}
 .fit,.check{color:#555}.note{font-size:.92em;color:#333}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#333}

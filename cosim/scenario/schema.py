@@ -23,7 +23,7 @@ INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
-           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak")
+           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak", "sign_changes")
 TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 # claim: a paper's statement, tested on a run its controller's design never saw;
@@ -108,7 +108,8 @@ class ExpectSpec:
             u = "s"
         elif self.metric == "overshoot":
             u = "%"
-        elif self.metric in ("balanced", "event_count", "correlation", "ratio_max_abs"):
+        elif self.metric in ("balanced", "event_count", "correlation", "ratio_max_abs",
+                             "sign_changes"):
             u = ""
         u = f" {u}" if u else ""
         w = f" in [{self.window[0]:g}, {self.window[1]:g}] s" if self.window else ""
