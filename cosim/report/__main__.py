@@ -18,6 +18,7 @@ from pathlib import Path
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
+from .headlines import headlines
 from .page import write
 from .runs import load_run
 
@@ -91,6 +92,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         j = out_root / n / f"{n}.json"
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
+    heads = headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -114,7 +116,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         if not (figs or scen or prow):
             continue
         papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
-                       "figures": figs, "scenarios": scen})
+                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, [])})
     drawn = {png for p in papers for _, png, _ in p["figures"] if png is not None}
     for old in fig_dir.glob("*.png") if fig_dir.is_dir() else []:
         if old not in drawn:            # a figure no longer declared leaves the report

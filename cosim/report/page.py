@@ -84,6 +84,27 @@ def claims_table_html(rows) -> str:
     return "\n".join(out)
 
 
+def headlines_html(rows) -> str:
+    out = ['<table class="headlines"><tr><th>headline</th><th>paper</th><th>ours</th>'
+           '<th>tolerance</th><th>verdict</th></tr>']
+    for r in rows:
+        st = r.get("status", "")
+        out.append(f'<tr><td>{_e(r["what"])}</td><td>{_e(r["paper_value"])}</td>'
+                   f'<td>{_e(r["ours"])}</td><td>{_e(r.get("tolerance", ""))}</td>'
+                   f'<td class="{_e(st)}">{_e(outcome.label(st))}</td></tr>')
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def headlines_md(rows) -> str:
+    out = ["| headline | paper | ours | tolerance | verdict |", "|---|---|---|---|---|"]
+    out += ["| " + " | ".join(_md(x) for x in (r["what"], r["paper_value"], r["ours"],
+                                               r.get("tolerance", ""),
+                                               outcome.label(r.get("status", "")))) + " |"
+            for r in rows]
+    return "\n".join(out)
+
+
 def _md(x) -> str:
     return str("" if x is None else x).replace("|", "\\|").replace("\n", " ")
 
@@ -134,6 +155,10 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
         h.append(f'<h2 id="{_e(anchor)}">{_e(p["key"])}: {_e(p["title"])}</h2>')
         h.append(f'<p>{_e(counts_line(p["rows"]))}</p>')
         md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), ""]
+        if p.get("headlines"):
+            h.append('<h3>headline numbers</h3>')
+            h.append(headlines_html(p["headlines"]))
+            md += ["### headline numbers", "", headlines_md(p["headlines"]), ""]
         for kind, heading in KIND_HEADINGS:
             part = [r for r in p["rows"] if r.get("kind", "claim") == kind]
             if part:
