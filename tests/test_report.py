@@ -75,6 +75,9 @@ def project(tmp_path_factory):
     fig.savefig(sweep / "gain_sweep.png", metadata={"Software": None})
     plt.close(fig)
     (sweep / "gain_sweep.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
+    (sc / "sweeps").mkdir()
+    for n in ("gain_sweep", "other_sweep"):       # declared; only gain_sweep has results
+        (sc / "sweeps" / f"{n}.yaml").write_text(f"sweep: {{name: {n}}}\n")
     return root
 
 
@@ -90,7 +93,7 @@ def _tree(d: Path):
 
 def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     page, logs = _build(project)
-    assert "2 run, 0 up to date" in logs[-1]
+    assert any("2 run, 0 up to date" in line for line in logs)
     text = page.read_text()
     # the claims table: our value, claim, verdict and the known-disagreement note
     assert "settles fast" in text and "a first-order loop cannot overshoot" in text
@@ -106,8 +109,21 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert (project / "report" / imgs[0]).stat().st_size > 20_000
     assert (project / "report" / imgs[1]).read_bytes() == \
         (project / "results/gain_sweep/gain_sweep.png").read_bytes()
-    assert 'href="../results/gain_sweep/gain_sweep.csv"' in text
-    assert 'href="../results/loop_a/loop_a.csv"' in text and 'href="../results/loop_b/loop_b.json"' in text
+    # self-contained: every link points inside report/ (copies beside the page)
+    assert 'href="sweeps/gain_sweep/gain_sweep.csv"' in text
+    assert 'href="runs/loop_a/loop_a.csv"' in text and 'href="runs/loop_b/loop_b.json"' in text
+    rep = project / "report"
+    for link in re.findall(r'(?:href|src)="([^"#]+)"', text):
+        assert not link.startswith(("/", "..")) and (rep / link).is_file(), link
+    assert (rep / "runs/loop_a/loop_a.csv").read_bytes() == \
+        (project / "results/loop_a/loop_a.csv").read_bytes()
+    # readable by others (a web server, a colleague): no 0600 file from mkstemp
+    modes = {f.relative_to(rep).as_posix(): f.stat().st_mode & 0o777
+             for f in rep.rglob("*") if f.is_file()}
+    assert set(modes.values()) == {0o644}, modes
+    # a committed sweep that has not run yet: the page and the log say which command adds it
+    assert "Not run yet: other_sweep" in text and "make sweeps" in text
+    assert any("other_sweep" in line and "make sweeps" in line for line in logs)
     assert "http://" not in text and "https://" not in text and "<script" not in text
     guid = json.loads((project / "results/loop_a/loop_a.json").read_text())  # a run was written
     assert guid["scenario"] == "loop_a"
@@ -120,7 +136,7 @@ def test_rebuilding_from_unchanged_results_gives_identical_files(project):
     _build(project)
     before = _tree(project / "report")
     _, logs = _build(project)
-    assert "0 run, 2 up to date" in logs[-1]           # cached by content
+    assert any("0 run, 2 up to date" in line for line in logs)   # cached by content
     assert _tree(project / "report") == before          # byte for byte, PNGs included
 
 

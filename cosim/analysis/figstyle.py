@@ -172,6 +172,7 @@ def save_png(fig, path: Path):
     try:
         fig.savefig(tmp, dpi=DPI, format="png", metadata={"Software": None},
                     bbox_inches="tight", pad_inches=0.08)
+        os.chmod(tmp, 0o644)        # mkstemp's 0600 would hide a report from a web server
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -37,18 +37,50 @@ def versions():
     return out
 
 
+FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 0600)
+
+
 def _write_text(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     with os.fdopen(fd, "w") as f:
         f.write(text)
+    os.chmod(tmp, FILE_MODE)
     os.replace(tmp, path)
 
 
 def _copy_if_changed(src: Path, dst: Path):
+    """Copy src to dst (atomically, mode 0644) unless dst already holds the same bytes."""
     dst.parent.mkdir(parents=True, exist_ok=True)
     if not dst.is_file() or dst.read_bytes() != src.read_bytes():
-        shutil.copyfile(src, dst)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
+        os.close(fd)
+        shutil.copyfile(src, tmp)
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, dst)
+    elif dst.stat().st_mode & 0o777 != FILE_MODE:
+        os.chmod(dst, FILE_MODE)
+
+
+def copy_run_files(out_root: Path, names, report_dir: Path) -> dict[str, list[Path]]:
+    """Each run's CSV, JSON and PNG copied into report/runs/<name>/, so that the report keeps
+    its links when it is moved or sent; copies of runs no longer shown are removed."""
+    runs_dir = report_dir / "runs"
+    kept, out = set(), {}
+    for n in names:
+        files = []
+        for ext in ("csv", "json", "png"):
+            src = Path(out_root) / n / f"{n}.{ext}"
+            if src.is_file():
+                dst = runs_dir / n / src.name
+                _copy_if_changed(src, dst)
+                files.append(dst)
+                kept.add(dst)
+        out[n] = files
+    for old in runs_dir.rglob("*") if runs_dir.is_dir() else []:
+        if old.is_file() and old not in kept:
+            old.unlink()
+    return out
 
 
 def sweeps(out_root: Path, scenario_names, report_dir: Path):
@@ -60,18 +92,28 @@ def sweeps(out_root: Path, scenario_names, report_dir: Path):
         pngs = sorted(d.glob("*.png"))       # the sweep's pictures, not its per-point files
         if not pngs:
             continue
-        copies = []
+        copies, data = [], []
         for p in pngs:
             dst = report_dir / "sweeps" / d.name / p.name
             _copy_if_changed(p, dst)
             copies.append(dst)
-        data = sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet"))
+        for f in sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet")):
+            dst = report_dir / "sweeps" / d.name / f.name     # the table travels with it
+            _copy_if_changed(f, dst)
+            data.append(dst)
         found.append((d.name, copies, data))
-    kept = {c for _, copies, _ in found for c in copies}
-    for old in (report_dir / "sweeps").rglob("*.png") if (report_dir / "sweeps").is_dir() else []:
-        if old not in kept:
+    kept = {c for _, copies, data in found for c in copies + data}
+    for old in (report_dir / "sweeps").rglob("*") if (report_dir / "sweeps").is_dir() else []:
+        if old.is_file() and old not in kept:
             old.unlink()
     return found
+
+
+def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
+    """The committed sweeps (scenarios/sweeps/*.yaml) with no pictures in results/ yet."""
+    sweeps_dir = Path(scenarios_dir) / "sweeps"
+    names = sorted(p.stem for p in sweeps_dir.glob("*.yaml")) if sweeps_dir.is_dir() else []
+    return [n for n in names if not list((Path(out_root) / n).glob("*.png"))]
 
 
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
@@ -123,8 +165,13 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
             old.unlink()
     used = sorted({Path(c.fmu) for f in files for c in _components(f)})
     fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
+    absent = missing_sweeps(out_root, scenarios_dir)
+    if absent:
+        log(f"  sweeps not in {out_root}/ yet: {', '.join(absent)}; `make sweeps` adds them "
+            f"(about 20 s on 2 cores), then `make report` shows them")
+    run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
-                     fmus, out_root)
+                     fmus, out_root, run_files=run_files, missing_sweeps=absent)
     _write_text(report_dir / "index.html", page)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"

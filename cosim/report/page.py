@@ -120,12 +120,15 @@ def claims_table_md(rows) -> str:
     return "\n".join(out)
 
 
-def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[str, str]:
+def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=None,
+          missing_sweeps=()) -> tuple[str, str]:
     """(index.html text, claims.md text).
 
     papers: [{key, title, rows, figures: [(FigureSpec, png path or None, problem)], scenarios}]
     sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
-    fmus: [(name, guid, sha256)]. Nothing about this build (what ran, when) goes in: the page
+    fmus: [(name, guid, sha256)]; run_files: {scenario: [its files copied into report/runs/]};
+    missing_sweeps: committed sweeps with no results yet. Every link is relative and inside
+    report_dir, so the folder works when moved. Nothing about this build (what ran, when) goes in: the page
     depends on the results alone."""
     rd = Path(report_dir)
     h = ['<!DOCTYPE html>', '<html lang="en"><head><meta charset="utf-8">',
@@ -147,7 +150,7 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
     for p in papers:
         h.append(f'<li><a href="#{_e(p["key"].replace(" ", "-"))}">{_e(p["key"])}: '
                  f'{_e(p["title"])}</a> ({_e(counts_line(p["rows"]))})</li>')
-    if sweeps:
+    if sweeps or missing_sweeps:
         h.append('<li><a href="#sweeps">sweeps</a></li>')
     h.append('<li><a href="#versions">versions and FMUs</a></li></ul>')
     for p in papers:
@@ -177,14 +180,19 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
         h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
                  '<th>files</th></tr>')
         for name, doc in p["scenarios"]:
-            d = Path(out_root) / name
-            links = " ".join(f'<a href="{_e(_rel(d / f"{name}.{ext}", rd))}">{ext.upper()}</a>'
-                             for ext in ("csv", "json", "png") if (d / f"{name}.{ext}").is_file())
+            links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
+                             for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
             h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td></tr>')
         h.append('</table>')
-    if sweeps:
+    if sweeps or missing_sweeps:
         h.append('<h2 id="sweeps">Sweeps</h2>')
+    if missing_sweeps:
+        h.append(f'<p>Not run yet: {_e(", ".join(missing_sweeps))}. <code>make sweeps</code> '
+                 'runs them (about 20 s on 2 cores); the next <code>make report</code> shows '
+                 'their pictures here.</p>')
+        md += ["## Sweeps", "", f"Not run yet: {', '.join(missing_sweeps)}; `make sweeps` adds "
+               "them.", ""]
         for name, pngs, data in sweeps:
             h.append(f'<h3>{_e(name)}</h3>')
             if data:
