@@ -28,7 +28,7 @@ expect:
      fit: "th1 reaches 90 deg (2 % band) in less than 4 s (the DE cost ran this step)", paper: "gets the links to the desired positions in a short time (less than 4 seconds) (Figs. 5-7)"}
   - {metric: steady_state_error, signal: "plant.x[1]", reference: 90, unit: deg, below: 0.1,
      fit: "th1: no steady-state error (within 0.1 deg at the end; the DE cost ran this step)", paper: "a rapid response for the system with no steady state error (Figs. 5-7)",
-     known_disagreement: "th1 is 0.14 deg short of 90 deg at 6 s (inside the 2 % band from 2.77 s on, so it settles in time): the small integral gain our DE gave joint 1 (Ki = 43.6) removes the gravity error slowly"}
+     known_disagreement: "th1 overshoots 90 deg and comes back slowly: it is still 0.14 deg above 90 deg over the last 0.3 s of the run (0.13 deg above at 6 s; inside the 2 % band from 2.77 s on, so it settles in time): the small integral gain our DE gave joint 1 (Ki = 43.6) unwinds its integrated error slowly"}
   - {metric: settling_time, signal: "plant.x[3]", reference: 30, unit: deg, band: 2%, below: 4.0,
      fit: "th2 reaches 30 deg (2 % band) in less than 4 s (the DE cost ran this step)", paper: "gets the links to the desired positions in a short time (less than 4 seconds) (Figs. 5-7)"}
   - {metric: steady_state_error, signal: "plant.x[3]", reference: 30, unit: deg, below: 0.1,

@@ -12,7 +12,7 @@ import pytest
 
 from cosim.analysis import claims as C
 from cosim.scenario import ScenarioError
-from cosim.scenario.schema import _Checker, expect_item
+from cosim.scenario import Checker, expect_item
 from cosim.scenario.yamlnodes import load_yaml
 
 TAU = 0.5
@@ -28,7 +28,7 @@ def lag(name, tau=TAU, gain=1.0):
 
 def spec(text):
     item = load_yaml(text, "t.yaml")
-    return expect_item(_Checker("t.yaml"), item, 1, math.inf, extra_keys=("runs", "combine"))
+    return expect_item(Checker("t.yaml"), item, 1, math.inf, extra_keys=("runs", "combine"))
 
 
 def judge(e, res):

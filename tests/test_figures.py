@@ -23,6 +23,17 @@ def test_the_committed_figure_files_are_valid_and_name_existing_scenarios():
     # seed 002's order: body 3, body 2, body 1, wheel speed
     assert [p.signal for p in fig11.panels] == ["plant.theta_tip", "plant.x[2]", "plant.x[1]",
                                                 "plant.phi_dot"]
+    # the paper's Figs. 2-4 (free response) and Fig. 4 (control surface, a picture of make
+    # design) are declared; a figure at 3 deg/s is not titled as the paper's 120 deg/s one
+    names = {f.name for p in papers for f in p.figures}
+    assert {"fig02_link1_free", "fig03_link2_free", "fig04_link3_free",
+            "fig04_control_surface"} <= names
+    surface = next(f for f in papers[0].figures if f.name == "fig04_control_surface")
+    assert surface.image.is_file() and not surface.runs
+    assert not any("3 deg/s" in f.title and f.title.startswith(("Fig. 10", "Fig. 11"))
+                   for f in papers[2].figures)
+    # R(k) legends say the mass
+    assert all("m3 = " in label for f in papers[0].figures if "load" in f.name for label in f.runs)
 
 
 @pytest.mark.parametrize("body, line, words", [
@@ -30,6 +41,9 @@ def test_the_committed_figure_files_are_valid_and_name_existing_scenarios():
     ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, colour: red}]", 6, "unknown key 'colour'"),
     ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, error: true}]", 6, "needs a setpoint"),
     ("    runs: {LQ: lq_120deg}\n    panels: [{signal: plant.phi_dot, unit: dgr}]", 6, "unit"),
+    ("    image: controllers/designs/no_such.png", 5, "no such PNG"),
+    ("    image: controllers/designs/dip_payload_anfis_surface.png\n    runs: {LQ: lq_120deg}", 3,
+     "either runs: and panels:"),
 ])
 def test_a_wrong_figure_file_is_reported_at_its_line(tmp_path, body, line, words):
     f = tmp_path / "figures" / "x.yaml"

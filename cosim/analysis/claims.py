@@ -53,7 +53,7 @@ from ..scenario import ScenarioError
 from ..scenario import load as load_scenario
 from ..scenario.errors import did_you_mean
 from ..scenario.in_sample import in_sample_message, overlaps, seen_intervals
-from ..scenario.schema import _Checker, _mappings, expect_item
+from ..scenario import Checker, expect_item, mappings
 from ..scenario.yamlnodes import load_yaml
 from . import expect as X
 
@@ -72,7 +72,7 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
     file:line for a mistake (unknown key, unknown scenario, bad expectation)."""
     path = Path(path)
     file = str(path)
-    c = _Checker(file)
+    c = Checker(file)
     try:
         doc = load_yaml(path.read_text(), file)
     except OSError as err:
@@ -83,7 +83,7 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
     paper = c.string(doc["paper"], doc.line_of("paper"), "paper")
     known = sorted(p.stem for p in path.parent.parent.glob("*.yaml"))
     out = []
-    for ln, item in _mappings(c, doc["claims"], doc.line_of("claims"), "claims",
+    for ln, item in mappings(c, doc["claims"], doc.line_of("claims"), "claims",
                               "{runs: [a, b], combine, metric, signal, ...}", "a claim"):
         if "runs" not in item:
             c.fail(ln, "a cross-run claim needs runs: [scenario_a, scenario_b]")

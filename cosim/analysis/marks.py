@@ -135,14 +135,41 @@ def paper_seconds(pv):
     return float(m.group(1)) if m else None
 
 
-def draw_paper_value(ax, v, t0):
-    """The paper's number for a time claim, as a vertical line after the window start."""
+PAPER_STYLES = (":", "-.", (0, (1, 3)), (0, (5, 2, 1, 2, 1, 2)))   # one per marker
+
+
+def draw_paper_value(ax, v, t0, colour="k", index=0, who=""):
+    """The paper's number for a time claim after the window start: a value ("about 3 s") as
+    a vertical line, a bound ("less than 4 s", a `below` claim) as the line and the excluded
+    side hatched. Each marker of a panel has its own dash pattern, in its run's colour."""
     pv = paper_seconds(v.get("paper_value"))
     if pv is None or v.get("metric") not in _TIME_METRICS:
         return False
     after = f" after {t0:g} s" if t0 else ""
-    ax.axvline(t0 + pv, color="k", lw=1.0, ls=":", label=wrap(f"paper: {pv:g} s{after}"))
+    ls = PAPER_STYLES[index % len(PAPER_STYLES)]
+    whose = f" ({who})" if who else ""
+    if v.get("comparison") == "below":
+        ax.axvline(t0 + pv, color=colour, lw=1.1, ls=ls,
+                   label=wrap(f"paper{whose}: under {pv:g} s{after} (a bound)"))
+        ax.axvspan(t0 + pv, ax.get_xlim()[1] if ax.get_xlim()[1] > t0 + pv else t0 + 2 * pv,
+                   facecolor="none", edgecolor=colour, hatch="//", lw=0, alpha=0.25)
+    else:
+        ax.axvline(t0 + pv, color=colour, lw=1.1, ls=ls,
+                   label=wrap(f"paper{whose}: {pv:g} s{after}"))
     return True
+
+
+def draw_difference(ax, geom_a, geom_b, colour, who_a, who_b, band="", factor=1.0):
+    """A double arrow between two runs' settling times at the target, with their
+    difference in the legend (Fig. 11: LQ - LQI)."""
+    ta, tb = geom_a[4], geom_b[4]
+    if ta is None or tb is None:
+        return
+    y = geom_a[2] * factor             # the target, in the displayed unit
+    ax.annotate("", xy=(tb, y), xytext=(ta, y),
+                arrowprops={"arrowstyle": "<->", "color": colour, "lw": 1.2})
+    b = f" ({band} band)" if band else ""
+    ax.plot([], [], " ", label=wrap(f"settling {who_a} - {who_b}: {ta - tb:.3g} s{b}"))
 
 
 def claim_note(v, who=""):

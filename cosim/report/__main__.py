@@ -145,6 +145,11 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         for fig in (pf.figures if pf else []):
             if only and not set(fig.runs.values()) <= set(only):
                 continue
+            if fig.image is not None:         # drawn elsewhere: copied as it is
+                png = fig_dir / f"{fig.name}.png"
+                _copy_if_changed(fig.image, png)
+                figs.append((fig, png, ""))
+                continue
             runs = {s: load_run(s, out_root, scenarios_dir) for s in fig.runs.values()}
             missing = [s for s, r in runs.items() if r is None]
             if missing:

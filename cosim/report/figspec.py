@@ -12,6 +12,9 @@ messages (the scenario format's checker, so mistakes read the same):
           - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s}
           - {title: "error", signal: "plant.x[1]", setpoint: "setpoint[1]", error: true}
 
+A figure may instead be `image: <png>` (a path from the project root, e.g. the control surface
+`make design` draws): it is copied into the report as it is.
+
 A panel draws `signal` of every run (unit: the displayed unit, default degrees for angles),
 with `setpoint` dashed; `error: true` draws setpoint - signal instead. `quantity` names the
 axis (default: the title).
@@ -22,10 +25,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..scenario import ScenarioError
-from ..scenario.errors import did_you_mean
-from ..scenario.schema import _Checker, _kind, _mappings
-from ..scenario.yamlnodes import load_yaml
+from ..scenario import Checker, ScenarioError, did_you_mean, kind_of, load_yaml, mappings
 
 FIGURES_DIR = Path("scenarios") / "figures"
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -52,6 +52,7 @@ class FigureSpec:
     file: str
     line: int
     caption: str = ""
+    image: Path | None = None       # a picture made elsewhere (make design), shown as it is
 
 
 @dataclass
@@ -65,22 +66,25 @@ class PaperFigures:
 def _signal(c, v, line, what):
     if not isinstance(v, str) or not _SIGNAL.match(v.strip()):
         c.fail(line, f"{what} must be a recorded signal like plant.phi_dot or \"plant.x[2]\", "
-                     f"got {_kind(v)} {v!r}")
+                     f"got {kind_of(v)} {v!r}")
     return v.strip()
 
 
 def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigures:
-    c = _Checker(file)
+    c = Checker(file)
     doc = c.mapping(load_yaml(text, file), 1, "a figure file")
     c.keys(doc, ("paper", "title", "figures"), "a figure file", required=("paper", "figures"))
     paper = c.string(doc["paper"], doc.line_of("paper"), "paper")
     out = PaperFigures(paper, str(doc.get("title", "")), file=file)
     known = sorted(p.stem for p in scenarios_dir.glob("*.yaml")) if scenarios_dir else None
     names = {}
-    for ln, item in _mappings(c, doc["figures"], doc.line_of("figures"), "figures",
+    for ln, item in mappings(c, doc["figures"], doc.line_of("figures"), "figures",
                               "{name, title, runs, panels}", "a figure"):
-        c.keys(item, ("name", "title", "caption", "runs", "panels"), "a figure",
-               required=("name", "runs", "panels"))
+        c.keys(item, ("name", "title", "caption", "runs", "panels", "image"), "a figure",
+               required=("name",))
+        if ("image" in item) == ("runs" in item or "panels" in item):
+            c.fail(ln, "a figure has either runs: and panels: (drawn from the results) or "
+                       "image: <png> (a picture made elsewhere, e.g. by make design)")
         name = c.string(item["name"], item.line_of("name"), "figure name")
         if not _NAME.match(name):
             c.fail(item.line_of("name"), f"figure name {name!r} must be a file-name-safe word")
@@ -88,6 +92,15 @@ def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigur
             c.fail(item.line_of("name"), f"figure {name!r} is declared twice (first on line "
                                          f"{names[name]})")
         names[name] = item.line_of("name")
+        if "image" in item:
+            img = Path(c.string(item["image"], item.line_of("image"), "image"))
+            root = scenarios_dir.parent if scenarios_dir is not None else Path(".")
+            if img.suffix != ".png" or not (root / img).is_file():
+                c.fail(item.line_of("image"), f"image {str(img)!r}: no such PNG under "
+                                              f"{root.resolve()}/")
+            out.figures.append(FigureSpec(name, str(item.get("title", name)), {}, [], file, ln,
+                                          str(item.get("caption", "")), root / img))
+            continue
         runs_doc = c.mapping(item["runs"], item.line_of("runs"), "runs (label: scenario)")
         if not runs_doc:
             c.fail(item.line_of("runs"), "runs is empty; give label: scenario pairs")
@@ -99,7 +112,7 @@ def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigur
                 c.fail(sl, f"no scenario {scen!r} in {scenarios_dir}/" + did_you_mean(scen, known))
             runs[str(label)] = scen
         panels = []
-        for pl, p in _mappings(c, item["panels"], item.line_of("panels"), "panels",
+        for pl, p in mappings(c, item["panels"], item.line_of("panels"), "panels",
                                "{title, signal, setpoint, unit, error}", "a panel"):
             c.keys(p, ("title", "signal", "setpoint", "unit", "error", "quantity"), "a panel",
                    required=("signal",))

@@ -174,9 +174,10 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
             if png is None:
                 h.append(f'<p class="fails">not drawn: {_e(problem)}</p>')
                 continue
+            src = f"runs: {runs}; " if runs else ""
             h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(fig.title)}">'
-                     f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}runs: '
-                     f'{_e(runs)}; declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
+                     f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}'
+                     f'{_e(src)}declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
         h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
                  '<th>files</th></tr>')
         for name, doc in p["scenarios"]:

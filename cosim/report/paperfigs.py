@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import figstyle as S
-from ..analysis.marks import claim_note, draw_band, draw_paper_value, draw_rise, draw_settled, \
-    paper_seconds, rise_interval, same_band, settling_geometry
+from ..analysis.marks import claim_note, draw_band, draw_difference, draw_paper_value, \
+    draw_rise, draw_settled, paper_seconds, rise_interval, same_band, settling_geometry
 from ..scenario import ScenarioError
 from ..scenario.errors import did_you_mean
 from .figspec import FigureSpec
@@ -162,27 +162,44 @@ def _setpoints(ax, sps, colour):
 
 def _claims(ax, fig, p, lines, colour, unit):
     """Settling bands (one grey band when the runs share it), each run's settling time, the
-    paper's value, and notes of the size claims about this panel's signal."""
+    paper's values (a dash pattern each, a bound hatched), and notes of the size claims about
+    this panel's signal. A run with no settling claim of its own on this signal is judged
+    with another run's (same window, band and reference), and when two runs settle their
+    difference is drawn (Fig. 11: LQ's and LQI's settling and the lead between them)."""
     geoms, notes, paper_done = [], [], set()
+    n_paper = 0
     for label, run, _y, f, _tf, _how in lines:
         for v in run.doc.get("expectations") or []:
             if p.signal not in (v.get("signals") or []):
                 continue
             who = label if len(lines) > 1 else ""
-            geom = settling_geometry(v, run.spec_of(v), run.time, run.signals[p.signal],
+            spec = run.spec_of(v)
+            geom = settling_geometry(v, spec, run.time, run.signals[p.signal],
                                      run.units.get(p.signal, ""), run.signals)
             if geom is not None:
                 geoms.append((label, who, geom, f, v))
-            rise = rise_interval(v, run.spec_of(v), run.time, run.signals[p.signal],
+            rise = rise_interval(v, spec, run.time, run.signals[p.signal],
                                  run.units.get(p.signal, ""), run.signals)
             if rise is not None:
                 draw_rise(ax, rise, colour[label], who)
                 key = (paper_seconds(v.get("paper_value")), "rise")
-                if key not in paper_done and draw_paper_value(ax, v, rise[0]):
+                if key not in paper_done and draw_paper_value(ax, v, rise[0], colour[label],
+                                                              n_paper, who):
                     paper_done.add(key)
+                    n_paper += 1
             note = claim_note(v, who)
             if note:
                 notes.append(note)
+    judged = {g[0] for g in geoms}
+    if geoms and len(lines) > 1:
+        first_label, _, _, _, v0 = geoms[0]
+        spec0 = next(r for lab, r, *_ in lines if lab == first_label).spec_of(v0)
+        for label, run, _y, f, _tf, _how in lines:
+            if label not in judged and p.signal in run.signals:
+                geom = settling_geometry(v0, spec0, run.time, run.signals[p.signal],
+                                         run.units.get(p.signal, ""), run.signals)
+                if geom is not None:
+                    geoms.append((label, label, geom, f, None))
     shared = len(geoms) > 1 and all(same_band(g[2], geoms[0][2]) for g in geoms)
     if shared:
         draw_band(ax, geoms[0][2], geoms[0][3], "#777777", unit)
@@ -190,8 +207,17 @@ def _claims(ax, fig, p, lines, colour, unit):
         if not shared:
             draw_band(ax, geom, f, colour[label], unit, who)
         draw_settled(ax, geom, colour[label], who)
+        if v is None:
+            continue
         key = (paper_seconds(v.get("paper_value")), geom[0])     # the paper's line once
-        if key not in paper_done and draw_paper_value(ax, v, geom[0]):
+        if key not in paper_done and draw_paper_value(ax, v, geom[0], colour[label], n_paper,
+                                                      who if len(lines) > 1 else ""):
             paper_done.add(key)
+            n_paper += 1
+    if shared and len(geoms) == 2:
+        (la, _, ga, _, va), (lb, _, gb, _, vb) = geoms
+        band = (va or vb or {}).get("band", "")
+        draw_difference(ax, ga, gb, "#333333", la, lb, band if isinstance(band, str) else "",
+                        geoms[0][3])
     for note in notes:
         ax.plot([], [], " ", label=S.wrap(note))

@@ -181,8 +181,9 @@ TOP_KEYS = {
 }
 
 
-class _Checker:
-    """Helpers that raise ScenarioError at the right line."""
+class Checker:
+    """Helpers that raise ScenarioError at the right line (public: the claims and figure
+    files are checked with it, so their mistakes read like a scenario's)."""
 
     def __init__(self, file: str):
         self.file = file
@@ -193,7 +194,7 @@ class _Checker:
     def mapping(self, v, line, what) -> MDict:
         if not isinstance(v, dict):
             self.fail(getattr(v, "line", line), f"{what} must be a mapping (key: value), "
-                      f"got {_kind(v)}")
+                      f"got {kind_of(v)}")
         return v
 
     def keys(self, m: MDict, allowed, what, required=()):
@@ -206,7 +207,7 @@ class _Checker:
 
     def number(self, v, line, what, positive=False, nonneg=False) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(line, f"{what} must be a number, got {_kind(v)} {str(v)[:40]!r}")
+            self.fail(line, f"{what} must be a number, got {kind_of(v)} {str(v)[:40]!r}")
         try:
             v = float(v)
         except OverflowError:           # an integer of hundreds of digits
@@ -229,7 +230,7 @@ class _Checker:
 
     def string(self, v, line, what) -> str:
         if not isinstance(v, str) or not v.strip():
-            self.fail(line, f"{what} must be a non-empty string, got {_kind(v)}")
+            self.fail(line, f"{what} must be a non-empty string, got {kind_of(v)}")
         return v
 
     def unit(self, v, line, what="unit"):
@@ -244,7 +245,7 @@ class _Checker:
 
     def ref(self, text, line, what, allow_signal=True) -> Ref:
         if not isinstance(text, str):
-            self.fail(line, f"{what} must be a name like plant.theta, got {_kind(text)}")
+            self.fail(line, f"{what} must be a name like plant.theta, got {kind_of(text)}")
         m = _REF.match(text.strip())
         if not m or (m.group(2) is None and not allow_signal):
             self.fail(line, f"{what} {text!r} is not a name like `plant.theta` or `ctrl.u[2]`")
@@ -261,7 +262,7 @@ class _Checker:
         return Quantity(self.numbers(v, line, what), None, line)
 
 
-def _kind(v) -> str:
+def kind_of(v) -> str:
     return {dict: "a mapping", MDict: "a mapping", list: "a list", MList: "a list",
             str: "a string", bool: "a boolean", int: "a number", float: "a number",
             type(None): "nothing"}.get(type(v), type(v).__name__)
@@ -301,7 +302,7 @@ def parse(text: str, file: str, base: Path | None = None, stem: str | None = Non
 
 def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None) -> Scenario:
     """Check an already-read YAML document (cosim.batch edits one per sweep point)."""
-    c = _Checker(file)
+    c = Checker(file)
     doc = c.mapping(doc, 1, "a scenario file")
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
     L = doc.line_of
@@ -609,12 +610,12 @@ def _same_width(c, vals, ln, what):
 
 def _connections(c, v, line):
     if not isinstance(v, list):
-        c.fail(line, f"connections must be a list of 'src -> dst' strings, got {_kind(v)}")
+        c.fail(line, f"connections must be a list of 'src -> dst' strings, got {kind_of(v)}")
     out = []
     for i, item in enumerate(v):
         ln = v.line_of(i)
         if not isinstance(item, str):
-            c.fail(ln, f"connection must be a string 'src -> dst', got {_kind(item)}")
+            c.fail(ln, f"connection must be a string 'src -> dst', got {kind_of(item)}")
         m = _CONN.match(item)
         if not m:
             c.fail(ln, f"connection {item!r} must read 'src -> dst', e.g. 'plant.x -> ctrl.x'")
@@ -624,16 +625,16 @@ def _connections(c, v, line):
     return out
 
 
-def _mappings(c, v, line, what, form, item_name):
+def mappings(c, v, line, what, form, item_name):
     """The (line, mapping) items of a list of mappings, or fail naming the expected form."""
     if not isinstance(v, list):
-        c.fail(line, f"{what} must be a list of {form}, got {_kind(v)}")
+        c.fail(line, f"{what} must be a list of {form}, got {kind_of(v)}")
     return [(v.line_of(i), c.mapping(item, v.line_of(i), item_name)) for i, item in enumerate(v)]
 
 
 def _events(c, v, line, stop):
     out = []
-    for ln, item in _mappings(c, v, line, "events", "{at: t, set: {comp.var: value}}",
+    for ln, item in mappings(c, v, line, "events", "{at: t, set: {comp.var: value}}",
                               "an event"):
         c.keys(item, ("at", "set", "note"), "an event", required=("at", "set"))
         at = c.number(item["at"], item.line_of("at"), "event time `at`", nonneg=True)
@@ -656,13 +657,13 @@ def _reflist(c, v, line, what):
         v = MList([v])
         v.line, v.lines = line, [line]
     if not isinstance(v, list):
-        c.fail(line, f"{what} must be a list of names, got {_kind(v)}")
+        c.fail(line, f"{what} must be a list of names, got {kind_of(v)}")
     return [c.ref(x, v.line_of(i), what) for i, x in enumerate(v)]
 
 
 def _plots(c, v, line):
     out = []
-    for ln, item in _mappings(c, v, line, "plots", "{title, signals, unit}", "a plot"):
+    for ln, item in mappings(c, v, line, "plots", "{title, signals, unit}", "a plot"):
         c.keys(item, ("title", "signals", "unit"), "a plot", required=("signals",))
         out.append(PlotSpec(str(item.get("title", "")),
                             _reflist(c, item["signals"], item.line_of("signals"), "plot signal"),
@@ -676,7 +677,7 @@ _EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit",
 
 def _expects(c, v, line, stop):
     return [expect_item(c, item, ln, stop)
-            for ln, item in _mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
+            for ln, item in mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
                                       "an expectation")]
 
 

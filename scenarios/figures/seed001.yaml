@@ -3,6 +3,27 @@
 paper: "seed 001"
 title: "Three-link rigid manipulator: modified PID"
 figures:
+  - name: fig02_link1_free
+    title: "Fig. 2: state versus time for the first link, free response (no torque)"
+    runs: {free response: trlm_free}
+    panels:
+      - {title: "theta1", signal: "plant.x[1]", unit: deg, quantity: theta1}
+      - {title: "theta1 rate", signal: "plant.x[2]", unit: deg/s, quantity: rate of theta1}
+
+  - name: fig03_link2_free
+    title: "Fig. 3: state versus time for the second link, free response (no torque)"
+    runs: {free response: trlm_free}
+    panels:
+      - {title: "theta2", signal: "plant.x[3]", unit: deg, quantity: theta2}
+      - {title: "theta2 rate", signal: "plant.x[4]", unit: deg/s, quantity: rate of theta2}
+
+  - name: fig04_link3_free
+    title: "Fig. 4: state versus time for the third link, free response (no torque)"
+    runs: {free response: trlm_free}
+    panels:
+      - {title: "theta3", signal: "plant.x[5]", unit: deg, quantity: theta3}
+      - {title: "theta3 rate", signal: "plant.x[6]", unit: deg/s, quantity: rate of theta3}
+
   - name: fig05_theta1_step
     title: "Fig. 5: theta1 of mass M1, step from (45, 90, -90) deg to (90, 30, 30) deg"
     runs: {modified PID: trlm_pid_step}

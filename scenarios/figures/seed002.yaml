@@ -12,8 +12,8 @@ figures:
       - {title: "body 1, theta1", signal: "plant.x[1]", unit: deg, quantity: body 1 angle}
       - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s, quantity: wheel speed}
 
-  - name: fig10_pd_vs_lq_3deg
-    title: "Fig. 10: PD and LQ, 3 deg/s wheel-speed pulse"
+  - name: pd_vs_lq_3deg
+    title: "PD and LQ at 3 deg/s (our run; the paper's Fig. 10 is at 120 deg/s)"
     runs: {PD: pd_3deg, LQ: lq_3deg}
     panels:
       - {title: "body 3 (arm tip), theta1 + theta2 + theta3", signal: plant.theta_tip, unit: deg, quantity: body 3 angle}
@@ -22,7 +22,7 @@ figures:
       - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s, quantity: wheel speed}
 
   - name: fig10_pd_vs_lq_120deg
-    title: "Fig. 10 at 120 deg/s: PD and LQ"
+    title: "Fig. 10: PD and LQ, 120 deg/s wheel-speed pulse"
     runs: {PD: pd_120deg, LQ: lq_120deg}
     panels:
       - {title: "body 3 (arm tip), theta1 + theta2 + theta3", signal: plant.theta_tip, unit: deg, quantity: body 3 angle}
@@ -39,8 +39,8 @@ figures:
       - {title: "body 1, theta1", signal: "plant.x[1]", unit: deg, quantity: body 1 angle}
       - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s, quantity: wheel speed}
 
-  - name: fig11_lq_vs_lqi_3deg
-    title: "Fig. 11 at 3 deg/s: LQ and LQI"
+  - name: lq_vs_lqi_3deg
+    title: "LQ and LQI at 3 deg/s (our run; the paper's Fig. 11 is at 120 deg/s)"
     runs: {LQ: lq_3deg, LQI: lqi_3deg}
     panels:
       - {title: "body 3 (arm tip), theta1 + theta2 + theta3", signal: plant.theta_tip, unit: deg, quantity: body 3 angle}
