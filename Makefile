@@ -8,7 +8,7 @@ STAMP   := $(VENV)/.installed
 # User values (NAME, FORCE) never reach a shell as text: `quoted` gives the variable's raw
 # value (not expanded by make, so `$(shell ...)` stays text) inside single quotes, and they
 # are not exported (make would expand them for the environment).
-unexport NAME FORCE STRICT
+unexport NAME FORCE STRICT BROWSER
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
 
@@ -16,21 +16,35 @@ name_arg = $(if $(value NAME),$(call quoted,NAME))
 
 venv: $(STAMP)
 
+# First use: say what is installed and roughly how long it takes, then let pip print each
+# package as it goes (a silent pip looks like a hung command for minutes).
 $(STAMP): requirements.lock pyproject.toml
+	@echo "First use: installing the pinned libraries of requirements.lock into $(VENV)/"
+	@echo "  ($$(grep -c '==' requirements.lock) packages: casadi, numpy, scipy, fmpy, matplotlib, dask, pinocchio, ..."
+	@echo "   about 1.5 GB; about 4 minutes on a 2-core machine with an empty pip cache)"
+	@echo "[1/3] virtual environment $(VENV)/"
 	$(PY) -m venv $(VENV)
-	$(PYTHON) -m pip install --quiet --upgrade pip==23.2.1
-	$(PYTHON) -m pip install --quiet -r requirements.lock
+	@echo "[2/3] pip 23.2.1"
+	$(PYTHON) -m pip install --progress-bar on --upgrade pip==23.2.1
+	@echo "[3/3] the pinned libraries (pip prints each one)"
+	$(PYTHON) -m pip install --progress-bar on -r requirements.lock
 	touch $@
+	@echo "installed; later runs skip this step"
 
+# BROWSER=0 skips the browser test (it then says so in pytest's summary) and installs nothing.
 test: $(STAMP) browser
-	$(PYTHON) -m pytest -q
+	COSIM_BROWSER=$(if $(filter 0,$(value BROWSER)),0,1) $(PYTHON) -m pytest -q
 
 # The browser test (tests/test_report.py) renders a report in Debian's chromium, headless:
-# installed here when missing (as root, from Debian's archive); where it cannot be, the test
-# skips and says why.
+# installed here when missing (as root, from Debian's archive), after saying so; where it
+# cannot be, the test skips and says why. BROWSER=0: nothing is installed, the test skips.
 browser:
-	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
-	{ echo "installing chromium for the browser test (apt-get install -y chromium)"; \
+	@if [ "$(filter 0,$(value BROWSER))" = 0 ]; then \
+	  echo "BROWSER=0: chromium is not installed and the browser test skips"; exit 0; fi; \
+	command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	{ echo "make test renders the report in a real browser: chromium is missing, so it is"; \
+	  echo "installed now with apt-get (as root, from Debian's archive; a few hundred MB, a"; \
+	  echo "minute or two). Run 'make test BROWSER=0' to skip the browser test instead."; \
 	  { DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null 2>&1 || \
 	    { apt-get update -q >/dev/null 2>&1 && \
 	      DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }; } || \

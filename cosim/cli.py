@@ -140,7 +140,8 @@ def cmd_list_claims(args) -> int:
     from .master import MasterError
     from .scenario import ScenarioError
     try:
-        rows = claims_table(args.out, run_missing=not args.no_run)
+        from .runner import run_and_write
+        rows = claims_table(args.out, run=None if args.no_run else run_and_write)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
@@ -344,7 +345,7 @@ def main(argv=None) -> int:
     ex.set_defaults(fn=cmd_export_ssp)
     args = ap.parse_args(argv)
     from .analysis.results_dir import ResultsError
-    from .master import interrupt
+    from . import interrupt
     try:
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
         # inside a ctypes callback would be dropped); results are then left as they were

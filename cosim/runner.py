@@ -32,3 +32,11 @@ def run(scenario, progress=None, analyse=True, engine="c") -> Result:
 def run_scenario(path, progress=None, analyse=True, engine="c") -> Result:
     """Alias of `run` for a scenario path (the name older callers use)."""
     return run(path, progress=progress, analyse=analyse, engine=engine)
+
+
+def run_and_write(scenario_file, out_root="results") -> Path:
+    """One whole judged run written as `cosim run` writes it (results/<name>/): what the
+    claims table asks for when a scenario's stored results are missing or stale."""
+    from .analysis.report import write_results
+    plan = load_plan(Path(scenario_file))
+    return write_results(plan, run(plan, progress=False), out_root)

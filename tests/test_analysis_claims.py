@@ -179,7 +179,7 @@ def test_claims_table_reads_stored_runs_and_judges_cross_run_claims(tmp_path):
         "paper: seed 009\nclaims:\n"
         "  - {runs: [slow, fast], metric: settling_time, signal: plant.y, reference: 1,\n"
         "     band: 5%, about: 1.5, tol: 0.1, claim: \"fast settles 1.5 s sooner\"}\n")
-    rows = C.claims_table(out, run_missing=False, scenarios_dir=sc_dir)
+    rows = C.claims_table(out, scenarios_dir=sc_dir)      # nothing runs: no runner given
     assert len(rows) == 1
     r = rows[0]
     assert r["paper"] == "seed 009" and r["scenarios"] == ["slow", "fast"]

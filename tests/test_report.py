@@ -3,12 +3,13 @@ self-contained, byte-identical when rebuilt from unchanged results, rebuilt only
 content changed, and renders in a real browser (Debian's chromium, headless): a screenshot
 that is not blank, every image loaded, no console message, nothing fetched from the network.
 
-`make test` installs chromium when it is missing (apt-get install -y chromium); the browser
-test skips, saying why, only where no browser is installed.
+`make test` installs chromium when it is missing (apt-get install -y chromium), saying so first;
+the browser test skips, saying why, where no browser is installed or with `make test BROWSER=0`.
 """
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -149,6 +150,9 @@ def test_a_changed_scenario_file_is_run_again_and_only_it(project):
 
 
 def _chromium():
+    if os.environ.get("COSIM_BROWSER") == "0":
+        pytest.skip("BROWSER=0 (make test BROWSER=0): the browser test is skipped on request "
+                    "and chromium was not installed")
     for name in ("chromium", "chromium-browser"):
         path = shutil.which(name)
         if path:

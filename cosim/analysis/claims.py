@@ -3,7 +3,8 @@
 One API for the report and for `python -m cosim list --claims`:
 
     from cosim.analysis.claims import claims_table, counts
-    rows = claims_table(out_root="results", run_missing=True)
+    from cosim.runner import run_and_write
+    rows = claims_table(out_root="results", run=run_and_write)
     # each row: {"paper": "seed 000", "scenarios": ["dip_lqr_ic1"], "expect": "...",
     #            "computed": "settling_time(plant.y) ... below 3 s",
     #            "kind": "claim" | "fit" | "check", "paper_value": 2.5 | "about 2.5 s" | None,
@@ -13,9 +14,9 @@ One API for the report and for `python -m cosim list --claims`:
     print(counts_by_paper(rows))    # {"seed 000": {...}, ...}
 
 A scenario's rows come from its results/<name>/<name>.json; a scenario whose results are
-missing, older than its file, or written before the verdicts had a `status` is run first
-(cosim.runner.run, one whole judged run, results written as `cosim run` writes them). With
-run_missing=False such a scenario gives rows of status "not_run".
+missing, older than its file, or written before the verdicts had a `status` is run first by
+the `run` callable the caller gives (cosim.runner.run_and_write: this module judges, it does
+not run anything itself). Without `run` such a scenario gives rows of status "not_run".
 
 Cross-run claims compare two runs (LQI settles 1.7 s sooner than LQ; LQR and ANFIS give the
 same response): they live in scenarios/claims/<paper>.yaml, e.g.
@@ -138,16 +139,6 @@ def _stale(scenario_file: Path, name: str, out_root) -> bool:
     except ValueError:
         return True
     return any("status" not in v for v in doc.get("expectations", []))
-
-
-def _run(scenario_file: Path, out_root) -> None:
-    """One whole judged run, written as `cosim run` writes it."""
-    from ..master import load_plan
-    from ..runner import run
-    from .report import write_results
-    plan = load_plan(scenario_file)
-    res = run(plan, progress=False)
-    write_results(plan, res, out_root)
 
 
 def read_csv(name, out_root):
@@ -278,23 +269,23 @@ def _row(paper, names, v):
             "status": v.get("status", "not_run"), "note": note}
 
 
-def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) -> list[dict]:
+def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS) -> list[dict]:
     """Every expectation of scenarios/*.yaml and scenarios/claims/*.yaml as a row (see the
-    module docstring). Runs the scenarios whose results are missing or stale when
-    run_missing; otherwise their rows say status "not_run". A scenario file that does not
-    load raises ScenarioError (file:line)."""
+    module docstring). run(scenario_file, out_root) runs a scenario whose results are missing
+    or stale (cosim.runner.run_and_write); without it their rows say status "not_run". A
+    scenario file that does not load raises ScenarioError (file:line)."""
     scenarios_dir = Path(scenarios_dir)
     rows, available = [], {}
     for p in sorted(scenarios_dir.glob("*.yaml")):
         sc = load_scenario(p)
         if _stale(p, sc.name, out_root):
-            if not run_missing:
+            if run is None:
                 rows += [{"paper": _paper_of(sc.paper), "scenarios": [sc.name],
                           "expect": e.claim, "computed": e.describe(), "kind": e.kind,
                           "paper_value": e.paper_value, "ours": "not run", "status": "not_run",
                           "note": e.known_disagreement or ""} for e in sc.expect]
                 continue
-            _run(p, out_root)
+            run(p, out_root)
         available[sc.name] = p
         doc = json.loads(_json_path(sc.name, out_root).read_text())
         rows += [_row(_paper_of(sc.paper), [sc.name], v) for v in doc["expectations"]]

@@ -58,7 +58,7 @@ def write_json(plan, res, path: Path):
 def write_results(plan, res, out_root="results") -> Path:
     """results/<name>/ as a whole: written into a temporary folder beside it and swapped in
     when complete (see results_dir); the caller holds results_dir.locked(out_root, name)."""
-    from ..master import interrupt
+    from .. import interrupt
     from .plots import plot_result
     from .results_dir import discard, publish, staging
     name = plan.scenario.name

@@ -17,7 +17,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..master.interrupt import deferred
+from ..interrupt import deferred
 
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100

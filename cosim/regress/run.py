@@ -188,7 +188,7 @@ def main(argv=None) -> int:
         for n in names:
             if name_problem(n):
                 raise bad_name_error(n, name_problem(n))
-        from cosim.master import interrupt
+        from cosim import interrupt
         with interrupt.handling():
             if argv[0] == "check":
                 return check(names)
@@ -200,7 +200,7 @@ def main(argv=None) -> int:
         print(e, file=sys.stderr)
         return 2
     except BaseException as e:
-        from cosim.master.interrupt import Interrupted
+        from cosim.interrupt import Interrupted
         if isinstance(e, (Interrupted, KeyboardInterrupt)):
             print("interrupted: the reference being written, if any, is unchanged",
                   file=sys.stderr)
