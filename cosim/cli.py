@@ -8,11 +8,23 @@ known disagreements fail too, and so do those that now hold (their note is out o
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
 
 SCENARIOS = Path("scenarios")
+
+
+def _positive(text: str) -> float:
+    import argparse
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 1 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a number above 1")
+    return v
 
 
 def _path(arg: str) -> Path:
@@ -223,6 +235,27 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_margin(args) -> int:
+    """The largest communication step at which a scenario's claims all hold, and where its
+    controllers' sampled loops stop being stable (cosim/margin.py)."""
+    from .margin import margin
+    from .master import MasterError
+    from .scenario import ScenarioError
+    rc = 0
+    for arg in args.scenarios:
+        try:
+            m = margin(_path(arg), max_factor=args.max_factor, iterations=args.iterations)
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            return 2
+        except MasterError as e:
+            print(f"{arg}: run failed: {e}", file=sys.stderr)
+            rc = 1
+            continue
+        print("\n".join(m.lines()))
+    return rc
+
+
 def cmd_compare(args) -> int:
     """Overlay two or more runs that recorded the same signals (seed 002's Fig. 11:
     lq_120deg lqi_120deg) into results/compare_<a>_vs_<b>.png."""
@@ -330,6 +363,14 @@ def main(argv=None) -> int:
     p.add_argument("scenarios", nargs="+")
     p.add_argument("--out", default="results")
     p.set_defaults(fn=cmd_plot)
+    mg = sub.add_parser("margin", help="largest communication step at which every claim still "
+                                      "holds, and where the sampled loop goes unstable")
+    mg.add_argument("scenarios", nargs="+")
+    mg.add_argument("--max-factor", type=_positive, default=1024.0,
+                    help="search steps up to this multiple of the scenario's step (1024)")
+    mg.add_argument("--iterations", type=int, default=5,
+                    help="bisection steps after the doubling (5: within 15 %%)")
+    mg.set_defaults(fn=cmd_margin)
     cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")
     cp.add_argument("scenarios", nargs="+")
     cp.add_argument("--signals", nargs="*", help="labels to overlay, e.g. plant.phi_dot")
