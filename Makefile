@@ -98,7 +98,7 @@ report: $(STAMP)
 # (one worker per core); results/<sweep>/ holds the table (CSV, Parquet) and the picture.
 # A rerun reuses every finished point (Ctrl-C keeps them too).
 sweeps: $(STAMP)
-	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_tuned_ic1)
+	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_paper_ic1 dip_anfis_tuned_ic1)
 	$(PYTHON) -m cosim sweep dip_payload_range
 	$(PYTHON) -m cosim sweep dip_working_range
 

@@ -173,7 +173,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     absent = missing_sweeps(out_root, scenarios_dir)
     if absent:
         log(f"  sweeps not in {out_root}/ yet: {', '.join(absent)}; `make sweeps` adds them "
-            f"(about 20 s on 2 cores), then `make report` shows them")
+            f"(a minute or two on 2 cores), then `make report` shows them")
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent)

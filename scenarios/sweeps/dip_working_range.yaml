@@ -1,12 +1,12 @@
-# Seed 000's working range, as a map: LQR against the two ANFIS controllers from every
-# initial (theta, phi) of a grid (cart at 0.1 m, payload R(3)); colour = settling time of
-# both link angles (0.01 rad band), grey crosses = not balanced.
+# Seed 000's working range, as a map: LQR against the three ANFIS gain sets (unit, the
+# paper's, our GA's) from every initial (theta, phi) of a grid (cart at 0.1 m, payload R(3));
+# colour = settling time of both link angles (0.01 rad band), grey crosses = not balanced.
 #   python -m cosim sweep dip_working_range        (or: make sweeps)
 #   -> results/dip_working_range/dip_working_range.{csv,parquet,png}
 sweep:
   name: dip_working_range
   description: "DIP working range: settling time from initial (theta, phi)"
-  scenarios: [dip_lqr_ic1, dip_anfis_ic1, dip_anfis_tuned_ic1]
+  scenarios: [dip_lqr_ic1, dip_anfis_ic1, dip_anfis_paper_ic1, dip_anfis_tuned_ic1]
   vary:
     plant.theta: "0:0.3:13 rad"
     plant.phi: "-0.3:0:13 rad"
