@@ -134,7 +134,8 @@ def cmd_list(args) -> int:
             sc = load(p)
             comps = ", ".join(f"{c.fmu.stem}({c.interface})" for c in sc.components.values())
             n = {k: sum(e.kind == k for e in sc.expect) for k in ("claim", "fit", "check")}
-            kinds = ", ".join(f"{v} {k}s" for k, v in n.items() if v) or "no expectations"
+            kinds = ", ".join(f"{v} {k}{'s' if v != 1 else ''}" for k, v in n.items()
+                              if v) or "no expectations"
             rows.append((sc.name, f"{sc.stop_time:g} s", comps, kinds, sc.description[:60]))
         except ScenarioError as e:
             rows.append((p.stem, "", "INVALID", "", str(e)[:70]))
