@@ -254,6 +254,8 @@ def cmd_margin(args) -> int:
             rc = 1
             continue
         print("\n".join(m.lines()))
+        from .margin import store
+        print(f"  stored in {store(m, _path(arg), args.out)} (the report shows it)")
     return rc
 
 
@@ -371,6 +373,7 @@ def main(argv=None) -> int:
                     help="search steps up to this multiple of the scenario's step (1024)")
     mg.add_argument("--iterations", type=int, default=5,
                     help="bisection steps after the doubling (5: within 15 %%)")
+    mg.add_argument("--out", default="results", help="results directory (margins/ inside)")
     mg.set_defaults(fn=cmd_margin)
     cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")
     cp.add_argument("scenarios", nargs="+")

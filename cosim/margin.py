@@ -13,7 +13,10 @@ Two numbers per scenario:
 The first is measured on the nonlinear co-simulation, the second is the linear prediction:
 a claim may fail before the loop goes unstable (accuracy) or, for a controller integrated
 with the plant (model exchange), the sampled-loop bound says what a sampled deployment would
-need. Each run takes a few seconds; a margin search takes about 10-15 runs.
+need. Each run takes a few seconds; a margin search takes about 10-15 runs. The result is
+stored in results/margins/<name>.json with the content key of the scenario (its bytes, tables
+and FMUs, as the report's cache): the report shows it beside the scenario's runs while the
+key still matches.
 """
 from __future__ import annotations
 
@@ -56,6 +59,53 @@ class Margin:
                            f"{_s(bad)} (linearised, zero-order hold)")
         out.append(f"  ({self.runs} runs)")
         return out
+
+
+    def summary(self) -> str:
+        """One line for the report."""
+        parts = []
+        if self.claims:
+            parts.append(f"claims hold up to h = {_s(self.holds_up_to)}"
+                         + (f" (one fails at {_s(self.fails_at)})" if self.fails_at else
+                            " (the largest step tried)"))
+        for ctrl, (ok, bad) in self.sampled.items():
+            parts.append(f"sampled {ctrl} " + (f"unstable from {_s(bad)}" if bad else
+                                               f"stable up to {_s(ok)}"))
+        return "; ".join(parts) or "no claim holds at the nominal step"
+
+
+def store(m: "Margin", scenario_file, out_root="results") -> Path:
+    """results/margins/<name>.json (atomic, 0644) with the scenario's content key."""
+    import json
+    import os
+    import tempfile
+    from .report.cache import content_key
+    d = Path(out_root) / "margins"
+    d.mkdir(parents=True, exist_ok=True)
+    doc = {"key": content_key(Path(scenario_file)), "summary": m.summary(),
+           "lines": m.lines(), "holds_up_to": m.holds_up_to, "fails_at": m.fails_at,
+           "sampled": {k: list(v) for k, v in m.sampled.items()}}
+    fd, tmp = tempfile.mkstemp(prefix=f".{m.scenario}.", dir=d)
+    with os.fdopen(fd, "w") as f:
+        json.dump(doc, f, indent=1)
+    os.chmod(tmp, 0o644)
+    path = d / f"{m.scenario}.json"
+    os.replace(tmp, path)
+    return path
+
+
+def stored_summary(scenario_file, out_root="results") -> str | None:
+    """The stored margin's line while the scenario's content is unchanged, else None."""
+    import json
+    from .report.cache import content_key
+    f = Path(out_root) / "margins" / f"{Path(scenario_file).stem}.json"
+    try:
+        doc = json.loads(f.read_text())
+        return doc["summary"] if doc.get("key") == content_key(Path(scenario_file)) else None
+    except (OSError, ValueError, KeyError):
+        return None
+    except Exception:           # an unreadable scenario: nothing to show
+        return None
 
 
 def _s(h) -> str:

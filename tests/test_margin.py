@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import pytest
 
 from cosim.control.sampling import check_sampled
-from cosim.margin import holding_claims, margin, sampled_margins
+from cosim.margin import holding_claims, margin, sampled_margins, store, stored_summary
 from tests.master_models import build as build_test_fmu
 
 LOOP = """
@@ -42,6 +42,11 @@ def test_the_claim_margin_brackets_the_step_where_a_claim_stops_holding(tmp_path
     assert "settles fast" not in holding_claims(f, m.fails_at)           # and fails
     assert m.failed == ["settles fast"]
     assert "every claim holds up to h =" in "\n".join(m.lines())
+    # stored for the report while the scenario is unchanged
+    store(m, f, tmp_path / "results")
+    assert stored_summary(f, tmp_path / "results").startswith("claims hold up to h = ")
+    f.write_text(f.read_text().replace("below: 0.6", "below: 0.7"))
+    assert stored_summary(f, tmp_path / "results") is None
 
 
 def test_the_sampled_margin_of_the_coaxial_lq_is_between_50_and_100_us():

@@ -124,6 +124,7 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert set(modes.values()) == {0o644}, modes
     # a committed sweep that has not run yet: the page and the log say which command adds it
     assert "Not run yet: other_sweep" in text and "make sweeps" in text
+    assert "not computed: python -m cosim margin loop_a" in text      # the step-margin column
     assert any("other_sweep" in line and "make sweeps" in line for line in logs)
     assert "http://" not in text and "https://" not in text and "<script" not in text
     guid = json.loads((project / "results/loop_a/loop_a.json").read_text())  # a run was written

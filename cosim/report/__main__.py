@@ -176,10 +176,22 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
             f"(a minute or two on 2 cores), then `make report` shows them")
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
-                     fmus, out_root, run_files=run_files, missing_sweeps=absent)
+                     fmus, out_root, run_files=run_files, missing_sweeps=absent,
+                     margins=_margins(files, out_root))
     _write_text(report_dir / "index.html", page)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"
+
+
+def _margins(files, out_root) -> dict:
+    """{scenario: `cosim margin`'s stored line} for the scenarios whose margin is current."""
+    from ..margin import stored_summary
+    out = {}
+    for f in files:
+        line = stored_summary(f, out_root)
+        if line:
+            out[f.stem] = line
+    return out
 
 
 def _components(f):

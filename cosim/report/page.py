@@ -121,13 +121,14 @@ def claims_table_md(rows) -> str:
 
 
 def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=None,
-          missing_sweeps=()) -> tuple[str, str]:
+          missing_sweeps=(), margins=None) -> tuple[str, str]:
     """(index.html text, claims.md text).
 
     papers: [{key, title, rows, figures: [(FigureSpec, png path or None, problem)], scenarios}]
     sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
     fmus: [(name, guid, sha256)]; run_files: {scenario: [its files copied into report/runs/]};
-    missing_sweeps: committed sweeps with no results yet. Every link is relative and inside
+    missing_sweeps: committed sweeps with no results yet; margins: {scenario: the stored
+    `cosim margin` line, while current}. Every link is relative and inside
     report_dir, so the folder works when moved. Nothing about this build (what ran, when) goes in: the page
     depends on the results alone."""
     rd = Path(report_dir)
@@ -179,12 +180,14 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
                      f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}'
                      f'{_e(src)}declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
         h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
-                 '<th>files</th></tr>')
+                 '<th>files</th><th>step margin</th></tr>')
         for name, doc in p["scenarios"]:
             links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
                              for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
-            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td></tr>')
+            mg = (margins or {}).get(name) or f"not computed: python -m cosim margin {name}"
+            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td>'
+                     f'<td class="small">{_e(mg)}</td></tr>')
         h.append('</table>')
     if sweeps or missing_sweeps:
         h.append('<h2 id="sweeps">Sweeps</h2>')
