@@ -130,19 +130,21 @@ def _repeats(sc, ctrl, entry):
         return {n: fns[n](t) for n in inputs}
 
     def changes_after(t0):
+        """The first grid time after t0 at which an input differs from its value at t0."""
         v0 = values(t0)
         for t in grid[grid > t0]:
             if any(v is None or not _close(v, v0[n]) for n, v in values(t).items()):
                 return float(t)
         return math.inf
     t0 = 0.0
-    at_rest = not start or all(_close(v, 0.0) for v in start.values() if not isinstance(v, list))
+    at_rest = all(_close(v, 0.0) for v in start.values() if not isinstance(v, list))
     if at_rest and all(_close(v, 0.0) for v in values(0.0).values()):
-        t0 = changes_after(0.0)
-        if not math.isfinite(t0):
+        # resting with zero inputs is an equilibrium: the run starts when an input changes
+        first = changes_after(0.0)
+        if not math.isfinite(first):
             return None
-        t0 = float(grid[max(0, np.searchsorted(grid, t0) - 1)]) if t0 > 0 else 0.0
-        t0 = _change_time(fns, inputs, t0, grid)
+        before = float(grid[max(0, int(np.searchsorted(grid, first)) - 1)])
+        t0 = _change_time(fns, inputs, before, grid)
     now = values(t0 + 1e-9)
     if any(not _close(now[n], v) for n, v in inputs.items()):
         return None
