@@ -8,11 +8,23 @@ known disagreements fail too, and so do those that now hold (their note is out o
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
 
 SCENARIOS = Path("scenarios")
+
+
+def _positive(text: str) -> float:
+    import argparse
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 1 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a number above 1")
+    return v
 
 
 def _path(arg: str) -> Path:
@@ -121,8 +133,9 @@ def cmd_list(args) -> int:
         try:
             sc = load(p)
             comps = ", ".join(f"{c.fmu.stem}({c.interface})" for c in sc.components.values())
-            n_fit = sum(e.kind == "fit" for e in sc.expect)
-            kinds = f"{len(sc.expect) - n_fit} claims" + (f", {n_fit} fits" if n_fit else "")
+            n = {k: sum(e.kind == k for e in sc.expect) for k in ("claim", "fit", "check")}
+            kinds = ", ".join(f"{v} {k}{'s' if v != 1 else ''}" for k, v in n.items()
+                              if v) or "no expectations"
             rows.append((sc.name, f"{sc.stop_time:g} s", comps, kinds, sc.description[:60]))
         except ScenarioError as e:
             rows.append((p.stem, "", "INVALID", "", str(e)[:70]))
@@ -133,22 +146,29 @@ def cmd_list(args) -> int:
 
 
 def cmd_list_claims(args) -> int:
-    """Counts of claims (reproduced out of sample, depending on the band, known
-    disagreements, failing) and fits over every scenario and cross-run claim; runs the
-    scenarios whose results are missing or stale unless --no-run."""
-    from .analysis.claims import claims_table, counts
+    """Counts of the papers' claims per paper (reproduced out of sample, fragile, known
+    disagreements, failing), then fits and our own checks apart, over every scenario and
+    cross-run claim; runs the scenarios whose results are missing or stale unless --no-run."""
+    from .analysis.claims import claims_table, counts, counts_by_paper
     from .master import MasterError
     from .scenario import ScenarioError
     try:
-        rows = claims_table(args.out, run_missing=not args.no_run)
+        from .runner import run_and_write
+        rows = claims_table(args.out, run=None if args.no_run else run_and_write)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
     except MasterError as e:
         print(f"run failed: {e}", file=sys.stderr)
         return 1
-    for k, v in counts(rows).items():
-        print(f"{k:26s} {v}")
+    per = counts_by_paper(rows)
+    total = counts(rows)
+    cols = list(per) + ["all"]
+    print(f"{'':28s}" + "".join(f"{c:>10s}" for c in cols))
+    for k in total:
+        print(f"{k:28s}" + "".join(f"{(per[c] if c in per else total)[k]:>10d}" for c in cols))
+    print("(a claim is a paper's statement on a run its design never saw; a fit is one the "
+          "design saw; a check is ours: neither counts as reproduced)")
     bad = [r for r in rows if r["status"] not in ("holds", "not_run")]
     if bad:
         print("\nnot reproduced as stated:")
@@ -214,6 +234,29 @@ def cmd_plot(args) -> int:
         os.replace(tmp, p)
         print(p)
     return 0
+
+
+def cmd_margin(args) -> int:
+    """The largest communication step at which a scenario's claims all hold, and where its
+    controllers' sampled loops stop being stable (cosim/margin.py)."""
+    from .margin import margin
+    from .master import MasterError
+    from .scenario import ScenarioError
+    rc = 0
+    for arg in args.scenarios:
+        try:
+            m = margin(_path(arg), max_factor=args.max_factor, iterations=args.iterations)
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            return 2
+        except MasterError as e:
+            print(f"{arg}: run failed: {e}", file=sys.stderr)
+            rc = 1
+            continue
+        print("\n".join(m.lines()))
+        from .margin import store
+        print(f"  stored in {store(m, _path(arg), args.out)} (the report shows it)")
+    return rc
 
 
 def cmd_compare(args) -> int:
@@ -313,7 +356,8 @@ def main(argv=None) -> int:
     n.set_defaults(fn=cmd_needs)
     ls = sub.add_parser("list", help="list the scenarios in scenarios/")
     ls.add_argument("--claims", action="store_true",
-                    help="count claims reproduced out of sample, known disagreements and fits "
+                    help="count the papers' claims reproduced out of sample per paper, fits and "
+                         "checks apart "
                          "(runs scenarios whose results are missing or stale)")
     ls.add_argument("--no-run", action="store_true", help="with --claims: run nothing")
     ls.add_argument("--out", default="results")
@@ -322,6 +366,15 @@ def main(argv=None) -> int:
     p.add_argument("scenarios", nargs="+")
     p.add_argument("--out", default="results")
     p.set_defaults(fn=cmd_plot)
+    mg = sub.add_parser("margin", help="largest communication step at which every claim still "
+                                      "holds, and where the sampled loop goes unstable")
+    mg.add_argument("scenarios", nargs="+")
+    mg.add_argument("--max-factor", type=_positive, default=1024.0,
+                    help="search steps up to this multiple of the scenario's step (1024)")
+    mg.add_argument("--iterations", type=int, default=5,
+                    help="bisection steps after the doubling (5: within 15 %%)")
+    mg.add_argument("--out", default="results", help="results directory (margins/ inside)")
+    mg.set_defaults(fn=cmd_margin)
     cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")
     cp.add_argument("scenarios", nargs="+")
     cp.add_argument("--signals", nargs="*", help="labels to overlay, e.g. plant.phi_dot")
@@ -337,7 +390,7 @@ def main(argv=None) -> int:
     ex.set_defaults(fn=cmd_export_ssp)
     args = ap.parse_args(argv)
     from .analysis.results_dir import ResultsError
-    from .master import interrupt
+    from . import interrupt
     try:
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
         # inside a ctypes callback would be dropped); results are then left as they were

@@ -3,17 +3,20 @@
 One API for the report and for `python -m cosim list --claims`:
 
     from cosim.analysis.claims import claims_table, counts
-    rows = claims_table(out_root="results", run_missing=True)
+    from cosim.runner import run_and_write
+    rows = claims_table(out_root="results", run=run_and_write)
     # each row: {"paper": "seed 000", "scenarios": ["dip_lqr_ic1"], "expect": "...",
-    #            "kind": "claim" | "fit", "paper_value": 2.5 | "about 2.5 s" | None,
+    #            "computed": "settling_time(plant.y) ... below 3 s",
+    #            "kind": "claim" | "fit" | "check", "paper_value": 2.5 | "about 2.5 s" | None,
     #            "ours": "2.43 s", "status": "holds" | "fails" | "known_disagreement" |
-    #            "known_disagreement_now_holds" | "depends_on_band", "note": "..."}
-    print(counts(rows))
+    #            "known_disagreement_now_holds" | "fragile", "note": "..."}
+    print(counts(rows))             # paper claims only; fits and checks counted apart
+    print(counts_by_paper(rows))    # {"seed 000": {...}, ...}
 
 A scenario's rows come from its results/<name>/<name>.json; a scenario whose results are
-missing, older than its file, or written before the verdicts had a `status` is run first
-(cosim.runner.run, one whole judged run, results written as `cosim run` writes them). With
-run_missing=False such a scenario gives rows of status "not_run".
+missing, older than its file, or written before the verdicts had a `status` is run first by
+the `run` callable the caller gives (cosim.runner.run_and_write: this module judges, it does
+not run anything itself). Without `run` such a scenario gives rows of status "not_run".
 
 Cross-run claims compare two runs (LQI settles 1.7 s sooner than LQ; LQR and ANFIS give the
 same response): they live in scenarios/claims/<paper>.yaml, e.g.
@@ -50,8 +53,8 @@ import numpy as np
 from ..scenario import ScenarioError
 from ..scenario import load as load_scenario
 from ..scenario.errors import did_you_mean
-from ..scenario.schema import ALT_BAND, DEFAULT_BAND, _Checker, _mappings, band_fraction, \
-    expect_item
+from ..scenario.in_sample import in_sample_message, overlaps, seen_intervals
+from ..scenario import Checker, expect_item, mappings
 from ..scenario.yamlnodes import load_yaml
 from . import expect as X
 
@@ -59,7 +62,8 @@ SCENARIOS = Path("scenarios")
 CLAIMS_DIR = SCENARIOS / "claims"
 COMBINE = ("difference", "ratio", "signal_difference")
 STATUSES = ("holds", "fails", "known_disagreement", "known_disagreement_now_holds",
-            "depends_on_band", "not_run")
+            "fragile", "not_run")
+FRAGILE = ("fragile",)    # verdicts that move with the band or the window's end
 
 
 # --- cross-run claim files -------------------------------------------------------------
@@ -69,7 +73,7 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
     file:line for a mistake (unknown key, unknown scenario, bad expectation)."""
     path = Path(path)
     file = str(path)
-    c = _Checker(file)
+    c = Checker(file)
     try:
         doc = load_yaml(path.read_text(), file)
     except OSError as err:
@@ -80,7 +84,7 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
     paper = c.string(doc["paper"], doc.line_of("paper"), "paper")
     known = sorted(p.stem for p in path.parent.parent.glob("*.yaml"))
     out = []
-    for ln, item in _mappings(c, doc["claims"], doc.line_of("claims"), "claims",
+    for ln, item in mappings(c, doc["claims"], doc.line_of("claims"), "claims",
                               "{runs: [a, b], combine, metric, signal, ...}", "a claim"):
         if "runs" not in item:
             c.fail(ln, "a cross-run claim needs runs: [scenario_a, scenario_b]")
@@ -97,8 +101,23 @@ def load_claims(path) -> tuple[str, list[tuple[list[str], str, object]]]:
         spec = expect_item(c, item, ln, math.inf, extra_keys=("runs", "combine"))
         if spec.metric in ("balanced", "event_count"):
             c.fail(item.line_of("metric"), f"metric {spec.metric} does not compare two runs")
+        if spec.kind == "claim":
+            _refuse_in_sample(c, ln, runs, spec, path.parent.parent)
         out.append((list(runs), comb, spec))
     return paper, out
+
+
+def _refuse_in_sample(c, line, runs, spec, scenarios_dir):
+    """A cross-run claim on a window of a run its controller's design saw must be a fit."""
+    for r in runs:
+        f = Path(scenarios_dir) / f"{r}.yaml"
+        try:
+            sc = load_scenario(f)
+        except ScenarioError:
+            continue            # reported where that scenario is loaded itself
+        for ctrl, what, t0, t1 in seen_intervals(sc):
+            if overlaps(spec.window, sc.stop_time, t0, t1):
+                c.fail(line, f"run {r}: " + in_sample_message(ctrl, what, t0, t1))
 
 
 def claim_files(root=CLAIMS_DIR) -> list[Path]:
@@ -122,16 +141,6 @@ def _stale(scenario_file: Path, name: str, out_root) -> bool:
     return any("status" not in v for v in doc.get("expectations", []))
 
 
-def _run(scenario_file: Path, out_root) -> None:
-    """One whole judged run, written as `cosim run` writes it."""
-    from ..master import load_plan
-    from ..runner import run
-    from .report import write_results
-    plan = load_plan(scenario_file)
-    res = run(plan, progress=False)
-    write_results(plan, res, out_root)
-
-
 def read_csv(name, out_root):
     """results/<name>/<name>.csv -> (time, {label: values}, {label: unit}), checked against
     its JSON (a truncated or stale CSV is a ResultsError, not silently short data)."""
@@ -139,12 +148,14 @@ def read_csv(name, out_root):
     return read_signals(out_root, name)
 
 
-def _stored(name, out_root):
-    """A stored run as an object the verdict code reads (time, signals, units, failure)."""
+def _stored(name, out_root, scenario=None):
+    """A stored run as an object the verdict code reads (time, signals, units, failure, and
+    the scenario it ran, for where its inputs change)."""
     doc = json.loads(_json_path(name, out_root).read_text())
     t, sigs, units = read_csv(name, out_root)
     return SimpleNamespace(name=name, time=t, signals=sigs, units=units,
-                           failure=doc.get("failure"), diverged_at=doc.get("diverged_at"))
+                           failure=doc.get("failure"), diverged_at=doc.get("diverged_at"),
+                           scenario=scenario)
 
 
 # --- cross-run evaluation -------------------------------------------------------------------
@@ -202,12 +213,12 @@ def judge_cross(e, combine, a, b):
     failed = bool(a.failure or b.failure)
     value = cross_value(e, combine, a, b)
     holds = X._holds(e, value, failed)
-    band_values = None
-    if e.metric == "settling_time" and combine != "signal_difference" \
-            and band_fraction(e.options.get("band")) is not None:
-        band_values = {bd: value if bd == e.options["band"] else cross_value(e, combine, a, b, bd)
-                       for bd in (DEFAULT_BAND, ALT_BAND)}
-    v = X.verdict(e, value, holds, [r.text for r in e.signals], band_values, failed)
+    t = a.time if len(a.time) <= len(b.time) else b.time      # both runs must cover a window
+    variants = X.variant_values(e, t, lambda ev, band: cross_value(ev, combine, a, b, band),
+                                lambda t0, t1: min(X.steady_until(getattr(r, "scenario", None), t0, t1)
+                                                   for r in (a, b)))
+    v = X.verdict(e, value, holds, [r.text for r in e.signals], failed=failed,
+                  variants=variants)
     v["expect"] = f"{combine}[{a.name}, {b.name}]: {v['expect']}"
     if combine != "signal_difference" and v["unit"] and combine == "ratio":
         v["unit"] = ""
@@ -224,16 +235,24 @@ def _paper_of(text: str) -> str:
 def _fmt(v, unit):
     if isinstance(v, bool):
         return "true" if v else "false"
-    if v is None:
-        return "none"
+    if v is None:               # NaN, as the results JSON stores it
+        return "undefined"
     if isinstance(v, str):      # inf written to JSON as a string
         return v
     if isinstance(v, float) and math.isinf(v):
         return "inf" if v > 0 else "-inf"
+    if isinstance(v, float) and math.isnan(v):
+        return "undefined"          # e.g. the difference of two runs that never settle
     return f"{v:.4g}" + (f" {unit}" if unit else "")
 
 
 def _ours(v):
+    if v.get("variants"):      # a fragile verdict: the stated value and the ones that flip it
+        shown = ["as stated"] + list(v.get("flips_with") or [])
+        stated = f"as stated (band {v['band']})" if v.get("band") and "band " in \
+            " ".join(v["variants"]) else "as stated"
+        return ", ".join(f"{stated if k == 'as stated' else k}: {_fmt(v['variants'][k], v['unit'])}"
+                         for k in shown if k in v["variants"])
     if v.get("band_values"):
         return ", ".join(f"{b}: {_fmt(x, v['unit'])}" for b, x in v["band_values"].items())
     return _fmt(v["value"], v["unit"])
@@ -241,31 +260,32 @@ def _ours(v):
 
 def _row(paper, names, v):
     note = v.get("known_disagreement") or ""
-    if v.get("status") == "depends_on_band" and not note:
-        note = "depends on the band: " + _ours(v)
+    if v.get("status") == "fragile":
+        note = ("fragile, flips with " + " and ".join(v.get("flips_with") or []) + ": "
+                + _ours(v) + (f". {note}" if note else ""))
     return {"paper": paper, "scenarios": names, "expect": v["claim"] or v["expect"],
-            "check": v["expect"], "kind": v.get("kind", "claim"),
+            "computed": v["expect"], "kind": v.get("kind", "claim"),
             "paper_value": v.get("paper_value"), "ours": _ours(v),
             "status": v.get("status", "not_run"), "note": note}
 
 
-def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) -> list[dict]:
+def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS) -> list[dict]:
     """Every expectation of scenarios/*.yaml and scenarios/claims/*.yaml as a row (see the
-    module docstring). Runs the scenarios whose results are missing or stale when
-    run_missing; otherwise their rows say status "not_run". A scenario file that does not
-    load raises ScenarioError (file:line)."""
+    module docstring). run(scenario_file, out_root) runs a scenario whose results are missing
+    or stale (cosim.runner.run_and_write); without it their rows say status "not_run". A
+    scenario file that does not load raises ScenarioError (file:line)."""
     scenarios_dir = Path(scenarios_dir)
     rows, available = [], {}
     for p in sorted(scenarios_dir.glob("*.yaml")):
         sc = load_scenario(p)
         if _stale(p, sc.name, out_root):
-            if not run_missing:
+            if run is None:
                 rows += [{"paper": _paper_of(sc.paper), "scenarios": [sc.name],
-                          "expect": e.claim, "check": e.describe(), "kind": e.kind,
+                          "expect": e.claim, "computed": e.describe(), "kind": e.kind,
                           "paper_value": e.paper_value, "ours": "not run", "status": "not_run",
                           "note": e.known_disagreement or ""} for e in sc.expect]
                 continue
-            _run(p, out_root)
+            run(p, out_root)
         available[sc.name] = p
         doc = json.loads(_json_path(sc.name, out_root).read_text())
         rows += [_row(_paper_of(sc.paper), [sc.name], v) for v in doc["expectations"]]
@@ -274,26 +294,42 @@ def claims_table(out_root="results", run_missing=True, scenarios_dir=SCENARIOS) 
         for runs, comb, e in claims:
             if not all(r in available for r in runs):
                 rows.append({"paper": paper, "scenarios": runs, "expect": e.claim,
-                             "check": e.describe(), "kind": e.kind, "paper_value": e.paper_value,
+                             "computed": e.describe(), "kind": e.kind, "paper_value": e.paper_value,
                              "ours": "not run", "status": "not_run",
                              "note": e.known_disagreement or ""})
                 continue
-            a, b = (_stored(r, out_root) for r in runs)
+            a, b = (_stored(r, out_root, load_scenario(available[r])) for r in runs)
             rows.append(_row(paper, runs, judge_cross(e, comb, a, b)))
     return rows
 
 
+REPRODUCED = ("holds", "known_disagreement_now_holds")
+
+
 def counts(rows) -> dict:
-    """The headline numbers: claims tried, reproduced out of sample, depending on the band,
-    known disagreements, failing, fits, not run."""
+    """The headline numbers, of the papers' claims only: tried, reproduced out of sample,
+    fragile (the verdict moves with the window or the band), known disagreements, failing,
+    not run; then fits (a design saw them) and checks (ours), counted apart and never as
+    reproduced."""
     claims = [r for r in rows if r["kind"] == "claim"]
     st = [r["status"] for r in claims]
+    fits = [r for r in rows if r["kind"] == "fit"]
+    checks = [r for r in rows if r["kind"] == "check"]
     return {
-        "claims tried": sum(s != "not_run" for s in st),
-        "reproduced out of sample": sum(s in ("holds", "known_disagreement_now_holds") for s in st),
-        "depending on the band": st.count("depends_on_band"),
+        "paper claims tried": sum(s != "not_run" for s in st),
+        "reproduced out of sample": sum(s in REPRODUCED for s in st),
+        "fragile": sum(s in FRAGILE for s in st),
         "known disagreements": st.count("known_disagreement"),
         "failing": st.count("fails"),
-        "fits": sum(r["kind"] == "fit" for r in rows),
         "not run": st.count("not_run"),
+        "fits (not counted)": len(fits),
+        "fits holding": sum(r["status"] in REPRODUCED for r in fits),
+        "checks (ours, not counted)": len(checks),
+        "checks holding": sum(r["status"] in REPRODUCED for r in checks),
     }
+
+
+def counts_by_paper(rows) -> dict[str, dict]:
+    """counts() per paper, papers in name order."""
+    return {p: counts([r for r in rows if r["paper"] == p])
+            for p in sorted({r["paper"] for r in rows})}

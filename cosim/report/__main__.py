@@ -18,6 +18,7 @@ from pathlib import Path
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
+from .headlines import headlines
 from .page import write
 from .runs import load_run
 
@@ -36,18 +37,50 @@ def versions():
     return out
 
 
+FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 0600)
+
+
 def _write_text(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     with os.fdopen(fd, "w") as f:
         f.write(text)
+    os.chmod(tmp, FILE_MODE)
     os.replace(tmp, path)
 
 
 def _copy_if_changed(src: Path, dst: Path):
+    """Copy src to dst (atomically, mode 0644) unless dst already holds the same bytes."""
     dst.parent.mkdir(parents=True, exist_ok=True)
     if not dst.is_file() or dst.read_bytes() != src.read_bytes():
-        shutil.copyfile(src, dst)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
+        os.close(fd)
+        shutil.copyfile(src, tmp)
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, dst)
+    elif dst.stat().st_mode & 0o777 != FILE_MODE:
+        os.chmod(dst, FILE_MODE)
+
+
+def copy_run_files(out_root: Path, names, report_dir: Path) -> dict[str, list[Path]]:
+    """Each run's CSV, JSON and PNG copied into report/runs/<name>/, so that the report keeps
+    its links when it is moved or sent; copies of runs no longer shown are removed."""
+    runs_dir = report_dir / "runs"
+    kept, out = set(), {}
+    for n in names:
+        files = []
+        for ext in ("csv", "json", "png"):
+            src = Path(out_root) / n / f"{n}.{ext}"
+            if src.is_file():
+                dst = runs_dir / n / src.name
+                _copy_if_changed(src, dst)
+                files.append(dst)
+                kept.add(dst)
+        out[n] = files
+    for old in runs_dir.rglob("*") if runs_dir.is_dir() else []:
+        if old.is_file() and old not in kept:
+            old.unlink()
+    return out
 
 
 def sweeps(out_root: Path, scenario_names, report_dir: Path):
@@ -59,18 +92,28 @@ def sweeps(out_root: Path, scenario_names, report_dir: Path):
         pngs = sorted(d.glob("*.png"))       # the sweep's pictures, not its per-point files
         if not pngs:
             continue
-        copies = []
+        copies, data = [], []
         for p in pngs:
             dst = report_dir / "sweeps" / d.name / p.name
             _copy_if_changed(p, dst)
             copies.append(dst)
-        data = sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet"))
+        for f in sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet")):
+            dst = report_dir / "sweeps" / d.name / f.name     # the table travels with it
+            _copy_if_changed(f, dst)
+            data.append(dst)
         found.append((d.name, copies, data))
-    kept = {c for _, copies, _ in found for c in copies}
-    for old in (report_dir / "sweeps").rglob("*.png") if (report_dir / "sweeps").is_dir() else []:
-        if old not in kept:
+    kept = {c for _, copies, data in found for c in copies + data}
+    for old in (report_dir / "sweeps").rglob("*") if (report_dir / "sweeps").is_dir() else []:
+        if old.is_file() and old not in kept:
             old.unlink()
     return found
+
+
+def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
+    """The committed sweeps (scenarios/sweeps/*.yaml) with no pictures in results/ yet."""
+    sweeps_dir = Path(scenarios_dir) / "sweeps"
+    names = sorted(p.stem for p in sweeps_dir.glob("*.yaml")) if sweeps_dir.is_dir() else []
+    return [n for n in names if not list((Path(out_root) / n).glob("*.png"))]
 
 
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
@@ -91,6 +134,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         j = out_root / n / f"{n}.json"
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
+    heads = headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -100,6 +144,11 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         figs = []
         for fig in (pf.figures if pf else []):
             if only and not set(fig.runs.values()) <= set(only):
+                continue
+            if fig.image is not None:         # drawn elsewhere: copied as it is
+                png = fig_dir / f"{fig.name}.png"
+                _copy_if_changed(fig.image, png)
+                figs.append((fig, png, ""))
                 continue
             runs = {s: load_run(s, out_root, scenarios_dir) for s in fig.runs.values()}
             missing = [s for s, r in runs.items() if r is None]
@@ -114,18 +163,35 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         if not (figs or scen or prow):
             continue
         papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
-                       "figures": figs, "scenarios": scen})
+                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, [])})
     drawn = {png for p in papers for _, png, _ in p["figures"] if png is not None}
     for old in fig_dir.glob("*.png") if fig_dir.is_dir() else []:
         if old not in drawn:            # a figure no longer declared leaves the report
             old.unlink()
     used = sorted({Path(c.fmu) for f in files for c in _components(f)})
     fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
+    absent = missing_sweeps(out_root, scenarios_dir)
+    if absent:
+        log(f"  sweeps not in {out_root}/ yet: {', '.join(absent)}; `make sweeps` adds them "
+            f"(a minute or two on 2 cores), then `make report` shows them")
+    run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
-                     fmus, out_root)
+                     fmus, out_root, run_files=run_files, missing_sweeps=absent,
+                     margins=_margins(files, out_root))
     _write_text(report_dir / "index.html", page)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"
+
+
+def _margins(files, out_root) -> dict:
+    """{scenario: `cosim margin`'s stored line} for the scenarios whose margin is current."""
+    from ..margin import stored_summary
+    out = {}
+    for f in files:
+        line = stored_summary(f, out_root)
+        if line:
+            out[f.stem] = line
+    return out
 
 
 def _components(f):

@@ -23,12 +23,17 @@ table.claims th:nth-child(3){width:16%}table.claims th:nth-child(4){width:13%}
 table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
 table.claims th:nth-child(7){width:11%}table.claims th:nth-child(8){width:18%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
-.known_disagreement_now_holds{background:#dde9fb}.depends_on_band{background:#efe3f7}
-.fit{color:#555}.note{font-size:.92em;color:#333}
+.known_disagreement_now_holds{background:#dde9fb}.fragile{background:#efe3f7}
+.fit,.check{color:#555}.note{font-size:.92em;color:#333}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#333}
 code{font-size:.92em}.small{font-size:.85em;color:#444}
 """
+
+
+KIND_HEADINGS = (("claim", "the paper's claims"),
+                 ("fit", "fits: targets the design was tuned to (not counted)"),
+                 ("check", "our checks: not the paper's statements (not counted)"))
 
 
 def _e(x) -> str:
@@ -44,24 +49,33 @@ def _rel(path: Path, start: Path) -> str:
 
 
 def counts_line(rows) -> str:
+    """'paper claims: 20 reproduced of 31 tried, ...; fits ...; our checks ...' (only the
+    papers' claims are counted as reproduced)."""
     claims = [r for r in rows if r.get("kind", "claim") == "claim"]
     fits = [r for r in rows if r.get("kind") == "fit"]
-    s = f"claims: {outcome.summary_line(claims)}" if claims else "no claims"
+    checks = [r for r in rows if r.get("kind") == "check"]
+    if claims:
+        rep = sum(r.get("status") in ("holds", "known_disagreement_now_holds") for r in claims)
+        tried = sum(r.get("status") != "not_run" for r in claims)
+        s = f"paper claims: {rep} reproduced of {tried} tried ({outcome.summary_line(claims)})"
+    else:
+        s = "no paper claims"
     if fits:
-        s += f"; fits (targets a design was tuned to, not counted as reproduced): " \
-             f"{outcome.summary_line(fits)}"
+        s += f"; fits (the design saw them, not counted): {outcome.summary_line(fits)}"
+    if checks:
+        s += f"; our checks (not the paper's, not counted): {outcome.summary_line(checks)}"
     return s
 
 
 def claims_table_html(rows) -> str:
-    out = ['<table class="claims"><tr><th>scenario</th><th>claim</th><th>check</th><th>paper</th><th>ours</th>'
-           '<th>claim or fit</th><th>verdict</th><th>known disagreement</th></tr>']
+    out = ['<table class="claims"><tr><th>scenario</th><th>statement</th><th>computed</th><th>paper</th><th>ours</th>'
+           '<th>kind</th><th>verdict</th><th>known disagreement</th></tr>']
     for r in rows:
         st = r.get("status", "")
         kind = r.get("kind", "claim")
         out.append(
             f'<tr class="{_e(kind)}"><td>{_e(", ".join(r.get("scenarios") or []))}</td>'
-            f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("check", ""))}</code></td>'
+            f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("computed", ""))}</code></td>'
             f'<td class="num">{_e(_paper_value(r.get("paper_value")))}</td>'
             f'<td class="num">{_e(r.get("ours", ""))}</td><td>{_e(kind)}</td>'
             f'<td class="{_e(st)}">{_e(outcome.label(st))}</td>'
@@ -70,27 +84,52 @@ def claims_table_html(rows) -> str:
     return "\n".join(out)
 
 
+def headlines_html(rows) -> str:
+    out = ['<table class="headlines"><tr><th>headline</th><th>paper</th><th>ours</th>'
+           '<th>tolerance</th><th>verdict</th></tr>']
+    for r in rows:
+        st = r.get("status", "")
+        out.append(f'<tr><td>{_e(r["what"])}</td><td>{_e(r["paper_value"])}</td>'
+                   f'<td>{_e(r["ours"])}</td><td>{_e(r.get("tolerance", ""))}</td>'
+                   f'<td class="{_e(st)}">{_e(outcome.label(st))}</td></tr>')
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def headlines_md(rows) -> str:
+    out = ["| headline | paper | ours | tolerance | verdict |", "|---|---|---|---|---|"]
+    out += ["| " + " | ".join(_md(x) for x in (r["what"], r["paper_value"], r["ours"],
+                                               r.get("tolerance", ""),
+                                               outcome.label(r.get("status", "")))) + " |"
+            for r in rows]
+    return "\n".join(out)
+
+
 def _md(x) -> str:
     return str("" if x is None else x).replace("|", "\\|").replace("\n", " ")
 
 
 def claims_table_md(rows) -> str:
-    out = ["| scenario | claim | check | paper | ours | claim or fit | verdict | known disagreement |",
+    out = ["| scenario | statement | computed | paper | ours | kind | verdict | known disagreement |",
            "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append("| " + " | ".join(_md(x) for x in (
-            ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('check', '')}`",
+            ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('computed', '')}`",
             _paper_value(r.get("paper_value")), r.get("ours", ""), r.get("kind", "claim"),
             outcome.label(r.get("status", "")), r.get("note", ""))) + " |")
     return "\n".join(out)
 
 
-def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[str, str]:
+def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=None,
+          missing_sweeps=(), margins=None) -> tuple[str, str]:
     """(index.html text, claims.md text).
 
     papers: [{key, title, rows, figures: [(FigureSpec, png path or None, problem)], scenarios}]
     sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
-    fmus: [(name, guid, sha256)]. Nothing about this build (what ran, when) goes in: the page
+    fmus: [(name, guid, sha256)]; run_files: {scenario: [its files copied into report/runs/]};
+    missing_sweeps: committed sweeps with no results yet; margins: {scenario: the stored
+    `cosim margin` line, while current}. Every link is relative and inside
+    report_dir, so the folder works when moved. Nothing about this build (what ran, when) goes in: the page
     depends on the results alone."""
     rd = Path(report_dir)
     h = ['<!DOCTYPE html>', '<html lang="en"><head><meta charset="utf-8">',
@@ -99,46 +138,65 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root) -> tuple[s
          '<h1>Reproduction report: three robot papers, co-simulated</h1>',
          '<p class="small">Built by <code>make report</code> from the runs in '
          f'<code>{_e(out_root)}/</code>. A <b>claim</b> is a paper\'s statement tested on a run '
-         'whose design never saw it; a <b>fit</b> is a target a design was tuned to (reported, '
-         'not counted as reproduced). A <b>known disagreement</b> fails as its note documents.</p>',
+         'whose design never saw it; a <b>fit</b> is a target a design was tuned to or a run it '
+         'saw; a <b>check</b> is our own sanity check (end stops, energy, no divergence), not '
+         'a paper\'s statement. Only claims are counted as reproduced; fits and checks are '
+         'shown apart. A <b>known disagreement</b> fails as its note documents.</p>',
          '<ul>']
     md = ["# Reproduction report: claims", "",
           "Built by `make report` (see report/index.html for the figures). "
           "A claim is a paper's statement tested on a run whose design never saw it; a fit is a "
-          "target a design was tuned to (not counted as reproduced).", ""]
+          "target a design was tuned to or a run it saw; a check is our own sanity check (end "
+          "stops, energy, no divergence). Only claims are counted as reproduced.", ""]
     for p in papers:
         h.append(f'<li><a href="#{_e(p["key"].replace(" ", "-"))}">{_e(p["key"])}: '
                  f'{_e(p["title"])}</a> ({_e(counts_line(p["rows"]))})</li>')
-    if sweeps:
+    if sweeps or missing_sweeps:
         h.append('<li><a href="#sweeps">sweeps</a></li>')
     h.append('<li><a href="#versions">versions and FMUs</a></li></ul>')
     for p in papers:
         anchor = p["key"].replace(" ", "-")
         h.append(f'<h2 id="{_e(anchor)}">{_e(p["key"])}: {_e(p["title"])}</h2>')
         h.append(f'<p>{_e(counts_line(p["rows"]))}</p>')
-        h.append(claims_table_html(p["rows"]))
-        md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), "",
-               claims_table_md(p["rows"]), ""]
+        md += [f"## {p['key']}: {p['title']}", "", counts_line(p["rows"]), ""]
+        if p.get("headlines"):
+            h.append('<h3>headline numbers</h3>')
+            h.append(headlines_html(p["headlines"]))
+            md += ["### headline numbers", "", headlines_md(p["headlines"]), ""]
+        for kind, heading in KIND_HEADINGS:
+            part = [r for r in p["rows"] if r.get("kind", "claim") == kind]
+            if part:
+                h.append(f'<h3>{_e(heading)}</h3>')
+                h.append(claims_table_html(part))
+                md += [f"### {heading}", "", claims_table_md(part), ""]
         for fig, png, problem in p["figures"]:
             h.append(f'<h3>{_e(fig.title)}</h3>')
             runs = ", ".join(f"{k}: {v}" for k, v in fig.runs.items())
             if png is None:
                 h.append(f'<p class="fails">not drawn: {_e(problem)}</p>')
                 continue
+            src = f"runs: {runs}; " if runs else ""
             h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(fig.title)}">'
-                     f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}runs: '
-                     f'{_e(runs)}; declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
+                     f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}'
+                     f'{_e(src)}declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
         h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
-                 '<th>files</th></tr>')
+                 '<th>files</th><th>step margin</th></tr>')
         for name, doc in p["scenarios"]:
-            d = Path(out_root) / name
-            links = " ".join(f'<a href="{_e(_rel(d / f"{name}.{ext}", rd))}">{ext.upper()}</a>'
-                             for ext in ("csv", "json", "png") if (d / f"{name}.{ext}").is_file())
+            links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
+                             for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
-            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td></tr>')
+            mg = (margins or {}).get(name) or f"not computed: python -m cosim margin {name}"
+            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td>'
+                     f'<td class="small">{_e(mg)}</td></tr>')
         h.append('</table>')
-    if sweeps:
+    if sweeps or missing_sweeps:
         h.append('<h2 id="sweeps">Sweeps</h2>')
+    if missing_sweeps:
+        h.append(f'<p>Not run yet: {_e(", ".join(missing_sweeps))}. <code>make sweeps</code> '
+                 'runs them (a minute or two on 2 cores); the next <code>make report</code> shows '
+                 'their pictures here.</p>')
+        md += ["## Sweeps", "", f"Not run yet: {', '.join(missing_sweeps)}; `make sweeps` adds "
+               "them.", ""]
         for name, pngs, data in sweeps:
             h.append(f'<h3>{_e(name)}</h3>')
             if data:

@@ -23,10 +23,13 @@ INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
-           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak")
+           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak", "sign_changes")
 TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
-KINDS = ("claim", "fit")   # a paper statement tested out of sample / a target a design was tuned to
+# claim: a paper's statement, tested on a run its controller's design never saw;
+# fit: a target a design was tuned to (or a run it saw); check: our own sanity check
+# (end stops, energy, no divergence), no paper's statement. Only claims count as reproduced.
+KINDS = ("claim", "fit", "check")
 DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
 ALT_BAND = "5%"            # the other common band: a verdict that flips between them says so
 _REF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*(?:\[[0-9, ]+\])?))?$")
@@ -94,7 +97,7 @@ class ExpectSpec:
     claim: str
     known_disagreement: str | None
     line: int
-    kind: str = "claim"            # "claim" (tested out of sample) or "fit" (a tuning target)
+    kind: str = "claim"            # one of KINDS: "claim", "fit" or "check"
     paper_value: object = None     # the paper's number or statement (None: our own check)
 
     def describe(self) -> str:
@@ -105,7 +108,8 @@ class ExpectSpec:
             u = "s"
         elif self.metric == "overshoot":
             u = "%"
-        elif self.metric in ("balanced", "event_count", "correlation", "ratio_max_abs"):
+        elif self.metric in ("balanced", "event_count", "correlation", "ratio_max_abs",
+                             "sign_changes"):
             u = ""
         u = f" {u}" if u else ""
         w = f" in [{self.window[0]:g}, {self.window[1]:g}] s" if self.window else ""
@@ -204,8 +208,9 @@ TOP_KEYS = {
 }
 
 
-class _Checker:
-    """Helpers that raise ScenarioError at the right line."""
+class Checker:
+    """Helpers that raise ScenarioError at the right line (public: the claims and figure
+    files are checked with it, so their mistakes read like a scenario's)."""
 
     def __init__(self, file: str):
         self.file = file
@@ -216,7 +221,7 @@ class _Checker:
     def mapping(self, v, line, what) -> MDict:
         if not isinstance(v, dict):
             self.fail(getattr(v, "line", line), f"{what} must be a mapping (key: value), "
-                      f"got {_kind(v)}")
+                      f"got {kind_of(v)}")
         return v
 
     def keys(self, m: MDict, allowed, what, required=()):
@@ -235,7 +240,7 @@ class _Checker:
                 m = re.fullmatch(r"([-+]?[0-9]+)(\.[0-9]*)?[eE]([-+]?)([0-9]+)", v.strip())
                 hint = (f" (YAML reads {v.strip()} as text: write "
                         f"{m.group(1)}{m.group(2) or '.0'}e{m.group(3) or '+'}{m.group(4)})")
-            self.fail(line, f"{what} must be a number, got {_kind(v)} {str(v)[:40]!r}{hint}")
+            self.fail(line, f"{what} must be a number, got {kind_of(v)} {str(v)[:40]!r}{hint}")
         try:
             v = float(v)
         except OverflowError:           # an integer of hundreds of digits
@@ -279,7 +284,7 @@ class _Checker:
 
     def string(self, v, line, what) -> str:
         if not isinstance(v, str) or not v.strip():
-            self.fail(line, f"{what} must be a non-empty string, got {_kind(v)}")
+            self.fail(line, f"{what} must be a non-empty string, got {kind_of(v)}")
         return v
 
     def unit(self, v, line, what="unit"):
@@ -294,7 +299,7 @@ class _Checker:
 
     def ref(self, text, line, what, allow_signal=True) -> Ref:
         if not isinstance(text, str):
-            self.fail(line, f"{what} must be a name like plant.theta, got {_kind(text)}")
+            self.fail(line, f"{what} must be a name like plant.theta, got {kind_of(text)}")
         m = _REF.match(text.strip())
         if not m or (m.group(2) is None and not allow_signal):
             self.fail(line, f"{what} {text!r} is not a name like `plant.theta` or `ctrl.u[2]`")
@@ -311,7 +316,7 @@ class _Checker:
         return Quantity(self.numbers(v, line, what), None, line)
 
 
-def _kind(v) -> str:
+def kind_of(v) -> str:
     return {dict: "a mapping", MDict: "a mapping", list: "a list", MList: "a list",
             str: "a string", bool: "a boolean", int: "a number", float: "a number",
             type(None): "nothing"}.get(type(v), type(v).__name__)
@@ -325,7 +330,10 @@ def load(path: str | Path) -> Scenario:
         near = [p.stem for p in path.parent.glob("*.yaml")] if path.parent.is_dir() else []
         raise ScenarioError(file, 0, "no such scenario file" + did_you_mean(path.stem, near))
     stem = path.stem if path.suffix in (".yaml", ".yml") else None
-    return parse(read_text(path, file), file, base=path.parent, stem=stem)
+    sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
+    from .in_sample import refuse_in_sample
+    refuse_in_sample(sc)        # a claim on a run its controller's design saw must be a fit
+    return sc
 
 
 def read_text(path: Path, file: str) -> str:
@@ -348,7 +356,7 @@ def parse(text: str, file: str, base: Path | None = None, stem: str | None = Non
 
 def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None) -> Scenario:
     """Check an already-read YAML document (cosim.batch edits one per sweep point)."""
-    c = _Checker(file)
+    c = Checker(file)
     doc = c.mapping(doc, 1, "a scenario file")
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
     L = doc.line_of
@@ -764,12 +772,12 @@ def _same_width(c, vals, ln, what):
 
 def _connections(c, v, line):
     if not isinstance(v, list):
-        c.fail(line, f"connections must be a list of 'src -> dst' strings, got {_kind(v)}")
+        c.fail(line, f"connections must be a list of 'src -> dst' strings, got {kind_of(v)}")
     out = []
     for i, item in enumerate(v):
         ln = v.line_of(i)
         if not isinstance(item, str):
-            c.fail(ln, f"connection must be a string 'src -> dst', got {_kind(item)}")
+            c.fail(ln, f"connection must be a string 'src -> dst', got {kind_of(item)}")
         m = _CONN.match(item)
         if not m:
             c.fail(ln, f"connection {item!r} must read 'src -> dst', e.g. 'plant.x -> ctrl.x'")
@@ -779,16 +787,16 @@ def _connections(c, v, line):
     return out
 
 
-def _mappings(c, v, line, what, form, item_name):
+def mappings(c, v, line, what, form, item_name):
     """The (line, mapping) items of a list of mappings, or fail naming the expected form."""
     if not isinstance(v, list):
-        c.fail(line, f"{what} must be a list of {form}, got {_kind(v)}")
+        c.fail(line, f"{what} must be a list of {form}, got {kind_of(v)}")
     return [(v.line_of(i), c.mapping(item, v.line_of(i), item_name)) for i, item in enumerate(v)]
 
 
 def _events(c, v, line, stop):
     out = []
-    for ln, item in _mappings(c, v, line, "events", "{at: t, set: {comp.var: value}}",
+    for ln, item in mappings(c, v, line, "events", "{at: t, set: {comp.var: value}}",
                               "an event"):
         c.keys(item, ("at", "set", "note"), "an event", required=("at", "set"))
         at = c.number(item["at"], item.line_of("at"), "event time `at`", nonneg=True)
@@ -811,13 +819,13 @@ def _reflist(c, v, line, what):
         v = MList([v])
         v.line, v.lines = line, [line]
     if not isinstance(v, list):
-        c.fail(line, f"{what} must be a list of names, got {_kind(v)}")
+        c.fail(line, f"{what} must be a list of names, got {kind_of(v)}")
     return [c.ref(x, v.line_of(i), what) for i, x in enumerate(v)]
 
 
 def _plots(c, v, line):
     out = []
-    for ln, item in _mappings(c, v, line, "plots", "{title, signals, unit}", "a plot"):
+    for ln, item in mappings(c, v, line, "plots", "{title, signals, unit}", "a plot"):
         c.keys(item, ("title", "signals", "unit"), "a plot", required=("signals",))
         out.append(PlotSpec(str(item.get("title", "")),
                             _reflist(c, item["signals"], item.line_of("signals"), "plot signal"),
@@ -825,13 +833,13 @@ def _plots(c, v, line):
     return out
 
 
-_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit", "paper",
+_EXPECT_KEYS = ("metric", "signal", "signals", "window", "unit", "claim", "fit", "check", "paper",
                 "known_disagreement", "band", "reference", "at", "limit", "tol") + COMPARISONS
 
 
 def _expects(c, v, line, stop):
     return [expect_item(c, item, ln, stop)
-            for ln, item in _mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
+            for ln, item in mappings(c, v, line, "expect", "{metric, signal, below/above/...}",
                                       "an expectation")]
 
 
@@ -928,9 +936,10 @@ def expect_item(c, item, ln, stop, extra_keys=()):
         c.string(kd, E("known_disagreement"), "known_disagreement")
     kinds = [k for k in KINDS if k in item]
     if len(kinds) != 1:
-        c.fail(ln, "an expectation is either a claim: (a paper statement, tested on a run "
-                   "whose design did not use it) or a fit: (a target a design was tuned "
-                   "to); give exactly one" + (f", not {' and '.join(kinds)}" if kinds else ""))
+        c.fail(ln, "an expectation is a claim: (a paper's statement, tested on a run whose "
+                   "design did not use it), a fit: (a target a design was tuned to) or a "
+                   "check: (our own sanity check, not the paper's); give exactly one"
+                   + (f", not {' and '.join(kinds)}" if kinds else ""))
     kind = kinds[0]
     text = c.string(item[kind], E(kind), kind)
     paper = item.get("paper")
