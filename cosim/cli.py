@@ -31,7 +31,7 @@ def _path(arg: str) -> Path:
     """A scenario file from a path (ends in .yaml/.yml or holds a /) or a checked name."""
     from .scenario.names import bad_name_error, name_problem
     p = Path(arg)
-    if p.suffix in (".yaml", ".yml"):
+    if p.suffix in (".yaml", ".yml", ".ssp"):
         return p
     problem = name_problem(arg) if "/" not in arg else \
         "give a scenario by name or as a path ending in .yaml"

@@ -205,6 +205,7 @@ TOP_KEYS = {
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
     "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
     "communication": "how co-simulation steps are chosen: {adaptive: {tol, min_step, max_step}}",
+    "system": "an SSP archive (.ssp) whose components, bindings and connections this runs",
 }
 
 
@@ -330,7 +331,11 @@ def load(path: str | Path) -> Scenario:
         near = [p.stem for p in path.parent.glob("*.yaml")] if path.parent.is_dir() else []
         raise ScenarioError(file, 0, "no such scenario file" + did_you_mean(path.stem, near))
     stem = path.stem if path.suffix in (".yaml", ".yml") else None
-    sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
+    if path.suffix == ".ssp":       # an archive made by any SSP tool, run as it is
+        from ..ssp.importer import ssp_scenario_doc
+        sc = parse_doc(ssp_scenario_doc(path), file, base=path.parent)
+    else:
+        sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
     from .in_sample import refuse_in_sample
     refuse_in_sample(sc)        # a claim on a run its controller's design saw must be a fit
     return sc
@@ -358,6 +363,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     """Check an already-read YAML document (cosim.batch edits one per sweep point)."""
     c = Checker(file)
     doc = c.mapping(doc, 1, "a scenario file")
+    if "system" in doc:         # an SSP archive's components and connections (cosim.ssp)
+        from ..ssp.importer import merge_system
+        doc = merge_system(doc, file, base)
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
     L = doc.line_of
     name = c.string(doc["name"], L("name"), "name")
