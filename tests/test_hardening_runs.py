@@ -248,3 +248,26 @@ def test_vector_reference_is_compared_element_by_element(tmp_path, capsys):
     assert main(["run", str(p), "--out", str(out)]) == 0
     doc = json.loads((out / "vec" / "vec.json").read_text())
     assert doc["expectations"][0]["value"] == 0.0
+
+
+def test_a_run_keeps_the_files_it_does_not_own(tmp_path, capsys):
+    """results/<name>/ holds the run's CSV, JSON and PNG and whatever else was put there (an
+    .ssp from export-ssp, a user's notes): a new run, passing or failing, replaces only its own."""
+    out = tmp_path / "results"
+    assert main(["run", "-q", str(_loop(tmp_path, k=2.0)), "--out", str(out)]) == 0
+    folder = out / "loop"
+    (folder / "loop.ssp").write_bytes(b"PK user archive")
+    (folder / "notes").mkdir()
+    (folder / "notes" / "a.txt").write_text("mine")
+    first = (folder / "loop.csv").read_bytes()
+    assert main(["run", "-q", str(_loop(tmp_path, k=3.0)), "--out", str(out)]) == 0
+    assert (folder / "loop.ssp").read_bytes() == b"PK user archive"
+    assert (folder / "notes" / "a.txt").read_text() == "mine"
+    assert (folder / "loop.csv").read_bytes() != first      # the run's own files are new
+    _consistent(folder, "loop")
+    bad = _loop(tmp_path, extra="events:\n  - {at: 0.5, set: {plant.k: .nan}}\n")
+    if main(["run", "-q", str(bad), "--out", str(out)]) == 1:
+        # a failure removes the run's previous CSV and PNG, never the user's files
+        assert sorted(p.name for p in folder.iterdir()) == ["loop.json", "loop.ssp", "notes"]
+    assert (folder / "loop.ssp").read_bytes() == b"PK user archive"
+    assert not _leftovers(out)

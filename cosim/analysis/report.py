@@ -60,7 +60,7 @@ def write_results(plan, res, out_root="results") -> Path:
     when complete (see results_dir); the caller holds results_dir.locked(out_root, name)."""
     from ..master import interrupt
     from .plots import plot_result
-    from .results_dir import discard, publish, staging
+    from .results_dir import discard, owned, publish, staging
     name = plan.scenario.name
     tmp = staging(out_root, name)
     try:
@@ -68,7 +68,7 @@ def write_results(plan, res, out_root="results") -> Path:
         write_json(plan, res, tmp / f"{name}.json")
         plot_result(plan, res, tmp / f"{name}.png")
         interrupt.check()           # interrupted while writing: the old results stay
-        publish(tmp, Path(out_root) / name)
+        publish(tmp, Path(out_root) / name, owned(name))
     except BaseException:
         discard(tmp)
         raise
@@ -78,14 +78,14 @@ def write_results(plan, res, out_root="results") -> Path:
 def write_failure(plan, message: str, time_reached, out_root="results") -> Path:
     """A run that failed replaces results/<name>/ by its JSON alone (failure, time reached):
     the previous run's CSV and PNG would otherwise pass for this one's."""
-    from .results_dir import discard, publish, staging
+    from .results_dir import discard, owned, publish, staging
     sc = plan.scenario
     tmp = staging(out_root, sc.name)
     try:
         doc = {"scenario": sc.name, "file": sc.file, "passed": False, "failure": message,
                "time_reached": time_reached, "stop_time": sc.stop_time, "csv": None}
         (tmp / f"{sc.name}.json").write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
-        publish(tmp, Path(out_root) / sc.name)
+        publish(tmp, Path(out_root) / sc.name, owned(sc.name))
     except BaseException:
         discard(tmp)
         raise

@@ -2,7 +2,9 @@
 
 A reader sees either the previous complete folder or the new complete one, never a mix: the
 swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
-that call is missing). A lock file per results folder (`results/.<name>.lock`, flock) makes a
+that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
+folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
+before the swap, so it survives the run. A lock file per results folder (`results/.<name>.lock`, flock) makes a
 second run of the same name wait for the first instead of writing into the same files.
 """
 from __future__ import annotations
@@ -83,8 +85,37 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()), str(b))
 
 
-def publish(tmp: Path, target: Path) -> None:
-    """Put the complete folder `tmp` at `target`, replacing what was there, atomically."""
+def owned(name: str) -> set[str]:
+    """The files of results/<name>/ a run writes (and so may replace or remove)."""
+    return {f"{name}.csv", f"{name}.json", f"{name}.png"}
+
+
+def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:
+    """Everything in `target` that a run does not own, into `tmp` (hard links: no copy of
+    the bytes, and a later change through either name is the same file)."""
+    if not target.is_dir():
+        return
+    for p in target.iterdir():
+        if p.name in mine or (tmp / p.name).exists():
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.copytree(p, tmp / p.name, symlinks=True, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(p, tmp / p.name)
+
+
+def _link_or_copy(src, dst):
+    try:
+        os.link(src, dst, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(src, dst, follow_symlinks=False)
+
+
+def publish(tmp: Path, target: Path, mine: set[str] | None = None) -> None:
+    """Put the complete folder `tmp` at `target`, replacing what was there, atomically.
+    With `mine` (the files the writer owns) the other files of `target` are kept."""
+    if mine is not None:
+        _carry_over(target, tmp, mine)
     with deferred():
         if target.is_dir() and _exchange(tmp, target):
             shutil.rmtree(tmp, ignore_errors=True)      # tmp now holds the old results
