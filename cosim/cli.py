@@ -289,10 +289,17 @@ def cmd_export_ssp(args) -> int:
     return rc
 
 
+class _Parser(argparse.ArgumentParser):
+    """Mistakes in the flags are one line (the usage is in --help), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim", description=__doc__,
+    ap = _Parser(prog="python -m cosim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run scenarios, write results/<name>/, check expectations")
     r.add_argument("scenarios", nargs="+", help="scenario name (scenarios/<name>.yaml) or path")
     r.add_argument("--out", default="results")

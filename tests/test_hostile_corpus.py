@@ -4,12 +4,14 @@ command line in its own copy of a project layout, gives one line and exit 2, or 
 outside results/, no extracted FMU left behind.
 
 A corpus file says what it expects in its first lines (`# expect: exit2|runfail|verdict|list`,
-`# args: run ...`); files that cannot carry a comment (UTF-16, binary) expect exit2.
+`# args: run ...`, split as a shell would); files that cannot carry a comment (UTF-16, binary)
+expect exit2. `base_*.yaml` are valid scenarios put into the layout for the sweep cases.
 """
 from __future__ import annotations
 
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -24,7 +26,7 @@ from tests.conftest import build_fmu_cached
 from tests.master_models import ROOT, build
 
 CORPUS = ROOT / "tests" / "hostile"
-CASES = sorted(p.name for p in CORPUS.glob("*.yaml"))
+CASES = sorted(p.name for p in CORPUS.glob("*.yaml") if not p.name.startswith("base_"))
 ABS_TARGET = Path("/tmp/cosim_hostile_absolute_member.txt")
 TIMEOUT = 30
 
@@ -34,7 +36,7 @@ def _meta(path: Path):
     exp = re.search(r"^# expect: (\S+)", head, re.M)
     args = re.search(r"^# args: (.+)$", head, re.M)
     return (exp.group(1) if exp else "exit2",
-            args.group(1).split() if args else ["run", path.stem])
+            shlex.split(args.group(1)) if args else ["run", path.stem])
 
 
 def _hostile_fmus(fmus: Path):
@@ -78,6 +80,8 @@ def layout(tmp_path_factory):
     tables.mkdir(parents=True)
     for t in CORPUS.glob("tables_*.csv"):
         shutil.copy(t, tables / t.name[len("tables_"):])
+    for b in CORPUS.glob("base_*.yaml"):        # valid scenarios the sweep cases vary
+        shutil.copy(b, root / "scenarios" / b.name[len("base_"):])
     return root
 
 
@@ -126,7 +130,7 @@ def test_corpus_is_large_and_covers_every_class():
     prefixes = {n.split("_")[0] for n in os.listdir(CORPUS)}
     assert len(os.listdir(CORPUS)) >= 60
     assert {"name", "arg", "out", "enc", "yaml", "limit", "table", "signal", "expect", "csv",
-            "event", "fmu"} <= prefixes
+            "event", "fmu", "sweep"} <= prefixes
 
 
 @pytest.mark.parametrize("name", CASES)

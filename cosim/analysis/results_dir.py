@@ -29,15 +29,25 @@ class ResultsError(Exception):
     """The results folder cannot be used (one-line message)."""
 
 
-def check_out_root(out_root) -> Path:
-    """The results root as a folder (created); a file in its place is a one-line error."""
+def check_out_root(out_root, writable: bool = False) -> Path:
+    """The results root as a folder (created); a file in its place is a one-line error.
+    With `writable`, a folder this process cannot write into (a read-only mount) or the
+    root of the file system is refused too."""
     root = Path(out_root)
     if root.exists() and not root.is_dir():
         raise ResultsError(f"--out {root}: is a file, not a folder for results")
+    if writable and root.resolve() == Path(root.resolve().anchor):
+        raise ResultsError(f"--out {root}: the root of the file system is not a results "
+                           "folder; give a folder such as results")
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise ResultsError(f"--out {root}: cannot create the folder ({e.strerror})") from None
+    if writable:
+        try:
+            tempfile.TemporaryFile(dir=root).close()
+        except OSError as e:
+            raise ResultsError(f"--out {root}: cannot write into it ({e.strerror})") from None
     return root
 
 

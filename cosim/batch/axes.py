@@ -44,21 +44,31 @@ class Axis:
         return self.dist is not None
 
 
+def clip(text, n: int = 40) -> str:
+    """A user's value as a message shows it: at most `n` characters (a 100 000-digit
+    number is not echoed back whole)."""
+    text = str(text).strip()
+    return text if len(text) <= n else f"{text[:n - 3]}... ({len(text)} characters)"
+
+
 def _num(text: str, what: str) -> float:
     try:
         v = float(text)
-    except ValueError:
-        raise AxisError(f"{what} {text.strip()!r} is not a number") from None
+    except (ValueError, OverflowError):
+        raise AxisError(f"{what} {clip(text)!r} is not a number") from None
     if not math.isfinite(v):
-        raise AxisError(f"{what} must be finite, got {text.strip()}")
+        raise AxisError(f"{what} must be finite, got {clip(text)}")
     return v
 
 
 def parse_values(target: str, text, unit: str | None = None) -> Axis:
     """An axis from its target and value text (or a YAML list of numbers)."""
     if not isinstance(target, str) or not _TARGET.match(target):
-        raise AxisError(f"axis {target!r} must name comp.var (a start value or parameter, "
+        raise AxisError(f"axis {clip(target)!r} must name comp.var (a start value or parameter, "
                         "e.g. plant.m3) or signal.setting (e.g. cart_ref.high)")
+    if unit is not None and not isinstance(unit, str):
+        raise AxisError(f"{target}: unit must be a unit name such as deg or kg, got "
+                        f"{clip(unit)}")
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         text = [text]
     if isinstance(text, list):
@@ -74,7 +84,7 @@ def parse_values(target: str, text, unit: str | None = None) -> Axis:
     parts = body.rsplit(None, 1)
     if len(parts) == 2 and not _looks_numeric_tail(parts[1]):
         if unit is not None:
-            raise AxisError(f"{target}: unit given twice ({parts[1]!r} and {unit!r})")
+            raise AxisError(f"{target}: unit given twice ({clip(parts[1])!r} and {unit!r})")
         body, unit = parts
     unit = _unit(target, unit)
     m = _DIST.match(body)
@@ -91,19 +101,23 @@ def parse_values(target: str, text, unit: str | None = None) -> Axis:
         n = _num(m.group(3), f"{target}: n")
         if n != int(n) or n < 1:
             raise AxisError(f"{target}: lo:hi:n needs a whole number of points n >= 1, got "
-                            f"{m.group(3).strip()}")
+                            f"{clip(m.group(3))}")
         n = int(n)
         if n == 1 and lo != hi:
             raise AxisError(f"{target}: one point cannot span {lo:g}..{hi:g}; use n >= 2 or lo:lo:1")
         if n > 100000:
             raise AxisError(f"{target}: {n} points on one axis is too many (at most 100000)")
-        vals = tuple(float(v) for v in np.linspace(lo, hi, n))
+        with np.errstate(all="ignore"):
+            vals = tuple(float(v) for v in np.linspace(lo, hi, n))
+        if not all(map(math.isfinite, vals)):     # hi - lo beyond the largest double
+            raise AxisError(f"{target}: {lo:g}:{hi:g}:{n} spans more than the largest number "
+                            "(about 1.8e308)")
         return Axis(target, vals, None, unit)
     if "(" in body:
-        raise AxisError(f"{target}: unknown distribution in {body!r}; known: "
+        raise AxisError(f"{target}: unknown distribution in {clip(body)!r}; known: "
                         + ", ".join(f"{d}(a,b)" for d in DISTRIBUTIONS))
     vals = tuple(_num(v, f"{target}: value") for v in body.split(",") if v.strip() or
-                 _raise(f"{target}: empty entry in the list {body!r}"))
+                 _raise(f"{target}: empty entry in the list {clip(body)!r}"))
     return Axis(target, vals, None, unit)
 
 
@@ -128,14 +142,28 @@ def _unit(target, unit):
 def parse_cli(spec: str) -> Axis:
     """`--vary target=values`."""
     if "=" not in spec:
-        raise AxisError(f"--vary {spec!r} must read target=values, e.g. plant.m3=0:1.2:25")
+        raise AxisError(f"--vary {clip(spec)!r} must read target=values, e.g. plant.m3=0:1.2:25")
     target, text = spec.split("=", 1)
     return parse_values(target.strip(), text)
 
 
-def points(axes: list[Axis], samples: int | None = None, seed: int = 0) -> list[dict]:
-    """Every point of the sweep, in index order: {target: value} in the axes' units."""
-    grid = [a for a in axes if not a.random]
+MAX_POINTS = 1_000_000      # rows of one sweep, over all its scenarios
+
+
+def count(axes: list[Axis], samples: int | None = None) -> int:
+    """How many points the axes span (exact: Python integers do not overflow)."""
+    return math.prod(len(a.values) for a in axes if not a.random) * (samples or 1)
+
+
+def _big(n: int) -> str:
+    if n < 10**12:
+        return str(n)
+    e = n.bit_length() * math.log10(2)             # no str() of a 1000-digit number
+    return f"about 1e{int(e)}"
+
+
+def check(axes: list[Axis], samples: int | None = None, scenarios: int = 1) -> int:
+    """The number of points, after checking the axes make a sweep (no point is built)."""
     rand = [a for a in axes if a.random]
     seen = set()
     for a in axes:
@@ -148,11 +176,20 @@ def points(axes: list[Axis], samples: int | None = None, seed: int = 0) -> list[
     if samples and not rand:
         raise AxisError("samples is given but no axis is drawn at random "
                         "(use normal(mu,sigma) or uniform(lo,hi))")
+    n = count(axes, samples)
+    if n * scenarios > MAX_POINTS:
+        rows = f"{_big(n)} points" + (f" x {scenarios} scenarios" if scenarios > 1 else "")
+        raise AxisError(f"the sweep has {rows}; at most {MAX_POINTS} rows in all")
+    return n
+
+
+def points(axes: list[Axis], samples: int | None = None, seed: int = 0,
+           scenarios: int = 1) -> list[dict]:
+    """Every point of the sweep, in index order: {target: value} in the axes' units."""
+    n = check(axes, samples, scenarios)
+    grid = [a for a in axes if not a.random]
+    rand = [a for a in axes if a.random]
     shape = [len(a.values) for a in grid]
-    n_grid = int(np.prod(shape)) if shape else 1
-    n = n_grid * (samples or 1)
-    if n > 1_000_000:
-        raise AxisError(f"the sweep has {n} points; at most 1000000")
     draws = {}
     if rand:
         rng = np.random.default_rng(seed)
@@ -160,15 +197,14 @@ def points(axes: list[Axis], samples: int | None = None, seed: int = 0) -> list[
             kind, p, q = a.dist
             x = rng.normal(p, q, n) if kind == "normal" else rng.uniform(p, q, n)
             draws[a.target] = x
-    out = []
-    for i in range(n):
-        g, s = divmod(i, samples or 1)
-        idx = np.unravel_index(g, shape) if shape else ()
-        pt = {}
-        for a in axes:
-            if a.random:
-                pt[a.target] = float(draws[a.target][i])
-            else:
-                pt[a.target] = a.values[idx[grid.index(a)]]
-        out.append(pt)
-    return out
+    reps = samples or 1
+    g = np.arange(n) // reps
+    idx = np.unravel_index(g, shape) if shape else ()
+    cols = {}
+    for a in axes:      # whole columns at once: a million points in seconds, not minutes
+        if a.random:
+            cols[a.target] = draws[a.target].tolist()
+        else:
+            cols[a.target] = np.asarray(a.values, float)[idx[grid.index(a)]].tolist()
+    names = [a.target for a in axes]
+    return [dict(zip(names, vals)) for vals in zip(*(cols[t] for t in names))]

@@ -32,14 +32,42 @@ def add_parser(sub) -> None:
     s.set_defaults(fn=cmd_sweep)
 
 
+ENGINES = ("c", "python")
+
+
+def check_args(args) -> str | None:
+    """Why the flags cannot make a sweep (one line), or None."""
+    from ..analysis.results_dir import ResultsError, check_out_root
+    from .axes import clip
+    from .cluster import ClusterError, check_address, scheduler_address
+    if args.workers is not None and args.workers < 1:
+        return f"--workers {args.workers}: must be >= 1"
+    if args.seed is not None and not 0 <= args.seed < 2**128:
+        return f"--seed {clip(args.seed)}: must be a whole number from 0 to 2**128-1"
+    if args.samples is not None and args.samples < 1:
+        return f"--samples {clip(args.samples)}: must be >= 1"
+    if args.engine is not None and args.engine not in ENGINES:
+        return f"--engine {clip(args.engine)!r}: valid engines are {', '.join(ENGINES)}"
+    try:
+        address = scheduler_address(args.scheduler)
+        if address and not args.serial:
+            check_address(address, "--scheduler" if args.scheduler else "COSIM_SCHEDULER")
+        check_out_root(args.out, writable=True)
+    except (ClusterError, ResultsError) as e:
+        return str(e)
+    return None
+
+
 def cmd_sweep(args) -> int:
     from ..scenario import ScenarioError
     from . import spec
     from .cluster import ClusterError
     from .sweep import run
-    if args.workers is not None and args.workers < 1:
-        print(f"--workers must be >= 1, got {args.workers}", file=sys.stderr)
+    why = check_args(args)
+    if why:
+        print(why, file=sys.stderr)
         return 2
+    args.out = str(Path(args.out).resolve())        # one place, whatever the cwd later is
     try:
         f = spec.sweep_path(args.target)
         if f is not None:
@@ -51,7 +79,7 @@ def cmd_sweep(args) -> int:
             if args.seed is not None:
                 sw.seed = args.seed
             if args.name:
-                sw.name = spec._name("--name", 0, args.name)
+                sw.name = spec.cli_name(args.name)
         else:
             sw = spec.from_args(args.target, args.vary, args.samples,
                                 0 if args.seed is None else args.seed, args.name)
@@ -62,6 +90,11 @@ def cmd_sweep(args) -> int:
         return 2
     except ClusterError as e:
         print(e, file=sys.stderr)
+        return 1
+    except OSError as e:        # a full disk, a quota, a folder that went away
+        print(f"sweep stopped: cannot write {e.filename or args.out}: {e.strerror or e}; the "
+              "points finished so far are kept, run the same command again to resume",
+              file=sys.stderr)
         return 1
     counts = ", ".join(f"{v} {k}" for k, v in sorted(out.counts.items()))
     print(f"{sw.name}: {out.points} points: {out.reused} reused, {out.ran} run"

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 from contextlib import contextmanager
 
 from .worker import run_jobs
@@ -24,6 +25,23 @@ class ClusterError(RuntimeError):
 
 def scheduler_address(option: str | None) -> str | None:
     return option or os.environ.get("COSIM_SCHEDULER") or None
+
+
+_ADDRESS = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})$")
+
+
+def check_address(address: str, what: str = "--scheduler") -> str:
+    """A scheduler address Dask can dial: [tcp://|tls://]host:port (ClusterError if not)."""
+    shown = address if len(address) <= 60 else address[:57] + "..."
+    m = _ADDRESS.match(address)
+    if not m:
+        scheme = address.split("://", 1)[0] if "://" in address else None
+        why = (f"scheme {scheme!r} is not supported (tcp:// or tls://)" if scheme and
+               scheme not in ("tcp", "tls") else "give host:port, e.g. tcp://10.0.0.5:8786")
+        raise ClusterError(f"{what} {shown!r}: {why}")
+    if not 1 <= int(m.group(3)) <= 65535:
+        raise ClusterError(f"{what} {shown!r}: port {m.group(3)} is not in 1..65535")
+    return address
 
 
 class Serial:

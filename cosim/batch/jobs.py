@@ -29,6 +29,8 @@ class Target:
     measures: tuple
     engine: str | None
     names: tuple = ()           # table columns of the extra expectations (None: their text)
+    columns: frozenset = frozenset()    # the verdict columns its rows can have
+    labels: tuple = ()                  # recorded signals (metric columns '<label> final')
 
     def job(self, index: int, point: int, values, inputs, cached: bool = True,
             summary: bool = True) -> Job:
@@ -70,14 +72,21 @@ def target_from_text(file: str, text: str, axes: list, axis_file: str = "", expe
             raise ScenarioError(axis_file, ln, f"{e} (in {file})") from None
     names = tuple(e.get("name") for e in expect)
     expect = [_without(e, "name") for e in expect]
+    full = plan
     if expect:   # the sweep's own expectations must make sense on this scenario
         doc = overrides.read(text, file)
         overrides.add_expectations(doc, list(expect))
         try:
-            resolve(parse_doc(doc, file, path.parent))
+            full = resolve(parse_doc(doc, file, path.parent))
         except ScenarioError as e:
             raise ScenarioError(axis_file, e.line, f"{e.message} (an expectation of the sweep, "
                                 f"checked on {file})") from None
+    own = list(full.scenario.expect)
+    given = [None] * (len(own) - len(names)) + list(names)
+    verdicts = {g or e.describe() for e, g in zip(own, given)} | {
+        "run reaches stop_time", f"run {getattr(full.scenario, 'ending', None)} before stop_time"}
+    columns = frozenset(verdicts | {f"{v} holds" for v in verdicts})
+    labels = tuple(r.label for r in full.record)
     fmus, guids, blobs = [], [], {}
     for name, cp in plan.components.items():
         data = Path(cp.path).read_bytes()
@@ -87,7 +96,7 @@ def target_from_text(file: str, text: str, axes: list, axis_file: str = "", expe
         guids.append(cp.md.guid)
     return Target(plan.scenario.name, file, text, tuple(fmus), tuple(guids), tuple(assignments),
                   blobs, tuple(overrides.marked(e) for e in expect),
-                  tuple(measures), engine, names)
+                  tuple(measures), engine, names, columns, labels)
 
 
 def _without(m, key):

@@ -53,8 +53,21 @@ def classify(doc, plan, target: str, unit: str | None) -> Assignment:
             raise OverrideError(f"{target}: {owner} ({cp.path.name}) has no variable {key!r}"
                                 + did_you_mean(key, cp.vars))
         v = cp.vars[key]
+        if unit is not None:        # the axis's unit must convert to the variable's
+            try:
+                if v.type != "Real":
+                    raise units.UnitError(f"{v.type} variables take no unit")
+                units.factor(unit, v.unit or "")
+            except units.UnitError as e:
+                raise OverrideError(f"{target}: values in {unit!r} do not fit "
+                                    f"{target} [{v.unit or '1'}]: {e}") from None
         if v.causality == "parameter":
             return Assignment("parameters", owner, key, unit)
+        fed = [ln for ln in plan.links if ln.dst_comp == owner and ln.dst_vr == v.vr]
+        if v.causality == "input" and fed:
+            raise OverrideError(f"{target} cannot be swept: it is fed by the connection "
+                                f"{fed[0].text!r} (line {fed[0].line}), which overwrites any "
+                                "start value; sweep its source or an unconnected input")
         if v.variability == "constant" or v.initial == "calculated":
             raise OverrideError(f"{target} cannot be swept: the FMU "
                                 + ("declares it constant" if v.variability == "constant" else

@@ -134,7 +134,9 @@ def from_file(path: Path) -> Sweep:
         if k not in PLOT_KEYS:
             raise ScenarioError(file, plot.line_of(k), f"unknown key {k!r} in plot"
                                 + did_you_mean(k, PLOT_KEYS))
-    sweep = Sweep(name, file, scenarios, axes, samples, seed, list(expect), dict(plot),
+    _check_names(file, expect, axes)
+    _check_plot(file, plot)
+    sweep = Sweep(name, file, scenarios, axes, samples, seed, list(expect), plot,
                   str(s.get("description", "") or ""))
     _check_points(sweep, L("vary"))
     return sweep
@@ -150,19 +152,22 @@ def from_args(scenario: str, vary: list[str], samples=None, seed=0, name=None) -
         try:
             axes.append((ax.parse_cli(v), 0))
         except ax.AxisError as e:
-            raise ScenarioError(file, 0, f"--vary {v}: {e}") from None
+            raise ScenarioError(file, 0, f"--vary {ax.clip(v)}: {e}") from None
     path = _scenario(file, 0, scenario)
-    nm = _name(file, 0, name or f"sweep_{path.stem}")
+    nm = cli_name(name or f"sweep_{path.stem}")
     if samples is not None and samples < 1:
         raise ScenarioError(file, 0, f"--samples must be >= 1, got {samples}")
     sweep = Sweep(nm, file, [(path, 0)], axes, samples, seed)
-    _check_points(sweep, 0)
+    try:
+        ax.check([a for a, _ in axes], samples)
+    except ax.AxisError as e:
+        raise ScenarioError(file, 0, f"--vary: {e}") from None
     return sweep
 
 
 def _check_points(sweep: Sweep, line: int) -> None:
     try:
-        ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed)
+        ax.check([a for a, _ in sweep.axes], sweep.samples, len(sweep.scenarios))
     except ax.AxisError as e:
         raise ScenarioError(sweep.file, line, str(e)) from None
 
@@ -176,11 +181,58 @@ def _scenario(file, line, arg) -> Path:
     return p
 
 
+def cli_name(v: str) -> str:
+    """--name checked as a sweep name (the message names the flag)."""
+    try:
+        return _name("command line", 0, v)
+    except ScenarioError as e:
+        raise ScenarioError("command line", 0, f"--name: {e.message}") from None
+
+
+MAX_NAME = 100      # results/<name>/.<name>.parquet.<pid>.tmp stays within a file name
+
+
 def _name(file, line, v) -> str:
-    if not isinstance(v, str) or not re.match(r"^[A-Za-z0-9_.-]+$", v) or v.startswith("."):
-        raise ScenarioError(file, line, f"sweep name {v!r} must be a file-name-safe word "
-                            "(letters, digits, _ . -)")
+    if not isinstance(v, str) or not re.match(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$", v):
+        raise ScenarioError(file, line, f"sweep name {ax.clip(repr(v), 60)} must be a "
+                            "file-name-safe word (letters, digits, _ . -; not starting with "
+                            ". or -)")
+    if len(v) > MAX_NAME:
+        raise ScenarioError(file, line, f"sweep name {ax.clip(v, 20)!r} is too long: at most "
+                            f"{MAX_NAME} characters")
     return v
+
+
+def _check_names(file, expect, axes) -> None:
+    """An expectation's name is a table column: it must not be one the table already has."""
+    from .table import FIRST, STATUS
+    taken = {c: "a column of every sweep table" for c in FIRST + STATUS}
+    for a, _ in axes:
+        for c in (a.target, a.target + (f" [{a.unit}]" if a.unit else "")):
+            taken[c] = "an input column"
+    for e in expect:
+        if "name" not in e:
+            continue
+        n = e["name"]
+        why = taken.get(n) or taken.get(n[:-len(" holds")] if n.endswith(" holds") else None)
+        if n.endswith((" max_abs", " final", " iae", " ise")):
+            why = "the form of a metric column (<signal> max_abs|final|iae|ise)"
+        if why:
+            raise ScenarioError(file, e.line_of("name"), f"expectation name {ax.clip(n)!r} is "
+                                f"{why}; choose another name")
+        taken[n] = taken[n + " holds"] = "the name of another expectation"
+
+
+def _check_plot(file, plot) -> None:
+    for k in ("color", "mark", "title"):
+        if k in plot and not isinstance(plot[k], str):
+            raise ScenarioError(file, plot.line_of(k), f"plot {k}: must be "
+                                + ("a title text" if k == "title" else "a column name of the "
+                                   "table") + f", got {ax.clip(repr(plot[k]))}")
+    if "lines" in plot and (not isinstance(plot["lines"], list) or not plot["lines"]
+                            or not all(isinstance(c, str) for c in plot["lines"])):
+        raise ScenarioError(file, plot.line_of("lines"), "plot lines: must be a list of "
+                            "column names, e.g. [settling, peak]")
 
 
 def _int(file, line, v, what, lo) -> int:

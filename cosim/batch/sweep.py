@@ -6,6 +6,7 @@ every finished point and running the same sweep again only runs the rest.
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 import threading
@@ -42,13 +43,45 @@ def input_columns(sweep: Sweep) -> list[str]:
     return [a.target + (f" [{a.unit}]" if a.unit else "") for a, _ in sweep.axes]
 
 
+_METRICS = ("max_abs", "final", "iae", "ise")
+
+
+def _has_column(t, col: str) -> bool:
+    if col in t.columns or col.split(" (line ")[0] in t.columns:
+        return True
+    head, _, metric = col.rpartition(" ")
+    return metric in _METRICS and any(head == lab or head.startswith(lab + "[")
+                                       for lab in t.labels)
+
+
+def check_plot_columns(sweep: Sweep, targets) -> None:
+    """plot: color, mark and lines name columns the table will have (file:line otherwise)."""
+    fixed = set(table.FIRST) | set(table.STATUS) | set(input_columns(sweep))
+    line_of = getattr(sweep.plot, "line_of", lambda k: 0)
+    for k in ("color", "mark", "lines"):
+        cols = sweep.plot.get(k)
+        for c in (cols if isinstance(cols, list) else [] if cols is None else [cols]):
+            if c in fixed or any(_has_column(t, c) for t in targets):
+                continue
+            import difflib
+            from ..scenario.errors import ScenarioError
+            known = sorted(set().union(*(t.columns for t in targets)) | fixed)
+            near = difflib.get_close_matches(c, known, n=1, cutoff=0.5)
+            raise ScenarioError(sweep.file, line_of(k), f"plot {k}: the table has no column "
+                                f"{ax.clip(c)!r}" + (f" (did you mean {ax.clip(near[0], 60)!r}?)"
+                                                     if near else "; name an input, an "
+                                                     "expectation (its name:) or a status column"))
+
+
 def plan_jobs(sweep: Sweep, engine=None):
     """All jobs of the sweep in table order, and the FMU bytes they need."""
-    pts = ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed)
+    pts = ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed, len(sweep.scenarios))
     cols = input_columns(sweep)
-    out, blobs = [], {}
+    out, blobs, targets = [], {}, []
     for s, (path, line) in enumerate(sweep.scenarios):
-        t = jobs.target(path, sweep.axes, sweep.file, sweep.expect, (), engine, line)
+        targets.append(jobs.target(path, sweep.axes, sweep.file, sweep.expect, (), engine, line))
+    check_plot_columns(sweep, targets)
+    for s, t in enumerate(targets):
         blobs.update(t.blobs)
         for p, pt in enumerate(pts):
             vals = [pt[a.target] for a, _ in sweep.axes]
@@ -124,9 +157,15 @@ def _first_interrupt_only():
     return lambda: signal.signal(signal.SIGINT, previous)
 
 
+def show_progress(wanted: bool) -> bool:
+    """A progress bar only for a person watching: not under -q, not into a file or pipe,
+    not in CI logs."""
+    return bool(wanted) and sys.stderr.isatty() and not os.environ.get("CI")
+
+
 def _run_todo(b, todo, blobs, store, rows, progress):
     from tqdm import tqdm
-    bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not progress,
+    bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not show_progress(progress),
                dynamic_ncols=True, smoothing=0.1)
     try:
         for chunk, got in b.stream(chunks(todo, b.workers), blobs):

@@ -60,6 +60,9 @@ def load_yaml(text: str, file: str):
 MAX_VALUES = 1_000_000
 
 
+_PLAIN = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
+
+
 class _Builder:
     def __init__(self, loader, file):
         self.loader, self.file = loader, file
@@ -90,6 +93,11 @@ class _Builder:
         file = self.file
         size = 1
         self._count(1, node)
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _PLAIN:
+            # scalars go through the safe constructor, which refuses such tags; a tagged
+            # list or mapping (!!python/object/apply:os.system [...]) must be refused here
+            raise ScenarioError(file, node.start_mark.line + 1, f"the YAML tag "
+                                f"{node.tag[:60]!r} is not allowed; write plain values")
         if isinstance(node, yaml.MappingNode):
             out = MDict()
             out.line = node.start_mark.line + 1

@@ -1,0 +1,11 @@
+# two expectations of one name
+# expect: exit2
+# args: sweep scenarios/sweep_file_expect_named_twice.yaml --serial
+sweep:
+  name: s_hostile
+  scenario: lag_loop
+  vary:
+    plant.y: [1]
+  expect:
+    - {metric: final_value, signal: "plant.x[1]", below: 0.5, claim: "decays", name: a}
+    - {metric: final_value, signal: "plant.x[1]", below: 0.5, claim: "decays", name: a}

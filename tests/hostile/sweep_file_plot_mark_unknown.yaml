@@ -1,0 +1,9 @@
+# an unknown mark column (was ignored, exit 0)
+# expect: exit2
+# args: sweep scenarios/sweep_file_plot_mark_unknown.yaml --serial
+sweep:
+  name: s_hostile
+  scenario: lag_loop
+  vary:
+    plant.y: [1, 2]
+  plot: {mark: not_a_verdict}

@@ -1,0 +1,9 @@
+# seed: a list
+# expect: exit2
+# args: sweep scenarios/sweep_file_seed_list.yaml --serial
+sweep:
+  name: s_hostile
+  scenario: lag_loop
+  vary:
+    plant.y: [1]
+  seed: [1]
