@@ -7,7 +7,8 @@ STAMP   := $(VENV)/.installed
 
 # User values (NAME, FORCE) never reach a shell as text: `quoted` gives the variable's raw
 # value (not expanded by make, so `$(shell ...)` stays text) inside single quotes, and they
-# are not exported (make would expand them for the environment).
+# are not exported (make would expand them for the environment). Every command takes them after
+# `--`, so a NAME such as --force is a name, never an option.
 unexport NAME FORCE STRICT
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
@@ -58,16 +59,16 @@ design: $(STAMP)
 # (STRICT=1: those fail too). `make scenarios` runs them all (an FMU that cannot be built makes
 # its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
-SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) $(1))" || exit 2; \
+SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) -- $(1))" || exit 2; \
 	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
-	missing="$$($(PYTHON) -m cosim needs $(2) $(1))"; \
+	missing="$$($(PYTHON) -m cosim needs $(2) -- $(1))"; \
 	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
 	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
 
 scenario: $(STAMP)
 	@test -n $(call quoted,NAME) || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
 	@$(call SCENARIO_FMUS,$(call quoted,NAME))
-	$(PYTHON) -m cosim run $(if $(value STRICT),--strict) $(call quoted,NAME)
+	$(PYTHON) -m cosim run $(if $(value STRICT),--strict) -- $(call quoted,NAME)
 
 scenarios: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
@@ -99,8 +100,8 @@ bench: $(STAMP)
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
 	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress check $(name_arg)
+	$(PYTHON) -m cosim.regress check -- $(name_arg)
 
 bless: $(STAMP)
 	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress bless $(name_arg) $(if $(filter 1,$(value FORCE)),--force)
+	$(PYTHON) -m cosim.regress bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)

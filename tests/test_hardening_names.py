@@ -72,8 +72,28 @@ def test_make_bless_force_only_when_one(tmp_path, stub_python):
     _make(["bless", "NAME=lqi_120deg", "FORCE=1", f"PYTHON={stub}"])
     _make(["bless", "NAME=lqi_120deg", "FORCE=yes; touch x", f"PYTHON={stub}"])
     calls = [json.loads(x) for x in log.read_text().splitlines() if "cosim.regress" in x]
-    assert calls == [["-m", "cosim.regress", "bless", "lqi_120deg", "--force"],
-                     ["-m", "cosim.regress", "bless", "lqi_120deg"]]
+    assert calls == [["-m", "cosim.regress", "bless", "--force", "--", "lqi_120deg"],
+                     ["-m", "cosim.regress", "bless", "--", "lqi_120deg"]]
+
+
+@pytest.mark.parametrize("target", ["scenario", "regress", "bless"])
+def test_make_name_that_reads_like_an_option_stays_a_name(target, tmp_path, stub_python):
+    """NAME=--force is a (bad) name after `--`, never the option (bless rewrote all 51)."""
+    stub, log = stub_python
+    _make([target, "NAME=--force", f"PYTHON={stub}"])
+    calls = [json.loads(x) for x in log.read_text().splitlines()]
+    cli = [c for c in calls if c[:2] in (["-m", "cosim"], ["-m", "cosim.regress"])]
+    assert cli
+    for c in cli:
+        assert c[-2:] == ["--", "--force"], c
+
+
+def test_regress_reads_a_dash_name_after_double_dash_as_a_name(capsys):
+    from cosim.regress.run import main as regress_main
+    assert regress_main(["bless", "--", "--force"]) == 2     # refused as a name: nothing blessed
+    assert "does not start with -" in capsys.readouterr().err
+    assert regress_main(["check", "--frobnicate"]) == 2
+    assert "unknown option" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("name, words", [

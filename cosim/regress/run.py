@@ -181,9 +181,18 @@ def main(argv=None) -> int:
         return 2
     from cosim.scenario.errors import ScenarioError
     from cosim.scenario.names import bad_name_error, name_problem
-    force = "--force" in argv[1:]
+    # options come before `--`, names after it (a name such as --force stays a name)
+    rest = argv[1:]
+    opts, values = (rest[:rest.index("--")], rest[rest.index("--") + 1:]) if "--" in rest \
+        else ([a for a in rest if a.startswith("-")], [a for a in rest if not a.startswith("-")])
+    unknown = [o for o in opts if o != "--force"]
+    if unknown:
+        print(f"python -m cosim.regress {argv[0]}: unknown option {unknown[0][:60]!r} (valid: "
+              "--force; put scenario names after --)", file=sys.stderr)
+        return 2
+    force = "--force" in opts
     # make passes NAME as one quoted argument: several names in it are split here, on spaces
-    names = [n for a in argv[1:] if a != "--force" for n in a.split()]
+    names = [n for a in values for n in a.split()]
     try:
         for n in names:
             if name_problem(n):

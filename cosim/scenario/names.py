@@ -22,6 +22,8 @@ def name_problem(name) -> str | None:
         bad = sorted({ch for ch in name if not NAME_RE.fullmatch(ch)})
         shown = "".join(bad)[:10].encode("unicode_escape").decode()
         return f"a scenario name is letters, digits, _ . - only (not {shown!r})"
+    if name.startswith("-"):
+        return "a scenario name does not start with - (it would read as an option)"
     if name in (".", ".."):
         return f"{name!r} is not a scenario name (it names a folder)"
     return None
