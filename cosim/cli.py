@@ -31,7 +31,7 @@ def _path(arg: str) -> Path:
 def cmd_run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, write_failure, write_results
-    from .analysis.results_dir import check_out_root, locked
+    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_other
     from .master import MasterError, load_plan
     from .runner import run
     from .scenario import ScenarioError
@@ -47,6 +47,13 @@ def cmd_run(args) -> int:
             verdicts.append((arg, "INVALID"))
             continue
         name = plan.scenario.name
+        try:
+            refuse_other(args.out, name, "run")        # a sweep's folder of the same name
+        except ResultsError as e:
+            print(e, file=sys.stderr)
+            worst = max(worst, 2)
+            verdicts.append((name, "REFUSED"))
+            continue
         # one run of a name at a time: a second waits, then replaces the folder as a whole
         with locked(args.out, name):
             try:

@@ -72,6 +72,27 @@ def locked(out_root, name: str, wait: bool = True):
         os.close(fd)        # releases the lock; the file stays (removing it would race)
 
 
+def owner(folder: Path, name: str) -> str | None:
+    """'run' or 'sweep' when results/<name>/ already holds that kind of results, else None.
+    Runs and sweeps share results/ but never a folder: each refuses the other's."""
+    if (folder / "points").is_dir() or (folder / f"{name}.parquet").exists():
+        return "sweep"
+    if (folder / f"{name}.json").exists():
+        return "run"
+    return None
+
+
+def refuse_other(out_root, name: str, mine: str) -> None:
+    """ResultsError when results/<name>/ belongs to the other kind of command."""
+    folder = Path(out_root) / name
+    other = owner(folder, name)
+    if other is not None and other != mine:
+        hint = "give the sweep another --name" if mine == "sweep" else \
+            "rename the sweep (its name:) or move that folder"
+        raise ResultsError(f"{folder}: holds the results of the {other} {name!r}; a {mine} "
+                           f"would replace them ({hint})")
+
+
 def staging(out_root, name: str) -> Path:
     """A fresh temporary folder beside results/<name>/ (same file system: rename works)."""
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))

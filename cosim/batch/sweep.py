@@ -92,6 +92,8 @@ def plan_jobs(sweep: Sweep, engine=None):
 def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=None,
         workers=None, serial=False, progress=True, log=None) -> Outcome:
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    from ..analysis.results_dir import refuse_other
+    refuse_other(out_root, sweep.name, "sweep")     # never over a run's results
     all_jobs, blobs = plan_jobs(sweep, engine)
     out_dir = Path(out_root) / sweep.name
     store = cache.PointStore(out_dir)
