@@ -59,3 +59,107 @@ def test_a_sweep_and_a_run_never_share_a_folder(tmp_path):
     p = _cosim(["run", "-q", str(other)], host)
     assert "holds the results of the sweep 'other'" in p.stderr and p.returncode == 2
     assert (host / "results" / "other" / "other.csv").read_bytes() == table
+
+
+def _slow_folder(tmp_path, stop=30.0):
+    """The lag loop over `stop` seconds at 1 ms steps: some tens of ms a point."""
+    scen = _folder(tmp_path, stop=stop)
+    scen.write_text(scen.read_text().replace("step: 0.01", "step: 0.001"))
+    return scen
+
+
+def _popen(args, cwd):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(p, text, timeout=60):
+    """Read p's stderr until a line holds `text`; returns what was read."""
+    import time
+    seen, t0 = "", time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        line = p.stderr.readline()
+        if not line:
+            break
+        seen += line
+        if text in line:
+            return seen
+    raise AssertionError(f"never saw {text!r}: {seen}")
+
+
+def test_two_sweeps_of_one_folder_do_not_mix(tmp_path):
+    scen = _slow_folder(tmp_path, stop=5.0)
+    host = scen.parent
+    a = _popen(["sweep", str(scen), "--vary", "plant.y=0:1:40", "--serial", "-q"], host)
+    _wait_for(a, "to run on")
+    b = _cosim(["sweep", str(scen), "--vary", "plant.y=0:1:40", "--serial", "-q"], host)
+    assert "another sweep of 'sweep_lag_loop' is writing it" in _one_line(b)
+    a.communicate(timeout=120)
+    assert a.returncode == 0
+    assert len(_rows(host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv")) == 40
+
+
+def test_lock_path_that_is_a_folder(tmp_path):
+    scen = _folder(tmp_path)
+    (scen.parent / "results" / ".sweep_lag_loop.lock").mkdir(parents=True)
+    p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial"], scen.parent)
+    assert "cannot use it as the lock" in _one_line(p)
+
+
+def test_ctrl_c_while_planning_stops_at_once(tmp_path):
+    import signal
+    import time
+    scen = _folder(tmp_path)
+    p = _popen(["sweep", str(scen), "--vary", "plant.y=0:1:1000", "--vary",
+                "ctrl.K[1,1]=0:1:300", "--serial", "-q"], scen.parent)
+    _wait_for(p, "rows to plan")            # 300 000 rows: seconds of planning
+    t0 = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130, err
+    assert time.monotonic() - t0 < 10 and "Traceback" not in err
+
+
+def test_sigterm_stops_a_local_cluster_sweep_and_keeps_its_points(tmp_path):
+    import signal
+    import time
+    scen = _slow_folder(tmp_path, stop=20.0)
+    host = scen.parent
+    args = ["sweep", str(scen), "--vary", "plant.y=0:1:200", "--workers", "2", "-q"]
+    p = _popen(args, host)
+    _wait_for(p, "to run on", timeout=90)
+    time.sleep(3)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 128 + signal.SIGTERM, err
+    assert "interrupted (SIGTERM)" in err and "points kept" in err and "Traceback" not in err
+    kept = len(list((host / "results" / "sweep_lag_loop" / "points").glob("*.json")))
+    assert 0 < kept < 200
+    rows = _rows(host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv")
+    assert len(rows) == kept and all(r["status"] == "ok" for r in rows)
+
+
+def test_workers_are_capped_by_cores_and_memory():
+    from cosim.batch import cluster
+    said = []
+    n = cluster.local_workers(1000, said.append)
+    assert 1 <= n <= cluster.cores()
+    mem = cluster.available_memory()
+    if mem:
+        assert n <= max(1, mem // cluster.WORKER_BYTES)
+    assert said and "--workers 1000: using" in said[0]
+    assert cluster.local_workers(1, said.append) == 1
+
+
+def test_a_plan_larger_than_memory_is_refused_before_it_is_built(tmp_path, monkeypatch):
+    from cosim.batch import cluster, spec, sweep
+    scen = _folder(tmp_path)
+    monkeypatch.chdir(scen.parent)
+    monkeypatch.setattr(cluster, "available_memory", lambda: 50e6)      # 50 MB free
+    sw = spec.from_args(str(scen), ["plant.y=0:1:1000", "ctrl.K[1,1]=0:1:100"])
+    built = []
+    monkeypatch.setattr(sweep, "plan_jobs", lambda *a: built.append(1))
+    with pytest.raises(cluster.ClusterError, match="GB to plan"):
+        sweep.run(sw, tmp_path / "res", serial=True, progress=False, log=lambda m: None)
+    assert not built

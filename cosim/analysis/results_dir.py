@@ -52,19 +52,23 @@ def check_out_root(out_root, writable: bool = False) -> Path:
 
 
 @contextmanager
-def locked(out_root, name: str, wait: bool = True):
+def locked(out_root, name: str, wait: bool = True, what: str = "run"):
     """Hold results/.<name>.lock for a whole run; a second run waits (or, without `wait`,
     raises ResultsError)."""
     root = check_out_root(out_root)
     lock = root / f".{name}.lock"
-    fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    except OSError as e:        # a folder in its place, a read-only mount
+        raise ResultsError(f"{lock}: cannot use it as the lock of {name!r} ({e.strerror}); "
+                           f"remove it or give another --out") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             if not wait:
-                raise ResultsError(f"{root / name}: another run of {name!r} is writing it") \
-                    from None
+                raise ResultsError(f"{root / name}: another {what} of {name!r} is writing "
+                                   "it; wait for it to end") from None
             print(f"  waiting: another run of {name!r} holds {lock}", file=sys.stderr)
             fcntl.flock(fd, fcntl.LOCK_EX)
         yield

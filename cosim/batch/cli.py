@@ -103,7 +103,9 @@ def cmd_sweep(args) -> int:
         if p is not None:
             print(f"  {p}")
     if out.interrupted:
-        print(f"interrupted: {len(out.rows)} of {out.points} points kept; run the same "
-              "command again to resume", file=sys.stderr)
-        return 130
+        import signal
+        print(f"interrupted ({signal.Signals(out.signal).name}): {len(out.rows)} of "
+              f"{out.points} points kept" + (f" in {out.csv}" if out.csv else "")
+              + "; run the same command again to resume", file=sys.stderr)
+        return 128 + int(out.signal)
     return 0

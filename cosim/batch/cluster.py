@@ -44,6 +44,57 @@ def check_address(address: str, what: str = "--scheduler") -> str:
     return address
 
 
+WORKER_BYTES = 400e6        # one LocalCluster worker with its FMUs loaded (measured ~250 MB)
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def available_memory() -> float | None:
+    """Bytes the machine can still give (MemAvailable), None where unknown."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def local_workers(wanted: int | None, log=None) -> int:
+    """Workers of the embedded cluster: as asked, but at most one per core and as many as
+    the free memory holds (a warning says so); at least one."""
+    n = wanted or cores()
+    mem = available_memory()
+    cap = min(cores(), max(1, int(mem // WORKER_BYTES)) if mem else cores())
+    if n > cap and log:
+        log(f"warning: --workers {n}: using {cap} ({cores()} cores"
+            + (f", {mem / 1e9:.1f} GB free at about {WORKER_BYTES / 1e6:.0f} MB a worker"
+               if mem else "") + ")")
+    return max(1, min(n, cap))
+
+
+def check_room(need_bytes: float, out_root) -> None:
+    """Refuse a plan that cannot fit in memory or on the results disk, before building it."""
+    import shutil
+    mem = available_memory()
+    if mem is not None and need_bytes > 0.8 * mem:
+        raise ClusterError(f"the sweep needs about {need_bytes / 1e9:.1f} GB to plan, "
+                           f"{mem / 1e9:.1f} GB are free; split it into smaller sweeps")
+    try:
+        free = shutil.disk_usage(out_root).free
+    except OSError:
+        return
+    if need_bytes > free:
+        raise ClusterError(f"the sweep's cache needs about {need_bytes / 1e9:.1f} GB, "
+                           f"{out_root} has {free / 1e9:.1f} GB free; free some space or give "
+                           "another --out")
+
+
 class Serial:
     """Every point in this process, in order (the reference the distributed runs equal)."""
     workers = 1
@@ -113,7 +164,8 @@ def _lost(job, e):
 
 
 @contextmanager
-def backend(scheduler: str | None = None, workers: int | None = None, serial: bool = False):
+def backend(scheduler: str | None = None, workers: int | None = None, serial: bool = False,
+            log=None):
     if serial:
         yield Serial()
         return
@@ -128,7 +180,7 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
                 raise ClusterError(f"cannot reach the Dask scheduler {address}: {e}") from None
             where = f"the cluster at {address}"
         else:
-            n = workers or os.cpu_count() or 1
+            n = local_workers(workers, log)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
             client = Client(cluster)

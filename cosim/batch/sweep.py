@@ -30,6 +30,7 @@ class Outcome:
     interrupted: bool
     rows: list
     where: str = ""
+    signal: int = signal.SIGINT      # what interrupted it
 
     @property
     def counts(self) -> dict:
@@ -91,9 +92,37 @@ def plan_jobs(sweep: Sweep, engine=None):
 
 def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=None,
         workers=None, serial=False, progress=True, log=None) -> Outcome:
+    from ..analysis.results_dir import locked
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    got = {}
+    restore = _first_interrupt_only(got)     # Ctrl-C and SIGTERM stop planning too
+    try:
+        # one sweep of a folder at a time: a second one would mix two tables
+        with locked(out_root, sweep.name, wait=False, what="sweep"):
+            out = _run(sweep, Path(out_root), engine, scheduler, workers, serial, progress,
+                       log, got)
+    finally:
+        restore()
+    return out
+
+
+ROW_BYTES = 1200            # measured: a planned point (its Job) and its cached row
+
+
+def estimate(sweep: Sweep) -> tuple[int, int]:
+    """(rows, bytes) a sweep needs to plan and cache, before anything is built."""
+    rows = ax.count([a for a, _ in sweep.axes], sweep.samples) * len(sweep.scenarios)
+    return rows, rows * ROW_BYTES
+
+
+def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got):
     from ..analysis.results_dir import refuse_other
     refuse_other(out_root, sweep.name, "sweep")     # never over a run's results
+    rows_n, need = estimate(sweep)
+    if rows_n >= 20000:
+        log(f"{sweep.name}: {rows_n} rows to plan: about {need / 1e6:.0f} MB of memory and "
+            f"as much disk for the cache, planning ...")
+    cluster.check_room(need, out_root)
     all_jobs, blobs = plan_jobs(sweep, engine)
     out_dir = Path(out_root) / sweep.name
     store = cache.PointStore(out_dir)
@@ -108,10 +137,9 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
     reused = len(rows)
     interrupted = False
     where = ""
-    restore = _first_interrupt_only()
     try:
         if todo:
-            with cluster.backend(scheduler, workers, serial) as b:
+            with cluster.backend(scheduler, workers, serial, log=log) as b:
                 where = b.where
                 log(f"{sweep.name}: {len(all_jobs)} points, {reused} reused from "
                     f"{store.dir}, {len(todo)} to run on {where}")
@@ -121,18 +149,17 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
     except KeyboardInterrupt:
         interrupted = True
         logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
-    try:
-        ordered = [rows[i] for i in sorted(rows)]
-        csv_p = pq_p = None
-        pictures = []
-        if ordered:
-            csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
-            if not interrupted:
-                pictures = plots.draw(sweep, ordered, out_dir)
-    finally:
-        restore()
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    ordered = [rows[i] for i in sorted(rows)]
+    csv_p = pq_p = None
+    pictures = []
+    if ordered:
+        csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
+        if not interrupted:
+            pictures = plots.draw(sweep, ordered, out_dir)
     return Outcome(out_dir, csv_p, pq_p, pictures, len(all_jobs), reused,
-                   len(ordered) - reused, interrupted, ordered, where)
+                   len(ordered) - reused, interrupted, ordered, where,
+                   got.get("signal", signal.SIGINT))
 
 
 def chunks(todo: list, workers: int) -> list[list]:
@@ -144,19 +171,24 @@ def chunks(todo: list, workers: int) -> list[list]:
     return [todo[i:i + size] for i in range(0, len(todo), size)]
 
 
-def _first_interrupt_only():
-    """Ctrl-C stops the sweep once; a second one while the finished points are being
-    written is ignored, so the table is never left half-written. Returns the undo."""
+def _first_interrupt_only(got: dict):
+    """Ctrl-C or SIGTERM stops the sweep once (KeyboardInterrupt; `got["signal"]` says
+    which); a second signal while the finished points are being written is ignored, so the
+    table is never left half-written. Returns the undo."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
-    previous = signal.getsignal(signal.SIGINT)
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.getsignal(s) for s in sigs}
 
     def handler(signum, frame):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for s in sigs:
+            signal.signal(s, signal.SIG_IGN)
+        got["signal"] = signum
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGINT, handler)
-    return lambda: signal.signal(signal.SIGINT, previous)
+    for s in sigs:
+        signal.signal(s, handler)
+    return lambda: [signal.signal(s, h) for s, h in previous.items()]
 
 
 def show_progress(wanted: bool) -> bool:
