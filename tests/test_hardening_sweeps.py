@@ -163,3 +163,75 @@ def test_a_plan_larger_than_memory_is_refused_before_it_is_built(tmp_path, monke
     with pytest.raises(cluster.ClusterError, match="GB to plan"):
         sweep.run(sw, tmp_path / "res", serial=True, progress=False, log=lambda m: None)
     assert not built
+
+
+def _damage(points: Path):
+    """Each cached point file damaged in its own way; returns how many."""
+    files = sorted(points.glob("*.json"))
+    assert len(files) >= 10
+    docs = [json.loads(f.read_text()) for f in files]
+    first_x = next(k for k in docs[0]["row"] if k.endswith(" final"))
+
+    def edit(i, fn):
+        d = json.loads(files[i].read_text())
+        fn(d["row"])
+        files[i].write_text(json.dumps(d))
+
+    files[0].write_text(files[0].read_text()[:40])                          # truncated
+    edit(1, lambda r: r.update({first_x: {"f": (0.123).hex()}}))            # a wrong value
+    files[2].write_text(files[3].read_text())                               # another point's
+    edit(4, lambda r: r.update({"status": "diverged"}))                     # a flipped status
+    edit(5, lambda r: r.update({first_x: float("nan")}))                    # a NaN token
+    files[6].write_text("[1, 2]")                                           # a list
+    files[7].write_text("3")                                                # a number
+    files[8].write_text("")                                                 # empty
+    files[9].unlink()
+    files[9].mkdir()                                                        # a folder
+    return 9
+
+
+def test_damaged_cache_files_are_run_again_with_a_warning(tmp_path):
+    scen = _folder(tmp_path)
+    host = scen.parent
+    args = ["sweep", str(scen), "--vary", "plant.y=0:1:12", "--serial", "-q"]
+    assert _cosim(args, host).returncode == 0
+    table = host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv"
+    want = table.read_bytes()
+    n = _damage(host / "results" / "sweep_lag_loop" / "points")
+    p = _cosim(args, host)
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
+    assert f"warning: {n} cached point file(s)" in p.stderr
+    assert f"{12 - n} reused, {n} run" in p.stdout
+    assert table.read_bytes() == want           # the same table as the first, clean run
+    p = _cosim(args, host)                      # and now every point is sound again
+    assert "12 reused, 0 run" in p.stdout and "warning" not in p.stderr
+
+
+def test_a_changed_table_file_is_not_served_from_the_cache(tmp_path):
+    scen = _folder(tmp_path)
+    host = scen.parent
+    (host / "ref.csv").write_text("t,r\n0,0\n1,0\n")
+    scen.write_text(scen.read_text().replace(
+        "r: {step: {at: 0.5, before: 0, after: 0.0}, unit: rad}",
+        "r: {table: {file: ref.csv}, unit: rad}"))
+    args = ["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "-q"]
+    assert _cosim(args, host).returncode == 0
+    table = host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv"
+    before = {r["plant.y"]: float(r["plant.x[1] final"]) for r in _rows(table)}
+    (host / "ref.csv").write_text("t,r\n0,1\n1,1\n")          # r = 1 instead of 0
+    p = _cosim(args, host)
+    assert "0 reused, 2 run" in p.stdout, p.stdout + p.stderr
+    after = {r["plant.y"]: float(r["plant.x[1] final"]) for r in _rows(table)}
+    # x' = (-x + 2 u)/0.5, u = -1.5 x + r (tests/master_models): rate 8 /s, x_inf = r / 2
+    import math
+    for y in before:
+        assert before[y] == pytest.approx(float(y) * math.exp(-8.0), rel=1e-6)
+        assert after[y] == pytest.approx(0.5 + (float(y) - 0.5) * math.exp(-8.0), rel=1e-6)
+
+
+def test_a_sweep_where_every_point_fails_exits_1(tmp_path):
+    scen = _folder(tmp_path)
+    # tau (plant.tau) must be > 0 in the FMU: every point is invalid
+    p = _cosim(["sweep", str(scen), "--vary", "plant.tau=-1,-2", "--serial", "-q"], scen.parent)
+    assert p.returncode == 1 and "every point of sweep_lag_loop ended in error or invalid" \
+        in p.stderr and "Traceback" not in p.stderr, p.stderr

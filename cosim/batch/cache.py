@@ -1,10 +1,15 @@
 """Finished points on disk, so that an interrupted sweep resumes where it stopped.
 
-A point's key hashes everything its row depends on: the scenario file's content, the point
-(where each value goes and the value's exact bits), the FMUs' GUIDs, the sweep's extra
-expectations and measures, and the engine. Each finished point is one JSON file
-`<dir>/points/<key>.json`, written to a temp file and renamed, so a Ctrl-C leaves either the
-whole row or nothing.
+A point's key hashes everything its row depends on: the scenario file's content and that of
+the table files it reads, the point (where each value goes and the value's exact bits), the
+FMUs' GUIDs and bytes, the sweep's extra expectations and measures, and the engine. Each
+finished point is one JSON file `<dir>/points/<key>.json`, written to a temp file and renamed,
+so a Ctrl-C leaves either the whole row or nothing.
+
+A cached file is never trusted blindly: it carries its key, its point and scenario and a
+checksum of its row, and one that is truncated, edited, another point's or not a point file
+at all is run again (the sweep warns how many). Rows of infrastructure failures (a worker or
+the scheduler lost) are not stored: they say nothing about the point.
 """
 from __future__ import annotations
 
@@ -12,15 +17,18 @@ import hashlib
 import json
 import math
 import os
+import shutil
 from pathlib import Path
 
 
-FORMAT = 1          # bump when a row's meaning changes: old cached rows are then ignored
+FORMAT = 2          # bump when a row's meaning changes: old cached rows are then ignored
 
 
-def point_key(text: str, guids, assignments, values, expect=(), measures=(), engine=None) -> str:
+def point_key(text: str, guids, assignments, values, expect=(), measures=(), engine=None,
+              data=()) -> str:
+    """`data`: content hashes of the FMUs and table files the scenario reads."""
     h = hashlib.sha256()
-    parts = [f"format {FORMAT}", text, repr(sorted(guids)),
+    parts = [f"format {FORMAT}", text, repr(sorted(guids)), repr(sorted(data)),
              repr([(a.section, a.owner, a.key, a.unit, float(a.factor).hex()) for a in assignments]),
              repr([float(v).hex() for v in values]), _canon(list(expect)),
              _canon(list(measures)), repr(engine)]
@@ -44,26 +52,54 @@ def _plain(o):
     return o
 
 
+def _digest(key: str, row) -> str:
+    return hashlib.sha256((key + "\0" + json.dumps(row, sort_keys=True)).encode()).hexdigest()
+
+
 class PointStore:
     def __init__(self, directory: Path):
         self.dir = Path(directory) / "points"
+        self.damaged = 0            # cached files found unusable (run again)
 
     def _file(self, key: str) -> Path:
         return self.dir / f"{key}.json"
 
-    def get(self, key: str) -> dict | None:
+    def get(self, key: str, point=None, scenario=None) -> dict | None:
+        """The cached row of `key`, or None (missing, or not a whole, untouched file of this
+        very point: then counted in `damaged` and run again)."""
         f = self._file(key)
+        if not f.exists() and not f.is_symlink():
+            return None
         try:
-            return json.loads(f.read_text(), object_hook=_restore)
-        except (OSError, ValueError):
-            return None             # missing, or not a whole file: run the point again
+            doc = json.loads(f.read_text())
+            ok = (isinstance(doc, dict) and doc.get("key") == key
+                  and isinstance(doc.get("row"), dict)
+                  and doc.get("sum") == _digest(key, doc["row"]))
+            row = _decode(doc["row"]) if ok else None
+            ok = ok and (point is None or row.get("point") == point) and \
+                (scenario is None or row.get("scenario") == scenario) and \
+                row.get("status") in STATUSES
+        except (OSError, ValueError, TypeError, AttributeError, RecursionError):
+            ok, row = False, None
+        if not ok:
+            self.damaged += 1
+            return None
+        return row
 
     def put(self, key: str, row: dict) -> None:
+        if row.get("_infra"):
+            return                  # a lost worker says nothing about the point
         self.dir.mkdir(parents=True, exist_ok=True)
         f = self._file(key)
+        if f.is_dir() and not f.is_symlink():
+            shutil.rmtree(f)        # our cache's own name: nothing else belongs there
         tmp = f.with_name(f".{f.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps({"row": _encode(row)}, sort_keys=False))
+        enc = _encode(row)
+        tmp.write_text(json.dumps({"key": key, "sum": _digest(key, enc), "row": enc}))
         os.replace(tmp, f)
+
+
+STATUSES = ("ok", "diverged", "failed", "error", "invalid")
 
 
 def _encode(row: dict) -> dict:
@@ -71,12 +107,17 @@ def _encode(row: dict) -> dict:
     return {k: ({"f": v.hex()} if isinstance(v, float) else v) for k, v in row.items()}
 
 
-def _restore(d):
-    if set(d) == {"f"} and isinstance(d["f"], str):
-        return float.fromhex(d["f"])
-    if set(d) == {"row"}:
-        return d["row"]
-    return d
+def _decode(row: dict) -> dict:
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, dict):
+            if set(v) != {"f"} or not isinstance(v["f"], str):
+                raise ValueError(f"cell {k!r} is not a value")
+            v = float.fromhex(v["f"])
+        elif isinstance(v, float) or isinstance(v, (list, dict)):
+            raise ValueError(f"cell {k!r} is not as written")      # floats are stored as hex
+        out[k] = v
+    return out
 
 
 def is_nan(x) -> bool:

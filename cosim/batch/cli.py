@@ -1,8 +1,10 @@
 """`python -m cosim sweep SCENARIO|SWEEP_FILE --vary target=values ...`
 
 Exit codes: 0 the sweep ran (every point is a row, whatever its verdicts); 1 the cluster
-could not be used; 2 a bad sweep (file:line: message, or the flag); 130 interrupted, every
-finished point kept (run the same command again to resume).
+could not be used or was lost, a file could not be written, or every point ended in error
+(the finished points are kept); 2 a bad sweep (file:line: message, or the flag); 130 (143)
+interrupted by Ctrl-C (SIGTERM), every finished point kept (run the same command again to
+resume).
 """
 from __future__ import annotations
 
@@ -102,10 +104,21 @@ def cmd_sweep(args) -> int:
     for p in [out.csv, out.parquet, *out.pictures]:
         if p is not None:
             print(f"  {p}")
+    kept = f"{len(out.rows)} of {out.points} points kept" + (f" in {out.csv}" if out.csv else "")
+    if out.lost:
+        print(f"sweep stopped: {out.lost}; {kept}; run the same command again to resume",
+              file=sys.stderr)
+        return 1
     if out.interrupted:
         import signal
         print(f"interrupted ({signal.Signals(out.signal).name}): {len(out.rows)} of "
               f"{out.points} points kept" + (f" in {out.csv}" if out.csv else "")
               + "; run the same command again to resume", file=sys.stderr)
         return 128 + int(out.signal)
+    bad = [r for r in out.rows if r.get("status") in ("error", "invalid")]
+    if out.rows and len(bad) == len(out.rows):
+        why = " ".join(str(bad[0].get("failure", "")).split())[:200]
+        print(f"every point of {sw.name} ended in error or invalid (the first: {why})",
+              file=sys.stderr)
+        return 1
     return 0

@@ -23,6 +23,15 @@ class ClusterError(RuntimeError):
     """The cluster could not be reached or started (reported in one line)."""
 
 
+class ClusterLost(ClusterError):
+    """The cluster failed during the sweep (the scheduler went away, the workers cannot run
+    the tasks): the sweep stops, its finished points are kept."""
+
+    def __init__(self, where: str, e: BaseException):
+        msg = " ".join(str(e).split())[:200]
+        super().__init__(f"lost {where}: {type(e).__name__}" + (f": {msg}" if msg else ""))
+
+
 def scheduler_address(option: str | None) -> str | None:
     return option or os.environ.get("COSIM_SCHEDULER") or None
 
@@ -126,7 +135,7 @@ class Dask:
         return {k: self._scattered[k] for k in blobs}
 
     def stream(self, chunks, blobs):
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
         remote = self._blobs(blobs)
         futs = {}
         for chunk in chunks:
@@ -137,8 +146,12 @@ class Dask:
                 chunk = futs[f]
                 try:
                     rows = f.result()
-                except Exception as e:  # noqa: BLE001 - a worker died: the points become rows
+                except KilledWorker as e:
+                    # every worker that tried these points died (Dask re-ran them on others
+                    # first): error rows, not cached (a later run tries again)
                     rows = [_lost(j, e) for j in chunk]
+                except Exception as e:  # noqa: BLE001 - the cluster itself failed
+                    raise ClusterLost(self.where, e) from None
                 yield chunk, rows
         finally:
             pending = [f for f in futs if not f.done()]
@@ -160,7 +173,9 @@ def _lost(job, e):
     from .worker import _failed, _why
     row = {"point": job.point, "scenario": job.scenario}
     row.update(dict(job.inputs))
-    return _failed(row, "error", "worker lost: " + _why(e))
+    row = _failed(row, "error", "worker lost: " + _why(e))
+    row["_infra"] = True            # not the point's own result: never cached
+    return row
 
 
 @contextmanager

@@ -29,18 +29,20 @@ class Target:
     measures: tuple
     engine: str | None
     names: tuple = ()           # table columns of the extra expectations (None: their text)
+    tables: tuple = ()          # ((signal, sha256), ...): table files, sent like the FMUs
     columns: frozenset = frozenset()    # the verdict columns its rows can have
     labels: tuple = ()                  # recorded signals (metric columns '<label> final')
 
     def job(self, index: int, point: int, values, inputs, cached: bool = True,
             summary: bool = True) -> Job:
+        data = [sha for _, sha in self.fmus] + [sha for _, sha in self.tables]
         key = cache.point_key(self.text, self.guids, self.assignments, values,
                               self.expect + self.names, self.measures,
-                              self.engine) if cached else ""
+                              self.engine, data) if cached else ""
         return Job(index, point, self.name, self.file, self.text, self.fmus, self.assignments,
                    tuple(float(v) for v in values), tuple((c, float(v)) for c, v in inputs),
                    self.expect, self.measures,
-                   self.engine, key, self.names, summary)
+                   self.engine, key, self.names, summary, self.tables)
 
 
 def target(path: Path, axes: list, axis_file: str, expect=(), measures=(), engine=None,
@@ -94,9 +96,15 @@ def target_from_text(file: str, text: str, axes: list, axis_file: str = "", expe
         blobs[sha] = data
         fmus.append((name, sha))
         guids.append(cp.md.guid)
+    tables = []
+    for sig, f in overrides.table_files(overrides.read(text, file), path.parent):
+        data = f.read_bytes()           # the schema has read it: it is a file
+        sha = hashlib.sha256(data).hexdigest()
+        blobs[sha] = data
+        tables.append((sig, sha))
     return Target(plan.scenario.name, file, text, tuple(fmus), tuple(guids), tuple(assignments),
                   blobs, tuple(overrides.marked(e) for e in expect),
-                  tuple(measures), engine, names, columns, labels)
+                  tuple(measures), engine, names, tuple(tables), columns, labels)
 
 
 def _without(m, key):

@@ -132,6 +132,34 @@ def _set_signal(signals, a: Assignment, x: float) -> None:
     args[a.key] = x
 
 
+def _table_args(spec):
+    if isinstance(spec, dict) and isinstance(spec.get("table"), dict) and \
+            isinstance(spec["table"].get("file"), str):
+        return spec["table"]
+    return None
+
+
+def table_files(doc, base) -> list:
+    """[(signal, Path)] of the table files the document's signals read (found as the
+    scenario loader finds them: beside the scenario file first)."""
+    from pathlib import Path
+    out = []
+    for name, spec in (doc.get("signals") or {}).items():
+        args = _table_args(spec)
+        if args is not None:
+            f = Path(args["file"])
+            if not f.is_absolute() and base is not None and (Path(base) / f).exists():
+                f = Path(base) / f
+            out.append((name, f))
+    return out
+
+
+def set_tables(doc, paths: dict[str, str]) -> None:
+    """Point each table signal at a (worker-local) copy of its file."""
+    for name, path in paths.items():
+        _table_args(doc["signals"][name])["file"] = path
+
+
 def set_fmus(doc, paths: dict[str, str]) -> None:
     """Point each component at a (worker-local) FMU file."""
     comps = doc["components"]

@@ -10,6 +10,7 @@ import os
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +32,7 @@ class Outcome:
     rows: list
     where: str = ""
     signal: int = signal.SIGINT      # what interrupted it
+    lost: str = ""                   # why the cluster stopped the sweep, if it did
 
     @property
     def counts(self) -> dict:
@@ -129,37 +131,44 @@ def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got
     rows: dict[int, dict] = {}
     todo = []
     for j in all_jobs:
-        r = store.get(j.key)
+        r = store.get(j.key, j.point, j.scenario)
         if r is None:
             todo.append(j)
         else:
             rows[j.index] = r
     reused = len(rows)
+    if store.damaged:
+        log(f"warning: {store.damaged} cached point file(s) in {store.dir} were damaged, "
+            "edited or not this sweep's; those points run again")
     interrupted = False
-    where = ""
+    where = lost = ""
     try:
         if todo:
             with cluster.backend(scheduler, workers, serial, log=log) as b:
                 where = b.where
                 log(f"{sweep.name}: {len(all_jobs)} points, {reused} reused from "
                     f"{store.dir}, {len(todo)} to run on {where}")
-                _run_todo(b, todo, blobs, store, rows, progress)
+                _run_todo(b, todo, blobs, store, rows, progress, got)
         else:
             log(f"{sweep.name}: {len(all_jobs)} points, all {reused} reused from {store.dir}")
+    except cluster.ClusterLost as e:
+        lost = str(e)
     except KeyboardInterrupt:
         interrupted = True
         logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    if interrupted or lost:     # workers stopped with the sweep: their points run next time
+        rows = {i: r for i, r in rows.items() if not r.get("_infra")}
     ordered = [rows[i] for i in sorted(rows)]
     csv_p = pq_p = None
     pictures = []
     if ordered:
         csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
-        if not interrupted:
+        if not interrupted and not lost:
             pictures = plots.draw(sweep, ordered, out_dir)
     return Outcome(out_dir, csv_p, pq_p, pictures, len(all_jobs), reused,
                    len(ordered) - reused, interrupted, ordered, where,
-                   got.get("signal", signal.SIGINT))
+                   got.get("signal", signal.SIGINT), lost)
 
 
 def chunks(todo: list, workers: int) -> list[list]:
@@ -184,7 +193,8 @@ def _first_interrupt_only(got: dict):
         for s in sigs:
             signal.signal(s, signal.SIG_IGN)
         got["signal"] = signum
-        raise KeyboardInterrupt
+        if not got.get("holding"):
+            raise KeyboardInterrupt
 
     for s in sigs:
         signal.signal(s, handler)
@@ -197,15 +207,29 @@ def show_progress(wanted: bool) -> bool:
     return bool(wanted) and sys.stderr.isatty() and not os.environ.get("CI")
 
 
-def _run_todo(b, todo, blobs, store, rows, progress):
+@contextmanager
+def _holding(got: dict):
+    """Within the block the sweep's signal handler only notes a signal; it is raised as
+    KeyboardInterrupt when the block ends (the table and the cache stay one set of rows)."""
+    got["holding"] = True
+    try:
+        yield
+    finally:
+        got["holding"] = False
+    if "signal" in got:
+        raise KeyboardInterrupt
+
+
+def _run_todo(b, todo, blobs, store, rows, progress, signals):
     from tqdm import tqdm
     bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not show_progress(progress),
                dynamic_ncols=True, smoothing=0.1)
     try:
         for chunk, got in b.stream(chunks(todo, b.workers), blobs):
-            for j, r in zip(chunk, got):
-                store.put(j.key, r)
-                rows[j.index] = r
+            with _holding(signals):     # a signal lands before or after a chunk, never inside
+                for j, r in zip(chunk, got):
+                    rows[j.index] = r
+                    store.put(j.key, r)
             bar.update(len(chunk))
     finally:
         bar.close()

@@ -37,6 +37,7 @@ class Job:
     key: str = ""                    # cache key (cache.point_key)
     names: tuple = ()                # table columns of the extra expectations
     summary: bool = True             # per-signal metric columns (optimisers need only measures)
+    tables: tuple = ()               # ((signal, sha256), ...) of the table files it reads
     extra: dict = field(default_factory=dict, compare=False, hash=False)
 
 
@@ -46,9 +47,17 @@ def fmu_cache_dir() -> Path:
     return d
 
 
-def materialise(sha: str, data: bytes | None) -> Path:
-    """The worker-local file of an FMU, written (atomically) on first use."""
-    p = fmu_cache_dir() / f"{sha}.fmu"
+_verified: set = set()
+
+
+def materialise(sha: str, data: bytes | None, suffix: str = ".fmu") -> Path:
+    """The worker-local file of an FMU (or a table), written (atomically) on first use."""
+    p = fmu_cache_dir() / f"{sha}{suffix}"
+    if p.is_file() and sha not in _verified:     # once per process: a truncated copy is rewritten
+        if hashlib.sha256(p.read_bytes()).hexdigest() == sha:
+            _verified.add(sha)
+        elif data is not None:
+            p.unlink()
     if not p.is_file():
         if data is None:
             raise FileNotFoundError(f"FMU {sha[:12]} is not in the worker cache and was not sent")
@@ -57,6 +66,7 @@ def materialise(sha: str, data: bytes | None) -> Path:
         tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
         tmp.write_bytes(data)
         os.replace(tmp, p)
+        _verified.add(sha)
     return p
 
 
@@ -163,7 +173,7 @@ def _base(job: Job, blobs: dict) -> _Base:
     cache = getattr(_local, "bases", None)
     if cache is None:
         cache = _local.bases = {}
-    key = (job.text, job.fmus, repr(job.expect), job.engine)
+    key = (job.text, job.fmus, job.tables, repr(job.expect), job.engine)
     if key not in cache:
         if len(cache) >= _KEEP:
             old = cache.pop(next(iter(cache)))
@@ -181,6 +191,8 @@ def _plan(job: Job, blobs: dict, values: bool = True):
     if values:
         overrides.apply(doc, list(job.assignments), list(job.values))
     overrides.set_fmus(doc, paths)
+    overrides.set_tables(doc, {sig: str(materialise(sha, blobs.get(sha), ".csv"))
+                               for sig, sha in job.tables})
     overrides.add_expectations(doc, list(job.expect))
     base = Path(job.file).parent
     return resolve(parse_doc(doc, job.file, base if base.is_dir() else None))
