@@ -129,12 +129,15 @@ def test_sigterm_stops_a_local_cluster_sweep_and_keeps_its_points(tmp_path):
     args = ["sweep", str(scen), "--vary", "plant.y=0:1:200", "--workers", "2", "-q"]
     p = _popen(args, host)
     _wait_for(p, "to run on", timeout=90)
-    time.sleep(3)
+    points = host / "results" / "sweep_lag_loop" / "points"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 60 and len(list(points.glob("*.json"))) < 2:
+        time.sleep(0.01)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 128 + signal.SIGTERM, err
     assert "interrupted (SIGTERM)" in err and "points kept" in err and "Traceback" not in err
-    kept = len(list((host / "results" / "sweep_lag_loop" / "points").glob("*.json")))
+    kept = len(list(points.glob("*.json")))
     assert 0 < kept < 200
     rows = _rows(host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv")
     assert len(rows) == kept and all(r["status"] == "ok" for r in rows)
