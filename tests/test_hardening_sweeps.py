@@ -238,3 +238,113 @@ def test_a_sweep_where_every_point_fails_exits_1(tmp_path):
     p = _cosim(["sweep", str(scen), "--vary", "plant.tau=-1,-2", "--serial", "-q"], scen.parent)
     assert p.returncode == 1 and "every point of sweep_lag_loop ended in error or invalid" \
         in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def _free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _readme_cluster(tmp_path, port):
+    """`dask scheduler` and two `dask worker`s as the README starts them (on 127.0.0.1),
+    without the cosim package on their path and outside the checkout."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "COSIM_SCHEDULER")}
+    where = tmp_path / "cluster"
+    where.mkdir()
+    log = open(where / "log.txt", "w")
+    sched = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                              "--no-dashboard"], cwd=where, env=env, stdout=log, stderr=log)
+    workers = []
+    for i in (1, 2):
+        wd = where / f"w{i}"
+        wd.mkdir()
+        workers.append(subprocess.Popen(
+            [dask, "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-dashboard",
+             "--local-directory", str(wd)], cwd=wd,
+            env=dict(env, COSIM_FMU_CACHE=str(wd / "fmus")), stdout=log, stderr=log))
+    return sched, workers
+
+
+def test_the_readme_cluster_loses_a_worker_then_its_scheduler_and_resumes(tmp_path):
+    """README's cluster: the workers get the package sent; a worker killed mid-sweep has its
+    points re-run on the other; the scheduler killed mid-sweep stops the sweep (exit 1, the
+    finished points kept); the same command resumes; the table equals the serial one."""
+    import time
+    scen = _slow_folder(tmp_path, stop=40.0)
+    host = scen.parent
+    port = _free_port()
+    sched, workers = _readme_cluster(tmp_path, port)
+    points = host / "results" / "sweep_lag_loop" / "points"
+    vary = ["--vary", "plant.y=0:1:8", "--vary", "ctrl.K[1,1]=0.5:1.5:10", "-q"]
+    try:
+        p = _popen(["sweep", str(scen), *vary, "--scheduler", f"tcp://127.0.0.1:{port}"], host)
+        seen = _wait_for(p, "to run on", timeout=60)
+        assert "cannot import cosim: sending the package" in seen, seen
+
+        def files():
+            return len(list(points.glob("*.json")))
+        t0 = time.monotonic()
+        while files() < 8 and time.monotonic() - t0 < 60:
+            time.sleep(0.02)
+        workers[0].kill()                       # a worker lost mid-sweep
+        n_kill = files()
+        while files() < n_kill + 12 and time.monotonic() - t0 < 60:
+            time.sleep(0.02)
+        sched.kill()                            # then the scheduler
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 1, err
+        assert "sweep stopped: lost the cluster" in err and "points kept" in err, err
+        assert "Traceback" not in err
+        kept = files()
+        assert n_kill < kept < 80
+        # nothing of the lost cluster is cached as a point's result
+        rows = [json.loads(f.read_text())["row"] for f in points.glob("*.json")]
+        assert all(r["status"] == "ok" for r in rows)
+    finally:
+        for q in [*workers, sched]:
+            q.kill()
+            q.wait(timeout=30)
+    r = _cosim(["sweep", str(scen), *vary, "--serial"], host)
+    assert r.returncode == 0 and f"80 points: {kept} reused, {80 - kept} run" in r.stdout, \
+        r.stdout + r.stderr
+    fresh = _cosim(["sweep", str(scen), *vary, "--serial", "--out", "fresh"], host)
+    assert fresh.returncode == 0
+    name = "sweep_lag_loop"
+    assert (host / "results" / name / f"{name}.csv").read_bytes() == \
+        (host / "fresh" / name / f"{name}.csv").read_bytes()
+
+
+def test_a_scheduler_port_that_never_answers_times_out(tmp_path):
+    import socket
+    import time
+    scen = _folder(tmp_path)
+    with socket.socket() as s:              # accepts connections, never says a word
+        s.bind(("127.0.0.1", 0))
+        s.listen(8)
+        port = s.getsockname()[1]
+        t0 = time.monotonic()
+        p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--scheduler",
+                    f"tcp://127.0.0.1:{port}"], scen.parent, timeout=90)
+    assert time.monotonic() - t0 < 45
+    assert "cannot reach the Dask scheduler" in _one_line(p, rc=1)
+
+
+def test_a_scheduler_without_workers_says_so(tmp_path):
+    dask = str(Path(sys.executable).with_name("dask"))
+    port = _free_port()
+    sched = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                              "--no-dashboard"], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        import time
+        time.sleep(4)
+        scen = _folder(tmp_path)
+        p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--scheduler",
+                    f"tcp://127.0.0.1:{port}"], scen.parent, timeout=90)
+        assert "has no workers" in _one_line(p, rc=1)
+    finally:
+        sched.kill()
+        sched.wait(timeout=30)

@@ -13,10 +13,18 @@ from __future__ import annotations
 
 import logging
 import os
+import pickle
 import re
+import threading
 from contextlib import contextmanager
 
+import cloudpickle
+
+from . import remote as _remote
 from .worker import run_jobs
+
+cloudpickle.register_pickle_by_value(_remote)      # see remote.py: no cosim needed to unpickle
+CONNECT_S = 10.0
 
 
 class ClusterError(RuntimeError):
@@ -139,7 +147,8 @@ class Dask:
         remote = self._blobs(blobs)
         futs = {}
         for chunk in chunks:
-            f = self.client.submit(run_jobs, chunk, remote, pure=False)
+            # by value and as bytes: the scheduler unpickles it without the cosim package
+            f = self.client.submit(_remote.run_payload, pickle.dumps(chunk), remote, pure=False)
             futs[f] = chunk
         try:
             for f in as_completed(list(futs)):
@@ -178,6 +187,94 @@ def _lost(job, e):
     return row
 
 
+def quiet_logs() -> None:
+    """Dask's and tornado's loggers (each with its own level and handler) to CRITICAL."""
+    names = [n for n in logging.root.manager.loggerDict if n.startswith(("distributed",
+                                                                         "tornado"))]
+    for name in ["distributed", "tornado", *names]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def connect(address: str, log=None):
+    """A Client of the scheduler at `address` whose workers run this very cosim: checked on
+    connect (workers without the package get it as an uploaded zip); ClusterError otherwise.
+    Every wait is bounded: a port that accepts but never answers fails after CONNECT_S."""
+    from distributed import Client
+    # the client's own reconnect attempts log tracebacks; what failed is said in one line
+    quiet_logs()
+    got = {}
+
+    def dial():
+        try:
+            got["client"] = Client(address, timeout=f"{CONNECT_S:g}s")
+        except BaseException as e:  # noqa: BLE001 - reported below
+            got["error"] = e
+
+    t = threading.Thread(target=dial, daemon=True)
+    t.start()
+    t.join(CONNECT_S + 5)
+    if "client" not in got:
+        e = got.get("error")
+        why = f"{type(e).__name__}: {' '.join(str(e).split())[:160]}" if e else \
+            f"no answer within {CONNECT_S + 5:g} s"
+        raise ClusterError(f"cannot reach the Dask scheduler {address}: {why}")
+    client = got["client"]
+    try:
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_S)
+        except (TimeoutError, OSError):
+            raise ClusterError(f"the Dask scheduler {address} has no workers (waited "
+                               f"{CONNECT_S:g} s); start some: dask worker {address}") from None
+        ship_package(client, address, log)
+    except BaseException:
+        client.close()
+        raise
+    return client
+
+
+def ship_package(client, address, log=None) -> None:
+    """Make every worker run this process's cosim: those that cannot import it get the
+    package as a zip (Client.upload_file); a worker with another version is refused."""
+    mine = _remote.package_hash()
+    seen = client.run(_remote.package_hash)
+    if any(v[0] is None for v in seen.values()):
+        zf = package_zip(mine[1])
+        if log:
+            log(f"{sum(v[0] is None for v in seen.values())} worker(s) of {address} cannot "
+                f"import cosim: sending the package ({zf.stat().st_size // 1024} KB)")
+        client.upload_file(str(zf), load=True)      # load: onto sys.path, imported once
+        seen = client.run(_remote.package_hash)
+    bad = {w: v for w, v in seen.items() if tuple(v) != tuple(mine)}
+    if bad:
+        w, v = next(iter(bad.items()))
+        what = v[1] if v[0] is None else f"cosim {v[0]} ({v[1][:12]})"
+        raise ClusterError(f"worker {w} of {address} runs {what}, this client cosim {mine[0]} "
+                           f"({mine[1][:12]}); restart the workers without cosim on their path "
+                           "(it is then sent) or with this checkout")
+
+
+def package_zip(digest: str):
+    """The cosim package as a zip (deterministic bytes), built once per content hash."""
+    import tempfile
+    import zipfile
+    from pathlib import Path
+    import cosim
+    src = Path(cosim.__file__).resolve().parent
+    out = Path(tempfile.gettempdir()) / f"cosim-{digest[:16]}.zip"
+    if out.is_file():
+        return out
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for f in sorted(src.rglob("*")):
+            if f.is_file() and "__pycache__" not in f.parts and f.suffix not in (".pyc", ".so"):
+                info = zipfile.ZipInfo(f"cosim/{f.relative_to(src).as_posix()}",
+                                       (1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                z.writestr(info, f.read_bytes())
+    os.replace(tmp, out)
+    return out
+
+
 @contextmanager
 def backend(scheduler: str | None = None, workers: int | None = None, serial: bool = False,
             log=None):
@@ -189,10 +286,7 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
     cluster = None
     try:
         if address:
-            try:
-                client = Client(address, timeout="10s")
-            except (OSError, TimeoutError) as e:
-                raise ClusterError(f"cannot reach the Dask scheduler {address}: {e}") from None
+            client = connect(check_address(address), log)
             where = f"the cluster at {address}"
         else:
             n = local_workers(workers, log)

@@ -110,6 +110,35 @@ def cache_dir() -> Path:
 
 
 _lib = None
+GCC_TIMEOUT_S = 120
+
+
+def _source() -> bytes:
+    """kernel.c's bytes, from the folder or from a zip the package was imported from."""
+    if SRC.is_file():
+        return SRC.read_bytes()
+    import pkgutil
+    data = pkgutil.get_data(__package__, SRC.name)
+    if data is None:
+        raise KernelUnavailable(f"{SRC.name} is not in the cosim package")
+    return data
+
+
+def complete_elf(path: Path) -> bool:
+    """A whole 64-bit ELF file: the magic, and the section headers it declares all inside
+    it (a truncated library passes the magic but not this)."""
+    import struct
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64)
+            size = os.fstat(f.fileno()).st_size
+    except OSError:
+        return False
+    if len(head) < 64 or head[:4] != b"\x7fELF" or head[4] != 2:
+        return False
+    e_shoff, = struct.unpack_from("<Q", head, 0x28)
+    e_shentsize, e_shnum = struct.unpack_from("<HH", head, 0x3A)
+    return 0 < e_shoff and e_shoff + e_shentsize * e_shnum <= size
 
 
 def library():
@@ -117,7 +146,7 @@ def library():
     global _lib
     if _lib is not None:
         return _lib
-    src = SRC.read_bytes()
+    src = _source()
     key = hashlib.sha256(src + " ".join(CFLAGS).encode()).hexdigest()[:16]
     d = cache_dir()
     try:
@@ -126,16 +155,26 @@ def library():
         d = Path(tempfile.gettempdir()) / f"cosim-kernel-{os.getuid()}"
         d.mkdir(mode=0o700, exist_ok=True)
     so = d / f"kernel_{key}.so"
+    if so.is_file() and not complete_elf(so):
+        so.unlink()                  # truncated or not a library: loading it would SIGBUS
     if not so.is_file():
         if shutil.which("gcc") is None:
             raise KernelUnavailable("gcc not found on PATH (needed once to compile the kernel)")
         fd, tmp = tempfile.mkstemp(prefix=".kernel_", suffix=".so", dir=d)
         os.close(fd)
         try:
-            r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, str(SRC), "-lm"],
-                               capture_output=True, text=True)
+            try:     # from stdin: the source may sit in a zip the package was sent as
+                r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, "-x", "c", "-", "-lm"],
+                                   input=src, capture_output=True, timeout=GCC_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                raise KernelUnavailable(f"compiling {SRC.name} took over {GCC_TIMEOUT_S} s "
+                                        "(gcc stopped)") from None
             if r.returncode != 0:
-                raise KernelUnavailable(f"compiling {SRC.name} failed: {r.stderr.strip()[:300]}")
+                why = r.stderr.decode(errors="replace").strip()[:300]
+                raise KernelUnavailable(f"compiling {SRC.name} failed: {why}")
+            if not complete_elf(Path(tmp)):
+                raise KernelUnavailable(f"compiling {SRC.name} gave no shared library "
+                                        "(not an ELF file); nothing cached")
             os.replace(tmp, so)          # atomic: concurrent processes never load half a file
         finally:
             if os.path.exists(tmp):
