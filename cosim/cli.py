@@ -36,6 +36,9 @@ def cmd_run(args) -> int:
     from .runner import run
     from .scenario import ScenarioError
     check_out_root(args.out)            # --out naming a file: one line before any run
+    # resolved once: nothing the run does (an FMU library that changes the working folder
+    # while it loads) can send the results elsewhere
+    args.out = os.path.abspath(args.out)
     worst = 0
     verdicts = []
     for arg in args.scenarios:
@@ -61,15 +64,27 @@ def cmd_run(args) -> int:
                           engine=getattr(args, "engine", "c"))
             except MasterError as e:
                 t = getattr(e, "time_reached", None)
-                out = write_failure(plan, str(e), t, args.out)
+                try:
+                    out = write_failure(plan, str(e), t, args.out)
+                    kept = f"recorded in {out}/{name}.json"
+                except OSError as w:
+                    kept = f"not recorded: {w.strerror or w}"
                 print(f"{plan.scenario.file}: run failed"
                       + (f" at t = {t:g} of {plan.scenario.stop_time:g} s" if t is not None
-                         else "") + f": {e} (recorded in {out}/{name}.json)", file=sys.stderr)
+                         else "") + f": {e} ({kept})", file=sys.stderr)
                 worst = max(worst, 1)
                 verdicts.append((name, "RUN FAILED"))
                 continue
             strict = getattr(args, "strict", False)
-            out = write_results(plan, res, args.out)
+            try:
+                out = write_results(plan, res, args.out)
+            except OSError as e:        # a full disk, a quota, ulimit -f
+                print(f"{plan.scenario.file}: run done but its results could not be written "
+                      f"({e.strerror or e}); the previous results of {name!r} are unchanged",
+                      file=sys.stderr)
+                worst = max(worst, 1)
+                verdicts.append((name, "NOT WRITTEN"))
+                continue
         print(summary(plan, res, strict))
         print(f"  results in {out}/")
         worst = max(worst, outcome.exit_code(res.verdicts, strict))

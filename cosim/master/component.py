@@ -122,10 +122,14 @@ class Component:
             self.fmu = pool.pop()
             self.fmu.instanceName = name
         else:
+            cwd = os.getcwd()
             try:
                 self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
                                modelIdentifier=part.modelIdentifier, instanceName=name)
             except Exception as e:      # no binary for this platform, a broken library, ...
+                # fmpy changes into the binaries/ folder to load the library and does not
+                # change back when loading fails: relative output paths would land there
+                os.chdir(cwd)
                 raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
                                    f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
                                    ) from None

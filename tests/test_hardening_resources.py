@@ -1,0 +1,132 @@
+"""Exhausted resources and broken build products (issue 20): a full disk, a file-size limit,
+a gcc that hangs or writes no library, a truncated kernel in the cache, an FMU whose binary
+does not load. Each is one line and exit 1 (or a fallback that says why), never a traceback,
+never results written somewhere else."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tests.test_batch_sweep import _folder
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _py(code, env=None, timeout=120, cwd=None):
+    e = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=e, cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+KERNEL = """
+    from cosim.master import kernel
+    try:
+        kernel.library()
+        print("loaded")
+    except kernel.KernelUnavailable as e:
+        print("unavailable:", e)
+"""
+
+
+def test_a_truncated_cached_kernel_is_rebuilt(tmp_path):
+    env = {"COSIM_CACHE": str(tmp_path)}
+    assert _py(KERNEL, env).stdout.strip() == "loaded"
+    so, = (tmp_path / "kernel").glob("kernel_*.so")
+    whole = so.read_bytes()
+    so.write_bytes(whole[:len(whole) // 2])        # a copy cut short (it SIGBUSed every run)
+    r = _py(KERNEL, env)
+    assert r.returncode == 0 and r.stdout.strip() == "loaded", r.stderr
+    assert so.read_bytes() == whole                 # rebuilt: gcc is deterministic here
+
+
+def _fake_gcc(tmp_path, body):
+    d = tmp_path / "bin"
+    d.mkdir()
+    g = d / "gcc"
+    g.write_text("#!/bin/sh\n" + body)
+    g.chmod(0o755)
+    return {"PATH": f"{d}:{os.environ['PATH']}", "COSIM_CACHE": str(tmp_path / "cache")}
+
+
+def test_a_compiler_output_that_is_not_a_library_is_never_cached(tmp_path):
+    # writes text where the library should be, and says it succeeded
+    env = _fake_gcc(tmp_path, 'while [ "$1" != "-o" ]; do shift; done; echo junk > "$2"\n')
+    r = _py(KERNEL, env)
+    assert "unavailable:" in r.stdout and "not an ELF file" in r.stdout, r.stdout + r.stderr
+    assert not list((tmp_path / "cache" / "kernel").glob("kernel_*.so"))
+
+
+def test_a_compiler_that_hangs_is_stopped(tmp_path):
+    env = _fake_gcc(tmp_path, "sleep 60\n")
+    r = _py("from cosim.master import kernel\nkernel.GCC_TIMEOUT_S = 2\n" +
+            textwrap.dedent(KERNEL), env, timeout=40)
+    assert "unavailable:" in r.stdout and "took over 2 s" in r.stdout, r.stdout + r.stderr
+
+
+def test_an_fmu_that_does_not_load_leaves_the_working_folder_alone(tmp_path):
+    import zipfile
+    from fmpy import read_model_description
+    from cosim.master.component import Component, FMUCallError
+    from tests.master_models import build
+    good = build("lag")
+    bad = tmp_path / "badbinary.fmu"
+    with zipfile.ZipFile(good) as z, zipfile.ZipFile(bad, "w") as out:
+        for n in z.namelist():
+            out.writestr(n, b"\x7fELF garbage" if n.endswith(".so") else z.read(n))
+    md = read_model_description(str(bad))
+    cwd = os.getcwd()
+    with pytest.raises(FMUCallError, match="cannot load the binary"):
+        Component("plant", bad, md, "me")
+    assert os.getcwd() == cwd
+
+
+def _tmpfs(path: Path, size="256k"):
+    path.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({r.stderr.strip()})")
+
+
+def _umount(path: Path):
+    subprocess.run(["umount", "-l", str(path)], capture_output=True)
+
+
+def test_a_full_disk_during_a_sweep_and_a_run_is_one_line(tmp_path):
+    scen = _folder(tmp_path)
+    full = tmp_path / "full"
+    _tmpfs(full, "64k")
+    try:
+        (full / "filler").write_bytes(b"\0" * (60 * 1024))          # nearly full already
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        for args in (["sweep", str(scen), "--vary", "plant.y=0:1:20", "--serial", "-q"],
+                     ["run", "-q", str(scen)]):
+            p = subprocess.run([sys.executable, "-m", "cosim", *args, "--out", str(full / "r")],
+                               cwd=scen.parent, env=env, capture_output=True, text=True,
+                               timeout=120)
+            errs = [x for x in p.stderr.splitlines() if x.strip()]
+            assert p.returncode == 1 and "Traceback" not in p.stderr, (args, p.stderr)
+            assert len(errs) == 1 and ("No space left" in errs[0] or "space" in errs[0]), errs
+            assert not [q for q in (full / "r").rglob("*") if ".tmp" in q.name], args
+    finally:
+        _umount(full)
+
+
+def test_a_file_size_limit_is_one_line(tmp_path):
+    scen = _folder(tmp_path, stop=20.0)
+    code = f"""
+        import resource, sys
+        resource.setrlimit(resource.RLIMIT_FSIZE, (60000, 60000))
+        from cosim.cli import main
+        sys.exit(main(["run", "-q", {str(scen)!r}, "--out", {str(tmp_path / "r")!r}]))
+    """
+    r = _py(code, cwd=scen.parent)
+    errs = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    # the FMU's extraction or the results (whichever passes the limit first) fails
+    assert len(errs) == 1 and "File too large" in errs[0], errs
