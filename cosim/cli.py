@@ -247,6 +247,23 @@ def cmd_compare(args) -> int:
     if len(args.scenarios) < 2:
         print("compare needs two or more runs, e.g. lq_120deg lqi_120deg", file=sys.stderr)
         return 2
+    if len(args.scenarios) > MAX_COMPARE:
+        print(f"compare: {len(args.scenarios)} runs; at most {MAX_COMPARE} in one picture",
+              file=sys.stderr)
+        return 2
+    if args.output is not None:
+        o = Path(args.output)
+        if o.suffix.lower() != ".png" or o.is_dir():
+            print(f"-o {str(o)[:80]}: " + ("is a folder" if o.is_dir() else "the picture is a "
+                  "PNG") + "; give a file name ending in .png", file=sys.stderr)
+            return 2
+    if args.unit is not None:
+        from .scenario import units
+        try:
+            units.check_known(args.unit)
+        except units.UnitError as e:
+            print(f"--unit {args.unit[:40]!r}: {e}", file=sys.stderr)
+            return 2
     try:
         results = [_result_for(a, args.out) for a in args.scenarios]
     except ScenarioError as e:
@@ -257,7 +274,23 @@ def cmd_compare(args) -> int:
         j = Path(args.out) / name / f"{name}.json"
         if j.is_file():
             docs[name] = json.loads(j.read_text())
-    out = Path(args.output or Path(args.out) / ("compare_" + "_vs_".join(n for n, _ in results) + ".png"))
+    if args.unit is not None:       # every overlaid signal must convert to it
+        from .analysis.plots import common_signals
+        from .scenario import units
+        try:
+            labels = common_signals(results, args.signals)
+        except SignalMismatch:
+            labels = []
+        for lab in labels:
+            for n, r in results:
+                try:
+                    units.factor(r.units.get(lab, ""), args.unit)
+                except units.UnitError:
+                    print(f"--unit {args.unit!r}: {n}'s {lab} is in "
+                          f"{r.units.get(lab) or 'no unit'}, which does not convert to it",
+                          file=sys.stderr)
+                    return 2
+    out = Path(args.output or Path(args.out) / _compare_name([n for n, _ in results]))
     if not args.signals and not args.unit and _paper_layout(results, args.out, out):
         return 0
     try:
@@ -267,6 +300,20 @@ def cmd_compare(args) -> int:
         return 2
     print(out)
     return 0
+
+
+MAX_COMPARE = 12
+
+
+def _compare_name(names) -> str:
+    """compare_<a>_vs_<b>.png, shortened with a hash of the names when it would not make a
+    file name (at most 255 bytes)."""
+    full = "compare_" + "_vs_".join(names) + ".png"
+    if len(full.encode()) <= 200:
+        return full
+    import hashlib
+    h = hashlib.sha256("\0".join(names).encode()).hexdigest()[:12]
+    return f"compare_{names[0][:60]}_vs_{len(names) - 1}_more_{h}.png"
 
 
 def _paper_layout(results, out_root, out) -> bool:
@@ -295,10 +342,12 @@ def _paper_layout(results, out_root, out) -> bool:
 
 
 def cmd_export_ssp(args) -> int:
+    from .analysis.results_dir import check_out_root
     from .scenario import ScenarioError
     from .ssp import export_ssp
     rc = 0
     for arg in args.scenarios:
+        check_out_root(args.out)        # --out naming a file: one line (ResultsError)
         try:
             path, warnings = export_ssp(_path(arg), args.out)
         except ScenarioError as e:

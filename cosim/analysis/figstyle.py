@@ -172,6 +172,9 @@ def save_png(fig, path: Path):
     try:
         fig.savefig(tmp, dpi=DPI, format="png", metadata={"Software": None},
                     bbox_inches="tight", pad_inches=0.08)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)       # mkstemp's 0600 is for secrets, not pictures
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -182,12 +182,19 @@ def read_checked(out_root, name: str):
     if not f.exists() and not j.exists():
         return None
     try:
-        doc = json.loads(j.read_text())
-    except (OSError, ValueError):
+        # NaN/Infinity are not JSON and never written by a run (see report._jsonable)
+        doc = json.loads(j.read_text(), parse_constant=_no_constant)
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
         raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
     if not isinstance(doc, dict):
         raise ResultsError(f"{j}: not a results JSON; rerun the scenario")
     info = doc.get("csv", "unchecked")     # results written before the JSON described its CSV
+    if info not in ("unchecked", None) and not (
+            isinstance(info, dict) and isinstance(info.get("rows"), int)
+            and isinstance(info.get("header"), list)
+            and all(isinstance(h, str) for h in info["header"])):
+        raise ResultsError(f"{j}: its csv field is not {{file, rows, header}}; rerun the "
+                           "scenario")
     if not info:
         why = doc.get("failure") if isinstance(doc, dict) else None
         raise ResultsError(f"{folder}: the last run has no usable CSV"
@@ -209,7 +216,30 @@ def read_checked(out_root, name: str):
                            f" columns, the JSON says {info.get('rows')} of "
                            f"{len(info.get('header') or [])}: incomplete or from another run; "
                            "rerun the scenario")
+    _check_finals(f, header, data, doc.get("metrics"))
     return header, data
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not JSON")
+
+
+def _check_finals(f, header, data, metrics) -> None:
+    """The CSV's last values are the ones its JSON recorded (a zeroed or edited CSV of the
+    right shape is refused; the numbers are written as repr, so they match exactly)."""
+    if not isinstance(metrics, dict) or not len(data):
+        return
+    col = {h[: h.rindex("[")]: i for i, h in enumerate(header) if "[" in h}
+    for lab, m in metrics.items():
+        final = m.get("final") if isinstance(m, dict) else None
+        i = col.get(lab)
+        if i is None or not isinstance(final, (int, float)) or isinstance(final, bool):
+            continue
+        last = float(data[-1, i])
+        if last != float(final) and not (last != last and final != final):
+            raise ResultsError(f"{f}: {lab} ends at {last:.6g}, its JSON recorded "
+                               f"{float(final):.6g}: edited or from another run; rerun the "
+                               "scenario")
 
 
 def read_signals(out_root, name: str):

@@ -36,12 +36,56 @@ class Deviation:
 
 
 def load_tolerances(path: Path) -> dict:
+    """The tolerances file, checked: every tolerance a mapping of atol/rtol to numbers >= 0
+    (BadReference, one line, otherwise)."""
+    from .reference import BadReference
     if not path.exists():
         return {}
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise BadReference(f"{path}: cannot read it ({' '.join(str(e).split())[:120]})") \
+            from None
     if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping with 'default', 'metrics', 'scenarios'")
+        raise BadReference(f"{path}: expected a mapping with 'default', 'metrics', 'scenarios'")
+    for k in data:
+        if k not in ("default", "metrics", "scenarios"):
+            raise BadReference(f"{path}: unknown key {str(k)[:40]!r} (valid: default, metrics, "
+                               "scenarios)")
+    _tol(path, "default", data.get("default"))
+    _tol(path, "metrics", data.get("metrics"))
+    scs = data.get("scenarios") or {}
+    if not isinstance(scs, dict):
+        raise BadReference(f"{path}: scenarios: must map scenario names to {{default, signals}}")
+    for name, sc in scs.items():
+        sc = sc or {}
+        if not isinstance(sc, dict) or set(sc) - {"default", "signals"}:
+            raise BadReference(f"{path}: scenarios: {str(name)[:40]}: must be a mapping "
+                               "{default, signals}")
+        _tol(path, f"scenarios: {name}: default", sc.get("default"))
+        sigs = sc.get("signals") or {}
+        if not isinstance(sigs, dict):
+            raise BadReference(f"{path}: scenarios: {name}: signals: must map signals to "
+                               "{atol, rtol}")
+        for sig, t in sigs.items():
+            _tol(path, f"scenarios: {name}: signals: {sig}", t)
     return data
+
+
+def _tol(path, where, t) -> None:
+    from .reference import BadReference
+    if t is None:
+        return
+    if not isinstance(t, dict):
+        raise BadReference(f"{path}: {where}: must be a mapping such as {{rtol: 1.0e-6}}")
+    for k, v in t.items():
+        if k not in ("atol", "rtol"):
+            raise BadReference(f"{path}: {where}: unknown tolerance {str(k)[:40]!r} (valid: "
+                               "atol, rtol)")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 or \
+                not math.isfinite(v):
+            raise BadReference(f"{path}: {where}: {k} must be a number >= 0, got "
+                               f"{str(v)[:40]!r}")
 
 
 def tolerance_for(tols: dict, scenario: str, signal: str) -> dict:

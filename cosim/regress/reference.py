@@ -88,7 +88,14 @@ def write(path: Path, ref: Reference) -> None:
 
 def read(path: Path) -> Reference:
     header, lines = {}, []
-    for line in path.read_text().splitlines():
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        why = "a folder" if path.is_dir() else getattr(e, "strerror", None) or "not text"
+        raise BadReference(f"{path}: not a readable reference ({why}); re-bless it") from None
+    if "\0" in text:
+        raise BadReference(f"{path}: not a reference (NUL bytes); re-bless it")
+    for line in text.splitlines():
         if line.startswith("# "):
             key, _, value = line[2:].partition(": ")
             header[key] = value
@@ -99,10 +106,14 @@ def read(path: Path) -> Reference:
         names = rows[0][1:]
         if any(len(r) != len(names) + 1 for r in rows[1:]):
             raise ValueError("rows of different lengths (truncated?)")
+        if len(rows) < 2 or not names:
+            raise ValueError("no data rows" if names else "no signal columns")
         data = np.array(rows[1:], dtype=float).reshape(-1, len(names) + 1)
         metrics = json.loads(header.pop("metrics", "{}"))
         verdicts = json.loads(header.pop("verdicts", "{}"))
-    except (IndexError, ValueError) as e:
+        if not isinstance(metrics, dict) or not isinstance(verdicts, dict):
+            raise ValueError("its metrics and verdicts lines must be JSON mappings")
+    except (IndexError, ValueError, RecursionError) as e:
         raise BadReference(f"{path}: not a complete reference ({e}); re-bless it") from None
     return Reference(path.stem, data[:, 0], {n: data[:, i + 1] for i, n in enumerate(names)},
                      metrics, verdicts, header)
