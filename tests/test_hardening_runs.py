@@ -271,3 +271,23 @@ def test_a_run_keeps_the_files_it_does_not_own(tmp_path, capsys):
         assert sorted(p.name for p in folder.iterdir()) == ["loop.json", "loop.ssp", "notes"]
     assert (folder / "loop.ssp").read_bytes() == b"PK user archive"
     assert not _leftovers(out)
+
+
+def test_staging_folders_of_a_killed_writer_are_cleaned(tmp_path):
+    """kill -9 while results are written leaves .<name>.tmp-<pid>-* (and .old-<pid>) folders;
+    the next run of the name removes those whose writer is gone, and only those."""
+    out = tmp_path / "results"
+    scen = _loop(tmp_path)
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()                                   # a process id that no longer runs
+    stale = [out / f".loop.tmp-{dead.pid}-abc123", out / f".loop.old-{dead.pid}"]
+    live = out / f".loop.tmp-{os.getpid()}-keepme"        # a writer still running
+    other = out / f".other.tmp-{dead.pid}-x"              # another name's: not ours to touch
+    for d in [*stale, live, other]:
+        d.mkdir()
+        (d / "loop.csv").write_text("half")
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    assert not any(d.exists() for d in stale)
+    assert live.exists() and other.exists()
+    _consistent(out / "loop", "loop")

@@ -13,6 +13,7 @@ import ctypes
 import errno
 import fcntl
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -97,9 +98,34 @@ def refuse_other(out_root, name: str, mine: str) -> None:
                            f"would replace them ({hint})")
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True             # someone else's process: alive
+    return True
+
+
+def clean_stale(root: Path, name: str) -> list[Path]:
+    """Remove the staging and old folders of `name` whose writer is gone (kill -9 while
+    writing left them; readers must not take them for results). Returns what was removed."""
+    gone = []
+    for d in root.glob(f".{name}.*"):
+        m = re.fullmatch(rf"\.{re.escape(name)}\.(?:tmp-|old-)(\d+)(?:-.*)?", d.name)
+        if m and d.is_dir() and not d.is_symlink() and not _alive(int(m.group(1))):
+            shutil.rmtree(d, ignore_errors=True)
+            gone.append(d)
+    return gone
+
+
 def staging(out_root, name: str) -> Path:
-    """A fresh temporary folder beside results/<name>/ (same file system: rename works)."""
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))
+    """A fresh temporary folder beside results/<name>/ (same file system: rename works),
+    named with this process's id so that one left by a killed writer is recognised."""
+    root = check_out_root(out_root)
+    clean_stale(root, name)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-{os.getpid()}-", dir=root))
     umask = os.umask(0)
     os.umask(umask)
     tmp.chmod(0o777 & ~umask)       # mkdtemp makes it private; results are ordinary folders
