@@ -348,3 +348,63 @@ def test_a_scheduler_without_workers_says_so(tmp_path):
     finally:
         sched.kill()
         sched.wait(timeout=30)
+
+
+def _on_a_terminal(args, cwd, env=None):
+    """Run cosim with stderr on a pseudo-terminal; returns (exit code, what the terminal got)."""
+    import pty
+    import fcntl
+    import struct
+    import termios
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))   # 120 columns
+    e = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
+    e.pop("CI", None) if "CI" not in (env or {}) else None
+    p = subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=cwd, env=e,
+                         stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            b = os.read(master, 65536)
+        except OSError:
+            break
+        if not b:
+            break
+        chunks.append(b)
+    p.wait(timeout=120)
+    os.close(master)
+    return p.returncode, b"".join(chunks).decode(errors="replace")
+
+
+def test_progress_with_an_estimate_on_a_terminal_only(tmp_path):
+    scen = _folder(tmp_path)
+    host = scen.parent
+    base = ["sweep", str(scen), "--vary", "plant.y=0:1:30", "--serial"]
+    rc, tty = _on_a_terminal([*base, "--out", "a"], host)
+    assert rc == 0 and "30/30" in tty and "<00:" in tty      # counts and the time left
+    rc, quiet = _on_a_terminal([*base, "--out", "b", "-q"], host)
+    assert rc == 0 and "30/30" not in quiet
+    rc, ci = _on_a_terminal([*base, "--out", "c"], host, env={"CI": "true"})
+    assert rc == 0 and "30/30" not in ci
+    piped = _cosim([*base, "--out", "d"], host)
+    assert piped.returncode == 0 and "30/30" not in piped.stderr
+
+
+def test_ga_progress_counts_its_generations(tmp_path, monkeypatch):
+    from cosim.batch import cluster, optimise, sweep
+    from tests.test_batch_optimise import _problem
+    monkeypatch.setattr(sweep, "show_progress", lambda wanted: bool(wanted))
+    bars = []
+    real = optimise._bar
+
+    def spy(total, unit, progress):
+        bars.append(real(total, unit, progress))
+        return bars[-1]
+    monkeypatch.setattr(optimise, "_bar", spy)
+    res, ev = optimise.ga(_problem(tmp_path), cluster.Serial(), seed=4, islands=2,
+                          population=6, generations=5, stall_generations=None)
+    assert bars[0].total == 6 and bars[0].n == 6        # the first population + 5 generations
+    optimise.ga(_problem(tmp_path), cluster.Serial(), seed=4, islands=2, population=6,
+                generations=2, stall_generations=None, progress=False)
+    assert bars[1].disable

@@ -64,6 +64,7 @@ class Evaluator:
     evaluations: int = 0
     runs: int = 0
     failures: dict = field(default_factory=dict)     # status -> count
+    bar: object = None          # a tqdm bar advanced once per batch (a GA generation)
 
     def __post_init__(self):
         p = self.problem
@@ -92,6 +93,8 @@ class Evaluator:
         got = self.backend.map(jobs, self.blobs)
         self.evaluations += len(X)
         self.runs += len(jobs)
+        if self.bar is not None:
+            self.bar.update(1)
         return [got[i * n:(i + 1) * n] for i in range(len(X))]
 
     def __call__(self, X) -> np.ndarray:
@@ -114,18 +117,34 @@ class Evaluator:
         return total
 
 
-def ga(problem: Problem, backend, seed: int = 0, initial=None, **options):
+def ga(problem: Problem, backend, seed: int = 0, initial=None, progress: bool = True,
+       **options):
     """Seed 000's island GA (cosim.control.evolution) with every generation's candidates
     of all islands evaluated in one batch."""
     from ..control.evolution import genetic_search
     ev = Evaluator(problem, backend)
-    res = genetic_search(None, problem.bounds, seed=seed, initial=initial, batch_cost=ev,
-                         **options)
+    ev.bar = _bar(options.get("generations", 100) + 1, "gen", progress)
+    try:
+        res = genetic_search(None, problem.bounds, seed=seed, initial=initial, batch_cost=ev,
+                             **options)
+    finally:
+        ev.bar.close()
     res.runs = ev.runs
     return res, ev
 
 
-def de(problem: Problem, backend, seed: int = 0, **options):
+def _bar(total, unit, progress):
+    """A progress bar with an estimate of the time left, shown only to a person watching a
+    terminal (not under -q, in a pipe or in CI); tqdm with disable=True costs nothing."""
+    import sys
+
+    from tqdm import tqdm
+    from .sweep import show_progress
+    return tqdm(total=total, unit=unit, file=sys.stderr, disable=not show_progress(progress),
+                dynamic_ncols=True, smoothing=0.1)
+
+
+def de(problem: Problem, backend, seed: int = 0, progress: bool = True, **options):
     """scipy's differential evolution, its population evaluated by the batch runner
     (`workers` is a map over the candidates; `updating='deferred'` as scipy requires)."""
     from scipy.optimize import differential_evolution
@@ -139,7 +158,11 @@ def de(problem: Problem, backend, seed: int = 0, **options):
 
     opts = {"polish": False, "tol": 1e-8, "maxiter": 100, "popsize": 15}
     opts.update(options)
-    res = differential_evolution(one, problem.bounds, workers=batch_map, updating="deferred",
-                                 rng=seed, **opts)
+    ev.bar = _bar(opts["maxiter"] + 1, "gen", progress)
+    try:
+        res = differential_evolution(one, problem.bounds, workers=batch_map,
+                                     updating="deferred", rng=seed, **opts)
+    finally:
+        ev.bar.close()
     res.runs = ev.runs
     return res, ev
