@@ -44,8 +44,10 @@ clean:
 	rm -rf fmus results build report
 
 # FMUs (issue 3): every plant and designed controller into fmus/; a model whose generated
-# content (hash = GUID) is unchanged is not recompiled.
+# content (hash = GUID) is unchanged is not recompiled. A damaged fmus/*.fmu (CRC error, a
+# binary without its GUID) is removed first, so that it is rebuilt (cosim.buildcheck).
 fmus: $(STAMP)
+	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi
 
 # Controller designs (issue 4): recompute every design into controllers/designs/*.yaml
@@ -60,7 +62,7 @@ design: $(STAMP)
 # its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) -- $(1))" || exit 2; \
-	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
+	if [ -n "$$used" ]; then $(PYTHON) -m cosim.buildcheck fmus; $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
 	missing="$$($(PYTHON) -m cosim needs $(2) -- $(1))"; \
 	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
 	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
@@ -99,9 +101,11 @@ bench: $(STAMP)
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
+	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi
 	$(PYTHON) -m cosim.regress check -- $(name_arg)
 
 bless: $(STAMP)
+	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi
 	$(PYTHON) -m cosim.regress bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)

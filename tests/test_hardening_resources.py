@@ -130,3 +130,35 @@ def test_a_file_size_limit_is_one_line(tmp_path):
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     # the FMU's extraction or the results (whichever passes the limit first) fails
     assert len(errs) == 1 and "File too large" in errs[0], errs
+
+
+def test_damaged_built_fmus_are_removed_for_rebuilding(tmp_path, capsys):
+    """make fmus kept a corrupted fmus/*.fmu (its GUID check reads the modelDescription
+    only): cosim.buildcheck removes it, and only it."""
+    import shutil
+    import zipfile
+    from cosim.buildcheck import main as check
+    from tests.master_models import build
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    good = build("lag")
+    shutil.copy(good, fmus / "ok.fmu")
+    shutil.copy(good, fmus / "flipped.fmu")
+    data = bytearray((fmus / "flipped.fmu").read_bytes())
+    with zipfile.ZipFile(good) as z:
+        info = next(i for i in z.infolist() if i.filename.endswith(".so"))
+    at = info.header_offset + 30 + len(info.filename) + len(info.extra) + info.compress_size // 2
+    data[at] ^= 0xFF                                       # one byte of the binary
+    (fmus / "flipped.fmu").write_bytes(bytes(data))
+    (fmus / "cut.fmu").write_bytes(good.read_bytes()[:5000])
+    with zipfile.ZipFile(good) as z, zipfile.ZipFile(fmus / "foreign.fmu", "w") as out:
+        for n in z.namelist():      # a binary of another model under this modelDescription
+            out.writestr(n, z.read(n).replace(b"{", b"(") if n.endswith(".so") else z.read(n))
+    assert check([str(fmus)]) == 0
+    said = capsys.readouterr().out
+    assert sorted(p.name for p in fmus.iterdir()) == ["ok.fmu"]
+    for n, words in (("flipped", "CRC"), ("cut", "not a readable FMU"),
+                     ("foreign", "GUID missing")):
+        line = next(x for x in said.splitlines() if f"{n}.fmu: damaged" in x)
+        assert words in line or n == "flipped", line     # a flip may also break the zip
+    assert (fmus / "ok.fmu").read_bytes() == good.read_bytes()
