@@ -15,8 +15,35 @@ import zipfile
 from pathlib import Path
 
 
+def whole_elf(data: bytes) -> bool:
+    """A 64-bit ELF image whose section headers lie inside it (not cut short)."""
+    import struct
+    if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2:
+        return False
+    e_shoff, = struct.unpack_from("<Q", data, 0x28)
+    e_shentsize, e_shnum = struct.unpack_from("<HH", data, 0x3A)
+    return 0 < e_shoff and e_shoff + e_shentsize * e_shnum <= len(data)
+
+
+def archive_problem(fmu: Path) -> str | None:
+    """Why any FMU (ours or not) is damaged: not a zip, a CRC error, a Linux binary that is
+    not a whole ELF library; None when none of these."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            bad = z.testzip()
+            if bad is not None:
+                return f"member {bad} fails its CRC check"
+            for n in z.namelist():
+                if n.startswith("binaries/linux") and n.endswith(".so") and \
+                        not whole_elf(z.read(n)):
+                    return f"{n} is not a whole shared library"
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as e:
+        return f"not a readable FMU ({type(e).__name__})"
+    return None
+
+
 def problem(fmu: Path) -> str | None:
-    """Why `fmu` is not a whole, self-consistent FMU, or None."""
+    """Why `fmu` (one this project built) is not a whole, self-consistent FMU, or None."""
     try:
         with zipfile.ZipFile(fmu) as z:
             bad = z.testzip()

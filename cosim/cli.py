@@ -343,13 +343,24 @@ def _paper_layout(results, out_root, out) -> bool:
 
 def cmd_export_ssp(args) -> int:
     from .analysis.results_dir import check_out_root
+    from .buildcheck import archive_problem
+    from .master import load_plan
     from .scenario import ScenarioError
     from .ssp import export_ssp
     rc = 0
     for arg in args.scenarios:
         check_out_root(args.out)        # --out naming a file: one line (ResultsError)
         try:
-            path, warnings = export_ssp(_path(arg), args.out)
+            plan = load_plan(_path(arg))
+            damaged = [(c, archive_problem(Path(c.path))) for c in plan.components.values()]
+            damaged = [(c, why) for c, why in damaged if why]
+            if damaged:                         # never pack a damaged FMU
+                c, why = damaged[0]
+                print(f"{plan.scenario.file}: {c.name}: {c.path} is damaged ({why}); "
+                      "rebuild or replace it", file=sys.stderr)
+                rc = 2
+                continue
+            path, warnings = export_ssp(plan, args.out)
         except ScenarioError as e:
             print(e, file=sys.stderr)
             rc = 2
