@@ -162,3 +162,39 @@ def test_damaged_built_fmus_are_removed_for_rebuilding(tmp_path, capsys):
         line = next(x for x in said.splitlines() if f"{n}.fmu: damaged" in x)
         assert words in line or n == "flipped", line     # a flip may also break the zip
     assert (fmus / "ok.fmu").read_bytes() == good.read_bytes()
+
+
+def _break_binary(fmu: Path):
+    import zipfile
+    with zipfile.ZipFile(fmu) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    with zipfile.ZipFile(fmu, "w") as z:
+        for n, d in members.items():
+            z.writestr(n, b"\x7fELF garbage" if n.endswith(".so") else d)
+
+
+def test_a_broken_fmu_binary_is_shown_as_failed_and_outputs_stay_put(tmp_path):
+    """After a passing run, the same scenario with a broken FMU binary: results/ shows the
+    failure (not the previous passing run), and a sweep over it writes its table into
+    results/ (fmpy's change of working folder sent both into the FMU's temporary folder)."""
+    import json
+    scen = _folder(tmp_path)
+    host = scen.parent
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+    def cosim(*args):
+        return subprocess.run([sys.executable, "-m", "cosim", *args], cwd=host, env=env,
+                              capture_output=True, text=True, timeout=120)
+    assert cosim("run", "-q", str(scen)).returncode == 0
+    _break_binary(host / "fmus" / "lag.fmu")
+    r = cosim("run", "-q", str(scen))
+    assert r.returncode in (1, 2) and "Traceback" not in r.stderr, r.stderr
+    folder = host / "results" / "lag_loop"
+    if r.returncode == 1:
+        doc = json.loads((folder / "lag_loop.json").read_text())
+        assert doc["passed"] is False and doc["failure"]
+        assert not (folder / "lag_loop.csv").exists()       # the old passing CSV is gone
+    s = cosim("sweep", str(scen), "--vary", "ctrl.K[1,1]=1,2", "--serial", "-q")
+    assert "Traceback" not in s.stderr, s.stderr
+    assert (host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv").is_file(), s.stderr
+    assert s.returncode == 1 and "every point" in s.stderr     # all points error: exit 1
