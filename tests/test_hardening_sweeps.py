@@ -408,3 +408,33 @@ def test_ga_progress_counts_its_generations(tmp_path, monkeypatch):
     optimise.ga(_problem(tmp_path), cluster.Serial(), seed=4, islands=2, population=6,
                 generations=2, stall_generations=None, progress=False)
     assert bars[1].disable
+
+
+def test_a_port_that_answers_but_is_not_dask_is_one_line(tmp_path):
+    """A web server at the scheduler's address: Dask read its bytes as a frame length and
+    tried to allocate 3 EiB (a traceback)."""
+    import socket
+    import threading
+    scen = _folder(tmp_path)
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(8)
+    port = srv.getsockname()[1]
+
+    def answer():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            try:
+                c.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 5\r\n\r\nhello" * 10)
+            except OSError:
+                pass
+    threading.Thread(target=answer, daemon=True).start()
+    try:
+        p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--scheduler",
+                    f"tcp://127.0.0.1:{port}"], scen.parent, timeout=90)
+    finally:
+        srv.close()
+    assert "cannot reach the Dask scheduler" in _one_line(p, rc=1)
