@@ -43,11 +43,14 @@ def _path(arg: str) -> Path:
 def cmd_run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, write_failure, write_results
-    from .analysis.results_dir import check_out_root, locked
+    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_other
     from .master import MasterError, load_plan
     from .runner import run
     from .scenario import ScenarioError
     check_out_root(args.out)            # --out naming a file: one line before any run
+    # resolved once: nothing the run does (an FMU library that changes the working folder
+    # while it loads) can send the results elsewhere
+    args.out = os.path.abspath(args.out)
     worst = 0
     verdicts = []
     for arg in args.scenarios:
@@ -59,6 +62,13 @@ def cmd_run(args) -> int:
             verdicts.append((arg, "INVALID"))
             continue
         name = plan.scenario.name
+        try:
+            refuse_other(args.out, name, "run")        # a sweep's folder of the same name
+        except ResultsError as e:
+            print(e, file=sys.stderr)
+            worst = max(worst, 2)
+            verdicts.append((name, "REFUSED"))
+            continue
         # one run of a name at a time: a second waits, then replaces the folder as a whole
         with locked(args.out, name):
             try:
@@ -66,15 +76,27 @@ def cmd_run(args) -> int:
                           engine=getattr(args, "engine", "c"))
             except MasterError as e:
                 t = getattr(e, "time_reached", None)
-                out = write_failure(plan, str(e), t, args.out)
+                try:
+                    out = write_failure(plan, str(e), t, args.out)
+                    kept = f"recorded in {out}/{name}.json"
+                except OSError as w:
+                    kept = f"not recorded: {w.strerror or w}"
                 print(f"{plan.scenario.file}: run failed"
                       + (f" at t = {t:g} of {plan.scenario.stop_time:g} s" if t is not None
-                         else "") + f": {e} (recorded in {out}/{name}.json)", file=sys.stderr)
+                         else "") + f": {e} ({kept})", file=sys.stderr)
                 worst = max(worst, 1)
                 verdicts.append((name, "RUN FAILED"))
                 continue
             strict = getattr(args, "strict", False)
-            out = write_results(plan, res, args.out)
+            try:
+                out = write_results(plan, res, args.out)
+            except OSError as e:        # a full disk, a quota, ulimit -f
+                print(f"{plan.scenario.file}: run done but its results could not be written "
+                      f"({e.strerror or e}); the previous results of {name!r} are unchanged",
+                      file=sys.stderr)
+                worst = max(worst, 1)
+                verdicts.append((name, "NOT WRITTEN"))
+                continue
         print(summary(plan, res, strict))
         print(f"  results in {out}/")
         worst = max(worst, outcome.exit_code(res.verdicts, strict))
@@ -268,6 +290,23 @@ def cmd_compare(args) -> int:
     if len(args.scenarios) < 2:
         print("compare needs two or more runs, e.g. lq_120deg lqi_120deg", file=sys.stderr)
         return 2
+    if len(args.scenarios) > MAX_COMPARE:
+        print(f"compare: {len(args.scenarios)} runs; at most {MAX_COMPARE} in one picture",
+              file=sys.stderr)
+        return 2
+    if args.output is not None:
+        o = Path(args.output)
+        if o.suffix.lower() != ".png" or o.is_dir():
+            print(f"-o {str(o)[:80]}: " + ("is a folder" if o.is_dir() else "the picture is a "
+                  "PNG") + "; give a file name ending in .png", file=sys.stderr)
+            return 2
+    if args.unit is not None:
+        from .scenario import units
+        try:
+            units.check_known(args.unit)
+        except units.UnitError as e:
+            print(f"--unit {args.unit[:40]!r}: {e}", file=sys.stderr)
+            return 2
     try:
         results = [_result_for(a, args.out) for a in args.scenarios]
     except ScenarioError as e:
@@ -278,7 +317,23 @@ def cmd_compare(args) -> int:
         j = Path(args.out) / name / f"{name}.json"
         if j.is_file():
             docs[name] = json.loads(j.read_text())
-    out = Path(args.output or Path(args.out) / ("compare_" + "_vs_".join(n for n, _ in results) + ".png"))
+    if args.unit is not None:       # every overlaid signal must convert to it
+        from .analysis.plots import common_signals
+        from .scenario import units
+        try:
+            labels = common_signals(results, args.signals)
+        except SignalMismatch:
+            labels = []
+        for lab in labels:
+            for n, r in results:
+                try:
+                    units.factor(r.units.get(lab, ""), args.unit)
+                except units.UnitError:
+                    print(f"--unit {args.unit!r}: {n}'s {lab} is in "
+                          f"{r.units.get(lab) or 'no unit'}, which does not convert to it",
+                          file=sys.stderr)
+                    return 2
+    out = Path(args.output or Path(args.out) / _compare_name([n for n, _ in results]))
     if not args.signals and not args.unit and _paper_layout(results, args.out, out):
         return 0
     try:
@@ -288,6 +343,20 @@ def cmd_compare(args) -> int:
         return 2
     print(out)
     return 0
+
+
+MAX_COMPARE = 12
+
+
+def _compare_name(names) -> str:
+    """compare_<a>_vs_<b>.png, shortened with a hash of the names when it would not make a
+    file name (at most 255 bytes)."""
+    full = "compare_" + "_vs_".join(names) + ".png"
+    if len(full.encode()) <= 200:
+        return full
+    import hashlib
+    h = hashlib.sha256("\0".join(names).encode()).hexdigest()[:12]
+    return f"compare_{names[0][:60]}_vs_{len(names) - 1}_more_{h}.png"
 
 
 def _paper_layout(results, out_root, out) -> bool:
@@ -316,12 +385,25 @@ def _paper_layout(results, out_root, out) -> bool:
 
 
 def cmd_export_ssp(args) -> int:
+    from .analysis.results_dir import check_out_root
+    from .buildcheck import archive_problem
+    from .master import load_plan
     from .scenario import ScenarioError
     from .ssp import export_ssp
     rc = 0
     for arg in args.scenarios:
+        check_out_root(args.out)        # --out naming a file: one line (ResultsError)
         try:
-            path, warnings = export_ssp(_path(arg), args.out)
+            plan = load_plan(_path(arg))
+            damaged = [(c, archive_problem(Path(c.path))) for c in plan.components.values()]
+            damaged = [(c, why) for c, why in damaged if why]
+            if damaged:                         # never pack a damaged FMU
+                c, why = damaged[0]
+                print(f"{plan.scenario.file}: {c.name}: {c.path} is damaged ({why}); "
+                      "rebuild or replace it", file=sys.stderr)
+                rc = 2
+                continue
+            path, warnings = export_ssp(plan, args.out)
         except ScenarioError as e:
             print(e, file=sys.stderr)
             rc = 2
@@ -332,10 +414,17 @@ def cmd_export_ssp(args) -> int:
     return rc
 
 
+class _Parser(argparse.ArgumentParser):
+    """Mistakes in the flags are one line (the usage is in --help), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim", description=__doc__,
+    ap = _Parser(prog="python -m cosim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run scenarios, write results/<name>/, check expectations")
     r.add_argument("scenarios", nargs="+", help="scenario name (scenarios/<name>.yaml) or path")
     r.add_argument("--out", default="results")

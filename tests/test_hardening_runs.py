@@ -248,3 +248,46 @@ def test_vector_reference_is_compared_element_by_element(tmp_path, capsys):
     assert main(["run", str(p), "--out", str(out)]) == 0
     doc = json.loads((out / "vec" / "vec.json").read_text())
     assert doc["expectations"][0]["value"] == 0.0
+
+
+def test_a_run_keeps_the_files_it_does_not_own(tmp_path, capsys):
+    """results/<name>/ holds the run's CSV, JSON and PNG and whatever else was put there (an
+    .ssp from export-ssp, a user's notes): a new run, passing or failing, replaces only its own."""
+    out = tmp_path / "results"
+    assert main(["run", "-q", str(_loop(tmp_path, k=2.0)), "--out", str(out)]) == 0
+    folder = out / "loop"
+    (folder / "loop.ssp").write_bytes(b"PK user archive")
+    (folder / "notes").mkdir()
+    (folder / "notes" / "a.txt").write_text("mine")
+    first = (folder / "loop.csv").read_bytes()
+    assert main(["run", "-q", str(_loop(tmp_path, k=3.0)), "--out", str(out)]) == 0
+    assert (folder / "loop.ssp").read_bytes() == b"PK user archive"
+    assert (folder / "notes" / "a.txt").read_text() == "mine"
+    assert (folder / "loop.csv").read_bytes() != first      # the run's own files are new
+    _consistent(folder, "loop")
+    bad = _loop(tmp_path, extra="events:\n  - {at: 0.5, set: {plant.k: .nan}}\n")
+    if main(["run", "-q", str(bad), "--out", str(out)]) == 1:
+        # a failure removes the run's previous CSV and PNG, never the user's files
+        assert sorted(p.name for p in folder.iterdir()) == ["loop.json", "loop.ssp", "notes"]
+    assert (folder / "loop.ssp").read_bytes() == b"PK user archive"
+    assert not _leftovers(out)
+
+
+def test_staging_folders_of_a_killed_writer_are_cleaned(tmp_path):
+    """kill -9 while results are written leaves .<name>.tmp-<pid>-* (and .old-<pid>) folders;
+    the next run of the name removes those whose writer is gone, and only those."""
+    out = tmp_path / "results"
+    scen = _loop(tmp_path)
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()                                   # a process id that no longer runs
+    stale = [out / f".loop.tmp-{dead.pid}-abc123", out / f".loop.old-{dead.pid}"]
+    live = out / f".loop.tmp-{os.getpid()}-keepme"        # a writer still running
+    other = out / f".other.tmp-{dead.pid}-x"              # another name's: not ours to touch
+    for d in [*stale, live, other]:
+        d.mkdir()
+        (d / "loop.csv").write_text("half")
+    assert main(["run", "-q", str(scen), "--out", str(out)]) == 0
+    assert not any(d.exists() for d in stale)
+    assert live.exists() and other.exists()
+    _consistent(out / "loop", "loop")

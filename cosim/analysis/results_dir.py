@@ -2,7 +2,9 @@
 
 A reader sees either the previous complete folder or the new complete one, never a mix: the
 swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
-that call is missing). A lock file per results folder (`results/.<name>.lock`, flock) makes a
+that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
+folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
+before the swap, so it survives the run. A lock file per results folder (`results/.<name>.lock`, flock) makes a
 second run of the same name wait for the first instead of writing into the same files.
 """
 from __future__ import annotations
@@ -11,6 +13,7 @@ import ctypes
 import errno
 import fcntl
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -27,32 +30,46 @@ class ResultsError(Exception):
     """The results folder cannot be used (one-line message)."""
 
 
-def check_out_root(out_root) -> Path:
-    """The results root as a folder (created); a file in its place is a one-line error."""
+def check_out_root(out_root, writable: bool = False) -> Path:
+    """The results root as a folder (created); a file in its place is a one-line error.
+    With `writable`, a folder this process cannot write into (a read-only mount) or the
+    root of the file system is refused too."""
     root = Path(out_root)
     if root.exists() and not root.is_dir():
         raise ResultsError(f"--out {root}: is a file, not a folder for results")
+    if writable and root.resolve() == Path(root.resolve().anchor):
+        raise ResultsError(f"--out {root}: the root of the file system is not a results "
+                           "folder; give a folder such as results")
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise ResultsError(f"--out {root}: cannot create the folder ({e.strerror})") from None
+    if writable:
+        try:
+            tempfile.TemporaryFile(dir=root).close()
+        except OSError as e:
+            raise ResultsError(f"--out {root}: cannot write into it ({e.strerror})") from None
     return root
 
 
 @contextmanager
-def locked(out_root, name: str, wait: bool = True):
+def locked(out_root, name: str, wait: bool = True, what: str = "run"):
     """Hold results/.<name>.lock for a whole run; a second run waits (or, without `wait`,
     raises ResultsError)."""
     root = check_out_root(out_root)
     lock = root / f".{name}.lock"
-    fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    except OSError as e:        # a folder in its place, a read-only mount
+        raise ResultsError(f"{lock}: cannot use it as the lock of {name!r} ({e.strerror}); "
+                           f"remove it or give another --out") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             if not wait:
-                raise ResultsError(f"{root / name}: another run of {name!r} is writing it") \
-                    from None
+                raise ResultsError(f"{root / name}: another {what} of {name!r} is writing "
+                                   "it; wait for it to end") from None
             print(f"  waiting: another run of {name!r} holds {lock}", file=sys.stderr)
             fcntl.flock(fd, fcntl.LOCK_EX)
         yield
@@ -60,9 +77,55 @@ def locked(out_root, name: str, wait: bool = True):
         os.close(fd)        # releases the lock; the file stays (removing it would race)
 
 
+def owner(folder: Path, name: str) -> str | None:
+    """'run' or 'sweep' when results/<name>/ already holds that kind of results, else None.
+    Runs and sweeps share results/ but never a folder: each refuses the other's."""
+    if (folder / "points").is_dir() or (folder / f"{name}.parquet").exists():
+        return "sweep"
+    if (folder / f"{name}.json").exists():
+        return "run"
+    return None
+
+
+def refuse_other(out_root, name: str, mine: str) -> None:
+    """ResultsError when results/<name>/ belongs to the other kind of command."""
+    folder = Path(out_root) / name
+    other = owner(folder, name)
+    if other is not None and other != mine:
+        hint = "give the sweep another --name" if mine == "sweep" else \
+            "rename the sweep (its name:) or move that folder"
+        raise ResultsError(f"{folder}: holds the results of the {other} {name!r}; a {mine} "
+                           f"would replace them ({hint})")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True             # someone else's process: alive
+    return True
+
+
+def clean_stale(root: Path, name: str) -> list[Path]:
+    """Remove the staging and old folders of `name` whose writer is gone (kill -9 while
+    writing left them; readers must not take them for results). Returns what was removed."""
+    gone = []
+    for d in root.glob(f".{name}.*"):
+        m = re.fullmatch(rf"\.{re.escape(name)}\.(?:tmp-|old-)(\d+)(?:-.*)?", d.name)
+        if m and d.is_dir() and not d.is_symlink() and not _alive(int(m.group(1))):
+            shutil.rmtree(d, ignore_errors=True)
+            gone.append(d)
+    return gone
+
+
 def staging(out_root, name: str) -> Path:
-    """A fresh temporary folder beside results/<name>/ (same file system: rename works)."""
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=check_out_root(out_root)))
+    """A fresh temporary folder beside results/<name>/ (same file system: rename works),
+    named with this process's id so that one left by a killed writer is recognised."""
+    root = check_out_root(out_root)
+    clean_stale(root, name)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-{os.getpid()}-", dir=root))
     umask = os.umask(0)
     os.umask(umask)
     tmp.chmod(0o777 & ~umask)       # mkdtemp makes it private; results are ordinary folders
@@ -83,8 +146,37 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()), str(b))
 
 
-def publish(tmp: Path, target: Path) -> None:
-    """Put the complete folder `tmp` at `target`, replacing what was there, atomically."""
+def owned(name: str) -> set[str]:
+    """The files of results/<name>/ a run writes (and so may replace or remove)."""
+    return {f"{name}.csv", f"{name}.json", f"{name}.png"}
+
+
+def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:
+    """Everything in `target` that a run does not own, into `tmp` (hard links: no copy of
+    the bytes, and a later change through either name is the same file)."""
+    if not target.is_dir():
+        return
+    for p in target.iterdir():
+        if p.name in mine or (tmp / p.name).exists():
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.copytree(p, tmp / p.name, symlinks=True, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(p, tmp / p.name)
+
+
+def _link_or_copy(src, dst):
+    try:
+        os.link(src, dst, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(src, dst, follow_symlinks=False)
+
+
+def publish(tmp: Path, target: Path, mine: set[str] | None = None) -> None:
+    """Put the complete folder `tmp` at `target`, replacing what was there, atomically.
+    With `mine` (the files the writer owns) the other files of `target` are kept."""
+    if mine is not None:
+        _carry_over(target, tmp, mine)
     with deferred():
         if target.is_dir() and _exchange(tmp, target):
             shutil.rmtree(tmp, ignore_errors=True)      # tmp now holds the old results
@@ -116,12 +208,19 @@ def read_checked(out_root, name: str):
     if not f.exists() and not j.exists():
         return None
     try:
-        doc = json.loads(j.read_text())
-    except (OSError, ValueError):
+        # NaN/Infinity are not JSON and never written by a run (see report._jsonable)
+        doc = json.loads(j.read_text(), parse_constant=_no_constant)
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
         raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
     if not isinstance(doc, dict):
         raise ResultsError(f"{j}: not a results JSON; rerun the scenario")
     info = doc.get("csv", "unchecked")     # results written before the JSON described its CSV
+    if info not in ("unchecked", None) and not (
+            isinstance(info, dict) and isinstance(info.get("rows"), int)
+            and isinstance(info.get("header"), list)
+            and all(isinstance(h, str) for h in info["header"])):
+        raise ResultsError(f"{j}: its csv field is not {{file, rows, header}}; rerun the "
+                           "scenario")
     if not info:
         why = doc.get("failure") if isinstance(doc, dict) else None
         raise ResultsError(f"{folder}: the last run has no usable CSV"
@@ -143,7 +242,30 @@ def read_checked(out_root, name: str):
                            f" columns, the JSON says {info.get('rows')} of "
                            f"{len(info.get('header') or [])}: incomplete or from another run; "
                            "rerun the scenario")
+    _check_finals(f, header, data, doc.get("metrics"))
     return header, data
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not JSON")
+
+
+def _check_finals(f, header, data, metrics) -> None:
+    """The CSV's last values are the ones its JSON recorded (a zeroed or edited CSV of the
+    right shape is refused; the numbers are written as repr, so they match exactly)."""
+    if not isinstance(metrics, dict) or not len(data):
+        return
+    col = {h[: h.rindex("[")]: i for i, h in enumerate(header) if "[" in h}
+    for lab, m in metrics.items():
+        final = m.get("final") if isinstance(m, dict) else None
+        i = col.get(lab)
+        if i is None or not isinstance(final, (int, float)) or isinstance(final, bool):
+            continue
+        last = float(data[-1, i])
+        if last != float(final) and not (last != last and final != final):
+            raise ResultsError(f"{f}: {lab} ends at {last:.6g}, its JSON recorded "
+                               f"{float(final):.6g}: edited or from another run; rerun the "
+                               "scenario")
 
 
 def read_signals(out_root, name: str):

@@ -53,8 +53,21 @@ def classify(doc, plan, target: str, unit: str | None) -> Assignment:
             raise OverrideError(f"{target}: {owner} ({cp.path.name}) has no variable {key!r}"
                                 + did_you_mean(key, cp.vars))
         v = cp.vars[key]
+        if unit is not None:        # the axis's unit must convert to the variable's
+            try:
+                if v.type != "Real":
+                    raise units.UnitError(f"{v.type} variables take no unit")
+                units.factor(unit, v.unit or "")
+            except units.UnitError as e:
+                raise OverrideError(f"{target}: values in {unit!r} do not fit "
+                                    f"{target} [{v.unit or '1'}]: {e}") from None
         if v.causality == "parameter":
             return Assignment("parameters", owner, key, unit)
+        fed = [ln for ln in plan.links if ln.dst_comp == owner and ln.dst_vr == v.vr]
+        if v.causality == "input" and fed:
+            raise OverrideError(f"{target} cannot be swept: it is fed by the connection "
+                                f"{fed[0].text!r} (line {fed[0].line}), which overwrites any "
+                                "start value; sweep its source or an unconnected input")
         if v.variability == "constant" or v.initial == "calculated":
             raise OverrideError(f"{target} cannot be swept: the FMU "
                                 + ("declares it constant" if v.variability == "constant" else
@@ -117,6 +130,34 @@ def _set_signal(signals, a: Assignment, x: float) -> None:
     if not isinstance(args, dict):
         args = spec[kind] = _mdict()
     args[a.key] = x
+
+
+def _table_args(spec):
+    if isinstance(spec, dict) and isinstance(spec.get("table"), dict) and \
+            isinstance(spec["table"].get("file"), str):
+        return spec["table"]
+    return None
+
+
+def table_files(doc, base) -> list:
+    """[(signal, Path)] of the table files the document's signals read (found as the
+    scenario loader finds them: beside the scenario file first)."""
+    from pathlib import Path
+    out = []
+    for name, spec in (doc.get("signals") or {}).items():
+        args = _table_args(spec)
+        if args is not None:
+            f = Path(args["file"])
+            if not f.is_absolute() and base is not None and (Path(base) / f).exists():
+                f = Path(base) / f
+            out.append((name, f))
+    return out
+
+
+def set_tables(doc, paths: dict[str, str]) -> None:
+    """Point each table signal at a (worker-local) copy of its file."""
+    for name, path in paths.items():
+        _table_args(doc["signals"][name])["file"] = path
 
 
 def set_fmus(doc, paths: dict[str, str]) -> None:

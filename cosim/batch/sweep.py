@@ -6,9 +6,11 @@ every finished point and running the same sweep again only runs the rest.
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +31,8 @@ class Outcome:
     interrupted: bool
     rows: list
     where: str = ""
+    signal: int = signal.SIGINT      # what interrupted it
+    lost: str = ""                   # why the cluster stopped the sweep, if it did
 
     @property
     def counts(self) -> dict:
@@ -42,13 +46,45 @@ def input_columns(sweep: Sweep) -> list[str]:
     return [a.target + (f" [{a.unit}]" if a.unit else "") for a, _ in sweep.axes]
 
 
+_METRICS = ("max_abs", "final", "iae", "ise")
+
+
+def _has_column(t, col: str) -> bool:
+    if col in t.columns or col.split(" (line ")[0] in t.columns:
+        return True
+    head, _, metric = col.rpartition(" ")
+    return metric in _METRICS and any(head == lab or head.startswith(lab + "[")
+                                       for lab in t.labels)
+
+
+def check_plot_columns(sweep: Sweep, targets) -> None:
+    """plot: color, mark and lines name columns the table will have (file:line otherwise)."""
+    fixed = set(table.FIRST) | set(table.STATUS) | set(input_columns(sweep))
+    line_of = getattr(sweep.plot, "line_of", lambda k: 0)
+    for k in ("color", "mark", "lines"):
+        cols = sweep.plot.get(k)
+        for c in (cols if isinstance(cols, list) else [] if cols is None else [cols]):
+            if c in fixed or any(_has_column(t, c) for t in targets):
+                continue
+            import difflib
+            from ..scenario.errors import ScenarioError
+            known = sorted(set().union(*(t.columns for t in targets)) | fixed)
+            near = difflib.get_close_matches(c, known, n=1, cutoff=0.5)
+            raise ScenarioError(sweep.file, line_of(k), f"plot {k}: the table has no column "
+                                f"{ax.clip(c)!r}" + (f" (did you mean {ax.clip(near[0], 60)!r}?)"
+                                                     if near else "; name an input, an "
+                                                     "expectation (its name:) or a status column"))
+
+
 def plan_jobs(sweep: Sweep, engine=None):
     """All jobs of the sweep in table order, and the FMU bytes they need."""
-    pts = ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed)
+    pts = ax.points([a for a, _ in sweep.axes], sweep.samples, sweep.seed, len(sweep.scenarios))
     cols = input_columns(sweep)
-    out, blobs = [], {}
+    out, blobs, targets = [], {}, []
     for s, (path, line) in enumerate(sweep.scenarios):
-        t = jobs.target(path, sweep.axes, sweep.file, sweep.expect, (), engine, line)
+        targets.append(jobs.target(path, sweep.axes, sweep.file, sweep.expect, (), engine, line))
+    check_plot_columns(sweep, targets)
+    for s, t in enumerate(targets):
         blobs.update(t.blobs)
         for p, pt in enumerate(pts):
             vals = [pt[a.target] for a, _ in sweep.axes]
@@ -58,46 +94,81 @@ def plan_jobs(sweep: Sweep, engine=None):
 
 def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=None,
         workers=None, serial=False, progress=True, log=None) -> Outcome:
+    from ..analysis.results_dir import locked
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    got = {}
+    restore = _first_interrupt_only(got)     # Ctrl-C and SIGTERM stop planning too
+    try:
+        # one sweep of a folder at a time: a second one would mix two tables
+        with locked(out_root, sweep.name, wait=False, what="sweep"):
+            out = _run(sweep, Path(out_root), engine, scheduler, workers, serial, progress,
+                       log, got)
+    finally:
+        restore()
+    return out
+
+
+ROW_BYTES = 1200            # measured: a planned point (its Job) and its cached row
+
+
+def estimate(sweep: Sweep) -> tuple[int, int]:
+    """(rows, bytes) a sweep needs to plan and cache, before anything is built."""
+    rows = ax.count([a for a, _ in sweep.axes], sweep.samples) * len(sweep.scenarios)
+    return rows, rows * ROW_BYTES
+
+
+def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got):
+    from ..analysis.results_dir import refuse_other
+    refuse_other(out_root, sweep.name, "sweep")     # never over a run's results
+    rows_n, need = estimate(sweep)
+    if rows_n >= 20000:
+        log(f"{sweep.name}: {rows_n} rows to plan: about {need / 1e6:.0f} MB of memory and "
+            f"as much disk for the cache, planning ...")
+    cluster.check_room(need, out_root)
     all_jobs, blobs = plan_jobs(sweep, engine)
     out_dir = Path(out_root) / sweep.name
     store = cache.PointStore(out_dir)
     rows: dict[int, dict] = {}
     todo = []
     for j in all_jobs:
-        r = store.get(j.key)
+        r = store.get(j.key, j.point, j.scenario)
         if r is None:
             todo.append(j)
         else:
             rows[j.index] = r
     reused = len(rows)
+    if store.damaged:
+        log(f"warning: {store.damaged} cached point file(s) in {store.dir} were damaged, "
+            "edited or not this sweep's; those points run again")
     interrupted = False
-    where = ""
-    restore = _first_interrupt_only()
+    where = lost = ""
     try:
         if todo:
-            with cluster.backend(scheduler, workers, serial) as b:
+            with cluster.backend(scheduler, workers, serial, log=log) as b:
                 where = b.where
                 log(f"{sweep.name}: {len(all_jobs)} points, {reused} reused from "
                     f"{store.dir}, {len(todo)} to run on {where}")
-                _run_todo(b, todo, blobs, store, rows, progress)
+                _run_todo(b, todo, blobs, store, rows, progress, got)
         else:
             log(f"{sweep.name}: {len(all_jobs)} points, all {reused} reused from {store.dir}")
+    except cluster.ClusterLost as e:
+        lost = str(e)
     except KeyboardInterrupt:
         interrupted = True
         logging.getLogger("tornado.application").setLevel(logging.CRITICAL)
-    try:
-        ordered = [rows[i] for i in sorted(rows)]
-        csv_p = pq_p = None
-        pictures = []
-        if ordered:
-            csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
-            if not interrupted:
-                pictures = plots.draw(sweep, ordered, out_dir)
-    finally:
-        restore()
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    if interrupted or lost:     # workers stopped with the sweep: their points run next time
+        rows = {i: r for i, r in rows.items() if not r.get("_infra")}
+    ordered = [rows[i] for i in sorted(rows)]
+    csv_p = pq_p = None
+    pictures = []
+    if ordered:
+        csv_p, pq_p = table.write(ordered, input_columns(sweep), out_dir, sweep.name)
+        if not interrupted and not lost:
+            pictures = plots.draw(sweep, ordered, out_dir)
     return Outcome(out_dir, csv_p, pq_p, pictures, len(all_jobs), reused,
-                   len(ordered) - reused, interrupted, ordered, where)
+                   len(ordered) - reused, interrupted, ordered, where,
+                   got.get("signal", signal.SIGINT), lost)
 
 
 def chunks(todo: list, workers: int) -> list[list]:
@@ -109,30 +180,56 @@ def chunks(todo: list, workers: int) -> list[list]:
     return [todo[i:i + size] for i in range(0, len(todo), size)]
 
 
-def _first_interrupt_only():
-    """Ctrl-C stops the sweep once; a second one while the finished points are being
-    written is ignored, so the table is never left half-written. Returns the undo."""
+def _first_interrupt_only(got: dict):
+    """Ctrl-C or SIGTERM stops the sweep once (KeyboardInterrupt; `got["signal"]` says
+    which); a second signal while the finished points are being written is ignored, so the
+    table is never left half-written. Returns the undo."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
-    previous = signal.getsignal(signal.SIGINT)
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.getsignal(s) for s in sigs}
 
     def handler(signum, frame):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for s in sigs:
+            signal.signal(s, signal.SIG_IGN)
+        got["signal"] = signum
+        if not got.get("holding"):
+            raise KeyboardInterrupt
+
+    for s in sigs:
+        signal.signal(s, handler)
+    return lambda: [signal.signal(s, h) for s, h in previous.items()]
+
+
+def show_progress(wanted: bool) -> bool:
+    """A progress bar only for a person watching: not under -q, not into a file or pipe,
+    not in CI logs."""
+    return bool(wanted) and sys.stderr.isatty() and not os.environ.get("CI")
+
+
+@contextmanager
+def _holding(got: dict):
+    """Within the block the sweep's signal handler only notes a signal; it is raised as
+    KeyboardInterrupt when the block ends (the table and the cache stay one set of rows)."""
+    got["holding"] = True
+    try:
+        yield
+    finally:
+        got["holding"] = False
+    if "signal" in got:
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGINT, handler)
-    return lambda: signal.signal(signal.SIGINT, previous)
 
-
-def _run_todo(b, todo, blobs, store, rows, progress):
+def _run_todo(b, todo, blobs, store, rows, progress, signals):
     from tqdm import tqdm
-    bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not progress,
+    bar = tqdm(total=len(todo), unit="pt", file=sys.stderr, disable=not show_progress(progress),
                dynamic_ncols=True, smoothing=0.1)
     try:
         for chunk, got in b.stream(chunks(todo, b.workers), blobs):
-            for j, r in zip(chunk, got):
-                store.put(j.key, r)
-                rows[j.index] = r
+            with _holding(signals):     # a signal lands before or after a chunk, never inside
+                for j, r in zip(chunk, got):
+                    rows[j.index] = r
+                    store.put(j.key, r)
             bar.update(len(chunk))
     finally:
         bar.close()
