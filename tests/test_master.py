@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
+from cosim.master import MasterError
 from cosim.runner import run_scenario
 from tests.master_models import bouncing_ball, build, timed_kick
 
@@ -280,3 +281,26 @@ def test_cs_with_input_equals_fmpy_exactly(tmp_path):
     for i in (1, 2):
         assert np.array_equal(ref[f"x[{i}]"], res.signals[f"m.x[{i}]"]), i
     assert res.signals["m.x[2]"][-1] > timed_kick.DV      # the kick happened inside the FMU
+
+
+def test_event_budget_stops_a_storm_and_a_storm_is_announced(tmp_path, monkeypatch, capsys):
+    """A 2 ms square wave into the lag's input for 1 s: 1000 time events. With the budget
+    lowered to 300 the run stops at the 301st (t = 0.301 s) with one line; the count is said before it starts."""
+    import cosim.master.engine as E
+    monkeypatch.setattr(E, "MAX_EVENTS", 300)
+    monkeypatch.setattr(E, "EVENTS_NOTED", 500)
+    p = tmp_path / "storm.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: storm
+        stop_time: 1
+        step: 1.0e-3
+        components:
+          plant: {{fmu: {build("lag")}, interface: model-exchange}}
+        signals:
+          sq: {{square: {{low: -1, high: 1, period: 2.0e-3}}, unit: rad}}
+        connections: ["sq -> plant.u[1]"]
+        """))
+    with pytest.raises(MasterError) as e:
+        run_scenario(p, progress=True, analyse=False)
+    assert "more than 300 events by t = 0.301 s" in str(e.value) and "\n" not in str(e.value)
+    assert "1000 time events ahead" in capsys.readouterr().err

@@ -47,6 +47,10 @@ DIVERGED = 1e8      # |state| beyond this: the run is stopped and marked diverge
 Z_EPS = 1e-10
 
 
+MAX_EVENTS = 2_000_000     # events per run: past it the run stops (an unbounded loop otherwise)
+EVENTS_NOTED = 10_000      # a run with more time events known ahead says so before it starts
+
+
 class MasterError(RuntimeError):
     """A run-time failure (an FMU call failed, the solver gave up)."""
 
@@ -819,6 +823,10 @@ class Master:
             if ln.signal is not None and ln.dst_comp in me_names:
                 breaks.update(b for b in self.signals[ln.signal].breakpoints if 0 < b <= stop)
         static_times = sorted(set(sets_at) | breaks)
+        if len(static_times) > EVENTS_NOTED and self.progress:
+            # an event storm announced before it starts (each one a solver restart)
+            print(f"  {sc.name}: {len(static_times)} time events ahead (signal breakpoints "
+                  "and scenario events; each restarts the solver)", file=sys.stderr, flush=True)
         # every how many communication steps each CS component steps
         cs_due = {c.name: max(1, int(round(self.cs_step[c.name] / step))) for c in self.cs}
         solver = None
@@ -1013,6 +1021,10 @@ class Master:
         return atol
 
     def _handle_time_event(self, t, sets, solver, what="scenario event"):
+        if len(self.events) >= MAX_EVENTS:
+            raise MasterError(f"more than {MAX_EVENTS} events by t = {t:.9g} s ({what}): a "
+                              "budget per run; the scenario or a model produces events too "
+                              "often (a fast square wave, a chattering contact)")
         # Zeno guard: events piling up (a ball at rest, chattering end stops) would stall
         # the run; stop it with a clear message instead
         if self.events and t - self.events[-1][0] < 1e-9 * max(1.0, abs(t)):
