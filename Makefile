@@ -112,6 +112,7 @@ sweeps: $(STAMP)
 bench: $(STAMP) robots
 	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
 	$(PYTHON) bench/kernel_speed.py
+	$(PYTHON) bench/master_overheads.py
 	$(PYTHON) bench/sweep_workers.py
 	$(PYTHON) bench/urdf_dynamics.py
 
