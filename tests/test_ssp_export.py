@@ -15,7 +15,6 @@ from cosim.ssp import export_ssp
 
 STOP, STEP = 2.0, 1e-3
 SIGNALS = ["plant.x[1]", "plant.x[2]", "plant.x[3]", "ctrl.u[1]"]
-REGRESSION = {"atol": 1e-7, "rtol": 1e-6}       # cosim.regress DEFAULT_TOLERANCE
 
 
 @pytest.fixture(scope="module")
@@ -118,14 +117,22 @@ def _libcosim_run(path, signals, stop=STOP, step=STEP):
     return out
 
 
+# libcosim (and fmpy's SSP loop) exchange Jacobi: over [t_k, t_k+1) the plant gets the
+# controller's output of the previous exchange. Our master samples a CS output at t_k after its
+# inputs of t_k were set and holds that (the sampled hold, cosim/master/README.md), so the two
+# differ by one exchange of the feedback, O(h): measured 0.3-2.5 % of each state's range and
+# 2.7-3.0 % of the force's (dip_ssp and dip_lqr_ic1 at 1 ms); the bound is 5 % of the range.
+COUPLING = {"atol": 1e-6, "rtol": 5e-2}
+
+
 def _assert_libcosim_equals_ours(path, ours, stop=STOP):
     for lab, (k, v) in _libcosim_run(path, SIGNALS, stop).items():
         b = ours.signals[lab][k]
-        bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
+        bound = COUPLING["atol"] + COUPLING["rtol"] * np.max(np.abs(b))
         assert np.all(np.abs(v - b) <= bound), (lab, np.max(np.abs(v - b)))
 
 
-def test_libcosim_runs_the_ssp_within_regression_tolerance(exported, ours, tmp_path):
+def test_libcosim_runs_the_ssp_within_the_coupling_delay(exported, ours, tmp_path):
     path, _ = exported
     _assert_libcosim_equals_ours(path, ours)
     assert np.ptp(ours.signals["plant.x[1]"]) > 0.1         # the cart moved to 0.2 m
@@ -134,7 +141,8 @@ def test_libcosim_runs_the_ssp_within_regression_tolerance(exported, ours, tmp_p
 def test_libcosim_starts_dip_lqr_ic1_from_its_initial_state(tmp_path):
     """The scenario's start values of the states (y, theta, phi) are bound to the FMU's start
     parameters (y_start, ...): libcosim applies bindings to parameters and inputs only, and
-    used to run from rest. Its run (both FMUs as co-simulation) equals our master's."""
+    used to run from rest. Its run (both FMUs as co-simulation) equals our master's to the
+    coupling delay (COUPLING)."""
     import yaml
     from tests.conftest import build_fmu_cached
     from cosim.fmi.__main__ import ROOT
@@ -174,8 +182,8 @@ def test_fmpy_runs_the_ssp_like_our_master_one_step_later(exported, ours):
     where ours and libcosim pass the controller's initial output; from rest that step changes
     nothing, and fmpy's run is ours one communication step later. fmpy labels the values
     after the step from t_k with t_k. So fmpy's plant outputs in row k are ours at t_k, its
-    controller output in row k (the sample of t_(k-1)) ours at t_(k-1): within the
-    regression tolerance."""
+    controller output in row k (the sample of t_(k-1)) ours at t_(k-1), to the coupling
+    delay (COUPLING: its exchange is Jacobi, ours the sampled hold)."""
     from fmpy.ssp.simulation import simulate_ssp
     path, _ = exported
     ref = simulate_ssp(str(path), stop_time=STOP, step_size=STEP,
@@ -187,7 +195,7 @@ def test_fmpy_runs_the_ssp_like_our_master_one_step_later(exported, ours):
             a, b = ref[lab][1:n], ours.signals[lab][: n - 1]
         else:
             a, b = ref[lab][:n], ours.signals[lab][:n]
-        bound = REGRESSION["atol"] + REGRESSION["rtol"] * np.abs(b)
+        bound = COUPLING["atol"] + COUPLING["rtol"] * np.max(np.abs(b))
         assert np.all(np.abs(a - b) <= bound), (lab, np.max(np.abs(a - b)))
 
 

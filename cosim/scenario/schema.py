@@ -461,7 +461,7 @@ def _gym(c, v, line, step, comps):
         c.fail(v.line_of("step"), f"gym.step ({h:g} s) must be a whole multiple of step ({step:g} s)")
     obs = _reflist(c, v["observations"], v.line_of("observations"), "gym observation")
     acts = []
-    for ln, item in _mappings(c, v["actions"], v.line_of("actions"), "gym.actions",
+    for ln, item in mappings(c, v["actions"], v.line_of("actions"), "gym.actions",
                               "{name, low, high}", "an action"):
         c.keys(item, ("name", "low", "high"), "an action", required=("name", "low", "high"))
         ref = c.ref(item["name"], item.line_of("name"), "action")
