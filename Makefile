@@ -33,8 +33,10 @@ $(STAMP): requirements.lock pyproject.toml
 	@echo "installed; later runs skip this step"
 
 # BROWSER=0 skips the browser test (it then says so in pytest's summary) and installs nothing.
+# Two pytest workers (pytest-xdist), each taking whole test files: the suite is about twice as
+# fast on 2 cores; tests that share a file share a worker (their module fixtures, their files).
 test: $(STAMP) browser robots
-	COSIM_BROWSER=$(if $(filter 0,$(value BROWSER)),0,1) $(PYTHON) -m pytest -q
+	COSIM_BROWSER=$(if $(filter 0,$(value BROWSER)),0,1) $(PYTHON) -m pytest -q -n 2 --dist loadfile
 
 # The browser test (tests/test_report.py) renders a report in Debian's chromium, headless:
 # installed here when missing (as root, from Debian's archive), after saying so; where it
