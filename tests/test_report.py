@@ -228,3 +228,10 @@ def test_a_blank_page_has_no_ink(tmp_path):
     shot = tmp_path / "blank.png"
     _run_browser(browser, tmp_path, ["--window-size=400,300", f"--screenshot={shot}", blank.as_uri()])
     assert _ink(shot) < 0.001
+
+
+def test_claims_md_cells_carry_no_raw_html():
+    from cosim.report.page import _md
+    cell = _md('holds <script>alert(1)</script> | a & b\nnext')
+    assert "<" not in cell and ">" not in cell and "\n" not in cell
+    assert cell == "holds &lt;script&gt;alert(1)&lt;/script&gt; \\| a &amp; b next"

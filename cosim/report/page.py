@@ -106,7 +106,11 @@ def headlines_md(rows) -> str:
 
 
 def _md(x) -> str:
-    return str("" if x is None else x).replace("|", "\\|").replace("\n", " ")
+    """A Markdown table cell: pipes escaped, one line, and no raw HTML (a claim's text is
+    somebody's words: `<script>` shows as text on a code host, never runs)."""
+    s = str("" if x is None else x)
+    s = s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    return s.replace("|", "\\|").replace("\n", " ")
 
 
 def claims_table_md(rows) -> str:
