@@ -235,3 +235,20 @@ def test_claims_md_cells_carry_no_raw_html():
     cell = _md('holds <script>alert(1)</script> | a & b\nnext')
     assert "<" not in cell and ">" not in cell and "\n" not in cell
     assert cell == "holds &lt;script&gt;alert(1)&lt;/script&gt; \\| a &amp; b next"
+
+
+def test_a_scenario_that_no_longer_loads_is_left_out_with_a_note(project, tmp_path):
+    """Its results stay in results/ but the report shows neither its rows nor its run."""
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    _build(root)
+    f = root / "scenarios" / "loop_b.yaml"
+    f.write_text(f.read_text().replace("stop_time:", "stop_tme:"))
+    page, logs = _build(root)
+    assert any("loop_b: left out: the scenario no longer loads" in x and "stop_tme" in x
+               for x in logs), logs
+    html_text = page.read_text()
+    assert "runs/loop_a/loop_a.csv" in html_text and "runs/loop_b/" not in html_text
+    assert "no results for loop_b" in html_text          # the figure that overlays it says so
+    assert (root / "results" / "loop_b" / "loop_b.csv").is_file()     # nothing deleted

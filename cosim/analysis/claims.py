@@ -269,15 +269,22 @@ def _row(paper, names, v):
             "status": v.get("status", "not_run"), "note": note}
 
 
-def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS) -> list[dict]:
+def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS,
+                 skip_bad=False) -> list[dict]:
     """Every expectation of scenarios/*.yaml and scenarios/claims/*.yaml as a row (see the
     module docstring). run(scenario_file, out_root) runs a scenario whose results are missing
     or stale (cosim.runner.run_and_write); without it their rows say status "not_run". A
-    scenario file that does not load raises ScenarioError (file:line)."""
+    scenario file that does not load raises ScenarioError (file:line), or with `skip_bad`
+    is left out (the report says so itself)."""
     scenarios_dir = Path(scenarios_dir)
     rows, available = [], {}
     for p in sorted(scenarios_dir.glob("*.yaml")):
-        sc = load_scenario(p)
+        try:
+            sc = load_scenario(p)
+        except ScenarioError:
+            if skip_bad:
+                continue
+            raise
         if _stale(p, sc.name, out_root):
             if run is None:
                 rows += [{"paper": _paper_of(sc.paper), "scenarios": [sc.name],

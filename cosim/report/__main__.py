@@ -128,7 +128,17 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         ran = sum(v == "ran" for v in done.values())
         log(f"  {ran} run, {sum(v == 'cached' for v in done.values())} up to date"
             + "".join(f"; {n}: {v}" for n, v in done.items() if v not in ("ran", "cached")))
-    names = [f.stem for f in files]
+    # a scenario that no longer loads is left out, whatever results it left behind
+    from ..scenario import load as load_scenario
+    names = []
+    for f in files:
+        try:
+            load_scenario(f)
+        except ScenarioError as e:
+            log(f"  {f.stem}: left out: the scenario no longer loads ({e}); its old results "
+                f"in {out_root}/{f.stem}/ are not shown")
+            continue
+        names.append(f.stem)
     docs = {}
     for n in names:
         j = out_root / n / f"{n}.json"
@@ -150,7 +160,8 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
                 _copy_if_changed(fig.image, png)
                 figs.append((fig, png, ""))
                 continue
-            runs = {s: load_run(s, out_root, scenarios_dir) for s in fig.runs.values()}
+            runs = {s: load_run(s, out_root, scenarios_dir) if s in names else None
+                    for s in fig.runs.values()}       # (left out: scenarios that do not load)
             missing = [s for s, r in runs.items() if r is None]
             if missing:
                 figs.append((fig, None, "no results for " + ", ".join(missing)))

@@ -20,7 +20,8 @@ def claims_rows(out_root="results", scenario_names=None, scenarios_dir="scenario
     `computed` (what was computed). Scenarios whose results are stale are run first."""
     from ..analysis.claims import claims_table
     from ..runner import run_and_write
-    rows = claims_table(out_root=out_root, run=run_and_write, scenarios_dir=Path(scenarios_dir))
+    rows = claims_table(out_root=out_root, run=run_and_write, scenarios_dir=Path(scenarios_dir),
+                        skip_bad=True)
     if scenario_names is not None:
         rows = [r for r in rows if set(r.get("scenarios") or []) <= set(scenario_names)]
     for r in rows:       # claims_table: expect = the claim's text, computed = the computation
