@@ -252,3 +252,20 @@ def test_a_scenario_that_no_longer_loads_is_left_out_with_a_note(project, tmp_pa
     assert "runs/loop_a/loop_a.csv" in html_text and "runs/loop_b/" not in html_text
     assert "no results for loop_b" in html_text          # the figure that overlays it says so
     assert (root / "results" / "loop_b" / "loop_b.csv").is_file()     # nothing deleted
+
+
+def test_a_report_that_cannot_be_written_says_so_in_one_line(project, tmp_path, capsys,
+                                                             monkeypatch):
+    """The report folder lies under a file (as a full disk would, the write fails): exit 1,
+    one line naming the path, no traceback."""
+    import cosim.report.__main__ as R
+    real = R.build
+    monkeypatch.setattr(R, "build", lambda out, rep, **kw: real(
+        out, rep, project / "scenarios", **kw))          # the fixture's scenarios, not ours
+    main = R.main
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    rc = main(["--out", str(project / "results"), "--report", str(blocker / "report"),
+               "--no-run"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1 and "report: cannot write" in err[0], err

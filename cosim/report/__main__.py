@@ -226,6 +226,11 @@ def main(argv=None) -> int:
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    except OSError as e:        # a full disk, a quota, a report path that is a file
+        where = e.filename or args.report
+        print(f"report: cannot write {where}: {e.strerror or e}; the files written before "
+              "are complete (each written atomically), the rest were not", file=sys.stderr)
+        return 1
     print(f"report: {page} (claims: {Path(args.report) / 'claims.md'})")
     return 0
 
