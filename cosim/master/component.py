@@ -107,7 +107,15 @@ def cleanup_extracted():
 
 
 class Component:
-    """An instantiated FMU (model exchange or co-simulation)."""
+    """An instantiated FMU (model exchange or co-simulation). Constructing one for an FMI
+    3.0 model description gives a component3.Component3 (the same methods)."""
+    version = "2.0"
+
+    def __new__(cls, name=None, path=None, md=None, interface=None):
+        if cls is Component and str(getattr(md, "fmiVersion", "")).startswith("3"):
+            from .component3 import Component3
+            return super().__new__(Component3)
+        return super().__new__(cls)
 
     def __init__(self, name: str, path: Path, md, interface: str):
         self.name, self.md, self.interface = name, md, interface

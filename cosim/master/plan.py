@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import fmi3vars
 from .graph import AlgebraicLoop, schedule
 from ..scenario import units
 from ..scenario.errors import ScenarioError, did_you_mean
@@ -38,6 +39,7 @@ class Var:
     initial: str | None = None
     declared: str = ""           # declaredType name (Enumerations: which enumeration)
     items: dict = field(default_factory=dict)    # Enumeration: item name -> value
+    ftype: str = ""              # FMI 3.0: the declared type (Float32, UInt16, Binary, ...)
 
     @property
     def key(self) -> tuple[str, int]:
@@ -182,7 +184,46 @@ def _read_md(comp, file):
         return read_model_description(str(p), validate=False)
     except (zipfile.BadZipFile, KeyError, OSError, Exception) as e:  # any broken FMU
         raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} is not a "
-                            f"readable FMI 2.0 FMU ({type(e).__name__}: {e})") from None
+                            f"readable FMI 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
+
+
+def _vars2(spec, md) -> dict:
+    vars_ = {}
+    for v in md.modelVariables:
+        if v.type not in TYPES:
+            continue
+        dt = getattr(v, "declaredType", None)
+        items = {}
+        if v.type == "Enumeration" and dt is not None:
+            items = {it.name: int(it.value) for it in dt.items}
+        vars_[v.name] = Var(spec.name, v.name, v.valueReference, v.type, v.causality,
+                            v.variability, _unit_of(v) if v.type == "Real" else "",
+                            v.description or "", _num(v.min), _num(v.max), v.initial,
+                            getattr(dt, "name", "") or "", items)
+    return vars_
+
+
+def _vars3(spec, md) -> tuple[dict, dict]:
+    """The scalar elements of a 3.0 FMU as Vars (arrays as name[i] / name[i,j]) and, per
+    real value reference, the keys of its elements (for the output dependencies)."""
+    vars_, by_vr = {}, {}
+    for e in fmi3vars.elements(md):
+        v = e.var
+        t = fmi3vars.ENGINE_TYPE[e.ftype]
+        dt = getattr(v, "declaredType", None)
+        items = {}
+        if t == "Enumeration" and dt is not None:
+            items = {it.name: int(it.value) for it in dt.items}
+        lo, hi = _num(getattr(v, "min", None)), _num(getattr(v, "max", None))
+        if e.ftype in fmi3vars.INT_RANGE:
+            a, b = fmi3vars.INT_RANGE[e.ftype]
+            lo, hi = (a if lo is None else lo), (b if hi is None else hi)
+        var = Var(spec.name, e.name, e.vr, t, v.causality, v.variability,
+                  _unit_of(v) if t == "Real" else "", v.description or "", lo, hi,
+                  v.initial, getattr(dt, "name", "") or "", items, e.ftype)
+        vars_[e.name] = var
+        by_vr.setdefault(e.real_vr, []).append(var.key)
+    return vars_, by_vr
 
 
 def resolve(sc: Scenario) -> Plan:
@@ -190,9 +231,13 @@ def resolve(sc: Scenario) -> Plan:
     comps: dict[str, CompPlan] = {}
     for spec in sc.components.values():
         md = _read_md(spec, file)
-        if md.fmiVersion != "2.0":
+        v3 = fmi3vars.is_fmi3(md)
+        if md.fmiVersion != "2.0" and not v3:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} is FMI "
-                                f"{md.fmiVersion}; this master runs FMI 2.0 FMUs")
+                                f"{md.fmiVersion}; this master runs FMI 2.0 and 3.0 FMUs")
+        why = fmi3vars.refusal(md) if v3 else None
+        if why:
+            raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} {why}")
         if spec.interface == "auto":
             # the continuous interface when there is one: it couples into the one ODE
             spec.interface = "me" if md.modelExchange is not None and spec.step is None else "cs"
@@ -202,21 +247,21 @@ def resolve(sc: Scenario) -> Plan:
         if spec.interface == "cs" and md.coSimulation is None:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} has no "
                                 "co-simulation interface; use interface: model-exchange")
-        vars_ = {}
-        for v in md.modelVariables:
-            if v.type not in TYPES:
-                continue
-            dt = getattr(v, "declaredType", None)
-            items = {}
-            if v.type == "Enumeration" and dt is not None:
-                items = {it.name: int(it.value) for it in dt.items}
-            vars_[v.name] = Var(spec.name, v.name, v.valueReference, v.type, v.causality,
-                                v.variability, _unit_of(v) if v.type == "Real" else "",
-                                v.description or "", _num(v.min), _num(v.max), v.initial,
-                                getattr(dt, "name", "") or "", items)
+        if v3:
+            vars_, by_vr = _vars3(spec, md)
+        else:
+            vars_, by_vr = _vars2(spec, md), None
         ft = {}
         in_keys = {v.key for v in vars_.values() if v.causality == "input"}
         for u in md.outputs:
+            if by_vr is not None:       # 3.0: every element of the output on every element
+                keys = by_vr.get(u.variable.valueReference, [])
+                deps = None if u.dependencies is None else {
+                    k for d in u.dependencies if d.causality == "input"
+                    for k in by_vr.get(d.valueReference, []) if k in in_keys}
+                for key in keys:
+                    ft[key] = None if deps is None else set(deps)
+                continue
             key = (u.variable.type, u.variable.valueReference)
             if u.dependencies is None:
                 ft[key] = None
@@ -226,8 +271,11 @@ def resolve(sc: Scenario) -> Plan:
         cp = CompPlan(spec.name, spec.fmu, spec.interface, md, vars_, [],
                       spec.step or (sc.step if spec.interface == "cs" else None), ft, spec.line)
         for kind, entries in (("parameter", spec.parameters), ("start", spec.start)):
-            for name, q in entries.items():
-                v = _lookup(file, cp, name, q.line)
+            for name, q, v in _entries(file, cp, entries):
+                if v.causality == "structuralParameter":
+                    raise ScenarioError(file, q.line, f"{spec.name}.{name} is a structural "
+                                        "parameter (it sizes arrays); changing it needs FMI 3.0 "
+                                        "configuration mode, which this master does not use")
                 if kind == "parameter" and v.causality != "parameter":
                     raise ScenarioError(file, q.line, f"{spec.name}.{name} is not a parameter "
                                         f"(it is a {v.causality}); set states and inputs under start:")
@@ -257,6 +305,9 @@ def resolve(sc: Scenario) -> Plan:
                                     f"but {con.dst.text} has {len(dsts)} inputs")
             for i, d in enumerate(dsts):
                 elem = i if s.width > 1 else 0
+                if d.ftype == "Binary":
+                    raise ScenarioError(file, con.line, f"{d.comp}.{d.name} is Binary: it is "
+                                        "recorded (as its byte count) but not connected")
                 if d.type != "Real" or s.names:
                     _typed_signal(file, con.line, s, elem, d)
                     me_disc = d.discrete and comps[d.comp].interface == "me"
@@ -425,6 +476,31 @@ def check_loops(plan: Plan):
     return actions
 
 
+def _entries(file, cp: CompPlan, entries: dict):
+    """(name, Quantity, Var) for each parameter or start entry; an array or vector name
+    with a list value (nested lists row-major for a matrix) gives one per element."""
+    from dataclasses import replace
+    for name, q in entries.items():
+        if name in cp.vars or not isinstance(q.value, list):
+            yield name, q, _lookup(file, cp, name, q.line)
+            continue
+        elems = _expand(file, {cp.name: cp}, Ref(cp.name, name, q.line, name))
+        flat = list(_flatten(q.value))
+        if len(flat) != len(elems):
+            raise ScenarioError(file, q.line, f"{cp.name}.{name} has {len(elems)} elements, "
+                                f"got {len(flat)} values (a matrix is given row by row)")
+        for v, x in zip(elems, flat):
+            yield v.name, replace(q, value=x), v
+
+
+def _flatten(x):
+    for e in x:
+        if isinstance(e, list):
+            yield from _flatten(e)
+        else:
+            yield e
+
+
 def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:
     if name in cp.vars:
         return cp.vars[name]
@@ -537,6 +613,9 @@ def _conversion(file, con, s: Var, d: Var) -> str:
 
 def _convert(file, q: Quantity, v: Var):
     """A start or event value as the variable's type (float, int, bool or str)."""
+    if v.ftype == "Binary":
+        raise ScenarioError(file, q.line, f"{v.comp}.{v.name} is Binary: it is recorded (as "
+                            "its byte count) but never set")
     if isinstance(q.value, list):
         raise ScenarioError(file, q.line, f"{v.comp}.{v.name} takes one value, got a list")
     if v.type != "Real":

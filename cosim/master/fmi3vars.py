@@ -1,0 +1,90 @@
+"""The scalar elements of an FMI 3.0 model description, as the master addresses them.
+
+FMI 3.0 variables may be arrays behind one value reference, and value references are unique
+across all types. The master works on scalars keyed (engine type, vr): each array element
+`name[i]` / `name[i,j]` (row-major, 1-based) gets a synthetic reference above the 32-bit
+range (never a real one), and the component maps it back to (real vr, flat index). The plan
+and the component both call `elements(md)`, so they agree on every number.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+
+# the engine's type names (its accessors and conversions) for each FMI 3.0 type
+ENGINE_TYPE = {"Float64": "Real", "Float32": "Real",
+               "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer", "UInt16": "Integer",
+               "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
+               "Boolean": "Boolean", "String": "String", "Enumeration": "Enumeration",
+               "Binary": "Integer"}     # recorded as its byte count, never set
+INT_RANGE = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
+             "UInt16": (0, 2**16 - 1), "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
+             "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1),
+             "Enumeration": (-2**63, 2**63 - 1)}
+_SYNTH = 2**32
+
+
+@dataclass(frozen=True)
+class Elem:
+    name: str          # "u" (a scalar) or "u[2]", "A[1,2]"
+    vr: int            # the master's reference: the real one for a scalar
+    real_vr: int
+    index: int         # flat (row-major) index in the array, 0 for a scalar
+    size: int          # number of elements of the array (1 for a scalar)
+    ftype: str         # the FMI 3.0 type: Float64, Int8, Binary, ...
+    var: object        # fmpy's ModelVariable
+    start: object      # this element's start value (str/number) or None
+
+
+def is_fmi3(md) -> bool:
+    return str(getattr(md, "fmiVersion", "")).startswith("3")
+
+
+def _starts(v, n):
+    s = v.start
+    if s is None:
+        return [None] * n
+    if isinstance(s, (list, tuple)):
+        vals = list(s)
+    elif isinstance(s, str) and v.type not in ("String", "Binary"):
+        vals = s.split()
+    else:
+        vals = [s]
+    if len(vals) == 1 and n > 1:
+        vals = vals * n         # one start value for every element
+    return (vals + [None] * n)[:n]
+
+
+def elements(md) -> list[Elem]:
+    """Every scalar element of every variable of a 3.0 model description, in declaration
+    order (Clock variables are skipped: the plan refuses FMUs that have them)."""
+    out = []
+    for v in md.modelVariables:
+        if v.type not in ENGINE_TYPE:
+            continue
+        shape = tuple(getattr(v, "shape", ()) or ())
+        if not shape:
+            out.append(Elem(v.name, v.valueReference, v.valueReference, 0, 1, v.type, v,
+                            _starts(v, 1)[0]))
+            continue
+        n = 1
+        for d in shape:
+            n *= d
+        starts = _starts(v, n)
+        for flat, idx in enumerate(product(*[range(1, d + 1) for d in shape])):
+            name = f"{v.name}[{','.join(map(str, idx))}]"
+            vr = _SYNTH + v.valueReference * 2**24 + flat
+            out.append(Elem(name, vr, v.valueReference, flat, n, v.type, v, starts[flat]))
+    return out
+
+
+def refusal(md) -> str | None:
+    """Why this 3.0 FMU cannot run in the master (clocks), or None."""
+    for v in md.modelVariables:
+        if v.type == "Clock" or getattr(v, "clocks", None):
+            what = "a Clock variable" if v.type == "Clock" else "a clocked variable"
+            line = getattr(v, "sourceline", None)
+            at = f" (modelDescription.xml line {line})" if line else ""
+            return (f"declares {what} {v.name!r}{at}; clocked FMI 3.0 FMUs are not "
+                    "supported (no clocks: use an FMU without Clock variables)")
+    return None
