@@ -254,10 +254,13 @@ class Checker:
         return v
 
     def numbers(self, v, line, what):
-        """A number or a list of numbers (vector signals)."""
+        """A number or a list of numbers (vector signals); a list of rows (a matrix
+        parameter, given row by row) is flattened row-major."""
         if isinstance(v, list):
             if not v:
                 self.fail(line, f"{what} must not be an empty list")
+            if all(isinstance(x, list) for x in v):
+                return [y for i, x in enumerate(v) for y in self.numbers(x, v.line_of(i), what)]
             return [self.number(x, v.line_of(i), what) for i, x in enumerate(v)]
         return self.number(v, line, what)
 

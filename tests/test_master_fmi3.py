@@ -1,0 +1,264 @@
+"""FMI 3.0 FMUs in the master: our 3.0 twins run like their 2.0 originals (alone, both 3.0,
+mixed with 2.0, model exchange and co-simulation), arrays connect and record by element or
+whole, array parameters take lists, fmpy's own simulation of a 3.0 FMU agrees, and what the
+master does not support (clocks, structural parameters) is refused with file:line."""
+from __future__ import annotations
+
+import re
+import textwrap
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from cosim.master import load_plan, run_plan
+from cosim.scenario.errors import ScenarioError
+
+
+def plan(tmp_path, text):
+    text = textwrap.dedent(text)
+    p = tmp_path / (re.search(r"^name: (\S+)", text, re.M).group(1) + ".yaml")
+    p.write_text(text)
+    return load_plan(p)
+
+
+def run(tmp_path, text, engine="c"):
+    return run_plan(plan(tmp_path, text), progress=False, engine=engine)
+
+
+def dip(plant, ctrl, name="dip"):
+    return f"""
+        name: {name}
+        stop_time: 3
+        step: 1.0e-3
+        record_step: 1.0e-2
+        components:
+          plant:
+            fmu: {plant}
+            interface: model-exchange
+            parameters: {{m3: {{value: 0.432, unit: kg}}}}
+            start: {{y: 0.1, theta: 0.1, phi: -0.1}}
+          ctrl: {{fmu: {ctrl}, interface: model-exchange}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-7, atol: 1.0e-9}}
+        signals:
+          cart_ref: {{constant: 0, unit: m}}
+        connections:
+          - plant.x -> ctrl.x
+          - cart_ref -> ctrl.r[1]
+          - ctrl.u -> plant.u
+        record: [plant.x, ctrl.u, plant.end_stop_count]
+        """
+
+
+@pytest.fixture(scope="module")
+def dip2(tmp_path_factory, fmu):
+    return run_plan(plan(tmp_path_factory.mktemp("d2"),
+                         dip(fmu("dip_payload"), fmu("dip_payload_lqr"))), progress=False)
+
+
+@pytest.mark.parametrize("plant3, ctrl3", [(True, True), (False, True), (True, False)])
+def test_dip_lqr_with_3_0_fmus_equals_its_2_0_twins_bit_for_bit(tmp_path, fmu, fmu3, dip2,
+                                                                plant3, ctrl3):
+    res = run(tmp_path, dip((fmu3 if plant3 else fmu)("dip_payload"),
+                            (fmu3 if ctrl3 else fmu)("dip_payload_lqr")))
+    # the 3.0 components run on the Python engine, which is bit-identical to the kernel
+    assert res.stats["engine"] == "python" and "FMI 3.0" in res.stats["engine_note"]
+    assert list(res.signals) == list(dip2.signals)
+    assert abs(res.signals["plant.x[2]"]).max() > 0.05        # it moves (and balances)
+    assert abs(res.signals["plant.x[2]"][-1]) < 1e-3
+    for k, v in dip2.signals.items():
+        assert np.array_equal(res.signals[k], v), k
+    assert res.stats["rhs_evals"] == dip2.stats["rhs_evals"]
+
+
+def trlm(plant, ctrl, iface="model-exchange", name="trlm3"):
+    return f"""
+        name: {name}
+        stop_time: 1
+        step: 1.0e-3
+        record_step: 1.0e-2
+        components:
+          plant:
+            fmu: {plant}
+            interface: {iface}
+            start: {{th1: {{value: 45, unit: deg}}, th2: {{value: 90, unit: deg}}, th3: {{value: -90, unit: deg}}}}
+          ctrl: {{fmu: {ctrl}, interface: model-exchange}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-7, atol: 1.0e-9}}
+        signals:
+          setpoint: {{constant: [90, 30, 30], unit: deg}}
+        connections:
+          - plant.x -> ctrl.x
+          - setpoint -> ctrl.r
+          - ctrl.u -> plant.u
+        record: [plant.x, ctrl.u, "ctrl.u[2]", setpoint]
+        """
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_trlm_pid_with_whole_array_links_equals_2_0(tmp_path, fmu, fmu3, iface):
+    """trlm_pid 3.0 has Float64 arrays r[3] and u[3]: `setpoint -> ctrl.r` and `ctrl.u ->
+    plant.u` join whole arrays, `ctrl.u[2]` is one element; the plant runs ME or CS."""
+    r2 = run(tmp_path, trlm(fmu("trlm"), fmu("trlm_pid"), iface, "t2"))
+    r3 = run(tmp_path, trlm(fmu3("trlm"), fmu3("trlm_pid"), iface, "t3"))
+    assert [k for k in r3.signals if k.startswith("ctrl.u")] == [
+        "ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"]
+    assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
+    for k, v in r2.signals.items():
+        assert np.array_equal(r3.signals[k], v), k
+
+
+def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu3):
+    """Only r[2] is connected: a 3.0 array is set whole, so r[1] and r[3] must keep their
+    start values while r[2] follows the signal, as the 2.0 twin's scalar r[k] do."""
+    text = """
+        name: NAME
+        stop_time: 0.2
+        step: 1.0e-3
+        components:
+          ctrl: {fmu: FMU, interface: co-simulation}
+        signals:
+          s: {steps: [[0, 0.5], [0.1, -0.5]]}
+        connections:
+          - s -> ctrl.r[2]
+        record: [ctrl.u]
+        """
+    r2 = run(tmp_path, text.replace("NAME", "e2").replace("FMU", str(fmu("trlm_pid"))))
+    r3 = run(tmp_path, text.replace("NAME", "e3").replace("FMU", str(fmu3("trlm_pid"))))
+    assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
+    for k, v in r2.signals.items():
+        assert np.array_equal(r3.signals[k], v), k
+
+
+def test_cs_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
+    """An independent check: fmpy's own co-simulation of the 3.0 plant with the same
+    constant input gives the master's samples (fmpy steps from output point to output
+    point when the FMU accepts variable steps, so the master steps 10 ms too)."""
+    p = fmu3("trlm")
+    res = run(tmp_path, f"""
+        name: cs3
+        stop_time: 0.5
+        step: 1.0e-2
+        record_step: 1.0e-2
+        components:
+          plant: {{fmu: {p}, interface: co-simulation, start: {{th2: 0.3}}}}
+        signals:
+          tau: {{constant: [0.5, -0.2, 0.1]}}
+        connections:
+          - tau -> plant.u
+        record: [plant.x]
+        """)
+    ref = simulate_fmu(str(p), fmi_type="CoSimulation", stop_time=0.5, step_size=1e-3,
+                       output_interval=1e-2, start_values={"th2": 0.3},
+                       input=np.array([(0.0, 0.5, -0.2, 0.1)], dtype=[
+                           ("time", float), ("u[1]", float), ("u[2]", float), ("u[3]", float)]),
+                       output=[f"x[{i}]" for i in range(1, 7)])
+    assert np.ptp(res.signals["plant.x[1]"]) > 1e-2
+    for i in range(1, 7):
+        np.testing.assert_allclose(res.signals[f"plant.x[{i}]"], ref[f"x[{i}]"],
+                                   rtol=0, atol=1e-12)
+
+
+def test_me_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
+    """The ME plant alone under a constant force, master (CVODE) against fmpy's CVODE."""
+    p = fmu3("dip_payload")
+    res = run(tmp_path, f"""
+        name: me3
+        stop_time: 1
+        step: 1.0e-2
+        components:
+          plant: {{fmu: {p}, interface: model-exchange, start: {{theta: 0.05}}}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-9, atol: 1.0e-11}}
+        signals:
+          f: {{constant: 0.3}}
+        connections:
+          - f -> plant.u[1]
+        record: [plant.x]
+        """)
+    ref = simulate_fmu(str(p), fmi_type="ModelExchange", stop_time=1, output_interval=1e-2,
+                       relative_tolerance=1e-9, start_values={"theta": 0.05, "u[1]": 0.3},
+                       output=[f"x[{i}]" for i in range(1, 7)])
+    assert np.ptp(res.signals["plant.x[2]"]) > 0.05
+    for i in range(1, 7):
+        # two CVODE runs of a falling pendulum (its own atol each): 2.8e-6 measured
+        np.testing.assert_allclose(res.signals[f"plant.x[{i}]"], ref[f"x[{i}]"], atol=1e-5)
+
+
+def test_array_parameters_take_lists(tmp_path, fmu, fmu3, dip2):
+    """`K: [...]` sets K[1,1]..K[1,6] row-major; the doubled gain changes the run the same
+    way as on the 2.0 twin with six single entries."""
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu("dip_payload_lqr")))
+    K = [float(v.start) for v in md.modelVariables if v.name.startswith("K[")]
+    text2 = dip(fmu("dip_payload"), fmu("dip_payload_lqr"), "k2").replace(
+        "interface: model-exchange}", "interface: model-exchange, parameters: {"
+        + ", ".join(f'"K[1,{j + 1}]": {1.5 * k!r}' for j, k in enumerate(K)) + "}}")
+    text3 = dip(fmu3("dip_payload"), fmu3("dip_payload_lqr"), "k3").replace(
+        "interface: model-exchange}", "interface: model-exchange, parameters: {K: [["
+        + ", ".join(repr(1.5 * k) for k in K) + "]]}}")
+    r2, r3 = run(tmp_path, text2), run(tmp_path, text3)
+    assert not np.array_equal(r2.signals["plant.x[2]"], dip2.signals["plant.x[2]"])
+    for k, v in r2.signals.items():
+        assert np.array_equal(r3.signals[k], v), k
+    with pytest.raises(ScenarioError, match=r"k4.yaml:\d+: ctrl.K has 6 elements, got 2"):
+        plan(tmp_path, text3.replace("name: k3", "name: k4").replace(
+            "K: [[" + ", ".join(repr(1.5 * k) for k in K) + "]]", "K: [1, 2]"))
+
+
+def _md_only_fmu(path, variables):
+    xml = f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="clocked" instantiationToken="{{0}}">
+  <ModelExchange modelIdentifier="clocked"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+{variables}
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>
+"""
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("modelDescription.xml", xml)
+    return path
+
+
+@pytest.mark.parametrize("variables, words", [
+    ('    <Clock name="tick" valueReference="1" causality="input" intervalVariability="triggered"/>',
+     "Clock variable 'tick' (modelDescription.xml line 6)"),
+    ('    <Float64 name="y" valueReference="2" causality="output" variability="discrete" clocks="1"/>\n'
+     '    <Clock name="tick" valueReference="1" causality="input" intervalVariability="triggered"/>',
+     "clocked variable 'y' (modelDescription.xml line 6)"),
+])
+def test_clocked_fmu_refused_with_file_line_before_instantiation(tmp_path, variables, words):
+    f = _md_only_fmu(tmp_path / "clocked.fmu", variables)
+    with pytest.raises(ScenarioError) as e:
+        plan(tmp_path, f"""
+            name: clk
+            stop_time: 1
+            components:
+              c: {{fmu: {f}, interface: model-exchange}}
+            """)
+    msg = str(e.value)
+    assert msg.startswith(f"{tmp_path / 'clk.yaml'}:5: component 'c'") and words in msg, msg
+    assert "\n" not in msg
+
+
+def test_structural_parameter_and_binary_refused_with_file_line(tmp_path):
+    f = _md_only_fmu(tmp_path / "sp.fmu", """
+    <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="2"/>
+    <Float64 name="y" valueReference="2" causality="output" variability="continuous" initial="calculated">
+      <Dimension valueReference="1"/>
+    </Float64>
+    <Binary name="blob" valueReference="3" causality="parameter" variability="fixed" start="00ff"/>""")
+    base = f"""
+        name: sp
+        stop_time: 1
+        components:
+          c: {{fmu: {f}, interface: model-exchange, parameters: {{PARAM}}}}
+        """
+    with pytest.raises(ScenarioError, match=r"sp.yaml:5: c.n is a structural parameter"):
+        plan(tmp_path, base.replace("PARAM", "n: 3"))
+    with pytest.raises(ScenarioError, match=r"sp.yaml:5: c.blob is Binary"):
+        plan(tmp_path, base.replace("PARAM", "blob: 1"))
+    p = plan(tmp_path, base.replace("PARAM", ""))
+    # y has n = 2 elements (its size from the structural parameter's start value)
+    assert [v for v in p.components["c"].vars if v.startswith("y")] == ["y[1]", "y[2]"]
