@@ -60,16 +60,17 @@ def dip2(tmp_path_factory, fmu):
 @pytest.mark.parametrize("plant3, ctrl3", [(True, True), (False, True), (True, False)])
 def test_dip_lqr_with_3_0_fmus_equals_its_2_0_twins_bit_for_bit(tmp_path, fmu, fmu3, dip2,
                                                                 plant3, ctrl3):
-    res = run(tmp_path, dip((fmu3 if plant3 else fmu)("dip_payload"),
-                            (fmu3 if ctrl3 else fmu)("dip_payload_lqr")))
-    # the 3.0 components run on the Python engine, which is bit-identical to the kernel
-    assert res.stats["engine"] == "python" and "FMI 3.0" in res.stats["engine_note"]
-    assert list(res.signals) == list(dip2.signals)
-    assert abs(res.signals["plant.x[2]"]).max() > 0.05        # it moves (and balances)
-    assert abs(res.signals["plant.x[2]"][-1]) < 1e-3
-    for k, v in dip2.signals.items():
-        assert np.array_equal(res.signals[k], v), k
-    assert res.stats["rhs_evals"] == dip2.stats["rhs_evals"]
+    text = dip((fmu3 if plant3 else fmu)("dip_payload"), (fmu3 if ctrl3 else fmu)("dip_payload_lqr"))
+    for engine in ("c", "python"):
+        res = run(tmp_path, text, engine)
+        # the kernel calls the 3.0 functions (Float64 scalars, one-element arrays r, u)
+        assert res.stats["engine"] == engine, res.stats["engine_note"]
+        assert list(res.signals) == list(dip2.signals)
+        assert abs(res.signals["plant.x[2]"]).max() > 0.05        # it moves (and balances)
+        assert abs(res.signals["plant.x[2]"][-1]) < 1e-3
+        for k, v in dip2.signals.items():
+            assert np.array_equal(res.signals[k], v), (engine, k)
+        assert res.stats["rhs_evals"] == dip2.stats["rhs_evals"]
 
 
 def trlm(plant, ctrl, iface="model-exchange", name="trlm3"):
@@ -101,6 +102,8 @@ def test_trlm_pid_with_whole_array_links_equals_2_0(tmp_path, fmu, fmu3, iface):
     plant.u` join whole arrays, `ctrl.u[2]` is one element; the plant runs ME or CS."""
     r2 = run(tmp_path, trlm(fmu("trlm"), fmu("trlm_pid"), iface, "t2"))
     r3 = run(tmp_path, trlm(fmu3("trlm"), fmu3("trlm_pid"), iface, "t3"))
+    # three-element arrays are the Python engine's (the kernel moves scalars)
+    assert r3.stats["engine"] == "python" and "array element" in r3.stats["engine_note"]
     assert [k for k in r3.signals if k.startswith("ctrl.u")] == [
         "ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"]
     assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
@@ -154,6 +157,7 @@ def test_cs_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
                            ("time", float), ("u[1]", float), ("u[2]", float), ("u[3]", float)]),
                        output=[f"x[{i}]" for i in range(1, 7)])
     assert np.ptp(res.signals["plant.x[1]"]) > 1e-2
+    assert res.stats["engine"] == "c", res.stats["engine_note"]      # the kernel's fmi3DoStep
     for i in range(1, 7):
         np.testing.assert_allclose(res.signals[f"plant.x[{i}]"], ref[f"x[{i}]"],
                                    rtol=0, atol=1e-12)

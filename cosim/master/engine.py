@@ -146,7 +146,6 @@ class Master:
         self._loop_recs: list[list] = []        # each loop's member records (kernel.py)
         # the same actions as plain data, for the compiled kernel (Real, continuous only)
         self._op_specs, self.kernel_blocker = [], None
-        v3 = [n for n, c in self.comps.items() if getattr(c, "version", "2.0") != "2.0"]
         for a in actions:
             if a.kind == "loop":
                 recs = [r for m in a.members for r in self._action_ops(m)]
@@ -173,10 +172,6 @@ class Master:
                 if not r["discrete"] and r["iface"] == "me":
                     self.rhs_ops.append(fn)
         self._op_specs = [x for x in self._op_specs if x is not None]
-        if v3:
-            # the compiled kernel calls FMI 2.0 functions by pointer
-            self.kernel_blocker = (f"FMI 3.0 component{'s' if len(v3) > 1 else ''} "
-                                   f"{', '.join(v3)} (the kernel calls FMI 2.0 functions)")
         self._wire_signals()
         # states, derivatives, event indicators
         self.NX = sum(c.nx for c in self.me)

@@ -16,6 +16,7 @@
  * err_* fields and a return code, and Python raises a MasterError with the FMU's message.
  */
 #include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
 #include <time.h>
@@ -43,6 +44,12 @@ typedef struct {            /* fmi2EventInfo */
     double nextEventTime;
 } EventInfo;
 typedef int (*f_newdiscrete)(void *, EventInfo *);
+/* FMI 3.0: getters/setters take nValues, flags are C bool, no event-info struct */
+typedef int (*f_real3)(void *, const fmi2VR *, size_t, double *, size_t);
+typedef int (*f_int3)(void *, const fmi2VR *, size_t, int *, size_t);
+typedef int (*f_completed3)(void *, bool, bool *, bool *);
+typedef int (*f_doStep3)(void *, double, double, bool, bool *, bool *, bool *, double *);
+typedef int (*f_update3)(void *, bool *, bool *, bool *, bool *, bool *, double *);
 
 /* every field is 8 bytes wide (i64, double or pointer): the ctypes mirror has no padding */
 typedef struct {
@@ -51,7 +58,52 @@ typedef struct {
     void *getInteger, *getBoolean, *doStep, *enterEvent, *enterCont, *newDiscrete;
     i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due, me_index;
     i64 feeds_me;        /* CS: an output feeds an ME input (its steps are hard stops) */
+    i64 fmi3;            /* the FMI 3.0 calling conventions (Float64 and Int32 scalars only) */
+    double last_t;       /* FMI 3.0 CS: lastSuccessfulTime of a step that terminated, else NaN */
 } KComp;
+
+static int get_real(const KComp *c, const fmi2VR *vr, size_t n, double *v) {
+    return c->fmi3 ? ((f_real3)c->getReal)(c->c, vr, n, v, n) : ((f_real)c->getReal)(c->c, vr, n, v);
+}
+
+static int set_real(const KComp *c, const fmi2VR *vr, size_t n, double *v) {
+    return c->fmi3 ? ((f_real3)c->setReal)(c->c, vr, n, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
+}
+
+static int completed_step(const KComp *c, int *ev, int *term) {
+    bool e = 0, t = 0;
+    int s;
+    if (!c->fmi3) return ((f_completed)c->completed)(c->c, 1, ev, term);
+    s = ((f_completed3)c->completed)(c->c, 1, &e, &t);
+    *ev = e, *term = t;
+    return s;
+}
+
+static int new_discrete(const KComp *c, EventInfo *ei) {
+    bool need = 0, term = 0, nom = 0, changed = 0, defined = 0;
+    double nxt = 0.0;
+    int s;
+    if (!c->fmi3) return ((f_newdiscrete)c->newDiscrete)(c->c, ei);
+    s = ((f_update3)c->newDiscrete)(c->c, &need, &term, &nom, &changed, &defined, &nxt);
+    ei->newDiscreteStatesNeeded = need, ei->terminateSimulation = term;
+    ei->nominalsOfContinuousStatesChanged = nom, ei->valuesOfContinuousStatesChanged = changed;
+    ei->nextEventTimeDefined = defined, ei->nextEventTime = nxt;
+    return s;
+}
+
+/* fmi3DoStep read as fmi2DoStep: a step after which the FMU asks to terminate is reported
+   as fmi2Discard with last_t set (Python then ends the run cleanly, as for 2.0) */
+static int do_step(KComp *c, double t, double h) {
+    bool evn = 0, term = 0, early = 0;
+    double last = NAN;
+    int s;
+    if (!c->fmi3) return ((f_doStep)c->doStep)(c->c, t, h, 1);
+    c->last_t = NAN;
+    s = ((f_doStep3)c->doStep)(c->c, t, h, 1, &evn, &term, &early, &last);
+    if (s <= 2 && term) { c->last_t = isfinite(last) ? last : t; return 2; }
+    if (s <= 1 && early && last < t + h) return 3;
+    return s;
+}
 
 typedef struct KOp_ {
     i64 kind;            /* 0: get outputs into V[slot..], 1: set inputs from V[idx]*gain,
@@ -274,11 +326,11 @@ static int run_op(KPlan *p, KOp *o) {
     if (o->kind == 2) return solve_loop(p, o);
     c = &p->comps[o->comp];
     if (o->kind == 0) {
-        s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, p->V + o->slot);
+        s = get_real(c, o->vrs, (size_t)o->n, p->V + o->slot);
         if (s > 1) return fail(p, o->comp, W_GETREAL, s);
     } else {
         for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
-        s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
+        s = set_real(c, o->vrs, (size_t)o->n, o->buf);
         if (s > 1) return fail(p, o->comp, W_SETREAL, s);
     }
     return 0;
@@ -491,14 +543,15 @@ static int record(KPlan *p, double t) {
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = p->V[r->src[j]];
             break;
         case R_REAL:
-            s = ((f_real)c->getReal)(c->c, r->vrs, (size_t)r->n, r->dbuf);
+            s = get_real(c, r->vrs, (size_t)r->n, r->dbuf);
             if (s > 1) return fail(p, r->comp, W_GETREAL, s);
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = r->dbuf[j];
             break;
         case R_INT:
         case R_BOOL:
-            s = ((f_int)(r->kind == R_INT ? c->getInteger : c->getBoolean))(
-                c->c, r->vrs, (size_t)r->n, r->ibuf);
+            s = c->fmi3 ? ((f_int3)c->getInteger)(c->c, r->vrs, (size_t)r->n, r->ibuf, (size_t)r->n)
+                        : ((f_int)(r->kind == R_INT ? c->getInteger : c->getBoolean))(
+                            c->c, r->vrs, (size_t)r->n, r->ibuf);
             if (s > 1) return fail(p, r->comp, r->kind == R_INT ? W_GETINT : W_GETBOOL, s);
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = (double)r->ibuf[j];
             break;
@@ -582,7 +635,7 @@ static int cs_restart(KPlan *p, double t) {
             EventInfo ei;
             if (!c->is_me) continue;
             memset(&ei, 0, sizeof ei);
-            s = ((f_newdiscrete)c->newDiscrete)(c->c, &ei);
+            s = new_discrete(c, &ei);
             if (s > 1) { fail(p, i, W_NEWDISCRETE, s); return RET_FMU; }
             p->next_event[c->me_index] = ei.nextEventTimeDefined ? ei.nextEventTime : INFINITY;
             if (ei.terminateSimulation) { p->terminated = 1; p->term_comp = i; p->term_t = t; }
@@ -663,7 +716,7 @@ static int integrate(KPlan *p) {
                     KComp *c = &p->comps[i];
                     int ev = 0, term = 0, s;
                     if (!c->needs_completed) continue;
-                    s = ((f_completed)c->completed)(c->c, 1, &ev, &term);
+                    s = completed_step(c, &ev, &term);
                     if (s > 1) { fail(p, i, W_COMPLETED, s); return RET_FMU; }
                     step_event |= ev != 0;
                     if (term) { p->terminated = 1; p->term_comp = i; p->term_t = tr; }
@@ -740,7 +793,7 @@ int kernel_advance(KPlan *p) {
                     if (c->is_me || !(p->cs_every || k % d == 0)) continue;
                     kk = k + d < p->last ? k + d : p->last;
                     h = (d == 1 ? t_next : p->grid[kk]) - t;
-                    s = ((f_doStep)c->doStep)(c->c, t, h, 1);
+                    s = do_step(c, t, h);
                     if (s > 1) {
                         fail(p, i, W_DOSTEP, s);
                         p->err_t = t;

@@ -38,12 +38,74 @@ _P = c_void_p
 _I64P, _DP, _UP = POINTER(c_int64), POINTER(c_double), POINTER(c_uint)
 
 
+_FMI2 = {"getReal": "fmi2GetReal", "setReal": "fmi2SetReal", "getInteger": "fmi2GetInteger",
+         "getBoolean": "fmi2GetBoolean", "setTime": "fmi2SetTime",
+         "setX": "fmi2SetContinuousStates", "getX": "fmi2GetContinuousStates",
+         "getDx": "fmi2GetDerivatives", "getZ": "fmi2GetEventIndicators",
+         "completed": "fmi2CompletedIntegratorStep", "enterEvent": "fmi2EnterEventMode",
+         "enterCont": "fmi2EnterContinuousTimeMode", "newDiscrete": "fmi2NewDiscreteStates",
+         "doStep": "fmi2DoStep"}
+# FMI 3.0: the kernel moves Float64 scalars and reads Int32 scalars (kernel.c adapts the
+# calls); arrays, other types and Booleans stay on the Python engine (_check_fmi3)
+_FMI3 = dict(_FMI2, getReal="fmi3GetFloat64", setReal="fmi3SetFloat64",
+             getInteger="fmi3GetInt32", getBoolean="fmi3GetBoolean", setTime="fmi3SetTime",
+             setX="fmi3SetContinuousStates", getX="fmi3GetContinuousStates",
+             getDx="fmi3GetContinuousStateDerivatives", getZ="fmi3GetEventIndicators",
+             completed="fmi3CompletedIntegratorStep", enterEvent="fmi3EnterEventMode",
+             enterCont="fmi3EnterContinuousTimeMode", newDiscrete="fmi3UpdateDiscreteStates",
+             doStep="fmi3DoStep")
+
+
+def _check_fmi3(m):
+    """KernelUnavailable unless every value the kernel moves of an FMI 3.0 component is a
+    Float64 scalar (an Int32 scalar for an Integer record): arrays, the other types and
+    Booleans of 3.0 FMUs run on the Python engine."""
+    def bad(comp, vrs, want):
+        c = m.comps[comp]
+        if getattr(c, "version", "2.0") == "2.0":
+            return None
+        for vr in vrs:
+            e = c._elems.get(vr)
+            if e is None or e.ftype != want or e.size > 1:
+                what = "an array element" if e is not None and e.size > 1 else (
+                    e.ftype if e is not None else "unknown")
+                return (f"{comp}.{e.name if e else vr} is {what} of an FMI 3.0 FMU (the "
+                        "kernel moves its Float64 scalars only)")
+        return None
+
+    def specs(ss):
+        for sp in ss:
+            if sp[0] == "loop":
+                yield from specs(sp[1])
+            else:
+                yield sp
+    for sp in specs(m._op_specs):
+        why = bad(sp[1], sp[2], "Float64")
+        if why:
+            raise KernelUnavailable(why)
+    for r in m.plan.record:
+        if r.var is not None:
+            want = {"Real": "Float64", "Integer": "Int32"}.get(r.var.type, "")
+            why = bad(r.comp, [r.var.vr], want)
+            if why:
+                raise KernelUnavailable(why)
+
+
+def _real_vrs(m, comp, vrs):
+    """The FMU's value references: a one-element FMI 3.0 array is its own reference."""
+    c = m.comps[comp]
+    if getattr(c, "version", "2.0") == "2.0":
+        return vrs
+    return [c._elems[vr].real_vr for vr in vrs]
+
+
 class KComp(Structure):
     _fields_ = [("c", _P)] + [(n, _P) for n in (
         "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
         "getInteger", "getBoolean", "doStep", "enterEvent", "enterCont", "newDiscrete")] + [
             (n, c_int64) for n in ("nx", "nz", "xoff", "zoff", "is_me", "needs_completed",
-                                   "cs_due", "me_index", "feeds_me")]
+                                   "cs_due", "me_index", "feeds_me", "fmi3")] + [
+            ("last_t", c_double)]
 
 
 class KOp(Structure):
@@ -169,6 +231,7 @@ class Kernel:
     """One KPlan for one wired Master, and the arrays it points into (kept alive here)."""
 
     def __init__(self, m):
+        _check_fmi3(m)
         self.lib = library()
         self.m = m
         self._keep = []
@@ -184,20 +247,16 @@ class Kernel:
             c, kc = m.comps[n], comps[i]
             kc.c = c.c
             dll = c.fmu.dll
-            for field, fn in (("getReal", "fmi2GetReal"), ("setReal", "fmi2SetReal"),
-                              ("getInteger", "fmi2GetInteger"), ("getBoolean", "fmi2GetBoolean")):
-                setattr(kc, field, _addr(getattr(dll, fn)))
+            v3 = getattr(c, "version", "2.0") != "2.0"
+            kc.fmi3, kc.last_t = int(v3), math.nan
+            fns = _FMI3 if v3 else _FMI2
+            for field in ("getReal", "setReal", "getInteger", "getBoolean"):
+                setattr(kc, field, _addr(getattr(dll, fns[field])))
             if c.interface == "me":
                 kc.is_me = 1
-                for field, fn in (("setTime", "fmi2SetTime"), ("setX", "fmi2SetContinuousStates"),
-                                  ("getX", "fmi2GetContinuousStates"),
-                                  ("getDx", "fmi2GetDerivatives"),
-                                  ("getZ", "fmi2GetEventIndicators"),
-                                  ("completed", "fmi2CompletedIntegratorStep"),
-                                  ("enterEvent", "fmi2EnterEventMode"),
-                                  ("enterCont", "fmi2EnterContinuousTimeMode"),
-                                  ("newDiscrete", "fmi2NewDiscreteStates")):
-                    setattr(kc, field, _addr(getattr(dll, fn)))
+                for field in ("setTime", "setX", "getX", "getDx", "getZ", "completed",
+                              "enterEvent", "enterCont", "newDiscrete"):
+                    setattr(kc, field, _addr(getattr(dll, fns[field])))
                 kc.nx, kc.nz, kc.xoff, kc.zoff = c.nx, c.nz, xoff, zoff
                 kc.needs_completed = int(c.needs_completed_step)
                 kc.me_index = n_me
@@ -205,7 +264,7 @@ class Kernel:
                 xoff += c.nx
                 zoff += c.nz
             else:
-                kc.doStep = _addr(dll.fmi2DoStep)
+                kc.doStep = _addr(getattr(dll, fns["doStep"]))
                 kc.cs_due = 1          # per run (depends on the grid step)
         self.comps = comps
         K.ncomp = len(names)
@@ -236,7 +295,7 @@ class Kernel:
         op = KOp()
         kind, comp, vrs = spec[0], spec[1], spec[2]
         op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
-        op.vrs = self._arr(c_uint, vrs)
+        op.vrs = self._arr(c_uint, _real_vrs(self.m, comp, vrs))
         if kind == "get":
             op.slot = spec[3]
         else:
@@ -427,7 +486,7 @@ class Kernel:
             g = KRec()
             g.kind = {"Real": 1, "Integer": 2, "Enumeration": 2, "Boolean": 3}[typ]
             g.comp, g.n = self.index[comp], len(items)
-            g.vrs = self._arr(c_uint, [vr for _, vr in items])
+            g.vrs = self._arr(c_uint, _real_vrs(m, comp, [vr for _, vr in items]))
             g.col = self._arr(c_int64, [c for c, _ in items])
             g.dbuf = self._arr(c_double, [0.0] * len(items))
             g.ibuf = self._arr(c_int, [0] * len(items))
@@ -623,6 +682,9 @@ class Kernel:
                 elif cur == RET_FMU:
                     if K.err_what == 11 and K.err_status == 2:       # fmi2Discard in DoStep
                         c = m.comps[self.names[K.err_comp]]
+                        if self.comps[K.err_comp].fmi3:     # the kernel called fmi3DoStep
+                            lt = self.comps[K.err_comp].last_t
+                            c._term_at = None if math.isnan(lt) else lt
                         t_end = c.cs_terminated()
                         if t_end is not None:
                             m._terminate(t_end, f"{c.name} ended the simulation in fmi2DoStep("
