@@ -266,3 +266,63 @@ def test_structural_parameter_and_binary_refused_with_file_line(tmp_path):
     p = plan(tmp_path, base.replace("PARAM", ""))
     # y has n = 2 elements (its size from the structural parameter's start value)
     assert [v for v in p.components["c"].vars if v.startswith("y")] == ["y[1]", "y[2]"]
+
+
+@pytest.fixture(scope="module")
+def probe3():
+    from tests.fmi_models.c_fmu import build_c_fmu
+    return build_c_fmu("typed_probe3")
+
+
+def _probe_text(probe3, iface, name):
+    return f"""
+        name: {name}
+        stop_time: 1
+        step: 1.0e-2
+        components:
+          p:
+            fmu: {probe3}
+            interface: {iface}
+            parameters: {{A: [[2, -1], [0.5, 3]], x_start: 0.2}}
+            start: {{f32_in: 1.25, i8_in: -5, u16_in: 65534, i64_in: -1099511627776,
+                     u64_in: 1099511627776, b_in: true, s_in: hello, "v[1]": 0.5}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-10, atol: 1.0e-12}}
+        signals:
+          v2: {{steps: [[0, -0.25], [0.5, 1.0]], unit: V}}
+        connections:
+          - v2 -> p.v[2]
+        record: [p.f32_out, p.i8_out, p.u16_out, p.i64_out, p.u64_out, p.b_out, p.s_out,
+                 p.blob, p.w, p.x]
+        """
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_every_3_0_type_and_a_matrix_parameter_round_trip(tmp_path, probe3, iface):
+    """Float32, Int8, UInt16, Int64, UInt64, Boolean, String and Binary each through its
+    own accessor, the matrix A given row by row, one element of the input array v driven
+    by a signal while the other keeps its start value; x' = -x + w[1] against the exact
+    solution of that piecewise-constant input."""
+    res = run(tmp_path, _probe_text(probe3, iface, "probe_" + iface[:2]))
+    s = res.signals
+    assert set(s["p.f32_out"]) == {2.5} and set(s["p.i8_out"]) == {5}
+    assert set(s["p.u16_out"]) == {65535} and set(s["p.i64_out"]) == {-2 * 1099511627776}
+    assert set(s["p.u64_out"]) == {1099511627777} and set(s["p.b_out"]) == {0}
+    assert list(s["p.s_out"]) == ["seen:hello"] * len(res.time)
+    assert set(s["p.blob"]) == {5}                        # Binary: its byte count
+    t = res.time
+    v2 = np.where(t < 0.5 - 1e-12, -0.25, 1.0)
+    np.testing.assert_array_equal(s["p.w[1]"], 2 * 0.5 - 1 * v2)       # row-major A
+    np.testing.assert_array_equal(s["p.w[2]"], 0.5 * 0.5 + 3 * v2)
+    w1a, w1b = 2 * 0.5 + 0.25, 2 * 0.5 - 1.0
+    xa = w1a + (0.2 - w1a) * np.exp(-t)
+    x05 = w1a + (0.2 - w1a) * np.exp(-0.5)
+    exact = np.where(t < 0.5 - 1e-12, xa, w1b + (x05 - w1b) * np.exp(-(t - 0.5)))
+    np.testing.assert_allclose(s["p.x"], exact, rtol=0, atol=1e-12 if iface[0] == "c" else 1e-8)
+    assert res.stats["engine"] == "python"          # Strings recorded: the Python engine
+
+
+def test_out_of_range_integer_start_refused_with_file_line(tmp_path, probe3):
+    text = _probe_text(probe3, "co-simulation", "probe_bad").replace("i8_in: -5", "i8_in: 200")
+    with pytest.raises(ScenarioError, match=r"probe_bad.yaml:10: p.i8_in \(Integer\) = 200 "
+                                            r"is outside its declared range \[-128, 127\]"):
+        plan(tmp_path, text)

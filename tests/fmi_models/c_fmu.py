@@ -34,7 +34,9 @@ def build_c_fmu(name: str) -> Path:
         part = Path(tmp) / "part.fmu"
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
-            z.write(so, f"binaries/linux64/{name}.so")
+            # FMI 3.0 names the platform folder <arch>-<os>
+            plat = "x86_64-linux" if b'fmiVersion="3.0"' in xml.read_bytes() else "linux64"
+            z.write(so, f"binaries/{plat}/{name}.so")
             z.write(src, f"sources/{name}.c")
         part.replace(fmu)
     stamp.write_text(digest)
