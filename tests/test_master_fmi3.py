@@ -326,3 +326,52 @@ def test_out_of_range_integer_start_refused_with_file_line(tmp_path, probe3):
     with pytest.raises(ScenarioError, match=r"probe_bad.yaml:10: p.i8_in \(Integer\) = 200 "
                                             r"is outside its declared range \[-128, 127\]"):
         plan(tmp_path, text)
+
+
+def test_session_reuses_3_0_instances_like_fresh_runs(tmp_path, fmu3):
+    """fmi3Reset between runs: a second run, and one with an override of an element of the
+    controller's gain, equal fresh runs of the same plan bit for bit, on both engines."""
+    from cosim.master import Session
+    p = plan(tmp_path, dip(fmu3("dip_payload"), fmu3("dip_payload_lqr"), "sess"))
+    fresh = run_plan(p, progress=False)
+    for engine in ("c", "python"):
+        with Session(p, engine=engine, progress=False) as s:
+            a = s.run()
+            b = s.run({"ctrl.K[1,1]": 50.0})
+            c = s.run()
+        assert a.stats["engine"] == engine
+        for k, v in fresh.signals.items():
+            assert np.array_equal(a.signals[k], v) and np.array_equal(c.signals[k], v), k
+        assert not np.array_equal(b.signals["plant.x[1]"], fresh.signals["plant.x[1]"])
+    text = dip(fmu3("dip_payload"), fmu3("dip_payload_lqr"), "sess2").replace(
+        "interface: model-exchange}", 'interface: model-exchange, parameters: {"K[1,1]": 50.0}}')
+    other = run(tmp_path, text)
+    assert np.array_equal(b.signals["plant.x[1]"], other.signals["plant.x[1]"])
+
+
+def test_adaptive_steps_roll_back_3_0_states(tmp_path, fmu, fmu3):
+    """Error-controlled steps restore FMU states (fmi3GetFMUState/SetFMUState) on rejected
+    steps: the 3.0 CS plant gives the 2.0 twin's accepted steps and samples."""
+    text = """
+        name: NAME
+        stop_time: 0.5
+        step: 1.0e-2
+        communication: {adaptive: {tol: 1.0e-3, min_step: 1.0e-4, max_step: 0.05}}
+        components:
+          plant: {fmu: FMU, interface: co-simulation, start: {th2: 0.3}}
+          ctrl: {fmu: CTRL, interface: co-simulation}
+        signals:
+          setpoint: {constant: [0.5, 0.2, -0.1]}
+        connections:
+          - plant.x -> ctrl.x
+          - setpoint -> ctrl.r
+          - ctrl.u -> plant.u
+        record: [plant.x, ctrl.u]
+        """
+    r2 = run(tmp_path, text.replace("NAME", "ad2").replace("FMU", str(fmu("trlm")))
+             .replace("CTRL", str(fmu("trlm_pid"))))
+    r3 = run(tmp_path, text.replace("NAME", "ad3").replace("FMU", str(fmu3("trlm")))
+             .replace("CTRL", str(fmu3("trlm_pid"))))
+    assert r3.stats["steps"] == r2.stats["steps"] and r2.stats["steps"]["rejected"] > 0
+    for k, v in r2.signals.items():
+        assert np.array_equal(r3.signals[k], v), k
