@@ -102,8 +102,8 @@ def test_trlm_pid_with_whole_array_links_equals_2_0(tmp_path, fmu, fmu3, iface):
     plant.u` join whole arrays, `ctrl.u[2]` is one element; the plant runs ME or CS."""
     r2 = run(tmp_path, trlm(fmu("trlm"), fmu("trlm_pid"), iface, "t2"))
     r3 = run(tmp_path, trlm(fmu3("trlm"), fmu3("trlm_pid"), iface, "t3"))
-    # three-element arrays are the Python engine's (the kernel moves scalars)
-    assert r3.stats["engine"] == "python" and "array element" in r3.stats["engine_note"]
+    # the kernel moves the three-element arrays whole (one reference, nValues 3)
+    assert r3.stats["engine"] == "c", r3.stats["engine_note"]
     assert [k for k in r3.signals if k.startswith("ctrl.u")] == [
         "ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"]
     assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
@@ -129,6 +129,8 @@ def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu
     r2 = run(tmp_path, text.replace("NAME", "e2").replace("FMU", str(fmu("trlm_pid"))))
     r3 = run(tmp_path, text.replace("NAME", "e3").replace("FMU", str(fmu3("trlm_pid"))))
     assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
+    # one element of an array: the Python engine (the kernel sets arrays whole)
+    assert r3.stats["engine"] == "python" and "array" in r3.stats["engine_note"]
     for k, v in r2.signals.items():
         assert np.array_equal(r3.signals[k], v), k
 

@@ -62,12 +62,12 @@ typedef struct {
     double last_t;       /* FMI 3.0 CS: lastSuccessfulTime of a step that terminated, else NaN */
 } KComp;
 
-static int get_real(const KComp *c, const fmi2VR *vr, size_t n, double *v) {
-    return c->fmi3 ? ((f_real3)c->getReal)(c->c, vr, n, v, n) : ((f_real)c->getReal)(c->c, vr, n, v);
+static int get_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
+    return c->fmi3 ? ((f_real3)c->getReal)(c->c, vr, nvr, v, n) : ((f_real)c->getReal)(c->c, vr, n, v);
 }
 
-static int set_real(const KComp *c, const fmi2VR *vr, size_t n, double *v) {
-    return c->fmi3 ? ((f_real3)c->setReal)(c->c, vr, n, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
+static int set_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
+    return c->fmi3 ? ((f_real3)c->setReal)(c->c, vr, nvr, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
 }
 
 static int completed_step(const KComp *c, int *ev, int *term) {
@@ -123,6 +123,8 @@ typedef struct KOp_ {
     double tol;
     double *jac;            /* loop: the kept Jacobian, n x n (loops.LoopSolver.J, shared) */
     i64 *jac_ok;            /* loop: whether it is kept (LoopSolver.jac_ok, shared) */
+    i64 nvr;                /* get/set: number of value references (FMI 3.0: each array
+                             * once, whole, so nvr <= n values; FMI 2.0: nvr == n) */
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -148,6 +150,7 @@ typedef struct {
     i64 *col;            /* row columns */
     double *dbuf;
     int *ibuf;
+    i64 nvr;             /* as KOp.nvr */
 } KRec;
 
 enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_GETINT,
@@ -326,11 +329,11 @@ static int run_op(KPlan *p, KOp *o) {
     if (o->kind == 2) return solve_loop(p, o);
     c = &p->comps[o->comp];
     if (o->kind == 0) {
-        s = get_real(c, o->vrs, (size_t)o->n, p->V + o->slot);
+        s = get_real(c, o->vrs, (size_t)o->nvr, (size_t)o->n, p->V + o->slot);
         if (s > 1) return fail(p, o->comp, W_GETREAL, s);
     } else {
         for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
-        s = set_real(c, o->vrs, (size_t)o->n, o->buf);
+        s = set_real(c, o->vrs, (size_t)o->nvr, (size_t)o->n, o->buf);
         if (s > 1) return fail(p, o->comp, W_SETREAL, s);
     }
     return 0;
@@ -543,13 +546,13 @@ static int record(KPlan *p, double t) {
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = p->V[r->src[j]];
             break;
         case R_REAL:
-            s = get_real(c, r->vrs, (size_t)r->n, r->dbuf);
+            s = get_real(c, r->vrs, (size_t)r->nvr, (size_t)r->n, r->dbuf);
             if (s > 1) return fail(p, r->comp, W_GETREAL, s);
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = r->dbuf[j];
             break;
         case R_INT:
         case R_BOOL:
-            s = c->fmi3 ? ((f_int3)c->getInteger)(c->c, r->vrs, (size_t)r->n, r->ibuf, (size_t)r->n)
+            s = c->fmi3 ? ((f_int3)c->getInteger)(c->c, r->vrs, (size_t)r->nvr, r->ibuf, (size_t)r->n)
                         : ((f_int)(r->kind == R_INT ? c->getInteger : c->getBoolean))(
                             c->c, r->vrs, (size_t)r->n, r->ibuf);
             if (s > 1) return fail(p, r->comp, r->kind == R_INT ? W_GETINT : W_GETBOOL, s);

@@ -45,8 +45,9 @@ _FMI2 = {"getReal": "fmi2GetReal", "setReal": "fmi2SetReal", "getInteger": "fmi2
          "completed": "fmi2CompletedIntegratorStep", "enterEvent": "fmi2EnterEventMode",
          "enterCont": "fmi2EnterContinuousTimeMode", "newDiscrete": "fmi2NewDiscreteStates",
          "doStep": "fmi2DoStep"}
-# FMI 3.0: the kernel moves Float64 scalars and reads Int32 scalars (kernel.c adapts the
-# calls); arrays, other types and Booleans stay on the Python engine (_check_fmi3)
+# FMI 3.0: the kernel moves Float64 scalars and whole Float64 arrays and reads Int32
+# scalars (kernel.c adapts the calls); a part of an array, other types and Booleans stay
+# on the Python engine (_check_fmi3, _real_vrs)
 _FMI3 = dict(_FMI2, getReal="fmi3GetFloat64", setReal="fmi3SetFloat64",
              getInteger="fmi3GetInt32", getBoolean="fmi3GetBoolean", setTime="fmi3SetTime",
              setX="fmi3SetContinuousStates", getX="fmi3GetContinuousStates",
@@ -66,11 +67,11 @@ def _check_fmi3(m):
             return None
         for vr in vrs:
             e = c._elems.get(vr)
-            if e is None or e.ftype != want or e.size > 1:
+            if e is None or e.ftype != want or (e.size > 1 and want != "Float64"):
                 what = "an array element" if e is not None and e.size > 1 else (
                     e.ftype if e is not None else "unknown")
                 return (f"{comp}.{e.name if e else vr} is {what} of an FMI 3.0 FMU (the "
-                        "kernel moves its Float64 scalars only)")
+                        "kernel moves its Float64 values and Int32 scalars only)")
         return None
 
     def specs(ss):
@@ -92,11 +93,22 @@ def _check_fmi3(m):
 
 
 def _real_vrs(m, comp, vrs):
-    """The FMU's value references: a one-element FMI 3.0 array is its own reference."""
+    """The FMU's value references of one get/set call: FMI 2.0 the element references
+    themselves; FMI 3.0 each array once, which needs its elements whole and in order."""
     c = m.comps[comp]
     if getattr(c, "version", "2.0") == "2.0":
-        return vrs
-    return [c._elems[vr].real_vr for vr in vrs]
+        return list(vrs)
+    out, i, vrs = [], 0, list(vrs)
+    while i < len(vrs):
+        e = c._elems[vrs[i]]
+        run = [c._elems[v] for v in vrs[i:i + e.size]]
+        if [x.real_vr for x in run] != [e.real_vr] * e.size or \
+                [x.index for x in run] != list(range(e.size)):
+            raise KernelUnavailable(f"{comp}.{e.name} is part of an FMI 3.0 array the kernel "
+                                    "would not move whole (it moves whole arrays only)")
+        out.append(e.real_vr)
+        i += e.size
+    return out
 
 
 class KComp(Structure):
@@ -116,7 +128,7 @@ KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _U
                 ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP),
                 ("members", POINTER(KOp)), ("nmembers", c_int64), ("alt", POINTER(KOp)),
                 ("due_comp", c_int64), ("max_iter", c_int64), ("tol", c_double),
-                ("jac", _DP), ("jac_ok", _I64P)]
+                ("jac", _DP), ("jac_ok", _I64P), ("nvr", c_int64)]
 
 
 class KSig(Structure):
@@ -128,7 +140,7 @@ class KSig(Structure):
 class KRec(Structure):
     _fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
                 ("src", _I64P), ("elem", _I64P), ("col", _I64P), ("dbuf", _DP),
-                ("ibuf", POINTER(c_int))]
+                ("ibuf", POINTER(c_int)), ("nvr", c_int64)]
 
 
 def _f(names, t):
@@ -295,7 +307,8 @@ class Kernel:
         op = KOp()
         kind, comp, vrs = spec[0], spec[1], spec[2]
         op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
-        op.vrs = self._arr(c_uint, _real_vrs(self.m, comp, vrs))
+        real = _real_vrs(self.m, comp, vrs)
+        op.vrs, op.nvr = self._arr(c_uint, real), len(real)
         if kind == "get":
             op.slot = spec[3]
         else:
@@ -486,7 +499,8 @@ class Kernel:
             g = KRec()
             g.kind = {"Real": 1, "Integer": 2, "Enumeration": 2, "Boolean": 3}[typ]
             g.comp, g.n = self.index[comp], len(items)
-            g.vrs = self._arr(c_uint, _real_vrs(m, comp, [vr for _, vr in items]))
+            real = _real_vrs(m, comp, [vr for _, vr in items])
+            g.vrs, g.nvr = self._arr(c_uint, real), len(real)
             g.col = self._arr(c_int64, [c for c, _ in items])
             g.dbuf = self._arr(c_double, [0.0] * len(items))
             g.ibuf = self._arr(c_int, [0] * len(items))
