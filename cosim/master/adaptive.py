@@ -75,7 +75,7 @@ def run_adaptive(m, wall0):
         for c in comps:
             st = c._doStep(c.c, t, h, 1)
             if st > 1:
-                c._fail(f"fmi2DoStep(t={t:.9g}, h={h:g})", st)
+                c._fail(f"{c.DO_STEP}(t={t:.9g}, h={h:g})", st)
 
     t, h = 0.0, sc.step
     acc = rej = forced = 0

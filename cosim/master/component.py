@@ -110,6 +110,9 @@ class Component:
     """An instantiated FMU (model exchange or co-simulation). Constructing one for an FMI
     3.0 model description gives a component3.Component3 (the same methods)."""
     version = "2.0"
+    # the calls named in messages (Component3 names its own)
+    DO_STEP, ENDED = "fmi2DoStep", "fmi2Discard, fmi2Terminated"
+    NEW_DISCRETE, COMPLETED = "fmi2NewDiscreteStates", "fmi2CompletedIntegratorStep"
 
     def __new__(cls, name=None, path=None, md=None, interface=None):
         if cls is Component and str(getattr(md, "fmiVersion", "")).startswith("3"):

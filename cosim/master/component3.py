@@ -47,6 +47,8 @@ def _start_num(ftype, s):
 class Component3(Component):
     """An instantiated FMI 3.0 FMU (model exchange or co-simulation)."""
     version = "3.0"
+    DO_STEP, ENDED = "fmi3DoStep", "terminateSimulation, lastSuccessfulTime"
+    NEW_DISCRETE, COMPLETED = "fmi3UpdateDiscreteStates", "fmi3CompletedIntegratorStep"
 
     def __init__(self, name, path, md, interface):
         self.name, self.md, self.interface = name, md, interface

@@ -455,7 +455,7 @@ class Master:
                 self.next_event[c.name] = nxt
                 if term:
                     self._terminate(t, f"{c.name} asked to terminate at t = {t:.9g} s "
-                                    "(fmi2NewDiscreteStates: terminateSimulation)")
+                                    f"({c.NEW_DISCRETE}: terminateSimulation)")
                 more |= needed
             self._propagate(t, self.event_ops)
             if not more:
@@ -927,10 +927,10 @@ class Master:
                         if st > 1:
                             t_end = c.cs_terminated() if st == 2 else None
                             if t_end is None:
-                                c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+                                c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g})", st)
                             self._terminate(t_end, f"{c.name} ended the simulation in "
-                                            f"fmi2DoStep(t={t:.9g}, h={h:g}) at t = {t_end:.9g} s "
-                                            "(fmi2Discard, fmi2Terminated)")
+                                            f"{c.DO_STEP}(t={t:.9g}, h={h:g}) at t = {t_end:.9g} s "
+                                            f"({c.ENDED})")
                     interrupt.check()       # Ctrl-C/SIGTERM: stop here, between steps
                     if self.terminated and not self._ends_at(t_next, tol_t):
                         break       # results up to the last completed communication point
@@ -1071,7 +1071,7 @@ class Master:
                     step_event |= ev
                     if term:
                         self._terminate(tr, f"{c.name} asked to terminate at t = {tr:.9g} s "
-                                        "(fmi2CompletedIntegratorStep)")
+                                        f"({c.COMPLETED})")
             if flag == CV_ROOT_RETURN:
                 roots = solver.roots()
                 names = self._root_names(roots)

@@ -577,7 +577,7 @@ class Kernel:
             m.next_event[n] = float(self.next_event[i])
         if K.term_comp >= 0:
             m._terminate(K.term_t, f"{self.names[K.term_comp]} asked to terminate at t = "
-                         f"{K.term_t:.9g} s (fmi2CompletedIntegratorStep)")
+                         f"{K.term_t:.9g} s ({m.comps[self.names[K.term_comp]].COMPLETED})")
             K.term_comp = -1
         if s is not None:
             s.stop = K.stop_val if K.stop_set else None
@@ -600,7 +600,7 @@ class Kernel:
         c = self.m.comps[self.names[K.err_comp]]
         what = WHAT.get(K.err_what, "FMI call")
         if K.err_what == 11:
-            what = f"fmi2DoStep(t={K.err_t:g}, h={K.err_h:g})"
+            what = f"{c.DO_STEP}(t={K.err_t:g}, h={K.err_h:g})"
         try:
             c._fail(what, int(K.err_status))
         except FMUCallError as e:
@@ -624,7 +624,7 @@ class Kernel:
             if st > 1:
                 t_end = c.cs_terminated() if st == 2 else None
                 if t_end is None:
-                    c._fail(f"fmi2DoStep(t={t:g}, h={h:g})", st)
+                    c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g})", st)
 
     def run_loop(self, sets_at, pending_sets, static_times):
         """Master._run's loop on the kernel, a generator like it: it pauses (yields) before
@@ -701,9 +701,9 @@ class Kernel:
                             c._term_at = None if math.isnan(lt) else lt
                         t_end = c.cs_terminated()
                         if t_end is not None:
-                            m._terminate(t_end, f"{c.name} ended the simulation in fmi2DoStep("
+                            m._terminate(t_end, f"{c.name} ended the simulation in {c.DO_STEP}("
                                          f"t={K.err_t:.9g}, h={K.err_h:g}) at t = {t_end:.9g} s "
-                                         "(fmi2Discard, fmi2Terminated)")
+                                         f"({c.ENDED})")
                             if not m._ends_at(self._run_keep[0][K.k + 1], tol_t):
                                 break
                             # it reached t_k+1: the other due steps at k, as Master._run
