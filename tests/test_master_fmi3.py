@@ -377,3 +377,34 @@ def test_adaptive_steps_roll_back_3_0_states(tmp_path, fmu, fmu3):
     assert r3.stats["steps"] == r2.stats["steps"] and r2.stats["steps"]["rejected"] > 0
     for k, v in r2.signals.items():
         assert np.array_equal(r3.signals[k], v), k
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+@pytest.mark.parametrize("iface, kind", [("model-exchange", "ModelExchange"),
+                                         ("co-simulation", "CoSimulation")])
+def test_3_0_termination_is_a_clean_end_like_fmpy(tmp_path, probe3, engine, iface, kind):
+    """The probe asks to end at t_end = 0.55 (ME: fmi3UpdateDiscreteStates at its time
+    event; CS: fmi3DoStep's terminateSimulation with lastSuccessfulTime): the run ends
+    there on both engines (Float64 scalars only, so the kernel's 3.0 calls), x as fmpy."""
+    res = run(tmp_path, engine=engine, text=f"""
+        name: term3
+        stop_time: 1
+        step: 0.01
+        components:
+          p: {{fmu: {probe3}, interface: {iface}, parameters: {{t_end: 0.55, x_start: 0.2}}}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-10, atol: 1.0e-12}}
+        record: [p.x]
+        """)
+    assert res.stats["engine"] == engine, res.stats["engine_note"]
+    assert res.stats["terminated_at"] == pytest.approx(0.55)
+    assert "fmi3" in res.stats["terminated"]
+    assert res.time[-1] == pytest.approx(0.55, abs=1e-12)
+    ref = simulate_fmu(str(probe3), fmi_type=kind, stop_time=1, output_interval=0.01,
+                       relative_tolerance=1e-10, start_values={"t_end": 0.55, "x_start": 0.2},
+                       output=["x"])
+    keep = np.append(np.diff(ref["time"]) > 1e-12, True)
+    assert ref["time"][keep][-1] == pytest.approx(0.55)
+    # x' = -x + w[1] with w = 0: x = 0.2 exp(-t), both against the exact solution
+    np.testing.assert_allclose(res.signals["p.x"], 0.2 * np.exp(-res.time), atol=1e-9)
+    np.testing.assert_allclose(ref["x"][keep], 0.2 * np.exp(-ref["time"][keep]), atol=1e-8)
+    assert len(res.time) == keep.sum()

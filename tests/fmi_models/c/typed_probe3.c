@@ -6,6 +6,8 @@
  *   u64_out = u64_in + 1, b_out = !b_in, s_out = "seen:" + s_in, blob = the bytes of s_in,
  *   w = A v (A 2x2 row-major, v and w 2-vectors), x' = -x + w[1] (x(0) = x_start).
  * CS steps use the exact solution for a held w[1]: x(t+h) = w1 + (x - w1) exp(-h).
+ * At t_end the FMU asks to terminate: ME a time event whose update says terminateSimulation,
+ * CS the step that reaches it ends there (lastSuccessfulTime = t_end).
  * It is lenient on modes (every variable can be set whenever); the functions a master
  * needs for clocks, configuration mode and derivatives return fmi3Error.
  * The header is not included: the unsupported functions are defined without parameters.
@@ -27,7 +29,7 @@ enum { OK = 0, ERR = 3 };
 typedef struct {
     void *env;
     Logger log;
-    double t, x, x_start, A[4], v[2];
+    double t, x, x_start, t_end, A[4], v[2];
     float f32;
     int8_t i8;
     uint16_t u16;
@@ -53,6 +55,7 @@ static void *make(void *env, Logger log) {
     if (!m) return NULL;
     m->env = env, m->log = log;
     m->x_start = 1.0;
+    m->t_end = INFINITY;
     m->A[0] = 1, m->A[1] = 2, m->A[2] = 3, m->A[3] = 4;
     m->x = m->x_start;
     return m;
@@ -122,6 +125,7 @@ EXPORT int fmi3GetFloat64(void *c, const VR *vr, size_t n, double *val, size_t n
         case 19: val[k++] = m->x; break;
         case 20: val[k++] = -m->x + w[0]; break;
         case 21: val[k++] = m->x_start; break;
+        case 22: val[k++] = m->t_end; break;
         default: fail(m, "fmi3GetFloat64", vr[i]); return ERR;
         }
     }
@@ -137,6 +141,7 @@ EXPORT int fmi3SetFloat64(void *c, const VR *vr, size_t n, const double *val, si
         case 17: if (k + 2 > nval) return ERR; memcpy(m->v, val + k, sizeof m->v); k += 2; break;
         case 19: m->x = val[k++]; break;
         case 21: m->x_start = val[k++]; break;
+        case 22: m->t_end = val[k++]; break;
         default: fail(m, "fmi3SetFloat64", vr[i]); return ERR;
         }
     }
@@ -231,9 +236,10 @@ UNSUPPORTED(fmi3GetOutputDerivatives) UNSUPPORTED(fmi3ActivateModelPartition)
 
 EXPORT int fmi3UpdateDiscreteStates(void *c, bool *need, bool *term, bool *nominals,
                                     bool *values, bool *next_defined, double *next) {
-    (void)c;
-    *need = false, *term = false, *nominals = false, *values = false;
-    *next_defined = false, *next = 0.0;
+    Inst *m = c;
+    *need = false, *nominals = false, *values = false;
+    *term = m->t >= m->t_end;
+    *next_defined = isfinite(m->t_end) && m->t < m->t_end, *next = m->t_end;
     return OK;
 }
 
@@ -286,8 +292,10 @@ EXPORT int fmi3DoStep(void *c, double t, double h, bool no_set, bool *event, boo
     double w[2];
     (void)no_set;
     outputs(m, w);
+    *term = t + h >= m->t_end;
+    if (*term) h = m->t_end - t;
     m->x = w[0] + (m->x - w[0]) * exp(-h);
     m->t = t + h;
-    *event = false, *term = false, *early = false, *last = m->t;
+    *event = false, *early = false, *last = m->t;
     return OK;
 }

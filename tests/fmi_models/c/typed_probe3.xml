@@ -39,6 +39,7 @@
     <Float64 name="x" valueReference="19" causality="output" initial="calculated"/>
     <Float64 name="der(x)" valueReference="20" causality="local" derivative="19"/>
     <Float64 name="x_start" valueReference="21" causality="parameter" variability="fixed" start="1"/>
+    <Float64 name="t_end" valueReference="22" causality="parameter" variability="fixed" start="1e300"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies="1"/>
