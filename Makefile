@@ -107,7 +107,9 @@ sweeps: $(STAMP)
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP) robots
 	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
+	$(PYTHON) -m cosim.fmi --fmi 3 trlm
 	$(PYTHON) bench/kernel_speed.py
+	$(PYTHON) bench/fmi3_kernel.py
 	$(PYTHON) bench/sweep_workers.py
 	$(PYTHON) bench/urdf_dynamics.py
 
