@@ -408,3 +408,55 @@ def test_3_0_termination_is_a_clean_end_like_fmpy(tmp_path, probe3, engine, ifac
     np.testing.assert_allclose(res.signals["p.x"], 0.2 * np.exp(-res.time), atol=1e-9)
     np.testing.assert_allclose(ref["x"][keep], 0.2 * np.exp(-ref["time"][keep]), atol=1e-8)
     assert len(res.time) == keep.sum()
+
+
+def _casadi_fmu(tmp_path, monkeypatch):
+    """x' = -k x + u exported by casadi's DaeBuilder as an FMI 3.0 ME FMU (another tool's
+    3.0 export, written into the working directory), compiled here."""
+    import subprocess
+    import casadi as ca
+    from cosim.fmi.build import fmi_headers_dir
+    src = tmp_path / "casadi_src"
+    src.mkdir()
+    dae = ca.DaeBuilder("decay3")
+    x = dae.add("x", "output", "continuous", dict(start=1.0))
+    u = dae.add("u", "input", "continuous", dict(start=0.0))
+    k = dae.add("k", "parameter", "tunable", dict(start=2.0))
+    dae.eq(dae.der(x), -k * x + u)
+    with monkeypatch.context() as mp:
+        mp.chdir(src)
+        dae.export_fmu()
+    so = tmp_path / "decay3.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O1", f"-I{fmi_headers_dir()}", "-o", str(so),
+                    str(src / "decay3.c"), str(src / "decay3_wrap.c"), "-lm"], check=True)
+    fmu = tmp_path / "decay3.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.write(src / "modelDescription.xml", "modelDescription.xml")
+        z.write(so, "binaries/x86_64-linux/decay3.so")
+    return fmu
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_casadi_3_0_export_runs_in_the_master(tmp_path, monkeypatch, engine):
+    fmu = _casadi_fmu(tmp_path, monkeypatch)
+    res = run(tmp_path, engine=engine, text=f"""
+        name: decay3
+        stop_time: 2
+        step: 0.01
+        components:
+          d: {{fmu: {fmu}, interface: model-exchange, parameters: {{k: 1.5}}}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-10, atol: 1.0e-12}}
+        signals:
+          u: {{constant: 0.5}}
+        connections:
+          - u -> d.u
+        record: [d.x]
+        """)
+    assert res.stats["engine"] == engine, res.stats["engine_note"]
+    t, x = res.time, res.signals["d.x"]
+    assert x[0] == 1.0                          # the start value casadi keeps in its binary
+    np.testing.assert_allclose(x, 1 / 3 + (1 - 1 / 3) * np.exp(-1.5 * t), atol=1e-8)  # 1.4e-9
+    ref = simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=2, output_interval=0.01,
+                       relative_tolerance=1e-10, start_values={"k": 1.5, "u": 0.5},
+                       output=["x"])
+    np.testing.assert_allclose(x, ref["x"], atol=1e-7)
