@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import os
 from ctypes import (byref, c_bool, c_double, c_float, c_int8, c_int16, c_int32, c_int64,
                     c_size_t, c_uint, c_uint8, c_uint16, c_uint32, c_uint64)
 
@@ -63,10 +64,12 @@ class Component3(Component):
             self.fmu = pool.pop()
             self.fmu.instanceName = name
         else:
+            cwd = os.getcwd()
             try:
                 self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
                                modelIdentifier=part.modelIdentifier, instanceName=name)
             except Exception as e:
+                os.chdir(cwd)       # fmpy may stay in binaries/ when loading fails
                 raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
                                    f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
                                    ) from None
