@@ -460,3 +460,25 @@ def test_casadi_3_0_export_runs_in_the_master(tmp_path, monkeypatch, engine):
                        relative_tolerance=1e-10, start_values={"k": 1.5, "u": 0.5},
                        output=["x"])
     np.testing.assert_allclose(x, ref["x"], atol=1e-7)
+
+
+def test_signal_levels_into_3_0_integers_use_their_own_range(tmp_path, probe3):
+    """A piecewise-constant signal drives UInt64 beyond 32 bits; the same level into Int8
+    is refused with the file:line and the range of Int8."""
+    text = """
+        name: NAME
+        stop_time: 0.1
+        step: 1.0e-2
+        components:
+          p: {fmu: FMU, interface: co-simulation}
+        signals:
+          n: {steps: [[0, 5000000000], [0.05, 7]]}
+        connections:
+          - n -> p.DST
+        record: [p.u64_out]
+        """.replace("FMU", str(probe3))
+    res = run(tmp_path, text.replace("NAME", "big").replace("DST", "u64_in"))
+    assert res.signals["p.u64_out"][0] == 5000000001 and res.signals["p.u64_out"][-1] == 8
+    with pytest.raises(ScenarioError, match=r"small.yaml:10: signal 'n' -> p.i8_in: "
+                                            r"5000000000 is outside i8_in.s declared range \[-128, 127\]"):
+        plan(tmp_path, text.replace("NAME", "small").replace("DST", "i8_in"))

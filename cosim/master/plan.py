@@ -576,7 +576,7 @@ def _typed_signal(file, line, s, elem, d: Var):
                 raise ScenarioError(file, line, f"{where}: Boolean takes true/false or 0/1, "
                                     f"got {v:.6g}")
             continue
-        if v != math.floor(v) or abs(v) > 2**31 - 1:
+        if v != math.floor(v) or (not d.ftype and abs(v) > 2**31 - 1):   # 3.0: min/max below
             raise ScenarioError(file, line, f"{where}: {d.type} takes integer values, got "
                                 f"{v:.6g}" + (" (a 32-bit integer)" if v == math.floor(v) else ""))
         if d.min is not None and v < d.min or d.max is not None and v > d.max:
