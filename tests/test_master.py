@@ -304,3 +304,14 @@ def test_event_budget_stops_a_storm_and_a_storm_is_announced(tmp_path, monkeypat
         run_scenario(p, progress=True, analyse=False)
     assert "more than 300 events by t = 0.301 s" in str(e.value) and "\n" not in str(e.value)
     assert "1000 time events ahead" in capsys.readouterr().err
+
+
+def test_progress_lines_estimate_the_time_left(tmp_path):
+    """2 s spent for the first 2.5 of 10 s simulated: about 6 s left."""
+    import time
+    from cosim.master import load_plan
+    from cosim.master.engine import Master
+    m = Master(load_plan(_loop(tmp_path)), progress=True)
+    m._wall0 = time.perf_counter() - 2.0
+    line = m.progress_line(0.25 * m.sc.stop_time)
+    assert line.startswith(f"  {m.sc.name}: t = ") and "(25 %, about 6 s left)" in line, line

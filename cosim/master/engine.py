@@ -678,6 +678,15 @@ class Master:
                 c.reset()
         return self._run_steps(_time.perf_counter())
 
+    def progress_line(self, t) -> str:
+        """'  name: t = 2.500 / 10 s (25 %, about 6 s left)': the time left from the pace so
+        far (shown on a terminal only, every 2 s)."""
+        stop = self.sc.stop_time
+        spent = _time.perf_counter() - getattr(self, "_wall0", _time.perf_counter())
+        left = spent * (stop - t) / t if t > 0 else math.inf
+        eta = f", about {left:.0f} s left" if math.isfinite(left) else ""
+        return f"  {self.sc.name}: t = {t:.3f} / {stop:g} s ({100 * t / stop:.0f} %{eta})"
+
     # ---------------------------------------------------- a paused run (Session) ------
     def paused_k(self) -> int:
         """The grid index the run is paused before."""
@@ -791,6 +800,7 @@ class Master:
         st["fmus"] = {}
 
     def _run_steps(self, wall0):
+        self._wall0 = wall0
         if self.sc.adaptive is not None:      # error-controlled CS steps (adaptive.py)
             from .adaptive import run_adaptive
             return run_adaptive(self, wall0)
@@ -951,8 +961,7 @@ class Master:
                 k += 1
                 if self.progress and k % 256 == 0 and _time.perf_counter() - last_report > 2.0:
                     last_report = _time.perf_counter()
-                    print(f"  {sc.name}: t = {t:.3f} / {stop:g} s "
-                          f"({100 * t / stop:.0f} %)", file=sys.stderr, flush=True)
+                    print(self.progress_line(t), file=sys.stderr, flush=True)
         except CVodeError as e:
             if self.callback_error is not None:
                 err = self.callback_error

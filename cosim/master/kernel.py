@@ -729,9 +729,7 @@ class Kernel:
                 elif cur == RET_PROGRESS:
                     if m.progress and _time.perf_counter() - last_report > 2.0:
                         last_report = _time.perf_counter()
-                        print(f"  {m.sc.name}: t = {K.t:.3f} / {m.sc.stop_time:g} s "
-                              f"({100 * K.t / m.sc.stop_time:.0f} %)", file=sys.stderr,
-                              flush=True)
+                        print(m.progress_line(float(K.t)), file=sys.stderr, flush=True)
                 elif cur == RET_FMU:
                     if K.err_what == 11 and K.err_status == 2:       # fmi2Discard in DoStep
                         c = m.comps[self.names[K.err_comp]]
