@@ -986,10 +986,12 @@ class Master:
             solver.close()
         stats["realtime_factor"] = stop / stats["wall_time_s"] if stats["wall_time_s"] else None
         n_rec = rec_i if self.terminated else len(rec_k)     # an FMU's end: up to there
-        times = self._rec_times[:n_rec].copy()
+        times = self._rec_times[:n_rec]        # read-only, shared by the runs of this grid
         if self.terminated and n_rec and self._final_k is not None:
+            times = times.copy()
             times[-1] = grid[self._final_k]   # the end instant, on the grid if not recorded
-        signals = {lab: self.data[:n_rec, i].copy() for i, lab in enumerate(self.rec_labels)}
+        # columns of this run's own data array (allocated per run): views, not copies
+        signals = {lab: self.data[:n_rec, i] for i, lab in enumerate(self.rec_labels)}
         for i, vals in self.str_data.items():     # String columns: text, "" where not reached
             col = np.full(n_rec, "", dtype=object)
             col[: len(vals)] = vals[:n_rec]
@@ -1013,6 +1015,7 @@ class Master:
                 is_rec[kk] = True
             cached = self._grid_cache = (key, grid, rec_k, grid.tolist(), is_rec)
             self._rec_times = grid[np.asarray(rec_k, dtype=np.int64)]   # once, not per run
+            self._rec_times.setflags(write=False)
         return cached[1:]
 
     def _abstol(self):

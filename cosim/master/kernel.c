@@ -568,7 +568,10 @@ static int record(KPlan *p, double t) {
             break;
         }
     }
-    memcpy(p->data + p->rec_i * p->ncols, p->row, 8 * p->ncols);
+    {   /* a few columns: a loop beats a call to memcpy */
+        double *dst = p->data + p->rec_i * p->ncols;
+        for (g = 0; g < p->ncols; g++) dst[g] = p->row[g];
+    }
     p->rec_i++;
     return 0;
 }

@@ -16,6 +16,7 @@ next run instantiates them anew). FMUs are extracted once per process (component
 """
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
@@ -195,9 +196,13 @@ class Session:
             # (a few attribute reads and one C call: this is what an RL loop pays per step)
             k = self._kp + n
             if k < self._last:
-                self._K.k_stop = k
                 m._pause_k = k
-                code = self._advance_fn(self._kptr)
+                fast = self._fast_to
+                if fast is not None:            # fastcall.c: k_stop and the kernel call
+                    code = fast(self._fn_addr, self._kptr, self._kstop_off, k)
+                else:
+                    self._K.k_stop = k
+                    code = self._advance_fn(self._kptr)
                 if code == _RET_PAUSE:
                     self._kp = k
                     if _interrupt_state["signal"] is not None:
@@ -237,6 +242,11 @@ class Session:
             self._kp = m.paused_k()
             self._K, self._kptr = m.kernel.K, m.kernel.ptr
             self._advance_fn, self._gl = m.kernel.advance_fn, m._gl
+            from .fastcall import advance_to_fn
+            from .kernel import KPlan
+            self._fast_to = advance_to_fn()
+            self._fn_addr = ctypes.cast(m.kernel.advance_fn, ctypes.c_void_p).value
+            self._kstop_off = KPlan.k_stop.offset
 
     def set(self, name: str, value) -> None:
         """Set an unconnected input or a tunable parameter at the paused instant (in the
