@@ -13,10 +13,11 @@ run. Run: `make bench` (or `python bench/master_overheads.py`).
 
 The machine is shared: every number is the best of REPEAT interleaved rounds.
 
-Measured 2026-12-16 20:54 UTC on the 2-core machine, quiet (load 1.5), best of 5:
-  trivial CS FMU: master 0.028 us/step, bare C loop reading the output 0.009 us -> 3.2x
-      (2.5x when the machine was loaded, the C loop then 0.013 us; was 12x before this round)
-  CS trlm: whole run 1.66 us/step; Session.advance(1 ms) 2.41 us/call (1.45x)
+Measured 2026-12-16 21:12 UTC on the 2-core machine, quiet, best of 5 (with the kernel's
+co-simulation-only loop, kernel.c cs_only):
+  trivial CS FMU: master 0.022 us/step, bare C loop reading the output 0.008 us -> 2.8x
+      (3.2x before cs_only; 12x before this round)
+  CS trlm: whole run 1.50 us/step; Session.advance(1 ms) 2.11 us/call (1.40x)
   two affine CS FMUs: 0.32 us/step without the loop, the loop adds 0.42 us/step
 """
 from __future__ import annotations

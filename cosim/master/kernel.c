@@ -741,6 +741,62 @@ static int integrate(KPlan *p) {
 }
 
 /* engine.py Master._run's loop over the communication grid, from where it was left */
+/* The loop below specialised to co-simulation only, every component stepping every point, no
+ * scenario sets pending: the same operations in the same order (the sampled hold, records,
+ * the divergence check, fmi2DoStep), with the plan's hot fields in registers. Returns a
+ * kernel code, or -1 at k_stop (the caller pauses there). */
+static int cs_only(KPlan *p) {
+    i64 k = p->k, k10 = p->k10, i;
+    const i64 last = p->last, kstop = p->k_stop, nc = p->ncomp, mask = p->yield_every - 1;
+    const double *grid = p->grid;
+    const int8_t *is_rec = p->is_rec;
+    KComp *comps = p->comps;
+    const int ops = (int)p->has_ops;
+    double t = p->t;
+    while (k < kstop) {
+        double t_next;
+        if (ops) {
+            signals(p, t, 0);
+            if (run_comm_ops(p, k)) goto stop_fmu;
+        }
+        if (is_rec[k] && record(p, t)) goto stop_fmu;
+        if ((k10 == 0 || k == last) && diverged(p)) { p->k = k; p->k10 = k10; p->t = t; return RET_DIVERGED; }
+        if (k == last) { p->k = k; p->k10 = k10; p->t = t; return RET_END; }
+        t_next = grid[k + 1];
+        for (i = 0; i < nc; i++) {
+            KComp *c = &comps[i];
+            int s;
+            if (c->is_me) continue;
+            s = do_step(c, t, t_next - t);
+            if (s > 1) {
+                fail(p, i, W_DOSTEP, s);
+                p->err_t = t;
+                p->err_h = t_next - t;
+                goto stop_fmu;
+            }
+        }
+        k++;
+        if (++k10 == 10) k10 = 0;
+        t = t_next;
+        if ((k & mask) == 0) {
+            struct timespec ts;
+            double now;
+            clock_gettime(CLOCK_MONOTONIC, &ts);
+            now = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+            if (now - p->last_yield >= 0.05) {
+                p->last_yield = now;
+                p->k = k; p->k10 = k10; p->t = p->ti = t;
+                return RET_PROGRESS;
+            }
+        }
+    }
+    p->k = k; p->k10 = k10; p->t = p->ti = t;
+    return -1;
+stop_fmu:
+    p->k = k; p->k10 = k10; p->t = t;
+    return RET_FMU;
+}
+
 int kernel_advance(KPlan *p) {
     for (;;) {
         i64 k = p->k, i;
@@ -760,6 +816,12 @@ int kernel_advance(KPlan *p) {
         if (k >= p->k_stop) return RET_PAUSE;          /* Session.advance: paused here */
         if (p->terminated && p->t < p->grid[k] - p->tol_t) return RET_END;
         if (!p->has_me && p->next_pending <= p->t + p->tol_t) return RET_SETS;
+        if (!p->has_me && p->has_cs && p->cs_every && !p->terminated &&
+            p->next_pending == INFINITY) {
+            int r = cs_only(p);
+            if (r >= 0) return r;
+            continue;                   /* at k_stop: the pause above */
+        }
         {
             int stepping = 0, due = 0;
             if (p->cs_every) due = (int)p->has_cs;
