@@ -37,21 +37,15 @@ from fmpy import extract, read_model_description  # noqa: E402
 
 from cosim.master import Session, load_plan  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "bench"))
+from kernel_speed import timed  # noqa: E402  (the same timing helpers as the other bench)
+from kernel_speed import rounds as _rounds  # noqa: E402
+
 REPEAT = 5
 
 
-def timed(fn):
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
-
-
 def rounds(contenders: dict, n=REPEAT) -> dict:
-    best = {k: float("inf") for k in contenders}
-    for _ in range(n):
-        for k, fn in contenders.items():
-            best[k] = min(best[k], fn())
-    return best
+    return _rounds(contenders, n)
 
 
 def scenario(tmp: Path, name: str, body: str) -> Path:

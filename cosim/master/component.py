@@ -123,27 +123,7 @@ class Component:
     def __init__(self, name: str, path: Path, md, interface: str):
         self.name, self.md, self.interface = name, md, interface
         self.log: list[str] = []
-        unzip = _unzip(path)
-        part = md.modelExchange if interface == "me" else md.coSimulation
-        cls = FMU2Model if interface == "me" else FMU2Slave
-        self._key = (unzip, part.modelIdentifier, interface, md.guid)
-        self._released = False
-        pool = _spare.get(self._key)
-        if pool:
-            self.fmu = pool.pop()
-            self.fmu.instanceName = name
-        else:
-            cwd = os.getcwd()
-            try:
-                self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
-                               modelIdentifier=part.modelIdentifier, instanceName=name)
-            except Exception as e:      # no binary for this platform, a broken library, ...
-                # fmpy changes into the binaries/ folder to load the library and does not
-                # change back when loading fails: relative output paths would land there
-                os.chdir(cwd)
-                raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
-                                   f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
-                                   ) from None
+        self._load(path, FMU2Model if interface == "me" else FMU2Slave)
         self._callbacks = fmi2CallbackFunctions()
         self._logger = fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.logger = self._logger
@@ -170,6 +150,31 @@ class Component:
             self._event_info = fmi2EventInfo()
         else:
             self._doStep = dll.fmi2DoStep
+
+    def _load(self, path: Path, cls):
+        """self.fmu: a spare fmpy wrapper of this FMU (its library already loaded), or a new
+        one of class `cls` (FMU2Model/FMU2Slave, FMU3Model/FMU3Slave)."""
+        md, name = self.md, self.name
+        unzip = _unzip(path)
+        part = md.modelExchange if self.interface == "me" else md.coSimulation
+        self._key = (unzip, part.modelIdentifier, self.interface, md.guid)
+        self._released = False
+        pool = _spare.get(self._key)
+        if pool:
+            self.fmu = pool.pop()
+            self.fmu.instanceName = name
+            return
+        cwd = os.getcwd()
+        try:
+            self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
+                           modelIdentifier=part.modelIdentifier, instanceName=name)
+        except Exception as e:      # no binary for this platform, a broken library, ...
+            # fmpy changes into the binaries/ folder to load the library and does not
+            # change back when loading fails: relative output paths would land there
+            os.chdir(cwd)
+            raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
+                               f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
+                               ) from None
 
     # -- errors ----------------------------------------------------------------------------
     def _log(self, env, instance, status, category, message):

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 from ctypes import (byref, c_bool, c_double, c_float, c_int8, c_int16, c_int32, c_int64,
                     c_size_t, c_uint, c_uint8, c_uint16, c_uint32, c_uint64)
 
@@ -26,7 +25,7 @@ import numpy as np
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmi3vars
-from .component import _STATUS, Component, FMUCallError, _spare, _unzip, ptr
+from .component import _STATUS, Component, FMUCallError, _spare, ptr
 
 _CT = {"Float64": c_double, "Float32": c_float, "Int8": c_int8, "UInt8": c_uint8,
        "Int16": c_int16, "UInt16": c_uint16, "Int32": c_int32, "UInt32": c_uint32,
@@ -54,25 +53,7 @@ class Component3(Component):
     def __init__(self, name, path, md, interface):
         self.name, self.md, self.interface = name, md, interface
         self.log: list[str] = []
-        unzip = _unzip(path)
-        part = md.modelExchange if interface == "me" else md.coSimulation
-        cls = FMU3Model if interface == "me" else FMU3Slave
-        self._key = (unzip, part.modelIdentifier, interface, md.guid)
-        self._released = False
-        pool = _spare.get(self._key)
-        if pool:
-            self.fmu = pool.pop()
-            self.fmu.instanceName = name
-        else:
-            cwd = os.getcwd()
-            try:
-                self.fmu = cls(guid=md.guid, unzipDirectory=unzip,
-                               modelIdentifier=part.modelIdentifier, instanceName=name)
-            except Exception as e:
-                os.chdir(cwd)       # fmpy may stay in binaries/ when loading fails
-                raise FMUCallError(f"{name}: cannot load the binary of {path.name} "
-                                   f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
-                                   ) from None
+        self._load(path, FMU3Model if interface == "me" else FMU3Slave)
         self._call("instantiate", lambda: self.fmu.instantiate(logMessage=self._log3))
         self.c = self.fmu.component
         dll = self.dll = self.fmu.dll
