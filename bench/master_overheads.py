@@ -19,6 +19,8 @@ co-simulation-only loop, kernel.c cs_only):
       (3.2x before cs_only; 12x before this round)
   CS trlm: whole run 1.50 us/step; Session.advance(1 ms) 2.11 us/call (1.40x)
   two affine CS FMUs: 0.32 us/step without the loop, the loop adds 0.42 us/step
+The same commit at 21:25 on a slower moment of the host: trivial 4.2x (0.040 / 0.010 us),
+advance 4.12 us (whole run 2.73 us/step, 1.51x), the loop adds 0.62 us/step.
 """
 from __future__ import annotations
 
