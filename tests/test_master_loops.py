@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import re
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -184,4 +185,116 @@ def test_loop_through_integers_is_refused_with_its_line(tmp_path):
             connections:
               - a.k_out -> b.k_in
               - b.k_out -> a.k_in
+            """)
+
+
+# ------------------------------------------------------------- the loop Jacobian ---
+LIN_LOOP = """
+    name: {name}
+    stop_time: 1
+    step: 0.01
+    components:
+      a: {{fmu: {a}, interface: {iface}, start: {{a: 0.5, c: 1.0}}}}
+      b: {{fmu: {b}, interface: {iface}, start: {{a: 0.8, b: 1.0}}}}
+    signals:
+      r: {{ramp: {{start: 0, stop: 1, from: 0, to: 2}}}}
+    connections: [b.y -> a.u, a.y -> b.u, r -> b.v]
+    solver: {{loops: {{jacobian: {jac}}}}}
+    record: [a.y, b.y]
+    """
+# r = G(y) - y for ya = 0.5 yb + 1, yb = 0.8 ya + r, unknowns (a.y, b.y)
+EXACT_J = np.array([[-1.0, 0.5], [0.8, -1.0]])
+
+
+def _run_lin_loop(tmp_path, engine, jac, a=None, b=None, iface="co-simulation"):
+    """The linear loop run through a Session; its result and the loop's kept Jacobian
+    (the kernel's loop writes into the same array)."""
+    from cosim.master import Session, load_plan
+    p = tmp_path / f"lin_{jac}_{engine}.yaml"
+    p.write_text(textwrap.dedent(LIN_LOOP.format(
+        name=p.stem, a=a or build("affine"), b=b or build("affine"), iface=iface, jac=jac)))
+    with Session(load_plan(p), engine=engine) as s:
+        res = s.run()
+        [solver] = [ls for ls in s._master._loop_solvers if len(ls.slots) == 2]
+        return res, solver.J.copy(), solver.jacobian_source
+
+
+@ENGINES
+@IFACES
+def test_loop_jacobian_comes_from_the_fmus_directional_derivatives(tmp_path, engine, iface):
+    """Both blocks provide fmi2GetDirectionalDerivative: the kept Jacobian is the exact one,
+    built from two directional derivatives without evaluating the loop (differences take
+    two more evaluations per Jacobian); the solution is the same to the loop's tolerance."""
+    dd, J_dd, src = _run_lin_loop(tmp_path, engine, "auto", iface=iface)
+    fd, J_fd, src_fd = _run_lin_loop(tmp_path, engine, "differences", iface=iface)
+    assert dd.stats["engine"] == engine, dd.stats["engine_note"]
+    assert (src, src_fd) == ("directional derivatives", "forward differences")
+    np.testing.assert_array_equal(J_dd, EXACT_J)
+    assert np.max(np.abs(J_fd - EXACT_J)) < 1e-6
+    s_dd, s_fd = dd.stats["loops"], fd.stats["loops"]
+    assert s_dd["jacobians"] >= 1 and s_dd["directional"] == 2 * s_dd["jacobians"]
+    assert s_fd["directional"] == 0
+    # each directional Jacobian saves the two evaluations of the differences
+    assert s_fd["evaluations"] - s_fd["iterations"] == 2 * s_fd["jacobians"]
+    assert s_dd["evaluations"] == s_dd["iterations"]
+    r = np.interp(dd.time, [0, 1], [0, 2])
+    np.testing.assert_allclose(dd.signals["a.y"], (1 + 0.5 * r) / 0.6, rtol=1e-11)
+    np.testing.assert_allclose(dd.signals["a.y"], fd.signals["a.y"], rtol=1e-11)
+
+
+def _without_directional(src: Path, out: Path) -> Path:
+    """A copy of an FMU whose model description no longer offers directional derivatives."""
+    import zipfile
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(out, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                assert 'providesDirectionalDerivative="true"' in text
+                data = text.replace('providesDirectionalDerivative="true"',
+                                    'providesDirectionalDerivative="false"').encode()
+            zout.writestr(item, data)
+    return out
+
+
+@ENGINES
+def test_a_member_without_directional_derivatives_gives_differences(tmp_path, engine):
+    """One block does not declare fmi2GetDirectionalDerivative: the loop takes forward
+    differences (never calls it), and the engines still agree bit for bit."""
+    plain = _without_directional(build("affine"), tmp_path / "affine_plain.fmu")
+    res, J, src = _run_lin_loop(tmp_path, engine, "auto", b=plain)
+    assert src == "forward differences"
+    st = res.stats["loops"]
+    assert st["directional"] == 0 and st["evaluations"] - st["iterations"] == 2 * st["jacobians"]
+    assert np.max(np.abs(J - EXACT_J)) < 1e-6
+    other, _, _ = _run_lin_loop(tmp_path, "python" if engine == "c" else "c", "auto", b=plain)
+    np.testing.assert_array_equal(res.signals["a.y"], other.signals["a.y"])
+
+
+def test_fmi3_loop_jacobian_from_fmi3_directional_derivatives(tmp_path):
+    """The same loop of FMI 3.0 blocks: fmi3GetDirectionalDerivative gives the exact
+    Jacobian on both engines, and the results equal the FMI 2.0 blocks' bit for bit."""
+    from cosim.fmi import build_fmu
+    from tests.master_models import systems
+    a3 = build_fmu(systems()["affine"](), tmp_path / "fmi3", fmi=3)
+    two, _, _ = _run_lin_loop(tmp_path, "c", "auto")
+    for engine in ("c", "python"):
+        res, J, src = _run_lin_loop(tmp_path, engine, "auto", a=a3, b=a3)
+        assert res.stats["engine"] == engine, res.stats["engine_note"]
+        assert src == "directional derivatives"
+        np.testing.assert_array_equal(J, EXACT_J)
+        np.testing.assert_array_equal(res.signals["a.y"], two.signals["a.y"])
+        np.testing.assert_array_equal(res.signals["b.y"], two.signals["b.y"])
+
+
+def test_loop_jacobian_setting_is_checked(tmp_path):
+    with pytest.raises(ScenarioError, match=re.escape(
+            "solver.loops.jacobian must be one of auto, differences, got 'exact'")):
+        run(tmp_path, f"""
+            name: settings
+            stop_time: 1
+            step: 0.01
+            components:
+              a: {{fmu: {build("affine")}, interface: co-simulation}}
+            solver: {{loops: {{jacobian: exact}}}}
             """)

@@ -304,6 +304,36 @@ class Component:
                 check(s, "fmi2SetReal")
         return write
 
+    # -- directional derivatives (the Jacobian of an algebraic loop) -------------------------
+    DIRECTIONAL = "fmi2GetDirectionalDerivative"
+
+    def provides_directional(self) -> bool:
+        """Whether the model description offers fmi2GetDirectionalDerivative for this
+        interface."""
+        part = self.md.modelExchange if self.interface == "me" else self.md.coSimulation
+        return bool(part is not None and part.providesDirectionalDerivative)
+
+    def directional_vrs(self, vrs):
+        """The value references a directional-derivative call names for the variables
+        `vrs` (FMI 2.0: themselves)."""
+        return list(vrs)
+
+    def directional_column(self, unknowns, known):
+        """A no-argument function returning d(unknowns)/d(known) at the current values (a
+        list, one entry per unknown), from one fmi2GetDirectionalDerivative call with seed 1."""
+        n = len(unknowns)
+        ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
+        seed, out = (c_double * 1)(1.0), (c_double * n)()
+        f, c, check, what = self.fmu.dll.fmi2GetDirectionalDerivative, self.c, self.check, \
+            self.DIRECTIONAL
+
+        def column():
+            s = f(c, ua, n, ka, 1, seed, out)
+            if s > 1:
+                check(s, what)
+            return list(out)
+        return column
+
     def int_reader(self, vrs, boolean=False):
         """Reads Integer (or, with `boolean`, Boolean) variables; returns a list of ints."""
         n = len(vrs)

@@ -153,6 +153,48 @@ class Component3(Component):
         self.fmu.component = None
         _spare.setdefault(self._key, []).append(self.fmu)
 
+    # -- directional derivatives -------------------------------------------------------------
+    DIRECTIONAL = "fmi3GetDirectionalDerivative"
+
+    def provides_directional(self) -> bool:
+        # fmpy reads FMI 3.0's providesDirectionalDerivatives (plural) into no field: read it
+        if not hasattr(self, "_dd_declared"):
+            import xml.etree.ElementTree as ET
+            from pathlib import Path
+            tag = "ModelExchange" if self.interface == "me" else "CoSimulation"
+            try:
+                el = ET.parse(Path(self._key[0]) / "modelDescription.xml").getroot().find(tag)
+            except (OSError, ET.ParseError):
+                el = None
+            self._dd_declared = el is not None and \
+                el.get("providesDirectionalDerivatives") in ("true", "1")
+        return self._dd_declared
+
+    def directional_vrs(self, vrs):
+        """Float64 scalars only (a seed or sensitivity of an array covers it whole): None
+        where one of `vrs` is part of an array or of another type."""
+        out = []
+        for vr in vrs:
+            e = self._elems.get(vr)
+            if e is None or e.size != 1 or e.ftype != "Float64":
+                return None
+            out.append(e.real_vr)
+        return out
+
+    def directional_column(self, unknowns, known):
+        n = len(unknowns)
+        ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
+        seed, out = (c_double * 1)(1.0), (c_double * n)()
+        f, c, check, what = self.fmu.dll.fmi3GetDirectionalDerivative, self.c, self.check, \
+            self.DIRECTIONAL
+
+        def column():
+            s = f(c, ua, n, ka, 1, seed, 1, out, n)
+            if s > 1:
+                check(s, what)
+            return list(out)
+        return column
+
     # -- vectorised access -----------------------------------------------------------------
     def _groups(self, vrs):
         """Per declared type: the real value references to call (each array once), the

@@ -38,7 +38,7 @@ from .plan import Plan
 from ..scenario.signals import Constant
 from .component import Component, FMUCallError, ptr
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data
-from .loops import LoopNotConverged, LoopSolver
+from .loops import LOOP_STATS, LoopNotConverged, LoopSolver
 
 DIVERGED = 1e8      # |state| beyond this: the run is stopped and marked diverged
 # An event indicator within this of zero at a (re)start is moved clearly into its domain
@@ -144,7 +144,7 @@ class Master:
         self._by_dst = {(ln.dst_comp, ln.dst_key): ln for ln in plan.links}
         self.full_ops, self.rhs_ops, self.comm_ops = [], [], []
         self.event_ops = []
-        self._loop_solvers, self.loop_stats = [], {"solves": 0, "iterations": 0, "evaluations": 0}
+        self._loop_solvers, self.loop_stats = [], dict(LOOP_STATS)
         self._comm_cache: dict[tuple, list] = {}
         self._loop_cache: dict[tuple, object] = {}
         self._loop_recs: list[list] = []        # each loop's member records (kernel.py)
@@ -276,8 +276,52 @@ class Master:
         sc = self.sc.solver
         solver = LoopSolver(self.V, slots, sets, [r["fn"] for r in gets], self._loop_names(gets),
                             sc.loop_tol, sc.loop_max_iter, self.loop_stats)
+        spec = self._loop_directional(recs, slots) if sc.loop_jacobian == "auto" else None
+        if spec is not None:
+            solver.use_directional(spec, [
+                (self.comps[comp].directional_column(outs, known), rows, gain, j)
+                for comp, known, gain, j, outs, rows in spec])
         self._loop_solvers.append(solver)
         return solver
+
+    def _loop_directional(self, recs, slots):
+        """The loop Jacobian from the FMUs' directional derivatives, as plain data (the
+        kernel's loop reads the same list): one entry per loop input fed by an unknown,
+        (component, its known value reference, the link's gain, the unknown's column, the
+        component's unknown value references, their rows). None where a member does not
+        provide fmi2GetDirectionalDerivative (or, FMI 3.0, an unknown is part of an array):
+        the loop then takes forward differences."""
+        col = {s: j for j, s in enumerate(slots)}
+        outs: dict[str, tuple[list, list]] = {}
+        row = 0
+        for r in recs:
+            if r["kind"] == "get":
+                for k in r["keys"]:
+                    o = outs.setdefault(r["comp"], ([], []))
+                    o[0].append(k[1])
+                    o[1].append(row)
+                    row += 1
+        entries = []
+        for r in recs:
+            if r["kind"] != "set" or r["comp"] not in outs:
+                continue          # a member whose outputs are held here: no derivative enters
+            for k in r["keys"]:
+                ln = self._by_dst[(r["comp"], k)]
+                j = None if ln.signal is not None else col.get(self.slot[(ln.src_comp, ln.src_key)])
+                if j is not None:
+                    entries.append((r["comp"], k[1], float(ln.gain), j))
+        spec = []
+        for comp in {e[0] for e in entries}:
+            c = self.comps[comp]
+            if not c.provides_directional():
+                return None
+        for comp, vr, gain, j in entries:
+            c = self.comps[comp]
+            known, unknowns = c.directional_vrs([vr]), c.directional_vrs(outs[comp][0])
+            if known is None or unknowns is None:
+                return None
+            spec.append((comp, known[0], gain, j, unknowns, list(outs[comp][1])))
+        return spec
 
     def _wire_signals(self):
         # constant signals are written into V once, here; the others at every evaluation
@@ -587,7 +631,7 @@ class Master:
         self._kernel_paused = False
         for ls in self._loop_solvers:
             ls.reset()
-        self.loop_stats.update(solves=0, iterations=0, evaluations=0)
+        self.loop_stats.update(LOOP_STATS)
         for name, cp in self.plan.components.items():
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance

@@ -50,6 +50,10 @@ typedef int (*f_int3)(void *, const fmi2VR *, size_t, int *, size_t);
 typedef int (*f_completed3)(void *, bool, bool *, bool *);
 typedef int (*f_doStep3)(void *, double, double, bool, bool *, bool *, bool *, double *);
 typedef int (*f_update3)(void *, bool *, bool *, bool *, bool *, bool *, double *);
+typedef int (*f_dd)(void *, const fmi2VR *, size_t, const fmi2VR *, size_t, const double *,
+                    double *);
+typedef int (*f_dd3)(void *, const fmi2VR *, size_t, const fmi2VR *, size_t, const double *,
+                     size_t, double *, size_t);
 
 /* every field is 8 bytes wide (i64, double or pointer): the ctypes mirror has no padding */
 typedef struct {
@@ -60,6 +64,7 @@ typedef struct {
     i64 feeds_me;        /* CS: an output feeds an ME input (its steps are hard stops) */
     i64 fmi3;            /* the FMI 3.0 calling conventions (Float64 and Int32 scalars only) */
     double last_t;       /* FMI 3.0 CS: lastSuccessfulTime of a step that terminated, else NaN */
+    void *getDD;         /* fmi2/fmi3GetDirectionalDerivative (loop Jacobians), or NULL */
 } KComp;
 
 static int get_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
@@ -68,6 +73,13 @@ static int get_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, doub
 
 static int set_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
     return c->fmi3 ? ((f_real3)c->setReal)(c->c, vr, nvr, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
+}
+
+/* d(unknowns)/d(known): one directional derivative with seed 1 (scalars only) */
+static int dir_deriv(const KComp *c, const fmi2VR *unk, size_t nu, fmi2VR known, double *out) {
+    const double seed = 1.0;
+    if (c->fmi3) return ((f_dd3)c->getDD)(c->c, unk, nu, &known, 1, &seed, 1, out, nu);
+    return ((f_dd)c->getDD)(c->c, unk, nu, &known, 1, &seed, out);
 }
 
 static int completed_step(const KComp *c, int *ev, int *term) {
@@ -125,6 +137,14 @@ typedef struct KOp_ {
     i64 *jac_ok;            /* loop: whether it is kept (LoopSolver.jac_ok, shared) */
     i64 nvr;                /* get/set: number of value references (FMI 3.0: each array
                              * once, whole, so nvr <= n values; FMI 2.0: nvr == n) */
+    /* loop: its Jacobian from directional derivatives (engine._loop_directional), dd_n
+     * entries (-1: forward differences); entry e: component dd_comp[e], known dd_known[e]
+     * fed by unknown dd_col[e] through gain dd_gain[e]; its unknowns dd_unk[dd_off[e]..]
+     * (dd_cnt[e] of them) are rows dd_rows[dd_off[e]..]; dd_buf: work space */
+    i64 dd_n;
+    i64 *dd_comp, *dd_col, *dd_off, *dd_cnt, *dd_rows;
+    fmi2VR *dd_known, *dd_unk;
+    double *dd_gain, *dd_buf;
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -154,7 +174,7 @@ typedef struct {
 } KRec;
 
 enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_GETINT,
-       W_GETBOOL, W_COMPLETED, W_DOSTEP, W_ENTEREVENT, W_NEWDISCRETE, W_ENTERCONT };
+       W_GETBOOL, W_COMPLETED, W_DOSTEP, W_ENTEREVENT, W_NEWDISCRETE, W_ENTERCONT, W_DIRDERIV };
 
 enum { RET_END = 0, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS,
        RET_FMU, RET_CVODE, RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT, RET_PAUSE };
@@ -207,6 +227,7 @@ typedef struct {
     i64 k_stop;          /* Session.advance: pause before grid point k_stop (RET_PAUSE) */
     double last_yield;   /* monotonic clock at the last RET_PROGRESS */
     i64 k10;             /* k % 10, counted along (the divergence check's period) */
+    i64 loop_jacs, loop_dds;   /* loop Jacobians built; directional-derivative calls */
 } KPlan;
 
 #define DIVERGED 1e8
@@ -412,7 +433,23 @@ static int solve_loop(KPlan *p, KOp *L) {
         if (err <= L->tol) { p->loop_iters += it + 1; return 0; }
         if (err != err) break;                          /* NaN: no iteration can help */
         if (!*L->jac_ok || err > 0.5 * prev) {
-            for (j = 0; j < n; j++) {
+            p->loop_jacs++;
+            if (L->dd_n >= 0) {   /* at the members' current inputs, which loop_eval set from y */
+                i64 e, k;
+                for (i = 0; i < n; i++)
+                    for (j = 0; j < n; j++) J[i * n + j] = i == j ? -1.0 : 0.0;
+                for (e = 0; e < L->dd_n; e++) {
+                    const KComp *c = &p->comps[L->dd_comp[e]];
+                    i64 off = L->dd_off[e], cnt = L->dd_cnt[e], col = L->dd_col[e];
+                    int s = dir_deriv(c, L->dd_unk + off, (size_t)cnt, L->dd_known[e], L->dd_buf);
+                    if (s > 1) return fail(p, L->dd_comp[e], W_DIRDERIV, s);
+                    for (k = 0; k < cnt; k++) {
+                        i64 at = L->dd_rows[off + k] * n + col;
+                        J[at] = J[at] + L->dd_buf[k] * L->dd_gain[e];
+                    }
+                }
+                p->loop_dds += L->dd_n;
+            } else for (j = 0; j < n; j++) {
                 double h = SQRT_EPS * fmax(1.0, fabs(y[j]));
                 for (i = 0; i < n; i++) yj[i] = y[i];
                 yj[j] = y[j] + h;

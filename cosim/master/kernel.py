@@ -117,7 +117,7 @@ class KComp(Structure):
         "getInteger", "getBoolean", "doStep", "enterEvent", "enterCont", "newDiscrete")] + [
             (n, c_int64) for n in ("nx", "nz", "xoff", "zoff", "is_me", "needs_completed",
                                    "cs_due", "me_index", "feeds_me", "fmi3")] + [
-            ("last_t", c_double)]
+            ("last_t", c_double), ("getDD", _P)]
 
 
 class KOp(Structure):
@@ -128,7 +128,9 @@ KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _U
                 ("slot", c_int64), ("idx", _I64P), ("gain", _DP), ("buf", _DP),
                 ("members", POINTER(KOp)), ("nmembers", c_int64), ("alt", POINTER(KOp)),
                 ("due_comp", c_int64), ("max_iter", c_int64), ("tol", c_double),
-                ("jac", _DP), ("jac_ok", _I64P), ("nvr", c_int64)]
+                ("jac", _DP), ("jac_ok", _I64P), ("nvr", c_int64), ("dd_n", c_int64)] + [
+                    (n, _I64P) for n in ("dd_comp", "dd_col", "dd_off", "dd_cnt", "dd_rows")] + [
+                    ("dd_known", _UP), ("dd_unk", _UP), ("dd_gain", _DP), ("dd_buf", _DP)]
 
 
 class KSig(Structure):
@@ -166,7 +168,8 @@ class KPlan(Structure):
                                                  ("held", _DP)] +
                 [("loop_fail", c_int64), ("loop_err", c_double)] +
                 _f("loop_solves loop_iters loop_evals k_stop", c_int64) +
-                [("last_yield", c_double), ("k10", c_int64)])
+                [("last_yield", c_double), ("k10", c_int64)] +
+                _f("loop_jacs loop_dds", c_int64))
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
@@ -176,7 +179,8 @@ WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousSta
         4: "fmi2GetDerivatives", 5: "fmi2GetEventIndicators", 6: "fmi2GetReal",
         7: "fmi2SetReal", 8: "fmi2GetInteger", 9: "fmi2GetBoolean",
         10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep", 12: "fmi2EnterEventMode",
-        13: "fmi2NewDiscreteStates", 14: "fmi2EnterContinuousTimeMode"}
+        13: "fmi2NewDiscreteStates", 14: "fmi2EnterContinuousTimeMode",
+        15: "fmi2GetDirectionalDerivative"}
 SIG_KIND = {S.PiecewiseConstant: 1, S.Square: 4, S.Ramp: 5, S.Sine: 6}
 
 
@@ -303,6 +307,8 @@ class Kernel:
             fns = _FMI3 if v3 else _FMI2
             for field in ("getReal", "setReal", "getInteger", "getBoolean"):
                 setattr(kc, field, _addr(getattr(dll, fns[field])))
+            if c.provides_directional():
+                kc.getDD = _addr(getattr(dll, c.DIRECTIONAL))
             if c.interface == "me":
                 kc.is_me = 1
                 for field in ("setTime", "setX", "getX", "getDx", "getZ", "completed",
@@ -369,15 +375,37 @@ class Kernel:
         op.members, op.nmembers = self._structs(KOp, members), len(members)
         op.buf = self._arr(c_double, [0.0] * max(n * (2 * n + 6), 1))
         op.max_iter, op.tol = sc.loop_max_iter, sc.loop_tol
+        op.dd_n = -1                   # forward differences unless the solver has entries
         if n:
             self._keep += [solver.J, solver.jac_ok]
             op.jac = ctypes.cast(solver.J.ctypes.data, _DP)
             op.jac_ok = ctypes.cast(solver.jac_ok.ctypes.data, _I64P)
+            if solver.dd_spec is not None:
+                self._directional(op, solver.dd_spec)
         self._loop_by_id = getattr(self, "_loop_by_id", [])
         self._loop_by_id.append(op)
         op.slot = len(self.loop_names)
         self.loop_names.append(list(names))
         return op
+
+    def _directional(self, op, spec):
+        """The loop Jacobian from directional derivatives: the Python solver's entries
+        (engine._loop_directional) as the KOp's dd_* arrays, in the same order."""
+        offs, unk, rows = [], [], []
+        for _, _, _, _, u, r in spec:
+            offs.append(len(unk))
+            unk += u
+            rows += r
+        op.dd_n = len(spec)
+        op.dd_comp = self._arr(c_int64, [self.index[e[0]] for e in spec] or [0])
+        op.dd_known = self._arr(c_uint, [e[1] for e in spec] or [0])
+        op.dd_gain = self._arr(c_double, [e[2] for e in spec] or [0.0])
+        op.dd_col = self._arr(c_int64, [e[3] for e in spec] or [0])
+        op.dd_off = self._arr(c_int64, offs or [0])
+        op.dd_cnt = self._arr(c_int64, [len(e[4]) for e in spec] or [0])
+        op.dd_unk = self._arr(c_uint, unk or [0])
+        op.dd_rows = self._arr(c_int64, rows or [0])
+        op.dd_buf = self._arr(c_double, [0.0] * max(len(unk), 1))
 
     def _loop_ops(self, spec):
         """A loop's variants as engine.py builds them: at a communication point (all
@@ -567,6 +595,7 @@ class Kernel:
         K.data = ctypes.cast(data.ctypes.data, _DP)
         K.last, K.k, K.rec_i, K.k10 = len(grid) - 1, 0, 0, 0
         K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
+        K.loop_jacs = K.loop_dds = 0
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
             if n in cs_due:
@@ -640,6 +669,8 @@ class Kernel:
         what = WHAT.get(K.err_what, "FMI call")
         if K.err_what == 11:
             what = f"{c.DO_STEP}(t={K.err_t:g}, h={K.err_h:g})"
+        elif K.err_what == 15:
+            what = c.DIRECTIONAL
         try:
             c._fail(what, int(K.err_status))
         except FMUCallError as e:
@@ -769,7 +800,8 @@ class Kernel:
         finally:
             m.n_rhs = K.n_rhs
             for key, f in (("solves", "loop_solves"), ("iterations", "loop_iters"),
-                           ("evaluations", "loop_evals")):
+                           ("evaluations", "loop_evals"), ("jacobians", "loop_jacs"),
+                           ("directional", "loop_dds")):
                 m.loop_stats[key] += int(getattr(K, f))
                 setattr(K, f, 0)
         return None, None

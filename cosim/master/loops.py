@@ -6,8 +6,12 @@ values of the loop's outputs (their slots in V); one evaluation G(y) writes y in
 every input of the loop from V and reads the loop's outputs back. The solution is a fixed
 point y = G(y), found by Newton's method on r(y) = G(y) - y:
 
-* the Jacobian of r by forward differences (h_j = sqrt(eps) max(1, |y_j|)), kept from one
-  solve to the next (a loop's Jacobian changes slowly: a linear loop then costs two
+* the Jacobian of r from the members' directional derivatives where every member FMU
+  provides them (fmi2GetDirectionalDerivative, one call per loop input fed by an unknown,
+  seed 1: dG_i/dy_j = sum over the inputs u fed by y_j of d(output i)/du times the link's
+  gain; no evaluation of G), else by forward differences (h_j = sqrt(eps) max(1, |y_j|),
+  n evaluations); `solver: {loops: {jacobian: differences}}` forces differences. It is kept
+  from one solve to the next (a loop's Jacobian changes slowly: a linear loop then costs two
   evaluations per solve) and recomputed when the residual does not at least halve;
 * the start is the loop's last solution (what V holds): a loop whose inputs did not change
   is confirmed by one evaluation;
@@ -26,6 +30,10 @@ import math
 import numpy as np
 
 SQRT_EPS = 1.4901161193847656e-08      # sqrt(DBL_EPSILON)
+# counters of a run's loops (Result.stats["loops"]): jacobians built, and of those how many
+# from directional derivatives (each `directional` call one column of one member)
+LOOP_STATS = {"solves": 0, "iterations": 0, "evaluations": 0, "jacobians": 0,
+              "directional": 0}
 
 
 class LoopNotConverged(Exception):
@@ -75,6 +83,18 @@ class LoopSolver:
         self.J = np.zeros((max(n, 1), max(n, 1)))      # shared with the kernel's loop
         self.jac_ok = np.zeros(1, dtype=np.int64)
         self.stats = stats
+        self.dd = None            # [(column(), rows, gain, j)]: the Jacobian by directional derivatives
+        self.dd_spec = None       # the same as plain data for the kernel (engine._loop_directional)
+
+    def use_directional(self, spec, columns):
+        """Take the Jacobian from directional derivatives: `columns` one per loop input fed by
+        an unknown, (a function giving d(its component's unknowns)/d(input), their rows, the
+        link's gain, the unknown's column); `spec` the same as plain data."""
+        self.dd_spec, self.dd = spec, columns
+
+    @property
+    def jacobian_source(self):
+        return "directional derivatives" if self.dd is not None else "forward differences"
 
     def reset(self):
         """Forget the kept Jacobian (each run starts afresh: runs are reproducible)."""
@@ -112,13 +132,24 @@ class LoopSolver:
             if err != err:
                 break                    # NaN: no iteration can help
             if not ok[0] or err > 0.5 * prev:
-                for j in range(n):
-                    h = SQRT_EPS * max(1.0, abs(y[j]))
-                    yj = list(y)
-                    yj[j] = y[j] + h
-                    gj = self.G(yj)
+                self.stats["jacobians"] += 1
+                if self.dd is not None:
+                    # at the members' current inputs, which G(y) just set from y
                     for i in range(n):
-                        J[i, j] = (gj[i] - g[i]) / h - (1.0 if i == j else 0.0)
+                        for j in range(n):
+                            J[i, j] = -1.0 if i == j else 0.0
+                    for column, rows, gain, j in self.dd:
+                        for i, d in zip(rows, column()):
+                            J[i, j] = J[i, j] + d * gain
+                    self.stats["directional"] += len(self.dd)
+                else:
+                    for j in range(n):
+                        h = SQRT_EPS * max(1.0, abs(y[j]))
+                        yj = list(y)
+                        yj[j] = y[j] + h
+                        gj = self.G(yj)
+                        for i in range(n):
+                            J[i, j] = (gj[i] - g[i]) / h - (1.0 if i == j else 0.0)
                 ok[0] = 1
             dy = lu_solve([[float(x) for x in J[i, :n]] for i in range(n)], [-ri for ri in r])
             if dy is None:

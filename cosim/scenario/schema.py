@@ -20,6 +20,7 @@ from .yamlnodes import MDict, MList, load_yaml
 
 INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "cs",
               "auto": "auto"}    # auto: model exchange if the FMU has it, else co-simulation
+LOOP_JACOBIANS = ("auto", "differences")
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
@@ -138,6 +139,9 @@ class Solver:
     line: int = 0
     loop_tol: float = 1e-12      # algebraic loops: |G(y) - y| <= tol * max(1, |G(y)|)
     loop_max_iter: int = 50      # Newton iterations per solve before the run stops
+    # the loop Jacobian: "auto" takes it from fmi2GetDirectionalDerivative where every
+    # member FMU provides it (forward differences otherwise), "differences" always differences
+    loop_jacobian: str = "auto"
 
 
 @dataclass
@@ -581,10 +585,10 @@ def _solver(c, v, line):
         c.fail(v.line_of("rtol"), f"solver.rtol must be < 1, got {rtol:g}")
     ms = c.number(v.get("max_step", math.inf), v.line_of("max_step"), "solver.max_step",
                   positive=True) if "max_step" in v else math.inf
-    loop_tol, loop_iter = Solver.loop_tol, Solver.loop_max_iter
+    loop_tol, loop_iter, loop_jac = Solver.loop_tol, Solver.loop_max_iter, Solver.loop_jacobian
     if "loops" in v:
         lp = c.mapping(v["loops"], v.line_of("loops"), "solver.loops")
-        c.keys(lp, ("tol", "max_iter"), "solver.loops")
+        c.keys(lp, ("tol", "max_iter", "jacobian"), "solver.loops")
         if "tol" in lp:
             loop_tol = c.number(lp["tol"], lp.line_of("tol"), "solver.loops.tol", positive=True)
             if loop_tol >= 1:
@@ -596,7 +600,12 @@ def _solver(c, v, line):
                 c.fail(lp.line_of("max_iter"), "solver.loops.max_iter must be a whole number "
                        f"from 1 to 10000, got {n:g}")
             loop_iter = int(n)
-    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter)
+        if "jacobian" in lp:
+            loop_jac = lp["jacobian"]
+            if loop_jac not in LOOP_JACOBIANS:
+                c.fail(lp.line_of("jacobian"), f"solver.loops.jacobian must be one of "
+                       f"{', '.join(LOOP_JACOBIANS)}, got {str(loop_jac)[:40]!r}")
+    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac)
 
 
 _SIGNAL_KINDS = {
