@@ -51,4 +51,8 @@ def model() -> System:
     tip = end.p
     mm.output("tip_x", tip[1], "m", "end-effector (mass 3) horizontal position")
     mm.output("tip_z", tip[2], "m", "end-effector (mass 3) height below the base")
-    return a.build()
+    system = a.build()
+    # FMI 3.0 arrays (one unit each): the joint angles and the joint rates. The 2.0 FMU keeps
+    # the scalars th1, th1_dot, ... in the paper's pair order.
+    system.vectors = {"q": ("th1", "th2", "th3"), "dq": ("th1_dot", "th2_dot", "th3_dot")}
+    return system

@@ -71,6 +71,25 @@ def build_fmu3_cached(name: str) -> Path:
     return _built3[name]
 
 
+_built3s: dict[str, Path] = {}
+
+
+def build_fmu3_scalars_cached(name: str) -> Path:
+    """The all-scalar FMI 3.0 build of `name` (build_fmu(..., fmi=3, arrays=False)), in
+    build/test-fmus/fmi3-scalars/: the 3.0 layout importers that read scalars only need."""
+    if name not in _built3s:
+        from cosim.fmi import build_fmu
+        _built3s[name] = build_fmu(load_any_system(name), TEST_FMU_DIR / "fmi3-scalars",
+                                   fmi=3, arrays=False)
+    return _built3s[name]
+
+
+@pytest.fixture(scope="session")
+def fmu3_scalars():
+    """fmu3_scalars(name) -> Path of the all-scalar FMI 3.0 FMU of `name`."""
+    return build_fmu3_scalars_cached
+
+
 @pytest.fixture(scope="session")
 def fmu3():
     """fmu3(name) -> Path of the FMI 3.0 FMU of a test model, plant or controller."""

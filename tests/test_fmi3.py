@@ -18,6 +18,7 @@ from fmpy.validation import validate_fmu
 
 from cosim.fmi import build_fmu
 from cosim.fmi.__main__ import controller_names, plant_names
+from cosim.master.fmi3vars import element_aliases
 from tests.conftest import load_any_system
 
 PLANTS = plant_names()
@@ -40,11 +41,35 @@ def _recorded(md):
         and not v.name.endswith("_indicator"))]
 
 
+def _elements3(path):
+    """{FMI 2.0 name: (3.0 variable, flat index or None for a scalar)}: an array's elements
+    by their structured names (u[2], K[1,3]) and by the 2.0 names its annotation gives
+    (trlm's q[1] is th1)."""
+    md = read_model_description(str(path))
+    aliases = element_aliases(str(path))
+    out = {}
+    for v in md.modelVariables:
+        if not v.dimensions:
+            out[v.name] = (v, None)
+            continue
+        dims = [int(d.start) for d in v.dimensions]
+        idx = [",".join(map(str, ix)) for ix in np.ndindex(*dims)]
+        names = aliases.get(v.valueReference) or [
+            f"{v.name}[{','.join(str(int(i) + 1) for i in k.split(','))}]" for k in idx]
+        for flat, n in enumerate(names):
+            out[n] = (v, flat)
+    return out
+
+
 @pytest.mark.parametrize("name", ["dip_payload", "trlm", "coaxial_arm", "bouncing_ball",
                                   "dip_payload_lqr", "coaxial_arm_lqi", "trlm_pid",
                                   "sampled_pi"])
 @pytest.mark.parametrize("kind", ["ModelExchange", "CoSimulation"])
 def test_fmpy_runs_the_3_0_fmu_like_its_2_0_twin(fmu, fmu3, name, kind):
+    """Every 2.0 scalar is found in the 3.0 FMU (itself, or an array's element): the same
+    start values give the same results, bit for bit in co-simulation; in model exchange
+    fmpy's CVODE integrates the 3.0 state vector (arrays q, dq: th1, th2, th3, th1_dot, ...
+    instead of the 2.0 pairs), so its norms sum in another order (6.8e-10 measured, trlm)."""
     p2, p3 = str(fmu(name)), str(fmu3(name))
     md2 = read_model_description(p2)
     names = _recorded(md2)
@@ -56,40 +81,41 @@ def test_fmpy_runs_the_3_0_fmu_like_its_2_0_twin(fmu, fmu3, name, kind):
         start[inputs[min(1, len(inputs) - 1)]] = 0.05          # a controller sees an error
     kw = dict(fmi_type=kind, stop_time=1.5, output_interval=0.01, output=names,
               start_values=start)
-    arrays = {v.name: v for v in read_model_description(p3).modelVariables if v.dimensions}
-    elem = re.compile(r"^(.+)\[(\d+)\]$")
+    where = _elements3(p3)
     names3, start3 = [], {}
-    for n in names:          # a controller's r[k], u[k] are elements of 3.0 arrays r, u
-        m = elem.match(n)
-        base = m.group(1) if m and m.group(1) in arrays else n
-        if base not in names3:
-            names3.append(base)
-    for k, x in kw["start_values"].items():
-        m = elem.match(k)
-        if m and m.group(1) in arrays:
-            vals = [float(t) for t in arrays[m.group(1)].start.split()]
-            vals[int(m.group(2)) - 1] = x
-            start3[m.group(1)] = start3.get(m.group(1), vals)
+    for n in names:
+        v3 = where[n][0].name
+        if v3 not in names3:
+            names3.append(v3)
+    for k, x in start.items():
+        v3, flat = where[k]
+        if flat is None:
+            start3[v3.name] = x
         else:
-            start3[k] = x
+            vals = start3.get(v3.name) or [float(t) for t in v3.start.split()]
+            vals[flat] = x
+            start3[v3.name] = vals
     a = simulate_fmu(p2, **kw)
     b = simulate_fmu(p3, **{**kw, "output": names3, "start_values": start3})
     assert len(a) == len(b) and np.array_equal(a["time"], b["time"])
     moved = 0.0
     for n in names:
-        m = elem.match(n)
-        bn = b[m.group(1)][:, int(m.group(2)) - 1] if m and m.group(1) in arrays else b[n]
-        assert np.max(np.abs(np.asarray(a[n], float) - np.asarray(bn, float))) <= 1e-9, n
+        v3, flat = where[n]
+        bn = b[v3.name] if flat is None else b[v3.name][:, flat]
+        diff = np.max(np.abs(np.asarray(a[n], float) - np.asarray(bn, float)))
+        assert diff <= (1e-9 if kind == "ModelExchange" else 0.0), n
         moved = max(moved, np.ptp(np.asarray(a[n], float)), abs(float(a[n][-1])))
     assert moved > 1e-3
 
 
 @pytest.mark.parametrize("name", PLANTS)
-def test_casadi_fmi3_import_integrates_like_the_model(fmu3, name, tmp_path):
-    """casadi's DaeBuilder on the unpacked 3.0 FMU: f and its Jacobian equal the System's,
-    and a CVODES integrator over it matches one over the casadi model to 1e-8 over 5 s."""
+def test_casadi_fmi3_import_integrates_like_the_model(fmu3_scalars, name, tmp_path):
+    """casadi's DaeBuilder on the unpacked all-scalar 3.0 FMU (`--fmi 3 --scalars`: casadi
+    3.8 passes one value per value reference as nValues, so it cannot read arrays): f and its
+    Jacobian equal the System's, and a CVODES integrator over it matches one over the casadi
+    model to 1e-8 over 5 s."""
     system = load_any_system(name)
-    with zipfile.ZipFile(fmu3(name)) as z:
+    with zipfile.ZipFile(fmu3_scalars(name)) as z:
         z.extractall(tmp_path / "u")
     dae = ca.DaeBuilder(system.name, str(tmp_path / "u"))
     assert dae.x() == [s.name for s in system.states]
@@ -128,33 +154,43 @@ def _model(path, cls=FMU3Model, **inst):
     return md, f
 
 
-@pytest.mark.parametrize("name", ["dip_payload", "coaxial_arm_lqi"])
+@pytest.mark.parametrize("name", ["dip_payload", "coaxial_arm_lqi", "trlm", "trlm_pid"])
 def test_adjoint_derivatives_are_the_transpose_of_the_directional_ones(fmu3, name):
+    """Directional derivatives over whole arrays (trlm: knowns q, dq, u; unknowns der(q),
+    der(dq)) equal casadi's Jacobian of the System, and the adjoint ones their transpose."""
     system = load_any_system(name)
-    md, f = _model(fmu3(name))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
+    path = fmu3(name)
+    md, f = _model(path)
+    where = _elements3(path)
     f.enterInitializationMode()
     f.exitInitializationMode()
     f.enterContinuousTimeMode()
     rng = np.random.default_rng(2)
     import ctypes
     x0 = rng.uniform(-0.5, 0.5, system.nx)
-    f.setContinuousStates((ctypes.c_double * system.nx)(*x0), system.nx)
+    order = _state_order3(md, where, system)
+    f.setContinuousStates((ctypes.c_double * system.nx)(*x0[order]), system.nx)
     size = {v.valueReference: int(np.prod([d.start for d in v.dimensions])) if v.dimensions
             else 1 for v in md.modelVariables}
 
     def refs(names):
-        """3.0 value references of 2.0 names (r[k] -> the array r once) and their values."""
-        out = []
+        """3.0 value references of 2.0 names (an array once) and, per 2.0 name, its position
+        in the values of those references."""
+        out, pos = [], {}
         for n in names:
-            r = vr.get(n, vr.get(n.split("[")[0]))
-            if r not in out:
-                out.append(r)
-        return out, sum(size[r] for r in out)
+            v, _ = where[n]
+            if v.valueReference not in out:
+                out.append(v.valueReference)
+        offset = {r: sum(size[q] for q in out[:i]) for i, r in enumerate(out)}
+        for n in names:
+            v, flat = where[n]
+            pos[n] = offset[v.valueReference] + (flat or 0)
+        return out, sum(size[r] for r in out), pos
 
-    unknown, n_unknown = refs([f"der({s.name})" for s in system.states]
-                              + [v.name for v in system.outputs])
-    known, n_known = refs([s.name for s in system.states] + [v.name for v in system.inputs])
+    un2 = [f"der({s.name})" for s in system.states] + [v.name for v in system.outputs]
+    kn2 = [s.name for s in system.states] + [v.name for v in system.inputs]
+    unknown, n_unknown, upos = refs(un2)
+    known, n_known, kpos = refs(kn2)
     J = np.array([f.getDirectionalDerivative(unknown, known, list(np.eye(n_known)[j]),
                                              nSensitivity=n_unknown)
                   for j in range(n_known)]).T
@@ -164,8 +200,27 @@ def test_adjoint_derivatives_are_the_transpose_of_the_directional_ones(fmu3, nam
                    for i in range(n_unknown)])
     assert np.abs(J).max() > 0.1
     assert np.allclose(J, JT, rtol=1e-12, atol=1e-12)
+    A, B, C, D = system.linearize(x0, system.u0)
+    ref = np.block([[A, B], [C, D]])
+    mine = J[np.ix_([upos[n] for n in un2], [kpos[n] for n in kn2])]
+    assert np.allclose(mine, ref, rtol=1e-12, atol=1e-12)
     f.terminate()
     f.freeInstance()
+
+
+def _state_order3(md, where, system):
+    """The 3.0 continuous state vector as 2.0 state indices (ContinuousStateDerivative
+    order, arrays flattened)."""
+    index2 = {s.name: i for i, s in enumerate(system.states)}
+    by_vr = {v.valueReference: v for v in md.modelVariables}
+    flat = {(v.valueReference, k): n for n, (v, k) in where.items()}
+    order = []
+    for d in md.derivatives:
+        state = by_vr[d.variable.derivative.valueReference]
+        n = int(np.prod([x.start for x in state.dimensions])) if state.dimensions else 1
+        for k in range(n):
+            order.append(index2[flat[(state.valueReference, k if state.dimensions else None)]])
+    return order
 
 
 def test_co_simulation_step_returns_early_at_a_bounce(fmu3):
@@ -195,25 +250,108 @@ def test_co_simulation_step_returns_early_at_a_bounce(fmu3):
         f.freeInstance()
 
 
-def test_a_3_0_state_resumes_in_a_fresh_instance(fmu3):
-    path = str(fmu3("dip_payload"))
+@pytest.mark.parametrize("name, start", [("dip_payload", {"theta": 0.05}),
+                                         ("trlm", {"q": [0.0, 0.4, -0.2], "dq": [0.1, 0, 0]})])
+def test_a_3_0_state_resumes_in_a_fresh_instance(fmu3, name, start):
+    path = str(fmu3(name))
     md = read_model_description(path)
-    first_state = md.modelVariables[1].name          # after `time`
     whole = simulate_fmu(path, fmi_type="CoSimulation", stop_time=1.0, output_interval=0.01,
-                         start_values={first_state: 0.05})
+                         start_values=start)
     f = FMU3Slave(guid=md.guid, unzipDirectory=extract(path),
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="s")
     f.instantiate()
     simulate_fmu(path, fmi_type="CoSimulation", stop_time=0.5, output_interval=0.01,
-                 start_values={first_state: 0.05}, fmu_instance=f, terminate=False)
+                 start_values=start, fmu_instance=f, terminate=False)
     blob = f.serializeFMUState(f.getFMUState())
     f.terminate()
     f.freeInstance()
     cont = simulate_fmu(path, fmi_type="CoSimulation", start_time=0.5, stop_time=1.0,
                         output_interval=0.01, fmu_state=bytes(blob))
     sel = whole["time"] >= 0.5 - 1e-12
+    assert np.ptp(whole["x[2]"]) > 1e-3         # it moves
     for n in whole.dtype.names[1:]:
         assert np.allclose(whole[n][sel], cont[n], rtol=1e-12, atol=1e-12), n
+
+
+def test_vectors_of_one_unit_are_arrays_and_mixed_ones_scalars(fmu3):
+    """trlm: q[3] (rad), dq[3] (rad/s), der(q), der(dq), q_start, dq_start, u[3] (N.m) are
+    arrays; x[1..6] (rad and rad/s), tip_x stay scalars. Each derivative names its state
+    array; ContinuousStateDerivative lists der(q), der(dq); their dependencies are the union
+    of their elements' (casadi's Jacobian at a random point is nonzero only there)."""
+    path = fmu3("trlm")
+    md = read_model_description(str(path))
+    v = {x.name: x for x in md.modelVariables}
+    dims = {n: [int(d.start) for d in x.dimensions] for n, x in v.items() if x.dimensions}
+    assert dims == {"q": [3], "dq": [3], "der(q)": [3], "der(dq)": [3], "u": [3],
+                    "q_start": [3], "dq_start": [3]}
+    assert (v["q"].unit, v["dq"].unit, v["der(dq)"].unit, v["u"].unit) == (
+        "rad", "rad/s", "rad/s2", "N.m")
+    assert v["der(q)"].derivative is v["q"] and v["der(dq)"].derivative is v["dq"]
+    assert element_aliases(str(path))[v["q"].valueReference] == ["th1", "th2", "th3"]
+    assert all(f"x[{i}]" in v and not v[f"x[{i}]"].dimensions for i in range(1, 7))
+    assert [d.variable.name for d in md.derivatives] == ["der(q)", "der(dq)"]
+    system = load_any_system("trlm")
+    A, B, _, _ = system.linearize(np.random.default_rng(1).uniform(-1, 1, 6), [0.3, -0.2, 0.1])
+    known = {n: v[n].valueReference for n in ("q", "dq", "u")}
+    cols = [known["q"], known["dq"]] * 3
+    for d, rows in zip(md.derivatives, ([0, 2, 4], [1, 3, 5])):
+        deps = {x.valueReference for x in d.dependencies}
+        seen = {cols[c] for r in rows for c in np.flatnonzero(A[r])}
+        seen |= {known["u"] for r in rows if np.any(B[r])}
+        assert seen == deps, d.variable.name
+
+
+def test_gain_matrices_are_row_major_float64_matrices(fmu, fmu3):
+    """An LQR gain K[i,j] is one Float64 matrix parameter [rows, cols] whose start values are
+    the 2.0 scalars row by row; PID gains Kp[k] are 1-D arrays."""
+    for name, shape in (("dip_payload_lqr", [1, 6]), ("coaxial_arm_lq", [3, 8])):
+        md2 = read_model_description(str(fmu(name)))
+        K2 = [float(x.start) for x in md2.modelVariables if x.name.startswith("K[")]
+        v = {x.name: x for x in read_model_description(str(fmu3(name))).modelVariables}
+        assert [int(d.start) for d in v["K"].dimensions] == shape
+        assert [float(t) for t in v["K"].start.split()] == K2
+        assert v["K"].causality == "parameter" and v["K"].variability == "tunable"
+    v = {x.name: x for x in read_model_description(str(fmu3("trlm_pid"))).modelVariables}
+    assert [int(d.start) for d in v["Kp"].dimensions] == [3] and v["Ki"].unit == "1/s"
+
+
+def test_me_state_vector_is_in_the_3_0_order(fmu3):
+    """trlm's fmi3GetContinuousStates gives q then dq (the ContinuousStateDerivative order),
+    fmi3SetContinuousStates takes them so, and the derivatives follow: der(q) = dq."""
+    import ctypes
+    md, f = _model(fmu3("trlm"))
+    v = {x.name: x.valueReference for x in md.modelVariables}
+    f.enterInitializationMode()
+    f.setFloat64([v["q"], v["dq"]], [0.1, 0.2, 0.3, -1.0, -2.0, -3.0])
+    f.exitInitializationMode()
+    f.enterContinuousTimeMode()
+    x = (ctypes.c_double * 6)()
+    f.getContinuousStates(x, 6)
+    assert list(x) == [0.1, 0.2, 0.3, -1.0, -2.0, -3.0]
+    f.setContinuousStates((ctypes.c_double * 6)(0.4, 0.5, 0.6, 1.5, 2.5, 3.5), 6)
+    assert f.getFloat64([v["q"]], nValues=3) == [0.4, 0.5, 0.6]
+    assert f.getFloat64([v["dq"]], nValues=3) == [1.5, 2.5, 3.5]
+    dx = (ctypes.c_double * 6)()
+    f.getContinuousStateDerivatives(dx, 6)
+    system = load_any_system("trlm")
+    ref = system.rhs([0.4, 1.5, 0.5, 2.5, 0.6, 3.5], [0.0, 0.0, 0.0])
+    assert list(dx)[:3] == [1.5, 2.5, 3.5]
+    assert np.allclose(list(dx)[3:], ref[[1, 3, 5]], rtol=1e-13, atol=0)
+    f.terminate()
+    f.freeInstance()
+
+
+def test_a_declared_vector_of_mixed_units_is_refused():
+    from cosim.fmi import description3
+    from cosim.modeling import ModelError
+    system = load_any_system("trlm")
+    system.vectors = {"q": ("th1", "th1_dot")}
+    with pytest.raises(ModelError, match=r"trlm: vector 'q' cannot be one FMI 3.0 array: "
+                                         r"their units differ \(rad, rad/s\)"):
+        description3.variables3(system)
+    system.vectors = {"q": ("th1", "th9")}
+    with pytest.raises(ModelError, match=r"vector 'q': \['th9'\] are not states"):
+        description3.variables3(system)
 
 
 def test_what_the_3_0_fmu_does_not_have_is_refused_with_a_message(fmu3):

@@ -97,18 +97,66 @@ def trlm(plant, ctrl, iface="model-exchange", name="trlm3"):
 
 
 @pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
-def test_trlm_pid_with_whole_array_links_equals_2_0(tmp_path, fmu, fmu3, iface):
+def test_trlm_pid_with_whole_array_links_equals_2_0(tmp_path, fmu, fmu3, fmu3_scalars, iface):
     """trlm_pid 3.0 has Float64 arrays r[3] and u[3]: `setpoint -> ctrl.r` and `ctrl.u ->
-    plant.u` join whole arrays, `ctrl.u[2]` is one element; the plant runs ME or CS."""
+    plant.u` join whole arrays, `ctrl.u[2]` is one element; the plant runs ME or CS. The
+    plant's states are the arrays q, dq and the controller's rate_f, I: the scenario's 2.0
+    names (start th1, th2, th3) still find them. The all-scalar 3.0 twins give the 2.0 run
+    bit for bit; with arrays the ME state vectors are in the 3.0 order (q then dq, not the
+    pairs th1, th1_dot, ...), so CVODE's norms and LU sum in another order: equal to 1e-5 of
+    each signal's range (measured 3.1e-6, ctrl.u[1])."""
     r2 = run(tmp_path, trlm(fmu("trlm"), fmu("trlm_pid"), iface, "t2"))
     r3 = run(tmp_path, trlm(fmu3("trlm"), fmu3("trlm_pid"), iface, "t3"))
+    r3s = run(tmp_path, trlm(fmu3_scalars("trlm"), fmu3_scalars("trlm_pid"), iface, "t3s"))
     # the kernel moves the three-element arrays whole (one reference, nValues 3)
     assert r3.stats["engine"] == "c", r3.stats["engine_note"]
     assert [k for k in r3.signals if k.startswith("ctrl.u")] == [
         "ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"]
     assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
+    assert r3.signals["plant.x[1]"][0] == r2.signals["plant.x[1]"][0] == np.deg2rad(45)
+    worst = 0.0
+    for k, v in r2.signals.items():
+        assert np.array_equal(r3s.signals[k], v), k
+        worst = max(worst, np.abs(r3.signals[k] - v).max() / (np.ptp(v) or 1.0))
+    assert 0.0 < worst < 1e-5
+
+
+def test_trlm_all_co_simulation_with_array_states_equals_2_0_bit_for_bit(tmp_path, fmu, fmu3):
+    """Co-simulation integrates inside the FMU in its own (2.0) order: the 3.0 trlm with the
+    array states q, dq and trlm_pid give the 2.0 run bit for bit."""
+    def cs(text):
+        return text.replace("interface: model-exchange}", "interface: co-simulation}")
+    r2 = run(tmp_path, cs(trlm(fmu("trlm"), fmu("trlm_pid"), "co-simulation", "c2")))
+    r3 = run(tmp_path, cs(trlm(fmu3("trlm"), fmu3("trlm_pid"), "co-simulation", "c3")))
+    assert r3.stats["engine"] == "c", r3.stats["engine_note"]
+    assert np.ptp(r3.signals["plant.x[3]"]) > 0.5
     for k, v in r2.signals.items():
         assert np.array_equal(r3.signals[k], v), k
+
+
+def test_array_states_answer_to_their_2_0_names_and_as_arrays(tmp_path, fmu3):
+    """The 3.0 trlm's q[k] are also th<k> (its annotation): a scenario written for the 2.0
+    FMU sets, records and sweeps them by those names (labels as written), `plant.q` is the
+    array element by element, and a name that is neither says what there is."""
+    text = f"""
+        name: alias
+        stop_time: 0.05
+        step: 1.0e-3
+        components:
+          plant:
+            fmu: {fmu3("trlm")}
+            interface: co-simulation
+            start: {{th2: 0.5, "dq[3]": 0.25}}
+        record: [plant.th2, plant.q, plant.th3_dot]
+        """
+    res = run(tmp_path, text)
+    assert list(res.signals) == ["plant.th2", "plant.q[1]", "plant.q[2]", "plant.q[3]",
+                                 "plant.th3_dot"]
+    assert res.signals["plant.th2"][0] == res.signals["plant.q[2]"][0] == 0.5
+    assert np.array_equal(res.signals["plant.th2"], res.signals["plant.q[2]"])
+    assert res.signals["plant.th3_dot"][0] == 0.25
+    with pytest.raises(ScenarioError, match=r"has no variable or vector 'th4'"):
+        plan(tmp_path, text.replace("plant.th3_dot", "plant.th4"))
 
 
 def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu3):
@@ -138,7 +186,8 @@ def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu
 def test_cs_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
     """An independent check: fmpy's own co-simulation of the 3.0 plant with the same
     constant input gives the master's samples (fmpy steps from output point to output
-    point when the FMU accepts variable steps, so the master steps 10 ms too)."""
+    point when the FMU accepts variable steps, so the master steps 10 ms too). The plant's
+    q, dq and u are arrays: fmpy sets q and u whole, the scenario writes th2."""
     p = fmu3("trlm")
     res = run(tmp_path, f"""
         name: cs3
@@ -154,9 +203,9 @@ def test_cs_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
         record: [plant.x]
         """)
     ref = simulate_fmu(str(p), fmi_type="CoSimulation", stop_time=0.5, step_size=1e-3,
-                       output_interval=1e-2, start_values={"th2": 0.3},
-                       input=np.array([(0.0, 0.5, -0.2, 0.1)], dtype=[
-                           ("time", float), ("u[1]", float), ("u[2]", float), ("u[3]", float)]),
+                       output_interval=1e-2, start_values={"q": [0.0, 0.3, 0.0]},
+                       input=np.array([(0.0, (0.5, -0.2, 0.1))], dtype=[
+                           ("time", float), ("u", float, (3,))]),
                        output=[f"x[{i}]" for i in range(1, 7)])
     assert np.ptp(res.signals["plant.x[1]"]) > 1e-2
     assert res.stats["engine"] == "c", res.stats["engine_note"]      # the kernel's fmi3DoStep
@@ -182,7 +231,7 @@ def test_me_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):
         record: [plant.x]
         """)
     ref = simulate_fmu(str(p), fmi_type="ModelExchange", stop_time=1, output_interval=1e-2,
-                       relative_tolerance=1e-9, start_values={"theta": 0.05, "u[1]": 0.3},
+                       relative_tolerance=1e-9, start_values={"theta": 0.05, "u": [0.3]},
                        output=[f"x[{i}]" for i in range(1, 7)])
     assert np.ptp(res.signals["plant.x[2]"]) > 0.05
     for i in range(1, 7):

@@ -91,6 +91,9 @@ def main(argv=None) -> int:
     ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
     ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                     help="FMI version (default 2; 3 builds into <out>/fmi3/)")
+    ap.add_argument("--scalars", action="store_true",
+                    help="--fmi 3: every variable a scalar (no arrays), for importers that "
+                         "read scalars only (casadi 3.8)")
     ap.add_argument("--urdf", metavar="FILE", help="build the FMU of a URDF robot")
     ap.add_argument("--name", help="model (FMU) name for --urdf (default: the robot's name)")
     ap.add_argument("--end-stops", action="store_true",
@@ -99,6 +102,9 @@ def main(argv=None) -> int:
                     help="--urdf: weld a joint at VALUE (default 0), e.g. a gripper's fingers")
     args = ap.parse_args(argv)
     out = Path(args.out) / "fmi3" if args.fmi == 3 else Path(args.out)
+    if args.scalars and args.fmi != 3:
+        ap.error("--scalars goes with --fmi 3")
+    arrays = not args.scalars
     if args.urdf:
         return _build_urdf(args, out)
     if args.name or args.end_stops or args.lock:
@@ -108,7 +114,7 @@ def main(argv=None) -> int:
     for name in names:
         try:
             system = load_system(name)
-            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi)
+            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=arrays)
         except SkipBuild as e:
             print(e)
             continue
@@ -142,7 +148,7 @@ def _build_urdf(args, out) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
-        build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi)
+        build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=not args.scalars)
     except (BuildError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

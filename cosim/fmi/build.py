@@ -67,11 +67,13 @@ def compile_command(system: System, headers: str | None = None, fmi: int = 2) ->
             + SOURCE_FILES + ["-lm"])
 
 
-def generate(system: System, fmi: int = 2) -> Generated:
+def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
+    """Every file of the FMU; `arrays` (3.0 only): vectors of one unit as 3.0 arrays
+    (description3), False for an all-scalar 3.0 FMU."""
     funcs = codegen.casadi_functions(system)
     src = {
         "config.h": codegen.config_h(system, funcs),
-        "model.c": codegen.model_c(system, _lengths3(system) if fmi == 3 else None),
+        "model.c": codegen.model_c(system, _layout3(system, arrays) if fmi == 3 else None),
         "model_casadi.c": codegen.casadi_c(funcs),
     }
     for name in (WRAPPER_SOURCES_3 if fmi == 3 else WRAPPER_SOURCES):
@@ -80,7 +82,7 @@ def generate(system: System, fmi: int = 2) -> Generated:
     placeholder = codegen.GUID_PLACEHOLDER
     if fmi == 3:
         from . import description3
-        xml = description3.model_description(system, placeholder)
+        xml = description3.model_description(system, placeholder, arrays)
         src["buildDescription.xml"] = description3.build_description(system, SOURCE_FILES)
     else:
         xml = description.model_description(system, placeholder, SOURCE_FILES)
@@ -97,9 +99,9 @@ def generate(system: System, fmi: int = 2) -> Generated:
     return Generated(guid, files)
 
 
-def _lengths3(system: System) -> dict[int, int]:
+def _layout3(system: System, arrays: bool):
     from . import description3
-    return description3.array_lengths(system)
+    return description3.layout(system, arrays)
 
 
 def _build_text(system: System, fmi: int = 2) -> str:
@@ -121,8 +123,11 @@ def existing_guid(fmu: Path) -> str | None:
             xml = z.read("modelDescription.xml").decode()
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
-    i = xml.find(' guid="')
-    return xml[i + 7: xml.index('"', i + 7)] if i >= 0 else None
+    for key in (' guid="', ' instantiationToken="'):     # FMI 2.0, 3.0
+        i = xml.find(key)
+        if i >= 0:
+            return xml[i + len(key): xml.index('"', i + len(key))]
+    return None
 
 
 def compile_binary(system: System, sources: dict[str, str], workdir: Path, fmi: int = 2
@@ -149,8 +154,10 @@ def _zip(path: Path, entries: dict[str, bytes]) -> None:
 
 
 def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool = False,
-              fmi: int = 2) -> Path:
+              fmi: int = 2, arrays: bool = True) -> Path:
     """Write ``<out_dir>/<system.name>.fmu`` (ME + CS, FMI `fmi`.0) and return its path.
+
+    `arrays=False` (FMI 3.0): every variable a scalar, for importers that cannot read arrays.
 
     Skips the build when an FMU with the same content hash (GUID) is already there, unless
     `force`. The file is replaced atomically, so concurrent builders never see half a zip.
@@ -163,7 +170,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     t0 = time.perf_counter()
     if fmi not in PLATFORM:
         raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI 2 or 3")
-    gen = generate(system, fmi)
+    gen = generate(system, fmi, arrays)
     if not force and existing_guid(out) == gen.guid:
         if verbose:
             print(f"{out}: up to date")

@@ -8,6 +8,7 @@ and the component both call `elements(md)`, so they agree on every number.
 """
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from itertools import product
 
@@ -76,6 +77,47 @@ def elements(md) -> list[Elem]:
             vr = _SYNTH + v.valueReference * 2**24 + flat
             out.append(Elem(name, vr, v.valueReference, flat, n, v.type, v, starts[flat]))
     return out
+
+
+def element_aliases(path) -> dict[int, list[str]]:
+    """{value reference of an array: its elements' other names} from the arrays' own
+    annotation `<Annotation type="cosim.fmi"><Elements names="th1 th2 th3"/>` (cosim.fmi's
+    3.0 export: the names the elements have in the FMI 2.0 twin). {} for any other FMU."""
+    import xml.etree.ElementTree as ET
+    try:
+        with zipfile.ZipFile(path) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError):
+        return {}
+    out = {}
+    for v in root.iter():
+        vr = v.get("valueReference")
+        el = v.find("Annotations/Annotation[@type='cosim.fmi']/Elements")
+        if vr is not None and el is not None and el.get("names"):
+            out[int(vr)] = el.get("names").split()
+    return out
+
+
+class Variables(dict):
+    """name -> Var, where an alias (`aliases`: other name -> its Var) is found by lookup but
+    never iterated (so nothing is recorded or exported twice)."""
+
+    def __init__(self, items=(), aliases=None):
+        super().__init__(items)
+        self.aliases = dict(aliases or {})
+
+    def __contains__(self, name):
+        return dict.__contains__(self, name) or name in self.aliases
+
+    def __getitem__(self, name):
+        if dict.__contains__(self, name):
+            return dict.__getitem__(self, name)
+        if name in self.aliases:
+            return self.aliases[name]
+        raise KeyError(name)
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
 
 
 def refusal(md) -> str | None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -207,7 +207,8 @@ def _vars3(spec, md) -> tuple[dict, dict]:
     """The scalar elements of a 3.0 FMU as Vars (arrays as name[i] / name[i,j]) and, per
     real value reference, the keys of its elements (for the output dependencies)."""
     vars_, by_vr = {}, {}
-    for e in fmi3vars.elements(md):
+    elems = fmi3vars.elements(md)
+    for e in elems:
         v = e.var
         t = fmi3vars.ENGINE_TYPE[e.ftype]
         dt = getattr(v, "declaredType", None)
@@ -223,7 +224,14 @@ def _vars3(spec, md) -> tuple[dict, dict]:
                   v.initial, getattr(dt, "name", "") or "", items, e.ftype)
         vars_[e.name] = var
         by_vr.setdefault(e.real_vr, []).append(var.key)
-    return vars_, by_vr
+    # an array element under the name it has in the FMI 2.0 twin (trlm: th1 is q[1])
+    aliases = {}
+    names = fmi3vars.element_aliases(spec.fmu) if any(e.size > 1 for e in elems) else {}
+    for e in elems:
+        alias = names.get(e.real_vr, [])[e.index:e.index + 1]
+        if alias and alias[0] not in vars_ and len(names[e.real_vr]) == e.size:
+            aliases[alias[0]] = replace(vars_[e.name], name=alias[0])
+    return fmi3vars.Variables(vars_, aliases), by_vr
 
 
 def resolve(sc: Scenario) -> Plan:

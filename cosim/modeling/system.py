@@ -113,6 +113,10 @@ class System:
     default_step: float = 1e-3
     # Extra symbolic functions of (x, p) a declaration wants to expose (energy, mass matrix).
     extras: dict[str, ca.Function] = field(default_factory=dict)
+    # FMI 3.0 arrays a declaration names: array name -> its elements' names (states, inputs,
+    # outputs or parameters of one unit), e.g. {"q": ("th1", "th2", "th3")}; cosim.fmi's 3.0
+    # export checks them (named vectors u[k], K[i,j] of one unit need no declaration).
+    vectors: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def __post_init__(self):
         self.f = ca.Function("f", [self.x, self.u, self.p], [self.xdot], ["x", "u", "p"], ["xdot"])

@@ -3,8 +3,10 @@
  * integrator, events, FMU states); here each fmi3* call is mapped onto it:
  *
  * - value references are the same numbers as in the 2.0 FMU; Float64 is Real, Int32 is the
- *   Integer range (event counters).  A 1-D Float64 array (inputs and outputs u, r: V3_LEN) is
- *   the 2.0 scalars u[1..n] at consecutive references, the array at the first one's.
+ *   Integer range (event counters).  A Float64 array (V3_LEN) is the 2.0 scalars V3_ELEM[..]
+ *   (row-major, not necessarily consecutive), the array at its first element's reference.
+ * - the continuous state vector of the ME calls is in the 3.0 order (X3_ORDER: the
+ *   ContinuousStateDerivative order, arrays flattened), the core's in the 2.0 order.
  * - ModelExchange as in 2.0 (UpdateDiscreteStates is NewDiscreteStates).  CoSimulation has
  *   no event mode (hasEventMode="false"); with earlyReturnAllowed a step ends at the first
  *   state event inside it (the reset applied), lastSuccessfulTime at the event.
@@ -12,6 +14,15 @@
  * - What this FMU does not have (clocks, structural parameters, scheduled execution, other
  *   variable types) is refused with fmi3Error and a message, never ignored.
  */
+
+/* model.c's 3.0 tables beside V3_LEN (declared here, not in model.h, which the 2.0 FMU ships
+ * unchanged). The 2.0 references of the elements of the 3.0 variable at vr are
+ * V3_ELEM[V3_OFF[vr] + k], k < V3_LEN[vr] (not necessarily consecutive: trlm's q is th1, th2,
+ * th3 at 0, 2, 4). X3_ORDER[i]: the 2.0 index of 3.0 continuous state i (the
+ * ContinuousStateDerivative order of modelDescription.xml, arrays flattened). */
+extern const int V3_OFF[ATLEAST1(VR_END)];
+extern const int V3_ELEM[ATLEAST1(VR_END)];
+extern const int X3_ORDER[ATLEAST1(NX)];
 
 #define F3(c) ((Instance *)(c))
 #define ST(x) ((fmi3Status)(x))
@@ -145,7 +156,7 @@ fmi3Status fmi3Reset(fmi3Instance inst) { return ST(fmi2Reset(inst)); }
                           "of this FMU is a scalar)"); \
     } while (0)
 
-/* ---- Float64: scalars and 1-D arrays over consecutive 2.0 references ------------------- */
+/* ---- Float64: scalars and arrays over the 2.0 references of their elements ------------- */
 #define EXPAND_MAX 4096   /* elements of one call (a bound on the work, repeats included) */
 
 /* Length of the 3.0 variable at `vr` (Float64), 0 if no such variable. */
@@ -178,7 +189,8 @@ static long expand(Instance *c, const char *fn, const fmi3ValueReference vr[], s
                    EXPAND_MAX);
             return -1;
         }
-        for (k = 0; k < len; k++) out[n++] = vr[i] + (unsigned)k;
+        for (k = 0; k < len; k++)
+            out[n++] = vr[i] < VR_END ? (unsigned)V3_ELEM[V3_OFF[vr[i]] + k] : vr[i];
     }
     if ((size_t)n != nvalues) {
         logmsg(c, fmi2Error, LOG_ERROR, "%s: nValues is %zu, the variables given hold %ld "
@@ -540,12 +552,31 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance inst, fmi3Boolean no_set_pri
 
 fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 t) { return ST(fmi2SetTime(inst, t)); }
 
+/* The ME state vector in the 3.0 order: permuted to and from the core's 2.0 order. A call
+ * with another length or NULL goes to the core as it is (which refuses it with a message). */
+typedef fmi2Status (*GetX2)(fmi2Component, fmi2Real[], size_t);
+
+static fmi3Status get_x3(fmi3Instance inst, GetX2 get, fmi3Float64 x[], size_t nx) {
+    double x2[ATLEAST1(NX)];
+    size_t i;
+    fmi2Status st;
+    if (nx != NX || !x || !inst) return ST(get(inst, x, nx));
+    st = get(inst, x2, nx);
+    if (st <= fmi2Warning)
+        for (i = 0; i < nx; i++) x[i] = x2[X3_ORDER[i]];
+    return ST(st);
+}
+
 fmi3Status fmi3SetContinuousStates(fmi3Instance inst, const fmi3Float64 x[], size_t nx) {
-    return ST(fmi2SetContinuousStates(inst, x, nx));
+    double x2[ATLEAST1(NX)];
+    size_t i;
+    if (nx != NX || !x || !inst) return ST(fmi2SetContinuousStates(inst, x, nx));
+    for (i = 0; i < nx; i++) x2[X3_ORDER[i]] = x[i];
+    return ST(fmi2SetContinuousStates(inst, x2, nx));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance inst, fmi3Float64 dx[], size_t nx) {
-    return ST(fmi2GetDerivatives(inst, dx, nx));
+    return get_x3(inst, fmi2GetDerivatives, dx, nx);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 z[], size_t nz) {
@@ -553,11 +584,11 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 z[], size_t nz)
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance inst, fmi3Float64 x[], size_t nx) {
-    return ST(fmi2GetContinuousStates(inst, x, nx));
+    return get_x3(inst, fmi2GetContinuousStates, x, nx);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance inst, fmi3Float64 xn[], size_t nx) {
-    return ST(fmi2GetNominalsOfContinuousStates(inst, xn, nx));
+    return get_x3(inst, fmi2GetNominalsOfContinuousStates, xn, nx);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance inst, size_t *n) {
