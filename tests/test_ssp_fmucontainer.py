@@ -1,0 +1,123 @@
+"""The exported SSP of dip_lqr_ic1 in fmucontainer (fmu-manipulation-toolbox 2.0): the
+container FMU, simulated by fmpy, starts from the scenario's initial state (y, theta, phi) =
+(0.1 m, 0.1 rad, -0.1 rad) and follows our master's co-simulation run to one exchange of the
+feedback (the container's default PARALLEL mode exchanges Jacobi, like libcosim: measured
+1.8-2.5 % of each signal's largest value over 1 s; bound 5 %, tests/test_ssp_export.py).
+
+fmucontainer 2.0's SSP reader takes the SSD's Components and Connections only: it skips the
+ParameterBindings, so a container built from the .ssp itself starts from rest (asserted
+below). The container is therefore built from fmucontainer's JSON description written from
+the same archive (read with fmpy's SSD reader): its FMUs, its connections and its bindings as
+`start` values (y_start, theta_start, phi_start, m3, r[1])."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from fmpy import simulate_fmu
+
+from cosim.runner import run_scenario
+from cosim.ssp import export_ssp
+
+STOP, STEP = 1.0, 1e-3
+SIGNALS = ["plant.x[1]", "plant.x[2]", "plant.x[3]", "ctrl.u[1]"]
+FMUCONTAINER = Path(sys.executable).parent / "fmucontainer"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """dip_lqr_ic1 with both FMUs as co-simulation (what SSP tools run), 1 s: the archive
+    and our master's run of it."""
+    from cosim.fmi.__main__ import ROOT
+    from tests.conftest import build_fmu_cached
+    build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
+    d = tmp_path_factory.mktemp("fmucontainer")
+    doc = yaml.safe_load((ROOT / "scenarios" / "dip_lqr_ic1.yaml").read_text())
+    doc.update(name="dip_lqr_ic1_cs", stop_time=STOP, step=STEP, expect=[], plots=[])
+    doc.pop("record_step", None)
+    for c in doc["components"].values():
+        c["fmu"] = str(ROOT / "fmus" / f"{c['fmu']}.fmu")
+        c["interface"] = "co-simulation"
+    p = d / "dip_lqr_ic1_cs.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    path, warnings = export_ssp(p, d)
+    assert warnings == []
+    return path, run_scenario(p, progress=False, analyse=False)
+
+
+def _unpack(ssp: Path, folder: Path) -> dict[str, str]:
+    """The archive's FMUs into `folder`; {component: FMU file name}."""
+    from fmpy.ssp.ssd import read_ssd
+    folder.mkdir()
+    with zipfile.ZipFile(ssp) as z:
+        for name in z.namelist():
+            if name.startswith("resources/") and name.endswith(".fmu"):
+                (folder / Path(name).name).write_bytes(z.read(name))
+    return {c.name: Path(c.source).name for c in read_ssd(str(ssp)).system.elements}
+
+
+def container_description(ssp: Path, folder: Path) -> dict:
+    """fmucontainer's JSON description of the archive: FMUs, links, bindings as start values,
+    the recorded SIGNALS as outputs named like our labels."""
+    from fmpy.ssp.ssd import read_ssd
+    files = _unpack(ssp, folder)
+    system = read_ssd(str(ssp)).system
+    links = [[files[c.startElement], c.startConnector, files[c.endElement], c.endConnector]
+             for c in system.connections]
+    starts = [[files[comp.name], p.name, str(p.value)]
+              for comp in system.elements for pb in comp.parameterBindings
+              for ps in pb.parameterValues for p in ps.parameters]
+    outputs = [[files[lab.split(".")[0]], lab.split(".", 1)[1], lab] for lab in SIGNALS]
+    return {"name": "dip_container.fmu", "step_size": STEP, "fmu": sorted(set(files.values())),
+            "link": links, "output": outputs, "start": starts}
+
+
+def _fmucontainer(folder: Path, description: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(FMUCONTAINER), "-container", description, "-fmu-directory",
+                           str(folder)], cwd=folder, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported, tmp_path):
+    ssp, ours = exported
+    folder = tmp_path / "fmus"
+    desc = container_description(ssp, folder)
+    assert ["dip_payload.fmu", "theta_start", "0.1"] in desc["start"]
+    assert len(desc["link"]) == 7                      # x[1..6] -> ctrl, u[1] -> plant
+    (folder / "dip.json").write_text(json.dumps(desc, indent=1))
+    done = _fmucontainer(folder, "dip.json")
+    assert done.returncode == 0, done.stdout + done.stderr
+    fmu = folder / "dip_container.fmu"
+    res = simulate_fmu(str(fmu), stop_time=STOP, step_size=STEP, output_interval=STEP,
+                       output=SIGNALS)
+    assert (res["plant.x[1]"][0], res["plant.x[2]"][0], res["plant.x[3]"][0]) == (0.1, 0.1, -0.1)
+    assert abs(res["plant.x[2]"][-1]) < 0.05          # balancing: theta from 0.1 to 0.026
+    assert len(res) == len(ours.signals["plant.x[1]"])
+    for lab in SIGNALS:
+        b = ours.signals[lab]
+        err = np.max(np.abs(np.asarray(res[lab]) - b))
+        assert err <= 1e-6 + 5e-2 * np.max(np.abs(b)), (lab, err)
+
+
+def test_fmucontainer_ssp_reader_drops_the_bindings(exported, tmp_path):
+    """The same archive given to fmucontainer as .ssp: a container is built, but without the
+    bindings (no start values in its container.txt), so it runs from rest: theta stays 0."""
+    ssp, _ = exported
+    folder = tmp_path / "fmus"
+    folder.mkdir()
+    (folder / ssp.name).write_bytes(ssp.read_bytes())
+    done = _fmucontainer(folder, f"{ssp.name}:{STEP}")
+    assert done.returncode == 0, done.stdout + done.stderr
+    fmu = folder / (ssp.stem + ".fmu")
+    text = zipfile.ZipFile(fmu).read("resources/container.txt").decode()
+    block = text.split("# Start values of dip_payload.fmu - real64")[1].splitlines()
+    assert block[1] == "0 0"                          # no start value for the plant
+    res = simulate_fmu(str(fmu), stop_time=0.2, step_size=STEP, output_interval=STEP,
+                       output=["dip_payload.x[2]"])
+    assert np.all(res["dip_payload.x[2]"] == 0.0)
