@@ -16,6 +16,28 @@ from pathlib import Path
 SCENARIOS = Path("scenarios")
 
 
+def _positive_int(text: str) -> int:
+    import argparse
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number of 2 or more")
+    return v
+
+
+def _percent(text: str) -> float:
+    import argparse
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (0 < v <= 100):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a per cent above 0, at most 100")
+    return v
+
+
 def _positive(text: str) -> float:
     import argparse
     try:
@@ -267,7 +289,8 @@ def cmd_margin(args) -> int:
     rc = 0
     for arg in args.scenarios:
         try:
-            m = margin(_path(arg), max_factor=args.max_factor, iterations=args.iterations)
+            m = margin(_path(arg), max_factor=args.max_factor, max_runs=args.max_runs,
+                       ratio=1 + args.within / 100)
         except ScenarioError as e:
             print(e, file=sys.stderr)
             return 2
@@ -460,8 +483,11 @@ def main(argv=None) -> int:
     mg.add_argument("scenarios", nargs="+")
     mg.add_argument("--max-factor", type=_positive, default=1024.0,
                     help="search steps up to this multiple of the scenario's step (1024)")
-    mg.add_argument("--iterations", type=int, default=5,
-                    help="bisection steps after the doubling (5: within 15 %%)")
+    mg.add_argument("--max-runs", type=_positive_int, default=24,
+                    help="runs at most per scenario, the scenario's own included (24)")
+    mg.add_argument("--within", type=_percent, default=100 * (2 ** (1 / 16) - 1),
+                    help="bisect each claim's bracket until its ends are within this many "
+                         "per cent (4.4)")
     mg.add_argument("--out", default="results", help="results directory (margins/ inside)")
     mg.set_defaults(fn=cmd_margin)
     cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")

@@ -124,7 +124,11 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert set(modes.values()) == {0o644}, modes
     # a committed sweep that has not run yet: the page and the log say which command adds it
     assert "Not run yet: other_sweep" in text and "make sweeps" in text
-    assert "not computed: python -m cosim margin loop_a" in text      # the step-margin column
+    # the coupling-margin column: make report computed it; a model-exchange loop without a
+    # sampled controller has no coupling to vary (tests/test_margin.py: one that has)
+    assert "nothing to vary: model exchange only and no sampled controller" in text
+    assert "nothing to vary (model exchange only)" in next(r for r in text.split("<tr")
+                                                           if ">settles fast<" in r)
     assert any("other_sweep" in line and "make sweeps" in line for line in logs)
     assert "http://" not in text and "https://" not in text and "<script" not in text
     guid = json.loads((project / "results/loop_a/loop_a.json").read_text())  # a run was written

@@ -15,6 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from ..interrupt import Interrupted
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
@@ -117,7 +118,9 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
 
 
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
-          only=None, log=print) -> Path:
+          only=None, log=print, margins=None, jobs=None) -> Path:
+    """margins: compute the coupling margins that are missing or stale (default: when `run`);
+    jobs: their worker processes (default: the cores available)."""
     out_root, report_dir, scenarios_dir = Path(out_root), Path(report_dir), Path(scenarios_dir)
     files = sorted(scenarios_dir.glob("*.yaml"))
     if only:
@@ -139,11 +142,16 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
                 f"in {out_root}/{f.stem}/ are not shown")
             continue
         names.append(f.stem)
+    if run if margins is None else margins:
+        from . import margins as margin_cache
+        margin_cache.ensure([f for f in files if f.stem in names], out_root, log, jobs)
+    stored = _margins([f for f in files if f.stem in names], out_root, log)
     docs = {}
     for n in names:
         j = out_root / n / f"{n}.json"
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
+    _attach_margins(rows, docs, stored)
     heads = headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
@@ -188,21 +196,44 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,
-                     margins=_margins(files, out_root))
+                     margins={n: d["summary"] for n, d in stored.items()})
     _write_text(report_dir / "index.html", page)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"
 
 
-def _margins(files, out_root) -> dict:
-    """{scenario: `cosim margin`'s stored line} for the scenarios whose margin is current."""
-    from ..margin import stored_summary
+def _margins(files, out_root, log=print) -> dict:
+    """{scenario: its stored margin (cosim/margin.py)} for the scenarios whose margin is
+    current; a damaged file is named (in one line) and left out."""
+    from ..margin import load_stored, margin_path
     out = {}
     for f in files:
-        line = stored_summary(f, out_root)
-        if line:
-            out[f.stem] = line
+        doc, why = load_stored(f, out_root)
+        if doc:
+            out[f.stem] = doc
+        elif why.startswith("damaged"):
+            log(f"  {margin_path(f.stem, out_root)}: {why}; not shown")
     return out
+
+
+def _attach_margins(rows, docs, stored):
+    """Each claim row of a scenario gets its margin (`margin`: the phrase) by the line of its
+    expectation: a scenario's rows come in the order of its results' expectations."""
+    for name, doc in stored.items():
+        verdicts = (docs.get(name) or {}).get("expectations") or []
+        mine = [r for r in rows if r.get("scenarios") == [name]]
+        if len(mine) != len(verdicts):
+            continue
+        by_line = {c["line"]: c["phrase"] for c in doc["claims"]}
+        for r, v in zip(mine, verdicts):
+            if v.get("kind") not in ("claim", "fit"):
+                continue
+            if v.get("line") in by_line:
+                r["margin"] = by_line[v["line"]]
+            elif v.get("status") not in ("holds", "known_disagreement_now_holds"):
+                r["margin"] = "not searched: does not hold as run"
+            elif not doc["claims"] and doc.get("varied", "").startswith("nothing to vary"):
+                r["margin"] = "nothing to vary (model exchange only)"
 
 
 def _components(f):
@@ -219,13 +250,21 @@ def main(argv=None) -> int:
     ap.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
     ap.add_argument("--out", default="results", help="results directory (default results)")
     ap.add_argument("--report", default="report", help="report directory (default report)")
-    ap.add_argument("--no-run", action="store_true", help="use the results as they are")
+    ap.add_argument("--no-run", action="store_true", help="use the results as they are "
+                    "(and the stored coupling margins: none is computed)")
+    ap.add_argument("--jobs", type=int, default=None,
+                    help="processes computing coupling margins (default: the cores available)")
     args = ap.parse_args(argv)
     try:
-        page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None)
+        page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None,
+                     jobs=args.jobs)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, Interrupted):
+        print("report: interrupted; every run and coupling margin finished before is kept "
+              "(each file written whole), the report pages were not rewritten", file=sys.stderr)
+        return 130
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
         print(f"report: cannot write {where}: {e.strerror or e}; the files written before "

@@ -18,10 +18,11 @@ table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
 th,td{border:1px solid #bbb;padding:.25em .45em;vertical-align:top;text-align:left}
 th{background:#eee}td{overflow-wrap:break-word}
 table.claims{width:100%;table-layout:fixed}
-table.claims th:nth-child(1){width:11%}table.claims th:nth-child(2){width:17%}
-table.claims th:nth-child(3){width:16%}table.claims th:nth-child(4){width:13%}
-table.claims th:nth-child(5){width:9%}table.claims th:nth-child(6){width:5%}
-table.claims th:nth-child(7){width:11%}table.claims th:nth-child(8){width:18%}
+table.claims th:nth-child(1){width:10%}table.claims th:nth-child(2){width:16%}
+table.claims th:nth-child(3){width:14%}table.claims th:nth-child(4){width:11%}
+table.claims th:nth-child(5){width:8%}table.claims th:nth-child(6){width:5%}
+table.claims th:nth-child(7){width:10%}table.claims th:nth-child(8){width:14%}
+table.claims th:nth-child(9){width:12%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
 .known_disagreement_now_holds{background:#dde9fb}.fragile{background:#efe3f7}
 .fit,.check{color:#555}.note{font-size:.92em;color:#333}
@@ -69,7 +70,8 @@ def counts_line(rows) -> str:
 
 def claims_table_html(rows) -> str:
     out = ['<table class="claims"><tr><th>scenario</th><th>statement</th><th>computed</th><th>paper</th><th>ours</th>'
-           '<th>kind</th><th>verdict</th><th>known disagreement</th></tr>']
+           '<th>kind</th><th>verdict</th><th>known disagreement</th>'
+           '<th>coupling margin</th></tr>']
     for r in rows:
         st = r.get("status", "")
         kind = r.get("kind", "claim")
@@ -79,7 +81,8 @@ def claims_table_html(rows) -> str:
             f'<td class="num">{_e(_paper_value(r.get("paper_value")))}</td>'
             f'<td class="num">{_e(r.get("ours", ""))}</td><td>{_e(kind)}</td>'
             f'<td class="{_e(st)}">{_e(outcome.label(st))}</td>'
-            f'<td class="note">{_e(r.get("note", ""))}</td></tr>')
+            f'<td class="note">{_e(r.get("note", ""))}</td>'
+            f'<td class="small">{_e(r.get("margin", ""))}</td></tr>')
     out.append("</table>")
     return "\n".join(out)
 
@@ -114,13 +117,13 @@ def _md(x) -> str:
 
 
 def claims_table_md(rows) -> str:
-    out = ["| scenario | statement | computed | paper | ours | kind | verdict | known disagreement |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = ["| scenario | statement | computed | paper | ours | kind | verdict | known disagreement "
+           "| coupling margin |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append("| " + " | ".join(_md(x) for x in (
             ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('computed', '')}`",
             _paper_value(r.get("paper_value")), r.get("ours", ""), r.get("kind", "claim"),
-            outcome.label(r.get("status", "")), r.get("note", ""))) + " |")
+            outcome.label(r.get("status", "")), r.get("note", ""), r.get("margin", ""))) + " |")
     return "\n".join(out)
 
 
@@ -132,7 +135,7 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
     sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
     fmus: [(name, guid, sha256)]; run_files: {scenario: [its files copied into report/runs/]};
     missing_sweeps: committed sweeps with no results yet; margins: {scenario: the stored
-    `cosim margin` line, while current}. Every link is relative and inside
+    `cosim margin` line, while current}; a row's `margin` is its claim's own. Every link is relative and inside
     report_dir, so the folder works when moved. Nothing about this build (what ran, when) goes in: the page
     depends on the results alone."""
     rd = Path(report_dir)
@@ -184,12 +187,14 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
                      f'<figcaption>{_e(fig.caption + " " if fig.caption else "")}'
                      f'{_e(src)}declared in {_e(fig.file)}:{fig.line}</figcaption></figure>')
         h.append('<h3>runs and their files</h3><table><tr><th>scenario</th><th>verdict</th>'
-                 '<th>files</th><th>step margin</th></tr>')
+                 '<th>files</th><th>coupling margin (what h is; per claim in the tables '
+                 'above)</th></tr>')
         for name, doc in p["scenarios"]:
             links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
                              for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
-            mg = (margins or {}).get(name) or f"not computed: python -m cosim margin {name}"
+            mg = (margins or {}).get(name) or (f"not computed: make report (or python -m cosim "
+                                               f"margin {name}) computes it")
             h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td>'
                      f'<td class="small">{_e(mg)}</td></tr>')
         h.append('</table>')
