@@ -97,6 +97,8 @@ scenarios: $(STAMP)
 # The reproduction report (issue 11): builds stale FMUs, runs the scenarios whose results are
 # out of date (by content: scenario bytes, tables, FMU GUIDs and bytes), draws the papers'
 # figures (scenarios/figures/*.yaml) and writes report/index.html and report/claims.md.
+# Each claim's coupling margin (cosim/margin.py) is computed when missing or stale (by the
+# same content key; one worker process per core) and shown beside it.
 report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim.report

@@ -281,7 +281,7 @@ def margin(path, max_factor=1024.0, ratio=2 ** (1 / 16), max_runs=24, min_factor
     sc = plan.scenario
     cp = coupling(sc, plan)
     m = Margin(sc.name, sc.step, cp.varied)
-    if cp.follow:
+    if cp.follow and any(e.kind in KINDS for e in sc.expect):   # (checks alone: nothing)
         nominal = verdicts_at(path, None)
         m.runs = 1
         keep = {ln: v for ln, v in nominal.items() if v.get("status") in HELD}

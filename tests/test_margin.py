@@ -117,8 +117,10 @@ def test_stored_margins_are_kept_by_content_and_recomputed_when_it_changes(tmp_p
     a, b = _write(tmp_path, "loop_a"), _write(tmp_path, "loop_b")
     out = tmp_path / "results"
     logs = []
-    st = margin_cache.ensure([a, b], out, logs.append, jobs=1)
+    st = margin_cache.ensure([a, b], out, logs.append, jobs=2)     # in two processes
     assert all(re.fullmatch(r"\d+ runs?", s) for s in st.values()), st
+    assert any(re.match(r"  margin loop_[ab]: \d+ runs, \d+ s \(1 of 2; about \d+ s left\)$",
+                        line) for line in logs), logs
     doc, why = load_stored(a, out)
     assert why == "current" and {c["text"] for c in doc["claims"]} == {"settles fast",
                                                                          "no overshoot"}

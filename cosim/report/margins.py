@@ -12,6 +12,9 @@ import time
 from pathlib import Path
 
 
+INTERRUPTED = "interrupted"
+
+
 def cores() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -30,11 +33,69 @@ def _compute(args):
     try:
         with interrupt.handling():
             m = margin(f)
-        store(m, f, out_root)
+            with interrupt.deferred():     # the file is renamed into place whole
+                store(m, f, out_root)
         return Path(f).stem, _runs(m.runs), time.perf_counter() - t0
+    except interrupt.Interrupted as e:     # handed back, not raised: the pool keeps no task
+        return Path(f).stem, INTERRUPTED, e.signum
     except (ScenarioError, MasterError) as e:
         return Path(f).stem, f"not computed: {' '.join(str(e).split())[:160]}", \
             time.perf_counter() - t0
+
+
+def _quiet_worker():
+    """Ctrl-C reaches the whole process group: an idle worker ignores it (this process stops
+    the pool); a busy one hears it through interrupt.handling() and hands its task back."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _child(f, out_root, results):
+    _quiet_worker()
+    results.put(_compute((f, out_root)))
+
+
+def _in_processes(todo, out_root, jobs, note):
+    """One process per scenario (spawn: a fresh interpreter, not a copy of one holding loaded
+    FMUs), `jobs` at a time. On Ctrl-C or SIGTERM the running ones get SIGTERM (their run stops
+    through interrupt.handling(); no file is half written) and Interrupted is raised here."""
+    import multiprocessing as mp
+    import queue
+    from .. import interrupt
+    ctx = mp.get_context("spawn")
+    results = ctx.Queue()
+    pending, running = list(todo), {}
+    with interrupt.handling():
+        try:
+            while pending or running:
+                while pending and len(running) < jobs:
+                    f = pending.pop(0)
+                    p = ctx.Process(target=_child, args=(str(f), str(out_root), results),
+                                    daemon=True)
+                    p.start()
+                    running[f.stem] = p
+                try:
+                    r = results.get(timeout=0.5)
+                except queue.Empty:
+                    interrupt.check()
+                    for name, p in list(running.items()):    # died without a word
+                        if p.exitcode not in (None, 0):
+                            del running[name]
+                            note(name, f"not computed: its process stopped (exit code "
+                                 f"{p.exitcode})", 0.0)
+                    continue
+                running.pop(r[0]).join()
+                if r[1] == INTERRUPTED:
+                    raise interrupt.Interrupted(r[2])
+                note(*r)
+        except BaseException:
+            for p in running.values():
+                p.terminate()
+            for p in running.values():
+                p.join(10)
+                if p.is_alive():
+                    p.kill()
+            raise
 
 
 def _left(done_s: list[float], left: int, jobs: int) -> str:
@@ -69,18 +130,14 @@ def ensure(files, out_root="results", log=print, jobs=None) -> dict[str, str]:
         took.append(s)
         log(f"  margin {name}: {what}, {s:.0f} s ({len(took)} of {len(todo)}"
             f"{_left(took, len(todo) - len(took), jobs)})")
+    from .. import interrupt
     if jobs == 1:
         for f in todo:
-            note(*_compute((f, out_root)))
+            r = _compute((f, out_root))
+            if r[1] == INTERRUPTED:
+                raise interrupt.Interrupted(r[2])
+            note(*r)
     else:
-        import multiprocessing as mp
-        # spawn: a fresh interpreter per worker, not a copy of one holding loaded FMUs
-        with mp.get_context("spawn").Pool(jobs) as pool:
-            try:
-                for r in pool.imap_unordered(_compute, [(f, out_root) for f in todo]):
-                    note(*r)
-            except BaseException:
-                pool.terminate()      # SIGTERM: each worker's run stops, no file half written
-                raise
+        _in_processes(todo, out_root, jobs, note)
     log(f"  coupling margins: {len(todo)} computed in {time.perf_counter() - t0:.0f} s")
     return status
