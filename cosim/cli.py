@@ -43,7 +43,7 @@ def _path(arg: str) -> Path:
 def cmd_run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, write_failure, write_results
-    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_other
+    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
     from .master import MasterError, load_plan
     from .runner import run
     from .scenario import ScenarioError
@@ -63,7 +63,7 @@ def cmd_run(args) -> int:
             continue
         name = plan.scenario.name
         try:
-            refuse_other(args.out, name, "run")        # a sweep's folder of the same name
+            refuse_old_sweep(args.out, name)   # a sweep of the name in the layout before results/sweeps/
         except ResultsError as e:
             print(e, file=sys.stderr)
             worst = max(worst, 2)

@@ -190,7 +190,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "cosim", "sweep", *args, "--workers", "1"],
                             cwd=host, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    points = host / "res" / "sweep_lag_loop" / "points"
+    points = host / "res" / "sweeps" / "sweep_lag_loop" / "points"
     t0 = time.monotonic()
     while time.monotonic() - t0 < 90 and len(list(points.glob("*.json"))) < 5:
         time.sleep(0.005)
@@ -199,19 +199,19 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     assert proc.returncode == 130, err
     kept = len(list(points.glob("*.json")))
     assert 5 <= kept < 120
-    part = _rows(host / "res" / "sweep_lag_loop" / "sweep_lag_loop.csv")
+    part = _rows(host / "res" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")
     assert len(part) - 1 == kept and "run the same command again to resume" in err
     r = _cli([*args, "--serial"], cwd=host)
     assert r.returncode == 0, r.stderr
     assert f"120 points: {kept} reused, {120 - kept} run" in r.stdout
-    resumed = (host / "res" / "sweep_lag_loop" / "sweep_lag_loop.csv").read_bytes()
+    resumed = (host / "res" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv").read_bytes()
     fresh = _cli([*args, "--serial", "--out", "fresh"], cwd=host)
     assert fresh.returncode == 0, fresh.stderr
     assert "120 points: 0 reused, 120 run" in fresh.stdout
-    assert resumed == (host / "fresh" / "sweep_lag_loop" / "sweep_lag_loop.csv").read_bytes()
+    assert resumed == (host / "fresh" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv").read_bytes()
     # the partial table was the resumed one's first rows, not a different computation
-    assert part == _rows(host / "res" / "sweep_lag_loop" / "sweep_lag_loop.csv")[:1] + \
-        [row for row in _rows(host / "res" / "sweep_lag_loop" / "sweep_lag_loop.csv")[1:]
+    assert part == _rows(host / "res" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")[:1] + \
+        [row for row in _rows(host / "res" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")[1:]
          if row in part[1:]]
 
 
@@ -252,11 +252,11 @@ def test_real_scheduler_and_workers_without_the_files_give_the_serial_table(tmp_
         rs = _cli([*args, "--serial", "--out", "serial"], cwd=host)
         assert rs.returncode == 0, rs.stderr
         name = "sweep_lag_loop"
-        dist = (host / "dist" / name / f"{name}.csv").read_bytes()
-        assert dist == (host / "serial" / name / f"{name}.csv").read_bytes()
+        dist = (host / "dist" / "sweeps" / name / f"{name}.csv").read_bytes()
+        assert dist == (host / "serial" / "sweeps" / name / f"{name}.csv").read_bytes()
         assert len(dist.splitlines()) == 31
-        assert (host / "dist" / name / f"{name}.parquet").read_bytes() == \
-            (host / "serial" / name / f"{name}.parquet").read_bytes()
+        assert (host / "dist" / "sweeps" / name / f"{name}.parquet").read_bytes() == \
+            (host / "serial" / "sweeps" / name / f"{name}.parquet").read_bytes()
         # both workers received the FMUs as bytes, keyed by content hash
         import hashlib
         shas = {hashlib.sha256((host / "fmus" / f"{n}.fmu").read_bytes()).hexdigest()

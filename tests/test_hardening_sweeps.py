@@ -39,26 +39,70 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
-def test_a_sweep_and_a_run_never_share_a_folder(tmp_path):
+def _tree(d: Path) -> dict:
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*"))
+            if p.is_file()}
+
+
+def test_a_sweep_and_a_run_of_one_name_coexist(tmp_path):
+    """Sweeps write results/sweeps/<name>/, runs results/<name>/: a sweep named like a run
+    (it used to replace the run's CSV) and a run after it leave each other's files intact."""
     scen = _folder(tmp_path)
-    host = scen.parent
+    host, res = scen.parent, scen.parent / "results"
     assert _cosim(["run", "-q", str(scen)], host).returncode == 0
-    run_csv = (host / "results" / "lag_loop" / "lag_loop.csv").read_bytes()
-    # a sweep named like the run would have replaced the run's CSV
-    p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "--name", "lag_loop"],
-               host)
-    assert "holds the results of the run 'lag_loop'" in _one_line(p)
-    assert (host / "results" / "lag_loop" / "lag_loop.csv").read_bytes() == run_csv
-    # and a run named like a sweep would have replaced the sweep's table
-    p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "--name", "other"],
-               host)
+    run_files = _tree(res / "lag_loop")
+    assert set(run_files) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png"}
+    p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "-q", "--name",
+                "lag_loop"], host)
     assert p.returncode == 0, p.stderr
-    table = (host / "results" / "other" / "other.csv").read_bytes()
-    other = scen.with_name("other.yaml")
-    other.write_text(scen.read_text().replace("name: lag_loop", "name: other"))
-    p = _cosim(["run", "-q", str(other)], host)
-    assert "holds the results of the sweep 'other'" in p.stderr and p.returncode == 2
-    assert (host / "results" / "other" / "other.csv").read_bytes() == table
+    assert _tree(res / "lag_loop") == run_files                 # the run untouched
+    sweep_files = _tree(res / "sweeps" / "lag_loop")
+    assert [r["plant.y"] for r in _rows(res / "sweeps" / "lag_loop" / "lag_loop.csv")] == \
+        ["1.0", "2.0"]
+    assert len([f for f in sweep_files if f.startswith("points/")]) == 2
+    # a run of the name again: it replaces its own files only, the sweep's stay as they were
+    scen.write_text(scen.read_text().replace("stop_time: 1.0", "stop_time: 0.8"))
+    assert _cosim(["run", "-q", str(scen)], host).returncode == 0
+    assert _tree(res / "lag_loop")["lag_loop.csv"] != run_files["lag_loop.csv"]
+    assert _tree(res / "sweeps" / "lag_loop") == sweep_files
+    # and the sweep again reuses its points, the run's folder still untouched
+    after = _tree(res / "lag_loop")
+    p = _cosim(["sweep", str(scen.with_name("lag_loop.yaml")), "--vary", "plant.y=1,2",
+                "--serial", "-q", "--name", "lag_loop"], host)
+    assert p.returncode == 0 and _tree(res / "lag_loop") == after
+
+
+def test_a_sweep_in_the_old_layout_is_resumed_and_never_replaced_by_a_run(tmp_path):
+    """Before sweeps had results/sweeps/, a sweep wrote results/<name>/ (points/, .parquet):
+    a sweep of that name reuses its points (copied, the old folder left as it was) and a
+    run of that name refuses in one line instead of replacing its table."""
+    scen = _folder(tmp_path)
+    host, res = scen.parent, scen.parent / "results"
+    vary = ["--vary", "plant.y=1,2,3", "--serial", "-q"]
+    assert _cosim(["sweep", str(scen), *vary, "--name", "lag_loop"], host).returncode == 0
+    (res / "sweeps" / "lag_loop").rename(res / "lag_loop")      # the old layout
+    import shutil
+    shutil.rmtree(res / "sweeps")                               # (its lock file)
+    old = _tree(res / "lag_loop")
+    p = _cosim(["sweep", str(scen), *vary, "--name", "lag_loop"], host)
+    assert p.returncode == 0, p.stderr
+    assert f"lag_loop: 3 point(s) reused from {res / 'lag_loop' / 'points'}" in p.stderr
+    assert "3 reused, 0 run" in p.stdout
+    assert _tree(res / "sweeps" / "lag_loop") == old            # the same table, rebuilt
+    assert _tree(res / "lag_loop") == old
+    r = _cosim(["run", "-q", str(scen)], host)
+    assert f"{res / 'lag_loop'}: holds the sweep 'lag_loop' as written before sweeps moved" \
+        in _one_line(r) and _tree(res / "lag_loop") == old
+
+
+def test_a_scenario_may_not_be_named_sweeps(tmp_path):
+    scen = _folder(tmp_path)
+    bad = scen.with_name("sweeps.yaml")
+    bad.write_text(scen.read_text().replace("name: lag_loop", "name: sweeps"))
+    p = _cosim(["run", "-q", str(bad)], scen.parent)
+    assert "'sweeps' is not a scenario name (results/sweeps/ holds the sweeps' folders)" \
+        in _one_line(p)
+    assert not (scen.parent / "results" / "sweeps").exists()
 
 
 def _slow_folder(tmp_path, stop=30.0):
@@ -97,12 +141,12 @@ def test_two_sweeps_of_one_folder_do_not_mix(tmp_path):
     assert "another sweep of 'sweep_lag_loop' is writing it" in _one_line(b)
     a.communicate(timeout=120)
     assert a.returncode == 0
-    assert len(_rows(host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv")) == 40
+    assert len(_rows(host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")) == 40
 
 
 def test_lock_path_that_is_a_folder(tmp_path):
     scen = _folder(tmp_path)
-    (scen.parent / "results" / ".sweep_lag_loop.lock").mkdir(parents=True)
+    (scen.parent / "results" / "sweeps" / ".sweep_lag_loop.lock").mkdir(parents=True)
     p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial"], scen.parent)
     assert "cannot use it as the lock" in _one_line(p)
 
@@ -129,7 +173,7 @@ def test_sigterm_stops_a_local_cluster_sweep_and_keeps_its_points(tmp_path):
     args = ["sweep", str(scen), "--vary", "plant.y=0:1:200", "--workers", "2", "-q"]
     p = _popen(args, host)
     _wait_for(p, "to run on", timeout=90)
-    points = host / "results" / "sweep_lag_loop" / "points"
+    points = host / "results" / "sweeps" / "sweep_lag_loop" / "points"
     t0 = time.monotonic()
     while time.monotonic() - t0 < 60 and len(list(points.glob("*.json"))) < 2:
         time.sleep(0.01)
@@ -139,7 +183,7 @@ def test_sigterm_stops_a_local_cluster_sweep_and_keeps_its_points(tmp_path):
     assert "interrupted (SIGTERM)" in err and "points kept" in err and "Traceback" not in err
     kept = len(list(points.glob("*.json")))
     assert 0 < kept < 200
-    rows = _rows(host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv")
+    rows = _rows(host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")
     assert len(rows) == kept and all(r["status"] == "ok" for r in rows)
 
 
@@ -198,9 +242,9 @@ def test_damaged_cache_files_are_run_again_with_a_warning(tmp_path):
     host = scen.parent
     args = ["sweep", str(scen), "--vary", "plant.y=0:1:12", "--serial", "-q"]
     assert _cosim(args, host).returncode == 0
-    table = host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv"
+    table = host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv"
     want = table.read_bytes()
-    n = _damage(host / "results" / "sweep_lag_loop" / "points")
+    n = _damage(host / "results" / "sweeps" / "sweep_lag_loop" / "points")
     p = _cosim(args, host)
     assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
     assert f"warning: {n} cached point file(s)" in p.stderr
@@ -219,7 +263,7 @@ def test_a_changed_table_file_is_not_served_from_the_cache(tmp_path):
         "r: {table: {file: ref.csv}, unit: rad}"))
     args = ["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "-q"]
     assert _cosim(args, host).returncode == 0
-    table = host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv"
+    table = host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv"
     before = {r["plant.y"]: float(r["plant.x[1] final"]) for r in _rows(table)}
     (host / "ref.csv").write_text("t,r\n0,1\n1,1\n")          # r = 1 instead of 0
     p = _cosim(args, host)
@@ -277,7 +321,7 @@ def test_the_readme_cluster_loses_a_worker_then_its_scheduler_and_resumes(tmp_pa
     host = scen.parent
     port = _free_port()
     sched, workers = _readme_cluster(tmp_path, port)
-    points = host / "results" / "sweep_lag_loop" / "points"
+    points = host / "results" / "sweeps" / "sweep_lag_loop" / "points"
     vary = ["--vary", "plant.y=0:1:8", "--vary", "ctrl.K[1,1]=0.5:1.5:10", "-q"]
     try:
         p = _popen(["sweep", str(scen), *vary, "--scheduler", f"tcp://127.0.0.1:{port}"], host)
@@ -313,8 +357,8 @@ def test_the_readme_cluster_loses_a_worker_then_its_scheduler_and_resumes(tmp_pa
     fresh = _cosim(["sweep", str(scen), *vary, "--serial", "--out", "fresh"], host)
     assert fresh.returncode == 0
     name = "sweep_lag_loop"
-    assert (host / "results" / name / f"{name}.csv").read_bytes() == \
-        (host / "fresh" / name / f"{name}.csv").read_bytes()
+    assert (host / "results" / "sweeps" / name / f"{name}.csv").read_bytes() == \
+        (host / "fresh" / "sweeps" / name / f"{name}.csv").read_bytes()
 
 
 def test_a_scheduler_port_that_never_answers_times_out(tmp_path):

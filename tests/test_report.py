@@ -66,20 +66,25 @@ def project(tmp_path_factory):
     for name, k in (("loop_a", 2), ("loop_b", 4)):
         (sc / f"{name}.yaml").write_text(LOOP.format(name=name, k=k, lag=lag, gain=gain))
     (sc / "figures" / "seed002.yaml").write_text(textwrap.dedent(FIGURE))
-    sweep = root / "results" / "gain_sweep"          # what a sweep leaves: a picture, a table
-    sweep.mkdir(parents=True)
+    _sweep_left(root / "results" / "sweeps" / "gain_sweep")
+    (sc / "sweeps").mkdir()
+    for n in ("gain_sweep", "other_sweep"):       # declared; only gain_sweep has results
+        (sc / "sweeps" / f"{n}.yaml").write_text(f"sweep: {{name: {n}}}\n")
+    return root
+
+
+def _sweep_left(folder: Path) -> Path:
+    """What a sweep leaves in its folder: a picture and a table."""
+    folder.mkdir(parents=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(3, 2))
     ax.plot([1, 2, 4], [0.8, 0.5, 0.3], "o-")
-    fig.savefig(sweep / "gain_sweep.png", metadata={"Software": None})
+    fig.savefig(folder / f"{folder.name}.png", metadata={"Software": None})
     plt.close(fig)
-    (sweep / "gain_sweep.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
-    (sc / "sweeps").mkdir()
-    for n in ("gain_sweep", "other_sweep"):       # declared; only gain_sweep has results
-        (sc / "sweeps" / f"{n}.yaml").write_text(f"sweep: {{name: {n}}}\n")
-    return root
+    (folder / f"{folder.name}.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
+    return folder
 
 
 def _build(root, **kw):
@@ -109,7 +114,7 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png"]
     assert (project / "report" / imgs[0]).stat().st_size > 20_000
     assert (project / "report" / imgs[1]).read_bytes() == \
-        (project / "results/gain_sweep/gain_sweep.png").read_bytes()
+        (project / "results/sweeps/gain_sweep/gain_sweep.png").read_bytes()
     # self-contained: every link points inside report/ (copies beside the page)
     assert 'href="sweeps/gain_sweep/gain_sweep.csv"' in text
     assert 'href="runs/loop_a/loop_a.csv"' in text and 'href="runs/loop_b/loop_b.json"' in text
@@ -269,3 +274,27 @@ def test_a_report_that_cannot_be_written_says_so_in_one_line(project, tmp_path, 
                "--no-run"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1 and len(err) == 1 and "report: cannot write" in err[0], err
+
+
+def test_sweeps_are_shown_from_their_folder_and_from_the_old_layout(project, tmp_path):
+    """results/sweeps/<name>/ is where sweeps write; a sweep written before that, in
+    results/<name>/ with its Parquet, is still shown (with a note); every sweep is shown
+    when none is missing too."""
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    _sweep_left(root / "results" / "sweeps" / "other_sweep")
+    old = _sweep_left(root / "results" / "old_sweep")
+    (old / "old_sweep.parquet").write_bytes(b"PAR1")
+    # a folder of pictures that is neither a run nor a sweep is not taken for one
+    _sweep_left(root / "results" / "notes")
+    page, logs = _build(root, run=False)
+    text = page.read_text()
+    imgs = re.findall(r'<img src="([^"]+)"', text)
+    assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png",
+                    "sweeps/other_sweep/other_sweep.png", "sweeps/old_sweep/old_sweep.png"]
+    assert "Not run yet" not in text and 'href="sweeps/old_sweep/old_sweep.parquet"' in text
+    assert [x for x in logs if "old_sweep" in x] == [
+        f"  {root / 'results' / 'old_sweep'}/: the sweep 'old_sweep' as written before sweeps "
+        f"moved to {root / 'results' / 'sweeps'}/; shown as it is (move it there, or run the "
+        "sweep again: it reuses the points)"]

@@ -4,7 +4,8 @@ A reader sees either the previous complete folder or the new complete one, never
 swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
 that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
 folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
-before the swap, so it survives the run. A lock file per results folder (`results/.<name>.lock`, flock) makes a
+before the swap, so it survives the run. Sweeps write results/sweeps/<name>/ (a scenario may
+not be named `sweeps`), so a run and a sweep of one name never touch each other's files. A lock file per results folder (`results/.<name>.lock`, flock) makes a
 second run of the same name wait for the first instead of writing into the same files.
 """
 from __future__ import annotations
@@ -77,25 +78,30 @@ def locked(out_root, name: str, wait: bool = True, what: str = "run"):
         os.close(fd)        # releases the lock; the file stays (removing it would race)
 
 
-def owner(folder: Path, name: str) -> str | None:
-    """'run' or 'sweep' when results/<name>/ already holds that kind of results, else None.
-    Runs and sweeps share results/ but never a folder: each refuses the other's."""
-    if (folder / "points").is_dir() or (folder / f"{name}.parquet").exists():
-        return "sweep"
-    if (folder / f"{name}.json").exists():
-        return "run"
+SWEEPS = "sweeps"       # results/sweeps/<name>/: the sweeps' own namespace (a reserved scenario name)
+
+
+def sweep_folder(out_root, name: str) -> Path:
+    """Where the sweep `name` writes: results/sweeps/<name>/, never a run's results/<name>/."""
+    return Path(out_root) / SWEEPS / name
+
+
+def old_sweep(out_root, name: str) -> Path | None:
+    """results/<name>/ when it holds a sweep written before sweeps had their own folder
+    (its points/ cache or its Parquet table), else None."""
+    folder = Path(out_root) / name
+    if name != SWEEPS and ((folder / "points").is_dir() or (folder / f"{name}.parquet").exists()):
+        return folder
     return None
 
 
-def refuse_other(out_root, name: str, mine: str) -> None:
-    """ResultsError when results/<name>/ belongs to the other kind of command."""
-    folder = Path(out_root) / name
-    other = owner(folder, name)
-    if other is not None and other != mine:
-        hint = "give the sweep another --name" if mine == "sweep" else \
-            "rename the sweep (its name:) or move that folder"
-        raise ResultsError(f"{folder}: holds the results of the {other} {name!r}; a {mine} "
-                           f"would replace them ({hint})")
+def refuse_old_sweep(out_root, name: str) -> None:
+    """ResultsError when a run of `name` would replace an old-layout sweep's table."""
+    folder = old_sweep(out_root, name)
+    if folder is not None:
+        raise ResultsError(f"{folder}: holds the sweep {name!r} as written before sweeps moved "
+                           f"to {Path(out_root) / SWEEPS}/; a run would replace its table "
+                           f"(move that folder to {sweep_folder(out_root, name)})")
 
 
 def _alive(pid: int) -> bool:

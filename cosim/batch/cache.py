@@ -57,9 +57,13 @@ def _digest(key: str, row) -> str:
 
 
 class PointStore:
-    def __init__(self, directory: Path):
+    def __init__(self, directory: Path, earlier: Path | None = None):
+        """`earlier`: the folder of the same sweep in the layout before results/sweeps/,
+        read only: its valid points are copied into this store and never changed there."""
         self.dir = Path(directory) / "points"
+        self.earlier = Path(earlier) / "points" if earlier is not None else None
         self.damaged = 0            # cached files found unusable (run again)
+        self.from_earlier = 0       # points taken from `earlier`
 
     def _file(self, key: str) -> Path:
         return self.dir / f"{key}.json"
@@ -69,7 +73,22 @@ class PointStore:
         very point: then counted in `damaged` and run again)."""
         f = self._file(key)
         if not f.exists() and not f.is_symlink():
+            row = self._earlier(key, point, scenario)
+            if row is not None:
+                self.put(key, row)
+                self.from_earlier += 1
+            return row
+        return self._read(f, key, point, scenario)
+
+    def _earlier(self, key, point, scenario):
+        if self.earlier is None:
             return None
+        f = self.earlier / f"{key}.json"
+        if not f.is_file() or f.is_symlink():
+            return None
+        return self._read(f, key, point, scenario)
+
+    def _read(self, f: Path, key: str, point, scenario) -> dict | None:
         try:
             doc = json.loads(f.read_text())
             ok = (isinstance(doc, dict) and doc.get("key") == key

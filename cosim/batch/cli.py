@@ -14,7 +14,7 @@ from pathlib import Path
 
 def add_parser(sub) -> None:
     s = sub.add_parser("sweep", help="run a scenario over many points (grid, list, Monte "
-                       "Carlo) on Dask; table + pictures in results/<sweep>/")
+                       "Carlo) on Dask; table + pictures in results/sweeps/<sweep>/")
     s.add_argument("target", help="a scenario (name or file) with --vary, or a sweep file "
                    "(scenarios/sweeps/<name>.yaml, by path or name)")
     s.add_argument("--vary", action="append", default=[], metavar="TARGET=VALUES",
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
                    "normal(mu,sigma) or uniform(lo,hi); a trailing unit: \"0:10:5 deg\"")
     s.add_argument("--samples", type=int, help="draws of the random axes")
     s.add_argument("--seed", type=int, default=None, help="seed of the draws (default 0)")
-    s.add_argument("--name", help="results/<name>/ (default sweep_<scenario>)")
+    s.add_argument("--name", help="results/sweeps/<name>/ (default sweep_<scenario>)")
     s.add_argument("--out", default="results")
     s.add_argument("--engine", help="passed to the runner (e.g. python)")
     s.add_argument("--workers", type=int, help="workers of the embedded cluster (default: one "

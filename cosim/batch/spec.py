@@ -3,7 +3,7 @@
 A sweep file (scenarios/sweeps/<name>.yaml):
 
     sweep:
-      name: dip_payload_range              # results/<name>/
+      name: dip_payload_range              # results/sweeps/<name>/
       description: LQR over the payload mass
       scenarios: [dip_lqr_ic1]             # one table row per scenario and point
       vary:
@@ -189,7 +189,7 @@ def cli_name(v: str) -> str:
         raise ScenarioError("command line", 0, f"--name: {e.message}") from None
 
 
-MAX_NAME = 100      # results/<name>/.<name>.parquet.<pid>.tmp stays within a file name
+MAX_NAME = 100      # results/sweeps/<name>/.<name>.parquet.<pid>.tmp stays within a file name
 
 
 def _name(file, line, v) -> str:

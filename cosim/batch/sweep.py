@@ -94,13 +94,13 @@ def plan_jobs(sweep: Sweep, engine=None):
 
 def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=None,
         workers=None, serial=False, progress=True, log=None) -> Outcome:
-    from ..analysis.results_dir import locked
+    from ..analysis.results_dir import SWEEPS, locked
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     got = {}
     restore = _first_interrupt_only(got)     # Ctrl-C and SIGTERM stop planning too
     try:
         # one sweep of a folder at a time: a second one would mix two tables
-        with locked(out_root, sweep.name, wait=False, what="sweep"):
+        with locked(Path(out_root) / SWEEPS, sweep.name, wait=False, what="sweep"):
             out = _run(sweep, Path(out_root), engine, scheduler, workers, serial, progress,
                        log, got)
     finally:
@@ -118,16 +118,16 @@ def estimate(sweep: Sweep) -> tuple[int, int]:
 
 
 def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got):
-    from ..analysis.results_dir import refuse_other
-    refuse_other(out_root, sweep.name, "sweep")     # never over a run's results
+    from ..analysis.results_dir import old_sweep, sweep_folder
     rows_n, need = estimate(sweep)
     if rows_n >= 20000:
         log(f"{sweep.name}: {rows_n} rows to plan: about {need / 1e6:.0f} MB of memory and "
             f"as much disk for the cache, planning ...")
     cluster.check_room(need, out_root)
     all_jobs, blobs = plan_jobs(sweep, engine)
-    out_dir = Path(out_root) / sweep.name
-    store = cache.PointStore(out_dir)
+    out_dir = sweep_folder(out_root, sweep.name)       # never a run's results/<name>/
+    old = old_sweep(out_root, sweep.name)
+    store = cache.PointStore(out_dir, earlier=old)
     rows: dict[int, dict] = {}
     todo = []
     for j in all_jobs:
@@ -137,6 +137,9 @@ def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got
         else:
             rows[j.index] = r
     reused = len(rows)
+    if store.from_earlier:
+        log(f"{sweep.name}: {store.from_earlier} point(s) reused from {store.earlier}, the "
+            f"folder of the layout before {out_dir.parent}/ (left as it was)")
     if store.damaged:
         log(f"warning: {store.damaged} cached point file(s) in {store.dir} were damaged, "
             "edited or not this sweep's; those points run again")

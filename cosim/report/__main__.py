@@ -83,25 +83,41 @@ def copy_run_files(out_root: Path, names, report_dir: Path) -> dict[str, list[Pa
     return out
 
 
-def sweeps(out_root: Path, scenario_names, report_dir: Path):
-    """results/<sweep>/*.png of directories that are not a scenario's, copied into report/."""
+def sweep_folders(out_root: Path) -> dict[str, Path]:
+    """{sweep: its folder}: results/sweeps/<name>/, and a sweep written before sweeps had a
+    folder of their own (results/<name>/ with its points/ or Parquet) where no newer one of
+    that name exists, so that old results stay readable."""
+    from ..analysis.results_dir import SWEEPS, old_sweep
+    root, found = Path(out_root), {}
+    for base, pick in ((root / SWEEPS, lambda d: True),
+                       (root, lambda d: old_sweep(root, d.name) is not None)):
+        for d in sorted(base.iterdir()) if base.is_dir() else []:
+            if d.is_dir() and not d.name.startswith(".") and d.name not in found and pick(d):
+                found[d.name] = d
+    return found
+
+
+def sweeps(out_root: Path, report_dir: Path, log=print):
+    """The sweeps' pictures and tables (see sweep_folders), copied into report/sweeps/."""
     found = []
-    for d in sorted(p for p in Path(out_root).iterdir() if p.is_dir()) if Path(out_root).is_dir() else []:
-        if d.name in scenario_names:
-            continue
+    for name, d in sweep_folders(out_root).items():
         pngs = sorted(d.glob("*.png"))       # the sweep's pictures, not its per-point files
         if not pngs:
             continue
+        if d.parent == Path(out_root):
+            log(f"  {d}/: the sweep {name!r} as written before sweeps moved to "
+                f"{Path(out_root) / 'sweeps'}/; shown as it is (move it there, or run the "
+                "sweep again: it reuses the points)")
         copies, data = [], []
         for p in pngs:
-            dst = report_dir / "sweeps" / d.name / p.name
+            dst = report_dir / "sweeps" / name / p.name
             _copy_if_changed(p, dst)
             copies.append(dst)
         for f in sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet")):
-            dst = report_dir / "sweeps" / d.name / f.name     # the table travels with it
+            dst = report_dir / "sweeps" / name / f.name     # the table travels with it
             _copy_if_changed(f, dst)
             data.append(dst)
-        found.append((d.name, copies, data))
+        found.append((name, copies, data))
     kept = {c for _, copies, data in found for c in copies + data}
     for old in (report_dir / "sweeps").rglob("*") if (report_dir / "sweeps").is_dir() else []:
         if old.is_file() and old not in kept:
@@ -113,7 +129,8 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
     """The committed sweeps (scenarios/sweeps/*.yaml) with no pictures in results/ yet."""
     sweeps_dir = Path(scenarios_dir) / "sweeps"
     names = sorted(p.stem for p in sweeps_dir.glob("*.yaml")) if sweeps_dir.is_dir() else []
-    return [n for n in names if not list((Path(out_root) / n).glob("*.png"))]
+    have = sweep_folders(out_root)
+    return [n for n in names if n not in have or not list(have[n].glob("*.png"))]
 
 
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
@@ -183,10 +200,10 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
     absent = missing_sweeps(out_root, scenarios_dir)
     if absent:
-        log(f"  sweeps not in {out_root}/ yet: {', '.join(absent)}; `make sweeps` adds them "
+        log(f"  sweeps not in {out_root / 'sweeps'}/ yet: {', '.join(absent)}; `make sweeps` adds them "
             f"(a minute or two on 2 cores), then `make report` shows them")
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
-    page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
+    page, md = write(report_dir, papers, sweeps(out_root, report_dir, log), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,
                      margins=_margins(files, out_root))
     _write_text(report_dir / "index.html", page)

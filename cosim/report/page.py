@@ -201,14 +201,14 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
                  'their pictures here.</p>')
         md += ["## Sweeps", "", f"Not run yet: {', '.join(missing_sweeps)}; `make sweeps` adds "
                "them.", ""]
-        for name, pngs, data in sweeps:
-            h.append(f'<h3>{_e(name)}</h3>')
-            if data:
-                h.append("<p>" + " ".join(f'<a href="{_e(_rel(f, rd))}">{_e(f.name)}</a>'
-                                          for f in data) + "</p>")
-            for png in pngs:
-                h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(name)}: '
-                         f'{_e(png.stem)}"><figcaption>{_e(png.name)}</figcaption></figure>')
+    for name, pngs, data in sweeps:
+        h.append(f'<h3>{_e(name)}</h3>')
+        if data:
+            h.append("<p>" + " ".join(f'<a href="{_e(_rel(f, rd))}">{_e(f.name)}</a>'
+                                      for f in data) + "</p>")
+        for png in pngs:
+            h.append(f'<figure><img src="{_e(_rel(png, rd))}" alt="{_e(name)}: '
+                     f'{_e(png.stem)}"><figcaption>{_e(png.name)}</figcaption></figure>')
     h.append('<h2 id="versions">Versions and FMUs</h2><table><tr><th>library</th>'
              '<th>version</th></tr>')
     h += [f'<tr><td>{_e(n)}</td><td>{_e(v)}</td></tr>' for n, v in versions]

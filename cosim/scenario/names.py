@@ -1,8 +1,9 @@
 """The one rule for scenario names: they become folder and file names under results/.
 
 A name is letters, digits, `_`, `.` and `-` (no path separator, no shell character), not `.`
-or `..` (which would address the parent or a hidden file), at most 100 characters (a file
-name of results/<name>/<name>.json stays far below the 255-byte limit).
+or `..` (which would address the parent or a hidden file), not `sweeps` (results/sweeps/ is
+the sweeps' namespace), at most 100 characters (a file name of results/<name>/<name>.json
+stays far below the 255-byte limit).
 """
 from __future__ import annotations
 
@@ -24,6 +25,8 @@ def name_problem(name) -> str | None:
         return f"a scenario name is letters, digits, _ . - only (not {shown!r})"
     if name.startswith("-"):
         return "a scenario name does not start with - (it would read as an option)"
+    if name == "sweeps":
+        return "'sweeps' is not a scenario name (results/sweeps/ holds the sweeps' folders)"
     if name in (".", ".."):
         return f"{name!r} is not a scenario name (it names a folder)"
     return None

@@ -1,7 +1,7 @@
 # Seed 000's payload study, continuous: the payload mass m3 from 0 to 1.2 kg (R(1)..R(5) are
 # five points of it) under LQR and the two ANFIS controllers, from (0.1 m, 0.1, -0.1 rad).
 #   python -m cosim sweep dip_payload_range        (or: make sweeps)
-#   -> results/dip_payload_range/dip_payload_range.{csv,parquet,png}
+#   -> results/sweeps/dip_payload_range/dip_payload_range.{csv,parquet,png}
 sweep:
   name: dip_payload_range
   description: "DIP payload sweep m3 = 0..1.2 kg from (0.1 m, 0.1 rad, -0.1 rad)"

@@ -2,7 +2,7 @@
 # paper's, our GA's) from every initial (theta, phi) of a grid (cart at 0.1 m, payload R(3));
 # colour = settling time of both link angles (0.01 rad band), grey crosses = not balanced.
 #   python -m cosim sweep dip_working_range        (or: make sweeps)
-#   -> results/dip_working_range/dip_working_range.{csv,parquet,png}
+#   -> results/sweeps/dip_working_range/dip_working_range.{csv,parquet,png}
 sweep:
   name: dip_working_range
   description: "DIP working range: settling time from initial (theta, phi)"
