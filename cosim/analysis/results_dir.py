@@ -5,8 +5,9 @@ swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held b
 that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
 folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
 before the swap, so it survives the run. Sweeps write results/sweeps/<name>/ (a scenario may
-not be named `sweeps`), so a run and a sweep of one name never touch each other's files. A lock file per results folder (`results/.<name>.lock`, flock) makes a
-second run of the same name wait for the first instead of writing into the same files.
+not be named `sweeps`), so a run and a sweep of one name never touch each other's files. A
+lock file per results folder (`results/.<name>.lock`, flock) makes a second run of the same
+name wait for the first instead of writing into the same files.
 """
 from __future__ import annotations
 
@@ -78,7 +79,7 @@ def locked(out_root, name: str, wait: bool = True, what: str = "run"):
         os.close(fd)        # releases the lock; the file stays (removing it would race)
 
 
-SWEEPS = "sweeps"       # results/sweeps/<name>/: the sweeps' own namespace (a reserved scenario name)
+SWEEPS = "sweeps"       # results/sweeps/<name>/: the sweeps' namespace (not a scenario name)
 
 
 def sweep_folder(out_root, name: str) -> Path:
