@@ -61,11 +61,10 @@ clean:
 
 # FMUs (issue 3): every plant and designed controller into fmus/; a model whose generated
 # content (hash = GUID) is unchanged is not recompiled. FMI=3: the FMI 3.0 twins, fmus/fmi3/.
-# A damaged fmus/*.fmu (CRC error, a binary without its GUID) is removed first, so that it is
-# rebuilt (cosim.buildcheck).
+# A damaged fmus/*.fmu (cut short, a CRC error, its binary missing or without its GUID) is
+# rebuilt with a warning: the build checks an FMU before it reuses it (cosim.fmi.integrity).
 FMI ?= 2
 fmus: $(STAMP)
-	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi --fmi $(FMI)
 
 # Controller designs (issue 4): recompute every design into controllers/designs/*.yaml
@@ -80,7 +79,7 @@ design: $(STAMP)
 # its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) -- $(1))" || exit 2; \
-	if [ -n "$$used" ]; then $(PYTHON) -m cosim.buildcheck fmus; $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
+	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
 	missing="$$($(PYTHON) -m cosim needs $(2) -- $(1))"; \
 	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
 	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
@@ -102,7 +101,7 @@ report: $(STAMP)
 	$(PYTHON) -m cosim.report
 
 # Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster
-# (one worker per core); results/<sweep>/ holds the table (CSV, Parquet) and the picture.
+# (one worker per core); results/sweeps/<sweep>/ holds the table (CSV, Parquet) and the picture.
 # A rerun reuses every finished point (Ctrl-C keeps them too).
 sweeps: $(STAMP)
 	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_paper_ic1 dip_anfis_tuned_ic1)
@@ -123,12 +122,10 @@ bench: $(STAMP) robots
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
-	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi
 	$(PYTHON) -m cosim.regress check -- $(name_arg)
 
 bless: $(STAMP)
-	$(PYTHON) -m cosim.buildcheck fmus
 	$(PYTHON) -m cosim.fmi
 	$(PYTHON) -m cosim.regress bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)
 

@@ -63,7 +63,7 @@ def cmd_run(args) -> int:
             continue
         name = plan.scenario.name
         try:
-            refuse_old_sweep(args.out, name)   # a sweep of the name in the layout before results/sweeps/
+            refuse_old_sweep(args.out, name)   # an old-layout sweep's results/<name>/
         except ResultsError as e:
             print(e, file=sys.stderr)
             worst = max(worst, 2)
@@ -386,7 +386,7 @@ def _paper_layout(results, out_root, out) -> bool:
 
 def cmd_export_ssp(args) -> int:
     from .analysis.results_dir import check_out_root
-    from .buildcheck import archive_problem
+    from .fmi.integrity import archive_problem
     from .master import load_plan
     from .scenario import ScenarioError
     from .ssp import export_ssp

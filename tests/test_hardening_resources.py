@@ -5,6 +5,7 @@ never results written somewhere else."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -132,36 +133,86 @@ def test_a_file_size_limit_is_one_line(tmp_path):
     assert len(errs) == 1 and "File too large" in errs[0], errs
 
 
-def test_damaged_built_fmus_are_removed_for_rebuilding(tmp_path, capsys):
-    """make fmus kept a corrupted fmus/*.fmu (its GUID check reads the modelDescription
-    only): cosim.buildcheck removes it, and only it."""
-    import shutil
+def _rezip(src: Path, dst: Path, change) -> None:
+    """dst: src's members through change(name, data) -> data or None (left out), valid CRCs."""
     import zipfile
-    from cosim.buildcheck import main as check
-    from tests.master_models import build
-    fmus = tmp_path / "fmus"
-    fmus.mkdir()
-    good = build("lag")
-    shutil.copy(good, fmus / "ok.fmu")
-    shutil.copy(good, fmus / "flipped.fmu")
-    data = bytearray((fmus / "flipped.fmu").read_bytes())
-    with zipfile.ZipFile(good) as z:
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(dst, "w") as out:
+        for n in z.namelist():
+            d = change(n, z.read(n))
+            if d is not None:
+                out.writestr(n, d)
+
+
+def _flip_binary_byte(src: Path, dst: Path) -> None:
+    import zipfile
+    data = bytearray(src.read_bytes())
+    with zipfile.ZipFile(src) as z:
         info = next(i for i in z.infolist() if i.filename.endswith(".so"))
     at = info.header_offset + 30 + len(info.filename) + len(info.extra) + info.compress_size // 2
     data[at] ^= 0xFF                                       # one byte of the binary
-    (fmus / "flipped.fmu").write_bytes(bytes(data))
-    (fmus / "cut.fmu").write_bytes(good.read_bytes()[:5000])
-    with zipfile.ZipFile(good) as z, zipfile.ZipFile(fmus / "foreign.fmu", "w") as out:
-        for n in z.namelist():      # a binary of another model under this modelDescription
-            out.writestr(n, z.read(n).replace(b"{", b"(") if n.endswith(".so") else z.read(n))
-    assert check([str(fmus)]) == 0
-    said = capsys.readouterr().out
-    assert sorted(p.name for p in fmus.iterdir()) == ["ok.fmu"]
-    for n, words in (("flipped", "CRC"), ("cut", "not a readable FMU"),
-                     ("foreign", "GUID missing")):
-        line = next(x for x in said.splitlines() if f"{n}.fmu: damaged" in x)
-        assert words in line or n == "flipped", line     # a flip may also break the zip
-    assert (fmus / "ok.fmu").read_bytes() == good.read_bytes()
+    dst.write_bytes(bytes(data))
+
+
+DAMAGES = {     # how a built FMU is damaged -> the words its warning holds
+    "flipped": (_flip_binary_byte, ("CRC", "not a readable FMU")),   # a flip may break the zip
+    "cut": (lambda s, d: d.write_bytes(s.read_bytes()[:5000]), ("not a readable FMU",)),
+    "garbage": (lambda s, d: d.write_bytes(b"\x00" * 4096), ("not a readable FMU",)),
+    "no_binary": (lambda s, d: _rezip(s, d, lambda n, x: None if n.endswith(".so") else x),
+                  ("binaries/linux64/lag.so is missing",)),
+    "half_binary": (lambda s, d: _rezip(s, d, lambda n, x: x[: len(x) // 2]
+                                        if n.endswith(".so") else x),
+                    ("not a whole shared library",)),
+    "foreign": (lambda s, d: _rezip(s, d, lambda n, x: x.replace(b"{", b"(")
+                                    if n.endswith(".so") else x), ("GUID missing",)),
+}
+
+
+@pytest.mark.parametrize("damage", sorted(DAMAGES))
+def test_the_build_rebuilds_a_damaged_fmu_it_would_have_reused(damage, tmp_path, capsys):
+    """make fmus kept a corrupted fmus/*.fmu (exit 0): the build's up-to-date check read the
+    modelDescription's GUID only. Now build_fmu itself (make fmus, make scenario, the tests'
+    build_fmu_cached: every caller) checks the FMU it would reuse, warns in one line and
+    builds it again; a whole FMU is still reused untouched."""
+    from cosim.fmi import build_fmu
+    from tests.master_models import build, systems
+    good = build("lag")
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    out = fmus / "lag.fmu"
+    shutil.copy(good, out)
+    before = out.stat()
+    assert build_fmu(systems()["lag"](), fmus) == out           # whole: reused, silently
+    assert capsys.readouterr().err == "" and out.stat().st_ino == before.st_ino
+    assert out.stat().st_mtime_ns == before.st_mtime_ns
+    make, words = DAMAGES[damage]
+    make(good, out)
+    assert out.read_bytes() != good.read_bytes()
+    assert build_fmu(systems()["lag"](), fmus) == out
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"warning: {out}: damaged (") and \
+        err[0].endswith("); building it again"), err
+    assert any(w in err[0] for w in words), err
+    assert out.read_bytes() == good.read_bytes()                # the same build, whole again
+    assert sorted(p.name for p in fmus.iterdir()) == ["lag.fmu"]
+
+
+def test_a_whole_fmi3_build_is_reused_and_a_damaged_one_rebuilt(tmp_path, capsys):
+    """The reuse check reads FMI 3.0's instantiationToken as 2.0's guid (3.0 FMUs were
+    rebuilt every time before, and a damage check on them must not warn about a whole one)."""
+    from cosim.fmi import build_fmu
+    from tests.master_models import systems
+    out = build_fmu(systems()["lag"](), tmp_path, fmi=3)
+    first = out.stat()
+    assert build_fmu(systems()["lag"](), tmp_path, fmi=3) == out
+    assert out.stat().st_mtime_ns == first.st_mtime_ns and capsys.readouterr().err == ""
+    whole = out.read_bytes()
+    _rezip(out, tmp_path / "cut.fmu",
+           lambda n, x: x[:100] if n.endswith(".so") else x)
+    os.replace(tmp_path / "cut.fmu", out)
+    build_fmu(systems()["lag"](), tmp_path, fmi=3)
+    err = capsys.readouterr().err
+    assert "binaries/x86_64-linux/lag.so is not a whole shared library" in err
+    assert out.read_bytes() == whole
 
 
 def _break_binary(fmu: Path):
@@ -196,5 +247,5 @@ def test_a_broken_fmu_binary_is_shown_as_failed_and_outputs_stay_put(tmp_path):
         assert not (folder / "lag_loop.csv").exists()       # the old passing CSV is gone
     s = cosim("sweep", str(scen), "--vary", "ctrl.K[1,1]=1,2", "--serial", "-q")
     assert "Traceback" not in s.stderr, s.stderr
-    assert (host / "results" / "sweep_lag_loop" / "sweep_lag_loop.csv").is_file(), s.stderr
+    assert (host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv").is_file(), s.stderr
     assert s.returncode == 1 and "every point" in s.stderr     # all points error: exit 1

@@ -115,14 +115,36 @@ def _build_text(system: System, fmi: int = 2) -> str:
 
 
 def existing_guid(fmu: Path) -> str | None:
-    """GUID of an already built FMU, or None if there is none or it is unreadable."""
+    """GUID (FMI 3.0: instantiation token) of an already built FMU, or None if there is none
+    or it is unreadable."""
     try:
         with zipfile.ZipFile(fmu) as z:
             xml = z.read("modelDescription.xml").decode()
-    except (OSError, KeyError, zipfile.BadZipFile):
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         return None
-    i = xml.find(' guid="')
-    return xml[i + 7: xml.index('"', i + 7)] if i >= 0 else None
+    for attr in (' guid="', ' instantiationToken="'):
+        i = xml.find(attr)
+        if i >= 0:
+            j = i + len(attr)
+            return xml[j: xml.find('"', j)]
+    return None
+
+
+def _reusable(out: Path, guid: str, binary: str) -> bool:
+    """Whether the FMU already at `out` is this very build, whole: the same GUID, and every
+    member intact with its binary built for it (integrity.built_problem). A damaged one is
+    said in one line (stderr) and built again; one of another GUID is simply out of date."""
+    from .integrity import built_problem
+    if not out.is_file():
+        return False
+    have = existing_guid(out)
+    if have is not None and have != guid:
+        return False
+    why = built_problem(out, guid, binary) if have is not None else "not a readable FMU"
+    if why is None:
+        return True
+    print(f"warning: {out}: damaged ({why}); building it again", file=sys.stderr)
+    return False
 
 
 def compile_binary(system: System, sources: dict[str, str], workdir: Path, fmi: int = 2
@@ -152,8 +174,8 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
               fmi: int = 2) -> Path:
     """Write ``<out_dir>/<system.name>.fmu`` (ME + CS, FMI `fmi`.0) and return its path.
 
-    Skips the build when an FMU with the same content hash (GUID) is already there, unless
-    `force`. The file is replaced atomically, so concurrent builders never see half a zip.
+    Skips the build when an FMU with the same content hash (GUID) is already there and whole
+    (a damaged one is rebuilt with a warning), unless `force`. The file is replaced atomically, so concurrent builders never see half a zip.
     """
     if not isinstance(system, System):
         raise BuildError(f"build_fmu needs a cosim.modeling.System (what model() or "
@@ -164,7 +186,8 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     if fmi not in PLATFORM:
         raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI 2 or 3")
     gen = generate(system, fmi)
-    if not force and existing_guid(out) == gen.guid:
+    binary_name = f"binaries/{PLATFORM[fmi]}/{system.name}.so"
+    if not force and _reusable(out, gen.guid, binary_name):
         if verbose:
             print(f"{out}: up to date")
         return out
@@ -176,7 +199,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
         binary = compile_binary(system, sources, Path(tmp), fmi)
     entries = {k: v.encode() for k, v in gen.files.items()}
-    entries[f"binaries/{PLATFORM[fmi]}/{system.name}.so"] = binary
+    entries[binary_name] = binary
     fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
     os.close(fd)
     try:

@@ -1,0 +1,63 @@
+"""Is an FMU file whole? Checks the build runs before it reuses an FMU it built earlier, and
+export-ssp before it packs one.
+
+The build skips a model whose GUID (a hash of its generated content) equals the GUID in the
+existing FMU, which reads only the modelDescription. A file cut short, with a flipped byte in
+its binary, without its binary, or whose binary was built for another modelDescription passes
+that; here every member's CRC is tested and the binary must be a whole shared library that
+carries the GUID beside it (the wrapper compares them at instantiation).
+"""
+from __future__ import annotations
+
+import struct
+import zipfile
+from pathlib import Path
+
+_ZIP_ERRORS = (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError)
+
+
+def whole_elf(data: bytes) -> bool:
+    """A 64-bit ELF image whose section headers lie inside it (not cut short)."""
+    if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2:
+        return False
+    e_shoff, = struct.unpack_from("<Q", data, 0x28)
+    e_shentsize, e_shnum = struct.unpack_from("<HH", data, 0x3A)
+    return 0 < e_shoff and e_shoff + e_shentsize * e_shnum <= len(data)
+
+
+def archive_problem(fmu: Path) -> str | None:
+    """Why any FMU (ours or not) is damaged: not a zip, a CRC error, a Linux binary that is
+    not a whole ELF library; None when none of these."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            bad = z.testzip()
+            if bad is not None:
+                return f"member {bad} fails its CRC check"
+            for n in z.namelist():
+                if n.startswith("binaries/linux") and n.endswith(".so") and \
+                        not whole_elf(z.read(n)):
+                    return f"{n} is not a whole shared library"
+    except _ZIP_ERRORS as e:
+        return f"not a readable FMU ({type(e).__name__})"
+    return None
+
+
+def built_problem(fmu: Path, guid: str, binary: str) -> str | None:
+    """Why `fmu`, an FMU this project built whose modelDescription has `guid`, cannot be
+    reused as it is (its member `binary` must be there, whole, and built with that GUID);
+    None when it can."""
+    why = archive_problem(fmu)
+    if why:
+        return why
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            if binary not in z.namelist():
+                return f"{binary} is missing"
+            data = z.read(binary)
+    except _ZIP_ERRORS as e:
+        return f"not a readable FMU ({type(e).__name__})"
+    if not whole_elf(data):
+        return f"{binary} is not a whole shared library"
+    if guid.encode() not in data:
+        return f"{binary} was not built for its modelDescription (GUID missing)"
+    return None
