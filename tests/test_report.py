@@ -298,3 +298,114 @@ def test_sweeps_are_shown_from_their_folder_and_from_the_old_layout(project, tmp
         f"  {root / 'results' / 'old_sweep'}/: the sweep 'old_sweep' as written before sweeps "
         f"moved to {root / 'results' / 'sweeps'}/; shown as it is (move it there, or run the "
         "sweep again: it reuses the points)"]
+
+
+# Exhausted resources during `make report` (python -m cosim.report): a full disk and a
+# file-size limit (`ulimit -f`). Both are injected from outside the process, as a user's
+# machine would: a small tmpfs filled to the last byte, RLIMIT_FSIZE set before exec.
+
+def _report_cmd(root: Path, report: Path, *more):
+    import sys
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    return [sys.executable, "-m", "cosim.report", "--out", str(root / "results"),
+            "--report", str(report), *more], env
+
+
+def _one_failure_line(p) -> str:
+    errs = [x for x in p.stderr.splitlines() if x.strip()]
+    assert p.returncode == 1 and "Traceback" not in p.stderr + p.stdout, (p.returncode, p.stderr)
+    assert len(errs) == 1, errs
+    return errs[0]
+
+
+def _no_temporaries(report: Path):
+    left = [p for p in report.rglob("*") if p.name.startswith(".")]
+    assert left == [], left
+
+
+def test_a_full_disk_during_the_report_is_one_line_and_keeps_the_last_report(project, tmp_path):
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8m", "tmpfs", str(mnt)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({r.stderr.strip()})")
+    try:
+        report = mnt / "report"
+        cmd, env = _report_cmd(root, report)
+        p = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        before = _tree(report)
+        assert "index.html" in before and "figures/fig_loop.png" in before
+        with open(mnt / "filler", "wb") as f:          # the disk filled to the last byte
+            try:
+                while True:
+                    f.write(b"\0" * 65536)
+                    f.flush()
+            except OSError:
+                pass
+        p = subprocess.run(cmd + ["--no-run"], cwd=root, env=env, capture_output=True,
+                           text=True, timeout=300)
+        line = _one_failure_line(p)
+        assert line.startswith(f"report: cannot write {report}/") and \
+            "No space left on device" in line, line
+        assert _tree(report) == before                  # the last report, whole
+        _no_temporaries(report)
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+def test_a_file_size_limit_during_the_report_is_one_line_and_keeps_the_last_report(project,
+                                                                                  tmp_path):
+    import resource
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    report = tmp_path / "report"
+    cmd, env = _report_cmd(root, report)
+    p = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    before = _tree(report)
+    limit = 20000                                        # below the figure's size
+    assert max(len(v) for v in before.values()) > limit
+
+    def ulimit_f():                                      # `ulimit -f` in the child only
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    p = subprocess.run(cmd + ["--no-run"], cwd=root, env=env, capture_output=True, text=True,
+                       timeout=300, preexec_fn=ulimit_f)
+    line = _one_failure_line(p)
+    assert line.startswith(f"report: cannot write {report}/") and "File too large" in line, line
+    assert _tree(report) == before
+    _no_temporaries(report)
+
+
+def test_a_report_file_that_cannot_be_written_leaves_no_temporary(tmp_path):
+    """Past `ulimit -f`, the copy of a run's CSV and the page itself fail with the file's
+    name and leave the old file and no half-written temporary beside it."""
+    import sys
+    src, dst = tmp_path / "big.csv", tmp_path / "report" / "runs" / "big.csv"
+    src.write_bytes(b"1,2\n" * 5000)
+    dst.parent.mkdir(parents=True)
+    dst.write_bytes(b"old\n")
+    code = f"""
+import resource, sys
+from pathlib import Path
+resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+from cosim.report.__main__ import _copy_if_changed, _write_text
+for f in (lambda: _copy_if_changed(Path({str(src)!r}), Path({str(dst)!r})),
+          lambda: _write_text(Path({str(dst.with_name('index.html'))!r}), "x" * 9000)):
+    try:
+        f()
+    except OSError as e:
+        print(e.filename, e.strerror)
+"""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=60)
+    assert p.stdout.splitlines() == [f"{dst} File too large",
+                                     f"{dst.with_name('index.html')} File too large"], p.stderr
+    assert sorted(x.name for x in dst.parent.iterdir()) == ["big.csv"]
+    assert dst.read_bytes() == b"old\n"

@@ -176,8 +176,10 @@ def save_png(fig, path: Path):
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)       # mkstemp's 0600 is for secrets, not pictures
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, OSError):      # a full disk, ulimit -f: name the picture, not tmp
+            raise OSError(e.errno, e.strerror, str(path)) from None
         raise
     finally:
         plt.close(fig)

@@ -10,14 +10,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
+from .files import write_atomic
 from .headlines import headlines
 from .page import write
 from .runs import load_run
@@ -41,23 +40,14 @@ FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 
 
 
 def _write_text(path: Path, text: str):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, FILE_MODE)
-    os.replace(tmp, path)
+    write_atomic(path, text.encode(), FILE_MODE)
 
 
 def _copy_if_changed(src: Path, dst: Path):
     """Copy src to dst (atomically, mode 0644) unless dst already holds the same bytes."""
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    if not dst.is_file() or dst.read_bytes() != src.read_bytes():
-        fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
-        os.close(fd)
-        shutil.copyfile(src, tmp)
-        os.chmod(tmp, FILE_MODE)
-        os.replace(tmp, dst)
+    data = src.read_bytes()
+    if not dst.is_file() or dst.read_bytes() != data:
+        write_atomic(dst, data, FILE_MODE)
     elif dst.stat().st_mode & 0o777 != FILE_MODE:
         os.chmod(dst, FILE_MODE)
 
@@ -245,8 +235,9 @@ def main(argv=None) -> int:
         return 2
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
-        print(f"report: cannot write {where}: {e.strerror or e}; the files written before "
-              "are complete (each written atomically), the rest were not", file=sys.stderr)
+        print(f"report: cannot write {where}: {e.strerror or e}; every file in {args.report} "
+              "is whole, the previous or the new one (each written atomically); run it again "
+              "when there is room", file=sys.stderr)
         return 1
     print(f"report: {page} (claims: {Path(args.report) / 'claims.md'})")
     return 0

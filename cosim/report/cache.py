@@ -8,8 +8,6 @@ cosim.runner.run (the one whole judged run) and the results writer of `cosim run
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -72,10 +70,8 @@ def is_current(scenario_file: Path, name: str, out_root) -> bool:
 
 
 def _write_atomic(path: Path, text: str):
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    from .files import write_atomic
+    write_atomic(path, text.encode())
 
 
 def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:

@@ -14,8 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -82,12 +80,8 @@ def working_ranges(cache_dir: Path, log=print) -> dict:
             pass
     log("  working range: bisection over phi0 for the four seed 000 controllers (~20 s)")
     ranges = {n: working_range(n) for n in RANGE_CONTROLLERS}
-    f.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".working_range.", dir=f.parent)
-    with os.fdopen(fd, "w") as out:
-        json.dump({"key": key, "ranges": ranges}, out, indent=1)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, f)
+    from .files import write_atomic
+    write_atomic(f, json.dumps({"key": key, "ranges": ranges}, indent=1).encode(), 0o644)
     return ranges
 
 
