@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 
 import pytest
@@ -34,7 +35,7 @@ def _refused(capsys, argv, words):
 DAMAGES = {
     "truncated json": ("json", lambda j, c: j[:100], "missing or unreadable"),
     "json list": ("json", lambda j, c: "[1, 2]", "not a results JSON"),
-    "json NaN": ("json", lambda j, c: j.replace('"stop_time": 1.0', '"stop_time": NaN'),
+    "json NaN": ("json", lambda j, c: re.sub(r'"stop_time": [0-9.]+', '"stop_time": NaN', j),
                  "missing or unreadable"),
     "csv field wrong type": ("json", lambda j, c: j.replace('"csv": {', '"csv": 5, "x": {'),
                              "csv field"),

@@ -409,3 +409,38 @@ for f in (lambda: _copy_if_changed(Path({str(src)!r}), Path({str(dst)!r})),
                                      f"{dst.with_name('index.html')} File too large"], p.stderr
     assert sorted(x.name for x in dst.parent.iterdir()) == ["big.csv"]
     assert dst.read_bytes() == b"old\n"
+
+
+def _damages():
+    from tests.test_hardening_files import DAMAGES
+    return DAMAGES
+
+
+@pytest.mark.parametrize("damage", sorted(_damages()))
+def test_damaged_results_are_run_again_or_left_out_never_a_traceback(damage, project, tmp_path):
+    """A truncated or NUL-filled CSV, a truncated JSON, a JSON list, NaN or wrong-typed
+    fields, a zeroed CSV: make report runs that scenario again; with --no-run it is left out
+    with one line (its figure says 'no results'), its files left as they are."""
+    import shutil as sh
+    from cosim.analysis.results_dir import damage as damage_of
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    _build(root)
+    which, fn, words = _damages()[damage]
+    res = root / "results"
+    j, c = res / "loop_a" / "loop_a.json", res / "loop_a" / "loop_a.csv"
+    target = j if which == "json" else c
+    whole = target.read_bytes()
+    target.write_text(fn(j.read_text(), c.read_text()))
+    broken = target.read_bytes()
+    assert broken != whole
+    page, logs = _build(root, run=False)
+    said = [x for x in logs if "loop_a" in x]
+    assert len(said) == 1 and said[0].startswith("  loop_a: left out: its results are damaged (")
+    assert words in said[0], said
+    text = page.read_text()
+    assert "runs/loop_a/" not in text and "runs/loop_b/loop_b.csv" in text
+    assert "no results for loop_a" in text and target.read_bytes() == broken
+    page, logs = _build(root)                            # make report: run again
+    assert "  ran loop_a" in logs and damage_of(res, "loop_a") is None
+    assert "runs/loop_a/loop_a.csv" in page.read_text()

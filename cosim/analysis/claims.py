@@ -138,7 +138,9 @@ def _stale(scenario_file: Path, name: str, out_root) -> bool:
         doc = json.loads(j.read_text())
     except ValueError:
         return True
-    return any("status" not in v for v in doc.get("expectations", []))
+    exps = doc.get("expectations", []) if isinstance(doc, dict) else None
+    return not isinstance(exps, list) or any(not isinstance(v, dict) or "status" not in v
+                                             for v in exps)
 
 
 def read_csv(name, out_root):
@@ -270,12 +272,13 @@ def _row(paper, names, v):
 
 
 def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS,
-                 skip_bad=False) -> list[dict]:
+                 skip_bad=False, only=None) -> list[dict]:
     """Every expectation of scenarios/*.yaml and scenarios/claims/*.yaml as a row (see the
     module docstring). run(scenario_file, out_root) runs a scenario whose results are missing
     or stale (cosim.runner.run_and_write); without it their rows say status "not_run". A
     scenario file that does not load raises ScenarioError (file:line), or with `skip_bad`
-    is left out (the report says so itself)."""
+    is left out (the report says so itself). `only`: the scenario names to read (the others,
+    e.g. results the report found damaged, are not read at all)."""
     scenarios_dir = Path(scenarios_dir)
     rows, available = [], {}
     for p in sorted(scenarios_dir.glob("*.yaml")):
@@ -285,6 +288,8 @@ def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS,
             if skip_bad:
                 continue
             raise
+        if only is not None and sc.name not in only:
+            continue
         if _stale(p, sc.name, out_root):
             if run is None:
                 rows += [{"paper": _paper_of(sc.paper), "scenarios": [sc.name],

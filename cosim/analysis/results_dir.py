@@ -32,6 +32,10 @@ class ResultsError(Exception):
     """The results folder cannot be used (one-line message)."""
 
 
+class NoUsableCSV(ResultsError):
+    """The last run recorded its failure and no CSV: whole results, of a failed run."""
+
+
 def check_out_root(out_root, writable: bool = False) -> Path:
     """The results root as a folder (created); a file in its place is a one-line error.
     With `writable`, a folder this process cannot write into (a read-only mount) or the
@@ -230,7 +234,7 @@ def read_checked(out_root, name: str):
                            "scenario")
     if not info:
         why = doc.get("failure") if isinstance(doc, dict) else None
-        raise ResultsError(f"{folder}: the last run has no usable CSV"
+        raise NoUsableCSV(f"{folder}: the last run has no usable CSV"
                            + (f" (it failed: {why})" if why else "") + "; rerun the scenario")
     try:
         with open(f, newline="") as fh:
@@ -251,6 +255,18 @@ def read_checked(out_root, name: str):
                            "rerun the scenario")
     _check_finals(f, header, data, doc.get("metrics"))
     return header, data
+
+
+def damage(out_root, name: str) -> str | None:
+    """Why results/<name>/ is damaged (read_checked's one line), or None: whole, absent, or
+    the record of a failed run."""
+    try:
+        read_checked(out_root, name)
+    except NoUsableCSV:
+        return None
+    except ResultsError as e:
+        return str(e)
+    return None
 
 
 def _no_constant(name):

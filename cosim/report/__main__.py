@@ -136,6 +136,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         log(f"  {ran} run, {sum(v == 'cached' for v in done.values())} up to date"
             + "".join(f"; {n}: {v}" for n, v in done.items() if v not in ("ran", "cached")))
     # a scenario that no longer loads is left out, whatever results it left behind
+    from ..analysis.results_dir import damage
     from ..scenario import load as load_scenario
     names = []
     for f in files:
@@ -144,6 +145,10 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         except ScenarioError as e:
             log(f"  {f.stem}: left out: the scenario no longer loads ({e}); its old results "
                 f"in {out_root}/{f.stem}/ are not shown")
+            continue
+        why = damage(out_root, f.stem)
+        if why:         # (make report ran it again if it could: see cache.is_current)
+            log(f"  {f.stem}: left out: its results are damaged ({why})")
             continue
         names.append(f.stem)
     docs = {}

@@ -63,6 +63,9 @@ def is_current(scenario_file: Path, name: str, out_root) -> bool:
     files = [d / f"{name}.csv", d / f"{name}.json", key_path(name, out_root)]
     if not all(f.is_file() for f in files):
         return False
+    from ..analysis.results_dir import damage
+    if damage(out_root, name):          # cut short, edited, not ours: run again
+        return False
     try:
         return files[2].read_text().strip() == content_key(scenario_file)
     except Exception:           # an unreadable scenario is never current

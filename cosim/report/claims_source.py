@@ -21,7 +21,7 @@ def claims_rows(out_root="results", scenario_names=None, scenarios_dir="scenario
     from ..analysis.claims import claims_table
     from ..runner import run_and_write
     rows = claims_table(out_root=out_root, run=run_and_write, scenarios_dir=Path(scenarios_dir),
-                        skip_bad=True)
+                        skip_bad=True, only=None if scenario_names is None else set(scenario_names))
     if scenario_names is not None:
         rows = [r for r in rows if set(r.get("scenarios") or []) <= set(scenario_names)]
     for r in rows:       # claims_table: expect = the claim's text, computed = the computation
