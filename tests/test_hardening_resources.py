@@ -133,6 +133,42 @@ def test_a_file_size_limit_is_one_line(tmp_path):
     assert len(errs) == 1 and "File too large" in errs[0], errs
 
 
+def test_a_file_size_limit_during_a_sweep_is_never_cached_as_the_points_result(tmp_path):
+    """`ulimit -f` during a sweep: the points whose FMU could not be extracted were cached as
+    'error' and a resume without the limit reused them (every point failed, exit 1). Now an
+    exhausted resource is never a point's result: the sweep stops in one line naming the
+    file, no temporary is left, and the same command without the limit gives the table of a
+    sweep that never met the limit."""
+    import csv
+    import resource
+    scen = _folder(tmp_path)
+    host = scen.parent
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    args = [sys.executable, "-m", "cosim", "sweep", str(scen), "--vary", "plant.y=0:1:30",
+            "--serial", "-q"]
+
+    def ulimit_f():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))
+    p = subprocess.run(args + ["--out", "r"], cwd=host, env=env, capture_output=True,
+                       text=True, timeout=120, preexec_fn=ulimit_f)
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    table = host / "r" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv"
+    assert p.stderr.splitlines()[-1] == (
+        f"sweep stopped: cannot write {table}: File too large; the points finished so far "
+        "are kept, run the same command again to resume")
+    assert not [q for q in (host / "r").rglob("*.tmp")]
+    p = subprocess.run(args + ["--out", "r"], cwd=host, env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    fresh = subprocess.run(args + ["--out", "fresh"], cwd=host, env=env, capture_output=True,
+                           text=True, timeout=120)
+    assert fresh.returncode == 0, fresh.stderr
+    with open(table, newline="") as f:
+        assert {r["status"] for r in csv.DictReader(f)} == {"ok"}
+    assert table.read_bytes() == \
+        (host / "fresh" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv").read_bytes()
+
+
 def _rezip(src: Path, dst: Path, change) -> None:
     """dst: src's members through change(name, data) -> data or None (left out), valid CRCs."""
     import zipfile

@@ -114,8 +114,12 @@ class PointStore:
             shutil.rmtree(f)        # our cache's own name: nothing else belongs there
         tmp = f.with_name(f".{f.name}.{os.getpid()}.tmp")
         enc = _encode(row)
-        tmp.write_text(json.dumps({"key": key, "sum": _digest(key, enc), "row": enc}))
-        os.replace(tmp, f)
+        try:
+            tmp.write_text(json.dumps({"key": key, "sum": _digest(key, enc), "row": enc}))
+            os.replace(tmp, f)
+        except OSError as e:    # a full disk, ulimit -f: no half point file left behind
+            tmp.unlink(missing_ok=True)
+            raise OSError(e.errno, e.strerror, str(f)) from None
 
 
 STATUSES = ("ok", "diverged", "failed", "error", "invalid")

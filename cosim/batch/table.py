@@ -48,8 +48,12 @@ def to_csv(rows: list[dict], cols: list[str]) -> str:
 
 def _atomic_write(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except OSError as e:        # a full disk, ulimit -f: no half file left, the file named
+        tmp.unlink(missing_ok=True)
+        raise OSError(e.errno, e.strerror, str(path)) from None
 
 
 def write(rows: list[dict], inputs: list[str], out_dir: Path, name: str) -> tuple[Path, Path]:

@@ -9,6 +9,7 @@ invalid (the value is not acceptable to the scenario, e.g. outside the FMU's min
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import math
 import os
@@ -86,11 +87,13 @@ def run_job(job: Job, blobs: dict) -> dict:
         else:           # a signal setting changes the plan itself: resolve this point's file
             plan, over = _plan(job, blobs), []
     except Exception as e:  # noqa: BLE001 - a bad point is a row, never a crash of the sweep
-        return _failed(row, "invalid", _why(e))
+        return _failed(row, "invalid", _why(e), e)
     try:
         res = base.run(over, job.summary) if reuse else _run(plan, job.engine)
     except Exception as e:  # noqa: BLE001 - an FMU error, a Zeno burst, anything: a row
-        return _failed(row, "error", _why(e))
+        if reuse:       # its instances are in an unknown state: the next point starts afresh
+            _drop_base(job)
+        return _failed(row, "error", _why(e), e)
     row["status"] = ("diverged" if res.diverged_at is not None else
                      "failed" if res.failure else "ok")
     row["diverged"] = res.diverged_at is not None
@@ -169,11 +172,24 @@ _local = threading.local()      # Sessions are not thread-safe: one cache per wo
 _KEEP = 8
 
 
+def _base_key(job: Job) -> tuple:
+    return (job.text, job.fmus, job.tables, repr(job.expect), job.engine)
+
+
+def _drop_base(job: Job) -> None:
+    old = getattr(_local, "bases", {}).pop(_base_key(job), None)
+    if old is not None and old.session is not None:
+        try:
+            old.session.close()
+        except Exception:  # noqa: BLE001 - a session that failed may not close cleanly
+            pass
+
+
 def _base(job: Job, blobs: dict) -> _Base:
     cache = getattr(_local, "bases", None)
     if cache is None:
         cache = _local.bases = {}
-    key = (job.text, job.fmus, job.tables, repr(job.expect), job.engine)
+    key = _base_key(job)
     if key not in cache:
         if len(cache) >= _KEEP:
             old = cache.pop(next(iter(cache)))
@@ -218,10 +234,28 @@ def _verdict_columns(row, verdicts, names=()):
         row[f"{name} holds"] = bool(v.get("holds"))
 
 
-def _failed(row, status, why):
+def _failed(row, status, why, cause: BaseException | None = None):
     row.update({"status": status, "diverged": False, "diverged_at": math.nan, "failure": why,
                 "passed": False})
+    if cause is not None and exhausted(cause):
+        row["_infra"] = True        # the machine's limit, not the point's result: never cached
     return row
+
+
+# a full disk, a quota, `ulimit -f`, no memory or file handles left
+_EXHAUSTED = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.ENOMEM, errno.EMFILE, errno.ENFILE}
+
+
+def exhausted(e: BaseException) -> bool:
+    """Whether `e`, or an error it was raised from (even `from None`), is an exhausted
+    resource of the machine rather than something about the point."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, MemoryError) or (isinstance(e, OSError) and e.errno in _EXHAUSTED):
+            return True
+        e = e.__cause__ or e.__context__
+    return False
 
 
 def _why(e: BaseException) -> str:
