@@ -276,6 +276,35 @@ def test_a_changed_table_file_is_not_served_from_the_cache(tmp_path):
         assert after[y] == pytest.approx(0.5 + (float(y) - 0.5) * math.exp(-8.0), rel=1e-6)
 
 
+def test_a_table_file_travels_with_the_points_to_a_worker_that_cannot_see_it(tmp_path,
+                                                                           monkeypatch):
+    """On a cluster the scenario's table file was not sent: every point was 'invalid' on a
+    worker of another machine. Here a worker whose files are elsewhere (the scenario's folder
+    gone, a fresh worker cache) runs the points from the jobs' bytes alone."""
+    import dataclasses
+    import math
+    import shutil
+    from cosim.batch import spec, sweep, worker
+    scen = _folder(tmp_path)
+    host = scen.parent
+    (host / "ref.csv").write_text("t,r\n0,1\n1,1\n")
+    scen.write_text(scen.read_text().replace(
+        "r: {step: {at: 0.5, before: 0, after: 0.0}, unit: rad}",
+        "r: {table: {file: ref.csv}, unit: rad}"))
+    monkeypatch.chdir(host)
+    jobs, blobs = sweep.plan_jobs(spec.from_args(str(scen), ["plant.y=1,2"]))
+    jobs = [dataclasses.replace(j, file=str(tmp_path / "elsewhere" / scen.name)) for j in jobs]
+    shutil.rmtree(host)                                  # nothing of the host is readable
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("COSIM_FMU_CACHE", str(tmp_path / "worker-cache"))
+    monkeypatch.setattr(worker, "_verified", set())
+    rows = worker.run_jobs(jobs, blobs)
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r.get("failure") for r in rows]
+    for r in rows:       # r = 1 from the table: x_inf = 1/2 (see the test above)
+        assert r["plant.x[1] final"] == pytest.approx(0.5 + (r["plant.y"] - 0.5) * math.exp(-8.0),
+                                                      rel=1e-6)
+
+
 def test_a_sweep_where_every_point_fails_exits_1(tmp_path):
     scen = _folder(tmp_path)
     # tau (plant.tau) must be > 0 in the FMU: every point is invalid

@@ -286,8 +286,11 @@ def test_sweeps_are_shown_from_their_folder_and_from_the_old_layout(project, tmp
     _sweep_left(root / "results" / "sweeps" / "other_sweep")
     old = _sweep_left(root / "results" / "old_sweep")
     (old / "old_sweep.parquet").write_bytes(b"PAR1")
-    # a folder of pictures that is neither a run nor a sweep is not taken for one
+    # a folder of pictures that is neither a run nor a sweep is not taken for one, nor the
+    # staging folder a killed writer left (kill -9 while writing)
     _sweep_left(root / "results" / "notes")
+    (_sweep_left(root / "results" / ".old_sweep.tmp-1-abc") / "points").mkdir()
+    _sweep_left(root / "results" / "sweeps" / ".other_sweep.tmp-1-abc")
     page, logs = _build(root, run=False)
     text = page.read_text()
     imgs = re.findall(r'<img src="([^"]+)"', text)
