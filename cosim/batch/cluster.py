@@ -291,7 +291,7 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
         else:
             n = local_workers(workers, log)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)
             client = Client(cluster)
             where = f"a local cluster of {n} worker{'s' if n > 1 else ''}"
     except ClusterError:
