@@ -65,7 +65,7 @@ def _path(arg: str) -> Path:
 def cmd_run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, write_failure, write_results
-    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_other
+    from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
     from .master import MasterError, load_plan
     from .runner import run
     from .scenario import ScenarioError
@@ -85,7 +85,7 @@ def cmd_run(args) -> int:
             continue
         name = plan.scenario.name
         try:
-            refuse_other(args.out, name, "run")        # a sweep's folder of the same name
+            refuse_old_sweep(args.out, name)   # an old-layout sweep's results/<name>/
         except ResultsError as e:
             print(e, file=sys.stderr)
             worst = max(worst, 2)
@@ -409,7 +409,7 @@ def _paper_layout(results, out_root, out) -> bool:
 
 def cmd_export_ssp(args) -> int:
     from .analysis.results_dir import check_out_root
-    from .buildcheck import archive_problem
+    from .fmi.integrity import archive_problem
     from .master import load_plan
     from .scenario import ScenarioError
     from .ssp import export_ssp

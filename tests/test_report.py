@@ -66,20 +66,25 @@ def project(tmp_path_factory):
     for name, k in (("loop_a", 2), ("loop_b", 4)):
         (sc / f"{name}.yaml").write_text(LOOP.format(name=name, k=k, lag=lag, gain=gain))
     (sc / "figures" / "seed002.yaml").write_text(textwrap.dedent(FIGURE))
-    sweep = root / "results" / "gain_sweep"          # what a sweep leaves: a picture, a table
-    sweep.mkdir(parents=True)
+    _sweep_left(root / "results" / "sweeps" / "gain_sweep")
+    (sc / "sweeps").mkdir()
+    for n in ("gain_sweep", "other_sweep"):       # declared; only gain_sweep has results
+        (sc / "sweeps" / f"{n}.yaml").write_text(f"sweep: {{name: {n}}}\n")
+    return root
+
+
+def _sweep_left(folder: Path) -> Path:
+    """What a sweep leaves in its folder: a picture and a table."""
+    folder.mkdir(parents=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(3, 2))
     ax.plot([1, 2, 4], [0.8, 0.5, 0.3], "o-")
-    fig.savefig(sweep / "gain_sweep.png", metadata={"Software": None})
+    fig.savefig(folder / f"{folder.name}.png", metadata={"Software": None})
     plt.close(fig)
-    (sweep / "gain_sweep.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
-    (sc / "sweeps").mkdir()
-    for n in ("gain_sweep", "other_sweep"):       # declared; only gain_sweep has results
-        (sc / "sweeps" / f"{n}.yaml").write_text(f"sweep: {{name: {n}}}\n")
-    return root
+    (folder / f"{folder.name}.csv").write_text("k,settling_time\n1,0.8\n2,0.5\n4,0.3\n")
+    return folder
 
 
 def _build(root, **kw):
@@ -109,7 +114,7 @@ def test_the_report_holds_the_claims_the_figures_and_the_files(project):
     assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png"]
     assert (project / "report" / imgs[0]).stat().st_size > 20_000
     assert (project / "report" / imgs[1]).read_bytes() == \
-        (project / "results/gain_sweep/gain_sweep.png").read_bytes()
+        (project / "results/sweeps/gain_sweep/gain_sweep.png").read_bytes()
     # self-contained: every link points inside report/ (copies beside the page)
     assert 'href="sweeps/gain_sweep/gain_sweep.csv"' in text
     assert 'href="runs/loop_a/loop_a.csv"' in text and 'href="runs/loop_b/loop_b.json"' in text
@@ -273,3 +278,176 @@ def test_a_report_that_cannot_be_written_says_so_in_one_line(project, tmp_path, 
                "--no-run"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1 and len(err) == 1 and "report: cannot write" in err[0], err
+
+
+def test_sweeps_are_shown_from_their_folder_and_from_the_old_layout(project, tmp_path):
+    """results/sweeps/<name>/ is where sweeps write; a sweep written before that, in
+    results/<name>/ with its Parquet, is still shown (with a note); every sweep is shown
+    when none is missing too."""
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    _sweep_left(root / "results" / "sweeps" / "other_sweep")
+    old = _sweep_left(root / "results" / "old_sweep")
+    (old / "old_sweep.parquet").write_bytes(b"PAR1")
+    # a folder of pictures that is neither a run nor a sweep is not taken for one, nor the
+    # staging folder a killed writer left (kill -9 while writing)
+    _sweep_left(root / "results" / "notes")
+    (_sweep_left(root / "results" / ".old_sweep.tmp-1-abc") / "points").mkdir()
+    _sweep_left(root / "results" / "sweeps" / ".other_sweep.tmp-1-abc")
+    page, logs = _build(root, run=False)
+    text = page.read_text()
+    imgs = re.findall(r'<img src="([^"]+)"', text)
+    assert imgs == ["figures/fig_loop.png", "sweeps/gain_sweep/gain_sweep.png",
+                    "sweeps/other_sweep/other_sweep.png", "sweeps/old_sweep/old_sweep.png"]
+    assert "Not run yet" not in text and 'href="sweeps/old_sweep/old_sweep.parquet"' in text
+    assert [x for x in logs if "old_sweep" in x] == [
+        f"  {root / 'results' / 'old_sweep'}/: the sweep 'old_sweep' as written before sweeps "
+        f"moved to {root / 'results' / 'sweeps'}/; shown as it is (move it there, or run the "
+        "sweep again: it reuses the points)"]
+
+
+# Exhausted resources during `make report` (python -m cosim.report): a full disk and a
+# file-size limit (`ulimit -f`). Both are injected from outside the process, as a user's
+# machine would: a small tmpfs filled to the last byte, RLIMIT_FSIZE set before exec.
+
+def _report_cmd(root: Path, report: Path, *more):
+    import sys
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    return [sys.executable, "-m", "cosim.report", "--out", str(root / "results"),
+            "--report", str(report), *more], env
+
+
+def _one_failure_line(p) -> str:
+    errs = [x for x in p.stderr.splitlines() if x.strip()]
+    assert p.returncode == 1 and "Traceback" not in p.stderr + p.stdout, (p.returncode, p.stderr)
+    assert len(errs) == 1, errs
+    return errs[0]
+
+
+def _no_temporaries(report: Path):
+    left = [p for p in report.rglob("*") if p.name.startswith(".")]
+    assert left == [], left
+
+
+def test_a_full_disk_during_the_report_is_one_line_and_keeps_the_last_report(project, tmp_path):
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8m", "tmpfs", str(mnt)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({r.stderr.strip()})")
+    try:
+        report = mnt / "report"
+        cmd, env = _report_cmd(root, report)
+        p = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        before = _tree(report)
+        assert "index.html" in before and "figures/fig_loop.png" in before
+        with open(mnt / "filler", "wb") as f:          # the disk filled to the last byte
+            try:
+                while True:
+                    f.write(b"\0" * 65536)
+                    f.flush()
+            except OSError:
+                pass
+        p = subprocess.run(cmd + ["--no-run"], cwd=root, env=env, capture_output=True,
+                           text=True, timeout=300)
+        line = _one_failure_line(p)
+        assert line.startswith(f"report: cannot write {report}/") and \
+            "No space left on device" in line, line
+        assert _tree(report) == before                  # the last report, whole
+        _no_temporaries(report)
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+def test_a_file_size_limit_during_the_report_is_one_line_and_keeps_the_last_report(project,
+                                                                                  tmp_path):
+    import resource
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    report = tmp_path / "report"
+    cmd, env = _report_cmd(root, report)
+    p = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    before = _tree(report)
+    limit = 20000                                        # below the figure's size
+    assert max(len(v) for v in before.values()) > limit
+
+    def ulimit_f():                                      # `ulimit -f` in the child only
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    p = subprocess.run(cmd + ["--no-run"], cwd=root, env=env, capture_output=True, text=True,
+                       timeout=300, preexec_fn=ulimit_f)
+    line = _one_failure_line(p)
+    assert line.startswith(f"report: cannot write {report}/") and "File too large" in line, line
+    assert _tree(report) == before
+    _no_temporaries(report)
+
+
+def test_a_report_file_that_cannot_be_written_leaves_no_temporary(tmp_path):
+    """Past `ulimit -f`, the copy of a run's CSV and the page itself fail with the file's
+    name and leave the old file and no half-written temporary beside it."""
+    import sys
+    src, dst = tmp_path / "big.csv", tmp_path / "report" / "runs" / "big.csv"
+    src.write_bytes(b"1,2\n" * 5000)
+    dst.parent.mkdir(parents=True)
+    dst.write_bytes(b"old\n")
+    code = f"""
+import resource, sys
+from pathlib import Path
+resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+from cosim.report.__main__ import _copy_if_changed, _write_text
+for f in (lambda: _copy_if_changed(Path({str(src)!r}), Path({str(dst)!r})),
+          lambda: _write_text(Path({str(dst.with_name('index.html'))!r}), "x" * 9000)):
+    try:
+        f()
+    except OSError as e:
+        print(e.filename, e.strerror)
+"""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=60)
+    assert p.stdout.splitlines() == [f"{dst} File too large",
+                                     f"{dst.with_name('index.html')} File too large"], p.stderr
+    assert sorted(x.name for x in dst.parent.iterdir()) == ["big.csv"]
+    assert dst.read_bytes() == b"old\n"
+
+
+def _damages():
+    from tests.test_hardening_files import DAMAGES
+    return DAMAGES
+
+
+@pytest.mark.parametrize("damage", sorted(_damages()))
+def test_damaged_results_are_run_again_or_left_out_never_a_traceback(damage, project, tmp_path):
+    """A truncated or NUL-filled CSV, a truncated JSON, a JSON list, NaN or wrong-typed
+    fields, a zeroed CSV: make report runs that scenario again; with --no-run it is left out
+    with one line (its figure says 'no results'), its files left as they are."""
+    import shutil as sh
+    from cosim.analysis.results_dir import damage as damage_of
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    _build(root)
+    which, fn, words = _damages()[damage]
+    res = root / "results"
+    j, c = res / "loop_a" / "loop_a.json", res / "loop_a" / "loop_a.csv"
+    target = j if which == "json" else c
+    whole = target.read_bytes()
+    target.write_text(fn(j.read_text(), c.read_text()))
+    broken = target.read_bytes()
+    assert broken != whole
+    page, logs = _build(root, run=False)
+    said = [x for x in logs if "loop_a" in x]
+    assert len(said) == 1 and said[0].startswith("  loop_a: left out: its results are damaged (")
+    assert words in said[0], said
+    text = page.read_text()
+    assert "runs/loop_a/" not in text and "runs/loop_b/loop_b.csv" in text
+    assert "no results for loop_a" in text and target.read_bytes() == broken
+    page, logs = _build(root)                            # make report: run again
+    assert "  ran loop_a" in logs and damage_of(res, "loop_a") is None
+    assert "runs/loop_a/loop_a.csv" in page.read_text()

@@ -10,15 +10,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from ..interrupt import Interrupted
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
+from .files import write_atomic
 from .headlines import headlines
 from .page import write
 from .runs import load_run
@@ -42,23 +41,14 @@ FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 
 
 
 def _write_text(path: Path, text: str):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, FILE_MODE)
-    os.replace(tmp, path)
+    write_atomic(path, text.encode(), FILE_MODE)
 
 
 def _copy_if_changed(src: Path, dst: Path):
     """Copy src to dst (atomically, mode 0644) unless dst already holds the same bytes."""
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    if not dst.is_file() or dst.read_bytes() != src.read_bytes():
-        fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
-        os.close(fd)
-        shutil.copyfile(src, tmp)
-        os.chmod(tmp, FILE_MODE)
-        os.replace(tmp, dst)
+    data = src.read_bytes()
+    if not dst.is_file() or dst.read_bytes() != data:
+        write_atomic(dst, data, FILE_MODE)
     elif dst.stat().st_mode & 0o777 != FILE_MODE:
         os.chmod(dst, FILE_MODE)
 
@@ -84,25 +74,41 @@ def copy_run_files(out_root: Path, names, report_dir: Path) -> dict[str, list[Pa
     return out
 
 
-def sweeps(out_root: Path, scenario_names, report_dir: Path):
-    """results/<sweep>/*.png of directories that are not a scenario's, copied into report/."""
+def sweep_folders(out_root: Path) -> dict[str, Path]:
+    """{sweep: its folder}: results/sweeps/<name>/, and a sweep written before sweeps had a
+    folder of their own (results/<name>/ with its points/ or Parquet) where no newer one of
+    that name exists, so that old results stay readable."""
+    from ..analysis.results_dir import SWEEPS, old_sweep
+    root, found = Path(out_root), {}
+    for base, pick in ((root / SWEEPS, lambda d: True),
+                       (root, lambda d: old_sweep(root, d.name) is not None)):
+        for d in sorted(base.iterdir()) if base.is_dir() else []:
+            if d.is_dir() and not d.name.startswith(".") and d.name not in found and pick(d):
+                found[d.name] = d
+    return found
+
+
+def sweeps(out_root: Path, report_dir: Path, log=print):
+    """The sweeps' pictures and tables (see sweep_folders), copied into report/sweeps/."""
     found = []
-    for d in sorted(p for p in Path(out_root).iterdir() if p.is_dir()) if Path(out_root).is_dir() else []:
-        if d.name in scenario_names:
-            continue
+    for name, d in sweep_folders(out_root).items():
         pngs = sorted(d.glob("*.png"))       # the sweep's pictures, not its per-point files
         if not pngs:
             continue
+        if d.parent == Path(out_root):
+            log(f"  {d}/: the sweep {name!r} as written before sweeps moved to "
+                f"{Path(out_root) / 'sweeps'}/; shown as it is (move it there, or run the "
+                "sweep again: it reuses the points)")
         copies, data = [], []
         for p in pngs:
-            dst = report_dir / "sweeps" / d.name / p.name
+            dst = report_dir / "sweeps" / name / p.name
             _copy_if_changed(p, dst)
             copies.append(dst)
         for f in sorted(f for f in d.iterdir() if f.suffix in (".csv", ".json", ".parquet")):
-            dst = report_dir / "sweeps" / d.name / f.name     # the table travels with it
+            dst = report_dir / "sweeps" / name / f.name     # the table travels with it
             _copy_if_changed(f, dst)
             data.append(dst)
-        found.append((d.name, copies, data))
+        found.append((name, copies, data))
     kept = {c for _, copies, data in found for c in copies + data}
     for old in (report_dir / "sweeps").rglob("*") if (report_dir / "sweeps").is_dir() else []:
         if old.is_file() and old not in kept:
@@ -114,7 +120,8 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
     """The committed sweeps (scenarios/sweeps/*.yaml) with no pictures in results/ yet."""
     sweeps_dir = Path(scenarios_dir) / "sweeps"
     names = sorted(p.stem for p in sweeps_dir.glob("*.yaml")) if sweeps_dir.is_dir() else []
-    return [n for n in names if not list((Path(out_root) / n).glob("*.png"))]
+    have = sweep_folders(out_root)
+    return [n for n in names if n not in have or not list(have[n].glob("*.png"))]
 
 
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
@@ -132,6 +139,7 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         log(f"  {ran} run, {sum(v == 'cached' for v in done.values())} up to date"
             + "".join(f"; {n}: {v}" for n, v in done.items() if v not in ("ran", "cached")))
     # a scenario that no longer loads is left out, whatever results it left behind
+    from ..analysis.results_dir import damage
     from ..scenario import load as load_scenario
     names = []
     for f in files:
@@ -140,6 +148,10 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
         except ScenarioError as e:
             log(f"  {f.stem}: left out: the scenario no longer loads ({e}); its old results "
                 f"in {out_root}/{f.stem}/ are not shown")
+            continue
+        why = damage(out_root, f.stem)
+        if why:         # (make report ran it again if it could: see cache.is_current)
+            log(f"  {f.stem}: left out: its results are damaged ({why})")
             continue
         names.append(f.stem)
     if run if margins is None else margins:
@@ -191,10 +203,10 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     fmus = [(p.stem, cache.fmu_guid(p), cache._sha(p)) for p in used if p.is_file()]
     absent = missing_sweeps(out_root, scenarios_dir)
     if absent:
-        log(f"  sweeps not in {out_root}/ yet: {', '.join(absent)}; `make sweeps` adds them "
+        log(f"  sweeps not in {out_root / 'sweeps'}/ yet: {', '.join(absent)}; `make sweeps` adds them "
             f"(a minute or two on 2 cores), then `make report` shows them")
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
-    page, md = write(report_dir, papers, sweeps(out_root, set(names), report_dir), versions(),
+    page, md = write(report_dir, papers, sweeps(out_root, report_dir, log), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,
                      margins={n: d["summary"] for n, d in stored.items()})
     _write_text(report_dir / "index.html", page)
@@ -267,8 +279,9 @@ def main(argv=None) -> int:
         return 130
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
-        print(f"report: cannot write {where}: {e.strerror or e}; the files written before "
-              "are complete (each written atomically), the rest were not", file=sys.stderr)
+        print(f"report: cannot write {where}: {e.strerror or e}; every file in {args.report} "
+              "is whole, the previous or the new one (each written atomically); run it again "
+              "when there is room", file=sys.stderr)
         return 1
     print(f"report: {page} (claims: {Path(args.report) / 'claims.md'})")
     return 0
