@@ -159,3 +159,35 @@ def test_refusals_say_what_is_wrong(fmu):
             s.advance(0.01)
         assert any("set by the session" in e for _, e in s.result().events)
     _ = MasterError
+
+
+def test_a_session_whose_instances_failed_to_open_starts_afresh(fmu, monkeypatch):
+    """The first instantiation fails half-way (here: after the instances exist, as a full
+    disk while extracting would): the Session keeps no half-opened master, and the next
+    run() and start() work and equal a fresh Session's run bit for bit."""
+    from cosim.master import engine
+    for f in ("dip_payload", "dip_payload_lqr"):
+        fmu(f)
+    plan = load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")
+    real_open, calls = engine.Master.open, []
+
+    def open_then_fail(self):
+        real_open(self)
+        if not calls:
+            calls.append(1)
+            raise OSError(28, "No space left on device")
+    monkeypatch.setattr(engine.Master, "open", open_then_fail)
+    with Session(plan) as s:
+        with pytest.raises(OSError):
+            s.run()
+        assert s._master is None
+        again = s.run()
+        s.start()
+        while not s.done:
+            s.advance(0.5)
+        stepped = s.result()
+    monkeypatch.setattr(engine.Master, "open", real_open)
+    with Session(plan) as fresh:
+        ref = fresh.run()
+    _equal(again, ref)
+    _equal(stepped, ref)

@@ -104,6 +104,20 @@ class Session:
             out[name] = new
         return out
 
+    def _open(self):
+        """Instantiate the FMUs; kept only once every one opened (a half-opened master,
+        e.g. after a full disk while extracting, is closed and never reused)."""
+        m = Master(self.plan, self.progress, self.engine)
+        try:
+            m.open()
+        except BaseException:
+            try:
+                m.close()
+            except Exception:
+                pass
+            raise
+        self._master, self._used = m, False
+
     # -- runs --------------------------------------------------------------------------
     def run(self, overrides=None, signals=None) -> Result:
         """One run. `overrides`: {"comp.var": value} or [(Var or "comp.var", value), ...],
@@ -118,9 +132,7 @@ class Session:
         self._close_steps()
         self._final = None
         if self._master is None:
-            self._master = Master(self.plan, self.progress, self.engine)
-            self._master.open()
-            self._used = False
+            self._open()
         m = self._master
         try:
             m.use_signals(sigs)
@@ -148,9 +160,7 @@ class Session:
         sigs = self._signals(signals)
         self._start_args = (overrides, signals)
         if self._master is None:
-            self._master = Master(self.plan, self.progress, self.engine)
-            self._master.open()
-            self._used = False
+            self._open()
         m = self._master
         try:
             m.use_signals(sigs)
