@@ -456,3 +456,56 @@ def test_wrong_3_0_calls_return_an_error_and_never_crash(fmu3, tmp_path):
                           C.byref(t)) == 0 and abs(t.value - 0.1) < 1e-15
     lib.fmi3FreeInstance(inst)
     lib.fmi3FreeInstance(None)
+
+
+def test_3_0_messages_name_the_3_0_functions(fmu3, tmp_path):
+    """The shared core words its messages with its 2.0 names; a 3.0 importer reads the 3.0
+    function it called (fmusim showed 'fmi2SetReal: parameter m1 ...' from the 3.0 trlm)."""
+    import ctypes as C
+    path = fmu3("trlm")
+    with zipfile.ZipFile(path) as z:
+        z.extractall(tmp_path)
+    md = read_model_description(str(path))
+    v = {x.name: x.valueReference for x in md.modelVariables}
+    lib = C.CDLL(str(tmp_path / "binaries" / "x86_64-linux" / "trlm.so"))
+    P, D, S, B = C.c_void_p, C.c_double, C.c_size_t, C.c_bool
+    for name, args in {"fmi3DoStep": [P, D, D, B, P, P, P, P],
+                       "fmi3SetFloat64": [P, P, S, P, S],
+                       "fmi3EnterInitializationMode": [P, B, D, D, B, D],
+                       "fmi3ExitInitializationMode": [P], "fmi3GetFMUState": [P, P],
+                       "fmi3SetFMUState": [P, P], "fmi3FreeFMUState": [P, P],
+                       "fmi3FreeInstance": [P],
+                       "fmi3InstantiateCoSimulation": [C.c_char_p, C.c_char_p, C.c_char_p, B, B,
+                                                       B, B, P, S, P, P, P]}.items():
+        getattr(lib, name).argtypes = args
+    lib.fmi3InstantiateCoSimulation.restype = P
+    messages = []
+    LOG = C.CFUNCTYPE(None, P, C.c_int, C.c_char_p, C.c_char_p)
+    log = LOG(lambda env, st, cat, msg: messages.append((st, msg.decode())))
+    inst = lib.fmi3InstantiateCoSimulation(b"t", md.guid.encode(), None, False, True, False,
+                                           False, None, 0, None, C.cast(log, P), None)
+    assert inst
+    b = (C.c_bool * 3)()
+    t = C.c_double()
+    assert lib.fmi3DoStep(inst, 0.0, 0.1, True, C.byref(b, 0), C.byref(b, 1), C.byref(b, 2),
+                          C.byref(t)) == 3
+    assert messages[-1] == (3, "fmi3DoStep: not allowed in Instantiated (Co-Simulation)")
+    vr = (C.c_uint * 1)(v["m1"])
+    assert lib.fmi3SetFloat64(inst, vr, 1, (C.c_double * 1)(-1.0), 1) == 3
+    assert messages[-1] == (3, "fmi3SetFloat64: parameter m1 must be > 0 kg, got -1")
+    assert lib.fmi3EnterInitializationMode(inst, False, 0.0, 1.0, True, 0.5) == 3
+    assert messages[-1] == (3, "fmi3EnterInitializationMode: stopTime 0.5 is before "
+                               "startTime 1")
+    assert lib.fmi3EnterInitializationMode(inst, False, 0.0, 0.0, False, 0.0) == 0
+    assert lib.fmi3ExitInitializationMode(inst) == 0
+    assert lib.fmi3SetFMUState(inst, C.cast(C.pointer(C.c_double(1.0)), P)) == 3
+    assert messages[-1][1].startswith("fmi3SetFMUState: not a state made by this instance's "
+                                      "fmi3GetFMUState or fmi3DeserializeFMUState"), messages[-1]
+    state = P()
+    assert lib.fmi3GetFMUState(inst, C.byref(state)) == 0
+    # the state itself instead of its address, as fmusim passes it: freed, with a warning
+    assert lib.fmi3FreeFMUState(inst, state) == 0
+    assert messages[-1][0] == 1 and messages[-1][1].startswith(
+        "fmi3FreeFMUState: given the FMU state itself"), messages[-1]
+    assert not [m for _, m in messages if "fmi2" in m], messages
+    lib.fmi3FreeInstance(inst)

@@ -31,6 +31,56 @@ static const char *kind_name(int type) {
     return type == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation";
 }
 
+/* The core's messages name its 2.0 functions ("fmi2SetReal: parameter m1 must be > 0 kg");
+ * a 3.0 importer called the 3.0 ones, so every fmi2 name in a message becomes the 3.0 name
+ * of that call: the renamed ones from this table, the others fmi2X -> fmi3X with FMUstate
+ * spelt FMUState. */
+static const char *const RENAMED_3_0[][2] = {
+    {"fmi2SetReal", "fmi3SetFloat64"}, {"fmi2GetReal", "fmi3GetFloat64"},
+    {"fmi2SetInteger", "fmi3SetInt32"}, {"fmi2GetInteger", "fmi3GetInt32"},
+    {"fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"},
+    {"fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"},
+    {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
+    {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
+    {"fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives"},
+};
+
+static int name_char(char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9');
+}
+
+static void names_3_0(const char *in, char *out, size_t n) {
+    size_t j = 0, len, k;
+    const char *p = in;
+    while (*p && j + 1 < n) {
+        if (strncmp(p, "fmi2", 4) != 0 || (p > in && name_char(p[-1]))) {
+            out[j++] = *p++;
+            continue;
+        }
+        for (len = 4; name_char(p[len]); len++) {}
+        for (k = 0; k < sizeof RENAMED_3_0 / sizeof RENAMED_3_0[0]; k++)
+            if (strlen(RENAMED_3_0[k][0]) == len && strncmp(p, RENAMED_3_0[k][0], len) == 0)
+                break;
+        if (k < sizeof RENAMED_3_0 / sizeof RENAMED_3_0[0]) {
+            const char *r = RENAMED_3_0[k][1];
+            while (*r && j + 1 < n) out[j++] = *r++;
+        } else {
+            size_t i;
+            for (i = 0; i < len && j + 1 < n; i++) {
+                if (i + 8 <= len && strncmp(p + i, "FMUstate", 8) == 0) {
+                    const char *r = "FMUState";
+                    while (*r && j + 1 < n) out[j++] = *r++;
+                    i += 7;
+                } else {
+                    out[j++] = i == 3 ? '3' : p[i];
+                }
+            }
+        }
+        p += len;
+    }
+    out[j] = 0;
+}
+
 static fmi3Status refuse(fmi3Instance inst, const char *fn, const char *why) {
     Instance *c = F3(inst);
     if (!c) return fmi3Error;

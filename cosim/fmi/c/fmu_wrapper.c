@@ -147,6 +147,10 @@ static void escape_percent(const char *in, char *out, size_t n) {
     out[j] = 0;
 }
 
+#if FMI_VERSION == 3
+static void names_3_0(const char *in, char *out, size_t n);
+#endif
+
 static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ...) {
     char buf[1024], msg[2048];
     const char *category = LOG_NAMES[cat == LOG_EVENTS ? 0 : cat == LOG_WARNING ? 1 :
@@ -159,8 +163,11 @@ static void logmsg(Instance *c, fmi2Status st, unsigned cat, const char *fmt, ..
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
 #if FMI_VERSION == 3
-    (void)msg;
-    if (c->log3) c->log3(c->env, (fmi3Status)st, category, buf);  /* plain text in 3.0 */
+    /* plain text in 3.0, naming the 3.0 functions the importer called (fmi3_functions.c) */
+    if (c->log3) {
+        names_3_0(buf, msg, sizeof msg);
+        c->log3(c->env, (fmi3Status)st, category, msg);
+    }
 #else
     if (!c->logger) return;
     escape_percent(buf, msg, sizeof msg);
