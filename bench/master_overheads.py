@@ -21,6 +21,12 @@ co-simulation-only loop, kernel.c cs_only):
   two affine CS FMUs: 0.32 us/step without the loop, the loop adds 0.42 us/step
 The same commit at 21:25 on a slower moment of the host: trivial 4.2x (0.040 / 0.010 us),
 advance 4.12 us (whole run 2.73 us/step, 1.51x), the loop adds 0.62 us/step.
+
+Measured 2026-12-23 15:23 UTC, a fresh 2-core machine, quiet (nothing else running), best
+of 5, with the loop Jacobian from directional derivatives:
+  trivial CS FMU: master 0.016 us/step, bare C loop reading the output 0.007 us -> 2.41x
+  CS trlm: whole run 1.02 us/step; Session.advance(1 ms) 1.44 us/call (1.41x)
+  two affine CS FMUs: 0.19 us/step without the loop, the loop adds 0.15 us/step
 """
 from __future__ import annotations
 
