@@ -434,6 +434,11 @@ def cmd_export_ssp(args) -> int:
         for w in warnings:
             print(f"warning: {_path(arg)}: {w}", file=sys.stderr)
         print(path)
+        if args.fmucontainer:
+            from .ssp.fmucontainer import write_container_description
+            desc = write_container_description(path, plan)
+            print(f"{desc} (then: fmucontainer -container {desc.name} -fmu-directory "
+                  f"{desc.parent})")
     return rc
 
 
@@ -502,6 +507,10 @@ def main(argv=None) -> int:
     ex = sub.add_parser("export-ssp", help="write results/<name>/<name>.ssp (SSP 1.0) of a scenario")
     ex.add_argument("scenarios", nargs="+")
     ex.add_argument("--out", default="results")
+    ex.add_argument("--fmucontainer", action="store_true",
+                    help="also write results/<name>/fmucontainer/: fmucontainer's JSON "
+                    "description with the initial states as start values (its SSP reader "
+                    "skips the bindings), beside the archive's FMUs")
     ex.set_defaults(fn=cmd_export_ssp)
     args = ap.parse_args(argv)
     from .analysis.results_dir import ResultsError

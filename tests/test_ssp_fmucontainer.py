@@ -6,9 +6,10 @@ feedback (the container's default PARALLEL mode exchanges Jacobi, like libcosim:
 
 fmucontainer 2.0's SSP reader takes the SSD's Components and Connections only: it skips the
 ParameterBindings, so a container built from the .ssp itself starts from rest (asserted
-below). The container is therefore built from fmucontainer's JSON description written from
-the same archive (read with fmpy's SSD reader): its FMUs, its connections and its bindings as
-`start` values (y_start, theta_start, phi_start, m3, r[1])."""
+below). `export-ssp --fmucontainer` therefore also writes fmucontainer's JSON
+description of the same archive (cosim/ssp/fmucontainer.py: its FMUs, connections, and its
+bindings as `start` values: y_start, theta_start, phi_start, m3, r[1]); the container is
+built from that, through the command line as a user would."""
 from __future__ import annotations
 
 import json
@@ -51,33 +52,6 @@ def exported(tmp_path_factory):
     return path, run_scenario(p, progress=False, analyse=False)
 
 
-def _unpack(ssp: Path, folder: Path) -> dict[str, str]:
-    """The archive's FMUs into `folder`; {component: FMU file name}."""
-    from fmpy.ssp.ssd import read_ssd
-    folder.mkdir()
-    with zipfile.ZipFile(ssp) as z:
-        for name in z.namelist():
-            if name.startswith("resources/") and name.endswith(".fmu"):
-                (folder / Path(name).name).write_bytes(z.read(name))
-    return {c.name: Path(c.source).name for c in read_ssd(str(ssp)).system.elements}
-
-
-def container_description(ssp: Path, folder: Path) -> dict:
-    """fmucontainer's JSON description of the archive: FMUs, links, bindings as start values,
-    the recorded SIGNALS as outputs named like our labels."""
-    from fmpy.ssp.ssd import read_ssd
-    files = _unpack(ssp, folder)
-    system = read_ssd(str(ssp)).system
-    links = [[files[c.startElement], c.startConnector, files[c.endElement], c.endConnector]
-             for c in system.connections]
-    starts = [[files[comp.name], p.name, str(p.value)]
-              for comp in system.elements for pb in comp.parameterBindings
-              for ps in pb.parameterValues for p in ps.parameters]
-    outputs = [[files[lab.split(".")[0]], lab.split(".", 1)[1], lab] for lab in SIGNALS]
-    return {"name": "dip_container.fmu", "step_size": STEP, "fmu": sorted(set(files.values())),
-            "link": links, "output": outputs, "start": starts}
-
-
 def _fmucontainer(folder: Path, description: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(FMUCONTAINER), "-container", description, "-fmu-directory",
                            str(folder)], cwd=folder, capture_output=True, text=True,
@@ -86,14 +60,21 @@ def _fmucontainer(folder: Path, description: str) -> subprocess.CompletedProcess
 
 def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported, tmp_path):
     ssp, ours = exported
-    folder = tmp_path / "fmus"
-    desc = container_description(ssp, folder)
+    scen = ssp.parent.parent / "dip_lqr_ic1_cs.yaml"
+    out = tmp_path / "results"
+    done = subprocess.run([sys.executable, "-m", "cosim", "export-ssp", "--out", str(out),
+                           "--fmucontainer", str(scen)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    folder = out / "dip_lqr_ic1_cs" / "fmucontainer"
+    assert f"fmucontainer -container dip_lqr_ic1_cs.json -fmu-directory {folder}" in done.stdout
+    desc = json.loads((folder / "dip_lqr_ic1_cs.json").read_text())
     assert ["dip_payload.fmu", "theta_start", "0.1"] in desc["start"]
     assert len(desc["link"]) == 7                      # x[1..6] -> ctrl, u[1] -> plant
-    (folder / "dip.json").write_text(json.dumps(desc, indent=1))
-    done = _fmucontainer(folder, "dip.json")
+    assert {lab for _, _, lab in desc["output"]} >= set(SIGNALS)
+    done = _fmucontainer(folder, "dip_lqr_ic1_cs.json")
     assert done.returncode == 0, done.stdout + done.stderr
-    fmu = folder / "dip_container.fmu"
+    fmu = folder / "dip_lqr_ic1_cs_container.fmu"
     res = simulate_fmu(str(fmu), stop_time=STOP, step_size=STEP, output_interval=STEP,
                        output=SIGNALS)
     assert (res["plant.x[1]"][0], res["plant.x[2]"][0], res["plant.x[3]"][0]) == (0.1, 0.1, -0.1)
