@@ -431,12 +431,23 @@ def cmd_export_ssp(args) -> int:
             print(e, file=sys.stderr)
             rc = 2
             continue
+        except OSError as e:          # a full disk, a quota, ulimit -f: the old archive stays
+            print(f"{_path(arg)}: the archive could not be written ({e.strerror or e}); "
+                  "an earlier one is unchanged", file=sys.stderr)
+            rc = max(rc, 1)
+            continue
         for w in warnings:
             print(f"warning: {_path(arg)}: {w}", file=sys.stderr)
         print(path)
         if args.fmucontainer:
             from .ssp.fmucontainer import write_container_description
-            desc = write_container_description(path, plan)
+            try:
+                desc = write_container_description(path, plan)
+            except OSError as e:
+                print(f"{path}: fmucontainer's description could not be written "
+                      f"({e.strerror or e})", file=sys.stderr)
+                rc = max(rc, 1)
+                continue
             print(f"{desc} (then: fmucontainer -container {desc.name} -fmu-directory "
                   f"{desc.parent})")
     return rc

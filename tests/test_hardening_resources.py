@@ -285,3 +285,30 @@ def test_a_broken_fmu_binary_is_shown_as_failed_and_outputs_stay_put(tmp_path):
     assert "Traceback" not in s.stderr, s.stderr
     assert (host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv").is_file(), s.stderr
     assert s.returncode == 1 and "every point" in s.stderr     # all points error: exit 1
+
+
+def test_a_file_size_limit_during_export_ssp_is_one_line_and_keeps_the_old_archive(tmp_path):
+    """`ulimit -f` below the archive's size: one line, exit 1, the archive exported before is
+    byte-identical and no temporary is left (it was a traceback and a half file)."""
+    scen = _folder(tmp_path)
+    out = tmp_path / "r"
+    first = subprocess.run([sys.executable, "-m", "cosim", "export-ssp", "--out", str(out),
+                            str(scen)], cwd=scen.parent, capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+    assert first.returncode == 0, first.stderr
+    ssp = out / "lag_loop" / "lag_loop.ssp"
+    before = ssp.read_bytes()
+    assert len(before) > 20000
+    code = f"""
+        import resource, signal, sys
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8000, 8000))
+        from cosim.cli import main
+        sys.exit(main(["export-ssp", "--out", {str(out)!r}, {str(scen)!r}]))
+    """
+    r = _py(code, cwd=scen.parent)
+    errs = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert len(errs) == 1 and "could not be written" in errs[0] and "File too large" in errs[0], errs
+    assert ssp.read_bytes() == before
+    assert [p.name for p in ssp.parent.iterdir()] == ["lag_loop.ssp"]

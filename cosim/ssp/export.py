@@ -202,6 +202,9 @@ def export_ssp(scenario, out_root="results") -> tuple[Path, list[str]]:
             z.writestr(zipfile.ZipInfo(name, _STAMP), resources[name].read_bytes(),
                        zipfile.ZIP_DEFLATED)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(path)
+    try:
+        tmp.write_bytes(buf.getvalue())
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)       # after a failed write: no half archive left
     return path, warnings
