@@ -37,7 +37,7 @@ from pathlib import Path
 
 HELD = ("holds", "known_disagreement_now_holds")
 KINDS = ("claim", "fit")          # the verdicts given a margin (our checks are not)
-FORMAT = "cosim-margin 2"
+FORMAT = "cosim-margin 3"     # 3: a sampled law's states discretised as its FMU advances them (Euler)
 
 
 def _s(h) -> str:

@@ -189,3 +189,36 @@ def test_malformed_design_fields_name_the_file_and_field():
         decl("dip_payload_lqr").system({"controller": "dip_payload_lqr"})
     with pytest.raises(DesignFileError, match=r"field 'K' has shape \(1, 5\), expected \(1, 6\)"):
         require({"controller": "dip_payload_lqr", "K": [[1, 2, 3, 4, 5]]}, "K", (1, 6))
+
+
+@pytest.mark.parametrize("period, stable", [(0.025, True), (0.027, True), (0.0285, False)])
+def test_sampled_pid_check_predicts_the_co_simulation(fmu, tmp_path, period, stable):
+    """The sampled PID's linear check against the co-simulation itself: the trlm plant (ME,
+    CVODE at rtol 1e-9) under its trlm_pid FMU run sampled (CS, sample_period = the step),
+    r = 0, started 0.02 rad off: the perturbation decays (max deviation from the end value
+    over 6-8 s below half of that over 2-4 s; measured 0.08 where stable, 1.4 at 28.5 ms) exactly where check_sampled says stable.
+    The FMU advances the PID's states by forward Euler once per sample; discretising them
+    exactly instead called 25 and 27 ms unstable (that check's bound was 22.8 ms)."""
+    from cosim.runner import run_scenario
+    assert check_sampled("trlm_pid", period, warn=False).stable is stable
+    p = tmp_path / "pid_sampled.yaml"
+    p.write_text(f"""
+name: pid_sampled
+stop_time: 8
+step: {period!r}
+components:
+  plant: {{fmu: {fmu("trlm")}, interface: model-exchange,
+           start: {{th1: 0.02, th2: -0.02, th3: 0.02}}}}
+  ctrl: {{fmu: {fmu("trlm_pid")}, interface: co-simulation,
+          parameters: {{sample_period: {period!r}}}}}
+solver: {{method: cvode-bdf, rtol: 1.0e-9, atol: 1.0e-11}}
+signals:
+  setpoint: {{constant: [0, 0, 0], unit: rad}}
+connections: [plant.x -> ctrl.x, setpoint -> ctrl.r, ctrl.u -> plant.u]
+record: [plant.x]
+""")
+    res = run_scenario(p, progress=False, analyse=False)
+    th = np.vstack([res.signals[f"plant.x[{i}]"] for i in (1, 3, 5)])
+    dev = np.max(np.abs(th - th[:, -1:]), axis=0)
+    early, late = np.max(dev[(res.time > 2) & (res.time < 4)]), np.max(dev[res.time > 6])
+    assert bool(late < 0.5 * early) is stable, (early, late)

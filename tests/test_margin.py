@@ -13,7 +13,7 @@ from types import SimpleNamespace
 import pytest
 
 from cosim.control.sampling import check_sampled
-from cosim.margin import (load_stored, margin, margin_path, sampled_margins, store,
+from cosim.margin import (FORMAT, load_stored, margin, margin_path, sampled_margins, store,
                           stored_summary)
 from cosim.report import margins as margin_cache
 from cosim.runner import run
@@ -148,7 +148,7 @@ def test_a_damaged_margin_file_is_named_in_one_line_and_computed_again(tmp_path,
     assert len(damaged) == 1 and str(p) in damaged[0] and damaged[0].endswith("computed again")
     assert "\n" not in damaged[0] and st["loop"].endswith(("run", "runs"))
     assert load_stored(f, out)[1] == "current"
-    p.write_text(json.dumps({"format": "cosim-margin 2", "key": 1}))
+    p.write_text(json.dumps({"format": FORMAT, "key": 1}))
     assert load_stored(f, out) == (None, "damaged: field 'key' missing or not a str")
 
 

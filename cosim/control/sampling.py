@@ -63,7 +63,12 @@ def linear_plant(design: dict):
 
 def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> float:
     """Generic check for any controller System (PID, ANFIS, ...): the plant and the
-    controller's own linearisation, both discretised with the controller inputs held."""
+    controller's own linearisation, both with the controller inputs held over the period.
+    The plant is discretised exactly (zero-order hold); the controller's states as its
+    Co-Simulation FMU advances them: a sampled law (a sample-period parameter) by one
+    forward-Euler step x += T f per sample (cosim/fmi/c/fmu_wrapper.c run_samples), else
+    exactly. (Exact for a sampled PID overstated its instability: trlm_pid's loop, unstable
+    from 22.8 ms that way, holds its claims to 26.9 ms in the co-simulation.)"""
     from .loop import Loop, exogenous_states
 
     loop = Loop(plant, ctrl)
@@ -78,7 +83,10 @@ def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> 
     Cc = Cc[:m, keep]
     Ad, Bd = zoh(A, B, period)
     if keep:
-        Acd, Bcd = zoh(Ac, Bc, period)
+        if getattr(ctrl, "sample_period_parameter", None):
+            Acd, Bcd = np.eye(len(keep)) + period * Ac, period * Bc
+        else:
+            Acd, Bcd = zoh(Ac, Bc, period)
         top = np.hstack([Ad + Bd @ Dc, Bd @ Cc])
         bottom = np.hstack([Bcd, Acd])
         Phi = np.vstack([top, bottom])
