@@ -451,3 +451,36 @@ def test_damaged_results_are_run_again_or_left_out_never_a_traceback(damage, pro
     page, logs = _build(root)                            # make report: run again
     assert "  ran loop_a" in logs and damage_of(res, "loop_a") is None
     assert "runs/loop_a/loop_a.csv" in page.read_text()
+
+
+def test_a_report_cut_short_after_its_figures_leaves_the_previous_report_whole(
+        project, tmp_path, monkeypatch):
+    """A failure late in the build (here the page itself, after the figures were drawn and
+    the runs' files copied): the previous report is byte-identical, no figure of the new
+    one has leaked into it, and no staging folder is left beside it. A swap killed between
+    its two renames (the report folder gone, the previous one parked) is put right by the
+    next build."""
+    import shutil as sh
+    import cosim.report.__main__ as R
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    page, _ = _build(root, run=False)
+    report = page.parent
+    (report / "figures" / "fig_loop.png").write_bytes(b"the previous picture")
+    before = _tree(report)
+
+    def page_fails(*a, **kw):
+        raise OSError(28, "No space left on device", str(report / "index.html"))
+    monkeypatch.setattr(R, "write", page_fails)
+    with pytest.raises(OSError):
+        _build(root, run=False)
+    assert _tree(report) == before                       # the redrawn figure did not leak
+    assert sorted(p.name for p in report.parent.iterdir() if p.name.startswith(".")) == []
+    monkeypatch.undo()
+    report.rename(report.with_name(".report.previous"))  # killed between the renames
+    dead = subprocess.Popen(["true"])
+    dead.wait()                                          # a build killed outright (-9)
+    (report.with_name(f".report.staging-{dead.pid}") / "figures").mkdir(parents=True)
+    page, _ = _build(root, run=False)
+    assert page.is_file() and _tree(report)["figures/fig_loop.png"] != b"the previous picture"
+    assert sorted(p.name for p in report.parent.iterdir() if p.name.startswith(".")) == []

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -127,7 +128,89 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
 def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
           only=None, log=print, margins=None, jobs=None) -> Path:
     """margins: compute the coupling margins that are missing or stale (default: when `run`);
-    jobs: their worker processes (default: the cores available)."""
+    jobs: their worker processes (default: the cores available).
+
+    The report is written whole or not at all: into a staging copy of the current report
+    beside it, which then takes its place (two renames; a swap cut short between them is
+    put right by the next build). A failure or an interruption leaves the previous report
+    as it was, every file of it."""
+    final = Path(report_dir)
+    _recover(final)
+    stage = final.with_name(f".{final.name}.staging-{os.getpid()}")
+    shutil.rmtree(stage, ignore_errors=True)
+    try:
+        try:
+            _stage_from(final, stage)
+            _build_into(out_root, stage, scenarios_dir, run, only, log, margins, jobs)
+        except OSError as e:        # name the report's own path, not the staging copy's
+            name = str(e.filename or final).replace(str(stage), str(final))
+            raise OSError(e.errno, e.strerror, name) from None
+        _swap(stage, final)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return final / "index.html"
+
+
+def _stage_from(final: Path, stage: Path) -> None:
+    """The staging copy starts as the current report, as hard links (no room taken, no time:
+    every report file is replaced by a rename, never written in place, so the old report's
+    files are never touched); a plain copy where links cannot be made."""
+    stage.mkdir(parents=True)
+    if not final.is_dir():
+        return
+    for src in sorted(final.rglob("*")):
+        dst = stage / src.relative_to(final)
+        if src.is_dir() and not src.is_symlink():
+            dst.mkdir(exist_ok=True)
+            continue
+        try:
+            os.link(src, dst, follow_symlinks=False)
+        except OSError:
+            try:
+                shutil.copy2(src, dst, follow_symlinks=False)
+            except OSError as e:
+                raise OSError(e.errno, e.strerror, str(dst)) from None
+
+
+def _old(final: Path) -> Path:
+    return final.with_name(f".{final.name}.previous")
+
+
+def _swap(stage: Path, final: Path) -> None:
+    old = _old(final)
+    shutil.rmtree(old, ignore_errors=True)
+    if final.exists():
+        os.rename(final, old)
+    os.rename(stage, final)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _recover(final: Path) -> None:
+    """A swap cut short (killed between its renames): the previous report comes back; the
+    staging folders of builds killed outright (kill -9) are removed."""
+    for left in final.parent.glob(f".{final.name}.staging-*"):
+        pid = left.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(left, ignore_errors=True)
+    old = _old(final)
+    if old.is_dir():
+        if final.exists():
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(old, final)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True             # another user's process: alive
+    return True
+
+
+def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jobs) -> Path:
     out_root, report_dir, scenarios_dir = Path(out_root), Path(report_dir), Path(scenarios_dir)
     files = sorted(scenarios_dir.glob("*.yaml"))
     if only:
@@ -279,9 +362,9 @@ def main(argv=None) -> int:
         return 130
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
-        print(f"report: cannot write {where}: {e.strerror or e}; every file in {args.report} "
-              "is whole, the previous or the new one (each written atomically); run it again "
-              "when there is room", file=sys.stderr)
+        print(f"report: cannot write {where}: {e.strerror or e}; the previous report in "
+              f"{args.report} is unchanged (a report is written whole or not at all); run "
+              "it again when there is room", file=sys.stderr)
         return 1
     print(f"report: {page} (claims: {Path(args.report) / 'claims.md'})")
     return 0
