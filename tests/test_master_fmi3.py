@@ -161,7 +161,8 @@ def test_array_states_answer_to_their_2_0_names_and_as_arrays(tmp_path, fmu3):
 
 def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu3):
     """Only r[2] is connected: a 3.0 array is set whole, so r[1] and r[3] must keep their
-    start values while r[2] follows the signal, as the 2.0 twin's scalar r[k] do."""
+    start values while r[2] follows the signal, as the 2.0 twin's scalar r[k] do, on both
+    engines."""
     text = """
         name: NAME
         stop_time: 0.2
@@ -175,12 +176,56 @@ def test_array_element_written_alone_keeps_the_other_elements(tmp_path, fmu, fmu
         record: [ctrl.u]
         """
     r2 = run(tmp_path, text.replace("NAME", "e2").replace("FMU", str(fmu("trlm_pid"))))
-    r3 = run(tmp_path, text.replace("NAME", "e3").replace("FMU", str(fmu3("trlm_pid"))))
-    assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
-    # one element of an array: the Python engine (the kernel sets arrays whole)
-    assert r3.stats["engine"] == "python" and "array" in r3.stats["engine_note"]
-    for k, v in r2.signals.items():
-        assert np.array_equal(r3.signals[k], v), k
+    for engine in ("c", "python"):
+        r3 = run(tmp_path, text.replace("NAME", "e3").replace("FMU", str(fmu3("trlm_pid"))),
+                 engine=engine)
+        assert np.ptp(r3.signals["ctrl.u[2]"]) > 1.0
+        # one element of an array, set through the shadow copy the engines share
+        assert r3.stats["engine"] == engine, r3.stats.get("engine_note")
+        for k, v in r2.signals.items():
+            assert np.array_equal(r3.signals[k], v), (engine, k)
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_array_elements_linked_and_recorded_one_by_one_run_in_the_kernel(tmp_path, fmu,
+                                                                         fmu3, iface):
+    """Single elements of 3.0 arrays on every path the kernel takes: torques u[k] of the
+    controller's output array into the plant's input array one link each and out of order,
+    a set-point into r[3] alone (r[1], r[2] keep their start), and records of q[2] and
+    u[3] alone. Both engines equal the 2.0 twins' run bit for bit in co-simulation, and
+    each other bit for bit in model exchange (where the 3.0 state order differs)."""
+    def text(name, plant, ctrl):
+        return f"""
+            name: {name}
+            stop_time: 0.5
+            step: 1.0e-3
+            components:
+              plant: {{fmu: {plant}, interface: {iface},
+                       start: {{th1: 0.3, th2: -0.2, th3: 0.1}}}}
+              ctrl: {{fmu: {ctrl}, interface: co-simulation}}
+            solver: {{method: cvode-bdf, rtol: 1.0e-9, atol: 1.0e-11}}
+            signals:
+              s: {{steps: [[0, 0.5], [0.2, -0.5]]}}
+            connections:
+              - plant.x -> ctrl.x
+              - s -> ctrl.r[3]
+              - ctrl.u[3] -> plant.u[3]
+              - ctrl.u[1] -> plant.u[1]
+              - ctrl.u[2] -> plant.u[2]
+            record: [plant.th2, "ctrl.u[3]", plant.x]
+            """
+    r2 = run(tmp_path, text("el2", fmu("trlm"), fmu("trlm_pid")))
+    got = {}
+    for engine in ("c", "python"):
+        got[engine] = run(tmp_path, text("el3", fmu3("trlm"), fmu3("trlm_pid")), engine=engine)
+        assert got[engine].stats["engine"] == engine, got[engine].stats.get("engine_note")
+    assert np.ptp(got["c"].signals["plant.th2"]) > 0.05
+    for k, v in got["c"].signals.items():
+        assert np.array_equal(got["python"].signals[k], v), k
+        if iface == "co-simulation":
+            assert np.array_equal(r2.signals[k], v), k
+        else:
+            assert np.max(np.abs(r2.signals[k] - v)) <= 1e-6 * (1 + np.ptp(v)), k
 
 
 def test_cs_3_0_plant_alone_equals_fmpy(tmp_path, fmu3):

@@ -79,12 +79,18 @@ class Component3(Component):
             self._doStep = self._do_step3
 
     def _init_shadow(self):
-        """Per array: its current values as this master knows them (start values)."""
+        """Per array: its current values as this master knows them (start values). Refilled
+        in place on a reset: the compiled kernel writes into the same arrays."""
+        old = getattr(self, "_shadow", {})
         self._shadow = {}
         for e in self._elems.values():
             if e.real_vr in self._arrays:
-                sh = self._shadow.setdefault(
-                    e.real_vr, [""] * e.size if e.ftype == "String" else np.zeros(e.size))
+                sh = self._shadow.get(e.real_vr)
+                if sh is None:
+                    sh = old.get(e.real_vr)
+                    if sh is None or isinstance(sh, list):
+                        sh = [""] * e.size if e.ftype == "String" else np.zeros(e.size)
+                    self._shadow[e.real_vr] = sh
                 sh[e.index] = (e.start or "") if e.ftype == "String" else \
                     _start_num(e.ftype, e.start)
 

@@ -145,6 +145,16 @@ typedef struct KOp_ {
     i64 *dd_comp, *dd_col, *dd_off, *dd_cnt, *dd_rows;
     fmi2VR *dd_known, *dd_unk;
     double *dd_gain, *dd_buf;
+    /* FMI 3.0 get/set of some elements of Float64 arrays (component3.py typed_reader and
+     * typed_writer, operation for operation): the call moves ntot values of the nvr arrays
+     * and scalars through `call`; value j is call[pick[j]]. A set writes value j into its
+     * array's shadow copy (shp[j], Component3._shadow, shared) or, for a scalar, into
+     * call[pick[j]], then copies every shadowed slot f (flat_sh[f]) into call. pick NULL:
+     * the plain call of n values. */
+    i64 ntot;
+    i64 *pick;
+    double **shp, **flat_sh;
+    double *call;
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -171,6 +181,9 @@ typedef struct {
     double *dbuf;
     int *ibuf;
     i64 nvr;             /* as KOp.nvr */
+    i64 ntot;            /* as KOp.ntot and pick (some elements of FMI 3.0 arrays) */
+    i64 *pick;
+    double *call;
 } KRec;
 
 enum { W_SETTIME = 1, W_SETX, W_GETX, W_GETDX, W_GETZ, W_GETREAL, W_SETREAL, W_GETINT,
@@ -349,7 +362,23 @@ static int run_op(KPlan *p, KOp *o) {
     KComp *c;
     if (o->kind == 2) return solve_loop(p, o);
     c = &p->comps[o->comp];
-    if (o->kind == 0) {
+    if (o->pick) {
+        if (o->kind == 0) {
+            s = get_real(c, o->vrs, (size_t)o->nvr, (size_t)o->ntot, o->call);
+            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
+            for (j = 0; j < o->n; j++) p->V[o->slot + j] = o->call[o->pick[j]];
+        } else {
+            for (j = 0; j < o->n; j++) {
+                double v = p->V[o->idx[j]] * o->gain[j];
+                if (o->shp[j]) *o->shp[j] = v;
+                else o->call[o->pick[j]] = v;
+            }
+            for (j = 0; j < o->ntot; j++)
+                if (o->flat_sh[j]) o->call[j] = *o->flat_sh[j];
+            s = set_real(c, o->vrs, (size_t)o->nvr, (size_t)o->ntot, o->call);
+            if (s > 1) return fail(p, o->comp, W_SETREAL, s);
+        }
+    } else if (o->kind == 0) {
         s = get_real(c, o->vrs, (size_t)o->nvr, (size_t)o->n, p->V + o->slot);
         if (s > 1) return fail(p, o->comp, W_GETREAL, s);
     } else {
@@ -583,6 +612,12 @@ static int record(KPlan *p, double t) {
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = p->V[r->src[j]];
             break;
         case R_REAL:
+            if (r->pick) {
+                s = get_real(c, r->vrs, (size_t)r->nvr, (size_t)r->ntot, r->call);
+                if (s > 1) return fail(p, r->comp, W_GETREAL, s);
+                for (j = 0; j < r->n; j++) p->row[r->col[j]] = r->call[r->pick[j]];
+                break;
+            }
             s = get_real(c, r->vrs, (size_t)r->nvr, (size_t)r->n, r->dbuf);
             if (s > 1) return fail(p, r->comp, W_GETREAL, s);
             for (j = 0; j < r->n; j++) p->row[r->col[j]] = r->dbuf[j];

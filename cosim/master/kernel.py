@@ -45,9 +45,9 @@ _FMI2 = {"getReal": "fmi2GetReal", "setReal": "fmi2SetReal", "getInteger": "fmi2
          "completed": "fmi2CompletedIntegratorStep", "enterEvent": "fmi2EnterEventMode",
          "enterCont": "fmi2EnterContinuousTimeMode", "newDiscrete": "fmi2NewDiscreteStates",
          "doStep": "fmi2DoStep"}
-# FMI 3.0: the kernel moves Float64 scalars and whole Float64 arrays and reads Int32
-# scalars (kernel.c adapts the calls); a part of an array, other types and Booleans stay
-# on the Python engine (_check_fmi3, _real_vrs)
+# FMI 3.0: the kernel moves Float64 scalars and Float64 arrays, whole or by element
+# (_array_call), and reads Int32 scalars (kernel.c adapts the calls); other types and
+# Booleans stay on the Python engine (_check_fmi3)
 _FMI3 = dict(_FMI2, getReal="fmi3GetFloat64", setReal="fmi3SetFloat64",
              getInteger="fmi3GetInt32", getBoolean="fmi3GetBoolean", setTime="fmi3SetTime",
              setX="fmi3SetContinuousStates", getX="fmi3GetContinuousStates",
@@ -111,6 +111,46 @@ def _real_vrs(m, comp, vrs):
     return out
 
 
+def _array_call(m, comp, vrs, setter=False):
+    """How the kernel moves some elements of FMI 3.0 Float64 arrays (and scalars beside
+    them) as Component3.typed_reader/typed_writer do: None where the plain call does (FMI
+    2.0, scalars only, or a get of whole arrays in order); else the arrays once each (rvs),
+    the values of the call (ntot), each value's place in it (pick) and, for a set, the
+    address of each value's shadow element and of each shadowed slot (0: none)."""
+    c = m.comps[comp]
+    if getattr(c, "version", "2.0") == "2.0":
+        return None
+    elems = [c._elems[v] for v in vrs]
+    arrays = {e.real_vr for e in elems if e.real_vr in c._arrays}
+    if not arrays:
+        return None
+    if not setter:
+        try:
+            _real_vrs(m, comp, vrs)
+            return None                   # whole arrays in order: read straight into V
+        except KernelUnavailable:
+            pass
+    rvs, off, ntot = [], {}, 0
+    for e in elems:
+        if e.real_vr not in off:
+            off[e.real_vr] = ntot
+            rvs.append(e.real_vr)
+            ntot += e.size
+    pick = [off[e.real_vr] + e.index for e in elems]
+    out = {"rvs": rvs, "ntot": ntot, "pick": pick}
+    if setter:
+        sh = c._shadow
+        out["shp"] = [sh[e.real_vr].ctypes.data + 8 * e.index if e.real_vr in sh else 0
+                      for e in elems]
+        flat = [0] * ntot
+        for rv in rvs:
+            if rv in sh:
+                for i in range(len(sh[rv])):
+                    flat[off[rv] + i] = sh[rv].ctypes.data + 8 * i
+        out["flat_sh"] = flat
+    return out
+
+
 class KComp(Structure):
     _fields_ = [("c", _P)] + [(n, _P) for n in (
         "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
@@ -130,7 +170,9 @@ KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _U
                 ("due_comp", c_int64), ("max_iter", c_int64), ("tol", c_double),
                 ("jac", _DP), ("jac_ok", _I64P), ("nvr", c_int64), ("dd_n", c_int64)] + [
                     (n, _I64P) for n in ("dd_comp", "dd_col", "dd_off", "dd_cnt", "dd_rows")] + [
-                    ("dd_known", _UP), ("dd_unk", _UP), ("dd_gain", _DP), ("dd_buf", _DP)]
+                    ("dd_known", _UP), ("dd_unk", _UP), ("dd_gain", _DP), ("dd_buf", _DP),
+                    ("ntot", c_int64), ("pick", _I64P), ("shp", POINTER(_DP)),
+                    ("flat_sh", POINTER(_DP)), ("call", _DP)]
 
 
 class KSig(Structure):
@@ -142,7 +184,8 @@ class KSig(Structure):
 class KRec(Structure):
     _fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _UP),
                 ("src", _I64P), ("elem", _I64P), ("col", _I64P), ("dbuf", _DP),
-                ("ibuf", POINTER(c_int)), ("nvr", c_int64)]
+                ("ibuf", POINTER(c_int)), ("nvr", c_int64), ("ntot", c_int64),
+                ("pick", _I64P), ("call", _DP)]
 
 
 def _f(names, t):
@@ -352,8 +395,12 @@ class Kernel:
         op = KOp()
         kind, comp, vrs = spec[0], spec[1], spec[2]
         op.kind, op.comp, op.n = (0 if kind == "get" else 1), self.index[comp], len(vrs)
-        real = _real_vrs(self.m, comp, vrs)
-        op.vrs, op.nvr = self._arr(c_uint, real), len(real)
+        arr = _array_call(self.m, comp, vrs, setter=kind != "get")
+        if arr is None:
+            real = _real_vrs(self.m, comp, vrs)
+            op.vrs, op.nvr = self._arr(c_uint, real), len(real)
+        else:
+            self._elements(op, arr)
         if kind == "get":
             op.slot = spec[3]
         else:
@@ -474,6 +521,15 @@ class Kernel:
         self.K.row = ctypes.cast(self.m.row.ctypes.data, _DP)
 
     # -- packing helpers --------------------------------------------------------------------
+    def _elements(self, op, arr):
+        """A KOp's or KRec's fields for some elements of FMI 3.0 arrays (_array_call)."""
+        op.vrs, op.nvr, op.ntot = self._arr(c_uint, arr["rvs"]), len(arr["rvs"]), arr["ntot"]
+        op.pick = self._arr(c_int64, arr["pick"])
+        op.call = self._arr(c_double, [0.0] * arr["ntot"])
+        if "shp" in arr:
+            op.shp = ctypes.cast(self._arr(ctypes.c_void_p, arr["shp"]), POINTER(_DP))
+            op.flat_sh = ctypes.cast(self._arr(ctypes.c_void_p, arr["flat_sh"]), POINTER(_DP))
+
     def _arr(self, t, values):
         a = (t * max(len(values), 1))(*values)
         self._keep.append(a)
@@ -566,8 +622,12 @@ class Kernel:
             g = KRec()
             g.kind = {"Real": 1, "Integer": 2, "Enumeration": 2, "Boolean": 3}[typ]
             g.comp, g.n = self.index[comp], len(items)
-            real = _real_vrs(m, comp, [vr for _, vr in items])
-            g.vrs, g.nvr = self._arr(c_uint, real), len(real)
+            arr = _array_call(m, comp, [vr for _, vr in items]) if typ == "Real" else None
+            if arr is None:
+                real = _real_vrs(m, comp, [vr for _, vr in items])
+                g.vrs, g.nvr = self._arr(c_uint, real), len(real)
+            else:
+                self._elements(g, arr)
             g.col = self._arr(c_int64, [c for c, _ in items])
             g.dbuf = self._arr(c_double, [0.0] * len(items))
             g.ibuf = self._arr(c_int, [0] * len(items))
