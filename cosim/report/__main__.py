@@ -188,9 +188,10 @@ def _swap(stage: Path, final: Path) -> None:
 def _recover(final: Path) -> None:
     """A swap cut short (killed between its renames): the previous report comes back; the
     staging folders of builds killed outright (kill -9) are removed."""
+    from ..analysis.results_dir import _alive as alive
     for left in final.parent.glob(f".{final.name}.staging-*"):
         pid = left.name.rsplit("-", 1)[-1]
-        if pid.isdigit() and not _alive(int(pid)):
+        if pid.isdigit() and not alive(int(pid)):
             shutil.rmtree(left, ignore_errors=True)
     old = _old(final)
     if old.is_dir():
@@ -198,16 +199,6 @@ def _recover(final: Path) -> None:
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(old, final)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:
-        return True             # another user's process: alive
-    return True
 
 
 def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jobs) -> Path:
