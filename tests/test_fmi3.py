@@ -460,7 +460,8 @@ def test_wrong_3_0_calls_return_an_error_and_never_crash(fmu3, tmp_path):
 
 def test_3_0_messages_name_the_3_0_functions(fmu3, tmp_path):
     """The shared core words its messages with its 2.0 names; a 3.0 importer reads the 3.0
-    function it called (fmusim showed 'fmi2SetReal: parameter m1 ...' from the 3.0 trlm)."""
+    function it called (fmusim showed 'fmi2SetReal: parameter m1 ...' from the 3.0 trlm)
+    and the 3.0 name of an array element (q[2], not th2)."""
     import ctypes as C
     path = fmu3("trlm")
     with zipfile.ZipFile(path) as z:
@@ -493,6 +494,11 @@ def test_3_0_messages_name_the_3_0_functions(fmu3, tmp_path):
     vr = (C.c_uint * 1)(v["m1"])
     assert lib.fmi3SetFloat64(inst, vr, 1, (C.c_double * 1)(-1.0), 1) == 3
     assert messages[-1] == (3, "fmi3SetFloat64: parameter m1 must be > 0 kg, got -1")
+    # an element of an array is named as the model description names it, not th2
+    qs = (C.c_uint * 1)(v["q_start"])
+    assert lib.fmi3SetFloat64(inst, qs, 1, (C.c_double * 3)(0.0, float("inf"), 0.0), 3) == 3
+    assert messages[-1] == (3, "fmi3SetFloat64: start parameter of state q[2] must be "
+                               "finite, got inf")
     assert lib.fmi3EnterInitializationMode(inst, False, 0.0, 1.0, True, 0.5) == 3
     assert messages[-1] == (3, "fmi3EnterInitializationMode: stopTime 0.5 is before "
                                "startTime 1")

@@ -155,17 +155,19 @@ class Layout3:
     length: dict[int, int]        # 2.0 Real vr -> 3.0 length (n: an array's vr, 0: an element)
     elements: dict[int, list[int]]    # 3.0 vr -> the 2.0 references of its elements
     state_order: list[int]        # 3.0 continuous state i -> 2.0 state index
+    names: dict[str, str] = None  # 2.0 name -> the 3.0 name of that element (th1 -> q[1])
 
 
 def layout(system: System, arrays: bool = True) -> Layout3:
     vs3 = variables3(system, arrays)
-    length, elements = {}, {}
+    length, elements, names = {}, {}, {}
     for w in vs3:
-        for e in w.elements:
+        for e, name3 in zip(w.elements, w.element_names()):
             length[e.vr] = 0
+            names[e.name] = name3
         length[w.vr] = len(w.elements)
         elements[w.vr] = [e.vr for e in w.elements]
-    return Layout3(length, elements, _state_order(system, vs3))
+    return Layout3(length, elements, _state_order(system, vs3), names)
 
 
 def _state_order(system: System, vs3: list[Variable3]) -> list[int]:
