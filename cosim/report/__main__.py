@@ -278,7 +278,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
     absent = missing_sweeps(out_root, scenarios_dir)
     if absent:
         log(f"  sweeps not in {out_root / 'sweeps'}/ yet: {', '.join(absent)}; `make sweeps` adds them "
-            f"(a minute or two on 2 cores), then `make report` shows them")
+            f"(about 15 s on 2 cores), then `make report` shows them")
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, report_dir, log), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,

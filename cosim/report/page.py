@@ -202,7 +202,7 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
         h.append('<h2 id="sweeps">Sweeps</h2>')
     if missing_sweeps:
         h.append(f'<p>Not run yet: {_e(", ".join(missing_sweeps))}. <code>make sweeps</code> '
-                 'runs them (a minute or two on 2 cores); the next <code>make report</code> shows '
+                 'runs them (about 15 s on 2 cores); the next <code>make report</code> shows '
                  'their pictures here.</p>')
         md += ["## Sweeps", "", f"Not run yet: {', '.join(missing_sweeps)}; `make sweeps` adds "
                "them.", ""]
