@@ -484,3 +484,29 @@ def test_a_report_cut_short_after_its_figures_leaves_the_previous_report_whole(
     page, _ = _build(root, run=False)
     assert page.is_file() and _tree(report)["figures/fig_loop.png"] != b"the previous picture"
     assert sorted(p.name for p in report.parent.iterdir() if p.name.startswith(".")) == []
+
+
+def test_results_margins_and_sweep_points_are_recomputed_when_the_code_changes(project,
+                                                                                tmp_path,
+                                                                                monkeypatch):
+    """The caches' keys hold the hash of the code that decides results (cosim.codehash):
+    the master, the FMU wrapper's C, the metrics are in it, the report's own drawing code is
+    not; a different code hash makes `make report` run the scenarios again and gives a
+    sweep point another key."""
+    import shutil as sh
+    from cosim import codehash
+    from cosim.batch import cache as sweep_cache
+    from cosim.report import cache
+    rel = {p.relative_to(codehash.ROOT).as_posix() for p in codehash.code_files()}
+    assert {"master/engine.py", "master/kernel.c", "fmi/c/fmu_wrapper.c",
+            "analysis/metrics.py", "scenario/schema.py"} <= rel
+    assert not [r for r in rel if r.startswith("report/")]
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    files = sorted((root / "scenarios").glob("*.yaml"))
+    assert set(cache.ensure(files, root / "results", log=lambda *_: None).values()) <= {"cached", "ran"}
+    assert set(cache.ensure(files, root / "results", log=lambda *_: None).values()) == {"cached"}
+    key = sweep_cache.point_key("text", [], [], [1.0])
+    monkeypatch.setattr(codehash, "code_hash", lambda: "another version of the code")
+    assert set(cache.ensure(files, root / "results", log=lambda *_: None).values()) == {"ran"}
+    assert sweep_cache.point_key("text", [], [], [1.0]) != key

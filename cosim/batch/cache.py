@@ -26,9 +26,11 @@ FORMAT = 2          # bump when a row's meaning changes: old cached rows are the
 
 def point_key(text: str, guids, assignments, values, expect=(), measures=(), engine=None,
               data=()) -> str:
-    """`data`: content hashes of the FMUs and table files the scenario reads."""
+    """`data`: content hashes of the FMUs and table files the scenario reads; the code that
+    decides results is in the key too (cosim.codehash)."""
+    from ..codehash import code_hash
     h = hashlib.sha256()
-    parts = [f"format {FORMAT}", text, repr(sorted(guids)), repr(sorted(data)),
+    parts = [f"format {FORMAT}", code_hash(), text, repr(sorted(guids)), repr(sorted(data)),
              repr([(a.section, a.owner, a.key, a.unit, float(a.factor).hex()) for a in assignments]),
              repr([float(v).hex() for v in values]), _canon(list(expect)),
              _canon(list(measures)), repr(engine)]

@@ -1,5 +1,6 @@
 """Run what is out of date: a run's results are current while the content they came from is
-unchanged (the scenario file's bytes, the tables it reads, and each FMU's GUID and bytes).
+unchanged (the scenario file's bytes, the tables it reads, each FMU's GUID and bytes, and
+the code that decides results: cosim.codehash).
 
 The key is written beside the results (results/<name>/<name>.key) after they are written;
 a run is redone when the key differs or any result file is missing. Runs go through
@@ -11,7 +12,7 @@ import hashlib
 import zipfile
 from pathlib import Path
 
-KEY_VERSION = b"cosim-results-key 1\n"
+KEY_VERSION = b"cosim-results-key 2\n"
 
 
 def fmu_guid(path: Path) -> str:
@@ -37,7 +38,9 @@ def content_key(scenario_file: Path) -> str:
     """sha256 over what a run's results depend on; raises ScenarioError for a bad file."""
     from ..scenario import load
     sc = load(scenario_file)
+    from ..codehash import code_hash
     h = hashlib.sha256(KEY_VERSION)
+    h.update(code_hash().encode() + b"\0")
     h.update(Path(scenario_file).read_bytes())
     tables = Path(scenario_file).parent / "tables"
     if tables.is_dir() and b"table:" in Path(scenario_file).read_bytes():
