@@ -298,3 +298,46 @@ def test_loop_jacobian_setting_is_checked(tmp_path):
               a: {{fmu: {build("affine")}, interface: co-simulation}}
             solver: {{loops: {{jacobian: exact}}}}
             """)
+
+
+SKEWED = """
+    name: skewed
+    stop_time: 1
+    step: 0.01
+    components:
+      a: {{fmu: {a}, interface: co-simulation, start: {{dd_scale: {scale}}}}}
+      b: {{fmu: {b}, interface: co-simulation, start: {{a: 0.8, b: 1.0}}}}
+    signals:
+      r: {{ramp: {{start: 0, stop: 1, from: 0, to: 2}}}}
+    connections: [b.y -> a.u, a.y -> b.u, r -> b.v]
+    record: [a.y, b.y, r]
+    """
+
+
+@pytest.mark.parametrize("scale", [20.0, -3.0])
+def test_wrong_directional_derivatives_slow_a_loop_down_but_do_not_stop_it(tmp_path, scale):
+    """A hand-written block y = 0.5 u + 1 (tests/fmi_models/c/skewed_gain.c) whose
+    fmi2GetDirectionalDerivative says dy/du = scale x 0.5: after that Jacobian the residual
+    does not halve, so the solve takes differences instead; the loop meets its closed form
+    to its tolerance on both engines, bit for bit alike."""
+    from tests.fmi_models.c_fmu import build_c_fmu
+    text = SKEWED.format(a=build_c_fmu("skewed_gain"), b=build("affine"), scale=scale)
+    got = {e: run(tmp_path, text, engine=e) for e in ("c", "python")}
+    for e, res in got.items():
+        assert res.stats["engine"] == e, res.stats.get("engine_note")
+        r = res.signals["r"]
+        np.testing.assert_allclose(res.signals["a.y"], (1 + 0.5 * r) / 0.6, rtol=3e-12)
+        st = res.stats["loops"]
+        assert st["directional"] >= 2 and st["evaluations"] > st["iterations"], st
+    np.testing.assert_array_equal(got["c"].signals["a.y"], got["python"].signals["a.y"])
+    assert got["c"].stats["loops"] == got["python"].stats["loops"]
+
+
+@ENGINES
+def test_a_failing_directional_derivative_stops_the_run_in_one_line(tmp_path, engine):
+    from tests.fmi_models.c_fmu import build_c_fmu
+    text = SKEWED.format(a=build_c_fmu("skewed_gain"), b=build("affine"), scale=0.0)
+    with pytest.raises(MasterError) as e:
+        run(tmp_path, text, engine=engine)
+    msg = str(e.value)
+    assert "a: fmi2GetDirectionalDerivative returned Error" in msg and "\n" not in msg, msg

@@ -442,6 +442,7 @@ static int lin_solve(double *A, double *b, double *x, i64 n) {
 
 static int solve_loop(KPlan *p, KOp *L) {
     i64 n = L->n, i, j, it;
+    int fresh = 0;          /* the Jacobian in use came from directional derivatives */
     double *y, *g, *r, *dy, *yj, *gj, *J, *A;
     double prev = INFINITY, err = 0.0;
     if (n == 0) return run_ops(p, L->members, L->nmembers);   /* sets only */
@@ -461,9 +462,10 @@ static int solve_loop(KPlan *p, KOp *L) {
         }
         if (err <= L->tol) { p->loop_iters += it + 1; return 0; }
         if (err != err) break;                          /* NaN: no iteration can help */
+        int built = 0;
         if (!*L->jac_ok || err > 0.5 * prev) {
             p->loop_jacs++;
-            if (L->dd_n >= 0) {   /* at the members' current inputs, which loop_eval set from y */
+            if (L->dd_n >= 0 && !fresh) {   /* at the inputs loop_eval just set from y */
                 i64 e, k;
                 for (i = 0; i < n; i++)
                     for (j = 0; j < n; j++) J[i * n + j] = i == j ? -1.0 : 0.0;
@@ -478,7 +480,8 @@ static int solve_loop(KPlan *p, KOp *L) {
                     }
                 }
                 p->loop_dds += L->dd_n;
-            } else for (j = 0; j < n; j++) {
+                built = 1;
+            } else for (j = 0; j < n; j++) {   /* also where the FMUs' Jacobian failed */
                 double h = SQRT_EPS * fmax(1.0, fabs(y[j]));
                 for (i = 0; i < n; i++) yj[i] = y[i];
                 yj[j] = y[j] + h;
@@ -488,6 +491,7 @@ static int solve_loop(KPlan *p, KOp *L) {
             }
             *L->jac_ok = 1;
         }
+        fresh = built;
         for (i = 0; i < n * n; i++) A[i] = J[i];
         for (i = 0; i < n; i++) gj[i] = -r[i];
         if (lin_solve(A, gj, dy, n)) {

@@ -10,7 +10,10 @@ point y = G(y), found by Newton's method on r(y) = G(y) - y:
   provides them (fmi2GetDirectionalDerivative, one call per loop input fed by an unknown,
   seed 1: dG_i/dy_j = sum over the inputs u fed by y_j of d(output i)/du times the link's
   gain; no evaluation of G), else by forward differences (h_j = sqrt(eps) max(1, |y_j|),
-  n evaluations); `solver: {loops: {jacobian: differences}}` forces differences. It is kept
+  n evaluations); `solver: {loops: {jacobian: differences}}` forces differences. A
+  Jacobian from the FMUs after which the residual does not at least halve (or that is
+  singular) is replaced by differences in that solve: an FMU whose directional derivatives
+  are wrong slows its loop down but cannot stop it. The Jacobian is kept
   from one solve to the next (a loop's Jacobian changes slowly: a linear loop then costs two
   evaluations per solve) and recomputed when the residual does not at least halve;
 * the start is the loop's last solution (what V holds): a loop whose inputs did not change
@@ -118,6 +121,7 @@ class LoopSolver:
         self.stats["solves"] += 1
         J, ok = self.J, self.jac_ok
         it = 0
+        fresh = False               # the Jacobian in use came from directional derivatives
         for it in range(self.max_iter):
             g = self.G(y)
             r = [gi - yi for gi, yi in zip(g, y)]
@@ -131,9 +135,10 @@ class LoopSolver:
                 return
             if err != err:
                 break                    # NaN: no iteration can help
+            built = False
             if not ok[0] or err > 0.5 * prev:
                 self.stats["jacobians"] += 1
-                if self.dd is not None:
+                if self.dd is not None and not fresh:
                     # at the members' current inputs, which G(y) just set from y
                     for i in range(n):
                         for j in range(n):
@@ -142,7 +147,8 @@ class LoopSolver:
                         for i, d in zip(rows, column()):
                             J[i, j] = J[i, j] + d * gain
                     self.stats["directional"] += len(self.dd)
-                else:
+                    built = True
+                else:       # (also where the FMUs' own Jacobian just failed to help)
                     for j in range(n):
                         h = SQRT_EPS * max(1.0, abs(y[j]))
                         yj = list(y)
@@ -151,6 +157,7 @@ class LoopSolver:
                         for i in range(n):
                             J[i, j] = (gj[i] - g[i]) / h - (1.0 if i == j else 0.0)
                 ok[0] = 1
+            fresh = built
             dy = lu_solve([[float(x) for x in J[i, :n]] for i in range(n)], [-ri for ri in r])
             if dy is None:
                 ok[0] = 0
