@@ -16,37 +16,25 @@ from pathlib import Path
 SCENARIOS = Path("scenarios")
 
 
-def _positive_int(text: str) -> int:
-    import argparse
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a whole number of 2 or more")
-    return v
+def _number_arg(kind, ok, want):
+    """An argparse type: `kind` (int or float) of `text`, accepted where ok(v), else the
+    one-line refusal "'<text>': give <want>"."""
+    def parse(text: str):
+        import argparse
+        try:
+            v = kind(text)
+        except ValueError:
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(f"{text!r}: give {want}")
+        return v
+    return parse
 
 
-def _percent(text: str) -> float:
-    import argparse
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (0 < v <= 100):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a per cent above 0, at most 100")
-    return v
-
-
-def _positive(text: str) -> float:
-    import argparse
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (v > 1 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a number above 1")
-    return v
+_positive_int = _number_arg(int, lambda v: v >= 2, "a whole number of 2 or more")
+_percent = _number_arg(float, lambda v: 0 < v <= 100, "a per cent above 0, at most 100")
+_positive = _number_arg(float, lambda v: v > 1 and math.isfinite(v), "a number above 1")
 
 
 def _path(arg: str) -> Path:

@@ -128,6 +128,7 @@ def test_loop_that_cannot_converge_stops_the_run_with_its_variables(tmp_path, en
     ("{tol: 2}", "solver.loops.tol must be < 1"),
     ("{max_iter: 2.5}", "whole number"),
     ("{maxiter: 3}", "unknown key 'maxiter'"),
+    ("{jacobian: exact}", "solver.loops.jacobian must be one of auto, differences, got 'exact'"),
 ])
 def test_loop_settings_are_checked(tmp_path, loops, words):
     with pytest.raises(ScenarioError, match=re.escape(words)):
@@ -286,18 +287,6 @@ def test_fmi3_loop_jacobian_from_fmi3_directional_derivatives(tmp_path):
         np.testing.assert_array_equal(res.signals["a.y"], two.signals["a.y"])
         np.testing.assert_array_equal(res.signals["b.y"], two.signals["b.y"])
 
-
-def test_loop_jacobian_setting_is_checked(tmp_path):
-    with pytest.raises(ScenarioError, match=re.escape(
-            "solver.loops.jacobian must be one of auto, differences, got 'exact'")):
-        run(tmp_path, f"""
-            name: settings
-            stop_time: 1
-            step: 0.01
-            components:
-              a: {{fmu: {build("affine")}, interface: co-simulation}}
-            solver: {{loops: {{jacobian: exact}}}}
-            """)
 
 
 SKEWED = """

@@ -142,6 +142,20 @@ def _num(v: float) -> str:
     return repr(float(v))
 
 
+def unit_and_bounds(v: ScalarVariable) -> dict:
+    """A variable's unit, display unit, min and max as attributes (FMI 2.0 and 3.0 alike)."""
+    out = {}
+    if v.type == "Real" and v.unit:
+        out["unit"] = v.unit
+        if v.unit in DISPLAY_UNITS:
+            out["displayUnit"] = DISPLAY_UNITS[v.unit][0]
+    if v.min is not None:
+        out["min"] = _num(v.min)
+    if v.max is not None:
+        out["max"] = _num(v.max)
+    return out
+
+
 def _attr(**kw) -> str:
     return "".join(f' {k}="{html.escape(str(v), quote=True)}"' for k, v in kw.items()
                    if v is not None)
@@ -194,15 +208,7 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
         out.append("    <ScalarVariable" + _attr(
             name=v.name, valueReference=v.vr, description=v.description,
             causality=v.causality, variability=v.variability, initial=v.initial) + ">")
-        inner = {}
-        if v.type == "Real" and v.unit:
-            inner["unit"] = v.unit
-            if v.unit in DISPLAY_UNITS:
-                inner["displayUnit"] = DISPLAY_UNITS[v.unit][0]
-        if v.min is not None:
-            inner["min"] = _num(v.min)
-        if v.max is not None:
-            inner["max"] = _num(v.max)
+        inner = unit_and_bounds(v)
         if v.start is not None:
             inner["start"] = _num(v.start)
         if v.derivative is not None:

@@ -27,8 +27,7 @@ from cosim.modeling import ModelError, System
 
 from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
 from .description import (GENERATION_TOOL, LOG_CATEGORIES, ScalarVariable, _attr, _num,
-                          start_parameter_name, unit_definitions, variables)
-from .units import DISPLAY_UNITS
+                          start_parameter_name, unit_and_bounds, unit_definitions, variables)
 
 TYPE3 = {"Real": "Float64", "Integer": "Int32"}
 _INDEXED = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\[(\d+(?:,\d+)?)\]$")
@@ -276,14 +275,7 @@ def _variable_xml(w: Variable3, owner: dict[int, int]) -> list[str]:
             for n, e in zip(names, w.elements))
     if v.causality != "parameter" and v.initial is not None:
         attrs["initial"] = v.initial
-    if v.type == "Real" and v.unit:
-        attrs["unit"] = v.unit
-        if v.unit in DISPLAY_UNITS:
-            attrs["displayUnit"] = DISPLAY_UNITS[v.unit][0]
-    if v.min is not None:
-        attrs["min"] = _num(v.min)
-    if v.max is not None:
-        attrs["max"] = _num(v.max)
+    attrs.update(unit_and_bounds(v))
     if v.start is not None:
         attrs["start"] = " ".join(_num(e.start) for e in w.elements)
     if v.derivative is not None:

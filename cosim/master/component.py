@@ -324,8 +324,7 @@ class Component:
         n = len(unknowns)
         ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
         seed, out = (c_double * 1)(1.0), (c_double * n)()
-        f, c, check, what = self.fmu.dll.fmi2GetDirectionalDerivative, self.c, self.check, \
-            self.DIRECTIONAL
+        f, c, check, what = self._directional_call(), self.c, self.check, self.DIRECTIONAL
 
         def column():
             s = f(c, ua, n, ka, 1, seed, out)
@@ -333,6 +332,10 @@ class Component:
                 check(s, what)
             return list(out)
         return column
+
+    def _directional_call(self):
+        """The FMU's directional derivative with the FMI 2.0 arguments."""
+        return self.fmu.dll.fmi2GetDirectionalDerivative
 
     def int_reader(self, vrs, boolean=False):
         """Reads Integer (or, with `boolean`, Boolean) variables; returns a list of ints."""

@@ -187,19 +187,9 @@ class Component3(Component):
             out.append(e.real_vr)
         return out
 
-    def directional_column(self, unknowns, known):
-        n = len(unknowns)
-        ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
-        seed, out = (c_double * 1)(1.0), (c_double * n)()
-        f, c, check, what = self.fmu.dll.fmi3GetDirectionalDerivative, self.c, self.check, \
-            self.DIRECTIONAL
-
-        def column():
-            s = f(c, ua, n, ka, 1, seed, 1, out, n)
-            if s > 1:
-                check(s, what)
-            return list(out)
-        return column
+    def _directional_call(self):
+        f = self.fmu.dll.fmi3GetDirectionalDerivative      # + nSeed, nSensitivity
+        return lambda c, ua, nu, ka, nk, seed, out: f(c, ua, nu, ka, nk, seed, nk, out, nu)
 
     # -- vectorised access -----------------------------------------------------------------
     def _groups(self, vrs):
