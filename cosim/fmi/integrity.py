@@ -9,7 +9,6 @@ carries the GUID beside it (the wrapper compares them at instantiation).
 """
 from __future__ import annotations
 
-import struct
 import zipfile
 from pathlib import Path
 
@@ -18,11 +17,8 @@ _ZIP_ERRORS = (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError)
 
 def whole_elf(data: bytes) -> bool:
     """A 64-bit ELF image whose section headers lie inside it (not cut short)."""
-    if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2:
-        return False
-    e_shoff, = struct.unpack_from("<Q", data, 0x28)
-    e_shentsize, e_shnum = struct.unpack_from("<HH", data, 0x3A)
-    return 0 < e_shoff and e_shoff + e_shentsize * e_shnum <= len(data)
+    from ..elf import whole_elf as whole
+    return whole(data[:64], len(data))
 
 
 def archive_problem(fmu: Path) -> str | None:

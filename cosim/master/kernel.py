@@ -255,20 +255,9 @@ def _source() -> bytes:
 
 
 def complete_elf(path: Path) -> bool:
-    """A whole 64-bit ELF file: the magic, and the section headers it declares all inside
-    it (a truncated library passes the magic but not this)."""
-    import struct
-    try:
-        with open(path, "rb") as f:
-            head = f.read(64)
-            size = os.fstat(f.fileno()).st_size
-    except OSError:
-        return False
-    if len(head) < 64 or head[:4] != b"\x7fELF" or head[4] != 2:
-        return False
-    e_shoff, = struct.unpack_from("<Q", head, 0x28)
-    e_shentsize, e_shnum = struct.unpack_from("<HH", head, 0x3A)
-    return 0 < e_shoff and e_shoff + e_shentsize * e_shnum <= size
+    """A whole 64-bit ELF file (cosim.elf: a truncated library passes the magic only)."""
+    from ..elf import whole_elf_file
+    return whole_elf_file(path)
 
 
 def library():
