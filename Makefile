@@ -23,12 +23,14 @@ $(STAMP): requirements.lock pyproject.toml
 	@echo "First use: installing the pinned libraries of requirements.lock into $(VENV)/"
 	@echo "  ($$(grep -c '==' requirements.lock) packages: casadi, numpy, scipy, fmpy, matplotlib, dask, pinocchio, ..."
 	@echo "   about 1.5 GB; about 4 minutes on a 2-core machine with an empty pip cache)"
-	@echo "[1/3] virtual environment $(VENV)/"
+	@echo "[1/4] virtual environment $(VENV)/"
 	$(PY) -m venv $(VENV)
-	@echo "[2/3] pip 23.2.1"
+	@echo "[2/4] pip 23.2.1"
 	$(PYTHON) -m pip install --progress-bar on --upgrade pip==23.2.1
-	@echo "[3/3] the pinned libraries (pip prints each one)"
+	@echo "[3/4] the pinned libraries (pip prints each one)"
 	$(PYTHON) -m pip install --progress-bar on -r requirements.lock
+	@echo "[4/4] cosim itself, editable: the \`cosim\` command and \`import cosim\` from any folder"
+	$(PYTHON) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $@
 	@echo "installed; later runs skip this step"
 
@@ -65,12 +67,12 @@ clean:
 # rebuilt with a warning: the build checks an FMU before it reuses it (cosim.fmi.integrity).
 FMI ?= 2
 fmus: $(STAMP)
-	$(PYTHON) -m cosim.fmi --fmi $(FMI)
+	$(PYTHON) -m cosim fmu --fmi $(FMI)
 
 # Controller designs (issue 4): recompute every design into controllers/designs/*.yaml
 # (deterministic: fixed seeds; rerunning gives identical files).
 design: $(STAMP)
-	$(PYTHON) -m cosim.control.design_all
+	$(PYTHON) -m cosim design --all
 
 # Scenarios (issue 5): `make scenario NAME=lqi_120deg` builds the FMUs that scenario needs
 # that are missing or out of date, runs it and writes results/<NAME>/ (CSV, JSON, PNG); the exit
@@ -79,10 +81,10 @@ design: $(STAMP)
 # its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) -- $(1))" || exit 2; \
-	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
+	if [ -n "$$used" ]; then $(PYTHON) -m cosim fmu $$used || exit 1; fi; \
 	missing="$$($(PYTHON) -m cosim needs $(2) -- $(1))"; \
-	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
-	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
+	if [ -n "$$missing" ]; then $(PYTHON) -m cosim design $$missing && \
+	  $(PYTHON) -m cosim fmu $$missing || exit 1; fi
 
 scenario: $(STAMP)
 	@test -n $(call quoted,NAME) || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
@@ -100,7 +102,7 @@ scenarios: $(STAMP)
 # same content key; one worker process per core) and shown beside it.
 report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
-	$(PYTHON) -m cosim.report
+	$(PYTHON) -m cosim report
 
 # Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster
 # (one worker per core); results/sweeps/<sweep>/ holds the table (CSV, Parquet) and the picture.
@@ -113,8 +115,8 @@ sweeps: $(STAMP)
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP) robots
-	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
-	$(PYTHON) -m cosim.fmi --fmi 3 trlm
+	$(PYTHON) -m cosim fmu trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
+	$(PYTHON) -m cosim fmu --fmi 3 trlm
 	$(PYTHON) bench/kernel_speed.py
 	$(PYTHON) bench/master_overheads.py
 	$(PYTHON) bench/fmi3_kernel.py
@@ -124,12 +126,12 @@ bench: $(STAMP) robots
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
-	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress check -- $(name_arg)
+	$(PYTHON) -m cosim fmu
+	$(PYTHON) -m cosim regress -- $(name_arg)
 
 bless: $(STAMP)
-	$(PYTHON) -m cosim.fmi
-	$(PYTHON) -m cosim.regress bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)
+	$(PYTHON) -m cosim fmu
+	$(PYTHON) -m cosim bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)
 
 # Third-party robot descriptions for the URDF tests and bench (issue 17): example-robot-data
 # (double pendulum, UR5, Panda; ~130 MB) installed once into a cache folder outside the venv,

@@ -116,3 +116,11 @@ def system(design: dict, name: str = NAME):
     return anfis_controller(name, "ANFIS controller of the loaded double inverted pendulum "
                             "(seed 000)", model(), fis_from(design), K_lqr,
                             lqr_decl.REFS, Ke=s["Ke"], Kec=s["Kec"], Ku=s["Ku"])
+
+
+def after_design(design: dict, designs_dir) -> None:
+    """`cosim design` calls this after writing the design: the rule surface, for review."""
+    from cosim.control.anfis import Anfis
+    from cosim.control.surface import plot_rule_surface
+    plot_rule_surface(Anfis.from_dict(design["anfis"]), designs_dir / f"{NAME}_surface.png",
+                      f"ANFIS control surface ({NAME})")

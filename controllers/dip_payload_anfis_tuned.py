@@ -110,11 +110,11 @@ def problem(points=COST_POINTS, engine=None):
 def _build_fmus():
     """The FMUs the cost runs, built as `make fmus` builds them (the plant, and the untuned
     ANFIS from its stored design), so the GA tunes exactly the FMU the scenarios use."""
-    from pathlib import Path
     from cosim.fmi import build_fmu
-    from cosim.fmi.__main__ import load_system
+    from cosim.workspace import current
+    ws = current()
     for name in ("dip_payload", anfis_decl.NAME):
-        build_fmu(load_system(name), Path("fmus"))
+        build_fmu(ws.load_system(name), ws.fmus)
 
 
 def design(ga_options=None, backend=None) -> dict:

@@ -13,7 +13,7 @@ import os
 import sys
 from pathlib import Path
 
-SCENARIOS = Path("scenarios")
+SCENARIOS = Path("scenarios")     # relative: commands run in the workspace root
 
 
 def _number_arg(kind, ok, want):
@@ -445,46 +445,57 @@ class _Parser(argparse.ArgumentParser):
     """Mistakes in the flags are one line (the usage is in --help), exit 2."""
 
     def error(self, message):
+        message = message.replace("unrecognized arguments", "unknown option or argument")
         self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
-def main(argv=None) -> int:
-    ap = _Parser(prog="python -m cosim", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
-    r = sub.add_parser("run", help="run scenarios, write results/<name>/, check expectations")
-    r.add_argument("scenarios", nargs="+", help="scenario name (scenarios/<name>.yaml) or path")
-    r.add_argument("--out", default="results")
+def _scenario_args(p, what="scenario name (scenarios/<name>.yaml) or path"):
+    p.add_argument("scenarios", nargs="+", help=what)
+
+
+def _out_arg(p, what="results folder (default: the workspace's results/)"):
+    p.add_argument("--out", default=None, help=what)
+
+
+def _verb(sub, name, fn, help, kept=None):
+    p = sub.add_parser(name, help=help, description=help)
+    p.set_defaults(fn=fn, kept=kept or "results of the interrupted run not written; earlier "
+                   "results are unchanged")
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+    ap = _Parser(prog="cosim", description=USAGE,
+                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"cosim {__version__}")
+    ap.add_argument("--workspace", "-C", metavar="DIR", default=None,
+                    help="the workspace folder (default: $COSIM_WORKSPACE, else the first "
+                         "folder from here upward with a cosim.toml)")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser, metavar="VERB")
+
+    r = _verb(sub, "run", cmd_run, "run scenarios, write results/<name>/, check expectations")
+    _scenario_args(r)
+    _out_arg(r)
     r.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     r.add_argument("--strict", action="store_true",
                    help="known disagreements (and those that now hold) fail too")
     r.add_argument("--engine", choices=("c", "python"), default="c",
                    help="c: compiled kernel where it applies (default); python: reference loop")
-    r.set_defaults(fn=cmd_run)
-    c = sub.add_parser("check", help="validate scenarios against the FMUs without running")
-    c.add_argument("scenarios", nargs="+")
-    c.set_defaults(fn=cmd_check)
-    n = sub.add_parser("needs", help="print missing fmus/<name>.fmu a scenario uses")
-    n.add_argument("scenarios", nargs="+")
-    n.add_argument("--all", action="store_true", help="every fmus/ FMU used, missing or not")
-    n.add_argument("--keep-going", action="store_true",
-                   help="report a bad scenario file and list the others' FMUs (exit 0)")
-    n.set_defaults(fn=cmd_needs)
-    ls = sub.add_parser("list", help="list the scenarios in scenarios/")
+    c = _verb(sub, "check", cmd_check, "validate scenarios against their FMUs without running")
+    _scenario_args(c)
+    ls = _verb(sub, "list", cmd_list, "list the workspace's scenarios (--claims: the papers' "
+               "claims reproduced, per paper)")
     ls.add_argument("--claims", action="store_true",
                     help="count the papers' claims reproduced out of sample per paper, fits and "
-                         "checks apart "
-                         "(runs scenarios whose results are missing or stale)")
+                         "checks apart (runs scenarios whose results are missing or stale)")
     ls.add_argument("--no-run", action="store_true", help="with --claims: run nothing")
-    ls.add_argument("--out", default="results")
-    ls.set_defaults(fn=cmd_list)
-    p = sub.add_parser("plot", help="redraw results/<name>/<name>.png from the CSV")
-    p.add_argument("scenarios", nargs="+")
-    p.add_argument("--out", default="results")
-    p.set_defaults(fn=cmd_plot)
-    mg = sub.add_parser("margin", help="largest communication step at which every claim still "
-                                      "holds, and where the sampled loop goes unstable")
-    mg.add_argument("scenarios", nargs="+")
+    _out_arg(ls)
+    from .batch.cli import add_parser as add_sweep
+    add_sweep(sub)
+    mg = _verb(sub, "margin", cmd_margin, "largest communication step at which every claim "
+               "still holds, and where the sampled loop goes unstable")
+    _scenario_args(mg)
     mg.add_argument("--max-factor", type=_positive, default=1024.0,
                     help="search steps up to this multiple of the scenario's step (1024)")
     mg.add_argument("--max-runs", type=_positive_int, default=24,
@@ -492,42 +503,147 @@ def main(argv=None) -> int:
     mg.add_argument("--within", type=_percent, default=100 * (2 ** (1 / 16) - 1),
                     help="bisect each claim's bracket until its ends are within this many "
                          "per cent (4.4)")
-    mg.add_argument("--out", default="results", help="results directory (margins/ inside)")
-    mg.set_defaults(fn=cmd_margin)
-    cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")
-    cp.add_argument("scenarios", nargs="+")
+    _out_arg(mg, "results folder (margins/ inside)")
+    cp = _verb(sub, "compare", cmd_compare, "overlay runs, e.g. lq_120deg lqi_120deg")
+    _scenario_args(cp)
     cp.add_argument("--signals", nargs="*", help="labels to overlay, e.g. plant.phi_dot")
     cp.add_argument("--unit", help="display unit, e.g. deg/s")
-    cp.add_argument("--out", default="results")
+    _out_arg(cp)
     cp.add_argument("-o", "--output", help="PNG file (default results/compare_<a>_vs_<b>.png)")
-    cp.set_defaults(fn=cmd_compare)
-    from .batch.cli import add_parser as add_sweep
-    add_sweep(sub)
-    ex = sub.add_parser("export-ssp", help="write results/<name>/<name>.ssp (SSP 1.0) of a scenario")
-    ex.add_argument("scenarios", nargs="+")
-    ex.add_argument("--out", default="results")
+    ex = _verb(sub, "export-ssp", cmd_export_ssp, "write results/<name>/<name>.ssp (SSP 1.0) "
+               "of a scenario")
+    _scenario_args(ex)
+    _out_arg(ex)
     ex.add_argument("--fmucontainer", action="store_true",
                     help="also write results/<name>/fmucontainer/: fmucontainer's JSON "
                     "description with the initial states as start values (its SSP reader "
                     "skips the bindings), beside the archive's FMUs")
-    ex.set_defaults(fn=cmd_export_ssp)
-    args = ap.parse_args(argv)
+    from .report import __main__ as report
+    report.add_arguments(_verb(sub, "report", report.run, "run what is out of date, draw the "
+                               "papers' figures, write report/index.html and claims.md"))
+    from .regress import run as regress
+    regress.add_arguments(_verb(sub, "regress", regress.run_check, "run scenarios and compare "
+                                "them with scenarios/reference/"))
+    regress.add_arguments(_verb(sub, "bless", regress.run_bless, "rewrite references, say what "
+                                "changed and which verdicts flipped"), bless_flags=True)
+    from .commands import design, fmu, init
+    design.add_arguments(_verb(sub, "design", design.run, "compute controller designs into "
+                               "controllers/designs/ (NAME ... or --all)"))
+    fmu.add_arguments(_verb(sub, "fmu", fmu.run, "build FMUs of the workspace's models and "
+                            "controllers (or of a URDF robot) into fmus/"))
+    init.add_arguments(_verb(sub, "init", init.run, "write a new workspace with a worked "
+                             "example that runs (--from-urdf: your robot)"))
+    p = _verb(sub, "plot", cmd_plot, "redraw results/<name>/<name>.png from the CSV")
+    _scenario_args(p)
+    _out_arg(p)
+    from .control import sampling
+    sampling.add_arguments(_verb(sub, "sampled", sampling.run, "is a designed controller "
+                                 "stable sampled at these periods?"))
+    n = _verb(sub, "needs", cmd_needs, "print the fmus/<name>.fmu files scenarios use that are "
+              "missing (for make)")
+    _scenario_args(n)
+    n.add_argument("--all", action="store_true", help="every fmus/ FMU used, missing or not")
+    n.add_argument("--keep-going", action="store_true",
+                   help="report a bad scenario file and list the others' FMUs (exit 0)")
+    return ap
+
+
+USAGE = """\
+Model robots, export them as FMUs, run closed-loop co-simulations from YAML scenarios.
+
+Every verb works on the workspace it finds from the current folder upward (a folder with a
+cosim.toml; --workspace DIR or $COSIM_WORKSPACE choose another). `cosim init DIR` makes one.
+
+    cosim init my_robot && cd my_robot
+    cosim design --all && cosim fmu && cosim run cartpole_lqr
+
+Exit codes: 0 done (every expectation holds, or disagrees as documented); 1 a run failed or
+an expectation failed; 2 bad input (file:line: message); 130 interrupted (143 by SIGTERM).
+"""
+
+# paths given by the user are taken from the folder they typed the command in, before the
+# command moves to the workspace's root (where its relative defaults are)
+_PATH_ARGS = ("out", "output", "report", "urdf", "from_urdf", "dir")
+
+
+def _absolute(args, cwd: str) -> None:
+    for k in _PATH_ARGS:
+        v = getattr(args, k, None)
+        if isinstance(v, str) and v:
+            setattr(args, k, os.path.join(cwd, os.path.expanduser(v)))
+    # unset folders are the workspace's own (relative to its root, where commands run)
+    for k, default in (("out", "results"), ("report", "report")):
+        if hasattr(args, k) and getattr(args, k) is None and args.cmd != "fmu":
+            setattr(args, k, default)
+    for k in ("scenarios", "target"):
+        v = getattr(args, k, None)
+        items = v if isinstance(v, list) else [v] if isinstance(v, str) else []
+        fixed = [os.path.join(cwd, a) if _pathlike(a) and os.path.exists(os.path.join(cwd, a))
+                 else a for a in items]
+        if isinstance(v, list):
+            setattr(args, k, fixed)
+        elif fixed:
+            setattr(args, k, fixed[0])
+
+
+def _pathlike(a: str) -> bool:
+    return "/" in a or Path(a).suffix in (".yaml", ".yml", ".ssp", ".xml", ".fmu")
+
+
+def main(argv=None) -> int:
+    """The `cosim` command: one parser, one place that turns errors into one line and an
+    exit code (2 bad input, 1 failed run, 128 + signal interrupted), one interrupt handler."""
+    from . import interrupt, workspace
     from .analysis.results_dir import ResultsError
-    from . import interrupt
+    from .master import MasterError
+    from .modeling import ModelError
+    from .scenario import ScenarioError
     try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:         # a mistake in the flags (one line printed), or --help
+        return e.code if isinstance(e.code, int) else 2
+    cwd = os.getcwd()
+    try:
+        ws = workspace.use(os.path.join(cwd, args.workspace) if args.workspace else None)
+        _absolute(args, cwd)
+        if args.cmd != "init":
+            os.chdir(ws.root)
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
         # inside a ctypes callback would be dropped); results are then left as they were
         with interrupt.handling():
             return args.fn(args)
     except (KeyboardInterrupt, interrupt.Interrupted) as e:
         what = getattr(e, "args", None) and e.args[0] or "SIGINT"
-        print(f"interrupted ({what}): results of the interrupted run not written; "
-              "earlier results are unchanged", file=sys.stderr)
+        print(f"interrupted ({what}): {args.kept}", file=sys.stderr)
         return 128 + getattr(e, "signum", 2)       # 130 for Ctrl-C, 143 for SIGTERM
-    except ResultsError as e:
+    except (ResultsError, ScenarioError, workspace.WorkspaceError, ModelError) as e:
         print(e, file=sys.stderr)
         return 2
+    except MasterError as e:
+        print(f"run failed: {e}", file=sys.stderr)
+        return 1
+    finally:
+        os.chdir(cwd)
+        workspace.use(None)
+
+
+def entry(argv=None) -> None:
+    """The console script `cosim` and every `python -m cosim...` shim: a signal before or
+    after a command (during imports, after the results are written) changes nothing."""
+    import signal
+
+    def early(signum, frame):
+        print(f"interrupted ({signal.Signals(signum).name}) outside a run; results, if any, "
+              "are complete", file=sys.stderr)
+        raise SystemExit(128 + signum)
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, early)
+    rc = main(argv)
+    for s in (signal.SIGINT, signal.SIGTERM):   # done and written: a late signal is moot
+        signal.signal(s, signal.SIG_IGN)
+    sys.exit(rc)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

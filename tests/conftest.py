@@ -36,7 +36,7 @@ def load_any_system(name: str):
     """The System of a test declaration, a plant or a controller, by name."""
     if (TEST_MODEL_DIR / f"{name}.py").is_file():
         return load_test_model(name)
-    from cosim.fmi.__main__ import load_system
+    from cosim.workspace import load_system
     return load_system(name)
 
 
@@ -44,7 +44,7 @@ def build_fmu_cached(name: str) -> Path:
     """Path of the FMU `name`, building it if missing or stale (once per test session)."""
     if name not in _built:
         from cosim.fmi import build_fmu
-        from cosim.fmi.__main__ import SkipBuild
+        from cosim.workspace import SkipBuild
         out = TEST_FMU_DIR if (TEST_MODEL_DIR / f"{name}.py").is_file() else FMU_DIR
         try:
             system = load_any_system(name)
@@ -61,7 +61,7 @@ def build_fmu3_cached(name: str) -> Path:
     """The FMI 3.0 twin of build_fmu_cached(name), in <its folder>/fmi3/."""
     if name not in _built3:
         from cosim.fmi import build_fmu
-        from cosim.fmi.__main__ import SkipBuild
+        from cosim.workspace import SkipBuild
         out = TEST_FMU_DIR if (TEST_MODEL_DIR / f"{name}.py").is_file() else FMU_DIR
         try:
             system = load_any_system(name)

@@ -10,7 +10,9 @@ import warnings
 import numpy as np
 import pytest
 
-from cosim.control.design_all import DESIGNS
+from cosim.workspace import current as _workspace
+
+DESIGNS = _workspace().designable()
 from cosim.control.designs import DesignFileError, design_path, dump_design, load_design
 from cosim.control.loop import Loop
 from cosim.control.sampling import SampledLoopWarning, check_sampled, plant_of
@@ -179,7 +181,7 @@ def test_sampling_cli(capsys):
     out = capsys.readouterr().out
     assert "UNSTABLE" in out and "(stable)" in out
     assert main(["nonexistent_design", "1e-3"]) == 2
-    assert "no such design" in capsys.readouterr().out
+    assert "no such design" in capsys.readouterr().err
 
 
 def test_malformed_design_fields_name_the_file_and_field():

@@ -17,7 +17,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
 from cosim.fmi import build_fmu
-from cosim.fmi.__main__ import controller_names, plant_names
+from cosim.workspace import controller_names, plant_names
 from cosim.master.fmi3vars import element_aliases
 from tests.conftest import load_any_system
 

@@ -11,7 +11,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim.fmi.__main__ import controller_names, plant_names
+from cosim.workspace import controller_names, plant_names
 from cosim.fmi.units import base_units
 from tests.conftest import load_any_system
 

@@ -52,7 +52,8 @@ def test_make_passes_name_as_one_argument(target, pattern, tmp_path, stub_python
     _make([target, f"NAME={name}", f"PYTHON={stub}"])
     assert not canary.exists(), f"{target}: NAME reached a shell: {name!r}"
     calls = [json.loads(x) for x in log.read_text().splitlines()]
-    cli = [c for c in calls if c[:2] in (["-m", "cosim"], ["-m", "cosim.regress"])]
+    # the calls that carry NAME (after `--`; `cosim fmu` gets the names `cosim needs` printed)
+    cli = [c for c in calls if c[:2] == ["-m", "cosim"] and "--" in c]
     assert cli, calls
     for c in cli:       # the raw value (make's $$ is the user's text) arrives as one argument
         assert c[-1] == name, c
@@ -71,9 +72,10 @@ def test_make_bless_force_only_when_one(tmp_path, stub_python):
     stub, log = stub_python
     _make(["bless", "NAME=lqi_120deg", "FORCE=1", f"PYTHON={stub}"])
     _make(["bless", "NAME=lqi_120deg", "FORCE=yes; touch x", f"PYTHON={stub}"])
-    calls = [json.loads(x) for x in log.read_text().splitlines() if "cosim.regress" in x]
-    assert calls == [["-m", "cosim.regress", "bless", "--force", "--", "lqi_120deg"],
-                     ["-m", "cosim.regress", "bless", "--", "lqi_120deg"]]
+    calls = [json.loads(x) for x in log.read_text().splitlines()]
+    calls = [c for c in calls if c[:3] == ["-m", "cosim", "bless"]]
+    assert calls == [["-m", "cosim", "bless", "--force", "--", "lqi_120deg"],
+                     ["-m", "cosim", "bless", "--", "lqi_120deg"]]
 
 
 @pytest.mark.parametrize("target", ["scenario", "regress", "bless"])
@@ -82,7 +84,7 @@ def test_make_name_that_reads_like_an_option_stays_a_name(target, tmp_path, stub
     stub, log = stub_python
     _make([target, "NAME=--force", f"PYTHON={stub}"])
     calls = [json.loads(x) for x in log.read_text().splitlines()]
-    cli = [c for c in calls if c[:2] in (["-m", "cosim"], ["-m", "cosim.regress"])]
+    cli = [c for c in calls if c[:2] == ["-m", "cosim"] and "--" in c]
     assert cli
     for c in cli:
         assert c[-2:] == ["--", "--force"], c

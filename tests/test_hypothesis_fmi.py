@@ -16,7 +16,7 @@ from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
 from tests.fmi_models.harness import CS, ME, unpack
 from tests.master_models import ROOT
 
-from cosim.fmi.__main__ import controller_names, plant_names  # noqa: E402
+from cosim.workspace import controller_names, plant_names  # noqa: E402
 
 # every plant and controller of the project, and the exporter's test models
 FMUS = plant_names() + controller_names() + ["bouncing_ball", "kicked_oscillator",

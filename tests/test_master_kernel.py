@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.fmi.__main__ import controller_names, plant_names
+from cosim.workspace import controller_names, plant_names
 from cosim.master import MasterError, Session, load_plan, run_plan
 from cosim.regress.run import SCENARIOS, scenario_names
 from cosim.scenario import signals as S

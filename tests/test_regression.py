@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from cosim.fmi import build_fmu
-from cosim.fmi.__main__ import controller_names, load_system, plant_names
+from cosim.workspace import controller_names, load_system, plant_names
 from cosim.regress import reference as refmod
 from cosim.regress.compare import compare, load_tolerances
 from cosim.regress.run import REFERENCES, SCENARIOS, TOLERANCES, check, run_one, scenario_names

@@ -145,7 +145,7 @@ def test_libcosim_starts_dip_lqr_ic1_from_its_initial_state(tmp_path):
     coupling delay (COUPLING)."""
     import yaml
     from tests.conftest import build_fmu_cached
-    from cosim.fmi.__main__ import ROOT
+    from tests.conftest import ROOT
     build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
     doc = yaml.safe_load((ROOT / "scenarios" / "dip_lqr_ic1.yaml").read_text())
     doc.update(name="dip_lqr_ic1_cs", stop_time=1.0, step=STEP, expect=[], plots=[])

@@ -35,7 +35,7 @@ FMUCONTAINER = Path(sys.executable).parent / "fmucontainer"
 def exported(tmp_path_factory):
     """dip_lqr_ic1 with both FMUs as co-simulation (what SSP tools run), 1 s: the archive
     and our master's run of it."""
-    from cosim.fmi.__main__ import ROOT
+    from tests.conftest import ROOT
     from tests.conftest import build_fmu_cached
     build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
     d = tmp_path_factory.mktemp("fmucontainer")

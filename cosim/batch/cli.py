@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
     s.add_argument("--samples", type=int, help="draws of the random axes")
     s.add_argument("--seed", type=int, default=None, help="seed of the draws (default 0)")
     s.add_argument("--name", help="results/sweeps/<name>/ (default sweep_<scenario>)")
-    s.add_argument("--out", default="results")
+    s.add_argument("--out", default=None, help="results folder (default: the workspace's results/)")
     s.add_argument("--engine", help="passed to the runner (e.g. python)")
     s.add_argument("--workers", type=int, help="workers of the embedded cluster (default: one "
                    "per core)")
@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
                    "default $COSIM_SCHEDULER, else an embedded LocalCluster")
     s.add_argument("--serial", action="store_true", help="run every point in this process")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(fn=cmd_sweep)
+    s.set_defaults(fn=cmd_sweep, kept="every finished point is kept; the same command resumes")
 
 
 ENGINES = ("c", "python")

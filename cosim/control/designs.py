@@ -12,7 +12,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-DESIGN_DIR = Path(__file__).resolve().parents[2] / "controllers" / "designs"
+
+
+def design_dir() -> Path:
+    """controllers/designs/ of the current workspace (cosim/workspace.py)."""
+    from ..workspace import current
+    return current().designs
 
 
 class DesignFileError(ValueError):
@@ -20,11 +25,11 @@ class DesignFileError(ValueError):
 
 
 def design_path(name: str) -> Path:
-    return DESIGN_DIR / f"{name}.yaml"
+    return design_dir() / f"{name}.yaml"
 
 
 def available_designs() -> list[str]:
-    return sorted(p.stem for p in DESIGN_DIR.glob("*.yaml"))
+    return sorted(p.stem for p in design_dir().glob("*.yaml"))
 
 
 def load_design(name: str) -> dict:

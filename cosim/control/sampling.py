@@ -9,7 +9,6 @@ Command line: ``python -m cosim.control.sampling <design> <period_s> [<period_s>
 """
 from __future__ import annotations
 
-import importlib
 import sys
 import warnings
 from dataclasses import dataclass
@@ -47,7 +46,7 @@ def plant_of(design: dict):
     if not (isinstance(path, str) and path.startswith("models/") and path.endswith(".py")):
         raise DesignFileError(f"controllers/designs/{design.get('controller')}.yaml: field 'model' "
                           f"must be 'models/<plant>.py', got {path!r}")
-    return importlib.import_module(path[:-3].replace("/", ".")).model()
+    return _workspace_module(path[len("models/"):-3]).model()
 
 
 def linear_plant(design: dict):
@@ -105,7 +104,7 @@ def check_sampled(name: str, period: float, design: dict | None = None,
         C_int = design.get("C_int")
         rho = sampled_spectral_radius(A, B, K, period, C_int=C_int)
     else:
-        ctrl = importlib.import_module(f"controllers.{name}").system(design)
+        ctrl = _workspace_module(name).system(design)
         rho = loop_spectral_radius(plant, ctrl, period)
     result = SampledCheck(name, float(period), rho)
     if warn and not result.stable:
@@ -115,25 +114,40 @@ def check_sampled(name: str, period: float, design: dict | None = None,
     return result
 
 
-def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) < 2:
-        print("usage: python -m cosim.control.sampling <design> <period_s> [...]")
-        return 2
+def add_arguments(ap) -> None:
+    ap.add_argument("design", help="a designed controller, e.g. coaxial_arm_lq")
+    ap.add_argument("periods", nargs="+", metavar="PERIOD_S", help="sample periods in seconds")
+
+
+def run(args) -> int:
+    """`cosim sampled NAME PERIOD ...`: exit 0 when stable at every period, 1 when not."""
     try:
-        periods = [float(a) for a in argv[1:]]
+        periods = [float(a) for a in args.periods]
     except ValueError:
-        print(f"periods must be numbers of seconds, got {argv[1:]}")
+        print(f"periods must be numbers of seconds, got {args.periods}", file=sys.stderr)
         return 2
     try:
-        results = [check_sampled(argv[0], T, warn=False) for T in periods]
+        results = [check_sampled(args.design, T, warn=False) for T in periods]
     except (DesignFileError, DesignError, ValueError) as err:
-        print(f"error: {err}")
+        print(f"error: {err}", file=sys.stderr)
         return 2
     for res in results:
         print(res)
     return 0 if all(r.stable for r in results) else 1
 
 
+def main(argv=None) -> int:
+    """`python -m cosim.control.sampling NAME PERIOD ...` is `cosim sampled NAME PERIOD ...`."""
+    from ..cli import main as cli
+    return cli(["sampled", *(sys.argv[1:] if argv is None else argv)])
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..cli import entry
+    entry(["sampled", *sys.argv[1:]])
+
+
+def _workspace_module(name: str):
+    """controllers/<name>.py of the current workspace (cosim/workspace.py)."""
+    from ..workspace import current
+    return current().module(name)

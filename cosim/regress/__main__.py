@@ -1,18 +1,11 @@
-import signal
+"""`python -m cosim.regress check|bless ...` is `cosim regress|bless ...`."""
 import sys
 
+from .run import main
 
-def _early(signum, frame):
-    print(f"interrupted ({signal.Signals(signum).name}); no reference written", file=sys.stderr)
-    raise SystemExit(128 + signum)
-
-
-for _s in (signal.SIGINT, signal.SIGTERM):
-    signal.signal(_s, _early)
-
-from .run import main  # noqa: E402
-
-rc = main()
-for _s in (signal.SIGINT, signal.SIGTERM):      # references written: a late signal is moot
-    signal.signal(_s, signal.SIG_IGN)
-sys.exit(rc)
+if __name__ == "__main__":
+    from cosim.cli import entry
+    argv = sys.argv[1:]
+    if not argv or argv[0] not in ("check", "bless"):
+        sys.exit(main(argv))
+    entry(["regress" if argv[0] == "check" else "bless", *argv[1:]])

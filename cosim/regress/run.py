@@ -11,13 +11,26 @@ import numpy as np
 from .compare import Deviation, compare, format_table, load_tolerances
 from .reference import Reference, BadReference, compact, provenance, read, write
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = ROOT / "scenarios"
-REFERENCES = SCENARIOS / "reference"
-TOLERANCES = REFERENCES / "tolerances.yaml"
+
+
+def __getattr__(name):
+    """SCENARIOS, REFERENCES, TOLERANCES: the current workspace's (cosim/workspace.py)."""
+    from ..workspace import current
+    ws = current()
+    paths = {"SCENARIOS": ws.scenarios, "REFERENCES": ws.references,
+             "TOLERANCES": ws.references / "tolerances.yaml", "ROOT": ws.root}
+    if name in paths:
+        return paths[name]
+    raise AttributeError(name)
+
+
+def _path(name: str) -> Path:
+    """A path of __getattr__'s, or the module attribute set in its place (tests set them)."""
+    return globals()[name] if name in globals() else __getattr__(name)
 
 
 def scenario_names(names=None) -> list[str]:
+    SCENARIOS = _path("SCENARIOS")
     available = sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
     if not names:
         return available
@@ -57,7 +70,8 @@ def as_reference(name: str, result) -> Reference:
 
 def run_one(name: str):
     from cosim.runner import run_scenario
-    return as_reference(name, run_scenario(SCENARIOS / f"{name}.yaml", progress=False))
+    return as_reference(name, run_scenario(_path("SCENARIOS") / f"{name}.yaml",
+                                           progress=False))
 
 
 def _run_or_report(name, out):
@@ -70,14 +84,16 @@ def _run_or_report(name, out):
         return None
 
 
-def check(names=None, out=sys.stdout) -> int:
-    tols = load_tolerances(TOLERANCES)
+def check(names=None, out=None) -> int:
+    out = sys.stdout if out is None else out
+    REFERENCES, ROOT = _path("REFERENCES"), _path("ROOT")
+    tols = load_tolerances(_path("TOLERANCES"))
     devs: list[Deviation] = []
     failed, t0 = [], _time.perf_counter()
     for name in scenario_names(names):
         ref_path = REFERENCES / f"{name}.csv"
         if not ref_path.exists():
-            print(f"{name}: no reference {ref_path.relative_to(ROOT)} (make bless NAME={name})",
+            print(f"{name}: no reference {_shown(ref_path, ROOT)} (make bless NAME={name})",
                   file=out)
             failed.append(name)
             continue
@@ -105,12 +121,14 @@ def check(names=None, out=sys.stdout) -> int:
     return 1 if failed else 0
 
 
-def bless(names=None, out=sys.stdout, force=False) -> int:
+def bless(names=None, out=None, force=False) -> int:
     """Rewrite references; print what changed and every verdict that flipped. A run that
     failed, diverged or ended early is refused (exit 1) unless `force` (make bless FORCE=1):
     such a reference would bless the failure itself."""
     from cosim.master import MasterError
-    tols = load_tolerances(TOLERANCES)
+    out = sys.stdout if out is None else out
+    REFERENCES = _path("REFERENCES")
+    tols = load_tolerances(_path("TOLERANCES"))
     refused = []
     for name in scenario_names(names):
         path = REFERENCES / f"{name}.csv"
@@ -174,44 +192,54 @@ def describe_change(devs: list[Deviation]) -> str:
     return "; ".join(parts)
 
 
+def add_arguments(ap, bless_flags: bool = False) -> None:
+    ap.add_argument("names", nargs="*", help="scenario names (default: every scenario)")
+    if bless_flags:
+        ap.add_argument("--force", action="store_true",
+                        help="bless a run that failed or diverged too")
+    ap.set_defaults(kept="the reference being written, if any, is unchanged")
+
+
+def _names(args) -> list[str]:
+    from cosim.scenario.names import bad_name_error, name_problem
+    # make passes NAME as one quoted argument: several names in it are split here, on spaces
+    names = [n for a in args.names for n in a.split()]
+    for n in names:
+        if name_problem(n):
+            raise bad_name_error(n, name_problem(n))
+    return names
+
+
+def run_check(args) -> int:
+    """`cosim regress [NAME ...]`."""
+    try:
+        return check(_names(args))
+    except BadReference as e:
+        print(e, file=sys.stderr)
+        return 2
+
+
+def run_bless(args) -> int:
+    """`cosim bless [--force] [NAME ...]`."""
+    try:
+        return bless(_names(args), force=args.force)
+    except BadReference as e:
+        print(e, file=sys.stderr)
+        return 2
+
+
 def main(argv=None) -> int:
+    """`python -m cosim.regress check|bless [--force] [-- NAME ...]`: `cosim regress|bless`."""
+    from cosim.cli import main as cli
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in ("check", "bless"):
         print("usage: python -m cosim.regress check|bless [scenario ...]", file=sys.stderr)
         return 2
-    from cosim.scenario.errors import ScenarioError
-    from cosim.scenario.names import bad_name_error, name_problem
-    # options come before `--`, names after it (a name such as --force stays a name)
-    rest = argv[1:]
-    opts, values = (rest[:rest.index("--")], rest[rest.index("--") + 1:]) if "--" in rest \
-        else ([a for a in rest if a.startswith("-")], [a for a in rest if not a.startswith("-")])
-    unknown = [o for o in opts if o != "--force"]
-    if unknown:
-        print(f"python -m cosim.regress {argv[0]}: unknown option {unknown[0][:60]!r} (valid: "
-              "--force; put scenario names after --)", file=sys.stderr)
-        return 2
-    force = "--force" in opts
-    # make passes NAME as one quoted argument: several names in it are split here, on spaces
-    names = [n for a in values for n in a.split()]
+    return cli(["regress" if argv[0] == "check" else "bless", *argv[1:]])
+
+
+def _shown(p: Path, root: Path) -> str:
     try:
-        for n in names:
-            if name_problem(n):
-                raise bad_name_error(n, name_problem(n))
-        from cosim import interrupt
-        with interrupt.handling():
-            if argv[0] == "check":
-                return check(names)
-            return bless(names, force=force)
-    except ScenarioError as e:
-        print(e, file=sys.stderr)
-        return 2
-    except BadReference as e:
-        print(e, file=sys.stderr)
-        return 2
-    except BaseException as e:
-        from cosim.interrupt import Interrupted
-        if isinstance(e, (Interrupted, KeyboardInterrupt)):
-            print("interrupted: the reference being written, if any, is unchanged",
-                  file=sys.stderr)
-            return 128 + getattr(e, "signum", 2)
-        raise
+        return str(p.relative_to(root))
+    except ValueError:
+        return str(p)

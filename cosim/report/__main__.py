@@ -7,14 +7,12 @@ Exit codes: 0 report written; 2 a scenario or figure file is wrong (file:line: m
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
 import sys
 from pathlib import Path
 
-from ..interrupt import Interrupted
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
@@ -330,27 +328,25 @@ def _components(f):
         return []
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim.report", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap) -> None:
     ap.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
-    ap.add_argument("--out", default="results", help="results directory (default results)")
-    ap.add_argument("--report", default="report", help="report directory (default report)")
+    ap.add_argument("--out", default=None, help="results directory (default: the workspace's "
+                    "results/)")
+    ap.add_argument("--report", default=None, help="report directory (default: the "
+                    "workspace's report/)")
     ap.add_argument("--no-run", action="store_true", help="use the results as they are "
                     "(and the stored coupling margins: none is computed)")
     ap.add_argument("--jobs", type=int, default=None,
                     help="processes computing coupling margins (default: the cores available)")
-    args = ap.parse_args(argv)
+    ap.set_defaults(kept="every run and coupling margin finished before is kept (each file "
+                         "written whole), the report pages were not rewritten")
+
+
+def run(args) -> int:
+    """`cosim report`: errors of the files are ScenarioError (exit 2, cosim/cli.py)."""
     try:
         page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None,
                      jobs=args.jobs)
-    except ScenarioError as e:
-        print(e, file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, Interrupted):
-        print("report: interrupted; every run and coupling margin finished before is kept "
-              "(each file written whole), the report pages were not rewritten", file=sys.stderr)
-        return 130
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
         print(f"report: cannot write {where}: {e.strerror or e}; the previous report in "
@@ -361,5 +357,12 @@ def main(argv=None) -> int:
     return 0
 
 
+def main(argv=None) -> int:
+    """`python -m cosim.report ...` is `cosim report ...`."""
+    from ..cli import main as cli
+    return cli(["report", *(sys.argv[1:] if argv is None else argv)])
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..cli import entry
+    entry(["report", *sys.argv[1:]])

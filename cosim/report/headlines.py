@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
 RANGE_CONTROLLERS = ("dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_paper",
                      "dip_payload_anfis_tuned")
 PAPER_EDGE, PAPER_EXTENDED = 0.15, 0.19     # rad: the paper's phi0 range, before and after
@@ -29,6 +28,8 @@ SETTLE = {"signal": "plant.phi_dot", "window": (2.0, 7.0), "reference": 120.0}
 
 
 def _key() -> str:
+    from ..workspace import current
+    ROOT = current().root
     h = hashlib.sha256(b"working range 2\n")
     for f in [ROOT / "controllers" / "designs" / f"{n}.yaml" for n in RANGE_CONTROLLERS] + \
             [ROOT / "models" / "dip_payload.py", Path(__file__)]:
@@ -39,12 +40,11 @@ def _key() -> str:
 def working_range(name: str, lo=0.10, hi=0.40, steps=9) -> float:
     """Largest |phi0| from (0.1 m, 0.15 rad, -phi0) at R(3) that the controller balances
     (upright throughout, within 3 deg over the last 10 % of 6 s), to (hi - lo) / 2**steps."""
-    import importlib
     from cosim.control.designs import load_design
     from cosim.control.loop import Loop
     from models.dip_payload import model
-    decl = importlib.import_module(f"controllers.{name}")
-    lqr = importlib.import_module("controllers.dip_payload_lqr")
+    decl = _workspace_module(name)
+    lqr = _workspace_module("dip_payload_lqr")
     t = np.arange(0.0, 6.0 + 1e-9, 0.01)
     plant = model()
     loop = Loop(plant, decl.system(load_design(name)))
@@ -170,3 +170,9 @@ def headlines(out_root="results", names=(), log=print) -> dict[str, list[dict]]:
         except (ImportError, OSError, KeyError) as e:    # without seed 000's designs
             log(f"  working range not computed: {e}")
     return out
+
+
+def _workspace_module(name: str):
+    """controllers/<name>.py of the current workspace (cosim/workspace.py)."""
+    from ..workspace import current
+    return current().module(name)

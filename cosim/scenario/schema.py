@@ -333,6 +333,10 @@ def kind_of(v) -> str:
 def load(path: str | Path) -> Scenario:
     """Read and check a scenario file (stage 1, no FMU touched)."""
     path = Path(path)
+    if not path.is_absolute() and not path.exists():
+        from ..workspace import current
+        inside = current().root / path     # a workspace path, from any folder
+        path = inside if inside.is_file() else path
     file = str(path)
     if not path.is_file():
         near = [p.stem for p in path.parent.glob("*.yaml")] if path.parent.is_dir() else []
@@ -551,13 +555,19 @@ def _components(c, v, line, base, step):
 
 
 def _fmu_path(text, base):
-    """`coaxial_arm` means fmus/coaxial_arm.fmu; paths are relative to the working directory
-    (the repository root, where make runs) or else to the scenario file's folder."""
+    """`coaxial_arm` means the workspace's fmus/coaxial_arm.fmu (cosim/workspace.py); a path
+    is taken from the current folder, else the scenario file's folder, else the workspace's
+    root."""
+    from ..workspace import current
+    root = current().root
     p = Path(text)
     if p.suffix != ".fmu" and "/" not in text:
         p = Path("fmus") / f"{text}.fmu"
-    if not p.is_absolute() and not p.exists() and base is not None and (base / p).exists():
-        p = base / p
+        return p if p.exists() or Path.cwd().resolve() == root else root / p
+    if not p.is_absolute() and not p.exists():
+        for folder in ([base] if base is not None else []) + [root]:
+            if (folder / p).exists():
+                return folder / p
     return p
 
 

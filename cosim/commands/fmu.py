@@ -1,0 +1,95 @@
+"""`cosim fmu [--fmi 3] [name ...]`: build FMUs into the workspace's fmus/ (FMI 3.0:
+fmus/fmi3/), only those whose content changed.
+
+A name is a plant models/<name>.py (`model()`) or a controller controllers/<name>.py
+(`system(design)`, the design read from controllers/designs/<name>.yaml). With no names every
+plant and every controller is built; a controller without a design file is skipped with a
+message (`cosim design NAME` first).
+
+`--urdf robot.urdf [--name N] [--end-stops]` builds the FMU of a URDF robot instead (joint
+positions and velocities as states, joint efforts as inputs u[1..n]); a bad file gets one
+line naming the element and exit status 2.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def add_arguments(ap) -> None:
+    ap.add_argument("names", nargs="*", help="models/<name>.py or controllers/<name>.py")
+    ap.add_argument("--out", default=None, help="output folder (default the workspace's fmus/)")
+    ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help="FMI version (default 2; 3 builds into <out>/fmi3/)")
+    ap.add_argument("--scalars", action="store_true",
+                    help="--fmi 3: every variable a scalar (no arrays), for importers that "
+                         "read scalars only (casadi 3.8)")
+    ap.add_argument("--urdf", metavar="FILE", help="build the FMU of a URDF robot")
+    ap.add_argument("--name", help="model (FMU) name for --urdf (default: the robot's name)")
+    ap.add_argument("--end-stops", action="store_true",
+                    help="--urdf: joint <limit>s become rigid end stops (state events)")
+    ap.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
+                    help="--urdf: weld a joint at VALUE (default 0), e.g. a gripper's fingers")
+
+
+def run(args) -> int:
+    from ..fmi.build import BuildError, build_fmu
+    from ..modeling import ModelError
+    from ..workspace import SkipBuild, current
+    ws = current()
+    base = Path(args.out) if args.out else ws.fmus
+    out = base / "fmi3" if args.fmi == 3 else base
+    if args.scalars and args.fmi != 3:
+        return _usage("--scalars goes with --fmi 3")
+    if args.urdf:
+        return _build_urdf(args, out)
+    if args.name or args.end_stops or args.lock:
+        return _usage("--name, --end-stops and --lock go with --urdf")
+    names = args.names or ws.plant_names() + ws.controller_names()
+    failed = 0
+    for name in names:
+        try:
+            system = ws.load_system(name)
+            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi,
+                      arrays=not args.scalars)
+        except SkipBuild as e:
+            print(e)
+        except (ModelError, BuildError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            failed += 1
+    return 1 if failed else 0
+
+
+def _usage(msg: str) -> int:
+    print(f"cosim fmu: {msg} (see cosim fmu --help)", file=sys.stderr)
+    return 2
+
+
+def _build_urdf(args, out) -> int:
+    from ..fmi.build import BuildError, build_fmu
+    from ..modeling import ModelError
+    from ..modeling.multibody.urdf import from_urdf
+    if args.names:
+        print("error: give either --urdf FILE or model names, not both", file=sys.stderr)
+        return 2
+    locked = {}
+    for item in args.lock:
+        joint, _, value = item.partition("=")
+        try:
+            locked[joint] = float(value) if value else 0.0
+        except ValueError:
+            print(f"error: --lock {item}: the value after '=' must be a number", file=sys.stderr)
+            return 2
+    try:
+        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked)
+    except ModelError as e:  # URDFError included: one line, the element and what is wrong
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    try:
+        build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi,
+                  arrays=not args.scalars)
+    except (BuildError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    return 0
