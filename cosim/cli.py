@@ -604,7 +604,8 @@ def main(argv=None) -> int:
         return e.code if isinstance(e.code, int) else 2
     cwd = os.getcwd()
     try:
-        ws = workspace.use(os.path.join(cwd, args.workspace) if args.workspace else None)
+        ws = workspace.use(os.path.join(cwd, args.workspace)) if args.workspace else \
+            workspace.current()
         _absolute(args, cwd)
         if args.cmd != "init":
             os.chdir(ws.root)

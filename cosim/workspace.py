@@ -352,12 +352,13 @@ def current() -> Workspace:
     return _current
 
 
-def use(ws: Workspace | str | Path | None) -> Workspace:
+def use(ws: Workspace | str | Path | None) -> Workspace | None:
     """Make `ws` (a Workspace or a folder) the workspace of this process; None: find it from
-    the current folder again, as current() does by default."""
+    the current folder again, as current() does by default (and return None)."""
     global _current, _chosen, _found_from
     if ws is None:
         _current, _chosen, _found_from = None, False, None
+        return None
     else:
         _current = ws if isinstance(ws, Workspace) else find(explicit=ws)
         _chosen = True

@@ -47,18 +47,24 @@ def run(args) -> int:
     if args.name or args.end_stops or args.lock:
         return _usage("--name, --end-stops and --lock go with --urdf")
     names = args.names or ws.plant_names() + ws.controller_names()
-    failed = 0
+    rc = 0
     for name in names:
         try:
             system = ws.load_system(name)
-            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi,
-                      arrays=not args.scalars)
         except SkipBuild as e:
             print(e)
+            continue
+        except ModelError as e:     # the declaration is wrong: bad input, the others still built
+            print(f"error: {e}", file=sys.stderr)
+            rc = 2
+            continue
+        try:
+            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi,
+                      arrays=not args.scalars)
         except (ModelError, BuildError, ValueError) as e:
             print(f"error: {e}", file=sys.stderr)
-            failed += 1
-    return 1 if failed else 0
+            rc = max(rc, 1)
+    return rc
 
 
 def _usage(msg: str) -> int:
