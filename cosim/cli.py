@@ -1,4 +1,4 @@
-"""`python -m cosim run|list|plot|compare|needs ...` — the scenario command line.
+"""`cosim VERB ...` (also `python -m cosim VERB ...`): the one command line of the tool.
 
 Exit codes (like pytest's xfail): 0 every expectation holds or is a documented known
 disagreement that still disagrees; 1 any other expectation fails, or the run failed;

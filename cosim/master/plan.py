@@ -177,7 +177,7 @@ def _read_md(comp, file):
     if not p.is_file():
         hint = ""
         if p.parent.name == "fmus":
-            hint = f"; build it with `python -m cosim.fmi {p.stem}` or `make fmus`"
+            hint = f"; build it with `cosim fmu {p.stem}` or `make fmus`"
         raise ScenarioError(file, comp.line, f"component {comp.name!r}: FMU file "
                             f"{str(p)!r} not found{hint}")
     try:

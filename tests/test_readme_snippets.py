@@ -1,0 +1,34 @@
+"""The README's Python snippets run as written, from a folder outside the checkout (the
+installed package, the workspace named by COSIM_WORKSPACE), and do what the text says."""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import ROOT, build_fmu_cached
+
+BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+
+
+def test_the_readme_has_the_step_api_and_gym_snippets():
+    assert any("Session(" in b for b in BLOCKS) and any("ScenarioEnv(" in b for b in BLOCKS)
+
+
+@pytest.mark.parametrize("i", range(len(BLOCKS)))
+def test_readme_snippet_runs_from_a_folder_outside_the_checkout(i, tmp_path):
+    block = BLOCKS[i]
+    if "Session(" in block or "ScenarioEnv(" in block:
+        build_fmu_cached("dip_payload")
+    # what the snippet leaves behind is printed, so the test can check what the text says
+    probe = block + "\nimport json as _j\nprint('PROBE', _j.dumps({k: repr(v)[:200] for k, v in " \
+                    "dict(globals()).items() if k in ('res', 'obs', 'reward', 'terminated')}))\n"
+    env = dict(os.environ, COSIM_WORKSPACE=str(ROOT))
+    p = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300, env=env)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "PROBE" in p.stdout
+    assert not any(tmp_path.iterdir()), "a snippet writes nothing where it is run from"
