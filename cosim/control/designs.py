@@ -56,6 +56,28 @@ def seen_run(what: str, plant: str, window, start=None, inputs=None, parameters=
             "inputs": plain(inputs), "window": [float(window[0]), float(window[1])]}
 
 
+def with_provenance(system, name: str):
+    """`system`, the controller built from design `name`, carrying that design's provenance
+    (cosim.provenance): its `saw:` runs, the law's parameters as built (the gains a tool may
+    retune) and the sha256 of the design file. Its FMU then tells a claim from a fit in any
+    folder (cosim/scenario/in_sample.py). A design file without `saw:` ran no closed loop
+    (design_all writes `saw: []` for those)."""
+    from cosim import provenance
+    path = design_path(name)
+    data = path.read_bytes()
+    try:
+        design = yaml.safe_load(data)
+    except yaml.YAMLError as err:
+        raise DesignFileError(f"{path}: not valid YAML ({err})") from None
+    saw = design.get("saw") if isinstance(design, dict) else None
+    if saw is not None and not (isinstance(saw, list) and all(isinstance(e, dict) for e in saw)):
+        raise DesignFileError(f"{path}: saw: must be a list of runs (cosim.control.designs."
+                              "seen_run), or [] for a design that ran no closed loop")
+    system.provenance = provenance.record(name, data, saw,
+                                          {p.name: p.value for p in system.parameters})
+    return system
+
+
 def require(design: dict, field: str, shape: tuple | None = None) -> np.ndarray | object:
     """A field of a design, as an array of `shape` if given; clear error naming the field."""
     name = design.get("controller", "?")

@@ -74,7 +74,9 @@ def load_system(name: str) -> System:
         mod = _import("controllers", name)
         if not hasattr(mod, "system"):
             raise ModelError(f"controllers/{name}.py: no function system(design) -> System")
-        return mod.system(_load_design(name))
+        system = mod.system(_load_design(name))
+        from cosim.control.designs import with_provenance
+        return with_provenance(system, name)     # the FMU carries what its design saw
     raise ModelError(f"no model or controller named {name!r} in models/ or controllers/"
                      + suggest(name, plant_names() + controller_names()))
 

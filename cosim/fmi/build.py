@@ -21,6 +21,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosim import provenance
 from cosim.modeling import System
 
 from . import codegen, description
@@ -41,7 +42,8 @@ class BuildError(RuntimeError):
 
 @dataclass
 class Generated:
-    """Every text file of the FMU except the binary, with the GUID filled in."""
+    """Every text file of the FMU except the binary, with the GUID filled in (a controller
+    built from a design also carries resources/provenance.json, cosim.provenance)."""
     guid: str
     files: dict[str, str]  # archive path -> text
 
@@ -91,11 +93,16 @@ def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
     h.update(xml.encode())
     h.update(" ".join(compile_command(system, fmi=fmi)).encode())
+    prov = provenance.to_json(system.provenance) if system.provenance else None
+    if prov is not None:        # (the modelDescription names its sha256 too)
+        h.update(provenance.RESOURCE.encode() + b"\0" + prov.encode())
     d = h.hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
     files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
     files["modelDescription.xml"] = xml.replace(placeholder, guid)
     files["documentation/index.html"] = description.documentation(system, fmi)
+    if prov is not None:
+        files[provenance.RESOURCE] = prov
     return Generated(guid, files)
 
 

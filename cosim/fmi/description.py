@@ -20,7 +20,9 @@ from cosim.modeling import ModelError, System
 from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
 from .units import BASE_ORDER, DISPLAY_UNITS, base_units, per_second
 
-GENERATION_TOOL = "cosim.fmi"
+from cosim import provenance as _provenance
+
+GENERATION_TOOL = _provenance.GENERATION_TOOL
 LOG_CATEGORIES = (("logEvents", "state and time events"),
                   ("logStatusWarning", "warnings"),
                   ("logStatusError", "errors (always reported)"),
@@ -201,6 +203,9 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     else:
         out.append(f'    <Tool name="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
+    if system.provenance:       # a tool entry of its own: FMI 2.0 allows one element in each
+        out.append(f'    <Tool name="{_provenance.TOOL}">'
+                   f'{_provenance.annotation(system.provenance)}</Tool>')
     out.append("  </VendorAnnotations>")
     out.append("  <ModelVariables>")
     for i, v in enumerate(vs, start=1):

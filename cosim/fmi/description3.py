@@ -23,6 +23,7 @@ from itertools import product
 
 import casadi as ca
 
+from cosim import provenance
 from cosim.modeling import ModelError, System
 
 from .codegen import CS_MAX_INTERNAL_STEPS, CS_MAX_SAMPLES, sparsity
@@ -258,6 +259,9 @@ def model_description(system: System, token: str, arrays: bool = True) -> str:
     else:
         out.append(f'    <Annotation type="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Annotation>')
+    if system.provenance:
+        out.append(f'    <Annotation type="{provenance.TOOL}">'
+                   f'{provenance.annotation(system.provenance)}</Annotation>')
     out.append("  </Annotations>")
     out.append("</fmiModelDescription>")
     return "\n".join(out) + "\n"

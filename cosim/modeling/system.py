@@ -117,6 +117,9 @@ class System:
     # outputs or parameters of one unit), e.g. {"q": ("th1", "th2", "th3")}; cosim.fmi's 3.0
     # export checks them (named vectors u[k], K[i,j] of one unit need no declaration).
     vectors: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    # A controller's design provenance (cosim.provenance.record), set by whoever builds it
+    # from a design file; the FMU carries it in resources/ and in its modelDescription.
+    provenance: dict | None = None
 
     def __post_init__(self):
         self.f = ca.Function("f", [self.x, self.u, self.p], [self.xdot], ["x", "u", "p"], ["xdot"])

@@ -4,7 +4,9 @@ A design file (controllers/designs/<controller>.yaml) lists under `saw:` every c
 run its design computed: DE/GA cost runs, ANFIS training runs, fitted targets
 (cosim.control.designs.seen_run). Each entry names the plant FMU, its start values and
 parameters, the controller inputs held over the run (SI units; start values not listed are
-0) and the window [0, T] s of the run's own time.
+0) and the window [0, T] s of the run's own time. The controller's FMU carries that list
+(resources/provenance.json, cosim.provenance), so it is read from the FMU a scenario uses,
+wherever the scenario file, the FMU or a copy of it lies.
 
 A scenario repeats a seen run over [t0, t0 + d] when its controller component uses that
 design's FMU, its plant component the entry's plant FMU, the plant starts where the entry
@@ -18,36 +20,58 @@ unless labelled `fit:` (checks, ours, may look at any run).
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from .. import provenance
 from . import units
 from .errors import ScenarioError
 
 TOL = 1e-9          # SI values equal within this (design files store 12 digits)
-_CACHE: dict = {}
+_CACHE: dict = {}   # (FMU file, mtime, size) -> its provenance
+_MODEL_NAMES: dict = {}   # the same key -> the FMU's modelName
+_WARNED: set = set()   # FMU files whose missing provenance was said already
 
 
-def designs_dir(scenario_file) -> Path:
-    """controllers/designs/ of the project a scenario file lives in (scenarios/<name>.yaml)."""
-    return Path(scenario_file).resolve().parent.parent / "controllers" / "designs"
-
-
-def _seen(ddir: Path, controller: str):
-    """The `saw:` list of a design file, or None when there is no such design."""
-    p = ddir / f"{controller}.yaml"
-    if not p.is_file():
+def _key(fmu):
+    """(resolved file, mtime, size) of an FMU file, or None when there is no such file."""
+    p = Path(fmu)
+    try:
+        st = p.stat()
+    except OSError:
         return None
-    key = (str(p), p.stat().st_mtime_ns)
+    return (str(p.resolve()), st.st_mtime_ns, st.st_size) if p.is_file() else None
+
+
+def fmu_provenance(fmu) -> dict | None:
+    """The design provenance the FMU file `fmu` carries (cosim.provenance), or None when it
+    has none to give: the file is missing (the plan reports that), or it is one of our
+    plants. Any other FMU whose provenance cannot be read is said once, on stderr, and its
+    claims are judged without it (as for any FMU no design of ours made)."""
+    key = _key(fmu)
+    if key is None:
+        return None
     if key not in _CACHE:
-        import yaml
         try:
-            doc = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError:
-            doc = {}
-        _CACHE[key] = doc.get("saw") if isinstance(doc, dict) else None
+            _CACHE[key] = provenance.read(fmu)
+        except provenance.Unreadable as e:
+            _CACHE[key] = None
+            if key[0] not in _WARNED:
+                _WARNED.add(key[0])
+                print(f"warning: {fmu}: {e}; claims on runs that use it are not checked "
+                      "against what a design saw", file=sys.stderr)
     return _CACHE[key]
+
+
+def _names(fmu) -> set:
+    """What an entry's `plant` may name: the FMU file's stem, and the model's own name (a
+    renamed copy of the plant FMU is still that plant)."""
+    key = _key(fmu)
+    if key is not None and key not in _MODEL_NAMES:
+        _MODEL_NAMES[key] = provenance.model_name(fmu)
+    return {Path(fmu).stem, _MODEL_NAMES.get(key)} - {None}
 
 
 def _si(q) -> float | list | None:
@@ -94,23 +118,20 @@ def _input_fns(sc, ctrl: str, names):
 
 def seen_intervals(sc) -> list[tuple[str, str, float, float]]:
     """(controller, what, t0, t1): the intervals of this run that repeat a run a design saw."""
-    ddir = designs_dir(sc.file)
-    if not ddir.is_dir():
-        return []
     out = []
     for ctrl, comp in sc.components.items():
-        saw = _seen(ddir, comp.fmu.stem)
-        if not saw:
+        prov = fmu_provenance(comp.fmu)
+        if not prov:
             continue
-        for entry in saw:
-            iv = _repeats(sc, ctrl, entry)
+        for entry in prov["saw"]:
+            iv = _repeats(sc, ctrl, entry) if isinstance(entry, dict) else None
             if iv is not None:
-                out.append((comp.fmu.stem, str(entry.get("what", "")), *iv))
+                out.append((prov["controller"], str(entry.get("what", "")), *iv))
     return out
 
 
 def _repeats(sc, ctrl, entry):
-    plants = [c for c in sc.components.values() if c.fmu.stem == entry.get("plant")]
+    plants = [c for c in sc.components.values() if entry.get("plant") in _names(c.fmu)]
     if len(plants) != 1:
         return None
     plant = plants[0]
@@ -177,6 +198,8 @@ def overlaps(window, stop, t0, t1) -> bool:
 
 def refuse_in_sample(sc) -> None:
     """ScenarioError at the first `claim:` judged on a run its controller's design saw."""
+    if not any(e.kind == "claim" for e in sc.expect):
+        return                  # nothing to judge, nothing to read (or to warn about)
     seen = seen_intervals(sc)
     for e in sc.expect:
         if e.kind != "claim":
