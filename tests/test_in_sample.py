@@ -45,13 +45,16 @@ def test_the_des_own_step_is_found_in_the_multistep_run_and_only_its_first_5_s(t
     assert "label it fit:" in str(err.value)
 
 
-def test_a_run_from_another_start_or_without_the_design_is_out_of_sample(tmp_path):
+def test_a_run_from_another_start_is_out_of_sample_and_the_fmu_not_the_folder_decides(tmp_path):
     sc_dir = project(tmp_path, ["trlm_pid_multistep"], ["trlm_pid"])
     f = sc_dir / "trlm_pid_multistep.yaml"
-    f.write_text(f.read_text().replace("th1: {value: 45, unit: deg}", "th1: {value: 46, unit: deg}"))
+    text = f.read_text()
+    f.write_text(text.replace("th1: {value: 45, unit: deg}", "th1: {value: 46, unit: deg}"))
     assert seen_intervals(load(f)) == []
+    # no design file beside the scenarios: the controller FMU carries what its design saw
     (tmp_path / "controllers" / "designs" / "trlm_pid.yaml").unlink()
-    assert seen_intervals(load(f)) == []
+    f.write_text(text)
+    assert [(c, t0, t1) for c, _, t0, t1 in seen_intervals(load(f))] == [("trlm_pid", 0.0, 5.0)]
 
 
 def test_a_step_from_rest_is_found_where_the_step_happens(tmp_path):

@@ -6,7 +6,10 @@ run its design computed: DE/GA cost runs, ANFIS training runs, fitted targets
 parameters, the controller inputs held over the run (SI units; start values not listed are
 0) and the window [0, T] s of the run's own time. The controller's FMU carries that list
 (resources/provenance.json, cosim.provenance), so it is read from the FMU a scenario uses,
-wherever the scenario file, the FMU or a copy of it lies.
+wherever the scenario file, the FMU or a copy of it lies. An FMU whose provenance cannot be
+read (a foreign FMU, one of ours built before FMUs carried it) is said once on stderr and
+judged as before: against a design file of its name in the scenario folder's
+../controllers/designs/, if there is one.
 
 A scenario repeats a seen run over [t0, t0 + d] when its controller component uses that
 design's FMU, its plant component the entry's plant FMU, the plant starts where the entry
@@ -31,6 +34,8 @@ from .errors import ScenarioError
 
 TOL = 1e-9          # SI values equal within this (design files store 12 digits)
 _CACHE: dict = {}   # (FMU file, mtime, size) -> its provenance
+_BESIDE: dict = {}  # (design file, mtime) -> its saw: list
+UNREADABLE = object()   # an FMU whose provenance cannot be read
 _MODEL_NAMES: dict = {}   # the same key -> the FMU's modelName
 _WARNED: set = set()   # FMU files whose missing provenance was said already
 
@@ -45,11 +50,10 @@ def _key(fmu):
     return (str(p.resolve()), st.st_mtime_ns, st.st_size) if p.is_file() else None
 
 
-def fmu_provenance(fmu) -> dict | None:
-    """The design provenance the FMU file `fmu` carries (cosim.provenance), or None when it
-    has none to give: the file is missing (the plan reports that), or it is one of our
-    plants. Any other FMU whose provenance cannot be read is said once, on stderr, and its
-    claims are judged without it (as for any FMU no design of ours made)."""
+def fmu_provenance(fmu):
+    """The design provenance the FMU file `fmu` carries (cosim.provenance, a dict); None when
+    it has none to give (no such file: the plan reports that; or one of our plants); or
+    UNREADABLE for any other FMU, said once on stderr."""
     key = _key(fmu)
     if key is None:
         return None
@@ -57,12 +61,45 @@ def fmu_provenance(fmu) -> dict | None:
         try:
             _CACHE[key] = provenance.read(fmu)
         except provenance.Unreadable as e:
-            _CACHE[key] = None
+            _CACHE[key] = UNREADABLE
             if key[0] not in _WARNED:
                 _WARNED.add(key[0])
-                print(f"warning: {fmu}: {e}; claims on runs that use it are not checked "
-                      "against what a design saw", file=sys.stderr)
+                print(f"warning: {fmu}: {e}; its claims are judged as before FMUs carried "
+                      "provenance (only against a design file of its name in the scenario "
+                      "folder's ../controllers/designs/)", file=sys.stderr)
     return _CACHE[key]
+
+
+def designs_dir(scenario_file) -> Path:
+    """controllers/designs/ of the project a scenario file lives in (scenarios/<name>.yaml):
+    where a design is looked up for an FMU that does not carry its own provenance."""
+    return Path(scenario_file).resolve().parent.parent / "controllers" / "designs"
+
+
+def _seen_beside(scenario_file, controller: str):
+    """The `saw:` list of a design file beside the scenario's folder, or None."""
+    p = designs_dir(scenario_file) / f"{controller}.yaml"
+    if not p.is_file():
+        return None
+    key = (str(p), p.stat().st_mtime_ns)
+    if key not in _BESIDE:
+        import yaml
+        try:
+            doc = yaml.safe_load(p.read_text()) or {}
+        except (yaml.YAMLError, OSError, UnicodeDecodeError):
+            doc = {}
+        saw = doc.get("saw") if isinstance(doc, dict) else None
+        _BESIDE[key] = saw if isinstance(saw, list) else None
+    return _BESIDE[key]
+
+
+def _design_runs(sc, comp):
+    """(controller, saw: list) of the design behind a component's FMU, or None."""
+    prov = fmu_provenance(comp.fmu)
+    if prov is UNREADABLE:
+        saw = _seen_beside(sc.file, comp.fmu.stem) if sc.file else None
+        return (comp.fmu.stem, saw) if saw else None
+    return (prov["controller"], prov["saw"]) if prov else None
 
 
 def _names(fmu) -> set:
@@ -120,13 +157,14 @@ def seen_intervals(sc) -> list[tuple[str, str, float, float]]:
     """(controller, what, t0, t1): the intervals of this run that repeat a run a design saw."""
     out = []
     for ctrl, comp in sc.components.items():
-        prov = fmu_provenance(comp.fmu)
-        if not prov:
+        design = _design_runs(sc, comp)
+        if design is None:
             continue
-        for entry in prov["saw"]:
+        name, saw = design
+        for entry in saw:
             iv = _repeats(sc, ctrl, entry) if isinstance(entry, dict) else None
             if iv is not None:
-                out.append((prov["controller"], str(entry.get("what", "")), *iv))
+                out.append((name, str(entry.get("what", "")), *iv))
     return out
 
 
