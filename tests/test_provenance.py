@@ -146,6 +146,33 @@ def test_two_builds_give_the_same_bytes_and_fmi3_carries_the_provenance_too(tmp_
     assert ann.find("Design").get("controller") == "trlm_pid"
     from fmpy.validation import validate_fmu
     assert validate_fmu(str(a)) == [] and validate_fmu(str(a3)) == []
+    # the 3.0 build refuses the DE's own step as the 2.0 one does
+    f = tmp_path / "probe.yaml"
+    text, line = probe_text(ROOT / "fmus" / "trlm.fmu", a3)
+    f.write_text(text)
+    with pytest.raises(ScenarioError) as err:
+        load(f)
+    assert str(err.value) == f"{f}:{refusal(line)}"
+
+
+def test_a_provenance_file_changed_inside_the_fmu_is_not_believed(fmu, tmp_path, capsys):
+    """Someone edits resources/provenance.json to drop the DE's run: its sha256 no longer is
+    the one the modelDescription names, so it is said, and not used."""
+    src = fmu("trlm_pid")
+    bad = _outside(tmp_path) / "trlm_pid.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            if info.filename == "resources/provenance.json":
+                prov = json.loads(data)
+                prov["saw"] = []
+                data = json.dumps(prov).encode()
+            zout.writestr(info, data)
+    f = tmp_path / "probe.yaml"
+    f.write_text(probe_text(ROOT / "fmus" / "trlm.fmu", bad)[0])
+    load(f)                                   # no design file beside: judged as a claim
+    (w,) = capsys.readouterr().err.splitlines()
+    assert w.startswith(f"warning: {bad}: resources/provenance.json does not match the sha256")
 
 
 def test_a_foreign_fmu_is_said_once_and_its_claim_judged(tmp_path):
