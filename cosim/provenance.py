@@ -24,15 +24,23 @@ GENERATION_TOOL = "cosim.fmi"        # what our exporter writes as generationToo
 _MAX_MEMBER = 64 << 20               # a modelDescription or provenance larger is not read
 
 
-def record(controller: str, design_bytes: bytes, saw, gains: dict) -> dict:
+def record(controller: str, design_bytes: bytes, saw) -> dict:
     """The provenance of a controller built from a design file whose bytes are
-    `design_bytes`: its `saw:` runs (cosim.control.designs.seen_run), and the law's
-    parameters as the FMU starts them (name -> SI value)."""
+    `design_bytes`, with its `saw:` runs (cosim.control.designs.seen_run)."""
     return {"format": FORMAT, "controller": controller,
             "design": {"file": f"{controller}.yaml",
                        "sha256": hashlib.sha256(design_bytes).hexdigest()},
-            "gains": {str(k): float(v) for k, v in gains.items()},
             "saw": list(saw or [])}
+
+
+def of_system(system) -> dict | None:
+    """What the FMU of `system` carries: its provenance (None for a plant) with `gains`, the
+    law's parameters as the FMU starts them (name -> SI value), taken when the FMU is made so
+    that they are the FMU's own even if a parameter was changed after the design."""
+    prov = getattr(system, "provenance", None)
+    if not prov:
+        return None
+    return dict(prov, gains={q.name: float(q.value) for q in system.parameters})
 
 
 def to_json(prov: dict) -> str:

@@ -73,8 +73,7 @@ def with_provenance(system, name: str):
     if saw is not None and not (isinstance(saw, list) and all(isinstance(e, dict) for e in saw)):
         raise DesignFileError(f"{path}: saw: must be a list of runs (cosim.control.designs."
                               "seen_run), or [] for a design that ran no closed loop")
-    system.provenance = provenance.record(name, data, saw,
-                                          {p.name: p.value for p in system.parameters})
+    system.provenance = provenance.record(name, data, saw)   # gains: when the FMU is made
     return system
 
 

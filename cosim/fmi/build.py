@@ -93,7 +93,8 @@ def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
     h.update(xml.encode())
     h.update(" ".join(compile_command(system, fmi=fmi)).encode())
-    prov = provenance.to_json(system.provenance) if system.provenance else None
+    prov = provenance.of_system(system)
+    prov = provenance.to_json(prov) if prov else None
     if prov is not None:        # (the modelDescription names its sha256 too)
         h.update(provenance.RESOURCE.encode() + b"\0" + prov.encode())
     d = h.hexdigest()

@@ -203,9 +203,9 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     else:
         out.append(f'    <Tool name="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
-    if system.provenance:       # a tool entry of its own: FMI 2.0 allows one element in each
-        out.append(f'    <Tool name="{_provenance.TOOL}">'
-                   f'{_provenance.annotation(system.provenance)}</Tool>')
+    prov = _provenance.of_system(system)
+    if prov:                    # a tool entry of its own: FMI 2.0 allows one element in each
+        out.append(f'    <Tool name="{_provenance.TOOL}">{_provenance.annotation(prov)}</Tool>')
     out.append("  </VendorAnnotations>")
     out.append("  <ModelVariables>")
     for i, v in enumerate(vs, start=1):

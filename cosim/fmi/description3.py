@@ -259,9 +259,10 @@ def model_description(system: System, token: str, arrays: bool = True) -> str:
     else:
         out.append(f'    <Annotation type="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Annotation>')
-    if system.provenance:
-        out.append(f'    <Annotation type="{provenance.TOOL}">'
-                   f'{provenance.annotation(system.provenance)}</Annotation>')
+    prov = provenance.of_system(system)
+    if prov:
+        out.append(f'    <Annotation type="{provenance.TOOL}">{provenance.annotation(prov)}'
+                   '</Annotation>')
     out.append("  </Annotations>")
     out.append("</fmiModelDescription>")
     return "\n".join(out) + "\n"
