@@ -228,3 +228,18 @@ def test_our_controller_built_without_provenance_is_said_once_and_judged_as_befo
     err_lines = capsys.readouterr().err.splitlines()
     assert len(err_lines) == 1 and err_lines[0].startswith(f"warning: {old}: a controller FMU "
                                                            "without its design's provenance")
+
+
+def test_a_controller_fmu_not_built_yet_is_judged_by_the_design_file_beside(tmp_path, capsys):
+    """Before `make fmus` (a fresh checkout) the design file beside the scenarios still
+    refuses the claim, silently: the run itself reports the missing FMU."""
+    proj = _outside(tmp_path) / "proj"
+    (proj / "scenarios").mkdir(parents=True)
+    (proj / "controllers" / "designs").mkdir(parents=True)
+    shutil.copy(DESIGN, proj / "controllers" / "designs")
+    f = proj / "scenarios" / "probe.yaml"
+    text, line = probe_text(ROOT / "fmus" / "trlm.fmu", proj / "fmus" / "trlm_pid.fmu")
+    f.write_text(text)
+    with pytest.raises(ScenarioError) as err:
+        load(f)
+    assert str(err.value) == f"{f}:{refusal(line)}" and capsys.readouterr().err == ""

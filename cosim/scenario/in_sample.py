@@ -51,12 +51,13 @@ def _key(fmu):
 
 
 def fmu_provenance(fmu):
-    """The design provenance the FMU file `fmu` carries (cosim.provenance, a dict); None when
-    it has none to give (no such file: the plan reports that; or one of our plants); or
-    UNREADABLE for any other FMU, said once on stderr."""
+    """The design provenance the FMU file `fmu` carries (cosim.provenance, a dict); None for
+    one of our plants (no design); UNREADABLE for any other FMU (said once on stderr) and,
+    silently, for a file not built yet (the plan reports a missing FMU; until then the
+    design file beside the scenarios is what there is to go by)."""
     key = _key(fmu)
     if key is None:
-        return None
+        return UNREADABLE
     if key not in _CACHE:
         try:
             _CACHE[key] = provenance.read(fmu)
