@@ -163,12 +163,14 @@ class Workspace:
                 return mod.model()
             if not hasattr(mod, "system"):
                 raise ModelError(f"{src}: no function system(design) -> System")
-            return mod.system(self.load_design(name))
+            system = mod.system(self.load_design(name))
         except (ModelError, SkipBuild):
             raise
         except Exception as e:
             raise ModelError(f"{_raising_line(e, self.registry()[name], self)}: "
                              f"{type(e).__name__}: {e}") from None
+        from .control.designs import with_provenance
+        return with_provenance(system, name)     # the FMU carries what its design saw
 
     def load_design(self, name: str) -> dict:
         path = self.design_path(name)
