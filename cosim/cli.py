@@ -13,7 +13,12 @@ import os
 import sys
 from pathlib import Path
 
-SCENARIOS = Path("scenarios")     # relative: commands run in the workspace root
+
+
+def _scenarios() -> Path:
+    """scenarios/ of the workspace (cosim/workspace.py)."""
+    from .workspace import current
+    return current().scenarios
 
 
 def _number_arg(kind, ok, want):
@@ -47,7 +52,7 @@ def _path(arg: str) -> Path:
         "give a scenario by name or as a path ending in .yaml"
     if problem:
         raise bad_name_error(arg, problem)
-    return SCENARIOS / f"{arg}.yaml"
+    return _scenarios() / f"{arg}.yaml"
 
 
 def cmd_run(args) -> int:
@@ -161,7 +166,7 @@ def cmd_list(args) -> int:
     if args.claims:
         return cmd_list_claims(args)
     rows = []
-    for p in sorted(SCENARIOS.glob("*.yaml")):
+    for p in sorted(_scenarios().glob("*.yaml")):
         try:
             sc = load(p)
             comps = ", ".join(f"{c.fmu.stem}({c.interface})" for c in sc.components.values())
@@ -561,33 +566,12 @@ Exit codes: 0 done (every expectation holds, or disagrees as documented); 1 a ru
 an expectation failed; 2 bad input (file:line: message); 130 interrupted (143 by SIGTERM).
 """
 
-# paths given by the user are taken from the folder they typed the command in, before the
-# command moves to the workspace's root (where its relative defaults are)
-_PATH_ARGS = ("out", "output", "report", "urdf", "from_urdf", "dir")
-
-
-def _absolute(args, cwd: str) -> None:
-    for k in _PATH_ARGS:
-        v = getattr(args, k, None)
-        if isinstance(v, str) and v:
-            setattr(args, k, os.path.join(cwd, os.path.expanduser(v)))
-    # unset folders are the workspace's own (relative to its root, where commands run)
-    for k, default in (("out", "results"), ("report", "report")):
+def _defaults(args, ws) -> None:
+    """Unset folders are the workspace's own: its results/ and report/ (paths the user gives
+    are taken from the current folder, as typed)."""
+    for k, default in (("out", ws.results), ("report", ws.report)):
         if hasattr(args, k) and getattr(args, k) is None and args.cmd != "fmu":
-            setattr(args, k, default)
-    for k in ("scenarios", "target"):
-        v = getattr(args, k, None)
-        items = v if isinstance(v, list) else [v] if isinstance(v, str) else []
-        fixed = [os.path.join(cwd, a) if _pathlike(a) and os.path.exists(os.path.join(cwd, a))
-                 else a for a in items]
-        if isinstance(v, list):
-            setattr(args, k, fixed)
-        elif fixed:
-            setattr(args, k, fixed[0])
-
-
-def _pathlike(a: str) -> bool:
-    return "/" in a or Path(a).suffix in (".yaml", ".yml", ".ssp", ".xml", ".fmu")
+            setattr(args, k, str(default))
 
 
 def main(argv=None) -> int:
@@ -602,13 +586,10 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as e:         # a mistake in the flags (one line printed), or --help
         return e.code if isinstance(e.code, int) else 2
-    cwd = os.getcwd()
     try:
         ws = workspace.use(os.path.join(cwd, args.workspace)) if args.workspace else \
             workspace.current()
-        _absolute(args, cwd)
-        if args.cmd != "init":
-            os.chdir(ws.root)
+        _defaults(args, ws)
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
         # inside a ctypes callback would be dropped); results are then left as they were
         with interrupt.handling():
@@ -624,7 +605,6 @@ def main(argv=None) -> int:
         print(f"run failed: {e}", file=sys.stderr)
         return 1
     finally:
-        os.chdir(cwd)
         workspace.use(None)
 
 

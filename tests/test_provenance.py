@@ -132,7 +132,7 @@ def test_an_lqr_fmu_carries_its_gain_matrix_and_that_it_saw_no_run(fmu):
 
 def test_two_builds_give_the_same_bytes_and_fmi3_carries_the_provenance_too(tmp_path):
     from cosim.fmi import build_fmu
-    from cosim.fmi.__main__ import load_system
+    from cosim.workspace import load_system
     a = build_fmu(load_system("trlm_pid"), tmp_path / "a", force=True)
     b = build_fmu(load_system("trlm_pid"), tmp_path / "b", force=True)
     assert a.read_bytes() == b.read_bytes()
@@ -201,10 +201,10 @@ expect:
 
 def test_our_controller_built_without_provenance_is_said_once_and_judged_as_before(tmp_path,
                                                                                   capsys):
-    """One of ours built before FMUs carried provenance: in a project layout its design file
-    beside the scenarios still refuses the claim; from anywhere else the claim is judged."""
+    """One of ours built before FMUs carried provenance: it is said once, and its claims are
+    judged as written wherever the scenario is (`make fmus` rebuilds it with provenance)."""
     from cosim.fmi import build_fmu
-    from cosim.fmi.__main__ import load_system
+    from cosim.workspace import load_system
     system = load_system("trlm_pid")
     system.provenance = None
     old = build_fmu(system, _outside(tmp_path) / "old")
@@ -218,9 +218,7 @@ def test_our_controller_built_without_provenance_is_said_once_and_judged_as_befo
     shutil.copy(DESIGN, proj / "controllers" / "designs")
     inside = proj / "scenarios" / "probe.yaml"
     inside.write_text(text)
-    with pytest.raises(ScenarioError) as err:
-        load(inside)
-    assert str(err.value) == f"{inside}:{refusal(line)}"
+    load(inside)
     away = tmp_path / "away.yaml"
     away.write_text(text.replace("name: probe", "name: away"))
     load(away)

@@ -58,8 +58,11 @@ from ..scenario import Checker, expect_item, mappings
 from ..scenario.yamlnodes import load_yaml
 from . import expect as X
 
-SCENARIOS = Path("scenarios")
-CLAIMS_DIR = SCENARIOS / "claims"
+
+
+def _scenarios_dir() -> Path:
+    from ..workspace import current
+    return current().scenarios
 COMBINE = ("difference", "ratio", "signal_difference")
 STATUSES = ("holds", "fails", "known_disagreement", "known_disagreement_now_holds",
             "fragile", "not_run")
@@ -120,8 +123,9 @@ def _refuse_in_sample(c, line, runs, spec, scenarios_dir):
                 c.fail(line, f"run {r}: " + in_sample_message(ctrl, what, t0, t1))
 
 
-def claim_files(root=CLAIMS_DIR) -> list[Path]:
-    return sorted(Path(root).glob("*.yaml"))
+def claim_files(root=None) -> list[Path]:
+    """scenarios/claims/*.yaml of the workspace (or of `root`)."""
+    return sorted(Path(root or _scenarios_dir() / "claims").glob("*.yaml"))
 
 
 # --- stored results ----------------------------------------------------------------------
@@ -271,7 +275,7 @@ def _row(paper, names, v):
             "status": v.get("status", "not_run"), "note": note}
 
 
-def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS,
+def claims_table(out_root="results", run=None, scenarios_dir=None,
                  skip_bad=False, only=None) -> list[dict]:
     """Every expectation of scenarios/*.yaml and scenarios/claims/*.yaml as a row (see the
     module docstring). run(scenario_file, out_root) runs a scenario whose results are missing
@@ -279,7 +283,7 @@ def claims_table(out_root="results", run=None, scenarios_dir=SCENARIOS,
     scenario file that does not load raises ScenarioError (file:line), or with `skip_bad`
     is left out (the report says so itself). `only`: the scenario names to read (the others,
     e.g. results the report found damaged, are not read at all)."""
-    scenarios_dir = Path(scenarios_dir)
+    scenarios_dir = Path(scenarios_dir or _scenarios_dir())
     rows, available = [], {}
     for p in sorted(scenarios_dir.glob("*.yaml")):
         try:

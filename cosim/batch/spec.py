@@ -30,7 +30,11 @@ from . import axes as ax
 KEYS = ("name", "description", "scenarios", "scenario", "vary", "samples", "seed", "expect",
         "plot")
 PLOT_KEYS = ("color", "mark", "lines", "title")
-SWEEPS = Path("scenarios") / "sweeps"
+
+
+def _ws():
+    from ..workspace import current
+    return current()
 
 
 @dataclass
@@ -50,13 +54,13 @@ def scenario_path(arg: str) -> Path:
     p = Path(arg)
     if p.suffix in (".yaml", ".yml") or p.exists():
         return p
-    return Path("scenarios") / f"{arg}.yaml"
+    return _ws().scenarios / f"{arg}.yaml"
 
 
 def sweep_path(arg: str) -> Path | None:
     """A sweep file named by path or by name (scenarios/sweeps/<name>.yaml), else None."""
     p = Path(arg)
-    for cand in (p, SWEEPS / f"{arg}.yaml"):
+    for cand in (p, _ws().sweeps / f"{arg}.yaml"):
         if cand.is_file() and cand.suffix in (".yaml", ".yml"):
             try:
                 head = cand.read_text()
@@ -175,7 +179,7 @@ def _check_points(sweep: Sweep, line: int) -> None:
 def _scenario(file, line, arg) -> Path:
     p = scenario_path(arg)
     if not p.is_file():
-        near = [q.stem for q in Path("scenarios").glob("*.yaml")]
+        near = [q.stem for q in _ws().scenarios.glob("*.yaml")]
         raise ScenarioError(file, line, f"no scenario {arg!r} ({p} not found)"
                             + did_you_mean(Path(arg).stem, near))
     return p

@@ -123,7 +123,7 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
     return [n for n in names if n not in have or not list(have[n].glob("*.png"))]
 
 
-def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
+def build(out_root=None, report_dir=None, scenarios_dir=None, run=True,
           only=None, log=print, margins=None, jobs=None) -> Path:
     """margins: compute the coupling margins that are missing or stale (default: when `run`);
     jobs: their worker processes (default: the cores available).
@@ -132,6 +132,11 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     beside it, which then takes its place (two renames; a swap cut short between them is
     put right by the next build). A failure or an interruption leaves the previous report
     as it was, every file of it."""
+    from ..workspace import current
+    ws = current()
+    out_root = ws.results if out_root is None else out_root
+    report_dir = ws.report if report_dir is None else report_dir
+    scenarios_dir = ws.scenarios if scenarios_dir is None else scenarios_dir
     final = Path(report_dir)
     _recover(final)
     stage = final.with_name(f".{final.name}.staging-{os.getpid()}")

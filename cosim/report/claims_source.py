@@ -15,12 +15,13 @@ def paper_key(paper: str) -> str:
     return f"seed {m.group(1)}" if m else (paper or "other").split(",")[0].strip()
 
 
-def claims_rows(out_root="results", scenario_names=None, scenarios_dir="scenarios") -> list[dict]:
+def claims_rows(out_root="results", scenario_names=None, scenarios_dir=None) -> list[dict]:
     """The rows of the scenarios named (all when None), each with `claim` (the statement) and
     `computed` (what was computed). Scenarios whose results are stale are run first."""
     from ..analysis.claims import claims_table
     from ..runner import run_and_write
-    rows = claims_table(out_root=out_root, run=run_and_write, scenarios_dir=Path(scenarios_dir),
+    rows = claims_table(out_root=out_root, run=run_and_write,
+                        scenarios_dir=Path(scenarios_dir) if scenarios_dir else None,
                         skip_bad=True, only=None if scenario_names is None else set(scenario_names))
     if scenario_names is not None:
         rows = [r for r in rows if set(r.get("scenarios") or []) <= set(scenario_names)]

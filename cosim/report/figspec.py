@@ -27,7 +27,6 @@ from pathlib import Path
 
 from ..scenario import Checker, ScenarioError, did_you_mean, kind_of, load_yaml, mappings
 
-FIGURES_DIR = Path("scenarios") / "figures"
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SIGNAL = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w.]*)?(\[\d+\])?$")
 
@@ -143,6 +142,9 @@ def load(path, scenarios_dir: Path | None = None) -> PaperFigures:
     return parse(path.read_text(), str(path), sd)
 
 
-def load_all(figures_dir: Path = FIGURES_DIR) -> list[PaperFigures]:
+def load_all(figures_dir: Path | None = None) -> list[PaperFigures]:
     """Every scenarios/figures/*.yaml, sorted by file name; a bad one raises ScenarioError."""
+    if figures_dir is None:
+        from ..workspace import current
+        figures_dir = current().figures
     return [load(p) for p in sorted(Path(figures_dir).glob("*.yaml"))]

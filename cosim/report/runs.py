@@ -11,7 +11,6 @@ import numpy as np
 from ..scenario import ScenarioError
 from ..scenario import load as load_scenario
 
-SCENARIOS = Path("scenarios")
 
 
 @dataclass
@@ -38,8 +37,11 @@ def read_csv(path: Path):
     return read_signals(Path(path).parent.parent, Path(path).stem)
 
 
-def load_run(name: str, out_root="results", scenarios_dir: Path = SCENARIOS) -> Run | None:
+def load_run(name: str, out_root="results", scenarios_dir: Path | None = None) -> Run | None:
     """The run's results, or None when its CSV or JSON is missing."""
+    if scenarios_dir is None:
+        from ..workspace import current
+        scenarios_dir = current().scenarios
     d = Path(out_root) / name
     c, j = d / f"{name}.csv", d / f"{name}.json"
     if not (c.is_file() and j.is_file()):

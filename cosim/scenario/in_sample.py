@@ -36,6 +36,7 @@ TOL = 1e-9          # SI values equal within this (design files store 12 digits)
 _CACHE: dict = {}   # (FMU file, mtime, size) -> its provenance
 _BESIDE: dict = {}  # (design file, mtime) -> its saw: list
 UNREADABLE = object()   # an FMU whose provenance cannot be read
+NOT_BUILT = object()    # an FMU file that does not exist (yet)
 _MODEL_NAMES: dict = {}   # the same key -> the FMU's modelName
 _WARNED: set = set()   # FMU files whose missing provenance was said already
 
@@ -52,12 +53,12 @@ def _key(fmu):
 
 def fmu_provenance(fmu):
     """The design provenance the FMU file `fmu` carries (cosim.provenance, a dict); None for
-    one of our plants (no design); UNREADABLE for any other FMU (said once on stderr) and,
-    silently, for a file not built yet (the plan reports a missing FMU; until then the
-    design file beside the scenarios is what there is to go by)."""
+    one of our plants (no design); UNREADABLE for any other FMU (said once on stderr);
+    NOT_BUILT, silently, for a file not built yet (the plan reports a missing FMU; until then
+    the workspace's design file of its name is what there is to go by)."""
     key = _key(fmu)
     if key is None:
-        return UNREADABLE
+        return NOT_BUILT
     if key not in _CACHE:
         try:
             _CACHE[key] = provenance.read(fmu)
@@ -65,9 +66,8 @@ def fmu_provenance(fmu):
             _CACHE[key] = UNREADABLE
             if key[0] not in _WARNED:
                 _WARNED.add(key[0])
-                print(f"warning: {fmu}: {e}; its claims are judged as before FMUs carried "
-                      "provenance (only against a design file of its name in the scenario "
-                      "folder's ../controllers/designs/)", file=sys.stderr)
+                print(f"warning: {fmu}: {e}; its claims are judged as written (there is no "
+                      "record of what its design saw to check them against)", file=sys.stderr)
     return _CACHE[key]
 
 
@@ -99,9 +99,11 @@ def _seen_beside(scenario_file, controller: str):
 def _design_runs(sc, comp):
     """(controller, saw: list) of the design behind a component's FMU, or None."""
     prov = fmu_provenance(comp.fmu)
-    if prov is UNREADABLE:
+    if prov is NOT_BUILT:
         saw = _seen_beside(sc.file, comp.fmu.stem) if sc.file else None
         return (comp.fmu.stem, saw) if saw else None
+    if prov is UNREADABLE:
+        return None
     return (prov["controller"], prov["saw"]) if prov else None
 
 
