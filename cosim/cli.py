@@ -261,9 +261,7 @@ def cmd_plot(args) -> int:
             res.stats["time_reached"] = doc.get("time_reached")
         evaluate(plan, res)
         p = Path(args.out) / name / f"{name}.png"
-        tmp = p.with_name(f".{name}.tmp.png")       # replaced whole, never half-drawn
-        plot_result(plan, res, tmp)
-        os.replace(tmp, p)
+        plot_result(plan, res, p)       # replaced whole (cosim.atomic), never half-drawn
         print(p)
     return 0
 

@@ -28,12 +28,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 import time
 import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+
+from . import atomic
 
 HELD = ("holds", "known_disagreement_now_holds")
 KINDS = ("claim", "fit")          # the verdicts given a margin (our checks are not)
@@ -394,25 +394,13 @@ def margin_path(name: str, out_root="results") -> Path:
 def store(m: Margin, scenario_file, out_root="results") -> Path:
     """results/margins/<name>.json, written whole (temp file + rename, 0644): an interrupted
     write leaves the previous file as it was."""
-    d = Path(out_root) / "margins"
-    d.mkdir(parents=True, exist_ok=True)
     doc = {"format": FORMAT, "key": margin_key(scenario_file), "scenario": m.scenario,
            "nominal": m.nominal, "varied": m.varied, "summary": m.summary(), "lines": m.lines(),
            "holds_up_to": m.holds_up_to, "fails_at": m.fails_at,
            "claims": [dict(asdict(c), phrase=c.phrase()) for c in m.claims],
            "not_kept": m.not_kept, "sampled": {k: list(v) for k, v in m.sampled.items()},
            "runs": m.runs, "seconds": round(m.seconds, 2)}
-    fd, tmp = tempfile.mkstemp(prefix=f".{m.scenario}.", dir=d)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, indent=1)
-        os.chmod(tmp, 0o644)
-        path = margin_path(m.scenario, out_root)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic.write_json(margin_path(m.scenario, out_root), doc, 0o644, indent=1)
 
 
 def load_stored(scenario_file, out_root="results") -> tuple[dict | None, str]:

@@ -8,9 +8,7 @@ salt, and atomic writes (temp file + rename).
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
 import textwrap
 from contextlib import contextmanager
 from pathlib import Path
@@ -21,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .. import atomic  # noqa: E402
 from ..scenario import units  # noqa: E402
 
 DISPLAY = {"rad": "deg", "rad/s": "deg/s"}   # angles are shown in degrees, as in the papers
@@ -165,21 +164,9 @@ def legend(ax, **kw):
 
 def save_png(fig, path: Path):
     """Write `fig` to `path` atomically, with no date or version in the file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=DPI, format="png", metadata={"Software": None},
-                    bbox_inches="tight", pad_inches=0.08)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)       # mkstemp's 0600 is for secrets, not pictures
-        os.replace(tmp, path)
-    except BaseException as e:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(e, OSError):      # a full disk, ulimit -f: name the picture, not tmp
-            raise OSError(e.errno, e.strerror, str(path)) from None
-        raise
+        with atomic.replacing(path) as tmp:
+            fig.savefig(tmp, dpi=DPI, format="png", metadata={"Software": None},
+                        bbox_inches="tight", pad_inches=0.08)
     finally:
         plt.close(fig)

@@ -1,18 +1,16 @@
 """results/<name>/ written as a whole: built in a temporary folder beside it, then swapped in.
 
 A reader sees either the previous complete folder or the new complete one, never a mix: the
-swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
-that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
-folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
-before the swap, so it survives the run. Sweeps write results/sweeps/<name>/ (a scenario may
-not be named `sweeps`), so a run and a sweep of one name never touch each other's files. A
-lock file per results folder (`results/.<name>.lock`, flock) makes a second run of the same
-name wait for the first instead of writing into the same files.
+swap is cosim.atomic.replace_folder (one renameat2(RENAME_EXCHANGE) on Linux). A run owns
+only <name>.csv, .json and .png: every other file in the folder (an .ssp that export-ssp
+wrote, a user's notes) is hard-linked into the new folder before the swap, so it survives
+the run. Sweeps write results/sweeps/<name>/ (a scenario may not be named `sweeps`), so a
+run and a sweep of one name never touch each other's files. A lock file per results folder
+(`results/.<name>.lock`, flock) makes a second run of the same name wait for the first
+instead of writing into the same files.
 """
 from __future__ import annotations
 
-import ctypes
-import errno
 import fcntl
 import os
 import re
@@ -22,10 +20,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..interrupt import deferred
-
-_RENAME_EXCHANGE = 2
-_AT_FDCWD = -100
+from ..atomic import replace_folder
 
 
 class ResultsError(Exception):
@@ -143,20 +138,6 @@ def staging(out_root, name: str) -> Path:
     return tmp
 
 
-def _exchange(a: Path, b: Path) -> bool:
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        fn = libc.renameat2
-    except (OSError, AttributeError):
-        return False
-    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
-        return True
-    if ctypes.get_errno() in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
-        return False
-    raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()), str(b))
-
-
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
     return {f"{name}.csv", f"{name}.json", f"{name}.png"}
@@ -188,18 +169,7 @@ def publish(tmp: Path, target: Path, mine: set[str] | None = None) -> None:
     With `mine` (the files the writer owns) the other files of `target` are kept."""
     if mine is not None:
         _carry_over(target, tmp, mine)
-    with deferred():
-        if target.is_dir() and _exchange(tmp, target):
-            shutil.rmtree(tmp, ignore_errors=True)      # tmp now holds the old results
-            return
-        old = None
-        if target.exists():
-            old = target.with_name(f".{target.name}.old-{os.getpid()}")
-            shutil.rmtree(old, ignore_errors=True)
-            os.rename(target, old)
-        os.rename(tmp, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    replace_folder(tmp, target)
 
 
 def discard(tmp: Path) -> None:

@@ -16,9 +16,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import shutil
 from pathlib import Path
+
+from .. import atomic
 
 
 FORMAT = 2          # bump when a row's meaning changes: old cached rows are then ignored
@@ -114,14 +115,9 @@ class PointStore:
         f = self._file(key)
         if f.is_dir() and not f.is_symlink():
             shutil.rmtree(f)        # our cache's own name: nothing else belongs there
-        tmp = f.with_name(f".{f.name}.{os.getpid()}.tmp")
         enc = _encode(row)
-        try:
-            tmp.write_text(json.dumps({"key": key, "sum": _digest(key, enc), "row": enc}))
-            os.replace(tmp, f)
-        except OSError as e:    # a full disk, ulimit -f: no half point file left behind
-            tmp.unlink(missing_ok=True)
-            raise OSError(e.errno, e.strerror, str(f)) from None
+        # a full disk, ulimit -f: no half point file left behind, the OSError names `f`
+        atomic.write_json(f, {"key": key, "sum": _digest(key, enc), "row": enc})
 
 
 STATUSES = ("ok", "diverged", "failed", "error", "invalid")

@@ -263,15 +263,14 @@ def package_zip(digest: str):
     out = Path(tempfile.gettempdir()) / f"cosim-{digest[:16]}.zip"
     if out.is_file():
         return out
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+    from .. import atomic
+    with atomic.replacing(out) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         for f in sorted(src.rglob("*")):
             if f.is_file() and "__pycache__" not in f.parts and f.suffix not in (".pyc", ".so"):
                 info = zipfile.ZipInfo(f"cosim/{f.relative_to(src).as_posix()}",
                                        (1980, 1, 1, 0, 0, 0))
                 info.compress_type = zipfile.ZIP_DEFLATED
                 z.writestr(info, f.read_bytes())
-    os.replace(tmp, out)
     return out
 
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 from pathlib import Path
+
+from .. import atomic
 
 FIRST = ("point", "scenario")
 STATUS = ("status", "diverged", "diverged_at", "failure", "passed")
@@ -46,16 +47,6 @@ def to_csv(rows: list[dict], cols: list[str]) -> str:
     return buf.getvalue()
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    except OSError as e:        # a full disk, ulimit -f: no half file left, the file named
-        tmp.unlink(missing_ok=True)
-        raise OSError(e.errno, e.strerror, str(path)) from None
-
-
 def write(rows: list[dict], inputs: list[str], out_dir: Path, name: str) -> tuple[Path, Path]:
     """Write <out_dir>/<name>.csv and .parquet; returns both paths."""
     import pyarrow as pa
@@ -63,7 +54,7 @@ def write(rows: list[dict], inputs: list[str], out_dir: Path, name: str) -> tupl
     out_dir.mkdir(parents=True, exist_ok=True)
     cols = columns(rows, inputs)
     csv_path = out_dir / f"{name}.csv"
-    _atomic_write(csv_path, to_csv(rows, cols).encode())
+    atomic.write_bytes(csv_path, to_csv(rows, cols).encode())
     arrays = {}
     for c in cols:
         vals = [r.get(c) for r in rows]
@@ -83,7 +74,7 @@ def write(rows: list[dict], inputs: list[str], out_dir: Path, name: str) -> tupl
     pq_path = out_dir / f"{name}.parquet"
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink, compression="zstd")
-    _atomic_write(pq_path, sink.getvalue().to_pybytes())
+    atomic.write_bytes(pq_path, sink.getvalue().to_pybytes())
     return csv_path, pq_path
 
 

@@ -18,6 +18,7 @@ import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import atomic
 from . import measures, overrides
 
 
@@ -64,9 +65,7 @@ def materialise(sha: str, data: bytes | None, suffix: str = ".fmu") -> Path:
             raise FileNotFoundError(f"FMU {sha[:12]} is not in the worker cache and was not sent")
         if hashlib.sha256(data).hexdigest() != sha:
             raise ValueError(f"FMU bytes do not match their hash {sha[:12]}")
-        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-        tmp.write_bytes(data)
-        os.replace(tmp, p)
+        atomic.write_bytes(p, data)
         _verified.add(sha)
     return p
 

@@ -11,7 +11,6 @@ permissions, so the same model gives a byte-identical file.
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import subprocess
 import sys
@@ -21,6 +20,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosim import atomic
 from cosim.modeling import System
 
 from . import codegen, description
@@ -205,15 +205,8 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
         binary = compile_binary(system, sources, Path(tmp), fmi)
     entries = {k: v.encode() for k, v in gen.files.items()}
     entries[binary_name] = binary
-    fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
-    os.close(fd)
-    try:
-        _zip(Path(tmpname), entries)
-        os.chmod(tmpname, 0o644)
-        os.replace(tmpname, out)
-    finally:
-        if os.path.exists(tmpname):
-            os.unlink(tmpname)
+    with atomic.replacing(out, mode=0o644) as tmpname:
+        _zip(tmpname, entries)
     if verbose:
         print(f"{out}: built in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
     return out

@@ -10,16 +10,20 @@ from __future__ import annotations
 import hashlib
 import importlib.machinery
 import importlib.util
-import os
 import subprocess
 import sys
 import sysconfig
-import tempfile
 from pathlib import Path
+
+from .. import atomic
 
 SRC = Path(__file__).with_name("fastcall.c")
 _mod = None
 _tried = False
+
+
+class _NoBuild(Exception):
+    """gcc gave no usable extension: nothing is cached, the ctypes path is used."""
 
 
 def _build():
@@ -35,17 +39,14 @@ def _build():
     if so.is_file() and not complete_elf(so):
         so.unlink()
     if not so.is_file():
-        fd, tmp = tempfile.mkstemp(prefix=".fastcall_", suffix=".so", dir=d)
-        os.close(fd)
         try:
-            r = subprocess.run(["gcc", *CFLAGS, f"-I{include}", "-o", tmp, "-x", "c", "-"],
-                               input=src, capture_output=True, timeout=GCC_TIMEOUT_S)
-            if r.returncode != 0 or not complete_elf(Path(tmp)):
-                return None
-            os.replace(tmp, so)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            with atomic.replacing(so) as tmp:
+                r = subprocess.run(["gcc", *CFLAGS, f"-I{include}", "-o", str(tmp), "-x", "c",
+                                    "-"], input=src, capture_output=True, timeout=GCC_TIMEOUT_S)
+                if r.returncode != 0 or not complete_elf(tmp):
+                    raise _NoBuild
+        except _NoBuild:
+            return None
     loader = importlib.machinery.ExtensionFileLoader("_cosim_fastcall", str(so))
     spec = importlib.util.spec_from_file_location("_cosim_fastcall", str(so), loader=loader)
     mod = importlib.util.module_from_spec(spec)

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import atomic
 from ..scenario import signals as S
 from . import interrupt
 from .component import FMUCallError
@@ -279,11 +280,10 @@ def library():
     if not so.is_file():
         if shutil.which("gcc") is None:
             raise KernelUnavailable("gcc not found on PATH (needed once to compile the kernel)")
-        fd, tmp = tempfile.mkstemp(prefix=".kernel_", suffix=".so", dir=d)
-        os.close(fd)
-        try:
+        # atomic: concurrent processes never load half a file
+        with atomic.replacing(so) as tmp:
             try:     # from stdin: the source may sit in a zip the package was sent as
-                r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, "-x", "c", "-", "-lm"],
+                r = subprocess.run(["gcc", *CFLAGS, "-o", str(tmp), "-x", "c", "-", "-lm"],
                                    input=src, capture_output=True, timeout=GCC_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 raise KernelUnavailable(f"compiling {SRC.name} took over {GCC_TIMEOUT_S} s "
@@ -291,13 +291,9 @@ def library():
             if r.returncode != 0:
                 why = r.stderr.decode(errors="replace").strip()[:300]
                 raise KernelUnavailable(f"compiling {SRC.name} failed: {why}")
-            if not complete_elf(Path(tmp)):
+            if not complete_elf(tmp):
                 raise KernelUnavailable(f"compiling {SRC.name} gave no shared library "
                                         "(not an ELF file); nothing cached")
-            os.replace(tmp, so)          # atomic: concurrent processes never load half a file
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
     lib = ctypes.CDLL(str(so))
     sizes = (c_int64 * 5)()
     lib.kernel_sizes(sizes)

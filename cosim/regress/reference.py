@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -18,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 import cosim
+
+from .. import atomic
 
 # Versions that results depend on: a change of any is worth seeing in the reference header.
 TRACKED_PACKAGES = ("casadi", "fmpy", "numpy", "scipy", "control")
@@ -80,10 +81,7 @@ def write(path: Path, ref: Reference) -> None:
     cols = [ref.time] + [np.asarray(ref.signals[n], dtype=float) for n in names]
     for row in zip(*cols):
         w.writerow([f"{v:.10g}" for v in row])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")      # replaced whole: never half a reference
-    tmp.write_text(buf.getvalue())
-    os.replace(tmp, path)
+    atomic.write_text(path, buf.getvalue())      # replaced whole: never half a reference
 
 
 def read(path: Path) -> Reference:

@@ -18,7 +18,7 @@ from ..interrupt import Interrupted
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
-from .files import write_atomic
+from ..atomic import replace_folder, write_bytes as write_atomic
 from .headlines import headlines
 from .page import write
 from .runs import load_run
@@ -38,7 +38,7 @@ def versions():
     return out
 
 
-FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 0600)
+FILE_MODE = 0o644      # readable by a web server or a colleague, whatever the umask
 
 
 def _write_text(path: Path, text: str):
@@ -177,12 +177,7 @@ def _old(final: Path) -> Path:
 
 
 def _swap(stage: Path, final: Path) -> None:
-    old = _old(final)
-    shutil.rmtree(old, ignore_errors=True)
-    if final.exists():
-        os.rename(final, old)
-    os.rename(stage, final)
-    shutil.rmtree(old, ignore_errors=True)
+    replace_folder(stage, final, old=_old(final))
 
 
 def _recover(final: Path) -> None:
@@ -198,7 +193,7 @@ def _recover(final: Path) -> None:
         if final.exists():
             shutil.rmtree(old, ignore_errors=True)
         else:
-            os.rename(old, final)
+            replace_folder(old, final)
 
 
 def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jobs) -> Path:

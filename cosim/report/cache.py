@@ -12,6 +12,8 @@ import hashlib
 import zipfile
 from pathlib import Path
 
+from .. import atomic
+
 KEY_VERSION = b"cosim-results-key 2\n"
 
 
@@ -75,11 +77,6 @@ def is_current(scenario_file: Path, name: str, out_root) -> bool:
         return False
 
 
-def _write_atomic(path: Path, text: str):
-    from .files import write_atomic
-    write_atomic(path, text.encode())
-
-
 def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:
     """Run every scenario whose results are out of date; {name: 'cached' | 'ran' | error}."""
     from ..analysis.report import write_results
@@ -99,7 +96,7 @@ def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:
             name = plan.scenario.name
             res = run(plan, progress=False)
             write_results(plan, res, out_root)
-            _write_atomic(key_path(name, out_root), key + "\n")
+            atomic.write_text(key_path(name, out_root), key + "\n")
             status[name] = "ran"
             log(f"  ran {name}")
         except ScenarioError as e:

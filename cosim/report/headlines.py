@@ -80,8 +80,8 @@ def working_ranges(cache_dir: Path, log=print) -> dict:
             pass
     log("  working range: bisection over phi0 for the four seed 000 controllers (~20 s)")
     ranges = {n: working_range(n) for n in RANGE_CONTROLLERS}
-    from .files import write_atomic
-    write_atomic(f, json.dumps({"key": key, "ranges": ranges}, indent=1).encode(), 0o644)
+    from ..atomic import write_json
+    write_json(f, {"key": key, "ranges": ranges}, 0o644, indent=1)
     return ranges
 
 

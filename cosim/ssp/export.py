@@ -16,11 +16,11 @@ timestamp, so the same scenario gives the same bytes.
 from __future__ import annotations
 
 import io
-import os
 import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from .. import atomic
 from ..fmi.units import BASE_ORDER, base_units
 from ..master.plan import Plan
 from ..scenario.signals import Constant
@@ -201,10 +201,5 @@ def export_ssp(scenario, out_root="results") -> tuple[Path, list[str]]:
         for name in sorted(resources):
             z.writestr(zipfile.ZipInfo(name, _STAMP), resources[name].read_bytes(),
                        zipfile.ZIP_DEFLATED)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(buf.getvalue())
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)       # after a failed write: no half archive left
+    atomic.write_bytes(path, buf.getvalue())      # after a failed write: no half archive left
     return path, warnings

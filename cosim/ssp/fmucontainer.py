@@ -17,9 +17,10 @@ named like our CSV columns (plant.theta). Everything is read back from the archi
 from __future__ import annotations
 
 import json
-import os
 import zipfile
 from pathlib import Path
+
+from .. import atomic
 
 
 def container_description(ssp: Path, plan, step: float) -> tuple[dict, dict[str, bytes]]:
@@ -59,16 +60,7 @@ def write_container_description(ssp: Path, plan) -> Path:
     out = Path(ssp).parent / "fmucontainer"
     out.mkdir(exist_ok=True)
     for fname, data in fmus.items():
-        _atomic(out / fname, data)
+        atomic.write_bytes(out / fname, data)
     path = out / f"{plan.scenario.name}.json"
-    _atomic(path, (json.dumps(desc, indent=1) + "\n").encode())
+    atomic.write_text(path, json.dumps(desc, indent=1) + "\n")
     return path
-
-
-def _atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(data)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from lxml import etree
 
+from .. import atomic
 from ..scenario.errors import ScenarioError
 
 
@@ -82,10 +83,7 @@ def _unpack(path: Path, file: str) -> Path:
                                         "outside the archive; refused")
             z.extractall(tmp)
         (tmp / ".complete").write_text("")
-        try:
-            os.replace(tmp, root)
-        except OSError:             # another process unpacked it first
-            shutil.rmtree(tmp, ignore_errors=True)
+        atomic.place_folder(tmp, root)      # False: another process unpacked it first
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
