@@ -25,7 +25,6 @@ Stored in results/margins/<name>.json with the scenario's content key (cosim.rep
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
@@ -33,7 +32,7 @@ import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from . import atomic
+from . import atomic, content_key
 
 HELD = ("holds", "known_disagreement_now_holds")
 KINDS = ("claim", "fit")          # the verdicts given a margin (our checks are not)
@@ -383,8 +382,7 @@ def _double_then_bisect(ok, h0, max_factor, iterations):
 
 def margin_key(scenario_file) -> str:
     """The content key of the scenario (its bytes, tables, FMUs) under this format's name."""
-    from .report.cache import content_key
-    return hashlib.sha256(f"{FORMAT}\n{content_key(Path(scenario_file))}".encode()).hexdigest()
+    return content_key.margin_key(scenario_file, FORMAT)
 
 
 def margin_path(name: str, out_root="results") -> Path:

@@ -34,3 +34,51 @@ def test_one_interrupt_flag_under_both_names():
     import cosim.interrupt as bottom
     import cosim.master.interrupt as old
     assert old.check is bottom.check and old.handling is bottom.handling
+
+
+def _module_of(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path, known: set[str]) -> set[str]:
+    """The cosim modules `path` imports anywhere (in functions too: a lazy import is still a
+    dependency), with the packages each import runs."""
+    mod = _module_of(path)
+    pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+    out = set()
+    for n in ast.walk(ast.parse(path.read_text())):
+        if isinstance(n, ast.Import):
+            names = [a.name for a in n.names]
+        elif isinstance(n, ast.ImportFrom):
+            base = pkg.split(".")[:len(pkg.split(".")) - n.level + 1] if n.level else []
+            target = ".".join(base + ([n.module] if n.module else []))
+            names = [target] + [f"{target}.{a.name}" for a in n.names]
+        else:
+            continue
+        for name in names:
+            parts = name.split(".")
+            out |= {".".join(parts[:i]) for i in range(1, len(parts) + 1)}
+    return out & known
+
+
+def _reachable(start: str) -> set[str]:
+    files = {_module_of(p): p for p in (ROOT / "cosim").rglob("*.py")}
+    seen, todo = set(), [start]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += _imports(files[m], set(files))
+    return seen
+
+
+def test_margins_and_the_report_import_each_other_no_more():
+    """The report shows margins (it imports cosim.margin); a margin's content key came from
+    cosim.report.cache, so each imported the other. The key is cosim.content_key now: nothing
+    cosim.margin reaches, lazily or not, is part of the report."""
+    assert "cosim.margin" in _reachable("cosim.report.margins")      # the direction kept
+    reached = _reachable("cosim.margin")
+    assert "cosim.content_key" in reached
+    assert sorted(m for m in reached if m == "cosim.report" or m.startswith("cosim.report.")) \
+        == []

@@ -20,6 +20,7 @@ import shutil
 from pathlib import Path
 
 from .. import atomic
+from ..content_key import content_key
 
 
 FORMAT = 2          # bump when a row's meaning changes: old cached rows are then ignored
@@ -28,31 +29,10 @@ FORMAT = 2          # bump when a row's meaning changes: old cached rows are the
 def point_key(text: str, guids, assignments, values, expect=(), measures=(), engine=None,
               data=()) -> str:
     """`data`: content hashes of the FMUs and table files the scenario reads; the code that
-    decides results is in the key too (cosim.codehash)."""
-    from ..codehash import code_hash
-    h = hashlib.sha256()
-    parts = [f"format {FORMAT}", code_hash(), text, repr(sorted(guids)), repr(sorted(data)),
-             repr([(a.section, a.owner, a.key, a.unit, float(a.factor).hex()) for a in assignments]),
-             repr([float(v).hex() for v in values]), _canon(list(expect)),
-             _canon(list(measures)), repr(engine)]
-    for p in parts:
-        h.update(p.encode())
-        h.update(b"\0")
-    return h.hexdigest()
-
-
-def _canon(obj) -> str:
-    return json.dumps(_plain(obj), sort_keys=True)
-
-
-def _plain(o):
-    if isinstance(o, dict):
-        return {str(k): _plain(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_plain(v) for v in o]
-    if isinstance(o, float):
-        return o.hex()
-    return o
+    decides results is in the key too (cosim.content_key)."""
+    return content_key(f"sweep point {FORMAT}", text, sorted(guids), sorted(data),
+                       [[a.section, a.owner, a.key, a.unit, float(a.factor)] for a in assignments],
+                       [float(v) for v in values], list(expect), list(measures), engine)
 
 
 def _digest(key: str, row) -> str:
