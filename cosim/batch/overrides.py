@@ -12,16 +12,11 @@ from dataclasses import dataclass
 
 from ..scenario import units
 from ..scenario.errors import did_you_mean
+from ..scenario.signal_kinds import KINDS
 from ..scenario.yamlnodes import MDict, MList, load_yaml
 
-# the settings a signal kind takes (as in scenario files); `constant` takes `value`
-SIGNAL_SETTINGS = {
-    "constant": ("value",), "step": ("at", "before", "after"),
-    "pulse": ("low", "high", "start", "stop"),
-    "square": ("low", "high", "period", "duty", "start", "stop"),
-    "ramp": ("start", "stop", "from", "to"),
-    "sine": ("amplitude", "frequency", "phase", "offset", "start"),
-}
+# the settings of each signal kind a sweep may set (cosim.scenario.signal_kinds)
+SIGNAL_SETTINGS = {k.name: k.sweep for k in KINDS.values() if k.sweep}
 
 
 @dataclass(frozen=True)
@@ -78,7 +73,7 @@ def classify(doc, plan, target: str, unit: str | None) -> Assignment:
     if owner in signals:
         spec = signals[owner]
         kind = "constant" if not isinstance(spec, dict) else next(
-            (k for k in spec if k in SIGNAL_SETTINGS or k in ("steps", "table")), None)
+            (k for k in spec if k in KINDS), None)
         allowed = SIGNAL_SETTINGS.get(kind, ())
         if key not in allowed:
             raise OverrideError(f"{target}: a {kind} signal has no setting {key!r}"
@@ -86,8 +81,7 @@ def classify(doc, plan, target: str, unit: str | None) -> Assignment:
                                    f"; a {kind} signal cannot be swept by setting"))
         sig_unit = spec.get("unit") if isinstance(spec, dict) else None
         f = 1.0
-        if unit is not None and key not in ("at", "start", "stop", "period", "duty", "frequency",
-                                            "phase"):
+        if unit is not None and key not in KINDS[kind].seconds:
             try:
                 f = units.factor(unit, sig_unit or "")
             except units.UnitError as e:

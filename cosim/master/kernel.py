@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import atomic
-from ..scenario import signals as S
+from ..scenario import signal_kinds
 from . import interrupt
 from .component import FMUCallError
 from .cvode import _FLAGS, CVodeError, sundials_core, sundials_cvode
@@ -225,7 +225,6 @@ WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousSta
         10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep", 12: "fmi2EnterEventMode",
         13: "fmi2NewDiscreteStates", 14: "fmi2EnterContinuousTimeMode",
         15: "fmi2GetDirectionalDerivative"}
-SIG_KIND = {S.PiecewiseConstant: 1, S.Square: 4, S.Ramp: 5, S.Sine: 6}
 
 
 class KernelUnavailable(Exception):
@@ -543,39 +542,21 @@ class Kernel:
         for s, slot, rhs in entries:
             k = KSig()
             k.width, k.slot, k.rhs = s.width, slot, rhs
-            typ = type(s)
-            if typ is S.Constant:
-                k.kind, k.n = 1, 0
-                k.t = self._np([0.0])
-                k.v = self._np(s.v)
-            elif typ is S.PiecewiseConstant:
-                k.kind, k.n = 1, len(s._t)
-                k.t = self._np(s._t)
-                k.v = self._np(np.array([np.broadcast_to(v, (s.width,)) for v in s._v]))
-            elif typ is S.Table:
-                k.kind, k.n = (2 if s.hold else 3), len(s.t)
-                if not np.all(np.diff(s.t) > 0):
-                    raise KernelUnavailable(f"signal {s.name!r}: table times not increasing")
-                k.t, k.v = self._np(s.t), self._np(s.v)
-            elif typ is S.Square:
-                k.kind = 4
-                k.a, k.b = self._np(s.lo), self._np(s.hi)
-                k.p[:4] = [s.period, s.duty, s.start, s.stop]
-                bp = sorted(s.breakpoints)
-                k.bp, k.nbp = self._np(bp or [0.0]), len(bp)
-            elif typ is S.Ramp:
-                k.kind = 5
-                k.a, k.b = self._np(s.a), self._np(s.b)
-                k.p[:2] = [s.t0, s.t1]
-            elif typ is S.Sine:
-                k.kind = 6
-                k.a = self._np(np.broadcast_to(s.A, (s.width,)))
-                k.p[:4] = [s.f, s.ph, s.off, s.start]
-                if np.ndim(s.off) or np.ndim(s.ph):
-                    raise KernelUnavailable(f"signal {s.name!r}: vector sine offset/phase")
-            else:
-                raise KernelUnavailable(f"signal {s.name!r} is a {typ.__name__}, "
+            try:        # how each kind is encoded: cosim.scenario.signal_kinds
+                enc = signal_kinds.kernel_encoding(s)
+            except ValueError as e:
+                raise KernelUnavailable(f"signal {s.name!r}: {e}") from None
+            if enc is None:
+                raise KernelUnavailable(f"signal {s.name!r} is a {type(s).__name__}, "
                                         "which the kernel does not evaluate")
+            k.kind, fields = enc
+            for f, val in fields.items():
+                if f in ("n", "nbp"):
+                    setattr(k, f, val)
+                elif f == "p":
+                    k.p[:len(val)] = val
+                else:
+                    setattr(k, f, self._np(val))
             if rhs < 0 and s.width > 64:
                 raise KernelUnavailable(f"recorded signal {s.name!r} wider than 64")
             out.append(k)

@@ -598,9 +598,8 @@ def _typed_signal(file, line, s, elem, d: Var):
 
 
 def _piecewise_constant(s) -> bool:
-    from ..scenario import signals as sig
-    return isinstance(s, (sig.Constant, sig.PiecewiseConstant, sig.Square)) or (
-        isinstance(s, sig.Table) and getattr(s, "hold", False))
+    from ..scenario.signal_kinds import discrete
+    return discrete(s)
 
 
 def _conversion(file, con, s: Var, d: Var) -> str:

@@ -10,8 +10,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np   # finite checks of table data
 
+from . import signal_kinds
 from . import signals as sig
 from . import units
 from .errors import ScenarioError, did_you_mean
@@ -608,21 +608,6 @@ def _solver(c, v, line):
     return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac)
 
 
-_SIGNAL_KINDS = {
-    "constant": (), "step": ("at",), "pulse": ("start", "stop"),
-    "square": ("period",), "ramp": ("start", "stop"), "sine": ("amplitude", "frequency"),
-    "steps": (), "table": (),
-}
-MAX_BREAKPOINTS = 1e6   # discontinuities of one signal within a run (each a time event)
-_SIGNAL_ARGS = {
-    "step": ("at", "before", "after"), "pulse": ("low", "high", "start", "stop"),
-    "square": ("low", "high", "period", "duty", "start", "stop"),
-    "ramp": ("start", "stop", "from", "to"),
-    "sine": ("amplitude", "frequency", "phase", "offset", "start"),
-    "table": ("file", "column", "interpolation", "points"),
-}
-
-
 def _signals(c, v, line, base, stop):
     v = c.mapping(v, line, "signals")
     out, lines = {}, {}
@@ -634,160 +619,18 @@ def _signals(c, v, line, base, stop):
             spec = MDict(constant=spec)
             spec.line, spec.lines = ln, {"constant": ln}
         spec = c.mapping(spec, ln, f"signal {name!r}")
-        kinds = [k for k in spec if k in _SIGNAL_KINDS]
-        c.keys(spec, list(_SIGNAL_KINDS) + ["unit"], f"signal {name!r}")
+        kinds = [k for k in spec if k in signal_kinds.KINDS]
+        c.keys(spec, list(signal_kinds.KINDS) + ["unit"], f"signal {name!r}")
         if len(kinds) != 1:
             c.fail(spec.line, f"signal {name!r} needs exactly one of "
-                   + ", ".join(_SIGNAL_KINDS) + (f"; got {kinds}" if kinds else ""))
+                   + ", ".join(signal_kinds.KINDS) + (f"; got {kinds}" if kinds else ""))
         kind = kinds[0]
         unit = c.unit(spec.get("unit"), spec.line_of("unit"), f"signal {name!r} unit") or ""
         args = spec[kind]
         kl = spec.line_of(kind)
-        out[name] = _make_signal(c, name, kind, args, kl, unit, base, stop)
+        out[name] = signal_kinds.read(c, name, kind, args, kl, unit, base, stop)
         lines[name] = ln
     return out, lines
-
-
-def _make_signal(c, name, kind, args, ln, unit, base, stop):
-    names: list[str] = []
-    s = _make_signal_of(c, name, kind, args, ln, unit, base, stop, names)
-    if names:
-        s.names = names
-    return s
-
-
-def _make_signal_of(c, name, kind, args, ln, unit, base, stop, names):
-    what = f"signal {name!r} ({kind})"
-    numeric = []            # whether each level given so far was a number (or a default)
-
-    def levels(v, line, w):
-        out = c.levels(v, line, w, names)
-        numeric.extend(not isinstance(x, str) for x in (v if isinstance(v, list) else [v]))
-        if names and any(numeric):
-            c.fail(line, f"{w}: an enumeration signal takes item names only, for every "
-                   "level (no numbers, no defaults)")
-        return out
-
-    if kind == "constant":
-        return sig.Constant(name, unit, levels(args, ln, what))
-    if kind == "steps":
-        # [[t, value], ...]: value from t on (piecewise constant), e.g. a multi-step reference
-        if not isinstance(args, list) or not args:
-            c.fail(ln, f"{what} must be a list of [time, value] pairs")
-        ts, vs = [], []
-        for i, pair in enumerate(args):
-            pl = args.line_of(i)
-            if not isinstance(pair, list) or len(pair) != 2:
-                c.fail(pl, f"{what}: entry {i + 1} must be [time, value]")
-            ts.append(c.number(pair[0], pl, f"{what} time", nonneg=True))
-            vs.append(levels(pair[1], pl, f"{what} value"))
-            if i and ts[-1] <= ts[-2]:
-                c.fail(pl, f"{what}: times must increase ({ts[-1]:g} after {ts[-2]:g})")
-        _same_width(c, vs, ln, what)
-        return sig.PiecewiseConstant(name, unit, ts, vs)
-    args = c.mapping(args, ln, what)
-    c.keys(args, _SIGNAL_ARGS[kind], what, required=_SIGNAL_KINDS[kind])
-    A = args.line_of
-
-    def num(k, default=None, **kw):
-        if k not in args:
-            return default
-        return c.number(args[k], A(k), f"{what} {k}", **kw)
-
-    def nums(k, default):
-        return c.numbers(args[k], A(k), f"{what} {k}") if k in args else default
-
-    def lev(k, default):        # a level of a piecewise-constant kind (names allowed)
-        if k in args:
-            return levels(args[k], A(k), f"{what} {k}")
-        numeric.append(True)
-        if names:
-            c.fail(ln, f"{what}: an enumeration signal takes item names only, for every "
-                   f"level: give {k!r}")
-        return default
-
-    if kind == "step":
-        return sig.PiecewiseConstant(name, unit, [num("at", nonneg=True)], [lev("after", 1.0)],
-                                     initial=lev("before", 0.0))
-    if kind == "pulse":
-        t0, t1 = num("start", nonneg=True), num("stop", nonneg=True)
-        if t1 <= t0:
-            c.fail(A("stop"), f"{what}: stop ({t1:g}) must be after start ({t0:g})")
-        lo, hi = lev("low", 0.0), lev("high", 1.0)
-        _same_width(c, [lo, hi], ln, what)
-        return sig.PiecewiseConstant(name, unit, [t0, t1], [hi, lo], initial=lo)
-    if kind == "square":
-        duty = num("duty", 0.5)
-        if not 0 < duty < 1:
-            c.fail(A("duty"), f"{what}: duty must be in (0, 1), got {duty:g}")
-        period, t0, t1 = num("period", positive=True), num("start", 0.0, nonneg=True), \
-            num("stop", math.inf)
-        # every edge is a time event of the run: bound their number before listing them
-        edges = 2 * max(0.0, min(t1, stop) - t0) / period
-        if edges > MAX_BREAKPOINTS:
-            c.fail(A("period"), f"{what}: period {period:g} s gives {edges:.3g} edges before "
-                   f"stop_time (at most {MAX_BREAKPOINTS:g}); use a longer period")
-        return sig.Square(name, unit, lev("low", 0.0), lev("high", 1.0), period, duty, t0,
-                          t1, horizon=stop)
-    if kind == "ramp":
-        t0, t1 = num("start", nonneg=True), num("stop", nonneg=True)
-        if t1 <= t0:
-            c.fail(A("stop"), f"{what}: stop ({t1:g}) must be after start ({t0:g})")
-        return sig.Ramp(name, unit, t0, t1, nums("from", 0.0), nums("to", 1.0))
-    if kind == "sine":
-        return sig.Sine(name, unit, nums("amplitude", 1.0), num("frequency", positive=True),
-                        num("phase", 0.0), num("offset", 0.0), num("start", 0.0, nonneg=True))
-    # table
-    hold = args.get("interpolation", "linear")
-    if hold not in ("linear", "hold"):
-        c.fail(A("interpolation"), f"{what}: interpolation must be linear or hold, got {hold!r}")
-    if ("file" in args) == ("points" in args):
-        c.fail(ln, f"{what} needs either file: <csv> or points: [[t, v], ...]")
-    if "points" in args:
-        pts = args["points"]
-        if not isinstance(pts, list) or len(pts) < 2:
-            c.fail(A("points"), f"{what}: points must be a list of at least two [t, v] rows")
-        ts, vs = [], []
-        for i, row in enumerate(pts):
-            if not isinstance(row, list) or len(row) < 2:
-                c.fail(pts.line_of(i), f"{what}: row {i + 1} must be [time, value, ...]")
-            vals = [c.number(x, pts.line_of(i), f"{what} row {i + 1}") for x in row]
-            ts.append(vals[0])
-            vs.append(vals[1:])
-    else:
-        f = Path(c.string(args["file"], A("file"), f"{what} file"))
-        if not f.is_absolute() and base is not None and (base / f).exists():
-            f = base / f
-        if not f.is_file():
-            c.fail(A("file"), f"{what}: CSV file {str(f)!r} not found")
-        try:
-            header, arr = sig.read_csv_table(f)
-        except (ValueError, IndexError) as e:
-            c.fail(A("file"), f"{what}: cannot read {f} as a CSV table with a header and "
-                   f"numeric rows ({e})")
-        col = args.get("column")
-        if col is None:
-            cols = list(range(1, arr.shape[1]))
-        else:
-            if col not in header[1:]:
-                c.fail(A("column"), f"{what}: no column {col!r} in {f}" + did_you_mean(col, header[1:]))
-            cols = [header.index(col)]
-        if arr.shape[0] < 2 or not cols:
-            c.fail(A("file"), f"{what}: {f} needs a time column, a value column and two rows")
-        ts, vs = list(arr[:, 0]), arr[:, cols]
-    if not all(math.isfinite(float(x)) for row in [ts, *vs] for x in np.ravel(row)):
-        c.fail(A("file") if "file" in args else ln, f"{what}: times and values must be finite "
-               "(no NaN or inf)")
-    for i in range(1, len(ts)):
-        if ts[i] <= ts[i - 1]:
-            c.fail(ln, f"{what}: times must increase (row {i + 1}: {ts[i]:g} after {ts[i-1]:g})")
-    return sig.Table(name, unit, ts, vs, hold=hold == "hold")
-
-
-def _same_width(c, vals, ln, what):
-    widths = {len(v) for v in vals if isinstance(v, list)}
-    if len(widths) > 1:
-        c.fail(ln, f"{what}: vector values have different lengths {sorted(widths)}")
 
 
 def _connections(c, v, line):
