@@ -12,6 +12,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..scenario.errors import ScenarioError
+from ..scenario.yamlnodes import load_yaml
+
 DESIGN_DIR = Path(__file__).resolve().parents[2] / "controllers" / "designs"
 
 
@@ -34,12 +37,13 @@ def load_design(name: str) -> dict:
         names = available_designs()
         raise DesignFileError(f"{path}: no such design" + suggest_name(name, names) + f"; available: {', '.join(names) or 'none'} "
                           "(run `make design` to compute them)")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise DesignFileError(f"{path}: not valid YAML ({err})") from None
+    try:        # the scenarios' loader: a mistake is `file:line: message`
+        data = load_yaml(path.read_text(), str(path), empty=True)
+    except ScenarioError as err:
+        raise DesignFileError(str(err)) from None
     if not isinstance(data, dict) or "controller" not in data:
-        raise DesignFileError(f"{path}: expected a mapping with a 'controller' field")
+        raise DesignFileError(f"{path}:{getattr(data, 'line', 1)}: expected a mapping with a "
+                              "'controller' field")
     return data
 
 
@@ -60,16 +64,25 @@ def require(design: dict, field: str, shape: tuple | None = None) -> np.ndarray 
     """A field of a design, as an array of `shape` if given; clear error naming the field."""
     name = design.get("controller", "?")
     if field not in design:
-        raise DesignFileError(f"{design_path(name)}: missing field {field!r}; fields present: "
+        raise DesignFileError(f"{design_path(name)}{_at(design)}: missing field {field!r}; "
+                              "fields present: "
                           f"{', '.join(sorted(design))}")
     value = design[field]
     if shape is None:
         return value
     arr = np.asarray(value, dtype=float)
     if arr.shape != tuple(shape):
-        raise DesignFileError(f"{design_path(name)}: field {field!r} has shape {arr.shape}, "
+        raise DesignFileError(f"{design_path(name)}{_at(design, field)}: field {field!r} has "
+                              f"shape {arr.shape}, "
                           f"expected {tuple(shape)}")
     return arr
+
+
+def _at(design, field=None) -> str:
+    """':<line>' of the field (or the mapping) when the design was read from its file."""
+    if not hasattr(design, "line_of"):
+        return ""
+    return f":{design.line_of(field) if field is not None else design.line}"
 
 
 def to_plain(obj):

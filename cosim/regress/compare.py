@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from .reference import Reference
 
@@ -37,55 +36,67 @@ class Deviation:
 
 def load_tolerances(path: Path) -> dict:
     """The tolerances file, checked: every tolerance a mapping of atol/rtol to numbers >= 0
-    (BadReference, one line, otherwise)."""
+    (BadReference, one line `file:line: message`, otherwise)."""
+    from ..scenario.errors import ScenarioError
+    from ..scenario.yamlnodes import load_yaml
     from .reference import BadReference
     if not path.exists():
         return {}
     try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        data = load_yaml(path.read_text(), str(path), empty=True)
+    except (OSError, UnicodeDecodeError) as e:
         raise BadReference(f"{path}: cannot read it ({' '.join(str(e).split())[:120]})") \
             from None
+    except ScenarioError as e:
+        raise BadReference(str(e)) from None
+    if data is None:
+        return {}
+
+    def bad(line, msg):
+        raise BadReference(f"{path}:{line}: {msg}")
     if not isinstance(data, dict):
-        raise BadReference(f"{path}: expected a mapping with 'default', 'metrics', 'scenarios'")
+        bad(getattr(data, "line", 1), "expected a mapping with 'default', 'metrics', "
+            "'scenarios'")
     for k in data:
         if k not in ("default", "metrics", "scenarios"):
-            raise BadReference(f"{path}: unknown key {str(k)[:40]!r} (valid: default, metrics, "
-                               "scenarios)")
-    _tol(path, "default", data.get("default"))
-    _tol(path, "metrics", data.get("metrics"))
+            bad(data.line_of(k), f"unknown key {str(k)[:40]!r} (valid: default, metrics, "
+                "scenarios)")
+    _tol(bad, "default", data.get("default"), data.line_of("default"))
+    _tol(bad, "metrics", data.get("metrics"), data.line_of("metrics"))
     scs = data.get("scenarios") or {}
     if not isinstance(scs, dict):
-        raise BadReference(f"{path}: scenarios: must map scenario names to {{default, signals}}")
+        bad(data.line_of("scenarios"), "scenarios: must map scenario names to "
+            "{default, signals}")
     for name, sc in scs.items():
         sc = sc or {}
         if not isinstance(sc, dict) or set(sc) - {"default", "signals"}:
-            raise BadReference(f"{path}: scenarios: {str(name)[:40]}: must be a mapping "
-                               "{default, signals}")
-        _tol(path, f"scenarios: {name}: default", sc.get("default"))
+            bad(scs.line_of(name), f"scenarios: {str(name)[:40]}: must be a mapping "
+                "{default, signals}")
+        _tol(bad, f"scenarios: {name}: default", sc.get("default"), _line(sc, "default"))
         sigs = sc.get("signals") or {}
         if not isinstance(sigs, dict):
-            raise BadReference(f"{path}: scenarios: {name}: signals: must map signals to "
-                               "{atol, rtol}")
+            bad(_line(sc, "signals"), f"scenarios: {name}: signals: must map signals to "
+                "{atol, rtol}")
         for sig, t in sigs.items():
-            _tol(path, f"scenarios: {name}: signals: {sig}", t)
+            _tol(bad, f"scenarios: {name}: signals: {sig}", t, sigs.line_of(sig))
     return data
 
 
-def _tol(path, where, t) -> None:
-    from .reference import BadReference
+def _line(m, key) -> int:
+    return m.line_of(key) if hasattr(m, "line_of") else 0
+
+
+def _tol(bad, where, t, line) -> None:
     if t is None:
         return
     if not isinstance(t, dict):
-        raise BadReference(f"{path}: {where}: must be a mapping such as {{rtol: 1.0e-6}}")
+        bad(line, f"{where}: must be a mapping such as {{rtol: 1.0e-6}}")
     for k, v in t.items():
         if k not in ("atol", "rtol"):
-            raise BadReference(f"{path}: {where}: unknown tolerance {str(k)[:40]!r} (valid: "
-                               "atol, rtol)")
+            bad(t.line_of(k), f"{where}: unknown tolerance {str(k)[:40]!r} (valid: atol, rtol)")
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 or \
                 not math.isfinite(v):
-            raise BadReference(f"{path}: {where}: {k} must be a number >= 0, got "
-                               f"{str(v)[:40]!r}")
+            bad(t.line_of(k), f"{where}: {k} must be a number >= 0, got {str(v)[:40]!r}")
 
 
 def tolerance_for(tols: dict, scenario: str, signal: str) -> dict:

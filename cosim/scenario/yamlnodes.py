@@ -27,13 +27,18 @@ class MList(list):
         return self.lines[i] if 0 <= i < len(self.lines) else self.line
 
 
-def load_yaml(text: str, file: str):
-    """Parse `text`; YAML syntax errors become ScenarioError at the reported line."""
+def load_yaml(text: str, file: str, empty: bool = False):
+    """Parse `text` into MDict/MList (each knowing its lines); YAML syntax errors become
+    ScenarioError at the reported line. An empty document is an error unless `empty`
+    (then None). Every YAML file cosim reads goes through here: scenarios, sweep and figure
+    files, regression tolerances and controller designs."""
     # libyaml's loader when present (about 20x faster); same nodes and marks
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
     try:
         node = loader.get_single_node()
         if node is None:
+            if empty:
+                return None
             raise ScenarioError(file, 1, "the file is empty; a scenario is a mapping with "
                                 "name, stop_time, components, ...")
         return _Builder(loader, file).build(node)
