@@ -50,7 +50,8 @@ def test_a_full_disk_mid_write_leaves_the_previous_file_and_no_temporary(tmp_pat
     f = tmp_path / "f.bin"
     f.write_bytes(OLD)
     real_fdopen = os.fdopen
-    monkeypatch.setattr(atomic.os, "fdopen", lambda fd, mode, **kw: _FullDisk(real_fdopen(fd, mode, **kw), 7))
+    monkeypatch.setattr(atomic.os, "fdopen",
+                        lambda fd, mode, **kw: _FullDisk(real_fdopen(fd, mode, **kw), 7))
     write = {"bytes": lambda: atomic.write_bytes(f, b"x" * 100),
              "text": lambda: atomic.write_text(f, "y" * 100),
              "json": lambda: atomic.write_json(f, {"z": "z" * 100})}[how]

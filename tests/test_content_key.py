@@ -99,8 +99,8 @@ def test_parts_never_run_into_each_other():
 
 
 def _calls(path: Path, name: str) -> list[int]:
-    return [n.lineno for n in ast.walk(ast.parse(path.read_text()))
-            if isinstance(n, ast.Call) and getattr(n.func, "id", getattr(n.func, "attr", None)) == name]
+    return [n.lineno for n in ast.walk(ast.parse(path.read_text())) if isinstance(n, ast.Call)
+            and getattr(n.func, "id", getattr(n.func, "attr", None)) == name]
 
 
 def test_the_three_caches_key_through_the_one_function():

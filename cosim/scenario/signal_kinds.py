@@ -91,7 +91,7 @@ class Kind:
     args: tuple = ()            # the settings of its mapping (None: a value or a list, no mapping)
     required: tuple = ()
     sweep: tuple = ()           # the settings a sweep may set to a number
-    seconds: tuple = ()         # of those, settings of time (s, Hz, rad, a fraction): no unit factor
+    seconds: tuple = ()         # of those, the time ones (s, Hz, rad, a fraction): no unit factor
     makes: tuple = ()           # the Signal classes it reads into
 
 
