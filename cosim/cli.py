@@ -585,7 +585,7 @@ def main(argv=None) -> int:
     except SystemExit as e:         # a mistake in the flags (one line printed), or --help
         return e.code if isinstance(e.code, int) else 2
     try:
-        ws = workspace.use(os.path.join(cwd, args.workspace)) if args.workspace else \
+        ws = workspace.use(os.path.abspath(args.workspace)) if args.workspace else \
             workspace.current()
         _defaults(args, ws)
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception

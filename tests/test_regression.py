@@ -87,6 +87,8 @@ def _scaled_parameter(system, pname, factor):
 def test_a_one_percent_plant_change_fails_exactly_its_scenarios(all_fmus, tmp_path, monkeypatch,
                                                                 plant, parameter):
     system = _scaled_parameter(load_system(plant), parameter, 1.01)
+    # the checkout's scenarios and references, the scratch FMUs of the current folder
+    monkeypatch.setenv("COSIM_WORKSPACE", str(ROOT))
     monkeypatch.chdir(_scratch_fmus(tmp_path, all_fmus, plant, system))
     out = io.StringIO()
     assert check(out=out) == 1
@@ -102,6 +104,7 @@ def test_a_one_percent_gain_change_fails_exactly_its_scenarios(all_fmus, tmp_pat
     design = load_design("coaxial_arm_lq")
     design["K"] = (np.asarray(design["K"], dtype=float) * np.where(
         np.arange(np.size(design["K"])).reshape(np.shape(design["K"])) == 1, 1.01, 1.0)).tolist()
+    monkeypatch.setenv("COSIM_WORKSPACE", str(ROOT))
     monkeypatch.chdir(_scratch_fmus(tmp_path, all_fmus, "coaxial_arm_lq", lq.system(design)))
     out = io.StringIO()
     assert check(out=out) == 1
