@@ -102,6 +102,7 @@ scenarios: $(STAMP)
 # same content key; one worker process per core) and shown beside it.
 report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
+	$(PYTHON) -m cosim sweep dip_phi0_range -q
 	$(PYTHON) -m cosim report
 
 # Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster
@@ -111,6 +112,7 @@ sweeps: $(STAMP)
 	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_paper_ic1 dip_anfis_tuned_ic1)
 	$(PYTHON) -m cosim sweep dip_payload_range
 	$(PYTHON) -m cosim sweep dip_working_range
+	$(PYTHON) -m cosim sweep dip_phi0_range
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).

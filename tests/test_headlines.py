@@ -39,3 +39,51 @@ def test_the_lqi_lead_holds_or_fails_at_both_bands(tmp_path, tau, status):
     store(tmp_path, "lq_120deg", 1.0)
     store(tmp_path, "lqi_120deg", tau)       # 0.5: 1.96 s and 1.50 s; 0.9: 0.39 s and 0.30 s
     assert seed002(tmp_path)[0]["status"] == status
+
+
+def _phi0_table(out, reach):
+    """A phi0 sweep table as `cosim sweep dip_phi0_range` writes it: each controller balances
+    up to `reach[scenario]` and not beyond (one isolated balanced point past a failure too,
+    which must not count: the range ends at the first failure)."""
+    from cosim.report.headlines import RANGE_SCENARIOS, RANGE_SWEEP
+    d = out / "sweeps" / RANGE_SWEEP
+    d.mkdir(parents=True)
+    rows = ["point,scenario,plant.theta [rad],plant.phi [rad],status,balanced holds"]
+    k = 0
+    for sc in RANGE_SCENARIOS:
+        for i in range(301):
+            phi = -0.40 + 0.001 * i
+            ok = abs(phi) <= reach[sc] + 1e-12 or abs(abs(phi) - 0.35) < 1e-9
+            rows.append(f"{k},{sc},0.15,{phi:.6g},ok,{'true' if ok else 'false'}")
+            k += 1
+    (d / f"{RANGE_SWEEP}.csv").write_text("\n".join(rows) + "\n")
+
+
+def test_the_working_range_is_read_from_the_phi0_sweep_and_nothing_is_simulated(tmp_path):
+    from cosim.report.headlines import seed000
+    reach = {"dip_lqr_ic1": 0.17, "dip_anfis_ic1": 0.16, "dip_anfis_paper_ic1": 0.2,
+             "dip_anfis_tuned_ic1": 0.22}
+    _phi0_table(tmp_path, reach)
+    paper, tuned = seed000(tmp_path)[:2]
+    # (0.2 - 0.16) / 0.16 = +25.0 %: within +-6.7 points of 26; (0.22 - 0.16) / 0.16 = +37.5 %
+    assert paper["ours"].startswith("+25.0 % (0.160 -> 0.200 rad; LQR 0.170 rad")
+    assert tuned["ours"].startswith("+37.5 % (0.160 -> 0.220 rad")
+    assert (paper["status"], tuned["status"]) == ("holds", "fails")
+
+
+def test_the_working_range_says_not_run_without_its_sweep(tmp_path):
+    from cosim.report.headlines import seed000
+    rows = seed000(tmp_path)
+    assert rows[0]["status"] == "not_run" and "make sweeps" in rows[0]["ours"]
+
+
+def test_the_headlines_module_runs_nothing():
+    """The report reads results: its headline module imports no simulation layer."""
+    import ast
+    from pathlib import Path
+    import cosim.report.headlines as h
+    tree = ast.parse(Path(h.__file__).read_text())
+    mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | \
+        {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert not {m for m in mods if m and any(k in m for k in ("loop", "runner", "master",
+                                                                "models", "controllers"))}

@@ -4,19 +4,16 @@ the paper's (seed 000), and the LQI's lead over LQ at 120 deg/s with both settli
 band (seed 002).
 
 Rows: {"paper", "what", "paper_value", "ours", "status"} with status holds / fails / fragile
-(the LQI lead: it holds at one band and not the other). The working range is found by
-bisection on the model and the stored designs (casadi CVODES, not the FMUs, as
-tests/test_dip_working_range.py) and cached in results/headlines/working_range.json, keyed by
-the bytes of the designs, the model and this file.
+(the LQI lead: it holds at one band and not the other). Every number is read from results:
+the working range from the table of the sweep scenarios/sweeps/dip_phi0_range.yaml (the FMUs
+in co-simulation, |phi0| 0.001 rad apart; `make report` runs it when missing), the lead from
+the runs of lq_120deg and lqi_120deg, the gains from the design file. Nothing here simulates.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from pathlib import Path
 
-import numpy as np
 
 RANGE_CONTROLLERS = ("dip_payload_lqr", "dip_payload_anfis", "dip_payload_anfis_paper",
                      "dip_payload_anfis_tuned")
@@ -27,62 +24,39 @@ LQI_LEAD, LQI_TOL = 1.7, 0.3                # s, the paper's Fig. 11; our stated
 SETTLE = {"signal": "plant.phi_dot", "window": (2.0, 7.0), "reference": 120.0}
 
 
-def _key() -> str:
-    from ..workspace import current
-    ROOT = current().root
-    h = hashlib.sha256(b"working range 2\n")
-    for f in [ROOT / "controllers" / "designs" / f"{n}.yaml" for n in RANGE_CONTROLLERS] + \
-            [ROOT / "models" / "dip_payload.py", Path(__file__)]:
-        h.update(f.read_bytes() if f.is_file() else b"missing")
-    return h.hexdigest()
+RANGE_SWEEP = "dip_phi0_range"     # scenarios/sweeps/dip_phi0_range.yaml
+RANGE_SCENARIOS = {"dip_lqr_ic1": "dip_payload_lqr", "dip_anfis_ic1": "dip_payload_anfis",
+                   "dip_anfis_paper_ic1": "dip_payload_anfis_paper",
+                   "dip_anfis_tuned_ic1": "dip_payload_anfis_tuned"}
 
 
-def working_range(name: str, lo=0.10, hi=0.40, steps=9) -> float:
-    """Largest |phi0| from (0.1 m, 0.15 rad, -phi0) at R(3) that the controller balances
-    (upright throughout, within 3 deg over the last 10 % of 6 s), to (hi - lo) / 2**steps."""
-    from cosim.control.designs import load_design
-    from cosim.control.loop import Loop
-    from models.dip_payload import model
-    decl = _workspace_module(name)
-    lqr = _workspace_module("dip_payload_lqr")
-    t = np.arange(0.0, 6.0 + 1e-9, 0.01)
-    plant = model()
-    loop = Loop(plant, decl.system(load_design(name)))
-    F = loop.integrator(t, rtol=1e-7, atol=1e-9)
-    pp = plant.params(m3=lqr.M3_R3)
-    tail = t >= 0.9 * t[-1]
-
-    def balanced(phi0):
-        try:
-            X, _ = loop.simulate(t, [0.1, 0.15, -phi0, 0, 0, 0], pp=pp, integrator=F)
-        except RuntimeError:
-            return False
-        ang = np.abs(X[:, 1:3])
-        return bool(np.all(np.isfinite(X)) and ang.max() < math.pi / 4
-                    and ang[tail].max() < math.radians(3))
-    if not balanced(lo) or balanced(hi):
-        return math.nan
-    for _ in range(steps):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if balanced(mid) else (lo, mid)
-    return lo
-
-
-def working_ranges(cache_dir: Path, log=print) -> dict:
-    f = Path(cache_dir) / "working_range.json"
-    key = _key()
-    if f.is_file():
-        try:
-            doc = json.loads(f.read_text())
-            if doc.get("key") == key:
-                return doc["ranges"]
-        except ValueError:
-            pass
-    log("  working range: bisection over phi0 for the four seed 000 controllers (~20 s)")
-    ranges = {n: working_range(n) for n in RANGE_CONTROLLERS}
-    from ..atomic import write_json
-    write_json(f, {"key": key, "ranges": ranges}, 0o644, indent=1)
-    return ranges
+def working_ranges(out_root) -> dict | None:
+    """{controller: largest |phi0| up to which every point of the phi0 sweep balances}, read
+    from the sweep's table (results/sweeps/dip_phi0_range/); None when it has not been run.
+    nan for a controller that does not balance from the sweep's smallest |phi0|."""
+    import csv
+    table = Path(out_root) / "sweeps" / RANGE_SWEEP / f"{RANGE_SWEEP}.csv"
+    if not table.is_file():
+        return None
+    points: dict[str, list[tuple[float, bool]]] = {}
+    with open(table, newline="") as f:
+        for row in csv.DictReader(f):
+            ctrl = RANGE_SCENARIOS.get(row.get("scenario", ""))
+            if ctrl is None:
+                continue
+            ok = row.get("status") == "ok" and row.get("balanced holds") == "true"
+            points.setdefault(ctrl, []).append((abs(float(row["plant.phi [rad]"])), ok))
+    if set(points) != set(RANGE_SCENARIOS.values()):
+        return None
+    out = {}
+    for ctrl, pts in points.items():
+        reach = math.nan
+        for phi0, ok in sorted(pts):
+            if not ok:
+                break
+            reach = phi0
+        out[ctrl] = reach
+    return out
 
 
 def _about(value, target, tol) -> str:
@@ -91,19 +65,28 @@ def _about(value, target, tol) -> str:
     return "holds" if abs(value - target) <= tol else "fails"
 
 
-def seed000(cache_dir, log=print) -> list[dict]:
-    r = working_ranges(cache_dir, log)
-    base = r["dip_payload_anfis"]
+def seed000(out_root) -> list[dict]:
+    r = working_ranges(out_root)
     rows = []
+    if r is None:
+        rows.append({"paper": "seed 000", "what": "working-range extension of the tuned ANFIS",
+                     "paper_value": f"+{PAPER_EXTENSION:g} %", "tolerance": "",
+                     "ours": f"sweep {RANGE_SWEEP} not run (make sweeps, or cosim sweep "
+                             f"{RANGE_SWEEP})", "status": "not_run"})
+        r = {}
+    base = r.get("dip_payload_anfis", math.nan)
     for name, who in (("dip_payload_anfis_paper", "the paper's gains"),
                       ("dip_payload_anfis_tuned", "our GA's gains")):
+        if not r:
+            break
         ext = 100.0 * (r[name] - base) / base
         rows.append({
             "paper": "seed 000",
             "what": f"working-range extension of the ANFIS with {who} (largest balanced |phi0| "
                     "from (0.1, 0.15, phi0), against the untuned ANFIS)",
             "paper_value": f"+{PAPER_EXTENSION:g} % (|phi0| {PAPER_EDGE:g} -> {PAPER_EXTENDED:g} rad)",
-            "ours": f"{ext:+.1f} % ({base:.3f} -> {r[name]:.3f} rad; LQR {r['dip_payload_lqr']:.3f} rad)",
+            "ours": f"{ext:+.1f} % ({base:.3f} -> {r[name]:.3f} rad; LQR {r['dip_payload_lqr']:.3f} "
+                    f"rad; sweep {RANGE_SWEEP}, 0.001 rad apart)",
             "status": _about(ext, PAPER_EXTENSION, EXTENSION_TOL),
             "tolerance": f"+-{EXTENSION_TOL:.1f} % points (0.01 rad)"})
     from cosim.control.designs import load_design
@@ -166,13 +149,8 @@ def headlines(out_root="results", names=(), log=print) -> dict[str, list[dict]]:
         out["seed 002"] = seed002(out_root)
     if {"dip_anfis_ic1", "dip_anfis_tuned_ic3"} <= set(names):
         try:
-            out["seed 000"] = seed000(Path(out_root) / "headlines", log)
-        except (ImportError, OSError, KeyError) as e:    # without seed 000's designs
-            log(f"  working range not computed: {e}")
+            out["seed 000"] = seed000(out_root)
+        except (OSError, KeyError, ValueError) as e:    # without seed 000's designs
+            log(f"  working range not read: {e}")
     return out
 
-
-def _workspace_module(name: str):
-    """controllers/<name>.py of the current workspace (cosim/workspace.py)."""
-    from ..workspace import current
-    return current().module(name)
