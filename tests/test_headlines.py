@@ -8,7 +8,20 @@ import math
 import numpy as np
 import pytest
 
-from cosim.report.headlines import seed002
+from tests.conftest import ROOT
+
+
+def _headlines():
+    """The repository's own scenarios/claims/headlines.py (a workspace file, not the package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("headlines_under_test",
+                                                  ROOT / "scenarios" / "claims" / "headlines.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+seed002 = _headlines().seed002
 
 T = np.arange(0.0, 10.0 + 1e-9, 1e-3)
 
@@ -45,7 +58,8 @@ def _phi0_table(out, reach):
     """A phi0 sweep table as `cosim sweep dip_phi0_range` writes it: each controller balances
     up to `reach[scenario]` and not beyond (one isolated balanced point past a failure too,
     which must not count: the range ends at the first failure)."""
-    from cosim.report.headlines import RANGE_SCENARIOS, RANGE_SWEEP
+    h = _headlines()
+    RANGE_SCENARIOS, RANGE_SWEEP = h.RANGE_SCENARIOS, h.RANGE_SWEEP
     d = out / "sweeps" / RANGE_SWEEP
     d.mkdir(parents=True)
     rows = ["point,scenario,plant.theta [rad],plant.phi [rad],status,balanced holds"]
@@ -60,7 +74,7 @@ def _phi0_table(out, reach):
 
 
 def test_the_working_range_is_read_from_the_phi0_sweep_and_nothing_is_simulated(tmp_path):
-    from cosim.report.headlines import seed000
+    seed000 = _headlines().seed000
     reach = {"dip_lqr_ic1": 0.17, "dip_anfis_ic1": 0.16, "dip_anfis_paper_ic1": 0.2,
              "dip_anfis_tuned_ic1": 0.22}
     _phi0_table(tmp_path, reach)
@@ -72,17 +86,16 @@ def test_the_working_range_is_read_from_the_phi0_sweep_and_nothing_is_simulated(
 
 
 def test_the_working_range_says_not_run_without_its_sweep(tmp_path):
-    from cosim.report.headlines import seed000
+    seed000 = _headlines().seed000
     rows = seed000(tmp_path)
     assert rows[0]["status"] == "not_run" and "make sweeps" in rows[0]["ours"]
 
 
 def test_the_headlines_module_runs_nothing():
-    """The report reads results: its headline module imports no simulation layer."""
+    """The report reads results: the headline module imports no simulation layer."""
     import ast
     from pathlib import Path
-    import cosim.report.headlines as h
-    tree = ast.parse(Path(h.__file__).read_text())
+    tree = ast.parse((ROOT / "scenarios" / "claims" / "headlines.py").read_text())
     mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | \
         {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     assert not {m for m in mods if m and any(k in m for k in ("loop", "runner", "master",

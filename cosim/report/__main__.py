@@ -17,7 +17,6 @@ from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
 from ..atomic import replace_folder, write_bytes as write_atomic
-from .headlines import headlines
 from .page import write
 from .runs import load_run
 
@@ -236,7 +235,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
     _attach_margins(rows, docs, stored)
-    heads = headlines(out_root, names, log)
+    heads = workspace_headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -326,6 +325,25 @@ def _components(f):
         return list(load(f).components.values())
     except ScenarioError:
         return []
+
+
+def workspace_headlines(out_root, names, log) -> dict:
+    """{paper: rows} of the workspace's scenarios/claims/headlines.py (its `headlines(out_root,
+    names, log)`), or {} when it has none. The numbers are the workspace's to define: the
+    package knows no paper. A module that fails is one line, and the report goes on."""
+    import importlib.util
+    from ..workspace import current
+    f = current().scenarios / "claims" / "headlines.py"
+    if not f.is_file():
+        return {}
+    try:
+        spec = importlib.util.spec_from_file_location("cosim_workspace_headlines", f)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod.headlines(out_root, names, log)
+    except Exception as e:          # the workspace's code: say where, keep the report
+        log(f"  {f}: headline numbers not shown ({type(e).__name__}: {e})")
+        return {}
 
 
 def add_arguments(ap) -> None:

@@ -1,4 +1,5 @@
-"""The papers' headline numbers, one row each at the top of a paper's section of the report:
+"""The papers' headline numbers, one row each at the top of a paper's section of the report
+(`cosim report` calls `headlines()` of scenarios/claims/headlines.py when a workspace has one):
 the working-range extension (seed 000, ours against the paper's +26 %), the GA's gains against
 the paper's (seed 000), and the LQI's lead over LQ at 120 deg/s with both settling times per
 band (seed 002).
@@ -89,7 +90,7 @@ def seed000(out_root) -> list[dict]:
                     f"rad; sweep {RANGE_SWEEP}, 0.001 rad apart)",
             "status": _about(ext, PAPER_EXTENSION, EXTENSION_TOL),
             "tolerance": f"+-{EXTENSION_TOL:.1f} % points (0.01 rad)"})
-    from cosim.control.designs import load_design
+    from cosim.control.designs import load_design  # noqa: E402
     tuned = load_design("dip_payload_anfis_tuned")
     s, tu = tuned["scaling"], tuned.get("tuning", {})
     p = tu.get("paper_gains", {})
