@@ -175,7 +175,10 @@ def test_unknown_design_name_is_a_clear_error():
 
 
 def test_sampling_cli(capsys):
-    from cosim.control.sampling import main
+    from cosim.cli import main as cli
+
+    def main(argv):
+        return cli(["sampled", *argv])
 
     assert main(["coaxial_arm_lq", "1e-3", "2e-5"]) == 1
     out = capsys.readouterr().out

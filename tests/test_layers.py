@@ -47,7 +47,13 @@ def _imports(path: Path, known: set[str]) -> set[str]:
     mod = _module_of(path)
     pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
     out = set()
-    for n in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    # a module's script entry (`if __name__ == "__main__":`, e.g. a shim to the cosim command)
+    # never runs on import: it is no dependency of the module
+    for n in tree.body:
+        if isinstance(n, ast.If) and "__name__" in ast.unparse(n.test):
+            tree.body.remove(n)
+    for n in ast.walk(tree):
         if isinstance(n, ast.Import):
             names = [a.name for a in n.names]
         elif isinstance(n, ast.ImportFrom):

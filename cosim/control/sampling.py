@@ -136,18 +136,12 @@ def run(args) -> int:
     return 0 if all(r.stable for r in results) else 1
 
 
-def main(argv=None) -> int:
-    """`python -m cosim.control.sampling NAME PERIOD ...` is `cosim sampled NAME PERIOD ...`."""
-    from ..cli import main as cli
-    return cli(["sampled", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    from ..cli import entry
-    entry(["sampled", *sys.argv[1:]])
-
-
 def _workspace_module(name: str):
     """controllers/<name>.py of the current workspace (cosim/workspace.py)."""
     from ..workspace import current
     return current().module(name)
+
+
+if __name__ == "__main__":       # `python -m cosim.control.sampling ...` is `cosim sampled ...`
+    from cosim.cli import entry
+    entry(["sampled", *sys.argv[1:]])
