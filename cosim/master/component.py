@@ -1,4 +1,11 @@
-"""One FMU instance behind fast, vectorised get/set calls.
+"""One FMU instance behind fast, vectorised get/set calls: the version-free core.
+
+`Component(name, path, md, interface)` gives the sibling of the FMU's FMI version
+(component1.Component1, component2.Component2, component3.Component3), each with the
+methods the engine, the session and the kernel call; nothing above this layer asks which
+version it holds. This module has what every version shares: extraction, the reuse of
+loaded libraries, the FMU's log, errors, and the scalar accessors of the FMI 1.0 and 2.0
+calling convention (value-reference array, count, values; 3.0 overrides them).
 
 fmpy's wrappers build ctypes arrays on every call; a master calls get/set thousands of times
 per simulated second, so here the value-reference arrays and value buffers are built once
@@ -12,15 +19,11 @@ import math
 import os
 import shutil
 import tempfile
-from ctypes import POINTER, byref, c_double, c_int, c_uint
+from ctypes import POINTER, c_double, c_int, c_uint
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract
-from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2EventInfo)
-from fmpy import calloc, free
 
 _DBL = POINTER(c_double)
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -107,53 +110,35 @@ def cleanup_extracted():
 
 
 class Component:
-    """An instantiated FMU (model exchange or co-simulation). Constructing one for an FMI
-    3.0 model description gives a component3.Component3 (the same methods)."""
-    version = "2.0"
-    # the calls named in messages (Component3 names its own)
-    DO_STEP, ENDED = "fmi2DoStep", "fmi2Discard, fmi2Terminated"
-    NEW_DISCRETE, COMPLETED = "fmi2NewDiscreteStates", "fmi2CompletedIntegratorStep"
+    """An instantiated FMU (model exchange or co-simulation). Constructing one gives the
+    sibling class of its model description's FMI version; each sets the accessors (the
+    raw C functions) and the names its messages give them."""
+    version = ""
+    API = "fmi2"                      # the prefix of the calls named in messages
+    # the calls named in messages, per version
+    DO_STEP = ENDED = NEW_DISCRETE = COMPLETED = DIRECTIONAL = ""
+    _BOOL = c_int                     # the C type of a Boolean value (FMI 1.0: char)
 
     def __new__(cls, name=None, path=None, md=None, interface=None):
-        if cls is Component and str(getattr(md, "fmiVersion", "")).startswith("3"):
-            from .component3 import Component3
-            return super().__new__(Component3)
+        if cls is Component:
+            v = str(getattr(md, "fmiVersion", ""))
+            if v.startswith("3"):
+                from .component3 import Component3 as cls
+            elif v == "1.0":
+                from .component1 import Component1 as cls
+            else:
+                from .component2 import Component2 as cls
         return super().__new__(cls)
 
-    def __init__(self, name: str, path: Path, md, interface: str):
-        self.name, self.md, self.interface = name, md, interface
-        self.log: list[str] = []
-        self._load(path, FMU2Model if interface == "me" else FMU2Slave)
-        self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._call("instantiate", lambda: self.fmu.instantiate(callbacks=self._callbacks))
-        self.c = self.fmu.component
-        dll = self.fmu.dll
-        self._getReal, self._setReal = dll.fmi2GetReal, dll.fmi2SetReal
-        self._getInteger, self._setInteger = dll.fmi2GetInteger, dll.fmi2SetInteger
-        self._getBoolean, self._setBoolean = dll.fmi2GetBoolean, dll.fmi2SetBoolean
-        self._reset = dll.fmi2Reset
-        self.needs_completed_step = bool(interface == "me" and
-                                         md.modelExchange.needsCompletedIntegratorStep)
-        self.nx = md.numberOfContinuousStates if interface == "me" else 0
-        self.nz = md.numberOfEventIndicators if interface == "me" else 0
-        if interface == "me":
-            self._setTime = dll.fmi2SetTime
-            self._setX, self._getX = dll.fmi2SetContinuousStates, dll.fmi2GetContinuousStates
-            self._getDx, self._getZ = dll.fmi2GetDerivatives, dll.fmi2GetEventIndicators
-            self._enterEvent, self._enterCont = dll.fmi2EnterEventMode, dll.fmi2EnterContinuousTimeMode
-            self._newDiscrete = dll.fmi2NewDiscreteStates
-            self._completed = dll.fmi2CompletedIntegratorStep
-            self._event_info = fmi2EventInfo()
-        else:
-            self._doStep = dll.fmi2DoStep
+    @property
+    def address(self) -> int:
+        """The instance pointer as a number (for the compiled kernel)."""
+        c = self.c
+        return c if isinstance(c, int) else (c.value or 0)
 
     def _load(self, path: Path, cls):
         """self.fmu: a spare fmpy wrapper of this FMU (its library already loaded), or a new
-        one of class `cls` (FMU2Model/FMU2Slave, FMU3Model/FMU3Slave)."""
+        one of class `cls` (FMU1Model/FMU1Slave, FMU2Model/FMU2Slave, FMU3Model/FMU3Slave)."""
         md, name = self.md, self.name
         unzip = _unzip(path)
         part = md.modelExchange if self.interface == "me" else md.coSimulation
@@ -176,6 +161,23 @@ class Component:
                                f"({str(e).splitlines()[0] if str(e) else type(e).__name__})"
                                ) from None
 
+    def _release(self, free_instance, terminate=None):
+        """Terminate (`terminate()`, else fmpy's) and free the instance (`free_instance()`);
+        the loaded library is kept for the next instance of this FMU (see _spare)."""
+        if self._released:
+            return
+        self._released = True
+        try:
+            (terminate or self.fmu.terminate)()
+        except Exception:
+            pass
+        try:
+            free_instance()
+        except Exception:
+            return      # an instance that failed to free: its wrapper is not reused
+        self.fmu.component = None
+        _spare.setdefault(self._key, []).append(self.fmu)
+
     # -- errors ----------------------------------------------------------------------------
     def _log(self, env, instance, status, category, message):
         msg = (message or b"").decode("utf-8", "replace")
@@ -197,20 +199,15 @@ class Component:
         if status > 1:
             self._fail(what, status)
 
-    # -- set-up ----------------------------------------------------------------------------
-    def setup(self, start, stop, tol=None):
-        self._call("fmi2SetupExperiment",
-                   lambda: self.fmu.setupExperiment(tolerance=tol, startTime=start, stopTime=stop))
+    def no_state(self):
+        raise FMUCallError(f"{self.name}: the FMU cannot get and set its state "
+                           "(canGetAndSetFMUstate is false)")
 
-    def enter_init(self):
-        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
-
-    def exit_init(self):
-        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
-
-    def set_values(self, pairs, what="fmi2Set"):
+    # -- values ----------------------------------------------------------------------------
+    def set_values(self, pairs, what=None):
         """Set (Var, value) pairs, one call per type, each with its type's accessor
-        (an Enumeration is set with fmi2SetInteger, as FMI 2.0 says)."""
+        (an Enumeration is set with the Integer accessor)."""
+        what = what or f"{self.API}Set"
         reals = [(v.vr, x) for v, x in pairs if v.type == "Real"]
         ints = [(v.vr, int(round(x))) for v, x in pairs if v.type in ("Integer", "Enumeration")]
         bools = [(v.vr, int(bool(x))) for v, x in pairs if v.type == "Boolean"]
@@ -219,11 +216,11 @@ class Component:
             vr = (c_uint * len(reals))(*[r[0] for r in reals])
             val = (c_double * len(reals))(*[r[1] for r in reals])
             self.check(self._setReal(self.c, vr, len(reals), val), what + "Real")
-        for kind, items, fn in (("Integer", ints, self._setInteger),
-                                ("Boolean", bools, self._setBoolean)):
+        for kind, items, fn, ct in (("Integer", ints, self._setInteger, c_int),
+                                    ("Boolean", bools, self._setBoolean, self._BOOL)):
             if items:
                 vr = (c_uint * len(items))(*[r[0] for r in items])
-                val = (c_int * len(items))(*[r[1] for r in items])
+                val = (ct * len(items))(*[r[1] for r in items])
                 self.check(fn(self.c, vr, len(items), val), what + kind)
         if strs:
             self.string_writer([r[0] for r in strs])([r[1] for r in strs])
@@ -237,58 +234,18 @@ class Component:
         return bool(out[0]) if v.type == "Boolean" else (
             int(out[0]) if v.type in ("Integer", "Enumeration") else float(out[0]))
 
-    def get_state(self):
-        """fmi2GetFMUstate: an opaque handle (free it with free_state)."""
-        if not self.md.modelExchange and self.interface == "me" or not getattr(
-                self.md.modelExchange if self.interface == "me" else self.md.coSimulation,
-                "canGetAndSetFMUstate", False):
-            raise FMUCallError(f"{self.name}: the FMU cannot get and set its state "
-                               "(canGetAndSetFMUstate is false)")
-        st = ctypes.c_void_p()
-        self.check(self.fmu.dll.fmi2GetFMUstate(self.c, ctypes.byref(st)), "fmi2GetFMUstate")
-        return st
-
-    def set_state(self, st):
-        self.check(self.fmu.dll.fmi2SetFMUstate(self.c, st), "fmi2SetFMUstate")
-
-    def free_state(self, st):
-        if not self._released and st:
-            self.fmu.dll.fmi2FreeFMUstate(self.c, ctypes.byref(st))
-
-    def reset(self):
-        """fmi2Reset: back to the state fmi2Instantiate left (a new run on this instance)."""
-        self.log.clear()
-        self.check(self._reset(self.c), "fmi2Reset")
-
-    def terminate(self):
-        """fmi2Terminate and fmi2FreeInstance; the loaded library is kept for the next
-        instance of this FMU (see _spare)."""
-        if self._released:
-            return
-        self._released = True
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass
-        try:
-            self.fmu.fmi2FreeInstance(self.fmu.component)
-        except Exception:
-            return      # an instance that failed to free: its wrapper is not reused
-        self.fmu.component = None
-        _spare.setdefault(self._key, []).append(self.fmu)
-
     # -- fast vectorised access ------------------------------------------------------------
     def real_reader(self, vrs, out: np.ndarray, offset: int = 0):
         """A no-argument function reading the Reals `vrs` into out[offset:offset+n]."""
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
         p = ptr(out, offset)
-        f, c, check = self._getReal, self.c, self.check
+        f, c, check, what = self._getReal, self.c, self.check, f"{self.API}GetReal"
 
         def read():
             s = f(c, vra, n, p)
             if s > 1:
-                check(s, "fmi2GetReal")
+                check(s, what)
         return read
 
     def real_writer(self, vrs, buf: np.ndarray):
@@ -296,54 +253,21 @@ class Component:
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
         p = ptr(buf)
-        f, c, check = self._setReal, self.c, self.check
+        f, c, check, what = self._setReal, self.c, self.check, f"{self.API}SetReal"
 
         def write():
             s = f(c, vra, n, p)
             if s > 1:
-                check(s, "fmi2SetReal")
-        return write
-
-    # -- directional derivatives (the Jacobian of an algebraic loop) -------------------------
-    DIRECTIONAL = "fmi2GetDirectionalDerivative"
-
-    def provides_directional(self) -> bool:
-        """Whether the model description offers fmi2GetDirectionalDerivative for this
-        interface."""
-        part = self.md.modelExchange if self.interface == "me" else self.md.coSimulation
-        return bool(part is not None and part.providesDirectionalDerivative)
-
-    def directional_vrs(self, vrs):
-        """The value references a directional-derivative call names for the variables
-        `vrs` (FMI 2.0: themselves)."""
-        return list(vrs)
-
-    def directional_column(self, unknowns, known):
-        """A no-argument function returning d(unknowns)/d(known) at the current values (a
-        list, one entry per unknown), from one fmi2GetDirectionalDerivative call with seed 1."""
-        n = len(unknowns)
-        ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
-        seed, out = (c_double * 1)(1.0), (c_double * n)()
-        f, c, check, what = self._directional_call(), self.c, self.check, self.DIRECTIONAL
-
-        def column():
-            s = f(c, ua, n, ka, 1, seed, out)
-            if s > 1:
                 check(s, what)
-            return list(out)
-        return column
-
-    def _directional_call(self):
-        """The FMU's directional derivative with the FMI 2.0 arguments."""
-        return self.fmu.dll.fmi2GetDirectionalDerivative
+        return write
 
     def int_reader(self, vrs, boolean=False):
         """Reads Integer (or, with `boolean`, Boolean) variables; returns a list of ints."""
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
-        buf = (c_int * n)()
+        buf = ((self._BOOL if boolean else c_int) * n)()
         f, c = (self._getBoolean if boolean else self._getInteger), self.c
-        what = "fmi2GetBoolean" if boolean else "fmi2GetInteger"
+        what = f"{self.API}Get{'Boolean' if boolean else 'Integer'}"
 
         def read():
             self.check(f(c, vra, n, buf), what)
@@ -352,8 +276,8 @@ class Component:
 
     def typed_reader(self, type_, vrs, out: np.ndarray, offset: int = 0):
         """Like real_reader for any non-String type: reads `vrs` with the accessor of
-        `type_` (Integer and Enumeration: fmi2GetInteger, Boolean: fmi2GetBoolean) and
-        stores them as float64 (exact) in out[offset:offset+n]."""
+        `type_` (Integer and Enumeration: the Integer accessor, Boolean: the Boolean one)
+        and stores them as float64 (exact) in out[offset:offset+n]."""
         if type_ == "Real":
             return self.real_reader(vrs, out, offset)
         rd = self.int_reader(vrs, boolean=type_ == "Boolean")
@@ -369,10 +293,10 @@ class Component:
             return self.real_writer(vrs, buf)
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
-        ibuf = (c_int * n)()
         boolean = type_ == "Boolean"
+        ibuf = ((self._BOOL if boolean else c_int) * n)()
         f = self._setBoolean if boolean else self._setInteger
-        what = "fmi2SetBoolean" if boolean else "fmi2SetInteger"
+        what = f"{self.API}Set{'Boolean' if boolean else 'Integer'}"
         c = self.c
 
         def write():
@@ -382,63 +306,80 @@ class Component:
         return write
 
     def string_reader(self, vrs):
-        """A function returning the Strings `vrs` (fmi2GetString) as a list of str."""
+        """A function returning the Strings `vrs` as a list of str."""
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
         buf = (ctypes.c_char_p * n)()
-        f, c = self.fmu.dll.fmi2GetString, self.c
+        f, c, what = self._getString, self.c, f"{self.API}GetString"
 
         def read():
-            self.check(f(c, vra, n, buf), "fmi2GetString")
+            self.check(f(c, vra, n, buf), what)
             return [(b or b"").decode("utf-8", "replace") for b in buf]
         return read
 
     def string_writer(self, vrs):
-        """A function setting the Strings `vrs` from a list of str (fmi2SetString)."""
+        """A function setting the Strings `vrs` from a list of str."""
         n = len(vrs)
         vra = (c_uint * n)(*vrs)
-        f, c = self.fmu.dll.fmi2SetString, self.c
+        f, c, what = self._setString, self.c, f"{self.API}SetString"
 
         def write(values):
             buf = (ctypes.c_char_p * n)(*[str(x).encode("utf-8") for x in values])
-            self.check(f(c, vra, n, buf), "fmi2SetString")
+            self.check(f(c, vra, n, buf), what)
         return write
 
+    # -- directional derivatives (the Jacobian of an algebraic loop) -------------------------
+    def provides_directional(self) -> bool:
+        return False
+
+    def directional_vrs(self, vrs):
+        """The value references a directional-derivative call names for the variables
+        `vrs` (FMI 2.0: themselves), or None where it cannot name them."""
+        return list(vrs)
+
+    def directional_column(self, unknowns, known):
+        """A no-argument function returning d(unknowns)/d(known) at the current values (a
+        list, one entry per unknown), from one directional-derivative call with seed 1."""
+        n = len(unknowns)
+        ua, ka = (c_uint * n)(*unknowns), (c_uint * 1)(known)
+        seed, out = (c_double * 1)(1.0), (c_double * n)()
+        f, c, check, what = self._directional_call(), self.c, self.check, self.DIRECTIONAL
+
+        def column():
+            s = f(c, ua, n, ka, 1, seed, out)
+            if s > 1:
+                check(s, what)
+            return list(out)
+        return column
+
     # -- model exchange --------------------------------------------------------------------
-    def enter_event_mode(self):
-        self.check(self._enterEvent(self.c), "fmi2EnterEventMode")
+    def nominals(self, out) -> None:
+        """The nominal values of the continuous states into the ctypes array `out`
+        (raises where the FMU has none)."""
+        raise NotImplementedError
 
-    def enter_continuous_mode(self):
-        self.check(self._enterCont(self.c), "fmi2EnterContinuousTimeMode")
+    # -- the compiled kernel ---------------------------------------------------------------
+    # which calling convention kernel.c uses (KComp.fmi), and the raw C function of each of
+    # its fields (kernel.py takes their addresses); a field missing here is NULL there
+    KERNEL_FMI = 2
+    KERNEL_NAMES: dict = {}
 
-    def new_discrete_states(self):
-        """(more iterations needed, terminate, states changed, next event time or inf)."""
-        ei = self._event_info
-        self.check(self._newDiscrete(self.c, byref(ei)), "fmi2NewDiscreteStates")
-        nxt = ei.nextEventTime if ei.nextEventTimeDefined else float("inf")
-        return (bool(ei.newDiscreteStatesNeeded), bool(ei.terminateSimulation),
-                bool(ei.valuesOfContinuousStatesChanged), nxt)
+    def call_name(self, field) -> str:
+        """The FMI function behind a kernel field (setTime, doStep, ...), for messages."""
+        return self.KERNEL_NAMES.get(field, field)
 
-    def completed_step(self):
-        ev, term = c_int(0), c_int(0)
-        self.check(self._completed(self.c, 1, byref(ev), byref(term)),
-                   "fmi2CompletedIntegratorStep")
-        return bool(ev.value), bool(term.value)
+    def kernel_functions(self) -> dict:
+        raise NotImplementedError
 
-    # -- co-simulation ---------------------------------------------------------------------
-    def do_step(self, t, h):
-        s = self._doStep(self.c, t, h, 1)
-        if s > 1:
-            self._fail(f"fmi2DoStep(t={t:g}, h={h:g})", s)
+    def kernel_refusal(self, vrs, ftype) -> str | None:
+        """Why the kernel cannot move the values `vrs` of this component as `ftype`
+        (Float64 for Reals, Int32 for Integers, Boolean), or None."""
+        return None
 
-    def cs_terminated(self):
-        """After fmi2DoStep returned fmi2Discard: the time the FMU reached if it asks to end
-        the simulation (fmi2GetBooleanStatus(fmi2Terminated)), else None."""
-        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
-        flag, t = ctypes.c_int(0), ctypes.c_double(math.nan)
-        dll = self.fmu.dll
-        if dll.fmi2GetBooleanStatus(self.c, fmi2Terminated, byref(flag)) > 1 or not flag.value:
-            return None
-        if dll.fmi2GetRealStatus(self.c, fmi2LastSuccessfulTime, byref(t)) > 1:
-            t.value = math.nan
-        return t.value
+    def kernel_vrs(self, vrs):
+        """The FMU's value references of one get/set call the kernel makes."""
+        return list(vrs)
+
+    def kernel_array_call(self, vrs, setter=False):
+        """None: no value of this component lives in an array (FMI 3.0 overrides)."""
+        return None

@@ -25,7 +25,7 @@ import numpy as np
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmi3vars
-from .component import _STATUS, Component, FMUCallError, _spare, ptr
+from .component import _STATUS, Component, FMUCallError, ptr
 
 _CT = {"Float64": c_double, "Float32": c_float, "Int8": c_int8, "UInt8": c_uint8,
        "Int16": c_int16, "UInt16": c_uint16, "Int32": c_int32, "UInt32": c_uint32,
@@ -47,6 +47,8 @@ def _start_num(ftype, s):
 class Component3(Component):
     """An instantiated FMI 3.0 FMU (model exchange or co-simulation)."""
     version = "3.0"
+    API = "fmi3"
+    KERNEL_FMI = 3
     DO_STEP, ENDED = "fmi3DoStep", "terminateSimulation, lastSuccessfulTime"
     NEW_DISCRETE, COMPLETED = "fmi3UpdateDiscreteStates", "fmi3CompletedIntegratorStep"
 
@@ -61,6 +63,7 @@ class Component3(Component):
         self._arrays = {e.real_vr: e for e in self._elems.values() if e.vr != e.real_vr}
         self._init_shadow()
         self._reset = dll.fmi3Reset
+        self._getString, self._setString = dll.fmi3GetString, dll.fmi3SetString
         self._exp = (None, 0.0, None)
         self.needs_completed_step = bool(interface == "me" and
                                          md.modelExchange.needsCompletedIntegratorStep)
@@ -126,8 +129,7 @@ class Component3(Component):
     def get_state(self):
         part = self.md.modelExchange if self.interface == "me" else self.md.coSimulation
         if not getattr(part, "canGetAndSetFMUstate", False):
-            raise FMUCallError(f"{self.name}: the FMU cannot get and set its state "
-                               "(canGetAndSetFMUState is false)")
+            self.no_state()
         st = ctypes.c_void_p()
         self.check(self.dll.fmi3GetFMUState(self.c, byref(st)), "fmi3GetFMUState")
         return st
@@ -145,19 +147,7 @@ class Component3(Component):
         self._init_shadow()
 
     def terminate(self):
-        if self._released:
-            return
-        self._released = True
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass
-        try:
-            self.fmu.fmi3FreeInstance(self.fmu.component)
-        except Exception:
-            return
-        self.fmu.component = None
-        _spare.setdefault(self._key, []).append(self.fmu)
+        self._release(lambda: self.fmu.fmi3FreeInstance(self.fmu.component))
 
     # -- directional derivatives -------------------------------------------------------------
     DIRECTIONAL = "fmi3GetDirectionalDerivative"
@@ -384,5 +374,98 @@ class Component3(Component):
         if s > 1:
             self._fail(f"fmi3DoStep(t={t:g}, h={h:g})", s)
 
-    def cs_terminated(self):
+    def cs_terminated(self, *from_kernel):
+        """The time reached by a step that asked to terminate, else None (`from_kernel`:
+        the lastSuccessfulTime kernel.c read, None if the step did not ask)."""
+        if from_kernel:
+            self._term_at = from_kernel[0]
         return self._term_at
+
+    # -- model exchange: nominals ------------------------------------------------------------
+    def nominals(self, out):
+        self.fmu.getNominalsOfContinuousStates(out, self.nx)
+
+    # -- the compiled kernel -----------------------------------------------------------------
+    def kernel_functions(self):
+        dll = self.dll
+        names = dict(_KERNEL3, **(_KERNEL3_ME if self.interface == "me"
+                                  else {"doStep": "fmi3DoStep"}))
+        out = {k: getattr(dll, n) for k, n in names.items()}
+        if self.provides_directional():
+            out["getDD"] = dll.fmi3GetDirectionalDerivative
+        return out
+
+    def kernel_refusal(self, vrs, ftype):
+        """The kernel moves Float64 values (scalars and arrays) and reads Int32 scalars;
+        arrays of other types, the other types and Booleans run on the Python engine."""
+        for vr in vrs:
+            e = self._elems.get(vr)
+            if e is None or e.ftype != ftype or (e.size > 1 and ftype != "Float64"):
+                what = "an array element" if e is not None and e.size > 1 else (
+                    e.ftype if e is not None else "unknown")
+                return (f"{self.name}.{e.name if e else vr} is {what} of an FMI 3.0 FMU (the "
+                        "kernel moves its Float64 values and Int32 scalars only)")
+        return None
+
+    def kernel_vrs(self, vrs):
+        """The FMU's value references of one get/set call: each array once, which needs its
+        elements whole and in order (ValueError otherwise)."""
+        out, i, vrs = [], 0, list(vrs)
+        while i < len(vrs):
+            e = self._elems[vrs[i]]
+            run = [self._elems[v] for v in vrs[i:i + e.size]]
+            if [x.real_vr for x in run] != [e.real_vr] * e.size or \
+                    [x.index for x in run] != list(range(e.size)):
+                raise ValueError(f"{self.name}.{e.name} is part of an FMI 3.0 array the kernel "
+                                 "would not move whole (it moves whole arrays only)")
+            out.append(e.real_vr)
+            i += e.size
+        return out
+
+    def kernel_array_call(self, vrs, setter=False):
+        """How the kernel moves some elements of Float64 arrays (and scalars beside them) as
+        typed_reader/typed_writer do: None where the plain call does (scalars only, or a get
+        of whole arrays in order); else the arrays once each (rvs), the values of the call
+        (ntot), each value's place in it (pick) and, for a set, the address of each value's
+        shadow element and of each shadowed slot (0: none)."""
+        elems = [self._elems[v] for v in vrs]
+        arrays = {e.real_vr for e in elems if e.real_vr in self._arrays}
+        if not arrays:
+            return None
+        if not setter:
+            try:
+                self.kernel_vrs(vrs)
+                return None                   # whole arrays in order: read straight into V
+            except ValueError:
+                pass
+        rvs, off, ntot = [], {}, 0
+        for e in elems:
+            if e.real_vr not in off:
+                off[e.real_vr] = ntot
+                rvs.append(e.real_vr)
+                ntot += e.size
+        pick = [off[e.real_vr] + e.index for e in elems]
+        out = {"rvs": rvs, "ntot": ntot, "pick": pick}
+        if setter:
+            sh = self._shadow
+            out["shp"] = [sh[e.real_vr].ctypes.data + 8 * e.index if e.real_vr in sh else 0
+                          for e in elems]
+            flat = [0] * ntot
+            for rv in rvs:
+                if rv in sh:
+                    for i in range(len(sh[rv])):
+                        flat[off[rv] + i] = sh[rv].ctypes.data + 8 * i
+            out["flat_sh"] = flat
+        return out
+
+
+_KERNEL3 = {"getReal": "fmi3GetFloat64", "setReal": "fmi3SetFloat64",
+            "getInteger": "fmi3GetInt32", "getBoolean": "fmi3GetBoolean"}
+_KERNEL3_ME = {"setTime": "fmi3SetTime", "setX": "fmi3SetContinuousStates",
+               "getX": "fmi3GetContinuousStates",
+               "getDx": "fmi3GetContinuousStateDerivatives",
+               "getZ": "fmi3GetEventIndicators", "completed": "fmi3CompletedIntegratorStep",
+               "enterEvent": "fmi3EnterEventMode", "enterCont": "fmi3EnterContinuousTimeMode",
+               "newDiscrete": "fmi3UpdateDiscreteStates"}
+Component3.KERNEL_NAMES = dict(_KERNEL3, **_KERNEL3_ME, doStep="fmi3DoStep",
+                               getDD="fmi3GetDirectionalDerivative")

@@ -51,6 +51,13 @@ MAX_EVENTS = 2_000_000     # events per run: past it the run stops (an unbounded
 EVENTS_NOTED = 10_000      # a run with more time events known ahead says so before it starts
 
 
+
+def _checker(c, field):
+    """c.check naming the call of a kernel field in the component's own FMI version
+    (fmi2GetDerivatives, fmi3GetContinuousStateDerivatives, fmiGetDerivatives)."""
+    name = c.call_name(field)
+    return lambda status, _what: c.check(status, name)
+
 class MasterError(RuntimeError):
     """A run-time failure (an FMU call failed, the solver gave up)."""
 
@@ -187,14 +194,15 @@ class Master:
         ox = oz = 0
         self._set_x, self._get_x, self._get_dx, self._get_z, self._set_t = [], [], [], [], []
         for c in self.me:
-            self._set_t.append((c._setTime, c.c, c.check))
+            self._set_t.append((c._setTime, c.c, _checker(c, "setTime")))
             if c.nx:
-                self._set_x.append((c._setX, c.c, ptr(self.X, ox), c.nx, c.check))
-                self._get_x.append((c._getX, c.c, ptr(self.X, ox), c.nx, c.check))
-                self._get_dx.append((c._getDx, c.c, ptr(self.DX, ox), c.nx, c.check))
+                self._set_x.append((c._setX, c.c, ptr(self.X, ox), c.nx, _checker(c, "setX")))
+                self._get_x.append((c._getX, c.c, ptr(self.X, ox), c.nx, _checker(c, "getX")))
+                self._get_dx.append((c._getDx, c.c, ptr(self.DX, ox), c.nx,
+                                     _checker(c, "getDx")))
                 ox += c.nx
             if c.nz:
-                self._get_z.append((c._getZ, c.c, ptr(self.Z, oz), c.nz, c.check))
+                self._get_z.append((c._getZ, c.c, ptr(self.Z, oz), c.nz, _checker(c, "getZ")))
                 oz += c.nz
         self._zero = np.zeros(1)
         self._zero8 = self._zero.ctypes.data
@@ -483,7 +491,7 @@ class Master:
     def _apply_sets(self, sets):
         for a in sets:
             try:
-                self.comps[a.var.comp].set_values([(a.var, a.value)], what="fmi2Set")
+                self.comps[a.var.comp].set_values([(a.var, a.value)])
             except FMUCallError as e:
                 raise MasterError(f"setting {a.text} = {a.value:g}: {e}") from None
 
@@ -638,7 +646,7 @@ class Master:
             c.setup(0.0, sc.stop_time, tol)
             starts = _with_overrides(cp.start_values, self.overrides.get(name, ()))
             if starts:
-                c.set_values(starts, what="start value: fmi2Set")
+                c.set_values(starts, what=f"start value: {c.API}Set")
         for c in self.comps.values():
             c.enter_init()
         self._propagate(0.0, self.full_ops)
@@ -761,7 +769,7 @@ class Master:
         me = [(v, x) for v, x in pairs if self.comps[v.comp].interface == "me"]
         cs = [(v, x) for v, x in pairs if self.comps[v.comp].interface == "cs"]
         for v, x in cs:
-            self.comps[v.comp].set_values([(v, x)], what="fmi2Set")
+            self.comps[v.comp].set_values([(v, x)])
         if me:
             from .plan import SetAction
             acts = [SetAction(v, x, f"{v.comp}.{v.name}") for v, x in me]
@@ -1069,7 +1077,7 @@ class Master:
             nominals = (ctypes.c_double * max(c.nx, 1))()
             if c.nx:
                 try:
-                    c.fmu.getNominalsOfContinuousStates(nominals, c.nx)
+                    c.nominals(nominals)
                     atol[off:off + c.nx] *= np.maximum(np.abs(np.array(nominals[: c.nx])), 1e-12)
                 except Exception:
                     pass

@@ -50,6 +50,16 @@ typedef int (*f_int3)(void *, const fmi2VR *, size_t, int *, size_t);
 typedef int (*f_completed3)(void *, bool, bool *, bool *);
 typedef int (*f_doStep3)(void *, double, double, bool, bool *, bool *, bool *, double *);
 typedef int (*f_update3)(void *, bool *, bool *, bool *, bool *, bool *, double *);
+/* FMI 1.0 (fmiBoolean is a char; fmiEventUpdate has its own event info) */
+typedef struct {
+    char iterationConverged, stateValueReferencesChanged, stateValuesChanged;
+    char terminateSimulation, upcomingTimeEvent;
+    double nextEventTime;
+} EventInfo1;
+typedef int (*f_completed1)(void *, char *);
+typedef int (*f_update1)(void *, char, EventInfo1 *);
+typedef int (*f_doStep1)(void *, double, double, char);
+typedef int (*f_bool1)(void *, const fmi2VR *, size_t, char *);
 typedef int (*f_dd)(void *, const fmi2VR *, size_t, const fmi2VR *, size_t, const double *,
                     double *);
 typedef int (*f_dd3)(void *, const fmi2VR *, size_t, const fmi2VR *, size_t, const double *,
@@ -62,30 +72,38 @@ typedef struct {
     void *getInteger, *getBoolean, *doStep, *enterEvent, *enterCont, *newDiscrete;
     i64 nx, nz, xoff, zoff, is_me, needs_completed, cs_due, me_index;
     i64 feeds_me;        /* CS: an output feeds an ME input (its steps are hard stops) */
-    i64 fmi3;            /* the FMI 3.0 calling conventions (Float64 and Int32 scalars only) */
+    i64 fmi;             /* the calling conventions of FMI 1, 2 or 3 (3.0: Float64 and Int32
+                            scalars only; 1.0: model-identifier prefixed names, char
+                            Booleans, no event or continuous-time mode: NULL pointers) */
     double last_t;       /* FMI 3.0 CS: lastSuccessfulTime of a step that terminated, else NaN */
     void *getDD;         /* fmi2/fmi3GetDirectionalDerivative (loop Jacobians), or NULL */
 } KComp;
 
 static int get_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
-    return c->fmi3 ? ((f_real3)c->getReal)(c->c, vr, nvr, v, n) : ((f_real)c->getReal)(c->c, vr, n, v);
+    return c->fmi == 3 ? ((f_real3)c->getReal)(c->c, vr, nvr, v, n) : ((f_real)c->getReal)(c->c, vr, n, v);
 }
 
 static int set_real(const KComp *c, const fmi2VR *vr, size_t nvr, size_t n, double *v) {
-    return c->fmi3 ? ((f_real3)c->setReal)(c->c, vr, nvr, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
+    return c->fmi == 3 ? ((f_real3)c->setReal)(c->c, vr, nvr, v, n) : ((f_real)c->setReal)(c->c, vr, n, v);
 }
 
 /* d(unknowns)/d(known): one directional derivative with seed 1 (scalars only) */
 static int dir_deriv(const KComp *c, const fmi2VR *unk, size_t nu, fmi2VR known, double *out) {
     const double seed = 1.0;
-    if (c->fmi3) return ((f_dd3)c->getDD)(c->c, unk, nu, &known, 1, &seed, 1, out, nu);
+    if (c->fmi == 3) return ((f_dd3)c->getDD)(c->c, unk, nu, &known, 1, &seed, 1, out, nu);
     return ((f_dd)c->getDD)(c->c, unk, nu, &known, 1, &seed, out);
 }
 
 static int completed_step(const KComp *c, int *ev, int *term) {
     bool e = 0, t = 0;
     int s;
-    if (!c->fmi3) return ((f_completed)c->completed)(c->c, 1, ev, term);
+    if (c->fmi == 2) return ((f_completed)c->completed)(c->c, 1, ev, term);
+    if (c->fmi == 1) {              /* fmiCompletedIntegratorStep(c, &callEventUpdate) */
+        char call = 0;
+        s = ((f_completed1)c->completed)(c->c, &call);
+        *ev = call != 0, *term = 0;
+        return s;
+    }
     s = ((f_completed3)c->completed)(c->c, 1, &e, &t);
     *ev = e, *term = t;
     return s;
@@ -95,7 +113,19 @@ static int new_discrete(const KComp *c, EventInfo *ei) {
     bool need = 0, term = 0, nom = 0, changed = 0, defined = 0;
     double nxt = 0.0;
     int s;
-    if (!c->fmi3) return ((f_newdiscrete)c->newDiscrete)(c->c, ei);
+    if (c->fmi == 2) return ((f_newdiscrete)c->newDiscrete)(c->c, ei);
+    if (c->fmi == 1) {              /* fmiEventUpdate iterates to convergence itself */
+        EventInfo1 e1;
+        memset(&e1, 0, sizeof e1);
+        s = ((f_update1)c->newDiscrete)(c->c, 0, &e1);
+        ei->newDiscreteStatesNeeded = !e1.iterationConverged;
+        ei->terminateSimulation = e1.terminateSimulation != 0;
+        ei->nominalsOfContinuousStatesChanged = 0;
+        ei->valuesOfContinuousStatesChanged = e1.stateValuesChanged != 0;
+        ei->nextEventTimeDefined = e1.upcomingTimeEvent != 0;
+        ei->nextEventTime = e1.nextEventTime;
+        return s;
+    }
     s = ((f_update3)c->newDiscrete)(c->c, &need, &term, &nom, &changed, &defined, &nxt);
     ei->newDiscreteStatesNeeded = need, ei->terminateSimulation = term;
     ei->nominalsOfContinuousStatesChanged = nom, ei->valuesOfContinuousStatesChanged = changed;
@@ -109,7 +139,8 @@ static int do_step(KComp *c, double t, double h) {
     bool evn = 0, term = 0, early = 0;
     double last = NAN;
     int s;
-    if (!c->fmi3) return ((f_doStep)c->doStep)(c->c, t, h, 1);
+    if (c->fmi == 2) return ((f_doStep)c->doStep)(c->c, t, h, 1);
+    if (c->fmi == 1) return ((f_doStep1)c->doStep)(c->c, t, h, 1);
     c->last_t = NAN;
     s = ((f_doStep3)c->doStep)(c->c, t, h, 1, &evn, &term, &early, &last);
     if (s <= 2 && term) { c->last_t = isfinite(last) ? last : t; return 2; }
@@ -628,7 +659,15 @@ static int record(KPlan *p, double t) {
             break;
         case R_INT:
         case R_BOOL:
-            s = c->fmi3 ? ((f_int3)c->getInteger)(c->c, r->vrs, (size_t)r->nvr, r->ibuf, (size_t)r->n)
+            if (c->fmi == 1 && r->kind == R_BOOL) {     /* fmiBoolean is a char */
+                char *cb = (char *)r->ibuf;
+                s = ((f_bool1)c->getBoolean)(c->c, r->vrs, (size_t)r->n, cb);
+                if (s > 1) return fail(p, r->comp, W_GETBOOL, s);
+                for (j = r->n - 1; j >= 0; j--) r->ibuf[j] = cb[j] != 0;   /* in place */
+                for (j = 0; j < r->n; j++) p->row[r->col[j]] = (double)r->ibuf[j];
+                break;
+            }
+            s = c->fmi == 3 ? ((f_int3)c->getInteger)(c->c, r->vrs, (size_t)r->nvr, r->ibuf, (size_t)r->n)
                         : ((f_int)(r->kind == R_INT ? c->getInteger : c->getBoolean))(
                             c->c, r->vrs, (size_t)r->n, r->ibuf);
             if (s > 1) return fail(p, r->comp, r->kind == R_INT ? W_GETINT : W_GETBOOL, s);
@@ -706,6 +745,7 @@ static int cs_restart(KPlan *p, double t) {
     for (i = 0; i < p->ncomp; i++) {
         KComp *c = &p->comps[i];
         if (!c->is_me) continue;
+        if (!c->enterEvent) continue;          /* FMI 1.0: no event mode */
         s = ((f_comp_t)c->enterEvent)(c->c);
         if (s > 1) { fail(p, i, W_ENTEREVENT, s); return RET_FMU; }
     }
@@ -730,6 +770,7 @@ static int cs_restart(KPlan *p, double t) {
     for (i = 0; i < p->ncomp; i++) {
         KComp *c = &p->comps[i];
         if (!c->is_me) continue;
+        if (!c->enterCont) continue;
         s = ((f_comp_t)c->enterCont)(c->c);
         if (s > 1) { fail(p, i, W_ENTERCONT, s); return RET_FMU; }
     }

@@ -38,42 +38,10 @@ _P = c_void_p
 _I64P, _DP, _UP = POINTER(c_int64), POINTER(c_double), POINTER(c_uint)
 
 
-_FMI2 = {"getReal": "fmi2GetReal", "setReal": "fmi2SetReal", "getInteger": "fmi2GetInteger",
-         "getBoolean": "fmi2GetBoolean", "setTime": "fmi2SetTime",
-         "setX": "fmi2SetContinuousStates", "getX": "fmi2GetContinuousStates",
-         "getDx": "fmi2GetDerivatives", "getZ": "fmi2GetEventIndicators",
-         "completed": "fmi2CompletedIntegratorStep", "enterEvent": "fmi2EnterEventMode",
-         "enterCont": "fmi2EnterContinuousTimeMode", "newDiscrete": "fmi2NewDiscreteStates",
-         "doStep": "fmi2DoStep"}
-# FMI 3.0: the kernel moves Float64 scalars and Float64 arrays, whole or by element
-# (_array_call), and reads Int32 scalars (kernel.c adapts the calls); other types and
-# Booleans stay on the Python engine (_check_fmi3)
-_FMI3 = dict(_FMI2, getReal="fmi3GetFloat64", setReal="fmi3SetFloat64",
-             getInteger="fmi3GetInt32", getBoolean="fmi3GetBoolean", setTime="fmi3SetTime",
-             setX="fmi3SetContinuousStates", getX="fmi3GetContinuousStates",
-             getDx="fmi3GetContinuousStateDerivatives", getZ="fmi3GetEventIndicators",
-             completed="fmi3CompletedIntegratorStep", enterEvent="fmi3EnterEventMode",
-             enterCont="fmi3EnterContinuousTimeMode", newDiscrete="fmi3UpdateDiscreteStates",
-             doStep="fmi3DoStep")
-
-
-def _check_fmi3(m):
-    """KernelUnavailable unless every value the kernel moves of an FMI 3.0 component is a
-    Float64 scalar (an Int32 scalar for an Integer record): arrays, the other types and
-    Booleans of 3.0 FMUs run on the Python engine."""
-    def bad(comp, vrs, want):
-        c = m.comps[comp]
-        if getattr(c, "version", "2.0") == "2.0":
-            return None
-        for vr in vrs:
-            e = c._elems.get(vr)
-            if e is None or e.ftype != want or (e.size > 1 and want != "Float64"):
-                what = "an array element" if e is not None and e.size > 1 else (
-                    e.ftype if e is not None else "unknown")
-                return (f"{comp}.{e.name if e else vr} is {what} of an FMI 3.0 FMU (the "
-                        "kernel moves its Float64 values and Int32 scalars only)")
-        return None
-
+def _check_types(m):
+    """KernelUnavailable unless the component of every value the kernel moves can hand it
+    to the kernel (Component.kernel_refusal: FMI 3.0 moves Float64 values and reads Int32
+    scalars; the rest runs on the Python engine)."""
     def specs(ss):
         for sp in ss:
             if sp[0] == "loop":
@@ -81,74 +49,28 @@ def _check_fmi3(m):
             else:
                 yield sp
     for sp in specs(m._op_specs):
-        why = bad(sp[1], sp[2], "Float64")
+        why = m.comps[sp[1]].kernel_refusal(sp[2], "Float64")
         if why:
             raise KernelUnavailable(why)
     for r in m.plan.record:
         if r.var is not None:
-            want = {"Real": "Float64", "Integer": "Int32"}.get(r.var.type, "")
-            why = bad(r.comp, [r.var.vr], want)
+            want = {"Real": "Float64", "Integer": "Int32"}.get(r.var.type, r.var.type)
+            why = m.comps[r.comp].kernel_refusal([r.var.vr], want)
             if why:
                 raise KernelUnavailable(why)
 
 
 def _real_vrs(m, comp, vrs):
-    """The FMU's value references of one get/set call: FMI 2.0 the element references
-    themselves; FMI 3.0 each array once, which needs its elements whole and in order."""
-    c = m.comps[comp]
-    if getattr(c, "version", "2.0") == "2.0":
-        return list(vrs)
-    out, i, vrs = [], 0, list(vrs)
-    while i < len(vrs):
-        e = c._elems[vrs[i]]
-        run = [c._elems[v] for v in vrs[i:i + e.size]]
-        if [x.real_vr for x in run] != [e.real_vr] * e.size or \
-                [x.index for x in run] != list(range(e.size)):
-            raise KernelUnavailable(f"{comp}.{e.name} is part of an FMI 3.0 array the kernel "
-                                    "would not move whole (it moves whole arrays only)")
-        out.append(e.real_vr)
-        i += e.size
-    return out
+    """The FMU's value references of one get/set call (Component.kernel_vrs)."""
+    try:
+        return m.comps[comp].kernel_vrs(vrs)
+    except ValueError as e:
+        raise KernelUnavailable(str(e)) from None
 
 
 def _array_call(m, comp, vrs, setter=False):
-    """How the kernel moves some elements of FMI 3.0 Float64 arrays (and scalars beside
-    them) as Component3.typed_reader/typed_writer do: None where the plain call does (FMI
-    2.0, scalars only, or a get of whole arrays in order); else the arrays once each (rvs),
-    the values of the call (ntot), each value's place in it (pick) and, for a set, the
-    address of each value's shadow element and of each shadowed slot (0: none)."""
-    c = m.comps[comp]
-    if getattr(c, "version", "2.0") == "2.0":
-        return None
-    elems = [c._elems[v] for v in vrs]
-    arrays = {e.real_vr for e in elems if e.real_vr in c._arrays}
-    if not arrays:
-        return None
-    if not setter:
-        try:
-            _real_vrs(m, comp, vrs)
-            return None                   # whole arrays in order: read straight into V
-        except KernelUnavailable:
-            pass
-    rvs, off, ntot = [], {}, 0
-    for e in elems:
-        if e.real_vr not in off:
-            off[e.real_vr] = ntot
-            rvs.append(e.real_vr)
-            ntot += e.size
-    pick = [off[e.real_vr] + e.index for e in elems]
-    out = {"rvs": rvs, "ntot": ntot, "pick": pick}
-    if setter:
-        sh = c._shadow
-        out["shp"] = [sh[e.real_vr].ctypes.data + 8 * e.index if e.real_vr in sh else 0
-                      for e in elems]
-        flat = [0] * ntot
-        for rv in rvs:
-            if rv in sh:
-                for i in range(len(sh[rv])):
-                    flat[off[rv] + i] = sh[rv].ctypes.data + 8 * i
-        out["flat_sh"] = flat
-    return out
+    """How the kernel moves elements of arrays (Component.kernel_array_call), or None."""
+    return m.comps[comp].kernel_array_call(vrs, setter)
 
 
 class KComp(Structure):
@@ -156,7 +78,7 @@ class KComp(Structure):
         "setTime", "setX", "getX", "getDx", "getZ", "completed", "getReal", "setReal",
         "getInteger", "getBoolean", "doStep", "enterEvent", "enterCont", "newDiscrete")] + [
             (n, c_int64) for n in ("nx", "nz", "xoff", "zoff", "is_me", "needs_completed",
-                                   "cs_due", "me_index", "feeds_me", "fmi3")] + [
+                                   "cs_due", "me_index", "feeds_me", "fmi")] + [
             ("last_t", c_double), ("getDD", _P)]
 
 
@@ -218,12 +140,10 @@ class KPlan(Structure):
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
     RET_PROGRESS, RET_BAD, RET_NOCONV, RET_REINIT, RET_PAUSE = range(14)
 P_TOP, P_INTEG_START, P_INTEGRATE, P_AFTER_EVENT = range(4)
-WHAT = {1: "fmi2SetTime", 2: "fmi2SetContinuousStates", 3: "fmi2GetContinuousStates",
-        4: "fmi2GetDerivatives", 5: "fmi2GetEventIndicators", 6: "fmi2GetReal",
-        7: "fmi2SetReal", 8: "fmi2GetInteger", 9: "fmi2GetBoolean",
-        10: "fmi2CompletedIntegratorStep", 11: "fmi2DoStep", 12: "fmi2EnterEventMode",
-        13: "fmi2NewDiscreteStates", 14: "fmi2EnterContinuousTimeMode",
-        15: "fmi2GetDirectionalDerivative"}
+# kernel.c's W_* codes: the KComp field whose call failed (Component.call_name names it)
+WHAT = {1: "setTime", 2: "setX", 3: "getX", 4: "getDx", 5: "getZ", 6: "getReal",
+        7: "setReal", 8: "getInteger", 9: "getBoolean", 10: "completed", 11: "doStep",
+        12: "enterEvent", 13: "newDiscrete", 14: "enterCont", 15: "getDD"}
 SIG_KIND = {S.PiecewiseConstant: 1, S.Square: 4, S.Ramp: 5, S.Sine: 6}
 
 
@@ -318,7 +238,7 @@ class Kernel:
     """One KPlan for one wired Master, and the arrays it points into (kept alive here)."""
 
     def __init__(self, m):
-        _check_fmi3(m)
+        _check_types(m)
         self.lib = library()
         self.m = m
         self._keep = []
@@ -332,20 +252,18 @@ class Kernel:
         xoff = zoff = n_me = 0
         for i, n in enumerate(names):
             c, kc = m.comps[n], comps[i]
-            kc.c = c.c
-            dll = c.fmu.dll
-            v3 = getattr(c, "version", "2.0") != "2.0"
-            kc.fmi3, kc.last_t = int(v3), math.nan
-            fns = _FMI3 if v3 else _FMI2
-            for field in ("getReal", "setReal", "getInteger", "getBoolean"):
-                setattr(kc, field, _addr(getattr(dll, fns[field])))
-            if c.provides_directional():
-                kc.getDD = _addr(getattr(dll, c.DIRECTIONAL))
+            kc.c = c.address
+            kc.fmi, kc.last_t = c.KERNEL_FMI, math.nan
+            fns = c.kernel_functions()
+            for field in ("getReal", "setReal", "getInteger", "getBoolean", "getDD"):
+                if field in fns:
+                    setattr(kc, field, _addr(fns[field]))
             if c.interface == "me":
                 kc.is_me = 1
                 for field in ("setTime", "setX", "getX", "getDx", "getZ", "completed",
                               "enterEvent", "enterCont", "newDiscrete"):
-                    setattr(kc, field, _addr(getattr(dll, fns[field])))
+                    if field in fns:            # FMI 1.0 has no event or continuous mode
+                        setattr(kc, field, _addr(fns[field]))
                 kc.nx, kc.nz, kc.xoff, kc.zoff = c.nx, c.nz, xoff, zoff
                 kc.needs_completed = int(c.needs_completed_step)
                 kc.me_index = n_me
@@ -353,7 +271,7 @@ class Kernel:
                 xoff += c.nx
                 zoff += c.nz
             else:
-                kc.doStep = _addr(getattr(dll, fns["doStep"]))
+                kc.doStep = _addr(fns["doStep"])
                 kc.cs_due = 1          # per run (depends on the grid step)
         self.comps = comps
         K.ncomp = len(names)
@@ -647,6 +565,7 @@ class Kernel:
         K.loop_jacs = K.loop_dds = 0
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
+            self.comps[i].c = m.comps[n].address     # FMI 1.0 ME: a reset re-instantiates
             if n in cs_due:
                 self.comps[i].cs_due = cs_due[n]
         K.cs_every = int(all(d == 1 for d in cs_due.values()))
@@ -715,7 +634,7 @@ class Kernel:
         if K.loop_fail >= 0:
             return self._loop_error()
         c = self.m.comps[self.names[K.err_comp]]
-        what = WHAT.get(K.err_what, "FMI call")
+        what = c.call_name(WHAT[K.err_what]) if K.err_what in WHAT else "FMI call"
         if K.err_what == 11:
             what = f"{c.DO_STEP}(t={K.err_t:g}, h={K.err_h:g})"
         elif K.err_what == 15:
@@ -813,10 +732,8 @@ class Kernel:
                 elif cur == RET_FMU:
                     if K.err_what == 11 and K.err_status == 2:       # fmi2Discard in DoStep
                         c = m.comps[self.names[K.err_comp]]
-                        if self.comps[K.err_comp].fmi3:     # the kernel called fmi3DoStep
-                            lt = self.comps[K.err_comp].last_t
-                            c._term_at = None if math.isnan(lt) else lt
-                        t_end = c.cs_terminated()
+                        lt = self.comps[K.err_comp].last_t
+                        t_end = c.cs_terminated(None if math.isnan(lt) else lt)
                         if t_end is not None:
                             m._terminate(t_end, f"{c.name} ended the simulation in {c.DO_STEP}("
                                          f"t={K.err_t:.9g}, h={K.err_h:g}) at t = {t_end:.9g} s "

@@ -14,44 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fmi3vars
+from . import modelvars
 from .graph import AlgebraicLoop, schedule
+from .modelvars import TYPES, Var, num as _num, unit_of as _unit_of  # noqa: F401 (API)
 from ..scenario import units
 from ..scenario.errors import ScenarioError, did_you_mean
 from ..scenario.schema import Quantity, Ref, Scenario
 
 _ELEM = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
-TYPES = ("Real", "Integer", "Boolean", "Enumeration", "String")
-
-
-@dataclass
-class Var:
-    comp: str
-    name: str
-    vr: int
-    type: str            # Real, Integer, Boolean, Enumeration, String
-    causality: str
-    variability: str
-    unit: str
-    description: str
-    min: float | None = None
-    max: float | None = None
-    initial: str | None = None
-    declared: str = ""           # declaredType name (Enumerations: which enumeration)
-    items: dict = field(default_factory=dict)    # Enumeration: item name -> value
-    ftype: str = ""              # FMI 3.0: the declared type (Float32, UInt16, Binary, ...)
-
-    @property
-    def key(self) -> tuple[str, int]:
-        """(type, value reference): value references are unique per type only (FMI 2.0
-        2.2.7), e.g. dip_payload's Real y and Integer end_stop_count are both 0."""
-        return (self.type, self.vr)
-
-    @property
-    def discrete(self) -> bool:
-        """Set only in initialisation or event mode (FMI 2.0 3.2.3): every non-Real, and a
-        Real of variability discrete (or fixed/tunable/constant)."""
-        return self.type != "Real" or self.variability != "continuous"
 
 
 @dataclass
@@ -164,13 +134,6 @@ class _KeyLink:
         self.dst_comp, self.dst_vr = ln.dst_comp, ln.dst_key
 
 
-def _unit_of(v) -> str:
-    if v.unit:
-        return v.unit
-    dt = getattr(v, "declaredType", None)
-    return (getattr(dt, "unit", None) or "") if dt is not None else ""
-
-
 def _read_md(comp, file):
     from fmpy import read_model_description
     p = comp.path if hasattr(comp, "path") else comp.fmu
@@ -184,54 +147,7 @@ def _read_md(comp, file):
         return read_model_description(str(p), validate=False)
     except (zipfile.BadZipFile, KeyError, OSError, Exception) as e:  # any broken FMU
         raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} is not a "
-                            f"readable FMI 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
-
-
-def _vars2(spec, md) -> dict:
-    vars_ = {}
-    for v in md.modelVariables:
-        if v.type not in TYPES:
-            continue
-        dt = getattr(v, "declaredType", None)
-        items = {}
-        if v.type == "Enumeration" and dt is not None:
-            items = {it.name: int(it.value) for it in dt.items}
-        vars_[v.name] = Var(spec.name, v.name, v.valueReference, v.type, v.causality,
-                            v.variability, _unit_of(v) if v.type == "Real" else "",
-                            v.description or "", _num(v.min), _num(v.max), v.initial,
-                            getattr(dt, "name", "") or "", items)
-    return vars_
-
-
-def _vars3(spec, md) -> tuple[dict, dict]:
-    """The scalar elements of a 3.0 FMU as Vars (arrays as name[i] / name[i,j]) and, per
-    real value reference, the keys of its elements (for the output dependencies)."""
-    vars_, by_vr = {}, {}
-    elems = fmi3vars.elements(md)
-    for e in elems:
-        v = e.var
-        t = fmi3vars.ENGINE_TYPE[e.ftype]
-        dt = getattr(v, "declaredType", None)
-        items = {}
-        if t == "Enumeration" and dt is not None:
-            items = {it.name: int(it.value) for it in dt.items}
-        lo, hi = _num(getattr(v, "min", None)), _num(getattr(v, "max", None))
-        if e.ftype in fmi3vars.INT_RANGE:
-            a, b = fmi3vars.INT_RANGE[e.ftype]
-            lo, hi = (a if lo is None else lo), (b if hi is None else hi)
-        var = Var(spec.name, e.name, e.vr, t, v.causality, v.variability,
-                  _unit_of(v) if t == "Real" else "", v.description or "", lo, hi,
-                  v.initial, getattr(dt, "name", "") or "", items, e.ftype)
-        vars_[e.name] = var
-        by_vr.setdefault(e.real_vr, []).append(var.key)
-    # an array element under the name it has in the FMI 2.0 twin (trlm: th1 is q[1])
-    aliases = {}
-    names = fmi3vars.element_aliases(spec.fmu) if any(e.size > 1 for e in elems) else {}
-    for e in elems:
-        alias = names.get(e.real_vr, [])[e.index:e.index + 1]
-        if alias and alias[0] not in vars_ and len(names[e.real_vr]) == e.size:
-            aliases[alias[0]] = replace(vars_[e.name], name=alias[0])
-    return fmi3vars.Variables(vars_, aliases), by_vr
+                            f"readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
 
 
 def resolve(sc: Scenario) -> Plan:
@@ -239,11 +155,7 @@ def resolve(sc: Scenario) -> Plan:
     comps: dict[str, CompPlan] = {}
     for spec in sc.components.values():
         md = _read_md(spec, file)
-        v3 = fmi3vars.is_fmi3(md)
-        if md.fmiVersion != "2.0" and not v3:
-            raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} is FMI "
-                                f"{md.fmiVersion}; this master runs FMI 2.0 and 3.0 FMUs")
-        why = fmi3vars.refusal(md) if v3 else None
+        why = modelvars.refusal(md)
         if why:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} {why}")
         if spec.interface == "auto":
@@ -255,27 +167,7 @@ def resolve(sc: Scenario) -> Plan:
         if spec.interface == "cs" and md.coSimulation is None:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} has no "
                                 "co-simulation interface; use interface: model-exchange")
-        if v3:
-            vars_, by_vr = _vars3(spec, md)
-        else:
-            vars_, by_vr = _vars2(spec, md), None
-        ft = {}
-        in_keys = {v.key for v in vars_.values() if v.causality == "input"}
-        for u in md.outputs:
-            if by_vr is not None:       # 3.0: every element of the output on every element
-                keys = by_vr.get(u.variable.valueReference, [])
-                deps = None if u.dependencies is None else {
-                    k for d in u.dependencies if d.causality == "input"
-                    for k in by_vr.get(d.valueReference, []) if k in in_keys}
-                for key in keys:
-                    ft[key] = None if deps is None else set(deps)
-                continue
-            key = (u.variable.type, u.variable.valueReference)
-            if u.dependencies is None:
-                ft[key] = None
-            else:
-                ft[key] = {(d.type, d.valueReference) for d in u.dependencies
-                           if (d.type, d.valueReference) in in_keys and d.causality == "input"}
+        vars_, ft = modelvars.describe(spec, md)
         cp = CompPlan(spec.name, spec.fmu, spec.interface, md, vars_, [],
                       spec.step or (sc.step if spec.interface == "cs" else None), ft, spec.line)
         for kind, entries in (("parameter", spec.parameters), ("start", spec.start)):
@@ -538,13 +430,6 @@ def _vector_names(cp):
         if m:
             names.add(m.group(1))
     return sorted(names)
-
-
-def _num(text):
-    try:
-        return None if text is None else float(text)
-    except ValueError:
-        return None
 
 
 def _typed_signal(file, line, s, elem, d: Var):

@@ -21,7 +21,9 @@ OUT = Path(__file__).resolve().parents[2] / "build" / "test-fmus"
 
 def build_c_fmu(name: str) -> Path:
     src, xml = HERE / f"{name}.c", HERE / f"{name}.xml"
-    digest = hashlib.sha256(src.read_bytes() + xml.read_bytes()).hexdigest()[:16]
+    # the shared headers beside the sources (osc1_model.h) are part of every build
+    headers = b"".join(h.read_bytes() for h in sorted(HERE.glob("*.h")))
+    digest = hashlib.sha256(src.read_bytes() + xml.read_bytes() + headers).hexdigest()[:16]
     fmu = OUT / f"{name}.fmu"
     stamp = OUT / f"{name}.fmu.src"
     if fmu.is_file() and stamp.is_file() and stamp.read_text() == digest:
@@ -38,6 +40,9 @@ def build_c_fmu(name: str) -> Path:
             plat = "x86_64-linux" if b'fmiVersion="3.0"' in xml.read_bytes() else "linux64"
             z.write(so, f"binaries/{plat}/{name}.so")
             z.write(src, f"sources/{name}.c")
+            for h in sorted(HERE.glob("*.h")):
+                if h.name.encode() in src.read_bytes():
+                    z.write(h, f"sources/{h.name}")
         part.replace(fmu)
     stamp.write_text(digest)
     return fmu
