@@ -1,0 +1,158 @@
+"""FMI 1.0 FMUs through the master, both engines, against fmpy's simulate_fmu and against the
+closed-form solution, with the hand-written FMI 1.0 test FMUs osc1_me and osc1_cs
+(tests/fmi_models/c/osc1_model.h: x'' = -k x - d x' + u, outputs y = x, yu = x + g u with
+DirectDependency on u, Integer crossings, Boolean positive)."""
+from __future__ import annotations
+
+import math
+import textwrap
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from cosim.master import Session, load_plan, run_plan
+from tests.fmi_models.c_fmu import build_c_fmu
+
+K, D, U = 4.0, 0.4, 0.5          # the FMUs' k and d, and the input used here
+
+
+@pytest.fixture(scope="module")
+def me():
+    return build_c_fmu("osc1_me")
+
+
+@pytest.fixture(scope="module")
+def cs():
+    return build_c_fmu("osc1_cs")
+
+
+def plan(tmp_path, text, name="fmi1"):
+    p = tmp_path / f"{name}.yaml"
+    p.write_text(f"name: {name}\n" + textwrap.dedent(text))
+    return load_plan(p)
+
+
+def exact_x(t, x0=1.0, u=U, k=K, d=D):
+    """x(t) of x'' + d x' + k x = u, x(0) = x0, x'(0) = 0 (underdamped)."""
+    w = math.sqrt(k - d * d / 4)
+    a = x0 - u / k
+    return u / k + np.exp(-d * t / 2) * (a * np.cos(w * t) + a * d / (2 * w) * np.sin(w * t))
+
+
+def rel(a, b):
+    """max |a - b| relative to the range of b."""
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.ptp(b))
+
+
+def single(tmp_path, fmu, iface, extra=""):
+    return plan(tmp_path, f"""
+        stop_time: 10
+        step: 0.01
+        components:
+          m: {{fmu: {fmu}, interface: {iface}, start: {{u: {U}}}}}
+        record: [m.y, m.yu, m.crossings, m.positive]
+        {extra}
+        """)
+
+
+def both_engines(p):
+    out = {}
+    for engine in ("c", "python"):
+        res = run_plan(p, progress=False, engine=engine)
+        assert res.stats["engine"] == engine, res.stats.get("engine_note")
+        out[engine] = res
+    for k in out["c"].signals:
+        assert np.array_equal(out["c"].signals[k], out["python"].signals[k]), k
+    return out["c"]
+
+
+def test_cs_matches_fmpy_to_1e9_of_range_in_both_engines(tmp_path, cs):
+    res = both_engines(single(tmp_path, cs, "co-simulation"))
+    ref = simulate_fmu(str(cs), stop_time=10, output_interval=0.01, start_values={"u": U},
+                       output=["y", "yu", "crossings", "positive"])
+    assert np.allclose(res.time, ref["time"], rtol=0, atol=1e-12)
+    for name in ("y", "yu"):
+        assert rel(res.signals[f"m.{name}"], ref[name]) <= 1e-9, name
+    assert np.array_equal(res.signals["m.crossings"], ref["crossings"])
+    assert np.array_equal(res.signals["m.positive"], ref["positive"].astype(float))
+    # and the FMU integrates the right equation (RK4, 1 ms substeps)
+    assert rel(res.signals["m.y"], exact_x(res.time)) < 1e-9
+    assert rel(res.signals["m.yu"], exact_x(res.time) + 2.0 * U) < 1e-9
+
+
+def test_me_matches_fmpy_and_the_exact_solution_at_solver_tolerance(tmp_path, me):
+    res = both_engines(single(tmp_path, me, "model-exchange",
+                              "solver: {rtol: 1.0e-10, atol: 1.0e-12}"))
+    ref = simulate_fmu(str(me), stop_time=10, output_interval=0.01, start_values={"u": U},
+                       relative_tolerance=1e-10, output=["y", "yu", "crossings"],
+                       record_events=False)
+    grid = np.isin(np.round(ref["time"], 9), np.round(res.time, 9))
+    assert grid.sum() == len(res.time)
+    for name in ("y", "yu"):
+        assert rel(res.signals[f"m.{name}"], ref[name][grid]) <= 1e-7, name
+    x = exact_x(res.time)
+    assert rel(res.signals["m.y"], x) <= 1e-7
+    # every sign change of the exact x is an event the FMU counted (its event indicator)
+    assert res.signals["m.crossings"][-1] == np.count_nonzero(np.diff(np.sign(x))) == 6
+    assert np.array_equal(res.signals["m.crossings"], ref["crossings"][grid])
+    assert res.stats["engine"] == "c"
+
+
+def test_direct_dependency_gives_feedthrough(tmp_path, me):
+    p = single(tmp_path, me, "model-exchange")
+    ft = p.components["m"].feedthrough
+    v = p.components["m"].vars
+    assert ft[v["y"].key] == set() and ft[v["crossings"].key] == set()
+    assert ft[v["yu"].key] == {v["u"].key}
+
+
+def test_two_fmi1_me_fmus_coupled_match_the_matrix_exponential(tmp_path, me):
+    """a.y -> b.u: the stacked linear ODE, solved exactly with expm."""
+    from scipy.linalg import expm
+    p = plan(tmp_path, f"""
+        stop_time: 5
+        step: 0.01
+        components:
+          a: {{fmu: {me}, interface: model-exchange, start: {{u: {U}}}}}
+          b: {{fmu: {me}, interface: model-exchange, start: {{x: 0.0}}, parameters: {{k: 9.0}}}}
+        connections: [a.y -> b.u]
+        solver: {{rtol: 1.0e-10, atol: 1.0e-12}}
+        record: [a.y, b.y]
+        """, "coupled")
+    res = both_engines(p)
+    A = np.array([[0, 1, 0, 0, 0], [-K, -D, 0, 0, U], [0, 0, 0, 1, 0], [1, 0, -9.0, -D, 0],
+                  [0, 0, 0, 0, 0]])
+    z0 = np.array([1.0, 0, 0, 0, 1])
+    exact = np.array([expm(A * t) @ z0 for t in res.time])
+    assert rel(res.signals["a.y"], exact[:, 0]) <= 1e-7
+    assert rel(res.signals["b.y"], exact[:, 2]) <= 1e-7
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_session_reuse_resets_fmi1_instances(tmp_path, me, cs, iface):
+    """CS: fmiResetSlave; ME (no reset in FMI 1.0): freed and instantiated again. Runs on
+    one Session equal fresh runs bit for bit, in both engines, with and without overrides."""
+    p = single(tmp_path, me if iface == "model-exchange" else cs, iface)
+    fresh = run_plan(p, progress=False)
+    for engine in ("c", "python"):
+        with Session(p, engine=engine) as s:
+            r1 = s.run()
+            r2 = s.run(overrides={"m.x": 0.25})
+            r3 = s.run()
+        assert r2.stats["engine"] == engine
+        for k in fresh.signals:
+            assert np.array_equal(r1.signals[k], fresh.signals[k]), (engine, k)
+            assert np.array_equal(r3.signals[k], fresh.signals[k]), (engine, k)
+        assert rel(r2.signals["m.y"], exact_x(r2.time, x0=0.25)) < 1e-5
+
+
+def test_fmi1_state_save_is_refused_in_one_line(tmp_path, cs):
+    p = single(tmp_path, cs, "co-simulation")
+    with Session(p) as s:
+        s.start()
+        s.advance(0.1)
+        with pytest.raises(Exception) as e:
+            s.state()
+    msg = str(e.value)
+    assert "cannot get and set its state" in msg and "\n" not in msg
