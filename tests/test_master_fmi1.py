@@ -156,3 +156,27 @@ def test_fmi1_state_save_is_refused_in_one_line(tmp_path, cs):
             s.state()
     msg = str(e.value)
     assert "cannot get and set its state" in msg and "\n" not in msg
+
+
+def test_fmi1_twin_gives_the_fmi2_bits(tmp_path):
+    """decay1.c is decay.c's FMI 1.0 twin (the same arithmetic): the same scenario on each
+    gives the same numbers bit for bit, in both engines, and both equal the Euler
+    recursion x_{k+1} = x_k + h (-a x_k + u) written out here."""
+    res = {}
+    for name in ("decay", "decay1"):
+        fmu = build_c_fmu(name)
+        p = plan(tmp_path, f"""
+            stop_time: 0.5
+            step: 0.001
+            components:
+              p: {{fmu: {fmu}, interface: co-simulation, parameters: {{a: 3.0}},
+                   start: {{u: 0.25}}}}
+            record: [p.y]
+            """, name)
+        res[name] = both_engines(p).signals["p.y"]
+    assert np.array_equal(res["decay"], res["decay1"])
+    x, ref = 1.0, []
+    for _ in range(501):
+        ref.append(x)
+        x += 0.001 * (-3.0 * x + 0.25)
+    assert np.allclose(res["decay1"], ref, rtol=0, atol=1e-14)

@@ -4,31 +4,15 @@
  *   outputs y = x (no direct feedthrough), yu = x + g u (direct feedthrough of u),
  *   crossings (Integer): sign changes of x so far, positive (Boolean): x > 0.
  *
- * FMI 1.0 names every function <modelIdentifier>_fmiXxx; OSC1_ID is the identifier and
- * FN(name) the prefixed name. FMI 1.0's types are written out here (no header needed).
+ * FMI 1.0 names every function <modelIdentifier>_fmiXxx; OSC1_ID is the identifier
+ * (fmi1_types.h: FN(name) is the prefixed name).
  */
+#define FMI1_ID OSC1_ID
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmiComponent;
-typedef unsigned int fmiValueReference;
-typedef double fmiReal;
-typedef int fmiInteger;
-typedef char fmiBoolean;
-typedef const char *fmiString;
-typedef enum { fmiOK, fmiWarning, fmiDiscard, fmiError, fmiFatal } fmiStatus;
-typedef struct {
-    void (*logger)(fmiComponent, fmiString, fmiStatus, fmiString, fmiString, ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmiComponent, fmiStatus);
-} fmiCallbackFunctions;
-
-#define CAT2(a, b) a##b
-#define CAT(a, b) CAT2(a, b)
-#define FN(name) CAT(OSC1_ID, CAT(_, name))
-#define EXPORT __attribute__((visibility("default")))
+#include "fmi1_types.h"
 
 /* Real value references */
 enum { R_X, R_V, R_DX, R_DV, R_K, R_D, R_G, R_U, R_Y, R_YU, NR };
