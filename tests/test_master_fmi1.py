@@ -180,3 +180,97 @@ def test_fmi1_twin_gives_the_fmi2_bits(tmp_path):
         ref.append(x)
         x += 0.001 * (-3.0 * x + 0.25)
     assert np.allclose(res["decay1"], ref, rtol=0, atol=1e-14)
+
+
+# -- a foreign FMI 1.0 FMU: libcosim's test FMU identity.fmu (co-simulation, every type,
+# outputs aliased to inputs), taken from a local libcosim checkout when there is one
+def _foreign(name):
+    import os
+    import subprocess
+    from pathlib import Path
+    repo = Path(os.environ.get("COSIM_LIBCOSIM_REPO",
+                               "/work/.mirror/open-simulation-platform+libcosim/repo"))
+    if not repo.exists():
+        return None
+    out = Path(__file__).resolve().parents[1] / "build" / "test-fmus" / f"libcosim_{name}"
+    if not out.is_file():
+        blob = subprocess.run(["git", "-C", str(repo), "show", f"HEAD:tests/data/fmi1/{name}"],
+                              capture_output=True)
+        if blob.returncode:
+            return None
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_suffix(".part")
+        tmp.write_bytes(blob.stdout)
+        tmp.replace(out)
+    return out
+
+
+IDENTITY = _foreign("identity.fmu")
+needs_identity = pytest.mark.skipif(IDENTITY is None, reason="no libcosim checkout here")
+
+
+@needs_identity
+def test_libcosim_identity_fmu_alone_matches_fmpy(tmp_path):
+    p = plan(tmp_path, f"""
+        stop_time: 1
+        step: 0.01
+        components:
+          a: {{fmu: {IDENTITY}, interface: co-simulation}}
+        signals:
+          s: {{sine: {{amplitude: 2, frequency: 1.5}}}}
+          n: {{steps: [[0, 1], [0.3, 4], [0.7, -2]]}}
+          b: {{steps: [[0, 0], [0.5, 1]]}}
+        connections: [s -> a.realIn, n -> a.integerIn, b -> a.booleanIn]
+        record: [a.realOut, a.integerOut, a.booleanOut, s, n, b]
+        """, "identity")
+    res = run_plan(p, progress=False, engine="python")   # typed links: the Python engine
+    sg = res.signals
+    assert np.array_equal(sg["a.realOut"], sg["s"])
+    assert np.array_equal(sg["a.integerOut"], sg["n"])
+    assert np.array_equal(sg["a.booleanOut"], sg["b"])
+    t = res.time
+    inp = np.zeros(len(t), dtype=[("time", float), ("realIn", float)])
+    inp["time"], inp["realIn"] = t, sg["s"]
+    ref = simulate_fmu(str(IDENTITY), stop_time=1, output_interval=0.01, input=inp,
+                       output=["realOut"])
+    # fmpy records an output after the step from t_k (so it shows the input of t_k at
+    # t_k+1); this master samples it at t_k after setting the inputs of t_k (the sampled
+    # hold, cosim/master/README.md): the same values, one step apart
+    assert np.allclose(ref["time"], t, rtol=0, atol=1e-12)
+    assert rel(sg["a.realOut"][:-1], ref["realOut"][1:]) <= 1e-9
+
+
+@needs_identity
+def test_system_of_fmi1_fmus_foreign_and_ours(tmp_path, cs):
+    """osc1_cs.y -> identity -> osc1_cs.u, both engines: the same bits as osc1_cs.y -> u
+    wired straight (identity is exact), and an independent loop of the FMU's RK4 with u
+    held at x(t_k) over each step."""
+    def sysplan(via):
+        conns = ("[m.y -> a.realIn, a.realOut -> m.u]" if via else "[m.y -> m.u]")
+        comps = f"a: {{fmu: {IDENTITY}, interface: co-simulation}}" if via else ""
+        return plan(tmp_path, f"""
+            stop_time: 4
+            step: 0.01
+            components:
+              m: {{fmu: {cs}, interface: co-simulation}}
+              {comps}
+            connections: {conns}
+            record: [m.y]
+            """, "via" if via else "direct")
+    via, direct = both_engines(sysplan(True)), both_engines(sysplan(False))
+    assert np.array_equal(via.signals["m.y"], direct.signals["m.y"])
+
+    def f(x, v, u):
+        return v, -K * x - D * v + u
+    x, v, ys = 1.0, 0.0, []
+    for _ in range(401):
+        ys.append(x)
+        u, dt = x, 0.01 / 10
+        for _ in range(10):
+            k1 = f(x, v, u)
+            k2 = f(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], u)
+            k3 = f(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], u)
+            k4 = f(x + dt * k3[0], v + dt * k3[1], u)
+            x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    assert rel(via.signals["m.y"], np.array(ys)) <= 1e-12
