@@ -225,7 +225,11 @@ def test_libcosim_identity_fmu_alone_matches_fmpy(tmp_path):
         """, "identity")
     res = run_plan(p, progress=False, engine="python")   # typed links: the Python engine
     sg = res.signals
-    assert np.array_equal(sg["a.realOut"], sg["s"])
+    # identity declares no DirectDependency: a 1.0 co-simulation output without
+    # feedthrough (as fmpy and libcosim read it), sampled before the inputs of the instant
+    # are set, so realOut shows the input of the previous step, as in fmpy's result.
+    # Integer and Boolean records are read from the FMU after the inputs are set.
+    assert np.array_equal(sg["a.realOut"][1:], sg["s"][:-1]) and sg["a.realOut"][0] == 0
     assert np.array_equal(sg["a.integerOut"], sg["n"])
     assert np.array_equal(sg["a.booleanOut"], sg["b"])
     t = res.time
@@ -233,18 +237,36 @@ def test_libcosim_identity_fmu_alone_matches_fmpy(tmp_path):
     inp["time"], inp["realIn"] = t, sg["s"]
     ref = simulate_fmu(str(IDENTITY), stop_time=1, output_interval=0.01, input=inp,
                        output=["realOut"])
-    # fmpy records an output after the step from t_k (so it shows the input of t_k at
-    # t_k+1); this master samples it at t_k after setting the inputs of t_k (the sampled
-    # hold, cosim/master/README.md): the same values, one step apart
     assert np.allclose(ref["time"], t, rtol=0, atol=1e-12)
-    assert rel(sg["a.realOut"][:-1], ref["realOut"][1:]) <= 1e-9
+    assert rel(sg["a.realOut"], ref["realOut"]) <= 1e-9
+
+
+def _held_loop(n, delay):
+    """An independent loop of osc1_cs's RK4 (10 substeps of 10 ms steps) with u held over
+    each step at x(t_k) (delay 0) or at x(t_k-1) (delay 1; x(t_0) at the first step)."""
+    def f(x, v, u):
+        return v, -K * x - D * v + u
+    x, v, ys = 1.0, 0.0, []
+    for k in range(n):
+        ys.append(x)
+        u, dt = ys[max(k - delay, 0)], 0.01 / 10
+        for _ in range(10):
+            k1 = f(x, v, u)
+            k2 = f(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], u)
+            k3 = f(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], u)
+            k4 = f(x + dt * k3[0], v + dt * k3[1], u)
+            x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return np.array(ys)
 
 
 @needs_identity
 def test_system_of_fmi1_fmus_foreign_and_ours(tmp_path, cs):
-    """osc1_cs.y -> identity -> osc1_cs.u, both engines: the same bits as osc1_cs.y -> u
-    wired straight (identity is exact), and an independent loop of the FMU's RK4 with u
-    held at x(t_k) over each step."""
+    """osc1_cs.y -> identity -> osc1_cs.u, both engines. identity declares no
+    DirectDependency, so its output is read as a co-simulation output without feedthrough
+    (as fmpy and libcosim do): before its input of the instant is set, one step behind
+    (libcosim's fixed-step algorithm has the same delay). Against an independent loop
+    with that delay; osc1_cs.y -> u wired straight has none."""
     def sysplan(via):
         conns = ("[m.y -> a.realIn, a.realOut -> m.u]" if via else "[m.y -> m.u]")
         comps = f"a: {{fmu: {IDENTITY}, interface: co-simulation}}" if via else ""
@@ -258,19 +280,6 @@ def test_system_of_fmi1_fmus_foreign_and_ours(tmp_path, cs):
             record: [m.y]
             """, "via" if via else "direct")
     via, direct = both_engines(sysplan(True)), both_engines(sysplan(False))
-    assert np.array_equal(via.signals["m.y"], direct.signals["m.y"])
-
-    def f(x, v, u):
-        return v, -K * x - D * v + u
-    x, v, ys = 1.0, 0.0, []
-    for _ in range(401):
-        ys.append(x)
-        u, dt = x, 0.01 / 10
-        for _ in range(10):
-            k1 = f(x, v, u)
-            k2 = f(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], u)
-            k3 = f(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], u)
-            k4 = f(x + dt * k3[0], v + dt * k3[1], u)
-            x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-    assert rel(via.signals["m.y"], np.array(ys)) <= 1e-12
+    assert rel(via.signals["m.y"], _held_loop(401, 1)) <= 1e-12
+    assert rel(direct.signals["m.y"], _held_loop(401, 0)) <= 1e-12
+    assert rel(via.signals["m.y"], direct.signals["m.y"]) > 1e-6    # the delay is seen

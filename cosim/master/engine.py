@@ -660,7 +660,8 @@ class Master:
 
     def _recorders(self):
         """Readers of the recorded variables, each with its type's accessor. Outputs of ME
-        components already in V are copied; CS outputs are read from the FMU after the
+        components already in V are copied, and so are CS outputs in V that wait for no
+        input (Plan.reads_before_inputs); other CS outputs are read from the FMU after the
         inputs of the instant were set (see the ordering rule in README.md)."""
         rec = self.plan.record
         self.rec_labels = [r.label for r in rec]
@@ -674,7 +675,8 @@ class Master:
                 by_comp.setdefault(r.comp, []).append((i, r.var))
         me = {c.name for c in self.me}
         from_v = [(i, self.slot[(comp, v.key)]) for comp, items in by_comp.items()
-                  if comp in me for i, v in items if (comp, v.key) in self.slot]
+                  for i, v in items if (comp, v.key) in self.slot and (
+                      comp in me or self.plan.reads_before_inputs(comp, v.key))]
         if from_v:
             ri = np.array([a for a, _ in from_v])
             vi = np.array([b for _, b in from_v])

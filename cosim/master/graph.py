@@ -7,8 +7,8 @@ no `dependencies` attribute is assumed to depend on every input, as the standard
 A cycle is an algebraic loop: each strongly connected set of nodes becomes one `loop`
 action (its inputs set, then its outputs read, as members), which the engines solve as a
 whole wherever it is evaluated (Newton on y = G(y) over the loop's output values). The
-other nodes are grouped into rounds: in each round every ready input is set, then every
-ready output is read, batched per component, then every loop whose outside dependencies are
+other nodes are grouped into rounds: in each round every ready output is read, then every
+ready input is set, batched per component, then every loop whose outside dependencies are
 known is solved; this turns into a short list of vectorised get/set calls per evaluation.
 """
 from __future__ import annotations
@@ -68,14 +68,17 @@ def schedule(links, feedthrough, extra_outputs=()):
     pending = set(deps) - in_loop
     todo_loops = dict(loops)
     while pending or todo_loops:
-        ready_in = sorted(n for n in pending if n[0] == "in" and deps[n] <= done)
-        _emit(actions, "set", ready_in)
-        done |= set(ready_in)
-        pending -= set(ready_in)
+        # ready outputs first: an output that waits for no input of this instant is read
+        # before any input is set (the same value for a conforming FMU; some FMI 1.0 CS
+        # FMUs give wrong outputs when read between fmiSetReal and fmiDoStep)
         ready_out = sorted(n for n in pending if n[0] == "out" and deps[n] <= done)
         _emit(actions, "get", ready_out)
         done |= set(ready_out)
         pending -= set(ready_out)
+        ready_in = sorted(n for n in pending if n[0] == "in" and deps[n] <= done)
+        _emit(actions, "set", ready_in)
+        done |= set(ready_in)
+        pending -= set(ready_in)
         ready_loops = [k for k, ns in sorted(todo_loops.items(), key=lambda kv: kv[1][0])
                        if all(d in done or d in ns for n in ns for d in deps[n])]
         for k in ready_loops:

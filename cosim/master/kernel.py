@@ -510,8 +510,10 @@ class Kernel:
         from_v, by_comp, sigs = [], {}, []
         for col, r in enumerate(m.plan.record):
             if r.var is not None:
-                # ME outputs from V; CS outputs read from the FMU at the record instant
-                if m.comps[r.comp].interface == "me" and (r.comp, r.var.key) in m.slot:
+                # ME outputs from V, and CS ones that wait for no input; other CS outputs
+                # read from the FMU at the record instant
+                if (r.comp, r.var.key) in m.slot and (m.comps[r.comp].interface == "me" or
+                                                      m.plan.reads_before_inputs(r.comp, r.var.key)):
                     from_v.append((col, m.slot[(r.comp, r.var.key)]))
                 elif r.var.type == "String":
                     raise KernelUnavailable(f"{r.label} is a String")

@@ -6,7 +6,8 @@ says why an FMU cannot run here. The plan above uses these and never asks the ve
 
 - FMI 1.0: parameters are `variability="parameter"` (fmpy reads them as causality
   parameter, variability fixed); an output's direct feedthrough is its `DirectDependency`
-  list of input names, and without one it depends on every input (FMI 1.0 ME 2.9).
+  list of input names; without one it depends on every input in model exchange (as the
+  1.0 standard says) and on none in co-simulation (as fmpy and libcosim step them).
 - FMI 2.0: ModelStructure/Outputs `dependencies`.
 - FMI 3.0: arrays expanded into elements (fmi3vars), ModelStructure/Output.
 """
@@ -70,7 +71,7 @@ def describe(spec, md) -> tuple[dict, dict]:
     vars_ = _vars12(spec, md)
     in_keys = {v.key for v in vars_.values() if v.causality == "input"}
     if md.fmiVersion == "1.0":
-        return vars_, _feedthrough1(spec, vars_, in_keys)
+        return vars_, _feedthrough1(spec, vars_, in_keys, md.coSimulation is not None)
     ft = {}
     for u in md.outputs:
         key = (u.variable.type, u.variable.valueReference)
@@ -110,9 +111,11 @@ def _vars12(spec, md) -> dict:
     return vars_
 
 
-def _feedthrough1(spec, vars_, in_keys) -> dict:
+def _feedthrough1(spec, vars_, in_keys, cosim) -> dict:
     """FMI 1.0 outputs: DirectDependency names the inputs an output depends on directly;
-    without it, every input (fmpy does not read the element: it is read here)."""
+    without it, every input in model exchange, none in co-simulation (DirectDependency is
+    part of the model-exchange description; fmpy and libcosim read a 1.0 co-simulation
+    output after the step only). fmpy does not read the element: it is read here."""
     import xml.etree.ElementTree as ET
     deps = {}
     try:
@@ -129,7 +132,10 @@ def _feedthrough1(spec, vars_, in_keys) -> dict:
         if v.causality != "output":
             continue
         names = deps.get(v.name)
-        ft[v.key] = None if names is None else {
+        if names is None:
+            ft[v.key] = set() if cosim else None
+            continue
+        ft[v.key] = {
             vars_[n].key for n in names if n in vars_ and vars_[n].key in in_keys}
     return ft
 

@@ -113,6 +113,18 @@ class Plan:
                 out[ln.src_comp].append(ln.src_key)
         return out
 
+    def reads_before_inputs(self, comp: str, key: tuple) -> bool:
+        """Whether the output `key` of co-simulation component `comp` waits for no
+        connected input of its instant (graph.schedule reads it before any input is set):
+        its sample in V is then what the FMU would give, and records copy it from there
+        rather than read the FMU between setting inputs and stepping."""
+        cp = self.components[comp]
+        if cp.interface != "cs" or key not in cp.feedthrough:
+            return False
+        deps = cp.feedthrough[key]
+        connected = {ln.dst_key for ln in self.links if ln.dst_comp == comp}
+        return not (connected if deps is None else set(deps) & connected)
+
     def feedthrough_keys(self) -> dict[tuple, set | None]:
         """{(comp, output key): input keys} for the evaluation order. A CS output is sampled
         at its communication points after its inputs were set (then held), so it depends on
@@ -122,7 +134,19 @@ class Plan:
 
     def schedule(self):
         """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys."""
-        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys())
+        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys(),
+                        self.recorded_samples())
+
+    def recorded_samples(self) -> list[tuple]:
+        """(comp, key) of the recorded co-simulation Real outputs that wait for no input: read
+        into V with the other samples (before any input of the instant is set), and
+        recorded from there."""
+        out = []
+        for r in self.record:
+            if r.var is not None and r.var.type == "Real" and r.var.causality == "output" \
+                    and (r.comp, r.var.key) not in out and self.reads_before_inputs(r.comp, r.var.key):
+                out.append((r.comp, r.var.key))
+        return out
 
 
 class _KeyLink:
