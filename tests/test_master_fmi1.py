@@ -283,3 +283,112 @@ def test_system_of_fmi1_fmus_foreign_and_ours(tmp_path, cs):
     assert rel(via.signals["m.y"], _held_loop(401, 1)) <= 1e-12
     assert rel(direct.signals["m.y"], _held_loop(401, 0)) <= 1e-12
     assert rel(via.signals["m.y"], direct.signals["m.y"]) > 1e-6    # the delay is seen
+
+
+# -- the OSP demo case dp-ship (five FMI 1.0 co-simulation FMUs with Linux binaries), from a
+# local checkout of open-simulation-platform/demo-cases when there is one
+def _demo_dir():
+    import os
+    import subprocess
+    from pathlib import Path
+    repo = Path(os.environ.get("COSIM_DEMO_CASES_REPO",
+                               "/work/.mirror/open-simulation-platform+demo-cases/repo"))
+    out = Path(__file__).resolve().parents[1] / "build" / "test-fmus" / "dp-ship"
+    if not repo.exists():
+        return None
+    if not (out / "OSOM.fmu").is_file():
+        names = subprocess.run(["git", "-C", str(repo), "ls-tree", "--name-only", "HEAD",
+                                "dp-ship/"], capture_output=True, text=True).stdout.split()
+        out.mkdir(parents=True, exist_ok=True)
+        for n in names:
+            blob = subprocess.run(["git", "-C", str(repo), "show", f"HEAD:{n}"],
+                                  capture_output=True)
+            if blob.returncode == 0:
+                (out / Path(n).name).write_bytes(blob.stdout)
+    return out if (out / "OSOM.fmu").is_file() else None
+
+
+DP = _demo_dir()
+needs_dp = pytest.mark.skipif(DP is None, reason="no demo-cases checkout here")
+DP_NAMES = {"DP Controller": "dpc", "Observer": "obs", "Reference Generator": "ref",
+            "Thrust Allocation": "ta", "Ship": "ship"}
+DP_RECORD = [("Ship", "q[1]"), ("Ship", "q[2]"), ("Ship", "q[3]"), ("Observer", "y_hat[1]"),
+             ("DP Controller", "Controlx"), ("Thrust Allocation", "F1c")]
+
+
+@needs_dp
+def test_dp_ship_system_matches_libcosim(tmp_path):
+    """The whole case as its SystemStructure.ssd wires it, 20 s at its 0.04 s base step,
+    against libcosimpy running its OspSystemStructure.xml (a copy naming the fixedStep
+    algorithm, which this libcosimpy requires): every recorded signal within 1e-9 of range
+    (measured 7.6e-14 to 3.7e-12 over 200 s). It runs before the FMUs alone: DPController
+    and ThMPC keep state in process globals, which a later instance in the same process
+    (the same loaded library) starts from."""
+    import re
+    import shutil
+    import xml.etree.ElementTree as ET
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    ssd = ET.parse(DP / "SystemStructure.ssd").getroot()
+    q = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+    comps = "\n".join(f"  {DP_NAMES[c.get('name')]}: {{fmu: {DP / c.get('source')}, "
+                      "interface: co-simulation}" for c in ssd.iter(q + "Component"))
+    conns = "\n".join(f"  - {DP_NAMES[c.get('startElement')]}.{c.get('startConnector')} -> "
+                      f"{DP_NAMES[c.get('endElement')]}.{c.get('endConnector')}"
+                      for c in ssd.iter(q + "Connection"))
+    rec = ", ".join(f'"{DP_NAMES[s]}.{v}"' for s, v in DP_RECORD)
+    p = tmp_path / "dp_ship.yaml"
+    p.write_text(f"name: dp_ship\nstop_time: 20\nstep: 0.04\ncomponents:\n{comps}\n"
+                 f"connections:\n{conns}\nrecord: [{rec}]\n")
+    res = run_plan(load_plan(p), progress=False)
+    assert res.stats["engine"] == "c", res.stats.get("engine_note")
+
+    osp = tmp_path / "osp"
+    shutil.copytree(DP, osp, ignore=shutil.ignore_patterns("proxyfmu", "scenarios"))
+    cfg = osp / "OspSystemStructure.xml"
+    cfg.write_text(re.sub(r"(<BaseStepSize>[^<]*</BaseStepSize>)",
+                          r"\1<Algorithm>fixedStep</Algorithm>", cfg.read_text()))
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_osp_config_file(osp_path=str(osp))
+    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+    n = 500
+    obs = CosimObserver.create_time_series(buffer_size=n + 10)
+    ex.add_observer(obs)
+    refs = []
+    for s, v in DP_RECORD:
+        r = {x.name.decode(): x.reference for x in ex.slave_variables(idx[s])}[v]
+        refs.append((idx[s], r))
+        obs.start_time_series(idx[s], r, CosimVariableType.REAL)
+    assert ex.simulate_until(round(20 * 1e9))
+    for (s, v), (i, r) in zip(DP_RECORD, refs):
+        t, _, vals = obs.time_series_real_samples(i, r, from_step=0, sample_count=n)
+        m = len(vals)
+        assert m >= n - 1
+        ours = res.signals[f"{DP_NAMES[s]}.{v}"][:m]
+        assert np.allclose(np.asarray(t) * 1e-9, res.time[:m], rtol=0, atol=1e-9)
+        assert rel(ours, np.asarray(vals)) <= 1e-9, (s, v)
+
+
+@needs_dp
+@pytest.mark.parametrize("fmu", ["NLPobserver", "ReferenceGenerator", "OSOM"])
+def test_dp_ship_fmus_alone_match_fmpy(tmp_path, fmu):
+    """Alone, every output equals fmpy's bit for bit, both engines (DPController and
+    ThMPC are left to the system test: their process globals carry over into later
+    instances)."""
+    from fmpy import read_model_description
+    path = DP / f"{fmu}.fmu"
+    md = read_model_description(str(path), validate=False)
+    outs = [v.name for v in md.modelVariables if v.causality == "output"]
+    p = plan(tmp_path, f"""
+        stop_time: 4
+        step: 0.04
+        components:
+          m: {{fmu: {path}, interface: co-simulation}}
+        """, fmu)
+    res = both_engines(p)
+    ref = simulate_fmu(str(path), stop_time=4, output_interval=0.04, output=outs,
+                       validate=False)
+    for o in outs:
+        assert np.array_equal(res.signals[f"m.{o}"], ref[o]), o
