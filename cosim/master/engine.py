@@ -401,11 +401,11 @@ class Master:
         for f, c, chk in self._set_t:
             s = f(c, t)
             if s > 1:
-                chk(s, "fmi2SetTime")
+                chk(s, "setTime")
         for f, c, p, n, chk in self._set_x:
             s = f(c, p, n)
             if s > 1:
-                chk(s, "fmi2SetContinuousStates")
+                chk(s, "setX")
 
     def _signals(self, t, used=None):
         used = self.signals_used if used is None else used
@@ -429,7 +429,7 @@ class Master:
             for f, c, p, n, chk in self._get_dx:
                 s = f(c, p, n)
                 if s > 1:
-                    chk(s, "fmi2GetDerivatives")
+                    chk(s, "getDx")
             if self.NX:
                 ctypes.memmove(_nv_data(ydot), self._dxaddr, self.nx8)
             else:       # no continuous state: CVODE integrates one dummy state, x' = 0
@@ -457,7 +457,7 @@ class Master:
         for f, c, p, n, chk in self._get_z:
             s = f(c, p, n)
             if s > 1:
-                chk(s, "fmi2GetEventIndicators")
+                chk(s, "getZ")
 
     def _set_domains(self, t):
         """Offsets of the event indicators for the segment starting now (see Z_EPS)."""
@@ -474,7 +474,7 @@ class Master:
         for f, c, p, n, chk in self._get_x:
             s = f(c, p, n)
             if s > 1:
-                chk(s, "fmi2GetContinuousStates")
+                chk(s, "getX")
 
     # ------------------------------------------------------------------- events --------
     def _apply_due_sets(self, t, pending_sets, tol_t):

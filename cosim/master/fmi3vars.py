@@ -70,7 +70,9 @@ def elements(md) -> list[Elem]:
             continue
         n = 1
         for d in shape:
-            n *= d
+            n *= max(d, 0)
+        if n > MAX_ELEMENTS:
+            raise ValueError(f"{v.name}: {n} elements (at most {MAX_ELEMENTS})")
         starts = _starts(v, n)
         for flat, idx in enumerate(product(*[range(1, d + 1) for d in shape])):
             name = f"{v.name}[{','.join(map(str, idx))}]"
@@ -120,13 +122,77 @@ class Variables(dict):
         return self[name] if name in self else default
 
 
+# the most scalar elements the master expands one FMU's arrays into (each costs a Var of
+# about 1 kB and a reference: 10^5 take about 0.1 GB and 1 s to load): a model description
+# declaring more is refused before expansion
+MAX_ELEMENTS = 100_000
+
+
+def _at(v) -> str:
+    line = getattr(v, "sourceline", None)
+    return f" (modelDescription.xml line {line})" if line else ""
+
+
 def refusal(md) -> str | None:
-    """Why this 3.0 FMU cannot run in the master (clocks), or None."""
+    """Why this 3.0 FMU cannot run in the master, or None: clocks; dimensions that are
+    negative or expand into more than MAX_ELEMENTS elements; value references or names
+    declared twice; start values that do not parse as their type or whose count is
+    neither 1 nor the array's size."""
+    seen_vr, seen_name, total = {}, {}, 0
     for v in md.modelVariables:
         if v.type == "Clock" or getattr(v, "clocks", None):
             what = "a Clock variable" if v.type == "Clock" else "a clocked variable"
-            line = getattr(v, "sourceline", None)
-            at = f" (modelDescription.xml line {line})" if line else ""
-            return (f"declares {what} {v.name!r}{at}; clocked FMI 3.0 FMUs are not "
+            return (f"declares {what} {v.name!r}{_at(v)}; clocked FMI 3.0 FMUs are not "
                     "supported (no clocks: use an FMU without Clock variables)")
+        if getattr(v, "alias", None) is not None:
+            continue            # an <Alias> of a variable: its name and reference, by design
+        if v.name in seen_name:
+            return (f"declares the variable name {v.name!r} twice{_at(seen_name[v.name])}"
+                    f"{_at(v).replace(' (', ' and (')}; names are unique in FMI 3.0")
+        seen_name[v.name] = v
+        if v.valueReference in seen_vr:
+            o = seen_vr[v.valueReference]
+            return (f"gives {v.name!r}{_at(v)} the value reference {v.valueReference} of "
+                    f"{o.name!r}{_at(o)}; value references are unique in FMI 3.0")
+        seen_vr[v.valueReference] = v
+        shape = tuple(getattr(v, "shape", ()) or ())
+        if any(d < 0 for d in shape):
+            return (f"gives {v.name!r}{_at(v)} the dimensions "
+                    f"{' x '.join(map(str, shape))}; a dimension is a count >= 0")
+        n = 1
+        for d in shape:
+            n *= d
+        total += n if shape else 0
+        if total > MAX_ELEMENTS:
+            return (f"declares {v.name!r}{_at(v)} with dimensions "
+                    f"{' x '.join(map(str, shape)) or 'scalar'} ({n:.3g} elements); this "
+                    f"master expands at most {MAX_ELEMENTS} array elements per FMU")
+        why = _bad_start(v, n if shape else 1, bool(shape))
+        if why:
+            return f"gives {v.name!r}{_at(v)} {why}"
+    return None
+
+
+def _bad_start(v, n, array) -> str | None:
+    """Why the start attribute of `v` does not fit its type and size, or None."""
+    s = v.start
+    if s is None or v.type in ("String", "Binary", "Clock") or not isinstance(s, str):
+        return None
+    vals = s.split()
+    if len(vals) not in (1, n) or (not array and len(vals) != 1):
+        size = f"{n} elements" if array else "a scalar"
+        return (f"{len(vals)} start values ({s[:60]!r}); it is {size}, so give "
+                f"{'1 or ' + str(n) if array else '1'}")
+    for x in vals:
+        try:
+            if v.type == "Boolean":
+                if x not in ("true", "false", "1", "0"):
+                    raise ValueError
+            elif v.type.startswith(("Int", "UInt")) or v.type == "Enumeration":
+                int(x)
+            else:
+                float(x)
+        except ValueError:
+            return (f"the start value {x[:40]!r}, which is not a{'n' if v.type[0] in 'IUE' else ''} "
+                    f"{v.type} (start={s[:60]!r})")
     return None

@@ -259,8 +259,11 @@ def resolve(sc: Scenario) -> Plan:
                                     f"{con.src.text} has {len(srcs)} elements, {con.dst.text} "
                                     f"has {len(dsts)}")
             for s, d in zip(srcs, dsts):
-                if s.comp == d.comp:
-                    pass  # a component feeding itself is legal if not direct feedthrough
+                for v in (s, d):
+                    if v.ftype == "Binary":
+                        raise ScenarioError(file, con.line, f"{v.comp}.{v.name} is Binary: it "
+                                            "is recorded (as its byte count), never connected "
+                                            f"({con.text!r})")
                 conv = _conversion(file, con, s, d)
                 gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}") \
                     if s.type == d.type == "Real" else 1.0
@@ -413,8 +416,33 @@ def _entries(file, cp: CompPlan, entries: dict):
         if len(flat) != len(elems):
             raise ScenarioError(file, q.line, f"{cp.name}.{name} has {len(elems)} elements, "
                                 f"got {len(flat)} values (a matrix is given row by row)")
+        want, got = _shape_of(elems), q.shape
+        if got is None or [d for d in got if d != 1] != [d for d in want if d != 1]:
+            # a matrix transposed, or flattened, has the right count and the wrong order
+            raise ScenarioError(file, q.line, f"{cp.name}.{name} is {' x '.join(map(str, want))}"
+                                f": give {_rows_words(want)}; got "
+                                + ("lists of different lengths" if got is None else
+                                   _rows_words(got)))
         for v, x in zip(elems, flat):
             yield v.name, replace(q, value=x), v
+
+
+def _shape_of(elems) -> tuple:
+    """The array shape of elements named name[i] or name[i,j,...] (their largest
+    indices); a plain vector x[1]..x[n] is (n,)."""
+    idx = [tuple(int(i) for i in _ELEM.match(v.name).group(2).split(",")) for v in elems
+           if _ELEM.match(v.name)]
+    if not idx or len({len(i) for i in idx}) != 1:
+        return (len(elems),)
+    return tuple(max(i[k] for i in idx) for k in range(len(idx[0])))
+
+
+def _rows_words(shape) -> str:
+    if len(shape) == 1:
+        return f"a list of {shape[0]}"
+    if len(shape) == 2:
+        return f"{shape[0]} lists of {shape[1]} (row by row)"
+    return "nested lists of shape " + " x ".join(map(str, shape))
 
 
 def _flatten(x):

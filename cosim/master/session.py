@@ -67,6 +67,13 @@ class Session:
             if not isinstance(v, Var) or v.comp not in self.plan.components:
                 raise ValueError(f"override {key!r}: not a variable of this plan")
             label = f"{v.comp}.{v.name}"
+            if v.causality == "structuralParameter":
+                raise ValueError(f"override {label}: it is a structural parameter (it sizes "
+                                 "arrays); changing it needs FMI 3.0 configuration mode, which "
+                                 "this master does not use")
+            if v.ftype == "Binary":
+                raise ValueError(f"override {label}: it is Binary: recorded (as its byte "
+                                 "count), never set")
             if v.variability == "constant" or v.initial == "calculated" or \
                     v.causality == "independent":
                 raise ValueError(f"override {label}: it cannot be given a start value "

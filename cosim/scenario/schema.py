@@ -51,6 +51,8 @@ class Quantity:
     value: float | list
     unit: str | None
     line: int
+    shape: tuple | None = ()     # a list value: its nesting as written ((2, 3): 2 rows of 3;
+                                 # None: rows of different lengths), flattened in `value`
 
 
 @dataclass
@@ -317,11 +319,12 @@ class Checker:
         if isinstance(v, dict):
             self.keys(v, ("value", "unit"), what, required=("value",))
             return Quantity(self.numbers(v["value"], v.line_of("value"), what),
-                            self.unit(v.get("unit"), v.line_of("unit")), v.line)
+                            self.unit(v.get("unit"), v.line_of("unit")), v.line,
+                            _nesting(v["value"]))
         if isinstance(v, (bool, str)):
             # Boolean, String and Enumeration-item values: the plan checks them by type
             return Quantity(v if isinstance(v, bool) else str(v), None, line)
-        return Quantity(self.numbers(v, line, what), None, line)
+        return Quantity(self.numbers(v, line, what), None, line, _nesting(v))
 
 
 def kind_of(v) -> str:
@@ -559,6 +562,17 @@ def _fmu_path(text, base):
     if not p.is_absolute() and not p.exists() and base is not None and (base / p).exists():
         p = base / p
     return p
+
+
+def _nesting(v):
+    """The shape of a nested list as written ((2, 3): two rows of three), () for a number,
+    None for rows of different lengths."""
+    if not isinstance(v, list):
+        return ()
+    subs = [_nesting(x) for x in v]
+    if any(x is None for x in subs) or len(set(subs)) > 1:
+        return None
+    return (len(v),) + (subs[0] if subs else ())
 
 
 def _quantities(c, v, line, what):
