@@ -392,3 +392,35 @@ def test_dp_ship_fmus_alone_match_fmpy(tmp_path, fmu):
                        validate=False)
     for o in outs:
         assert np.array_equal(res.signals[f"m.{o}"], ref[o]), o
+
+
+def test_a_name_declared_twice_is_refused_where_used(tmp_path, cs):
+    """Some FMI 1.0 exports declare a name twice (dp-ship's DPController: iex, iey,
+    iepsi). The FMU still loads and runs; using the name is refused in one line."""
+    import zipfile
+    from cosim.scenario.errors import ScenarioError
+    bad = tmp_path / "dup.fmu"
+    with zipfile.ZipFile(cs) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'<ScalarVariable name="der(v)"',
+                                    b'<ScalarVariable name="v"')
+            dst.writestr(item, data)
+    ok = plan(tmp_path, f"""
+        stop_time: 0.1
+        step: 0.01
+        components:
+          m: {{fmu: {bad}, interface: co-simulation}}
+        """, "dup_ok")
+    assert "m.y" in [r.label for r in ok.record]
+    with pytest.raises(ScenarioError) as e:
+        plan(tmp_path, f"""
+            stop_time: 0.1
+            step: 0.01
+            components:
+              m: {{fmu: {bad}, interface: co-simulation, start: {{v: 1.0}}}}
+            """, "dup")
+    msg = str(e.value)
+    assert "dup.yaml:6: m.v: dup.fmu declares 'v' 2 times (modelDescription.xml lines" in msg
+    assert "\n" not in msg

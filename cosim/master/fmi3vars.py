@@ -107,6 +107,7 @@ class Variables(dict):
     def __init__(self, items=(), aliases=None):
         super().__init__(items)
         self.aliases = dict(aliases or {})
+        self.duplicates: dict[str, list] = {}     # a name declared twice: its lines
 
     def __contains__(self, name):
         return dict.__contains__(self, name) or name in self.aliases

@@ -96,9 +96,16 @@ def num(text):
 
 
 def _vars12(spec, md) -> dict:
-    vars_ = {}
+    """The variables of a 1.0 or 2.0 FMU by name. A name declared twice (some FMI 1.0
+    exports repeat one: OSP dp-ship's DPController) keeps its first declaration and is
+    listed in `.duplicates` (name -> lines), which the plan refuses to use."""
+    vars_ = fmi3vars.Variables()
+    lines = {}
     for v in md.modelVariables:
         if v.type not in TYPES:
+            continue
+        lines.setdefault(v.name, []).append(getattr(v, "sourceline", None))
+        if v.name in vars_:
             continue
         dt = getattr(v, "declaredType", None)
         items = {}
@@ -108,6 +115,7 @@ def _vars12(spec, md) -> dict:
                             v.variability, unit_of(v) if v.type == "Real" else "",
                             v.description or "", num(v.min), num(v.max), v.initial,
                             getattr(dt, "name", "") or "", items)
+    vars_.duplicates = {n: ls for n, ls in lines.items() if len(ls) > 1}
     return vars_
 
 

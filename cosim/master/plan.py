@@ -329,8 +329,10 @@ def resolve(sc: Scenario) -> Plan:
     if not sc.record:
         for cp in comps.values():
             for v in cp.vars.values():
-                # every type but String (text is recorded when asked for by name)
-                if v.causality in ("output", "input") and v.type != "String":
+                # every type but String (text is recorded when asked for by name), and
+                # no name its FMU declares twice
+                if v.causality in ("output", "input") and v.type != "String" and \
+                        v.name not in getattr(cp.vars, "duplicates", {}):
                     add(Ref(cp.name, v.name, cp.line, f"{cp.name}.{v.name}"))
         for s in sc.signals:
             add(Ref(s, None, 0, s))
@@ -453,8 +455,18 @@ def _flatten(x):
             yield e
 
 
+def _unambiguous(file, cp: CompPlan, name: str, line: int):
+    lines = getattr(cp.vars, "duplicates", {}).get(name)
+    if lines:
+        at = " and ".join(str(x) for x in lines if x is not None)
+        raise ScenarioError(file, line, f"{cp.name}.{name}: {cp.path.name} declares "
+                            f"{name!r} {len(lines)} times (modelDescription.xml lines {at}), "
+                            "so the name does not say which variable is meant")
+
+
 def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:
     if name in cp.vars:
+        _unambiguous(file, cp, name, line)
         return cp.vars[name]
     raise ScenarioError(file, line, f"{cp.name} ({cp.path.name}) has no variable {name!r}"
                         + did_you_mean(name, cp.vars))
@@ -463,6 +475,7 @@ def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:
 def _expand(file, comps, ref: Ref, any_causality=False) -> list[Var]:
     cp = comps[ref.comp]
     if ref.var in cp.vars:
+        _unambiguous(file, cp, ref.var, ref.line)
         return [cp.vars[ref.var]]
     elems = []
     for v in cp.vars.values():
