@@ -119,6 +119,11 @@ class Component1(Component):
         self._callbacks.logger = self._logger
         self._callbacks.allocateMemory = _ALLOC(calloc)
         self._callbacks.freeMemory = _FREE(free)
+        try:    # fmpy's native proxy formats the logger's printf arguments (ctypes cannot)
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(byref(self._callbacks))
+        except Exception:
+            pass
         self.c = c_void_p(None)          # one holder: a reset re-instantiates in place
         self._instantiate()
         f = self._f
