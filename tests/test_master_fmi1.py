@@ -424,3 +424,35 @@ def test_a_name_declared_twice_is_refused_where_used(tmp_path, cs):
     msg = str(e.value)
     assert "dup.yaml:6: m.v: dup.fmu declares 'v' 2 times (modelDescription.xml lines" in msg
     assert "\n" not in msg
+
+
+@pytest.mark.parametrize("iface", ["model-exchange", "co-simulation"])
+def test_step_api_set_equals_a_scenario_event_on_fmi1(tmp_path, me, cs, iface):
+    """Session.start/advance/set on FMI 1.0 instances: setting the input at t = 1 s
+    while paused gives the same change as a scenario event (co-simulation: the same
+    bits; model exchange: within solver tolerance, the solver restarts differently)."""
+    fmu = me if iface == "model-exchange" else cs
+    body = f"""
+        stop_time: 3
+        step: 0.01
+        components:
+          m: {{fmu: {fmu}, interface: {iface}}}
+        record: [m.y, m.yu]
+        """
+    with_event = run_plan(plan(tmp_path, body + "events: [{at: 1.0, set: {m.u: 0.75}}]\n",
+                               "ev"), progress=False)
+    with Session(plan(tmp_path, body, "stepped")) as s:
+        s.start()
+        s.advance(1.0)
+        s.set("m.u", 0.75)
+        s.advance(2.0)
+        stepped = s.result()
+    for k in with_event.signals:
+        if iface == "co-simulation":
+            assert np.array_equal(stepped.signals[k], with_event.signals[k]), k
+        else:   # the event is a solver stop time, the paused set a restart: tolerance
+            assert rel(stepped.signals[k], with_event.signals[k]) < 1e-5, k
+    # the input acted: yu = y + g u jumps by g * 0.75 at t = 1
+    i = int(np.searchsorted(with_event.time, 1.0))
+    d = with_event.signals["m.yu"] - with_event.signals["m.y"]
+    assert d[i - 1] == 0.0 and abs(d[i] - 1.5) < 1e-12
