@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import atexit
 import ctypes
-import math
 import os
 import shutil
 import tempfile

@@ -21,7 +21,6 @@ the 2.0 algorithm:
 """
 from __future__ import annotations
 
-import ctypes
 from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_char, c_char_p, c_double, c_int,
                     c_int8, c_size_t, c_uint, c_void_p)
 
@@ -275,4 +274,3 @@ class Component1(Component):
         return {k: self._f[n] for k, n in names.items()}
 
 
-__all__ = ["Component1", "FMUCallError", "ctypes"]

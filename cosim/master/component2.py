@@ -16,7 +16,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE, fmi2EventInfo)
 
-from .component import Component, FMUCallError
+from .component import Component
 
 _KERNEL2 = {"getReal": "fmi2GetReal", "setReal": "fmi2SetReal",
             "getInteger": "fmi2GetInteger", "getBoolean": "fmi2GetBoolean"}
@@ -171,4 +171,3 @@ class Component2(Component):
         return out
 
 
-__all__ = ["Component2", "FMUCallError"]
