@@ -456,3 +456,29 @@ def test_step_api_set_equals_a_scenario_event_on_fmi1(tmp_path, me, cs, iface):
     i = int(np.searchsorted(with_event.time, 1.0))
     d = with_event.signals["m.yu"] - with_event.signals["m.y"]
     assert d[i - 1] == 0.0 and abs(d[i] - 1.5) < 1e-12
+
+
+def test_fmi1_me_gives_its_fmi2_twins_bits(tmp_path):
+    """osc2_me.c is osc1_me's FMI 2.0 twin (the same arithmetic): the same scenario,
+    with a signal into u and an event at every sign change of x, gives the same bits in
+    both engines, the same right-hand-side count and the same events."""
+    res = {}
+    for name in ("osc1_me", "osc2_me"):
+        fmu = build_c_fmu(name)
+        p = plan(tmp_path, f"""
+            stop_time: 10
+            step: 0.01
+            components:
+              m: {{fmu: {fmu}, interface: model-exchange}}
+            signals:
+              f: {{sine: {{amplitude: 0.5, frequency: 0.3}}}}
+            connections: [f -> m.u]
+            solver: {{rtol: 1.0e-9}}
+            record: [m.y, m.yu, m.crossings]
+            """, name)
+        res[name] = both_engines(p)
+    a, b = res["osc1_me"], res["osc2_me"]
+    for k in a.signals:
+        assert np.array_equal(a.signals[k], b.signals[k]), k
+    assert a.stats["rhs_evals"] == b.stats["rhs_evals"]
+    assert [t for t, _ in a.events] == [t for t, _ in b.events] and len(a.events) > 5
