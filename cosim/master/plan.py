@@ -14,44 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fmi3vars
+from . import modelvars
 from .graph import AlgebraicLoop, schedule
+from .modelvars import TYPES, Var, num as _num, unit_of as _unit_of  # noqa: F401 (API)
 from ..scenario import units
 from ..scenario.errors import ScenarioError, did_you_mean
 from ..scenario.schema import Quantity, Ref, Scenario
 
 _ELEM = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
-TYPES = ("Real", "Integer", "Boolean", "Enumeration", "String")
-
-
-@dataclass
-class Var:
-    comp: str
-    name: str
-    vr: int
-    type: str            # Real, Integer, Boolean, Enumeration, String
-    causality: str
-    variability: str
-    unit: str
-    description: str
-    min: float | None = None
-    max: float | None = None
-    initial: str | None = None
-    declared: str = ""           # declaredType name (Enumerations: which enumeration)
-    items: dict = field(default_factory=dict)    # Enumeration: item name -> value
-    ftype: str = ""              # FMI 3.0: the declared type (Float32, UInt16, Binary, ...)
-
-    @property
-    def key(self) -> tuple[str, int]:
-        """(type, value reference): value references are unique per type only (FMI 2.0
-        2.2.7), e.g. dip_payload's Real y and Integer end_stop_count are both 0."""
-        return (self.type, self.vr)
-
-    @property
-    def discrete(self) -> bool:
-        """Set only in initialisation or event mode (FMI 2.0 3.2.3): every non-Real, and a
-        Real of variability discrete (or fixed/tunable/constant)."""
-        return self.type != "Real" or self.variability != "continuous"
 
 
 @dataclass
@@ -143,6 +113,18 @@ class Plan:
                 out[ln.src_comp].append(ln.src_key)
         return out
 
+    def reads_before_inputs(self, comp: str, key: tuple) -> bool:
+        """Whether the output `key` of co-simulation component `comp` waits for no
+        connected input of its instant (graph.schedule reads it before any input is set):
+        its sample in V is then what the FMU would give, and records copy it from there
+        rather than read the FMU between setting inputs and stepping."""
+        cp = self.components[comp]
+        if cp.interface != "cs" or key not in cp.feedthrough:
+            return False
+        deps = cp.feedthrough[key]
+        connected = {ln.dst_key for ln in self.links if ln.dst_comp == comp}
+        return not (connected if deps is None else set(deps) & connected)
+
     def feedthrough_keys(self) -> dict[tuple, set | None]:
         """{(comp, output key): input keys} for the evaluation order. A CS output is sampled
         at its communication points after its inputs were set (then held), so it depends on
@@ -152,7 +134,19 @@ class Plan:
 
     def schedule(self):
         """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys."""
-        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys())
+        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys(),
+                        self.recorded_samples())
+
+    def recorded_samples(self) -> list[tuple]:
+        """(comp, key) of the recorded co-simulation Real outputs that wait for no input: read
+        into V with the other samples (before any input of the instant is set), and
+        recorded from there."""
+        out = []
+        for r in self.record:
+            if r.var is not None and r.var.type == "Real" and r.var.causality == "output" \
+                    and (r.comp, r.var.key) not in out and self.reads_before_inputs(r.comp, r.var.key):
+                out.append((r.comp, r.var.key))
+        return out
 
 
 class _KeyLink:
@@ -162,13 +156,6 @@ class _KeyLink:
         self.link, self.line, self.text = ln, ln.line, ln.text
         self.src_comp, self.src_vr = ln.src_comp, ln.src_key
         self.dst_comp, self.dst_vr = ln.dst_comp, ln.dst_key
-
-
-def _unit_of(v) -> str:
-    if v.unit:
-        return v.unit
-    dt = getattr(v, "declaredType", None)
-    return (getattr(dt, "unit", None) or "") if dt is not None else ""
 
 
 def _read_md(comp, file):
@@ -184,54 +171,7 @@ def _read_md(comp, file):
         return read_model_description(str(p), validate=False)
     except (zipfile.BadZipFile, KeyError, OSError, Exception) as e:  # any broken FMU
         raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} is not a "
-                            f"readable FMI 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
-
-
-def _vars2(spec, md) -> dict:
-    vars_ = {}
-    for v in md.modelVariables:
-        if v.type not in TYPES:
-            continue
-        dt = getattr(v, "declaredType", None)
-        items = {}
-        if v.type == "Enumeration" and dt is not None:
-            items = {it.name: int(it.value) for it in dt.items}
-        vars_[v.name] = Var(spec.name, v.name, v.valueReference, v.type, v.causality,
-                            v.variability, _unit_of(v) if v.type == "Real" else "",
-                            v.description or "", _num(v.min), _num(v.max), v.initial,
-                            getattr(dt, "name", "") or "", items)
-    return vars_
-
-
-def _vars3(spec, md) -> tuple[dict, dict]:
-    """The scalar elements of a 3.0 FMU as Vars (arrays as name[i] / name[i,j]) and, per
-    real value reference, the keys of its elements (for the output dependencies)."""
-    vars_, by_vr = {}, {}
-    elems = fmi3vars.elements(md)
-    for e in elems:
-        v = e.var
-        t = fmi3vars.ENGINE_TYPE[e.ftype]
-        dt = getattr(v, "declaredType", None)
-        items = {}
-        if t == "Enumeration" and dt is not None:
-            items = {it.name: int(it.value) for it in dt.items}
-        lo, hi = _num(getattr(v, "min", None)), _num(getattr(v, "max", None))
-        if e.ftype in fmi3vars.INT_RANGE:
-            a, b = fmi3vars.INT_RANGE[e.ftype]
-            lo, hi = (a if lo is None else lo), (b if hi is None else hi)
-        var = Var(spec.name, e.name, e.vr, t, v.causality, v.variability,
-                  _unit_of(v) if t == "Real" else "", v.description or "", lo, hi,
-                  v.initial, getattr(dt, "name", "") or "", items, e.ftype)
-        vars_[e.name] = var
-        by_vr.setdefault(e.real_vr, []).append(var.key)
-    # an array element under the name it has in the FMI 2.0 twin (trlm: th1 is q[1])
-    aliases = {}
-    names = fmi3vars.element_aliases(spec.fmu) if any(e.size > 1 for e in elems) else {}
-    for e in elems:
-        alias = names.get(e.real_vr, [])[e.index:e.index + 1]
-        if alias and alias[0] not in vars_ and len(names[e.real_vr]) == e.size:
-            aliases[alias[0]] = replace(vars_[e.name], name=alias[0])
-    return fmi3vars.Variables(vars_, aliases), by_vr
+                            f"readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
 
 
 def resolve(sc: Scenario) -> Plan:
@@ -239,11 +179,7 @@ def resolve(sc: Scenario) -> Plan:
     comps: dict[str, CompPlan] = {}
     for spec in sc.components.values():
         md = _read_md(spec, file)
-        v3 = fmi3vars.is_fmi3(md)
-        if md.fmiVersion != "2.0" and not v3:
-            raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} is FMI "
-                                f"{md.fmiVersion}; this master runs FMI 2.0 and 3.0 FMUs")
-        why = fmi3vars.refusal(md) if v3 else None
+        why = modelvars.refusal(md)
         if why:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} {why}")
         if spec.interface == "auto":
@@ -255,27 +191,7 @@ def resolve(sc: Scenario) -> Plan:
         if spec.interface == "cs" and md.coSimulation is None:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} has no "
                                 "co-simulation interface; use interface: model-exchange")
-        if v3:
-            vars_, by_vr = _vars3(spec, md)
-        else:
-            vars_, by_vr = _vars2(spec, md), None
-        ft = {}
-        in_keys = {v.key for v in vars_.values() if v.causality == "input"}
-        for u in md.outputs:
-            if by_vr is not None:       # 3.0: every element of the output on every element
-                keys = by_vr.get(u.variable.valueReference, [])
-                deps = None if u.dependencies is None else {
-                    k for d in u.dependencies if d.causality == "input"
-                    for k in by_vr.get(d.valueReference, []) if k in in_keys}
-                for key in keys:
-                    ft[key] = None if deps is None else set(deps)
-                continue
-            key = (u.variable.type, u.variable.valueReference)
-            if u.dependencies is None:
-                ft[key] = None
-            else:
-                ft[key] = {(d.type, d.valueReference) for d in u.dependencies
-                           if (d.type, d.valueReference) in in_keys and d.causality == "input"}
+        vars_, ft = modelvars.describe(spec, md)
         cp = CompPlan(spec.name, spec.fmu, spec.interface, md, vars_, [],
                       spec.step or (sc.step if spec.interface == "cs" else None), ft, spec.line)
         for kind, entries in (("parameter", spec.parameters), ("start", spec.start)):
@@ -343,8 +259,11 @@ def resolve(sc: Scenario) -> Plan:
                                     f"{con.src.text} has {len(srcs)} elements, {con.dst.text} "
                                     f"has {len(dsts)}")
             for s, d in zip(srcs, dsts):
-                if s.comp == d.comp:
-                    pass  # a component feeding itself is legal if not direct feedthrough
+                for v in (s, d):
+                    if v.ftype == "Binary":
+                        raise ScenarioError(file, con.line, f"{v.comp}.{v.name} is Binary: it "
+                                            "is recorded (as its byte count), never connected "
+                                            f"({con.text!r})")
                 conv = _conversion(file, con, s, d)
                 gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}") \
                     if s.type == d.type == "Real" else 1.0
@@ -410,8 +329,10 @@ def resolve(sc: Scenario) -> Plan:
     if not sc.record:
         for cp in comps.values():
             for v in cp.vars.values():
-                # every type but String (text is recorded when asked for by name)
-                if v.causality in ("output", "input") and v.type != "String":
+                # every type but String (text is recorded when asked for by name), and
+                # no name its FMU declares twice
+                if v.causality in ("output", "input") and v.type != "String" and \
+                        v.name not in getattr(cp.vars, "duplicates", {}):
                     add(Ref(cp.name, v.name, cp.line, f"{cp.name}.{v.name}"))
         for s in sc.signals:
             add(Ref(s, None, 0, s))
@@ -497,8 +418,33 @@ def _entries(file, cp: CompPlan, entries: dict):
         if len(flat) != len(elems):
             raise ScenarioError(file, q.line, f"{cp.name}.{name} has {len(elems)} elements, "
                                 f"got {len(flat)} values (a matrix is given row by row)")
+        want, got = _shape_of(elems), q.shape
+        if got is None or [d for d in got if d != 1] != [d for d in want if d != 1]:
+            # a matrix transposed, or flattened, has the right count and the wrong order
+            raise ScenarioError(file, q.line, f"{cp.name}.{name} is {' x '.join(map(str, want))}"
+                                f": give {_rows_words(want)}; got "
+                                + ("lists of different lengths" if got is None else
+                                   _rows_words(got)))
         for v, x in zip(elems, flat):
             yield v.name, replace(q, value=x), v
+
+
+def _shape_of(elems) -> tuple:
+    """The array shape of elements named name[i] or name[i,j,...] (their largest
+    indices); a plain vector x[1]..x[n] is (n,)."""
+    idx = [tuple(int(i) for i in _ELEM.match(v.name).group(2).split(",")) for v in elems
+           if _ELEM.match(v.name)]
+    if not idx or len({len(i) for i in idx}) != 1:
+        return (len(elems),)
+    return tuple(max(i[k] for i in idx) for k in range(len(idx[0])))
+
+
+def _rows_words(shape) -> str:
+    if len(shape) == 1:
+        return f"a list of {shape[0]}"
+    if len(shape) == 2:
+        return f"{shape[0]} lists of {shape[1]} (row by row)"
+    return "nested lists of shape " + " x ".join(map(str, shape))
 
 
 def _flatten(x):
@@ -509,8 +455,18 @@ def _flatten(x):
             yield e
 
 
+def _unambiguous(file, cp: CompPlan, name: str, line: int):
+    lines = getattr(cp.vars, "duplicates", {}).get(name)
+    if lines:
+        at = " and ".join(str(x) for x in lines if x is not None)
+        raise ScenarioError(file, line, f"{cp.name}.{name}: {cp.path.name} declares "
+                            f"{name!r} {len(lines)} times (modelDescription.xml lines {at}), "
+                            "so the name does not say which variable is meant")
+
+
 def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:
     if name in cp.vars:
+        _unambiguous(file, cp, name, line)
         return cp.vars[name]
     raise ScenarioError(file, line, f"{cp.name} ({cp.path.name}) has no variable {name!r}"
                         + did_you_mean(name, cp.vars))
@@ -519,6 +475,7 @@ def _lookup(file, cp: CompPlan, name: str, line: int) -> Var:
 def _expand(file, comps, ref: Ref, any_causality=False) -> list[Var]:
     cp = comps[ref.comp]
     if ref.var in cp.vars:
+        _unambiguous(file, cp, ref.var, ref.line)
         return [cp.vars[ref.var]]
     elems = []
     for v in cp.vars.values():
@@ -538,13 +495,6 @@ def _vector_names(cp):
         if m:
             names.add(m.group(1))
     return sorted(names)
-
-
-def _num(text):
-    try:
-        return None if text is None else float(text)
-    except ValueError:
-        return None
 
 
 def _typed_signal(file, line, s, elem, d: Var):
