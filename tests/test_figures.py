@@ -13,6 +13,7 @@ from cosim.cli import main
 from cosim.report import figspec
 from cosim.scenario import ScenarioError
 from tests.test_analysis_results import GOOD, _scenario
+from tests.conftest import ROOT
 
 
 def test_the_committed_figure_files_are_valid_and_name_existing_scenarios():
@@ -50,7 +51,7 @@ def test_a_wrong_figure_file_is_reported_at_its_line(tmp_path, body, line, words
     f.parent.mkdir()
     f.write_text('paper: "seed 002"\nfigures:\n  - name: a\n    title: t\n' + body + "\n")
     with pytest.raises(ScenarioError) as e:
-        figspec.load(f, scenarios_dir=figspec.FIGURES_DIR.parent)
+        figspec.load(f, scenarios_dir=ROOT / "scenarios")
     assert e.value.line == line and words in str(e.value)
 
 
@@ -152,7 +153,7 @@ def test_a_figure_naming_a_signal_the_run_did_not_record_is_reported_at_its_line
     f.parent.mkdir()
     f.write_text('paper: "seed 002"\nfigures:\n  - name: a\n    runs: {LQ: lq_120deg}\n'
                  '    panels:\n      - {signal: plant.phi_dott}\n')
-    fig = figspec.load(f, scenarios_dir=figspec.FIGURES_DIR.parent).figures[0]
+    fig = figspec.load(f, scenarios_dir=ROOT / "scenarios").figures[0]
     t = np.linspace(0, 1, 11)
     run = Run("lq_120deg", t, {"plant.phi_dot": t}, {"plant.phi_dot": "rad/s"}, {},
               csv_path=tmp_path / "lq_120deg.csv")
