@@ -24,6 +24,7 @@ from gymnasium import spaces
 from .master import Session, load_plan
 from .master.plan import Plan, _expand
 from .scenario.errors import ScenarioError
+from .scenario.varnames import NameSyntaxError, split_name
 
 
 class ScenarioEnv(gymnasium.Env):
@@ -63,7 +64,10 @@ class ScenarioEnv(gymnasium.Env):
         out = {}
         sc = self.plan.scenario
         for text, w in weights.items():
-            comp, _, var = text.partition(".")
+            try:
+                comp, var = split_name(text)      # the first dot (scenario/varnames.py)
+            except NameSyntaxError:
+                comp, var = text, None
             if comp not in self.plan.components or not var:
                 raise ScenarioError(sc.file, self.gym_spec.line, f"gym: {text!r} must be comp.var")
             from .scenario.schema import Ref

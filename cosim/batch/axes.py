@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scenario import units
+from ..scenario.varnames import NameSyntaxError, split_assignment, split_name
 
 _RANGE = re.compile(r"^\s*([^:]+):([^:]+):([^:]+)\s*$")
 _DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
-_TARGET = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+(,[0-9]+)*\])?$")
 DISTRIBUTIONS = ("normal", "uniform")
 
 
@@ -63,9 +63,15 @@ def _num(text: str, what: str) -> float:
 
 def parse_values(target: str, text, unit: str | None = None) -> Axis:
     """An axis from its target and value text (or a YAML list of numbers)."""
-    if not isinstance(target, str) or not _TARGET.match(target):
+    try:
+        # any FMI variable name after the component's (cosim/scenario/varnames.py)
+        if split_name(target)[1] is None:
+            raise NameSyntaxError("no dot")
+    except NameSyntaxError:
         raise AxisError(f"axis {clip(target)!r} must name comp.var (a start value or parameter, "
-                        "e.g. plant.m3) or signal.setting (e.g. cart_ref.high)")
+                        "e.g. plant.m3 or crane.p_Crane.e[1]) or signal.setting (e.g. "
+                        "cart_ref.high)") from None
+    target = target.strip()
     if unit is not None and not isinstance(unit, str):
         raise AxisError(f"{target}: unit must be a unit name such as deg or kg, got "
                         f"{clip(unit)}")
@@ -141,10 +147,12 @@ def _unit(target, unit):
 
 def parse_cli(spec: str) -> Axis:
     """`--vary target=values`."""
-    if "=" not in spec:
-        raise AxisError(f"--vary {clip(spec)!r} must read target=values, e.g. plant.m3=0:1.2:25")
-    target, text = spec.split("=", 1)
-    return parse_values(target.strip(), text)
+    try:
+        target, text = split_assignment(spec)     # an `=` inside a quoted name stays there
+    except NameSyntaxError:
+        raise AxisError(f"--vary {clip(spec)!r} must read target=values, e.g. "
+                        "plant.m3=0:1.2:25") from None
+    return parse_values(target, text)
 
 
 MAX_POINTS = 1_000_000      # rows of one sweep, over all its scenarios

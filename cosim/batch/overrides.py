@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from ..scenario import units
 from ..scenario.errors import did_you_mean
 from ..scenario.yamlnodes import MDict, MList, load_yaml
+from ..scenario.varnames import split_name
 
 # the settings a signal kind takes (as in scenario files); `constant` takes `value`
 SIGNAL_SETTINGS = {
@@ -46,7 +47,7 @@ def _mdict(**kw) -> MDict:
 
 def classify(doc, plan, target: str, unit: str | None) -> Assignment:
     """Decide where `target` goes, against the scenario document and its resolved plan."""
-    owner, key = target.split(".", 1)
+    owner, key = split_name(target)     # the first dot (cosim/scenario/varnames.py)
     if owner in plan.components:
         cp = plan.components[owner]
         if key not in cp.vars:

@@ -48,8 +48,13 @@ class Session:
 
     # -- variables ---------------------------------------------------------------------
     def var(self, name: str) -> Var:
-        """The plan's variable `component.variable` (e.g. "plant.m3", "ctrl.x[2]")."""
-        comp, _, vname = name.partition(".")
+        """The plan's variable `component.variable` (e.g. "plant.m3", "ctrl.x[2]",
+        "body.der(frame_a.r_0[1])"): any FMI name after the component's first dot."""
+        from ..scenario.varnames import NameSyntaxError, split_name
+        try:
+            comp, vname = split_name(name)   # the first dot: "crane.p_Crane.e[1]" works
+        except NameSyntaxError as e:
+            raise ValueError(str(e)) from None
         cp = self.plan.components.get(comp)
         if cp is None or vname not in cp.vars:
             have = ", ".join(sorted(self.plan.components))

@@ -16,6 +16,7 @@ from . import signals as sig
 from . import units
 from .errors import ScenarioError, did_you_mean
 from .names import name_problem
+from .varnames import IDENT, NameSyntaxError, split_connection, split_name
 from .yamlnodes import MDict, MList, load_yaml
 
 INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "cs",
@@ -33,13 +34,12 @@ COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 KINDS = ("claim", "fit", "check")
 DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
 ALT_BAND = "5%"            # the other common band: a verdict that flips between them says so
-_REF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*(?:\[[0-9, ]+\])?))?$")
-_CONN = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
 
 
 @dataclass
 class Ref:
-    """`comp.var` (var may be a vector prefix like `x` or an element `x[2]`), or a signal."""
+    """`comp.var` (var: any FMI variable name, a vector prefix like `x` or an element
+    `x[2]`; split at the first dot, cosim/scenario/varnames.py), or a signal."""
     comp: str
     var: str | None
     line: int
@@ -308,10 +308,14 @@ class Checker:
     def ref(self, text, line, what, allow_signal=True) -> Ref:
         if not isinstance(text, str):
             self.fail(line, f"{what} must be a name like plant.theta, got {kind_of(text)}")
-        m = _REF.match(text.strip())
-        if not m or (m.group(2) is None and not allow_signal):
-            self.fail(line, f"{what} {text!r} is not a name like `plant.theta` or `ctrl.u[2]`")
-        return Ref(m.group(1), m.group(2), line, text.strip())
+        try:
+            comp, var = split_name(text)
+        except NameSyntaxError as e:
+            self.fail(line, f"{what}: {e} (write comp.var, e.g. plant.theta, "
+                      "ctrl.p_Crane.e[1], m.der(x))")
+        if var is None and not allow_signal:
+            self.fail(line, f"{what} {text.strip()!r} must be comp.var (e.g. plant.theta)")
+        return Ref(comp, var, line, text.strip())
 
     def quantity(self, v, line, what) -> Quantity:
         if isinstance(v, dict):
@@ -519,7 +523,7 @@ def _components(c, v, line, base, step):
     out = {}
     for name, spec in v.items():
         ln = v.line_of(name)
-        if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
+        if not isinstance(name, str) or not IDENT.fullmatch(name):
             c.fail(ln, f"component name {name!r} must be an identifier")
         if isinstance(spec, str):
             spec = MDict(fmu=spec)
@@ -628,7 +632,7 @@ def _signals(c, v, line, base, stop):
     out, lines = {}, {}
     for name, spec in v.items():
         ln = v.line_of(name)
-        if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
+        if not isinstance(name, str) or not IDENT.fullmatch(name):
             c.fail(ln, f"signal name {name!r} must be an identifier")
         if isinstance(spec, (int, float)) and not isinstance(spec, bool):
             spec = MDict(constant=spec)
@@ -798,11 +802,12 @@ def _connections(c, v, line):
         ln = v.line_of(i)
         if not isinstance(item, str):
             c.fail(ln, f"connection must be a string 'src -> dst', got {kind_of(item)}")
-        m = _CONN.match(item)
-        if not m:
-            c.fail(ln, f"connection {item!r} must read 'src -> dst', e.g. 'plant.x -> ctrl.x'")
-        src = c.ref(m.group(1), ln, "connection source")
-        dst = c.ref(m.group(2), ln, "connection destination")
+        try:
+            a, b = split_connection(item)
+        except NameSyntaxError as e:
+            c.fail(ln, f"connection {e}")
+        src = c.ref(a, ln, "connection source")
+        dst = c.ref(b, ln, "connection destination")
         out.append(ConnectionSpec(src, dst, ln, item.strip()))
     return out
 

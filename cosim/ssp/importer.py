@@ -28,6 +28,7 @@ from pathlib import Path
 from lxml import etree
 
 from ..scenario.errors import ScenarioError
+from ..scenario.varnames import NameSyntaxError, split_name
 
 
 @dataclass
@@ -180,7 +181,10 @@ def read_ssp(path) -> SspSystem:
     spb = _kid(system, "ParameterBindings")
     for pb in (_kids(spb, "ParameterBinding") if spb is not None else []):
         for k, v in _binding(pb, z_path=path, unpacked=unpacked, file=ssd).items():
-            cname, _, var = k.partition(".")
+            try:
+                cname, var = split_name(k)        # the first dot (scenario/varnames.py)
+            except NameSyntaxError:
+                cname, var = k, None
             if cname not in comps or not var:
                 raise ScenarioError(ssd, pb.sourceline, f"system parameter {k!r} names no "
                                     "component (write component.variable)")
@@ -372,7 +376,7 @@ def _check_unit_factor(system, c):
     """A LinearTransformation is taken when it is the unit conversion the master makes
     anyway (an SSP export writes one where units differ); other transformations are refused."""
     from ..scenario import units
-    (a, ac), (b, bc) = (x.split(".", 1) for x in (c.src, c.dst))
+    (a, ac), (b, bc) = (split_name(x) for x in (c.src, c.dst))
     ua, ub = system.components[a].units.get(ac), system.components[b].units.get(bc)
     try:
         f = units.factor(ua, ub) if ua and ub else None
