@@ -214,7 +214,7 @@ def cmd_list_claims(args) -> int:
 
 
 def _load_csv(name, out):
-    from .analysis.results_dir import read_checked
+    from .analysis.results_dir import read_checked, split_header
     from .master.engine import Result
     got = read_checked(out, name)       # ResultsError for a truncated or stale CSV
     if got is None:
@@ -222,7 +222,7 @@ def _load_csv(name, out):
     header, data = got
     sigs, units = {}, {}
     for i, h in enumerate(header[1:], start=1):
-        lab, unit = h[: h.rindex("[")], h[h.rindex("[") + 1:-1]
+        lab, unit = split_header(h)
         sigs[lab], units[lab] = data[:, i], ("" if unit == "1" else unit)
     return Result(name, data[:, 0], sigs, units)
 

@@ -39,7 +39,7 @@ def test_results_files_and_exit_code_zero(tmp_path, capsys):
     assert main(["run", "-q", str(_scenario(tmp_path, GOOD)), "--out", str(out)]) == 0
     d = out / "loop"
     header = (d / "loop.csv").read_text().splitlines()[0]
-    assert header == "time[s],plant.x[1][rad],ctrl.u[1][rad],ref[deg]"
+    assert header == "time [s],plant.x[1] [rad],ctrl.u[1] [rad],ref [deg]"
     data = np.loadtxt(d / "loop.csv", delimiter=",", skiprows=1)
     assert data.shape == (201, 4) and data[-1, 3] == 10.0
     doc = json.loads((d / "loop.json").read_text())

@@ -167,7 +167,7 @@ def test_csv_header_with_commas_round_trips(tmp_path):
     out = tmp_path / "results"
     assert main(["run", "-q", str(p), "--out", str(out)]) == 0
     head = (out / "pi" / "pi.csv").read_text().splitlines()[0]
-    assert head == 'time[s],"ctrl.K[1,2][N/(m.s)]",ctrl.u[1][N]'
+    assert head == 'time [s],"ctrl.K[1,2] [N/(m.s)]",ctrl.u[1] [N]'
     res = _load_csv("pi", out)
     assert np.all(res.signals["ctrl.K[1,2]"] == 7.5) and res.units["ctrl.K[1,2]"] == "N/(m.s)"
 

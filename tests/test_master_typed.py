@@ -272,7 +272,7 @@ def test_unit_rule_is_symmetric_and_csv_round_trips(tmp_path, probe):
     write_csv(res, f)
     import csv
     rows = list(csv.reader(f.read_text().splitlines()))
-    assert rows[0] == ["time[s]", "b.x[m]", "b.u[m/s]", "b.ud[1]", "a.label_out[1]"]
+    assert rows[0] == ["time [s]", "b.x [m]", "b.u [m/s]", "b.ud [1]", "a.label_out [1]"]
     back = np.array([[float(x) for x in r[:4]] for r in rows[1:]])
     for j, lab in enumerate(["b.x", "b.u", "b.ud"], start=1):
         np.testing.assert_array_equal(back[:, j], res.signals[lab])     # bit for bit

@@ -37,7 +37,10 @@ def write_csv(res, path: Path):
 
 
 def csv_header(res) -> list[str]:
-    return ["time[s]"] + [f"{lab}[{res.units.get(lab) or '1'}]" for lab in res.signals]
+    """`time [s]`, then `<label> [<unit>]` per signal (`1` for a dimensionless one): the unit
+    is the last ` [...]` of the field, so `m.y[1] [m]` and `m.'a b' [1]` read back whole
+    (results_dir.split_header reads this and the older `label[unit]` form)."""
+    return ["time [s]"] + [f"{lab} [{res.units.get(lab) or '1'}]" for lab in res.signals]
 
 
 def write_json(plan, res, path: Path):

@@ -278,7 +278,7 @@ def _check_finals(f, header, data, metrics) -> None:
     right shape is refused; the numbers are written as repr, so they match exactly)."""
     if not isinstance(metrics, dict) or not len(data):
         return
-    col = {h[: h.rindex("[")]: i for i, h in enumerate(header) if "[" in h}
+    col = {split_header(h)[0]: i for i, h in enumerate(header) if h.endswith("]")}
     for lab, m in metrics.items():
         final = m.get("final") if isinstance(m, dict) else None
         i = col.get(lab)
@@ -300,7 +300,20 @@ def read_signals(out_root, name: str):
     header, data = got
     sigs, units = {}, {}
     for i, h in enumerate(header[1:], start=1):
-        j = h.rindex("[")           # 'ctrl.K[1,2][N/m]': the unit is the last bracket
-        lab, unit = h[:j], h[j + 1:-1]
+        lab, unit = split_header(h)
         sigs[lab], units[lab] = data[:, i], ("" if unit == "1" else unit)
     return data[:, 0], sigs, units
+
+
+def split_header(field: str) -> tuple[str, str]:
+    """(label, unit) of a results CSV header field: `ctrl.K[1,2] [N/m]` (the unit is the
+    last ` [...]`; a unit never holds ` [`), or the form written before it, `ctrl.K[1,2][N/m]`
+    (no space: the last `[...]`), which stored results and older runs still carry. A field
+    without a unit is a label of unit 1."""
+    if not field.endswith("]"):
+        return field, "1"
+    j = field.rfind(" [")
+    if j >= 0:
+        return field[:j], field[j + 2:-1]
+    j = field.rindex("[")
+    return field[:j], field[j + 1:-1]
