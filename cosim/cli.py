@@ -71,6 +71,8 @@ def cmd_run(args) -> int:
             worst = max(worst, 2)
             verdicts.append((arg, "INVALID"))
             continue
+        for note in plan.notes:
+            print(f"note: {note}", file=sys.stderr)
         name = plan.scenario.name
         try:
             refuse_old_sweep(args.out, name)   # an old-layout sweep's results/<name>/
@@ -126,7 +128,9 @@ def cmd_check(args) -> int:
     rc = 0
     for arg in args.scenarios:
         try:
-            load_plan(_path(arg))
+            plan = load_plan(_path(arg))
+            for note in plan.notes:
+                print(f"note: {note}", file=sys.stderr)
             print(f"{_path(arg)}: ok")
         except ScenarioError as e:
             print(e, file=sys.stderr)

@@ -665,6 +665,8 @@ class Master:
             if r.var is not None:
                 by_comp.setdefault(r.comp, []).append((i, r.var))
         me = {c.name for c in self.me}
+        if self.sc.order == "jacobi":   # CS outputs as sampled, before the inputs of t were set
+            me |= {c.name for c in self.cs}
         from_v = [(i, self.slot[(comp, v.key)]) for comp, items in by_comp.items()
                   if comp in me for i, v in items if (comp, v.key) in self.slot]
         if from_v:

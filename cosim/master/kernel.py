@@ -593,7 +593,9 @@ class Kernel:
         for col, r in enumerate(m.plan.record):
             if r.var is not None:
                 # ME outputs from V; CS outputs read from the FMU at the record instant
-                if m.comps[r.comp].interface == "me" and (r.comp, r.var.key) in m.slot:
+                # (under communication.order: jacobi CS outputs come from V too, as sampled)
+                if (m.comps[r.comp].interface == "me" or m.sc.order == "jacobi") and \
+                        (r.comp, r.var.key) in m.slot:
                     from_v.append((col, m.slot[(r.comp, r.var.key)]))
                 elif r.var.type == "String":
                     raise KernelUnavailable(f"{r.label} is a String")

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import fmi3vars
+from .platform import binary_problem
 from .graph import AlgebraicLoop, schedule
 from ..scenario import units
 from ..scenario.errors import ScenarioError, did_you_mean
@@ -122,6 +123,9 @@ class Plan:
     events: list[tuple[float, list[SetAction], int]]
     record: list[Recorded]
     expect_signals: dict[str, list[Recorded]] = field(default_factory=dict)
+    # one-line notes on how the scenario was read (cs_feedthrough assumptions, an SSP's
+    # renamed components): `cosim check` and `cosim run` print them, the JSON keeps them
+    notes: list[str] = field(default_factory=list)
 
     @property
     def me(self):
@@ -146,13 +150,47 @@ class Plan:
     def feedthrough_keys(self) -> dict[tuple, set | None]:
         """{(comp, output key): input keys} for the evaluation order. A CS output is sampled
         at its communication points after its inputs were set (then held), so it depends on
-        the inputs its ModelStructure names, as an ME output does."""
-        return {(cp.name, key): deps for cp in self.components.values()
-                for key, deps in cp.feedthrough.items()}
+        the inputs its ModelStructure names, as an ME output does; under
+        `communication.order: jacobi` it depends on none (it is sampled first), and under
+        `solver.cs_feedthrough: assume_none` one that declares no dependencies neither."""
+        sc = self.scenario
+        jacobi = sc.order == "jacobi"
+        none = sc.solver.cs_feedthrough == "assume_none"
+        out = {}
+        for cp in self.components.values():
+            for key, deps in cp.feedthrough.items():
+                if cp.interface == "cs" and (jacobi or (none and deps is None)):
+                    deps = set()
+                out[(cp.name, key)] = deps
+        return out
+
+    def assumed_none(self) -> list[str]:
+        """The CS outputs taken to have no feedthrough by `cs_feedthrough: assume_none`
+        (connected ones that declare no dependencies), as comp.var labels."""
+        if self.scenario.solver.cs_feedthrough != "assume_none" or self.scenario.order == "jacobi":
+            return []
+        used = {(ln.src_comp, ln.src_key) for ln in self.links if ln.src_comp is not None}
+        names = {(cp.name, v.key): f"{cp.name}.{v.name}" for cp in self.components.values()
+                 for v in cp.vars.values()}
+        return sorted(names[(cp.name, key)] for cp in self.cs
+                      for key, deps in cp.feedthrough.items()
+                      if deps is None and (cp.name, key) in used)
 
     def schedule(self):
-        """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys."""
-        return schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys())
+        """The evaluation order: graph.Action lists whose `vrs` are (type, vr) keys. Under
+        `communication.order: jacobi` every CS output is read before anything is set (they
+        depend on nothing there, so moving them first keeps the dependency order)."""
+        extra = ()
+        if self.scenario.order == "jacobi":
+            # recorded CS outputs are sampled with the others (the CSV shows what was held)
+            cs = {c.name for c in self.cs}
+            extra = [(r.comp, r.var.key) for r in self.record if r.var is not None
+                     and r.comp in cs and r.var.causality == "output" and r.var.type != "String"]
+        actions = schedule([_KeyLink(ln) for ln in self.links], self.feedthrough_keys(), extra)
+        if self.scenario.order == "jacobi":
+            first = [a for a in actions if a.kind == "get" and a.comp in cs]
+            actions = first + [a for a in actions if not (a.kind == "get" and a.comp in cs)]
+        return actions
 
 
 class _KeyLink:
@@ -255,6 +293,10 @@ def resolve(sc: Scenario) -> Plan:
         if spec.interface == "cs" and md.coSimulation is None:
             raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} has no "
                                 "co-simulation interface; use interface: model-exchange")
+        part = md.modelExchange if spec.interface == "me" else md.coSimulation
+        why = binary_problem(spec.fmu, part.modelIdentifier, v3)
+        if why:
+            raise ScenarioError(file, spec.line, f"component {spec.name!r}: {spec.fmu} {why}")
         if v3:
             vars_, by_vr = _vars3(spec, md)
         else:
@@ -445,6 +487,16 @@ def resolve(sc: Scenario) -> Plan:
                 if p.unit:
                     _factor_units(file, p.line, rec.unit, p.unit, rec.label)
     plan = Plan(sc, comps, links, events, record, expect_signals)
+    plan.notes = list(sc.notes)
+    assumed = plan.assumed_none()
+    if assumed:
+        comps_ = sorted({a.split(".", 1)[0] for a in assumed})
+        plan.notes.append(
+            f"{file}: solver.cs_feedthrough: assume_none: {', '.join(assumed[:4])}"
+            + (f" and {len(assumed) - 4} more" if len(assumed) > 4 else "")
+            + " declare no dependencies and are taken to have no direct feedthrough: "
+            f"{', '.join(comps_)} exchange them as Jacobi (sampled before the inputs of the "
+            "instant are set)")
     check_loops(plan)
     from .adaptive import check_adaptive
     why = check_adaptive(plan)

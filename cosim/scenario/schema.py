@@ -22,6 +22,7 @@ from .yamlnodes import MDict, MList, load_yaml
 INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "cs",
               "auto": "auto"}    # auto: model exchange if the FMU has it, else co-simulation
 LOOP_JACOBIANS = ("auto", "differences")
+CS_FEEDTHROUGH = ("declared", "assume_none")   # solver.cs_feedthrough (see Solver)
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
@@ -142,6 +143,10 @@ class Solver:
     # the loop Jacobian: "auto" takes it from fmi2GetDirectionalDerivative where every
     # member FMU provides it (forward differences otherwise), "differences" always differences
     loop_jacobian: str = "auto"
+    # a CS output whose ModelStructure declares no dependencies: "declared" takes the
+    # standard's reading (it depends on every input), "assume_none" takes it to depend on
+    # none (sampled before the inputs of the instant are set: Jacobi, as fmpy and libcosim)
+    cs_feedthrough: str = "declared"
 
 
 @dataclass
@@ -167,6 +172,9 @@ class Scenario:
     ending: str | None = None       # None: the run must reach stop_time (see ENDINGS)
     gym: "GymSpec | None" = None    # the scenario as a Gymnasium environment (cosim.gym)
     adaptive: "Adaptive | None" = None   # error-controlled communication steps (opt-in)
+    # how co-simulation components are coupled at a communication point (see ORDERS)
+    order: str = "gauss-seidel"
+    notes: list = field(default_factory=list)   # how the file was read (an SSP's renames)
 
 
 @dataclass
@@ -208,7 +216,8 @@ TOP_KEYS = {
     "plots": "figure panels", "expect": "the paper's claims, checked",
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
     "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
-    "communication": "how co-simulation steps are chosen: {adaptive: {tol, min_step, max_step}}",
+    "communication": "how co-simulation components are coupled and stepped: {order: "
+                     "gauss-seidel|jacobi, adaptive: {tol, min_step, max_step}}",
     "system": "an SSP archive (.ssp) whose components, bindings and connections this runs",
 }
 
@@ -439,14 +448,34 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
-                    _communication(c, doc.get("communication"), L("communication"), step, rstep))
+                    _communication(c, doc.get("communication"), L("communication"), step, rstep),
+                    _order(c, doc.get("communication"), L("communication")))
+
+
+# The coupling of co-simulation components at a communication point. gauss-seidel: in
+# dependency order, a CS output is sampled after the inputs of that instant were set (a
+# feedthrough output sees them); jacobi: every CS output is sampled before any input of the
+# instant is set (as fmpy and libcosim step a system), so no CS output sees them.
+ORDERS = ("gauss-seidel", "jacobi")
+
+
+def _order(c, v, line):
+    if not isinstance(v, dict) or "order" not in v:
+        return "gauss-seidel"
+    o = v["order"]
+    if o not in ORDERS:
+        c.fail(v.line_of("order"), f"communication.order must be one of {', '.join(ORDERS)}, "
+               f"got {str(o)[:40]!r}")
+    return o
 
 
 def _communication(c, v, line, step, rstep):
     if v is None:
         return None
     v = c.mapping(v, line, "communication")
-    c.keys(v, ("adaptive",), "communication", required=("adaptive",))
+    c.keys(v, ("adaptive", "order"), "communication")
+    if "adaptive" not in v:
+        return None
     a = c.mapping(v["adaptive"], v.line_of("adaptive"), "communication.adaptive")
     c.keys(a, ("tol", "min_step", "max_step"), "communication.adaptive", required=("tol",))
     tol = c.number(a["tol"], a.line_of("tol"), "communication.adaptive.tol", positive=True)
@@ -579,7 +608,11 @@ def _solver(c, v, line):
     if v is None:
         return Solver(line=line)
     v = c.mapping(v, line, "solver")
-    c.keys(v, ("method", "rtol", "atol", "max_step", "loops"), "solver")
+    c.keys(v, ("method", "rtol", "atol", "max_step", "loops", "cs_feedthrough"), "solver")
+    cs_ft = v.get("cs_feedthrough", "declared")
+    if cs_ft not in CS_FEEDTHROUGH:
+        c.fail(v.line_of("cs_feedthrough"), "solver.cs_feedthrough must be one of "
+               f"{', '.join(CS_FEEDTHROUGH)}, got {str(cs_ft)[:40]!r}")
     m = v.get("method", "cvode-bdf")
     if m not in SOLVERS:
         c.fail(v.line_of("method"), f"solver method {m!r} unknown" + did_you_mean(m, SOLVERS))
@@ -609,7 +642,7 @@ def _solver(c, v, line):
             if loop_jac not in LOOP_JACOBIANS:
                 c.fail(lp.line_of("jacobian"), f"solver.loops.jacobian must be one of "
                        f"{', '.join(LOOP_JACOBIANS)}, got {str(loop_jac)[:40]!r}")
-    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac)
+    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac, cs_ft)
 
 
 _SIGNAL_KINDS = {

@@ -19,11 +19,13 @@ HERE = Path(__file__).resolve().parent / "c"
 OUT = Path(__file__).resolve().parents[2] / "build" / "test-fmus"
 
 
-def build_c_fmu(name: str) -> Path:
-    src, xml = HERE / f"{name}.c", HERE / f"{name}.xml"
+def build_c_fmu(name: str, variant: str | None = None) -> Path:
+    """`variant`: another model description for the same C (c/<variant>.xml), packed as
+    build/test-fmus/<variant>.fmu (e.g. one that declares no output dependencies)."""
+    src, xml = HERE / f"{name}.c", HERE / f"{variant or name}.xml"
     digest = hashlib.sha256(src.read_bytes() + xml.read_bytes()).hexdigest()[:16]
-    fmu = OUT / f"{name}.fmu"
-    stamp = OUT / f"{name}.fmu.src"
+    fmu = OUT / f"{variant or name}.fmu"
+    stamp = OUT / f"{variant or name}.fmu.src"
     if fmu.is_file() and stamp.is_file() and stamp.read_text() == digest:
         return fmu
     OUT.mkdir(parents=True, exist_ok=True)
