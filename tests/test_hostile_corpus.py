@@ -180,7 +180,7 @@ def test_specific_outcomes(results):
     assert "at most 2 GB" in results["limit_memory.yaml"]["err"]
     head = (results["csv_comma_header.yaml"]["dir"] / "results" / "csv_comma_header" /
             "csv_comma_header.csv").read_text().splitlines()[0]
-    assert '"ctrl.K[1,2][N/(m.s)]"' in head
+    assert '"ctrl.K[1,2] [N/(m.s)]"' in head
     assert "differs from the file name" in results["name_differs.yaml"]["err"]
     assert "unknown" in results["expect_ref_unknown.yaml"]["err"] or \
         "neither a signal" in results["expect_ref_unknown.yaml"]["err"]
