@@ -59,7 +59,7 @@ CASES = [
     ("size mismatch", ("{step: {at: 0.5, after: 10}", "{constant: [1, 2]"), 12, ["has 2 values", "has 1 inputs"]),
     ("unknown interface", ("plant: {fmu: {lag}}", "plant: {fmu: {lag}, interface: me2}"), 5, ["model-exchange or co-simulation"]),
     ("unknown unit", ("unit: deg}", "unit: degree_f}"), 8, ["unknown unit"]),
-    ("missing required key", ("stop_time: 1\n", ""), 1, ["needs 'stop_time'"]),
+    ("missing required key", ("name: ok\n", ""), 1, ["needs 'name'"]),
     ("start value of a calculated output", ("plant: {fmu: {lag}}", 'plant: {fmu: {lag}, start: {"x[1]": 1}}'), 5, ["cannot be given a start value", "calculated"]),
     ("expect window after stop_time", ("below: 5,", "below: 5, window: [0, 3],"), 16, ["after stop_time"]),
     ("expectation neither claim nor fit", (', claim: "bounded"', ""), 16, ["claim:", "fit:"]),

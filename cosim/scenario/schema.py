@@ -386,7 +386,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     if "system" in doc:         # an SSP archive's components and connections (cosim.ssp)
         from ..ssp.importer import merge_system
         doc = merge_system(doc, file, base)
-    c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
+    c.keys(doc, TOP_KEYS, "the scenario", required=("name", "components"))
+    if "stop_time" not in doc:
+        _default_stop(c, doc, base)
     L = doc.line_of
     name = c.string(doc["name"], L("name"), "name")
     bad = name_problem(name)
@@ -467,6 +469,25 @@ def _order(c, v, line):
         c.fail(v.line_of("order"), f"communication.order must be one of {', '.join(ORDERS)}, "
                f"got {str(o)[:40]!r}")
     return o
+
+
+def _default_stop(c, doc, base):
+    """stop_time from the FMUs' DefaultExperiment, when the scenario gives none (read from
+    their modelDescription.xml, cosim/scenario/experiment.py)."""
+    from .experiment import default_stop
+    comps = doc["components"]
+    fmus = {}
+    if isinstance(comps, dict):
+        for name, spec in comps.items():
+            text = spec.get("fmu") if isinstance(spec, dict) else spec
+            if isinstance(text, str) and text.strip():
+                fmus[str(name)] = _fmu_path(text, base)
+    t1, why = default_stop(fmus)
+    if t1 is None or not t1 > 0:
+        c.fail(doc.line_of("components"), "give stop_time: " + (why or f"the FMUs' "
+               f"DefaultExperiment stopTime is {t1:g} s") + " (stop_time: end of the run, s)")
+    doc["stop_time"] = t1
+    doc.lines["stop_time"] = doc.line_of("components")
 
 
 def _communication(c, v, line, step, rstep):
