@@ -150,8 +150,8 @@ def test_a_scenario_runs_an_archive_as_its_system_and_adds_to_it(tmp_path):
      None),
     (('<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>',
       '<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">'
-      '<ssc:LinearTransformation factor="2"/></ssd:Connection>'),
-     "a LinearTransformation (factor 2, offset 0) is not supported"),
+      '<ssc:LinearTransformation factor="two"/></ssd:Connection>'),
+     "LinearTransformation factor 'two' is not a finite number"),
     (('source="resources/affine.fmu">\n        <ssd:Connectors>', 'source="resources/none.fmu">\n        <ssd:Connectors>'),
      "source 'resources/none.fmu' is not a file in the archive"),
     (('version="2.0" name="chain"', 'version="3.1" name="chain"'), "SSP version '3.1'"),

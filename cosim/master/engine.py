@@ -242,7 +242,7 @@ class Master:
                 spec = ("set", a.comp, vrs, [
                     self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
                     else self.sig_slots[ln.signal][0] + ln.index for ln in lns],
-                    [ln.gain for ln in lns])
+                    [ln.gain for ln in lns], [ln.offset for ln in lns])
             out.append({"fn": fn, "kind": a.kind, "comp": a.comp, "iface": comp.interface,
                         "discrete": discrete, "cs_get": a.kind == "get" and comp.interface == "cs",
                         "keys": keys, "spec": spec})
@@ -376,9 +376,15 @@ class Master:
         idx = np.array([self.slot[(ln.src_comp, ln.src_key)] if ln.signal is None
                         else self.sig_slots[ln.signal][0] + ln.index for ln in lns])
         gains = np.array([ln.gain for ln in lns])
+        offsets = np.array([ln.offset for ln in lns])
         buf = np.zeros(len(vrs))
         write = comp.typed_writer(type_, vrs, buf)
-        if np.all(gains == 1.0):
+        if np.any(offsets != 0.0):      # an SSP LinearTransformation: gain * v + offset
+            def op_fn(idx=idx, buf=buf, gains=gains, offsets=offsets, write=write):
+                np.multiply(V[idx], gains, out=buf)
+                buf += offsets
+                write()
+        elif np.all(gains == 1.0):
             def op_fn(idx=idx, buf=buf, write=write):
                 V.take(idx, out=buf)
                 write()

@@ -155,6 +155,7 @@ typedef struct KOp_ {
     i64 *pick;
     double **shp, **flat_sh;
     double *call;
+    double *offset;         /* set: added after the gain (NULL: none, v * gain exactly) */
 } KOp;
 
 enum { S_PWC = 1, S_HOLD, S_LINEAR, S_SQUARE, S_RAMP, S_SINE };
@@ -370,6 +371,7 @@ static int run_op(KPlan *p, KOp *o) {
         } else {
             for (j = 0; j < o->n; j++) {
                 double v = p->V[o->idx[j]] * o->gain[j];
+                if (o->offset) v = v + o->offset[j];
                 if (o->shp[j]) *o->shp[j] = v;
                 else o->call[o->pick[j]] = v;
             }
@@ -383,6 +385,8 @@ static int run_op(KPlan *p, KOp *o) {
         if (s > 1) return fail(p, o->comp, W_GETREAL, s);
     } else {
         for (j = 0; j < o->n; j++) o->buf[j] = p->V[o->idx[j]] * o->gain[j];
+        if (o->offset)          /* an SSP LinearTransformation's offset (NULL: none) */
+            for (j = 0; j < o->n; j++) o->buf[j] = o->buf[j] + o->offset[j];
         s = set_real(c, o->vrs, (size_t)o->nvr, (size_t)o->n, o->buf);
         if (s > 1) return fail(p, o->comp, W_SETREAL, s);
     }

@@ -172,7 +172,7 @@ KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _U
                     (n, _I64P) for n in ("dd_comp", "dd_col", "dd_off", "dd_cnt", "dd_rows")] + [
                     ("dd_known", _UP), ("dd_unk", _UP), ("dd_gain", _DP), ("dd_buf", _DP),
                     ("ntot", c_int64), ("pick", _I64P), ("shp", POINTER(_DP)),
-                    ("flat_sh", POINTER(_DP)), ("call", _DP)]
+                    ("flat_sh", POINTER(_DP)), ("call", _DP), ("offset", _DP)]
 
 
 class KSig(Structure):
@@ -395,6 +395,8 @@ class Kernel:
         else:
             op.idx = self._arr(c_int64, spec[3])
             op.gain = self._arr(c_double, spec[4])
+            if any(x != 0.0 for x in spec[5]):      # NULL otherwise: v * gain, bit for bit
+                op.offset = self._arr(c_double, spec[5])
             op.buf = self._arr(c_double, [0.0] * len(vrs))
         return op
 

@@ -88,6 +88,7 @@ class Link:
     dst_type: str = "Real"
     conversion: str = ""
     dst_discrete: bool = False    # a discrete input of an ME component: set in event mode only
+    offset: float = 0.0           # added after the gain (an SSP LinearTransformation's offset)
 
     @property
     def src_key(self):
@@ -388,8 +389,16 @@ def resolve(sc: Scenario) -> Plan:
                 if s.comp == d.comp:
                     pass  # a component feeding itself is legal if not direct feedthrough
                 conv = _conversion(file, con, s, d)
-                gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}") \
-                    if s.type == d.type == "Real" else 1.0
+                if con.factor is not None:
+                    # an explicit transformation replaces the unit conversion (it is one)
+                    if not s.type == d.type == "Real":
+                        raise ScenarioError(file, con.line, f"{con.text!r}: factor and offset "
+                                            f"apply to Real variables; {s.comp}.{s.name} is "
+                                            f"{s.type}, {d.comp}.{d.name} {d.type}")
+                    gain = con.factor
+                else:
+                    gain = _factor(file, con.line, s.unit, d, f"{s.comp}.{s.name}") \
+                        if s.type == d.type == "Real" else 1.0
                 me_disc = d.discrete and comps[d.comp].interface == "me"
                 if me_disc and comps[s.comp].interface == "me" and not s.discrete:
                     raise ScenarioError(file, con.line, f"{d.comp}.{d.name} is a discrete "
@@ -397,7 +406,7 @@ def resolve(sc: Scenario) -> Plan:
                                         "continuous; feed it a discrete output or a "
                                         "co-simulation output (held between steps)")
                 links.append(Link(s.comp, s.vr, None, 0, d.comp, d.vr, gain, con.line,
-                                  con.text, s.type, d.type, conv, me_disc))
+                                  con.text, s.type, d.type, conv, me_disc, con.offset))
         for ln in links[-len(dsts):]:
             key = (ln.dst_comp, ln.dst_key)
             if key in fed:

@@ -72,6 +72,10 @@ class ConnectionSpec:
     dst: Ref
     line: int
     text: str
+    # {connect: "a.y -> b.u", factor: f, offset: o}: b.u = f a.y + o in the FMU variables'
+    # own units, exactly (no unit conversion of the master's); None: a plain connection
+    factor: float | None = None
+    offset: float = 0.0
 
 
 @dataclass
@@ -386,6 +390,7 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     if "system" in doc:         # an SSP archive's components and connections (cosim.ssp)
         from ..ssp.importer import merge_system
         doc = merge_system(doc, file, base)
+    notes = list(getattr(doc, "notes", []))
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "components"))
     if "stop_time" not in doc:
         _default_stop(c, doc, base)
@@ -451,7 +456,7 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
                     _communication(c, doc.get("communication"), L("communication"), step, rstep),
-                    _order(c, doc.get("communication"), L("communication")))
+                    _order(c, doc.get("communication"), L("communication")), notes)
 
 
 # The coupling of co-simulation components at a communication point. gauss-seidel: in
@@ -854,15 +859,22 @@ def _connections(c, v, line):
     out = []
     for i, item in enumerate(v):
         ln = v.line_of(i)
+        factor, offset = None, 0.0
+        if isinstance(item, dict):       # a linear transformation: {connect, factor, offset}
+            c.keys(item, ("connect", "factor", "offset"), "a connection", required=("connect",))
+            factor = c.number(item.get("factor", 1.0), item.line_of("factor"), "connection factor")
+            offset = c.number(item.get("offset", 0.0), item.line_of("offset"), "connection offset")
+            item = item["connect"]
         if not isinstance(item, str):
-            c.fail(ln, f"connection must be a string 'src -> dst', got {kind_of(item)}")
+            c.fail(ln, f"connection must be a string 'src -> dst' (or {{connect: 'src -> dst', "
+                   f"factor: f, offset: o}}), got {kind_of(item)}")
         try:
             a, b = split_connection(item)
         except NameSyntaxError as e:
             c.fail(ln, f"connection {e}")
         src = c.ref(a, ln, "connection source")
         dst = c.ref(b, ln, "connection destination")
-        out.append(ConnectionSpec(src, dst, ln, item.strip()))
+        out.append(ConnectionSpec(src, dst, ln, item.strip(), factor, offset))
     return out
 
 

@@ -2,14 +2,21 @@
 
     system = read_ssp("system.ssp")      # SspSystem: components, connections, experiment
 
-What is read: the top-level System's Components (FMUs; their files are unpacked once into a
-cache folder keyed by the archive's bytes), Connections (with a LinearTransformation's factor
-and offset), ParameterBindings of Components and of the System (inline ssv:ParameterValues
-or an .ssv file in the archive; values with units, a `prefix`), and the DefaultExperiment.
+What is read: the top-level System's Components (FMUs; only the files the SSD references
+are unpacked, once, into a cache folder keyed by the archive's bytes, each checked: not
+encrypted, CRC-32 whole, at most 1 GB and 1000x its compressed size), Connections (a
+LinearTransformation's factor and offset applied exactly, see _connection), ParameterBindings
+of Components and of the System (inline ssv:ParameterValues or an .ssv file in the archive;
+values with units, a `prefix`), and the DefaultExperiment (start, stop, and the step of an
+annotation: OSP's baseStepSize or a stepSize; the run's step is that, else the FMUs'
+smallest stepSize, never longer than the run). Component names that are not identifiers
+('DP Controller') become identifiers ('DP_Controller'), each said in one note.
 What SSP cannot express (signals, timed events, expectations) stays in a scenario that names
 the archive as its `system:`. What this reader does not take is refused in one line naming
 the element and its line: nested Systems, SignalDictionaries, non-FMU components, parameter
-mappings, a connection to the System's own connectors, a value of an unknown type.
+mappings, a connection to the System's own connectors, a value of an unknown type, a
+mapping transformation on a connection, a number that is not a finite one, a component
+name given twice, a damaged archive. Nothing is read with a changed number.
 
 The SSD is parsed with lxml (line numbers for messages); an SSP 1.0 file is first validated
 against the standard's schema with fmpy's validator.
@@ -33,11 +40,12 @@ from ..scenario.varnames import NameSyntaxError, split_name
 
 @dataclass
 class SspComponent:
-    name: str
+    name: str           # as the scenario names it (an identifier; see _legal_names)
     fmu: Path
     line: int
     values: dict = field(default_factory=dict)   # variable -> (value, unit or None)
     units: dict = field(default_factory=dict)    # connector -> its declared unit
+    ssd_name: str = ""  # as the archive names it ('DP Controller')
 
 
 @dataclass
@@ -58,6 +66,8 @@ class SspSystem:
     connections: list
     start_time: float | None
     stop_time: float | None
+    step: float | None = None       # OSP baseStepSize or an SSP 2.0 annotation's stepSize
+    notes: list = field(default_factory=list)    # what was changed to read it, one line each
 
 
 def _cache_root() -> Path:
@@ -66,22 +76,63 @@ def _cache_root() -> Path:
         else Path.home() / ".cache" / "cosim" / "ssp"
 
 
-def _unpack(path: Path, file: str) -> Path:
-    """The archive unpacked once (by content hash): FMUs get stable paths."""
+# Caps on what an archive may unpack: an FMU is at most a few hundred MB; a member that
+# inflates more than MAX_RATIO times (over 1 MB) is a zip bomb, not an FMU.
+MAX_MEMBER = 1 << 30
+MAX_TOTAL = 2 << 30
+MAX_RATIO = 1000
+
+
+def _members(z: zipfile.ZipFile, file: str, names) -> list:
+    """The ZipInfo of each referenced member, checked: present, not encrypted, inside the
+    archive, within the size caps."""
+    infos, total = [], 0
+    for n in sorted(set(names)):
+        try:
+            info = z.getinfo(n)
+        except KeyError:
+            continue                # reported where it is referenced (with its line)
+        if info.flag_bits & 0x1:
+            raise ScenarioError(file, 0, f"archive entry {n!r} is encrypted; an SSP archive "
+                                "is read without a password")
+        target = os.path.normpath(n)
+        if target.startswith(("..", "/")) or os.path.isabs(target):
+            raise ScenarioError(file, 0, f"archive entry {n!r} points outside the archive; "
+                                "refused")
+        if info.file_size > MAX_MEMBER or (info.file_size > 1 << 20 and info.file_size >
+                                           MAX_RATIO * max(info.compress_size, 1)):
+            raise ScenarioError(file, 0, f"archive entry {n!r} inflates to "
+                                f"{info.file_size / 2**20:.0f} MB from "
+                                f"{info.compress_size / 2**20:.1f} MB; refused (at most "
+                                f"{MAX_MEMBER >> 20} MB, {MAX_RATIO}x)")
+        total += info.file_size
+        infos.append(info)
+    if total > MAX_TOTAL:
+        raise ScenarioError(file, 0, f"the referenced files inflate to {total / 2**30:.1f} GB; "
+                            f"refused (at most {MAX_TOTAL >> 30} GB)")
+    return infos
+
+
+def _unpack(path: Path, file: str, names) -> Path:
+    """The archive's referenced files (the SSD's component and parameter sources) unpacked
+    once, by content hash, so that FMUs get stable paths; nothing else is extracted."""
     data = path.read_bytes()
-    root = _cache_root() / hashlib.sha256(data).hexdigest()[:16]
+    h = hashlib.sha256(data)
+    h.update("\0".join(sorted(set(names))).encode())
+    root = _cache_root() / h.hexdigest()[:16]
     if (root / ".complete").is_file():
         return root
     root.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root.parent, prefix=".unpack-"))
     try:
         with zipfile.ZipFile(path) as z:
-            for info in z.infolist():
-                target = (tmp / info.filename).resolve()
-                if not str(target).startswith(str(tmp.resolve()) + os.sep):
-                    raise ScenarioError(file, 0, f"archive entry {info.filename!r} points "
-                                        "outside the archive; refused")
-            z.extractall(tmp)
+            for info in _members(z, file, names):
+                try:
+                    z.extract(info, tmp)        # verifies the CRC-32 as it reads
+                except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError,
+                        NotImplementedError) as e:
+                    raise ScenarioError(file, 0, f"archive entry {info.filename!r} is "
+                                        f"damaged ({e}); the archive cannot be read") from None
         (tmp / ".complete").write_text("")
         try:
             os.replace(tmp, root)
@@ -91,6 +142,16 @@ def _unpack(path: Path, file: str) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return root
+
+
+def _referenced(root) -> list[str]:
+    """The archive members the SSD names: Components' and ParameterBindings' sources."""
+    out = []
+    for el in root.iter():
+        if isinstance(el.tag, str) and _local(el) in ("Component", "ParameterBinding") \
+                and el.get("source"):
+            out.append(os.path.normpath(el.get("source")).replace(os.sep, "/"))
+    return out
 
 
 def _local(el) -> str:
@@ -114,10 +175,14 @@ def read_ssp(path) -> SspSystem:
     if not zipfile.is_zipfile(path):
         raise ScenarioError(file, 0, "not an SSP archive (an SSP file is a zip holding "
                             "SystemStructure.ssd)")
-    with zipfile.ZipFile(path) as z:
-        if "SystemStructure.ssd" not in z.namelist():
-            raise ScenarioError(file, 0, "the archive has no SystemStructure.ssd at its top")
-        raw = z.read("SystemStructure.ssd")
+    try:
+        with zipfile.ZipFile(path) as z:
+            if "SystemStructure.ssd" not in z.namelist():
+                raise ScenarioError(file, 0, "the archive has no SystemStructure.ssd at its top")
+            _members(z, file, ["SystemStructure.ssd"])
+            raw = z.read("SystemStructure.ssd")
+    except (zipfile.BadZipFile, EOFError, NotImplementedError, OSError) as e:
+        raise ScenarioError(file, 0, f"the archive is damaged ({e}); it cannot be read") from None
     ssd = f"{file}:SystemStructure.ssd"
     try:
         root = etree.fromstring(raw, etree.XMLParser(resolve_entities=False, no_network=True))
@@ -132,7 +197,7 @@ def read_ssp(path) -> SspSystem:
                             "read")
     if version == "1.0":
         _validate_1_0(root, ssd)
-    unpacked = _unpack(path, file)
+    unpacked = _unpack(path, file, _referenced(root))
     system = _kid(root, "System")
     if system is None:
         raise ScenarioError(ssd, root.sourceline, "no <System> element")
@@ -141,9 +206,10 @@ def read_ssp(path) -> SspSystem:
                             "connect the components directly")
     comps = {}
     elements = _kid(system, "Elements")
-    for el in (list(elements) if elements is not None else []):
-        if not isinstance(el.tag, str):
-            continue
+    els = [el for el in (list(elements) if elements is not None else [])
+           if isinstance(el.tag, str)]
+    legal, notes = _legal_names([el for el in els if _local(el) == "Component"], ssd)
+    for el in els:
         kind = _local(el)
         if kind == "System":
             raise ScenarioError(ssd, el.sourceline, f"nested System {el.get('name')!r} is "
@@ -156,15 +222,12 @@ def read_ssp(path) -> SspSystem:
         if typ != "application/x-fmu-sharedlibrary":
             raise ScenarioError(ssd, el.sourceline, f"component {name!r} is of type {typ!r}; "
                                 "only FMUs (application/x-fmu-sharedlibrary) are run")
-        if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
-            raise ScenarioError(ssd, el.sourceline, f"component name {name!r}: the scenario "
-                                "needs identifiers (letters, digits, _)")
         src = el.get("source", "")
         fmu = (unpacked / src).resolve()
         if not src or not str(fmu).startswith(str(unpacked.resolve())) or not fmu.is_file():
             raise ScenarioError(ssd, el.sourceline, f"component {name!r}: source {src!r} is "
                                 "not a file in the archive")
-        comp = SspComponent(name, fmu, el.sourceline)
+        comp = SspComponent(legal[name], fmu, el.sourceline, ssd_name=name)
         cons = _kid(el, "Connectors")
         for cn in (_kids(cons, "Connector") if cons is not None else []):
             typ_el = next((x for x in cn if isinstance(x.tag, str)), None)
@@ -174,17 +237,14 @@ def read_ssp(path) -> SspSystem:
                         is not None else el, "ParameterBinding"):
             for k, v in _binding(pb, z_path=path, unpacked=unpacked, file=ssd).items():
                 comp.values[k] = v
-        comps[name] = comp
+        comps[legal[name]] = comp
     if not comps:
         raise ScenarioError(ssd, system.sourceline, "the System has no Components")
     # System-level bindings: names "component.variable"
     spb = _kid(system, "ParameterBindings")
     for pb in (_kids(spb, "ParameterBinding") if spb is not None else []):
         for k, v in _binding(pb, z_path=path, unpacked=unpacked, file=ssd).items():
-            try:
-                cname, var = split_name(k)        # the first dot (scenario/varnames.py)
-            except NameSyntaxError:
-                cname, var = k, None
+            cname, var = _system_binding(k, legal)
             if cname not in comps or not var:
                 raise ScenarioError(ssd, pb.sourceline, f"system parameter {k!r} names no "
                                     "component (write component.variable)")
@@ -197,20 +257,98 @@ def read_ssp(path) -> SspSystem:
             raise ScenarioError(ssd, c.sourceline, "a connection to the System's own "
                                 "connectors is not supported (connect component to component)")
         for e in (a, b):
-            if e not in comps:
+            if e not in legal:
                 raise ScenarioError(ssd, c.sourceline, f"connection names no component "
                                     f"{e!r}")
-        factor, offset = 1.0, 0.0
+        factor, offset = None, 0.0
         lt = _kid(c, "LinearTransformation")
         if lt is not None:
-            factor, offset = float(lt.get("factor", 1)), float(lt.get("offset", 0))
-        conns.append(SspConnection(f"{a}.{c.get('startConnector')}",
-                                   f"{b}.{c.get('endConnector')}", factor, offset,
+            factor = _number(lt.get("factor", "1"), ssd, lt.sourceline, "LinearTransformation factor")
+            offset = _number(lt.get("offset", "0"), ssd, lt.sourceline, "LinearTransformation offset")
+        for k in _kids(c, "Transformation") + [x for x in c if isinstance(x.tag, str) and
+                                                 _local(x) in ("BooleanMappingTransformation",
+                                                               "IntegerMappingTransformation",
+                                                               "EnumerationMappingTransformation")]:
+            raise ScenarioError(ssd, k.sourceline, f"<{_local(k)}> on a connection is not "
+                                "supported (LinearTransformation is)")
+        conns.append(SspConnection(f"{legal[a]}.{c.get('startConnector')}",
+                                   f"{legal[b]}.{c.get('endConnector')}", factor, offset,
                                    c.sourceline))
     de = _kid(root, "DefaultExperiment")
-    t0 = float(de.get("startTime")) if de is not None and de.get("startTime") else None
-    t1 = float(de.get("stopTime")) if de is not None and de.get("stopTime") else None
-    return SspSystem(file, root.get("name") or path.stem, version, comps, conns, t0, t1)
+    t0 = t1 = step = None
+    if de is not None:
+        if de.get("startTime"):
+            t0 = _number(de.get("startTime"), ssd, de.sourceline, "DefaultExperiment startTime")
+        if de.get("stopTime"):
+            t1 = _number(de.get("stopTime"), ssd, de.sourceline, "DefaultExperiment stopTime")
+        step = _annotated_step(de, ssd)
+    return SspSystem(file, root.get("name") or path.stem, version, comps, conns, t0, t1, step,
+                     notes)
+
+
+def _number(text, where, line, what) -> float:
+    """A finite number of the archive, or one line naming the element."""
+    import math
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not math.isfinite(v):
+        raise ScenarioError(where, line, f"{what} {str(text)[:40]!r} is not a finite number")
+    return v
+
+
+def _annotated_step(de, ssd) -> float | None:
+    """The step an archive's DefaultExperiment annotations give: OSP's
+    <osp:FixedStepAlgorithm baseStepSize=.../> or any annotation element's stepSize (as SSP
+    2.0 tools write the experiment's step)."""
+    for el in de.iter():
+        if not isinstance(el.tag, str):
+            continue
+        for key in ("baseStepSize", "stepSize"):
+            if el.get(key) is not None and el is not de:
+                v = _number(el.get(key), ssd, el.sourceline, f"{_local(el)} {key}")
+                if v <= 0:
+                    raise ScenarioError(ssd, el.sourceline, f"{_local(el)} {key} must be "
+                                        f"positive, got {v:g}")
+                return v
+    return None
+
+
+def _legal_names(elements, ssd) -> tuple[dict, list]:
+    """{archive name: scenario name} for the Components: an identifier stays, another
+    ('DP Controller') becomes one ('DP_Controller'), unique, and a note says so."""
+    legal, notes, taken = {}, [], set()
+    for el in elements:
+        name = el.get("name", "")
+        if name in legal:
+            raise ScenarioError(ssd, el.sourceline, f"component name {name!r} appears twice "
+                                "in the System; names must be unique")
+        new = name if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) else \
+            re.sub(r"[^A-Za-z0-9_]", "_", name) or "component"
+        if new[0].isdigit():
+            new = "_" + new
+        base, i = new, 2
+        while new in taken:
+            new, i = f"{base}_{i}", i + 1
+        taken.add(new)
+        legal[name] = new
+        if new != name:
+            notes.append(f"SSP component {name!r} is {new!r} in the scenario (component "
+                         "names are identifiers)")
+    return legal, notes
+
+
+def _system_binding(k: str, legal: dict):
+    """(component, variable) of a System-level binding `component.variable`; the archive's
+    component name may itself hold dots or spaces, so its own names are tried first."""
+    for name in sorted(legal, key=len, reverse=True):
+        if k.startswith(name + "."):
+            return legal[name], k[len(name) + 1:]
+    try:
+        return split_name(k)        # the first dot (scenario/varnames.py)
+    except NameSyntaxError:
+        return k, None
 
 
 def _validate_1_0(root, ssd):
@@ -347,10 +485,9 @@ def merge_system(doc, file: str, base: Path | None):
                 comps[name] = spec
     doc["components"] = _m(comps, line)
     conns, lines = [], []
+    var_units = _variable_units(system)
     for c in system.connections:
-        if c.factor != 1.0 or c.offset != 0.0:
-            _check_unit_factor(system, c)
-        conns.append(f"{c.src} -> {c.dst}")
+        conns.append(_connection(system, c, var_units, line))
         lines.append(line)
     for i, c in enumerate(doc.get("connections") or []):
         conns.append(c)
@@ -365,29 +502,64 @@ def merge_system(doc, file: str, base: Path | None):
         doc["stop_time"] = system.stop_time - (system.start_time or 0.0)
         doc.lines["stop_time"] = line
     if "step" not in doc:
-        h = _default_step(system)
-        doc["step"] = h if h else doc["stop_time"] / 1000.0
+        # the archive's own step, else the FMUs' smallest, never beyond the run's length
+        h = system.step or _default_step(system)
+        stop = doc["stop_time"]
+        if isinstance(stop, (int, float)) and not isinstance(stop, bool) and stop > 0:
+            h = min(h, stop) if h else stop / 1000.0
+        doc["step"] = h if h else 1e-3
         doc.lines["step"] = line
     del doc["system"]
+    doc.notes = [f"{p.name}: {n}" for n in system.notes]
     return doc
 
 
-def _check_unit_factor(system, c):
-    """A LinearTransformation is taken when it is the unit conversion the master makes
-    anyway (an SSP export writes one where units differ); other transformations are refused."""
+def _variable_units(system) -> dict:
+    """{(component, variable): unit} of every component's FMU (its modelDescription.xml)."""
+    from fmpy import read_model_description
+    out = {}
+    for c in system.components.values():
+        try:
+            md = read_model_description(str(c.fmu), validate=False)
+        except Exception:          # an unreadable FMU: the plan says what is wrong with it
+            continue
+        for v in md.modelVariables:
+            dt = getattr(v, "declaredType", None)
+            out[(c.name, v.name)] = v.unit or (getattr(dt, "unit", None) if dt else None) or ""
+    return out
+
+
+def _connection(system, c, var_units, line):
+    """The scenario's connection for one SSP Connection. A plain `src -> dst` when the
+    archive neither transforms the value nor declares connector units that differ (the
+    master converts the FMU variables' units itself); else {connect, factor, offset} with the
+    whole transformation in the FMU variables' units, exactly:
+
+        u_dst = k(dst connector -> dst variable) * (F * k(src variable -> src connector) * y_src + O)
+
+    where F, O are the LinearTransformation's (F = k(src connector -> dst connector) and
+    O = 0 without one) and k(a -> b) is the unit factor (1 when a side has no unit: a
+    dimensionless FMU variable takes its connector's unit). A factor is never dropped."""
     from ..scenario import units
     (a, ac), (b, bc) = (split_name(x) for x in (c.src, c.dst))
     ua, ub = system.components[a].units.get(ac), system.components[b].units.get(bc)
-    try:
-        f = units.factor(ua, ub) if ua and ub else None
-    except units.UnitError:
-        f = None
-    if f is not None and c.offset == 0.0 and abs(f - c.factor) <= 1e-12 * abs(f):
-        return
-    raise ScenarioError(f"{system.file}:SystemStructure.ssd", c.line,
-                        f"connection {c.src} -> {c.dst}: a LinearTransformation (factor "
-                        f"{c.factor:g}, offset {c.offset:g}) is not supported; the master "
-                        "converts declared units by itself")
+    va, vb = var_units.get((a, ac), ""), var_units.get((b, bc), "")
+    ssd = f"{system.file}:SystemStructure.ssd"
+
+    def k(x, y, what):
+        if x in (None, "", "1") or y in (None, "", "1") or x == y:
+            return 1.0          # a side without a unit takes the other's
+        try:
+            return units.factor(x, y)
+        except units.UnitError as e:
+            raise ScenarioError(ssd, c.line, f"connection {c.src} -> {c.dst}: {what} unit "
+                                f"{x!r} does not convert to {y!r} ({e})") from None
+    if c.factor is None and (not ua or not ub or ua == ub):
+        return f"{c.src} -> {c.dst}"
+    F = c.factor if c.factor is not None else k(ua, ub, "connector")
+    gain = k(ub, vb, f"{b}.{bc} connector") * F * k(va, ua, f"{a}.{ac} variable")
+    offset = k(ub, vb, f"{b}.{bc} connector") * c.offset
+    return _m({"connect": f"{c.src} -> {c.dst}", "factor": gain, "offset": offset}, line)
 
 
 def ssp_scenario_doc(path: Path):
