@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import zipfile
 
+import numpy as np
+
 import pytest
 
 from cosim.master import load_plan, run_plan
@@ -61,3 +63,86 @@ def test_no_declared_stop_time_asks_for_it(tmp_path):
     with pytest.raises(ScenarioError, match="give stop_time: no FMU declares a "
                                             "DefaultExperiment stopTime"):
         load_plan(_write(tmp_path, {"a": dst}))
+
+
+SINE_LAG = """
+name: late
+start_time: {t0}
+stop_time: {t1}
+step: 0.01
+components:
+  plant: {{fmu: {lag}, interface: model-exchange}}
+solver: {{rtol: 1.0e-10, atol: 1.0e-12}}
+signals:
+  u: {{sine: {{amplitude: 1, frequency: 0.5}}}}
+connections: [u -> plant.u]
+events:
+  - {{at: {t_ev}, set: {{plant.k: 3.0}}}}
+record: [plant.x]
+"""
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_a_run_from_start_time_against_scipy(tmp_path, engine):
+    """start_time 10: the recorded time starts there, the FMU and the signals see absolute
+    time (a sine of 10.x s), events at absolute times; against scipy's integration of the
+    same lag (y' = (k u - y) / tau, y(10) = y_start) from 10 s."""
+    from scipy.integrate import solve_ivp
+    from fmpy import read_model_description
+    from tests.master_models import build
+    lag = build("lag")
+    p = tmp_path / "late.yaml"
+    p.write_text(SINE_LAG.format(t0=10, t1=12, t_ev=11, lag=lag))
+    plan = load_plan(p)
+    res = run_plan(plan, progress=False, engine=engine)
+    assert res.time[0] == 10.0 and res.time[-1] == pytest.approx(12.0, abs=1e-12)
+    assert len(res.time) == 201
+    md = {v.name: v for v in read_model_description(str(lag)).modelVariables}
+    tau, k0, y0 = (float(md[n].start) for n in ("tau", "k", "y_start"))
+
+    def f(t, x, k):
+        return [(k * np.sin(np.pi * t) - x[0]) / tau]
+    a = solve_ivp(f, (10, 11), [y0], args=(k0,), rtol=1e-12, atol=1e-14, dense_output=True)
+    b = solve_ivp(f, (11, 12), a.y[:, -1], args=(3.0,), rtol=1e-12, atol=1e-14,
+                  dense_output=True)
+    t = res.time
+    want = np.where(t <= 11, a.sol(np.minimum(t, 11))[0], b.sol(np.maximum(t, 11))[0])
+    np.testing.assert_allclose(res.signals["plant.x[1]"], want, atol=1e-7)
+
+
+def test_start_time_errors_are_one_line(tmp_path):
+    from tests.master_models import build
+    p = tmp_path / "late.yaml"
+    p.write_text(SINE_LAG.format(t0=10, t1=12, t_ev=9, lag=build("lag")))
+    with pytest.raises(ScenarioError, match="event at 9 s is before start_time"):
+        load_plan(p)
+    p.write_text(SINE_LAG.format(t0=12, t1=12, t_ev=12, lag=build("lag")))
+    with pytest.raises(ScenarioError, match=r"start_time \(12 s\) must be below stop_time"):
+        load_plan(p)
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_co_simulation_from_start_time(tmp_path, engine):
+    """A CS FMU stepped from 10 s: r_0 integrates a step of 4 m/s at 10.5 s exactly."""
+    p = tmp_path / "late_cs.yaml"
+    p.write_text(f"""
+name: late_cs
+start_time: 10
+stop_time: 11
+step: 0.01
+components:
+  m: {{fmu: {build_c_fmu('modelica_names')}, interface: co-simulation}}
+signals:
+  u: {{step: {{at: 10.5, before: 0, after: 4}}}}
+connections: ["u -> m.'my input'"]
+events:
+  - {{at: 10.25, set: {{m.Spring_Joint.k: 3}}}}
+record: ["m.body.frame_a.r_0[1]", m.HydraulicCylinder1.AChamber.p.e]
+""")
+    res = run_plan(load_plan(p), progress=False, engine=engine)
+    t = res.time
+    assert t[0] == 10.0 and len(t) == 101
+    np.testing.assert_allclose(res.signals["m.body.frame_a.r_0[1]"],
+                               4.0 * np.clip(t - 10.5, 0, None), atol=1e-9)
+    k = res.signals["m.HydraulicCylinder1.AChamber.p.e"]
+    assert np.all(k[t < 10.24] == 2.0) and np.all(k[t > 10.26] == 3.0)

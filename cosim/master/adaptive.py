@@ -34,6 +34,9 @@ def check_adaptive(plan):
     ad = plan.scenario.adaptive
     if ad is None:
         return None
+    if plan.scenario.start_time:
+        return (f"communication.adaptive runs from t = 0; start_time "
+                f"{plan.scenario.start_time:g} s is not supported with it (drop one)")
     if plan.me:
         names = ", ".join(c.name for c in plan.me)
         return (f"communication.adaptive steps co-simulation components only, and "

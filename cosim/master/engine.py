@@ -329,7 +329,7 @@ class Master:
         for s, (a, w) in self.sig_slots.items():
             sig = self.signals[s]
             if isinstance(sig, Constant):
-                self.V[a:a + w] = sig(0.0)
+                self.V[a:a + w] = sig(self.sc.start_time)
             else:
                 self.signals_used.append((sig, a, w))
         # in a right-hand side only the signals feeding model-exchange inputs matter
@@ -641,20 +641,21 @@ class Master:
         for name, cp in self.plan.components.items():
             c = self.comps[name]
             tol = None      # a CS FMU integrates with its own documented default tolerance
-            c.setup(0.0, sc.stop_time, tol)
+            c.setup(sc.start_time, sc.stop_time, tol)
             starts = _with_overrides(cp.start_values, self.overrides.get(name, ()))
             if starts:
                 c.set_values(starts, what="start value: fmi2Set")
         for c in self.comps.values():
             c.enter_init()
-        self._propagate(0.0, self.full_ops)
-        self._propagate(0.0, self.full_ops)   # twice: values settle through CS outputs too
+        t0 = sc.start_time
+        self._propagate(t0, self.full_ops)
+        self._propagate(t0, self.full_ops)   # twice: values settle through CS outputs too
         for c in self.comps.values():
             c.exit_init()
         if self.me:
-            self._event_iteration(0.0, initial=True)
+            self._event_iteration(t0, initial=True)
         else:
-            self._propagate(0.0, self.full_ops)
+            self._propagate(t0, self.full_ops)
 
     def _recorders(self):
         """Readers of the recorded variables, each with its type's accessor. Outputs of ME
@@ -863,7 +864,7 @@ class Master:
         if not self.plan.cs:
             # model exchange only: the solver needs to stop only where samples are recorded
             step, rec_every = rstep, 1
-        grid, rec_k, gl, is_rec = self._grid(step, stop, rec_every)
+        grid, rec_k, gl, is_rec = self._grid(step, stop, rec_every, sc.start_time)
         self.grid, self._rec_k, self._gl = grid, rec_k, gl
         tol_t = 1e-9 * step
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
@@ -883,7 +884,8 @@ class Master:
         breaks = set()
         for ln in plan.links:
             if ln.signal is not None and ln.dst_comp in me_names:
-                breaks.update(b for b in self.signals[ln.signal].breakpoints if 0 < b <= stop)
+                breaks.update(b for b in self.signals[ln.signal].breakpoints
+                              if sc.start_time < b <= stop)
         static_times = sorted(set(sets_at) | breaks)
         if len(static_times) > EVENTS_NOTED and self.progress:
             # an event storm announced before it starts (each one a solver restart)
@@ -903,13 +905,13 @@ class Master:
                 rhs, root, ud = self.kernel.rhs_fn, self.kernel.root_fn, self.kernel.ptr
             else:
                 rhs, root, ud = self._rhs, self._root, None
-            solver = Cvode(n, self.NZ, rhs, root, 0.0, y0, sc.solver.rtol, atol,
+            solver = Cvode(n, self.NZ, rhs, root, sc.start_time, y0, sc.solver.rtol, atol,
                            method, sc.solver.max_step, user_data=ud)
-            self._set_domains(0.0)
-        t = 0.0
-        sets0 = sets_at.pop(0.0, [])
+            self._set_domains(sc.start_time)
+        t = sc.start_time
+        sets0 = sets_at.pop(t, [])
         if sets0:
-            self._handle_time_event(0.0, sets0, solver)
+            self._handle_time_event(t, sets0, solver)
         diverged = failure = None
         last_report = _time.perf_counter()
         k = 0
@@ -937,7 +939,7 @@ class Master:
         try:
             self._solver, self._sets_at, self._static_times = solver, sets_at, static_times
             self._pending_sets, self._tol_t = pending_sets, tol_t
-            self._at = (0, 0.0, 0)
+            self._at = (0, sc.start_time, 0)
             if self.kernel is not None:
                 self.kernel.start(grid, is_rec, self.data, static_times, cs_due, solver,
                                   pending_sets[0][0] if (pending_sets and not me) else math.inf,
@@ -1051,14 +1053,17 @@ class Master:
         return Result(sc.name, times, signals, self.rec_units, self.events,
                       diverged, failure, stats)
 
-    def _grid(self, step, stop, rec_every):
-        """Communication grid, recorded indices, the grid as a list, and whether each point
-        is recorded; the same for every run of this Master (kept: a Session reuses them)."""
-        key = (step, stop, rec_every)
+    def _grid(self, step, stop, rec_every, start=0.0):
+        """Communication grid (start + k step), recorded indices, the grid as a list, and
+        whether each point is recorded; the same for every run of this Master (kept: a
+        Session reuses them). start 0 gives k step exactly, as before start_time existed."""
+        key = (step, stop, rec_every, start)
         cached = getattr(self, "_grid_cache", None)
         if cached is None or cached[0] != key:
-            N = int(math.floor(stop / step + 1e-9))
+            N = int(math.floor((stop - start) / step + 1e-9))
             grid = np.arange(N + 1) * step
+            if start:
+                grid = start + grid
             if stop - grid[-1] > 1e-9 * step:
                 grid = np.append(grid, stop)
             rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]

@@ -656,7 +656,7 @@ class Kernel:
         K.cs_every = int(all(d == 1 for d in cs_due.values()))
         K.has_me = int(bool(m.me))
         K.has_ops = int(bool(m.full_ops or m.signals_used))
-        K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, 0.0, 0, -1, 0
+        K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, float(grid[0]), 0, -1, 0
         K.yield_every = 256     # back in Python now and then: progress lines, Ctrl-C (2^n)
         K.last_yield = 0.0      # (kernel.c: at most every 50 ms)
         K.err_comp, K.cb_err, K.cvflag = -1, 0, 0

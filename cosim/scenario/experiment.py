@@ -1,4 +1,5 @@
-"""The FMUs' own DefaultExperiment, for a scenario that does not give `stop_time`.
+"""The FMUs' own DefaultExperiment, for a scenario that does not give `stop_time` or
+`start_time`.
 
 Read from each component's modelDescription.xml (a zip member; no FMU is loaded). The FMUs
 that declare a stopTime must agree, else the scenario has to say which it wants: there is
@@ -44,3 +45,10 @@ def default_stop(fmus: dict[str, Path]) -> tuple[float | None, str]:
         shown = ", ".join(f"{n} {t:g} s" for n, t in sorted(stops.items()))
         return None, f"the FMUs' DefaultExperiment stopTimes differ ({shown})"
     return next(iter(stops.values())), ""
+
+
+def default_start(fmus: dict[str, Path]) -> float:
+    """The FMUs' common DefaultExperiment startTime (0 when they declare none, differ, or
+    declare a negative one: a run starts at t >= 0)."""
+    starts = {t for t in (declared_times(p)[0] for p in fmus.values()) if t is not None}
+    return starts.pop() if len(starts) == 1 and min(starts) > 0 else 0.0

@@ -179,6 +179,7 @@ class Scenario:
     # how co-simulation components are coupled at a communication point (see ORDERS)
     order: str = "gauss-seidel"
     notes: list = field(default_factory=list)   # how the file was read (an SSP's renames)
+    start_time: float = 0.0     # the run's first instant (recorded time starts there)
 
 
 @dataclass
@@ -213,6 +214,8 @@ TOP_KEYS = {
     "description": "what the experiment shows",
     "paper": "which seed paper, figure and claim it reproduces",
     "stop_time": "end of the run, s", "step": "communication step, s",
+    "start_time": "first instant of the run, s (default: the FMUs' DefaultExperiment "
+                  "startTime, else 0)",
     "record_step": "interval of the recorded samples, s (a multiple of step; default step)",
     "components": "the FMUs", "solver": "integrator for the model-exchange part",
     "signals": "reference/input sources", "connections": "`src -> dst` wiring",
@@ -392,8 +395,8 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
         doc = merge_system(doc, file, base)
     notes = list(getattr(doc, "notes", []))
     c.keys(doc, TOP_KEYS, "the scenario", required=("name", "components"))
-    if "stop_time" not in doc:
-        _default_stop(c, doc, base)
+    if "stop_time" not in doc or "start_time" not in doc:
+        _default_times(c, doc, base)
     L = doc.line_of
     name = c.string(doc["name"], L("name"), "name")
     bad = name_problem(name)
@@ -404,11 +407,18 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
         c.fail(L("name"), f"name {name!r} differs from the file name {stem!r}; they must be "
                "equal (rename one)")
     stop = c.number(doc["stop_time"], L("stop_time"), "stop_time", positive=True)
+    start = c.number(doc.get("start_time", 0.0), L("start_time"), "start_time", nonneg=True)
+    if start >= stop:
+        c.fail(L("start_time") if "start_time" in doc else L("stop_time"),
+               f"start_time ({start:g} s) must be below stop_time ({stop:g} s)")
     step = c.number(doc.get("step", 1e-3), L("step"), "step", positive=True)
-    if stop < step:
-        c.fail(L("stop_time"), f"stop_time ({stop:g} s) is below the step ({step:g} s)")
-    if stop / step > 5e7:
-        c.fail(L("step"), f"step {step:g} s gives {stop/step:.3g} communication points; too many")
+    if stop - start < step * (1 - 1e-12):
+        c.fail(L("stop_time"), f"stop_time ({stop:g} s) is below the step ({step:g} s)"
+               if not start else f"the run from {start:g} s to {stop:g} s is shorter than the "
+               f"step ({step:g} s)")
+    if (stop - start) / step > 5e7:
+        c.fail(L("step"), f"step {step:g} s gives {(stop - start)/step:.3g} communication "
+               "points; too many")
     rstep = step
     if "record_step" in doc:
         rstep = c.number(doc["record_step"], L("record_step"), "record_step", positive=True)
@@ -416,8 +426,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
         if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
             c.fail(L("record_step"), f"record_step ({rstep:g} s) must be a whole multiple of "
                    f"step ({step:g} s)")
-        if rstep > stop:
-            c.fail(L("record_step"), f"record_step ({rstep:g} s) is above stop_time ({stop:g} s)")
+        if rstep > stop - start:
+            c.fail(L("record_step"), f"record_step ({rstep:g} s) is above stop_time ({stop:g} s)"
+                   if not start else f"record_step ({rstep:g} s) is longer than the run")
     comps = _components(c, doc["components"], L("components"), base, step)
     solver = _solver(c, doc.get("solver"), L("solver"))
     signals, sig_lines = _signals(c, doc.get("signals", MDict()), L("signals"), base, stop)
@@ -426,6 +437,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
             c.fail(sig_lines[s], f"signal {s!r} has the name of a component; rename one")
     conns = _connections(c, doc.get("connections", MList()), L("connections"))
     events = _events(c, doc.get("events", MList()), L("events"), stop)
+    for e in events:
+        if e.at < start:
+            c.fail(e.line, f"event at {e.at:g} s is before start_time ({start:g} s)")
     record = _reflist(c, doc.get("record", MList()), L("record"), "record entry")
     plots = _plots(c, doc.get("plots", MList()), L("plots"))
     expect = _expects(c, doc.get("expect", MList()), L("expect"), stop)
@@ -456,7 +470,7 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
                     _communication(c, doc.get("communication"), L("communication"), step, rstep),
-                    _order(c, doc.get("communication"), L("communication")), notes)
+                    _order(c, doc.get("communication"), L("communication")), notes, start)
 
 
 # The coupling of co-simulation components at a communication point. gauss-seidel: in
@@ -476,10 +490,10 @@ def _order(c, v, line):
     return o
 
 
-def _default_stop(c, doc, base):
-    """stop_time from the FMUs' DefaultExperiment, when the scenario gives none (read from
-    their modelDescription.xml, cosim/scenario/experiment.py)."""
-    from .experiment import default_stop
+def _default_times(c, doc, base):
+    """start_time and stop_time from the FMUs' DefaultExperiment, where the scenario gives
+    none (read from their modelDescription.xml, cosim/scenario/experiment.py)."""
+    from .experiment import default_start, default_stop
     comps = doc["components"]
     fmus = {}
     if isinstance(comps, dict):
@@ -487,6 +501,13 @@ def _default_stop(c, doc, base):
             text = spec.get("fmu") if isinstance(spec, dict) else spec
             if isinstance(text, str) and text.strip():
                 fmus[str(name)] = _fmu_path(text, base)
+    if "start_time" not in doc:
+        t0 = default_start(fmus)
+        if t0:
+            doc["start_time"] = t0
+            doc.lines["start_time"] = doc.line_of("components")
+    if "stop_time" in doc:
+        return
     t1, why = default_stop(fmus)
     if t1 is None or not t1 > 0:
         c.fail(doc.line_of("components"), "give stop_time: " + (why or f"the FMUs' "

@@ -499,14 +499,18 @@ def merge_system(doc, file: str, base: Path | None):
         if system.stop_time is None:
             raise ScenarioError(file, line, f"{p.name} has no DefaultExperiment stopTime: "
                                 "give stop_time in the scenario")
-        doc["stop_time"] = system.stop_time - (system.start_time or 0.0)
+        doc["stop_time"] = system.stop_time
         doc.lines["stop_time"] = line
+    if "start_time" not in doc and system.start_time and system.start_time > 0:
+        doc["start_time"] = system.start_time     # the archive's experiment, as it says
+        doc.lines["start_time"] = line
     if "step" not in doc:
         # the archive's own step, else the FMUs' smallest, never beyond the run's length
         h = system.step or _default_step(system)
-        stop = doc["stop_time"]
-        if isinstance(stop, (int, float)) and not isinstance(stop, bool) and stop > 0:
-            h = min(h, stop) if h else stop / 1000.0
+        stop, start = doc["stop_time"], doc.get("start_time", 0.0)
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (stop, start)) \
+                and stop - start > 0:
+            h = min(h, stop - start) if h else (stop - start) / 1000.0
         doc["step"] = h if h else 1e-3
         doc.lines["step"] = line
     del doc["system"]
