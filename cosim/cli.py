@@ -41,7 +41,7 @@ def _path(arg: str) -> Path:
     """A scenario file from a path (ends in .yaml/.yml or holds a /) or a checked name."""
     from .scenario.names import bad_name_error, name_problem
     p = Path(arg)
-    if p.suffix in (".yaml", ".yml", ".ssp"):
+    if p.suffix in (".yaml", ".yml", ".ssp", ".xml"):
         return p
     problem = name_problem(arg) if "/" not in arg else \
         "give a scenario by name or as a path ending in .yaml"
@@ -72,7 +72,7 @@ def cmd_run(args) -> int:
             verdicts.append((arg, "INVALID"))
             continue
         for note in plan.notes:
-            print(f"note: {note}", file=sys.stderr)
+            print(note if note.startswith("warning: ") else f"note: {note}", file=sys.stderr)
         name = plan.scenario.name
         try:
             refuse_old_sweep(args.out, name)   # an old-layout sweep's results/<name>/
@@ -130,7 +130,7 @@ def cmd_check(args) -> int:
         try:
             plan = load_plan(_path(arg))
             for note in plan.notes:
-                print(f"note: {note}", file=sys.stderr)
+                print(note if note.startswith("warning: ") else f"note: {note}", file=sys.stderr)
             print(f"{_path(arg)}: ok")
         except ScenarioError as e:
             print(e, file=sys.stderr)

@@ -361,6 +361,9 @@ def load(path: str | Path) -> Scenario:
     if path.suffix == ".ssp":       # an archive made by any SSP tool, run as it is
         from ..ssp.importer import ssp_scenario_doc
         sc = parse_doc(ssp_scenario_doc(path), file, base=path.parent)
+    elif path.suffix == ".xml":     # libcosim's OspSystemStructure.xml, run as it is
+        from ..ssp.osp import osp_scenario_doc
+        sc = parse_doc(osp_scenario_doc(path), file, base=path.parent)
     else:
         sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
     from .in_sample import refuse_in_sample

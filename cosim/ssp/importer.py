@@ -46,6 +46,7 @@ class SspComponent:
     values: dict = field(default_factory=dict)   # variable -> (value, unit or None)
     units: dict = field(default_factory=dict)    # connector -> its declared unit
     ssd_name: str = ""  # as the archive names it ('DP Controller')
+    step: float | None = None       # its own communication step (an OSP simulator's)
 
 
 @dataclass
@@ -456,17 +457,23 @@ def merge_system(doc, file: str, base: Path | None):
     line = doc.line_of("system")
     text = doc["system"]
     if not isinstance(text, str) or not text.strip():
-        raise ScenarioError(file, line, "system must be the path of an .ssp archive")
+        raise ScenarioError(file, line, "system must be the path of an .ssp archive or an "
+                            "OspSystemStructure.xml")
     p = Path(text)
     if not p.is_absolute() and not p.exists() and base is not None and (base / p).exists():
         p = base / p
-    system = read_ssp(p)
+    if p.suffix.lower() == ".xml":      # libcosim's OspSystemStructure.xml
+        from .osp import read_osp
+        system = read_osp(p)
+    else:
+        system = read_ssp(p)
     comps = {}
     for name, c in system.components.items():
         start = {k: (_m({"value": v, "unit": u}, line) if u else v)
                  for k, (v, u) in c.values.items()}
         comps[name] = _m({"fmu": str(c.fmu), "interface": "co-simulation",
-                          **({"start": _m(start, line)} if start else {})}, line)
+                          **({"start": _m(start, line)} if start else {}),
+                          **({"step": c.step} if c.step else {})}, line)
     own = doc.get("components")
     if own is not None:
         for name, spec in own.items():
@@ -496,25 +503,27 @@ def merge_system(doc, file: str, base: Path | None):
     doc.lines.setdefault("connections", line)
     doc.lines.setdefault("components", line)
     if "stop_time" not in doc:
-        if system.stop_time is None:
+        if system.stop_time is None and system.version != "osp":
             raise ScenarioError(file, line, f"{p.name} has no DefaultExperiment stopTime: "
                                 "give stop_time in the scenario")
-        doc["stop_time"] = system.stop_time
-        doc.lines["stop_time"] = line
+        if system.stop_time is not None:    # an OSP file without EndTime: the FMUs' stop
+            doc["stop_time"] = system.stop_time
+            doc.lines["stop_time"] = line
     if "start_time" not in doc and system.start_time and system.start_time > 0:
         doc["start_time"] = system.start_time     # the archive's experiment, as it says
         doc.lines["start_time"] = line
     if "step" not in doc:
         # the archive's own step, else the FMUs' smallest, never beyond the run's length
         h = system.step or _default_step(system)
-        stop, start = doc["stop_time"], doc.get("start_time", 0.0)
+        stop, start = doc.get("stop_time"), doc.get("start_time", 0.0)
         if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (stop, start)) \
                 and stop - start > 0:
             h = min(h, stop - start) if h else (stop - start) / 1000.0
         doc["step"] = h if h else 1e-3
         doc.lines["step"] = line
     del doc["system"]
-    doc.notes = [f"{p.name}: {n}" for n in system.notes]
+    doc.notes = [f"warning: {p.name}: {n[9:]}" if n.startswith("warning: ") else
+                 f"{p.name}: {n}" for n in system.notes]
     return doc
 
 
