@@ -146,3 +146,26 @@ record: ["m.body.frame_a.r_0[1]", m.HydraulicCylinder1.AChamber.p.e]
                                4.0 * np.clip(t - 10.5, 0, None), atol=1e-9)
     k = res.signals["m.HydraulicCylinder1.AChamber.p.e"]
     assert np.all(k[t < 10.24] == 2.0) and np.all(k[t > 10.26] == 3.0)
+
+
+def test_the_fmus_start_time_is_the_default_and_a_session_starts_there(tmp_path):
+    """DefaultExperiment startTime 5, stopTime 6 and no times in the scenario: the run is
+    5..6 s; a Session pauses first at 5 s."""
+    from cosim.master import Session
+    src = build_c_fmu("modelica_names")
+    dst = tmp_path / "late.fmu"
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(dst, "w") as out:
+        for n in z.namelist():
+            data = z.read(n)
+            if n == "modelDescription.xml":
+                data = data.replace(b'startTime="0" stopTime="1"', b'startTime="5" stopTime="6"')
+            out.writestr(n, data)
+    plan = load_plan(_write(tmp_path, {"a": dst}))
+    assert (plan.scenario.start_time, plan.scenario.stop_time) == (5.0, 6.0)
+    res = run_plan(plan, progress=False)
+    assert res.time[0] == 5.0 and res.time[-1] == pytest.approx(6.0) and len(res.time) == 21
+    with Session(plan) as s:
+        assert s.start() == 5.0
+        s.set("a.'my input'", 1.0)
+        assert s.advance(0.5) == pytest.approx(5.5)
+        assert s.get("a.body.frame_a.r_0[1]") == pytest.approx(0.5, abs=1e-12)
