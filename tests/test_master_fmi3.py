@@ -318,6 +318,9 @@ def _md_only_fmu(path, variables):
 """
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("modelDescription.xml", xml)
+        # a stub library: these FMUs are never loaded (the tests stop at the plan), but a
+        # plan refuses an FMU without a binary for this platform
+        z.writestr("binaries/x86_64-linux/clocked.so", b"")
     return path
 
 

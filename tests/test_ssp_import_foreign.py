@@ -199,3 +199,25 @@ def test_only_what_the_ssd_references_is_extracted(tmp_path, monkeypatch):
         'name="b" source="affine.fmu"', 'name="b" source="docs/bomb.bin"')
     with pytest.raises(ScenarioError, match=r"'docs/bomb.bin' inflates to 300 MB .*refused"):
         load_plan(archive(tmp_path, name="bomb.ssp", extra=bomb, ssd=ssd))
+
+
+def test_a_scenarios_factor_and_offset_round_trip_through_our_export(tmp_path):
+    from cosim.ssp import export_ssp
+    f = build("affine")
+    sc = tmp_path / "lt.yaml"
+    sc.write_text(f"""
+name: lt
+stop_time: 0.1
+step: 0.01
+components:
+  a: {{fmu: {f}, interface: co-simulation, parameters: {{c: 0.75}}}}
+  b: {{fmu: {f}, interface: co-simulation, parameters: {{a: 1}}}}
+connections:
+  - {{connect: a.y -> b.u, factor: 1.3, offset: 50}}
+record: [b.u]
+""")
+    ours = run_scenario(sc, progress=False, analyse=False)
+    assert np.all(ours.signals["b.u"] == 1.3 * 0.75 + 50)
+    path, _ = export_ssp(sc, tmp_path / "out")
+    back = run_scenario(path, progress=False, analyse=False)
+    assert np.all(back.signals["b.u"] == 1.3 * 0.75 + 50)     # (at the archive's step)

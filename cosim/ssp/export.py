@@ -158,8 +158,11 @@ def ssd_text(plan: Plan) -> tuple[str, dict[str, Path], list[str]]:
             c = ET.SubElement(conns, _q("ssd:Connection"), {
                 "startElement": ln.src_comp, "startConnector": names[(ln.src_comp, ln.src_key)],
                 "endElement": ln.dst_comp, "endConnector": names[(ln.dst_comp, ln.dst_key)]})
-            if ln.gain != 1.0:
-                ET.SubElement(c, _q("ssc:LinearTransformation"), {"factor": _num(ln.gain)})
+            if ln.gain != 1.0 or ln.offset != 0.0:
+                lt = {"factor": _num(ln.gain)}
+                if ln.offset != 0.0:        # a scenario's {connect, factor, offset}
+                    lt["offset"] = _num(ln.offset)
+                ET.SubElement(c, _q("ssc:LinearTransformation"), lt)
     if units:
         ud = ET.SubElement(root, _q("ssd:Units"))
         for u in sorted(units):
