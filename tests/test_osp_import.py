@@ -151,3 +151,26 @@ def test_a_scenario_names_an_osp_file_as_its_system(tmp_path):
         """))
     res = run_scenario(sc, progress=False)
     assert res.time[-1] == pytest.approx(0.3) and all(v["holds"] for v in res.verdicts)
+
+
+def test_without_any_end_time_run_asks_for_a_scenario(tmp_path):
+    import zipfile
+    p = _case(tmp_path)
+    fmu = p.parent / "names.fmu"
+    data = {}
+    with zipfile.ZipFile(fmu) as z:
+        for n in z.namelist():
+            data[n] = z.read(n)
+    data["modelDescription.xml"] = data["modelDescription.xml"].replace(b' stopTime="1"', b"")
+    with zipfile.ZipFile(fmu, "w") as z:
+        for n, d in data.items():
+            z.writestr(n, d)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-m", "cosim", "run", str(p), "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True, timeout=120,
+                       env=env)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert err[0] == (f"{p}:0: no EndTime and no FMU declares a DefaultExperiment stopTime: "
+                      "write a scenario with `system: OspSystemStructure.xml` and stop_time "
+                      "(libcosim asks for the end time too)")

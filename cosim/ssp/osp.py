@@ -186,6 +186,14 @@ def osp_scenario_doc(path: Path):
     """`cosim run OspSystemStructure.xml`: the system as a whole scenario."""
     from ..scenario.names import name_problem
     from .importer import _m
+    from ..scenario.experiment import default_stop
+    system = read_osp(path)
+    if system.stop_time is None:
+        stop, why = default_stop({n: c.fmu for n, c in system.components.items()})
+        if stop is None:
+            raise ScenarioError(str(path), 0, f"no EndTime and {why}: write a scenario with "
+                                f"`system: {path.name}` and stop_time (libcosim asks for the "
+                                "end time too)")
     stem = path.parent.name if path.stem == "OspSystemStructure" else path.stem
     name = re.sub(r"[^A-Za-z0-9_]", "_", stem)
     if name_problem(name):
