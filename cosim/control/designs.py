@@ -12,7 +12,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-DESIGN_DIR = Path(__file__).resolve().parents[2] / "controllers" / "designs"
+from ..scenario.errors import ScenarioError
+from ..scenario.yamlnodes import load_yaml
+
+
+def design_dir() -> Path:
+    """controllers/designs/ of the current workspace (cosim/workspace.py)."""
+    from ..workspace import current
+    return current().designs
 
 
 class DesignFileError(ValueError):
@@ -20,11 +27,11 @@ class DesignFileError(ValueError):
 
 
 def design_path(name: str) -> Path:
-    return DESIGN_DIR / f"{name}.yaml"
+    return design_dir() / f"{name}.yaml"
 
 
 def available_designs() -> list[str]:
-    return sorted(p.stem for p in DESIGN_DIR.glob("*.yaml"))
+    return sorted(p.stem for p in design_dir().glob("*.yaml"))
 
 
 def load_design(name: str) -> dict:
@@ -34,12 +41,13 @@ def load_design(name: str) -> dict:
         names = available_designs()
         raise DesignFileError(f"{path}: no such design" + suggest_name(name, names) + f"; available: {', '.join(names) or 'none'} "
                           "(run `make design` to compute them)")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise DesignFileError(f"{path}: not valid YAML ({err})") from None
+    try:        # the scenarios' loader: a mistake is `file:line: message`
+        data = load_yaml(path.read_text(), str(path), empty=True)
+    except ScenarioError as err:
+        raise DesignFileError(str(err)) from None
     if not isinstance(data, dict) or "controller" not in data:
-        raise DesignFileError(f"{path}: expected a mapping with a 'controller' field")
+        raise DesignFileError(f"{path}:{getattr(data, 'line', 1)}: expected a mapping with a "
+                              "'controller' field")
     return data
 
 
@@ -56,20 +64,50 @@ def seen_run(what: str, plant: str, window, start=None, inputs=None, parameters=
             "inputs": plain(inputs), "window": [float(window[0]), float(window[1])]}
 
 
+def with_provenance(system, name: str):
+    """`system`, the controller built from design `name`, carrying that design's provenance
+    (cosim.provenance): its `saw:` runs, the law's parameters as built (the gains a tool may
+    retune) and the sha256 of the design file. Its FMU then tells a claim from a fit in any
+    folder (cosim/scenario/in_sample.py). A design file without `saw:` ran no closed loop
+    (design_all writes `saw: []` for those)."""
+    from cosim import provenance
+    path = design_path(name)
+    data = path.read_bytes()
+    try:
+        design = yaml.safe_load(data)
+    except yaml.YAMLError as err:
+        raise DesignFileError(f"{path}: not valid YAML ({err})") from None
+    saw = design.get("saw") if isinstance(design, dict) else None
+    if saw is not None and not (isinstance(saw, list) and all(isinstance(e, dict) for e in saw)):
+        raise DesignFileError(f"{path}: saw: must be a list of runs (cosim.control.designs."
+                              "seen_run), or [] for a design that ran no closed loop")
+    system.provenance = provenance.record(name, data, saw)   # gains: when the FMU is made
+    return system
+
+
 def require(design: dict, field: str, shape: tuple | None = None) -> np.ndarray | object:
     """A field of a design, as an array of `shape` if given; clear error naming the field."""
     name = design.get("controller", "?")
     if field not in design:
-        raise DesignFileError(f"{design_path(name)}: missing field {field!r}; fields present: "
+        raise DesignFileError(f"{design_path(name)}{_at(design)}: missing field {field!r}; "
+                              "fields present: "
                           f"{', '.join(sorted(design))}")
     value = design[field]
     if shape is None:
         return value
     arr = np.asarray(value, dtype=float)
     if arr.shape != tuple(shape):
-        raise DesignFileError(f"{design_path(name)}: field {field!r} has shape {arr.shape}, "
+        raise DesignFileError(f"{design_path(name)}{_at(design, field)}: field {field!r} has "
+                              f"shape {arr.shape}, "
                           f"expected {tuple(shape)}")
     return arr
+
+
+def _at(design, field=None) -> str:
+    """':<line>' of the field (or the mapping) when the design was read from its file."""
+    if not hasattr(design, "line_of"):
+        return ""
+    return f":{design.line_of(field) if field is not None else design.line}"
 
 
 def to_plain(obj):

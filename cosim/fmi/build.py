@@ -11,7 +11,6 @@ permissions, so the same model gives a byte-identical file.
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import subprocess
 import sys
@@ -21,6 +20,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosim import atomic, provenance
 from cosim.modeling import System
 
 from . import codegen, description
@@ -41,7 +41,8 @@ class BuildError(RuntimeError):
 
 @dataclass
 class Generated:
-    """Every text file of the FMU except the binary, with the GUID filled in."""
+    """Every text file of the FMU except the binary, with the GUID filled in (a controller
+    built from a design also carries resources/provenance.json, cosim.provenance)."""
     guid: str
     files: dict[str, str]  # archive path -> text
 
@@ -91,11 +92,17 @@ def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
     h.update(xml.encode())
     h.update(" ".join(compile_command(system, fmi=fmi)).encode())
+    prov = provenance.of_system(system)
+    prov = provenance.to_json(prov) if prov else None
+    if prov is not None:        # (the modelDescription names its sha256 too)
+        h.update(provenance.RESOURCE.encode() + b"\0" + prov.encode())
     d = h.hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
     files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
     files["modelDescription.xml"] = xml.replace(placeholder, guid)
     files["documentation/index.html"] = description.documentation(system, fmi)
+    if prov is not None:
+        files[provenance.RESOURCE] = prov
     return Generated(guid, files)
 
 
@@ -205,15 +212,8 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
         binary = compile_binary(system, sources, Path(tmp), fmi)
     entries = {k: v.encode() for k, v in gen.files.items()}
     entries[binary_name] = binary
-    fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
-    os.close(fd)
-    try:
-        _zip(Path(tmpname), entries)
-        os.chmod(tmpname, 0o644)
-        os.replace(tmpname, out)
-    finally:
-        if os.path.exists(tmpname):
-            os.unlink(tmpname)
+    with atomic.replacing(out, mode=0o644) as tmpname:
+        _zip(tmpname, entries)
     if verbose:
         print(f"{out}: built in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
     return out

@@ -216,7 +216,7 @@ def _read_md(comp, file):
     if not p.is_file():
         hint = ""
         if p.parent.name == "fmus":
-            hint = f"; build it with `python -m cosim.fmi {p.stem}` or `make fmus`"
+            hint = f"; build it with `cosim fmu {p.stem}` or `make fmus`"
         raise ScenarioError(file, comp.line, f"component {comp.name!r}: FMU file "
                             f"{str(p)!r} not found{hint}")
     try:
@@ -659,9 +659,8 @@ def _typed_signal(file, line, s, elem, d: Var):
 
 
 def _piecewise_constant(s) -> bool:
-    from ..scenario import signals as sig
-    return isinstance(s, (sig.Constant, sig.PiecewiseConstant, sig.Square)) or (
-        isinstance(s, sig.Table) and getattr(s, "hold", False))
+    from ..scenario.signal_kinds import discrete
+    return discrete(s)
 
 
 def _conversion(file, con, s: Var, d: Var) -> str:

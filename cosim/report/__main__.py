@@ -7,18 +7,16 @@ Exit codes: 0 report written; 2 a scenario or figure file is wrong (file:line: m
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
 import sys
 from pathlib import Path
 
-from ..interrupt import Interrupted
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
-from .files import write_atomic
+from ..atomic import replace_folder, write_bytes as write_atomic
 from .headlines import headlines
 from .page import write
 from .runs import load_run
@@ -38,7 +36,7 @@ def versions():
     return out
 
 
-FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 0600)
+FILE_MODE = 0o644      # readable by a web server or a colleague, whatever the umask
 
 
 def _write_text(path: Path, text: str):
@@ -125,7 +123,7 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
     return [n for n in names if n not in have or not list(have[n].glob("*.png"))]
 
 
-def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
+def build(out_root=None, report_dir=None, scenarios_dir=None, run=True,
           only=None, log=print, margins=None, jobs=None) -> Path:
     """margins: compute the coupling margins that are missing or stale (default: when `run`);
     jobs: their worker processes (default: the cores available).
@@ -134,6 +132,11 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     beside it, which then takes its place (two renames; a swap cut short between them is
     put right by the next build). A failure or an interruption leaves the previous report
     as it was, every file of it."""
+    from ..workspace import current
+    ws = current()
+    out_root = ws.results if out_root is None else out_root
+    report_dir = ws.report if report_dir is None else report_dir
+    scenarios_dir = ws.scenarios if scenarios_dir is None else scenarios_dir
     final = Path(report_dir)
     _recover(final)
     stage = final.with_name(f".{final.name}.staging-{os.getpid()}")
@@ -177,12 +180,7 @@ def _old(final: Path) -> Path:
 
 
 def _swap(stage: Path, final: Path) -> None:
-    old = _old(final)
-    shutil.rmtree(old, ignore_errors=True)
-    if final.exists():
-        os.rename(final, old)
-    os.rename(stage, final)
-    shutil.rmtree(old, ignore_errors=True)
+    replace_folder(stage, final, old=_old(final))
 
 
 def _recover(final: Path) -> None:
@@ -198,7 +196,7 @@ def _recover(final: Path) -> None:
         if final.exists():
             shutil.rmtree(old, ignore_errors=True)
         else:
-            os.rename(old, final)
+            replace_folder(old, final)
 
 
 def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jobs) -> Path:
@@ -330,27 +328,25 @@ def _components(f):
         return []
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim.report", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(ap) -> None:
     ap.add_argument("scenarios", nargs="*", help="only these scenarios (default: all)")
-    ap.add_argument("--out", default="results", help="results directory (default results)")
-    ap.add_argument("--report", default="report", help="report directory (default report)")
+    ap.add_argument("--out", default=None, help="results directory (default: the workspace's "
+                    "results/)")
+    ap.add_argument("--report", default=None, help="report directory (default: the "
+                    "workspace's report/)")
     ap.add_argument("--no-run", action="store_true", help="use the results as they are "
                     "(and the stored coupling margins: none is computed)")
     ap.add_argument("--jobs", type=int, default=None,
                     help="processes computing coupling margins (default: the cores available)")
-    args = ap.parse_args(argv)
+    ap.set_defaults(kept="every run and coupling margin finished before is kept (each file "
+                         "written whole), the report pages were not rewritten")
+
+
+def run(args) -> int:
+    """`cosim report`: errors of the files are ScenarioError (exit 2, cosim/cli.py)."""
     try:
         page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None,
                      jobs=args.jobs)
-    except ScenarioError as e:
-        print(e, file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, Interrupted):
-        print("report: interrupted; every run and coupling margin finished before is kept "
-              "(each file written whole), the report pages were not rewritten", file=sys.stderr)
-        return 130
     except OSError as e:        # a full disk, a quota, a report path that is a file
         where = e.filename or args.report
         print(f"report: cannot write {where}: {e.strerror or e}; the previous report in "
@@ -361,5 +357,12 @@ def main(argv=None) -> int:
     return 0
 
 
+def main(argv=None) -> int:
+    """`python -m cosim.report ...` is `cosim report ...`."""
+    from ..cli import main as cli
+    return cli(["report", *(sys.argv[1:] if argv is None else argv)])
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..cli import entry
+    entry(["report", *sys.argv[1:]])

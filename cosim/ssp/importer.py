@@ -34,6 +34,7 @@ from pathlib import Path
 
 from lxml import etree
 
+from .. import atomic
 from ..scenario.errors import ScenarioError
 from ..scenario.varnames import NameSyntaxError, split_name
 
@@ -135,10 +136,7 @@ def _unpack(path: Path, file: str, names) -> Path:
                     raise ScenarioError(file, 0, f"archive entry {info.filename!r} is "
                                         f"damaged ({e}); the archive cannot be read") from None
         (tmp / ".complete").write_text("")
-        try:
-            os.replace(tmp, root)
-        except OSError:             # another process unpacked it first
-            shutil.rmtree(tmp, ignore_errors=True)
+        atomic.place_folder(tmp, root)      # False: another process unpacked it first
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
