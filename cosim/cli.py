@@ -46,7 +46,7 @@ def _path(arg: str) -> Path:
     """A scenario file from a path (ends in .yaml/.yml or holds a /) or a checked name."""
     from .scenario.names import bad_name_error, name_problem
     p = Path(arg)
-    if p.suffix in (".yaml", ".yml", ".ssp"):
+    if p.suffix in (".yaml", ".yml", ".ssp", ".xml"):
         return p
     problem = name_problem(arg) if "/" not in arg else \
         "give a scenario by name or as a path ending in .yaml"
@@ -76,6 +76,8 @@ def cmd_run(args) -> int:
             worst = max(worst, 2)
             verdicts.append((arg, "INVALID"))
             continue
+        for note in plan.notes:
+            print(note if note.startswith("warning: ") else f"note: {note}", file=sys.stderr)
         name = plan.scenario.name
         try:
             refuse_old_sweep(args.out, name)   # an old-layout sweep's results/<name>/
@@ -131,7 +133,9 @@ def cmd_check(args) -> int:
     rc = 0
     for arg in args.scenarios:
         try:
-            load_plan(_path(arg))
+            plan = load_plan(_path(arg))
+            for note in plan.notes:
+                print(note if note.startswith("warning: ") else f"note: {note}", file=sys.stderr)
             print(f"{_path(arg)}: ok")
         except ScenarioError as e:
             print(e, file=sys.stderr)
@@ -219,7 +223,7 @@ def cmd_list_claims(args) -> int:
 
 
 def _load_csv(name, out):
-    from .analysis.results_dir import read_checked
+    from .analysis.results_dir import read_checked, split_header
     from .master.engine import Result
     got = read_checked(out, name)       # ResultsError for a truncated or stale CSV
     if got is None:
@@ -227,7 +231,7 @@ def _load_csv(name, out):
     header, data = got
     sigs, units = {}, {}
     for i, h in enumerate(header[1:], start=1):
-        lab, unit = h[: h.rindex("[")], h[h.rindex("[") + 1:-1]
+        lab, unit = split_header(h)
         sigs[lab], units[lab] = data[:, i], ("" if unit == "1" else unit)
     return Result(name, data[:, 0], sigs, units)
 

@@ -14,6 +14,7 @@ from ..scenario import units
 from ..scenario.errors import did_you_mean
 from ..scenario.signal_kinds import KINDS
 from ..scenario.yamlnodes import MDict, MList, load_yaml
+from ..scenario.varnames import split_name
 
 # the settings of each signal kind a sweep may set (cosim.scenario.signal_kinds)
 SIGNAL_SETTINGS = {k.name: k.sweep for k in KINDS.values() if k.sweep}
@@ -41,7 +42,7 @@ def _mdict(**kw) -> MDict:
 
 def classify(doc, plan, target: str, unit: str | None) -> Assignment:
     """Decide where `target` goes, against the scenario document and its resolved plan."""
-    owner, key = target.split(".", 1)
+    owner, key = split_name(target)     # the first dot (cosim/scenario/varnames.py)
     if owner in plan.components:
         cp = plan.components[owner]
         if key not in cp.vars:

@@ -95,7 +95,7 @@ KOp._fields_ = [("kind", c_int64), ("comp", c_int64), ("n", c_int64), ("vrs", _U
                     (n, _I64P) for n in ("dd_comp", "dd_col", "dd_off", "dd_cnt", "dd_rows")] + [
                     ("dd_known", _UP), ("dd_unk", _UP), ("dd_gain", _DP), ("dd_buf", _DP),
                     ("ntot", c_int64), ("pick", _I64P), ("shp", POINTER(_DP)),
-                    ("flat_sh", POINTER(_DP)), ("call", _DP)]
+                    ("flat_sh", POINTER(_DP)), ("call", _DP), ("offset", _DP)]
 
 
 class KSig(Structure):
@@ -308,6 +308,8 @@ class Kernel:
         else:
             op.idx = self._arr(c_int64, spec[3])
             op.gain = self._arr(c_double, spec[4])
+            if any(x != 0.0 for x in spec[5]):      # NULL otherwise: v * gain, bit for bit
+                op.offset = self._arr(c_double, spec[5])
             op.buf = self._arr(c_double, [0.0] * len(vrs))
         return op
 
@@ -487,10 +489,12 @@ class Kernel:
         from_v, by_comp, sigs = [], {}, []
         for col, r in enumerate(m.plan.record):
             if r.var is not None:
-                # ME outputs from V, and CS ones that wait for no input; other CS outputs
+                # ME outputs from V, and CS ones that wait for no input (under
+                # communication.order: jacobi every CS output, as sampled); other CS outputs
                 # read from the FMU at the record instant
-                if (r.comp, r.var.key) in m.slot and (m.comps[r.comp].interface == "me" or
-                                                      m.plan.reads_before_inputs(r.comp, r.var.key)):
+                if (r.comp, r.var.key) in m.slot and (
+                        m.comps[r.comp].interface == "me" or m.sc.order == "jacobi"
+                        or m.plan.reads_before_inputs(r.comp, r.var.key)):
                     from_v.append((col, m.slot[(r.comp, r.var.key)]))
                 elif r.var.type == "String":
                     raise KernelUnavailable(f"{r.label} is a String")
@@ -550,7 +554,7 @@ class Kernel:
         K.cs_every = int(all(d == 1 for d in cs_due.values()))
         K.has_me = int(bool(m.me))
         K.has_ops = int(bool(m.full_ops or m.signals_used))
-        K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, 0.0, 0, -1, 0
+        K.phase, K.t, K.terminated, K.term_comp, K.n_rhs = P_TOP, float(grid[0]), 0, -1, 0
         K.yield_every = 256     # back in Python now and then: progress lines, Ctrl-C (2^n)
         K.last_yield = 0.0      # (kernel.c: at most every 50 ms)
         K.err_comp, K.cb_err, K.cvflag = -1, 0, 0

@@ -16,11 +16,13 @@ from . import signals as sig
 from . import units
 from .errors import ScenarioError, did_you_mean
 from .names import name_problem
+from .varnames import IDENT, NameSyntaxError, split_connection, split_name
 from .yamlnodes import MDict, MList, load_yaml
 
 INTERFACES = {"model-exchange": "me", "me": "me", "co-simulation": "cs", "cs": "cs",
               "auto": "auto"}    # auto: model exchange if the FMU has it, else co-simulation
 LOOP_JACOBIANS = ("auto", "differences")
+CS_FEEDTHROUGH = ("declared", "assume_none")   # solver.cs_feedthrough (see Solver)
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
@@ -33,13 +35,12 @@ COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 KINDS = ("claim", "fit", "check")
 DEFAULT_BAND = "2%"        # settling band, relative to the step (as MATLAB's stepinfo)
 ALT_BAND = "5%"            # the other common band: a verdict that flips between them says so
-_REF = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\.([A-Za-z_][A-Za-z0-9_]*(?:\[[0-9, ]+\])?))?$")
-_CONN = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
 
 
 @dataclass
 class Ref:
-    """`comp.var` (var may be a vector prefix like `x` or an element `x[2]`), or a signal."""
+    """`comp.var` (var: any FMI variable name, a vector prefix like `x` or an element
+    `x[2]`; split at the first dot, cosim/scenario/varnames.py), or a signal."""
     comp: str
     var: str | None
     line: int
@@ -73,6 +74,10 @@ class ConnectionSpec:
     dst: Ref
     line: int
     text: str
+    # {connect: "a.y -> b.u", factor: f, offset: o}: b.u = f a.y + o in the FMU variables'
+    # own units, exactly (no unit conversion of the master's); None: a plain connection
+    factor: float | None = None
+    offset: float = 0.0
 
 
 @dataclass
@@ -144,6 +149,10 @@ class Solver:
     # the loop Jacobian: "auto" takes it from fmi2GetDirectionalDerivative where every
     # member FMU provides it (forward differences otherwise), "differences" always differences
     loop_jacobian: str = "auto"
+    # a CS output whose ModelStructure declares no dependencies: "declared" takes the
+    # standard's reading (it depends on every input), "assume_none" takes it to depend on
+    # none (sampled before the inputs of the instant are set: Jacobi, as fmpy and libcosim)
+    cs_feedthrough: str = "declared"
 
 
 @dataclass
@@ -169,6 +178,10 @@ class Scenario:
     ending: str | None = None       # None: the run must reach stop_time (see ENDINGS)
     gym: "GymSpec | None" = None    # the scenario as a Gymnasium environment (cosim.gym)
     adaptive: "Adaptive | None" = None   # error-controlled communication steps (opt-in)
+    # how co-simulation components are coupled at a communication point (see ORDERS)
+    order: str = "gauss-seidel"
+    notes: list = field(default_factory=list)   # how the file was read (an SSP's renames)
+    start_time: float = 0.0     # the run's first instant (recorded time starts there)
 
 
 @dataclass
@@ -203,6 +216,8 @@ TOP_KEYS = {
     "description": "what the experiment shows",
     "paper": "which seed paper, figure and claim it reproduces",
     "stop_time": "end of the run, s", "step": "communication step, s",
+    "start_time": "first instant of the run, s (default: the FMUs' DefaultExperiment "
+                  "startTime, else 0)",
     "record_step": "interval of the recorded samples, s (a multiple of step; default step)",
     "components": "the FMUs", "solver": "integrator for the model-exchange part",
     "signals": "reference/input sources", "connections": "`src -> dst` wiring",
@@ -210,7 +225,8 @@ TOP_KEYS = {
     "plots": "figure panels", "expect": "the paper's claims, checked",
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
     "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
-    "communication": "how co-simulation steps are chosen: {adaptive: {tol, min_step, max_step}}",
+    "communication": "how co-simulation components are coupled and stepped: {order: "
+                     "gauss-seidel|jacobi, adaptive: {tol, min_step, max_step}}",
     "system": "an SSP archive (.ssp) whose components, bindings and connections this runs",
 }
 
@@ -310,10 +326,14 @@ class Checker:
     def ref(self, text, line, what, allow_signal=True) -> Ref:
         if not isinstance(text, str):
             self.fail(line, f"{what} must be a name like plant.theta, got {kind_of(text)}")
-        m = _REF.match(text.strip())
-        if not m or (m.group(2) is None and not allow_signal):
-            self.fail(line, f"{what} {text!r} is not a name like `plant.theta` or `ctrl.u[2]`")
-        return Ref(m.group(1), m.group(2), line, text.strip())
+        try:
+            comp, var = split_name(text)
+        except NameSyntaxError as e:
+            self.fail(line, f"{what}: {e} (write comp.var, e.g. plant.theta, "
+                      "ctrl.p_Crane.e[1], m.der(x))")
+        if var is None and not allow_signal:
+            self.fail(line, f"{what} {text.strip()!r} must be comp.var (e.g. plant.theta)")
+        return Ref(comp, var, line, text.strip())
 
     def quantity(self, v, line, what) -> Quantity:
         if isinstance(v, dict):
@@ -348,6 +368,9 @@ def load(path: str | Path) -> Scenario:
     if path.suffix == ".ssp":       # an archive made by any SSP tool, run as it is
         from ..ssp.importer import ssp_scenario_doc
         sc = parse_doc(ssp_scenario_doc(path), file, base=path.parent)
+    elif path.suffix == ".xml":     # libcosim's OspSystemStructure.xml, run as it is
+        from ..ssp.osp import osp_scenario_doc
+        sc = parse_doc(osp_scenario_doc(path), file, base=path.parent)
     else:
         sc = parse(read_text(path, file), file, base=path.parent, stem=stem)
     from .in_sample import refuse_in_sample
@@ -380,7 +403,10 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
     if "system" in doc:         # an SSP archive's components and connections (cosim.ssp)
         from ..ssp.importer import merge_system
         doc = merge_system(doc, file, base)
-    c.keys(doc, TOP_KEYS, "the scenario", required=("name", "stop_time", "components"))
+    notes = list(getattr(doc, "notes", []))
+    c.keys(doc, TOP_KEYS, "the scenario", required=("name", "components"))
+    if "stop_time" not in doc or "start_time" not in doc:
+        _default_times(c, doc, base)
     L = doc.line_of
     name = c.string(doc["name"], L("name"), "name")
     bad = name_problem(name)
@@ -391,11 +417,18 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
         c.fail(L("name"), f"name {name!r} differs from the file name {stem!r}; they must be "
                "equal (rename one)")
     stop = c.number(doc["stop_time"], L("stop_time"), "stop_time", positive=True)
+    start = c.number(doc.get("start_time", 0.0), L("start_time"), "start_time", nonneg=True)
+    if start >= stop:
+        c.fail(L("start_time") if "start_time" in doc else L("stop_time"),
+               f"start_time ({start:g} s) must be below stop_time ({stop:g} s)")
     step = c.number(doc.get("step", 1e-3), L("step"), "step", positive=True)
-    if stop < step:
-        c.fail(L("stop_time"), f"stop_time ({stop:g} s) is below the step ({step:g} s)")
-    if stop / step > 5e7:
-        c.fail(L("step"), f"step {step:g} s gives {stop/step:.3g} communication points; too many")
+    if stop - start < step * (1 - 1e-12):
+        c.fail(L("stop_time"), f"stop_time ({stop:g} s) is below the step ({step:g} s)"
+               if not start else f"the run from {start:g} s to {stop:g} s is shorter than the "
+               f"step ({step:g} s)")
+    if (stop - start) / step > 5e7:
+        c.fail(L("step"), f"step {step:g} s gives {(stop - start)/step:.3g} communication "
+               "points; too many")
     rstep = step
     if "record_step" in doc:
         rstep = c.number(doc["record_step"], L("record_step"), "record_step", positive=True)
@@ -403,8 +436,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
         if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
             c.fail(L("record_step"), f"record_step ({rstep:g} s) must be a whole multiple of "
                    f"step ({step:g} s)")
-        if rstep > stop:
-            c.fail(L("record_step"), f"record_step ({rstep:g} s) is above stop_time ({stop:g} s)")
+        if rstep > stop - start:
+            c.fail(L("record_step"), f"record_step ({rstep:g} s) is above stop_time ({stop:g} s)"
+                   if not start else f"record_step ({rstep:g} s) is longer than the run")
     comps = _components(c, doc["components"], L("components"), base, step)
     solver = _solver(c, doc.get("solver"), L("solver"))
     signals, sig_lines = _signals(c, doc.get("signals", MDict()), L("signals"), base, stop)
@@ -413,6 +447,9 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
             c.fail(sig_lines[s], f"signal {s!r} has the name of a component; rename one")
     conns = _connections(c, doc.get("connections", MList()), L("connections"))
     events = _events(c, doc.get("events", MList()), L("events"), stop)
+    for e in events:
+        if e.at < start:
+            c.fail(e.line, f"event at {e.at:g} s is before start_time ({start:g} s)")
     record = _reflist(c, doc.get("record", MList()), L("record"), "record entry")
     plots = _plots(c, doc.get("plots", MList()), L("plots"))
     expect = _expects(c, doc.get("expect", MList()), L("expect"), stop)
@@ -442,14 +479,60 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
-                    _communication(c, doc.get("communication"), L("communication"), step, rstep))
+                    _communication(c, doc.get("communication"), L("communication"), step, rstep),
+                    _order(c, doc.get("communication"), L("communication")), notes, start)
+
+
+# The coupling of co-simulation components at a communication point. gauss-seidel: in
+# dependency order, a CS output is sampled after the inputs of that instant were set (a
+# feedthrough output sees them); jacobi: every CS output is sampled before any input of the
+# instant is set (as fmpy and libcosim step a system), so no CS output sees them.
+ORDERS = ("gauss-seidel", "jacobi")
+
+
+def _order(c, v, line):
+    if not isinstance(v, dict) or "order" not in v:
+        return "gauss-seidel"
+    o = v["order"]
+    if o not in ORDERS:
+        c.fail(v.line_of("order"), f"communication.order must be one of {', '.join(ORDERS)}, "
+               f"got {str(o)[:40]!r}")
+    return o
+
+
+def _default_times(c, doc, base):
+    """start_time and stop_time from the FMUs' DefaultExperiment, where the scenario gives
+    none (read from their modelDescription.xml, cosim/scenario/experiment.py)."""
+    from .experiment import default_start, default_stop
+    comps = doc["components"]
+    fmus = {}
+    if isinstance(comps, dict):
+        for name, spec in comps.items():
+            text = spec.get("fmu") if isinstance(spec, dict) else spec
+            if isinstance(text, str) and text.strip():
+                fmus[str(name)] = _fmu_path(text, base)
+    if "start_time" not in doc:
+        t0 = default_start(fmus)
+        if t0:
+            doc["start_time"] = t0
+            doc.lines["start_time"] = doc.line_of("components")
+    if "stop_time" in doc:
+        return
+    t1, why = default_stop(fmus)
+    if t1 is None or not t1 > 0:
+        c.fail(doc.line_of("components"), "give stop_time: " + (why or f"the FMUs' "
+               f"DefaultExperiment stopTime is {t1:g} s") + " (stop_time: end of the run, s)")
+    doc["stop_time"] = t1
+    doc.lines["stop_time"] = doc.line_of("components")
 
 
 def _communication(c, v, line, step, rstep):
     if v is None:
         return None
     v = c.mapping(v, line, "communication")
-    c.keys(v, ("adaptive",), "communication", required=("adaptive",))
+    c.keys(v, ("adaptive", "order"), "communication")
+    if "adaptive" not in v:
+        return None
     a = c.mapping(v["adaptive"], v.line_of("adaptive"), "communication.adaptive")
     c.keys(a, ("tol", "min_step", "max_step"), "communication.adaptive", required=("tol",))
     tol = c.number(a["tol"], a.line_of("tol"), "communication.adaptive.tol", positive=True)
@@ -526,7 +609,7 @@ def _components(c, v, line, base, step):
     out = {}
     for name, spec in v.items():
         ln = v.line_of(name)
-        if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
+        if not isinstance(name, str) or not IDENT.fullmatch(name):
             c.fail(ln, f"component name {name!r} must be an identifier")
         if isinstance(spec, str):
             spec = MDict(fmu=spec)
@@ -599,7 +682,11 @@ def _solver(c, v, line):
     if v is None:
         return Solver(line=line)
     v = c.mapping(v, line, "solver")
-    c.keys(v, ("method", "rtol", "atol", "max_step", "loops"), "solver")
+    c.keys(v, ("method", "rtol", "atol", "max_step", "loops", "cs_feedthrough"), "solver")
+    cs_ft = v.get("cs_feedthrough", "declared")
+    if cs_ft not in CS_FEEDTHROUGH:
+        c.fail(v.line_of("cs_feedthrough"), "solver.cs_feedthrough must be one of "
+               f"{', '.join(CS_FEEDTHROUGH)}, got {str(cs_ft)[:40]!r}")
     m = v.get("method", "cvode-bdf")
     if m not in SOLVERS:
         c.fail(v.line_of("method"), f"solver method {m!r} unknown" + did_you_mean(m, SOLVERS))
@@ -629,7 +716,7 @@ def _solver(c, v, line):
             if loop_jac not in LOOP_JACOBIANS:
                 c.fail(lp.line_of("jacobian"), f"solver.loops.jacobian must be one of "
                        f"{', '.join(LOOP_JACOBIANS)}, got {str(loop_jac)[:40]!r}")
-    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac)
+    return Solver(m, rtol, atol, ms, v.line, loop_tol, loop_iter, loop_jac, cs_ft)
 
 
 def _signals(c, v, line, base, stop):
@@ -637,7 +724,7 @@ def _signals(c, v, line, base, stop):
     out, lines = {}, {}
     for name, spec in v.items():
         ln = v.line_of(name)
-        if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
+        if not isinstance(name, str) or not IDENT.fullmatch(name):
             c.fail(ln, f"signal name {name!r} must be an identifier")
         if isinstance(spec, (int, float)) and not isinstance(spec, bool):
             spec = MDict(constant=spec)
@@ -663,14 +750,22 @@ def _connections(c, v, line):
     out = []
     for i, item in enumerate(v):
         ln = v.line_of(i)
+        factor, offset = None, 0.0
+        if isinstance(item, dict):       # a linear transformation: {connect, factor, offset}
+            c.keys(item, ("connect", "factor", "offset"), "a connection", required=("connect",))
+            factor = c.number(item.get("factor", 1.0), item.line_of("factor"), "connection factor")
+            offset = c.number(item.get("offset", 0.0), item.line_of("offset"), "connection offset")
+            item = item["connect"]
         if not isinstance(item, str):
-            c.fail(ln, f"connection must be a string 'src -> dst', got {kind_of(item)}")
-        m = _CONN.match(item)
-        if not m:
-            c.fail(ln, f"connection {item!r} must read 'src -> dst', e.g. 'plant.x -> ctrl.x'")
-        src = c.ref(m.group(1), ln, "connection source")
-        dst = c.ref(m.group(2), ln, "connection destination")
-        out.append(ConnectionSpec(src, dst, ln, item.strip()))
+            c.fail(ln, f"connection must be a string 'src -> dst' (or {{connect: 'src -> dst', "
+                   f"factor: f, offset: o}}), got {kind_of(item)}")
+        try:
+            a, b = split_connection(item)
+        except NameSyntaxError as e:
+            c.fail(ln, f"connection {e}")
+        src = c.ref(a, ln, "connection source")
+        dst = c.ref(b, ln, "connection destination")
+        out.append(ConnectionSpec(src, dst, ln, item.strip(), factor, offset))
     return out
 
 
