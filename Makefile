@@ -9,9 +9,11 @@ STAMP   := $(VENV)/.installed
 # value (not expanded by make, so `$(shell ...)` stays text) inside single quotes, and they
 # are not exported (make would expand them for the environment). Every command takes them after
 # `--`, so a NAME such as --force is a name, never an option.
-unexport NAME FORCE STRICT BROWSER
+unexport NAME FORCE STRICT BROWSER PLATFORMS
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
+# PLATFORMS=linux64 (comma-separated; default all): the operating systems FMUs carry binaries for
+platform_arg = $(if $(value PLATFORMS),--platforms $(call quoted,PLATFORMS))
 
 .PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots
 
@@ -61,11 +63,13 @@ clean:
 
 # FMUs (issue 3): every plant and designed controller into fmus/; a model whose generated
 # content (hash = GUID) is unchanged is not recompiled. FMI=3: the FMI 3.0 twins, fmus/fmi3/.
+# Binaries for linux64 (gcc), win64, darwin64 and darwin-aarch64 (zig, from pip's ziglang);
+# PLATFORMS=linux64 builds only those (about 4x faster).
 # A damaged fmus/*.fmu (cut short, a CRC error, its binary missing or without its GUID) is
 # rebuilt with a warning: the build checks an FMU before it reuses it (cosim.fmi.integrity).
 FMI ?= 2
 fmus: $(STAMP)
-	$(PYTHON) -m cosim.fmi --fmi $(FMI)
+	$(PYTHON) -m cosim.fmi $(platform_arg) --fmi $(FMI)
 
 # Controller designs (issue 4): recompute every design into controllers/designs/*.yaml
 # (deterministic: fixed seeds; rerunning gives identical files).
@@ -79,10 +83,10 @@ design: $(STAMP)
 # its scenarios INVALID, not the whole target) and lists the verdicts.
 # A controller FMU that cannot be built for want of its design file gets its design first.
 SCENARIO_FMUS = used="$$($(PYTHON) -m cosim needs --all $(2) -- $(1))" || exit 2; \
-	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $$used || exit 1; fi; \
+	if [ -n "$$used" ]; then $(PYTHON) -m cosim.fmi $(platform_arg) $$used || exit 1; fi; \
 	missing="$$($(PYTHON) -m cosim needs $(2) -- $(1))"; \
 	if [ -n "$$missing" ]; then $(PYTHON) -m cosim.control.design_all $$missing && \
-	  $(PYTHON) -m cosim.fmi $$missing || exit 1; fi
+	  $(PYTHON) -m cosim.fmi $(platform_arg) $$missing || exit 1; fi
 
 scenario: $(STAMP)
 	@test -n $(call quoted,NAME) || { echo "usage: make scenario NAME=<scenario> (see: $(PYTHON) -m cosim list)"; exit 2; }
@@ -113,8 +117,8 @@ sweeps: $(STAMP)
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP) robots
-	$(PYTHON) -m cosim.fmi trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
-	$(PYTHON) -m cosim.fmi --fmi 3 trlm
+	$(PYTHON) -m cosim.fmi $(platform_arg) trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
+	$(PYTHON) -m cosim.fmi $(platform_arg) --fmi 3 trlm
 	$(PYTHON) bench/kernel_speed.py
 	$(PYTHON) bench/master_overheads.py
 	$(PYTHON) bench/fmi3_kernel.py
@@ -124,11 +128,11 @@ bench: $(STAMP) robots
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.
 regress: $(STAMP)
-	$(PYTHON) -m cosim.fmi
+	$(PYTHON) -m cosim.fmi $(platform_arg)
 	$(PYTHON) -m cosim.regress check -- $(name_arg)
 
 bless: $(STAMP)
-	$(PYTHON) -m cosim.fmi
+	$(PYTHON) -m cosim.fmi $(platform_arg)
 	$(PYTHON) -m cosim.regress bless $(if $(filter 1,$(value FORCE)),--force) -- $(name_arg)
 
 # Third-party robot descriptions for the URDF tests and bench (issue 17): example-robot-data

@@ -16,9 +16,15 @@ of a tests/fmi_models declaration.
 from __future__ import annotations
 
 import importlib
+import os
 from pathlib import Path
 
 import pytest
+
+# FMUs built by tests (here and in the commands tests run) carry the Linux binary only: the
+# cross-compiled Windows and macOS ones add ~4x build time and are checked by
+# tests/test_fmi_platforms.py, which asks for every platform explicitly.
+os.environ.setdefault("COSIM_PLATFORMS", "linux64")
 
 ROOT = Path(__file__).resolve().parents[1]
 TEST_MODEL_DIR = ROOT / "tests" / "fmi_models"

@@ -6,6 +6,9 @@ controller: `system(design)`, the design read from controllers/designs/<name>.ya
 names every plant and every controller is built; a controller without a design file is
 skipped with a message (run `make design` first).
 
+Binaries for linux64, win64, darwin64 and darwin-aarch64 (Windows and macOS cross-compiled
+by zig); `--platforms linux64` (or any comma-separated few) builds only those.
+
 `--urdf robot.urdf [--name N] [--end-stops]` builds the FMU of a URDF robot instead (joint
 positions and velocities as states, joint efforts as inputs u[1..n]); a bad file gets one
 line naming the element and exit status 2.
@@ -94,6 +97,10 @@ def main(argv=None) -> int:
     ap.add_argument("--scalars", action="store_true",
                     help="--fmi 3: every variable a scalar (no arrays), for importers that "
                          "read scalars only (casadi 3.8)")
+    ap.add_argument("--platforms", metavar="LIST",
+                    help="comma-separated: linux64, win64, darwin64, darwin-aarch64, or all "
+                         "(default $COSIM_PLATFORMS, else all; Windows and macOS need pip's "
+                         "ziglang)")
     ap.add_argument("--urdf", metavar="FILE", help="build the FMU of a URDF robot")
     ap.add_argument("--name", help="model (FMU) name for --urdf (default: the robot's name)")
     ap.add_argument("--end-stops", action="store_true",
@@ -105,6 +112,12 @@ def main(argv=None) -> int:
     if args.scalars and args.fmi != 3:
         ap.error("--scalars goes with --fmi 3")
     arrays = not args.scalars
+    from .platforms import parse_platforms
+    try:
+        args.platforms = parse_platforms(args.platforms)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     if args.urdf:
         return _build_urdf(args, out)
     if args.name or args.end_stops or args.lock:
@@ -114,7 +127,8 @@ def main(argv=None) -> int:
     for name in names:
         try:
             system = load_system(name)
-            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=arrays)
+            build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=arrays,
+                      platforms=args.platforms)
         except SkipBuild as e:
             print(e)
             continue
@@ -148,7 +162,8 @@ def _build_urdf(args, out) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
-        build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=not args.scalars)
+        build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=not args.scalars,
+                  platforms=args.platforms)
     except (BuildError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

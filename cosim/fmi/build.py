@@ -3,10 +3,15 @@
 Both versions compile the same generic wrapper (c/fmu_wrapper.c) over the same model part;
 `-DFMI_VERSION=3` switches its exported API to c/fmi3_functions.c.
 
-The GUID is a hash of everything that goes into the FMU (sources, build command,
-modelDescription.xml without its GUID), so an unchanged model gives an identical GUID, and
-an existing FMU with that GUID is not rebuilt. Zip entries have fixed order, timestamps and
-permissions, so the same model gives a byte-identical file.
+Binaries for every platform of platforms.py (linux64 by gcc; Windows and macOS
+cross-compiled by zig from the same sources), or for those asked for.
+
+The GUID is a hash of everything that goes into the FMU (sources, the build command of every
+platform, modelDescription.xml without its GUID), so an unchanged model gives an identical
+GUID, and an existing FMU with that GUID and the binaries asked for is not rebuilt (one with
+fewer platforms gets the missing ones). Zip entries have fixed order, timestamps and
+permissions, and every compiler's output is reproducible, so the same model and platforms
+give a byte-identical file.
 """
 from __future__ import annotations
 
@@ -23,12 +28,12 @@ from pathlib import Path
 
 from cosim.modeling import System
 
-from . import codegen, description
+from . import binformat, codegen, description
+from .platforms import ALL, ZIG_VERSION, PLATFORMS, ToolchainError, compile_line, parse_platforms, zig_command
 
 C_DIR = Path(__file__).parent / "c"
 WRAPPER_SOURCES = ("fmu_wrapper.c", "model.h")
 WRAPPER_SOURCES_3 = WRAPPER_SOURCES + ("fmi3_functions.c",)   # #included by fmu_wrapper.c
-PLATFORM = {2: "linux64", 3: "x86_64-linux"}                    # binaries/<platform>/
 SOURCE_FILES = ["fmu_wrapper.c", "model.c", "model_casadi.c"]  # compiled, in this order
 CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99", "-s",
           "-Wl,--build-id=none"]
@@ -60,11 +65,23 @@ def fmi_headers_dir(fmi: int = 2) -> Path:
     return d
 
 
-def compile_command(system: System, headers: str | None = None, fmi: int = 2) -> list[str]:
+def compile_command(system: System, headers: str | None = None, fmi: int = 2,
+                    platform: str = "linux64") -> list[str]:
     headers = headers or f"$(FMI{fmi}_HEADERS)"
     version = ["-DFMI_VERSION=3"] if fmi == 3 else []
-    return (["gcc"] + CFLAGS + version + [f"-I{headers}", "-I.", "-o", f"{system.name}.so"]
-            + SOURCE_FILES + ["-lm"])
+    p = PLATFORMS[platform]
+    return compile_line(p, CFLAGS, version, headers, f"{system.name}.{p.ext}", SOURCE_FILES)
+
+
+def binary_paths(system: System, fmi: int, platforms) -> dict[str, tuple[str, ...]]:
+    """Archive path of each binary -> the platforms compiled into it (FMI 2.0: both macOS
+    builds in one universal binaries/darwin64/ library)."""
+    out: dict[str, tuple[str, ...]] = {}
+    for name in platforms:
+        p = PLATFORMS[name]
+        path = f"binaries/{p.folder2 if fmi == 2 else p.tuple3}/{system.name}.{p.ext}"
+        out[path] = out.get(path, ()) + (name,)
+    return out
 
 
 def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
@@ -90,7 +107,8 @@ def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
     for name in sorted(src):
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
     h.update(xml.encode())
-    h.update(" ".join(compile_command(system, fmi=fmi)).encode())
+    for platform in ALL:
+        h.update(" ".join(compile_command(system, fmi=fmi, platform=platform)).encode())
     d = h.hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
     files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
@@ -108,9 +126,13 @@ def _build_text(system: System, fmi: int = 2) -> str:
     headers = ("fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h" if fmi == 2 else
                "fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h, fmi2FunctionTypes.h,\n"
                "fmi2TypesPlatform.h")
-    return (f"Rebuild {system.name} (Linux, gcc) from this directory with the standard FMI "
-            f"headers\n({headers}) in $(FMI{fmi}_HEADERS):\n\n"
-            f"    {' '.join(compile_command(system, fmi=fmi))}\n\n"
+    lines = "".join(f"    {p.name}:\n        {' '.join(compile_command(system, fmi=fmi, platform=p.name))}\n"
+                    for p in PLATFORMS.values())
+    return (f"Rebuild {system.name} from this directory with the standard FMI headers\n"
+            f"({headers}) in $(FMI{fmi}_HEADERS), for each platform:\n\n{lines}\n"
+            f"`zig cc` is zig {ZIG_VERSION} (pip install ziglang=={ZIG_VERSION}; run as "
+            f"`python -m ziglang cc`).\n"
+            f"In FMI 2.0 binaries/darwin64/ holds both macOS builds as one universal library.\n\n"
             f"fmu_wrapper.c and model.h are the generic FMI wrapper (FMI_VERSION 3 switches its\n"
             f"API to fmi3_functions.c); config.h and model.c the generated model tables;\n"
             f"model_casadi.c the casadi-generated equations.\n")
@@ -132,34 +154,68 @@ def existing_guid(fmu: Path) -> str | None:
     return None
 
 
-def _reusable(out: Path, guid: str, binary: str) -> bool:
-    """Whether the FMU already at `out` is this very build, whole: the same GUID, and every
-    member intact with its binary built for it (integrity.built_problem). A damaged one is
-    said in one line (stderr) and built again; one of another GUID is simply out of date."""
+def _platform_names(platforms, fmi: int) -> tuple[str, ...]:
+    """None (every platform), a comma-separated string or names -> platform names; in FMI
+    2.0 either macOS brings the other (they share binaries/darwin64/, one universal file)."""
+    try:
+        names = parse_platforms(platforms if platforms is None or isinstance(platforms, str)
+                                else ",".join(platforms))
+    except ValueError as e:
+        raise BuildError(str(e)) from None
+    if fmi == 2 and {"darwin64", "darwin-aarch64"} & set(names):
+        names = tuple(n for n in ALL if n in names or n.startswith("darwin"))
+    return names
+
+
+def _reusable(out: Path, guid: str, wanted: list[str]) -> dict[str, bytes]:
+    """The binaries of the FMU already at `out` that this build can keep: all of them when
+    it is this very build (the same GUID), whole (integrity.built_problem), each binary
+    built for it; {} otherwise. A damaged one (or one without any binary) is said in one line
+    (stderr) and built again; one of another GUID is simply out of date."""
     from .integrity import built_problem
     if not out.is_file():
-        return False
+        return {}
     have = existing_guid(out)
     if have is not None and have != guid:
-        return False
-    why = built_problem(out, guid, binary) if have is not None else "not a readable FMU"
+        return {}
+    try:
+        with zipfile.ZipFile(out) as z:
+            present = [n for n in z.namelist() if n.startswith("binaries/")]
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        present = []
+    why = (built_problem(out, guid, present or wanted[:1]) if have is not None
+           else "not a readable FMU")
     if why is None:
-        return True
+        with zipfile.ZipFile(out) as z:
+            return {n: z.read(n) for n in present}
     print(f"warning: {out}: damaged ({why}); building it again", file=sys.stderr)
-    return False
+    return {}
 
 
-def compile_binary(system: System, sources: dict[str, str], workdir: Path, fmi: int = 2
-                   ) -> bytes:
-    if shutil.which("gcc") is None:
-        raise BuildError("gcc not found on PATH: it is needed to compile FMUs")
+def compile_binary(system: System, sources: dict[str, str], workdir: Path, fmi: int = 2,
+                   platforms: tuple[str, ...] = ("linux64",)) -> bytes:
+    """The shared library of `system` for `platforms` (several only for FMI 2.0's universal
+    macOS library: one compile each, then one file)."""
     for name, text in sources.items():
         (workdir / name).write_text(text)
-    cmd = compile_command(system, str(fmi_headers_dir(fmi)), fmi)
-    res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise BuildError(f"compiling {system.name} failed:\n{res.stderr[-4000:]}")
-    return (workdir / f"{system.name}.so").read_bytes()
+    images = []
+    for name in platforms:
+        p = PLATFORMS[name]
+        cmd = compile_command(system, str(fmi_headers_dir(fmi)), fmi, name)
+        if p.zig_target is None:
+            if shutil.which("gcc") is None:
+                raise BuildError("gcc not found on PATH: it is needed to compile FMUs")
+        else:
+            try:
+                cmd = zig_command() + cmd[1:]
+            except ToolchainError as e:
+                raise BuildError(str(e)) from None
+        res = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise BuildError(f"compiling {system.name} for {name} failed:\n"
+                             f"{res.stderr[-4000:]}")
+        images.append((workdir / f"{system.name}.{p.ext}").read_bytes())
+    return images[0] if len(images) == 1 else binformat.universal(images)
 
 
 def _zip(path: Path, entries: dict[str, bytes]) -> None:
@@ -167,20 +223,24 @@ def _zip(path: Path, entries: dict[str, bytes]) -> None:
         for name in sorted(entries):
             info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
             info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
+            binary = name.startswith("binaries/")
+            info.external_attr = (0o755 if binary else 0o644) << 16
             info.create_system = 3
             z.writestr(info, entries[name], compresslevel=9)
 
 
 def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool = False,
-              fmi: int = 2, arrays: bool = True) -> Path:
+              fmi: int = 2, arrays: bool = True, platforms=None) -> Path:
     """Write ``<out_dir>/<system.name>.fmu`` (ME + CS, FMI `fmi`.0) and return its path.
 
     `arrays=False` (FMI 3.0): every variable a scalar, for importers that cannot read arrays.
+    `platforms`: None for every platform of platforms.py (linux64, win64, darwin64,
+    darwin-aarch64), else names (a list or "linux64,win64"); Windows and macOS need zig.
 
-    Skips the build when an FMU with the same content hash (GUID) is already there and whole
-    (a damaged one is rebuilt with a warning), unless `force`. The file is replaced
-    atomically, so concurrent builders never see half a zip.
+    Skips the build when an FMU with the same content hash (GUID) is already there, whole
+    and with binaries for the platforms asked for (a damaged one is rebuilt with a warning;
+    one that lacks a platform gets it, keeping the binaries it has), unless `force`. The
+    file is replaced atomically, so concurrent builders never see half a zip.
     """
     if not isinstance(system, System):
         raise BuildError(f"build_fmu needs a cosim.modeling.System (what model() or "
@@ -188,11 +248,12 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     out_dir = Path(out_dir)
     out = out_dir / f"{system.name}.fmu"
     t0 = time.perf_counter()
-    if fmi not in PLATFORM:
+    if fmi not in (2, 3):
         raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI 2 or 3")
+    wanted = binary_paths(system, fmi, _platform_names(platforms, fmi))
     gen = generate(system, fmi, arrays)
-    binary_name = f"binaries/{PLATFORM[fmi]}/{system.name}.so"
-    if not force and _reusable(out, gen.guid, binary_name):
+    binaries = {} if force else _reusable(out, gen.guid, list(wanted))
+    if binaries and set(wanted) <= set(binaries):
         if verbose:
             print(f"{out}: up to date")
         return out
@@ -202,9 +263,11 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
         raise BuildError(f"cannot create output directory {out_dir}: {e}") from None
     sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
-        binary = compile_binary(system, sources, Path(tmp), fmi)
+        for path, names in wanted.items():
+            if path not in binaries:
+                binaries[path] = compile_binary(system, sources, Path(tmp), fmi, names)
     entries = {k: v.encode() for k, v in gen.files.items()}
-    entries[binary_name] = binary
+    entries.update(binaries)
     fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
     os.close(fd)
     try:
