@@ -21,7 +21,7 @@ venv: $(STAMP)
 
 # First use: say what is installed and roughly how long it takes, then let pip print each
 # package as it goes (a silent pip looks like a hung command for minutes).
-$(STAMP): requirements.lock pyproject.toml
+$(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 	@echo "First use: installing the pinned libraries of requirements.lock into $(VENV)/"
 	@echo "  ($$(grep -c '==' requirements.lock) packages: casadi, numpy, scipy, fmpy, matplotlib, dask, pinocchio, ..."
 	@echo "   about 1.5 GB; about 4 minutes on a 2-core machine with an empty pip cache)"
@@ -31,6 +31,7 @@ $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m pip install --progress-bar on --upgrade pip==23.2.1
 	@echo "[3/3] the pinned libraries (pip prints each one)"
 	$(PYTHON) -m pip install --progress-bar on -r requirements.lock
+	$(PYTHON) -m pip install --progress-bar on --no-deps -r requirements-nodeps.lock
 	touch $@
 	@echo "installed; later runs skip this step"
 

@@ -111,3 +111,27 @@ def model() -> System:
     # the paper's "Body 3 sways vertically" (Fig. 9, section 5): the height of what it carries
     mm.output("tip_height", tray[2], "m", "height of the tray on body 3 above the ground")
     return a.build()
+
+
+def geometry(p):
+    """What the animation draws (cosim.animation): both wheels turning on the axle (frame
+    `wheel_angle`, a spoke shows the turn), body 1 (`theta1`) hanging below the axle with
+    body 2 (`theta12`) and body 3 with its tray (`theta123`) above it."""
+    from cosim.animation.shapes import box, cylinder, rod, sphere
+    r, track = p["r"], 0.14
+    shapes = []
+    for side in (-1, 1):
+        shapes += [cylinder("wheel_angle", r, 0.03, at=(0, side * track, 0), axis=(0, 1, 0),
+                            color="#333333", opacity=0.45),
+                   box("wheel_angle", (0.8 * r, 0.035, 0.02), at=(0.4 * r, side * track, 0),
+                       color="#dddddd")]
+    low = p["l1"] + 0.02
+    shapes += [rod("axle", (0, -track, 0), (0, track, 0), 0.008, color="#777777"),
+               box("theta1", (0.06, 0.2, low + p["d"]), at=(0, 0, (p["d"] - low) / 2),
+                   color="#3b6ea5"),
+               rod("theta12", (0, 0, 0), (0, 0, p["L2"]), 0.01, color="#d4a017"),
+               sphere("theta12", 0.014, color="#333333"),
+               rod("theta123", (0, 0, 0), (0, 0, p["l_tray"]), 0.008, color="#e67e22"),
+               sphere("theta123", 0.012, color="#333333"),
+               box("theta123", (0.05, 0.05, 0.006), at=(0, 0, p["l_tray"]), color="#c0392b")]
+    return shapes

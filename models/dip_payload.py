@@ -89,3 +89,17 @@ def model() -> System:
     mm.output("payload_x", tip[0], "m", "horizontal position of the payload")
     mm.output("payload_height", tip[2], "m", "height of the payload above the cart joint")
     return a.build()
+
+
+def geometry(p):
+    """What the animation draws (cosim.animation): the rail, the cart, both links and the
+    payload on the model's frames (`y` the cart, `theta` link 1, `phi` link 2)."""
+    from cosim.animation.shapes import box, rod, sphere
+    rail = p["rail_half_length"]
+    return [box("world", (2 * rail + 0.2, 0.04, 0.02), at=(0, 0, -0.06), color="#555555"),
+            box("y", (0.2, 0.12, 0.07), at=(0, 0, -0.02), color="#3b6ea5"),
+            rod("theta", (0, 0, 0), (0, 0, p["L"]), 0.012, color="#d4a017"),
+            sphere("theta", 0.018, color="#333333"),
+            rod("phi", (0, 0, 0), (0, 0, p["L0"]), 0.01, color="#e67e22"),
+            sphere("phi", 0.016, color="#333333"),
+            sphere("phi", 0.03, at=(0, 0, p["L0"]), color="#c0392b")]

@@ -9,9 +9,12 @@ from cosim.modeling.multibody import (Assembly, body, dc_motor, position_sensor,
                                       spring_damper)
 
 
+ARM, PENDULUM = 0.085, 0.129      # m: arm (axis to pendulum hinge) and pendulum length
+
+
 def model():
     a = Assembly("furuta", "Furuta (rotary inverted) pendulum, from components")
-    Lr, mr, Lp, mp = 0.085, 0.095, 0.129, 0.024
+    Lr, mr, Lp, mp = ARM, 0.095, PENDULUM, 0.024
     arm = revolute(a.world, "arm", axis="z", description="arm angle about the vertical")
     body(arm, "arm_rod", mass=mr, com=(Lr / 2, 0, 0),
          inertia=(0.0, mr * Lr**2 / 12, mr * Lr**2 / 12))
@@ -24,3 +27,14 @@ def model():
     spring_damper(pend, damping=3e-5)
     position_sensor(pend, "tip", at=(0, 0, Lp))
     return a.build()
+
+
+def geometry(p):
+    """What the animation draws (cosim.animation): the motor housing, the arm (frame `arm`)
+    and the pendulum (frame `pendulum`)."""
+    from cosim.animation.shapes import cylinder, rod, sphere
+    return [cylinder("world", 0.025, 0.08, at=(0, 0, -0.045), color="#555555"),
+            rod("arm", (0, 0, 0), (ARM, 0, 0), 0.006, color="#3b6ea5"),
+            sphere("arm", 0.01, at=(ARM, 0, 0), color="#333333"),
+            rod("pendulum", (0, 0, 0), (0, 0, PENDULUM), 0.004, color="#e67e22"),
+            sphere("pendulum", 0.009, at=(0, 0, PENDULUM), color="#c0392b")]

@@ -56,3 +56,16 @@ def model() -> System:
     # the scalars th1, th1_dot, ... in the paper's pair order.
     system.vectors = {"q": ("th1", "th2", "th3"), "dq": ("th1_dot", "th2_dot", "th3_dot")}
     return system
+
+
+def geometry(p):
+    """What the animation draws (cosim.animation): the base, the three bars (frames th1..th3,
+    each hanging along its -z) and the point masses at their ends (sized by mass)."""
+    from cosim.animation.shapes import box, rod, sphere
+    shapes = [box("world", (0.12, 0.3, 0.12), at=(0, 0, 0.07), color="#555555")]
+    for i in (1, 2, 3):
+        shapes += [rod(f"th{i}", (0, 0, 0), (0, 0, -p[f"d{i}"]), 0.02, color="#3b6ea5"),
+                   sphere(f"th{i}", 0.03, color="#333333"),
+                   sphere(f"bar{i}_end", 0.05 * max(p[f"m{i}"], 0.05) ** (1 / 3),
+                          color="#c0392b")]
+    return shapes

@@ -1,4 +1,5 @@
-"""Write results/<name>/: <name>.csv, <name>.json, <name>.png; print the summary table."""
+"""Write results/<name>/: <name>.csv, <name>.json, <name>.png (and <name>.html, an animation,
+where the plant draws itself); print the summary table."""
 from __future__ import annotations
 
 import csv
@@ -67,6 +68,8 @@ def write_results(plan, res, out_root="results") -> Path:
         write_csv(res, tmp / f"{name}.csv")
         write_json(plan, res, tmp / f"{name}.json")
         plot_result(plan, res, tmp / f"{name}.png")
+        from ..animation import write_for_run
+        write_for_run(plan, res, tmp)       # <name>.html where the plant draws itself
         interrupt.check()           # interrupted while writing: the old results stay
         publish(tmp, Path(out_root) / name, owned(name))
     except BaseException:

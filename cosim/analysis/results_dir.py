@@ -2,8 +2,8 @@
 
 A reader sees either the previous complete folder or the new complete one, never a mix: the
 swap is one renameat2(RENAME_EXCHANGE) on Linux (two renames with signals held back where
-that call is missing). A run owns only <name>.csv, .json and .png: every other file in the
-folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
+that call is missing). A run owns only <name>.csv, .json, .png and .html (its animation):
+every other file in the folder (an .ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder
 before the swap, so it survives the run. Sweeps write results/sweeps/<name>/ (a scenario may
 not be named `sweeps`), so a run and a sweep of one name never touch each other's files. A
 lock file per results folder (`results/.<name>.lock`, flock) makes a second run of the same
@@ -159,7 +159,7 @@ def _exchange(a: Path, b: Path) -> bool:
 
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
-    return {f"{name}.csv", f"{name}.json", f"{name}.png"}
+    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.html"}
 
 
 def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:

@@ -304,10 +304,10 @@ class Assembly:
         from .components import declare_end_stops
         declare_end_stops(self)
         if backend == "energy":
-            return self.mm.build()
+            return self._with_frames(self.mm.build())
         if backend == "recursive":
             from .recursive import forward_dynamics, inverse_dynamics
-            sys = self.mm.build(qdd=forward_dynamics(self))
+            sys = self._with_frames(self.mm.build(qdd=forward_dynamics(self)))
             qdd = ca.SX.sym("qdd", len(self.coordinates))
             q, qd = self.mm.q, self.mm.qd
             sys.extras["inverse_dynamics_recursive"] = ca.Function(
@@ -317,6 +317,28 @@ class Assembly:
                 ["q", "qd", "qdd", "p"], ["tau"])
             return sys
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
+
+
+    def frames(self) -> list[Frame]:
+        """Every frame of the tree, parents before children (the world first)."""
+        out, todo = [], [self.world]
+        while todo:
+            f = todo.pop(0)
+            out.append(f)
+            todo[:0] = f.children
+        return out
+
+    def _with_frames(self, system: System) -> System:
+        """`system.extras["frame_poses"]`: (x, p) -> each frame's world pose [R | p] (3 x 4),
+        outputs named as the frames; what cosim.animation draws the recorded motion with."""
+        frames = self.frames()
+        try:
+            system.extras["frame_poses"] = ca.Function(
+                "frame_poses", [system.x, system.p], [ca.horzcat(f.R, f.p) for f in frames],
+                ["x", "p"], [f.name for f in frames])
+        except RuntimeError:   # a pose depending on more than the state and parameters
+            pass
+        return system
 
 
 def _about_axis_only(inertia, n):
