@@ -5,11 +5,11 @@ A scenario gets one when a component's model draws itself: an FMU built from a U
 (`python -m cosim.fmi --urdf`: its <visual> meshes, STL or Collada, and primitives), or a
 model declared from
 cosim.modeling.multibody components (its frames' poses: `system.extras["frame_poses"]`)
-whose file models/<model>.py has `geometry(p) -> [Shape]` (cosim.animation.shapes; `p`: the
+whose file in the workspace's models/ has `geometry(p) -> [Shape]` (cosim.animation.shapes; `p`: the
 parameter values by name), and the record holds that component's state (`plant.x`).
 
     from cosim.animation import animate
-    animate("dip_lqr_ic1")           # -> results/dip_lqr_ic1/dip_lqr_ic1.html (written if missing)
+    animate("dip_lqr_ic1")    # -> <workspace>/results/dip_lqr_ic1/dip_lqr_ic1.html (written if missing)
 
 `animate` is what the CLI verb `cosim animate NAME` calls.
 """
@@ -28,23 +28,32 @@ from .scene import Animation, AnimationError, animation, states_from_signals
 
 __all__ = ["Animation", "AnimationError", "animate", "animation", "write_for_run"]
 
-ROOT = Path(__file__).resolve().parents[2]
 
 
 @functools.lru_cache(maxsize=32)
-def _model(name: str):
-    """(System, geometry function) of models/<name>.py, or None when it does not draw."""
-    if not (ROOT / "models" / f"{name}.py").is_file():
+def _model_in(root: str, name: str):
+    from ..workspace import find
+    ws = find(root)
+    if name not in ws.plant_names():
         return None
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    mod = importlib.import_module(f"models.{name}")
+    mod = ws.module(name)
     if not hasattr(mod, "geometry") or not hasattr(mod, "model"):
         return None
     system = mod.model()
     if "frame_poses" not in system.extras:
         return None
     return system, mod.geometry
+
+
+def _model(name: str):
+    """(System, geometry function) of the workspace's plant `name` (models/<name>.py), or
+    None when there is none or it does not draw itself."""
+    from ..workspace import WorkspaceError, current
+    try:
+        root = str(current().root)
+    except WorkspaceError:
+        return None
+    return _model_in(root, name)
 
 
 def _urdf_of(comp, near: Path) -> Path | None:
@@ -94,7 +103,7 @@ def _urdf_animation(plan, cname, comp, urdf: Path, time, signals) -> Animation:
 
 def for_run(plan, time, signals) -> Animation | None:
     """The animation of a run's first component whose model draws itself, or None."""
-    near = Path(plan.scenario.file).parent if plan.scenario.file else ROOT
+    near = Path(plan.scenario.file).parent if plan.scenario.file else Path.cwd()
     for cname, comp in plan.components.items():
         urdf = _urdf_of(comp, near)
         if urdf is not None:
@@ -127,7 +136,7 @@ def write_for_run(plan, res, folder: Path) -> Path | None:
         return None
 
 
-def animate(name_or_results_dir, out_root="results") -> Path:
+def animate(name_or_results_dir, out_root=None) -> Path:
     """The animation page of a scenario's results (a name, or the results/<name>/ folder),
     written from its CSV when it is missing or older than the CSV. AnimationError (one line)
     when the results are missing or nothing in the run draws itself."""
@@ -135,6 +144,9 @@ def animate(name_or_results_dir, out_root="results") -> Path:
     from ..master import load_plan
     from .html import write
     arg = Path(str(name_or_results_dir))
+    if out_root is None:
+        from ..workspace import current
+        out_root = current().results
     folder = arg if arg.is_dir() else Path(out_root) / str(name_or_results_dir)
     name = folder.name
     page, csv_path, meta = folder / f"{name}.html", folder / f"{name}.csv", folder / f"{name}.json"
