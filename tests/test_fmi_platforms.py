@@ -191,3 +191,27 @@ def test_a_missing_zig_or_an_unknown_platform_is_one_line(tmp_path, monkeypatch,
     monkeypatch.setenv("COSIM_PLATFORMS", "linux32")
     assert main(["--out", str(tmp_path), "dip_payload"]) == 2
     assert "COSIM_PLATFORMS: unknown platform 'linux32'" in capsys.readouterr().err
+
+
+def test_whole_library_checks_see_a_cut_and_leave_other_tools_32_bit_slices_alone(every_os):
+    """The reuse and export-ssp checks (integrity.whole_library): every binary of ours is
+    whole, the same cut short is not; a universal file with a 32-bit slice (other tools'
+    older FMUs) is not refused for it."""
+    import struct
+    from cosim.fmi.binformat import universal, whole_macho
+    from cosim.fmi.integrity import whole_library
+    with zipfile.ZipFile(every_os[2, "dip_payload"]) as z:
+        for n in z.namelist():
+            if n.startswith("binaries/"):
+                data = z.read(n)
+                assert whole_library(n, data) is True, n
+                assert whole_library(n, data[: len(data) - 100]) is False, n
+        fat = z.read("binaries/darwin64/dip_payload.dylib")
+    i386 = struct.pack("<7I", 0xFEEDFACE, 7, 3, 6, 0, 0, 0) + b"\0" * 100
+    slices = [struct.unpack_from(">iiIII", fat, 8 + 20 * i) for i in range(2)]
+    x86 = fat[slices[0][2]: slices[0][2] + slices[0][3]]
+    mixed = struct.pack(">II", 0xCAFEBABE, 2) + struct.pack(">iiIII", 7, 3, 4096, len(i386), 12) \
+        + struct.pack(">iiIII", slices[0][0], slices[0][1], 8192, len(x86), 12)
+    mixed = mixed + b"\0" * (4096 - len(mixed)) + i386 + b"\0" * (4096 - len(i386)) + x86
+    assert whole_macho(mixed)
+    assert universal([x86]) == x86

@@ -68,10 +68,18 @@ def macho_slices(data: bytes) -> list[bytes]:
     return [data]
 
 
+MH_MAGIC_32 = 0xFEEDFACE
+
+
 def whole_macho(data: bytes) -> bool:
-    """A 64-bit Mach-O (thin or universal) whose every slice's segments lie inside it."""
+    """A Mach-O (thin or universal) whose every slice lies inside it and whose 64-bit slices'
+    segments do (a 32-bit slice, as in other tools' older FMUs, is not looked into)."""
     slices = macho_slices(data)
-    return bool(slices) and all(_whole_thin(s) for s in slices)
+    if not slices or any(len(s) < 4 for s in slices):
+        return False
+    magic = [struct.unpack_from("<I", s, 0)[0] for s in slices]
+    return all(m == MH_MAGIC_32 or (m == MH_MAGIC_64 and _whole_thin(s))
+               for m, s in zip(magic, slices))
 
 
 def universal(thin: list[bytes]) -> bytes:
