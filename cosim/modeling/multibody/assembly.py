@@ -318,7 +318,6 @@ class Assembly:
             return sys
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
 
-
     def frames(self) -> list[Frame]:
         """Every frame of the tree, parents before children (the world first)."""
         out, todo = [], [self.world]
