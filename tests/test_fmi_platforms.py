@@ -215,3 +215,23 @@ def test_whole_library_checks_see_a_cut_and_leave_other_tools_32_bit_slices_alon
     mixed = mixed + b"\0" * (4096 - len(mixed)) + i386 + b"\0" * (4096 - len(i386)) + x86
     assert whole_macho(mixed)
     assert universal([x86]) == x86
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_every_plant_and_controller_for_every_os_validates_and_exports_the_api(fmi, tmp_path):
+    """make test-slow: every FMU `make fmus` builds, for every OS (about 80 s each version)."""
+    from cosim.workspace import SkipBuild, controller_names, plant_names
+    api = _declared(fmi)
+    for name in plant_names() + controller_names():
+        try:
+            system = load_any_system(name)
+        except SkipBuild:
+            continue
+        path = build_fmu(system, tmp_path, fmi=fmi, platforms=ALL)
+        assert validate_fmu(str(path)) == [], name
+        with zipfile.ZipFile(path) as z:
+            for n in z.namelist():
+                if n.startswith("binaries/"):
+                    for _, names in _exports(z.read(n))[1]:
+                        assert names == api, (name, n)
