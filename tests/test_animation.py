@@ -294,3 +294,23 @@ def test_a_urdf_run_draws_its_meshes_and_they_move_in_a_real_browser(ur5_run, tm
         grey = (np.ptp(img, axis=2) < 0.06) & (img.mean(axis=2) > 0.55)
         assert grey.mean() > 0.003, grey.mean()
     assert (np.abs(shots["0"] - shots["end"]).max(axis=2) > 0.1).mean() > 0.002
+
+
+def test_a_geometry_that_raises_costs_the_animation_not_the_run(run_dir, monkeypatch, capsys):
+    """write_results keeps the CSV, JSON and PNG when drawing fails (one warning line)."""
+    import cosim.animation as anim
+    from cosim.master import load_plan
+
+    def broken(p):
+        raise KeyError("no_such_parameter")
+    system, _ = anim._model("dip_payload")
+    monkeypatch.setattr(anim, "_model", lambda name: (system, broken)
+                        if name == "dip_payload" else None)
+    plan = load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")
+
+    class Res:
+        time = np.array([0.0, 1.0])
+        signals = {f"plant.x[{k}]": np.zeros(2) for k in range(1, 7)}
+    assert anim.write_for_run(plan, Res(), run_dir) is None
+    assert capsys.readouterr().err.splitlines() == [
+        "warning: dip_lqr_ic1: no animation: KeyError: 'no_such_parameter'"]

@@ -134,6 +134,9 @@ def write_for_run(plan, res, folder: Path) -> Path | None:
     except AnimationError as e:
         print(f"warning: {name}: no animation: {e}", file=sys.stderr)
         return None
+    except Exception as e:      # a geometry that raises: the run's results are written all the same
+        print(f"warning: {name}: no animation: {type(e).__name__}: {e}", file=sys.stderr)
+        return None
 
 
 def animate(name_or_results_dir, out_root=None) -> Path:
