@@ -314,3 +314,13 @@ def test_a_geometry_that_raises_costs_the_animation_not_the_run(run_dir, monkeyp
     assert anim.write_for_run(plan, Res(), run_dir) is None
     assert capsys.readouterr().err.splitlines() == [
         "warning: dip_lqr_ic1: no animation: KeyError: 'no_such_parameter'"]
+
+
+def test_the_report_links_a_run_to_its_animation(run_dir, tmp_path):
+    from cosim.report.__main__ import copy_run_files
+    from cosim.report.page import _rel
+    files = copy_run_files(run_dir.parent, ["dip_lqr_ic1"], tmp_path / "report")
+    html = tmp_path / "report" / "runs" / "dip_lqr_ic1" / "dip_lqr_ic1.html"
+    assert html in files["dip_lqr_ic1"]
+    assert html.read_bytes() == (run_dir / "dip_lqr_ic1.html").read_bytes()
+    assert _rel(html, tmp_path / "report") == "runs/dip_lqr_ic1/dip_lqr_ic1.html"

@@ -53,13 +53,14 @@ def _copy_if_changed(src: Path, dst: Path):
 
 
 def copy_run_files(out_root: Path, names, report_dir: Path) -> dict[str, list[Path]]:
-    """Each run's CSV, JSON and PNG copied into report/runs/<name>/, so that the report keeps
-    its links when it is moved or sent; copies of runs no longer shown are removed."""
+    """Each run's CSV, JSON, PNG and animation (HTML, where the plant draws itself) copied
+    into report/runs/<name>/, so that the report keeps its links when it is moved or sent;
+    copies of runs no longer shown are removed."""
     runs_dir = report_dir / "runs"
     kept, out = set(), {}
     for n in names:
         files = []
-        for ext in ("csv", "json", "png"):
+        for ext in ("csv", "json", "png", "html"):
             src = Path(out_root) / n / f"{n}.{ext}"
             if src.is_file():
                 dst = runs_dir / n / src.name

@@ -190,7 +190,8 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
                  '<th>files</th><th>coupling margin (what h is; per claim in the tables '
                  'above)</th></tr>')
         for name, doc in p["scenarios"]:
-            links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
+            links = " ".join(f'<a href="{_e(_rel(f, rd))}">'
+                             f'{"animation" if f.suffix == ".html" else f.suffix[1:].upper()}</a>'
                              for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
             mg = (margins or {}).get(name) or (f"not computed: make report (or python -m cosim "
