@@ -1,7 +1,8 @@
 """One self-contained HTML page that plays an `Animation`: meshcat's viewer (three.js and
 its STL/Collada loaders, from the pinned pip package `meshcat`, inlined when the page is
 written: never committed here), the shapes as meshcat scene objects, the frames' poses per
-sample, and a player (play/pause, time slider, speed; real time at 1x).
+sample, and a player (play/pause button or space, time slider or arrow keys, speed; real
+time at 1x).
 
 The page works offline (nothing is fetched) and is deterministic: the same animation gives
 the same bytes. `window.cosimAnimation` lets a test seek and read the player's state.
@@ -246,6 +247,12 @@ PLAYER = r"""
   button.addEventListener("click", function () { if (playing) pause(); else play(); });
   slider.addEventListener("input", function () { pause(); show(parseInt(slider.value, 10)); });
   speed.addEventListener("change", function () { if (playing) { pause(); play(); } });
+  document.addEventListener("keydown", function (e) {     // space: play/pause; arrows: step
+    if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT") return;
+    if (e.key === " ") { e.preventDefault(); if (playing) pause(); else play(); }
+    else if (e.key === "ArrowRight") { pause(); show(k + 1); }
+    else if (e.key === "ArrowLeft") { pause(); show(k - 1); }
+  });
   show(0);
   window.cosimAnimation = {
     play: play, pause: pause,
