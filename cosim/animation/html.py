@@ -12,8 +12,6 @@ from __future__ import annotations
 import base64
 import importlib.util
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -131,19 +129,9 @@ def page(anim: Animation) -> str:
 
 
 def write(anim: Animation, path: Path) -> Path:
-    """The page, written atomically (temporary file, then rename)."""
-    path = Path(path)
-    text = page(anim)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".html")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    """The page, written atomically (cosim.atomic: a temporary file, then a rename)."""
+    from .. import atomic
+    return atomic.write_text(Path(path), page(anim), mode=0o644)
 
 
 TEMPLATE = """<!DOCTYPE html>

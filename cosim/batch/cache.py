@@ -16,9 +16,11 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import shutil
 from pathlib import Path
+
+from .. import atomic
+from ..content_key import content_key
 
 
 FORMAT = 2          # bump when a row's meaning changes: old cached rows are then ignored
@@ -27,31 +29,10 @@ FORMAT = 2          # bump when a row's meaning changes: old cached rows are the
 def point_key(text: str, guids, assignments, values, expect=(), measures=(), engine=None,
               data=()) -> str:
     """`data`: content hashes of the FMUs and table files the scenario reads; the code that
-    decides results is in the key too (cosim.codehash)."""
-    from ..codehash import code_hash
-    h = hashlib.sha256()
-    parts = [f"format {FORMAT}", code_hash(), text, repr(sorted(guids)), repr(sorted(data)),
-             repr([(a.section, a.owner, a.key, a.unit, float(a.factor).hex()) for a in assignments]),
-             repr([float(v).hex() for v in values]), _canon(list(expect)),
-             _canon(list(measures)), repr(engine)]
-    for p in parts:
-        h.update(p.encode())
-        h.update(b"\0")
-    return h.hexdigest()
-
-
-def _canon(obj) -> str:
-    return json.dumps(_plain(obj), sort_keys=True)
-
-
-def _plain(o):
-    if isinstance(o, dict):
-        return {str(k): _plain(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_plain(v) for v in o]
-    if isinstance(o, float):
-        return o.hex()
-    return o
+    decides results is in the key too (cosim.content_key)."""
+    return content_key(f"sweep point {FORMAT}", text, sorted(guids), sorted(data),
+                       [[a.section, a.owner, a.key, a.unit, float(a.factor)] for a in assignments],
+                       [float(v) for v in values], list(expect), list(measures), engine)
 
 
 def _digest(key: str, row) -> str:
@@ -114,14 +95,9 @@ class PointStore:
         f = self._file(key)
         if f.is_dir() and not f.is_symlink():
             shutil.rmtree(f)        # our cache's own name: nothing else belongs there
-        tmp = f.with_name(f".{f.name}.{os.getpid()}.tmp")
         enc = _encode(row)
-        try:
-            tmp.write_text(json.dumps({"key": key, "sum": _digest(key, enc), "row": enc}))
-            os.replace(tmp, f)
-        except OSError as e:    # a full disk, ulimit -f: no half point file left behind
-            tmp.unlink(missing_ok=True)
-            raise OSError(e.errno, e.strerror, str(f)) from None
+        # a full disk, ulimit -f: no half point file left behind, the OSError names `f`
+        atomic.write_json(f, {"key": key, "sum": _digest(key, enc), "row": enc})
 
 
 STATUSES = ("ok", "diverged", "failed", "error", "invalid")

@@ -16,7 +16,6 @@ give a byte-identical file.
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import subprocess
 import sys
@@ -26,11 +25,12 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim import provenance
+from cosim import atomic, provenance
 from cosim.modeling import System
 
 from . import binformat, codegen, description
-from .platforms import ALL, ZIG_VERSION, PLATFORMS, ToolchainError, compile_line, parse_platforms, zig_command
+from .platforms import (ALL, PLATFORMS, ZIG_VERSION, ToolchainError, compile_line,
+                        parse_platforms, zig_command)
 
 C_DIR = Path(__file__).parent / "c"
 WRAPPER_SOURCES = ("fmu_wrapper.c", "model.h")
@@ -276,15 +276,8 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
                 binaries[path] = compile_binary(system, sources, Path(tmp), fmi, names)
     entries = {k: v.encode() for k, v in gen.files.items()}
     entries.update(binaries)
-    fd, tmpname = tempfile.mkstemp(dir=out_dir, prefix=f".{system.name}.", suffix=".fmu")
-    os.close(fd)
-    try:
-        _zip(Path(tmpname), entries)
-        os.chmod(tmpname, 0o644)
-        os.replace(tmpname, out)
-    finally:
-        if os.path.exists(tmpname):
-            os.unlink(tmpname)
+    with atomic.replacing(out, mode=0o644) as tmpname:
+        _zip(tmpname, entries)
     if verbose:
         print(f"{out}: built in {time.perf_counter() - t0:.2f} s", file=sys.stdout)
     return out

@@ -16,8 +16,7 @@ from pathlib import Path
 from ..scenario import ScenarioError
 from . import cache, figspec, paperfigs
 from .claims_source import claims_rows, paper_key
-from .files import write_atomic
-from .headlines import headlines
+from ..atomic import replace_folder, write_bytes as write_atomic
 from .page import write
 from .runs import load_run
 
@@ -36,7 +35,7 @@ def versions():
     return out
 
 
-FILE_MODE = 0o644      # readable by a web server or a colleague (mkstemp gives 0600)
+FILE_MODE = 0o644      # readable by a web server or a colleague, whatever the umask
 
 
 def _write_text(path: Path, text: str):
@@ -124,7 +123,7 @@ def missing_sweeps(out_root: Path, scenarios_dir: Path) -> list[str]:
     return [n for n in names if n not in have or not list(have[n].glob("*.png"))]
 
 
-def build(out_root="results", report_dir="report", scenarios_dir="scenarios", run=True,
+def build(out_root=None, report_dir=None, scenarios_dir=None, run=True,
           only=None, log=print, margins=None, jobs=None) -> Path:
     """margins: compute the coupling margins that are missing or stale (default: when `run`);
     jobs: their worker processes (default: the cores available).
@@ -133,6 +132,11 @@ def build(out_root="results", report_dir="report", scenarios_dir="scenarios", ru
     beside it, which then takes its place (two renames; a swap cut short between them is
     put right by the next build). A failure or an interruption leaves the previous report
     as it was, every file of it."""
+    from ..workspace import current
+    ws = current()
+    out_root = ws.results if out_root is None else out_root
+    report_dir = ws.report if report_dir is None else report_dir
+    scenarios_dir = ws.scenarios if scenarios_dir is None else scenarios_dir
     final = Path(report_dir)
     _recover(final)
     stage = final.with_name(f".{final.name}.staging-{os.getpid()}")
@@ -176,12 +180,7 @@ def _old(final: Path) -> Path:
 
 
 def _swap(stage: Path, final: Path) -> None:
-    old = _old(final)
-    shutil.rmtree(old, ignore_errors=True)
-    if final.exists():
-        os.rename(final, old)
-    os.rename(stage, final)
-    shutil.rmtree(old, ignore_errors=True)
+    replace_folder(stage, final, old=_old(final))
 
 
 def _recover(final: Path) -> None:
@@ -197,7 +196,7 @@ def _recover(final: Path) -> None:
         if final.exists():
             shutil.rmtree(old, ignore_errors=True)
         else:
-            os.rename(old, final)
+            replace_folder(old, final)
 
 
 def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jobs) -> Path:
@@ -237,7 +236,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
     _attach_margins(rows, docs, stored)
-    heads = headlines(out_root, names, log)
+    heads = workspace_headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -327,6 +326,25 @@ def _components(f):
         return list(load(f).components.values())
     except ScenarioError:
         return []
+
+
+def workspace_headlines(out_root, names, log) -> dict:
+    """{paper: rows} of the workspace's scenarios/claims/headlines.py (its `headlines(out_root,
+    names, log)`), or {} when it has none. The numbers are the workspace's to define: the
+    package knows no paper. A module that fails is one line, and the report goes on."""
+    import importlib.util
+    from ..workspace import current
+    f = current().scenarios / "claims" / "headlines.py"
+    if not f.is_file():
+        return {}
+    try:
+        spec = importlib.util.spec_from_file_location("cosim_workspace_headlines", f)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod.headlines(out_root, names, log)
+    except Exception as e:          # the workspace's code: say where, keep the report
+        log(f"  {f}: headline numbers not shown ({type(e).__name__}: {e})")
+        return {}
 
 
 def add_arguments(ap) -> None:
