@@ -20,8 +20,7 @@ from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
 from cosim.fmi.platforms import ALL, Platform, compile_line
 from tests.conftest import load_any_system
 
-lief = pytest.importorskip("lief")
-pytest.importorskip("ziglang")
+import lief     # pinned (test extra), as ziglang is (the build): a missing one fails, never skips
 
 
 def _declared(fmi: int) -> set[str]:
