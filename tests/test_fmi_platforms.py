@@ -99,7 +99,11 @@ def test_apple_silicon_slices_are_signed_and_every_macos_build_targets_macos_11(
 @pytest.mark.parametrize("key", [(2, "dip_payload"), (2, "dip_payload_lqr"),
                                  (3, "dip_payload"), (3, "dip_payload_lqr")])
 def test_fmpy_validates_the_every_os_fmus(every_os, key):
+    from fmpy import supported_platforms
     assert validate_fmu(str(every_os[key])) == []
+    # fmpy's own reading of the layout (it names 3.0's tuples by their 2.0 names)
+    assert sorted(supported_platforms(str(every_os[key]))) == \
+        ["c-code", "darwin64", "linux64", "win64"]
 
 
 def test_every_os_build_is_byte_identical_twice_and_reused(every_os, tmp_path):
