@@ -529,13 +529,15 @@ def build_parser() -> argparse.ArgumentParser:
                                 "them with scenarios/reference/"))
     regress.add_arguments(_verb(sub, "bless", regress.run_bless, "rewrite references, say what "
                                 "changed and which verdicts flipped"), bless_flags=True)
-    from .commands import design, fmu, init
+    from .commands import animate, design, fmu, init
     design.add_arguments(_verb(sub, "design", design.run, "compute controller designs into "
                                "controllers/designs/ (NAME ... or --all)"))
     fmu.add_arguments(_verb(sub, "fmu", fmu.run, "build FMUs of the workspace's models and "
                             "controllers (or of a URDF robot) into fmus/"))
     init.add_arguments(_verb(sub, "init", init.run, "write a new workspace with a worked "
                              "example that runs (--from-urdf: your robot)"))
+    animate.add_arguments(_verb(sub, "animate", animate.run, "open a run's 3-D animation "
+                                "(results/<name>/<name>.html, written from its CSV if missing)"))
     p = _verb(sub, "plot", cmd_plot, "redraw results/<name>/<name>.png from the CSV")
     _scenario_args(p)
     _out_arg(p)

@@ -324,3 +324,12 @@ def test_the_report_links_a_run_to_its_animation(run_dir, tmp_path):
     assert html in files["dip_lqr_ic1"]
     assert html.read_bytes() == (run_dir / "dip_lqr_ic1.html").read_bytes()
     assert _rel(html, tmp_path / "report") == "runs/dip_lqr_ic1/dip_lqr_ic1.html"
+
+
+def test_cosim_animate_prints_the_page_or_one_line(run_dir, tmp_path, capsys):
+    from cosim.cli import main
+    assert main(["animate", "--no-open", str(run_dir)]) == 0
+    assert capsys.readouterr().out.strip() == str(run_dir / "dip_lqr_ic1.html")
+    assert main(["animate", "--no-open", "--out", str(tmp_path), "nothing_here"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim animate: ") and "nothing_here" in err[0]
