@@ -2,9 +2,9 @@
 
 A reader sees either the previous complete folder or the new complete one, never a mix: the
 swap is cosim.atomic.replace_folder (one renameat2(RENAME_EXCHANGE) on Linux). A run owns
-only <name>.csv, .json and .png: every other file in the folder (an .ssp that export-ssp
-wrote, a user's notes) is hard-linked into the new folder before the swap, so it survives
-the run. Sweeps write results/sweeps/<name>/ (a scenario may not be named `sweeps`), so a
+only <name>.csv, .json, .png and .html (its animation): every other file in the folder (an
+.ssp that export-ssp wrote, a user's notes) is hard-linked into the new folder before the
+swap, so it survives the run. Sweeps write results/sweeps/<name>/ (a scenario may not be named `sweeps`), so a
 run and a sweep of one name never touch each other's files. A lock file per results folder
 (`results/.<name>.lock`, flock) makes a second run of the same name wait for the first
 instead of writing into the same files.
@@ -140,7 +140,7 @@ def staging(out_root, name: str) -> Path:
 
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
-    return {f"{name}.csv", f"{name}.json", f"{name}.png"}
+    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.html"}
 
 
 def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:
