@@ -132,7 +132,7 @@ def test_cli_reports_unknown_name_without_traceback():
     import sys
     res = subprocess.run([sys.executable, "-m", "cosim.fmi", "dip_paylod"],
                          capture_output=True, text=True)
-    assert res.returncode == 1
+    assert res.returncode == 2          # a wrong name is bad input
     assert "did you mean 'dip_payload'" in res.stderr and "Traceback" not in res.stderr
 
 

@@ -112,11 +112,11 @@ def test_a_design_file_reads_as_pyyaml_reads_it():
 
 
 def test_the_sampling_check_exits_2_on_a_bad_design(design_dir, capsys):
-    from cosim.control.sampling import main
+    from cosim.cli import main
     f = design_dir / "coaxial_arm_lq.yaml"
     f.write_text("controller: coaxial_arm_lq\nK: [1,\n")
-    assert main(["coaxial_arm_lq", "1e-3"]) == 2
-    out = capsys.readouterr().out.strip().splitlines()
+    assert main(["sampled", "coaxial_arm_lq", "1e-3"]) == 2
+    out = capsys.readouterr().err.strip().splitlines()
     assert len(out) == 1 and out[0].startswith(f"error: {f}:") and "YAML syntax error" in out[0]
 
 

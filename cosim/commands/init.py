@@ -65,9 +65,9 @@ def run(args) -> int:
                 p.write_bytes(text)
             else:
                 p.write_text(text)
-        if target.exists():
-            target.rmdir()          # empty, checked above
-        tmp.rename(target)
+        from ..atomic import place_folder
+        if not place_folder(tmp, target):       # an empty folder is replaced whole
+            raise OSError(f"{target} was filled while the workspace was written")
     except OSError as e:
         shutil.rmtree(tmp, ignore_errors=True)
         print(f"cosim init: cannot write {target}: {e.strerror or e}", file=sys.stderr)

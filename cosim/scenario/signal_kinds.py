@@ -182,8 +182,9 @@ def _table(r):
         try:
             header, arr = sig.read_csv_table(f)
         except (ValueError, IndexError) as e:
-            c.fail(A("file"), f"{what}: cannot read {f} as a CSV table with a header and "
-                   f"numeric rows ({e})")
+            why = str(e).split(".")[0][:80]     # numpy's reason, its first sentence
+            c.fail(A("file"), f"{what}: cannot read {f.name} as a CSV table with a header and "
+                   f"numeric rows ({why})")
         col = args.get("column")
         if col is None:
             cols = list(range(1, arr.shape[1]))
