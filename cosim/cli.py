@@ -52,7 +52,7 @@ def _path(arg: str) -> Path:
 
 def cmd_run(args) -> int:
     from .analysis import outcome
-    from .analysis.report import summary, write_failure, write_results
+    from .analysis.report import summary, warning_note, write_failure, write_results
     from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
     from .master import MasterError, load_plan
     from .runner import run
@@ -107,11 +107,11 @@ def cmd_run(args) -> int:
                 worst = max(worst, 1)
                 verdicts.append((name, "NOT WRITTEN"))
                 continue
-        print(summary(plan, res, strict))
-        print(f"  results in {out}/")
+        text = summary(plan, res, strict).split("\n")
+        print("\n".join(text[:-1] + [f"  results in {out}/", text[-1]]))   # verdict last
         worst = max(worst, outcome.exit_code(res.verdicts, strict))
         verdicts.append((name, outcome.verdict_word(res.verdicts, strict)
-                         + f": {outcome.summary_line(res.verdicts)}"))
+                         + f": {outcome.summary_line(res.verdicts)}" + warning_note(res)))
     if len(verdicts) > 1:
         w = max(len(n) for n, _ in verdicts)
         print(f"\n{len(verdicts)} scenarios:")

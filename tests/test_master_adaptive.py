@@ -77,3 +77,76 @@ def test_adaptive_refusals_name_the_line(tmp_path, extra, iface, words):
     with pytest.raises(ScenarioError, match=re.escape(words)) as e:
         run(tmp_path, extra, iface=iface)
     assert re.search(r"two_mass\.yaml:1[1-3]: ", str(e.value)), str(e.value)
+
+
+def test_a_min_step_below_the_floor_is_refused_before_the_run(tmp_path):
+    # the hostile case: tol and min_step of 1e-300 never ended (t + 1e-300 == t); now the
+    # check refuses it at the min_step line, before any FMU is loaded
+    with pytest.raises(ScenarioError) as e:
+        run(tmp_path, "communication: {adaptive: {tol: 1.0e-300, min_step: 1.0e-300}}\n")
+    msg = str(e.value)
+    assert re.search(r"two_mass\.yaml:1[1-3]: communication\.adaptive\.min_step", msg), msg
+    assert "at least 2e-06 s here (stop_time x 1e-06" in msg
+    # just above the floor is accepted (stop_time 2 s: 2e-6 s)
+    from cosim.scenario import load
+    p = tmp_path / "sub" / "two_mass.yaml"
+    p.parent.mkdir()
+    p.write_text((tmp_path / "two_mass.yaml").read_text().replace("1.0e-300, min_step: 1.0e-300",
+                                                                  "0.01, min_step: 2.0e-6"))
+    assert load(p).adaptive.min_step == 2e-6
+
+
+def test_a_default_min_step_never_falls_below_the_floor(tmp_path):
+    from cosim.scenario import load
+    p = tmp_path / "long.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: long
+        stop_time: 1000
+        step: 1.0e-4
+        components:
+          a: {{fmu: {build("mass_a")}, interface: co-simulation}}
+        communication: {{adaptive: {{tol: 0.01}}}}
+        """))
+    # step * 1e-3 would be 1e-7 s, under both the floor 1e-3 s and step itself: step it is
+    assert load(p).adaptive.min_step == 1e-4
+    p.write_text(p.read_text().replace("step: 1.0e-4", "step: 1.0e-1"))
+    assert load(p).adaptive.min_step == pytest.approx(1e-3)       # stop_time x 1e-6
+    p.write_text(p.read_text().replace("{tol: 0.01}", "{tol: 0.01, min_step: 5.0e-4}"))
+    with pytest.raises(ScenarioError, match=r"long\.yaml:7: .*min_step \(0\.0005 s\) must be at "
+                       r"least 0\.001 s here"):
+        load(p)
+
+
+def test_a_tolerance_never_met_is_said_in_the_results_and_on_the_verdict_line(tmp_path):
+    import json
+    import subprocess
+    import sys
+    p = tmp_path / "strict_tol.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: strict_tol
+        stop_time: 0.02
+        step: 1.0e-3
+        record_step: 1.0e-2
+        components:
+          a: {{fmu: {build("mass_a")}, interface: co-simulation}}
+          b: {{fmu: {build("mass_b")}, interface: co-simulation}}
+        connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]
+        record: [a.x1]
+        communication: {{adaptive: {{tol: 1.0e-300, min_step: 1.0e-4}}}}
+        expect:
+          - {{signal: a.x1, metric: max_abs, below: 1, check: "bounded"}}
+        """))
+    r = run_scenario(p, progress=False, analyse=False)
+    st = r.stats["steps"]
+    # every step missed a tolerance of 1e-300/s: each was taken at min_step (0.02 / 1e-4)
+    assert st["accepted"] == st["accepted_at_min_step"] == 200, st
+    assert len(r.stats["warnings"]) == 1 and "200 of 200 steps" in r.stats["warnings"][0]
+    out = tmp_path / "results"
+    cp = subprocess.run([sys.executable, "-m", "cosim", "run", str(p), "--out", str(out)],
+                        capture_output=True, text=True, timeout=300)
+    assert cp.returncode == 0, cp.stderr
+    last = cp.stdout.strip().splitlines()[-1]
+    assert last.startswith("  PASS: 1 holds") and "1 warning" in last, cp.stdout
+    assert "warning: communication.adaptive: 200 of 200 steps" in cp.stdout
+    doc = json.loads((out / "strict_tol" / "strict_tol.json").read_text())
+    assert doc["warnings"] == r.stats["warnings"]

@@ -52,6 +52,8 @@ def write_json(plan, res, path: Path):
         # what a reader checks the CSV against (a truncated or foreign file is refused)
         "csv": {"file": f"{sc.name}.csv", "rows": int(len(res.time)), "header": csv_header(res)},
     }
+    if warnings_of(res):            # only when there are: the other runs' files are unchanged
+        doc["warnings"] = warnings_of(res)
     path.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
 
 
@@ -102,6 +104,18 @@ def _fmt(v):
     return str(v)
 
 
+def warnings_of(res) -> list[str]:
+    """What the master says about a run that finished but not as asked (stats["warnings"]:
+    e.g. adaptive steps that missed their tolerance)."""
+    return [str(w) for w in (res.stats or {}).get("warnings") or []]
+
+
+def warning_note(res) -> str:
+    """' (with 1 warning, above)' for a verdict line, or ''."""
+    n = len(warnings_of(res))
+    return f" (with {n} warning{'s' if n != 1 else ''}, above)" if n else ""
+
+
 def summary(plan, res, strict: bool = False) -> str:
     from . import outcome
     sc = plan.scenario
@@ -135,8 +149,10 @@ def summary(plan, res, strict: bool = False) -> str:
             seen.add(v["known_disagreement"])
             now = " (now holds: update this note)" if outcome.status(v) == outcome.NOW_HOLDS else ""
             lines.append(f"  known disagreement{now} (line {v['line']}): {v['known_disagreement']}")
+    for w in warnings_of(res):
+        lines.append(f"  warning: {w}")
     word = "FAIL" if outcome.failed(res.verdicts, strict) else "PASS"
     lines.append(f"  {word}: {outcome.summary_line(res.verdicts)}"
                  + (" (--strict: documented disagreements fail)" if strict and word == "FAIL"
-                    and not outcome.failed(res.verdicts) else ""))
+                    and not outcome.failed(res.verdicts) else "") + warning_note(res))
     return "\n".join(lines)

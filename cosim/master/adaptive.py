@@ -16,7 +16,11 @@ err <= 1 accepts the two half steps (the more accurate result) and the next step
 h * min(2, max(0.2, 0.9 / sqrt(err))); err > 1 restores the saved states (fmi2SetFMUstate)
 and retries with h * max(0.2, 0.9 / sqrt(err)). The first step is the scenario's `step`;
 steps stay within [min_step, max_step] and land exactly on record points and scenario
-events. A step at min_step is accepted whatever its error (and counted). The run's stats
+events. A step at min_step is accepted whatever its error; such steps are counted and
+make the run's stats carry a warning (`stats["warnings"]`, shown in the summary and on its
+verdict line), since its results are then not within tol. min_step is at least
+stop_time x 1e-6 (the scenario check refuses less), and a step that does not move t (float
+resolution) stops the run with an error instead of looping. The run's stats
 say how many steps were accepted and rejected. Every component must be co-simulation and
 able to get and set its state; otherwise the scenario is refused before the run.
 """
@@ -44,6 +48,14 @@ def check_adaptive(plan):
                     f"(rollback of a rejected step); {cp.name} ({cp.path.name}) cannot "
                     "(canGetAndSetFMUstate is false)")
     return None
+
+
+def tolerance_warning(forced, accepted, worst, ad) -> str:
+    """The one line that says a run's steps missed the tolerance it asked for."""
+    return (f"communication.adaptive: {forced} of {accepted} steps were accepted at min_step "
+            f"({ad.min_step:g} s) with an error above tol ({ad.tol:g}/s), up to {worst:.3g} "
+            "times it: the results are not within the tolerance asked for (raise tol or "
+            "lower min_step)")
 
 
 def run_adaptive(m, wall0):
@@ -79,6 +91,7 @@ def run_adaptive(m, wall0):
 
     t, h = 0.0, sc.step
     acc = rej = forced = 0
+    worst = 0.0                                     # the largest error accepted at min_step
     rec_i = 0
     ev_i = 0
     while ev_i < len(events) and events[ev_i][0] <= tol_t:
@@ -116,11 +129,15 @@ def run_adaptive(m, wall0):
                 y = m.V[slots]
                 # per unit step (the error of the accepted half steps over hh, against tol
                 # per second): the global error then stays within tol * stop_time
-                err = float(np.max(np.abs(y_big - y) / (ad.tol * hh * (1.0 + np.abs(y))))) \
-                    if len(slots) else 0.0
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                    err = float(np.max(np.abs(y_big - y) / (ad.tol * hh * (1.0 + np.abs(y))))) \
+                        if len(slots) else 0.0
+                if math.isnan(err):                 # 0/0 of an underflowed tol * hh
+                    err = math.inf
                 if err <= 1.0 or hh <= ad.min_step * (1 + 1e-9):
                     if err > 1.0:
                         forced += 1
+                        worst = max(worst, err)
                     acc += 1
                     grow = 2.0 if err == 0 else min(2.0, max(0.2, 0.9 / math.sqrt(err)))
                     break
@@ -134,6 +151,9 @@ def run_adaptive(m, wall0):
             for c, s0 in zip(comps, saved):
                 c.free_state(s0)
         t_new = t + hh
+        if not t_new > t:                           # a step that does not move time
+            raise MasterError(f"adaptive steps made no progress at t = {t:.17g} s "
+                              f"(step {hh:g} s): raise communication.adaptive.min_step")
         if abs(t_new - target) <= tol_t:
             t_new = target
             si += 1
@@ -161,6 +181,8 @@ def run_adaptive(m, wall0):
              "terminated": None, "terminated_at": None,
              "steps": {"accepted": acc, "rejected": rej, "accepted_at_min_step": forced,
                        "tol": ad.tol}}
+    if forced:
+        stats["warnings"] = [tolerance_warning(forced, acc, worst, ad)]
     import time as _time
     stats["wall_time_s"] = _time.perf_counter() - wall0
     stats["realtime_factor"] = stop / stats["wall_time_s"] if stats["wall_time_s"] else None

@@ -169,6 +169,10 @@ class Scenario:
     adaptive: "Adaptive | None" = None   # error-controlled communication steps (opt-in)
 
 
+# communication.adaptive.min_step >= stop_time * MIN_STEP_RATIO (stated in the README)
+MIN_STEP_RATIO = 1e-6
+
+
 @dataclass
 class Adaptive:
     """`communication: {adaptive: {tol, min_step, max_step}}`: co-simulation steps chosen
@@ -435,10 +439,11 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     stop, step, comps, solver, signals, sig_lines, conns, events, record, plots,
                     expect, known, dict(doc.lines), rstep, _ending(c, doc),
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
-                    _communication(c, doc.get("communication"), L("communication"), step, rstep))
+                    _communication(c, doc.get("communication"), L("communication"), step, rstep,
+                                   stop))
 
 
-def _communication(c, v, line, step, rstep):
+def _communication(c, v, line, step, rstep, stop):
     if v is None:
         return None
     v = c.mapping(v, line, "communication")
@@ -446,8 +451,16 @@ def _communication(c, v, line, step, rstep):
     a = c.mapping(v["adaptive"], v.line_of("adaptive"), "communication.adaptive")
     c.keys(a, ("tol", "min_step", "max_step"), "communication.adaptive", required=("tol",))
     tol = c.number(a["tol"], a.line_of("tol"), "communication.adaptive.tol", positive=True)
-    lo = c.number(a.get("min_step", step * 1e-3), a.line_of("min_step"),
+    # a floor relative to the run's length: at most 1/MIN_STEP_RATIO steps at min_step, and
+    # t + min_step always moves t (a min_step of 1e-300 would never end)
+    # (or step, when smaller: never smaller steps than the fixed-step run would take)
+    floor = min(stop * MIN_STEP_RATIO, step)
+    lo = c.number(a.get("min_step", min(step, max(step * 1e-3, floor))), a.line_of("min_step"),
                   "communication.adaptive.min_step", positive=True)
+    if lo < floor * (1 - 1e-12):
+        c.fail(a.line_of("min_step"), f"communication.adaptive.min_step ({lo:g} s) must be at "
+               f"least {floor:g} s here (stop_time x {MIN_STEP_RATIO:g}, or step if smaller: "
+               f"at most {1 / MIN_STEP_RATIO:.0e} steps at min_step)")
     hi = c.number(a.get("max_step", rstep), a.line_of("max_step"),
                   "communication.adaptive.max_step", positive=True)
     if not lo <= step <= hi:
