@@ -191,3 +191,82 @@ def test_a_session_whose_instances_failed_to_open_starts_afresh(fmu, monkeypatch
         ref = fresh.run()
     _equal(again, ref)
     _equal(stepped, ref)
+
+
+def test_a_closed_session_refuses_every_call_in_one_line(fmu):
+    """After close(), advance/set/get/state/restore/result/time/reset/run/start raise one
+    RuntimeError that says so (they raised AttributeError from inside before)."""
+    fmu("dip_payload")
+    fmu("dip_payload_lqr")
+    s = Session(load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml"))
+    s.start()
+    s.advance(0.1)
+    st = s.state()
+    s.close()
+    calls = [lambda: s.advance(0.01), lambda: s.set("plant.m3", 0.5), lambda: s.get("plant.m3"),
+             s.state, lambda: s.restore(st), s.result, lambda: s.time, s.reset, s.run,
+             s.start]
+    for call in calls:
+        with pytest.raises(RuntimeError, match=r"^this Session is closed .*make a new Session"):
+            call()
+    assert "closed" in repr(s)
+    s.close()                                   # closing twice is harmless
+
+
+@pytest.mark.parametrize("dt", [float("inf"), float("-inf"), float("nan"), "0.1", None])
+def test_advance_refuses_a_dt_that_is_not_a_finite_number(fmu, dt):
+    fmu("dip_payload")
+    fmu("dip_payload_lqr")
+    with Session(load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")) as s:
+        s.start()
+        with pytest.raises(ValueError, match=r"dt must be a finite number of seconds"):
+            s.advance(dt)
+        assert s.advance(0.5) == pytest.approx(0.5)    # the run goes on unharmed
+
+
+def test_restore_refuses_a_state_of_an_earlier_run_or_of_another_session(fmu):
+    """restore() knew a run by id() of its generator, which CPython reuses: a state of the
+    previous run (its FMU states freed, here kept alive by a copy of the dict) passed.
+    Each run now has a number of its own."""
+    import copy
+    fmu("dip_payload")
+    fmu("dip_payload_lqr")
+    plan = load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")
+    with Session(plan) as s, Session(plan) as other:
+        s.start()
+        s.advance(0.5)
+        kept = copy.copy(s.state())             # its "fmus" survive the run's cleanup
+        for _ in range(3):                      # new runs: generators of the same size
+            s.reset()
+            with pytest.raises(ValueError, match="not a state of this run"):
+                s.restore(kept)
+        other.start()
+        with pytest.raises(ValueError, match="not a state of this run"):
+            other.restore(copy.copy(s.state()))
+        with pytest.raises(ValueError, match="not a state of this run"):
+            s.restore({"session": 1, "fmus": {}})
+        # a state of this run is taken back (t returns to 0.3)
+        s.advance(0.3)
+        st = s.state()
+        s.advance(0.4)
+        assert s.restore(st) == pytest.approx(0.3)
+
+
+def test_the_readme_session_snippet_runs_as_written(fmu, tmp_path, monkeypatch):
+    """README.md's step-by-step block, run as written from the checkout (it raised
+    'the run is over' at s.state() after its loop): the LQR balances the pendulum and
+    the restored stretch is repeated."""
+    import re
+    fmu("dip_payload")
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"```python\n(from cosim\.master import Session.*?)```", text, re.S)
+    assert block, "the README's Session snippet is gone"
+    monkeypatch.chdir(ROOT)
+    ns: dict = {}
+    exec(compile(block.group(1), "README.md", "exec"), ns)
+    s, res = ns["s"], ns["res"]
+    assert s.done and res.time[-1] == pytest.approx(s.plan.scenario.stop_time)
+    # balanced: the link angles end near upright (an independent sign of a working policy)
+    for lab in ("plant.x[2]", "plant.x[3]"):
+        assert abs(res.signals[lab][-1]) < 0.01, lab
+    s.close()

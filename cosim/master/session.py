@@ -17,6 +17,7 @@ next run instantiates them anew). FMUs are extracted once per process (component
 from __future__ import annotations
 
 import ctypes
+import itertools
 import math
 
 import numpy as np
@@ -27,6 +28,8 @@ from .interrupt import _state as _interrupt_state
 from .interrupt import check as _check_interrupt
 from .kernel import RET_PAUSE as _RET_PAUSE
 from .plan import Plan, Var
+
+_RUN_TOKENS = itertools.count(1)     # a step-by-step run's identity (never reused, unlike id())
 
 
 class Session:
@@ -45,6 +48,8 @@ class Session:
         self._n_of: dict = {}
         self._final: Result | None = None
         self._states: list = []
+        self._run_token = None       # this step-by-step run's number; state() carries it
+        self._closed = False
 
     # -- variables ---------------------------------------------------------------------
     def var(self, name: str) -> Var:
@@ -127,6 +132,7 @@ class Session:
         constant} replacing the plan's signal of that name (same width and unit) for this
         run. Raises MasterError as run_plan does; the Result of a diverged or failed
         solver run is returned as usual."""
+        self._need_open()
         ov = self._overrides(overrides)
         sigs = self._signals(signals)
         self._close_steps()
@@ -152,6 +158,7 @@ class Session:
     def start(self, overrides=None, signals=None) -> float:
         """Begin a run and pause at t = 0, before the first instant (set inputs there).
         `overrides`, `signals` as for run(). Returns the time (0.0)."""
+        self._need_open()
         self._close_steps()
         if self.plan.scenario.adaptive is not None:
             raise ValueError("step-by-step runs use fixed communication steps; this scenario "
@@ -170,6 +177,7 @@ class Session:
             self._last = math.inf
             self._used = True
             self._final = None
+            self._run_token = next(_RUN_TOKENS)
             next(self._steps)
             self._last = len(m.grid) - 1    # the grid exists once the run has begun
             self._note_pause()
@@ -184,6 +192,7 @@ class Session:
     @property
     def time(self) -> float:
         """Where the run stands: the instant it is paused before (stop_time once over)."""
+        self._need_open()
         if self._master is None or (self._steps is None and self._final is None):
             raise RuntimeError("no run started: call start() first")
         if self._steps is None:
@@ -223,6 +232,11 @@ class Session:
             self._need_paused()
         if n is None:
             h = float(m.grid[1] - m.grid[0]) if len(m.grid) > 1 else self.plan.scenario.step
+            if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) \
+                    or not math.isfinite(dt):
+                raise ValueError(f"advance({dt!r}): dt must be a finite number of seconds, a "
+                                 f"positive multiple of the step {h:g} s (to run to the end: "
+                                 "while not s.done: s.advance(...), or run())")
             x = dt / h
             if not (x > 0.5 and abs(x - round(x)) <= 1e-6 * max(1.0, x)):
                 raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
@@ -284,6 +298,7 @@ class Session:
 
     def get(self, name: str):
         """The current value of a component variable (in the FMU's unit)."""
+        self._need_open()
         if self._master is None:
             raise RuntimeError("no run started: call start() first")
         v = self.var(name)
@@ -294,7 +309,7 @@ class Session:
         fmi2GetFMUstate and the master's own); give it to restore()."""
         self._need_paused()
         st = self._master.paused_state()
-        st["session"] = id(self._steps)
+        st["session"] = self._run_token
         self._states.append(st)
         return st
 
@@ -303,19 +318,24 @@ class Session:
         solver restarts there (as after an event), so continuing equals the first pass to
         within the solver's tolerance; co-simulation-only runs repeat it bit for bit."""
         self._need_paused()
-        if st.get("session") != id(self._steps) or not st.get("fmus"):
-            raise ValueError("restore(): not a state of this run (take it with state() after "
-                             "start())")
+        if not isinstance(st, dict) or st.get("session") != self._run_token \
+                or not st.get("fmus"):
+            raise ValueError("restore(): not a state of this run (a state of an earlier run, "
+                             "of another Session or not from state(); take it with state() "
+                             "after start())")
         self._master.paused_restore(st)
         return self.time
 
     def __repr__(self):
+        if self._closed:
+            return f"<Session {self.plan.scenario.name}: closed>"
         return f"<Session {self.plan.scenario.name}: " + (
             f"paused at t = {self.time:g} s>" if self._steps is not None else
             "run over>" if self._final is not None else "idle>")
 
     def result(self) -> Result:
         """What has been recorded so far; after the end, the run's Result."""
+        self._need_open()
         if self._final is not None:
             return self._final
         self._need_paused()
@@ -323,10 +343,17 @@ class Session:
 
     def reset(self) -> float:
         """Start the run afresh (start() with the same overrides and signals)."""
+        self._need_open()
         ov, sigs = getattr(self, "_start_args", (None, None))
         return self.start(ov, sigs)
 
+    def _need_open(self):
+        if self._closed:
+            raise RuntimeError("this Session is closed (close() freed its FMU instances): "
+                               "make a new Session")
+
     def _need_paused(self):
+        self._need_open()
         if self._steps is None:
             raise RuntimeError("the run is over (result() has it; reset() starts again)"
                                if self._final is not None else "no run started: call start()")
@@ -349,8 +376,11 @@ class Session:
         self._master = None
 
     def close(self):
-        """Free the instances (fmi2Terminate, fmi2FreeInstance)."""
+        """Free the instances (fmi2Terminate, fmi2FreeInstance). The Session is then
+        closed: every other call refuses with a RuntimeError (make a new Session)."""
+        self._close_steps()
         self._discard()
+        self._closed = True
 
     def __enter__(self):
         return self
