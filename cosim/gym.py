@@ -58,6 +58,7 @@ class ScenarioEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float64)
         self.action_space = spaces.Box(np.array(lows), np.array(highs), dtype=np.float64)
         self.session = Session(plan, engine=engine)
+        self._closed = False
 
     def _scalars(self, weights):
         out = {}
@@ -76,17 +77,57 @@ class ScenarioEnv(gymnasium.Env):
         get = self.session.get
         return np.array([get(n) for n in self.obs_names], dtype=np.float64)
 
+    RESET_OPTIONS = ("overrides",)
+
     def reset(self, *, seed=None, options=None):
         """A new episode from the scenario's start; options={"overrides": {...}} as
-        Session.run takes them (e.g. another initial state)."""
+        Session.run takes them (e.g. another initial state). Other options are refused
+        (ValueError), not ignored."""
+        self._need_open("reset")
+        if options is not None:
+            if not isinstance(options, dict):
+                raise ValueError(f"reset(options=...): a dict with the key 'overrides', got "
+                                 f"{type(options).__name__}")
+            unknown = [k for k in options if k not in self.RESET_OPTIONS]
+            if unknown:
+                raise ValueError(f"reset(options=...): unknown option {unknown[0]!r} (the "
+                                 f"options are: {', '.join(self.RESET_OPTIONS)})")
         super().reset(seed=seed)
         self.session.start(overrides=(options or {}).get("overrides"))
         return self._obs(), {"time": self.session.time}
 
+    def _action(self, action) -> np.ndarray:
+        """The action as len(act_names) finite numbers, clipped to the bounds; one
+        ValueError for anything else (an empty, a longer or a 2-D action was taken before:
+        zip() dropped or ignored values)."""
+        n = len(self.act_names)
+        want = (f"{n} number{'s' if n != 1 else ''} ({', '.join(self.act_names)}), shape "
+                f"({n},)")
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"step(action): an action is {want}; got {action!r:.60}") from None
+        if not (a.shape == (n,) or (a.shape == () and n == 1)):
+            raise ValueError(f"step(action): an action is {want}; got shape {a.shape}")
+        a = a.reshape(-1)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"step(action): an action is {want}, finite; got {a.tolist()}")
+        return np.clip(a, self.action_space.low, self.action_space.high)
+
+    def _need_open(self, what):
+        if self._closed:
+            raise RuntimeError(f"{what}(): the environment is closed (close() freed its "
+                               "FMUs): make a new ScenarioEnv")
+
     def step(self, action):
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1),
-                    self.action_space.low, self.action_space.high)
+        self._need_open("step")
         s = self.session
+        if s.done:
+            raise RuntimeError("step(): the episode is over (terminated or truncated): call "
+                               "reset()")
+        if s._steps is None:
+            raise RuntimeError("step(): no episode started: call reset() first")
+        a = self._action(action)
         for name, x in zip(self.act_names, a):
             s.set(name, float(x))
         s.advance(self.gym_spec.step)
@@ -99,3 +140,4 @@ class ScenarioEnv(gymnasium.Env):
 
     def close(self):
         self.session.close()
+        self._closed = True

@@ -87,3 +87,50 @@ def test_bad_gym_sections_name_the_line(tmp_path, fmu):
         with pytest.raises(ScenarioError, match=re.escape(msg)) as e:
             ScenarioEnv(f)
         assert re.search(r"dip_balance\.yaml:\d+: ", str(e.value)), str(e.value)
+
+
+@pytest.mark.parametrize("action, words", [
+    ([], r"got shape \(0,\)"),                   # empty: no input was set, and it ran on
+    ([1.0, 2.0], r"got shape \(2,\)"),            # the second value was dropped by zip()
+    ([[1.0]], r"got shape \(1, 1\)"),
+    (["push"], r"got \['push'\]"),
+    ([float("nan")], r"finite; got \[nan\]"),
+])
+def test_a_wrong_action_is_refused_and_the_episode_is_unharmed(env, action, words):
+    env.reset()
+    t0 = env.session.time
+    with pytest.raises(ValueError, match=r"step\(action\): an action is 1 number \(plant\.u\[1\]\)"
+                       r", shape \(1,\).*" + words):
+        env.step(action)
+    assert env.session.time == t0                 # nothing was advanced
+    obs, *_ = env.step(np.array([0.0]))           # the right shape still works
+    assert env.session.time == pytest.approx(t0 + 0.01)
+    env.step(0.0)                                 # a scalar for a one-input action space
+    # the action is set as given (clipped to its bounds), read back from the FMU
+    env.step([250.0])
+    assert env.session.get("plant.u[1]") == 100.0
+
+
+def test_unknown_reset_options_are_refused(env):
+    with pytest.raises(ValueError, match=r"unknown option 'overides' \(the options are: overrides\)"):
+        env.reset(options={"overides": {"plant.theta": 0.1}})
+    with pytest.raises(ValueError, match=r"a dict with the key 'overrides', got list"):
+        env.reset(options=[("plant.theta", 0.1)])
+    obs, _ = env.reset(options={"overrides": {"plant.theta": 0.1}})
+    assert obs[1] == pytest.approx(0.1)           # a known option still applies
+
+
+def test_step_before_reset_after_the_end_and_after_close_say_what_to_do(fmu):
+    fmu("dip_payload")
+    e = ScenarioEnv(SCENARIO)
+    with pytest.raises(RuntimeError, match=r"no episode started: call reset\(\) first"):
+        e.step([0.0])
+    e.reset()
+    e.session.advance(5.0)                        # to stop_time
+    with pytest.raises(RuntimeError, match=r"the episode is over .*call reset\(\)"):
+        e.step([0.0])
+    e.close()
+    for call in (lambda: e.step([0.0]), e.reset):
+        with pytest.raises(RuntimeError, match=r"the environment is closed .*new ScenarioEnv"):
+            call()
+    e.close()                                     # twice is harmless
