@@ -511,3 +511,74 @@ def test_a_port_that_answers_but_is_not_dask_is_one_line(tmp_path):
     finally:
         srv.close()
     assert "cannot reach the Dask scheduler" in _one_line(p, rc=1)
+
+
+def test_workers_with_cosim_under_a_scheduler_without_it_run_the_sweep(tmp_path):
+    """The workers have this checkout on their path, the scheduler has no cosim: Dask's
+    plain pickle named the task's function by module, the scheduler could not import it
+    ('Error during deserialization of the task graph', exit 1, 0 points). The task's
+    function now travels by value: the sweep runs and its table equals the serial one, each
+    point the lag loop's closed form."""
+    import math
+    import textwrap
+    import time
+    from tests.test_batch_sweep import _x_final
+    dask = str(Path(sys.executable).with_name("dask"))
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "COSIM_SCHEDULER")}
+    port = _free_port()
+    where = tmp_path / "cluster"
+    where.mkdir()
+    log = open(where / "log.txt", "w")
+    # a scheduler that cannot import cosim whatever the venv holds (an editable install of
+    # the checkout would give it one): imports of cosim fail there as on a bare machine
+    no_cosim = textwrap.dedent(f"""
+        import sys
+
+        class NoCosim:
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] == "cosim":
+                    raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+        sys.meta_path.insert(0, NoCosim())
+        from distributed.cli.dask_scheduler import main
+        main(["--host", "127.0.0.1", "--port", "{port}", "--no-dashboard"])
+        """)
+    sched = subprocess.Popen([sys.executable, "-c", no_cosim], cwd=where, env=env, stdout=log,
+                             stderr=log)
+    procs = [sched]
+    try:
+        time.sleep(3)
+        wd = where / "w1"
+        wd.mkdir()
+        procs.append(subprocess.Popen(
+            [dask, "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-dashboard",
+             "--local-directory", str(wd)], cwd=wd, stdout=log, stderr=log,
+            env=dict(env, PYTHONPATH=str(ROOT), COSIM_FMU_CACHE=str(wd / "fmus"))))
+        scen = _folder(tmp_path)
+        host = scen.parent
+        vary = ["--vary", "plant.y=0.5,1,2", "--vary", "ctrl.K[1,1]=0.5,1.5", "-q"]
+        p = _cosim(["sweep", str(scen), *vary, "--scheduler", f"tcp://127.0.0.1:{port}",
+                    "--out", "dist"], host, timeout=180)
+        assert p.returncode == 0, p.stderr
+        assert "sending the package" not in p.stderr        # the worker had it already
+        s = _cosim(["sweep", str(scen), *vary, "--serial", "--out", "serial"], host)
+        assert s.returncode == 0, s.stderr
+        name = "sweep_lag_loop"
+        dist = host / "dist" / "sweeps" / name / f"{name}.csv"
+        assert dist.read_bytes() == (host / "serial" / "sweeps" / name / f"{name}.csv").read_bytes()
+        rows = _rows(dist)
+        assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
+        for r in rows:
+            want = _x_final(float(r["plant.y"]), float(r["ctrl.K[1,1]"]), 0.0)
+            assert math.isclose(float(r["plant.x[1] final"]), want, rel_tol=1e-6), r
+    finally:
+        for q in reversed(procs):
+            q.kill()
+            q.wait(timeout=30)
+
+
+def test_a_scheduler_that_cannot_read_the_tasks_is_said_in_one_line():
+    from cosim.batch.cluster import ClusterLost, SchedulerCannotRead
+    e = SchedulerCannotRead("the cluster at tcp://h:8786")
+    assert isinstance(e, ClusterLost)               # the sweep keeps its finished points
+    assert "scheduler of the cluster at tcp://h:8786 cannot read the sweep's tasks" in str(e)
+    assert "it needs no cosim" in str(e)

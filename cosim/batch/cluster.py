@@ -27,6 +27,20 @@ cloudpickle.register_pickle_by_value(_remote)      # see remote.py: no cosim nee
 CONNECT_S = 10.0
 
 
+def _task_function():
+    """What a task calls: remote.run_payload, carried by value. Dask pickles a task graph
+    with plain pickle first, which names a module-level function by reference (the
+    scheduler then imports cosim.batch.remote: 'Error during deserialization of the task
+    graph' when the workers have cosim on their path and the scheduler has not). Plain
+    pickle refuses a local function, so Dask falls back to cloudpickle, which carries this
+    closure and run_payload (registered above) by value."""
+    fn = _remote.run_payload
+
+    def run_payload(payload, blobs):
+        return fn(payload, blobs)
+    return run_payload
+
+
 class ClusterError(RuntimeError):
     """The cluster could not be reached or started (reported in one line)."""
 
@@ -38,6 +52,18 @@ class ClusterLost(ClusterError):
     def __init__(self, where: str, e: BaseException):
         msg = " ".join(str(e).split())[:200]
         super().__init__(f"lost {where}: {type(e).__name__}" + (f": {msg}" if msg else ""))
+
+
+class SchedulerCannotRead(ClusterLost):
+    """The scheduler could not unpickle the tasks (a package missing there, or other
+    versions of dask/distributed/cloudpickle than this client's)."""
+
+    def __init__(self, where: str):
+        RuntimeError.__init__(
+            self, f"the Dask scheduler of {where} cannot read the sweep's tasks ('Error "
+            "during deserialization of the task graph': its Python lacks a package they "
+            "name, or has other versions of dask, distributed or cloudpickle): start `dask "
+            "scheduler` with requirements.lock's versions of them (it needs no cosim)")
 
 
 def scheduler_address(option: str | None) -> str | None:
@@ -146,9 +172,10 @@ class Dask:
         from distributed import KilledWorker, as_completed
         remote = self._blobs(blobs)
         futs = {}
+        task = _task_function()
         for chunk in chunks:
             # by value and as bytes: the scheduler unpickles it without the cosim package
-            f = self.client.submit(_remote.run_payload, pickle.dumps(chunk), remote, pure=False)
+            f = self.client.submit(task, pickle.dumps(chunk), remote, pure=False)
             futs[f] = chunk
         try:
             for f in as_completed(list(futs)):
@@ -160,6 +187,8 @@ class Dask:
                     # first): error rows, not cached (a later run tries again)
                     rows = [_lost(j, e) for j in chunk]
                 except Exception as e:  # noqa: BLE001 - the cluster itself failed
+                    if "deserialization of the task graph" in str(e):
+                        raise SchedulerCannotRead(self.where) from None
                     raise ClusterLost(self.where, e) from None
                 yield chunk, rows
         finally:

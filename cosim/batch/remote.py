@@ -4,7 +4,8 @@ cosim package to unpickle a task.
 Current Dask's scheduler unpickles the task graph too; a task that named `cosim.batch.worker`
 by reference failed there (`No module named 'cosim'`) when `dask scheduler` runs without the
 package, as the README starts it. So the function a task runs is this module's, pickled by
-value (cloudpickle), and its jobs travel as plain pickle bytes, opened on the worker only.
+value (cloudpickle; cluster._task_function makes sure Dask's plain pickle does not name it
+by reference), and its jobs travel as plain pickle bytes, opened on the worker only.
 Nothing here imports cosim at module level.
 """
 from __future__ import annotations
