@@ -54,7 +54,9 @@ def cmd_run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, warning_note, write_failure, write_results
     from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
+    from .batch.worker import exhausted
     from .master import MasterError, load_plan
+    from .report.cache import key_or_none
     from .runner import run
     from .scenario import ScenarioError
     check_out_root(args.out)            # --out naming a file: one line before any run
@@ -81,11 +83,23 @@ def cmd_run(args) -> int:
             continue
         # one run of a name at a time: a second waits, then replaces the folder as a whole
         with locked(args.out, name):
+            key = key_or_none(plan.scenario.file)   # what the run starts from (make report)
             try:
                 res = run(plan, progress=None if not args.quiet else False,
                           engine=getattr(args, "engine", "c"))
-            except MasterError as e:
+            except (MasterError, OSError, MemoryError) as e:
+                if not isinstance(e, MasterError) and not exhausted(e):
+                    raise
                 t = getattr(e, "time_reached", None)
+                if exhausted(e):
+                    # the machine's limit (a full disk, ulimit -f, no memory), not the
+                    # scenario's result: the previous results stay as they were
+                    print(f"{plan.scenario.file}: run failed for an exhausted resource of "
+                          f"this machine: {_one_line(e)}; the previous results of {name!r} "
+                          "are kept (free the resource and run again)", file=sys.stderr)
+                    worst = max(worst, 1)
+                    verdicts.append((name, "RUN FAILED"))
+                    continue
                 try:
                     out = write_failure(plan, str(e), t, args.out)
                     kept = f"recorded in {out}/{name}.json"
@@ -99,7 +113,7 @@ def cmd_run(args) -> int:
                 continue
             strict = getattr(args, "strict", False)
             try:
-                out = write_results(plan, res, args.out)
+                out = write_results(plan, res, args.out, key=key)
             except OSError as e:        # a full disk, a quota, ulimit -f
                 print(f"{plan.scenario.file}: run done but its results could not be written "
                       f"({e.strerror or e}); the previous results of {name!r} are unchanged",
@@ -118,6 +132,10 @@ def cmd_run(args) -> int:
         for n, v in verdicts:
             print(f"  {n.ljust(w)}  {v}")
     return worst
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())[:300] or type(e).__name__
 
 
 def cmd_check(args) -> int:

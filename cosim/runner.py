@@ -38,5 +38,7 @@ def run_and_write(scenario_file, out_root="results") -> Path:
     """One whole judged run written as `cosim run` writes it (results/<name>/): what the
     claims table asks for when a scenario's stored results are missing or stale."""
     from .analysis.report import write_results
+    from .report.cache import key_or_none
+    key = key_or_none(scenario_file)        # of what the run starts from
     plan = load_plan(Path(scenario_file))
-    return write_results(plan, run(plan, progress=False), out_root)
+    return write_results(plan, run(plan, progress=False), out_root, key=key)

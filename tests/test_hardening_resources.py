@@ -312,3 +312,50 @@ def test_a_file_size_limit_during_export_ssp_is_one_line_and_keeps_the_old_archi
     assert len(errs) == 1 and "could not be written" in errs[0] and "File too large" in errs[0], errs
     assert ssp.read_bytes() == before
     assert [p.name for p in ssp.parent.iterdir()] == ["lag_loop.ssp"]
+
+
+def test_a_run_failing_for_a_file_size_limit_keeps_the_previous_results(tmp_path):
+    """A good run, then the same run under `ulimit -f` (its FMU cannot be extracted:
+    '[Errno 27] File too large'): the failure was recorded over the good results. Now they
+    stay byte for byte, and stderr says why in one line (exit 1)."""
+    import resource
+    scen = _folder(tmp_path)
+    host = scen.parent
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "cosim", "run", "-q", str(scen), "--out", "r"]
+    assert subprocess.run(cmd, cwd=host, env=env, capture_output=True, timeout=120).returncode == 0
+    folder = host / "r" / "lag_loop"
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    assert set(before) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png", "lag_loop.key"}
+
+    def ulimit_f():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))
+    p = subprocess.run(cmd, cwd=host, env=env, capture_output=True, text=True, timeout=120,
+                       preexec_fn=ulimit_f)
+    errs = [x for x in p.stderr.splitlines() if x.strip()]
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert len(errs) == 1 and "File too large" in errs[0], errs
+    assert "exhausted resource" in errs[0] and "previous results of 'lag_loop' are kept" in errs[0]
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert not [q for q in (host / "r").iterdir() if ".tmp" in q.name or ".old" in q.name]
+
+
+def test_cosim_run_writes_the_key_that_make_report_trusts(tmp_path, monkeypatch):
+    """`cosim run` wrote no <name>.key, so the next `make report` ran every scenario again.
+    Now the key is written with the results (the content key of what the run started from)
+    and the report's cache takes them as current; a changed scenario is not."""
+    from cosim.report import cache
+    scen = _folder(tmp_path)
+    host = scen.parent
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "cosim", "run", "-q", str(scen), "--out", "r"],
+                       cwd=host, env=env, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    monkeypatch.chdir(host)
+    key = (host / "r" / "lag_loop" / "lag_loop.key").read_text().strip()
+    assert key == cache.content_key(scen)
+    ran = []
+    assert cache.ensure([scen], host / "r", log=ran.append) == {"lag_loop": "cached"}
+    assert ran == []
+    scen.write_text(scen.read_text().replace("stop_time: 1.0", "stop_time: 1.5"))
+    assert cache.ensure([scen], host / "r", log=ran.append) == {"lag_loop": "ran"}

@@ -51,7 +51,7 @@ def test_a_sweep_and_a_run_of_one_name_coexist(tmp_path):
     host, res = scen.parent, scen.parent / "results"
     assert _cosim(["run", "-q", str(scen)], host).returncode == 0
     run_files = _tree(res / "lag_loop")
-    assert set(run_files) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png"}
+    assert set(run_files) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png", "lag_loop.key"}
     p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "-q", "--name",
                 "lag_loop"], host)
     assert p.returncode == 0, p.stderr

@@ -57,9 +57,12 @@ def write_json(plan, res, path: Path):
     path.write_text(json.dumps(_jsonable(doc), indent=1) + "\n")
 
 
-def write_results(plan, res, out_root="results") -> Path:
+def write_results(plan, res, out_root="results", key: str | None = None) -> Path:
     """results/<name>/ as a whole: written into a temporary folder beside it and swapped in
-    when complete (see results_dir); the caller holds results_dir.locked(out_root, name)."""
+    when complete (see results_dir); the caller holds results_dir.locked(out_root, name).
+    `key`: the content key of what the run came from (cosim.report.cache.content_key, taken
+    before the run), written as <name>.key with the rest, so that `make report` knows the
+    results are current; without it an older key is dropped, never carried over."""
     from .. import interrupt
     from .plots import plot_result
     from .results_dir import discard, owned, publish, staging
@@ -69,6 +72,8 @@ def write_results(plan, res, out_root="results") -> Path:
         write_csv(res, tmp / f"{name}.csv")
         write_json(plan, res, tmp / f"{name}.json")
         plot_result(plan, res, tmp / f"{name}.png")
+        if key:
+            (tmp / f"{name}.key").write_text(key + "\n")
         interrupt.check()           # interrupted while writing: the old results stay
         publish(tmp, Path(out_root) / name, owned(name))
     except BaseException:

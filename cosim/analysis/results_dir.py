@@ -159,7 +159,7 @@ def _exchange(a: Path, b: Path) -> bool:
 
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
-    return {f"{name}.csv", f"{name}.json", f"{name}.png"}
+    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.key"}
 
 
 def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:

@@ -61,6 +61,15 @@ def key_path(name: str, out_root) -> Path:
     return Path(out_root) / name / f"{name}.key"
 
 
+def key_or_none(scenario_file) -> str | None:
+    """content_key, or None where it cannot be computed (the results are then written
+    without a key: the report runs them again rather than trust them)."""
+    try:
+        return content_key(Path(scenario_file))
+    except Exception:  # noqa: BLE001 - no key is the safe answer
+        return None
+
+
 def is_current(scenario_file: Path, name: str, out_root) -> bool:
     d = Path(out_root) / name
     files = [d / f"{name}.csv", d / f"{name}.json", key_path(name, out_root)]
@@ -73,11 +82,6 @@ def is_current(scenario_file: Path, name: str, out_root) -> bool:
         return files[2].read_text().strip() == content_key(scenario_file)
     except Exception:           # an unreadable scenario is never current
         return False
-
-
-def _write_atomic(path: Path, text: str):
-    from .files import write_atomic
-    write_atomic(path, text.encode())
 
 
 def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:
@@ -98,8 +102,7 @@ def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:
             plan = load_plan(f)
             name = plan.scenario.name
             res = run(plan, progress=False)
-            write_results(plan, res, out_root)
-            _write_atomic(key_path(name, out_root), key + "\n")
+            write_results(plan, res, out_root, key=key)
             status[name] = "ran"
             log(f"  ran {name}")
         except ScenarioError as e:
