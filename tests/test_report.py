@@ -510,3 +510,60 @@ def test_results_margins_and_sweep_points_are_recomputed_when_the_code_changes(p
     monkeypatch.setattr(codehash, "code_hash", lambda: "another version of the code")
     assert set(cache.ensure(files, root / "results", log=lambda *_: None).values()) == {"ran"}
     assert sweep_cache.point_key("text", [], [], [1.0]) != key
+
+
+def _damage_fmu(fmu: Path, how: str):
+    import zipfile
+    if how == "cut short":
+        data = fmu.read_bytes()
+        fmu.write_bytes(data[: len(data) // 2])
+        return
+    with zipfile.ZipFile(fmu) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    with zipfile.ZipFile(fmu, "w") as z:
+        for n, d in members.items():
+            if how == "bad binary" and n.endswith(".so"):
+                d = b"\x7fELF garbage"
+            if how == "changed guid" and n == "modelDescription.xml":
+                d = re.sub(rb'guid="[^"]*"', b'guid="{00000000-0000-0000-0000-000000000000}"', d)
+            z.writestr(n, d)
+
+
+@pytest.mark.parametrize("how", ["cut short", "bad binary", "changed guid"])
+def test_old_verdicts_of_a_scenario_whose_fmu_no_longer_runs_are_marked_stale(project, tmp_path,
+                                                                               how):
+    """loop_b's FMU is cut short, has a broken binary or another GUID than its binary: the
+    scenario no longer loads or runs, and the report showed its old verdicts ("3 hold") with
+    no sign. Now they are marked STALE with why, in the HTML and in claims.md, and not
+    counted; loop_a is untouched."""
+    import shutil as sh
+    root = tmp_path / "p"
+    sh.copytree(project, root)
+    fmus = root / "own_fmus"
+    fmus.mkdir()
+    f = root / "scenarios" / "loop_b.yaml"
+    text = f.read_text()
+    for n in ("lag", "gain"):
+        src = build_test_fmu(n)
+        sh.copy(src, fmus / src.name)
+        text = text.replace(str(src), str(fmus / src.name))
+    f.write_text(text)
+    _build(root)
+    before = (root / "report" / "claims.md").read_text()
+    assert "STALE" not in before
+    old = json.loads((root / "results" / "loop_b" / "loop_b.json").read_text())
+    _damage_fmu(fmus / build_test_fmu("lag").name, how)
+    page, logs = _build(root)
+    assert any(x.startswith("  loop_b: its old results are shown marked stale (it no longer")
+               for x in logs), logs
+    md = (root / "report" / "claims.md").read_text()
+    rows_b = [x for x in md.splitlines() if x.startswith("| loop_b |")]
+    rows_a = [x for x in md.splitlines() if x.startswith("| loop_a |")]
+    assert rows_b and all("STALE, was: " in x for x in rows_b), rows_b
+    assert rows_a and not any("STALE" in x for x in rows_a)
+    assert "STALE (old verdicts of scenarios that no longer load or run" in md
+    html_text = page.read_text()
+    assert f"STALE, was: {len(old['expectations'])}" not in html_text    # not a count of holds
+    assert re.search(r"<td>loop_b</td><td>STALE, was: [^<]*\(it no longer (loads|runs)", html_text)
+    # the old results are kept (nothing deleted), only marked
+    assert json.loads((root / "results" / "loop_b" / "loop_b.json").read_text()) == old

@@ -207,6 +207,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
     if only:
         files = [f for f in files if f.stem in only]
     papers_figs = figspec.load_all(scenarios_dir / "figures")
+    done = {}
     if run:
         done = cache.ensure(files, out_root, log)
         ran = sum(v == "ran" for v in done.values())
@@ -228,6 +229,9 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
             log(f"  {f.stem}: left out: its results are damaged ({why})")
             continue
         names.append(f.stem)
+    stale = _stale(files, names, done, out_root, run)
+    for n, why in stale.items():
+        log(f"  {n}: its old results are shown marked stale ({why})")
     if run if margins is None else margins:
         from . import margins as margin_cache
         margin_cache.ensure([f for f in files if f.stem in names], out_root, log, jobs)
@@ -238,6 +242,10 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         docs[n] = json.loads(j.read_text()) if j.is_file() else None
     rows = claims_rows(str(out_root), names, scenarios_dir)
     _attach_margins(rows, docs, stored)
+    for r in rows:
+        why = [f"{s}: {stale[s]}" for s in r.get("scenarios") or [] if s in stale]
+        if why:
+            r["stale"] = "; ".join(why)
     heads = headlines(out_root, names, log)
     fig_dir = report_dir / "figures"
     papers = []
@@ -282,10 +290,28 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
     run_files = copy_run_files(out_root, [n for n in names if docs[n]], report_dir)
     page, md = write(report_dir, papers, sweeps(out_root, report_dir, log), versions(),
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,
-                     margins={n: d["summary"] for n, d in stored.items()})
+                     margins={n: d["summary"] for n, d in stored.items()}, stale=stale)
     _write_text(report_dir / "index.html", page)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"
+
+
+def _stale(files, names, done, out_root, ran) -> dict[str, str]:
+    """{scenario: why its results are not what it gives now}: this build tried to run it
+    and could not (its FMU cut short, a broken binary, a changed GUID that no longer loads,
+    a failed run), or, without running, its content key is not the one of its results."""
+    out = {}
+    for f in files:
+        if f.stem not in names:
+            continue
+        st = done.get(f.stem)
+        if st is not None and st not in ("ran", "cached"):
+            out[f.stem] = ("it no longer " + ("loads" if st.startswith("invalid") else "runs")
+                           + ": " + " ".join(st.split(": ", 1)[-1].split())[:300])
+        elif not ran and not cache.is_current(f, f.stem, out_root):
+            out[f.stem] = ("its scenario, tables, FMUs or code changed since these results "
+                           "(make report runs it again)")
+    return out
 
 
 def _margins(files, out_root, log=print) -> dict:

@@ -25,6 +25,7 @@ table.claims th:nth-child(7){width:10%}table.claims th:nth-child(8){width:14%}
 table.claims th:nth-child(9){width:12%}
 .holds{background:#e3f4e3}.fails{background:#f9d6d6}.known_disagreement{background:#fdf0d0}
 .known_disagreement_now_holds{background:#dde9fb}.fragile{background:#efe3f7}
+.stale{background:#ddd;color:#555;font-style:italic}
 .fit,.check{color:#555}.note{font-size:.92em;color:#333}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#333}
@@ -52,6 +53,8 @@ def _rel(path: Path, start: Path) -> str:
 def counts_line(rows) -> str:
     """'paper claims: 20 reproduced of 31 tried, ...; fits ...; our checks ...' (only the
     papers' claims are counted as reproduced)."""
+    stale = [r for r in rows if r.get("stale")]
+    rows = [r for r in rows if not r.get("stale")]     # old verdicts are not counted
     claims = [r for r in rows if r.get("kind", "claim") == "claim"]
     fits = [r for r in rows if r.get("kind") == "fit"]
     checks = [r for r in rows if r.get("kind") == "check"]
@@ -65,7 +68,16 @@ def counts_line(rows) -> str:
         s += f"; fits (the design saw them, not counted): {outcome.summary_line(fits)}"
     if checks:
         s += f"; our checks (not the paper's, not counted): {outcome.summary_line(checks)}"
+    if stale:
+        s += (f"; {len(stale)} STALE (old verdicts of scenarios that no longer load or run as "
+              "they are now: not counted)")
     return s
+
+
+def verdict_label(r) -> str:
+    """A row's verdict as shown: its label, and STALE with why when its run is old."""
+    lab = outcome.label(r.get("status", ""))
+    return f"STALE, was: {lab} ({r['stale']})" if r.get("stale") else lab
 
 
 def claims_table_html(rows) -> str:
@@ -80,7 +92,7 @@ def claims_table_html(rows) -> str:
             f'<td>{_e(r.get("claim", ""))}</td><td><code>{_e(r.get("computed", ""))}</code></td>'
             f'<td class="num">{_e(_paper_value(r.get("paper_value")))}</td>'
             f'<td class="num">{_e(r.get("ours", ""))}</td><td>{_e(kind)}</td>'
-            f'<td class="{_e(st)}">{_e(outcome.label(st))}</td>'
+            f'<td class="{_e("stale" if r.get("stale") else st)}">{_e(verdict_label(r))}</td>'
             f'<td class="note">{_e(r.get("note", ""))}</td>'
             f'<td class="small">{_e(r.get("margin", ""))}</td></tr>')
     out.append("</table>")
@@ -123,19 +135,20 @@ def claims_table_md(rows) -> str:
         out.append("| " + " | ".join(_md(x) for x in (
             ", ".join(r.get("scenarios") or []), r.get("claim", ""), f"`{r.get('computed', '')}`",
             _paper_value(r.get("paper_value")), r.get("ours", ""), r.get("kind", "claim"),
-            outcome.label(r.get("status", "")), r.get("note", ""), r.get("margin", ""))) + " |")
+            verdict_label(r), r.get("note", ""), r.get("margin", ""))) + " |")
     return "\n".join(out)
 
 
 def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=None,
-          missing_sweeps=(), margins=None) -> tuple[str, str]:
+          missing_sweeps=(), margins=None, stale=None) -> tuple[str, str]:
     """(index.html text, claims.md text).
 
     papers: [{key, title, rows, figures: [(FigureSpec, png path or None, problem)], scenarios}]
     sweeps: [(sweep name, [png paths inside report_dir], [its data files])]; versions: [(name, version)];
     fmus: [(name, guid, sha256)]; run_files: {scenario: [its files copied into report/runs/]};
     missing_sweeps: committed sweeps with no results yet; margins: {scenario: the stored
-    `cosim margin` line, while current}; a row's `margin` is its claim's own. Every link is relative and inside
+    `cosim margin` line, while current}; a row's `margin` is its claim's own; stale:
+    {scenario: why its results are old} (shown, marked, not counted). Every link is relative and inside
     report_dir, so the folder works when moved. Nothing about this build (what ran, when) goes in: the page
     depends on the results alone."""
     rd = Path(report_dir)
@@ -193,6 +206,8 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
             links = " ".join(f'<a href="{_e(_rel(f, rd))}">{f.suffix[1:].upper()}</a>'
                              for f in (run_files or {}).get(name, []))
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
+            if name in (stale or {}):
+                verdict = f"STALE, was: {verdict} ({stale[name]})"
             mg = (margins or {}).get(name) or (f"not computed: make report (or python -m cosim "
                                                f"margin {name}) computes it")
             h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td>'
