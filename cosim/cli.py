@@ -271,10 +271,9 @@ def cmd_plot(args) -> int:
             print(e, file=sys.stderr)
             return 2
         name, res = _result_for(arg, args.out)
-        j = Path(args.out) / name / f"{name}.json"
-        if j.is_file():          # how the run ended is in its JSON, not in the CSV
-            import json
-            doc = json.loads(j.read_text())
+        from .analysis.results_dir import read_doc
+        doc = read_doc(args.out, name)      # fields checked: ResultsError in one line
+        if doc is not None:      # how the run ended is in its JSON, not in the CSV
             res.failure, res.diverged_at = doc.get("failure"), doc.get("diverged_at")
             res.stats["time_reached"] = doc.get("time_reached")
         evaluate(plan, res)
@@ -313,7 +312,6 @@ def cmd_margin(args) -> int:
 def cmd_compare(args) -> int:
     """Overlay two or more runs that recorded the same signals (seed 002's Fig. 11:
     lq_120deg lqi_120deg) into results/compare_<a>_vs_<b>.png."""
-    import json
     from .analysis.plots import SignalMismatch, plot_compare
     from .scenario import ScenarioError
     if len(args.scenarios) < 2:
@@ -341,11 +339,12 @@ def cmd_compare(args) -> int:
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    from .analysis.results_dir import read_doc
     docs = {}
     for name, _ in results:
-        j = Path(args.out) / name / f"{name}.json"
-        if j.is_file():
-            docs[name] = json.loads(j.read_text())
+        doc = read_doc(args.out, name)      # fields checked: ResultsError in one line
+        if doc is not None:
+            docs[name] = doc
     if args.unit is not None:       # every overlaid signal must convert to it
         from .analysis.plots import common_signals
         from .scenario import units

@@ -567,3 +567,67 @@ def test_old_verdicts_of_a_scenario_whose_fmu_no_longer_runs_are_marked_stale(pr
     assert re.search(r"<td>loop_b</td><td>STALE, was: [^<]*\(it no longer (loads|runs)", html_text)
     # the old results are kept (nothing deleted), only marked
     assert json.loads((root / "results" / "loop_b" / "loop_b.json").read_text()) == old
+
+
+MISTYPED = [                       # (field path, wrong value): each seen to trace back
+    ("expectations", "str"), ("expectations.0", "str"), ("expectations.0.value", [1]),
+    ("expectations.0.status", 5), ("expectations.0.window", [1]), ("metrics", [1]),
+    ("metrics.plant.x[1]", "str"), ("stats", "str"), ("stats.time_reached", "str"),
+    ("diverged_at", "str"), ("time_reached", {"a": 1}), ("events", [5]), ("failure", 5),
+]
+
+
+def _mistype(doc, path, value):
+    keys = path.split(".", 1) if path.startswith("metrics.") else path.split(".")
+    obj = doc
+    for k in keys[:-1]:
+        obj = obj[int(k)] if isinstance(obj, list) else obj[k]
+    last = keys[-1]
+    obj[int(last) if isinstance(obj, list) else last] = value
+
+
+@pytest.fixture(scope="module")
+def built(project, tmp_path_factory):
+    """The fixture project with its results and report built once."""
+    import shutil as sh
+    root = tmp_path_factory.mktemp("built") / "p"
+    sh.copytree(project, root)
+    _build(root)
+    return root
+
+
+@pytest.mark.parametrize("path, value", MISTYPED)
+def test_a_results_json_with_mistyped_fields_is_one_line_for_report_compare_plot(
+        built, tmp_path, monkeypatch, capsys, path, value):
+    """report, compare, plot and list --claims read a results JSON whose field has the wrong
+    type ('str' object has no attribute 'get' before): report leaves the run out and says
+    why (and a report that may run runs it again), compare and plot exit 2 in one line
+    naming the file and the field, list --claims counts it as not run."""
+    import shutil as sh
+    from cosim.cli import main
+    root = tmp_path / "p"
+    sh.copytree(built, root)
+    j = root / "results" / "loop_a" / "loop_a.json"
+    doc = json.loads(j.read_text())
+    _mistype(doc, path, value)
+    j.write_text(json.dumps(doc))
+    page, logs = _build(root, run=False, margins=False)
+    assert any(x.startswith("  loop_a: left out: its results are damaged") and
+               "loop_a.json: field" in x for x in logs), logs
+    assert "runs/loop_a/" not in page.read_text()
+    monkeypatch.chdir(root)
+    capsys.readouterr()
+    for args in (["plot", "scenarios/loop_a.yaml"],
+                 ["compare", "scenarios/loop_a.yaml", "scenarios/loop_b.yaml"]):
+        assert main(args) == 2, args
+        err = [x for x in capsys.readouterr().err.splitlines() if x.strip()]
+        assert len(err) == 1 and "loop_a.json: field '" in err[0] and \
+            err[0].endswith("rerun the scenario"), err
+    assert main(["list", "--claims", "--no-run"]) == 0
+    out = capsys.readouterr().out
+    assert "not run" in out or "not_run" in out
+    if (path, value) not in MISTYPED[:3]:
+        return
+    page, logs = _build(root, margins=False)            # may run: loop_a is run again
+    assert "runs/loop_a/" in page.read_text()
+    assert json.loads(j.read_text())["expectations"][0]["status"] in ("holds", "fails")

@@ -138,7 +138,10 @@ def _stale(scenario_file: Path, name: str, out_root) -> bool:
         doc = json.loads(j.read_text())
     except ValueError:
         return True
-    exps = doc.get("expectations", []) if isinstance(doc, dict) else None
+    from .results_doc import problem
+    if problem(doc):                # a field of the wrong type: run again, never read it
+        return True
+    exps = doc.get("expectations", [])
     return not isinstance(exps, list) or any(not isinstance(v, dict) or "status" not in v
                                              for v in exps)
 

@@ -225,6 +225,10 @@ def read_checked(out_root, name: str):
         raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
     if not isinstance(doc, dict):
         raise ResultsError(f"{j}: not a results JSON; rerun the scenario")
+    from .results_doc import problem
+    why = problem(doc)              # a field of the wrong type: readers would trace back
+    if why:
+        raise ResultsError(f"{j}: {why}; rerun the scenario")
     info = doc.get("csv", "unchecked")     # results written before the JSON described its CSV
     if info not in ("unchecked", None) and not (
             isinstance(info, dict) and isinstance(info.get("rows"), int)
@@ -255,6 +259,24 @@ def read_checked(out_root, name: str):
                            "rerun the scenario")
     _check_finals(f, header, data, doc.get("metrics"))
     return header, data
+
+
+def read_doc(out_root, name: str) -> dict | None:
+    """results/<name>/<name>.json, its fields checked (results_doc.problem), or None when
+    there is none; ResultsError for an unreadable or mistyped one."""
+    import json
+    j = Path(out_root) / name / f"{name}.json"
+    if not j.is_file():
+        return None
+    try:
+        doc = json.loads(j.read_text(), parse_constant=_no_constant)
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+        raise ResultsError(f"{j}: unreadable; rerun the scenario") from None
+    from .results_doc import problem
+    why = problem(doc)
+    if why:
+        raise ResultsError(f"{j}: {why}; rerun the scenario")
+    return doc
 
 
 def damage(out_root, name: str) -> str | None:

@@ -39,13 +39,19 @@ def read_csv(path: Path):
 
 
 def load_run(name: str, out_root="results", scenarios_dir: Path = SCENARIOS) -> Run | None:
-    """The run's results, or None when its CSV or JSON is missing."""
+    """The run's results, or None when its CSV or JSON is missing or its last run left no
+    CSV; ResultsError for damaged ones."""
     d = Path(out_root) / name
     c, j = d / f"{name}.csv", d / f"{name}.json"
     if not (c.is_file() and j.is_file()):
         return None
-    t, sigs, units = read_csv(c)
-    doc = json.loads(j.read_text())
+    from ..analysis.results_dir import NoUsableCSV
+    try:
+        t, sigs, units = read_csv(c)
+    except NoUsableCSV:         # the last run failed: a CSV beside it is not its own
+        return None
+    from ..analysis.results_dir import read_doc
+    doc = read_doc(Path(out_root), name)
     try:
         sc = load_scenario(Path(scenarios_dir) / f"{name}.yaml")
     except ScenarioError:
