@@ -51,6 +51,17 @@ def _path(arg: str) -> Path:
 
 
 def cmd_run(args) -> int:
+    """The runs; refused for bad scenario files only (exit 2), they leave no --out folder
+    behind that they created."""
+    from .analysis.results_dir import first_missing, remove_scaffolding
+    made = first_missing(args.out)
+    rc = _run(args)
+    if rc == 2:
+        remove_scaffolding(made)
+    return rc
+
+
+def _run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, warning_note, write_failure, write_results
     from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep

@@ -582,3 +582,38 @@ def test_a_scheduler_that_cannot_read_the_tasks_is_said_in_one_line():
     assert isinstance(e, ClusterLost)               # the sweep keeps its finished points
     assert "scheduler of the cluster at tcp://h:8786 cannot read the sweep's tasks" in str(e)
     assert "it needs no cosim" in str(e)
+
+
+@pytest.mark.parametrize("bad", [
+    ["--vary", "plant.nothing=1,2"],          # found when the plan is made (after the lock)
+    ["--vary", "plant.y=1:2:x"],
+    ["--vary", "wheel=1"],
+    ["--vary", "plant.y=1,2", "--name", "bad/name"],
+])
+def test_a_sweep_refused_for_a_bad_argument_leaves_no_out_folder(tmp_path, bad):
+    """Exit 2 for a bad argument had already created --out (and sweeps/ and a lock in it)."""
+    scen = _folder(tmp_path)
+    out = tmp_path / "new" / "deeper"
+    p = _cosim(["sweep", str(scen), *bad, "--serial", "-q", "--out", str(out)], scen.parent)
+    _one_line(p, rc=2)
+    assert not (tmp_path / "new").exists()
+    # an --out that existed stays, with what was in it
+    keep = tmp_path / "keep"
+    keep.mkdir()
+    (keep / "mine.txt").write_text("x")
+    p = _cosim(["sweep", str(scen), *bad, "--serial", "-q", "--out", str(keep / "r")],
+               scen.parent)
+    _one_line(p, rc=2)
+    assert sorted(x.name for x in keep.iterdir()) == ["mine.txt"]
+
+
+def test_a_run_refused_for_a_bad_file_leaves_no_out_folder_but_keeps_results(tmp_path):
+    scen = _folder(tmp_path)
+    bad = scen.with_name("broken.yaml")
+    bad.write_text("name: broken\nstop_time: -1\n")
+    out = tmp_path / "new"
+    p = _cosim(["run", "-q", str(bad), "--out", str(out)], scen.parent)
+    _one_line(p, rc=2)
+    assert not out.exists()
+    p = _cosim(["run", "-q", str(bad), str(scen), "--out", str(out)], scen.parent)
+    assert p.returncode == 2 and (out / "lag_loop" / "lag_loop.csv").is_file()   # kept

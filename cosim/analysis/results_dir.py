@@ -58,6 +58,29 @@ def check_out_root(out_root, writable: bool = False) -> Path:
     return root
 
 
+def first_missing(out_root) -> Path | None:
+    """The topmost folder of `out_root` that does not exist yet (what a command creates),
+    or None when it exists."""
+    p = Path(os.path.abspath(out_root))
+    top = None
+    while not p.exists() and p != p.parent:
+        top, p = p, p.parent
+    return top
+
+
+def remove_scaffolding(top: Path | None) -> None:
+    """Remove `top` (made by this command: see first_missing) when it holds nothing but
+    folders and lock files: a command refused for a bad argument leaves no trace. Anything
+    else in it (results, another process's files) keeps it all."""
+    if top is None or not top.is_dir() or top.is_symlink():
+        return
+    for d, dirs, files in os.walk(top):
+        if any(not (f.startswith(".") and f.endswith(".lock")) for f in files) or \
+                any(Path(d, x).is_symlink() for x in dirs):
+            return
+    shutil.rmtree(top, ignore_errors=True)
+
+
 @contextmanager
 def locked(out_root, name: str, wait: bool = True, what: str = "run"):
     """Hold results/.<name>.lock for a whole run; a second run waits (or, without `wait`,

@@ -61,6 +61,17 @@ def check_args(args) -> str | None:
 
 
 def cmd_sweep(args) -> int:
+    """The sweep; refused for a bad argument or file (exit 2), it leaves no --out folder
+    behind that it created."""
+    from ..analysis.results_dir import first_missing, remove_scaffolding
+    made = first_missing(args.out)
+    rc = _sweep(args)
+    if rc == 2:
+        remove_scaffolding(made)
+    return rc
+
+
+def _sweep(args) -> int:
     from ..scenario import ScenarioError
     from . import spec
     from .cluster import ClusterError
