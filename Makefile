@@ -109,6 +109,9 @@ sweeps: $(STAMP)
 	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_paper_ic1 dip_anfis_tuned_ic1)
 	$(PYTHON) -m cosim sweep dip_payload_range
 	$(PYTHON) -m cosim sweep dip_working_range
+	@# the README's copies are what this draws (tests/test_readme_new_user.py checks them)
+	cp results/sweeps/dip_payload_range/dip_payload_range.png docs/img/dip_payload_range.png
+	cp results/sweeps/dip_working_range/dip_working_range.png docs/img/dip_working_range.png
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).

@@ -210,12 +210,26 @@ def cmd_list_claims(args) -> int:
     """Counts of the papers' claims per paper (reproduced out of sample, fragile, known
     disagreements, failing), then fits and our own checks apart, over every scenario and
     cross-run claim; runs the scenarios whose results are missing or stale unless --no-run."""
-    from .analysis.claims import claims_table, counts, counts_by_paper
+    from .analysis.claims import _stale, claims_table, counts, counts_by_paper
     from .master import MasterError
     from .scenario import ScenarioError
+    from .runner import run_and_write
+    todo = [] if args.no_run else [p for p in sorted(SCENARIOS.glob("*.yaml"))
+                                   if _stale(p, p.stem, args.out)]
+    done = []
+
+    def run_one(p, out_root):
+        """run_and_write, said on stderr: the first time this runs every scenario."""
+        if not done:
+            print(f"list --claims: running the {len(todo)} scenario(s) whose results in "
+                  f"{args.out}/ are missing or stale (about 1 s each; --no-run runs none)",
+                  file=sys.stderr)
+        done.append(p)
+        print(f"  [{len(done)}/{max(len(todo), len(done))}] {Path(p).stem}", file=sys.stderr,
+              flush=True)
+        return run_and_write(p, out_root)
     try:
-        from .runner import run_and_write
-        rows = claims_table(args.out, run=None if args.no_run else run_and_write)
+        rows = claims_table(args.out, run=None if args.no_run else run_one)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
@@ -225,7 +239,8 @@ def cmd_list_claims(args) -> int:
     per = counts_by_paper(rows)
     total = counts(rows)
     cols = list(per) + ["all"]
-    print(f"{'':28s}" + "".join(f"{c:>10s}" for c in cols))
+    # scenarios of no paper (ours: furuta, the URDF robots) have a column too: name it
+    print(f"{'':28s}" + "".join(f"{c or 'no paper':>10s}" for c in cols))
     for k in total:
         print(f"{k:28s}" + "".join(f"{(per[c] if c in per else total)[k]:>10d}" for c in cols))
     print("(a claim is a paper's statement on a run its design never saw; a fit is one the "
@@ -235,7 +250,7 @@ def cmd_list_claims(args) -> int:
         print("\nnot reproduced as stated:")
     for r in bad:
         wanted = f" (paper: {r['paper_value']})" if r["paper_value"] is not None else ""
-        print(f"  [{r['status']}] {r['paper']} {'+'.join(r['scenarios'])} ({r['kind']}): "
+        print(f"  [{r['status']}] {r['paper'] or 'no paper'} {'+'.join(r['scenarios'])} ({r['kind']}): "
               f"{r['expect']}{wanted}; ours {r['ours']}")
         if r["note"]:
             print(f"      {r['note']}")
@@ -522,7 +537,7 @@ def main(argv=None) -> int:
                          "per cent (4.4)")
     mg.add_argument("--out", default="results", help="results directory (margins/ inside)")
     mg.set_defaults(fn=cmd_margin)
-    cp = sub.add_parser("compare", help="overlay runs, e.g. coaxial_lq_120deg lqi_120deg")
+    cp = sub.add_parser("compare", help="overlay runs, e.g. lq_120deg lqi_120deg")
     cp.add_argument("scenarios", nargs="+")
     cp.add_argument("--signals", nargs="*", help="labels to overlay, e.g. plant.phi_dot")
     cp.add_argument("--unit", help="display unit, e.g. deg/s")

@@ -22,7 +22,10 @@ def plot_rule_surface(fis: Anfis, path: Path, title: str = "", n: int = 41) -> P
     ax.plot_surface(E, EC, U, cmap="viridis", linewidth=0, antialiased=False)
     ax.set_xlabel("E")
     ax.set_ylabel("EC")
-    ax.set_zlabel("u (N)")
+    # matplotlib turns a 3-D axis label with the view: at this azimuth it came out upside
+    # down ("(N) n"); held at 90 degrees it reads bottom to top, as on any y axis
+    ax.zaxis.set_rotate_label(False)
+    ax.set_zlabel("u (N)", rotation=90)
     ax.set_title(title or "ANFIS control surface", fontsize=10)
     ax.view_init(elev=25, azim=-130)
     fig.tight_layout()

@@ -85,7 +85,9 @@ def _source_of(name: str) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cosim.fmi", description=__doc__.split("\n")[0])
+    # the docstring's whole first paragraph (its first line alone ended mid-sentence)
+    ap = argparse.ArgumentParser(prog="python -m cosim.fmi",
+                                 description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("names", nargs="*", help="models/<name>.py or controllers/<name>.py")
     ap.add_argument("--out", default=str(ROOT / "fmus"), help="output folder (default fmus/)")
     ap.add_argument("--force", action="store_true", help="rebuild even if up to date")

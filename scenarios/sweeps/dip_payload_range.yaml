@@ -16,6 +16,8 @@ sweep:
        claim: "both link angles settle within 0.01 rad before the end of the run"}
     - {name: "max |phi| [rad]", metric: max_abs, signal: "plant.x[3]", below: 0.5,
        claim: "the upper link stays within 0.5 rad"}
-    - {name: "max |f| [N]", metric: max_abs, signal: "ctrl.u[1]", below: 1000.0,
-       claim: "the cart force stays below 1 kN"}
-  plot: {mark: balanced, lines: [settling time, "max |phi| [rad]", "max |f| [N]"]}
+    # after the first 0.1 s: at t = 0 the force is the kick -K x0 of the initial state,
+    # the same for every payload (the panel was flat); later it is the payload's own
+    - {name: "max |f| after 0.1 s [N]", metric: max_abs, signal: "ctrl.u[1]", window: [0.1, 6],
+       below: 1000.0, claim: "the cart force stays below 1 kN once the initial kick is over"}
+  plot: {mark: balanced, lines: [settling time, "max |phi| [rad]", "max |f| after 0.1 s [N]"]}
