@@ -270,3 +270,19 @@ def test_the_readme_session_snippet_runs_as_written(fmu, tmp_path, monkeypatch):
     for lab in ("plant.x[2]", "plant.x[3]"):
         assert abs(res.signals[lab][-1]) < 0.01, lab
     s.close()
+
+
+def test_the_readme_gym_snippet_runs_as_written(fmu, monkeypatch):
+    """README.md's Gymnasium block, as written: five random steps of the pendulum."""
+    import re
+    pytest.importorskip("gymnasium")
+    fmu("dip_payload")
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"```python\n(from cosim\.gym import ScenarioEnv.*?)```", text, re.S)
+    assert block, "the README's Gymnasium snippet is gone"
+    monkeypatch.chdir(ROOT)
+    ns: dict = {}
+    exec(compile(block.group(1), "README.md", "exec"), ns)
+    env, obs = ns["env"], ns["obs"]
+    assert env.observation_space.contains(obs) and ns["info"]["time"] == pytest.approx(0.05)
+    env.close()
