@@ -94,7 +94,10 @@ def _run(args) -> int:
             continue
         # one run of a name at a time: a second waits, then replaces the folder as a whole
         with locked(args.out, name):
-            key = key_or_none(plan.scenario.file)   # what the run starts from (make report)
+            # what the run starts from, for make report (which runs the default engine: a
+            # run on another one is not what it would compute, so it gets no key)
+            key = key_or_none(plan.scenario.file) if getattr(args, "engine", "c") == "c" \
+                else None
             try:
                 res = run(plan, progress=None if not args.quiet else False,
                           engine=getattr(args, "engine", "c"))
