@@ -286,3 +286,19 @@ def test_the_readme_gym_snippet_runs_as_written(fmu, monkeypatch):
     env, obs = ns["env"], ns["obs"]
     assert env.observation_space.contains(obs) and ns["info"]["time"] == pytest.approx(0.05)
     env.close()
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), "heavy", None])
+def test_set_and_overrides_refuse_what_is_not_a_finite_number(fmu, value):
+    """NaN or inf reached the FMU (which refuses it) and the session lost its run."""
+    fmu("dip_payload")
+    fmu("dip_payload_lqr")
+    with Session(load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")) as s:
+        with pytest.raises(ValueError, match=r"override plant\.m3: .*(not a finite number|is "
+                           r"not a number)"):
+            s.start(overrides={"plant.m3": value})
+        s.start()
+        s.advance(0.1)
+        with pytest.raises(ValueError, match=r"set\('plant\.m3', \.\.\.\): .*not a"):
+            s.set("plant.m3", value)
+        assert s.advance(0.1) == pytest.approx(0.2)        # the run goes on

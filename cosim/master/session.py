@@ -76,7 +76,7 @@ class Session:
                     v.causality == "independent":
                 raise ValueError(f"override {label}: it cannot be given a start value "
                                  f"(variability {v.variability}, initial {v.initial})")
-            x = float(value)
+            x = _finite(value, f"override {label}")
             if v.min is not None and x < v.min or v.max is not None and x > v.max:
                 raise ValueError(f"override {label} = {x:g} {v.unit} is outside its declared "
                                  f"range [{v.min}, {v.max}]")
@@ -285,7 +285,7 @@ class Session:
         elif not (v.causality == "parameter" and v.variability == "tunable"):
             raise ValueError(f"{name}: only inputs and tunable parameters can be set during a "
                              f"run (it is a {v.variability} {v.causality})")
-        x = value if v.type == "String" else float(value)
+        x = value if v.type == "String" else _finite(value, f"set({name!r}, ...)")
         if v.type != "String" and (v.min is not None and x < v.min or
                                    v.max is not None and x > v.max):
             raise ValueError(f"{name} = {x:g} is outside its declared range [{v.min}, {v.max}]")
@@ -393,6 +393,18 @@ class Session:
             self.close()
         except Exception:
             pass
+
+
+def _finite(value, what) -> float:
+    """A finite number, or one ValueError saying what was given (NaN or inf would reach the
+    FMU, which refuses it, and the run would be lost)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what}: {value!r:.40} is not a number") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{what}: {x} is not a finite number")
+    return x
 
 
 def _as_master_error(e):
