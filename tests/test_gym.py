@@ -134,3 +134,16 @@ def test_step_before_reset_after_the_end_and_after_close_say_what_to_do(fmu):
         with pytest.raises(RuntimeError, match=r"the environment is closed .*new ScenarioEnv"):
             call()
     e.close()                                     # twice is harmless
+
+
+@pytest.mark.parametrize("overrides, words", [
+    ("plant.theta=0.1", r"overrides: give \{'comp.var': value\} or \[\(var, value\), \.\.\.\], not str"),
+    ([("plant.theta",)], r"overrides: each item is a pair \(variable, value\)"),
+    ({"plant.theta": float("nan")}, r"override plant\.theta: nan is not a finite number"),
+    ({"plant.nothing": 0.1}, r"'plant\.nothing': no such variable"),
+])
+def test_bad_reset_overrides_are_one_value_error(env, overrides, words):
+    with pytest.raises(ValueError, match=words):
+        env.reset(options={"overrides": overrides})
+    obs, _ = env.reset()                          # the environment is unharmed
+    assert obs[1] == pytest.approx(0.05)

@@ -65,7 +65,12 @@ class Session:
     def _overrides(self, overrides) -> dict[str, list[tuple[Var, float]]]:
         if not overrides:
             return {}
-        items = overrides.items() if hasattr(overrides, "items") else overrides
+        if not hasattr(overrides, "items") and not isinstance(overrides, (list, tuple)):
+            raise ValueError(f"overrides: give {{'comp.var': value}} or [(var, value), ...], "
+                             f"not {type(overrides).__name__}")
+        items = list(overrides.items()) if hasattr(overrides, "items") else list(overrides)
+        if any(not isinstance(i, (list, tuple)) or len(i) != 2 for i in items):
+            raise ValueError("overrides: each item is a pair (variable, value)")
         out: dict[str, list] = {}
         for key, value in items:
             v = self.var(key) if isinstance(key, str) else key
@@ -87,6 +92,9 @@ class Session:
         """The plan's signals with these replaced: {name: Signal or number(s)}."""
         base = self.plan.scenario.signals
         out = dict(base)
+        if signals is not None and not hasattr(signals, "items"):
+            raise ValueError(f"signals: give {{name: Signal or value}}, not "
+                             f"{type(signals).__name__}")
         for name, new in (signals or {}).items():
             if name not in base:
                 raise ValueError(f"signal {name!r}: no such signal in the plan (have: "
