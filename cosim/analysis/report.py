@@ -60,7 +60,7 @@ def write_json(plan, res, path: Path):
 def write_results(plan, res, out_root="results", key: str | None = None) -> Path:
     """results/<name>/ as a whole: written into a temporary folder beside it and swapped in
     when complete (see results_dir); the caller holds results_dir.locked(out_root, name).
-    `key`: the content key of what the run came from (cosim.report.cache.content_key, taken
+    `key`: the content key of what the run came from (cosim.content_key.run_key, taken
     before the run), written as <name>.key with the rest, so that `make report` knows the
     results are current; without it an older key is dropped, never carried over."""
     from .. import interrupt
