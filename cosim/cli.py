@@ -71,7 +71,7 @@ def _run(args) -> int:
     from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
     from .batch.worker import exhausted
     from .master import MasterError, load_plan
-    from .report.cache import key_or_none
+    from .content_key import run_key_or_none
     from .runner import run
     from .scenario import ScenarioError
     check_out_root(args.out)            # --out naming a file: one line before any run
@@ -100,7 +100,7 @@ def _run(args) -> int:
         with locked(args.out, name):
             # what the run starts from, for make report (which runs the default engine: a
             # run on another one is not what it would compute, so it gets no key)
-            key = key_or_none(plan.scenario.file) if getattr(args, "engine", "c") == "c" \
+            key = run_key_or_none(plan.scenario.file) if getattr(args, "engine", "c") == "c" \
                 else None
             try:
                 res = run(plan, progress=None if not args.quiet else False,

@@ -94,6 +94,15 @@ def run_key(scenario_file) -> str:
     return content_key("run results 3", *scenario_parts(scenario_file))
 
 
+def run_key_or_none(scenario_file) -> str | None:
+    """run_key, or None where it cannot be computed (the results are then written without
+    a key: the report runs them again rather than trust them)."""
+    try:
+        return run_key(scenario_file)
+    except Exception:  # noqa: BLE001 - no key is the safe answer
+        return None
+
+
 def margin_key(scenario_file, fmt: str) -> str:
     """The key of a stored coupling margin computed in format `fmt`."""
     return content_key(f"coupling margin {fmt}", *scenario_parts(scenario_file))

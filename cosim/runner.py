@@ -38,10 +38,7 @@ def run_and_write(scenario_file, out_root="results") -> Path:
     """One whole judged run written as `cosim run` writes it (results/<name>/): what the
     claims table asks for when a scenario's stored results are missing or stale."""
     from .analysis.report import write_results
-    from .content_key import run_key
-    try:
-        key = run_key(Path(scenario_file))  # of what the run starts from (make report's)
-    except Exception:  # noqa: BLE001 - written without a key: the report runs it again
-        key = None
+    from .content_key import run_key_or_none
+    key = run_key_or_none(Path(scenario_file))      # of what the run starts from
     plan = load_plan(Path(scenario_file))
     return write_results(plan, run(plan, progress=False), out_root, key=key)

@@ -21,15 +21,21 @@ def _cosim(args, cwd=ROOT, module="cosim", timeout=120):
                           capture_output=True, text=True, timeout=timeout)
 
 
-def _verbs():
-    top = _cosim(["--help"]).stdout
-    return re.search(r"\{([a-z,-]+)\}", top).group(1).split(",")
+def _helps() -> dict[str, str]:
+    """{verb: its --help text} ('' for the command itself), as argparse prints them."""
+    import argparse
+    from cosim.cli import build_parser
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return {"": ap.format_help(), **{v: p.format_help() for v, p in sub.choices.items()}}
 
 
 def test_every_scenario_a_help_text_names_as_an_example_exists():
-    """`python -m cosim --help` showed `coaxial_lq_120deg`, which is no scenario."""
-    known = {p.stem for p in (ROOT / "scenarios").rglob("*.yaml")}
-    texts = [_cosim(["--help"]).stdout] + [_cosim([v, "--help"]).stdout for v in _verbs()]
+    """`python -m cosim --help` showed `coaxial_lq_120deg`, which is no scenario (nor a
+    model or a controller)."""
+    known = {p.stem for p in (ROOT / "scenarios").rglob("*.yaml")} | \
+        {p.stem for d in ("models", "controllers") for p in (ROOT / d).glob("*.py")}
+    texts = list(_helps().values())
     named = set()
     for t in texts:
         for ex in re.findall(r"e\.g\.,? ([^;()\n]+)", " ".join(t.split())):
@@ -40,9 +46,15 @@ def test_every_scenario_a_help_text_names_as_an_example_exists():
 
 
 def test_the_fmi_help_gives_its_first_sentence_whole():
-    """Its first line ended in 'only' (the docstring's first line, cut mid-sentence)."""
+    """Its first line ended in 'only' (the docstring's first line, cut mid-sentence): every
+    verb's description is a whole phrase (it does not end in a word that needs more)."""
+    for verb, text in _helps().items():
+        desc = " ".join(text.split("\n\n")[1].split())        # after the usage
+        assert not re.search(r"\b(only|and|or|the|of|to|a|with|into|from|in)$", desc), \
+            (verb, desc)
     out = " ".join(_cosim(["--help"], module="cosim.fmi").stdout.split())
-    assert "build FMUs into fmus/ (FMI 3.0: fmus/fmi3/), only those whose content changed." in out
+    assert "build FMUs of the workspace's models and controllers (or of a URDF robot) into " \
+        "fmus/" in out
 
 
 def test_list_claims_says_what_it_runs_and_heads_every_column(tmp_path):
@@ -59,8 +71,8 @@ def test_list_claims_says_what_it_runs_and_heads_every_column(tmp_path):
     p = _cosim(["list", "--claims"], cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     err = p.stderr.splitlines()
-    assert err[0].startswith("list --claims: running the 2 scenario(s) whose results in "
-                             "results/ are missing or stale"), err
+    assert re.match(r"list --claims: running the 2 scenario\(s\) whose results in \S*results/ "
+                    r"are missing or stale", err[0]), err
     assert err[1:] == ["  [1/2] loop_a", "  [2/2] loop_c"]
     lines = p.stdout.splitlines()
     heads = re.split(r"\s{2,}", lines[0].strip())
@@ -81,8 +93,8 @@ def test_the_control_surface_reads_upright_and_is_what_the_design_draws(tmp_path
     import yaml
     from cosim.control import surface
     from cosim.control.anfis import Anfis
-    from cosim.control.design_all import DESIGN_DIR, SURFACES
-    d = yaml.safe_load((DESIGN_DIR / "dip_payload_anfis.yaml").read_text())
+    designs = ROOT / "controllers" / "designs"
+    d = yaml.safe_load((designs / "dip_payload_anfis.yaml").read_text())
     fis = Anfis.from_dict(d["anfis"])
     drawn = []
     real_close = plt.close
@@ -99,7 +111,7 @@ def test_the_control_surface_reads_upright_and_is_what_the_design_draws(tmp_path
         plt.close = real_close
     label, = drawn
     assert label.get_text() == "u (N)" and label.get_rotation() == pytest.approx(90)
-    assert png.read_bytes() == (DESIGN_DIR / SURFACES["dip_payload_anfis"]).read_bytes()
+    assert png.read_bytes() == (designs / "dip_payload_anfis_surface.png").read_bytes()
 
 
 def test_the_readmes_sweep_pictures_are_what_make_sweeps_draws(fmu, tmp_path):

@@ -19,15 +19,6 @@ def key_path(name: str, out_root) -> Path:
     return Path(out_root) / name / f"{name}.key"
 
 
-def key_or_none(scenario_file) -> str | None:
-    """run_key, or None where it cannot be computed (the results are then written
-    without a key: the report runs them again rather than trust them)."""
-    try:
-        return run_key(Path(scenario_file))
-    except Exception:  # noqa: BLE001 - no key is the safe answer
-        return None
-
-
 def is_current(scenario_file: Path, name: str, out_root) -> bool:
     d = Path(out_root) / name
     files = [d / f"{name}.csv", d / f"{name}.json", key_path(name, out_root)]
