@@ -353,7 +353,7 @@ def test_cosim_run_writes_the_key_that_make_report_trusts(tmp_path, monkeypatch)
     assert p.returncode == 0, p.stderr
     monkeypatch.chdir(host)
     key = (host / "r" / "lag_loop" / "lag_loop.key").read_text().strip()
-    assert key == cache.content_key(scen)
+    assert key == cache.run_key(scen)
     ran = []
     assert cache.ensure([scen], host / "r", log=ran.append) == {"lag_loop": "cached"}
     assert ran == []
