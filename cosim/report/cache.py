@@ -2,10 +2,10 @@
 unchanged (the scenario file's bytes, the tables it reads, each FMU's GUID and bytes, and
 the code that decides results: cosim.content_key.run_key).
 
-The key is written with the results (results/<name>/<name>.key, by write_results: `cosim
-run` writes it too);
-a run is redone when the key differs or any result file is missing. Runs go through
-cosim.runner.run (the one whole judged run) and the results writer of `cosim run`.
+The key is written with the results (results/<name>/<name>.key, by write_results; `cosim
+run` writes it too); a run is redone when the key differs or any result file is missing.
+Runs go through cosim.runner.run (the one whole judged run) and the results writer of
+`cosim run`.
 """
 from __future__ import annotations
 

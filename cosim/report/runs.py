@@ -2,7 +2,6 @@
 scenario file it came from (parsed, never run: for the expectations' bands and references)."""
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
