@@ -143,3 +143,10 @@ def test_the_readmes_sweep_pictures_are_what_make_sweeps_draws(fmu, tmp_path):
     assert len(m3) >= 8 and np.all(force < kick)             # the kick is not in the panel
     heavy = m3 >= 0.25
     assert np.all(np.diff(force[heavy]) > 0)                 # a heavier payload, more force
+
+
+def test_the_readme_limits_table_states_the_checked_min_step_floor():
+    from cosim.scenario.schema import MIN_STEP_RATIO
+    row = next(x for x in (ROOT / "README.md").read_text().splitlines()
+               if x.startswith("| `communication.adaptive.min_step`"))
+    assert f"stop_time x {MIN_STEP_RATIO:g}" in row
