@@ -149,4 +149,4 @@ def test_the_readme_limits_table_states_the_checked_min_step_floor():
     from cosim.scenario.schema import MIN_STEP_RATIO
     row = next(x for x in (ROOT / "README.md").read_text().splitlines()
                if x.startswith("| `communication.adaptive.min_step`"))
-    assert f"stop_time x {MIN_STEP_RATIO:g}" in row
+    assert MIN_STEP_RATIO == 1e-6 and "stop_time x 1e-6" in row
