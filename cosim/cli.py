@@ -14,7 +14,6 @@ import sys
 from pathlib import Path
 
 
-
 def _scenarios() -> Path:
     """scenarios/ of the workspace (cosim/workspace.py)."""
     from .workspace import current
@@ -56,10 +55,28 @@ def _path(arg: str) -> Path:
 
 
 def cmd_run(args) -> int:
+    """The runs; refused for bad scenario files only (exit 2), they leave no --out folder
+    behind that they created."""
+    from .analysis.results_dir import ResultsError, first_missing, remove_scaffolding
+    from .scenario import ScenarioError
+    made = first_missing(args.out)
+    try:
+        rc = _run(args)
+    except (ScenarioError, ResultsError):       # exit 2 from main(): bad input too
+        remove_scaffolding(made)
+        raise
+    if rc == 2:
+        remove_scaffolding(made)
+    return rc
+
+
+def _run(args) -> int:
     from .analysis import outcome
-    from .analysis.report import summary, write_failure, write_results
+    from .analysis.report import summary, warning_note, write_failure, write_results
     from .analysis.results_dir import ResultsError, check_out_root, locked, refuse_old_sweep
+    from .batch.worker import exhausted
     from .master import MasterError, load_plan
+    from .content_key import run_key_or_none
     from .runner import run
     from .scenario import ScenarioError
     check_out_root(args.out)            # --out naming a file: one line before any run
@@ -88,11 +105,26 @@ def cmd_run(args) -> int:
             continue
         # one run of a name at a time: a second waits, then replaces the folder as a whole
         with locked(args.out, name):
+            # what the run starts from, for make report (which runs the default engine: a
+            # run on another one is not what it would compute, so it gets no key)
+            key = run_key_or_none(plan.scenario.file) if getattr(args, "engine", "c") == "c" \
+                else None
             try:
                 res = run(plan, progress=None if not args.quiet else False,
                           engine=getattr(args, "engine", "c"))
-            except MasterError as e:
+            except (MasterError, OSError, MemoryError) as e:
+                if not isinstance(e, MasterError) and not exhausted(e):
+                    raise
                 t = getattr(e, "time_reached", None)
+                if exhausted(e):
+                    # the machine's limit (a full disk, ulimit -f, no memory), not the
+                    # scenario's result: the previous results stay as they were
+                    print(f"{plan.scenario.file}: run failed for an exhausted resource of "
+                          f"this machine: {_one_line(e)}; the previous results of {name!r} "
+                          "are kept (free the resource and run again)", file=sys.stderr)
+                    worst = max(worst, 1)
+                    verdicts.append((name, "RUN FAILED"))
+                    continue
                 try:
                     out = write_failure(plan, str(e), t, args.out)
                     kept = f"recorded in {out}/{name}.json"
@@ -106,7 +138,7 @@ def cmd_run(args) -> int:
                 continue
             strict = getattr(args, "strict", False)
             try:
-                out = write_results(plan, res, args.out)
+                out = write_results(plan, res, args.out, key=key)
             except OSError as e:        # a full disk, a quota, ulimit -f
                 print(f"{plan.scenario.file}: run done but its results could not be written "
                       f"({e.strerror or e}); the previous results of {name!r} are unchanged",
@@ -114,17 +146,21 @@ def cmd_run(args) -> int:
                 worst = max(worst, 1)
                 verdicts.append((name, "NOT WRITTEN"))
                 continue
-        print(summary(plan, res, strict))
-        print(f"  results in {out}/")
+        text = summary(plan, res, strict).split("\n")
+        print("\n".join(text[:-1] + [f"  results in {out}/", text[-1]]))   # verdict last
         worst = max(worst, outcome.exit_code(res.verdicts, strict))
         verdicts.append((name, outcome.verdict_word(res.verdicts, strict)
-                         + f": {outcome.summary_line(res.verdicts)}"))
+                         + f": {outcome.summary_line(res.verdicts)}" + warning_note(res)))
     if len(verdicts) > 1:
         w = max(len(n) for n, _ in verdicts)
         print(f"\n{len(verdicts)} scenarios:")
         for n, v in verdicts:
             print(f"  {n.ljust(w)}  {v}")
     return worst
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())[:300] or type(e).__name__
 
 
 def cmd_check(args) -> int:
@@ -190,12 +226,26 @@ def cmd_list_claims(args) -> int:
     """Counts of the papers' claims per paper (reproduced out of sample, fragile, known
     disagreements, failing), then fits and our own checks apart, over every scenario and
     cross-run claim; runs the scenarios whose results are missing or stale unless --no-run."""
-    from .analysis.claims import claims_table, counts, counts_by_paper
+    from .analysis.claims import _stale, claims_table, counts, counts_by_paper
     from .master import MasterError
     from .scenario import ScenarioError
+    from .runner import run_and_write
+    todo = [] if args.no_run else [p for p in sorted(_scenarios().glob("*.yaml"))
+                                   if _stale(p, p.stem, args.out)]
+    done = []
+
+    def run_one(p, out_root):
+        """run_and_write, said on stderr: the first time this runs every scenario."""
+        if not done:
+            print(f"list --claims: running the {len(todo)} scenario(s) whose results in "
+                  f"{args.out}/ are missing or stale (about 1 s each; --no-run runs none)",
+                  file=sys.stderr)
+        done.append(p)
+        print(f"  [{len(done)}/{max(len(todo), len(done))}] {Path(p).stem}", file=sys.stderr,
+              flush=True)
+        return run_and_write(p, out_root)
     try:
-        from .runner import run_and_write
-        rows = claims_table(args.out, run=None if args.no_run else run_and_write)
+        rows = claims_table(args.out, run=None if args.no_run else run_one)
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
@@ -205,7 +255,8 @@ def cmd_list_claims(args) -> int:
     per = counts_by_paper(rows)
     total = counts(rows)
     cols = list(per) + ["all"]
-    print(f"{'':28s}" + "".join(f"{c:>10s}" for c in cols))
+    # scenarios of no paper (ours: furuta, the URDF robots) have a column too: name it
+    print(f"{'':28s}" + "".join(f"{c or 'no paper':>10s}" for c in cols))
     for k in total:
         print(f"{k:28s}" + "".join(f"{(per[c] if c in per else total)[k]:>10d}" for c in cols))
     print("(a claim is a paper's statement on a run its design never saw; a fit is one the "
@@ -215,7 +266,7 @@ def cmd_list_claims(args) -> int:
         print("\nnot reproduced as stated:")
     for r in bad:
         wanted = f" (paper: {r['paper_value']})" if r["paper_value"] is not None else ""
-        print(f"  [{r['status']}] {r['paper']} {'+'.join(r['scenarios'])} ({r['kind']}): "
+        print(f"  [{r['status']}] {r['paper'] or 'no paper'} {'+'.join(r['scenarios'])} ({r['kind']}): "
               f"{r['expect']}{wanted}; ours {r['ours']}")
         if r["note"]:
             print(f"      {r['note']}")
@@ -262,10 +313,9 @@ def cmd_plot(args) -> int:
             print(e, file=sys.stderr)
             return 2
         name, res = _result_for(arg, args.out)
-        j = Path(args.out) / name / f"{name}.json"
-        if j.is_file():          # how the run ended is in its JSON, not in the CSV
-            import json
-            doc = json.loads(j.read_text())
+        from .analysis.results_dir import read_doc
+        doc = read_doc(args.out, name)      # fields checked: ResultsError in one line
+        if doc is not None:      # how the run ended is in its JSON, not in the CSV
             res.failure, res.diverged_at = doc.get("failure"), doc.get("diverged_at")
             res.stats["time_reached"] = doc.get("time_reached")
         evaluate(plan, res)
@@ -302,7 +352,6 @@ def cmd_margin(args) -> int:
 def cmd_compare(args) -> int:
     """Overlay two or more runs that recorded the same signals (seed 002's Fig. 11:
     lq_120deg lqi_120deg) into results/compare_<a>_vs_<b>.png."""
-    import json
     from .analysis.plots import SignalMismatch, plot_compare
     from .scenario import ScenarioError
     if len(args.scenarios) < 2:
@@ -330,11 +379,12 @@ def cmd_compare(args) -> int:
     except ScenarioError as e:
         print(e, file=sys.stderr)
         return 2
+    from .analysis.results_dir import read_doc
     docs = {}
     for name, _ in results:
-        j = Path(args.out) / name / f"{name}.json"
-        if j.is_file():
-            docs[name] = json.loads(j.read_text())
+        doc = read_doc(args.out, name)      # fields checked: ResultsError in one line
+        if doc is not None:
+            docs[name] = doc
     if args.unit is not None:       # every overlaid signal must convert to it
         from .analysis.plots import common_signals
         from .scenario import units

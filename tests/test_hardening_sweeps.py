@@ -51,7 +51,7 @@ def test_a_sweep_and_a_run_of_one_name_coexist(tmp_path):
     host, res = scen.parent, scen.parent / "results"
     assert _cosim(["run", "-q", str(scen)], host).returncode == 0
     run_files = _tree(res / "lag_loop")
-    assert set(run_files) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png"}
+    assert set(run_files) == {"lag_loop.csv", "lag_loop.json", "lag_loop.png", "lag_loop.key"}
     p = _cosim(["sweep", str(scen), "--vary", "plant.y=1,2", "--serial", "-q", "--name",
                 "lag_loop"], host)
     assert p.returncode == 0, p.stderr
@@ -511,3 +511,109 @@ def test_a_port_that_answers_but_is_not_dask_is_one_line(tmp_path):
     finally:
         srv.close()
     assert "cannot reach the Dask scheduler" in _one_line(p, rc=1)
+
+
+def test_workers_with_cosim_under_a_scheduler_without_it_run_the_sweep(tmp_path):
+    """The workers have this checkout on their path, the scheduler has no cosim: Dask's
+    plain pickle named the task's function by module, the scheduler could not import it
+    ('Error during deserialization of the task graph', exit 1, 0 points). The task's
+    function now travels by value: the sweep runs and its table equals the serial one, each
+    point the lag loop's closed form."""
+    import math
+    import textwrap
+    import time
+    from tests.test_batch_sweep import _x_final
+    dask = str(Path(sys.executable).with_name("dask"))
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "COSIM_SCHEDULER")}
+    port = _free_port()
+    where = tmp_path / "cluster"
+    where.mkdir()
+    log = open(where / "log.txt", "w")
+    # a scheduler that cannot import cosim whatever the venv holds (an editable install of
+    # the checkout would give it one): imports of cosim fail there as on a bare machine
+    no_cosim = textwrap.dedent(f"""
+        import sys
+
+        class NoCosim:
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] == "cosim":
+                    raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+        sys.meta_path.insert(0, NoCosim())
+        from distributed.cli.dask_scheduler import main
+        main(["--host", "127.0.0.1", "--port", "{port}", "--no-dashboard"])
+        """)
+    sched = subprocess.Popen([sys.executable, "-c", no_cosim], cwd=where, env=env, stdout=log,
+                             stderr=log)
+    procs = [sched]
+    try:
+        time.sleep(3)
+        wd = where / "w1"
+        wd.mkdir()
+        procs.append(subprocess.Popen(
+            [dask, "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-dashboard",
+             "--local-directory", str(wd)], cwd=wd, stdout=log, stderr=log,
+            env=dict(env, PYTHONPATH=str(ROOT), COSIM_FMU_CACHE=str(wd / "fmus"))))
+        scen = _folder(tmp_path)
+        host = scen.parent
+        vary = ["--vary", "plant.y=0.5,1,2", "--vary", "ctrl.K[1,1]=0.5,1.5", "-q"]
+        p = _cosim(["sweep", str(scen), *vary, "--scheduler", f"tcp://127.0.0.1:{port}",
+                    "--out", "dist"], host, timeout=180)
+        assert p.returncode == 0, p.stderr
+        assert "sending the package" not in p.stderr        # the worker had it already
+        s = _cosim(["sweep", str(scen), *vary, "--serial", "--out", "serial"], host)
+        assert s.returncode == 0, s.stderr
+        name = "sweep_lag_loop"
+        dist = host / "dist" / "sweeps" / name / f"{name}.csv"
+        assert dist.read_bytes() == (host / "serial" / "sweeps" / name / f"{name}.csv").read_bytes()
+        rows = _rows(dist)
+        assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
+        for r in rows:
+            want = _x_final(float(r["plant.y"]), float(r["ctrl.K[1,1]"]), 0.0)
+            assert math.isclose(float(r["plant.x[1] final"]), want, rel_tol=1e-6), r
+    finally:
+        for q in reversed(procs):
+            q.kill()
+            q.wait(timeout=30)
+
+
+def test_a_scheduler_that_cannot_read_the_tasks_is_said_in_one_line():
+    from cosim.batch.cluster import ClusterLost, SchedulerCannotRead
+    e = SchedulerCannotRead("the cluster at tcp://h:8786")
+    assert isinstance(e, ClusterLost)               # the sweep keeps its finished points
+    assert "scheduler of the cluster at tcp://h:8786 cannot read the sweep's tasks" in str(e)
+    assert "it needs no cosim" in str(e)
+
+
+@pytest.mark.parametrize("bad", [
+    ["--vary", "plant.nothing=1,2"],          # found when the plan is made (after the lock)
+    ["--vary", "plant.y=1:2:x"],
+    ["--vary", "wheel=1"],
+    ["--vary", "plant.y=1,2", "--name", "bad/name"],
+])
+def test_a_sweep_refused_for_a_bad_argument_leaves_no_out_folder(tmp_path, bad):
+    """Exit 2 for a bad argument had already created --out (and sweeps/ and a lock in it)."""
+    scen = _folder(tmp_path)
+    out = tmp_path / "new" / "deeper"
+    p = _cosim(["sweep", str(scen), *bad, "--serial", "-q", "--out", str(out)], scen.parent)
+    _one_line(p, rc=2)
+    assert not (tmp_path / "new").exists()
+    # an --out that existed stays, with what was in it
+    keep = tmp_path / "keep"
+    keep.mkdir()
+    (keep / "mine.txt").write_text("x")
+    p = _cosim(["sweep", str(scen), *bad, "--serial", "-q", "--out", str(keep / "r")],
+               scen.parent)
+    _one_line(p, rc=2)
+    assert sorted(x.name for x in keep.iterdir()) == ["mine.txt"]
+
+
+def test_a_run_refused_for_a_bad_file_leaves_no_out_folder_but_keeps_results(tmp_path):
+    scen = _folder(tmp_path)
+    bad = scen.with_name("broken.yaml")
+    bad.write_text("name: broken\nstop_time: -1\n")
+    out = tmp_path / "new"
+    p = _cosim(["run", "-q", str(bad), "--out", str(out)], scen.parent)
+    _one_line(p, rc=2)
+    assert not out.exists()
+    p = _cosim(["run", "-q", str(bad), str(scen), "--out", str(out)], scen.parent)
+    assert p.returncode == 2 and (out / "lag_loop" / "lag_loop.csv").is_file()   # kept

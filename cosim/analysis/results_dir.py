@@ -53,6 +53,29 @@ def check_out_root(out_root, writable: bool = False) -> Path:
     return root
 
 
+def first_missing(out_root) -> Path | None:
+    """The topmost folder of `out_root` that does not exist yet (what a command creates),
+    or None when it exists."""
+    p = Path(os.path.abspath(out_root))
+    top = None
+    while not p.exists() and p != p.parent:
+        top, p = p, p.parent
+    return top
+
+
+def remove_scaffolding(top: Path | None) -> None:
+    """Remove `top` (made by this command: see first_missing) when it holds nothing but
+    folders and lock files: a command refused for a bad argument leaves no trace. Anything
+    else in it (results, another process's files) keeps it all."""
+    if top is None or not top.is_dir() or top.is_symlink():
+        return
+    for d, dirs, files in os.walk(top):
+        if any(not (f.startswith(".") and f.endswith(".lock")) for f in files) or \
+                any(Path(d, x).is_symlink() for x in dirs):
+            return
+    shutil.rmtree(top, ignore_errors=True)
+
+
 @contextmanager
 def locked(out_root, name: str, wait: bool = True, what: str = "run"):
     """Hold results/.<name>.lock for a whole run; a second run waits (or, without `wait`,
@@ -140,7 +163,11 @@ def staging(out_root, name: str) -> Path:
 
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
+<<<<<<< HEAD
     return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.html"}
+=======
+    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.key"}
+>>>>>>> i28-harden
 
 
 def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:
@@ -195,6 +222,10 @@ def read_checked(out_root, name: str):
         raise ResultsError(f"{j}: missing or unreadable; rerun the scenario") from None
     if not isinstance(doc, dict):
         raise ResultsError(f"{j}: not a results JSON; rerun the scenario")
+    from .results_doc import problem
+    why = problem(doc)              # a field of the wrong type: readers would trace back
+    if why:
+        raise ResultsError(f"{j}: {why}; rerun the scenario")
     info = doc.get("csv", "unchecked")     # results written before the JSON described its CSV
     if info not in ("unchecked", None) and not (
             isinstance(info, dict) and isinstance(info.get("rows"), int)
@@ -225,6 +256,24 @@ def read_checked(out_root, name: str):
                            "rerun the scenario")
     _check_finals(f, header, data, doc.get("metrics"))
     return header, data
+
+
+def read_doc(out_root, name: str) -> dict | None:
+    """results/<name>/<name>.json, its fields checked (results_doc.problem), or None when
+    there is none; ResultsError for an unreadable or mistyped one."""
+    import json
+    j = Path(out_root) / name / f"{name}.json"
+    if not j.is_file():
+        return None
+    try:
+        doc = json.loads(j.read_text(), parse_constant=_no_constant)
+    except (OSError, ValueError, UnicodeDecodeError, RecursionError):
+        raise ResultsError(f"{j}: unreadable; rerun the scenario") from None
+    from .results_doc import problem
+    why = problem(doc)
+    if why:
+        raise ResultsError(f"{j}: {why}; rerun the scenario")
+    return doc
 
 
 def damage(out_root, name: str) -> str | None:

@@ -2,15 +2,15 @@
 unchanged (the scenario file's bytes, the tables it reads, each FMU's GUID and bytes, and
 the code that decides results: cosim.content_key.run_key).
 
-The key is written beside the results (results/<name>/<name>.key) after they are written;
-a run is redone when the key differs or any result file is missing. Runs go through
-cosim.runner.run (the one whole judged run) and the results writer of `cosim run`.
+The key is written with the results (results/<name>/<name>.key, by write_results; `cosim
+run` writes it too); a run is redone when the key differs or any result file is missing.
+Runs go through cosim.runner.run (the one whole judged run) and the results writer of
+`cosim run`.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from .. import atomic
 # fmu_guid and _sha: also for the page's list of FMUs
 from ..content_key import file_sha as _sha, fmu_guid, run_key  # noqa: F401
 
@@ -51,8 +51,7 @@ def ensure(scenario_files, out_root="results", log=print) -> dict[str, str]:
             plan = load_plan(f)
             name = plan.scenario.name
             res = run(plan, progress=False)
-            write_results(plan, res, out_root)
-            atomic.write_text(key_path(name, out_root), key + "\n")
+            write_results(plan, res, out_root, key=key)
             status[name] = "ran"
             log(f"  ran {name}")
         except ScenarioError as e:
