@@ -259,15 +259,33 @@ def dc_motor(joint, name=None, resistance=1.0, torque_constant=0.05, back_emf=No
     return V
 
 
-def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None, stiffness=None,
-             damping=None, one_event=False, symmetric=False):
-    """Rigid end stops at `lower`/`upper` of the joint's relative position: state events
-    whose reset is the impulse of the stop, -(1+e) times the joint's rate, spread over all
-    coordinates through the mass matrix (dq' = M^-1 J' * impulse), applied only when moving
-    into the stop.
+CONTACT_HZ = 50.0       # natural frequency of an automatic penalty stop at the start pose
+IMPACT_SPEED = 1e-2     # slower entries than this are left to the penalty (no Zeno bouncing)
 
-    `stiffness`/`damping`: a spring-damper beyond the ends (zero inside), so that a joint
-    pressed against a stop rests there instead of slipping through an impulse of zero speed.
+
+def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None, stiffness=None,
+             damping=None, one_event=False, symmetric=False, hold=True, impact_speed=None):
+    """End stops at `lower`/`upper` of the joint's relative position.
+
+    An impact: a state event whose reset is the impulse of the stop, -(1+e) times the joint's
+    rate, spread over all coordinates through the mass matrix (dq' = M^-1 J' * impulse),
+    applied only when moving into the stop. Then a penalty contact holds the joint there for
+    as long as the load pushes into the stop (an impulse alone stops the joint once, and a
+    sustained load then slides it through):
+
+    - ``stiffness=None, hold=True`` (the default): a one-sided spring-damper beyond each end,
+      force max(0, k d + c d') back out of the stop for a penetration d > 0 (never a pull),
+      with k = (2 pi CONTACT_HZ)^2 M_jj(q_start) and c = 2 sqrt(k M_jj(q_start)) (critical
+      damping at the start pose; M_jj the joint's diagonal of the mass matrix). Parameters
+      `<name>_stiffness`, `<name>_damping`. A static load tau penetrates tau / k. Entries
+      slower than `impact_speed` (default IMPACT_SPEED joint units/s) get no impulse: the
+      penalty catches them, so a restitution > 0 under a sustained load ends in rest instead
+      of an endless series of smaller bounces. `stiffness`/`damping` given together with
+      ``hold=True`` and `damping="critical"`: the same one-sided contact with that stiffness.
+    - ``stiffness`` given, ``hold`` not asked for: a two-sided spring-damper -k d - c d'
+      beyond the ends (as before; the payload cart's rail).
+    - ``hold=False``: the impulse only (a joint that must not rest on its stop).
+
     `one_event`: both ends share one event `<name>` (indicator (q - lo)(q - hi)/(hi - lo),
     positive outside) instead of `<name>_upper` and `<name>_lower`. `symmetric`: stops at
     +-upper (a rail centred on zero; lower not given), one event, indicator
@@ -294,8 +312,9 @@ def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None, stiffnes
         raise ModelError(f"end stop {name}: one_event needs both lower and upper")
     e = a.param(name, "restitution", restitution, "1", "velocity after impact = -e * before",
                 min=0.0, max=1.0)
-    if stiffness is not None:
-        lin = j.kind == "prismatic"
+    lin = j.kind == "prismatic"
+    penalty = None
+    if stiffness is not None and (damping != "critical"):
         k = a.param(name, "stiffness", stiffness, "N/m" if lin else "N.m/rad",
                     "stiffness beyond the end stops", positive=True)
         c = a.param(name, "damping", 0.0 if damping is None else damping,
@@ -309,7 +328,44 @@ def end_stop(joint, lower=None, upper=None, restitution=0.5, name=None, stiffnes
         if hi is not None and not symmetric:
             push = ca.if_else(q > hi, -k * (q - hi) - c * v, push)
         a.mm.force(push, j.relative)
-    a.end_stops.append((name, j, lo, hi, e, "symmetric" if symmetric else one_event))
+    elif hold:
+        if symmetric or one_event:
+            raise ModelError(f"end stop {name}: the automatic penalty contact needs separate "
+                             "stops (give stiffness, or one_event=False)")
+        # stiffness and damping need the mass matrix: settled at build (declare_end_stops)
+        penalty = (stiffness, impact_speed if impact_speed is not None else IMPACT_SPEED)
+    a.end_stops.append((name, j, lo, hi, e, "symmetric" if symmetric else one_event, penalty))
+
+
+def _start_mass_matrix(a: Assembly, M):
+    """M at the coordinates' start values and the parameters' defaults (numbers)."""
+    mm = a.mm
+    q0 = [c[3] for c in mm._coords]
+    pars = [s for _, s in mm._params]
+    f = ca.Function("M0", [mm.q] + pars, [M])
+    return np.array(f(q0, *[p.value for p, _ in mm._params]).full())
+
+
+def _penalty(a: Assembly, name, j, lo, hi, stiffness, Mjj):
+    """The one-sided contact force of an automatic stop (see end_stop)."""
+    lin = j.kind == "prismatic"
+    if Mjj <= 0 or not np.isfinite(Mjj):
+        raise ModelError(f"end stop {name}: joint {j.name} has no inertia at its start pose")
+    k_val = (2 * np.pi * CONTACT_HZ) ** 2 * Mjj if stiffness is None else None
+    k = a.param(name, "stiffness", Param(k_val) if stiffness is None else stiffness,
+                "N/m" if lin else "N.m/rad", "stiffness of the stop's penalty contact (a "
+                "static load F penetrates F/stiffness)", positive=True)
+    k_num = k_val if stiffness is None else float(getattr(stiffness, "value", stiffness))
+    c = a.param(name, "damping", Param(2.0 * np.sqrt(k_num * Mjj)),
+                "N.s/m" if lin else "N.m.s/rad", "damping of the stop's penalty contact "
+                "(critical at the start pose)", min=0.0)
+    q, v = j.relative, a.mm.rate(j.relative)
+    push = ca.SX(0)
+    if lo is not None:       # below the lower stop: pushed up, never pulled down
+        push = ca.if_else(q < lo, ca.fmax(0, k * (lo - q) - c * v), push)
+    if hi is not None:
+        push = ca.if_else(q > hi, -ca.fmax(0, k * (q - hi) + c * v), push)
+    a.mm.force(push, j.relative)
 
 
 def declare_end_stops(a: Assembly):
@@ -319,7 +375,8 @@ def declare_end_stops(a: Assembly):
         return
     qd = mm.qd
     M = ca.hessian(mm.T, qd)[0]
-    for name, j, lo, hi, e, one_event in a.end_stops:
+    M0 = None
+    for name, j, lo, hi, e, one_event, penalty in a.end_stops:
         J = ca.gradient(j.relative, mm.q)
         if J.is_constant():
             J = ca.DM(J)
@@ -327,8 +384,21 @@ def declare_end_stops(a: Assembly):
         v = ca.dot(J, qd)
         qd_after = qd - (1 + e) * v * MiJ / ca.dot(J, MiJ)
         q = j.relative
+        slow = None
+        if penalty is not None:
+            if M0 is None:
+                M0 = _start_mass_matrix(a, M)
+            Jn = np.array(ca.DM(ca.evalf(ca.substitute(J, mm.q, ca.DM.zeros(mm.q.shape[0]))))
+                          .full()).ravel() if not isinstance(J, ca.DM) else \
+                np.array(J.full()).ravel()
+            _penalty(a, name, j, lo, hi, penalty[0], float(Jn @ M0 @ Jn))
+            slow = a.param(name, "impact_speed", Param(penalty[1]), f"{j.unit}/s",
+                           "entries slower than this get no impulse (the penalty stops them)",
+                           min=0.0)
 
         def reset(moving_in):
+            if slow is not None:
+                moving_in = ca.logic_and(moving_in, ca.fabs(v) > slow)
             return {mm.qd[i]: ca.if_else(moving_in, qd_after[i], mm.qd[i])
                     for i in range(qd.shape[0])}
         if one_event == "symmetric":

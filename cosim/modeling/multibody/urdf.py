@@ -26,6 +26,9 @@ from .components import body, coulomb_friction, effort, end_stop, fixed, mimic
 from .frames import rotation
 
 MOVABLE = ("revolute", "continuous", "prismatic")
+# End stops (end_stops=True): the penetration of the penalty contact under a static load equal
+# to the joint's effort limit (stiffness = effort / this); rad or m.
+STOP_PENETRATION = {"revolute": 0.005, "prismatic": 0.0005}
 SUPPORTED = MOVABLE + ("fixed",)
 
 
@@ -73,6 +76,17 @@ def _R_p(T):
     # yourdfpy's rpy matrices carry cos(pi/2) = 6e-17: snap those so the equations stay clean
     R = np.where(np.abs(R) < 1e-15, 0.0, R)
     return R, T[:3, 3]
+
+
+def limits(j):
+    """(lower, upper) of a revolute or prismatic joint's <limit>, or None. A joint starts
+    at 0 when 0 is inside its limits, else at their mid-point (Panda joint 4: [-3.07, -0.07]
+    starts at -1.57)."""
+    lim = j.limit
+    if j.type not in ("revolute", "prismatic") or lim is None or lim.lower is None \
+            or lim.upper is None:
+        return None
+    return float(lim.lower), float(lim.upper)
 
 
 def check_tree(robot, path, where):
@@ -198,8 +212,11 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     coords = {}
     for k, j in enumerate(movable):
         unit = "m" if j.type == "prismatic" else "rad"
+        lim = limits(j)
+        start = 0.0 if lim is None or lim[0] <= 0.0 <= lim[1] else 0.5 * (lim[0] + lim[1])
+        where_lim = "" if lim is None else f", limits [{lim[0]:g}, {lim[1]:g}] {unit}"
         q, qd = mm.coordinate(ident(j.name), unit, f"{j.type} joint {j.name} "
-                              f"({j.parent} -> {j.child})")
+                              f"({j.parent} -> {j.child}{where_lim})", start=start)
         coords[j.name] = (q, qd, k)
     joints = {}
     frames = {}
@@ -265,7 +282,10 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         lim = j.limit
         if end_stops and j.type in ("revolute", "prismatic") and lim is not None and \
                 lim.lower is not None and lim.upper is not None:
-            end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution))
+            eff = _float(lim.effort)
+            k = Param(eff / STOP_PENETRATION[jt.kind]) if eff > 0 else None
+            end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution),
+                     stiffness=k, damping="critical")
     return a, movable
 
 
