@@ -112,3 +112,19 @@ def test_a_joint_rests_on_its_stop_while_pushed_and_leaves_when_pulled(kind, e):
     # and held by the lower stop under the net 6 - 2.58 N.m
     net = 6.0 - 9.81 * 0.3 * np.cos(0.5)
     assert q[-1] == pytest.approx(-0.5 - net / k, rel=1e-3 * 0.5)
+
+
+def test_panda_starts_inside_its_limits_and_refuses_a_start_outside(panda):
+    """Joint 4's limits [-3.0718, -0.0698] exclude the URDF's 0: it starts at their
+    mid-point; a start of 0 is refused when the FMU is loaded, naming joint, value, limits."""
+    from fmpy import simulate_fmu
+    path, sys_, fmu = panda
+    starts = {v.name: v.start for v in sys_.states}
+    assert starts["panda_joint4"] == pytest.approx((-3.0718 - 0.0698) / 2, rel=1e-15)
+    assert all(starts[f"panda_joint{k}"] == 0.0 for k in (1, 2, 3, 5, 6, 7))
+    log = []
+    with pytest.raises(Exception):
+        simulate_fmu(fmu, stop_time=0.1, start_values={"panda_joint4": 0.0},
+                     logger=lambda *a: log.append(str(a[-1])))
+    assert any("panda_joint4 = 0 rad is outside its limits [-3.0718, -0.0698]" in m
+               for m in log), log

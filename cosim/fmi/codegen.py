@@ -131,6 +131,14 @@ def model_c(system: System, layout3=None) -> str:
     out.append(_table("int", "P_MIN_EXCLUSIVE", [str(int(q.min_exclusive)) for q in pars]))
     out.append(_table("double", "P_MIN", [_c_double(q.min or 0.0) for q in pars]))
     out.append(_table("double", "P_MAX", [_c_double(q.max or 0.0) for q in pars]))
+    # a state's start range (a joint's limits): a start outside it is refused
+    xs = system.states
+    out.append(_table("int", "X_HAS_LIMITS", [str(int(v.min is not None)) for v in xs]))
+    out.append(_table("double", "X_LOWER", [_c_double(v.min if v.min is not None else 0.0)
+                                             for v in xs]))
+    out.append(_table("double", "X_UPPER", [_c_double(v.max if v.max is not None else 0.0)
+                                             for v in xs]))
+    out.append(_table("char *const", "X_UNITS", [_c_str(v.unit) for v in xs]))
     out.append(_table("int", "Z_DIRECTION", [str(int(e.direction)) for e in system.events]))
     out.append(_table("int", "T_PARAM",
                       [str(system.index("parameters", e.at)) for e in system.time_events]))

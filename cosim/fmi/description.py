@@ -39,8 +39,8 @@ class ScalarVariable:
     unit: str = ""
     start: float | None = None
     derivative: int | None = None  # 1-based index of the state, for der(x)
-    min: float | None = None       # the bounds the binary enforces (fmi2SetReal refuses
-    max: float | None = None       # values outside them)
+    min: float | None = None       # parameters: the bounds fmi2SetReal enforces; inputs:
+    max: float | None = None       # the range the equations clamp to; outputs: the range
 
 
 def derivative_unit(unit: str) -> str:
@@ -68,11 +68,12 @@ def variables(system: System) -> list[ScalarVariable]:
         vr += 1
     for v in system.inputs:
         vs.append(ScalarVariable(v.name, "Real", vr, "input", "continuous", None,
-                                 v.description or v.name, v.unit, v.start))
+                                 v.description or v.name, v.unit, v.start,
+                                 min=v.min, max=v.max))
         vr += 1
     for v in system.outputs:
         vs.append(ScalarVariable(v.name, "Real", vr, "output", "continuous", "calculated",
-                                 v.description or v.name, v.unit))
+                                 v.description or v.name, v.unit, min=v.min, max=v.max))
         vr += 1
     for q in system.parameters:
         desc = q.description or q.name

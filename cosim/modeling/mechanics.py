@@ -37,13 +37,26 @@ class MechanicalModel(SystemBuilder):
         self.V = ca.SX(0)
         self.D = ca.SX(0)
         self._Q: list[tuple[ca.SX, ca.SX]] = []  # (force, coordinate expression it does work on)
+        self._bounds: dict[str, tuple[float, float]] = {}        # coordinate limits
+        self._rate_bounds: dict[str, tuple[float, float]] = {}   # rate outputs' min/max
 
     # -- coordinates ---------------------------------------------------------------------
-    def coordinate(self, name, unit="rad", description="", start=0.0, rate_start=0.0):
-        """Declare a generalised coordinate; returns (q, q') symbols."""
+    def coordinate(self, name, unit="rad", description="", start=0.0, rate_start=0.0,
+                   limits=None, rate_limit=None):
+        """Declare a generalised coordinate; returns (q, q') symbols. `limits` (lo, hi): the
+        range its start value must lie in; `rate_limit`: bounds +-rate_limit of the rate's
+        output (a URDF joint's velocity limit)."""
         for n in (name, name + "_dot"):
             self._claim(n)
         q, qd = ca.SX.sym(name), ca.SX.sym(name + "_dot")
+        if limits is not None:
+            lo, hi = (float(v) for v in limits)
+            if not lo <= float(start) <= hi:
+                raise ModelError(f"{self.name}: coordinate {name}: start {start:g} is outside "
+                                 f"its limits [{lo:g}, {hi:g}] {unit}")
+            self._bounds[name] = (lo, hi)
+        if rate_limit is not None:
+            self._rate_bounds[name + "_dot"] = (-float(rate_limit), float(rate_limit))
         self._coords.append((name, unit, description, float(start), float(rate_start), q, qd))
         return q, qd
 
@@ -128,7 +141,8 @@ class MechanicalModel(SystemBuilder):
         for kind, i in slots:
             name, unit, desc, start, rstart, qs, qds = self._coords[i]
             if kind == "q":
-                self._states.append((_var(name, unit, desc or name, start), qs))
+                self._states.append((_var(name, unit, desc or name, start,
+                                          *self._bounds.get(name, (None, None))), qs))
                 self._derivs[str(qs)] = qd[i]
             else:
                 runit = f"{unit}/s" if unit else "1/s"
@@ -141,8 +155,11 @@ class MechanicalModel(SystemBuilder):
             named, self._outputs = self._outputs, []
             for i, (var, sym) in enumerate(self._states, start=1):
                 self._claim(f"x[{i}]")
+                # a rate's bounds (velocity limit) are its output's; a position's are not
+                # (a penalty end stop lets it pass its limits by the penetration)
+                bounds = self._rate_bounds.get(var.name, (None, None))
                 self._outputs.append((_var(f"x[{i}]", var.unit, f"state {i}: {var.description}",
-                                           0.0), sym))
+                                           0.0, *bounds), sym))
             self._outputs += named
         sys = super().build()
         p = sys.p
@@ -157,9 +174,9 @@ class MechanicalModel(SystemBuilder):
         return sys
 
 
-def _var(name, unit, description, start):
+def _var(name, unit, description, start, lo=None, hi=None):
     from .system import Variable
-    return Variable(name, unit, description, start)
+    return Variable(name, unit, description, start, lo, hi)
 
 
 def mass_matrix(sys: System, q, p=None) -> np.ndarray:

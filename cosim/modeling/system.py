@@ -29,6 +29,12 @@ class Variable:
     unit: str = ""
     description: str = ""
     start: float = 0.0
+    # Bounds. An input's or output's are its min/max in the model description (a URDF
+    # joint's effort and velocity limits). A state's are the range its start value must lie
+    # in (a joint's limits: the FMU refuses a start outside them); they are not written as
+    # min/max, since a penalty end stop lets the state pass them by its penetration.
+    min: float | None = None
+    max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -279,15 +285,15 @@ class SystemBuilder:
             raise ModelError(f"{self.name}: derivative given for {key}, which is not a state")
         self._derivs[key] = ca.SX(expr)
 
-    def input(self, name, unit="", description="", start=0.0) -> ca.SX:
+    def input(self, name, unit="", description="", start=0.0, min=None, max=None) -> ca.SX:
         self._claim(name)
         s = self._sym(name)
-        self._inputs.append((Variable(name, unit, description, float(start)), s))
+        self._inputs.append((Variable(name, unit, description, float(start), min, max), s))
         return s
 
-    def output(self, name, expr, unit="", description="") -> None:
+    def output(self, name, expr, unit="", description="", min=None, max=None) -> None:
         self._claim(name)
-        self._outputs.append((Variable(name, unit, description), ca.SX(expr)))
+        self._outputs.append((Variable(name, unit, description, 0.0, min, max), ca.SX(expr)))
 
     def state_event(self, name, indicator, reset: dict | None = None, direction=0,
                     description="") -> None:

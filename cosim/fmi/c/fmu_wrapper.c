@@ -562,6 +562,11 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     return no_vars((Instance *)comp, "fmi2GetString", "String", n);
 }
 
+/* A start value outside the limits of state k (a joint's range), if it has limits. */
+static int outside_limits(unsigned k, double v) {
+    return X_HAS_LIMITS[k] && (v < X_LOWER[k] || v > X_UPPER[k]);
+}
+
 /* Why value v may not be written to reference r now, or NULL. `buf` holds the message. */
 static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf, size_t len) {
     int me = c->type == fmi2ModelExchange;
@@ -578,6 +583,10 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
                      mode_name(c->mode));
         else if (!isfinite(v))
             snprintf(buf, len, "state %s must be finite, got %g", X_NAMES[r - VR_X], v);
+        else if (init && outside_limits(r - VR_X, v))
+            snprintf(buf, len, "start of state %s = %.10g %s is outside its limits "
+                     "[%.10g, %.10g] (the joint's range)", X_NAMES[r - VR_X], v,
+                     X_UNITS[r - VR_X], X_LOWER[r - VR_X], X_UPPER[r - VR_X]);
         else
             return NULL;
     } else if (r < VR_U) {
@@ -603,6 +612,10 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
         else if (!isfinite(v))
             snprintf(buf, len, "start parameter of state %s must be finite, got %g",
                      X_NAMES[r - VR_XS], v);
+        else if (outside_limits(r - VR_XS, v))
+            snprintf(buf, len, "start of state %s = %.10g %s is outside its limits "
+                     "[%.10g, %.10g] (the joint's range)", X_NAMES[r - VR_XS], v,
+                     X_UNITS[r - VR_XS], X_LOWER[r - VR_XS], X_UPPER[r - VR_XS]);
         else
             return NULL;
     } else {

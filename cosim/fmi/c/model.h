@@ -57,6 +57,10 @@ extern const int P_HAS_MAX[ATLEAST1(NP)];
 extern const int P_MIN_EXCLUSIVE[ATLEAST1(NP)];
 extern const double P_MIN[ATLEAST1(NP)];
 extern const double P_MAX[ATLEAST1(NP)];
+extern const int X_HAS_LIMITS[ATLEAST1(NX)];  /* a start outside [X_LOWER, X_UPPER] is refused */
+extern const double X_LOWER[ATLEAST1(NX)];
+extern const double X_UPPER[ATLEAST1(NX)];
+extern const char *const X_UNITS[ATLEAST1(NX)];
 extern const int Z_DIRECTION[ATLEAST1(NZ)];   /* +1: - to + only, -1: + to - only, 0: both */
 extern const int T_PARAM[ATLEAST1(NT)];       /* parameter index holding each time event's time */
 #if FMI_VERSION == 3

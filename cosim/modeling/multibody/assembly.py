@@ -129,9 +129,9 @@ class Assembly:
                 out.append(ca.SX(0.0))
         return ca.vertcat(*out)
 
-    def next_input(self, description, unit, start=0.0):
+    def next_input(self, description, unit, start=0.0, min=None, max=None):
         self._input_count += 1
-        return self.mm.input(f"u[{self._input_count}]", unit, description, start)
+        return self.mm.input(f"u[{self._input_count}]", unit, description, start, min, max)
 
     # -- the tree ---------------------------------------------------------------------------
     def _claim_frame(self, name):

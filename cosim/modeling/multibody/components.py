@@ -221,15 +221,25 @@ def coulomb_friction(joint, name=None, friction=0.0, smoothing=1e-3):
     a.mm.force(-F * ca.tanh(a.mm.rate(j.relative) / vs), j.relative)
 
 
-def effort(joint, description=None, scale=1.0):
-    """An input u[k]: force (prismatic) or torque (revolute) on the joint; returns it."""
+def effort(joint, description=None, scale=1.0, limit=None):
+    """An input u[k]: force (prismatic) or torque (revolute) on the joint; returns it.
+    `limit` (> 0, a URDF effort limit): the input's min/max are -limit/+limit and the joint
+    receives the input clamped to them (an actuator saturates; a value outside is not an
+    error, FMI leaves the reaction to the FMU)."""
     j = _joint(joint, "effort")
     a = j.frame.assembly
     unit = "N" if j.kind == "prismatic" else "N.m"
     unit_one = isinstance(scale, (int, float)) and float(scale) == 1.0
+    bounds = {}
+    if limit is not None:
+        limit = float(limit)
+        if not (np.isfinite(limit) and limit > 0):
+            raise ModelError(f"effort at joint {j.name}: limit must be finite and > 0, "
+                             f"got {limit}")
+        bounds = {"min": -limit, "max": limit}
     u = a.next_input(description or f"{'force' if unit == 'N' else 'torque'} at joint {j.name}",
-                     unit if unit_one else "1")
-    a.mm.force(scale * u, j.relative)
+                     unit if unit_one else "1", **bounds)
+    a.mm.force(scale * (ca.fmin(ca.fmax(u, -limit), limit) if bounds else u), j.relative)
     return u
 
 

@@ -215,8 +215,10 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         lim = limits(j)
         start = 0.0 if lim is None or lim[0] <= 0.0 <= lim[1] else 0.5 * (lim[0] + lim[1])
         where_lim = "" if lim is None else f", limits [{lim[0]:g}, {lim[1]:g}] {unit}"
+        vel = _float(j.limit.velocity) if j.limit is not None else 0.0
         q, qd = mm.coordinate(ident(j.name), unit, f"{j.type} joint {j.name} "
-                              f"({j.parent} -> {j.child}{where_lim})", start=start)
+                              f"({j.parent} -> {j.child}{where_lim})", start=start,
+                              limits=lim, rate_limit=vel if vel > 0 else None)
         coords[j.name] = (q, qd, k)
     joints = {}
     frames = {}
@@ -265,9 +267,11 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     for j in movable:
         jt = joints[j.name]
         lim = j.limit
-        bound = f" (URDF effort limit {float(lim.effort):g})" if lim is not None and \
-            lim.effort is not None else ""
-        effort(jt, f"{'force' if jt.kind == 'prismatic' else 'torque'} at joint {j.name}{bound}")
+        bound = f" (URDF effort limit {float(lim.effort):g}: clamped to it)" if lim is not None \
+            and lim.effort is not None and float(lim.effort) > 0 else ""
+        eff = _float(lim.effort) if lim is not None else 0.0
+        effort(jt, f"{'force' if jt.kind == 'prismatic' else 'torque'} at joint {j.name}{bound}",
+               limit=eff if eff > 0 else None)
     for j in movable:
         jt = joints[j.name]
         dyn = j.dynamics
