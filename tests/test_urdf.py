@@ -125,7 +125,7 @@ BAD = {
         '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.001"/>', ""),
         "link 'lower': <inertial> has no <inertia>"),
     "not_pd": (lambda: urdf(JOINTS).replace('ixx="0.02"', 'ixx="-0.02"'),
-               "link 'upper': <inertia> is not positive definite"),
+               "link 'upper': <inertia> is not positive semi-definite"),
     "zero_mass": (lambda: urdf(JOINTS).replace('<mass value="0.2"/>', '<mass value="0"/>'),
                   "joint 'slide' moves link 'slider', which has zero mass"),
     "floating": (lambda: urdf(JOINTS).replace('type="continuous"', 'type="floating"'),
@@ -140,6 +140,43 @@ BAD = {
     "missing_link": (lambda: urdf(JOINTS).replace('<child link="slider"/>',
                                                   '<child link="slidr"/>'),
                      "joint 'slide': child link 'slidr' is not declared"),
+    # non-finite or malformed numbers, wherever they are
+    "nan_inertia": (lambda: urdf(JOINTS).replace('ixx="0.02"', 'ixx="nan"'),
+                    "link 'upper': <inertia ixx='nan'>: expected a finite number"),
+    "inf_origin": (lambda: urdf(JOINTS).replace('<origin xyz="0 0 -0.5" rpy="0 0 0"/>',
+                                                '<origin xyz="0 inf -0.5" rpy="0 0 0"/>'),
+                   "joint 'elbow': <origin xyz='0 inf -0.5'>: expected 3 finite numbers"),
+    "nan_rpy": (lambda: urdf(JOINTS).replace('rpy="0 0 0"', 'rpy="0 NaN 0"'),
+                "joint 'elbow': <origin rpy='0 NaN 0'>: expected 3 finite numbers"),
+    "nan_com": (lambda: urdf(JOINTS).replace('<origin xyz="0 0 -0.25"/>',
+                                             '<origin xyz="0 0 nan"/>'),
+                "link 'upper': <origin xyz='0 0 nan'>: expected 3 finite numbers"),
+    "nan_mimic": (lambda: urdf(JOINTS[:2] + [JOINTS[2].replace(
+        '</joint>', '<mimic joint="elbow" multiplier="nan"/></joint>')]),
+        "joint 'slide': <mimic multiplier='nan'>: expected a finite number"),
+    "word_mass": (lambda: urdf(JOINTS).replace('<mass value="0.5"/>', '<mass value="heavy"/>'),
+                  "link 'lower': <mass value='heavy'>: expected a finite number"),
+    "two_values": (lambda: urdf(JOINTS).replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1"/>'),
+                   "joint 'slide': <axis xyz='0 1'>: expected 3 finite numbers"),
+    "nan_friction": (lambda: urdf(JOINTS).replace('friction="0.0"', 'friction="nan"'),
+                     "joint 'shoulder': <dynamics friction='nan'>: expected a finite number"),
+    "negative_friction": (lambda: urdf(JOINTS).replace('friction="0.0"', 'friction="-1"'),
+                          "joint 'shoulder': <dynamics friction='-1'>: must be >= 0"),
+    "negative_damping": (lambda: urdf(JOINTS).replace('damping="0.1"', 'damping="-0.1"'),
+                         "joint 'shoulder': <dynamics damping='-0.1'>: must be >= 0"),
+    "negative_effort": (lambda: urdf(JOINTS).replace('effort="5"', 'effort="-5"'),
+                        "joint 'elbow': <limit effort='-5'>: must be >= 0"),
+    "zero_axis": (lambda: urdf(JOINTS).replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>'),
+                  "joint 'slide': <axis xyz> (0.0, 0.0, 0.0) has zero length"),
+    "duplicate_link": (lambda: urdf(JOINTS, links=[
+        '<link name="base"/>',
+        LINK.format(n="upper", c="0 0 -0.25", m=1.0, i=0.02, iz=0.001),
+        LINK.format(n="lower", c="0 0 -0.2", m=0.5, i=0.01, iz=0.001),
+        LINK.format(n="slider", c="0 0 0", m=0.2, i=1e-4, iz=1e-4),
+        LINK.format(n="lower", c="0 0 -0.1", m=0.7, i=0.01, iz=0.001)]),
+        "link 'lower' is declared twice (first at line"),
+    "duplicate_joint": (lambda: urdf(JOINTS + [JOINTS[1]]),
+                        "joint 'elbow' is declared twice (first at line"),
 }
 
 
@@ -155,6 +192,54 @@ def test_bad_urdf_is_one_line_naming_the_element_exit_2(case, tmp_path, capsys):
     assert "Traceback" not in err
     with pytest.raises(URDFError):
         from_urdf(p)
+
+
+def test_a_locked_joint_at_a_non_finite_position_is_refused(arm, tmp_path, capsys):
+    for value in ("nan", "inf", "-inf"):
+        assert main(["--urdf", str(arm), "--lock", f"elbow={value}",
+                     "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "locked joint 'elbow'" in err and "finite" in err
+    assert not list(tmp_path.glob("*.fmu"))
+
+
+def test_a_deep_chain_builds_without_recursion_limits(tmp_path):
+    """1500 links welded in a chain, then one revolute joint (Python's recursion limit is
+    1000): the model builds and its one coordinate swings as a pendulum of the whole mass."""
+    n = 1500
+    links = ['<link name="base"/>'] + [
+        LINK.format(n=f"l{k}", c="0 0 0", m=0.001, i=1e-6, iz=1e-6) for k in range(n + 1)]
+    joints = [f'<joint name="w{k}" type="fixed"><parent link="{"base" if k == 0 else f"l{k - 1}"}"/>'
+              f'<child link="l{k}"/><origin xyz="0 0 -0.001"/></joint>' for k in range(n)]
+    joints.append(f'<joint name="hinge" type="continuous"><parent link="l{n - 1}"/>'
+                  f'<child link="l{n}"/><axis xyz="0 1 0"/></joint>')
+    p = tmp_path / "deep.urdf"
+    p.write_text(urdf(joints, links=links))
+    sys_ = from_urdf(p)
+    assert sys_.nx == 2
+    # a point-like bob (1 g, 1e-6 kg.m2 at the hinge): q'' = -(m g x_c) / I = 0 at rest
+    np.testing.assert_allclose(sys_.rhs([0.3, 0.0], [1e-6]), [0.0, 1.0], rtol=1e-12)
+
+
+def test_a_robot_name_never_replaces_another_models_fmu(arm, tmp_path, capsys):
+    """The FMU's name comes from <robot name>: an FMU of that name built from something
+    else stays, and the build is refused (exit 2) until --name or --force says otherwise."""
+    other = tmp_path / "other.urdf"
+    other.write_text(urdf(JOINTS[:2], links=None).replace(
+        LINK.format(n="slider", c="0 0 0", m=0.2, i=1e-4, iz=1e-4), ""))
+    assert main(["--urdf", str(other), "--out", str(tmp_path)]) == 0    # robot "arm"
+    before = (tmp_path / "arm.fmu").read_bytes()
+    capsys.readouterr()
+    assert main(["--urdf", str(arm), "--out", str(tmp_path)]) == 2      # also robot "arm"
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds another model" in err and "--name" in err
+    assert (tmp_path / "arm.fmu").read_bytes() == before
+    # the same file again is a rebuild, not another model; --name builds beside it
+    assert main(["--urdf", str(other), "--out", str(tmp_path), "--force"]) == 0
+    assert main(["--urdf", str(arm), "--name", "arm3", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "arm.fmu").read_bytes() == before
+    assert main(["--urdf", str(arm), "--out", str(tmp_path), "--force"]) == 0
+    assert (tmp_path / "arm.fmu").read_bytes() != before
 
 
 def test_bad_urdf_from_the_shell_has_no_traceback(tmp_path):

@@ -129,6 +129,25 @@ def main(argv=None) -> int:
     return 1 if failed else 0
 
 
+def _other_model_there(fmu: Path, system: System) -> str | None:
+    """What the FMU already at `fmu` was built from, if not from this URDF (the same robot
+    in the same file name: a rebuild), else None."""
+    import zipfile
+
+    from lxml import etree
+    if not fmu.exists():
+        return None
+    ours = system.description.split(":")[0]          # "URDF robot 'r' (file.urdf)"
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            raw = z.read("modelDescription.xml")
+        root = etree.fromstring(raw, etree.XMLParser(resolve_entities=False, no_network=True))
+        theirs = root.get("description") or ""
+    except (OSError, KeyError, zipfile.BadZipFile, etree.XMLSyntaxError, ValueError):
+        return "a file that is not a readable FMU"
+    return None if theirs.split(":")[0] == ours else repr(theirs[:80])
+
+
 def _build_urdf(args, out) -> int:
     from cosim.modeling.multibody.urdf import from_urdf
     if args.names:
@@ -146,6 +165,13 @@ def _build_urdf(args, out) -> int:
         system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked)
     except ModelError as e:  # URDFError included: one line, the element and what is wrong
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    other = _other_model_there(out / f"{system.name}.fmu", system)
+    if other and not args.force:
+        # the FMU's name comes from <robot name>: never replace another model's FMU by it
+        print(f"error: {out / (system.name + '.fmu')} holds another model ({other}); give "
+              "--name to build this robot under another name, or --force to replace it",
+              file=sys.stderr)
         return 2
     try:
         build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi, arrays=not args.scalars)

@@ -61,15 +61,21 @@ def links(assembly):
     its joint on the parent link's frame, and the spatial inertia of every body it carries."""
     out, where = [], {}
 
-    def walk(frame, link, R, p):
-        # (R, p): pose of `frame` in the frame of `link` (None: the world/ground)
+    def visit(frame, link, R, p, joint=None):
+        """Record `frame` at pose (R, p) in the frame of `link` (None: the world/ground), or,
+        for a joint's frame, the new link it starts; the children to visit next."""
+        if joint is not None:      # appended when visited: the order a recursion gives
+            link = _Link(joint, link, R, p)
+            out.append(link)
+            R, p = ca.SX.eye(3), ca.SX.zeros(3, 1)
         where[id(frame)] = (link, R, p)
+        nxt = []
         for child in frame.children:
             R0, p0 = child.placement
             Rc, pc = R @ R0, p + R @ p0
             j = child.joint
             if j is None:
-                walk(child, link, Rc, pc)
+                nxt.append((child, link, Rc, pc))
                 continue
             if j.mimic is not None and j.mimic[0] == "expression":
                 raise ModelError(f"{assembly.name}: driven joint {j.name} needs the energy "
@@ -77,11 +83,17 @@ def links(assembly):
             if j.absolute:
                 raise ModelError(f"{assembly.name}: joint {j.name} has an absolute angle; the "
                                  "recursive back-end needs relative joints (backend='energy')")
-            new = _Link(j, link, Rc, pc)
-            out.append(new)
-            walk(child, new, ca.SX.eye(3), ca.SX.zeros(3, 1))
+            nxt.append((child, link, Rc, pc, j))
+        return nxt
 
-    walk(assembly.world, None, ca.SX.eye(3), ca.SX.zeros(3, 1))
+    # depth first in the tree's order, as a recursion would, without its depth limit
+    pending = [iter([(assembly.world, None, ca.SX.eye(3), ca.SX.zeros(3, 1))])]
+    while pending:
+        step = next(pending[-1], None)
+        if step is None:
+            pending.pop()
+            continue
+        pending.append(iter(visit(*step)))
     for frame, m, c, Ic in assembly.bodies:
         link, R, p = where[id(frame)]
         if link is not None:

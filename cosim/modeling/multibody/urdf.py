@@ -52,8 +52,52 @@ def _lines(path: Path):
     where = {}
     for el in root:
         if el.tag in ("link", "joint") and el.get("name") is not None:
-            where[(el.tag, el.get("name"))] = el.sourceline
+            key = (el.tag, el.get("name"))
+            if key in where:
+                raise URDFError(f"{path}:{el.sourceline}: {el.tag} {key[1]!r} is declared "
+                                f"twice (first at line {where[key]}); names must be unique")
+            where[key] = el.sourceline
+    _check_numbers(root, path)
     return root, where
+
+
+# The numeric attributes of URDF elements (wherever the element is): each must be finite.
+NUMERIC = {"origin": ("xyz", "rpy"), "mass": ("value",), "axis": ("xyz",),
+           "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+           "limit": ("lower", "upper", "effort", "velocity"),
+           "dynamics": ("damping", "friction"), "mimic": ("multiplier", "offset"),
+           "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position",
+                                 "k_velocity"),
+           "calibration": ("rising", "falling")}
+NON_NEGATIVE = {"dynamics": ("damping", "friction"), "limit": ("effort", "velocity")}
+
+
+def _owner(el):
+    """'joint 'j'' / 'link 'l'' holding an element, for messages."""
+    while el is not None and el.tag not in ("joint", "link"):
+        el = el.getparent()
+    return f"{el.tag} {el.get('name')!r}: " if el is not None else ""
+
+
+def _check_numbers(root, path):
+    """Every number a finite float (NaN and inf would pass yourdfpy or trace back later),
+    damping, friction, effort and velocity limits >= 0."""
+    for el in root.iter(*NUMERIC):
+        for attr in NUMERIC[el.tag]:
+            text = el.get(attr)
+            if text is None:
+                continue
+            try:
+                vals = [float(v) for v in text.split()]
+            except ValueError:
+                vals = None
+            n = 3 if attr in ("xyz", "rpy") else 1
+            if vals is None or len(vals) != n or not all(np.isfinite(vals)):
+                raise URDFError(f"{path}:{el.sourceline}: {_owner(el)}<{el.tag} {attr}="
+                                f"{text!r}>: expected {'3 finite numbers' if n == 3 else 'a finite number'}")
+            if attr in NON_NEGATIVE.get(el.tag, ()) and vals[0] < 0:
+                raise URDFError(f"{path}:{el.sourceline}: {_owner(el)}<{el.tag} {attr}="
+                                f"{text!r}>: must be >= 0")
 
 
 def _load(path: Path):
@@ -154,18 +198,33 @@ def check_inertia(robot, path, where, children, movable_names):
         m, I = float(i.mass), np.asarray(i.inertia, dtype=float)
         if not np.isfinite(m) or m < 0:
             raise URDFError(f"{at('link', l.name)}: link {l.name!r}: mass {m} must be >= 0")
+        if not np.all(np.isfinite(I)):
+            raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertia> has a "
+                            f"non-finite entry ({', '.join(f'{v:g}' for v in I.ravel())}); "
+                            "give six finite numbers")
         if m > 0:
+            # semi-definite is enough (pinocchio's rule): a point mass (sensor, tool frame:
+            # talos' wrist_left_ft_link) or a thin rod rides on the link it is welded to
             ev = np.linalg.eigvalsh(0.5 * (I + I.T))
-            if not np.all(np.isfinite(I)) or ev[0] <= 0:
+            if ev[0] < -1e-12 * max(1.0, float(np.max(np.abs(I)))):
                 raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertia> is not "
-                                f"positive definite (eigenvalues {', '.join(f'{e:g}' for e in ev)})")
+                                "positive semi-definite (eigenvalues "
+                                f"{', '.join(f'{e:g}' for e in ev)})")
         mass[l.name] = m
 
-    def subtree(link):
-        return mass[link] + sum(subtree(j.child) for j in children.get(link, []))
+    # the mass beyond each link, leaves first (no recursion: chains of any depth)
+    order, stack = [], [l.name for l in robot.links if l.name not in
+                        {j.child for j in robot.joints}]
+    while stack:
+        link = stack.pop()
+        order.append(link)
+        stack += [j.child for j in children.get(link, [])]
+    beyond = {}
+    for link in reversed(order):
+        beyond[link] = mass[link] + sum(beyond[j.child] for j in children.get(link, []))
 
     for j in robot.joints:
-        if j.name in movable_names and subtree(j.child) <= 0:
+        if j.name in movable_names and beyond[j.child] <= 0:
             raise URDFError(f"{at('joint', j.name)}: joint {j.name!r} moves link {j.child!r}, "
                             "which has zero mass (and so does everything beyond it): the "
                             "joint's coordinate would have no inertia")
@@ -180,6 +239,14 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     _, where = _lines(path)
     robot = _load(path)
     locked = dict(locked or {})
+    for jn, v in locked.items():
+        try:
+            ok = np.isfinite(float(v))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise URDFError(f"{path}: locked joint {jn!r}: position {v!r} must be a finite "
+                            "number")
     unknown = set(locked) - {j.name for j in robot.joints}
     if unknown:
         raise URDFError(f"{path}: locked joints {sorted(unknown)} are not in the file")
@@ -207,7 +274,8 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
     model_name = ident(name or robot.name or path.stem)
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
-                 "movable joints", gravity=gravity, parametrise=False)
+                 "movable joints", gravity=gravity, parametrise=False,
+                 shared_heights=True)   # (fresh copies per body: O(depth) each, and recursive)
     mm = a.mm
     coords = {}
     for k, j in enumerate(movable):
@@ -222,19 +290,27 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         coords[j.name] = (q, qd, k)
     joints = {}
     frames = {}
+    link_of = {x.name: x for x in robot.links}
 
     def grow(link, frame):
+        """Bodies of `link` on `frame`, then the joints to its children; returns the
+        (child link, frame) pairs to grow next."""
         frames[link] = frame
-        l = next(x for x in robot.links if x.name == link)
+        l = link_of[link]
         if l.inertial is not None and float(l.inertial.mass or 0) > 0:
             Ri, pi = _R_p(l.inertial.origin)
             I = Ri @ np.asarray(l.inertial.inertia, dtype=float) @ Ri.T
             I = 0.5 * (I + I.T)
             body(frame, f"{ident(link)}_body", mass=Const(l.inertial.mass),
                  com=tuple(Const(v) for v in pi), inertia=ca.SX(ca.DM(I)))
+        nxt = []
         for j in children.get(link, []):
             R0, p0 = _R_p(j.origin)
             axis = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            if j.type != "fixed" and not np.linalg.norm(axis) > 1e-12:
+                raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint "
+                                f"{j.name!r}: <axis xyz> {tuple(float(v) for v in axis)} has "
+                                "zero length; give a nonzero direction")
             kind = "prismatic" if j.type == "prismatic" else "revolute"
             o = ca.DM(p0)
             if j.type == "fixed" or j.name in locked:
@@ -260,9 +336,17 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
                                     False, 0.0, "m" if kind == "prismatic" else "rad", "",
                                     coordinate=coords[j.name])
                 joints[j.name] = child.joint
-            grow(j.child, child)
+            nxt.append((j.child, child))
+        return nxt
 
-    grow(root, a.world)
+    # depth first in file order, as a recursion would, without its depth limit
+    pending = [iter([(root, a.world)])]
+    while pending:
+        step = next(pending[-1], None)
+        if step is None:
+            pending.pop()
+            continue
+        pending.append(iter(grow(*step)))
     # Efforts, dissipation and end stops in file order of the movable joints.
     for j in movable:
         jt = joints[j.name]
