@@ -100,10 +100,18 @@ def _check_numbers(root, path):
                                 f"{text!r}>: must be >= 0")
 
 
-def _load(path: Path):
+def _load(path: Path, root):
+    """yourdfpy's model of the tree lxml read (parsed once). A <robot> without the name
+    attribute (ur3.urdf of example-robot-data) is named after its file."""
+    import io
+
     import yourdfpy
+    from lxml import etree
+    if root.get("name") is None:
+        root.set("name", path.stem)
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+        return yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), mesh_dir=str(path.parent),
+                                  build_scene_graph=False, load_meshes=False,
                                   build_collision_scene_graph=False,
                                   load_collision_meshes=False).robot
     except Exception as e:  # yourdfpy's own complaints, as one line
@@ -236,8 +244,8 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     of its movable joints in file order. `locked`: {joint: position} welds joints (e.g. the
     fingers of a gripper) at a fixed position."""
     path = Path(path)
-    _, where = _lines(path)
-    robot = _load(path)
+    root, where = _lines(path)
+    robot = _load(path, root)
     locked = dict(locked or {})
     for jn, v in locked.items():
         try:
