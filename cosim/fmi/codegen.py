@@ -11,6 +11,8 @@ model is the contract in c/model.h. This module fills that contract from a `Syst
 """
 from __future__ import annotations
 
+import re
+
 import casadi as ca
 
 from cosim.modeling import System
@@ -40,6 +42,9 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     wy = ca.SX.sym("wy", system.ny)
     bxu = ca.jtimes(ca.vertcat(system.xdot, system.y), xu, ca.vertcat(wdx, wy), True)
     d = ca.densify
+    calls = system.extras.get("codegen_xdot")
+    if calls is not None:
+        return _calls_functions(system, calls, z, R)
     return {
         "mdl_f": ca.Function("mdl_f", [x, u, p], [d(system.xdot)]),
         "mdl_g": ca.Function("mdl_g", [x, u, p], [d(system.y)]),
@@ -51,12 +56,57 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     }
 
 
+def _calls_functions(system: System, xdot: ca.Function, z, R) -> dict[str, ca.Function]:
+    """As casadi_functions, with x' (and its directional derivatives) from an MX graph of
+    small functions (a large robot: recursive.forward_dynamics_calls), so that no generated
+    C function grows with the model."""
+    x, u, p = system.x, system.u, system.p
+    d = ca.densify
+    X, U, P = ca.MX.sym("x", system.nx), ca.MX.sym("u", system.nu), ca.MX.sym("p", system.np)
+    g = ca.Function("mdl_g", [x, u, p], [d(system.y)])
+    xd, y = xdot(X, U, P), g(X, U, P)
+    dX, dU = ca.MX.sym("dx", system.nx), ca.MX.sym("du", system.nu)
+    XU, dXU = ca.vertcat(X, U), ca.vertcat(dX, dU)
+    wdx, wy = ca.MX.sym("wdx", system.nx), ca.MX.sym("wy", system.ny)
+    bxu = ca.jtimes(ca.vertcat(xd, y), XU, ca.vertcat(wdx, wy), True)
+    return {
+        "mdl_f": ca.Function("mdl_f", [X, U, P], [d(xd)]),
+        "mdl_g": g,
+        "mdl_z": ca.Function("mdl_z", [x, u, p], [d(z)]),
+        "mdl_resets": ca.Function("mdl_resets", [x, u, p], [d(R)]),
+        "mdl_jvp": ca.Function("mdl_jvp", [X, U, P, dX, dU],
+                               [d(ca.jtimes(xd, XU, dXU)), d(ca.jtimes(y, XU, dXU))]),
+        "mdl_vjp": ca.Function("mdl_vjp", [X, U, P, wdx, wy],
+                               [d(bxu[:system.nx]), d(bxu[system.nx:])]),
+    }
+
+
 def casadi_c(funcs: dict[str, ca.Function]) -> str:
     cg = ca.CodeGenerator("model_casadi.c", {"with_header": False, "casadi_int": "long long int",
                                              "casadi_real": "double"})
     for f in funcs.values():
         cg.add(f)
-    return cg.dump()
+    code = cg.dump()
+    if funcs["mdl_f"].is_a("MXFunction"):
+        code = _wiring_unoptimised(code)
+    return code
+
+
+# The per-link functions of a large robot (recursive.forward_dynamics_calls) and their
+# derivatives: small, shared by all links, worth optimising.
+_PER_LINK = re.compile(r"aba_(out|in|acc)_")
+_HEADER = re.compile(r"(?m)^/\* (\S+?):\(.*\*/\n(static int casadi_f\d+\()")
+
+
+def _wiring_unoptimised(code: str) -> str:
+    """gcc -O0 for every function but the per-link ones: they wire O(n) calls together
+    (straight-line code whose register allocation at -O2 grows faster than the code: 31 s
+    and 1.6 GB for an 80-joint chain, against 5 s and 0.3 GB so)."""
+    def mark(m):
+        if _PER_LINK.search(m.group(1)):
+            return m.group(0)
+        return m.group(0).replace(m.group(2), '__attribute__((optimize("O0"))) ' + m.group(2))
+    return _HEADER.sub(mark, code)
 
 
 def _c_double(v: float) -> str:
@@ -227,7 +277,8 @@ def sparsity(expr: ca.SX, wrt: ca.SX) -> list[list[int]]:
     deps: list[list[int]] = [[] for _ in range(n)]
     if n == 0 or wrt.shape[0] == 0:
         return deps
-    rows, cols = ca.jacobian(expr, wrt).sparsity().get_triplet()
+    # the structure alone (the symbolic Jacobian would be O(n) times the expression)
+    rows, cols = ca.jacobian_sparsity(expr, wrt).get_triplet()
     for r, c in zip(rows, cols):
         deps[r].append(c)
     return [sorted(set(d)) for d in deps]

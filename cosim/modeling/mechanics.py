@@ -112,18 +112,23 @@ class MechanicalModel(SystemBuilder):
             Q += f * ca.gradient(along, self.q)
         return Q
 
-    def build(self, qdd=None) -> System:
+    def build(self, qdd=None, lagrange=True) -> System:
         """`qdd`: accelerations formed elsewhere (a recursive back-end); by default they are
-        solved from Lagrange's equations on the declared energies."""
+        solved from Lagrange's equations on the declared energies. `lagrange=False` (with
+        qdd): no mass matrix or inverse dynamics from the energies either (O(n^2) and more
+        in expression size; the caller adds its own extras)."""
         if not self._coords:
             raise ModelError(f"{self.name}: no coordinates declared")
+        if qdd is None and not lagrange:
+            raise ModelError(f"{self.name}: lagrange=False needs the accelerations qdd")
         q, qd = self.q, self.qd
         n = q.shape[0]
         L = self.T - self.V
-        M = ca.hessian(self.T, qd)[0]
-        dTdqd = ca.gradient(self.T, qd)
-        # Rigid-body bias: M q'' + h(q, q') = forces; h from the energies alone.
-        h = ca.jacobian(dTdqd, q) @ qd - ca.gradient(L, q)
+        if lagrange:
+            M = ca.hessian(self.T, qd)[0]
+            dTdqd = ca.gradient(self.T, qd)
+            # Rigid-body bias: M q'' + h(q, q') = forces; h from the energies alone.
+            h = ca.jacobian(dTdqd, q) @ qd - ca.gradient(L, q)
         if qdd is None:
             # (written as before the bias existed, so existing FMUs stay byte-identical)
             rhs = (ca.gradient(L, q) - ca.jacobian(dTdqd, q) @ qd - ca.gradient(self.D, qd)
@@ -163,14 +168,17 @@ class MechanicalModel(SystemBuilder):
             self._outputs += named
         sys = super().build()
         p = sys.p
-        sys.extras["mass_matrix"] = ca.Function("M", [q, p], [M], ["q", "p"], ["M"])
+        if lagrange:
+            sys.extras["mass_matrix"] = ca.Function("M", [q, p], [M], ["q", "p"], ["M"])
         sys.extras["energy"] = ca.Function("E", [sys.x, p], [self.T + self.V], ["x", "p"], ["E"])
         sys.extras["kinetic_energy"] = ca.Function("T", [sys.x, p], [self.T], ["x", "p"], ["T"])
         sys.extras["potential_energy"] = ca.Function("V", [sys.x, p], [self.V], ["x", "p"], ["V"])
         sys.extras["dissipation"] = ca.Function("D", [sys.x, p], [self.D], ["x", "p"], ["D"])
         # Inverse dynamics of the conservative part: the torques that give q'' (gravity included)
-        sys.extras["inverse_dynamics"] = ca.Function(
-            "ID", [q, qd, qdd_sym, p], [M @ qdd_sym + h], ["q", "qd", "qdd", "p"], ["tau"])
+        if lagrange:
+            sys.extras["inverse_dynamics"] = ca.Function(
+                "ID", [q, qd, qdd_sym, p], [M @ qdd_sym + h], ["q", "qd", "qdd", "p"],
+                ["tau"])
         return sys
 
 

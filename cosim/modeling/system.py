@@ -137,12 +137,21 @@ class System:
             self.reset = []
         self.time_reset = [ca.Function(f"treset_{e.name}", [self.x, self.u, self.p], [e.reset])
                            for e in self.time_events]
-        jx = ca.jacobian(self.xdot, self.x)
-        ju = ca.jacobian(self.xdot, self.u)
-        cx = ca.jacobian(self.y, self.x)
-        cu = ca.jacobian(self.y, self.u)
-        self.jac = ca.Function("lin", [self.x, self.u, self.p], [jx, ju, cx, cu],
-                               ["x", "u", "p"], ["A", "B", "C", "D"])
+        self._jac = None
+
+    @property
+    def jac(self) -> ca.Function:
+        """(A, B, C, D) of the linearisation, formed on first use: a symbolic Jacobian is
+        O(n) times the size of the equations, which a large robot should not pay for
+        unless it is linearised."""
+        if self._jac is None:
+            jx = ca.jacobian(self.xdot, self.x)
+            ju = ca.jacobian(self.xdot, self.u)
+            cx = ca.jacobian(self.y, self.x)
+            cu = ca.jacobian(self.y, self.u)
+            self._jac = ca.Function("lin", [self.x, self.u, self.p], [jx, ju, cx, cu],
+                                    ["x", "u", "p"], ["A", "B", "C", "D"])
+        return self._jac
 
     # -- sizes and lookups ---------------------------------------------------------------
     @property

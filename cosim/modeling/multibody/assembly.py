@@ -91,6 +91,10 @@ class Assembly:
         self.gravity_V = ca.SX(0)          # the gravity part of V (the recursive route's base)
         self.body_T = ca.SX(0)             # the bodies' part of T (what the recursive route sees)
         self.end_stops: list[tuple] = []
+        # scalable=True (URDF robots): expressions O(n) in the joints. Body velocities are the
+        # propagated frame velocities (not differentiated positions), and the recursive build
+        # takes its mass matrix from Newton-Euler instead of the energies' Hessian.
+        self.scalable = False
         self._frames = {"world"}
         self._input_count = 0
 
@@ -262,8 +266,9 @@ class Assembly:
         pc = frame.p + frame.R @ com
         # Velocities by differentiating the position, as a hand-written declaration does
         # (MechanicalModel.body), so that a plant rebuilt from components forms the same
-        # expressions; the propagated frame velocity serves the sensors.
-        vc = mm.rate(pc)
+        # expressions; the propagated frame velocity serves the sensors (and, scalable, the
+        # energy: the derivative costs O(depth) per body).
+        vc = frame.point_velocity(com) if self.scalable else mm.rate(pc)
         mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
         self.body_T += 0.5 * mass * ca.dot(vc, vc)
         # (a fresh copy of the height: no nodes shared between bodies, as when each body's
@@ -306,8 +311,8 @@ class Assembly:
         if backend == "energy":
             return self.mm.build()
         if backend == "recursive":
-            from .recursive import forward_dynamics, inverse_dynamics
-            sys = self.mm.build(qdd=forward_dynamics(self))
+            from .recursive import forward_dynamics, inverse_dynamics, mass_matrix_function
+            sys = self.mm.build(qdd=forward_dynamics(self), lagrange=not self.scalable)
             qdd = ca.SX.sym("qdd", len(self.coordinates))
             q, qd = self.mm.q, self.mm.qd
             sys.extras["inverse_dynamics_recursive"] = ca.Function(
@@ -315,8 +320,42 @@ class Assembly:
                 "RNEA", [q, qd, qdd, sys.p],
                 [inverse_dynamics(self, qdd) + ca.gradient(self.mm.V - self.gravity_V, q)],
                 ["q", "qd", "qdd", "p"], ["tau"])
+            if self.scalable:    # the energies' M and ID are O(n^2): Newton-Euler's instead
+                sys.extras["mass_matrix"] = mass_matrix_function(self, sys.p)
+                sys.extras["inverse_dynamics"] = sys.extras["inverse_dynamics_recursive"]
+                calls = _codegen_xdot(self, sys)
+                if calls is not None:
+                    sys.extras["codegen_xdot"] = calls
             return sys
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
+
+
+# From this many joints on, a scalable assembly's C is generated from per-link function calls
+# (below, one fused expression compiles faster and runs faster).
+CALLS_FROM = 16
+
+
+def _codegen_xdot(assembly, sys):
+    """x' as an MX graph of per-link functions (recursive.forward_dynamics_calls), for the
+    FMU's C (cosim.fmi.codegen uses extras["codegen_xdot"] when present); None when the
+    model does not fit it (mimic couplings, symbolic geometry, states beyond [q; q'])."""
+    from .recursive import _taus, forward_dynamics_calls
+    mm = assembly.mm
+    n = len(assembly.coordinates)
+    if n < CALLS_FROM:
+        return None
+    names = [v.name for v in sys.states]
+    coords = [c[0] for c in mm._coords]
+    if names != coords + [c + "_dot" for c in coords]:
+        return None
+    aba = forward_dynamics_calls(assembly, sys.p)
+    if aba is None:
+        return None
+    tau = ca.Function("tau", [sys.x, sys.u, sys.p], [_taus(assembly)])
+    X, U, P = ca.MX.sym("x", sys.nx), ca.MX.sym("u", sys.nu), ca.MX.sym("p", sys.np)
+    qdd = aba(X[:n], X[n:], tau(X, U, P), P)
+    return ca.Function("xdot_calls", [X, U, P], [ca.vertcat(X[n:], qdd)], ["x", "u", "p"],
+                       ["xdot"])
 
 
 def _about_axis_only(inertia, n):

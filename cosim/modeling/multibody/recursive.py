@@ -230,3 +230,105 @@ def inverse_dynamics(assembly, qdd):
     """tau = M(q) q'' + h(q, q') by recursive Newton-Euler (conservative part, as the energy
     route's `inverse_dynamics` extra)."""
     return _rnea(assembly, links(assembly), qdd)
+
+
+def mass_matrix_function(assembly, p):
+    """M(q, p) as a casadi Function whose graph calls one Newton-Euler function (O(n) in
+    size) once per column: M e_k = tau(q, 0, e_k) without gravity. O(n) in expression size,
+    where the energies' Hessian is O(n^2)."""
+    L = links(assembly)
+    mm = assembly.mm
+    n = len(assembly.coordinates)
+    qdd = ca.SX.sym("qdd", n)
+    tau = ca.Function("M_col", [mm.q, qdd, p],
+                      [_rnea(assembly, L, qdd, velocities=False, gravity=False)])
+    q_mx, p_mx = ca.MX.sym("q", n), ca.MX.sym("p", p.shape[0])
+    cols = [tau(q_mx, ca.DM.eye(n)[:, k], p_mx) for k in range(n)]
+    return ca.Function("M", [q_mx, p_mx], [ca.horzcat(*cols)], ["q", "p"], ["M"])
+
+
+def _link_functions(kind):
+    """The three ABA steps of one link as casadi Functions of its joint variables, its
+    neighbours' quantities and its constants (placement RT, pT, axis, spatial inertia,
+    armature), so that every link of a kind shares one compiled function."""
+    q, qd, vp = ca.SX.sym("q"), ca.SX.sym("qd"), ca.SX.sym("vp", 6)
+    RT, pT, ax = ca.SX.sym("RT", 3, 3), ca.SX.sym("pT", 3), ca.SX.sym("axis", 3)
+    I, arm = ca.SX.sym("I", 6, 6), ca.SX.sym("armature")
+    IA, pA, c = ca.SX.sym("IA", 6, 6), ca.SX.sym("pA", 6), ca.SX.sym("c", 6)
+    tau, ap = ca.SX.sym("tau"), ca.SX.sym("ap", 6)
+    U_, d_, u_ = ca.SX.sym("U", 6), ca.SX.sym("d"), ca.SX.sym("u")
+    z3 = ca.SX.zeros(3, 1)
+    if kind == "revolute":
+        K = skew(ax)
+        X = _X(RT @ (ca.SX.eye(3) + ca.sin(q) * K + (1 - ca.cos(q)) * (K @ K)), pT)
+        S = ca.vertcat(ax, z3)
+    else:
+        X = _X(RT, pT + RT @ ax * q)
+        S = ca.vertcat(z3, ax)
+    geo = [RT, pT, ax]
+    vJ = S * qd
+    v = X @ vp + vJ
+    out = ca.Function(f"aba_out_{kind}", [q, qd, vp] + geo + [I],
+                      [v, _crm(v) @ vJ, _crf(v) @ (I @ v)])
+    U = IA @ S
+    d = ca.dot(S, U) + arm
+    u = tau - ca.dot(S, pA)
+    Ia = IA - (U @ U.T) / d
+    pa = pA + Ia @ c + U * (u / d)
+    inward = ca.Function(f"aba_in_{kind}", [q, IA, pA, c, tau, arm] + geo,
+                         [U, d, u, X.T @ Ia @ X, X.T @ pa])
+    a = X @ ap + c
+    qdd = (u_ - ca.dot(U_, a)) / d_
+    acc = ca.Function(f"aba_acc_{kind}", [q, ap, c, U_, d_, u_] + geo,
+                      [qdd, a + S * qdd])
+    return out, inward, acc
+
+
+def forward_dynamics_calls(assembly, p):
+    """q''(q, q', tau, p) by the articulated-body algorithm as an MX graph that calls three
+    small casadi Functions per link (outward velocities, inward articulated inertias, outward
+    accelerations), shared by all links of a kind, for code generation: the C of one huge SX
+    expression makes gcc's register allocation superlinear (a 40-joint chain took 150 s at
+    -O2); here the generated functions do not grow with the robot and the one that wires
+    them grows linearly. The operations of forward_dynamics; trees without mimic couplings
+    whose geometry and inertias are numbers (a URDF's), else None."""
+    if any(j.mimic is not None for j in assembly.joints):
+        return None
+    L = links(assembly)
+    if any(ca.symvar(ca.vertcat(ca.vec(l.I), ca.vec(l.RT), l.pT, l.joint.armature))
+           for l in L):
+        return None
+    n = len(assembly.coordinates)
+    idx = {id(l): i for i, l in enumerate(L)}
+    kinds = {k: _link_functions(k) for k in {l.joint.kind for l in L}}
+
+    def num(e):
+        return ca.DM(ca.evalf(ca.SX(e)))
+
+    q, qd, tau, P = ca.MX.sym("q", n), ca.MX.sym("qd", n), ca.MX.sym("tau", n), \
+        ca.MX.sym("p", p.shape[0])
+    geo = [[num(l.RT), num(l.pT), ca.DM(l.joint.axis)] for l in L]
+    v, c, IA, pA = [None] * len(L), [None] * len(L), [None] * len(L), [None] * len(L)
+    for i, l in enumerate(L):
+        k = l.joint.index
+        vp = ca.MX.zeros(6, 1) if l.parent is None else v[idx[id(l.parent)]]
+        v[i], c[i], pA[i] = kinds[l.joint.kind][0](q[k], qd[k], vp, *geo[i], num(l.I))
+        IA[i] = ca.MX(num(l.I))
+    U, d, u = [None] * len(L), [None] * len(L), [None] * len(L)
+    for i in reversed(range(len(L))):
+        l = L[i]
+        k = l.joint.index
+        U[i], d[i], u[i], IAc, pAc = kinds[l.joint.kind][1](
+            q[k], IA[i], pA[i], c[i], tau[k], num(l.joint.armature), *geo[i])
+        if l.parent is not None:
+            m = idx[id(l.parent)]
+            IA[m] = IA[m] + IAc
+            pA[m] = pA[m] + pAc
+    a0 = ca.MX(num(_gravity_acceleration(assembly)))
+    acc, qdd = [None] * len(L), [None] * n
+    for i, l in enumerate(L):
+        k = l.joint.index
+        ap = a0 if l.parent is None else acc[idx[id(l.parent)]]
+        qdd[k], acc[i] = kinds[l.joint.kind][2](q[k], ap, c[i], U[i], d[i], u[i], *geo[i])
+    return ca.Function("aba_calls", [q, qd, tau, P], [ca.vertcat(*qdd)],
+                       ["q", "qd", "tau", "p"], ["qdd"])

@@ -239,7 +239,7 @@ def check_inertia(robot, path, where, children, movable_names):
 
 
 def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0,
-                  gravity=9.81):
+                  gravity=9.81, backend="auto"):
     """The Assembly of a URDF (before build: add sensors or components to it), and the list
     of its movable joints in file order. `locked`: {joint: position} welds joints (e.g. the
     fingers of a gripper) at a fixed position."""
@@ -284,6 +284,7 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
                  "movable joints", gravity=gravity, parametrise=False,
                  shared_heights=True)   # (fresh copies per body: O(depth) each, and recursive)
+    a.scalable = backend != "energy"      # expressions O(n) in the joints (Assembly)
     mm = a.mm
     coords = {}
     for k, j in enumerate(movable):
@@ -389,5 +390,5 @@ def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gr
               backend="auto") -> System:
     """The System of a URDF robot (see the module doc). backend "auto" is the recursive one
     (articulated-body algorithm; with mimic joints, Newton-Euler and one solve)."""
-    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity)
+    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity, backend)
     return a.build("recursive" if backend == "auto" else backend)

@@ -1,0 +1,80 @@
+"""How the cost of a URDF robot grows with its joints: from_urdf and the FMU build (C
+generation and compilation) for a serial chain of n revolute joints, n = 10..200, time and
+peak memory (each n in a fresh process, so peaks do not mix).
+
+    .venv/bin/python bench/urdf_scaling.py [--n 10 20 40 80 120 200] [--no-fmu]
+
+The recursive algorithms are O(n); the generated expressions should be too, so both columns
+should grow about linearly (issue 28's bound: 200 joints within 60 s and 1 GB).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def chain_urdf(n: int) -> str:
+    """n links in series, joints alternating about y and z (a spatial chain)."""
+    links = ['<link name="base"/>'] + [
+        f'<link name="l{k}"><inertial><origin xyz="0 0 -0.05"/><mass value="0.5"/>'
+        '<inertia ixx="2e-3" ixy="0" ixz="0" iyy="2e-3" iyz="0" izz="1e-4"/></inertial></link>'
+        for k in range(n)]
+    joints = [f'<joint name="j{k}" type="revolute"><parent link="{"base" if k == 0 else f"l{k - 1}"}"/>'
+              f'<child link="l{k}"/><origin xyz="0 0 {0 if k == 0 else -0.1}"/>'
+              f'<axis xyz="0 {1 - k % 2} {k % 2}"/>'
+              '<limit lower="-3" upper="3" effort="50" velocity="3"/></joint>' for k in range(n)]
+    return '<?xml version="1.0"?>\n<robot name="chain">\n' + "\n".join(links + joints) + "\n</robot>\n"
+
+
+def one(n: int, fmu: bool) -> dict:
+    sys.path.insert(0, str(ROOT))
+    from cosim.fmi import build_fmu
+    from cosim.modeling.multibody.urdf import from_urdf
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / f"chain{n}.urdf"
+        p.write_text(chain_urdf(n))
+        t = time.perf_counter()
+        s = from_urdf(p, name=f"chain{n}")
+        t_model = time.perf_counter() - t
+        t_fmu = None
+        if fmu:
+            t = time.perf_counter()
+            build_fmu(s, Path(d) / "fmus", force=True)
+            t_fmu = time.perf_counter() - t
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024     # MB (Linux: kB)
+    child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"n": n, "from_urdf_s": t_model, "fmu_s": t_fmu, "peak_MB": max(peak, child)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, nargs="+", default=[10, 20, 40, 80, 120, 200])
+    ap.add_argument("--no-fmu", action="store_true", help="time from_urdf only")
+    ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        print(json.dumps(one(args.one, not args.no_fmu)))
+        return 0
+    print(f"{'n':>5} {'from_urdf s':>12} {'FMU build s':>12} {'peak MB':>9}")
+    for n in args.n:
+        cmd = [sys.executable, __file__, "--one", str(n)] + (["--no-fmu"] if args.no_fmu else [])
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"{n:>5} failed: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode}")
+            continue
+        d = json.loads(r.stdout.strip().splitlines()[-1])
+        fmu = f"{d['fmu_s']:.2f}" if d["fmu_s"] is not None else "-"
+        print(f"{n:>5} {d['from_urdf_s']:>12.2f} {fmu:>12} {d['peak_MB']:>9.0f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
