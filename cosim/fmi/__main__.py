@@ -100,6 +100,11 @@ def main(argv=None) -> int:
                     help="--urdf: joint <limit>s become rigid end stops (state events)")
     ap.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
                     help="--urdf: weld a joint at VALUE (default 0), e.g. a gripper's fingers")
+    ap.add_argument("--frames", default="", metavar="LINK,LINK",
+                    help="--urdf: links whose position, rotation matrix and spatial velocity "
+                         "(world coordinates) become outputs, e.g. tool0,wrist_3_link")
+    ap.add_argument("--jacobians", action="store_true",
+                    help="--urdf: the --frames' Jacobians as outputs too (<link>_J[r,k])")
     args = ap.parse_args(argv)
     out = Path(args.out) / "fmi3" if args.fmi == 3 else Path(args.out)
     if args.scalars and args.fmi != 3:
@@ -107,8 +112,8 @@ def main(argv=None) -> int:
     arrays = not args.scalars
     if args.urdf:
         return _build_urdf(args, out)
-    if args.name or args.end_stops or args.lock:
-        ap.error("--name, --end-stops and --lock go with --urdf")
+    if args.name or args.end_stops or args.lock or args.frames or args.jacobians:
+        ap.error("--name, --end-stops, --lock, --frames and --jacobians go with --urdf")
     names = args.names or plant_names() + controller_names()
     failed = 0
     for name in names:
@@ -162,7 +167,12 @@ def _build_urdf(args, out) -> int:
             print(f"error: --lock {item}: the value after '=' must be a number", file=sys.stderr)
             return 2
     try:
-        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked)
+        frames = [f.strip() for f in args.frames.split(",") if f.strip()]
+        if args.jacobians and not frames:
+            print("error: --jacobians needs --frames LINK,...", file=sys.stderr)
+            return 2
+        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked,
+                           frames=frames, jacobians=args.jacobians)
     except ModelError as e:  # URDFError included: one line, the element and what is wrong
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -23,6 +23,7 @@ from .frames import Frame, as_rotation, rpy_matrix, vec3
 __all__ = ["revolute", "prismatic", "fixed", "mimic", "driven", "rotor_inertia", "body", "point_mass", "spring_damper",
            "effort", "dc_motor", "coulomb_friction", "end_stop", "position_sensor",
            "velocity_sensor", "orientation_sensor", "angle_sensor", "joint_sensor",
+           "frame_sensor",
            "connect"]
 
 
@@ -453,6 +454,30 @@ def orientation_sensor(frame: Frame, name: str):
         for k in range(3):
             frame.assembly.mm.output(f"{name}_R[{i + 1},{k + 1}]", frame.R[i, k], "1",
                                      f"rotation matrix entry ({i + 1},{k + 1}) of {frame.name}")
+
+
+def frame_sensor(frame: Frame, name: str, jacobian=False):
+    """A frame's pose and motion as outputs, all in world coordinates: position <name>_x/_y/_z
+    (m), rotation matrix <name>_R[i,j] (columns: the frame's axes), spatial velocity
+    <name>_vx/_vy/_vz (its origin's, m/s) and <name>_wx/_wy/_wz (rad/s); with `jacobian`,
+    <name>_J[r,k]: d(vx, vy, vz, wx, wy, wz)_r / d(q'_k), the frame Jacobian (pinocchio's
+    LOCAL_WORLD_ALIGNED convention), 6 x n."""
+    position_sensor(frame, name)
+    orientation_sensor(frame, name)
+    velocity_sensor(frame, name)
+    if not jacobian:
+        return
+    a = frame.assembly
+    mm = a.mm
+    J = ca.jacobian(ca.vertcat(frame.v, frame.w), mm.qd)
+    for r in range(6):
+        for k, j in enumerate(a.coordinates):
+            lin, rev = r < 3, j.kind != "prismatic"
+            unit = {(True, True): "m", (True, False): "1", (False, True): "1",
+                    (False, False): "rad/m"}[(lin, rev)]
+            what = ("v" if lin else "w") + "xyz"[r % 3]
+            mm.output(f"{name}_J[{r + 1},{k + 1}]", J[r, j.index], unit,
+                      f"d {what} of {frame.name} / d rate of {j.name}")
 
 
 def angle_sensor(frame: Frame, name: str):

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..system import ModelError, System
 from .assembly import Assembly, Const, Param, ident
-from .components import body, coulomb_friction, effort, end_stop, fixed, mimic
+from .components import body, coulomb_friction, effort, end_stop, fixed, frame_sensor, mimic
 from .frames import rotation
 
 MOVABLE = ("revolute", "continuous", "prismatic")
@@ -383,12 +383,21 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
             k = Param(eff / STOP_PENETRATION[jt.kind]) if eff > 0 else None
             end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution),
                      stiffness=k, damping="critical")
+    a.link_frames = frames
     return a, movable
 
 
 def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gravity=9.81,
-              backend="auto") -> System:
+              backend="auto", frames=(), jacobians=False) -> System:
     """The System of a URDF robot (see the module doc). backend "auto" is the recursive one
-    (articulated-body algorithm; with mimic joints, Newton-Euler and one solve)."""
+    (articulated-body algorithm; with mimic joints, Newton-Euler and one solve). `frames`:
+    links whose pose, spatial velocity (and with `jacobians` their Jacobians) become outputs
+    (components.frame_sensor, named after the link)."""
     a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity, backend)
+    for link in frames:
+        if link not in a.link_frames:
+            from ..system import suggest
+            raise URDFError(f"{path}: frame {link!r} is not a link of the robot"
+                            + suggest(link, sorted(a.link_frames)))
+        frame_sensor(a.link_frames[link], ident(link), jacobian=jacobians)
     return a.build("recursive" if backend == "auto" else backend)
