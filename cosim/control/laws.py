@@ -200,3 +200,71 @@ def pd_gravity_compensation(name: str, description: str, plant: System, Kp, Kd,
     g = ID(q, ca.DM.zeros(n), ca.DM.zeros(n), plant.p0)
     u = Kps * (r - q) - Kds * qd + g
     return finish_law(b, plant, u, u_max, sample_period)
+
+
+def task_space_pd_gravity_compensation(name: str, description: str, plant: System, frame: str,
+                                       Kp, Kd, Ko, Dw, R_ref=None, Dq=0.0, u_max=None,
+                                       sample_period: float = 1e-3) -> System:
+    """Cartesian PD of one frame with gravity compensation, for a robot plant x = [q; q']
+    built with that frame's outputs and Jacobian (from_urdf(frames=[frame], jacobians=True)):
+
+        F = [Kp (r - p) - Kd v ;  Ko e_R - Dw w],   e_R = 1/2 sum_i R[:, i] x R_ref[:, i]
+        u = J(q)^T F + g(q) - Dq q'
+
+    p, v, w: the frame's position, origin velocity and angular velocity (world); J its 6 x n
+    Jacobian; r[1..3] the position set-point (m, inputs); R_ref the orientation set-point
+    (tunable parameters R_ref[i,j], default `R_ref` or the identity); e_R the small-angle
+    orientation error (world axes); g(q) the plant's own gravity torques; Dq a joint damping
+    for the motions the task does not see (a robot with more than 6 joints). Kp, Kd, Ko,
+    Dw, Dq: tunable scalars (N/m, N.s/m, N.m/rad, N.m.s/rad, N.m.s/rad). At rest on the
+    set-point u = g(q): no steady-state error."""
+    n = plant.nu
+    if plant.nx != 2 * n:
+        raise ModelError(f"{name}: needs a plant with states [q; q'] and one effort per joint "
+                         f"(nx = 2 nu), got nx = {plant.nx}, nu = {plant.nu}")
+    ID = plant.extras.get("inverse_dynamics_recursive", plant.extras.get("inverse_dynamics"))
+    out = {v.name: k for k, v in enumerate(plant.outputs)}
+    need = [f"{frame}_{c}" for c in "xyz"] + [f"{frame}_J[6,{n}]"]
+    if ID is None or any(m not in out for m in need):
+        raise ModelError(f"{name}: the plant needs inverse dynamics and the outputs of frame "
+                         f"{frame!r} with its Jacobian (from_urdf(frames=[{frame!r}], "
+                         "jacobians=True))")
+    b, x, _ = controller_builder(name, description, plant, [], sample_period)
+    r = ca.vertcat(*[b.input(f"r[{i + 1}]", "m", f"{c} position set-point of {frame}")
+                     for i, c in enumerate("xyz")])
+    R0 = np.eye(3) if R_ref is None else np.asarray(R_ref, dtype=float)
+    if R0.shape != (3, 3) or not np.allclose(R0.T @ R0, np.eye(3), atol=1e-9):
+        raise ModelError(f"{name}: R_ref must be a 3x3 rotation matrix")
+    Rr = ca.SX(3, 3)
+    for i in range(3):
+        for j in range(3):
+            Rr[i, j] = b.parameter(f"R_ref[{i + 1},{j + 1}]", R0[i, j], "1",
+                                   f"orientation set-point of {frame}, entry ({i + 1},{j + 1})",
+                                   tunable=True)
+    gains = {}
+    for key, val, unit, what in (("Kp", Kp, "N/m", "position stiffness"),
+                                 ("Kd", Kd, "N.s/m", "linear damping"),
+                                 ("Ko", Ko, "N.m/rad", "orientation stiffness"),
+                                 ("Dw", Dw, "N.m.s/rad", "angular damping"),
+                                 ("Dq", Dq, "N.m.s/rad", "joint damping")):
+        gains[key] = b.parameter(key, float(val), unit, f"{what} of the task-space PD",
+                                 tunable=True, min=0.0)
+    y = plant.g(x, ca.DM.zeros(plant.nu), plant.p0)
+    pick = (lambda nm: y[out[nm]])
+    p = ca.vertcat(*[pick(f"{frame}_{c}") for c in "xyz"])
+    R = ca.SX(3, 3)
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = pick(f"{frame}_R[{i + 1},{j + 1}]")
+    J = ca.SX(6, n)
+    for i in range(6):
+        for k in range(n):
+            J[i, k] = pick(f"{frame}_J[{i + 1},{k + 1}]")
+    q, qd = x[:n], x[n:]
+    tw = J @ qd
+    e_R = 0.5 * sum((ca.cross(R[:, i], Rr[:, i]) for i in range(3)), ca.SX.zeros(3, 1))
+    F = ca.vertcat(gains["Kp"] * (r - p) - gains["Kd"] * tw[:3],
+                   gains["Ko"] * e_R - gains["Dw"] * tw[3:])
+    g = ID(q, ca.DM.zeros(n), ca.DM.zeros(n), plant.p0)
+    u = J.T @ F + g - gains["Dq"] * qd
+    return finish_law(b, plant, u, u_max, sample_period)
