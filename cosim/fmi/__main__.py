@@ -103,6 +103,9 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", default="", metavar="LINK,LINK",
                     help="--urdf: links whose position, rotation matrix and spatial velocity "
                          "(world coordinates) become outputs, e.g. tool0,wrist_3_link")
+    ap.add_argument("--floating-base", action="store_true",
+                    help="--urdf: the root link flies free (6 DOF: position, unit quaternion, "
+                         "twist; a legged robot without contact)")
     ap.add_argument("--jacobians", action="store_true",
                     help="--urdf: the --frames' Jacobians as outputs too (<link>_J[r,k])")
     args = ap.parse_args(argv)
@@ -112,8 +115,10 @@ def main(argv=None) -> int:
     arrays = not args.scalars
     if args.urdf:
         return _build_urdf(args, out)
-    if args.name or args.end_stops or args.lock or args.frames or args.jacobians:
-        ap.error("--name, --end-stops, --lock, --frames and --jacobians go with --urdf")
+    if args.name or args.end_stops or args.lock or args.frames or args.jacobians or \
+            args.floating_base:
+        ap.error("--name, --end-stops, --lock, --frames, --jacobians and --floating-base go "
+                 "with --urdf")
     names = args.names or plant_names() + controller_names()
     failed = 0
     for name in names:
@@ -172,7 +177,8 @@ def _build_urdf(args, out) -> int:
             print("error: --jacobians needs --frames LINK,...", file=sys.stderr)
             return 2
         system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked,
-                           frames=frames, jacobians=args.jacobians)
+                           frames=frames, jacobians=args.jacobians,
+                           floating_base=args.floating_base)
     except ModelError as e:  # URDFError included: one line, the element and what is wrong
         print(f"error: {e}", file=sys.stderr)
         return 2

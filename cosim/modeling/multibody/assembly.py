@@ -65,6 +65,48 @@ class Joint:
         return f"Joint({self.name!r}, {self.kind})"
 
 
+class FloatingBase:
+    """The states and frame of a free-flying root (Assembly.floating_base)."""
+
+    def __init__(self, a, name):
+        mm = a.mm
+        st = lambda key, unit, what, start=0.0: mm.state(f"{name}_{key}", unit, what, start)
+        self.p = ca.vertcat(*[st(c, "m", f"{c} position of the base, world") for c in "xyz"])
+        self.quat = ca.vertcat(*[st(f"q{c}", "1", f"base orientation quaternion, {c} "
+                                    "(w first)", 1.0 if c == "w" else 0.0) for c in "wxyz"])
+        self.v = ca.vertcat(*[st(f"v{c}", "m/s", f"linear velocity of the base along its own "
+                                 f"{c}") for c in "xyz"])
+        self.w = ca.vertcat(*[st(f"w{c}", "rad/s", f"angular velocity of the base about its "
+                                 f"own {c}") for c in "xyz"])
+        qn = self.quat / ca.norm_2(self.quat)
+        w_, x_, y_, z_ = qn[0], qn[1], qn[2], qn[3]
+        self.R = ca.vertcat(
+            ca.horzcat(1 - 2 * (y_ * y_ + z_ * z_), 2 * (x_ * y_ - w_ * z_), 2 * (x_ * z_ + w_ * y_)),
+            ca.horzcat(2 * (x_ * y_ + w_ * z_), 1 - 2 * (x_ * x_ + z_ * z_), 2 * (y_ * z_ - w_ * x_)),
+            ca.horzcat(2 * (x_ * z_ - w_ * y_), 2 * (y_ * z_ + w_ * x_), 1 - 2 * (x_ * x_ + y_ * y_)))
+        a._claim_frame(name)
+        self.frame = Frame(a, name, self.R, self.p, self.R @ self.w, self.R @ self.v, a.world,
+                           (ca.SX.eye(3), ca.SX.zeros(3, 1)), None, None)
+        self.frame.floating = self
+        self.frame._pose = lambda Rpar, ppar: (self.R, self.p)
+
+    def derivatives(self, a_base):
+        """(state, derivative) pairs given the base's spatial acceleration [w'; v'] in its
+        own axes: p' = R v, quat' = 1/2 quat (x) (0, w) + (1 - |quat|^2) quat."""
+        q = self.quat
+        w = self.w
+        qd = 0.5 * ca.vertcat(-q[1] * w[0] - q[2] * w[1] - q[3] * w[2],
+                              q[0] * w[0] + q[2] * w[2] - q[3] * w[1],
+                              q[0] * w[1] + q[3] * w[0] - q[1] * w[2],
+                              q[0] * w[2] + q[1] * w[1] - q[2] * w[0])
+        qd = qd + (1 - ca.dot(q, q)) * q
+        pd = self.R @ self.v
+        out = [(self.p[i], pd[i]) for i in range(3)] + [(q[i], qd[i]) for i in range(4)]
+        out += [(self.v[i], a_base[3 + i]) for i in range(3)]
+        out += [(self.w[i], a_base[i]) for i in range(3)]
+        return out
+
+
 class Assembly:
     """The root of a multibody model. ``gravity``: the acceleration of free fall, m/s^2,
     along ``-up`` (z up by default; the seed papers' planar models use the x-z plane)."""
@@ -95,6 +137,7 @@ class Assembly:
         # propagated frame velocities (not differentiated positions), and the recursive build
         # takes its mass matrix from Newton-Euler instead of the energies' Hessian.
         self.scalable = False
+        self.base = None          # a FloatingBase (free flyer) once floating_base() is called
         self._frames = {"world"}
         self._input_count = 0
 
@@ -248,6 +291,17 @@ class Assembly:
         self.joints.append(joint)
         return frame
 
+    def floating_base(self, name="base") -> Frame:
+        """A free-flying root (6 DOF): states <name>_x/_y/_z (m, world), a unit quaternion
+        <name>_qw/_qx/_qy/_qz (w first; renormalised where used, and pulled back to unit
+        length), linear velocity <name>_vx/_vy/_vz (m/s) and angular velocity
+        <name>_wx/_wy/_wz (rad/s) of the base in its own axes (pinocchio's free-flyer
+        velocity). Returns the base frame, on which the tree is grown. Recursive back-end."""
+        if self.base is not None:
+            raise ModelError(f"{self.name}: one floating base only")
+        self.base = FloatingBase(self, ident(name))
+        return self.base.frame
+
     def coordinate(self, name, unit="rad", description="", start=0.0):
         """Declare a coordinate ahead of the joint that will own it (pass it to the joint as
         `coordinate=`): fixes the state order when the tree is not grown in that order, and
@@ -306,10 +360,18 @@ class Assembly:
         "recursive" (articulated-body algorithm; tree of relative joints only)."""
         if not self.coordinates:
             raise ModelError(f"{self.name}: no movable joint declared")
+        if self.base is not None and backend != "recursive":
+            raise ModelError(f"{self.name}: a floating base needs backend='recursive'")
         from .components import declare_end_stops
         declare_end_stops(self)
         if backend == "energy":
             return self.mm.build()
+        if backend == "recursive" and self.base is not None:
+            from .recursive import forward_dynamics_floating
+            qdd, a_base = forward_dynamics_floating(self)
+            for s, d in self.base.derivatives(a_base):
+                self.mm.derivative(s, d)
+            return self.mm.build(qdd=qdd, lagrange=False)
         if backend == "recursive":
             from .recursive import forward_dynamics, inverse_dynamics, mass_matrix_function
             sys = self.mm.build(qdd=forward_dynamics(self), lagrange=not self.scalable)

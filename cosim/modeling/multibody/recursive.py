@@ -41,6 +41,16 @@ def _spatial_inertia(m, c, Ic):
     return ca.vertcat(ca.horzcat(Ic + m * (C @ C.T), m * C), ca.horzcat(m * C.T, m * ca.SX.eye(3)))
 
 
+class _BaseLink:
+    """The free-flying root of a floating-base tree: it carries the bodies of the root link;
+    its velocity is the base twist, not a joint's."""
+    joint = None
+    parent = None
+
+    def __init__(self):
+        self.I = ca.SX.zeros(6, 6)
+
+
 class _Link:
     def __init__(self, joint, parent, RT, pT):
         self.joint, self.parent, self.RT, self.pT = joint, parent, RT, pT
@@ -64,13 +74,18 @@ def links(assembly):
     def visit(frame, link, R, p, joint=None):
         """Record `frame` at pose (R, p) in the frame of `link` (None: the world/ground), or,
         for a joint's frame, the new link it starts; the children to visit next."""
-        if joint is not None:      # appended when visited: the order a recursion gives
+        if joint is not None and joint != "base":   # appended when visited (recursion order)
             link = _Link(joint, link, R, p)
             out.append(link)
             R, p = ca.SX.eye(3), ca.SX.zeros(3, 1)
         where[id(frame)] = (link, R, p)
         nxt = []
         for child in frame.children:
+            if getattr(child, "floating", None) is not None:
+                base = _BaseLink()          # the floating root (its frame visited next)
+                out.append(base)
+                nxt.append((child, base, ca.SX.eye(3), ca.SX.zeros(3, 1), "base"))
+                continue
             R0, p0 = child.placement
             Rc, pc = R @ R0, p + R @ p0
             j = child.joint
@@ -332,3 +347,48 @@ def forward_dynamics_calls(assembly, p):
         qdd[k], acc[i] = kinds[l.joint.kind][2](q[k], ap, c[i], U[i], d[i], u[i], *geo[i])
     return ca.Function("aba_calls", [q, qd, tau, P], [ca.vertcat(*qdd)],
                        ["q", "qd", "tau", "p"], ["qdd"])
+
+
+def forward_dynamics_floating(assembly):
+    """(q'', a_base) of a floating-base tree by the articulated-body algorithm with a free
+    root (Featherstone 2008, section 9.3): the base's spatial acceleration solves
+    IA_0 a'_0 = -pA_0 in a frame falling with gravity (a' = a - a_gravity, so no body needs a
+    gravity force), then a_0 = a'_0 + a_gravity in the base's axes."""
+    if any(j.mimic is not None for j in assembly.joints):
+        raise ModelError(f"{assembly.name}: mimic joints with a floating base are not supported")
+    _check_kinetic_energy(assembly)
+    L = links(assembly)
+    base = assembly.base
+    if not L or not isinstance(L[0], _BaseLink):
+        raise ModelError(f"{assembly.name}: the floating base must be the root of the tree")
+    tau = _taus(assembly)
+    idx = {id(l): i for i, l in enumerate(L)}
+    v0 = ca.vertcat(base.w, base.v)
+    X, v, c, IA, pA = [None], [v0], [ca.SX.zeros(6, 1)], [L[0].I], [_crf(v0) @ (L[0].I @ v0)]
+    for l in L[1:]:
+        Xi = l.transform()
+        vJ = l.S * l.joint.qd
+        vi = Xi @ v[idx[id(l.parent)]] + vJ
+        X.append(Xi), v.append(vi), c.append(_crm(vi) @ vJ)
+        IA.append(l.I)
+        pA.append(_crf(vi) @ (l.I @ vi))
+    U, d, u = [None] * len(L), [None] * len(L), [None] * len(L)
+    for i in reversed(range(1, len(L))):
+        l = L[i]
+        U[i] = IA[i] @ l.S
+        d[i] = ca.dot(l.S, U[i]) + l.joint.armature
+        u[i] = tau[l.joint.index] - ca.dot(l.S, pA[i])
+        k = idx[id(l.parent)]
+        Ia = IA[i] - (U[i] @ U[i].T) / d[i]
+        pa = pA[i] + Ia @ c[i] + U[i] * (u[i] / d[i])
+        IA[k] = IA[k] + X[i].T @ Ia @ X[i]
+        pA[k] = pA[k] + X[i].T @ pa
+    acc = [-ca.solve(IA[0], pA[0])] + [None] * (len(L) - 1)
+    qdd = [None] * len(assembly.coordinates)
+    for i in range(1, len(L)):
+        l = L[i]
+        ai = X[i] @ acc[idx[id(l.parent)]] + c[i]
+        qdd[l.joint.index] = (u[i] - ca.dot(U[i], ai)) / d[i]
+        acc[i] = ai + l.S * qdd[l.joint.index]
+    g_base = base.R.T @ ca.DM(assembly.g)            # gravity in the base's axes
+    return ca.vertcat(*qdd), acc[0] + ca.vertcat(ca.SX.zeros(3, 1), g_base)

@@ -239,7 +239,7 @@ def check_inertia(robot, path, where, children, movable_names):
 
 
 def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0,
-                  gravity=9.81, backend="auto"):
+                  gravity=9.81, backend="auto", floating_base=False):
     """The Assembly of a URDF (before build: add sensors or components to it), and the list
     of its movable joints in file order. `locked`: {joint: position} welds joints (e.g. the
     fingers of a gripper) at a fixed position."""
@@ -349,7 +349,8 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         return nxt
 
     # depth first in file order, as a recursion would, without its depth limit
-    pending = [iter([(root, a.world)])]
+    top = a.floating_base("base") if floating_base else a.world
+    pending = [iter([(root, top)])]
     while pending:
         step = next(pending[-1], None)
         if step is None:
@@ -388,12 +389,17 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
 
 
 def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gravity=9.81,
-              backend="auto", frames=(), jacobians=False) -> System:
+              backend="auto", frames=(), jacobians=False, floating_base=False) -> System:
     """The System of a URDF robot (see the module doc). backend "auto" is the recursive one
     (articulated-body algorithm; with mimic joints, Newton-Euler and one solve). `frames`:
     links whose pose, spatial velocity (and with `jacobians` their Jacobians) become outputs
-    (components.frame_sensor, named after the link)."""
-    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity, backend)
+    (components.frame_sensor, named after the link). `floating_base`: the root link flies
+    free (Assembly.floating_base: states base_x.., quaternion base_qw.., twist base_vx..,
+    base_wx.. in the base's axes, after the joints' [q; q'])."""
+    if floating_base and backend == "energy":
+        raise URDFError(f"{path}: a floating base needs the recursive back-end")
+    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity, backend,
+                         floating_base)
     for link in frames:
         if link not in a.link_frames:
             from ..system import suggest
