@@ -6,9 +6,10 @@ controller: `system(design)`, the design read from controllers/designs/<name>.ya
 names every plant and every controller is built; a controller without a design file is
 skipped with a message (run `make design` first).
 
-`--urdf robot.urdf [--name N] [--end-stops]` builds the FMU of a URDF robot instead (joint
-positions and velocities as states, joint efforts as inputs u[1..n]); a bad file gets one
-line naming the element and exit status 2.
+`--urdf robot.urdf [--name N] [--end-stops] [--lock J=V] [--frames L,..] [--jacobians]
+[--floating-base]` builds the FMU of a URDF robot instead (joint positions and velocities as
+states, joint efforts as inputs u[1..n]); a bad file gets one line naming the element and
+exit status 2, and an FMU of the same name built from another model is never replaced.
 """
 from __future__ import annotations
 

@@ -8,8 +8,12 @@ Conventions (those of the seed plants): one coordinate per movable joint (revolu
 prismatic) in the file's order of joints, states `<joint>` then `<joint>_dot` (x = [q; q']),
 exposed as outputs x[1..2n]; inputs u[1..n] are the joint efforts (N.m or N) in the same order.
 `<dynamics damping>` is a viscous damper and `friction` a smoothed Coulomb friction, both
-tunable parameters `<joint>_damping` / `<joint>_friction`; `<limit>` becomes rigid end stops
-when asked (`end_stops=True`). Fixed joints weld links; mimic joints follow their master. The
+tunable parameters `<joint>_damping` / `<joint>_friction`; `<limit>` becomes end stops that
+hold (an impact, then a one-sided penalty contact) when asked (`end_stops=True`), the inputs'
+min/max (effort, clamped), the rate outputs' min/max (velocity) and the range of a start
+value (a joint whose 0 is outside starts at the mid-point). `frames=` adds links' poses,
+velocities (and Jacobians) as outputs; `floating_base=True` a free-flying root. Fixed joints
+weld links; mimic joints follow their master. The
 file is read with yourdfpy after a strict XML parse (yourdfpy would otherwise recover from
 malformed XML); every inconsistency is a `URDFError` naming the file, line and element.
 """
