@@ -10,7 +10,9 @@ import warnings
 import numpy as np
 import pytest
 
-from cosim.control.design_all import DESIGNS
+from cosim.workspace import current as _workspace
+
+DESIGNS = _workspace().designable()
 from cosim.control.designs import DesignFileError, design_path, dump_design, load_design
 from cosim.control.loop import Loop
 from cosim.control.sampling import SampledLoopWarning, check_sampled, plant_of
@@ -173,13 +175,16 @@ def test_unknown_design_name_is_a_clear_error():
 
 
 def test_sampling_cli(capsys):
-    from cosim.control.sampling import main
+    from cosim.cli import main as cli
+
+    def main(argv):
+        return cli(["sampled", *argv])
 
     assert main(["coaxial_arm_lq", "1e-3", "2e-5"]) == 1
     out = capsys.readouterr().out
     assert "UNSTABLE" in out and "(stable)" in out
     assert main(["nonexistent_design", "1e-3"]) == 2
-    assert "no such design" in capsys.readouterr().out
+    assert "no such design" in capsys.readouterr().err
 
 
 def test_malformed_design_fields_name_the_file_and_field():
