@@ -9,9 +9,10 @@ message (`cosim design NAME` first).
 Binaries for linux64, win64, darwin64 and darwin-aarch64 (Windows and macOS cross-compiled
 by zig); `--platforms linux64` (or any comma-separated few) builds only those.
 
-`--urdf robot.urdf [--name N] [--end-stops]` builds the FMU of a URDF robot instead (joint
-positions and velocities as states, joint efforts as inputs u[1..n]); a bad file gets one
-line naming the element and exit status 2.
+`--urdf robot.urdf [--name N] [--end-stops] [--lock J=V] [--frames L,..] [--jacobians]
+[--floating-base]` builds the FMU of a URDF robot instead (joint positions and velocities as
+states, joint efforts as inputs u[1..n]); a bad file gets one line naming the element and
+exit status 2, and an FMU of the same name built from another model is never replaced.
 """
 from __future__ import annotations
 
@@ -35,9 +36,18 @@ def add_arguments(ap) -> None:
     ap.add_argument("--urdf", metavar="FILE", help="build the FMU of a URDF robot")
     ap.add_argument("--name", help="model (FMU) name for --urdf (default: the robot's name)")
     ap.add_argument("--end-stops", action="store_true",
-                    help="--urdf: joint <limit>s become rigid end stops (state events)")
+                    help="--urdf: joint <limit>s become end stops that hold (an impact, then "
+                         "a one-sided penalty contact)")
     ap.add_argument("--lock", action="append", default=[], metavar="JOINT[=VALUE]",
                     help="--urdf: weld a joint at VALUE (default 0), e.g. a gripper's fingers")
+    ap.add_argument("--frames", default="", metavar="LINK,LINK",
+                    help="--urdf: links whose position, rotation matrix and spatial velocity "
+                         "(world coordinates) become outputs, e.g. tool0,wrist_3_link")
+    ap.add_argument("--jacobians", action="store_true",
+                    help="--urdf: the --frames' Jacobians as outputs too (<link>_J[r,k])")
+    ap.add_argument("--floating-base", action="store_true",
+                    help="--urdf: the root link flies free (6 DOF: position, unit quaternion, "
+                         "twist; a legged robot without contact)")
 
 
 def run(args) -> int:
@@ -57,8 +67,10 @@ def run(args) -> int:
         return 2
     if args.urdf:
         return _build_urdf(args, out)
-    if args.name or args.end_stops or args.lock:
-        return _usage("--name, --end-stops and --lock go with --urdf")
+    if args.name or args.end_stops or args.lock or args.frames or args.jacobians or \
+            args.floating_base:
+        return _usage("--name, --end-stops, --lock, --frames, --jacobians and "
+                      "--floating-base go with --urdf")
     names = args.names or ws.plant_names() + ws.controller_names()
     rc = 0
     for name in names:
@@ -85,6 +97,25 @@ def _usage(msg: str) -> int:
     return 2
 
 
+def _other_model_there(fmu: Path, system) -> str | None:
+    """What the FMU already at `fmu` was built from, if not from this URDF (the same robot
+    in the same file name: a rebuild), else None."""
+    import zipfile
+
+    from lxml import etree
+    if not fmu.exists():
+        return None
+    ours = system.description.split(":")[0]          # "URDF robot 'r' (file.urdf)"
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            raw = z.read("modelDescription.xml")
+        root = etree.fromstring(raw, etree.XMLParser(resolve_entities=False, no_network=True))
+        theirs = root.get("description") or ""
+    except (OSError, KeyError, zipfile.BadZipFile, etree.XMLSyntaxError, ValueError):
+        return "a file that is not a readable FMU"
+    return None if theirs.split(":")[0] == ours else repr(theirs[:80])
+
+
 def _build_urdf(args, out) -> int:
     from ..fmi.build import BuildError, build_fmu
     from ..modeling import ModelError
@@ -100,10 +131,22 @@ def _build_urdf(args, out) -> int:
         except ValueError:
             print(f"error: --lock {item}: the value after '=' must be a number", file=sys.stderr)
             return 2
+    frames = [f.strip() for f in args.frames.split(",") if f.strip()]
+    if args.jacobians and not frames:
+        return _usage("--jacobians needs --frames LINK,...")
     try:
-        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked)
+        system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked,
+                           frames=frames, jacobians=args.jacobians,
+                           floating_base=args.floating_base)
     except ModelError as e:  # URDFError included: one line, the element and what is wrong
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    other = _other_model_there(out / f"{system.name}.fmu", system)
+    if other and not args.force:
+        # the FMU's name comes from <robot name>: never replace another model's FMU by it
+        print(f"error: {out / (system.name + '.fmu')} holds another model ({other}); give "
+              "--name to build this robot under another name, or --force to replace it",
+              file=sys.stderr)
         return 2
     try:
         build_fmu(system, out, force=args.force, verbose=True, fmi=args.fmi,

@@ -37,13 +37,26 @@ class MechanicalModel(SystemBuilder):
         self.V = ca.SX(0)
         self.D = ca.SX(0)
         self._Q: list[tuple[ca.SX, ca.SX]] = []  # (force, coordinate expression it does work on)
+        self._bounds: dict[str, tuple[float, float]] = {}        # coordinate limits
+        self._rate_bounds: dict[str, tuple[float, float]] = {}   # rate outputs' min/max
 
     # -- coordinates ---------------------------------------------------------------------
-    def coordinate(self, name, unit="rad", description="", start=0.0, rate_start=0.0):
-        """Declare a generalised coordinate; returns (q, q') symbols."""
+    def coordinate(self, name, unit="rad", description="", start=0.0, rate_start=0.0,
+                   limits=None, rate_limit=None):
+        """Declare a generalised coordinate; returns (q, q') symbols. `limits` (lo, hi): the
+        range its start value must lie in; `rate_limit`: bounds +-rate_limit of the rate's
+        output (a URDF joint's velocity limit)."""
         for n in (name, name + "_dot"):
             self._claim(n)
         q, qd = ca.SX.sym(name), ca.SX.sym(name + "_dot")
+        if limits is not None:
+            lo, hi = (float(v) for v in limits)
+            if not lo <= float(start) <= hi:
+                raise ModelError(f"{self.name}: coordinate {name}: start {start:g} is outside "
+                                 f"its limits [{lo:g}, {hi:g}] {unit}")
+            self._bounds[name] = (lo, hi)
+        if rate_limit is not None:
+            self._rate_bounds[name + "_dot"] = (-float(rate_limit), float(rate_limit))
         self._coords.append((name, unit, description, float(start), float(rate_start), q, qd))
         return q, qd
 
@@ -99,18 +112,23 @@ class MechanicalModel(SystemBuilder):
             Q += f * ca.gradient(along, self.q)
         return Q
 
-    def build(self, qdd=None) -> System:
+    def build(self, qdd=None, lagrange=True) -> System:
         """`qdd`: accelerations formed elsewhere (a recursive back-end); by default they are
-        solved from Lagrange's equations on the declared energies."""
+        solved from Lagrange's equations on the declared energies. `lagrange=False` (with
+        qdd): no mass matrix or inverse dynamics from the energies either (O(n^2) and more
+        in expression size; the caller adds its own extras)."""
         if not self._coords:
             raise ModelError(f"{self.name}: no coordinates declared")
+        if qdd is None and not lagrange:
+            raise ModelError(f"{self.name}: lagrange=False needs the accelerations qdd")
         q, qd = self.q, self.qd
         n = q.shape[0]
         L = self.T - self.V
-        M = ca.hessian(self.T, qd)[0]
-        dTdqd = ca.gradient(self.T, qd)
-        # Rigid-body bias: M q'' + h(q, q') = forces; h from the energies alone.
-        h = ca.jacobian(dTdqd, q) @ qd - ca.gradient(L, q)
+        if lagrange:
+            M = ca.hessian(self.T, qd)[0]
+            dTdqd = ca.gradient(self.T, qd)
+            # Rigid-body bias: M q'' + h(q, q') = forces; h from the energies alone.
+            h = ca.jacobian(dTdqd, q) @ qd - ca.gradient(L, q)
         if qdd is None:
             # (written as before the bias existed, so existing FMUs stay byte-identical)
             rhs = (ca.gradient(L, q) - ca.jacobian(dTdqd, q) @ qd - ca.gradient(self.D, qd)
@@ -128,7 +146,8 @@ class MechanicalModel(SystemBuilder):
         for kind, i in slots:
             name, unit, desc, start, rstart, qs, qds = self._coords[i]
             if kind == "q":
-                self._states.append((_var(name, unit, desc or name, start), qs))
+                self._states.append((_var(name, unit, desc or name, start,
+                                          *self._bounds.get(name, (None, None))), qs))
                 self._derivs[str(qs)] = qd[i]
             else:
                 runit = f"{unit}/s" if unit else "1/s"
@@ -141,25 +160,31 @@ class MechanicalModel(SystemBuilder):
             named, self._outputs = self._outputs, []
             for i, (var, sym) in enumerate(self._states, start=1):
                 self._claim(f"x[{i}]")
+                # a rate's bounds (velocity limit) are its output's; a position's are not
+                # (a penalty end stop lets it pass its limits by the penetration)
+                bounds = self._rate_bounds.get(var.name, (None, None))
                 self._outputs.append((_var(f"x[{i}]", var.unit, f"state {i}: {var.description}",
-                                           0.0), sym))
+                                           0.0, *bounds), sym))
             self._outputs += named
         sys = super().build()
         p = sys.p
-        sys.extras["mass_matrix"] = ca.Function("M", [q, p], [M], ["q", "p"], ["M"])
+        if lagrange:
+            sys.extras["mass_matrix"] = ca.Function("M", [q, p], [M], ["q", "p"], ["M"])
         sys.extras["energy"] = ca.Function("E", [sys.x, p], [self.T + self.V], ["x", "p"], ["E"])
         sys.extras["kinetic_energy"] = ca.Function("T", [sys.x, p], [self.T], ["x", "p"], ["T"])
         sys.extras["potential_energy"] = ca.Function("V", [sys.x, p], [self.V], ["x", "p"], ["V"])
         sys.extras["dissipation"] = ca.Function("D", [sys.x, p], [self.D], ["x", "p"], ["D"])
         # Inverse dynamics of the conservative part: the torques that give q'' (gravity included)
-        sys.extras["inverse_dynamics"] = ca.Function(
-            "ID", [q, qd, qdd_sym, p], [M @ qdd_sym + h], ["q", "qd", "qdd", "p"], ["tau"])
+        if lagrange:
+            sys.extras["inverse_dynamics"] = ca.Function(
+                "ID", [q, qd, qdd_sym, p], [M @ qdd_sym + h], ["q", "qd", "qdd", "p"],
+                ["tau"])
         return sys
 
 
-def _var(name, unit, description, start):
+def _var(name, unit, description, start, lo=None, hi=None):
     from .system import Variable
-    return Variable(name, unit, description, start)
+    return Variable(name, unit, description, start, lo, hi)
 
 
 def mass_matrix(sys: System, q, p=None) -> np.ndarray:

@@ -65,6 +65,48 @@ class Joint:
         return f"Joint({self.name!r}, {self.kind})"
 
 
+class FloatingBase:
+    """The states and frame of a free-flying root (Assembly.floating_base)."""
+
+    def __init__(self, a, name):
+        mm = a.mm
+        st = lambda key, unit, what, start=0.0: mm.state(f"{name}_{key}", unit, what, start)
+        self.p = ca.vertcat(*[st(c, "m", f"{c} position of the base, world") for c in "xyz"])
+        self.quat = ca.vertcat(*[st(f"q{c}", "1", f"base orientation quaternion, {c} "
+                                    "(w first)", 1.0 if c == "w" else 0.0) for c in "wxyz"])
+        self.v = ca.vertcat(*[st(f"v{c}", "m/s", f"linear velocity of the base along its own "
+                                 f"{c}") for c in "xyz"])
+        self.w = ca.vertcat(*[st(f"w{c}", "rad/s", f"angular velocity of the base about its "
+                                 f"own {c}") for c in "xyz"])
+        qn = self.quat / ca.norm_2(self.quat)
+        w_, x_, y_, z_ = qn[0], qn[1], qn[2], qn[3]
+        self.R = ca.vertcat(
+            ca.horzcat(1 - 2 * (y_ * y_ + z_ * z_), 2 * (x_ * y_ - w_ * z_), 2 * (x_ * z_ + w_ * y_)),
+            ca.horzcat(2 * (x_ * y_ + w_ * z_), 1 - 2 * (x_ * x_ + z_ * z_), 2 * (y_ * z_ - w_ * x_)),
+            ca.horzcat(2 * (x_ * z_ - w_ * y_), 2 * (y_ * z_ + w_ * x_), 1 - 2 * (x_ * x_ + y_ * y_)))
+        a._claim_frame(name)
+        self.frame = Frame(a, name, self.R, self.p, self.R @ self.w, self.R @ self.v, a.world,
+                           (ca.SX.eye(3), ca.SX.zeros(3, 1)), None, None)
+        self.frame.floating = self
+        self.frame._pose = lambda Rpar, ppar: (self.R, self.p)
+
+    def derivatives(self, a_base):
+        """(state, derivative) pairs given the base's spatial acceleration [w'; v'] in its
+        own axes: p' = R v, quat' = 1/2 quat (x) (0, w) + (1 - |quat|^2) quat."""
+        q = self.quat
+        w = self.w
+        qd = 0.5 * ca.vertcat(-q[1] * w[0] - q[2] * w[1] - q[3] * w[2],
+                              q[0] * w[0] + q[2] * w[2] - q[3] * w[1],
+                              q[0] * w[1] + q[3] * w[0] - q[1] * w[2],
+                              q[0] * w[2] + q[1] * w[1] - q[2] * w[0])
+        qd = qd + (1 - ca.dot(q, q)) * q
+        pd = self.R @ self.v
+        out = [(self.p[i], pd[i]) for i in range(3)] + [(q[i], qd[i]) for i in range(4)]
+        out += [(self.v[i], a_base[3 + i]) for i in range(3)]
+        out += [(self.w[i], a_base[i]) for i in range(3)]
+        return out
+
+
 class Assembly:
     """The root of a multibody model. ``gravity``: the acceleration of free fall, m/s^2,
     along ``-up`` (z up by default; the seed papers' planar models use the x-z plane)."""
@@ -91,6 +133,11 @@ class Assembly:
         self.gravity_V = ca.SX(0)          # the gravity part of V (the recursive route's base)
         self.body_T = ca.SX(0)             # the bodies' part of T (what the recursive route sees)
         self.end_stops: list[tuple] = []
+        # scalable=True (URDF robots): expressions O(n) in the joints. Body velocities are the
+        # propagated frame velocities (not differentiated positions), and the recursive build
+        # takes its mass matrix from Newton-Euler instead of the energies' Hessian.
+        self.scalable = False
+        self.base = None          # a FloatingBase (free flyer) once floating_base() is called
         self._frames = {"world"}
         self._input_count = 0
 
@@ -129,9 +176,9 @@ class Assembly:
                 out.append(ca.SX(0.0))
         return ca.vertcat(*out)
 
-    def next_input(self, description, unit, start=0.0):
+    def next_input(self, description, unit, start=0.0, min=None, max=None):
         self._input_count += 1
-        return self.mm.input(f"u[{self._input_count}]", unit, description, start)
+        return self.mm.input(f"u[{self._input_count}]", unit, description, start, min, max)
 
     # -- the tree ---------------------------------------------------------------------------
     def _claim_frame(self, name):
@@ -244,6 +291,17 @@ class Assembly:
         self.joints.append(joint)
         return frame
 
+    def floating_base(self, name="base") -> Frame:
+        """A free-flying root (6 DOF): states <name>_x/_y/_z (m, world), a unit quaternion
+        <name>_qw/_qx/_qy/_qz (w first; renormalised where used, and pulled back to unit
+        length), linear velocity <name>_vx/_vy/_vz (m/s) and angular velocity
+        <name>_wx/_wy/_wz (rad/s) of the base in its own axes (pinocchio's free-flyer
+        velocity). Returns the base frame, on which the tree is grown. Recursive back-end."""
+        if self.base is not None:
+            raise ModelError(f"{self.name}: one floating base only")
+        self.base = FloatingBase(self, ident(name))
+        return self.base.frame
+
     def coordinate(self, name, unit="rad", description="", start=0.0):
         """Declare a coordinate ahead of the joint that will own it (pass it to the joint as
         `coordinate=`): fixes the state order when the tree is not grown in that order, and
@@ -262,8 +320,9 @@ class Assembly:
         pc = frame.p + frame.R @ com
         # Velocities by differentiating the position, as a hand-written declaration does
         # (MechanicalModel.body), so that a plant rebuilt from components forms the same
-        # expressions; the propagated frame velocity serves the sensors.
-        vc = mm.rate(pc)
+        # expressions; the propagated frame velocity serves the sensors (and, scalable, the
+        # energy: the derivative costs O(depth) per body).
+        vc = frame.point_velocity(com) if self.scalable else mm.rate(pc)
         mm.kinetic_energy(0.5 * mass * ca.dot(vc, vc))
         self.body_T += 0.5 * mass * ca.dot(vc, vc)
         # (a fresh copy of the height: no nodes shared between bodies, as when each body's
@@ -301,13 +360,22 @@ class Assembly:
         "recursive" (articulated-body algorithm; tree of relative joints only)."""
         if not self.coordinates:
             raise ModelError(f"{self.name}: no movable joint declared")
+        if self.base is not None and backend != "recursive":
+            raise ModelError(f"{self.name}: a floating base needs backend='recursive'")
         from .components import declare_end_stops
         declare_end_stops(self)
         if backend == "energy":
             return self._with_frames(self.mm.build())
+        if backend == "recursive" and self.base is not None:
+            from .recursive import forward_dynamics_floating
+            qdd, a_base = forward_dynamics_floating(self)
+            for s, d in self.base.derivatives(a_base):
+                self.mm.derivative(s, d)
+            return self._with_frames(self.mm.build(qdd=qdd, lagrange=False))
         if backend == "recursive":
-            from .recursive import forward_dynamics, inverse_dynamics
-            sys = self._with_frames(self.mm.build(qdd=forward_dynamics(self)))
+            from .recursive import forward_dynamics, inverse_dynamics, mass_matrix_function
+            sys = self._with_frames(self.mm.build(qdd=forward_dynamics(self),
+                                                  lagrange=not self.scalable))
             qdd = ca.SX.sym("qdd", len(self.coordinates))
             q, qd = self.mm.q, self.mm.qd
             sys.extras["inverse_dynamics_recursive"] = ca.Function(
@@ -315,6 +383,12 @@ class Assembly:
                 "RNEA", [q, qd, qdd, sys.p],
                 [inverse_dynamics(self, qdd) + ca.gradient(self.mm.V - self.gravity_V, q)],
                 ["q", "qd", "qdd", "p"], ["tau"])
+            if self.scalable:    # the energies' M and ID are O(n^2): Newton-Euler's instead
+                sys.extras["mass_matrix"] = mass_matrix_function(self, sys.p)
+                sys.extras["inverse_dynamics"] = sys.extras["inverse_dynamics_recursive"]
+                calls = _codegen_xdot(self, sys)
+                if calls is not None:
+                    sys.extras["codegen_xdot"] = calls
             return sys
         raise ModelError(f"{self.name}: backend must be 'energy' or 'recursive', got {backend!r}")
 
@@ -338,6 +412,34 @@ class Assembly:
         except RuntimeError:   # a pose depending on more than the state and parameters
             pass
         return system
+
+
+# From this many joints on, a scalable assembly's C is generated from per-link function calls
+# (below, one fused expression compiles faster and runs faster).
+CALLS_FROM = 16
+
+
+def _codegen_xdot(assembly, sys):
+    """x' as an MX graph of per-link functions (recursive.forward_dynamics_calls), for the
+    FMU's C (cosim.fmi.codegen uses extras["codegen_xdot"] when present); None when the
+    model does not fit it (mimic couplings, symbolic geometry, states beyond [q; q'])."""
+    from .recursive import _taus, forward_dynamics_calls
+    mm = assembly.mm
+    n = len(assembly.coordinates)
+    if n < CALLS_FROM:
+        return None
+    names = [v.name for v in sys.states]
+    coords = [c[0] for c in mm._coords]
+    if names != coords + [c + "_dot" for c in coords]:
+        return None
+    aba = forward_dynamics_calls(assembly, sys.p)
+    if aba is None:
+        return None
+    tau = ca.Function("tau", [sys.x, sys.u, sys.p], [_taus(assembly)])
+    X, U, P = ca.MX.sym("x", sys.nx), ca.MX.sym("u", sys.nu), ca.MX.sym("p", sys.np)
+    qdd = aba(X[:n], X[n:], tau(X, U, P), P)
+    return ca.Function("xdot_calls", [X, U, P], [ca.vertcat(X[n:], qdd)], ["x", "u", "p"],
+                       ["xdot"])
 
 
 def _about_axis_only(inertia, n):

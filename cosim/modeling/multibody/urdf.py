@@ -8,8 +8,12 @@ Conventions (those of the seed plants): one coordinate per movable joint (revolu
 prismatic) in the file's order of joints, states `<joint>` then `<joint>_dot` (x = [q; q']),
 exposed as outputs x[1..2n]; inputs u[1..n] are the joint efforts (N.m or N) in the same order.
 `<dynamics damping>` is a viscous damper and `friction` a smoothed Coulomb friction, both
-tunable parameters `<joint>_damping` / `<joint>_friction`; `<limit>` becomes rigid end stops
-when asked (`end_stops=True`). Fixed joints weld links; mimic joints follow their master. The
+tunable parameters `<joint>_damping` / `<joint>_friction`; `<limit>` becomes end stops that
+hold (an impact, then a one-sided penalty contact) when asked (`end_stops=True`), the inputs'
+min/max (effort, clamped), the rate outputs' min/max (velocity) and the range of a start
+value (a joint whose 0 is outside starts at the mid-point). `frames=` adds links' poses,
+velocities (and Jacobians) as outputs; `floating_base=True` a free-flying root. Fixed joints
+weld links; mimic joints follow their master. The
 file is read with yourdfpy after a strict XML parse (yourdfpy would otherwise recover from
 malformed XML); every inconsistency is a `URDFError` naming the file, line and element.
 """
@@ -22,10 +26,13 @@ import numpy as np
 
 from ..system import ModelError, System
 from .assembly import Assembly, Const, Param, ident
-from .components import body, coulomb_friction, effort, end_stop, fixed, mimic
+from .components import body, coulomb_friction, effort, end_stop, fixed, frame_sensor, mimic
 from .frames import rotation
 
 MOVABLE = ("revolute", "continuous", "prismatic")
+# End stops (end_stops=True): the penetration of the penalty contact under a static load equal
+# to the joint's effort limit (stiffness = effort / this); rad or m.
+STOP_PENETRATION = {"revolute": 0.005, "prismatic": 0.0005}
 SUPPORTED = MOVABLE + ("fixed",)
 
 
@@ -49,14 +56,66 @@ def _lines(path: Path):
     where = {}
     for el in root:
         if el.tag in ("link", "joint") and el.get("name") is not None:
-            where[(el.tag, el.get("name"))] = el.sourceline
+            key = (el.tag, el.get("name"))
+            if key in where:
+                raise URDFError(f"{path}:{el.sourceline}: {el.tag} {key[1]!r} is declared "
+                                f"twice (first at line {where[key]}); names must be unique")
+            where[key] = el.sourceline
+    _check_numbers(root, path)
     return root, where
 
 
-def _load(path: Path):
+# The numeric attributes of URDF elements (wherever the element is): each must be finite.
+NUMERIC = {"origin": ("xyz", "rpy"), "mass": ("value",), "axis": ("xyz",),
+           "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+           "limit": ("lower", "upper", "effort", "velocity"),
+           "dynamics": ("damping", "friction"), "mimic": ("multiplier", "offset"),
+           "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position",
+                                 "k_velocity"),
+           "calibration": ("rising", "falling")}
+NON_NEGATIVE = {"dynamics": ("damping", "friction"), "limit": ("effort", "velocity")}
+
+
+def _owner(el):
+    """'joint 'j'' / 'link 'l'' holding an element, for messages."""
+    while el is not None and el.tag not in ("joint", "link"):
+        el = el.getparent()
+    return f"{el.tag} {el.get('name')!r}: " if el is not None else ""
+
+
+def _check_numbers(root, path):
+    """Every number a finite float (NaN and inf would pass yourdfpy or trace back later),
+    damping, friction, effort and velocity limits >= 0."""
+    for el in root.iter(*NUMERIC):
+        for attr in NUMERIC[el.tag]:
+            text = el.get(attr)
+            if text is None:
+                continue
+            try:
+                vals = [float(v) for v in text.split()]
+            except ValueError:
+                vals = None
+            n = 3 if attr in ("xyz", "rpy") else 1
+            if vals is None or len(vals) != n or not all(np.isfinite(vals)):
+                raise URDFError(f"{path}:{el.sourceline}: {_owner(el)}<{el.tag} {attr}="
+                                f"{text!r}>: expected {'3 finite numbers' if n == 3 else 'a finite number'}")
+            if attr in NON_NEGATIVE.get(el.tag, ()) and vals[0] < 0:
+                raise URDFError(f"{path}:{el.sourceline}: {_owner(el)}<{el.tag} {attr}="
+                                f"{text!r}>: must be >= 0")
+
+
+def _load(path: Path, root):
+    """yourdfpy's model of the tree lxml read (parsed once). A <robot> without the name
+    attribute (ur3.urdf of example-robot-data) is named after its file."""
+    import io
+
     import yourdfpy
+    from lxml import etree
+    if root.get("name") is None:
+        root.set("name", path.stem)
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+        return yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), mesh_dir=str(path.parent),
+                                  build_scene_graph=False, load_meshes=False,
                                   build_collision_scene_graph=False,
                                   load_collision_meshes=False).robot
     except Exception as e:  # yourdfpy's own complaints, as one line
@@ -73,6 +132,17 @@ def _R_p(T):
     # yourdfpy's rpy matrices carry cos(pi/2) = 6e-17: snap those so the equations stay clean
     R = np.where(np.abs(R) < 1e-15, 0.0, R)
     return R, T[:3, 3]
+
+
+def limits(j):
+    """(lower, upper) of a revolute or prismatic joint's <limit>, or None. A joint starts
+    at 0 when 0 is inside its limits, else at their mid-point (Panda joint 4: [-3.07, -0.07]
+    starts at -1.57)."""
+    lim = j.limit
+    if j.type not in ("revolute", "prismatic") or lim is None or lim.lower is None \
+            or lim.upper is None:
+        return None
+    return float(lim.lower), float(lim.upper)
 
 
 def check_tree(robot, path, where):
@@ -140,32 +210,55 @@ def check_inertia(robot, path, where, children, movable_names):
         m, I = float(i.mass), np.asarray(i.inertia, dtype=float)
         if not np.isfinite(m) or m < 0:
             raise URDFError(f"{at('link', l.name)}: link {l.name!r}: mass {m} must be >= 0")
+        if not np.all(np.isfinite(I)):
+            raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertia> has a "
+                            f"non-finite entry ({', '.join(f'{v:g}' for v in I.ravel())}); "
+                            "give six finite numbers")
         if m > 0:
+            # semi-definite is enough (pinocchio's rule): a point mass (sensor, tool frame:
+            # talos' wrist_left_ft_link) or a thin rod rides on the link it is welded to
             ev = np.linalg.eigvalsh(0.5 * (I + I.T))
-            if not np.all(np.isfinite(I)) or ev[0] <= 0:
+            if ev[0] < -1e-12 * max(1.0, float(np.max(np.abs(I)))):
                 raise URDFError(f"{at('link', l.name)}: link {l.name!r}: <inertia> is not "
-                                f"positive definite (eigenvalues {', '.join(f'{e:g}' for e in ev)})")
+                                "positive semi-definite (eigenvalues "
+                                f"{', '.join(f'{e:g}' for e in ev)})")
         mass[l.name] = m
 
-    def subtree(link):
-        return mass[link] + sum(subtree(j.child) for j in children.get(link, []))
+    # the mass beyond each link, leaves first (no recursion: chains of any depth)
+    order, stack = [], [l.name for l in robot.links if l.name not in
+                        {j.child for j in robot.joints}]
+    while stack:
+        link = stack.pop()
+        order.append(link)
+        stack += [j.child for j in children.get(link, [])]
+    beyond = {}
+    for link in reversed(order):
+        beyond[link] = mass[link] + sum(beyond[j.child] for j in children.get(link, []))
 
     for j in robot.joints:
-        if j.name in movable_names and subtree(j.child) <= 0:
+        if j.name in movable_names and beyond[j.child] <= 0:
             raise URDFError(f"{at('joint', j.name)}: joint {j.name!r} moves link {j.child!r}, "
                             "which has zero mass (and so does everything beyond it): the "
                             "joint's coordinate would have no inertia")
 
 
 def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0,
-                  gravity=9.81):
+                  gravity=9.81, backend="auto", floating_base=False):
     """The Assembly of a URDF (before build: add sensors or components to it), and the list
     of its movable joints in file order. `locked`: {joint: position} welds joints (e.g. the
     fingers of a gripper) at a fixed position."""
     path = Path(path)
-    _, where = _lines(path)
-    robot = _load(path)
+    root, where = _lines(path)
+    robot = _load(path, root)
     locked = dict(locked or {})
+    for jn, v in locked.items():
+        try:
+            ok = np.isfinite(float(v))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise URDFError(f"{path}: locked joint {jn!r}: position {v!r} must be a finite "
+                            "number")
     unknown = set(locked) - {j.name for j in robot.joints}
     if unknown:
         raise URDFError(f"{path}: locked joints {sorted(unknown)} are not in the file")
@@ -193,29 +286,44 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
     check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
     model_name = ident(name or robot.name or path.stem)
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
-                 "movable joints", gravity=gravity, parametrise=False)
+                 "movable joints", gravity=gravity, parametrise=False,
+                 shared_heights=True)   # (fresh copies per body: O(depth) each, and recursive)
+    a.scalable = backend != "energy"      # expressions O(n) in the joints (Assembly)
     mm = a.mm
     coords = {}
     for k, j in enumerate(movable):
         unit = "m" if j.type == "prismatic" else "rad"
+        lim = limits(j)
+        start = 0.0 if lim is None or lim[0] <= 0.0 <= lim[1] else 0.5 * (lim[0] + lim[1])
+        where_lim = "" if lim is None else f", limits [{lim[0]:g}, {lim[1]:g}] {unit}"
+        vel = _float(j.limit.velocity) if j.limit is not None else 0.0
         q, qd = mm.coordinate(ident(j.name), unit, f"{j.type} joint {j.name} "
-                              f"({j.parent} -> {j.child})")
+                              f"({j.parent} -> {j.child}{where_lim})", start=start,
+                              limits=lim, rate_limit=vel if vel > 0 else None)
         coords[j.name] = (q, qd, k)
     joints = {}
     frames = {}
+    link_of = {x.name: x for x in robot.links}
 
     def grow(link, frame):
+        """Bodies of `link` on `frame`, then the joints to its children; returns the
+        (child link, frame) pairs to grow next."""
         frames[link] = frame
-        l = next(x for x in robot.links if x.name == link)
+        l = link_of[link]
         if l.inertial is not None and float(l.inertial.mass or 0) > 0:
             Ri, pi = _R_p(l.inertial.origin)
             I = Ri @ np.asarray(l.inertial.inertia, dtype=float) @ Ri.T
             I = 0.5 * (I + I.T)
             body(frame, f"{ident(link)}_body", mass=Const(l.inertial.mass),
                  com=tuple(Const(v) for v in pi), inertia=ca.SX(ca.DM(I)))
+        nxt = []
         for j in children.get(link, []):
             R0, p0 = _R_p(j.origin)
             axis = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            if j.type != "fixed" and not np.linalg.norm(axis) > 1e-12:
+                raise URDFError(f"{path}:{where.get(('joint', j.name), '')}: joint "
+                                f"{j.name!r}: <axis xyz> {tuple(float(v) for v in axis)} has "
+                                "zero length; give a nonzero direction")
             kind = "prismatic" if j.type == "prismatic" else "revolute"
             o = ca.DM(p0)
             if j.type == "fixed" or j.name in locked:
@@ -241,16 +349,27 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
                                     False, 0.0, "m" if kind == "prismatic" else "rad", "",
                                     coordinate=coords[j.name])
                 joints[j.name] = child.joint
-            grow(j.child, child)
+            nxt.append((j.child, child))
+        return nxt
 
-    grow(root, a.world)
+    # depth first in file order, as a recursion would, without its depth limit
+    top = a.floating_base("base") if floating_base else a.world
+    pending = [iter([(root, top)])]
+    while pending:
+        step = next(pending[-1], None)
+        if step is None:
+            pending.pop()
+            continue
+        pending.append(iter(grow(*step)))
     # Efforts, dissipation and end stops in file order of the movable joints.
     for j in movable:
         jt = joints[j.name]
         lim = j.limit
-        bound = f" (URDF effort limit {float(lim.effort):g})" if lim is not None and \
-            lim.effort is not None else ""
-        effort(jt, f"{'force' if jt.kind == 'prismatic' else 'torque'} at joint {j.name}{bound}")
+        bound = f" (URDF effort limit {float(lim.effort):g}: clamped to it)" if lim is not None \
+            and lim.effort is not None and float(lim.effort) > 0 else ""
+        eff = _float(lim.effort) if lim is not None else 0.0
+        effort(jt, f"{'force' if jt.kind == 'prismatic' else 'torque'} at joint {j.name}{bound}",
+               limit=eff if eff > 0 else None)
     for j in movable:
         jt = joints[j.name]
         dyn = j.dynamics
@@ -265,13 +384,30 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         lim = j.limit
         if end_stops and j.type in ("revolute", "prismatic") and lim is not None and \
                 lim.lower is not None and lim.upper is not None:
-            end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution))
+            eff = _float(lim.effort)
+            k = Param(eff / STOP_PENETRATION[jt.kind]) if eff > 0 else None
+            end_stop(jt, Param(float(lim.lower)), Param(float(lim.upper)), Param(restitution),
+                     stiffness=k, damping="critical")
+    a.link_frames = frames
     return a, movable
 
 
 def from_urdf(path, name=None, end_stops=False, locked=None, restitution=0.0, gravity=9.81,
-              backend="auto") -> System:
+              backend="auto", frames=(), jacobians=False, floating_base=False) -> System:
     """The System of a URDF robot (see the module doc). backend "auto" is the recursive one
-    (articulated-body algorithm; with mimic joints, Newton-Euler and one solve)."""
-    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity)
+    (articulated-body algorithm; with mimic joints, Newton-Euler and one solve). `frames`:
+    links whose pose, spatial velocity (and with `jacobians` their Jacobians) become outputs
+    (components.frame_sensor, named after the link). `floating_base`: the root link flies
+    free (Assembly.floating_base: states base_x.., quaternion base_qw.., twist base_vx..,
+    base_wx.. in the base's axes, after the joints' [q; q'])."""
+    if floating_base and backend == "energy":
+        raise URDFError(f"{path}: a floating base needs the recursive back-end")
+    a, _ = urdf_assembly(path, name, end_stops, locked, restitution, gravity, backend,
+                         floating_base)
+    for link in frames:
+        if link not in a.link_frames:
+            from ..system import suggest
+            raise URDFError(f"{path}: frame {link!r} is not a link of the robot"
+                            + suggest(link, sorted(a.link_frames)))
+        frame_sensor(a.link_frames[link], ident(link), jacobian=jacobians)
     return a.build("recursive" if backend == "auto" else backend)
