@@ -32,9 +32,14 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     R = ca.horzcat(*resets) if resets else ca.SX(system.nx, 0)
     dx = ca.SX.sym("dx", system.nx)
     du = ca.SX.sym("du", system.nu)
+    dp = ca.SX.sym("dp", system.np)
     xu, dxu = ca.vertcat(x, u), ca.vertcat(dx, du)
-    dxdot = ca.jtimes(system.xdot, xu, dxu)
-    dy = ca.jtimes(system.y, xu, dxu)
+    # forward mode in (x, u) and the parameters: fmi2GetDirectionalDerivative also takes
+    # parameters as knowns (a documented extension, VendorAnnotations ParameterDerivatives),
+    # so the master's sensitivities get exact parameter Jacobians
+    xup, dxup = ca.vertcat(xu, p), ca.vertcat(dxu, dp)
+    dxdot = ca.jtimes(system.xdot, xup, dxup)
+    dy = ca.jtimes(system.y, xup, dxup)
     # reverse mode (FMI 3.0 adjoint derivatives): (bx, bu) = J(x, u, p)^T (wdx, wy)
     wdx = ca.SX.sym("wdx", system.nx)
     wy = ca.SX.sym("wy", system.ny)
@@ -45,7 +50,7 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
         "mdl_g": ca.Function("mdl_g", [x, u, p], [d(system.y)]),
         "mdl_z": ca.Function("mdl_z", [x, u, p], [d(z)]),
         "mdl_resets": ca.Function("mdl_resets", [x, u, p], [d(R)]),
-        "mdl_jvp": ca.Function("mdl_jvp", [x, u, p, dx, du], [d(dxdot), d(dy)]),
+        "mdl_jvp": ca.Function("mdl_jvp", [x, u, p, dx, du, dp], [d(dxdot), d(dy)]),
         "mdl_vjp": ca.Function("mdl_vjp", [x, u, p, wdx, wy],
                                [d(bxu[:system.nx]), d(bxu[system.nx:])]),
     }
@@ -188,12 +193,13 @@ int model_reset(int k, const double *x, const double *u, const double *p, double
 }
 
 int model_jvp(const double *x, const double *u, const double *p, const double *dx,
-              const double *du, double *dxdot, double *dy, ModelWork *w) {
+              const double *du, const double *dp, double *dxdot, double *dy, ModelWork *w) {
     w->arg[0] = x;
     w->arg[1] = u;
     w->arg[2] = p;
     w->arg[3] = dx;
     w->arg[4] = du;
+    w->arg[5] = dp;
     w->res[0] = dxdot;
     w->res[1] = dy;
     return mdl_jvp(w->arg, w->res, w->iw, w->w, 0);

@@ -43,6 +43,9 @@ class ScalarVariable:
     max: float | None = None       # values outside them)
 
 
+PARAMETER_DERIVATIVES_TOOL = "cosim.sensitivity"
+
+
 def derivative_unit(unit: str) -> str:
     """Unit of d/dt of a quantity in `unit`: "rad" -> "rad/s", "rad/s" -> "rad/s2"."""
     return per_second(unit)
@@ -201,6 +204,11 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     else:
         out.append(f'    <Tool name="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
+    # fmi2GetDirectionalDerivative also takes parameters as knowns (exact parameter
+    # Jacobians for the master's sensitivities, cosim/master/sensitivity.py); a Tool element
+    # holds one child in the FMI 2.0 schema, hence a second Tool
+    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}"><ParameterDerivatives'
+               f'{_attr(knowns="parameters")}/></Tool>')
     out.append("  </VendorAnnotations>")
     out.append("  <ModelVariables>")
     for i, v in enumerate(vs, start=1):

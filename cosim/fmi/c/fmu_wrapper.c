@@ -907,7 +907,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
                                         size_t n_known, const fmi2Real dknown[],
                                         fmi2Real dunknown[]) {
     Instance *c = (Instance *)comp;
-    double dx[ATLEAST1(NX)] = {0}, du[ATLEAST1(NU)] = {0};
+    double dx[ATLEAST1(NX)] = {0}, du[ATLEAST1(NU)] = {0}, dp[ATLEAST1(NP)] = {0};
     double dxd[ATLEAST1(NX)], dy[ATLEAST1(NY)];
     size_t i;
     CHECK("fmi2GetDirectionalDerivative", M_READABLE, M_READABLE);
@@ -919,9 +919,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
         unsigned r = known[i];
         if (r < VR_DX) dx[r - VR_X] += dknown[i];
         else if (r >= VR_U && r < VR_Y) du[r - VR_U] += dknown[i];
+        /* parameters as knowns: an extension declared in VendorAnnotations
+         * (ParameterDerivatives), the exact parameter Jacobian for sensitivities */
+        else if (r >= VR_P && r < VR_XS) dp[r - VR_P] += dknown[i];
         else
             return ERR(c, "fmi2GetDirectionalDerivative: known value reference %u is not a "
-                       "state or an input", r);
+                       "state, an input or a parameter", r);
         if (!isfinite(dknown[i]))
             return ERR(c, "fmi2GetDirectionalDerivative: seed %zu is not finite", i);
     }
@@ -931,7 +934,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
             return ERR(c, "fmi2GetDirectionalDerivative: unknown value reference %u is not a "
                        "state, a derivative or an output", r);
     }
-    if (model_jvp(c->s.x, c->s.u, c->s.p, dx, du, dxd, dy, &c->work))
+    if (model_jvp(c->s.x, c->s.u, c->s.p, dx, du, dp, dxd, dy, &c->work))
         return ERR(c, "fmi2GetDirectionalDerivative: evaluation failed");
     for (i = 0; i < n_unknown; i++) {
         unsigned r = unknown[i];

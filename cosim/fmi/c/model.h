@@ -72,9 +72,9 @@ int model_z(const double *x, const double *u, const double *p, double *z, ModelW
 /* Post-event state for event k (k < NZ: state event k, else time event k - NZ). */
 int model_reset(int k, const double *x, const double *u, const double *p, double *xnew,
                 ModelWork *w);
-/* Forward directional derivative: (dxdot, dy) = J(x, u, p) * (dx, du). */
+/* Forward directional derivative: (dxdot, dy) = J(x, u, p) * (dx, du, dp). */
 int model_jvp(const double *x, const double *u, const double *p, const double *dx,
-              const double *du, double *dxdot, double *dy, ModelWork *w);
+              const double *du, const double *dp, double *dxdot, double *dy, ModelWork *w);
 /* Reverse (adjoint) derivative: (bx, bu) = J(x, u, p)^T * (wdx, wy). */
 int model_vjp(const double *x, const double *u, const double *p, const double *wdx,
               const double *wy, double *bx, double *bu, ModelWork *w);
