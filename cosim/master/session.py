@@ -148,6 +148,31 @@ class Session:
         self.runs += 1
         return res
 
+    # -- gradients ---------------------------------------------------------------------
+    def gradient(self, measure, wrt, overrides=None, rtol=None, atol=None, name="measure"):
+        """d(measure)/d(wrt) of one run (cosim.master.gradient.Gradient: value, grad,
+        units, how each column was taken, notes). `measure`: a spec as cosim.batch.measures
+        ({metric, signals, window, scale, reference}); `wrt`: names ("ctrl.Kp[1]",
+        "plant.m3", a state's start "plant.theta") or one comma-separated string;
+        `overrides` as for run(). The sensitivity run has its own instances (Python
+        engine, kept for the next call); rtol/atol default to the scenario's solver."""
+        from .gradient import check_measure, gradient
+        from .sensitivity import SensitivityRun, resolve_wrt
+        spec = check_measure(name, measure)
+        ws = resolve_wrt(self.plan, wrt)
+        key = (tuple(w.label for w in ws), rtol, atol)
+        sr = getattr(self, "_sens", None)
+        if sr is None or sr[0] != key:
+            if sr is not None:
+                sr[1].close()
+            self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol))
+        try:
+            return gradient(sr[1], spec, name, self._overrides(overrides))
+        except BaseException:
+            sr[1].close()
+            self._sens = None
+            raise
+
     # -- a run step by step ----------------------------------------------------------
     def start(self, overrides=None, signals=None) -> float:
         """Begin a run and pause at t = 0, before the first instant (set inputs there).
@@ -351,6 +376,10 @@ class Session:
     def close(self):
         """Free the instances (fmi2Terminate, fmi2FreeInstance)."""
         self._discard()
+        sr = getattr(self, "_sens", None)
+        if sr is not None:
+            self._sens = None
+            sr[1].close()
 
     def __enter__(self):
         return self
