@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..scenario import units
 from .sensitivity import GradientError, SensitivityResult
 
 SMOOTH = ("sum_sq", "ise", "iae", "itae", "final", "final_abs", "max_abs")
@@ -96,18 +97,23 @@ def value_and_gradient(spec: dict, r: SensitivityResult):
         mask = (t >= a - 1e-9) & (t <= b + 1e-9)
     tt = t[mask]
     P = len(r.wrt)
+    sens = r.sens if r.sens is not None else {k: np.zeros((len(t), 0)) for k in r.signals}
     ys, dys = [], []
     for lab, ref in zip(spec["signals"], spec["reference"]):
         if lab not in r.signals:
             raise GradientError(f"measure signal {lab!r} is not recorded (recorded: "
                                 + ", ".join(sorted(r.signals)) + ")")
         y = np.asarray(r.signals[lab], float)[mask]
-        dy = r.sens[lab][mask]
+        dy = sens[lab][mask]
         if isinstance(ref, str):
             if ref not in r.signals:
                 raise GradientError(f"measure reference {ref!r} is not recorded")
-            y = y - np.asarray(r.signals[ref], float)[mask]
-            dy = dy - r.sens[ref][mask]
+            try:        # a reference recorded in another unit (a signal in deg, x in rad)
+                f = units.factor(r.units.get(ref) or None, r.units.get(lab) or None)
+            except units.UnitError as e:
+                raise GradientError(f"measure reference {ref!r} for {lab!r}: {e}") from None
+            y = y - f * np.asarray(r.signals[ref], float)[mask]
+            dy = dy - f * sens[ref][mask]
         else:
             y = y - float(ref)
         ys.append(y)
@@ -147,6 +153,12 @@ def value_and_gradient(spec: dict, r: SensitivityResult):
         notes.append(f"{m}: the gradient of the sample that gives the value (t = "
                      f"{tt[n]:.6g} s)" + ("; it is not unique there: a subgradient" if ties else ""))
     return k * v, k * g, notes
+
+
+def value_of(spec: dict, result) -> float:
+    """The measure's value on a plain run's Result (the same formula, no gradient)."""
+    shim = SensitivityResult(result.time, result.signals, None, result.units, [], [], {})
+    return value_and_gradient(spec, shim)[0]
 
 
 def measure_unit(spec: dict, units: dict) -> str:

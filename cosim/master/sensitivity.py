@@ -22,8 +22,10 @@ instants that do not depend on p: s+ = R_x s- + R_p, the reset map differenced t
 FMU states (fmi2GetFMUstate/SetFMUstate) when an event changed a state, the identity
 otherwise; a `set` of a parameter being differentiated ends its influence after the set
 (its value no longer depends on the start value). State events move with p: the saltation
-correction s+ = R_x s- + R_p + (R_x f- - f+) tau, tau = -(z_x s-) / (z_x f-), with z_x by
-differences of the indicators (an indicator is assumed to depend on p only through the
+correction s+ = R_x (s- + f- tau) + R_p - f+ tau, tau = -(z_x s-) / (z_x f-), with z_x by
+differences of the indicators and R_x, R_p by differences of the event iteration along
+s- + f- tau (tangent to the switching surface, so the event fires for every perturbed
+pre-state) (an indicator is assumed to depend on p only through the
 states, as for a ball's height or an end stop's position).
 
 Co-simulation parts: a CS output sampled at t_k is held over [t_k, t_k+1) (README, the
@@ -740,7 +742,8 @@ class SensitivityRun:
         return m.Z[: m.NZ].copy()
 
     def _state_event(self, t, roots):
-        """Saltation: s+ = R_x s- + R_p + (R_x f- - f+) tau_j, tau_j = -z_x s_j / (z_x f-)."""
+        """Saltation: s+ = R_x (s- + f- tau_j) + R_p - f+ tau_j, tau_j = -z_x s_j / (z_x f-)
+        (the event time's sensitivity), with z_x by central differences."""
         m, n, P = self.m, self.n, self.P
         x_minus = m.X[:n].copy()
         f_minus = self._f(t)
@@ -763,14 +766,16 @@ class SensitivityRun:
             m.X[:n] = x_minus
             m._put_state(t)
         if P and self._event_changes_state(t, (), x_minus):
-            cols = self._reset_map(t, (), x_minus,
-                                   [(self.S[j, :n].copy(), j) for j in range(P)] + [(f_minus, None)])
-            RS, Rf = cols[:P], cols[P]
+            # difference the reset along the switching surface (d_j = s_j + f- tau_j is
+            # tangent to it): the perturbed pre-states stay on the event's side, so the
+            # FMU's event fires for each of them as it did for x-
+            taus = [-zs[j] / zf if zf else 0.0 for j in range(P)]
+            d = [self.S[j, :n] + f_minus * taus[j] for j in range(P)]
+            cols = self._reset_map(t, (), x_minus, [(d[j], j) for j in range(P)])
             m._event_iteration(t, ())
             f_plus = self._f(t)
             for j in range(P):
-                tau = -zs[j] / zf if zf else 0.0
-                self.S[j, :n] = RS[j] + (Rf - f_plus) * tau
+                self.S[j, :n] = cols[j] - f_plus * taus[j]
         else:
             m._event_iteration(t, ())
         m._read_x()
