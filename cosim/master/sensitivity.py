@@ -467,6 +467,8 @@ class SensitivityRun:
             if m.callback_error is not None:
                 raise MasterError(f"at t = {t:.9g} s: {m.callback_error}") from None
             failure = f"solver stopped: {e}"
+        if self.cosim is not None:
+            self.cosim.close()
         times = m._rec_times[:nrec]
         signals = {lab: data[:, i] for i, lab in enumerate(labels)}
         sd = {lab: sens[:, i, :] for i, lab in enumerate(labels)}
