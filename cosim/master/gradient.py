@@ -183,3 +183,43 @@ def gradient(run, spec: dict, name: str = "measure", overrides=None) -> Gradient
     return Gradient(name, float(v), {w.label: float(x) for w, x in zip(r.wrt, g)},
                     measure_unit(spec, r.units), {w.label: w.unit for w in r.wrt},
                     {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats)
+
+
+def nominal(plan, w) -> float:
+    """The plan's value of a wrt variable: its start value in the scenario, else the FMU's."""
+    cp = plan.components[w.comp]
+    for v, x in cp.start_values:
+        if v.vr == w.var.vr and v.type == w.var.type:
+            return float(x)
+    for sv in cp.md.modelVariables:
+        if sv.valueReference == w.var.vr and sv.type == "Real" and sv.start is not None:
+            return float(sv.start)
+    raise GradientError(f"wrt {w.label!r}: no start value to difference around")
+
+
+def whole_run_differences(session, spec, ws, name="measure", overrides=None, why=""):
+    """The gradient by central differences of whole runs on `session` (2 runs a column,
+    h = sqrt(rtol) max(|p|, 1e-2), the scenario's tolerances): for FMUs without
+    derivatives, and as the independent check of the sensitivities."""
+    plan = session.plan
+    rtol = plan.scenario.solver.rtol
+    base = dict(overrides or {})
+    res0 = session.run(base or None)
+    v0 = value_of(spec, res0)
+    grad, hs = {}, {}
+    for w in ws:
+        p0 = float(base.get(w.label, nominal(plan, w)))
+        h = math.sqrt(rtol) * max(abs(p0), 1e-2)
+        vals = []
+        for sgn in (1, -1):
+            ov = dict(base)
+            ov[w.label] = p0 + sgn * h
+            vals.append(value_of(spec, session.run(ov)))
+        grad[w.label] = (vals[0] - vals[1]) / (2 * h)
+        hs[w.label] = h
+    how = {w.label: f"central differences of whole runs (h = {hs[w.label]:.3g})" for w in ws}
+    notes = ([why] if why else []) + [
+        f"central differences of whole runs: {2 * len(ws) + 1} runs, h = sqrt(rtol) "
+        f"max(|p|, 1e-2) with rtol = {rtol:g} (error about sqrt(rtol) relative)"]
+    return Gradient(name, float(v0), grad, measure_unit(spec, res0.units),
+                    {w.label: w.unit for w in ws}, how, notes, {"runs": 2 * len(ws) + 1})

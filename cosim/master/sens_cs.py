@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sensitivity import GradientError
+from .sensitivity import GradientError, NoDerivatives
 
 EPS = 1e-6
 
@@ -30,7 +30,7 @@ class CoSimSens:
         for c in cs:
             part = c.md.coSimulation
             if not getattr(part, "canGetAndSetFMUstate", False):
-                raise GradientError(f"{c.name}: a co-simulation FMU that cannot get and set "
+                raise NoDerivatives(f"{c.name}: a co-simulation FMU that cannot get and set "
                                     "its state has no sensitivities here; take central "
                                     "differences of whole runs")
         # per CS component: its Real inputs (Var, source slot or None, gain), its sampled outputs
@@ -111,6 +111,8 @@ class CoSimSens:
         dV = np.zeros((P, run.nslot))
         if run.m.me:
             m._put_state(t)
+            if run.fd_params:
+                run._fd_columns(t)
             for j in range(P):
                 dV[j] = run.dheld[j]
                 run._seed_pass(run.S[j, :n] if n else np.zeros(0), j, dV[j])

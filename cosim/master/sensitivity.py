@@ -56,6 +56,12 @@ class GradientError(ValueError):
     """Bad input for a sensitivity run (one line: what is wrong and what would be valid)."""
 
 
+class NoDerivatives(GradientError):
+    """An FMU of the plan gives no derivatives for the sensitivities (a foreign ME FMU
+    without fmi2GetDirectionalDerivative, a CS FMU that cannot get and set its state):
+    gradients then come from central differences of whole runs (Session.gradient)."""
+
+
 @dataclass
 class Wrt:
     """One parameter of the sensitivities: a parameter of a component or a state's start."""
@@ -139,8 +145,9 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
             out.append(Wrt(name, comp, v, "start", v.unit, "initial condition"))
             continue
         if v.causality != "parameter":
-            raise GradientError(f"wrt {name!r} is a {v.causality} ({v.variability}), not a "
-                                "parameter or a state's start value")
+            art = "an" if v.causality[0] in "aeiou" else "a"
+            raise GradientError(f"wrt {name!r} is {art} {v.causality} ({v.variability}), not "
+                                "a parameter or a state's start value")
         exact = has_parameter_derivatives(cp.path) and cp.interface == "me"
         if v.variability not in TUNABLE and not exact:
             raise GradientError(f"wrt {name!r}: parameter is not tunable (variability "
@@ -230,7 +237,7 @@ class SensitivityRun:
                                 "(the implicit function theorem on the loop is not built)")
         for c in m.comps.values():
             if not c.provides_directional() and c.interface == "me":
-                raise GradientError(
+                raise NoDerivatives(
                     f"{c.name}: its FMU gives no fmi2GetDirectionalDerivative; take central "
                     "differences of whole runs instead (cosim grad --differences)")
         plan, P = self.plan, len(self.wrt)
@@ -277,7 +284,7 @@ class SensitivityRun:
                 slots = [m.slot[(a.comp, k)] for k in keys if (a.comp, k) in m.slot]
                 vrs = [k[1] for k in keys if (a.comp, k) in m.slot]
                 if vrs:
-                    self.ops.append(("get", L, (L.call(vrs), np.array(slots))))
+                    self.ops.append(("get", L, (L.call(vrs), np.array(slots), vrs)))
         # columns of parameters differenced at fixed state (foreign FMUs)
         self.fd_params = [(j, w) for j, w in enumerate(self.wrt)
                           if w.kind == "parameter" and w.how != "exact"]
@@ -326,8 +333,15 @@ class SensitivityRun:
                 self.rec_zero.append(i)     # a CS variable nobody reads: not differentiated
                 self.notes.append(f"{r.label}: a co-simulation variable not connected; its "
                                   "sensitivity is not computed (0)")
-        self.rec_me = [(np.array([i for i, _ in items]), self.lin[comp].call([v for _, v in items]))
-                       for comp, items in by_comp.items()]
+        self.rec_me = [(np.array([i for i, _ in items]), self.lin[comp].call([v for _, v in items]),
+                        comp, [v for _, v in items]) for comp, items in by_comp.items()]
+        # outputs a foreign FMU's parameter column differences: its slots and records
+        self.fd_out = {}
+        for kind, L, data in self.ops:
+            if kind == "get":
+                self.fd_out.setdefault(L.comp.name, set()).update(data[2])
+        for _, _, comp, vrs in self.rec_me:
+            self.fd_out.setdefault(comp, set()).update(vrs)
 
     # ------------------------------------------------------------ linear pass ------
     def _seed_pass(self, s, j, dV):
@@ -345,18 +359,21 @@ class SensitivityRun:
                 pos, src, gain = data
                 L.seed[pos] = gain * dV[src]
             else:
-                fn, slots = data
+                fn, slots, vrs = data
                 dV[slots] = fn()
+                fd = self.fd_me.get(j)
+                if fd is not None and fd[0] == L.comp.name:
+                    dV[slots] += [fd[2].get(vr, 0.0) for vr in vrs]
 
     def _lin_rhs(self, s, j, dV, out):
         self._seed_pass(s, j, dV)
         for L in self.lin.values():
             if L.nx:
                 out[L.off: L.off + L.nx] = L.der()
-        if self.fd_me and self.active[j]:
-            col = self.fd_me.get(j)
-            if col is not None:
-                out += col
+        fd = self.fd_me.get(j)
+        if fd is not None:
+            L = self.lin[fd[0]]
+            out[L.off: L.off + L.nx] += fd[1]
 
     # --------------------------------------------------------------- the run -------
     def run(self, overrides=None) -> SensitivityResult:
@@ -531,8 +548,9 @@ class SensitivityRun:
             return -1
 
     def _fd_columns(self, t):
-        """df/dp_j of foreign ME FMUs at fixed state: central differences in event mode
-        (where a tunable parameter may be set), back in continuous-time mode after."""
+        """d(derivatives, outputs)/dp_j of foreign ME FMUs at fixed state and inputs:
+        central differences in event mode (where a tunable parameter may be set), then back
+        to continuous-time mode. Kept in self.fd_me[j] = (component, dder, {vr: dout})."""
         m = self.m
         self.fd_me = {}
         for j, w in self.fd_params:
@@ -540,22 +558,26 @@ class SensitivityRun:
                 continue
             c = m.comps[w.comp]
             L = self.lin[w.comp]
+            vrs = sorted(self.fd_out.get(w.comp, ()))
+            by_vr = {v.vr: v for v in self.plan.components[w.comp].vars.values()
+                     if v.type == "Real"}
             p0 = self.values[j]
             h = 1e-6 * max(1.0, abs(p0))
-            cols = []
+            ders, outs = [], []
+            c.enter_event_mode()
             for sgn in (1, -1):
-                c.enter_event_mode()
                 c.set_values([(w.var, p0 + sgn * h)])
-                dx = np.zeros(L.nx)
-                c.check(c._getDx(c.c, dx.ctypes.data_as(ctypes.POINTER(c_double)), L.nx),
-                        "fmi2GetDerivatives")
-                cols.append(dx)
+                dx = np.zeros(max(L.nx, 1))
+                if L.nx:
+                    c.check(c._getDx(c.c, dx.ctypes.data_as(ctypes.POINTER(c_double)), L.nx),
+                            "fmi2GetDerivatives")
+                ders.append(dx[: L.nx])
+                outs.append(np.array([c.get_value(by_vr[vr]) for vr in vrs]))
             c.set_values([(w.var, p0)])
             c.new_discrete_states()
             c.enter_continuous_mode()
-            col = np.zeros(self.n)
-            col[L.off: L.off + L.nx] = (cols[0] - cols[1]) / (2 * h)
-            self.fd_me[j] = col
+            dout = (outs[0] - outs[1]) / (2 * h)
+            self.fd_me[j] = (w.comp, (ders[0] - ders[1]) / (2 * h), dict(zip(vrs, dout)))
 
     # ------------------------------------------------------------------ records ----
     def _record_sens(self):
@@ -564,12 +586,17 @@ class SensitivityRun:
         out = np.zeros((len(m.rec_labels), P))
         m._put_state(self._t_now())
         m._propagate(self._t_now(), m.rhs_ops)
+        if self.fd_params:
+            self._fd_columns(self._t_now())
         dV = np.zeros(self.nslot)
         for j in range(P):
             dV[:] = self.dheld[j]
             self._seed_pass(self.S[j, :n] if n else np.zeros(0), j, dV)
-            for idx, fn in self.rec_me:
+            fd = self.fd_me.get(j)
+            for idx, fn, comp, vrs in self.rec_me:
                 out[idx, j] = fn()
+                if fd is not None and fd[0] == comp:
+                    out[idx, j] += [fd[2].get(vr, 0.0) for vr in vrs]
             for i, slot, gain in self.rec_input:
                 out[i, j] = gain * dV[slot]
             for i, slot in self.rec_cs:

@@ -149,17 +149,24 @@ class Session:
         return res
 
     # -- gradients ---------------------------------------------------------------------
-    def gradient(self, measure, wrt, overrides=None, rtol=None, atol=None, name="measure"):
+    def gradient(self, measure, wrt, overrides=None, rtol=None, atol=None, name="measure",
+                 differences="auto"):
         """d(measure)/d(wrt) of one run (cosim.master.gradient.Gradient: value, grad,
         units, how each column was taken, notes). `measure`: a spec as cosim.batch.measures
         ({metric, signals, window, scale, reference}); `wrt`: names ("ctrl.Kp[1]",
         "plant.m3", a state's start "plant.theta") or one comma-separated string;
         `overrides` as for run(). The sensitivity run has its own instances (Python
-        engine, kept for the next call); rtol/atol default to the scenario's solver."""
-        from .gradient import check_measure, gradient
-        from .sensitivity import SensitivityRun, resolve_wrt
+        engine, kept for the next call); rtol/atol default to the scenario's solver.
+        `differences`: "auto" falls back to central differences of whole runs on this
+        session when an FMU gives no derivatives (the notes say so), "never" raises
+        GradientError then, "always" takes them anyway."""
+        from .gradient import check_measure, gradient, whole_run_differences
+        from .sensitivity import NoDerivatives, SensitivityRun, resolve_wrt
         spec = check_measure(name, measure)
         ws = resolve_wrt(self.plan, wrt)
+        ov = self._overrides(overrides)
+        if differences == "always":
+            return whole_run_differences(self, spec, ws, name, overrides)
         key = (tuple(w.label for w in ws), rtol, atol)
         sr = getattr(self, "_sens", None)
         if sr is None or sr[0] != key:
@@ -167,7 +174,13 @@ class Session:
                 sr[1].close()
             self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol))
         try:
-            return gradient(sr[1], spec, name, self._overrides(overrides))
+            return gradient(sr[1], spec, name, ov)
+        except NoDerivatives as e:
+            sr[1].close()
+            self._sens = None
+            if differences == "never":
+                raise
+            return whole_run_differences(self, spec, ws, name, overrides, why=str(e))
         except BaseException:
             sr[1].close()
             self._sens = None

@@ -1,0 +1,262 @@
+"""Gradients of scenario measures (cosim/master/sensitivity.py, gradient.py) against
+independent answers: central differences of whole runs (the compiled kernel, another
+engine than the sensitivities' Python one) and the bouncing ball's analytic derivative.
+
+Step sizes: the runs on both sides use rtol 1e-12 (atol 1e-14), the differences
+h = 1e-4 max(|p|, 0.01) (1e-3 max(|p|, 0.01) for the stiff coaxial loop, whose
+run-to-run noise is larger), so
+that their truncation (h^2) and noise (rtol / h) stay below 1e-7 relative.
+"""
+from __future__ import annotations
+
+import dataclasses
+import io
+import math
+import re
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.master import Session, load_plan
+from cosim.master.gradient import check_measure, value_of
+from cosim.master.sensitivity import GradientError, SensitivityRun, resolve_wrt
+from tests.master_models import bouncing_ball, build
+
+ROOT = Path(__file__).resolve().parents[1]
+TIGHT = dict(rtol=1e-12, atol=1e-14)
+
+
+def _tight(plan, rtol=1e-12, atol=1e-14):
+    plan.scenario.solver = dataclasses.replace(plan.scenario.solver, rtol=rtol, atol=atol)
+    return plan
+
+
+def _central(session, spec, names, values, hrel):
+    spec = check_measure("m", spec)
+    out = {}
+    for w, p0 in zip(names, values):
+        h = hrel * max(abs(p0), 1e-2)
+        a = value_of(spec, session.run({w: p0 + h}))
+        b = value_of(spec, session.run({w: p0 - h}))
+        out[w] = (a - b) / (2 * h)
+    return out
+
+
+def _check_against_differences(plan, spec, names, hrel=1e-4, floor=0.0):
+    """The gradient and central differences agree to 1e-5 relative per column (columns
+    smaller than `floor` times the largest: relative to that floor)."""
+    with Session(plan, engine="python") as s:
+        G = s.gradient(spec, names)
+        values = s._sens[1].values
+    with Session(plan) as s:              # the compiled kernel: an independent engine
+        fd = _central(s, spec, names, values, hrel)
+    big = max(abs(v) for v in fd.values())
+    for w in names:
+        ref = max(abs(fd[w]), floor * big)
+        assert abs(G.grad[w] - fd[w]) <= 1e-5 * ref, (w, G.grad[w], fd[w])
+    assert all(G.grad[w] != 0 for w in names)
+    return G
+
+
+DIP_F = {"metric": "sum_sq", "signals": ["plant.x[1]", "plant.x[2]", "plant.x[3]"],
+         "window": [0, 5], "scale": 1000}
+
+
+def test_dip_lqr_ic1_F_against_the_six_gains_and_m3():
+    plan = _tight(load_plan(ROOT / "scenarios/dip_lqr_ic1.yaml"))
+    names = [f"ctrl.K[1,{i}]" for i in range(1, 7)] + ["plant.m3"]
+    G = _check_against_differences(plan, DIP_F, names)
+    assert G.how["plant.m3"] == "exact" and G.unit == "m^2"
+    # seed 000's F of this run (an independent formula: numpy on the plain run)
+    with Session(plan) as s:
+        r = s.run()
+    t = r.time
+    F = 1000 * sum(np.sum(r.signals[f"plant.x[{i}]"][t <= 5 + 1e-9] ** 2) for i in (1, 2, 3))
+    assert G.value == pytest.approx(F, rel=1e-8)
+
+
+def test_trlm_pid_step_itae_against_the_nine_gains():
+    plan = _tight(load_plan(ROOT / "scenarios/trlm_pid_step.yaml"))
+    names = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
+    spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+            "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+    G = _check_against_differences(plan, spec, names)
+    assert G.unit == "rad.s^2"
+
+
+def test_lqi_120deg_wheel_speed_ise_against_the_lqi_gains():
+    """All 30 gains; the pulse's edges are time events (breakpoints) on the way."""
+    plan = _tight(load_plan(ROOT / "scenarios/lqi_120deg.yaml"))
+    names = [f"ctrl.K[{i},{j}]" for i in (1, 2, 3) for j in range(1, 11)]
+    spec = {"metric": "ise", "signals": ["plant.phi_dot"], "reference": "wheel_speed_ref"}
+    _check_against_differences(plan, spec, names, hrel=1e-3, floor=1e-3)
+
+
+def _trlm_cs(tmp_path):
+    p = tmp_path / "trlm_cs.yaml"
+    p.write_text(textwrap.dedent(f"""\
+        name: trlm_cs
+        stop_time: 1.0
+        step: 1.0e-3
+        record_step: 1.0e-2
+        components:
+          plant: {{fmu: {ROOT / 'fmus/trlm.fmu'}, interface: model-exchange,
+                  start: {{th1: {{value: 45, unit: deg}}, th2: {{value: 90, unit: deg}},
+                          th3: {{value: -90, unit: deg}}}}}}
+          ctrl: {{fmu: {ROOT / 'fmus/trlm_pid.fmu'}, interface: co-simulation, step: 1.0e-3,
+                 start: {{sample_period: 1.0e-3}}}}
+        solver: {{method: cvode-bdf, rtol: 1.0e-12, atol: 1.0e-14}}
+        signals:
+          setpoint: {{constant: [90, 30, 30], unit: deg}}
+        connections:
+          - plant.x -> ctrl.x
+          - setpoint -> ctrl.r
+          - ctrl.u -> plant.u
+        record: [plant.x, ctrl.u, setpoint]
+        """))
+    return load_plan(p)
+
+
+def test_a_sampled_cs_controller_beside_an_me_plant(tmp_path):
+    plan = _trlm_cs(tmp_path)
+    spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+            "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+    G = _check_against_differences(plan, spec, ["ctrl.Kp[1]", "ctrl.Kd[2]", "plant.m3",
+                                                "plant.th1"])
+    assert G.how["ctrl.Kp[1]"].startswith("discrete chain rule")
+    assert G.how["plant.th1"] == "initial condition"
+
+
+def test_bouncing_ball_against_the_analytic_derivatives(tmp_path):
+    """h(t) after k bounces: flights of 2 e^k v1 / g from t1 = sqrt(2 h0 / g); the
+    derivatives in e, g and h0 by hand (below), through four state events."""
+    p = tmp_path / "ball.yaml"
+    p.write_text(f"name: ball\nstop_time: 2.1\nstep: 0.01\ncomponents:\n"
+                 f"  ball: {{fmu: {build('bouncing_ball')}}}\n"
+                 "solver: {rtol: 1.0e-12, atol: 1.0e-12}\nrecord: [\"ball.x[1]\"]\n")
+    r = SensitivityRun(load_plan(p), ["ball.e", "ball.g", "ball.h"]).run()
+    hits = [t for t, what in r.events if what.startswith("state event")]
+    assert len(hits) >= 4
+    E, G, H0 = bouncing_ball.E, bouncing_ball.G, bouncing_ball.H0
+    for i, t in enumerate(r.time):
+        if min(abs(t - x) for x in bouncing_ball.impact_times(6)) < 1e-6:
+            continue
+        h, de, dg, dh0 = _ball(t, E, G, H0)
+        assert r.signals["ball.x[1]"][i] == pytest.approx(h, abs=1e-9)
+        assert r.d("ball.x[1]", "ball.e")[i] == pytest.approx(de, abs=1e-7)
+        assert r.d("ball.x[1]", "ball.g")[i] == pytest.approx(dg, abs=1e-7)
+        assert r.d("ball.x[1]", "ball.h")[i] == pytest.approx(dh0, abs=1e-6)
+    assert np.ptp(r.d("ball.x[1]", "ball.e")) > 1.0       # the derivatives move
+
+
+def _ball(t, e, g, h0):
+    """h and dh/de, dh/dg, dh/dh0 of the bouncing ball at t (by hand)."""
+    v1 = math.sqrt(2 * g * h0)
+    t1 = v1 / g
+    if t < t1:
+        return h0 - g * t * t / 2, 0.0, -t * t / 2, 1.0
+    tk, dt_e, dt_g, dt_h = t1, 0.0, -v1 / (2 * g * g), 1 / math.sqrt(2 * g * h0)
+    k = 1
+    while True:
+        V = e ** k * v1
+        dV_e, dV_g, dV_h = k * e ** (k - 1) * v1, V / (2 * g), V / (2 * h0)
+        if t < tk + 2 * V / g:
+            break
+        dt_e += 2 * dV_e / g
+        dt_g += 2 * dV_g / g - 2 * V / g ** 2
+        dt_h += 2 * dV_h / g
+        tk += 2 * V / g
+        k += 1
+    tau = t - tk
+    h = V * tau - g * tau * tau / 2
+    w = V - g * tau                       # dh/dtau
+    return h, dV_e * tau - w * dt_e, dV_g * tau - tau * tau / 2 - w * dt_g, dV_h * tau - w * dt_h
+
+
+def test_a_parameter_nothing_depends_on_gets_exactly_zero():
+    """The LQR's sample period enters only its sampled (CS) law, not the continuous one."""
+    plan = load_plan(ROOT / "scenarios/dip_lqr_ic1.yaml")
+    r = SensitivityRun(plan, ["ctrl.sample_period", "ctrl.K[1,1]"]).run()
+    for lab in r.sens:
+        assert np.all(r.d(lab, "ctrl.sample_period") == 0.0), lab
+    assert np.any(r.d("plant.x[1]", "ctrl.K[1,1]") != 0.0)
+    with Session(plan) as s:
+        G = s.gradient(DIP_F, "ctrl.sample_period,ctrl.K[1,1]")
+    assert G.grad["ctrl.sample_period"] == 0.0 and G.grad["ctrl.K[1,1]"] != 0.0
+
+
+def _foreign(tmp_path, src: Path, directional: bool) -> Path:
+    """A copy of one of our FMUs as a foreign tool would ship it: no parameter derivatives
+    (the VendorAnnotations entry removed) and, unless `directional`, no
+    fmi2GetDirectionalDerivative."""
+    out = tmp_path / (src.stem + ("_foreign" if directional else "_nodd") + ".fmu")
+    with zipfile.ZipFile(src) as zi, zipfile.ZipFile(out, "w") as zo:
+        for item in zi.infolist():
+            data = zi.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = re.sub(r'\s*<Tool name="cosim.sensitivity">.*?</Tool>', "",
+                              data.decode(), flags=re.S)
+                if not directional:
+                    text = text.replace('providesDirectionalDerivative="true"',
+                                        'providesDirectionalDerivative="false"')
+                data = text.encode()
+            zo.writestr(item, data)
+    return out
+
+
+def _dip_with(tmp_path, ctrl: Path):
+    text = (ROOT / "scenarios/dip_lqr_ic1.yaml").read_text()
+    text = text.replace("ctrl: {fmu: dip_payload_lqr,", f"ctrl: {{fmu: {ctrl},")
+    text = text.replace("plant:\n    fmu: dip_payload", f"plant:\n    fmu: {ROOT / 'fmus/dip_payload.fmu'}")
+    p = tmp_path / "dip_lqr_ic1.yaml"
+    p.write_text(text)
+    return load_plan(p)
+
+
+def test_a_foreign_fmu_parameter_is_differenced_at_fixed_state(tmp_path):
+    plan = _tight(_dip_with(tmp_path, _foreign(tmp_path, ROOT / "fmus/dip_payload_lqr.fmu", True)))
+    G = _check_against_differences(plan, DIP_F, ["ctrl.K[1,1]", "ctrl.K[1,4]", "plant.m3"])
+    assert G.how["ctrl.K[1,1]"] == "differences at fixed state"
+    assert G.how["plant.m3"] == "exact"
+    assert any("central differences at fixed state" in n for n in G.notes)
+
+
+def test_a_foreign_fmu_without_directional_derivatives_falls_back_to_whole_runs(tmp_path):
+    plan = _dip_with(tmp_path, _foreign(tmp_path, ROOT / "fmus/dip_payload_lqr.fmu", False))
+    with Session(plan) as s:
+        G = s.gradient(DIP_F, ["ctrl.K[1,1]"])
+        assert "central differences of whole runs" in G.how["ctrl.K[1,1]"]
+        assert any("no fmi2GetDirectionalDerivative" in n for n in G.notes)
+        with pytest.raises(GradientError, match="no fmi2GetDirectionalDerivative"):
+            s.gradient(DIP_F, ["ctrl.K[1,1]"], differences="never")
+    # the fallback's answer is the derivative (to its own step's accuracy, sqrt(rtol))
+    with Session(_tight(load_plan(ROOT / "scenarios/dip_lqr_ic1.yaml"))) as s:
+        exact = s.gradient(DIP_F, ["ctrl.K[1,1]"]).grad["ctrl.K[1,1]"]
+    assert G.grad["ctrl.K[1,1]"] == pytest.approx(exact, rel=1e-3)
+
+
+@pytest.mark.parametrize("names, match", [
+    (["plant.x[1]"], "is an output"),
+    (["plant.nope"], "has no variable"),
+    (["ctrl.K[1,1]", "ctrl.K[1,1]"], "named twice"),
+    (["m3"], "not component.variable"),
+])
+def test_bad_wrt_is_one_line(names, match):
+    plan = load_plan(ROOT / "scenarios/dip_lqr_ic1.yaml")
+    with pytest.raises(GradientError, match=match) as e:
+        resolve_wrt(plan, names)
+    assert "\n" not in str(e.value)
+
+
+def test_a_fixed_parameter_of_a_foreign_fmu_is_not_tunable(tmp_path):
+    plan = _dip_with(tmp_path, _foreign(tmp_path, ROOT / "fmus/dip_payload_lqr.fmu", True))
+    with pytest.raises(GradientError, match="not tunable"):
+        resolve_wrt(plan, ["ctrl.sample_period"])
+
+
+def test_settling_time_is_not_differentiable_and_a_smooth_measure_is_named():
+    with pytest.raises(GradientError, match="settling_time is not differentiable.*itae"):
+        check_measure("ts", {"metric": "settling_time", "signals": ["plant.x[1]"]})
