@@ -1,0 +1,42 @@
+"""`cosim grad` (cosim/grad_cli.py): the table, the JSON beside it, one-line refusals."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cosim import grad_cli
+
+
+def test_grad_prints_units_and_writes_json_that_matches_the_api(tmp_path, capsys):
+    out = tmp_path / "g.json"
+    rc = grad_cli.cli(["dip_lqr_ic1", "--measure",
+                       "{metric: sum_sq, signals: ['plant.x[1]', 'plant.x[2]', 'plant.x[3]'], "
+                       "window: [0, 5], scale: 1000}",
+                       "--wrt", "ctrl.K[1,1],plant.m3", "--json", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "m^2/kg" in text and "exact" in text
+    doc = json.loads(out.read_text())
+    rows = {r["wrt"]: r for r in doc["gradient"]}
+    assert rows["plant.m3"]["unit"] == "m^2/kg"
+    from cosim.master import Session, load_plan
+    with Session(load_plan("scenarios/dip_lqr_ic1.yaml")) as s:
+        G = s.gradient(doc["measure_spec"], ["ctrl.K[1,1]", "plant.m3"])
+    assert rows["plant.m3"]["value"] == G.grad["plant.m3"] != 0
+    assert not list(tmp_path.glob(".g.json.*"))           # no temporary left
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["trlm_pid_step", "--measure", "settling_time:plant.x[1]", "--wrt", "ctrl.Kp[1]"],
+     "not differentiable"),
+    (["trlm_pid_step", "--measure", "itae:plant.x[1]", "--wrt", "ctrl.u[1]"],
+     "not a parameter"),
+    (["trlm_pid_step", "--measure", "itae", "--wrt", "ctrl.Kp[1]"], "metric:signal"),
+    (["trlm_pid_step", "--measure", "itae:plant.x[1]", "--wrt", "ctrl.Kp[1]",
+      "--window", "a,b"], "--window"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, says):
+    rc = grad_cli.cli(argv + ["--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and says in err and "\n" not in err and "Traceback" not in err
