@@ -78,3 +78,36 @@ def test_a_failing_candidate_costs_the_penalty(tmp_path):
     c = ev([[-0.9], [1.0]])
     assert c[0] == 1.0e6
     assert c[1] == pytest.approx(_j(1.0), rel=2e-3)
+
+
+@pytest.mark.parametrize("method", ["L-BFGS-B", "SLSQP"])
+def test_gradient_search_finds_the_analytic_optimum_in_few_runs(tmp_path, method):
+    """The exact gradient of J (sensitivities) takes L-BFGS-B / SLSQP to K_OPT from two
+    starts within the bounds, in a few dozen runs (the GA above needs 160); the history
+    beside the result lists every evaluation."""
+    p = _problem(tmp_path)
+    (tmp_path / "lag_lq.yaml").write_text(p.scenarios[0][1])
+    hist = tmp_path / "history.json"
+    res = optimise.gradient_search(p, starts=2, method=method, seed=1, progress=False,
+                                   history_path=hist)
+    assert res.x[0] == pytest.approx(K_OPT, abs=0.002)      # the long-run optimum
+    assert res.fun == pytest.approx(_j(K_OPT), rel=2e-3)
+    assert res.runs <= 60
+    # the optimum of this run's cost itself: Brent on whole runs, no gradients
+    from scipy.optimize import minimize_scalar
+
+    from cosim.batch import measures
+    from cosim.master import Session, load_plan
+    from cosim.master.gradient import value_of
+    with Session(load_plan(p.scenarios[0][0])) as s:
+        brent = minimize_scalar(lambda k: value_of(p.measures["J"], s.run({"ctrl.K[1,1]": k})),
+                                bounds=(0.3, 1.0), method="bounded",
+                                options={"xatol": 1e-7})
+    assert res.x[0] == pytest.approx(brent.x, abs=2e-5)
+    assert res.fun <= brent.fun * (1 + 1e-8)       # (the sensitivity run: 5e-10 apart)
+    import json
+    doc = json.loads(hist.read_text())
+    assert len(doc["history"]) > 2 and doc["best"]["fun"] == res.fun
+    assert all(-0.4 <= h["x"][0] <= 3.0 for h in doc["history"])
+    again = optimise.gradient_search(p, starts=2, method=method, seed=1, progress=False)
+    assert again.x[0] == res.x[0] and again.runs == res.runs      # deterministic

@@ -11,7 +11,11 @@ FMU co-simulations on the same backends as a sweep (serial, LocalCluster, a sche
     with cluster.backend() as b:
         res = ga(problem, b, islands=2, population=25, generations=1000, seed=0)
 
-The cost of a candidate is the sum over scenarios of the `cost` measure; a scenario run
+Gradient methods (`gradient_search`: scipy's L-BFGS-B or SLSQP within the bounds, multi-start
+from a seeded Latin hypercube of the box) take each cost's exact gradient from the master's
+sensitivities (Session.gradient), one sensitivity run per scenario and iterate, in-process.
+
+The cost of a candidate is the sum over scenarios of the `cost` measure (or measures); a scenario run
 that did not finish ok (diverged, failed, FMU error) or whose `fail_if` measure reaches the
 threshold costs `fail_cost` instead. Same seed, same result, on any number of workers.
 """
@@ -33,7 +37,7 @@ class Problem:
     scenarios: list                  # [(name or path, text or None), ...] or [path, ...]
     parameters: list                 # [(target, lo, hi), ...] in the FMU's units
     measures: dict
-    cost: str
+    cost: str | list                 # a measure, or several summed
     fail_if: tuple | None = None     # (measure, threshold): at or above it the run failed
     fail_cost: float = 1.0e6
     engine: str | None = None
@@ -41,15 +45,20 @@ class Problem:
     def __post_init__(self):
         for name, spec in list(self.measures.items()):
             self.measures[name] = ms.check(name, spec)
-        if self.cost not in self.measures:
-            raise ms.MeasureError(f"cost {self.cost!r} is not one of the measures "
-                                  f"({', '.join(self.measures)})")
+        for c in self.cost_terms:
+            if c not in self.measures:
+                raise ms.MeasureError(f"cost {c!r} is not one of the measures "
+                                      f"({', '.join(self.measures)})")
         if self.fail_if and self.fail_if[0] not in self.measures:
             raise ms.MeasureError(f"fail_if {self.fail_if[0]!r} is not one of the measures")
         for t, lo, hi in self.parameters:
             ax.parse_values(t, [lo, hi])       # the target's form
             if not lo < hi:
                 raise ValueError(f"{t}: bounds ({lo}, {hi}) must have lo < hi")
+
+    @property
+    def cost_terms(self) -> list:
+        return [self.cost] if isinstance(self.cost, str) else list(self.cost)
 
     @property
     def bounds(self):
@@ -105,7 +114,7 @@ class Evaluator:
         total = 0.0
         for r in rows:
             bad = r.get("status") != "ok"
-            v = r.get(p.cost, math.nan)
+            v = sum((r.get(c, math.nan) for c in p.cost_terms), 0.0)
             if p.fail_if and not bad:
                 f = r.get(p.fail_if[0], math.nan)
                 bad = not (isinstance(f, float) and f < p.fail_if[1])
@@ -166,3 +175,121 @@ def de(problem: Problem, backend, seed: int = 0, progress: bool = True, **option
         ev.bar.close()
     res.runs = ev.runs
     return res, ev
+
+
+@dataclass
+class GradientResult:
+    x: np.ndarray                    # the best point, in the parameters' units
+    fun: float
+    runs: int                        # sensitivity runs (one per scenario and evaluation)
+    wall_time_s: float
+    starts: list                     # per start: {x0, x, fun, nit, nfev, message}
+    history: list                    # every evaluation: {start, x, fun, grad_norm}
+    method: str
+
+
+def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
+                    seed: int = 0, maxiter: int = 60, initial=None, progress: bool = True,
+                    rtol=None, history_path=None) -> GradientResult:
+    """Multi-start gradient descent within the bounds: `starts` points of a seeded Latin
+    hypercube of the box (plus `initial`, if given), each minimised by scipy's L-BFGS-B or
+    SLSQP over the box scaled to [0, 1]^n, with the cost's gradient from the sensitivities.
+    A run that fails or trips `fail_if` costs `fail_cost` with a zero gradient (the line
+    search backs off). Deterministic for a seed; one progress line per start on stderr."""
+    import sys
+    import time as _t
+
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
+
+    from ..master import Session, load_plan
+    from ..master.sensitivity import GradientError
+    if method not in ("L-BFGS-B", "SLSQP"):
+        raise ValueError(f"method {method!r}: give L-BFGS-B or SLSQP")
+    t0 = _t.perf_counter()
+    names = [t for t, _, _ in problem.parameters]
+    lo = np.array([b[0] for b in problem.bounds])
+    hi = np.array([b[1] for b in problem.bounds])
+    plans = []
+    for item in problem.scenarios:
+        name, text = (item, None) if isinstance(item, (str, Path)) else item
+        plans.append(load_plan(_scenario_file(name, text)))
+    sessions = [Session(p) for p in plans]
+    terms = [(c, problem.measures[c]) for c in problem.cost_terms]
+    fail = problem.measures.get(problem.fail_if[0]) if problem.fail_if else None
+    runs = 0
+    history: list = []
+
+    def cost_grad(x, start):
+        nonlocal runs
+        ov = dict(zip(names, (float(v) for v in x)))
+        f, g = 0.0, np.zeros(len(x))
+        for s in sessions:
+            try:
+                for c, spec in terms:
+                    G = s.gradient(spec, names, overrides=ov, rtol=rtol, name=c)
+                    runs += 1
+                    if not math.isfinite(G.value):
+                        raise GradientError("not finite")
+                    f += G.value
+                    g += np.array([G.grad[n] for n in names])
+                if fail is not None:
+                    from ..master.gradient import value_of
+                    v = value_of(fail, s.run(ov))
+                    runs += 1
+                    if not v < problem.fail_if[1]:
+                        raise GradientError("fail_if")
+            except GradientError:
+                return problem.fail_cost, np.zeros(len(x))
+        history.append({"start": start, "x": [float(v) for v in x], "fun": f,
+                        "grad_norm": float(np.linalg.norm(g))})
+        return f, g
+
+    x0s = qmc.LatinHypercube(d=len(names), rng=seed).random(starts)
+    if initial is not None:
+        x0s = np.vstack([(np.asarray(initial, float) - lo) / (hi - lo), x0s])
+    out = []
+    try:
+        for i, z0 in enumerate(x0s):
+            def fz(z, i=i):
+                f, g = cost_grad(lo + z * (hi - lo), i)
+                return f, g * (hi - lo)           # chain rule of the scaling
+            r = minimize(fz, z0, jac=True, method=method, bounds=[(0.0, 1.0)] * len(names),
+                         options={"maxiter": maxiter, **(
+                             {"ftol": 1e-10} if method == "SLSQP" else {})})
+            x = lo + np.clip(r.x, 0, 1) * (hi - lo)
+            out.append({"x0": (lo + z0 * (hi - lo)).tolist(), "x": x.tolist(),
+                        "fun": float(r.fun), "nit": int(r.nit), "nfev": int(r.nfev),
+                        "message": str(r.message)})
+            if progress:
+                print(f"  {method} start {i + 1}/{len(x0s)}: cost {r.fun:.6g} after "
+                      f"{r.nfev} evaluations ({runs} runs, {_t.perf_counter() - t0:.1f} s)",
+                      file=sys.stderr, flush=True)
+    finally:
+        for s in sessions:
+            s.close()
+    best = min(out, key=lambda o: o["fun"])
+    res = GradientResult(np.array(best["x"]), best["fun"], runs, _t.perf_counter() - t0,
+                         out, history, method)
+    if history_path is not None:
+        import json
+
+        from ..report.files import write_atomic
+        write_atomic(Path(history_path), (json.dumps(
+            {"method": method, "seed": seed, "parameters": names, "best": best,
+             "runs": runs, "wall_time_s": res.wall_time_s, "starts": out,
+             "history": history}, indent=1) + "\n").encode())
+    return res
+
+
+def _scenario_file(name, text):
+    """A scenario path for load_plan: the file itself, or the text written to a temporary
+    file named after the scenario (a scenario's name equals its file's stem)."""
+    if text is None:
+        return Path(name)
+    import tempfile
+    d = Path(tempfile.mkdtemp(prefix="cosim-opt-"))
+    stem = Path(str(name)).stem
+    p = d / f"{stem}.yaml"
+    p.write_text(text)
+    return p

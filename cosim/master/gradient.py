@@ -99,7 +99,7 @@ def value_and_gradient(spec: dict, r: SensitivityResult):
     P = len(r.wrt)
     sens = r.sens if r.sens is not None else {k: np.zeros((len(t), 0)) for k in r.signals}
     ys, dys = [], []
-    for lab, ref in zip(spec["signals"], spec["reference"]):
+    for lab, ref in zip(spec["signals"], spec.get("reference") or [0.0] * len(spec["signals"])):
         if lab not in r.signals:
             raise GradientError(f"measure signal {lab!r} is not recorded (recorded: "
                                 + ", ".join(sorted(r.signals)) + ")")
