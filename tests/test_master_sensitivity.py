@@ -260,3 +260,37 @@ def test_a_fixed_parameter_of_a_foreign_fmu_is_not_tunable(tmp_path):
 def test_settling_time_is_not_differentiable_and_a_smooth_measure_is_named():
     with pytest.raises(GradientError, match="settling_time is not differentiable.*itae"):
         check_measure("ts", {"metric": "settling_time", "signals": ["plant.x[1]"]})
+
+
+def test_an_algebraic_loop_by_the_implicit_function_theorem(tmp_path):
+    """lag_d under a feedthrough affine controller (the loop of test_master_loops): y = x +
+    d u, u = a y + b r, x' = (-x + u)/tau, so x(t) = xs + (x0 - xs) exp(-lam t) with
+    lam = (1 - a d - a) / (tau (1 - a d)), xs = b r / (tau (1 - a d) lam). Its derivatives
+    in a, d, b and x0: central differences of that closed form (h = 1e-6)."""
+    p = tmp_path / "me_loop.yaml"
+    p.write_text(textwrap.dedent(f"""\
+        name: me_loop
+        stop_time: 2
+        step: 0.01
+        components:
+          plant: {{fmu: {build("lag_d")}, interface: model-exchange, start: {{d: 0.4}}}}
+          ctrl: {{fmu: {build("affine")}, interface: model-exchange, start: {{a: -1.5, b: 1.0}}}}
+        signals:
+          r: {{constant: 0.3}}
+        connections: [plant.y -> ctrl.u, r -> ctrl.v, ctrl.y -> plant.u]
+        solver: {{rtol: 1.0e-12, atol: 1.0e-14}}
+        record: [plant.x, plant.y, ctrl.y]
+        """))
+    r = SensitivityRun(load_plan(p), ["ctrl.a", "plant.d", "ctrl.b", "plant.x"]).run()
+
+    def x_of(t, a=-1.5, d=0.4, b=1.0, x0=1.0, tau=0.5, ref=0.3):
+        lam = (1 - a * d - a) / (tau * (1 - a * d))
+        xs = b * ref / (tau * (1 - a * d)) / lam
+        return xs + (x0 - xs) * np.exp(-lam * t)
+    assert np.max(np.abs(r.signals["plant.x"] - x_of(r.time))) < 1e-9
+    for name, kw in [("ctrl.a", "a"), ("plant.d", "d"), ("ctrl.b", "b"), ("plant.x", "x0")]:
+        h = 1e-6
+        ana = (x_of(r.time, **{kw: x_of.__defaults__[["a", "d", "b", "x0"].index(kw)] + h})
+               - x_of(r.time, **{kw: x_of.__defaults__[["a", "d", "b", "x0"].index(kw)] - h})) / (2 * h)
+        assert np.max(np.abs(r.d("plant.x", name) - ana)) < 1e-8 * max(1.0, np.max(np.abs(ana))), name
+        assert np.max(np.abs(ana)) > 0.05

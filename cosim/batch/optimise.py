@@ -226,9 +226,10 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
         f, g = 0.0, np.zeros(len(x))
         for s in sessions:
             try:
-                for c, spec in terms:
-                    G = s.gradient(spec, names, overrides=ov, rtol=rtol, name=c)
-                    runs += 1
+                got = s.gradients(dict(terms), names, overrides=ov, rtol=rtol)
+                runs += 1
+                for c, _ in terms:
+                    G = got[c]
                     if not math.isfinite(G.value):
                         raise GradientError("not finite")
                     f += G.value

@@ -175,14 +175,22 @@ def _per(a: str, b: str) -> str:
 
 def gradient(run, spec: dict, name: str = "measure", overrides=None) -> Gradient:
     """One sensitivity run (a sensitivity.SensitivityRun) and the measure's gradient."""
+    return gradients(run, {name: spec}, overrides)[name]
+
+
+def gradients(run, specs: dict, overrides=None) -> dict:
+    """Several measures' gradients from one sensitivity run: {name: Gradient}."""
     r = run.run(overrides)
     if r.stats.get("failure") or r.stats.get("diverged_at") is not None:
         why = r.stats.get("failure") or f"diverged at t = {r.stats['diverged_at']:.6g} s"
-        raise GradientError(f"{name}: the run did not finish ({why}): no gradient")
-    v, g, notes = value_and_gradient(spec, r)
-    return Gradient(name, float(v), {w.label: float(x) for w, x in zip(r.wrt, g)},
-                    measure_unit(spec, r.units), {w.label: w.unit for w in r.wrt},
-                    {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats)
+        raise GradientError(f"{', '.join(specs)}: the run did not finish ({why}): no gradient")
+    out = {}
+    for name, spec in specs.items():
+        v, g, notes = value_and_gradient(spec, r)
+        out[name] = Gradient(name, float(v), {w.label: float(x) for w, x in zip(r.wrt, g)},
+                             measure_unit(spec, r.units), {w.label: w.unit for w in r.wrt},
+                             {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats)
+    return out
 
 
 def nominal(plan, w) -> float:

@@ -113,6 +113,7 @@ class CoSimSens:
             m._put_state(t)
             if run.fd_params:
                 run._fd_columns(t)
+            run._gen += 1
             for j in range(P):
                 dV[j] = run.dheld[j]
                 run._seed_pass(run.S[j, :n] if n else np.zeros(0), j, dV[j])

@@ -28,6 +28,10 @@ s- + f- tau (tangent to the switching surface, so the event fires for every pert
 pre-state) (an indicator is assumed to depend on p only through the
 states, as for a ball's height or an end stop's position).
 
+Algebraic loops: the implicit function theorem on the loop's linearisation, dy = (I -
+G_y)^-1 b per column, G_y from the members' directional derivatives (m + 1 linear passes
+per linearisation point, shared by the columns).
+
 Co-simulation parts: a CS output sampled at t_k is held over [t_k, t_k+1) (README, the
 sampled hold); its sensitivity is the chain rule over the FMU's step, taken by differences
 of one fmi2DoStep from the saved FMU state (restored after), seeded by the sensitivities of
@@ -45,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data
-from .engine import Master, MasterError, _flat, _with_overrides
+from .engine import Master, MasterError
 from .plan import Plan, Var
 
 TOOL = "cosim.sensitivity"
@@ -232,9 +236,6 @@ class SensitivityRun:
         m = self.m
         if not m.comps:
             m.open()
-        if m._has_loops:
-            raise GradientError(f"{self.sc.name}: algebraic loops have no sensitivities yet "
-                                "(the implicit function theorem on the loop is not built)")
         for c in m.comps.values():
             if not c.provides_directional() and c.interface == "me":
                 raise NoDerivatives(
@@ -262,29 +263,21 @@ class SensitivityRun:
         self.nslot = len(m.V)
         self.ops = []
         by_dst = m._by_dst
-        for a in _flat(plan.schedule()):
-            if a.comp not in self.me_names:
-                continue        # CS gets/sets: at communication points (held in between)
-            L = self.lin[a.comp]
-            keys = [k for k in a.vrs if k[0] == "Real"]
-            if a.kind == "set":
-                rows = []
-                for k in keys:
-                    ln = by_dst[(a.comp, k)]
-                    if ln.dst_discrete or k not in L.in_pos:
-                        continue
-                    src = None if ln.signal is not None else m.slot.get((ln.src_comp, ln.src_key))
-                    if src is not None:
-                        rows.append((L.in_pos[k], src, float(ln.gain)))
-                if rows:
-                    self.ops.append(("set", L, (np.array([r[0] for r in rows]),
-                                                np.array([r[1] for r in rows]),
-                                                np.array([r[2] for r in rows]))))
-            else:
-                slots = [m.slot[(a.comp, k)] for k in keys if (a.comp, k) in m.slot]
-                vrs = [k[1] for k in keys if (a.comp, k) in m.slot]
-                if vrs:
-                    self.ops.append(("get", L, (L.call(vrs), np.array(slots), vrs)))
+        for a in plan.schedule():
+            if a.kind == "loop":
+                inner = []
+                for x in a.members:
+                    if x.comp in self.me_names:
+                        inner += self._lin_ops(x)
+                gets = [op for op in inner if op[0] == "get"]
+                if gets:
+                    slots = np.concatenate([op[2][1] for op in gets])
+                    self.ops.append(("loop", inner, _LoopLin(slots)))
+                else:
+                    self.ops += inner
+                continue
+            if a.comp in self.me_names:
+                self.ops += self._lin_ops(a)
         # columns of parameters differenced at fixed state (foreign FMUs)
         self.fd_params = [(j, w) for j, w in enumerate(self.wrt)
                           if w.kind == "parameter" and w.how != "exact"]
@@ -295,6 +288,27 @@ class SensitivityRun:
         self.cs_params = [(j, w) for j, w in self.fd_params
                           if plan.components[w.comp].interface == "cs"]
         self._records()
+
+    def _lin_ops(self, a):
+        """The linearised operations of one schedule action of an ME component."""
+        m, L = self.m, self.lin[a.comp]
+        keys = [k for k in a.vrs if k[0] == "Real"]
+        if a.kind == "set":
+            rows = []
+            for k in keys:
+                ln = m._by_dst[(a.comp, k)]
+                if ln.dst_discrete or k not in L.in_pos:
+                    continue
+                src = None if ln.signal is not None else m.slot.get((ln.src_comp, ln.src_key))
+                if src is not None:
+                    rows.append((L.in_pos[k], src, float(ln.gain)))
+            if not rows:
+                return []
+            return [("set", L, (np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                                np.array([r[2] for r in rows])))]
+        slots = [m.slot[(a.comp, k)] for k in keys if (a.comp, k) in m.slot]
+        vrs = [k[1] for k in keys if (a.comp, k) in m.slot]
+        return [("get", L, (L.call(vrs), np.array(slots), vrs))] if vrs else []
 
     def _records(self):
         """How each recorded label's sensitivity is read: from an ME output (a directional
@@ -337,7 +351,8 @@ class SensitivityRun:
                         comp, [v for _, v in items]) for comp, items in by_comp.items()]
         # outputs a foreign FMU's parameter column differences: its slots and records
         self.fd_out = {}
-        for kind, L, data in self.ops:
+        flat = [x for op in self.ops for x in (op[1] if op[0] == "loop" else [op])]
+        for kind, L, data in flat:
             if kind == "get":
                 self.fd_out.setdefault(L.comp.name, set()).update(data[2])
         for _, _, comp, vrs in self.rec_me:
@@ -354,16 +369,49 @@ class SensitivityRun:
             pos = L.p_pos.get(j)
             if pos is not None and self.active[j]:
                 L.seed[pos] = 1.0
-        for kind, L, data in self.ops:
-            if kind == "set":
-                pos, src, gain = data
-                L.seed[pos] = gain * dV[src]
+        for op in self.ops:
+            if op[0] == "loop":
+                self._loop_pass(op[1], op[2], j, dV)
             else:
-                fn, slots, vrs = data
-                dV[slots] = fn()
-                fd = self.fd_me.get(j)
-                if fd is not None and fd[0] == L.comp.name:
-                    dV[slots] += [fd[2].get(vr, 0.0) for vr in vrs]
+                self._op(op, j, dV)
+
+    def _op(self, op, j, dV):
+        kind, L, data = op
+        if kind == "set":
+            pos, src, gain = data
+            L.seed[pos] = gain * dV[src]
+        else:
+            fn, slots, vrs = data
+            dV[slots] = fn()
+            fd = self.fd_me.get(j)
+            if fd is not None and fd[0] == L.comp.name:
+                dV[slots] += [fd[2].get(vr, 0.0) for vr in vrs]
+
+    def _loop_pass(self, inner, ll, j, dV):
+        """An algebraic loop y = G(y, ...): its sensitivities by the implicit function
+        theorem, dy = (I - G_y)^-1 b, b = G's linearisation at dy = 0 (this column's seeds);
+        G_y from m + 1 evaluations of the linearised members, once per linearisation point
+        (the same for every column), factored once."""
+        def G(dy):
+            dV[ll.slots] = dy
+            for op in inner:
+                self._op(op, j, dV)
+            return dV[ll.slots].copy()
+        m = len(ll.slots)
+        b = G(np.zeros(m))
+        if ll.gen != self._gen:
+            A = np.empty((m, m))
+            for i in range(m):
+                e = np.zeros(m)
+                e[i] = 1.0
+                A[:, i] = G(e) - b
+            import scipy.linalg as sl
+            ll.lu = sl.lu_factor(np.eye(m) - A)
+            ll.gen = self._gen
+        import scipy.linalg as sl
+        dy = sl.lu_solve(ll.lu, b)
+        G(dy)          # the members' seeds and slots at the solution
+        dV[ll.slots] = dy
 
     def _lin_rhs(self, s, j, dV, out):
         self._seed_pass(s, j, dV)
@@ -397,6 +445,7 @@ class SensitivityRun:
         m._init()
         self.active = [True] * P
         self.fd_me = {}
+        self._gen = 0
         # the nominal value of each wrt (parameter values read after initialisation)
         self.values = [float(m.comps[w.comp].get_value(w.var)) for w in self.wrt]
         step, stop = sc.step, sc.stop_time
@@ -519,6 +568,7 @@ class SensitivityRun:
                 if s > 1:
                     chk(s, "fmi2GetDerivatives")
             D[:n] = m.DX[:n]
+            self._gen += 1
             if self.fd_params:
                 self._fd_columns(t)
             dV = self.dV
@@ -588,6 +638,7 @@ class SensitivityRun:
         m._propagate(self._t_now(), m.rhs_ops)
         if self.fd_params:
             self._fd_columns(self._t_now())
+        self._gen += 1
         dV = np.zeros(self.nslot)
         for j in range(P):
             dV[:] = self.dheld[j]
@@ -810,6 +861,11 @@ class SensitivityRun:
         m._read_x()
         m.events.append((t, f"state event: indicator {i + 1}"))
         self._reinit(t)
+
+
+class _LoopLin:
+    def __init__(self, slots):
+        self.slots, self.gen, self.lu = slots, -1, None
 
 
 @dataclass

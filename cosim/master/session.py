@@ -160,13 +160,24 @@ class Session:
         `differences`: "auto" falls back to central differences of whole runs on this
         session when an FMU gives no derivatives (the notes say so), "never" raises
         GradientError then, "always" takes them anyway."""
-        from .gradient import check_measure, gradient, whole_run_differences
+        got = self.gradients({name: measure}, wrt, overrides, rtol, atol, differences)
+        return got[name]
+
+    def gradients(self, measures: dict, wrt, overrides=None, rtol=None, atol=None,
+                  differences="auto") -> dict:
+        """{name: Gradient} of several measures ({name: spec}) from one sensitivity run
+        (or, falling back, the same whole-run differences); as gradient() otherwise."""
+        from .gradient import check_measure, gradients, whole_run_differences
         from .sensitivity import NoDerivatives, SensitivityRun, resolve_wrt
-        spec = check_measure(name, measure)
+        specs = {n: check_measure(n, m) for n, m in measures.items()}
         ws = resolve_wrt(self.plan, wrt)
         ov = self._overrides(overrides)
+
+        def by_differences(why=""):
+            return {n: whole_run_differences(self, sp, ws, n, overrides, why=why)
+                    for n, sp in specs.items()}
         if differences == "always":
-            return whole_run_differences(self, spec, ws, name, overrides)
+            return by_differences()
         key = (tuple(w.label for w in ws), rtol, atol)
         sr = getattr(self, "_sens", None)
         if sr is None or sr[0] != key:
@@ -174,13 +185,13 @@ class Session:
                 sr[1].close()
             self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol))
         try:
-            return gradient(sr[1], spec, name, ov)
+            return gradients(sr[1], specs, ov)
         except NoDerivatives as e:
             sr[1].close()
             self._sens = None
             if differences == "never":
                 raise
-            return whole_run_differences(self, spec, ws, name, overrides, why=str(e))
+            return by_differences(str(e))
         except BaseException:
             sr[1].close()
             self._sens = None

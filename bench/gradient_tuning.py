@@ -1,0 +1,79 @@
+"""Seed 001's PID gains: L-BFGS-B with exact gradients against the DE, same cost, same runs.
+
+A `fit:` result of ours (a design tuned to a cost), never a reproduced claim. Both optimisers
+tune the 9 gains (Kp, Ki, Kd per joint) of trlm_pid in the co-simulation of trlm_pid_step
+(trlm + trlm_pid, model exchange, CVODE rtol 1e-7) on the design's cost
+(controllers/trlm_pid.py): J = sum_i int_0^5 t |th_i - r_i| dt + 1e-4 int_0^5 |tau|^2 dt
+(trapezoid on the scenario's 10 ms record grid), within the design's box
+(Kp 1..400, Ki 0..1500, Kd 0.5..60):
+
+- DE: cosim.batch.optimise.de with the design's options (seed 0, popsize 5, maxiter 18,
+  Latin hypercube init, no polish): one whole run per candidate (kernel engine).
+- L-BFGS-B: cosim.batch.optimise.gradient_search, 4 starts of a seeded Latin hypercube of
+  the same box, each gradient one sensitivity run (9 columns).
+
+Run: `python bench/gradient_tuning.py [--starts N]`; writes results/fits/seed001_gradient_
+tuning.json (both optimisers' results and L-BFGS-B's history).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cosim.batch import cluster, optimise  # noqa: E402
+from cosim.report.files import write_atomic  # noqa: E402
+
+NAMES = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
+BOX = [(1.0, 400.0), (0.0, 1500.0), (0.5, 60.0)] * 3
+MEASURES = {
+    "itae": {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+             "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"], "window": [0, 5]},
+    "torque": {"metric": "ise", "signals": ["ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"],
+               "window": [0, 5], "scale": 1.0e-4},
+}
+DE = {"popsize": 5, "maxiter": 18, "tol": 1e-8, "mutation": (0.5, 1.0),
+      "recombination": 0.7, "polish": False, "init": "latinhypercube"}
+
+
+def problem():
+    sc = ROOT / "scenarios/trlm_pid_step.yaml"
+    return optimise.Problem(scenarios=[(str(sc), sc.read_text())],
+                            parameters=[(n, lo, hi) for n, (lo, hi) in zip(NAMES, BOX)],
+                            measures=json.loads(json.dumps(MEASURES)),
+                            cost=["itae", "torque"], fail_cost=1e6)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--starts", type=int, default=4)
+    ap.add_argument("--maxiter", type=int, default=60)
+    a = ap.parse_args()
+    out = {}
+    t0 = time.perf_counter()
+    res, ev = optimise.de(problem(), cluster.Serial(), seed=0, progress=False, **DE)
+    out["de"] = {"cost": float(res.fun), "x": res.x.tolist(), "runs": ev.runs,
+                 "wall_time_s": time.perf_counter() - t0}
+    print(f"DE: cost {res.fun:.6g} with {ev.runs} runs in {out['de']['wall_time_s']:.1f} s",
+          flush=True)
+    hist = ROOT / "results/fits/seed001_lbfgsb_history.json"
+    g = optimise.gradient_search(problem(), starts=a.starts, method="L-BFGS-B", seed=0,
+                                 maxiter=a.maxiter, history_path=hist)
+    out["lbfgsb"] = {"cost": g.fun, "x": g.x.tolist(), "runs": g.runs,
+                     "wall_time_s": g.wall_time_s, "starts": g.starts}
+    print(f"L-BFGS-B ({a.starts} starts): cost {g.fun:.6g} with {g.runs} sensitivity runs "
+          f"in {g.wall_time_s:.1f} s", flush=True)
+    out["note"] = ("fit: gains tuned to a cost on the paper's step; not a reproduced claim. "
+                   "Runs: DE whole runs (kernel); L-BFGS-B sensitivity runs (9 columns, "
+                   "Python engine)")
+    write_atomic(ROOT / "results/fits/seed001_gradient_tuning.json",
+                 (json.dumps(out, indent=1) + "\n").encode())
+
+
+if __name__ == "__main__":
+    main()
