@@ -56,7 +56,20 @@ def coefficients():
 def model():
     b = SystemBuilder("coaxial_friction", "seed 002's friction-identification rig: eqs. "
                       "(14)-(17), four uncoupled one-degree-of-freedom experiments")
-    J1, K1, J2, K2, J3, K3, Jw = coefficients()
+    c = coefficients()
+    # the equations' coefficients as parameters (with units), from coaxial_arm's set
+    J1, J2, J3, Jw = (b.parameter(n, v, "kg.m2", d, positive=True) for n, v, d in [
+        ("J1", c[0], "inertia of eq. (14): the robot about the wheel's ground contact"),
+        ("J2", c[2], "inertia of eq. (15): bodies 2 and 3 about joint 2"),
+        ("J3", c[4], "inertia of eq. (16): body 3 about joint 3"),
+        ("Jw", c[6], "inertia of eq. (17): the robot rolling on its wheels")])
+    K1, K2, K3 = (b.parameter(n, v, "N.m/rad", d, min=0.0) for n, v, d in [
+        ("K1", c[1], "gravity stiffness of eq. (14)"),
+        ("K2", c[3], "gravity stiffness of eq. (15), body 2 hanging"),
+        ("K3", c[5], "gravity stiffness of eq. (16), body 3 hanging")])
+    ap2, ap3, ac = (b.parameter(n, v, "N.m", d) for n, v, d in [
+        ("a_p2", AP2, "motor coefficient of body 2"), ("a_p3", AP3, "motor coefficient of body 3"),
+        ("a_c", AC, "motor coefficient of the wheels")])
     cp1 = b.parameter("Cp1", TRUE["Cp1"], "N.m.s/rad", "viscous friction of body 1", min=0.0)
     cp2 = b.parameter("Cp2", TRUE["Cp2"], "N.m.s/rad", "viscous friction of joint 2", min=0.0)
     cp3 = b.parameter("Cp3", TRUE["Cp3"], "N.m.s/rad", "viscous friction of joint 3", min=0.0)
@@ -76,11 +89,11 @@ def model():
     b.derivative(th1, w1)
     b.derivative(w1, (-cp1 * w1 - K1 * th1) / J1)
     b.derivative(th2, w2)
-    b.derivative(w2, (AP2 * u2 - cp2 * w2 - K2 * th2) / J2)
+    b.derivative(w2, (ap2 * u2 - cp2 * w2 - K2 * th2) / J2)
     b.derivative(th3, w3)
-    b.derivative(w3, (AP3 * u3 - cp3 * w3 - K3 * th3) / J3)
+    b.derivative(w3, (ap3 * u3 - cp3 * w3 - K3 * th3) / J3)
     b.derivative(ph, wp)
-    b.derivative(wp, (AC * uc - cc * wp) / Jw)
+    b.derivative(wp, (ac * uc - cc * wp) / Jw)
     for i, (s, unit, what) in enumerate([(th1, "rad", "theta1"), (w1, "rad/s", "theta1_dot"),
                                          (th2, "rad", "theta2"), (w2, "rad/s", "theta2_dot"),
                                          (th3, "rad", "theta3"), (w3, "rad/s", "theta3_dot"),
