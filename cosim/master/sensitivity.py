@@ -339,6 +339,9 @@ class SensitivityRun:
                 if r.var.causality in ("parameter", "calculatedParameter") or \
                         r.var.variability in ("constant", "fixed"):
                     self.rec_zero.append(i)
+                elif (r.comp, r.var.key) in m.slot:
+                    # an output the pass computes anyway (a connection's source): its slot
+                    self.rec_cs.append((i, m.slot[(r.comp, r.var.key)]))
                 else:
                     by_comp.setdefault(r.comp, []).append((i, r.var.vr))
             elif (r.comp, r.var.key) in m.slot:
