@@ -120,6 +120,7 @@ bench: $(STAMP) robots
 	$(PYTHON) bench/fmi3_kernel.py
 	$(PYTHON) bench/sweep_workers.py
 	$(PYTHON) bench/urdf_dynamics.py
+	$(PYTHON) bench/gradient_cost.py
 
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.

@@ -12,8 +12,15 @@ tune the 9 gains (Kp, Ki, Kd per joint) of trlm_pid in the co-simulation of trlm
 - L-BFGS-B: cosim.batch.optimise.gradient_search, 4 starts of a seeded Latin hypercube of
   the same box, each gradient one sensitivity run (9 columns).
 
-Run: `python bench/gradient_tuning.py [--starts N]`; writes results/fits/seed001_gradient_
-tuning.json (both optimisers' results and L-BFGS-B's history).
+Seed 000 (`--seed000`): the tuned ANFIS's Ke, Kec, Ku by L-BFGS-B on the GA's own problem
+(controllers/dip_payload_anfis_tuned.problem(): F over the two nominal initial states,
+a run that does not balance costs 1e6), from the GA's box, against the GA's stored result
+(controllers/designs/dip_payload_anfis_tuned.yaml: its F and evaluations; each evaluation
+is two runs).
+
+Run: `python bench/gradient_tuning.py [--starts N] [--seed000]`; writes
+results/fits/seed001_gradient_tuning.json (seed000_...) with both optimisers' results and
+L-BFGS-B's history.
 """
 from __future__ import annotations
 
@@ -53,7 +60,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--starts", type=int, default=4)
     ap.add_argument("--maxiter", type=int, default=60)
+    ap.add_argument("--seed000", action="store_true")
     a = ap.parse_args()
+    if a.seed000:
+        return seed000(a)
     out = {}
     t0 = time.perf_counter()
     res, ev = optimise.de(problem(), cluster.Serial(), seed=0, progress=False, **DE)
@@ -73,6 +83,28 @@ def main():
                    "Python engine)")
     write_atomic(ROOT / "results/fits/seed001_gradient_tuning.json",
                  (json.dumps(out, indent=1) + "\n").encode())
+
+
+def seed000(a):
+    import yaml
+    from controllers import dip_payload_anfis_tuned as tuned
+    d = yaml.safe_load((ROOT / "controllers/designs/dip_payload_anfis_tuned.yaml").read_text())
+    tu = d["tuning"]
+    ga = {"F": tu["F_tuned"], "evaluations": tu["evaluations"],
+          "runs": 2 * tu["evaluations"], "gains": [d["scaling"][k] for k in ("Ke", "Kec", "Ku")]}
+    print(f"GA (stored design): F {ga['F']:.6g} with {ga['runs']} runs", flush=True)
+    hist = ROOT / "results/fits/seed000_lbfgsb_history.json"
+    import os
+    os.chdir(ROOT)           # the problem's scenarios name fmus/ relative to the workspace
+    g = optimise.gradient_search(tuned.problem(), starts=a.starts, method="L-BFGS-B", seed=0,
+                                 maxiter=a.maxiter, history_path=hist)
+    print(f"L-BFGS-B ({a.starts} starts): F {g.fun:.6g} at {g.x.tolist()} with {g.runs} runs "
+          f"in {g.wall_time_s:.1f} s", flush=True)
+    write_atomic(ROOT / "results/fits/seed000_gradient_tuning.json", (json.dumps(
+        {"ga": ga, "lbfgsb": {"F": g.fun, "x": g.x.tolist(), "runs": g.runs,
+                              "wall_time_s": g.wall_time_s, "starts": g.starts},
+         "note": "fit: gains tuned to the GA's cost; not a reproduced claim"}, indent=1)
+        + "\n").encode())
 
 
 if __name__ == "__main__":

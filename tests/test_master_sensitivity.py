@@ -294,3 +294,14 @@ def test_an_algebraic_loop_by_the_implicit_function_theorem(tmp_path):
                - x_of(r.time, **{kw: x_of.__defaults__[["a", "d", "b", "x0"].index(kw)] - h})) / (2 * h)
         assert np.max(np.abs(r.d("plant.x", name) - ana)) < 1e-8 * max(1.0, np.max(np.abs(ana))), name
         assert np.max(np.abs(ana)) > 0.05
+
+
+def test_seed000_F_against_the_anfis_scaling_gains():
+    """The GA's cost term (untuned ANFIS FMU, gains overridden) from (0.1, 0.1, -0.1)."""
+    from controllers import dip_payload_anfis_tuned as tuned
+    from cosim.batch.optimise import _plan_from_text
+    plan = _tight(_plan_from_text(str(ROOT / "controllers/dip_payload_anfis_tuned.py"),
+                                  tuned.tuning_scenario(tuned.COST_POINTS[0])))
+    spec = tuned.problem().measures["F"]
+    G = _check_against_differences(plan, spec, ["ctrl.Ke", "ctrl.Kec", "ctrl.Ku"])
+    assert G.value == pytest.approx(4783.42041467, rel=1e-6)   # the design's F, untuned

@@ -213,7 +213,7 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
     plans = []
     for item in problem.scenarios:
         name, text = (item, None) if isinstance(item, (str, Path)) else item
-        plans.append(load_plan(_scenario_file(name, text)))
+        plans.append(load_plan(Path(name)) if text is None else _plan_from_text(name, text))
     sessions = [Session(p) for p in plans]
     terms = [(c, problem.measures[c]) for c in problem.cost_terms]
     fail = problem.measures.get(problem.fail_if[0]) if problem.fail_if else None
@@ -283,14 +283,13 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
     return res
 
 
-def _scenario_file(name, text):
-    """A scenario path for load_plan: the file itself, or the text written to a temporary
-    file named after the scenario (a scenario's name equals its file's stem)."""
-    if text is None:
-        return Path(name)
-    import tempfile
-    d = Path(tempfile.mkdtemp(prefix="cosim-opt-"))
-    stem = Path(str(name)).stem
-    p = d / f"{stem}.yaml"
-    p.write_text(text)
-    return p
+def _plan_from_text(file, text):
+    """A scenario's plan from its text, as the sweep runner reads it (`file` names it in
+    messages; relative FMU paths from the working directory or the folder `file` is in)."""
+    from ..master.limits import check_size
+    from ..master.plan import resolve
+    from ..scenario.schema import parse_doc
+    from .overrides import read
+    plan = resolve(parse_doc(read(text, str(file)), str(file), Path(str(file)).parent))
+    check_size(plan)
+    return plan
