@@ -288,6 +288,15 @@ class SensitivityRun:
         self.cs_params = [(j, w) for j, w in self.fd_params
                           if plan.components[w.comp].interface == "cs"]
         self._records()
+        # the same pass compiled (senslin.c) where it applies: no loop, no foreign column
+        self.clin = None
+        if not any(op[0] == "loop" for op in self.ops) and not any(
+                w.comp in self.me_names for _, w in self.fd_params) and self.n:
+            from .senslin import CLin, Unavailable
+            try:
+                self.clin = CLin(self)
+            except Unavailable as e:
+                self.notes.append(f"the linearised pass runs in Python ({e})")
 
     def _lin_ops(self, a):
         """The linearised operations of one schedule action of an ME component."""
@@ -575,9 +584,13 @@ class SensitivityRun:
             if self.fd_params:
                 self._fd_columns(t)
             dV = self.dV
-            for j in range(P):
-                dV[j] = self.dheld[j]
-                self._lin_rhs(Y[n * (j + 1): n * (j + 2)], j, dV[j], D[n * (j + 1): n * (j + 2)])
+            if self.clin is not None and P:
+                self.clin.run(Y[n:], self.dheld, dV, D[n:], self.active)
+            else:
+                for j in range(P):
+                    dV[j] = self.dheld[j]
+                    self._lin_rhs(Y[n * (j + 1): n * (j + 2)], j, dV[j],
+                                  D[n * (j + 1): n * (j + 2)])
             m.n_rhs += 1
             return 0
         except Exception as e:          # never raise through C
@@ -642,6 +655,17 @@ class SensitivityRun:
         if self.fd_params:
             self._fd_columns(self._t_now())
         self._gen += 1
+        if self.clin is not None and not self.rec_me and P:
+            dV = np.zeros((P, self.nslot))
+            self.clin.run(np.ascontiguousarray(self.S[:, :n]), self.dheld, dV, None, self.active)
+            for j in range(P):
+                for i, slot, gain in self.rec_input:
+                    out[i, j] = gain * dV[j, slot]
+                for i, slot in self.rec_cs:
+                    out[i, j] = dV[j, slot]
+            for i, j in self.rec_param:
+                out[i, j] = 1.0 if self.active[j] else 0.0
+            return out
         dV = np.zeros(self.nslot)
         for j in range(P):
             dV[:] = self.dheld[j]

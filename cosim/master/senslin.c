@@ -1,0 +1,66 @@
+/* The linearised pass of the sensitivities (sensitivity.py) in C: for every column j, the
+ * schedule's set/get actions with fmi2GetDirectionalDerivative seeded by the column, then
+ * the derivatives' directional derivatives. The same operations, in the same order, as
+ * SensitivityRun._seed_pass/_lin_rhs in Python (which remain for loops and foreign
+ * parameter columns). Plain data only: the Python side owns every array. */
+#include <stddef.h>
+#include <string.h>
+
+typedef int (*DD)(void *, const unsigned *, size_t, const unsigned *, size_t, const double *,
+                  double *);
+
+typedef struct {
+    long P, n, nslot, ncomp, nops;
+    void **cc, **cf;                 /* per component: fmi2Component, its directional call */
+    long *nk, *koff;                 /* per component: its knowns in known[] / seed[] */
+    unsigned *known;
+    double *seed;
+    long *nx, *xoff;                 /* per component: states and their offset in x */
+    long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der; its entries */
+    long *a, *b;                     /* set: seed position, source slot; get: slot; der: x index */
+    double *gain;
+    unsigned *unk;                   /* get/der: the unknowns' value references */
+    long *pcomp, *ppos, *active;     /* per column: the exact parameter's component/seed */
+    double *out;                     /* scratch */
+    long failed_op, status;
+} Lin;
+
+long senslin_size(void) { return (long)sizeof(Lin); }
+
+/* Returns 0, or -1 with failed_op/status set (an FMU call returned status > 1). */
+int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *dX) {
+    long j, c, o, i;
+    for (j = 0; j < L->P; j++) {
+        double *v = dV + j * L->nslot;
+        const double *s = S + j * L->n;
+        memcpy(v, dheld + j * L->nslot, sizeof(double) * (size_t)L->nslot);
+        for (c = 0; c < L->ncomp; c++) {
+            double *sd = L->seed + L->koff[c];
+            memset(sd, 0, sizeof(double) * (size_t)L->nk[c]);
+            if (L->nx[c]) memcpy(sd, s + L->xoff[c], sizeof(double) * (size_t)L->nx[c]);
+        }
+        if (L->pcomp[j] >= 0 && L->active[j]) L->seed[L->koff[L->pcomp[j]] + L->ppos[j]] = 1.0;
+        for (o = 0; o < L->nops; o++) {
+            long k = L->kind[o], cm = L->comp[o], e = L->aoff[o], m = L->cnt[o];
+            if (k == 2 && !dX) continue;          /* records: no derivatives */
+            if (k == 0) {
+                double *sd = L->seed + L->koff[cm];
+                for (i = 0; i < m; i++) sd[L->a[e + i]] = L->gain[e + i] * v[L->b[e + i]];
+            } else {
+                int st = ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
+                                         (size_t)L->nk[cm], L->seed + L->koff[cm], L->out);
+                if (st > 1) {
+                    L->failed_op = o;
+                    L->status = st;
+                    return -1;
+                }
+                if (k == 1) {
+                    for (i = 0; i < m; i++) v[L->a[e + i]] = L->out[i];
+                } else if (dX) {
+                    for (i = 0; i < m; i++) dX[j * L->n + L->a[e + i]] = L->out[i];
+                }
+            }
+        }
+    }
+    return 0;
+}

@@ -1,0 +1,162 @@
+"""senslin.c: the sensitivities' linearised pass in C (compiled with gcc at first use into
+the kernel's cache folder, named by its hash). SensitivityRun uses it where it applies (no
+algebraic loop, no foreign parameter column); otherwise, or without gcc, the Python pass."""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import tempfile
+from ctypes import POINTER, c_double, c_long, c_uint, c_void_p
+from pathlib import Path
+
+import numpy as np
+
+SRC = Path(__file__).with_name("senslin.c")
+CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11"]
+_lib = None
+
+
+class Unavailable(RuntimeError):
+    pass
+
+
+FIELDS = [("P", c_long), ("n", c_long), ("nslot", c_long), ("ncomp", c_long),
+          ("nops", c_long), ("cc", c_void_p), ("cf", c_void_p), ("nk", c_void_p),
+          ("koff", c_void_p), ("known", c_void_p), ("seed", c_void_p), ("nx", c_void_p),
+          ("xoff", c_void_p), ("kind", c_void_p), ("comp", c_void_p), ("cnt", c_void_p),
+          ("aoff", c_void_p), ("a", c_void_p), ("b", c_void_p), ("gain", c_void_p),
+          ("unk", c_void_p), ("pcomp", c_void_p), ("ppos", c_void_p), ("active", c_void_p),
+          ("out", c_void_p), ("failed_op", c_long), ("status", c_long)]
+
+
+class Lin(ctypes.Structure):
+    _fields_ = FIELDS
+
+
+def library():
+    global _lib
+    if _lib is not None:
+        return _lib
+    from .kernel import cache_dir, complete_elf
+    src = SRC.read_bytes()
+    key = hashlib.sha256(src + " ".join(CFLAGS).encode()).hexdigest()[:16]
+    d = cache_dir()
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        d = Path(tempfile.gettempdir()) / f"cosim-kernel-{os.getuid()}"
+        d.mkdir(mode=0o700, exist_ok=True)
+    so = d / f"senslin_{key}.so"
+    if so.is_file() and not complete_elf(so):
+        so.unlink()
+    if not so.is_file():
+        fd, tmp = tempfile.mkstemp(prefix=".senslin_", suffix=".so", dir=d)
+        os.close(fd)
+        try:
+            try:
+                r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, "-x", "c", "-"], input=src,
+                                   capture_output=True, timeout=120)
+            except (OSError, subprocess.TimeoutExpired) as e:
+                raise Unavailable(f"cannot compile senslin.c ({e})") from None
+            if r.returncode != 0 or not complete_elf(Path(tmp)):
+                raise Unavailable("compiling senslin.c failed: "
+                                  + r.stderr.decode(errors="replace")[:200])
+            os.replace(tmp, so)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    lib = ctypes.CDLL(str(so))
+    lib.senslin_size.restype = c_long
+    if lib.senslin_size() != ctypes.sizeof(Lin):
+        raise Unavailable("senslin.c's struct differs from its ctypes mirror")
+    lib.lin_pass.argtypes = [POINTER(Lin), c_void_p, c_void_p, c_void_p, c_void_p]
+    lib.lin_pass.restype = ctypes.c_int
+    _lib = lib
+    return lib
+
+
+class CLin:
+    """The linearised schedule of a SensitivityRun as plain arrays for lin_pass."""
+
+    def __init__(self, run):
+        self.lib = library()
+        comps = list(run.lin.values())
+        index = {L.comp.name: i for i, L in enumerate(comps)}
+        keep = self.keep = []
+
+        def arr(x, dt):
+            a = np.ascontiguousarray(np.asarray(x, dtype=dt))
+            if a.size == 0:
+                a = np.zeros(1, dtype=dt)
+            keep.append(a)
+            return a.ctypes.data
+        koff, known, off = [], [], 0
+        for L in comps:
+            koff.append(off)
+            known += list(L.known)
+            off += len(L.known)
+        self.seed = np.zeros(max(off, 1))
+        kind, comp, cnt, aoff, A, B, gain, unk = [], [], [], [], [], [], [], []
+
+        def add(k, c, a, b=None, g=None, u=None):
+            kind.append(k)
+            comp.append(c)
+            cnt.append(len(a))
+            aoff.append(len(A))
+            A.extend(int(x) for x in a)
+            B.extend(int(x) for x in (b if b is not None else [0] * len(a)))
+            gain.extend(float(x) for x in (g if g is not None else [0.0] * len(a)))
+            unk.extend(int(x) for x in (u if u is not None else [0] * len(a)))
+        for k, L, data in run.ops:
+            c = index[L.comp.name]
+            if k == "set":
+                add(0, c, data[0], data[1], data[2])
+            else:
+                fn, slots, vrs = data
+                add(1, c, slots, u=vrs)
+        for L in comps:
+            if L.nx:
+                add(2, index[L.comp.name], range(L.off, L.off + L.nx), u=L.dx_vrs)
+        pcomp = [-1] * run.P
+        ppos = [0] * run.P
+        for L in comps:
+            for j, pos in L.p_pos.items():
+                pcomp[j] = index[L.comp.name]
+                ppos[j] = pos
+        self.active = np.ones(max(run.P, 1), dtype=np.int64)
+        keep.append(self.active)
+        nmax = max([len(L.known) for L in comps] + [len(x) for x in [cnt]] + [max(cnt or [1]), 1])
+        self.out = np.zeros(max(nmax, max(cnt or [1])) + 1)
+        self.cc = (c_void_p * max(len(comps), 1))(*[L.comp.c for L in comps])
+        self.cf = (c_void_p * max(len(comps), 1))(*[
+            ctypes.cast(L.comp.fmu.dll.fmi2GetDirectionalDerivative, c_void_p).value for L in comps])
+        s = self.s = Lin()
+        s.P, s.n, s.nslot, s.ncomp, s.nops = run.P, run.n, run.nslot, len(comps), len(kind)
+        s.cc, s.cf = ctypes.cast(self.cc, c_void_p), ctypes.cast(self.cf, c_void_p)
+        s.nk = arr([len(L.known) for L in comps], np.int64)
+        s.koff = arr(koff, np.int64)
+        s.known = arr(known, np.uint32)
+        s.seed = self.seed.ctypes.data
+        s.nx = arr([L.nx for L in comps], np.int64)
+        s.xoff = arr([L.off for L in comps], np.int64)
+        s.kind, s.comp = arr(kind, np.int64), arr(comp, np.int64)
+        s.cnt, s.aoff = arr(cnt, np.int64), arr(aoff, np.int64)
+        s.a, s.b = arr(A, np.int64), arr(B, np.int64)
+        s.gain, s.unk = arr(gain, np.float64), arr(unk, np.uint32)
+        s.pcomp, s.ppos = arr(pcomp, np.int64), arr(ppos, np.int64)
+        s.active = self.active.ctypes.data
+        s.out = self.out.ctypes.data
+        self.comps = comps
+        self.ref = ctypes.byref(s)
+
+    def run(self, S, dheld, dV, dX, active):
+        self.active[: len(active)] = active
+        r = self.lib.lin_pass(self.ref, S.ctypes.data, dheld.ctypes.data, dV.ctypes.data,
+                              dX.ctypes.data if dX is not None else None)
+        if r:
+            op = self.s.failed_op
+            c = self.comps[int(np.frombuffer((ctypes.c_int64 * self.s.nops).from_address(
+                self.s.comp), dtype=np.int64)[op])].comp
+            c.check(int(self.s.status), "fmi2GetDirectionalDerivative")
