@@ -74,8 +74,12 @@ def main():
     hist = ROOT / "results/fits/seed001_lbfgsb_history.json"
     g = optimise.gradient_search(problem(), starts=a.starts, method="L-BFGS-B", seed=0,
                                  maxiter=a.maxiter, history_path=hist)
-    out["lbfgsb"] = {"cost": g.fun, "x": g.x.tolist(), "runs": g.runs,
-                     "wall_time_s": g.wall_time_s, "starts": g.starts}
+    # the best point's cost on a whole (kernel) run, as the DE measured its candidates
+    check = optimise.Evaluator(problem(), cluster.Serial())
+    whole = float(check([g.x])[0])
+    out["lbfgsb"] = {"cost": g.fun, "cost_whole_run": whole, "x": g.x.tolist(),
+                     "runs": g.runs, "wall_time_s": g.wall_time_s, "starts": g.starts,
+                     "first_start_runs": g.starts[0]["nfev"], "first_start_cost": g.starts[0]["fun"]}
     print(f"L-BFGS-B ({a.starts} starts): cost {g.fun:.6g} with {g.runs} sensitivity runs "
           f"in {g.wall_time_s:.1f} s", flush=True)
     out["note"] = ("fit: gains tuned to a cost on the paper's step; not a reproduced claim. "
@@ -98,10 +102,11 @@ def seed000(a):
     os.chdir(ROOT)           # the problem's scenarios name fmus/ relative to the workspace
     g = optimise.gradient_search(tuned.problem(), starts=a.starts, method="L-BFGS-B", seed=0,
                                  maxiter=a.maxiter, history_path=hist)
-    print(f"L-BFGS-B ({a.starts} starts): F {g.fun:.6g} at {g.x.tolist()} with {g.runs} runs "
-          f"in {g.wall_time_s:.1f} s", flush=True)
+    whole = float(optimise.Evaluator(tuned.problem(), cluster.Serial())([g.x])[0])
+    print(f"L-BFGS-B ({a.starts} starts): F {g.fun:.6g} (whole run {whole:.6g}) at "
+          f"{g.x.tolist()} with {g.runs} runs in {g.wall_time_s:.1f} s", flush=True)
     write_atomic(ROOT / "results/fits/seed000_gradient_tuning.json", (json.dumps(
-        {"ga": ga, "lbfgsb": {"F": g.fun, "x": g.x.tolist(), "runs": g.runs,
+        {"ga": ga, "lbfgsb": {"F": g.fun, "F_whole_run": whole, "x": g.x.tolist(), "runs": g.runs,
                               "wall_time_s": g.wall_time_s, "starts": g.starts},
          "note": "fit: gains tuned to the GA's cost; not a reproduced claim"}, indent=1)
         + "\n").encode())
