@@ -9,8 +9,15 @@ Session with the compiled kernel, one on the Python engine (the sensitivities ru
 Python engine's building blocks), the gradient from the sensitivities (Session.gradient),
 and central differences of whole kernel runs (2 per parameter).
 
-Measured 2026-12-24 00:15 UTC on the shared 2-core machine (others' jobs running), best of 5:
-  see the printed table of the last run in the report of branch i27-gradients.
+Measured 2026-12-24 00:33 UTC on the shared 2-core machine (load average 11), best of 5:
+  dip_lqr_ic1 (6 gains, 1144 RHS): kernel run 0.58 ms, Python run 49.6 ms, gradient 137 ms
+      (235x the kernel run, 2.8x the Python run), central differences on the kernel 23.6 ms.
+  trlm_pid_step (9 gains, 3383 RHS): kernel 0.97 ms, Python 42.5 ms, gradient 388 ms (399x,
+      9.1x), differences 62.8 ms.
+  Both targets are missed: the sensitivities run on the Python engine's building blocks
+  (the linear pass in C, senslin.c; the nominal right-hand side, events and records in
+  Python), while a whole run is entirely in the compiled kernel. Meeting 3x needs the
+  augmented system inside kernel.c.
 """
 from __future__ import annotations
 
