@@ -232,7 +232,8 @@ class SensitivityRun:
     # ---------------------------------------------------------------- wiring -------
     def _open(self):
         if self.m is None:
-            self.m = Master(self.plan, progress=False, engine="python")
+            # the kernel's compiled right-hand side, where it applies, for the nominal part
+            self.m = Master(self.plan, progress=False, engine="c")
         m = self.m
         if not m.comps:
             m.open()
@@ -456,6 +457,7 @@ class SensitivityRun:
                 c.reset()
         m._init()
         self.active = [True] * P
+        self.crhs = None
         self.fd_me = {}
         self._gen = 0
         # the nominal value of each wrt (parameter values read after initialisation)
@@ -501,8 +503,16 @@ class SensitivityRun:
                               for v, w in zip(self.values, self.wrt)])
             atol = np.concatenate([atol_x] + [atol_x / s for s in scale]) if n else np.ones(1)
             method = "adams" if sc.solver.method == "cvode-adams" else "bdf"
-            solver = Cvode(max(N, 1), m.NZ, self._rhs, self._root, 0.0, y0, self.rtol, atol,
-                           method, sc.solver.max_step)
+            rhs, root, ud, self.crhs = self._rhs, self._root, None, None
+            if self.clin is not None and m.kernel is not None and not self.fd_params:
+                # CVODE calls the kernel's right-hand side and the C pass: no Python per call
+                rhs, root, ud = self.clin.rhs(m.kernel, self.dheld, self.dV, n)
+                self.crhs = self.clin.r
+                self.clin.active[:P] = self.active
+                m.kernel.K.cb_err = 0
+                m.kernel.K.seg_end = m.seg_end
+            solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
+                           method, sc.solver.max_step, user_data=ud)
             m._set_domains(0.0)
         self.solver = solver
         self.S = S
@@ -544,12 +554,19 @@ class SensitivityRun:
         except CVodeError as e:
             if m.callback_error is not None:
                 raise MasterError(f"at t = {t:.9g} s: {m.callback_error}") from None
+            if self.crhs is not None and m.kernel.K.cb_err:
+                raise MasterError(f"at t = {t:.9g} s: {m.kernel._fmu_error()}") from None
+            if self.crhs is not None and self.crhs.failed:
+                raise MasterError(f"at t = {t:.9g} s: fmi2GetDirectionalDerivative returned "
+                                  f"status {int(self.clin.s.status)} in the sensitivities")
             failure = f"solver stopped: {e}"
         if self.cosim is not None:
             self.cosim.close()
         times = m._rec_times[:nrec]
         signals = {lab: data[:, i] for i, lab in enumerate(labels)}
         sd = {lab: sens[:, i, :] for i, lab in enumerate(labels)}
+        if self.crhs is not None:
+            m.n_rhs += self.crhs.calls
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": m.n_rhs,
                  "events": len(m.events), "parameters": P, "states": n,
                  "diverged_at": diverged, "failure": failure,
@@ -718,6 +735,8 @@ class SensitivityRun:
                 m.seg_end = t_hard - tol_t
             else:
                 m.seg_end = math.inf
+            if self.crhs is not None:
+                m.kernel.K.seg_end = m.seg_end      # the left limit of signals at breakpoints
             flag, tr = solver.advance(tout)
             self._t = tr
             self._sync()
@@ -813,6 +832,8 @@ class SensitivityRun:
         for j, w in enumerate(self.wrt):
             if (w.comp, w.var.vr) in wrt_set:
                 self.active[j] = False      # set by the scenario: no longer the wrt's value
+                if self.clin is not None:
+                    self.clin.active[j] = 0
         self._reinit(t)
 
     def _event_changes_state(self, t, sets, x_minus):

@@ -64,3 +64,40 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
     }
     return 0;
 }
+
+/* The whole augmented right-hand side for CVODE: the kernel's nominal right-hand side
+ * (kernel.c's kernel_rhs: it reads the first n entries of y and writes the first n of ydot,
+ * the same operations as the Python engine), then lin_pass on the sensitivity columns. */
+typedef int (*RhsFn)(double, void *, void *, void *);
+typedef double *(*NvData)(void *);
+typedef int (*RootFn)(double, void *, double *, void *);
+typedef struct {
+    void *krhs, *kplan, *nvdata, *kroot;
+    Lin *lin;
+    double *dheld, *dV;
+    long n, calls, failed;
+} SensRhs;
+
+long sensrhs_size(void) { return (long)sizeof(SensRhs); }
+
+int sens_rhs(double t, void *y, void *ydot, void *user) {
+    SensRhs *r = (SensRhs *)user;
+    double *yd, *dd;
+    int s = ((RhsFn)r->krhs)(t, y, ydot, r->kplan);
+    if (s) return s;
+    yd = ((NvData)r->nvdata)(y);
+    dd = ((NvData)r->nvdata)(ydot);
+    r->calls++;
+    if (r->lin->P && lin_pass(r->lin, yd + r->n, r->dheld, r->dV, dd + r->n)) {
+        r->failed = 1;
+        return -1;
+    }
+    return 0;
+}
+
+/* The kernel's root function (event indicators with their domain offsets) under the same
+ * user data as sens_rhs (CVODE passes one pointer to both). */
+int sens_root(double t, void *y, double *gout, void *user) {
+    SensRhs *r = (SensRhs *)user;
+    return ((RootFn)r->kroot)(t, y, gout, r->kplan);
+}

@@ -35,6 +35,12 @@ class Lin(ctypes.Structure):
     _fields_ = FIELDS
 
 
+class SensRhs(ctypes.Structure):
+    _fields_ = [("krhs", c_void_p), ("kplan", c_void_p), ("nvdata", c_void_p),
+                ("kroot", c_void_p), ("lin", c_void_p), ("dheld", c_void_p), ("dV", c_void_p), ("n", c_long),
+                ("calls", c_long), ("failed", c_long)]
+
+
 def library():
     global _lib
     if _lib is not None:
@@ -71,6 +77,9 @@ def library():
     lib.senslin_size.restype = c_long
     if lib.senslin_size() != ctypes.sizeof(Lin):
         raise Unavailable("senslin.c's struct differs from its ctypes mirror")
+    lib.sensrhs_size.restype = c_long
+    if lib.sensrhs_size() != ctypes.sizeof(SensRhs):
+        raise Unavailable("senslin.c's SensRhs differs from its ctypes mirror")
     lib.lin_pass.argtypes = [POINTER(Lin), c_void_p, c_void_p, c_void_p, c_void_p]
     lib.lin_pass.restype = ctypes.c_int
     _lib = lib
@@ -160,3 +169,16 @@ class CLin:
             c = self.comps[int(np.frombuffer((ctypes.c_int64 * self.s.nops).from_address(
                 self.s.comp), dtype=np.int64)[op])].comp
             c.check(int(self.s.status), "fmi2GetDirectionalDerivative")
+
+    def rhs(self, kernel, dheld, dV, n):
+        """(address of sens_rhs, its user data): CVODE calls the kernel's right-hand side
+        and this pass without Python. dheld and dV must stay the arrays given."""
+        from fmpy.sundials.libraries import sundials_core
+        r = self.r = SensRhs()
+        r.krhs, r.kplan, r.kroot = kernel.rhs_fn, kernel.ptr, kernel.root_fn
+        r.nvdata = ctypes.cast(sundials_core.N_VGetArrayPointer, c_void_p).value
+        r.lin = ctypes.addressof(self.s)
+        r.dheld, r.dV, r.n = dheld.ctypes.data, dV.ctypes.data, n
+        self.rhs_keep = (dheld, dV)
+        return (ctypes.cast(self.lib.sens_rhs, c_void_p).value,
+                ctypes.cast(self.lib.sens_root, c_void_p).value, ctypes.addressof(r))
