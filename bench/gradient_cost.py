@@ -9,15 +9,17 @@ Session with the compiled kernel, one on the Python engine (the sensitivities ru
 Python engine's building blocks), the gradient from the sensitivities (Session.gradient),
 and central differences of whole kernel runs (2 per parameter).
 
-Measured 2026-12-24 00:33 UTC on the shared 2-core machine (load average 11), best of 5:
-  dip_lqr_ic1 (6 gains, 1144 RHS): kernel run 0.58 ms, Python run 49.6 ms, gradient 137 ms
-      (235x the kernel run, 2.8x the Python run), central differences on the kernel 23.6 ms.
-  trlm_pid_step (9 gains, 3383 RHS): kernel 0.97 ms, Python 42.5 ms, gradient 388 ms (399x,
-      9.1x), differences 62.8 ms.
-  Both targets are missed: the sensitivities run on the Python engine's building blocks
-  (the linear pass in C, senslin.c; the nominal right-hand side, events and records in
-  Python), while a whole run is entirely in the compiled kernel. Meeting 3x needs the
-  augmented system inside kernel.c.
+Measured 2026-12-24 00:36 UTC on the shared 2-core machine (load average ~10), best of 5:
+  dip_lqr_ic1 (6 gains, 1144 RHS): kernel run 0.63 ms, Python run 50.2 ms, gradient 69.8 ms
+      (111x the kernel run, 1.4x the Python run), central differences on the kernel 24.8 ms.
+  trlm_pid_step (9 gains, 3383 RHS): kernel 0.98 ms, Python 30.9 ms, gradient 164 ms (168x,
+      5.3x), differences 55.0 ms.
+  Both targets are missed. CVODE calls the kernel's compiled right-hand side and the C
+  linear pass (senslin.c), but every column costs one fmi2GetDirectionalDerivative per
+  action and each is a whole casadi forward sweep (trlm's mass-matrix solve included), and
+  records, events and the stepping loop are Python. Meeting 3x needs the augmented system
+  stepped inside kernel.c and a multi-direction derivative call in the FMU (casadi's
+  forward mode with all columns in one sweep), which FMI 2.0 does not have.
 """
 from __future__ import annotations
 
