@@ -38,6 +38,9 @@ def add_arguments(p) -> None:
     p.add_argument("--differences", action="store_true",
                    help="where an FMU gives no derivatives, take central differences of "
                    "whole runs (2 runs a parameter) instead of refusing")
+    p.add_argument("--sensitivities", action="store_true",
+                   help="also write every recorded signal's sensitivities as a CSV, "
+                   "<out>/<scenario>/sensitivities.csv (columns d(label)/d(parameter))")
     p.add_argument("--out", default="results", help="results directory")
     p.add_argument("--json", help="write the JSON here instead")
 
@@ -142,6 +145,15 @@ def main(args) -> int:
         print(f"{out}: cannot write ({e.strerror})", file=sys.stderr)
         return 1
     print(f"wrote {out}")
+    if args.sensitivities and G.result is not None:
+        from .master.gradient import write_sensitivities
+        sp = out.parent / "sensitivities.csv"
+        try:
+            write_sensitivities(sp, G.result)
+        except OSError as e:
+            print(f"{sp}: cannot write ({e.strerror})", file=sys.stderr)
+            return 1
+        print(f"wrote {sp}")
     return 0
 
 

@@ -27,6 +27,20 @@ def test_grad_prints_units_and_writes_json_that_matches_the_api(tmp_path, capsys
     assert not list(tmp_path.glob(".g.json.*"))           # no temporary left
 
 
+def test_grad_writes_the_recorded_sensitivities(tmp_path):
+    rc = grad_cli.cli(["dip_lqr_ic1", "--measure", "final:plant.x[1]", "--wrt", "plant.m3",
+                       "--out", str(tmp_path), "--sensitivities"])
+    assert rc == 0
+    lines = (tmp_path / "dip_lqr_ic1/sensitivities.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[:2] == ["time", "d(plant.x[1])/d(plant.m3)"]
+    assert lines[1].split(",")[1] == "m/kg"
+    last = [float(x) for x in lines[-1].split(",")]
+    doc = json.loads((tmp_path / "dip_lqr_ic1/gradient_final.json").read_text())
+    # the final value's gradient is the last sample of the recorded sensitivity
+    assert last[1] == doc["gradient"][0]["value"]
+
+
 @pytest.mark.parametrize("argv, says", [
     (["trlm_pid_step", "--measure", "settling_time:plant.x[1]", "--wrt", "ctrl.Kp[1]"],
      "not differentiable"),

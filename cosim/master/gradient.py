@@ -47,6 +47,7 @@ class Gradient:
     how: dict                   # wrt label -> "exact" | "initial condition" | "differences..."
     notes: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
+    result: object = None       # the SensitivityResult (every record's sensitivities), if any
 
     def as_dict(self):
         return {"measure": self.measure, "value": self.value, "unit": self.unit,
@@ -189,8 +190,28 @@ def gradients(run, specs: dict, overrides=None) -> dict:
         v, g, notes = value_and_gradient(spec, r)
         out[name] = Gradient(name, float(v), {w.label: float(x) for w, x in zip(r.wrt, g)},
                              measure_unit(spec, r.units), {w.label: w.unit for w in r.wrt},
-                             {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats)
+                             {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats, r)
     return out
+
+
+def write_sensitivities(path, r: SensitivityResult) -> None:
+    """The recorded sensitivities as a CSV beside a run's: `time` and one column
+    d(label)/d(wrt) per recorded Real label and parameter; a second header line gives each
+    column's unit. Written atomically; numbers as repr (they round-trip)."""
+    from pathlib import Path
+
+    from ..report.files import write_atomic
+    cols, units_ = ["time"], ["s"]
+    data = [r.time]
+    for lab, S in r.sens.items():
+        for j, w in enumerate(r.wrt):
+            cols.append(f"d({lab})/d({w.label})")
+            units_.append(_per(r.units.get(lab, "") or "1", w.unit))
+            data.append(S[:, j])
+    lines = [",".join(cols), "# units: " + ",".join(units_)]
+    for i in range(len(r.time)):
+        lines.append(",".join(repr(float(c[i])) for c in data))
+    write_atomic(Path(path), ("\n".join(lines) + "\n").encode())
 
 
 def nominal(plan, w) -> float:
