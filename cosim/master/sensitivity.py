@@ -513,6 +513,8 @@ class SensitivityRun:
                 m.kernel.K.seg_end = m.seg_end
             solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
                            method, sc.solver.max_step, user_data=ud)
+            if self.crhs is not None and P:
+                self.clin.use_jacobian(solver)
             m._set_domains(0.0)
         self.solver = solver
         self.S = S
@@ -775,7 +777,7 @@ class SensitivityRun:
         for c, st in saved:
             c.free_state(st)
 
-    def _reset_map(self, t, sets, x_minus, dirs):
+    def _reset_map(self, t, sets, x_minus, dirs, shift=None):
         """R(x- + eps d) - R(x- - eps d) / 2 eps for each direction (dx (n,), j or None),
         R the event iteration at t (with the scenario's sets), from the saved FMU states."""
         m, n = self.m, self.n
@@ -798,7 +800,7 @@ class SensitivityRun:
                 res = []
                 for sgn in (1, -1):
                     self._restore(saved, t)
-                    m.X[:n] = x_minus + sgn * eps * d
+                    m.X[:n] = x_minus + sgn * eps * d + (0.0 if shift is None else shift)
                     m._put_state(t)
                     extra = ()
                     if pj is not None:
@@ -899,7 +901,11 @@ class SensitivityRun:
             # FMU's event fires for each of them as it did for x-
             taus = [-zs[j] / zf if zf else 0.0 for j in range(P)]
             d = [self.S[j, :n] + f_minus * taus[j] for j in range(P)]
-            cols = self._reset_map(t, (), x_minus, [(d[j], j) for j in range(P)])
+            # both perturbed pre-states a little past the surface (along f-, as a moment
+            # later): the event fires for each whatever the rounding of z(x-); the shift is
+            # common to both, so it cancels in the central difference
+            shift = f_minus * (1e-9 / abs(zf)) if zf else None
+            cols = self._reset_map(t, (), x_minus, [(d[j], j) for j in range(P)], shift)
             m._event_iteration(t, ())
             f_plus = self._f(t)
             for j in range(P):

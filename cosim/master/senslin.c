@@ -3,6 +3,7 @@
  * the derivatives' directional derivatives. The same operations, in the same order, as
  * SensitivityRun._seed_pass/_lin_rhs in Python (which remain for loops and foreign
  * parameter columns). Plain data only: the Python side owns every array. */
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
@@ -72,10 +73,10 @@ typedef int (*RhsFn)(double, void *, void *, void *);
 typedef double *(*NvData)(void *);
 typedef int (*RootFn)(double, void *, double *, void *);
 typedef struct {
-    void *krhs, *kplan, *nvdata, *kroot;
+    void *krhs, *kplan, *nvdata, *kroot, *matdata;
     Lin *lin;
     double *dheld, *dV;
-    long n, calls, failed;
+    long n, calls, failed, jacs;
 } SensRhs;
 
 long sensrhs_size(void) { return (long)sizeof(SensRhs); }
@@ -100,4 +101,34 @@ int sens_rhs(double t, void *y, void *ydot, void *user) {
 int sens_root(double t, void *y, double *gout, void *user) {
     SensRhs *r = (SensRhs *)user;
     return ((RootFn)r->kroot)(t, y, gout, r->kplan);
+}
+
+/* The Newton matrix's Jacobian for CVODE: block diagonal, J_x in every block (the
+ * simultaneous corrector's usual approximation, as in CVODES: the coupling of the columns
+ * through d(J_x s)/dx is left out; it changes Newton's convergence, not the accuracy).
+ * J_x by forward differences of the kernel's nominal right-hand side: n calls, not the
+ * n (1 + P) of CVODE's own difference quotient over the whole augmented system. */
+typedef double *(*MatData)(void *);
+int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t2, void *t3) {
+    SensRhs *r = (SensRhs *)user;
+    NvData nv = (NvData)r->nvdata;
+    long n = r->n, P = r->lin->P, N = n * (1 + P), c, i, b;
+    double *yd = nv(y), *fd = nv(fy), *a = nv(t1), *f1 = nv(t2), *M = ((MatData)r->matdata)(J);
+    (void)t3;
+    memcpy(a, yd, sizeof(double) * (size_t)N);
+    memset(M, 0, sizeof(double) * (size_t)(N * N));
+    for (c = 0; c < n; c++) {
+        double h = 1.4901161193847656e-08 * fmax(fabs(yd[c]), 1.0);
+        int s;
+        a[c] = yd[c] + h;
+        s = ((RhsFn)r->krhs)(t, t1, t2, r->kplan);
+        a[c] = yd[c];
+        if (s) return s;
+        for (i = 0; i < n; i++) {
+            double d = (f1[i] - fd[i]) / h;
+            for (b = 0; b <= P; b++) M[(b * n + c) * N + b * n + i] = d;   /* column-major */
+        }
+    }
+    r->jacs++;
+    return 0;
 }

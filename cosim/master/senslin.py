@@ -37,8 +37,9 @@ class Lin(ctypes.Structure):
 
 class SensRhs(ctypes.Structure):
     _fields_ = [("krhs", c_void_p), ("kplan", c_void_p), ("nvdata", c_void_p),
-                ("kroot", c_void_p), ("lin", c_void_p), ("dheld", c_void_p), ("dV", c_void_p), ("n", c_long),
-                ("calls", c_long), ("failed", c_long)]
+                ("kroot", c_void_p), ("matdata", c_void_p), ("lin", c_void_p),
+                ("dheld", c_void_p), ("dV", c_void_p), ("n", c_long),
+                ("calls", c_long), ("failed", c_long), ("jacs", c_long)]
 
 
 def library():
@@ -177,8 +178,18 @@ class CLin:
         r = self.r = SensRhs()
         r.krhs, r.kplan, r.kroot = kernel.rhs_fn, kernel.ptr, kernel.root_fn
         r.nvdata = ctypes.cast(sundials_core.N_VGetArrayPointer, c_void_p).value
+        from fmpy.sundials.libraries import sundials_sunmatrixdense
+        r.matdata = ctypes.cast(sundials_sunmatrixdense.SUNDenseMatrix_Data, c_void_p).value
         r.lin = ctypes.addressof(self.s)
         r.dheld, r.dV, r.n = dheld.ctypes.data, dV.ctypes.data, n
         self.rhs_keep = (dheld, dV)
         return (ctypes.cast(self.lib.sens_rhs, c_void_p).value,
                 ctypes.cast(self.lib.sens_root, c_void_p).value, ctypes.addressof(r))
+
+    def use_jacobian(self, solver):
+        """The block-diagonal Newton Jacobian (sens_jac) on this solver."""
+        from fmpy.sundials.libraries import sundials_cvode
+        f = sundials_cvode["CVodeSetJacFn"]
+        f.argtypes, f.restype = [c_void_p, c_void_p], ctypes.c_int
+        if f(solver.mem, ctypes.cast(self.lib.sens_jac, c_void_p).value) < 0:
+            raise Unavailable("CVodeSetJacFn failed")
