@@ -45,6 +45,7 @@ import time as _time
 import zipfile
 from ctypes import c_double, c_uint
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -93,8 +94,22 @@ class SensitivityResult:
         return self.sens[label][:, j]
 
 
+_PD_CACHE: dict = {}
+
+
 def has_parameter_derivatives(path) -> bool:
     """Whether an FMU declares parameters as directional-derivative knowns (ours do)."""
+    try:
+        st = Path(path).stat()
+        key = (str(path), st.st_mtime_ns, st.st_size)
+    except OSError:
+        return False
+    if key not in _PD_CACHE:
+        _PD_CACHE[key] = _read_pd(path)
+    return _PD_CACHE[key]
+
+
+def _read_pd(path) -> bool:
     try:
         with zipfile.ZipFile(path) as z:
             text = z.read("modelDescription.xml").decode("utf-8", "replace")
@@ -677,11 +692,12 @@ class SensitivityRun:
         if self.clin is not None and not self.rec_me and P:
             dV = np.zeros((P, self.nslot))
             self.clin.run(np.ascontiguousarray(self.S[:, :n]), self.dheld, dV, None, self.active)
-            for j in range(P):
-                for i, slot, gain in self.rec_input:
-                    out[i, j] = gain * dV[j, slot]
-                for i, slot in self.rec_cs:
-                    out[i, j] = dV[j, slot]
+            if self.rec_input:
+                ii, ss, gg = (np.array(x) for x in zip(*self.rec_input))
+                out[ii, :] = (dV[:, ss] * gg).T
+            if self.rec_cs:
+                ii, ss = (np.array(x) for x in zip(*self.rec_cs))
+                out[ii, :] = dV[:, ss].T
             for i, j in self.rec_param:
                 out[i, j] = 1.0 if self.active[j] else 0.0
             return out
