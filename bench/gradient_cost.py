@@ -9,17 +9,19 @@ Session with the compiled kernel, one on the Python engine (the sensitivities ru
 Python engine's building blocks), the gradient from the sensitivities (Session.gradient),
 and central differences of whole kernel runs (2 per parameter).
 
-Measured 2026-12-24 00:36 UTC on the shared 2-core machine (load average ~10), best of 5:
-  dip_lqr_ic1 (6 gains, 1144 RHS): kernel run 0.63 ms, Python run 50.2 ms, gradient 69.8 ms
-      (111x the kernel run, 1.4x the Python run), central differences on the kernel 24.8 ms.
-  trlm_pid_step (9 gains, 3383 RHS): kernel 0.98 ms, Python 30.9 ms, gradient 164 ms (168x,
-      5.3x), differences 55.0 ms.
-  Both targets are missed. CVODE calls the kernel's compiled right-hand side and the C
-  linear pass (senslin.c), but every column costs one fmi2GetDirectionalDerivative per
-  action and each is a whole casadi forward sweep (trlm's mass-matrix solve included), and
-  records, events and the stepping loop are Python. Meeting 3x needs the augmented system
-  stepped inside kernel.c and a multi-direction derivative call in the FMU (casadi's
-  forward mode with all columns in one sweep), which FMI 2.0 does not have.
+Measured 2026-12-24 00:46 UTC on the shared 2-core machine (load average ~7), best of 5:
+  dip_lqr_ic1 (6 gains, 684 RHS): kernel run 0.59 ms, Python run 21.8 ms, gradient 29.8 ms
+      (50x the kernel run, 1.4x the Python run), central differences on the kernel 12.2 ms.
+  trlm_pid_step (9 gains, 1313 RHS): kernel 0.96 ms, Python 17.8 ms, gradient 76 ms (79x,
+      4.3x), differences 28 ms.
+  (Before the compiled pass, the kernel's right-hand side and the block-diagonal Newton
+  Jacobian: 209 ms and 1.8 s.) Both targets are missed. CVODE calls the kernel's compiled
+  right-hand side, the C linear pass (senslin.c) and a block-diagonal Jacobian, but each
+  column costs one fmi2GetDirectionalDerivative per action, each a whole casadi forward
+  sweep (trlm's mass-matrix solve included), and records, events and the stepping loop are
+  Python (600 record points). Meeting 3x needs the augmented system stepped inside
+  kernel.c and a multi-direction derivative call in the FMU (casadi's forward mode with all
+  columns in one sweep), which FMI 2.0 does not offer.
 """
 from __future__ import annotations
 
