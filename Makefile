@@ -13,7 +13,7 @@ unexport NAME FORCE STRICT BROWSER
 quoted = '$(subst ','\'',$(value $(1)))'
 name_arg = $(if $(value NAME),$(call quoted,NAME))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify
 
 venv: $(STAMP)
 
@@ -109,6 +109,18 @@ sweeps: $(STAMP)
 	@$(call SCENARIO_FMUS,dip_lqr_ic1 dip_anfis_ic1 dip_anfis_paper_ic1 dip_anfis_tuned_ic1)
 	$(PYTHON) -m cosim sweep dip_payload_range
 	$(PYTHON) -m cosim sweep dip_working_range
+
+# Seed 002's friction identification (eqs. 14-17) on SYNTHETIC data (the paper's values plus
+# seeded 0.2 deg noise; its measured curves are not digitised): results/identify/seed002_friction/
+IDENT := $(foreach e,body1 body2 body3 wheel,scenarios/identify/coaxial_friction_$(e).yaml)
+identify: $(STAMP)
+	$(PYTHON) -m cosim.fmi coaxial_friction
+	$(PYTHON) -m cosim.identify_cli $(IDENT) --synthesize results/identify/data/synthetic \
+	  --signals plant.theta1,plant.theta2,plant.theta3,plant.phi --noise "0.2 deg" --seed 0
+	$(PYTHON) -m cosim.identify_cli $(IDENT) --name seed002_friction --sigma "0.2 deg" \
+	  $(foreach e,body1 body2 body3 wheel,--data results/identify/data/synthetic_coaxial_friction_$(e).csv) \
+	  --fit plant.Cp1=0:0.45:0.0135 --fit plant.Cp2=0:0.04:0.0012 --fit plant.Cp3=0:0.04:0.0012 \
+	  --fit plant.Cc=0:4.3:0.129
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
