@@ -305,3 +305,16 @@ def test_seed000_F_against_the_anfis_scaling_gains():
     spec = tuned.problem().measures["F"]
     G = _check_against_differences(plan, spec, ["ctrl.Ke", "ctrl.Kec", "ctrl.Ku"])
     assert G.value == pytest.approx(4783.42041467, rel=1e-6)   # the design's F, untuned
+
+
+def test_an_fmi3_component_is_refused_in_one_line(tmp_path, fmu3):
+    """The sensitivities call FMI 2.0 functions: a 3.0 FMU anywhere in the plan is refused
+    before anything runs (its 2.0 twin works)."""
+    text = (ROOT / "scenarios/dip_lqr_ic1.yaml").read_text()
+    text = text.replace("ctrl: {fmu: dip_payload_lqr,", f"ctrl: {{fmu: {fmu3('dip_payload_lqr')},")
+    text = text.replace("plant:\n    fmu: dip_payload", f"plant:\n    fmu: {ROOT / 'fmus/dip_payload.fmu'}")
+    p = tmp_path / "dip_lqr_ic1.yaml"
+    p.write_text(text)
+    with pytest.raises(GradientError, match="FMI 3.0") as e:
+        SensitivityRun(load_plan(p), ["plant.m3"]).run()
+    assert "\n" not in str(e.value)

@@ -253,6 +253,9 @@ class SensitivityRun:
         if not m.comps:
             m.open()
         for c in m.comps.values():
+            if getattr(c, "version", "2.0") != "2.0":
+                raise GradientError(f"{c.name}: an FMI 3.0 component; the sensitivities run "
+                                    "over FMI 2.0 components (use its 2.0 twin)")
             if not c.provides_directional() and c.interface == "me":
                 raise NoDerivatives(
                     f"{c.name}: its FMU gives no fmi2GetDirectionalDerivative; take central "
