@@ -15,7 +15,7 @@ name_arg = $(if $(value NAME),$(call quoted,NAME))
 # PLATFORMS=linux64 (comma-separated; default all): the operating systems FMUs carry binaries for
 platform_arg = $(if $(value PLATFORMS),--platforms $(call quoted,PLATFORMS))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify
 
 venv: $(STAMP)
 
@@ -122,6 +122,18 @@ sweeps: $(STAMP)
 	cp results/sweeps/dip_payload_range/dip_payload_range.png docs/img/dip_payload_range.png
 	cp results/sweeps/dip_working_range/dip_working_range.png docs/img/dip_working_range.png
 
+# Seed 002's friction identification (eqs. 14-17) on SYNTHETIC data (the paper's values plus
+# seeded 0.2 deg noise; its measured curves are not digitised): results/identify/seed002_friction/
+IDENT := $(foreach e,body1 body2 body3 wheel,scenarios/identify/coaxial_friction_$(e).yaml)
+identify: $(STAMP)
+	$(PYTHON) -m cosim.fmi coaxial_friction
+	$(PYTHON) -m cosim.identify_cli $(IDENT) --synthesize results/identify/data/synthetic \
+	  --signals plant.theta1,plant.theta2,plant.theta3,plant.phi --noise "0.2 deg" --seed 0
+	$(PYTHON) -m cosim.identify_cli $(IDENT) --name seed002_friction --sigma "0.2 deg" \
+	  $(foreach e,body1 body2 body3 wheel,--data results/identify/data/synthetic_coaxial_friction_$(e).csv) \
+	  --fit plant.Cp1=0:0.45:0.0135 --fit plant.Cp2=0:0.04:0.0012 --fit plant.Cp3=0:0.04:0.0012 \
+	  --fit plant.Cc=0:4.3:0.129
+
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP) robots
@@ -133,6 +145,7 @@ bench: $(STAMP) robots
 	$(PYTHON) bench/sweep_workers.py
 	$(PYTHON) bench/urdf_dynamics.py
 	$(PYTHON) bench/urdf_scaling.py
+	$(PYTHON) bench/gradient_cost.py
 
 # Regression (issue 6): run every scenario (or NAME=...) and compare with
 # scenarios/reference/<name>.csv; `make bless` rewrites references and says what changed.

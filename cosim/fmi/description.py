@@ -45,6 +45,9 @@ class ScalarVariable:
     max: float | None = None       # the range the equations clamp to; outputs: the range
 
 
+PARAMETER_DERIVATIVES_TOOL = "cosim.sensitivity"
+
+
 def derivative_unit(unit: str) -> str:
     """Unit of d/dt of a quantity in `unit`: "rad" -> "rad/s", "rad/s" -> "rad/s2"."""
     return per_second(unit)
@@ -204,6 +207,11 @@ def model_description(system: System, guid: str, source_files: list[str]) -> str
     else:
         out.append(f'    <Tool name="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Tool>')
+    # fmi2GetDirectionalDerivative also takes parameters as knowns (exact parameter
+    # Jacobians for the master's sensitivities, cosim/master/sensitivity.py); a Tool element
+    # holds one child in the FMI 2.0 schema, hence a second Tool
+    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}"><ParameterDerivatives'
+               f'{_attr(knowns="parameters")}/></Tool>')
     prov = _provenance.of_system(system)
     if prov:                    # a tool entry of its own: FMI 2.0 allows one element in each
         out.append(f'    <Tool name="{_provenance.TOOL}">{_provenance.annotation(prov)}</Tool>')

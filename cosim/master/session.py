@@ -174,6 +174,55 @@ class Session:
         self.runs += 1
         return res
 
+    # -- gradients ---------------------------------------------------------------------
+    def gradient(self, measure, wrt, overrides=None, rtol=None, atol=None, name="measure",
+                 differences="auto"):
+        """d(measure)/d(wrt) of one run (cosim.master.gradient.Gradient: value, grad,
+        units, how each column was taken, notes). `measure`: a spec as cosim.batch.measures
+        ({metric, signals, window, scale, reference}); `wrt`: names ("ctrl.Kp[1]",
+        "plant.m3", a state's start "plant.theta") or one comma-separated string;
+        `overrides` as for run(). The sensitivity run has its own instances (Python
+        engine, kept for the next call); rtol/atol default to the scenario's solver.
+        `differences`: "auto" falls back to central differences of whole runs on this
+        session when an FMU gives no derivatives (the notes say so), "never" raises
+        GradientError then, "always" takes them anyway."""
+        got = self.gradients({name: measure}, wrt, overrides, rtol, atol, differences)
+        return got[name]
+
+    def gradients(self, measures: dict, wrt, overrides=None, rtol=None, atol=None,
+                  differences="auto") -> dict:
+        """{name: Gradient} of several measures ({name: spec}) from one sensitivity run
+        (or, falling back, the same whole-run differences); as gradient() otherwise."""
+        from .gradient import check_measure, gradients, whole_run_differences
+        from .sensitivity import NoDerivatives, SensitivityRun, resolve_wrt
+        specs = {n: check_measure(n, m) for n, m in measures.items()}
+        ws = resolve_wrt(self.plan, wrt)
+        ov = self._overrides(overrides)
+
+        def by_differences(why=""):
+            return {n: whole_run_differences(self, sp, ws, n, overrides, why=why)
+                    for n, sp in specs.items()}
+        if differences == "always":
+            return by_differences()
+        key = (tuple(w.label for w in ws), rtol, atol)
+        sr = getattr(self, "_sens", None)
+        if sr is None or sr[0] != key:
+            if sr is not None:
+                sr[1].close()
+            self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol))
+        try:
+            return gradients(sr[1], specs, ov)
+        except NoDerivatives as e:
+            sr[1].close()
+            self._sens = None
+            if differences == "never":
+                raise
+            return by_differences(str(e))
+        except BaseException:
+            sr[1].close()
+            self._sens = None
+            raise
+
     # -- a run step by step ----------------------------------------------------------
     def start(self, overrides=None, signals=None) -> float:
         """Begin a run and pause at t = 0, before the first instant (set inputs there).
@@ -400,6 +449,10 @@ class Session:
         closed: every other call refuses with a RuntimeError (make a new Session)."""
         self._close_steps()
         self._discard()
+        sr = getattr(self, "_sens", None)
+        if sr is not None:
+            self._sens = None
+            sr[1].close()
         self._closed = True
 
     def __enter__(self):

@@ -1,0 +1,116 @@
+"""Seed 001's PID gains: L-BFGS-B with exact gradients against the DE, same cost, same runs.
+
+A `fit:` result of ours (a design tuned to a cost), never a reproduced claim. Both optimisers
+tune the 9 gains (Kp, Ki, Kd per joint) of trlm_pid in the co-simulation of trlm_pid_step
+(trlm + trlm_pid, model exchange, CVODE rtol 1e-7) on the design's cost
+(controllers/trlm_pid.py): J = sum_i int_0^5 t |th_i - r_i| dt + 1e-4 int_0^5 |tau|^2 dt
+(trapezoid on the scenario's 10 ms record grid), within the design's box
+(Kp 1..400, Ki 0..1500, Kd 0.5..60):
+
+- DE: cosim.batch.optimise.de with the design's options (seed 0, popsize 5, maxiter 18,
+  Latin hypercube init, no polish): one whole run per candidate (kernel engine).
+- L-BFGS-B: cosim.batch.optimise.gradient_search, 4 starts of a seeded Latin hypercube of
+  the same box, each gradient one sensitivity run (9 columns).
+
+Seed 000 (`--seed000`): the tuned ANFIS's Ke, Kec, Ku by L-BFGS-B on the GA's own problem
+(controllers/dip_payload_anfis_tuned.problem(): F over the two nominal initial states,
+a run that does not balance costs 1e6), from the GA's box, against the GA's stored result
+(controllers/designs/dip_payload_anfis_tuned.yaml: its F and evaluations; each evaluation
+is two runs).
+
+Run: `python bench/gradient_tuning.py [--starts N] [--seed000]`; writes
+results/fits/seed001_gradient_tuning.json (seed000_...) with both optimisers' results and
+L-BFGS-B's history.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cosim.batch import cluster, optimise  # noqa: E402
+from cosim.report.files import write_atomic  # noqa: E402
+
+NAMES = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
+BOX = [(1.0, 400.0), (0.0, 1500.0), (0.5, 60.0)] * 3
+MEASURES = {
+    "itae": {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+             "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"], "window": [0, 5]},
+    "torque": {"metric": "ise", "signals": ["ctrl.u[1]", "ctrl.u[2]", "ctrl.u[3]"],
+               "window": [0, 5], "scale": 1.0e-4},
+}
+DE = {"popsize": 5, "maxiter": 18, "tol": 1e-8, "mutation": (0.5, 1.0),
+      "recombination": 0.7, "polish": False, "init": "latinhypercube"}
+
+
+def problem():
+    sc = ROOT / "scenarios/trlm_pid_step.yaml"
+    return optimise.Problem(scenarios=[(str(sc), sc.read_text())],
+                            parameters=[(n, lo, hi) for n, (lo, hi) in zip(NAMES, BOX)],
+                            measures=json.loads(json.dumps(MEASURES)),
+                            cost=["itae", "torque"], fail_cost=1e6)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--starts", type=int, default=4)
+    ap.add_argument("--maxiter", type=int, default=60)
+    ap.add_argument("--seed000", action="store_true")
+    a = ap.parse_args()
+    if a.seed000:
+        return seed000(a)
+    out = {}
+    t0 = time.perf_counter()
+    res, ev = optimise.de(problem(), cluster.Serial(), seed=0, progress=False, **DE)
+    out["de"] = {"cost": float(res.fun), "x": res.x.tolist(), "runs": ev.runs,
+                 "wall_time_s": time.perf_counter() - t0}
+    print(f"DE: cost {res.fun:.6g} with {ev.runs} runs in {out['de']['wall_time_s']:.1f} s",
+          flush=True)
+    hist = ROOT / "results/fits/seed001_lbfgsb_history.json"
+    g = optimise.gradient_search(problem(), starts=a.starts, method="L-BFGS-B", seed=0,
+                                 maxiter=a.maxiter, history_path=hist)
+    # the best point's cost on a whole (kernel) run, as the DE measured its candidates
+    check = optimise.Evaluator(problem(), cluster.Serial())
+    whole = float(check([g.x])[0])
+    out["lbfgsb"] = {"cost": g.fun, "cost_whole_run": whole, "x": g.x.tolist(),
+                     "runs": g.runs, "wall_time_s": g.wall_time_s, "starts": g.starts,
+                     "first_start_runs": g.starts[0]["nfev"], "first_start_cost": g.starts[0]["fun"]}
+    print(f"L-BFGS-B ({a.starts} starts): cost {g.fun:.6g} with {g.runs} sensitivity runs "
+          f"in {g.wall_time_s:.1f} s", flush=True)
+    out["note"] = ("fit: gains tuned to a cost on the paper's step; not a reproduced claim. "
+                   "Runs: DE whole runs (kernel); L-BFGS-B sensitivity runs (9 columns, "
+                   "Python engine)")
+    write_atomic(ROOT / "results/fits/seed001_gradient_tuning.json",
+                 (json.dumps(out, indent=1) + "\n").encode())
+
+
+def seed000(a):
+    import yaml
+    from controllers import dip_payload_anfis_tuned as tuned
+    d = yaml.safe_load((ROOT / "controllers/designs/dip_payload_anfis_tuned.yaml").read_text())
+    tu = d["tuning"]
+    ga = {"F": tu["F_tuned"], "evaluations": tu["evaluations"],
+          "runs": 2 * tu["evaluations"], "gains": [d["scaling"][k] for k in ("Ke", "Kec", "Ku")]}
+    print(f"GA (stored design): F {ga['F']:.6g} with {ga['runs']} runs", flush=True)
+    hist = ROOT / "results/fits/seed000_lbfgsb_history.json"
+    import os
+    os.chdir(ROOT)           # the problem's scenarios name fmus/ relative to the workspace
+    g = optimise.gradient_search(tuned.problem(), starts=a.starts, method="L-BFGS-B", seed=0,
+                                 maxiter=a.maxiter, history_path=hist)
+    whole = float(optimise.Evaluator(tuned.problem(), cluster.Serial())([g.x])[0])
+    print(f"L-BFGS-B ({a.starts} starts): F {g.fun:.6g} (whole run {whole:.6g}) at "
+          f"{g.x.tolist()} with {g.runs} runs in {g.wall_time_s:.1f} s", flush=True)
+    write_atomic(ROOT / "results/fits/seed000_gradient_tuning.json", (json.dumps(
+        {"ga": ga, "lbfgsb": {"F": g.fun, "F_whole_run": whole, "x": g.x.tolist(), "runs": g.runs,
+                              "wall_time_s": g.wall_time_s, "starts": g.starts},
+         "note": "fit: gains tuned to the GA's cost; not a reproduced claim"}, indent=1)
+        + "\n").encode())
+
+
+if __name__ == "__main__":
+    main()
