@@ -127,9 +127,9 @@ sweeps: $(STAMP)
 IDENT := $(foreach e,body1 body2 body3 wheel,scenarios/identify/coaxial_friction_$(e).yaml)
 identify: $(STAMP)
 	$(PYTHON) -m cosim.fmi coaxial_friction
-	$(PYTHON) -m cosim.identify_cli $(IDENT) --synthesize results/identify/data/synthetic \
+	$(PYTHON) -m cosim identify $(IDENT) --synthesize results/identify/data/synthetic \
 	  --signals plant.theta1,plant.theta2,plant.theta3,plant.phi --noise "0.2 deg" --seed 0
-	$(PYTHON) -m cosim.identify_cli $(IDENT) --name seed002_friction --sigma "0.2 deg" \
+	$(PYTHON) -m cosim identify $(IDENT) --name seed002_friction --sigma "0.2 deg" \
 	  $(foreach e,body1 body2 body3 wheel,--data results/identify/data/synthetic_coaxial_friction_$(e).csv) \
 	  --fit plant.Cp1=0:0.45:0.0135 --fit plant.Cp2=0:0.04:0.0012 --fit plant.Cp3=0:0.04:0.0012 \
 	  --fit plant.Cc=0:4.3:0.129

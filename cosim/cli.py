@@ -592,6 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
                              "example that runs (--from-urdf: your robot)"))
     animate.add_arguments(_verb(sub, "animate", animate.run, "open a run's 3-D animation "
                                 "(results/<name>/<name>.html, written from its CSV if missing)"))
+    from . import grad_cli, identify_cli
+    grad_cli.add_arguments(_verb(sub, "grad", grad_cli.main, "exact gradient of a scenario "
+                                 "measure with respect to parameters, gains, start values"))
+    identify_cli.add_arguments(_verb(sub, "identify", identify_cli.main, "fit parameters of "
+                                     "scenarios to measured CSV files (least squares, 95 % "
+                                     "intervals)"))
     p = _verb(sub, "plot", cmd_plot, "redraw results/<name>/<name>.png from the CSV")
     _scenario_args(p)
     _out_arg(p)

@@ -165,14 +165,11 @@ def _num(x):
 
 
 def cli(argv=None) -> int:
-    """`python -m cosim.grad_cli ...` until the verbs' CLI registers `grad`."""
-    import argparse
-    from .cli import _Parser
-    p = _Parser(prog="cosim grad", description=__doc__,
-                formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(p)
-    return main(p.parse_args(argv))
+    """`python -m cosim.grad_cli ...` is `cosim grad ...`."""
+    from .cli import main as cosim
+    return cosim(["grad", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    from cosim.cli import entry
+    entry(["grad", *sys.argv[1:]])

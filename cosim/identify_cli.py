@@ -152,14 +152,11 @@ def main(args) -> int:
 
 
 def cli(argv=None) -> int:
-    """`python -m cosim.identify_cli ...` until the verbs' CLI registers `identify`."""
-    import argparse
-    from .cli import _Parser
-    p = _Parser(prog="cosim identify", description=__doc__,
-                formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(p)
-    return main(p.parse_args(argv))
+    """`python -m cosim.identify_cli ...` is `cosim identify ...`."""
+    from .cli import main as cosim
+    return cosim(["identify", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    from cosim.cli import entry
+    entry(["identify", *sys.argv[1:]])

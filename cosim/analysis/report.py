@@ -76,13 +76,10 @@ def write_results(plan, res, out_root="results", key: str | None = None) -> Path
         write_csv(res, tmp / f"{name}.csv")
         write_json(plan, res, tmp / f"{name}.json")
         plot_result(plan, res, tmp / f"{name}.png")
-<<<<<<< HEAD
         from ..animation import write_for_run
         write_for_run(plan, res, tmp)       # <name>.html where the plant draws itself
-=======
         if key:
             (tmp / f"{name}.key").write_text(key + "\n")
->>>>>>> i28-harden
         interrupt.check()           # interrupted while writing: the old results stay
         publish(tmp, Path(out_root) / name, owned(name))
     except BaseException:

@@ -163,11 +163,7 @@ def staging(out_root, name: str) -> Path:
 
 def owned(name: str) -> set[str]:
     """The files of results/<name>/ a run writes (and so may replace or remove)."""
-<<<<<<< HEAD
-    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.html"}
-=======
-    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.key"}
->>>>>>> i28-harden
+    return {f"{name}.csv", f"{name}.json", f"{name}.png", f"{name}.html", f"{name}.key"}
 
 
 def _carry_over(target: Path, tmp: Path, mine: set[str]) -> None:
