@@ -596,7 +596,7 @@ def build_parser() -> argparse.ArgumentParser:
     grad_cli.add_arguments(_verb(sub, "grad", grad_cli.main, "exact gradient of a scenario "
                                  "measure with respect to parameters, gains, start values"))
     identify_cli.add_arguments(_verb(sub, "identify", identify_cli.main, "fit parameters of "
-                                     "scenarios to measured CSV files (least squares, 95 % "
+                                     "scenarios to measured CSV files (least squares, 95 %% "
                                      "intervals)"))
     p = _verb(sub, "plot", cmd_plot, "redraw results/<name>/<name>.png from the CSV")
     _scenario_args(p)
