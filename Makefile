@@ -166,6 +166,8 @@ export COSIM_ROBOT_DATA := $(ROBOT_CACHE)
 
 robots: $(STAMP)
 	@test -f $(ROBOT_CACHE)/.installed || { \
+	  echo "once: example-robot-data $(ROBOT_DATA_VERSION) (URDFs and meshes of real robots for the URDF"; \
+	  echo "  tests and bench, about 130 MB) into $(ROBOT_CACHE) (ROBOT_CACHE=... elsewhere)"; \
 	  $(PYTHON) -m pip install --quiet --no-deps --target $(ROBOT_CACHE) \
 	    example-robot-data==$(ROBOT_DATA_VERSION) && touch $(ROBOT_CACHE)/.installed; } || \
 	  echo "example-robot-data could not be installed into $(ROBOT_CACHE): the URDF tests against pinocchio will skip"

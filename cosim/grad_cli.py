@@ -106,7 +106,7 @@ def main(args) -> int:
     from .cli import _path
     from .master import MasterError, Session, load_plan
     from .master.sensitivity import GradientError, NoDerivatives
-    from .report.files import write_atomic
+    from .atomic import write_bytes as write_atomic
     from .scenario import ScenarioError
     try:
         label, spec = parse_measure(args)

@@ -82,7 +82,7 @@ def main(args) -> int:
     from .cli import _path
     from .master import MasterError, load_plan
     from .master.sensitivity import GradientError
-    from .report.files import write_atomic
+    from .atomic import write_bytes as write_atomic
     from .scenario import ScenarioError
     try:
         plans = [load_plan(_path(s)) for s in args.scenarios]

@@ -97,7 +97,7 @@ def test_a_run_writes_its_animation_beside_its_csv(run_dir):
         rows = list(csv.reader(f))
     t = np.array([float(r[0]) for r in rows[1:]])
     np.testing.assert_allclose(data["time"], t, atol=1e-9)      # every recorded sample
-    y = np.array([float(r[rows[0].index("plant.x[1][m]")]) for r in rows[1:]])
+    y = np.array([float(r[rows[0].index("plant.x[1] [m]")]) for r in rows[1:]])
     cart = np.array(data["poses"]["y"]).reshape(-1, 12)[:, 3]
     np.testing.assert_allclose(cart, y, atol=1e-6)               # the cart where the CSV says
     # self-contained: no script, style or image fetched from anywhere

@@ -35,6 +35,9 @@ def md_fmu(path, variables, structure=""):
 """
     with zipfile.ZipFile(path, "w") as z:
         z.writestr("modelDescription.xml", xml)
+        # a stub library: the tests stop at the plan, which refuses an FMU without a binary
+        # for this platform
+        z.writestr("binaries/x86_64-linux/m.so", b"")
     return path
 
 

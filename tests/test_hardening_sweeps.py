@@ -133,15 +133,18 @@ def _wait_for(p, text, timeout=60):
 
 
 def test_two_sweeps_of_one_folder_do_not_mix(tmp_path):
+    # 2000 points (seconds in all, serially): the first sweep is still writing when the
+    # second one starts, whatever the machine's speed (a point costs a few ms)
     scen = _slow_folder(tmp_path, stop=5.0)
     host = scen.parent
-    a = _popen(["sweep", str(scen), "--vary", "plant.y=0:1:40", "--serial", "-q"], host)
+    axes = ["--vary", "plant.y=0:1:40", "--vary", "ctrl.K[1,1]=1:2:50"]
+    a = _popen(["sweep", str(scen), *axes, "--serial", "-q"], host)
     _wait_for(a, "to run on")
-    b = _cosim(["sweep", str(scen), "--vary", "plant.y=0:1:40", "--serial", "-q"], host)
+    b = _cosim(["sweep", str(scen), *axes, "--serial", "-q"], host)
     assert "another sweep of 'sweep_lag_loop' is writing it" in _one_line(b)
-    a.communicate(timeout=120)
+    a.communicate(timeout=300)
     assert a.returncode == 0
-    assert len(_rows(host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")) == 40
+    assert len(_rows(host / "results" / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")) == 2000
 
 
 def test_lock_path_that_is_a_folder(tmp_path):
@@ -334,11 +337,32 @@ def _readme_cluster(tmp_path, port):
     for i in (1, 2):
         wd = where / f"w{i}"
         wd.mkdir()
+        # `dask worker` on a machine without cosim: this venv has it installed (editable, as
+        # `make venv` does), so the worker starts with that install's finder taken away
         workers.append(subprocess.Popen(
-            [dask, "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-dashboard",
-             "--local-directory", str(wd)], cwd=wd,
+            [sys.executable, "-c", WORKER_WITHOUT_COSIM, f"tcp://127.0.0.1:{port}",
+             "--nthreads", "1", "--no-dashboard", "--no-nanny",   # a nanny's child would
+             "--local-directory", str(wd)], cwd=wd,                # get the install back
             env=dict(env, COSIM_FMU_CACHE=str(wd / "fmus")), stdout=log, stderr=log))
     return sched, workers
+
+
+WORKER_WITHOUT_COSIM = """import sys
+sys.meta_path[:] = [f for f in sys.meta_path
+                    if not getattr(f, "__module__", type(f).__module__).startswith("__editable__")
+                    and not type(f).__module__.startswith("__editable__")]
+for k in [k for k in sys.modules if k == "cosim" or k.startswith("cosim.")]:
+    del sys.modules[k]
+try:
+    import cosim  # noqa: F401
+except ImportError:
+    pass
+else:
+    raise SystemExit("cosim is still importable")
+sys.argv[0] = "dask-worker"
+from distributed.cli.dask_worker import main
+main()
+"""
 
 
 def test_the_readme_cluster_loses_a_worker_then_its_scheduler_and_resumes(tmp_path):

@@ -35,6 +35,11 @@ def test_every_scenario_a_help_text_names_as_an_example_exists():
     model or a controller)."""
     known = {p.stem for p in (ROOT / "scenarios").rglob("*.yaml")} | \
         {p.stem for d in ("models", "controllers") for p in (ROOT / d).glob("*.py")}
+    # frame names (--frames tool0,wrist_3_link) are the UR5's links, as its URDF names them
+    from cosim.modeling.multibody.robot_data import urdf_path
+    ur5 = urdf_path("ur5")
+    if ur5 is not None:
+        known |= set(re.findall(r'<link name="([^"]+)"', Path(ur5).read_text()))
     texts = list(_helps().values())
     named = set()
     for t in texts:

@@ -166,7 +166,8 @@ def animate(name_or_results_dir, out_root=None) -> Path:
     if not scenario or not Path(scenario).is_file():
         raise AnimationError(f"{meta}: the scenario file {scenario!r} of this run is gone")
     plan = load_plan(Path(scenario))
-    labels = [h.rsplit("[", 1)[0] for h in header]      # "plant.x[1][m]" -> "plant.x[1]"
+    from ..analysis.results_dir import split_header
+    labels = [split_header(h)[0] for h in header]       # "plant.x[1] [m]" -> "plant.x[1]"
     signals = {lab: data[:, i] for i, lab in enumerate(labels)}
     anim = for_run(plan, data[:, 0], signals)
     if anim is None:

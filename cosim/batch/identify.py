@@ -93,7 +93,7 @@ def read_csv(path) -> dict:
 
 def write_csv(path, t, columns: dict, comment: str = "") -> None:
     """The CSV read_csv reads, written atomically (repr: round-trips)."""
-    from ..report.files import write_atomic
+    from ..atomic import write_bytes as write_atomic
     lines = [f"# {c}" for c in comment.splitlines()] if comment else []
     lines.append(",".join(["time"] + list(columns)))
     for i, ti in enumerate(t):
@@ -228,7 +228,7 @@ def figure(result: IdentResult, path, title="", layout=None, synthetic=True):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..report.files import write_atomic
+    from ..atomic import write_bytes as write_atomic
     panels = [(f["name"], lab, v) for f in result.fits for lab, v in f.items() if lab != "name"]
     rows, cols = layout or (len(panels), 1)
     fig, axs = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.0 * rows), squeeze=False)

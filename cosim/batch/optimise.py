@@ -275,7 +275,7 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
     if history_path is not None:
         import json
 
-        from ..report.files import write_atomic
+        from ..atomic import write_bytes as write_atomic
         write_atomic(Path(history_path), (json.dumps(
             {"method": method, "seed": seed, "parameters": names, "best": best,
              "runs": runs, "wall_time_s": res.wall_time_s, "starts": out,

@@ -11,11 +11,12 @@ instantiation).
 from __future__ import annotations
 
 import zipfile
+import zlib
 from pathlib import Path
 
 from . import binformat
 
-_ZIP_ERRORS = (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError)
+_ZIP_ERRORS = (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError, zlib.error)
 
 
 def whole_elf(data: bytes) -> bool:

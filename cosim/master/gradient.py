@@ -200,7 +200,7 @@ def write_sensitivities(path, r: SensitivityResult) -> None:
     column's unit. Written atomically; numbers as repr (they round-trip)."""
     from pathlib import Path
 
-    from ..report.files import write_atomic
+    from ..atomic import write_bytes as write_atomic
     cols, units_ = ["time"], ["s"]
     data = [r.time]
     for lab, S in r.sens.items():

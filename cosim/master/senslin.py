@@ -59,21 +59,16 @@ def library():
     if so.is_file() and not complete_elf(so):
         so.unlink()
     if not so.is_file():
-        fd, tmp = tempfile.mkstemp(prefix=".senslin_", suffix=".so", dir=d)
-        os.close(fd)
-        try:
+        from .. import atomic
+        with atomic.replacing(so) as tmp:
             try:
-                r = subprocess.run(["gcc", *CFLAGS, "-o", tmp, "-x", "c", "-"], input=src,
+                r = subprocess.run(["gcc", *CFLAGS, "-o", str(tmp), "-x", "c", "-"], input=src,
                                    capture_output=True, timeout=120)
             except (OSError, subprocess.TimeoutExpired) as e:
                 raise Unavailable(f"cannot compile senslin.c ({e})") from None
             if r.returncode != 0 or not complete_elf(Path(tmp)):
                 raise Unavailable("compiling senslin.c failed: "
                                   + r.stderr.decode(errors="replace")[:200])
-            os.replace(tmp, so)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
     lib = ctypes.CDLL(str(so))
     lib.senslin_size.restype = c_long
     if lib.senslin_size() != ctypes.sizeof(Lin):
