@@ -2,6 +2,8 @@
 gets the input clamped to them), velocity limits as the rate outputs' min/max, and joint
 limits as the range a start value must lie in (the FMU refuses one outside, naming the
 joint, the value and the limits), FMI 2.0 and 3.0, Model Exchange and Co-Simulation."""
+import math
+
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
@@ -65,3 +67,37 @@ def test_a_start_outside_the_joint_limits_is_refused(arm, fmi, kind, name):
     r = simulate_fmu(fmus[fmi], fmi_type=kind, stop_time=0.1, start_values={name: 1.4},
                      output=["elbow"])
     assert r["elbow"][0] == pytest.approx(1.4)
+
+
+def test_a_scenario_check_reads_the_velocity_limits_the_fmu_declares(arm, tmp_path):
+    """`metric: bound_excess` judges the recorded joint rates against the velocity limits the
+    URDF gave (the rate outputs' max): the arm falls from rest at zero effort, so its slide
+    and elbow rates pass 1 m/s and 3 rad/s; the excess equals the one found from the CSV and
+    the limits read back from the FMU's model description by fmpy."""
+    import csv
+    from cosim.runner import run
+    sys_, fmus = arm
+    md = {v.name: v for v in read_model_description(fmus[2]).modelVariables}
+    f = tmp_path / "fall.yaml"
+    f.write_text(f"""name: fall
+stop_time: 2
+step: 1.0e-3
+record_step: 1.0e-3
+components:
+  plant: {{fmu: {fmus[2]}, interface: model-exchange}}
+solver: {{method: cvode-bdf, rtol: 1.0e-8, atol: 1.0e-10}}
+record: ["plant.x[5]", "plant.x[6]", "plant.x[4]"]
+expect:
+  - {{metric: bound_excess, signals: ["plant.x[5]", "plant.x[6]"], below: 1.0e-9,
+     check: "the elbow and slide rates stay within the URDF's velocity limits"}}
+  - {{metric: bound_excess, signals: ["plant.x[4]"], below: 1.0e-9,
+     check: "the shoulder has no velocity limit: nothing to judge"}}
+""")
+    res = run(f)
+    y5, y6 = (np.asarray(res.signals[k]) for k in ("plant.x[5]", "plant.x[6]"))
+    want = max(max(np.max(np.abs(y5)) - float(md["x[5]"].max), 0.0),
+               max(np.max(np.abs(y6)) - float(md["x[6]"].max), 0.0))
+    rates, none = res.verdicts
+    assert want > 0.1                       # it does fall past its limits
+    assert rates["value"] == pytest.approx(want, rel=1e-12) and rates["holds"] is False
+    assert math.isnan(none["value"]) and none["holds"] is False     # said, never a silent 0

@@ -220,6 +220,8 @@ def _metric(plan, res, e, t, series, mask, band=None):
         return bool(ok and M.balanced(t, [y for _, y in series], lim, tol))
     if m == "event_count":
         return float(sum(y[-1] - (y[0] if e.window else 0) for _, y in series))
+    if m == "bound_excess":
+        return _bound_excess(plan, res, e, mask)
     if m in ("correlation", "ratio_max_abs"):     # signals [a, b]: one number from the pair
         if len(series) != 2:
             return math.nan
@@ -303,3 +305,23 @@ def summary_metrics(plan, res):
         out[lab] = {"unit": u, "max_abs": M.max_abs(res.time, y), "final": M.final_value(res.time, y),
                     "iae": M.iae(res.time, y), "ise": M.ise(res.time, y)}
     return out
+
+
+def _bound_excess(plan, res, e, mask) -> float:
+    """How far the recorded signals go beyond the min/max their FMU declares for them (a URDF
+    robot's joint rates: its velocity limits), in the signals' recorded unit; 0 when inside.
+    nan when none of them declares a bound (nothing to check: say so, never a silent 0)."""
+    worst, bounded = 0.0, False
+    for ref in e.signals:
+        for rec in plan.expect_signals[ref.text]:
+            var = getattr(rec, "var", None)
+            lo, hi = (getattr(var, "min", None), getattr(var, "max", None)) if var else (None, None)
+            if lo is None and hi is None:
+                continue
+            bounded = True
+            y = np.asarray(res.signals[rec.label])[mask]
+            if hi is not None:
+                worst = max(worst, float(np.max(y - float(hi), initial=0.0)))
+            if lo is not None:
+                worst = max(worst, float(np.max(float(lo) - y, initial=0.0)))
+    return worst if bounded else math.nan

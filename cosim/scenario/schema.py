@@ -26,7 +26,8 @@ CS_FEEDTHROUGH = ("declared", "assume_none")   # solver.cs_feedthrough (see Solv
 SOLVERS = ("cvode-bdf", "cvode-adams")   # CVODE from fmpy's SUNDIALS (BDF for stiff loops)
 METRICS = ("settling_time", "overshoot", "rise_time", "steady_state_error", "iae", "ise",
            "max_abs", "final_value", "value_at", "balanced", "event_count", "mean_abs",
-           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak", "sign_changes")
+           "reach_time", "correlation", "ratio_max_abs", "peak_to_peak", "sign_changes",
+           "bound_excess")
 TWO_SIGNAL_METRICS = ("correlation", "ratio_max_abs")   # signals: [a, b]
 COMPARISONS = ("below", "above", "equals", "between", "is", "about")
 # claim: a paper's statement, tested on a run its controller's design never saw;
