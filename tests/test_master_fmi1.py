@@ -199,7 +199,8 @@ def _foreign(name):
         if blob.returncode:
             return None
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(".part")
+        # both pytest workers collect this module at once: each writes its own temporary
+        tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
         tmp.write_bytes(blob.stdout)
         tmp.replace(out)
     return out
@@ -297,14 +298,22 @@ def _demo_dir():
     if not repo.exists():
         return None
     if not (out / "OSOM.fmu").is_file():
+        import shutil
         names = subprocess.run(["git", "-C", str(repo), "ls-tree", "--name-only", "HEAD",
                                 "dp-ship/"], capture_output=True, text=True).stdout.split()
-        out.mkdir(parents=True, exist_ok=True)
+        # both pytest workers collect this module at once: each fills its own folder, and
+        # the first whole one becomes the shared one
+        tmp = out.with_name(f".{out.name}.{os.getpid()}")
+        tmp.mkdir(parents=True, exist_ok=True)
         for n in names:
             blob = subprocess.run(["git", "-C", str(repo), "show", f"HEAD:{n}"],
                                   capture_output=True)
             if blob.returncode == 0:
-                (out / Path(n).name).write_bytes(blob.stdout)
+                (tmp / Path(n).name).write_bytes(blob.stdout)
+        try:
+            tmp.rename(out)
+        except OSError:             # the other worker was first
+            shutil.rmtree(tmp, ignore_errors=True)
     return out if (out / "OSOM.fmu").is_file() else None
 
 
