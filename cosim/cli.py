@@ -70,6 +70,34 @@ def cmd_run(args) -> int:
     return rc
 
 
+def _build_missing(path: Path) -> None:
+    """Build the workspace FMUs a scenario names that do not exist yet (`cosim init DIR &&
+    cosim design --all && cosim run NAME` needs no `cosim fmu`); an FMU that exists is used as
+    it is (`cosim fmu` or `make scenario` rebuild stale ones). A scenario file that does not
+    load is left for the plan to report."""
+    from .fmi.build import build_fmu
+    from .scenario import ScenarioError, load
+    from .workspace import SkipBuild, current
+    ws = current()
+    if not ws.found:
+        return
+    try:
+        sc = load(path)
+    except ScenarioError:
+        return
+    for c in sc.components.values():
+        p = Path(c.fmu)
+        if p.exists() or p.suffix != ".fmu" or p.parent.resolve() != ws.fmus.resolve() \
+                or p.stem not in ws.registry():
+            continue
+        print(f"{ws.rel(p)} missing: building it from {ws.rel(ws.registry()[p.stem])}",
+              file=sys.stderr)
+        try:
+            build_fmu(ws.load_system(p.stem), ws.fmus)
+        except SkipBuild as e:          # no design yet: the plan says the FMU is missing
+            print(e, file=sys.stderr)
+
+
 def _run(args) -> int:
     from .analysis import outcome
     from .analysis.report import summary, warning_note, write_failure, write_results
@@ -87,6 +115,7 @@ def _run(args) -> int:
     verdicts = []
     for arg in args.scenarios:
         try:
+            _build_missing(_path(arg))
             plan = load_plan(_path(arg))
         except ScenarioError as e:
             print(e, file=sys.stderr)
@@ -620,7 +649,7 @@ Every verb works on the workspace it finds from the current folder upward (a fol
 cosim.toml; --workspace DIR or $COSIM_WORKSPACE choose another). `cosim init DIR` makes one.
 
     cosim init my_robot && cd my_robot
-    cosim design --all && cosim fmu && cosim run cartpole_lqr
+    cosim design --all && cosim run cartpole_lqr
 
 Exit codes: 0 done (every expectation holds, or disagrees as documented); 1 a run failed or
 an expectation failed; 2 bad input (file:line: message); 130 interrupted (143 by SIGTERM).

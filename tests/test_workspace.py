@@ -74,10 +74,11 @@ def test_cartpole_workspace_runs_out_of_the_box(outside):
     _ok(_cosim("init", ws, cwd=outside))
     assert (ws / "cosim.toml").is_file() and (ws / "controllers" / "designs").is_dir()
     _ok(_cosim("design", "--all", cwd=ws))
-    # found from a subfolder, as git finds a repository
-    _ok(_cosim("fmu", cwd=ws / "scenarios"))
+    # found from a subfolder, as git finds a repository; the run builds the FMUs it misses
     p = _ok(_cosim("run", "cartpole_lqr", cwd=ws / "scenarios"))
     assert "PASS: 3 hold" in p.stdout
+    assert "fmus/cartpole.fmu missing: building it from models/cartpole.py" in p.stderr
+    _ok(_cosim("fmu", cwd=ws / "scenarios"))        # up to date: nothing rebuilt
     assert (ws / "results" / "cartpole_lqr" / "cartpole_lqr.csv").is_file()
     assert (ws / "fmus" / "cartpole.fmu").is_file()
     # the workspace's own tests pass (the pole's unstable eigenvalue against the textbook)

@@ -7,7 +7,7 @@ URDF (the file is copied into models/urdf/), a joint-space PD with gravity compe
 scenario that moves it to and holds a pose.
 
     cosim init my_robot && cd my_robot
-    cosim design --all && cosim fmu && cosim run cartpole_lqr
+    cosim design --all && cosim run cartpole_lqr
 
 An existing folder that is not empty is refused and left as it was.
 """
@@ -74,7 +74,7 @@ def run(args) -> int:
         return 1
     example = [f for f in files if f.startswith("scenarios/") and f.endswith(".yaml")]
     print(f"cosim init: workspace {name!r} in {target}")
-    print(f"  then: cd {target} && cosim design --all && cosim fmu && cosim run "
+    print(f"  then: cd {target} && cosim design --all && cosim run "
           f"{Path(example[0]).stem}")
     return 0
 
