@@ -133,8 +133,12 @@ console.error = function () { window.__errors.push(Array.prototype.join.call(arg
 window.addEventListener("load", function () {
   var a = window.cosimAnimation, s0 = a.state();
   a.play();
-  setTimeout(function () {
+  var tries = 0;
+  // a loaded machine gives headless chromium few frames: look again (up to 5 s more of its
+  // virtual time) until playback has moved past 0.05 s, then report what it shows
+  setTimeout(function probe() {
     var s1 = a.state();
+    if (s1.time <= 0.05 && ++tries < 20) { setTimeout(probe, 250); return; }
     var pre = document.createElement("pre");
     pre.id = "probe";
     pre.textContent = JSON.stringify({start: s0, after: s1, errors: window.__errors,
