@@ -221,3 +221,28 @@ record: [b.u]
     path, _ = export_ssp(sc, tmp_path / "out")
     back = run_scenario(path, progress=False, analyse=False)
     assert np.all(back.signals["b.u"] == 1.3 * 0.75 + 50)     # (at the archive's step)
+
+
+def test_the_ssp_cache_keeps_the_recently_used_archives_only(tmp_path, monkeypatch):
+    """Beyond CACHE_ENTRIES unpacked archives (or CACHE_BYTES) the least recently used go,
+    never the one just used nor one used within the grace period."""
+    import os
+    from cosim.ssp import importer
+    cache = tmp_path / "ssp"
+    monkeypatch.setattr(importer, "CACHE_ENTRIES", 3)
+    now = 1.0e9
+    for i in range(6):              # entry i last used i hours ago (0 is the newest)
+        d = cache / f"e{i}"
+        d.mkdir(parents=True)
+        (d / "a.fmu").write_bytes(b"x" * 1000)
+        (d / ".complete").write_text("")
+        os.utime(d / ".complete", (now - 3600 * i, now - 3600 * i))
+    (cache / ".unpack-half").mkdir()                   # another process unpacking: not an entry
+    gone = importer.evict(cache, keep=cache / "e5", now=now)
+    assert [d.name for d in gone] == ["e4", "e3"]      # oldest first; e5 is kept (just used)
+    assert sorted(p.name for p in cache.iterdir()) == [".unpack-half", "e0", "e1", "e2", "e5"]
+    monkeypatch.setattr(importer, "CACHE_BYTES", 1500)  # 1000 bytes each: one fits
+    os.utime(cache / "e2" / ".complete", (now - 60, now - 60))    # used a minute ago
+    gone = importer.evict(cache, now=now)
+    assert [d.name for d in gone] == ["e5", "e1"]      # e2 is over the cap but within the
+    assert sorted(p.name for p in cache.iterdir()) == [".unpack-half", "e0", "e2"]  # grace

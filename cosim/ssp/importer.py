@@ -123,6 +123,7 @@ def _unpack(path: Path, file: str, names) -> Path:
     h.update("\0".join(sorted(set(names))).encode())
     root = _cache_root() / h.hexdigest()[:16]
     if (root / ".complete").is_file():
+        os.utime(root / ".complete")        # used now: the last to be evicted
         return root
     root.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root.parent, prefix=".unpack-"))
@@ -140,7 +141,42 @@ def _unpack(path: Path, file: str, names) -> Path:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    evict(root.parent, keep=root)
     return root
+
+
+# The SSP cache holds the unpacked archives of the last runs, not every archive ever run:
+# beyond CACHE_ENTRIES archives or CACHE_BYTES in all, the least recently used go, except
+# those used within CACHE_GRACE_S (another process may be loading them now).
+CACHE_ENTRIES = 16
+CACHE_BYTES = 2 << 30
+CACHE_GRACE_S = 600.0
+
+
+def _size(folder: Path) -> int:
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+
+
+def evict(cache: Path, keep: Path | None = None, now: float | None = None) -> list[Path]:
+    """Remove the least recently used unpacked archives of `cache` beyond the caps (never
+    `keep`, nor one used within the grace period); the folders removed, oldest first."""
+    import time
+    now = time.time() if now is None else now
+    entries = []
+    for d in cache.iterdir() if cache.is_dir() else []:
+        done = d / ".complete"
+        if d.is_dir() and done.is_file():
+            entries.append((done.stat().st_mtime, d, _size(d)))
+    entries.sort(key=lambda e: e[0], reverse=True)      # most recently used first
+    removed, count, total = [], 0, 0
+    for used, d, size in entries:
+        count, total = count + 1, total + size
+        over = count > CACHE_ENTRIES or total > CACHE_BYTES
+        if over and d != keep and now - used > CACHE_GRACE_S:
+            shutil.rmtree(d, ignore_errors=True)
+            removed.append(d)
+            count, total = count - 1, total - size
+    return removed[::-1]
 
 
 def _referenced(root) -> list[str]:
