@@ -58,6 +58,24 @@ def _fmucontainer(folder: Path, description: str) -> subprocess.CompletedProcess
                           timeout=300)
 
 
+def _simulate_apart(fmu: Path, tmp_path: Path):
+    """fmpy's simulate_fmu of the container in a process of its own: fmucontainer's
+    multi-threaded container crashed once in fmi2Instantiate in one of five CI runs (a
+    segmentation fault that took the pytest worker down with it). A crash is run once more;
+    a second crash, or any other failure, fails the test with what it printed."""
+    out = tmp_path / "container_result.npy"
+    code = (f"import numpy as np; from fmpy import simulate_fmu; "
+            f"r = simulate_fmu({str(fmu)!r}, stop_time={STOP!r}, step_size={STEP!r}, "
+            f"output_interval={STEP!r}, output={SIGNALS!r}); np.save({str(out)!r}, r)")
+    for attempt in (1, 2):
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           timeout=300)
+        if p.returncode == 0:
+            return np.load(out)
+        assert p.returncode < 0 and attempt == 1, (p.returncode, p.stderr[-2000:])
+    raise AssertionError("unreachable")
+
+
 def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported, tmp_path):
     ssp, ours = exported
     scen = ssp.parent.parent / "dip_lqr_ic1_cs.yaml"
@@ -75,8 +93,7 @@ def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported,
     done = _fmucontainer(folder, "dip_lqr_ic1_cs.json")
     assert done.returncode == 0, done.stdout + done.stderr
     fmu = folder / "dip_lqr_ic1_cs_container.fmu"
-    res = simulate_fmu(str(fmu), stop_time=STOP, step_size=STEP, output_interval=STEP,
-                       output=SIGNALS)
+    res = _simulate_apart(fmu, tmp_path)
     assert (res["plant.x[1]"][0], res["plant.x[2]"][0], res["plant.x[3]"][0]) == (0.1, 0.1, -0.1)
     assert abs(res["plant.x[2]"][-1]) < 0.05          # balancing: theta from 0.1 to 0.026
     assert len(res) == len(ours.signals["plant.x[1]"])
