@@ -57,17 +57,8 @@ def _path(arg: str) -> Path:
 def cmd_run(args) -> int:
     """The runs; refused for bad scenario files only (exit 2), they leave no --out folder
     behind that they created."""
-    from .analysis.results_dir import ResultsError, first_missing, remove_scaffolding
-    from .scenario import ScenarioError
-    made = first_missing(args.out)
-    try:
-        rc = _run(args)
-    except (ScenarioError, ResultsError):       # exit 2 from main(): bad input too
-        remove_scaffolding(made)
-        raise
-    if rc == 2:
-        remove_scaffolding(made)
-    return rc
+    from .analysis.results_dir import refusal_leaves_nothing
+    return refusal_leaves_nothing(args.out, lambda: _run(args))
 
 
 def _build_missing(path: Path) -> None:

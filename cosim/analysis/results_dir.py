@@ -332,3 +332,19 @@ def split_header(field: str) -> tuple[str, str]:
         return field[:j], field[j + 2:-1]
     j = field.rindex("[")
     return field[:j], field[j + 1:-1]
+
+
+def refusal_leaves_nothing(out, work) -> int:
+    """work() -> an exit code. A refusal (exit 2, or a ScenarioError/ResultsError raised for
+    bad input) removes the folders of `out` that work() created: a command refused for a bad
+    argument leaves no --out folder behind."""
+    from ..scenario import ScenarioError
+    made = first_missing(out)
+    try:
+        rc = work()
+    except (ScenarioError, ResultsError):       # exit 2 from cosim.cli.main: bad input too
+        remove_scaffolding(made)
+        raise
+    if rc == 2:
+        remove_scaffolding(made)
+    return rc

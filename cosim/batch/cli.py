@@ -63,17 +63,8 @@ def check_args(args) -> str | None:
 def cmd_sweep(args) -> int:
     """The sweep; refused for a bad argument or file (exit 2), it leaves no --out folder
     behind that it created."""
-    from ..analysis.results_dir import ResultsError, first_missing, remove_scaffolding
-    from ..scenario import ScenarioError
-    made = first_missing(args.out)
-    try:
-        rc = _sweep(args)
-    except (ScenarioError, ResultsError):       # exit 2 from main(): bad input too
-        remove_scaffolding(made)
-        raise
-    if rc == 2:
-        remove_scaffolding(made)
-    return rc
+    from ..analysis.results_dir import refusal_leaves_nothing
+    return refusal_leaves_nothing(args.out, lambda: _sweep(args))
 
 
 def _sweep(args) -> int:
