@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fmpy import simulate_fmu
+
 
 from cosim.runner import run_scenario
 from cosim.ssp import export_ssp
@@ -58,15 +58,16 @@ def _fmucontainer(folder: Path, description: str) -> subprocess.CompletedProcess
                           timeout=300)
 
 
-def _simulate_apart(fmu: Path, tmp_path: Path):
+def _simulate_apart(fmu: Path, tmp_path: Path, stop=None, output=None):
     """fmpy's simulate_fmu of the container in a process of its own: fmucontainer's
-    multi-threaded container crashed once in fmi2Instantiate in one of five CI runs (a
-    segmentation fault that took the pytest worker down with it). A crash is run once more;
+    multi-threaded container crashed in fmi2Instantiate in two of seven CI runs (a
+    segmentation fault that took the pytest worker, and the suite, down with it). A crash is run once more;
     a second crash, or any other failure, fails the test with what it printed."""
     out = tmp_path / "container_result.npy"
+    stop, output = STOP if stop is None else stop, SIGNALS if output is None else output
     code = (f"import numpy as np; from fmpy import simulate_fmu; "
-            f"r = simulate_fmu({str(fmu)!r}, stop_time={STOP!r}, step_size={STEP!r}, "
-            f"output_interval={STEP!r}, output={SIGNALS!r}); np.save({str(out)!r}, r)")
+            f"r = simulate_fmu({str(fmu)!r}, stop_time={stop!r}, step_size={STEP!r}, "
+            f"output_interval={STEP!r}, output={output!r}); np.save({str(out)!r}, r)")
     for attempt in (1, 2):
         p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            timeout=300)
@@ -116,6 +117,5 @@ def test_fmucontainer_ssp_reader_drops_the_bindings(exported, tmp_path):
     text = zipfile.ZipFile(fmu).read("resources/container.txt").decode()
     block = text.split("# Start values of dip_payload.fmu - real64")[1].splitlines()
     assert block[1] == "0 0"                          # no start value for the plant
-    res = simulate_fmu(str(fmu), stop_time=0.2, step_size=STEP, output_interval=STEP,
-                       output=["dip_payload.x[2]"])
+    res = _simulate_apart(fmu, tmp_path, stop=0.2, output=["dip_payload.x[2]"])
     assert np.all(res["dip_payload.x[2]"] == 0.0)
