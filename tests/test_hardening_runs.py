@@ -2,6 +2,7 @@
 (issue 13): results/<name>/ is always either the previous complete folder or the new one."""
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import random
@@ -9,6 +10,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 
 import numpy as np
@@ -101,12 +103,26 @@ def test_sigterm_stops_a_run_and_removes_extracted_fmus(tmp_path):
 
 def test_two_concurrent_runs_of_one_name(tmp_path):
     out = tmp_path / "results"
-    scen = _loop(tmp_path, stop=10.0, step=1e-3)      # about 2 s: the runs overlap
-    a = _cli(["run", "-q", str(scen), "--out", str(out)])
-    b = _cli(["run", "-q", str(scen), "--out", str(out)])
+    out.mkdir()
+    scen = _loop(tmp_path, stop=10.0, step=1e-3)
+    # this test holds the lock as a first run would, so the overlap is certain rather than
+    # left to how fast two processes start (on a busy machine they once did not overlap)
+    fd = os.open(out / ".loop.lock", os.O_CREAT | os.O_RDWR, 0o644)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        b = _cli(["run", "-q", str(scen), "--out", str(out)])
+        first = []
+        reader = threading.Thread(target=lambda: first.append(b.stderr.readline()), daemon=True)
+        reader.start()
+        reader.join(timeout=60)
+        assert first and "waiting: another run of 'loop'" in first[0], first
+        assert b.poll() is None                     # still waiting, nothing written
+        assert not (out / "loop").exists()
+        a = _cli(["run", "-q", str(scen), "--out", str(out)])   # a third run queues too
+    finally:
+        os.close(fd)
     (_, ea), (_, eb) = a.communicate(timeout=120), b.communicate(timeout=120)
     assert a.returncode == b.returncode == 0, (ea, eb)
-    assert "waiting: another run" in ea + eb        # the lock made one wait
     csv = (out / "loop" / "loop.csv").read_bytes()
     assert b"\0" not in csv
     _consistent(out / "loop", "loop")
