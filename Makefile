@@ -108,6 +108,8 @@ scenarios: $(STAMP)
 report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim sweep dip_phi0_range -q
+	@# seed 002's Figs. 4-7 are drawn from the identification's fit (5 s; once)
+	@test -f results/identify/seed002_friction/fit_coaxial_friction_wheel.csv || $(MAKE) --no-print-directory identify
 	$(PYTHON) -m cosim report
 
 # Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster

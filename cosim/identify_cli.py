@@ -6,8 +6,9 @@ One CSV per scenario, in the same order (a `time` column in s, one column per re
 in that label's unit). `--fit NAME=LO:HI[:START]` per parameter (the FMU's unit; START
 defaults to the middle of the box). `--sigma 0.2 deg` weights every residual by the stated
 noise std (a number in the measured label's unit, or with a unit). Writes
-<out>/identify/<name>/fit.json and fit.png (measured against fitted, one panel per
-experiment and signal), both atomically.
+<out>/identify/<name>/fit.json, fit.png (measured against fitted, one panel per
+experiment and signal) and fit_<scenario>.csv (the measured and fitted curves the report
+draws as the paper lays them out), each atomically.
 
 `--synthesize CSV --noise 0.2 deg --seed 0` instead runs each scenario once and writes its
 recorded signals plus seeded Gaussian noise as a CSV marked synthetic (one per scenario:
@@ -78,7 +79,7 @@ def _fit_arg(text):
 
 def main(args) -> int:
     from .batch.identify import (Experiment, IdentifyError, figure, identify, read_csv,
-                                 synthesize, write_csv)
+                                 synthesize, write_csv, write_fit_curves)
     from .cli import _path
     from .master import MasterError, load_plan
     from .master.sensitivity import GradientError
@@ -137,6 +138,7 @@ def main(args) -> int:
     try:
         write_atomic(folder / "fit.json", (json.dumps(doc, indent=1) + "\n").encode())
         n = sum(len(f) - 1 for f in r.fits)
+        write_fit_curves(r, folder, synthetic)
         figure(r, folder / "fit.png", title=name + (" (synthetic data)" if synthetic else ""),
                layout=(2, 2) if n == 4 else None, synthetic=synthetic)
     except OSError as e:

@@ -91,3 +91,79 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, extra, says):
     rc = identify_cli.cli([sc, "--data", str(csvf), "--out", str(tmp_path)] + extra)
     err = capsys.readouterr().err.strip()
     assert rc == 2 and says in err and "\n" not in err
+
+
+def _fit_folder(tmp_path):
+    """A small fit (body 3 and the wheel) written by the CLI, as `make identify` writes one."""
+    sc = [str(ROOT / f"scenarios/identify/coaxial_friction_{n}.yaml") for n, _ in EXPS[2:]]
+    prefix = tmp_path / "syn"
+    assert identify_cli.cli(sc + ["--synthesize", str(prefix), "--signals",
+                                  "plant.theta3,plant.phi", "--noise", "0.2 deg"]) == 0
+    data = [str(tmp_path / f"syn_coaxial_friction_{n}.csv") for n, _ in EXPS[2:]]
+    assert identify_cli.cli(sc + sum([["--data", d] for d in data], []) +
+                            ["--fit", "plant.Cp3=0:0.04:0.0012", "--fit", "plant.Cc=0:4.3:0.129",
+                             "--sigma", "0.2 deg", "--name", "fr", "--out", str(tmp_path),
+                             "-q"]) == 0
+    return sc, data, tmp_path / "identify" / "fr"
+
+
+def test_fit_curves_are_the_model_at_the_identified_values(tmp_path):
+    """fit_<experiment>.csv (what the report draws): its measured column is the data file,
+    its fitted column an independent run of the scenario at the identified values."""
+    from cosim.batch.identify import read_csv, read_fit_curves
+    from cosim.master import Session, load_plan
+    sc, data, folder = _fit_folder(tmp_path)
+    doc = json.loads((folder / "fit.json").read_text())
+    x = {p["name"]: p["value"] for p in doc["parameters"]}
+    t, ym, yf, unit = read_fit_curves(folder, "coaxial_friction_wheel", "plant.phi")
+    assert unit == "rad"
+    tm, meas = read_csv(data[1])["plant.phi"]
+    assert np.array_equal(t, tm) and np.array_equal(ym, meas)
+    with Session(load_plan(Path(sc[1]))) as s:
+        r = s.run(x)
+    assert np.allclose(yf, np.interp(t, r.time, r.signals["plant.phi"]), rtol=0, atol=1e-9)
+    with pytest.raises(Exception, match="no measured and fitted columns of 'plant.theta9'"):
+        read_fit_curves(folder, "coaxial_friction_wheel", "plant.theta9")
+
+
+def test_report_draws_an_identification_as_the_papers_figure(tmp_path):
+    """An `identification:` figure (scenarios/figures/seed002.yaml has Figs. 4-7): drawn from
+    the fit, its caption giving the identified value, its interval and the paper's value, and
+    whether the interval holds it, as fit.json says."""
+    from cosim.report import figspec, identfigs
+    _, _, folder = _fit_folder(tmp_path)
+    spec = figspec.parse(
+        "paper: 'seed 002'\nfigures:\n"
+        "  - name: f7\n    title: 'Fig. 7: wheel'\n"
+        "    identification: {fit: fr, experiment: coaxial_friction_wheel, signal: plant.phi,"
+        " unit: deg}\n    paper_values: {plant.Cc: 0.430}\n", "figs.yaml")
+    fig = spec.figures[0]
+    cap = identfigs.draw(fig, tmp_path, tmp_path / "f7.png")
+    assert (tmp_path / "f7.png").read_bytes()[:4] == b"\x89PNG"
+    p = {q["name"]: q for q in json.loads((folder / "fit.json").read_text())["parameters"]}
+    cc = p["plant.Cc"]
+    inside = cc["ci95"][0] <= 0.430 <= cc["ci95"][1]
+    assert f"Cc = {cc['value']:.5g}" in cap and "SYNTHETIC" in cap and "Cp3" not in cap
+    assert ("(inside the interval" if inside else "(OUTSIDE the interval") in cap
+    # no fit yet: said, not drawn
+    gone = figspec.parse("paper: x\nfigures:\n  - name: g\n    identification: {fit: none, "
+                         "experiment: e, signal: plant.phi}\n", "g.yaml").figures[0]
+    with pytest.raises(LookupError, match="make identify"):
+        identfigs.draw(gone, tmp_path, tmp_path / "g.png")
+    assert not (tmp_path / "g.png").exists()
+
+
+@pytest.mark.parametrize("body, says", [
+    ("    identification: {fit: fr, experiment: e, signal: plant.phi}\n    runs: {a: b}\n",
+     "either runs: and panels:"),
+    ("    identification: {fit: fr, experiment: e, signal: plant.phi}\n"
+     "    paper_values: {plant.Cc: high}\n", "must be a number"),
+    ("    identification: {fit: 'f r', experiment: e, signal: plant.phi}\n", "file-name-safe"),
+    ("    identification: {fit: fr, signal: plant.phi}\n", "experiment"),
+])
+def test_identification_figure_mistakes_name_their_line(body, says):
+    from cosim.report import figspec
+    from cosim.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match=says) as e:
+        figspec.parse("paper: x\nfigures:\n  - name: g\n" + body, "g.yaml")
+    assert "g.yaml:" in str(e.value)

@@ -32,3 +32,27 @@ def test_readme_snippet_runs_from_a_folder_outside_the_checkout(i, tmp_path):
     assert p.returncode == 0, p.stderr[-3000:]
     assert "PROBE" in p.stdout
     assert not any(tmp_path.iterdir()), "a snippet writes nothing where it is run from"
+
+
+# `$ cosim ...` transcripts (an indented block: the command, then what it prints)
+TRANSCRIPTS = re.findall(r"\n    \$ (cosim [^\n]+)\n((?:    (?!\$)[^\n]*\n)+)",
+                         (ROOT / "README.md").read_text())
+
+
+def test_the_readme_has_the_gradient_transcript():
+    assert any(cmd.startswith("cosim grad ") for cmd, _ in TRANSCRIPTS)
+
+
+@pytest.mark.parametrize("i", range(len(TRANSCRIPTS)))
+def test_readme_transcript_prints_what_the_readme_shows(i, tmp_path):
+    import shlex
+    cmd, shown = TRANSCRIPTS[i]
+    for fmu in ("trlm", "trlm_pid"):
+        build_fmu_cached(fmu)
+    env = dict(os.environ, COSIM_WORKSPACE=str(ROOT))
+    p = subprocess.run([sys.executable, "-m", "cosim", *shlex.split(cmd)[1:],
+                        "--out", str(tmp_path / "results")], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == 0, p.stderr[-3000:]
+    printed = [ln.rstrip() for ln in p.stdout.splitlines() if not ln.startswith("wrote ")]
+    assert printed == [ln[4:].rstrip() for ln in shown.splitlines()]

@@ -101,6 +101,49 @@ def write_csv(path, t, columns: dict, comment: str = "") -> None:
     write_atomic(Path(path), ("\n".join(lines) + "\n").encode())
 
 
+def fit_curves_path(folder, experiment: str) -> Path:
+    return Path(folder) / f"fit_{experiment}.csv"
+
+
+def write_fit_curves(result: IdentResult, folder, synthetic: bool) -> None:
+    """One CSV per experiment: time, then `<label> measured [unit]` and `<label> fitted
+    [unit]` for each fitted signal (what the report draws)."""
+    for f in result.fits:
+        cols, t = {}, None
+        for lab, v in f.items():
+            if lab == "name":
+                continue
+            t, ym, yf, unit = v
+            u = f" [{unit}]" if unit else ""
+            cols[f"{lab} measured{u}"] = ym
+            cols[f"{lab} fitted{u}"] = yf
+        if t is not None:
+            write_csv(fit_curves_path(folder, f["name"]), t, cols,
+                      comment=("SYNTHETIC data (not measured) against the fitted model"
+                               if synthetic else "measured data against the fitted model"))
+
+
+def read_fit_curves(folder, experiment: str, label: str):
+    """(t, measured, fitted, unit) of `label` in an experiment's fit CSV; IdentifyError
+    names the file when it is missing or lacks the label."""
+    from ..analysis.results_dir import split_header
+    path = fit_curves_path(folder, experiment)
+    if not path.is_file():
+        raise IdentifyError(f"{path}: missing (make identify writes it)")
+    data = read_csv(path)
+    got = {}
+    for head, (t, y) in data.items():
+        name, unit = split_header(head)
+        lab, _, kind = name.rpartition(" ")
+        if lab == label and kind in ("measured", "fitted"):
+            got[kind] = (t, y, unit)
+    if set(got) != {"measured", "fitted"}:
+        labels = sorted({split_header(h)[0].rpartition(" ")[0] for h in data})
+        raise IdentifyError(f"{path}: no measured and fitted columns of {label!r} "
+                            f"(it has {', '.join(labels) or 'none'})")
+    return got["measured"][0], got["measured"][1], got["fitted"][1], got["measured"][2]
+
+
 def _interp(t_grid, y, dy, t):
     """y and dy (samples x n) of the record grid at the data's times (linear)."""
     yi = np.interp(t, t_grid, y)

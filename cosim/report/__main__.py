@@ -7,6 +7,7 @@ Exit codes: 0 report written; 2 a scenario or figure file is wrong (file:line: m
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -14,7 +15,7 @@ import sys
 from pathlib import Path
 
 from ..scenario import ScenarioError
-from . import cache, figspec, paperfigs
+from . import cache, figspec, identfigs, paperfigs
 from .claims_source import claims_rows, paper_key
 from ..atomic import replace_folder, write_bytes as write_atomic
 from .page import write
@@ -259,6 +260,16 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
                 png = fig_dir / f"{fig.name}.png"
                 _copy_if_changed(fig.image, png)
                 figs.append((fig, png, ""))
+                continue
+            if fig.identification is not None:        # a cosim identify fit
+                png = fig_dir / f"{fig.name}.png"
+                try:
+                    text = identfigs.draw(fig, out_root, png)
+                except LookupError as e:
+                    figs.append((fig, None, str(e)))
+                    continue
+                figs.append((dataclasses.replace(fig, caption=" ".join(
+                    x for x in (fig.caption, text) if x)), png, ""))
                 continue
             runs = {s: load_run(s, out_root, scenarios_dir) if s in names else None
                     for s in fig.runs.values()}       # (left out: scenarios that do not load)

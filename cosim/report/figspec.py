@@ -15,6 +15,15 @@ messages (the scenario format's checker, so mistakes read the same):
 A figure may instead be `image: <png>` (a path from the project root, e.g. the control surface
 `make design` draws): it is copied into the report as it is.
 
+Or an identification's fit (`cosim identify`, results/identify/<fit>/), one experiment and
+signal, measured against fitted, with the identified values beside the paper's:
+
+      - name: fig04_body1_friction
+        title: "Fig. 4: body 1, simulation and experiment"
+        identification: {fit: seed002_friction, experiment: coaxial_friction_body1,
+                         signal: plant.theta1, unit: deg}
+        paper_values: {plant.Cp1: 0.045}           # shown beside the identified value
+
 A panel draws `signal` of every run (unit: the displayed unit, default degrees for angles),
 with `setpoint` dashed; `error: true` draws setpoint - signal instead. `quantity` names the
 axis (default: the title).
@@ -52,6 +61,17 @@ class FigureSpec:
     line: int
     caption: str = ""
     image: Path | None = None       # a picture made elsewhere (make design), shown as it is
+    identification: "IdentFigure | None" = None
+
+
+@dataclass
+class IdentFigure:
+    """One experiment of an identification (results/identify/<fit>/), as a paper's figure."""
+    fit: str
+    experiment: str
+    signal: str
+    unit: str | None
+    paper_values: dict[str, float]
 
 
 @dataclass
@@ -79,11 +99,16 @@ def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigur
     names = {}
     for ln, item in mappings(c, doc["figures"], doc.line_of("figures"), "figures",
                               "{name, title, runs, panels}", "a figure"):
-        c.keys(item, ("name", "title", "caption", "runs", "panels", "image"), "a figure",
-               required=("name",))
-        if ("image" in item) == ("runs" in item or "panels" in item):
-            c.fail(ln, "a figure has either runs: and panels: (drawn from the results) or "
-                       "image: <png> (a picture made elsewhere, e.g. by make design)")
+        c.keys(item, ("name", "title", "caption", "runs", "panels", "image", "identification",
+                      "paper_values"), "a figure", required=("name",))
+        kinds = [k for k in ("image", "runs", "identification") if k in item]
+        if len(kinds) != 1 or ("panels" in item) != ("runs" in item):
+            c.fail(ln, "a figure has either runs: and panels: (drawn from the results), "
+                       "image: <png> (a picture made elsewhere, e.g. by make design) or "
+                       "identification: {fit, experiment, signal} (a cosim identify fit)")
+        if "paper_values" in item and "identification" not in item:
+            c.fail(item.line_of("paper_values"), "paper_values: belongs to an identification: "
+                                                 "figure")
         name = c.string(item["name"], item.line_of("name"), "figure name")
         if not _NAME.match(name):
             c.fail(item.line_of("name"), f"figure name {name!r} must be a file-name-safe word")
@@ -99,6 +124,11 @@ def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigur
                                               f"{root.resolve()}/")
             out.figures.append(FigureSpec(name, str(item.get("title", name)), {}, [], file, ln,
                                           str(item.get("caption", "")), root / img))
+            continue
+        if "identification" in item:
+            out.figures.append(FigureSpec(name, str(item.get("title", name)), {}, [], file, ln,
+                                          str(item.get("caption", "")),
+                                          identification=_identification(c, item)))
             continue
         runs_doc = c.mapping(item["runs"], item.line_of("runs"), "runs (label: scenario)")
         if not runs_doc:
@@ -132,6 +162,31 @@ def parse(text: str, file: str, scenarios_dir: Path | None = None) -> PaperFigur
         out.figures.append(FigureSpec(name, str(item.get("title", name)), runs, panels, file, ln,
                                       str(item.get("caption", ""))))
     return out
+
+
+def _identification(c, item) -> IdentFigure:
+    il = item.line_of("identification")
+    d = c.mapping(item["identification"], il, "identification {fit, experiment, signal, unit}")
+    c.keys(d, ("fit", "experiment", "signal", "unit"), "identification",
+           required=("fit", "experiment", "signal"))
+    words = {}
+    for k in ("fit", "experiment"):
+        words[k] = c.string(d[k], d.line_of(k), f"identification {k}")
+        if not _NAME.match(words[k]):
+            c.fail(d.line_of(k), f"identification {k} {words[k]!r} must be a file-name-safe "
+                                 "word (the fit's --name, an experiment's scenario name)")
+    values = {}
+    if "paper_values" in item:
+        pl = item.line_of("paper_values")
+        pv = c.mapping(item["paper_values"], pl, "paper_values (parameter: value)")
+        for k, v in pv.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                c.fail(pv.line_of(k), f"paper value of {k!r} must be a number, got "
+                                      f"{kind_of(v)} {v!r}")
+            values[str(k)] = float(v)
+    return IdentFigure(words["fit"], words["experiment"],
+                       _signal(c, d["signal"], d.line_of("signal"), "signal"),
+                       c.unit(d.get("unit"), d.line_of("unit")), values)
 
 
 def load(path, scenarios_dir: Path | None = None) -> PaperFigures:

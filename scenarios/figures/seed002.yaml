@@ -56,3 +56,26 @@ figures:
       - {title: "body 2, theta1 + theta2", signal: "plant.x[2]", unit: deg, quantity: body 2 angle}
       - {title: "body 1, theta1", signal: "plant.x[1]", unit: deg, quantity: body 1 angle}
       - {title: "wheel speed", signal: plant.phi_dot, setpoint: wheel_speed_ref, unit: deg/s, quantity: wheel speed}
+
+  # Section 4's friction identification (eqs. 14-17), one figure per experiment as the paper
+  # has them; `make identify` fits Cp1, Cp2, Cp3 and Cc to SYNTHETIC data (the paper's measured
+  # curves are not available), so these check the identification, not the paper's robot.
+  - name: fig04_body1_friction
+    title: "Fig. 4: body 1, simulation and experiment (released from 35 deg, other motors fixed)"
+    identification: {fit: seed002_friction, experiment: coaxial_friction_body1, signal: plant.theta1, unit: deg}
+    paper_values: {plant.Cp1: 0.045}
+
+  - name: fig05_body2_friction
+    title: "Fig. 5: body 2, simulation and experiment (driven, other motors fixed)"
+    identification: {fit: seed002_friction, experiment: coaxial_friction_body2, signal: plant.theta2, unit: deg}
+    paper_values: {plant.Cp2: 0.004}
+
+  - name: fig06_body3_friction
+    title: "Fig. 6: body 3, simulation and experiment (driven, other motors fixed)"
+    identification: {fit: seed002_friction, experiment: coaxial_friction_body3, signal: plant.theta3, unit: deg}
+    paper_values: {plant.Cp3: 0.004}
+
+  - name: fig07_wheel_friction
+    title: "Fig. 7: wheel, simulation and experiment (driven, other motors fixed)"
+    identification: {fit: seed002_friction, experiment: coaxial_friction_wheel, signal: plant.phi, unit: deg}
+    paper_values: {plant.Cc: 0.430}
