@@ -15,7 +15,7 @@ name_arg = $(if $(value NAME),$(call quoted,NAME))
 # PLATFORMS=linux64 (comma-separated; default all): the operating systems FMUs carry binaries for
 platform_arg = $(if $(value PLATFORMS),--platforms $(call quoted,PLATFORMS))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify tuning
 
 venv: $(STAMP)
 
@@ -135,6 +135,14 @@ identify: $(STAMP)
 	  $(foreach e,body1 body2 body3 wheel,--data results/identify/data/synthetic_coaxial_friction_$(e).csv) \
 	  --fit plant.Cp1=0:0.45:0.0135 --fit plant.Cp2=0:0.04:0.0012 --fit plant.Cp3=0:0.04:0.0012 \
 	  --fit plant.Cc=0:4.3:0.129
+
+# Gradient tuning beside the papers' optimisers (issue 27; fits of ours, never claims): seed
+# 001's 9 PID gains by L-BFGS-B against the DE, seed 000's ANFIS gains against the GA; about
+# 40 s. results/fits/*_gradient_tuning.json, shown by make report.
+tuning: $(STAMP)
+	$(PYTHON) -m cosim fmu $(platform_arg) trlm trlm_pid dip_payload dip_payload_anfis_tuned
+	$(PYTHON) bench/gradient_tuning.py
+	$(PYTHON) bench/gradient_tuning.py --seed000
 
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).

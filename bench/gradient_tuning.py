@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cosim.batch import cluster, optimise  # noqa: E402
-from cosim.report.files import write_atomic  # noqa: E402
+from cosim.atomic import write_bytes as write_atomic  # noqa: E402
 
 NAMES = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
 BOX = [(1.0, 400.0), (0.0, 1500.0), (0.5, 60.0)] * 3
@@ -46,6 +46,22 @@ MEASURES = {
 }
 DE = {"popsize": 5, "maxiter": 18, "tol": 1e-8, "mutation": (0.5, 1.0),
       "recombination": 0.7, "polish": False, "init": "latinhypercube"}
+
+
+def reached(g, target, whose) -> list:
+    """A row for the first L-BFGS-B evaluation at or below `target` (its cost and the runs
+    used until then, counted as the DE's and GA's are: every run), if any."""
+    first = next((h for h in g.history if h["fun"] <= target), None)
+    return [] if first is None else [
+        (f"L-BFGS-B, until it first reaches {whose} cost", first["fun"], first["runs"], None)]
+
+
+def table(paper, what, rows, note) -> dict:
+    """The report's form of a comparison (cosim/report/tuning.py reads it): one row per
+    optimiser, its final cost, the runs it used and its wall time (None: not measured here)."""
+    return {"paper": paper, "what": what, "note": note,
+            "rows": [{"optimiser": o, "cost": float(c), "runs": int(r),
+                      "wall_time_s": None if w is None else float(w)} for o, c, r, w in rows]}
 
 
 def problem():
@@ -85,6 +101,13 @@ def main():
     out["note"] = ("fit: gains tuned to a cost on the paper's step; not a reproduced claim. "
                    "Runs: DE whole runs (kernel); L-BFGS-B sensitivity runs (9 columns, "
                    "Python engine)")
+    out.update(table("seed 001", "the 9 PID gains of trlm_pid on trlm_pid_step, the design's "
+                     "cost J (ITAE of the 3 joints + 1e-4 ISE of the torques, 0-5 s), the DE's box",
+                     [("differential evolution (the paper's optimiser; the design's options)",
+                       out["de"]["cost"], out["de"]["runs"], out["de"]["wall_time_s"]),
+                      (f"L-BFGS-B, exact gradients, {a.starts} starts", whole, g.runs,
+                       g.wall_time_s),
+                      *reached(g, out["de"]["cost"], "the DE's")], out["note"]))
     write_atomic(ROOT / "results/fits/seed001_gradient_tuning.json",
                  (json.dumps(out, indent=1) + "\n").encode())
 
@@ -105,10 +128,17 @@ def seed000(a):
     whole = float(optimise.Evaluator(tuned.problem(), cluster.Serial())([g.x])[0])
     print(f"L-BFGS-B ({a.starts} starts): F {g.fun:.6g} (whole run {whole:.6g}) at "
           f"{g.x.tolist()} with {g.runs} runs in {g.wall_time_s:.1f} s", flush=True)
+    note = "fit: gains tuned to the GA's cost; not a reproduced claim"
     write_atomic(ROOT / "results/fits/seed000_gradient_tuning.json", (json.dumps(
         {"ga": ga, "lbfgsb": {"F": g.fun, "F_whole_run": whole, "x": g.x.tolist(), "runs": g.runs,
                               "wall_time_s": g.wall_time_s, "starts": g.starts},
-         "note": "fit: gains tuned to the GA's cost; not a reproduced claim"}, indent=1)
+         "note": note,
+         **table("seed 000", "the tuned ANFIS's scaling gains Ke, Kec, Ku on the GA's own cost F "
+                 "(both nominal initial states), the GA's box",
+                 [("genetic algorithm (the paper's optimiser; our stored design)", ga["F"],
+                   ga["runs"], None),
+                  (f"L-BFGS-B, exact gradients, {a.starts} starts", whole, g.runs,
+                   g.wall_time_s), *reached(g, ga["F"], "the GA's")], note)}, indent=1)
         + "\n").encode())
 
 

@@ -243,7 +243,7 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
             except GradientError:
                 return problem.fail_cost, np.zeros(len(x))
         history.append({"start": start, "x": [float(v) for v in x], "fun": f,
-                        "grad_norm": float(np.linalg.norm(g))})
+                        "grad_norm": float(np.linalg.norm(g)), "runs": runs})
         return f, g
 
     x0s = qmc.LatinHypercube(d=len(names), rng=seed).random(starts)

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from ..scenario import ScenarioError
-from . import cache, figspec, identfigs, paperfigs
+from . import cache, figspec, identfigs, paperfigs, tuning
 from .claims_source import claims_rows, paper_key
 from ..atomic import replace_folder, write_bytes as write_atomic
 from .page import write
@@ -246,6 +246,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         if why:
             r["stale"] = "; ".join(why)
     heads = workspace_headlines(out_root, names, log)
+    tuned = tuning.load(out_root, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -285,7 +286,8 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         if not (figs or scen or prow):
             continue
         papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
-                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, [])})
+                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, []),
+                       "tuning": tuned.get(key, [])})
     drawn = {png for p in papers for _, png, _ in p["figures"] if png is not None}
     for old in fig_dir.glob("*.png") if fig_dir.is_dir() else []:
         if old not in drawn:            # a figure no longer declared leaves the report

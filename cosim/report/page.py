@@ -120,6 +120,30 @@ def headlines_md(rows) -> str:
     return "\n".join(out)
 
 
+def tuning_html(docs) -> str:
+    from .tuning import rows_text
+    out = []
+    for d in docs:
+        out.append(f'<p class="small">{_e(d.get("what", ""))}. {_e(d.get("note", ""))}</p>')
+        out.append('<table class="headlines"><tr><th>optimiser</th><th>final cost</th>'
+                   '<th>runs</th><th>wall time</th></tr>')
+        out += [f'<tr><td>{_e(o)}</td><td>{_e(c)}</td><td>{_e(n)}</td><td>{_e(w)}</td></tr>'
+                for o, c, n, w in rows_text(d)]
+        out.append("</table>")
+    return "\n".join(out)
+
+
+def tuning_md(docs) -> str:
+    from .tuning import rows_text
+    out = []
+    for d in docs:
+        out += [f"{_md(d.get('what', ''))}. {_md(d.get('note', ''))}", "",
+                "| optimiser | final cost | runs | wall time |", "|---|---|---|---|"]
+        out += ["| " + " | ".join(_md(x) for x in row) + " |" for row in rows_text(d)]
+        out.append("")
+    return "\n".join(out)
+
+
 def _md(x) -> str:
     """A Markdown table cell: pipes escaped, one line, and no raw HTML (a claim's text is
     somebody's words: `<script>` shows as text on a code host, never runs)."""
@@ -183,6 +207,11 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
             h.append('<h3>headline numbers</h3>')
             h.append(headlines_html(p["headlines"]))
             md += ["### headline numbers", "", headlines_md(p["headlines"]), ""]
+        if p.get("tuning"):
+            h.append('<h3>gradient tuning beside the paper\'s optimiser (fit: ours)</h3>')
+            h.append(tuning_html(p["tuning"]))
+            md += ["### gradient tuning beside the paper's optimiser (fit: ours)", "",
+                   tuning_md(p["tuning"]), ""]
         for kind, heading in KIND_HEADINGS:
             part = [r for r in p["rows"] if r.get("kind", "claim") == kind]
             if part:
