@@ -10,6 +10,7 @@ expect exit2. `base_*.yaml` are valid scenarios put into the layout for the swee
 from __future__ import annotations
 
 import os
+import resource
 import re
 import shlex
 import shutil
@@ -98,6 +99,7 @@ def _run_case(layout: Path, work: Path, name: str):
     before = _snapshot(d)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     t0 = time.perf_counter()
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.Popen([sys.executable, "-m", "cosim", *args], cwd=d, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          errors="replace")
@@ -108,8 +110,13 @@ def _run_case(layout: Path, work: Path, name: str):
         p.kill()
         out, err = p.communicate()
         rc = None
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of this child (the cases run one at a time): a bound that a loaded machine
+    # does not break, as wall time did (10.9 s for the YAML bomb at load 10)
+    cpu = (ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
     return {"outcome": outcome, "rc": rc, "out": out, "err": err, "dir": d, "pid": p.pid,
-            "elapsed": time.perf_counter() - t0, "before": before, "after": _snapshot(d)}
+            "elapsed": time.perf_counter() - t0, "cpu": cpu, "before": before,
+            "after": _snapshot(d)}
 
 
 @pytest.fixture(scope="module")
@@ -176,7 +183,7 @@ def test_specific_outcomes(results):
     assert fast["rc"] in (0, 1)
     took = float(re.search(r"simulated in ([0-9.]+) s", fast["out"]).group(1))
     assert took < 15.0, took            # 2000 time events; bounded by the solver restarts
-    assert results["yaml_bomb.yaml"]["elapsed"] < 10
+    assert results["yaml_bomb.yaml"]["cpu"] < 10
     assert "at most 2 GB" in results["limit_memory.yaml"]["err"]
     head = (results["csv_comma_header.yaml"]["dir"] / "results" / "csv_comma_header" /
             "csv_comma_header.csv").read_text().splitlines()[0]
