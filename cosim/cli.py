@@ -603,7 +603,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 "them with scenarios/reference/"))
     regress.add_arguments(_verb(sub, "bless", regress.run_bless, "rewrite references, say what "
                                 "changed and which verdicts flipped"), bless_flags=True)
-    from .commands import animate, design, fmu, init
+    from .commands import animate, crosscheck, design, fmu, init
+    crosscheck.add_arguments(_verb(sub, "crosscheck", crosscheck.run, "run scenarios' SSP "
+                                   "export in Ecos, libcosim and fmpy; compare and re-judge"))
     design.add_arguments(_verb(sub, "design", design.run, "compute controller designs into "
                                "controllers/designs/ (NAME ... or --all)"))
     fmu.add_arguments(_verb(sub, "fmu", fmu.run, "build FMUs of the workspace's models and "

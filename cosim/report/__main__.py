@@ -290,6 +290,8 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
                      fmus, out_root, run_files=run_files, missing_sweeps=absent,
                      margins={n: d["summary"] for n, d in stored.items()}, stale=stale)
     _write_text(report_dir / "index.html", page)
+    from . import compat        # results/crosscheck/ (make crosscheck), when present
+    compat.write(out_root, report_dir, _write_text)
     _write_text(report_dir / "claims.md", md)
     return report_dir / "index.html"
 

@@ -173,6 +173,8 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
                  f'{_e(p["title"])}</a> ({_e(counts_line(p["rows"]))})</li>')
     if sweeps or missing_sweeps:
         h.append('<li><a href="#sweeps">sweeps</a></li>')
+    h.append('<li><a href="compatibility.html">the same verdicts in other engines (Ecos, '
+             'libcosim, fmpy)</a></li>')
     h.append('<li><a href="#versions">versions and FMUs</a></li></ul>')
     for p in papers:
         anchor = p["key"].replace(" ", "-")

@@ -1,0 +1,52 @@
+"""`cosim crosscheck [NAMES...] [--engines ecos,libcosim,fmpy]`: each scenario's CS form
+exported as an SSP and run by other engines, compared with our master's run of the same
+archive and judged again (cosim/crosscheck/); results/crosscheck/crosscheck.json, one progress
+line per scenario and engine. Exit 0 when every engine that ran gives our verdicts (a refusal
+is a result, with its reason), 1 when a verdict differs, 2 for bad input."""
+from __future__ import annotations
+
+import sys
+
+
+def add_arguments(ap) -> None:
+    ap.add_argument("names", nargs="*", help="scenario names or paths (default: every "
+                                             "scenario of the workspace)")
+    ap.add_argument("--engines", default=None, metavar="LIST",
+                    help="comma-separated, from ecos,libcosim,fmpy (default: all three)")
+    ap.add_argument("--out", default=None,
+                    help="results folder (default: the workspace's results/; writes "
+                         "crosscheck/ inside)")
+    ap.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _engines(text):
+    from ..analysis.results_dir import ResultsError
+    from ..crosscheck import ENGINES
+    if text is None:
+        return ENGINES
+    names = [e.strip() for e in text.split(",") if e.strip()]
+    bad = [e for e in names if e not in ENGINES]
+    if bad or not names:
+        raise ResultsError(f"--engines {text!r}: {'unknown engine ' + repr(bad[0]) if bad else 'empty'}"
+                           f"; choose from {','.join(ENGINES)}")
+    return tuple(dict.fromkeys(names))
+
+
+def run(args) -> int:
+    from ..cli import _path
+    from ..crosscheck.run import crosscheck
+    from ..scenario.schema import load
+    from ..workspace import current
+    engines = _engines(args.engines)
+    files = [_path(n) for n in args.names] if args.names else current().scenario_files()
+    for f in files:
+        load(f)               # a bad or missing file: its one line, exit 2, nothing run
+    say = (lambda *_: None) if args.quiet else (lambda s: print(s, flush=True))
+    doc = crosscheck(files, engines, args.out, say=say)
+    s = doc["summary"]
+    dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
+    print(f"crosscheck: {s['exported']} of {s['scenarios']} scenarios exported; {s['ran']} of "
+          f"{s['runs']} engine runs ran, {s['verdicts_equal']} with our verdicts; max deviation "
+          f"{dev} of range ({doc['seconds']:.1f} s) -> {args.out}/crosscheck/crosscheck.json",
+          file=sys.stderr if args.quiet else sys.stdout)
+    return 0 if s["verdicts_equal"] == s["ran"] else 1

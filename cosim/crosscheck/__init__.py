@@ -1,0 +1,20 @@
+"""Same verdicts in other engines (`cosim crosscheck`, `make crosscheck`).
+
+Each scenario is put in its co-simulation form (every component through its CS interface,
+`communication: {order: jacobi}`, recorded at every communication step), exported as an SSP
+with cosim.ssp.export, and the archive is run by our master and by other SSP engines: Ecos
+(ecospy), libcosim (libcosimpy) and fmpy (simulate_ssp). Each engine's recorded signals are
+compared with ours at the same communication points, and the scenario's claims, fits and
+checks are judged again on them with cosim.analysis.expect.
+
+    archive.py   the CS form of a scenario, its export (or why it is refused), its bindings
+    ecos.py, libcosim.py, fmpy_ssp.py   one adapter per engine: archive -> samples
+    compare.py   alignment, deviation relative to range, verdicts judged again
+    pagedata.py  the rows and notes of the report's compatibility page
+    run.py       the loop over scenarios and engines, progress lines, results/crosscheck/
+"""
+ENGINES = ("ecos", "libcosim", "fmpy")
+
+
+class Refused(Exception):
+    """An engine (or the exporter) cannot run this archive: the one-line reason."""

@@ -1,0 +1,102 @@
+"""The compatibility page's data: one row per scenario and engine, and the notes that
+explain every difference (what each engine does differently from our master, measured on
+the row it applies to)."""
+from __future__ import annotations
+
+from importlib import metadata
+
+# what each engine does that our master does not (each adapter's docstring says how it is
+# aligned); a row carries the notes that apply to it
+ENGINE_NOTES = {
+    "ecos": ["timing: Ecos exchanges Jacobi; its step ends with the exchange, so an output "
+             "that depends on its FMU's inputs (a controller's u) read at t_k already saw the "
+             "inputs of t_k: it is compared with our sample at t_(k+1) (ours and libcosim's "
+             "read it before the exchange); at t_0 its first such sample is held",
+             "bindings: Ecos applies only the parameter set named at init, and the export "
+             "writes one per component, so every binding is set by identifier before init"],
+    "libcosim": ["timing: libcosim exchanges Jacobi and observes after the step to t_k, our "
+                 "Jacobi sample at t_k; it observes nothing at t_0, so for judging its first "
+                 "sample (t_1) is held at t_0"],
+    "fmpy": ["timing: fmpy labels the values after the step from t_k with t_k: its row k is "
+             "compared with our sample at t_(k+1); nothing at t_0, its first sample is held",
+             "start: fmpy starts every connector at 0, so its first step runs each FMU with "
+             "zero inputs instead of the other FMUs' initial outputs (one step of coupling)",
+             "bindings: fmpy ignores the archive's bindings; they are passed as its parameter "
+             "set (simulate_ssp's parameter_set)"],
+}
+LINEAR_TRANSFORMATION_NOTE = ("fmpy copies connector values without the archive's "
+                              "LinearTransformation (factor, offset): those links differ")
+# below this, a deviation is rounding (the FMUs' own arithmetic in another call order)
+ROUNDING = 1e-9
+
+
+def versions(engines) -> dict:
+    pkg = {"ecos": "ecospy", "libcosim": "libcosimpy", "fmpy": "fmpy"}
+    out = {}
+    for e in engines:
+        try:
+            out[e] = f"{pkg[e]} {metadata.version(pkg[e])}"
+        except metadata.PackageNotFoundError:
+            out[e] = f"{pkg[e]} not installed"
+    return out
+
+
+def row_notes(engine: str, row: dict, has_transformations: bool) -> list[str]:
+    """The notes that explain this row's differences (none needed for a refusal: its reason
+    is the note)."""
+    if row["status"] != "ran":
+        return []
+    notes = list(ENGINE_NOTES.get(engine, []))
+    if engine == "fmpy" and has_transformations:
+        notes.append(LINEAR_TRANSFORMATION_NOTE)
+    notes += _deviation_notes(engine, row)
+    for v in row.get("verdicts", []):
+        if not v["equal"]:
+            notes.append(f"verdict differs: {v['expect']}: ours {v['ours']} "
+                         f"({_fmt(v['value_ours'])}), {engine} {v['theirs']} "
+                         f"({_fmt(v['value_theirs'])})")
+    return notes
+
+
+def _deviation_notes(engine: str, row: dict) -> list[str]:
+    """Why the deviation is what it is, from the row's own numbers."""
+    dev, before = row.get("deviation"), row.get("deviation_before_exchange")
+    start, worst = row.get("deviation_start"), row.get("worst")
+    if dev is None:
+        return []
+    if dev <= ROUNDING:
+        return [f"equal to rounding ({dev:.1g} of range)"]
+    out = []
+    if row.get("after_exchange") and before is not None and before < dev:
+        out.append(f"{dev:.2g} of range on {', '.join(row['after_exchange'])}, read after the "
+                   f"exchange (see timing); the rest {before:.2g}")
+    rest = before if before is not None else dev
+    if engine == "fmpy" and start is not None and start > ROUNDING:
+        out.append(f"{rest:.2g} of range, already {start:.2g} over the first steps: fmpy's "
+                   "zero-started connectors (see start), then the coupling carries it on")
+    elif rest > ROUNDING and start is not None and start <= 1e-12:
+        hits = row.get("end_stop_hits")
+        where = f" (here {hits} end-stop impacts in our run)" if hits else ""
+        out.append(f"{rest:.2g} of range, from {start:.1g} over the first steps: the same "
+                   f"coupling, and a last-bit difference that the system amplifies{where}; our "
+                   "master passes each step as h = t_(k+1) - t_k (as fmpy does), "
+                   f"{engine} the nominal step, so the FMUs' integration differs in the last bit")
+    elif rest > ROUNDING:
+        out.append(f"{rest:.2g} of range, {start:.2g} over the first steps: NOT EXPLAINED")
+    return out
+
+
+def _fmt(v):
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def summary(doc: dict) -> dict:
+    """Counts for the page's heading and the command's last line."""
+    rows = [r for s in doc["scenarios"] for r in s.get("engines", [])]
+    ran = [r for r in rows if r["status"] == "ran"]
+    return {"scenarios": len(doc["scenarios"]),
+            "exported": sum(1 for s in doc["scenarios"] if s["status"] == "exported"),
+            "runs": len(rows), "ran": len(ran),
+            "verdicts_equal": sum(1 for r in ran if r.get("verdicts_equal")),
+            "max_deviation": max((r["deviation"] for r in ran
+                                  if r.get("deviation") is not None), default=None)}

@@ -1,0 +1,132 @@
+"""The cross-check loop: every scenario's CS form exported, run by our master and by each
+engine, compared and judged again; one progress line per scenario and engine; the whole
+written at once to results/crosscheck/crosscheck.json (cosim.atomic)."""
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+
+from .. import atomic
+from . import ENGINES, Refused
+from .archive import components, export
+from .compare import deviations, engine_result, labels_of, rejudge, verdict_pairs
+from .pagedata import row_notes, summary, versions
+
+ADAPTERS = {"ecos": "cosim.crosscheck.ecos", "libcosim": "cosim.crosscheck.libcosim",
+            "fmpy": "cosim.crosscheck.fmpy_ssp"}
+RESULT = "crosscheck.json"
+START_STEPS = 10        # "over the first steps": where a start convention shows
+
+
+def adapter(engine: str):
+    return importlib.import_module(ADAPTERS[engine])
+
+
+def run_engine(engine: str, archive, res, labels: dict) -> dict:
+    """One engine over one archive: a row (ran with its numbers, or refused with why). Any
+    failure of the engine is a refusal with its reason, never a traceback."""
+    sc = archive.plan.scenario
+    t0 = time.perf_counter()
+    try:
+        samples = adapter(engine).run(archive.path, labels, sc.stop_time, sc.step)
+        if not samples:
+            raise Refused(f"{engine} reported none of the recorded signals")
+    except Refused as e:
+        return {"engine": engine, "status": "refused", "why": str(e),
+                "seconds": time.perf_counter() - t0}
+    except Exception as e:           # the engine's own failure, reported as its refusal
+        return {"engine": engine, "status": "refused",
+                "why": f"{engine} failed: {type(e).__name__}: {e}",
+                "seconds": time.perf_counter() - t0}
+    seconds = time.perf_counter() - t0
+    devs = deviations(res, samples, sc.step)
+    worst = max(devs, key=devs.get) if devs else None
+    late = getattr(adapter(engine), "read_after_exchange", lambda _: set())(labels)
+    rest = {lab: d for lab, d in devs.items() if lab not in late}
+    start = deviations(res, {lab: samples[lab] for lab in rest}, sc.step, upto=START_STEPS)
+    pairs = verdict_pairs(res.verdicts, rejudge(archive.plan,
+                                                engine_result(res, samples, sc.step, engine)))
+    return {"engine": engine, "status": "ran", "seconds": seconds,
+            "deviation": devs[worst] if worst else None, "worst": worst,
+            # without the outputs the engine reads after its exchange (another observation
+            # point, not another coupling): the deviation of what the FMUs computed
+            "after_exchange": sorted(late & set(devs)),
+            "deviation_before_exchange": max(rest.values()) if rest else None,
+            "deviation_start": max(start.values()) if start else None,
+            "end_stop_hits": _hits(res),
+            "per_signal": devs, "missing": sorted(set(labels) - set(samples)),
+            "verdicts": pairs, "verdicts_equal": all(p["equal"] for p in pairs)}
+
+
+def _hits(res) -> int | None:
+    """The end-stop impacts of our run, where a plant counts them (they amplify the last bit)."""
+    counts = [v for lab, v in res.signals.items() if lab.endswith(".end_stop_count")]
+    return int(max(float(c[-1]) for c in counts)) if counts else None
+
+
+def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> dict:
+    from ..master import MasterError
+    from ..runner import run
+    name = scenario_file.stem
+    try:
+        archive = export(scenario_file, archives)
+    except Refused as e:
+        say(f"crosscheck {name}: refused ({e})")
+        return {"name": name, "status": "refused", "why": str(e), "engines": []}
+    try:
+        res = run(archive.plan, progress=False)
+    except MasterError as e:
+        say(f"crosscheck {name}: our master failed on the CS form ({e})")
+        return {"name": name, "status": "refused", "why": f"our master failed: {e}",
+                "engines": []}
+    has_lt = b"LinearTransformation" in _ssd_bytes(archive.path)
+    labels = labels_of(archive.plan, res, components(archive.path))
+    row = {"name": archive.name, "status": "exported", "file": str(scenario_file),
+           "archive": str(archive.path), "step": archive.plan.scenario.step,
+           "stop_time": archive.plan.scenario.stop_time, "warnings": archive.warnings,
+           "ours": [{"expect": v["expect"], "kind": v.get("kind"), "status": v["status"]}
+                    for v in res.verdicts],
+           "engines": []}
+    for engine in engines:
+        r = run_engine(engine, archive, res, labels)
+        r["notes"] = row_notes(engine, r, has_lt)
+        row["engines"].append(r)
+        if r["status"] == "ran":
+            eq = "verdicts equal" if r["verdicts_equal"] else "VERDICTS DIFFER"
+            say(f"crosscheck {name}: {engine} ran, deviation {r['deviation']:.2g} of range "
+                f"({r['worst']}), {eq} ({r['seconds']:.1f} s)")
+        else:
+            say(f"crosscheck {name}: {engine} refused ({r['why']})")
+    return row
+
+
+def _ssd_bytes(path) -> bytes:
+    import zipfile
+    with zipfile.ZipFile(path) as z:
+        return z.read("SystemStructure.ssd")
+
+
+def crosscheck(scenario_files, engines=ENGINES, out_root="results", say=print,
+               write=True) -> dict:
+    """Cross-check scenario files on the engines; write out_root/crosscheck/crosscheck.json
+    (with the archives under out_root/crosscheck/archives/) and return the document."""
+    out = Path(out_root) / "crosscheck"
+    t0 = time.perf_counter()
+    rows = [crosscheck_one(Path(f), engines, out / "archives", say) for f in scenario_files]
+    doc = {"engines": list(engines), "versions": versions(engines), "scenarios": rows,
+           "seconds": time.perf_counter() - t0}
+    doc["summary"] = summary(doc)
+    if write:
+        atomic.write_json(out / RESULT, doc, indent=1)
+    return doc
+
+
+def load(out_root) -> dict | None:
+    """The stored document, or None when `make crosscheck` has not run."""
+    import json
+    p = Path(out_root) / "crosscheck" / RESULT
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None

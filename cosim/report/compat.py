@@ -1,0 +1,89 @@
+"""report/compatibility.html: the same scenarios in other engines (results/crosscheck/,
+written by `make crosscheck`): per scenario and engine, ran or refused (why), the largest
+deviation from our master relative to the signal's range, whether the verdicts are equal,
+and the notes that explain every difference. Absent results: one line saying how to make them."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .page import CSS, _e
+
+
+def _dev(v):
+    return "" if v is None else f"{v:.2g}"
+
+
+def _engine_cells(r):
+    if r["status"] != "ran":
+        return (f'<td class="fails">refused</td><td colspan="3">{_e(r["why"])}</td>'
+                '<td></td>')
+    eq = r.get("verdicts_equal")
+    n = len(r.get("verdicts", []))
+    same = sum(1 for v in r.get("verdicts", []) if v["equal"])
+    before = r.get("deviation_before_exchange")
+    before = _dev(before) if r.get("after_exchange") else "(same)"
+    notes = "".join(f"<li>{_e(x)}</li>" for x in r.get("notes", []))
+    return (f'<td class="holds">ran ({r["seconds"]:.2f} s)</td>'
+            f'<td>{_dev(r.get("deviation"))} <span class="small">({_e(r.get("worst"))})</span></td>'
+            f'<td>{before}</td>'
+            f'<td class="{"holds" if eq else "fails"}">{"equal" if eq else "DIFFER"} '
+            f'({same}/{n})</td><td class="note"><ul>{notes}</ul></td>')
+
+
+def page(out_root) -> str:
+    from ..crosscheck.run import load
+    doc = load(out_root)
+    h = ['<!DOCTYPE html>', '<html lang="en"><head><meta charset="utf-8">',
+         '<meta name="viewport" content="width=device-width, initial-scale=1">',
+         '<title>cosim: the same verdicts in other engines</title>',
+         f'<style>{CSS}</style></head><body>',
+         '<h1>The same verdicts in other engines</h1>',
+         '<p><a href="index.html">back to the report</a></p>']
+    if doc is None:
+        h.append(f'<p class="fails">not run: make crosscheck (writes '
+                 f'<code>{_e(out_root)}/crosscheck/crosscheck.json</code>)</p></body></html>')
+        return "\n".join(h) + "\n"
+    s = doc["summary"]
+    h.append(
+        '<p class="small">Each scenario in its co-simulation form (every component through '
+        'its Co-Simulation interface, <code>communication: {order: jacobi}</code>, recorded '
+        'at every communication step) is exported with <code>cosim export-ssp</code> and the '
+        'archive is run by our master and by each engine. <b>deviation</b>: the largest '
+        '|engine - ours| over the communication points, relative to the range (max - min) '
+        'of our signal, over every recorded signal (the worst named). <b>before exchange</b>: '
+        'the same without the outputs an engine reads after its exchange (another '
+        'observation point of the same coupling). <b>verdicts</b>: the scenario\'s claims, '
+        'fits and checks judged again on the engine\'s signals (resampled to our grid) with '
+        'the code that judges our runs; equal when every status is ours.</p>')
+    dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
+    h.append(f'<p>{s["exported"]} of {s["scenarios"]} scenarios exported; {s["ran"]} of '
+             f'{s["runs"]} engine runs ran, {s["verdicts_equal"]} with our verdicts; largest '
+             f'deviation {dev} of range. Engines: '
+             + ", ".join(_e(v) for v in doc["versions"].values())
+             + f'. Whole cross-check: {doc["seconds"]:.0f} s.</p>')
+    h.append('<table><tr><th>scenario</th><th>engine</th><th>ran</th><th>deviation / range '
+             '(signal)</th><th>before exchange</th><th>verdicts</th><th>notes</th></tr>')
+    refused = []
+    for sc in doc["scenarios"]:
+        if sc["status"] != "exported":
+            refused.append(sc)
+            continue
+        rows = sc["engines"]
+        for i, r in enumerate(rows):
+            first = (f'<td rowspan="{len(rows)}">{_e(sc["name"])}<br><span class="small">'
+                     f'step {sc["step"]:g} s, {sc["stop_time"]:g} s</span></td>') if i == 0 else ""
+            h.append(f'<tr>{first}<td>{_e(r["engine"])}</td>{_engine_cells(r)}</tr>')
+    h.append('</table>')
+    if refused:
+        h.append('<h2>Not exported</h2><p class="small">What the archive cannot carry: the '
+                 'exporter\'s own words.</p><table><tr><th>scenario</th><th>why</th></tr>')
+        h += [f'<tr><td>{_e(sc["name"])}</td><td>{_e(sc["why"])}</td></tr>' for sc in refused]
+        h.append('</table>')
+    h.append('</body></html>')
+    return "\n".join(h) + "\n"
+
+
+def write(out_root, report_dir: Path, write_text) -> Path:
+    path = Path(report_dir) / "compatibility.html"
+    write_text(path, page(out_root))
+    return path
