@@ -15,7 +15,7 @@ name_arg = $(if $(value NAME),$(call quoted,NAME))
 # PLATFORMS=linux64 (comma-separated; default all): the operating systems FMUs carry binaries for
 platform_arg = $(if $(value PLATFORMS),--platforms $(call quoted,PLATFORMS))
 
-.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify
+.PHONY: venv test test-slow fmus design scenario scenarios regress bless sweeps bench clean report browser robots identify crosscheck tbb
 
 venv: $(STAMP)
 
@@ -109,6 +109,25 @@ report: $(STAMP)
 	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
 	$(PYTHON) -m cosim sweep dip_phi0_range -q
 	$(PYTHON) -m cosim report
+
+# Same verdicts in other engines (issue 25): every scenario an SSP can carry, in its
+# co-simulation form (Jacobi), exported and run in Ecos, libcosim and fmpy; each engine's signals
+# are compared with our master's and the scenario's claims judged again on them:
+# results/crosscheck/crosscheck.json, shown by `make report` (report/compatibility.html).
+crosscheck: $(STAMP) tbb
+	-@$(call SCENARIO_FMUS,scenarios/*.yaml,--keep-going)
+	$(PYTHON) -m cosim crosscheck
+
+# Ecos's native library (pip ecospy) needs the system's libtbb12: installed here when missing
+# (as root, from Debian's archive), after saying so; where it cannot be, Ecos is shown refused.
+tbb:
+	@ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' || \
+	{ echo "make crosscheck runs Ecos, whose library needs libtbb12: it is missing, so it is"; \
+	  echo "installed now with apt-get (as root, from Debian's archive; a few MB)."; \
+	  { DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12 >/dev/null 2>&1 || \
+	    { apt-get update -q >/dev/null 2>&1 && \
+	      DEBIAN_FRONTEND=noninteractive apt-get install -y -q libtbb12 >/dev/null; }; } || \
+	  echo "libtbb12 could not be installed (needs root and Debian's archive): Ecos will be shown refused"; }
 
 # Sweeps (issue 9): the committed examples in scenarios/sweeps/ on an embedded Dask cluster
 # (one worker per core); results/sweeps/<sweep>/ holds the table (CSV, Parquet) and the picture.

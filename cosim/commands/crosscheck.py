@@ -1,8 +1,9 @@
 """`cosim crosscheck [NAMES...] [--engines ecos,libcosim,fmpy]`: each scenario's CS form
 exported as an SSP and run by other engines, compared with our master's run of the same
 archive and judged again (cosim/crosscheck/); results/crosscheck/crosscheck.json, one progress
-line per scenario and engine. Exit 0 when every engine that ran gives our verdicts (a refusal
-is a result, with its reason), 1 when a verdict differs, 2 for bad input."""
+line per scenario and engine. Exit 0 when every difference (deviation, verdict) is explained by
+a note (a refusal is a result, with its reason), 1 when one is not (--strict: when any verdict
+differs), 2 for bad input."""
 from __future__ import annotations
 
 import sys
@@ -17,6 +18,8 @@ def add_arguments(ap) -> None:
                     help="results folder (default: the workspace's results/; writes "
                          "crosscheck/ inside)")
     ap.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--strict", action="store_true",
+                    help="exit 1 when any verdict differs, even where a note explains why")
 
 
 def _engines(text):
@@ -47,6 +50,9 @@ def run(args) -> int:
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     print(f"crosscheck: {s['exported']} of {s['scenarios']} scenarios exported; {s['ran']} of "
           f"{s['runs']} engine runs ran, {s['verdicts_equal']} with our verdicts; max deviation "
-          f"{dev} of range ({doc['seconds']:.1f} s) -> {args.out}/crosscheck/crosscheck.json",
+          f"{dev} of range; {s['unexplained']} with an unexplained difference "
+          f"({doc['seconds']:.1f} s) -> {args.out}/crosscheck/crosscheck.json",
           file=sys.stderr if args.quiet else sys.stdout)
-    return 0 if s["verdicts_equal"] == s["ran"] else 1
+    if s["unexplained"] or (args.strict and s["verdicts_equal"] < s["ran"]):
+        return 1
+    return 0

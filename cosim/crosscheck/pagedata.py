@@ -50,12 +50,20 @@ def row_notes(engine: str, row: dict, has_transformations: bool) -> list[str]:
     if engine == "fmpy" and has_transformations:
         notes.append(LINEAR_TRANSFORMATION_NOTE)
     notes += _deviation_notes(engine, row)
+    start_differs = engine == "fmpy" and (row.get("deviation_start") or 0) > ROUNDING
     for v in row.get("verdicts", []):
         if not v["equal"]:
+            why = (": fmpy's run starts from another first step (see start)" if start_differs
+                   else ": NOT EXPLAINED")
             notes.append(f"verdict differs: {v['expect']}: ours {v['ours']} "
                          f"({_fmt(v['value_ours'])}), {engine} {v['theirs']} "
-                         f"({_fmt(v['value_theirs'])})")
+                         f"({_fmt(v['value_theirs'])}){why}")
     return notes
+
+
+def unexplained(row: dict) -> list[str]:
+    """The notes of a row that explain nothing (an unexplained deviation or verdict)."""
+    return [n for n in row.get("notes", []) if "NOT EXPLAINED" in n]
 
 
 def _deviation_notes(engine: str, row: dict) -> list[str]:
@@ -98,5 +106,6 @@ def summary(doc: dict) -> dict:
             "exported": sum(1 for s in doc["scenarios"] if s["status"] == "exported"),
             "runs": len(rows), "ran": len(ran),
             "verdicts_equal": sum(1 for r in ran if r.get("verdicts_equal")),
+            "unexplained": sum(1 for r in ran if unexplained(r)),
             "max_deviation": max((r["deviation"] for r in ran
                                   if r.get("deviation") is not None), default=None)}

@@ -4,6 +4,7 @@ written at once to results/crosscheck/crosscheck.json (cosim.atomic)."""
 from __future__ import annotations
 
 import importlib
+import shutil
 import time
 from pathlib import Path
 
@@ -16,11 +17,83 @@ from .pagedata import row_notes, summary, versions
 ADAPTERS = {"ecos": "cosim.crosscheck.ecos", "libcosim": "cosim.crosscheck.libcosim",
             "fmpy": "cosim.crosscheck.fmpy_ssp"}
 RESULT = "crosscheck.json"
+TIMEOUT = 600.0         # s per engine run: beyond, the engine is shown refused (hung)
 START_STEPS = 10        # "over the first steps": where a start convention shows
 
 
 def adapter(engine: str):
     return importlib.import_module(ADAPTERS[engine])
+
+
+def _child(conn, log, tmp, engine, path, labels, stop, step):
+    import faulthandler
+    import os
+    import tempfile
+    faulthandler.disable()      # a crash here is the parent's refusal line, not a dump
+    os.environ["TMPDIR"] = tmp  # Ecos leaves its extracted archives behind: removed with it
+    tempfile.tempdir = None
+    for fd in (1, 2):           # the engines' native logging: kept for the refusal's reason
+        os.dup2(log.fileno(), fd)
+    try:
+        conn.send(("ok", adapter(engine).run(path, labels, stop, step)))
+    except Refused as e:
+        conn.send(("refused", str(e)))
+    except BaseException as e:       # the engine's own failure, reported as its refusal
+        conn.send(("refused", f"{engine} failed: {type(e).__name__}: {e}"))
+    finally:
+        conn.close()
+
+
+def isolated(engine: str, path, labels: dict, stop: float, step: float,
+             timeout: float = TIMEOUT) -> dict:
+    """adapter(engine).run in a child process (forked: nothing to import again), so that an
+    engine that crashes in its native code (Ecos does on an FMU without its binary) or hangs
+    is a refusal with its reason, and the cross-check goes on."""
+    import multiprocessing as mp
+    import signal
+    import tempfile
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    log = tempfile.TemporaryFile()
+    tmp = tempfile.mkdtemp(prefix=f"cosim-crosscheck-{engine}-")
+    proc = ctx.Process(target=_child, args=(send, log, tmp, engine, path, labels, stop, step),
+                       daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if not recv.poll(timeout):
+            raise Refused(f"{engine} did not finish within {timeout:g} s")
+        kind, value = recv.recv()
+        proc.join(5)
+        said = _last_line(log)
+    except EOFError:         # the child died without an answer
+        proc.join(5)
+        code = proc.exitcode
+        how = (f"signal {signal.Signals(-code).name}" if code is not None and code < 0
+               else f"exit code {code}")
+        said = _last_line(log)
+        raise Refused(f"{engine} crashed ({how}) on this archive"
+                      + (f"; it said: {said}" if said else "")) from None
+    finally:
+        log.close()
+        recv.close()
+        if proc.is_alive():
+            proc.kill()
+        proc.join(5)
+        shutil.rmtree(tmp, ignore_errors=True)
+    if kind != "ok":
+        raise Refused(value + (f"; it said: {said}" if said and said not in value else ""))
+    return value
+
+
+def _last_line(log) -> str:
+    """The last line an engine printed that names a failure (its native messages)."""
+    log.seek(0)
+    lines = [ln.strip() for ln in log.read().decode("utf-8", "replace").splitlines()
+             if ln.strip()]
+    named = [ln for ln in lines if any(w in ln.lower() for w in ("fail", "error", "cannot"))]
+    pick = (named or lines or [""])[-1]
+    return pick[:300]
 
 
 def run_engine(engine: str, archive, res, labels: dict) -> dict:
@@ -29,7 +102,7 @@ def run_engine(engine: str, archive, res, labels: dict) -> dict:
     sc = archive.plan.scenario
     t0 = time.perf_counter()
     try:
-        samples = adapter(engine).run(archive.path, labels, sc.stop_time, sc.step)
+        samples = isolated(engine, archive.path, labels, sc.stop_time, sc.step)
         if not samples:
             raise Refused(f"{engine} reported none of the recorded signals")
     except Refused as e:

@@ -27,7 +27,7 @@ def _engine_cells(r):
             f'<td>{_dev(r.get("deviation"))} <span class="small">({_e(r.get("worst"))})</span></td>'
             f'<td>{before}</td>'
             f'<td class="{"holds" if eq else "fails"}">{"equal" if eq else "DIFFER"} '
-            f'({same}/{n})</td><td class="note"><ul>{notes}</ul></td>')
+            f'({same}/{n} equal)</td><td class="note"><ul>{notes}</ul></td>')
 
 
 def page(out_root) -> str:
@@ -58,7 +58,8 @@ def page(out_root) -> str:
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     h.append(f'<p>{s["exported"]} of {s["scenarios"]} scenarios exported; {s["ran"]} of '
              f'{s["runs"]} engine runs ran, {s["verdicts_equal"]} with our verdicts; largest '
-             f'deviation {dev} of range. Engines: '
+             f'deviation {dev} of range; {s.get("unexplained", 0)} with a difference no '
+             f'note explains. Engines: '
              + ", ".join(_e(v) for v in doc["versions"].values())
              + f'. Whole cross-check: {doc["seconds"]:.0f} s.</p>')
     h.append('<table><tr><th>scenario</th><th>engine</th><th>ran</th><th>deviation / range '

@@ -1,0 +1,161 @@
+"""`cosim crosscheck` (cosim/crosscheck/): two cheap scenarios exported as SSP, run by Ecos,
+libcosim and fmpy, compared with our master's Jacobi run of the same archive and judged again.
+
+The bounds are the engines' conventions, measured (cosim/crosscheck/pagedata.py explains them):
+- Ecos and libcosim step the same FMUs with the same Jacobi exchange: the DIP with its LQR
+  (a memoryless law) agrees to rounding, 1e-14 of range (bound 1e-12), once Ecos's controller
+  output, read after its exchange, is compared with our next sample.
+- fmpy starts its connectors at 0, so its first step runs the plant with u = 0 where ours
+  passes the LQR's initial force: its states stay within 6 % of their range (bound 10 %); on
+  the uncoupled three-link plant, where no connector exists, it agrees to 5e-12 (bound 1e-9),
+  which checks its timing (row k = our t_(k+1)) and the bindings passed as its parameter set.
+- Every verdict (claims, checks) is the same on every engine.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import zipfile
+
+import pytest
+
+from cosim.cli import main
+
+STATES = [f"plant.x[{i}]" for i in range(1, 7)]
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory):
+    from tests.conftest import build_fmu_cached
+    for name in ("dip_payload", "dip_payload_lqr", "trlm"):
+        build_fmu_cached(name)
+    out = tmp_path_factory.mktemp("xc")
+    import contextlib
+    import io
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["crosscheck", "dip_lqr_ic1", "trlm_free", "--out", str(out)])
+    doc = json.loads((out / "crosscheck" / "crosscheck.json").read_text())
+    return rc, buf.getvalue(), doc, out
+
+
+def _rows(doc, name):
+    sc = next(s for s in doc["scenarios"] if s["name"] == name)
+    assert sc["status"] == "exported", sc.get("why")
+    return sc, {r["engine"]: r for r in sc["engines"]}
+
+
+def test_progress_lines_and_exit_code(checked):
+    rc, text, doc, _ = checked
+    assert rc == 0
+    for name in ("dip_lqr_ic1", "trlm_free"):
+        for engine in ("ecos", "libcosim", "fmpy"):
+            assert f"crosscheck {name}: {engine} ran, deviation" in text
+    assert "crosscheck: 2 of 2 scenarios exported; 6 of 6 engine runs ran, 6 with our verdicts" \
+        in text
+
+
+def test_ecos_and_libcosim_equal_ours_to_rounding(checked):
+    _, _, doc, _ = checked
+    sc, rows = _rows(doc, "dip_lqr_ic1")
+    for engine in ("ecos", "libcosim"):
+        r = rows[engine]
+        assert r["status"] == "ran"
+        assert r["deviation"] <= 1e-12, (engine, r["worst"], r["deviation"])
+        assert set(r["per_signal"]) >= set(STATES) | {"ctrl.u[1]"}
+    assert rows["ecos"]["after_exchange"] == ["ctrl.u[1]"]
+    assert rows["libcosim"]["after_exchange"] == []
+
+
+def test_fmpy_within_its_zero_start(checked):
+    _, _, doc, _ = checked
+    _, rows = _rows(doc, "dip_lqr_ic1")
+    r = rows["fmpy"]
+    assert max(r["per_signal"][s] for s in STATES) <= 0.10
+    assert r["deviation_start"] > 1e-3         # the zero-started first step shows at once
+    assert any("zero-started" in n for n in r["notes"])
+    _, free = _rows(doc, "trlm_free")
+    for engine, row in free.items():
+        assert row["deviation"] <= 1e-9, (engine, row["worst"], row["deviation"])
+
+
+def test_verdicts_equal_and_not_trivial(checked):
+    _, _, doc, _ = checked
+    for name in ("dip_lqr_ic1", "trlm_free"):
+        sc, rows = _rows(doc, name)
+        ours = [v["status"] for v in sc["ours"]]
+        assert ours and "holds" in ours
+        for engine, r in rows.items():
+            assert r["verdicts_equal"], (name, engine, r["verdicts"])
+            assert [v["theirs"] for v in r["verdicts"]] == ours
+    # the balance claim on the DIP was judged on each engine's own signals: the settling time
+    # it reads differs between engines as their signals do (fmpy's by more than rounding)
+    _, rows = _rows(doc, "dip_lqr_ic1")
+    st = {e: next(v for v in r["verdicts"] if v["expect"].startswith("settling_time"))
+          for e, r in rows.items()}
+    assert abs(st["libcosim"]["value_theirs"] - st["libcosim"]["value_ours"]) < 1e-9
+    assert st["fmpy"]["value_theirs"] != st["fmpy"]["value_ours"]
+
+
+def test_a_refused_scenario_says_why(tmp_path):
+    from cosim.crosscheck.run import crosscheck
+    from tests.conftest import ROOT
+    doc = crosscheck([ROOT / "scenarios" / "dip_lqr_payload_change.yaml"], out_root=tmp_path,
+                     say=lambda s: None, write=False)
+    sc = doc["scenarios"][0]
+    if sc["status"] == "refused":       # until the export carries timed events
+        assert "event at t = 3 s" in sc["why"]
+
+
+def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path, monkeypatch):
+    """An archive whose FMU lost its binary: each engine's row is `refused` with the engine's
+    own reason; an engine whose package cannot be imported likewise; never a traceback."""
+    from cosim.crosscheck.archive import Archive, components, cs_plan
+    from cosim.crosscheck.compare import labels_of
+    from cosim.crosscheck.run import run_engine
+    from cosim.runner import run
+    from tests.conftest import ROOT
+    _, _, doc, out = checked
+    sc, _ = _rows(doc, "dip_lqr_ic1")
+    good = zipfile.ZipFile(sc["archive"])
+    broken = tmp_path / "broken.ssp"
+    with zipfile.ZipFile(broken, "w") as z:
+        for info in good.infolist():
+            data = good.read(info)
+            if info.filename == "resources/dip_payload_lqr.fmu":
+                import io
+                src, buf = zipfile.ZipFile(io.BytesIO(data)), io.BytesIO()
+                with zipfile.ZipFile(buf, "w") as inner:
+                    for i in src.infolist():
+                        if not i.filename.startswith("binaries/"):
+                            inner.writestr(i, src.read(i))
+                data = buf.getvalue()
+            z.writestr(info, data)
+    plan = cs_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")
+    res = run(plan, progress=False)
+    archive = Archive("dip_lqr_ic1", plan, broken, [])
+    labels = labels_of(plan, res, components(broken))
+    for engine in ("ecos", "libcosim", "fmpy"):
+        r = run_engine(engine, archive, res, labels)
+        assert r["status"] == "refused", (engine, r)
+        assert r["why"] and "\n" not in r["why"].strip(), r["why"]
+        if engine != "libcosim":        # libcosim's own message names no file
+            assert "dip_payload_lqr.so" in r["why"], r["why"]
+    monkeypatch.setitem(sys.modules, "ecospy", None)        # not importable
+    r = run_engine("ecos", archive, res, labels)
+    assert r["status"] == "refused" and "ecospy is not installed" in r["why"]
+
+
+def test_bad_engine_name_is_one_line(capsys):
+    assert main(["crosscheck", "dip_lqr_ic1", "--engines", "ecos,nope"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'nope'" in err and "ecos,libcosim,fmpy" in err and "\n" not in err
+
+
+def test_report_page_reads_the_results(checked, tmp_path):
+    from cosim.report.compat import page
+    _, _, _, out = checked
+    text = page(out)
+    assert "dip_lqr_ic1" in text and "trlm_free" in text and "libcosimpy" in text
+    assert text.count("equal (") == 6 and "DIFFER" not in text
+    assert "not run: make crosscheck" in page(tmp_path)
