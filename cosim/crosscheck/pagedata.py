@@ -46,7 +46,7 @@ def row_notes(engine: str, row: dict, has_transformations: bool) -> list[str]:
     is the note)."""
     if row["status"] != "ran":
         return []
-    notes = list(ENGINE_NOTES.get(engine, []))
+    notes = []          # the engine's conventions (ENGINE_NOTES) are stated once, per engine
     if engine == "fmpy" and has_transformations:
         notes.append(LINEAR_TRANSFORMATION_NOTE)
     notes += _deviation_notes(engine, row)
@@ -96,6 +96,22 @@ def _deviation_notes(engine: str, row: dict) -> list[str]:
 
 def _fmt(v):
     return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def per_engine(doc: dict) -> dict:
+    """{engine: runs, ran, verdicts equal, largest and median deviation, its conventions}."""
+    import statistics
+    out = {}
+    for e in doc["engines"]:
+        rows = [r for s in doc["scenarios"] for r in s.get("engines", []) if r["engine"] == e]
+        ran = [r for r in rows if r["status"] == "ran"]
+        devs = [r["deviation"] for r in ran if r.get("deviation") is not None]
+        out[e] = {"runs": len(rows), "ran": len(ran),
+                  "verdicts_equal": sum(1 for r in ran if r.get("verdicts_equal")),
+                  "max_deviation": max(devs, default=None),
+                  "median_deviation": statistics.median(devs) if devs else None,
+                  "notes": ENGINE_NOTES.get(e, [])}
+    return out
 
 
 def summary(doc: dict) -> dict:

@@ -12,7 +12,7 @@ from .. import atomic
 from . import ENGINES, Refused
 from .archive import components, export
 from .compare import deviations, engine_result, labels_of, rejudge, verdict_pairs
-from .pagedata import row_notes, summary, versions
+from .pagedata import per_engine, row_notes, summary, versions
 
 ADAPTERS = {"ecos": "cosim.crosscheck.ecos", "libcosim": "cosim.crosscheck.libcosim",
             "fmpy": "cosim.crosscheck.fmpy_ssp"}
@@ -190,6 +190,7 @@ def crosscheck(scenario_files, engines=ENGINES, out_root="results", say=print,
     doc = {"engines": list(engines), "versions": versions(engines), "scenarios": rows,
            "seconds": time.perf_counter() - t0}
     doc["summary"] = summary(doc)
+    doc["per_engine"] = per_engine(doc)
     if write:
         atomic.write_json(out / RESULT, doc, indent=1)
     return doc

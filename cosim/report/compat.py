@@ -62,6 +62,16 @@ def page(out_root) -> str:
              f'note explains. Engines: '
              + ", ".join(_e(v) for v in doc["versions"].values())
              + f'. Whole cross-check: {doc["seconds"]:.0f} s.</p>')
+    h.append('<h2>Per engine</h2><table><tr><th>engine</th><th>ran</th><th>verdicts '
+             'equal</th><th>deviation / range: largest</th><th>median</th><th>what it does '
+             'differently (each row\'s notes say what it did there)</th></tr>')
+    for e, p in (doc.get("per_engine") or {}).items():
+        notes = "".join(f"<li>{_e(x)}</li>" for x in p["notes"])
+        h.append(f'<tr><td>{_e(e)}</td><td>{p["ran"]} of {p["runs"]}</td>'
+                 f'<td>{p["verdicts_equal"]} of {p["ran"]}</td>'
+                 f'<td>{_dev(p["max_deviation"])}</td><td>{_dev(p["median_deviation"])}</td>'
+                 f'<td class="note"><ul>{notes}</ul></td></tr>')
+    h.append('</table><h2>Per scenario and engine</h2>')
     h.append('<table><tr><th>scenario</th><th>engine</th><th>ran</th><th>deviation / range '
              '(signal)</th><th>before exchange</th><th>verdicts</th><th>notes</th></tr>')
     refused = []
