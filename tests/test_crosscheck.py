@@ -58,6 +58,9 @@ def test_progress_lines_and_exit_code(checked):
 def test_ecos_and_libcosim_equal_ours_to_rounding(checked):
     _, _, doc, _ = checked
     sc, rows = _rows(doc, "dip_lqr_ic1")
+    # our master imports the archive (its bindings: the states' start parameters) and runs
+    # it exactly as it runs the scenario file's CS form
+    assert sc["source_deviation"] == 0.0 and sc["not_judged"] == []
     for engine in ("ecos", "libcosim"):
         r = rows[engine]
         assert r["status"] == "ran"
@@ -103,8 +106,9 @@ def test_a_refused_scenario_says_why(tmp_path):
     doc = crosscheck([ROOT / "scenarios" / "dip_lqr_payload_change.yaml"], out_root=tmp_path,
                      say=lambda s: None, write=False)
     sc = doc["scenarios"][0]
-    if sc["status"] == "refused":       # until the export carries timed events
-        assert "event at t = 3 s" in sc["why"]
+    # SSP 1.0 has no timed parameter changes: the exporter names the event, and so do we
+    assert sc["status"] == "refused" and sc["engines"] == []
+    assert "cannot carry the experiment" in sc["why"] and "event at t = 3 s" in sc["why"]
 
 
 def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path, monkeypatch):

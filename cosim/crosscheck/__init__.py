@@ -2,10 +2,12 @@
 
 Each scenario is put in its co-simulation form (every component through its CS interface,
 `communication: {order: jacobi}`, recorded at every communication step), exported as an SSP
-with cosim.ssp.export, and the archive is run by our master and by other SSP engines: Ecos
-(ecospy), libcosim (libcosimpy) and fmpy (simulate_ssp). Each engine's recorded signals are
-compared with ours at the same communication points, and the scenario's claims, fits and
-checks are judged again on them with cosim.analysis.expect.
+with cosim.ssp.export, and the archive is run by other SSP engines: Ecos (ecospy), libcosim
+(libcosimpy) and fmpy (simulate_ssp), each in a child process, and by our master importing
+the archive itself (`system: the.ssp`, Jacobi). Each engine's recorded signals are compared
+with ours at the same communication points, and the scenario's claims, fits and checks are
+judged again on them with cosim.analysis.expect. What the exporter cannot carry (a timed
+event, a signal it has no source for) makes the scenario "refused", in the exporter's words.
 
     archive.py   the CS form of a scenario, its export (or why it is refused), its bindings
     ecos.py, libcosim.py, fmpy_ssp.py   one adapter per engine: archive -> samples

@@ -5,10 +5,12 @@ Co-Simulation interface (a controller's CS interface is its sampled law), couple
 (`communication: {order: jacobi}`: every output is sampled before any input is set, as the
 other engines exchange), recorded at every communication step (no `record_step`) so that
 each engine's samples meet ours point for point. Plots are dropped (nothing is drawn).
+Our master then runs the archive itself (`system: the.ssp`, through cosim.ssp.importer) with
+the CS form's step, records and expectations: the same archive as the other engines.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
@@ -22,9 +24,11 @@ _NOT_CARRIED = ("is not carried", "are not carried")
 @dataclass
 class Archive:
     name: str
-    plan: object            # the resolved plan of the CS form (our master runs this)
+    plan: object            # our master's plan of the archive itself (`system: <the .ssp>`)
     path: Path              # the .ssp
     warnings: list
+    source_plan: object = None      # the plan of the scenario file's CS form, exported
+    not_judged: list = field(default_factory=list)   # expectations on what it cannot hold
 
 
 def cs_form_doc(doc: dict) -> dict:
@@ -41,20 +45,57 @@ def cs_form_doc(doc: dict) -> dict:
     return doc
 
 
-def cs_plan(scenario_file: Path):
-    """The resolved plan of a scenario file's CS form (ScenarioError on a bad file)."""
-    from ..master.limits import check_size
-    from ..master.plan import resolve
-    from ..scenario.schema import parse, read_text
+def _doc(scenario_file: Path) -> dict:
+    from ..scenario.schema import read_text
     from ..scenario.yamlnodes import load_yaml
     text = read_text(scenario_file, str(scenario_file))
-    doc = yaml.safe_load(text)
     load_yaml(text, str(scenario_file))          # its own file:line errors first
-    sc = parse(yaml.safe_dump(cs_form_doc(doc), sort_keys=False),
-               f"{scenario_file} (CS form)", base=scenario_file.parent)
-    plan = resolve(sc)
+    return yaml.safe_load(text)
+
+
+def _plan(doc: dict, file: str, base: Path):
+    from ..master.limits import check_size
+    from ..master.plan import resolve
+    from ..scenario.schema import parse
+    plan = resolve(parse(yaml.safe_dump(doc, sort_keys=False), file, base=base))
     check_size(plan)
     return plan
+
+
+def cs_plan(scenario_file: Path):
+    """The resolved plan of a scenario file's CS form (ScenarioError on a bad file)."""
+    return _plan(cs_form_doc(_doc(scenario_file)), f"{scenario_file} (CS form)",
+                 scenario_file.parent)
+
+
+def _component(ref: str) -> str:
+    return ref.split(".", 1)[0].split("[", 1)[0]
+
+
+def _refs(e: dict) -> list[str]:
+    refs = e.get("signals", e.get("signal", []))
+    return [refs] if isinstance(refs, str) else [str(r) for r in refs]
+
+
+def archive_doc(cs_doc: dict, path: Path, components: set) -> tuple[dict, list[str]]:
+    """The scenario that runs the archive itself (`system: <path>`, Jacobi, the CS form's
+    step, stop time, records and expectations), and the expectations left out because they
+    read a signal the archive does not hold (a signal source it does not carry)."""
+    doc = {k: v for k, v in cs_doc.items()
+           if k in ("name", "description", "paper", "stop_time", "start_time", "step",
+                    "communication", "ending")}
+    doc["system"] = str(path)
+    doc["record"] = [r for r in cs_doc.get("record") or [] if _component(str(r)) in components]
+    kept, left = [], []
+    for e in cs_doc.get("expect") or []:
+        missing = [r for r in _refs(e) if _component(r) not in components]
+        if missing:
+            left.append(f"{e.get('claim') or e.get('fit') or e.get('check') or e.get('metric')}"
+                        f": reads {', '.join(missing)}, which the archive does not hold")
+        else:
+            kept.append(e)
+    doc["expect"] = kept
+    return doc, left
 
 
 def export(scenario_file: Path, out_root: Path) -> Archive:
@@ -62,16 +103,22 @@ def export(scenario_file: Path, out_root: Path) -> Archive:
     experiment cannot be carried (the exporter's own words)."""
     from ..scenario import ScenarioError
     from ..ssp.export import export_ssp
+    cs_doc = cs_form_doc(_doc(scenario_file))
     try:
-        plan = cs_plan(scenario_file)
-        path, warnings = export_ssp(plan, out_root)
+        source = _plan(cs_doc, f"{scenario_file} (CS form)", scenario_file.parent)
+        path, warnings = export_ssp(source, out_root)
     except ScenarioError as e:
         raise Refused(f"export refused: {e}") from None
     lost = [w for w in warnings if any(s in w for s in _NOT_CARRIED)]
     if lost:
         more = f" (and {len(lost) - 1} more)" if len(lost) > 1 else ""
         raise Refused(f"the archive cannot carry the experiment: {lost[0]}{more}")
-    return Archive(plan.scenario.name, plan, Path(path), warnings)
+    doc, left = archive_doc(cs_doc, Path(path).resolve(), components(path))
+    try:
+        plan = _plan(doc, f"{path} (as a scenario)", Path(path).parent)
+    except ScenarioError as e:
+        raise Refused(f"our master cannot import the archive: {e}") from None
+    return Archive(source.scenario.name, plan, Path(path), warnings, source, left)
 
 
 def bindings(path: Path) -> list[tuple[str, str, str, object]]:

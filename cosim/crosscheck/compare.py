@@ -42,7 +42,7 @@ def labels_of(plan, res, archive_components: set) -> dict:
     return out
 
 
-def _grid_index(res, step):
+def grid_index(res, step):
     return np.rint(np.asarray(res.time) / step).astype(int)
 
 
@@ -50,7 +50,7 @@ def deviations(res, samples: dict, step: float, upto: int | None = None) -> dict
     """{label: max |engine - ours| over the common points / range of ours} (the range is
     max - min of our signal over the whole run; a constant signal is measured against
     max(|value|, 1)); `upto`: over the points k <= upto only."""
-    ks = _grid_index(res, step)
+    ks = grid_index(res, step)
     pos = {int(k): i for i, k in enumerate(ks)}
     out = {}
     for lab, (k, v) in samples.items():

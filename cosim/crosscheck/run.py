@@ -11,7 +11,8 @@ from pathlib import Path
 from .. import atomic
 from . import ENGINES, Refused
 from .archive import components, export
-from .compare import deviations, engine_result, labels_of, rejudge, verdict_pairs
+from .compare import (grid_index, deviations, engine_result, labels_of, rejudge,
+                      verdict_pairs)
 from .pagedata import per_engine, row_notes, summary, versions
 
 ADAPTERS = {"ecos": "cosim.crosscheck.ecos", "libcosim": "cosim.crosscheck.libcosim",
@@ -153,11 +154,23 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
         say(f"crosscheck {name}: our master failed on the CS form ({e})")
         return {"name": name, "status": "refused", "why": f"our master failed: {e}",
                 "engines": []}
+    try:        # the scenario file's own CS form against our run of its archive
+        src = run(archive.source_plan, progress=False, analyse=False)
+        source = deviations(res, {lab: (grid_index(src, archive.plan.scenario.step), y)
+                                  for lab, y in src.signals.items() if lab in res.signals},
+                            archive.plan.scenario.step)
+    except MasterError as e:
+        source = {"failed": str(e)}
     has_lt = b"LinearTransformation" in _ssd_bytes(archive.path)
     labels = labels_of(archive.plan, res, components(archive.path))
     row = {"name": archive.name, "status": "exported", "file": str(scenario_file),
            "archive": str(archive.path), "step": archive.plan.scenario.step,
            "stop_time": archive.plan.scenario.stop_time, "warnings": archive.warnings,
+           "not_judged": archive.not_judged,
+           # our master on the scenario file's CS form vs on its archive (import, bindings)
+           "source_deviation": max((v for v in source.values() if isinstance(v, float)),
+                                   default=None) if "failed" not in source else None,
+           "source_failed": source.get("failed"),
            "ours": [{"expect": v["expect"], "kind": v.get("kind"), "status": v["status"]}
                     for v in res.verdicts],
            "engines": []}

@@ -30,6 +30,14 @@ def _engine_cells(r):
             f'({same}/{n} equal)</td><td class="note"><ul>{notes}</ul></td>')
 
 
+def _source(sc) -> str:
+    """Our master on the archive against our master on the scenario file's CS form."""
+    if sc.get("source_failed"):
+        return f"the scenario file's CS form failed: {sc['source_failed']}"
+    d = sc.get("source_deviation")
+    return "" if d is None else f"ours on the archive vs on the file: {d:.2g} of range"
+
+
 def page(out_root) -> str:
     from ..crosscheck.run import load
     doc = load(out_root)
@@ -48,7 +56,9 @@ def page(out_root) -> str:
         '<p class="small">Each scenario in its co-simulation form (every component through '
         'its Co-Simulation interface, <code>communication: {order: jacobi}</code>, recorded '
         'at every communication step) is exported with <code>cosim export-ssp</code> and the '
-        'archive is run by our master and by each engine. <b>deviation</b>: the largest '
+        'archive is run by each engine and by our master (importing the archive itself, '
+        '<code>system: the.ssp</code>; beside each scenario, how far that run is from ours on '
+        'the scenario file). <b>deviation</b>: the largest '
         '|engine - ours| over the communication points, relative to the range (max - min) '
         'of our signal, over every recorded signal (the worst named). <b>before exchange</b>: '
         'the same without the outputs an engine reads after its exchange (another '
@@ -82,7 +92,9 @@ def page(out_root) -> str:
         rows = sc["engines"]
         for i, r in enumerate(rows):
             first = (f'<td rowspan="{len(rows)}">{_e(sc["name"])}<br><span class="small">'
-                     f'step {sc["step"]:g} s, {sc["stop_time"]:g} s</span></td>') if i == 0 else ""
+                     f'step {sc["step"]:g} s, {sc["stop_time"]:g} s; {_e(_source(sc))}'
+                     + "".join(f"; not judged: {_e(x)}" for x in sc.get("not_judged") or [])
+                     + '</span></td>') if i == 0 else ""
             h.append(f'<tr>{first}<td>{_e(r["engine"])}</td>{_engine_cells(r)}</tr>')
     h.append('</table>')
     if refused:
