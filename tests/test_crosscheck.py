@@ -138,7 +138,7 @@ def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path,
     plan = cs_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")
     res = run(plan, progress=False)
     archive = Archive("dip_lqr_ic1", plan, broken, [])
-    labels = labels_of(plan, res, components(broken))
+    labels = labels_of(plan, res.signals, components(broken))
     for engine in ("ecos", "libcosim", "fmpy"):
         r = run_engine(engine, archive, res, labels)
         assert r["status"] == "refused", (engine, r)
@@ -148,6 +148,27 @@ def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path,
     monkeypatch.setitem(sys.modules, "ecospy", None)        # not importable
     r = run_engine("ecos", archive, res, labels)
     assert r["status"] == "refused" and "ecospy is not installed" in r["why"]
+
+
+def test_an_fmu_error_stops_ours_libcosim_and_fmpy_while_ecos_carries_on(tmp_path):
+    """fails_at_one returns fmi2Error from its step at t = 1 s (its derivative has no real
+    value there): our master fails with the FMU's message, libcosim and fmpy stop and are
+    refused with theirs; Ecos runs to the stop time, which the row says."""
+    from cosim.crosscheck.run import crosscheck
+    from tests.conftest import build_fmu_cached
+    p = tmp_path / "fails.yaml"
+    p.write_text(f"name: fails\nstop_time: 2\nstep: 0.01\ncomponents:\n  p: {{fmu: "
+                 f"{build_fmu_cached('fails_at_one')}, interface: co-simulation}}\n"
+                 "record: [p.x]\n")
+    doc = crosscheck([p], out_root=tmp_path, say=lambda s: None, write=False)
+    sc = doc["scenarios"][0]
+    assert "fmi2DoStep(t=1" in sc["ours_failed"]
+    rows = {r["engine"]: r for r in sc["engines"]}
+    assert rows["libcosim"]["status"] == "refused" and "simulate_until" in rows["libcosim"]["why"]
+    assert rows["fmpy"]["status"] == "refused" and "fmi2DoStep failed" in rows["fmpy"]["why"]
+    ecos = rows["ecos"]
+    assert ecos["status"] == "ran" and ecos["reached"] == 2.0 and not ecos["verdicts_equal"]
+    assert "carried on to t = 2 s" in ecos["notes"][0]
 
 
 def test_bad_engine_name_is_one_line(capsys):

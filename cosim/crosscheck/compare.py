@@ -27,11 +27,11 @@ def _feeds_through(plan, cp, v) -> bool:
     return bool(fed) if deps is None else bool(set(deps) & fed)
 
 
-def labels_of(plan, res, archive_components: set) -> dict:
+def labels_of(plan, recorded, archive_components: set) -> dict:
     """{recorded label: Label} for every recorded FMU variable of a component the archive
     holds (a recorded signal source is not an FMU variable)."""
     out = {}
-    for lab in res.signals:
+    for lab in recorded:
         comp, dot, var = lab.partition(".")
         cp = plan.components.get(comp)
         if not dot or cp is None or comp not in archive_components:

@@ -41,12 +41,21 @@ def versions(engines) -> dict:
     return out
 
 
-def row_notes(engine: str, row: dict, has_transformations: bool) -> list[str]:
+def row_notes(engine: str, row: dict, has_transformations: bool,
+              ours_failed: str | None = None) -> list[str]:
     """The notes that explain this row's differences (none needed for a refusal: its reason
     is the note)."""
     if row["status"] != "ran":
         return []
     notes = []          # the engine's conventions (ENGINE_NOTES) are stated once, per engine
+    if ours_failed:
+        notes.append(f"our master stops with the FMU's error ({ours_failed}); {engine} "
+                     f"carried on to t = {row.get('reached', 0):g} s"
+                     + (f", after printing: {row['said']}" if row.get("said") else
+                        " without a word"))
+        return notes
+    if row.get("said"):
+        notes.append(f"{engine} printed: {row['said']}")
     if engine == "fmpy" and has_transformations:
         notes.append(LINEAR_TRANSFORMATION_NOTE)
     notes += _deviation_notes(engine, row)

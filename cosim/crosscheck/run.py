@@ -47,9 +47,10 @@ def _child(conn, log, tmp, engine, path, labels, stop, step):
 
 def isolated(engine: str, path, labels: dict, stop: float, step: float,
              timeout: float = TIMEOUT) -> dict:
-    """adapter(engine).run in a child process (forked: nothing to import again), so that an
-    engine that crashes in its native code (Ecos does on an FMU without its binary) or hangs
-    is a refusal with its reason, and the cross-check goes on."""
+    """(samples, the first failure line the engine printed) from adapter(engine).run in a
+    child process (forked: nothing to import again), so that an engine that crashes in its
+    native code (Ecos does on an FMU without its binary) or hangs is a refusal with its
+    reason, and the cross-check goes on."""
     import multiprocessing as mp
     import signal
     import tempfile
@@ -84,16 +85,17 @@ def isolated(engine: str, path, labels: dict, stop: float, step: float,
         shutil.rmtree(tmp, ignore_errors=True)
     if kind != "ok":
         raise Refused(value + (f"; it said: {said}" if said and said not in value else ""))
-    return value
+    return value, said
 
 
 def _last_line(log) -> str:
-    """The last line an engine printed that names a failure (its native messages)."""
+    """The first line an engine printed that names a failure (its native messages), else
+    its last line."""
     log.seek(0)
     lines = [ln.strip() for ln in log.read().decode("utf-8", "replace").splitlines()
              if ln.strip()]
     named = [ln for ln in lines if any(w in ln.lower() for w in ("fail", "error", "cannot"))]
-    pick = (named or lines or [""])[-1]
+    pick = named[0] if named else (lines or [""])[-1]     # the first failure is the cause
     return pick[:300]
 
 
@@ -103,7 +105,7 @@ def run_engine(engine: str, archive, res, labels: dict) -> dict:
     sc = archive.plan.scenario
     t0 = time.perf_counter()
     try:
-        samples = isolated(engine, archive.path, labels, sc.stop_time, sc.step)
+        samples, said = isolated(engine, archive.path, labels, sc.stop_time, sc.step)
         if not samples:
             raise Refused(f"{engine} reported none of the recorded signals")
     except Refused as e:
@@ -114,6 +116,13 @@ def run_engine(engine: str, archive, res, labels: dict) -> dict:
                 "why": f"{engine} failed: {type(e).__name__}: {e}",
                 "seconds": time.perf_counter() - t0}
     seconds = time.perf_counter() - t0
+    said = said if said and any(w in said.lower() for w in ("fail", "error")) else None
+    if res is None:         # our master failed: the engine's run has nothing to meet
+        return {"engine": engine, "status": "ran", "seconds": seconds, "said": said,
+                "deviation": None, "worst": None, "after_exchange": [], "per_signal": {},
+                "reached": float(max((max(k) for k, _ in samples.values()), default=0)
+                                 * sc.step),
+                "verdicts": [], "verdicts_equal": False}
     devs = deviations(res, samples, sc.step)
     worst = max(devs, key=devs.get) if devs else None
     late = getattr(adapter(engine), "read_after_exchange", lambda _: set())(labels)
@@ -130,7 +139,8 @@ def run_engine(engine: str, archive, res, labels: dict) -> dict:
             "deviation_start": max(start.values()) if start else None,
             "end_stop_hits": _hits(res),
             "per_signal": devs, "missing": sorted(set(labels) - set(samples)),
-            "verdicts": pairs, "verdicts_equal": all(p["equal"] for p in pairs)}
+            "verdicts": pairs, "verdicts_equal": all(p["equal"] for p in pairs),
+            "said": said}
 
 
 def _hits(res) -> int | None:
@@ -148,21 +158,24 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
     except Refused as e:
         say(f"crosscheck {name}: refused ({e})")
         return {"name": name, "status": "refused", "why": str(e), "engines": []}
+    failed = None
     try:
         res = run(archive.plan, progress=False)
-    except MasterError as e:
-        say(f"crosscheck {name}: our master failed on the CS form ({e})")
-        return {"name": name, "status": "refused", "why": f"our master failed: {e}",
-                "engines": []}
+    except MasterError as e:        # the engines still run: do they stop where we do?
+        res, failed = None, str(e)
+        say(f"crosscheck {name}: our master failed on the archive ({e})")
+    source = {}
     try:        # the scenario file's own CS form against our run of its archive
         src = run(archive.source_plan, progress=False, analyse=False)
-        source = deviations(res, {lab: (grid_index(src, archive.plan.scenario.step), y)
-                                  for lab, y in src.signals.items() if lab in res.signals},
-                            archive.plan.scenario.step)
+        if res is not None:
+            source = deviations(res, {lab: (grid_index(src, archive.plan.scenario.step), y)
+                                      for lab, y in src.signals.items() if lab in res.signals},
+                                archive.plan.scenario.step)
     except MasterError as e:
         source = {"failed": str(e)}
     has_lt = b"LinearTransformation" in _ssd_bytes(archive.path)
-    labels = labels_of(archive.plan, res, components(archive.path))
+    labels = labels_of(archive.plan, [r.label for r in archive.plan.record],
+                       components(archive.path))
     row = {"name": archive.name, "status": "exported", "file": str(scenario_file),
            "archive": str(archive.path), "step": archive.plan.scenario.step,
            "stop_time": archive.plan.scenario.stop_time, "warnings": archive.warnings,
@@ -170,15 +183,18 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
            # our master on the scenario file's CS form vs on its archive (import, bindings)
            "source_deviation": max((v for v in source.values() if isinstance(v, float)),
                                    default=None) if "failed" not in source else None,
-           "source_failed": source.get("failed"),
+           "source_failed": source.get("failed"), "ours_failed": failed,
            "ours": [{"expect": v["expect"], "kind": v.get("kind"), "status": v["status"]}
-                    for v in res.verdicts],
+                    for v in (res.verdicts if res is not None else [])],
            "engines": []}
     for engine in engines:
         r = run_engine(engine, archive, res, labels)
-        r["notes"] = row_notes(engine, r, has_lt)
+        r["notes"] = row_notes(engine, r, has_lt, failed)
         row["engines"].append(r)
-        if r["status"] == "ran":
+        if r["status"] == "ran" and r["deviation"] is None:
+            say(f"crosscheck {name}: {engine} ran to t = {r['reached']:g} s where ours "
+                f"failed{'; it said: ' + r['said'] if r.get('said') else ''}")
+        elif r["status"] == "ran":
             eq = "verdicts equal" if r["verdicts_equal"] else "VERDICTS DIFFER"
             say(f"crosscheck {name}: {engine} ran, deviation {r['deviation']:.2g} of range "
                 f"({r['worst']}), {eq} ({r['seconds']:.1f} s)")

@@ -17,6 +17,10 @@ def _engine_cells(r):
     if r["status"] != "ran":
         return (f'<td class="fails">refused</td><td colspan="3">{_e(r["why"])}</td>'
                 '<td></td>')
+    if r.get("deviation") is None and not r.get("verdicts"):     # ours failed: no comparison
+        notes = "".join(f"<li>{_e(x)}</li>" for x in r.get("notes", []))
+        return (f'<td class="fails">ran ({r["seconds"]:.2f} s)</td><td colspan="3">nothing '
+                f'to compare: our master failed</td><td class="note"><ul>{notes}</ul></td>')
     eq = r.get("verdicts_equal")
     n = len(r.get("verdicts", []))
     same = sum(1 for v in r.get("verdicts", []) if v["equal"])
@@ -32,6 +36,8 @@ def _engine_cells(r):
 
 def _source(sc) -> str:
     """Our master on the archive against our master on the scenario file's CS form."""
+    if sc.get("ours_failed"):
+        return f"our master failed on the archive: {sc['ours_failed']}"
     if sc.get("source_failed"):
         return f"the scenario file's CS form failed: {sc['source_failed']}"
     d = sc.get("source_deviation")
