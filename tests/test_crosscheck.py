@@ -175,6 +175,9 @@ def test_bad_engine_name_is_one_line(capsys):
     assert main(["crosscheck", "dip_lqr_ic1", "--engines", "ecos,nope"]) == 2
     err = capsys.readouterr().err.strip()
     assert "'nope'" in err and "ecos,libcosim,fmpy" in err and "\n" not in err
+    assert main(["crosscheck", "dip_lqr_ic9"]) == 2          # no such scenario: nothing runs
+    err = capsys.readouterr().err.strip()
+    assert "dip_lqr_ic9.yaml" in err and "no such scenario file" in err and "\n" not in err
 
 
 def test_report_page_reads_the_results(checked, tmp_path):

@@ -40,9 +40,15 @@ def run(args) -> int:
     from ..crosscheck.run import crosscheck
     from ..scenario.schema import load
     from ..workspace import current
+    from ..analysis.results_dir import check_out_root
     engines = _engines(args.engines)
+    check_out_root(args.out)            # --out naming a file: one line (ResultsError)
     files = [_path(n) for n in args.names] if args.names else current().scenario_files()
+    from ..scenario import ScenarioError
     for f in files:
+        if f.suffix not in (".yaml", ".yml"):
+            raise ScenarioError(str(f), 0, "cosim crosscheck takes scenario files (.yaml): it "
+                                "exports their archives itself")
         load(f)               # a bad or missing file: its one line, exit 2, nothing run
     say = (lambda *_: None) if args.quiet else (lambda s: print(s, flush=True))
     doc = crosscheck(files, engines, args.out, say=say)
