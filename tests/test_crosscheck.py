@@ -82,6 +82,81 @@ def test_fmpy_within_its_zero_start(checked):
         assert row["deviation"] <= 1e-9, (engine, row["worst"], row["deviation"])
 
 
+def _jacobi_loop(archive, n, grid):
+    """An independent Jacobi loop over the archive's DIP and LQR (fmpy's FMU2Slave, the
+    archive's bindings set before initialisation): plant states at t_0 .. t_n, stepping from
+    grid[k] by grid[k+1] - grid[k]."""
+    import tempfile
+    import numpy as np
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from cosim.crosscheck.archive import bindings
+    d = tempfile.mkdtemp()
+    zipfile.ZipFile(archive).extractall(d)
+    fmus = {}
+    for name, file in (("plant", "dip_payload"), ("ctrl", "dip_payload_lqr")):
+        fmu = f"{d}/resources/{file}.fmu"
+        md = read_model_description(fmu)
+        s = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), instanceName=name,
+                      modelIdentifier=md.coSimulation.modelIdentifier)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        for comp, var, type_, x in bindings(archive):
+            if comp == name and type_ == "Real":
+                s.setReal([vr[var]], [x])
+        s.enterInitializationMode()
+        fmus[name] = (s, vr)
+    (p, pv), (c, cv) = fmus["plant"], fmus["ctrl"]
+    xs, cx = ([v[f"x[{i}]"] for i in range(1, 7)] for v in (pv, cv))
+    c.setReal(cx, p.getReal(xs))
+    p.setReal([pv["u[1]"]], c.getReal([cv["u[1]"]]))
+    p.exitInitializationMode()
+    c.exitInitializationMode()
+    out = [p.getReal(xs)]
+    for k in range(n):
+        x, u = p.getReal(xs), c.getReal([cv["u[1]"]])      # Jacobi: both read, then set
+        p.setReal([pv["u[1]"]], u)
+        c.setReal(cx, x)
+        for s in (p, c):
+            s.doStep(grid[k], grid[k + 1] - grid[k])
+        out.append(p.getReal(xs))
+    return np.array(out)
+
+
+def test_the_last_bit_is_the_time_grid(checked):
+    """The explanation the page gives for the last-bit differences, checked with an
+    independent loop: stepping on our grid (t_k = k h in doubles) reproduces our master bit
+    for bit, stepping on integer nanoseconds (t_k = k 10^6 ns / 1e9) reproduces libcosim bit
+    for bit, on an accumulated grid (t += h) Ecos, and the grids differ in the last bit."""
+    import numpy as np
+    from cosim.crosscheck import libcosim
+    from cosim.crosscheck.archive import components, export
+    from cosim.crosscheck.compare import labels_of
+    from cosim.runner import run
+    from tests.conftest import ROOT
+    _, _, doc, out = checked
+    a = export(ROOT / "scenarios" / "dip_lqr_ic1.yaml", out / "again")
+    res = run(a.plan, progress=False, analyse=False)
+    n = 1000                                    # 1 s of the run at 1 ms
+    ours = np.array([res.signals[s][: n + 1] for s in STATES]).T
+    mine = _jacobi_loop(a.path, n, [k * 1e-3 for k in range(n + 1)])
+    assert np.array_equal(mine, ours)
+    ns = _jacobi_loop(a.path, n, [k * 1_000_000 / 1e9 for k in range(n + 1)])
+    labels = labels_of(a.plan, STATES, components(a.path))
+    got = libcosim.run(a.path, labels, 1.0, 1e-3)
+    theirs = np.array([got[s][1] for s in STATES]).T          # t_1 .. t_n
+    assert np.array_equal(ns[1:], theirs)
+    assert 0 < np.max(np.abs(ns - mine)) < 1e-12
+    from cosim.crosscheck import ecos              # Ecos: t_(k+1) = t_k + h, accumulated
+    acc = [0.0]
+    for _ in range(n):
+        acc.append(acc[-1] + 1e-3)
+    got = ecos.run(a.path, labels, 1.0, 1e-3)
+    assert np.array_equal(_jacobi_loop(a.path, n, acc)[1:],
+                          np.array([got[s][1][1:] for s in STATES]).T)
+
+
 def test_verdicts_equal_and_not_trivial(checked):
     _, _, doc, _ = checked
     for name in ("dip_lqr_ic1", "trlm_free"):

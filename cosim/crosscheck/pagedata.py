@@ -13,16 +13,27 @@ ENGINE_NOTES = {
              "inputs of t_k: it is compared with our sample at t_(k+1) (ours and libcosim's "
              "read it before the exchange); at t_0 its first such sample is held",
              "bindings: Ecos applies only the parameter set named at init, and the export "
-             "writes one per component, so every binding is set by identifier before init"],
+             "writes one per component, so every binding is set by identifier before init",
+             "grid: Ecos accumulates its time (t_(k+1) = t_k + h), our master computes "
+             "t_k = k h: the FMUs integrate in the last bit differently (reproduced bit for "
+             "bit by an independent loop on each grid: tests/test_crosscheck.py)",
+             "errors: Ecos carries on after an FMU's fmi2DoStep error, where our master, "
+             "libcosim and fmpy stop"],
     "libcosim": ["timing: libcosim exchanges Jacobi and observes after the step to t_k, our "
                  "Jacobi sample at t_k; it observes nothing at t_0, so for judging its first "
-                 "sample (t_1) is held at t_0"],
+                 "sample (t_1) is held at t_0",
+                 "grid: libcosim counts time in integer nanoseconds (t_k = k h_ns / 1e9), our "
+                 "master in doubles (t_k = k h); each FMU step gets t_k and t_(k+1) - t_k, so "
+                 "the FMUs integrate in the last bit differently (an independent fmpy loop on "
+                 "each grid reproduces each run bit for bit: tests/test_crosscheck.py)"],
     "fmpy": ["timing: fmpy labels the values after the step from t_k with t_k: its row k is "
              "compared with our sample at t_(k+1); nothing at t_0, its first sample is held",
              "start: fmpy starts every connector at 0, so its first step runs each FMU with "
              "zero inputs instead of the other FMUs' initial outputs (one step of coupling)",
              "bindings: fmpy ignores the archive's bindings; they are passed as its parameter "
-             "set (simulate_ssp's parameter_set)"],
+             "set (simulate_ssp's parameter_set)",
+             "grid: fmpy steps from t_k by h and accumulates t += h, in the last bit another "
+             "grid than ours (t_k = k h)"],
 }
 LINEAR_TRANSFORMATION_NOTE = ("fmpy copies connector values without the archive's "
                               "LinearTransformation (factor, offset): those links differ")
@@ -95,9 +106,8 @@ def _deviation_notes(engine: str, row: dict) -> list[str]:
         hits = row.get("end_stop_hits")
         where = f" (here {hits} end-stop impacts in our run)" if hits else ""
         out.append(f"{rest:.2g} of range, from {start:.1g} over the first steps: the same "
-                   f"coupling, and a last-bit difference that the system amplifies{where}; our "
-                   "master passes each step as h = t_(k+1) - t_k (as fmpy does), "
-                   f"{engine} the nominal step, so the FMUs' integration differs in the last bit")
+                   f"coupling, and a last-bit difference that the system amplifies{where}: "
+                   f"the time grid (see grid)")
     elif rest > ROUNDING:
         out.append(f"{rest:.2g} of range, {start:.2g} over the first steps: NOT EXPLAINED")
     return out
