@@ -262,3 +262,25 @@ def test_report_page_reads_the_results(checked, tmp_path):
     assert "dip_lqr_ic1" in text and "trlm_free" in text and "libcosimpy" in text
     assert text.count("equal (") == 6 and "DIFFER" not in text
     assert "not run: make crosscheck" in page(tmp_path)
+
+
+def test_what_the_archive_does_not_hold_is_not_judged_never_guessed(tmp_path):
+    """An expectation or record on a signal (a source the archive may carry as an FMU of the
+    same name, but not a variable of it) is left out of our run of the archive and listed;
+    those on component variables are kept, with Jacobi and the CS form's step."""
+    from cosim.crosscheck.archive import archive_doc, cs_form_doc
+    doc = cs_form_doc({"name": "s", "step": 1e-3, "stop_time": 1, "record_step": 1e-2,
+                       "components": {"plant": {"fmu": "trlm", "interface": "model-exchange"}},
+                       "record": ["plant.x", "setpoint"],
+                       "plots": [{"title": "t", "signals": ["plant.x[1]"]}],
+                       "expect": [{"metric": "max_abs", "signal": "plant.x[1]", "below": 1,
+                                   "check": "small"},
+                                  {"metric": "max_abs", "signal": "setpoint", "below": 1,
+                                   "check": "set-point small"}]})
+    assert doc["components"]["plant"]["interface"] == "co-simulation"
+    assert "record_step" not in doc and "plots" not in doc
+    out, left = archive_doc(doc, tmp_path / "s.ssp", {"plant", "setpoint"})
+    assert out["system"] == str(tmp_path / "s.ssp") and out["communication"] == {"order": "jacobi"}
+    assert out["record"] == ["plant.x"] and [e["check"] for e in out["expect"]] == ["small"]
+    assert left == ["set-point small: reads setpoint, which the archive does not hold"]
+    assert "components" not in out and out["step"] == 1e-3

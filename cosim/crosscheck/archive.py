@@ -69,7 +69,9 @@ def cs_plan(scenario_file: Path):
 
 
 def _component(ref: str) -> str:
-    return ref.split(".", 1)[0].split("[", 1)[0]
+    """The component a reference reads; "" for a signal (no dot: not an FMU variable, even
+    where the archive carries that signal as a source FMU of the same name)."""
+    return ref.split(".", 1)[0] if "." in ref else ""
 
 
 def _refs(e: dict) -> list[str]:
