@@ -40,7 +40,7 @@ $(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 # BROWSER=0 skips the browser test (it then says so in pytest's summary) and installs nothing.
 # Two pytest workers (pytest-xdist), each taking whole test files: the suite is about twice as
 # fast on 2 cores; tests that share a file share a worker (their module fixtures, their files).
-test: $(STAMP) browser robots
+test: $(STAMP) browser robots tbb
 	COSIM_BROWSER=$(if $(filter 0,$(value BROWSER)),0,1) $(PYTHON) -m pytest -q -n 2 --dist loadfile
 
 # The browser test (tests/test_report.py) renders a report in Debian's chromium, headless:
@@ -119,7 +119,8 @@ crosscheck: $(STAMP) tbb
 	$(PYTHON) -m cosim crosscheck
 
 # Ecos's native library (pip ecospy) needs the system's libtbb12: installed here when missing
-# (as root, from Debian's archive), after saying so; where it cannot be, Ecos is shown refused.
+# (as root, from Debian's archive), after saying so; where it cannot be, Ecos is shown refused
+# (and tests/test_crosscheck.py, which `make test` runs after this, fails naming the reason).
 tbb:
 	@ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' || \
 	{ echo "make crosscheck runs Ecos, whose library needs libtbb12: it is missing, so it is"; \

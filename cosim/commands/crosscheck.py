@@ -30,8 +30,8 @@ def _engines(text):
     names = [e.strip() for e in text.split(",") if e.strip()]
     bad = [e for e in names if e not in ENGINES]
     if bad or not names:
-        raise ResultsError(f"--engines {text!r}: {'unknown engine ' + repr(bad[0]) if bad else 'empty'}"
-                           f"; choose from {','.join(ENGINES)}")
+        what = f"unknown engine {bad[0]!r}" if bad else "empty"
+        raise ResultsError(f"--engines {text!r}: {what}; choose from {','.join(ENGINES)}")
     return tuple(dict.fromkeys(names))
 
 
