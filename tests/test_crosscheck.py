@@ -220,6 +220,19 @@ def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path,
         assert r["why"] and "\n" not in r["why"].strip(), r["why"]
         if engine != "libcosim":        # libcosim's own message names no file
             assert "dip_payload_lqr.so" in r["why"], r["why"]
+    import builtins
+    real_import = builtins.__import__
+
+    def no_tbb(name, *a, **kw):     # what loading libecosc.so raises without libtbb12
+        if name == "ecospy":
+            raise OSError("libtbb.so.12: cannot open shared object file: No such file or "
+                          "directory")
+        return real_import(name, *a, **kw)
+    monkeypatch.setattr(builtins, "__import__", no_tbb)
+    r = run_engine("ecos", archive, res, labels)
+    assert r["status"] == "refused" and "libtbb.so.12" in r["why"] and "install libtbb12" \
+        in r["why"], r["why"]
+    monkeypatch.setattr(builtins, "__import__", real_import)
     monkeypatch.setitem(sys.modules, "ecospy", None)        # not importable
     r = run_engine("ecos", archive, res, labels)
     assert r["status"] == "refused" and "ecospy is not installed" in r["why"]
