@@ -342,16 +342,16 @@ def test_me_state_vector_is_in_the_3_0_order(fmu3):
 
 
 def test_a_declared_vector_of_mixed_units_is_refused():
-    from cosim.fmi import description3
+    from cosim.fmi.variables import model_variables
     from cosim.modeling import ModelError
     system = load_any_system("trlm")
     system.vectors = {"q": ("th1", "th1_dot")}
     with pytest.raises(ModelError, match=r"trlm: vector 'q' cannot be one FMI 3.0 array: "
                                          r"their units differ \(rad, rad/s\)"):
-        description3.variables3(system)
+        model_variables(system, arrays=True)
     system.vectors = {"q": ("th1", "th9")}
     with pytest.raises(ModelError, match=r"vector 'q': \['th9'\] are not states"):
-        description3.variables3(system)
+        model_variables(system, arrays=True)
 
 
 def test_what_the_3_0_fmu_does_not_have_is_refused_with_a_message(fmu3):

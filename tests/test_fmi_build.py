@@ -55,19 +55,19 @@ def test_archive_layout_and_sources_rebuild(fmu, tmp_path):
         z.extractall(tmp_path)
     assert names == sorted(names)
     for required in ("modelDescription.xml", "binaries/linux64/pendulum.so",
-                     "documentation/index.html", "sources/fmu_wrapper.c", "sources/model.c",
+                     "documentation/index.html", "sources/fmu_core.c", "sources/fmu_core.h",
+                     "sources/fmi2_functions.c", "sources/model.c",
                      "sources/model_casadi.c", "sources/config.h", "sources/model.h",
                      "sources/buildDescription.txt"):
         assert required in names
     with zipfile.ZipFile(path) as z:
         assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in z.infolist())
     # The sources alone (plus the standard headers) rebuild a working binary.
-    from cosim.fmi.build import fmi_headers_dir
+    from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
     src = tmp_path / "sources"
     res = subprocess.run(["gcc", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
-                          f"-I{fmi_headers_dir()}", "-I.", "-o", "rebuilt.so", "fmu_wrapper.c",
-                          "model.c", "model_casadi.c", "-lm"], cwd=src, capture_output=True,
-                         text=True)
+                          f"-I{fmi_headers_dir()}", "-I.", "-o", "rebuilt.so", *SOURCE_FILES,
+                          "-lm"], cwd=src, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     doc = (tmp_path / "documentation" / "index.html").read_text()
     assert "bob mass" in doc and "&gt; 0" in doc

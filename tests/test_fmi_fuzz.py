@@ -89,15 +89,15 @@ def test_random_call_sequences_under_address_sanitizer(fmu, name, tmp_path):
     out-of-bounds reads or writes that would not crash are reported and fail the test."""
     import zipfile
     from fmpy import read_model_description
-    from cosim.fmi.build import fmi_headers_dir
+    from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
     with zipfile.ZipFile(fmu(name)) as z:
         z.extractall(tmp_path)
     ident = read_model_description(str(tmp_path)).coSimulation.modelIdentifier
     so = tmp_path / "binaries" / "linux64" / f"{ident}.so"
     subprocess.run(["gcc", "-g", "-O1", "-fPIC", "-shared", "-fsanitize=address,undefined",
                     "-fno-sanitize-recover=all", "-fno-omit-frame-pointer",
-                    f"-I{fmi_headers_dir()}", "-I.", "-o", str(so), "fmu_wrapper.c", "model.c",
-                    "model_casadi.c", "-lm"], cwd=tmp_path / "sources", check=True)
+                    f"-I{fmi_headers_dir()}", "-I.", "-o", str(so), *SOURCE_FILES, "-lm"],
+                   cwd=tmp_path / "sources", check=True)
     env = {"LD_PRELOAD": ASAN, "ASAN_OPTIONS": "detect_leaks=0:abort_on_error=1",
            "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1", "PATH": "/usr/bin:/bin"}
     for kind in (0, 1):

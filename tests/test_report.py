@@ -498,7 +498,7 @@ def test_results_margins_and_sweep_points_are_recomputed_when_the_code_changes(p
     from cosim.batch import cache as sweep_cache
     from cosim.report import cache
     rel = {p.relative_to(codehash.ROOT).as_posix() for p in codehash.code_files()}
-    assert {"master/engine.py", "master/kernel.c", "fmi/c/fmu_wrapper.c",
+    assert {"master/engine.py", "master/kernel.c", "fmi/c/fmu_core.c",
             "analysis/metrics.py", "scenario/schema.py"} <= rel
     assert not [r for r in rel if r.startswith("report/")]
     root = tmp_path / "p"

@@ -65,7 +65,7 @@ def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> 
     controller's own linearisation, both with the controller inputs held over the period.
     The plant is discretised exactly (zero-order hold); the controller's states as its
     Co-Simulation FMU advances them: a sampled law (a sample-period parameter) by one
-    forward-Euler step x += T f per sample (cosim/fmi/c/fmu_wrapper.c run_samples), else
+    forward-Euler step x += T f per sample (cosim/fmi/c/fmu_core.c run_samples), else
     exactly. (Exact for a sampled PID overstated its instability: trlm_pid's loop, unstable
     from 22.8 ms that way, holds its claims to 26.9 ms in the co-simulation.)"""
     from .loop import Loop, exogenous_states

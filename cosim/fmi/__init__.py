@@ -1,4 +1,5 @@
-"""FMI 2.0 export: a `cosim.modeling.System` -> an FMU with Model Exchange and Co-Simulation.
+"""FMI 2.0 and 3.0 export: a `cosim.modeling.System` -> an FMU with Model Exchange and
+Co-Simulation (see README.md for the layers).
 
     from cosim.fmi import build_fmu
     path = build_fmu(system, out_dir="fmus")      # fmus/<system.name>.fmu

@@ -1,7 +1,8 @@
 """Generate, compile and pack an FMI 2.0 or 3.0 FMU from a `System` — deterministically.
 
-Both versions compile the same generic wrapper (c/fmu_wrapper.c) over the same model part;
-`-DFMI_VERSION=3` switches its exported API to c/fmi3_functions.c.
+Both versions compile the same version-free core (c/fmu_core.c) over the same model part,
+with the version's API layer on top (c/fmi2_functions.c or c/fmi3_functions.c), and write
+the same variable list (variables.py) with the version's writer (versions.py).
 
 Binaries for every platform of platforms.py (linux64 by gcc; Windows and macOS
 cross-compiled by zig from the same sources), or for those asked for.
@@ -28,14 +29,13 @@ from pathlib import Path
 from cosim import atomic, provenance
 from cosim.modeling import System
 
-from . import binformat, codegen, description
+from . import binformat, codegen, documentation, variables
 from .platforms import (ALL, PLATFORMS, ZIG_VERSION, ToolchainError, compile_line,
                         parse_platforms, zig_command)
+from .versions import VERSIONS, FmiVersion
 
 C_DIR = Path(__file__).parent / "c"
-WRAPPER_SOURCES = ("fmu_wrapper.c", "model.h")
-WRAPPER_SOURCES_3 = WRAPPER_SOURCES + ("fmi3_functions.c",)   # #included by fmu_wrapper.c
-SOURCE_FILES = ["fmu_wrapper.c", "model.c", "model_casadi.c"]  # compiled, in this order
+SOURCE_FILES = VERSIONS[2].compiled   # an FMI 2.0 FMU's translation units, in this order
 CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99", "-s",
           "-Wl,--build-id=none"]
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -57,9 +57,7 @@ def fmi_headers_dir(fmi: int = 2) -> Path:
     """The standard FMI headers, from the installed fmpy package (never copied here)."""
     import fmpy
     d = Path(fmpy.__file__).parent / "c-code"
-    need = ["fmi2FunctionTypes.h", "fmi2TypesPlatform.h"] + (
-        ["fmi2Functions.h"] if fmi == 2 else ["fmi3Functions.h", "fmi3FunctionTypes.h",
-                                              "fmi3PlatformTypes.h"])
+    need = _version(fmi).headers
     missing = [h for h in need if not (d / h).is_file()]
     if missing:
         raise BuildError(f"FMI {fmi}.0 headers {', '.join(missing)} not found in {d} "
@@ -70,41 +68,47 @@ def fmi_headers_dir(fmi: int = 2) -> Path:
 def compile_command(system: System, headers: str | None = None, fmi: int = 2,
                     platform: str = "linux64") -> list[str]:
     headers = headers or f"$(FMI{fmi}_HEADERS)"
-    version = ["-DFMI_VERSION=3"] if fmi == 3 else []
     p = PLATFORMS[platform]
-    return compile_line(p, CFLAGS, version, headers, f"{system.name}.{p.ext}", SOURCE_FILES)
+    return compile_line(p, CFLAGS, [], headers, f"{system.name}.{p.ext}",
+                        _version(fmi).compiled)
 
 
 def binary_paths(system: System, fmi: int, platforms) -> dict[str, tuple[str, ...]]:
     """Archive path of each binary -> the platforms compiled into it (FMI 2.0: both macOS
     builds in one universal binaries/darwin64/ library)."""
     out: dict[str, tuple[str, ...]] = {}
+    v = _version(fmi)
     for name in platforms:
         p = PLATFORMS[name]
-        path = f"binaries/{p.folder2 if fmi == 2 else p.tuple3}/{system.name}.{p.ext}"
+        path = f"binaries/{v.binary_folder(p)}/{system.name}.{p.ext}"
         out[path] = out.get(path, ()) + (name,)
     return out
 
 
+def _version(fmi: int) -> FmiVersion:
+    if fmi not in VERSIONS:
+        raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI "
+                         f"{' or '.join(map(str, VERSIONS))}")
+    return VERSIONS[fmi]
+
+
 def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
-    """Every file of the FMU; `arrays` (3.0 only): vectors of one unit as 3.0 arrays
-    (description3), False for an all-scalar 3.0 FMU."""
+    """Every file of the FMU; `arrays`: vectors of one unit as arrays where the version has
+    them (variables.py), False for all scalars."""
+    v = _version(fmi)
+    ml = variables.model_variables(system, arrays and v.has_arrays)
     funcs = codegen.casadi_functions(system)
     src = {
         "config.h": codegen.config_h(system, funcs),
-        "model.c": codegen.model_c(system, _layout3(system, arrays) if fmi == 3 else None),
+        "model.c": codegen.model_c(system, ml.layout()),
         "model_casadi.c": codegen.casadi_c(funcs),
     }
-    for name in (WRAPPER_SOURCES_3 if fmi == 3 else WRAPPER_SOURCES):
+    for name in v.c_files:
         src[name] = (C_DIR / name).read_text()
     src["buildDescription.txt"] = _build_text(system, fmi)
     placeholder = codegen.GUID_PLACEHOLDER
-    if fmi == 3:
-        from . import description3
-        xml = description3.model_description(system, placeholder, arrays)
-        src["buildDescription.xml"] = description3.build_description(system, SOURCE_FILES)
-    else:
-        xml = description.model_description(system, placeholder, SOURCE_FILES)
+    src.update(v.writer.extra_sources(system, v.compiled))
+    xml = v.writer.model_description(ml, system, placeholder, v.compiled)
     h = hashlib.sha256()
     for name in sorted(src):
         h.update(name.encode() + b"\0" + src[name].encode() + b"\0")
@@ -117,33 +121,26 @@ def generate(system: System, fmi: int = 2, arrays: bool = True) -> Generated:
         h.update(provenance.RESOURCE.encode() + b"\0" + prov.encode())
     d = h.hexdigest()
     guid = "{%s-%s-%s-%s-%s}" % (d[0:8], d[8:12], d[12:16], d[16:20], d[20:32])
-    files = {f"sources/{k}": v.replace(placeholder, guid) for k, v in src.items()}
+    files = {f"sources/{k}": t.replace(placeholder, guid) for k, t in src.items()}
     files["modelDescription.xml"] = xml.replace(placeholder, guid)
-    files["documentation/index.html"] = description.documentation(system, fmi)
+    files["documentation/index.html"] = documentation.documentation(ml, system, v)
     if prov is not None:
         files[provenance.RESOURCE] = prov
     return Generated(guid, files)
 
 
-def _layout3(system: System, arrays: bool):
-    from . import description3
-    return description3.layout(system, arrays)
-
-
 def _build_text(system: System, fmi: int = 2) -> str:
-    headers = ("fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h" if fmi == 2 else
-               "fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h, fmi2FunctionTypes.h,\n"
-               "fmi2TypesPlatform.h")
+    v = _version(fmi)
     lines = "".join(f"    {p.name}:\n        {' '.join(compile_command(system, fmi=fmi, platform=p.name))}\n"
                     for p in PLATFORMS.values())
     return (f"Rebuild {system.name} from this directory with the standard FMI headers\n"
-            f"({headers}) in $(FMI{fmi}_HEADERS), for each platform:\n\n{lines}\n"
+            f"({', '.join(v.headers)}) in $(FMI{fmi}_HEADERS), for each platform:\n\n{lines}\n"
             f"`zig cc` is zig {ZIG_VERSION} (pip install ziglang=={ZIG_VERSION}; run as "
             f"`python -m ziglang cc`).\n"
             f"In FMI 2.0 binaries/darwin64/ holds both macOS builds as one universal library.\n\n"
-            f"fmu_wrapper.c and model.h are the generic FMI wrapper (FMI_VERSION 3 switches its\n"
-            f"API to fmi3_functions.c); config.h and model.c the generated model tables;\n"
-            f"model_casadi.c the casadi-generated equations.\n")
+            f"fmu_core.c (with fmu_core.h and model.h) is the version-free core and\n"
+            f"{v.api_source} the FMI {fmi}.0 API over it; config.h and model.c the generated\n"
+            f"model tables; model_casadi.c the casadi-generated equations.\n")
 
 
 def existing_guid(fmu: Path) -> str | None:
@@ -170,7 +167,7 @@ def _platform_names(platforms, fmi: int) -> tuple[str, ...]:
                                 else ",".join(platforms))
     except ValueError as e:
         raise BuildError(str(e)) from None
-    if fmi == 2 and {"darwin64", "darwin-aarch64"} & set(names):
+    if _version(fmi).one_macos_folder and {"darwin64", "darwin-aarch64"} & set(names):
         names = tuple(n for n in ALL if n in names or n.startswith("darwin"))
     return names
 
@@ -256,8 +253,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     out_dir = Path(out_dir)
     out = out_dir / f"{system.name}.fmu"
     t0 = time.perf_counter()
-    if fmi not in (2, 3):
-        raise BuildError(f"FMI version {fmi!r}: this exporter writes FMI 2 or 3")
+    _version(fmi)
     wanted = binary_paths(system, fmi, _platform_names(platforms, fmi))
     gen = generate(system, fmi, arrays)
     binaries = {} if force else _reusable(out, gen.guid, list(wanted))

@@ -1,95 +1,46 @@
-/* fmi3_functions.c - the FMI 3.0 API over the core of fmu_wrapper.c (which #includes this file
- * when compiled with -DFMI_VERSION=3).  The core keeps its FMI 2.0 shape (modes, checks,
- * integrator, events, FMU states); here each fmi3* call is mapped onto it:
+/* fmi3_functions.c - the FMI 3.0 API (Model Exchange and Co-Simulation) over the
+ * version-free core (fmu_core.h), a peer of fmi2_functions.c.  Each fmi3* function passes
+ * its own name to the core, so a message names the 3.0 function the importer called; the
+ * 3.0 logger takes plain text.
  *
- * - value references are the same numbers as in the 2.0 FMU; Float64 is Real, Int32 is the
- *   Integer range (event counters).  A Float64 array (V3_LEN) is the 2.0 scalars V3_ELEM[..]
+ * - value references are the core's; Float64 is its Real range, Int32 its Integer range
+ *   (event counters).  A Float64 array (model.h VAR_LEN) is the scalars VAR_ELEM[..]
  *   (row-major, not necessarily consecutive), the array at its first element's reference.
- * - the continuous state vector of the ME calls is in the 3.0 order (X3_ORDER: the
- *   ContinuousStateDerivative order, arrays flattened), the core's in the 2.0 order.
- * - ModelExchange as in 2.0 (UpdateDiscreteStates is NewDiscreteStates).  CoSimulation has
- *   no event mode (hasEventMode="false"); with earlyReturnAllowed a step ends at the first
- *   state event inside it (the reset applied), lastSuccessfulTime at the event.
+ * - the continuous state vector of the ME calls is in the description's order (X_ORDER: the
+ *   ContinuousStateDerivative order, arrays flattened), the core's in the model's order.
+ * - ModelExchange as the core has it (UpdateDiscreteStates is its event update).
+ *   CoSimulation has no event mode (hasEventMode="false"); with earlyReturnAllowed a step
+ *   ends at the first state event inside it (the reset applied), lastSuccessfulTime at the
+ *   event.
  * - Adjoint derivatives from casadi's reverse mode (model_vjp), directional ones forward.
  * - What this FMU does not have (clocks, structural parameters, scheduled execution, other
  *   variable types) is refused with fmi3Error and a message, never ignored.
  */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
 
-/* model.c's 3.0 tables beside V3_LEN (declared here, not in model.h, which the 2.0 FMU ships
- * unchanged). The 2.0 references of the elements of the 3.0 variable at vr are
- * V3_ELEM[V3_OFF[vr] + k], k < V3_LEN[vr] (not necessarily consecutive: trlm's q is th1, th2,
- * th3 at 0, 2, 4). X3_ORDER[i]: the 2.0 index of 3.0 continuous state i (the
- * ContinuousStateDerivative order of modelDescription.xml, arrays flattened). */
-extern const int V3_OFF[ATLEAST1(VR_END)];
-extern const int V3_ELEM[ATLEAST1(VR_END)];
-extern const int X3_ORDER[ATLEAST1(NX)];
+#include "fmi3Functions.h"
+#define CHECK_FAILED fmi3Error
+#include "fmu_core.h"
 
 #define F3(c) ((Instance *)(c))
 #define ST(x) ((fmi3Status)(x))
 
-static const char *kind_name(int type) {
-    return type == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation";
-}
-
-/* The core's messages name its 2.0 functions ("fmi2SetReal: parameter m1 must be > 0 kg");
- * a 3.0 importer called the 3.0 ones, so every fmi2 name in a message becomes the 3.0 name
- * of that call: the renamed ones from this table, the others fmi2X -> fmi3X with FMUstate
- * spelt FMUState. */
-static const char *const RENAMED_3_0[][2] = {
-    {"fmi2SetReal", "fmi3SetFloat64"}, {"fmi2GetReal", "fmi3GetFloat64"},
-    {"fmi2SetInteger", "fmi3SetInt32"}, {"fmi2GetInteger", "fmi3GetInt32"},
-    {"fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"},
-    {"fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"},
-    {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
-    {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
-    {"fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives"},
-};
-
-static int name_char(char ch) {
-    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9');
-}
-
-static void names_3_0(const char *in, char *out, size_t n) {
-    size_t j = 0, len, k;
-    const char *p = in;
-    while (*p && j + 1 < n) {
-        if (strncmp(p, "fmi2", 4) != 0 || (p > in && name_char(p[-1]))) {
-            out[j++] = *p++;
-            continue;
-        }
-        for (len = 4; name_char(p[len]); len++) {}
-        for (k = 0; k < sizeof RENAMED_3_0 / sizeof RENAMED_3_0[0]; k++)
-            if (strlen(RENAMED_3_0[k][0]) == len && strncmp(p, RENAMED_3_0[k][0], len) == 0)
-                break;
-        if (k < sizeof RENAMED_3_0 / sizeof RENAMED_3_0[0]) {
-            const char *r = RENAMED_3_0[k][1];
-            while (*r && j + 1 < n) out[j++] = *r++;
-        } else {
-            size_t i;
-            for (i = 0; i < len && j + 1 < n; i++) {
-                if (i + 8 <= len && strncmp(p + i, "FMUstate", 8) == 0) {
-                    const char *r = "FMUState";
-                    while (*r && j + 1 < n) out[j++] = *r++;
-                    i += 7;
-                } else {
-                    out[j++] = i == 3 ? '3' : p[i];
-                }
-            }
-        }
-        p += len;
-    }
-    out[j] = 0;
+static void emit3(const Instance *c, CoreStatus st, const char *category, const char *msg) {
+    fmi3LogMessageCallback log = (fmi3LogMessageCallback)c->logger;
+    if (log) log(c->env, (fmi3Status)st, category, msg);
 }
 
 static fmi3Status refuse(fmi3Instance inst, const char *fn, const char *why) {
     Instance *c = F3(inst);
     if (!c) return fmi3Error;
-    logmsg(c, fmi2Error, LOG_ERROR, "%s: %s", fn, why);
+    core_log(c, ST_ERROR, LOG_ERROR, "%s: %s", fn, why);
     return fmi3Error;
 }
 
-/* The 3.0 instantiation: same checks as fmi2Instantiate, the 3.0 logger. */
-static Instance *instantiate3(fmi3String name, fmi2Type type, fmi3String token,
+/* The 3.0 instantiation: the instance name and token checked, the 3.0 logger. */
+static Instance *instantiate3(fmi3String name, Interface type, fmi3String token,
                               fmi3Boolean logging_on, fmi3InstanceEnvironment env,
                               fmi3LogMessageCallback log) {
     Instance *c;
@@ -101,14 +52,15 @@ static Instance *instantiate3(fmi3String name, fmi2Type type, fmi3String token,
     if (!token || strcmp(token, MODEL_GUID) != 0) {
         char buf[512];
         snprintf(buf, sizeof buf, "fmi3Instantiate%s: instantiationToken %s does not match "
-                 "this binary (%s)", type == fmi2ModelExchange ? "ModelExchange" :
+                 "this binary (%s)", type == IF_ME ? "ModelExchange" :
                  "CoSimulation", token ? token : "(null)", MODEL_GUID);
         log(env, fmi3Error, "logStatusError", buf);
         return NULL;
     }
-    c = new_instance(name, type, logging_on);
+    c = core_new_instance(name, type, logging_on);
     if (!c) return NULL;
-    c->log3 = log;
+    c->emit = emit3;
+    c->logger = (void (*)(void))log;
     c->env = env;
     return c;
 }
@@ -117,7 +69,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean on, size_t n,
                                const fmi3String categories[]) {
-    return ST(fmi2SetDebugLogging(inst, on, n, categories));
+    return ST(core_set_debug_logging(F3(inst), "fmi3SetDebugLogging", on, n, categories));
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
@@ -126,7 +78,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
                                           fmi3LogMessageCallback log) {
     (void)resources;
     (void)visible;
-    return instantiate3(name, fmi2ModelExchange, token, logging_on, env, log);
+    return instantiate3(name, IF_ME, token, logging_on, env, log);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
@@ -154,7 +106,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
                      "=\"false\")");
         return NULL;
     }
-    c = instantiate3(name, fmi2CoSimulation, token, logging_on, env, log);
+    c = instantiate3(name, IF_CS, token, logging_on, env, log);
     if (c) c->early_return = early_return_allowed ? 1 : 0;
     return c;
 }
@@ -181,23 +133,31 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String name, fmi3String token
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance inst) { fmi2FreeInstance(inst); }
+void fmi3FreeInstance(fmi3Instance inst) { core_free_instance(F3(inst)); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance inst, fmi3Boolean tol_defined,
                                        fmi3Float64 tol, fmi3Float64 t0,
                                        fmi3Boolean stop_defined, fmi3Float64 t_stop) {
-    fmi2Status st = fmi2SetupExperiment(inst, tol_defined, tol, t0, stop_defined, t_stop);
-    if (st > fmi2Warning) return ST(st);
-    return ST(fmi2EnterInitializationMode(inst));
+    const char *fn = "fmi3EnterInitializationMode";
+    CoreStatus st = core_setup_experiment(F3(inst), fn, tol_defined, tol, t0, stop_defined,
+                                          t_stop);
+    if (st > ST_WARNING) return ST(st);
+    return ST(core_enter_initialization(F3(inst), fn));
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance inst) {
-    return ST(fmi2ExitInitializationMode(inst));
+    return ST(core_exit_initialization(F3(inst), "fmi3ExitInitializationMode"));
 }
 
-fmi3Status fmi3EnterEventMode(fmi3Instance inst) { return ST(fmi2EnterEventMode(inst)); }
-fmi3Status fmi3Terminate(fmi3Instance inst) { return ST(fmi2Terminate(inst)); }
-fmi3Status fmi3Reset(fmi3Instance inst) { return ST(fmi2Reset(inst)); }
+fmi3Status fmi3EnterEventMode(fmi3Instance inst) {
+    return ST(core_enter_event_mode(F3(inst), "fmi3EnterEventMode"));
+}
+
+fmi3Status fmi3Terminate(fmi3Instance inst) {
+    return ST(core_terminate(F3(inst), "fmi3Terminate"));
+}
+
+fmi3Status fmi3Reset(fmi3Instance inst) { return ST(core_reset(F3(inst), "fmi3Reset")); }
 
 /* ---- values ----------------------------------------------------------------------------- */
 #define SCALARS(fn, nvr, nvalues) do { \
@@ -206,16 +166,16 @@ fmi3Status fmi3Reset(fmi3Instance inst) { return ST(fmi2Reset(inst)); }
                           "of this FMU is a scalar)"); \
     } while (0)
 
-/* ---- Float64: scalars and arrays over the 2.0 references of their elements ------------- */
+/* ---- Float64: scalars and arrays over the core's references of their elements ----------- */
 #define EXPAND_MAX 4096   /* elements of one call (a bound on the work, repeats included) */
 
 /* Length of the 3.0 variable at `vr` (Float64), 0 if no such variable. */
 static int length3(fmi3ValueReference vr) {
-    if (vr < VR_END) return V3_LEN[vr];
+    if (vr < VR_END) return VAR_LEN[vr];
     return vr == VR_TIME;
 }
 
-/* The 2.0 references of vr[0..nvr) element by element into out (at most EXPAND_MAX);
+/* The core's references of vr[0..nvr) element by element into out (at most EXPAND_MAX);
  * returns their number, or -1 after logging why (unknown reference, too many, nValues). */
 static long expand(Instance *c, const char *fn, const fmi3ValueReference vr[], size_t nvr,
                    size_t nvalues, unsigned *out) {
@@ -223,27 +183,27 @@ static long expand(Instance *c, const char *fn, const fmi3ValueReference vr[], s
     long n = 0;
     int k;
     if (nvr && !vr) {
-        logmsg(c, fmi2Error, LOG_ERROR, "%s: NULL valueReferences", fn);
+        core_log(c, ST_ERROR, LOG_ERROR, "%s: NULL valueReferences", fn);
         return -1;
     }
     for (i = 0; i < nvr; i++) {
         int len = length3(vr[i]);
         if (len == 0) {
-            logmsg(c, fmi2Error, LOG_ERROR, "%s: %u is no Float64 variable of this FMU%s", fn,
+            core_log(c, ST_ERROR, LOG_ERROR, "%s: %u is no Float64 variable of this FMU%s", fn,
                    vr[i], vr[i] < VR_END ? " (it is an element of an array: use the array's "
                    "value reference)" : "");
             return -1;
         }
         if (n + len > EXPAND_MAX) {
-            logmsg(c, fmi2Error, LOG_ERROR, "%s: more than %d values in one call", fn,
+            core_log(c, ST_ERROR, LOG_ERROR, "%s: more than %d values in one call", fn,
                    EXPAND_MAX);
             return -1;
         }
         for (k = 0; k < len; k++)
-            out[n++] = vr[i] < VR_END ? (unsigned)V3_ELEM[V3_OFF[vr[i]] + k] : vr[i];
+            out[n++] = vr[i] < VR_END ? (unsigned)VAR_ELEM[VAR_OFF[vr[i]] + k] : vr[i];
     }
     if ((size_t)n != nvalues) {
-        logmsg(c, fmi2Error, LOG_ERROR, "%s: nValues is %zu, the variables given hold %ld "
+        core_log(c, ST_ERROR, LOG_ERROR, "%s: nValues is %zu, the variables given hold %ld "
                "values", fn, nvalues, n);
         return -1;
     }
@@ -258,16 +218,16 @@ fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size
     if (!c) return fmi3Error;
     if ((n = expand(c, "fmi3GetFloat64", vr, nvr, nvalues, e)) < 0) return fmi3Error;
     if (n && !values) return refuse(inst, "fmi3GetFloat64", "NULL values");
-    /* one fmi2GetReal per run between `time` references (outputs evaluated once a run) */
+    /* one core read per run between `time` references (outputs evaluated once a run) */
     for (i = 0; i <= n; i++) {
         if (i == n || e[i] == VR_TIME) {
             if (i > start) {
-                fmi2Status st = fmi2GetReal(inst, e + start, (size_t)(i - start),
-                                            values + start);
-                if (st > fmi2Warning) return ST(st);
+                CoreStatus st = core_get_real(c, "fmi3GetFloat64", e + start,
+                                              (size_t)(i - start), values + start);
+                if (st > ST_WARNING) return ST(st);
             }
             if (i < n) {
-                if (!allowed(c, "fmi3GetFloat64", M_READABLE | M_INSTANTIATED,
+                if (!core_allowed(c, "fmi3GetFloat64", M_READABLE | M_INSTANTIATED,
                              M_READABLE | M_INSTANTIATED))
                     return fmi3Error;
                 values[i] = c->s.time;
@@ -289,21 +249,22 @@ fmi3Status fmi3SetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size
         if (e[i] == VR_TIME)
             return refuse(inst, "fmi3SetFloat64", "time is the independent variable: set it "
                           "with fmi3SetTime (Model Exchange)");
-    return ST(fmi2SetReal(inst, e, (size_t)n, values));
+    return ST(core_set_real(c, "fmi3SetFloat64", e, (size_t)n, values));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nvalues) {
     if (!inst) return fmi3Error;
     SCALARS("fmi3GetInt32", nvr, nvalues);
-    return ST(fmi2GetInteger(inst, vr, nvr, values));
+    return ST(core_get_integer(F3(inst), "fmi3GetInt32", vr, nvr, values));
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Int32 values[], size_t nvalues) {
     if (!inst) return fmi3Error;
     SCALARS("fmi3SetInt32", nvr, nvalues);
-    return ST(fmi2SetInteger(inst, vr, nvr, values));
+    (void)values;
+    return ST(core_set_integer(F3(inst), "fmi3SetInt32", vr, nvr));
 }
 
 /* A type this FMU has no variables of: any reference is unknown. */
@@ -452,29 +413,30 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 
 /* ---- FMU state -------------------------------------------------------------------------- */
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state) {
-    return ST(fmi2GetFMUstate(inst, state));
+    return ST(core_get_state(F3(inst), "fmi3GetFMUState", state));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state) {
-    return ST(fmi2SetFMUstate(inst, state));
+    return ST(core_set_state(F3(inst), "fmi3SetFMUState", state,
+                             "fmi3GetFMUState or fmi3DeserializeFMUState"));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state) {
-    return ST(fmi2FreeFMUstate(inst, state));
+    return ST(core_free_state(F3(inst), "fmi3FreeFMUState", state));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, size_t *size) {
-    return ST(fmi2SerializedFMUstateSize(inst, state, size));
+    return ST(core_serialized_size(F3(inst), "fmi3SerializedFMUStateSize", state, size));
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte data[],
                                  size_t size) {
-    return ST(fmi2SerializeFMUstate(inst, state, (fmi2Byte *)data, size));
+    return ST(core_serialize(F3(inst), "fmi3SerializeFMUState", state, data, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte data[], size_t size,
                                    fmi3FMUState *state) {
-    return ST(fmi2DeSerializeFMUstate(inst, (const fmi2Byte *)data, size, state));
+    return ST(core_deserialize(F3(inst), "fmi3DeserializeFMUState", data, size, state));
 }
 
 /* ---- derivatives ------------------------------------------------------------------------ */
@@ -491,64 +453,23 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance inst, const fmi3ValueRefere
     if ((nk = expand(c, fn, knowns, n_knowns, n_seed, ek)) < 0 ||
         (nu = expand(c, fn, unknowns, n_unknowns, n_sensitivity, eu)) < 0)
         return fmi3Error;
-    return ST(fmi2GetDirectionalDerivative(inst, eu, (size_t)nu, ek, (size_t)nk, seed,
-                                           sensitivity));
+    return ST(core_directional(c, fn, eu, (size_t)nu, ek, (size_t)nk, seed, sensitivity));
 }
 
 /* sensitivity[j] = sum_i seed[i] * d unknown_i / d known_j: one casadi reverse sweep. */
-static fmi2Status adjoint(fmi3Instance inst, const fmi3ValueReference unknowns_in[],
-                          size_t n_unknowns_in, const fmi3ValueReference knowns_in[],
-                          size_t n_knowns_in, const fmi3Float64 seed[], size_t n_seed,
-                          fmi3Float64 sensitivity[], size_t n_sensitivity) {
-    const unsigned *unknowns, *knowns;
-    size_t n_unknowns, n_knowns;
-    Instance *c = F3(inst);
-    double wdx[ATLEAST1(NX)] = {0}, wy[ATLEAST1(NY)] = {0}, wx_direct[ATLEAST1(NX)] = {0};
-    double bx[ATLEAST1(NX)], bu[ATLEAST1(NU)];
-    size_t i;
-    const char *fn = "fmi3GetAdjointDerivative";
-    unsigned eu[EXPAND_MAX], ek[EXPAND_MAX];
-    long nu, nk;
-    CHECK(fn, M_READABLE, M_READABLE);
-    if ((nu = expand(c, fn, unknowns_in, n_unknowns_in, n_seed, eu)) < 0 ||
-        (nk = expand(c, fn, knowns_in, n_knowns_in, n_sensitivity, ek)) < 0)
-        return fmi2Error;
-    unknowns = eu;
-    knowns = ek;
-    n_unknowns = (size_t)nu;
-    n_knowns = (size_t)nk;
-    NONNULL(seed, n_seed, fn);
-    NONNULL(sensitivity, n_sensitivity, fn);
-    for (i = 0; i < n_unknowns; i++) {
-        unsigned r = unknowns[i];
-        if (!isfinite(seed[i])) return ERR(c, "%s: seed %zu is not finite", fn, i);
-        if (r < VR_DX) wx_direct[r - VR_X] += seed[i];        /* a state: identity row */
-        else if (r < VR_U) wdx[r - VR_DX] += seed[i];
-        else if (r >= VR_Y && r < VR_P) wy[r - VR_Y] += seed[i];
-        else
-            return ERR(c, "%s: unknown value reference %u is not a state, a derivative or an "
-                       "output", fn, r);
-    }
-    for (i = 0; i < n_knowns; i++) {
-        unsigned r = knowns[i];
-        if (!(r < VR_DX || (r >= VR_U && r < VR_Y)))
-            return ERR(c, "%s: known value reference %u is not a state or an input", fn, r);
-    }
-    if (model_vjp(c->s.x, c->s.u, c->s.p, wdx, wy, bx, bu, &c->work))
-        return ERR(c, "%s: evaluation failed", fn);
-    for (i = 0; i < n_knowns; i++) {
-        unsigned r = knowns[i];
-        sensitivity[i] = r < VR_DX ? bx[r - VR_X] + wx_direct[r - VR_X] : bu[r - VR_U];
-    }
-    return fmi2OK;
-}
-
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[],
                                     size_t n_unknowns, const fmi3ValueReference knowns[],
                                     size_t n_knowns, const fmi3Float64 seed[], size_t n_seed,
                                     fmi3Float64 sensitivity[], size_t n_sensitivity) {
-    return ST(adjoint(inst, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity,
-                      n_sensitivity));
+    Instance *c = F3(inst);
+    const char *fn = "fmi3GetAdjointDerivative";
+    unsigned eu[EXPAND_MAX], ek[EXPAND_MAX];
+    long nu, nk;
+    CHECK(fn, M_READABLE, M_READABLE);
+    if ((nu = expand(c, fn, unknowns, n_unknowns, n_seed, eu)) < 0 ||
+        (nk = expand(c, fn, knowns, n_knowns, n_sensitivity, ek)) < 0)
+        return fmi3Error;
+    return ST(core_adjoint(c, fn, eu, (size_t)nu, ek, (size_t)nk, seed, sensitivity));
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference vr[],
@@ -562,83 +483,89 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference 
 
 /* ---- Model Exchange --------------------------------------------------------------------- */
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance inst) {
-    return ST(fmi2EnterContinuousTimeMode(inst));
+    return ST(core_enter_continuous_time_mode(F3(inst), "fmi3EnterContinuousTimeMode"));
 }
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance inst, fmi3Boolean *update_needed,
                                     fmi3Boolean *terminate, fmi3Boolean *nominals_changed,
                                     fmi3Boolean *values_changed, fmi3Boolean *next_defined,
                                     fmi3Float64 *next_time) {
-    fmi2EventInfo info;
-    fmi2Status st;
+    CoreEventInfo info;
+    CoreStatus st;
     Instance *c = F3(inst);
     if (!c) return fmi3Error;
-    if (c->type != fmi2ModelExchange)
+    if (c->type != IF_ME)
         return refuse(inst, "fmi3UpdateDiscreteStates", "not in Event Mode: this "
                       "Co-Simulation FMU has no event mode (hasEventMode=\"false\")");
-    st = fmi2NewDiscreteStates(inst, &info);
-    if (st > fmi2Warning) return ST(st);
-    if (update_needed) *update_needed = info.newDiscreteStatesNeeded != 0;
-    if (terminate) *terminate = info.terminateSimulation != 0;
-    if (nominals_changed) *nominals_changed = info.nominalsOfContinuousStatesChanged != 0;
-    if (values_changed) *values_changed = info.valuesOfContinuousStatesChanged != 0;
-    if (next_defined) *next_defined = info.nextEventTimeDefined != 0;
-    if (next_time) *next_time = info.nextEventTime;
+    st = core_new_discrete_states(c, "fmi3UpdateDiscreteStates", &info);
+    if (st > ST_WARNING) return ST(st);
+    if (update_needed) *update_needed = fmi3False;
+    if (terminate) *terminate = fmi3False;
+    if (nominals_changed) *nominals_changed = fmi3False;
+    if (values_changed) *values_changed = info.values_changed != 0;
+    if (next_defined) *next_defined = info.next_defined != 0;
+    if (next_time) *next_time = info.next_time;
     return ST(st);
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance inst, fmi3Boolean no_set_prior,
                                        fmi3Boolean *enter_event, fmi3Boolean *terminate) {
-    fmi2Boolean e = fmi2False, t = fmi2False;
-    fmi2Status st;
+    int e = 0, t = 0;
+    CoreStatus st;
+    (void)no_set_prior;
     if (!inst) return fmi3Error;
     if (!enter_event || !terminate)
         return refuse(inst, "fmi3CompletedIntegratorStep", "NULL argument");
-    st = fmi2CompletedIntegratorStep(inst, no_set_prior, &e, &t);
+    st = core_completed_integrator_step(F3(inst), "fmi3CompletedIntegratorStep", &e, &t);
     *enter_event = e != 0;
     *terminate = t != 0;
     return ST(st);
 }
 
-fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 t) { return ST(fmi2SetTime(inst, t)); }
+fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 t) {
+    return ST(core_set_time(F3(inst), "fmi3SetTime", t));
+}
 
-/* The ME state vector in the 3.0 order: permuted to and from the core's 2.0 order. A call
- * with another length or NULL goes to the core as it is (which refuses it with a message). */
-typedef fmi2Status (*GetX2)(fmi2Component, fmi2Real[], size_t);
+/* The ME state vector in the description's order: permuted to and from the core's order.
+ * A call with another length or NULL goes to the core as it is (which refuses it with a
+ * message). */
+typedef CoreStatus (*GetX)(Instance *, const char *, double[], size_t);
 
-static fmi3Status get_x3(fmi3Instance inst, GetX2 get, fmi3Float64 x[], size_t nx) {
+static fmi3Status get_x3(fmi3Instance inst, GetX get, const char *fn, fmi3Float64 x[],
+                         size_t nx) {
     double x2[ATLEAST1(NX)];
     size_t i;
-    fmi2Status st;
-    if (nx != NX || !x || !inst) return ST(get(inst, x, nx));
-    st = get(inst, x2, nx);
-    if (st <= fmi2Warning)
-        for (i = 0; i < nx; i++) x[i] = x2[X3_ORDER[i]];
+    CoreStatus st;
+    if (nx != NX || !x || !inst) return ST(get(F3(inst), fn, x, nx));
+    st = get(F3(inst), fn, x2, nx);
+    if (st <= ST_WARNING)
+        for (i = 0; i < nx; i++) x[i] = x2[X_ORDER[i]];
     return ST(st);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance inst, const fmi3Float64 x[], size_t nx) {
+    const char *fn = "fmi3SetContinuousStates";
     double x2[ATLEAST1(NX)];
     size_t i;
-    if (nx != NX || !x || !inst) return ST(fmi2SetContinuousStates(inst, x, nx));
-    for (i = 0; i < nx; i++) x2[X3_ORDER[i]] = x[i];
-    return ST(fmi2SetContinuousStates(inst, x2, nx));
+    if (nx != NX || !x || !inst) return ST(core_set_continuous_states(F3(inst), fn, x, nx));
+    for (i = 0; i < nx; i++) x2[X_ORDER[i]] = x[i];
+    return ST(core_set_continuous_states(F3(inst), fn, x2, nx));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance inst, fmi3Float64 dx[], size_t nx) {
-    return get_x3(inst, fmi2GetDerivatives, dx, nx);
+    return get_x3(inst, core_get_derivatives, "fmi3GetContinuousStateDerivatives", dx, nx);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 z[], size_t nz) {
-    return ST(fmi2GetEventIndicators(inst, z, nz));
+    return ST(core_get_event_indicators(F3(inst), "fmi3GetEventIndicators", z, nz));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance inst, fmi3Float64 x[], size_t nx) {
-    return get_x3(inst, fmi2GetContinuousStates, x, nx);
+    return get_x3(inst, core_get_continuous_states, "fmi3GetContinuousStates", x, nx);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance inst, fmi3Float64 xn[], size_t nx) {
-    return get_x3(inst, fmi2GetNominalsOfContinuousStates, xn, nx);
+    return get_x3(inst, core_get_nominals, "fmi3GetNominalsOfContinuousStates", xn, nx);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance inst, size_t *n) {
@@ -667,19 +594,18 @@ fmi3Status fmi3DoStep(fmi3Instance inst, fmi3Float64 t, fmi3Float64 h,
                       fmi3Float64 *last_time) {
     Instance *c = F3(inst);
     int early = 0;
-    fmi2Status st;
+    CoreStatus st;
     (void)no_set_prior;
     if (!c) return fmi3Error;
     if (!event_needed || !terminate || !early_return || !last_time)
         return refuse(inst, "fmi3DoStep", "NULL output argument");
-    st = do_step(c, t, h, &early);
+    st = core_do_step(c, "fmi3DoStep", t, h, &early);
     *event_needed = fmi3False;     /* events are handled inside the step */
     *terminate = fmi3False;
     *early_return = early ? fmi3True : fmi3False;
     *last_time = c->s.time;
     if (early)
-        logmsg(c, fmi2OK, LOG_EVENTS, "fmi3DoStep: returned early at the state event at "
+        core_log(c, ST_OK, LOG_EVENTS, "fmi3DoStep: returned early at the state event at "
                "t=%.17g", c->s.time);
-    (void)kind_name;
     return ST(st);
 }

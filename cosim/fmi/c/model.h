@@ -1,5 +1,5 @@
-/* model.h - the contract between the generic FMI 2.0 / 3.0 wrapper (fmu_wrapper.c) and one
- * generated model (config.h + model.c + model_casadi.c).
+/* model.h - the contract between the version-free core (fmu_core.c, under the FMI 2.0 and 3.0
+ * layers) and one generated model (config.h + model.c + model_casadi.c).
  *
  * The wrapper knows nothing about a particular model: sizes and value-reference layout come
  * from config.h, start values/bounds/names from the const tables below, and the equations
@@ -30,7 +30,8 @@
 #define NE (NZ + NT)
 #define VR_INT VR_END
 #define VR_INT_END (VR_INT + NE)
-/* FMI 3.0: the independent variable `time` (Float64), after every other reference. */
+/* the independent variable `time` (the FMI 3.0 layer declares it), after every other
+ * reference. */
 #define VR_TIME VR_INT_END
 
 /* Scratch memory for one casadi call (sizes: maxima over all generated functions). */
@@ -63,11 +64,16 @@ extern const double X_UPPER[ATLEAST1(NX)];
 extern const char *const X_UNITS[ATLEAST1(NX)];
 extern const int Z_DIRECTION[ATLEAST1(NZ)];   /* +1: - to + only, -1: + to - only, 0: both */
 extern const int T_PARAM[ATLEAST1(NT)];       /* parameter index holding each time event's time */
-#if FMI_VERSION == 3
-/* 3.0 variables over the Real references: 1 a scalar, n > 1 (or 1) the first element of an
- * array of n, 0 a further element (not a 3.0 variable by itself). */
-extern const int V3_LEN[ATLEAST1(VR_END)];
-#endif
+/* The variables of the model description over the Real references (one per reference where
+ * the description has scalars only; an array groups several): VAR_LEN[vr] is 1 for a scalar,
+ * n for the first element of an array of n, 0 for a further element.  The elements of the
+ * variable at vr are the references VAR_ELEM[VAR_OFF[vr] + k], k < VAR_LEN[vr] (not
+ * necessarily consecutive: trlm's FMI 3.0 q is th1, th2, th3 at 0, 2, 4).  X_ORDER[i]: the
+ * model's index of continuous state i in the description's state order. */
+extern const int VAR_LEN[ATLEAST1(VR_END)];
+extern const int VAR_OFF[ATLEAST1(VR_END)];
+extern const int VAR_ELEM[ATLEAST1(VR_END)];
+extern const int X_ORDER[ATLEAST1(NX)];
 
 /* Each returns 0 on success, nonzero if casadi reported a failure. */
 int model_f(const double *x, const double *u, const double *p, double *xdot, ModelWork *w);
