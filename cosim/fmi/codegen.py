@@ -1,7 +1,8 @@
 """The model-specific C of an FMU: casadi-generated equations, config.h and model.c.
 
-The version-free core (c/fmu_core.c, under the FMI 2.0 and 3.0 API layers) serves any model;
-what it needs from a model is the contract in c/model.h. This module fills that contract from a `System`:
+The version-free core (c/fmu_core.c, under the FMI 2.0 and 3.0 API layers) serves any
+model; what it needs from a model is the contract in c/model.h. This module fills that
+contract from a `System`:
 
 - ``model_casadi.c``: casadi's C for f, g, the event indicators z, all reset maps (one
   matrix, a column per event) and the forward and reverse (adjoint) directional derivatives

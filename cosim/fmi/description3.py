@@ -76,7 +76,8 @@ def model_description(ml: ModelVariables, system: System, token: str,
     out += [unknown("EventIndicator", v.vr, k) for v, k in zip(ml.indicators, ml.indicator_deps)]
     out.append("  </ModelStructure>")
     out.append("  <Annotations>")
-    out.append(f'    <Annotation type="{GENERATION_TOOL}">{cosimulation_inside(system)}</Annotation>')
+    out.append(f'    <Annotation type="{GENERATION_TOOL}">{cosimulation_inside(system)}'
+               '</Annotation>')
     prov = provenance.of_system(system)
     if prov:
         out.append(f'    <Annotation type="{provenance.TOOL}">{provenance.annotation(prov)}'

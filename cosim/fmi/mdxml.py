@@ -75,14 +75,18 @@ def log_categories() -> list[str]:
 
 
 def default_experiment(system: System) -> str:
-    return (f'  <DefaultExperiment{attr(startTime="0.0", stopTime=num(system.default_stop_time), stepSize=num(system.default_step))}/>')
+    times = attr(startTime="0.0", stopTime=num(system.default_stop_time),
+                 stepSize=num(system.default_step))
+    return f"  <DefaultExperiment{times}/>"
 
 
 def cosimulation_inside(system: System) -> str:
     """How Co-Simulation works inside: a sampled law with its period parameter, or the work
     one step may do before it returns an error."""
     if system.sample_period_parameter:
-        return (f'<SampledCoSimulation{attr(periodParameter=system.sample_period_parameter, maxSamplesPerDoStep=CS_MAX_SAMPLES)}/>')
+        sampled = attr(periodParameter=system.sample_period_parameter,
+                       maxSamplesPerDoStep=CS_MAX_SAMPLES)
+        return f"<SampledCoSimulation{sampled}/>"
     return f'<DoStepBudget{attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/>'
 
 

@@ -280,7 +280,7 @@ void core_free_instance(Instance *c) {
 }
 
 CoreStatus core_setup_experiment(Instance *c, const char *fn, int tol_defined, double tol,
-                               double t0, int stop_defined, double t_stop) {
+                                 double t0, int stop_defined, double t_stop) {
     CHECK(fn, M_INSTANTIATED, M_INSTANTIATED);
     if (tol_defined && !(tol > 0 && isfinite(tol))) {
         core_log(c, ST_WARNING, LOG_WARNING, "%s: tolerance %g ignored "
@@ -330,7 +330,7 @@ CoreStatus core_reset(Instance *c, const char *fn) {
 
 /* ---- getting and setting values ------------------------------------------------------ */
 CoreStatus core_get_real(Instance *c, const char *fn, const ValueRef vr[], size_t n,
-                       double value[]) {
+                         double value[]) {
     size_t i;
     int have_y = 0, have_dx = 0;
     int have_z = 0;
@@ -369,7 +369,7 @@ CoreStatus core_get_real(Instance *c, const char *fn, const ValueRef vr[], size_
 }
 
 CoreStatus core_get_integer(Instance *c, const char *fn, const ValueRef vr[], size_t n,
-                          int value[]) {
+                            int value[]) {
     size_t i;
     CHECK(fn, M_READABLE, M_READABLE);
     NONNULL(vr, n, fn);
@@ -469,7 +469,7 @@ static const char *why_not_settable(Instance *c, unsigned r, double v, char *buf
 }
 
 CoreStatus core_set_real(Instance *c, const char *fn, const ValueRef vr[], size_t n,
-                       const double value[]) {
+                         const double value[]) {
     size_t i;
     char buf[512];
     CHECK(fn, M_INSTANTIATED | M_INIT | M_EVENT | M_CT,
@@ -851,7 +851,8 @@ CoreStatus core_set_time(Instance *c, const char *fn, double t) {
     return ST_OK;
 }
 
-CoreStatus core_set_continuous_states(Instance *c, const char *fn, const double x[], size_t nx) {
+CoreStatus core_set_continuous_states(Instance *c, const char *fn, const double x[],
+                                      size_t nx) {
     CHECK(fn, M_CT, 0);
     if (nx != (size_t)NX)
         return ERR(c, "%s: nx is %zu, this model has %d states", fn, nx, NX);
@@ -1046,7 +1047,7 @@ static int integrate(Instance *c, const char *fn, double t_end) {
             c->s.time += tau;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
             if (fire(c, k) || eval_z(c, c->s.x, c->s.z_prev)) return -1;
-            if (c->early_return && c->s.time < t_end) return 1;   /* early return (a layer enabled it) */
+            if (c->early_return && c->s.time < t_end) return 1;   /* a layer asked for it */
         } else {
             c->s.time = (h == target - c->s.time) ? target : c->s.time + h;
             memcpy(c->s.x, c->x5, sizeof(double) * NX);
