@@ -56,9 +56,12 @@ def run(args) -> int:
     from ..workspace import SkipBuild, current
     ws = current()
     base = Path(args.out) if args.out else ws.fmus
-    out = base / "fmi3" if args.fmi == 3 else base
-    if args.scalars and args.fmi != 3:
-        return _usage("--scalars goes with --fmi 3")
+    from ..fmi.versions import VERSIONS
+    version = VERSIONS[args.fmi]
+    out = base / version.subfolder if version.subfolder else base
+    if args.scalars and not version.has_arrays:
+        return _usage("--scalars goes with --fmi "
+                      + " or ".join(str(n) for n, v in VERSIONS.items() if v.has_arrays))
     from ..fmi.platforms import parse_platforms
     try:
         args.platforms = parse_platforms(args.platforms)

@@ -26,6 +26,7 @@ class FmiVersion:
     has_arrays: bool             # can its model description hold arrays
     one_macos_folder: bool       # both macOS builds in one universal library
     folder_attr: str             # the Platform field naming its binaries/ folder
+    subfolder: str               # `cosim fmu` builds into <out>/<this>/ ("": <out>/)
     do_step: str                 # its words, for the documentation page
     error: str
     type_names: dict = field(default_factory=dict)
@@ -46,12 +47,12 @@ class FmiVersion:
 
 FMI2 = FmiVersion(2, description2, "fmi2_functions.c",
                   ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
-                  has_arrays=False, one_macos_folder=True, folder_attr="folder2",
+                  has_arrays=False, one_macos_folder=True, folder_attr="folder2", subfolder="",
                   do_step="fmi2DoStep", error="fmi2Error",
                   type_names={"float64": "Real", "int32": "Integer"})
 FMI3 = FmiVersion(3, description3, "fmi3_functions.c",
                   ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
                   has_arrays=True, one_macos_folder=False, folder_attr="tuple3",
-                  do_step="fmi3DoStep", error="fmi3Error",
+                  subfolder="fmi3", do_step="fmi3DoStep", error="fmi3Error",
                   type_names={"float64": "Float64", "int32": "Int32"})
 VERSIONS = {v.number: v for v in (FMI2, FMI3)}
