@@ -74,7 +74,7 @@ def test_archive_is_valid_ssd(exported, scenario):
     assert again.read_bytes() == path.read_bytes()      # deterministic
 
 
-def test_what_ssp_cannot_carry_is_named(tmp_path, scenario):
+def test_what_ssp_cannot_carry_is_named_and_a_sine_is_carried(tmp_path, scenario):
     text = scenario.read_text().replace(
         "  cart_ref: {constant: 0.2, unit: m}",
         "  cart_ref: {sine: {amplitude: 0.1, frequency: 1}, unit: m}").replace(
@@ -82,8 +82,12 @@ def test_what_ssp_cannot_carry_is_named(tmp_path, scenario):
         "name: dip_ssp", "name: dip_ssp_more")
     p = tmp_path / "dip_ssp_more.yaml"
     p.write_text(text)
-    _, warnings = export_ssp(p, tmp_path)
-    assert any("signal 'cart_ref'" in w and "not carried" in w for w in warnings)
+    path, warnings = export_ssp(p, tmp_path)
+    assert not any("cart_ref" in w for w in warnings)     # a signal-source FMU carries it
+    with zipfile.ZipFile(path) as z:
+        assert "resources/signal_cart_ref.fmu" in z.namelist()
+        text = z.read("SystemStructure.ssd").decode()
+    assert 'startElement="cart_ref" startConnector="y" endElement="ctrl"' in text
     assert any("event at t = 1 s" in w and "plant.m3" in w for w in warnings)
 
 

@@ -204,12 +204,17 @@ def dlqr(A, B, Q, R, T):
     return np.asarray(K), np.asarray(S), np.asarray(E)
 
 
-def sampled_spectral_radius(A, B, K, T, C_int=None) -> float:
+def sampled_spectral_radius(A, B, K, T, C_int=None, delay=False) -> float:
     """Spectral radius of x[k+1] = (Ad - Bd K) x[k]: a continuous gain applied through a ZOH.
 
     With integrator states (K has n + k columns), pass `C_int`: the integrators are integrated
     exactly over the period with the plant, and a rate integrator's stuck mode (at z = 1
     whatever K) is left out. The loop is stable if the result is < 1.
+
+    `delay=True` is the loop as a Jacobi master runs it (fmpy, libcosim, Ecos): the law's
+    output over [t_k, t_k+1) was read before the plant's states of t_k reached it, so it
+    acts on x[k-1] (its integrators, advanced in its own step, are those of t_k):
+    u[k] = -Kx x[k-1] - Ke e[k].
     """
     A, B = _system(A, B)
     n, m = B.shape
@@ -221,9 +226,20 @@ def sampled_spectral_radius(A, B, K, T, C_int=None) -> float:
             raise DesignError(f"K must be {m}x{n} for this plant, got {K.shape} "
                               "(pass C_int for a gain with integrator states)")
         Ad, Bd = zoh(A, B, T)
+        if delay:
+            return _radius(np.block([[Ad, -Bd @ K], [np.eye(n), np.zeros((n, n))]]))
         return float(max(abs(np.linalg.eigvals(Ad - Bd @ K))))
     Ae, Be, red, Az, Bz = _reduced_plant(A, B, C_int)
     if K.shape != (m, Ae.shape[0]):
         raise DesignError(f"K must be {m}x{Ae.shape[0]} (states and integrators), got {K.shape}")
     Ad, Bd = zoh(Az, Bz, T)
+    if delay:
+        full = red.T                          # [x; e] = full @ z
+        Kx, Ke = K[:, :n] @ full[:n], K[:, n:] @ full[n:]
+        nz = Ad.shape[0]
+        return _radius(np.block([[Ad - Bd @ Ke, -Bd @ Kx], [np.eye(nz), np.zeros((nz, nz))]]))
     return float(max(abs(np.linalg.eigvals(Ad - Bd @ (K @ red.T)))))
+
+
+def _radius(Phi) -> float:
+    return float(max(abs(np.linalg.eigvals(Phi))))

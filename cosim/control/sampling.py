@@ -60,7 +60,8 @@ def linear_plant(design: dict):
     return plant, A, B
 
 
-def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> float:
+def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None,
+                         delay=False) -> float:
     """Generic check for any controller System (PID, ANFIS, ...): the plant and the
     controller's own linearisation, both with the controller inputs held over the period.
     The plant is discretised exactly (zero-order hold); the controller's states as its
@@ -81,6 +82,13 @@ def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> 
     Ac, Bc, Dc = Ac[np.ix_(keep, keep)], Bc[keep, :n], Dc[:m, :n]
     Cc = Cc[:m, keep]
     Ad, Bd = zoh(A, B, period)
+    if delay:           # states (x[k], xc[k], x[k-1]): the law reads the plant's x[k-1]
+        k = len(keep)
+        Acd, Bcd = (np.eye(k) + period * Ac, period * Bc) if getattr(
+            ctrl, "sample_period_parameter", None) else zoh(Ac, Bc, period) if k else (Ac, Bc)
+        Phi = np.block([[Ad, Bd @ Cc, Bd @ Dc], [Bcd, Acd, np.zeros((k, n))],
+                        [np.eye(n), np.zeros((n, k)), np.zeros((n, n))]])
+        return float(max(abs(sla.eigvals(Phi))))
     if keep:
         if getattr(ctrl, "sample_period_parameter", None):
             Acd, Bcd = np.eye(len(keep)) + period * Ac, period * Bc
@@ -94,18 +102,27 @@ def loop_spectral_radius(plant, ctrl, period: float, plant_x0=None, pp=None) -> 
     return float(max(abs(sla.eigvals(Phi))))
 
 
-def check_sampled(name: str, period: float, design: dict | None = None,
-                  warn: bool = True) -> SampledCheck:
-    """Spectral radius of the stored design `name` used at `period` seconds."""
-    design = load_design(name) if design is None else design
+def radius_function(name: str, design: dict):
+    """radius(period, exchange="gauss-seidel") of the design's sampled loop, the plant
+    linearised once (a search over periods calls it many times)."""
     plant, A, B = linear_plant(design)
     if "K" in design:
         K = np.atleast_2d(np.asarray(design["K"], dtype=float))
         C_int = design.get("C_int")
-        rho = sampled_spectral_radius(A, B, K, period, C_int=C_int)
-    else:
-        ctrl = _workspace_module(name).system(design)
-        rho = loop_spectral_radius(plant, ctrl, period)
+        return lambda T, exchange="gauss-seidel": sampled_spectral_radius(
+            A, B, K, T, C_int=C_int, delay=exchange == "jacobi")
+    ctrl = _workspace_module(name).system(design)
+    return lambda T, exchange="gauss-seidel": loop_spectral_radius(
+        plant, ctrl, T, delay=exchange == "jacobi")
+
+
+def check_sampled(name: str, period: float, design: dict | None = None,
+                  warn: bool = True, exchange: str = "gauss-seidel") -> SampledCheck:
+    """Spectral radius of the stored design `name` used at `period` seconds; `exchange`
+    "jacobi": as a Jacobi master runs the loop (one exchange later, see
+    linear.sampled_spectral_radius)."""
+    design = load_design(name) if design is None else design
+    rho = radius_function(name, design)(period, exchange)
     result = SampledCheck(name, float(period), rho)
     if warn and not result.stable:
         warnings.warn(f"{result}: do not run this controller sampled at this period "
