@@ -479,6 +479,10 @@ def cmd_export_ssp(args) -> int:
     from .scenario import ScenarioError
     from .ssp import export_ssp
     rc = 0
+    if args.step is not None and not (0 < args.step < float("inf")):
+        print(f"--step: the communication step must be a positive number of seconds, got "
+              f"{args.step:g}", file=sys.stderr)
+        return 2
     for arg in args.scenarios:
         check_out_root(args.out)        # --out naming a file: one line (ResultsError)
         try:
@@ -491,7 +495,7 @@ def cmd_export_ssp(args) -> int:
                       "rebuild or replace it", file=sys.stderr)
                 rc = 2
                 continue
-            path, warnings = export_ssp(plan, args.out)
+            path, warnings = export_ssp(plan, args.out, step=args.step)
         except ScenarioError as e:
             print(e, file=sys.stderr)
             rc = 2
@@ -507,7 +511,7 @@ def cmd_export_ssp(args) -> int:
         if args.fmucontainer:
             from .ssp.fmucontainer import write_container_description
             try:
-                desc = write_container_description(path, plan)
+                desc = write_container_description(path, plan, args.step)
             except OSError as e:
                 print(f"{path}: fmucontainer's description could not be written "
                       f"({e.strerror or e})", file=sys.stderr)
@@ -591,6 +595,9 @@ def build_parser() -> argparse.ArgumentParser:
                "of a scenario")
     _scenario_args(ex)
     _out_arg(ex)
+    ex.add_argument("--step", type=float, metavar="H",
+                    help="the archive's communication step in s (default: the scenario's); "
+                    "sampled controllers and signal sources are sampled every H")
     ex.add_argument("--fmucontainer", action="store_true",
                     help="also write results/<name>/fmucontainer/: fmucontainer's JSON "
                     "description with the initial states as start values (its SSP reader "

@@ -53,10 +53,10 @@ def _text(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
-def write_container_description(ssp: Path, plan) -> Path:
-    """Write results/<name>/fmucontainer/ beside the archive (each file atomically);
-    return the JSON's path."""
-    desc, fmus = container_description(ssp, plan, plan.scenario.step)
+def write_container_description(ssp: Path, plan, step: float | None = None) -> Path:
+    """Write results/<name>/fmucontainer/ beside the archive (each file atomically), at
+    the archive's step (default: the scenario's); return the JSON's path."""
+    desc, fmus = container_description(ssp, plan, plan.scenario.step if step is None else step)
     out = Path(ssp).parent / "fmucontainer"
     out.mkdir(exist_ok=True)
     for fname, data in fmus.items():

@@ -39,6 +39,7 @@ _RADII: dict = {}
 def _radius(name, design):
     """radius_function of a design, kept per process (its plant is linearised once)."""
     import json
+    from ..control.sampling import radius_function
     key = (name, json.dumps(design, sort_keys=True, default=str))
     if key not in _RADII:
         _RADII[key] = radius_function(name, design)
@@ -48,7 +49,9 @@ def _radius(name, design):
 def sampled_warnings(plan, sampled: dict) -> list[str]:
     """One line per sampled controller whose loop is unstable at its exported period under
     Jacobi exchange. `sampled`: {component: (period parameter, period)}."""
-    from ..control.designs import design_path, load_design
+    import numpy as np
+    from ..control.designs import DesignFileError, design_path, load_design
+    from ..control.linear import DesignError
     out = []
     for comp, (pname, period) in sampled.items():
         name = Path(plan.components[comp].path).stem
@@ -63,8 +66,8 @@ def sampled_warnings(plan, sampled: dict) -> list[str]:
                 continue
             _, jac = _bound(lambda h: stable(h, "jacobi"), period)
             _, gs = _bound(lambda h: stable(h, "gauss-seidel"), period)
-        except Exception:          # a design this check cannot linearise: nothing to say
-            continue
+        except (DesignFileError, DesignError, ValueError, np.linalg.LinAlgError):
+            continue               # a design this check cannot linearise: nothing to say
         out.append(f"component {comp!r} ({name}) runs sampled every {_s(period)} ({pname}): "
                    f"its linearised loop is unstable from {_s(jac)} under the Jacobi exchange "
                    "of fmpy, libcosim and Ecos"
