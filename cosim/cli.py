@@ -474,7 +474,9 @@ def _paper_layout(results, out_root, out) -> bool:
 
 def cmd_export_ssp(args) -> int:
     from .analysis.results_dir import check_out_root
+    from .fmi.build import BuildError
     from .fmi.integrity import archive_problem
+    from .fmi.platforms import ToolchainError
     from .master import load_plan
     from .scenario import ScenarioError
     from .ssp import export_ssp
@@ -503,6 +505,11 @@ def cmd_export_ssp(args) -> int:
         except OSError as e:          # a full disk, a quota, ulimit -f: the old archive stays
             print(f"{_path(arg)}: the archive could not be written ({e.strerror or e}); "
                   "an earlier one is unchanged", file=sys.stderr)
+            rc = max(rc, 1)
+            continue
+        except (BuildError, ToolchainError) as e:     # a signal-source FMU did not build
+            print(f"{_path(arg)}: a signal-source FMU could not be built ({e}); an earlier "
+                  "archive is unchanged", file=sys.stderr)
             rc = max(rc, 1)
             continue
         for w in warnings:
