@@ -241,3 +241,27 @@ def test_typed_links_through_ssp_in_fmpy_equal_our_master(tmp_path):
     np.testing.assert_allclose(ours.signals["dst.x"], 7.5 * ours.time, atol=1e-12)
     np.testing.assert_allclose(ref["src.x"][: n - 1], ours.signals["src.x"][1:n], atol=1e-12)
     np.testing.assert_allclose(ref["dst.x"][: n - 1], ours.signals["dst.x"][: n - 1], atol=1e-12)
+
+
+def test_a_component_step_travels_as_a_step_size_hint_and_its_sample_period(tmp_path, scenario):
+    """A controller stepped every 2 h: its sample_period is bound to 2 h (so it samples at
+    its period in a tool that steps everything every h), the step is libcosim's
+    osp:StepSizeHint, and our importer gives the component that step back."""
+    from cosim.master import load_plan
+    from cosim.ssp.importer import read_ssp
+    text = scenario.read_text().replace(
+        "ctrl: {fmu: ", "ctrl: {step: 0.002, fmu: ").replace("name: dip_ssp", "name: dip_ssp2")
+    p = tmp_path / "dip_ssp2.yaml"
+    p.write_text(text)
+    path, warnings = export_ssp(p, tmp_path)
+    ssd = zipfile.ZipFile(path).read("SystemStructure.ssd").decode()
+    assert '<osp:StepSizeHint value="0.002"' in ssd
+    assert any("StepSizeHint" in w and "'ctrl'" in w for w in warnings)
+    system = read_ssp(path)
+    assert system.step == STEP and system.components["ctrl"].step == 0.002
+    assert system.components["ctrl"].values["sample_period"][0] == 0.002
+    assert system.components["plant"].step is None
+    back = tmp_path / "back.yaml"
+    back.write_text(f"name: back\nsystem: {path}\n")
+    plan = load_plan(back)
+    assert plan.components["ctrl"].step == 0.002 and plan.scenario.step == STEP

@@ -272,6 +272,7 @@ def read_ssp(path) -> SspSystem:
                         is not None else el, "ParameterBinding"):
             for k, v in _binding(pb, z_path=path, unpacked=unpacked, file=ssd).items():
                 comp.values[k] = v
+        comp.step = _step_hint(el, ssd)
         comps[legal[name]] = comp
     if not comps:
         raise ScenarioError(ssd, system.sourceline, "the System has no Components")
@@ -317,6 +318,12 @@ def read_ssp(path) -> SspSystem:
         if de.get("stopTime"):
             t1 = _number(de.get("stopTime"), ssd, de.sourceline, "DefaultExperiment stopTime")
         step = _annotated_step(de, ssd)
+    for c in comps.values():     # libcosim's StepSizeHint: a whole multiple of the base step
+        if c.step is not None and not (step and c.step / step > 1 - 1e-9 and abs(
+                c.step / step - round(c.step / step)) < 1e-9):
+            notes.append(f"warning: component {c.name!r}: its StepSizeHint {c.step:g} s is not a whole "
+                         "multiple of the archive's step: it steps with the others")
+            c.step = None
     return SspSystem(file, root.get("name") or path.stem, version, comps, conns, t0, t1, step,
                      notes)
 
@@ -345,6 +352,23 @@ def _annotated_step(de, ssd) -> float | None:
                 v = _number(el.get(key), ssd, el.sourceline, f"{_local(el)} {key}")
                 if v <= 0:
                     raise ScenarioError(ssd, el.sourceline, f"{_local(el)} {key} must be "
+                                        f"positive, got {v:g}")
+                return v
+    return None
+
+
+def _step_hint(el, ssd) -> float | None:
+    """A Component's own step, libcosim's <osp:StepSizeHint value=.../> (in an Annotation of
+    type com.opensimulationplatform), as cosim export-ssp writes it; None without one."""
+    anns = _kid(el, "Annotations")
+    for ann in (_kids(anns, "Annotation") if anns is not None else []):
+        if ann.get("type") != "com.opensimulationplatform":
+            continue
+        for x in ann:
+            if isinstance(x.tag, str) and _local(x) == "StepSizeHint":
+                v = _number(x.get("value"), ssd, x.sourceline, "StepSizeHint value")
+                if v <= 0:
+                    raise ScenarioError(ssd, x.sourceline, f"StepSizeHint value must be "
                                         f"positive, got {v:g}")
                 return v
     return None

@@ -16,8 +16,8 @@ unit factor folded in, since fmpy's SSP loop applies no LinearTransformation.
 Every kind of signal_kinds.py is written as the expression of its class in signals.py (the
 same comparisons and arithmetic, so values at the samples are the master's to rounding):
 piecewise constant (step, pulse, steps, table hold), square, ramp, sine, linear table.
-A signal with more breakpoints than MAX_POINTS is refused (one line naming its field): the
-law is one if_else per breakpoint. Use the Co-Simulation interface: in Model Exchange the
+A piecewise-constant signal or table with more breakpoints than MAX_POINTS is refused (one
+line naming its field): its law is one if_else per breakpoint. Use the Co-Simulation interface: in Model Exchange the
 count is integrated, so the output changes at half samples.
 """
 from __future__ import annotations
@@ -86,9 +86,12 @@ def _expression(s: sg.Signal, t):
 
 
 def points(s: sg.Signal) -> int:
-    """How many breakpoints the law of `s` holds (bounded by MAX_POINTS)."""
+    """How many breakpoints the law of `s` spells out (bounded by MAX_POINTS); a square
+    wave is one formula, whatever its number of edges."""
     if isinstance(s, sg.Table):
         return len(s.t)
+    if isinstance(s, (sg.Square, sg.Sine, sg.Ramp, sg.Constant)):
+        return 0
     return len(s.breakpoints)
 
 
