@@ -193,7 +193,7 @@ def ssd_text(plan: Plan, step: float | None = None, margins_root=None
     comp_steps: dict[str, float] = {}
     sampled: dict[str, tuple[str, float]] = {}       # component -> (period parameter, period)
 
-    def parameter_binding(comp, name, values):
+    def parameter_binding(comp, values):
         pb = ET.SubElement(ET.SubElement(comp, _q("ssd:ParameterBindings")),
                            _q("ssd:ParameterBinding"))
         ps = ET.SubElement(ET.SubElement(pb, _q("ssd:ParameterValues")),
@@ -253,7 +253,7 @@ def ssd_text(plan: Plan, step: float | None = None, margins_root=None
                     values.append((pv, comp_steps[cp.name]))
                     sampled[cp.name] = (pname, comp_steps[cp.name])
         if values:
-            parameter_binding(comp, cp.name, values)
+            parameter_binding(comp, values)
         if ratio != 1:
             _osp_annotation(comp, "osp:StepSizeHint", value=_num(comp_steps[cp.name]))
             warnings.append(f"component {cp.name!r} steps every {comp_steps[cp.name]:g} s: "
@@ -276,7 +276,7 @@ def ssd_text(plan: Plan, step: float | None = None, margins_root=None
         comp_steps[cname] = h
         pb = [(p, x) for p, x in ((_Par("sample_period"), h),
                                   (_Par("start_time"), sc.start_time))]
-        parameter_binding(comp, cname, pb)
+        parameter_binding(comp, pb)
     names = {(cp.name, v.key): v.name for cp in plan.components.values()
              for v in cp.vars.values()}
     links = [(ln.src_comp, names[(ln.src_comp, ln.src_key)], ln, ln.gain, ln.offset)
@@ -308,9 +308,8 @@ def ssd_text(plan: Plan, step: float | None = None, margins_root=None
             ET.SubElement(unit, _q("ssc:BaseUnit"), attrs)
     de = ET.SubElement(root, _q("ssd:DefaultExperiment"), {"startTime": _num(sc.start_time),
                                                           "stopTime": _num(sc.stop_time)})
-    alg = ET.SubElement(_osp_annotation(de, "osp:Algorithm"), _q("osp:FixedStepAlgorithm"),
-                        {"baseStepSize": _num(h)})
-    del alg
+    ET.SubElement(_osp_annotation(de, "osp:Algorithm"), _q("osp:FixedStepAlgorithm"),
+                  {"baseStepSize": _num(h)})
     for t, acts, line in plan.events:
         warnings.append(f"event at t = {t:g} s (line {line}: "
                         f"{', '.join(a.text for a in acts)}) is not carried: SSP 1.0 has no "

@@ -17,8 +17,8 @@ Every kind of signal_kinds.py is written as the expression of its class in signa
 same comparisons and arithmetic, so values at the samples are the master's to rounding):
 piecewise constant (step, pulse, steps, table hold), square, ramp, sine, linear table.
 A piecewise-constant signal or table with more breakpoints than MAX_POINTS is refused (one
-line naming its field): its law is one if_else per breakpoint. Use the Co-Simulation interface: in Model Exchange the
-count is integrated, so the output changes at half samples.
+line naming its field): its law is one if_else per breakpoint. Use the Co-Simulation
+interface: in Model Exchange the count is integrated, so the output changes at half samples.
 """
 from __future__ import annotations
 
@@ -115,9 +115,9 @@ def signal_system(s: sg.Signal, period: float, start_time: float, gains, units,
     y = _expression(s, t)
     for j in range(s.width):
         label = "y" if s.width == 1 else f"y[{j + 1}]"
-        b.output(label, float(gains[j]) * y[j] + float(offsets[j]), units[j], f"{s.name}[{j + 1}] in the unit of "
-                 "the input it feeds" if s.width > 1 else f"{s.name} in the unit of the input "
-                 "it feeds")
+        what = f"{s.name}[{j + 1}]" if s.width > 1 else s.name
+        b.output(label, float(gains[j]) * y[j] + float(offsets[j]), units[j],
+                 f"{what} in the unit of the input it feeds")
     b.sample_period_parameter = "sample_period"
     b.default_step = period
     b.default_stop_time = stop_time
