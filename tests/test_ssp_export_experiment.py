@@ -238,7 +238,7 @@ def test_two_exports_are_the_same_bytes(exported, tmp_path, monkeypatch):
     path, _ = exported
     monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
     again, _ = export_ssp(ROOT / "scenarios" / "lqi_120deg.yaml", tmp_path, step=H)
-    assert (tmp_path / "cache" / "signal_fmus" / "signal_wheel_speed_ref.fmu").is_file()
+    assert len(list((tmp_path / "cache" / "signal_fmus").glob("*/signal_wheel_speed_ref.fmu"))) == 1
     assert again.read_bytes() == path.read_bytes()
 
 

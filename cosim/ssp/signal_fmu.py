@@ -135,10 +135,15 @@ def cache_dir() -> Path:
 
 def build_signal_fmu(system, platforms) -> bytes:
     """The FMU's bytes (deterministic: the same system and platforms give the same bytes),
-    built once into cache_dir() (into a temporary folder where that cannot be written)."""
+    built once into cache_dir()/<GUID>-<platforms>/ (one folder per content and platform
+    set, so concurrent exports never read each other's file and a build with more platforms
+    never stands in for this one), or into a temporary folder where that cannot be written."""
     from ..fmi import build_fmu
+    from ..fmi.build import generate
+    guid = generate(system).guid.strip("{}").replace("-", "")
+    key = f"{guid[:16]}-{'_'.join(platforms or ['default'])}"
     try:
-        return Path(build_fmu(system, cache_dir(), platforms=platforms)).read_bytes()
+        return Path(build_fmu(system, cache_dir() / key, platforms=platforms)).read_bytes()
     except OSError:
         with tempfile.TemporaryDirectory(prefix="cosim_signal_") as tmp:
             return Path(build_fmu(system, tmp, platforms=platforms)).read_bytes()
