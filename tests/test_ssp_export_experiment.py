@@ -347,3 +347,18 @@ def test_a_signal_that_cannot_be_carried_is_refused_naming_its_field(tmp_path, m
                        r"breakpoints"):
         export_ssp(p, tmp_path)
     assert not (tmp_path / "refused" / "refused.ssp").exists()
+
+
+def test_the_signal_fmu_cache_keeps_the_most_recently_used(signals_archive, cache, monkeypatch):
+    """Every export adds a folder per signal content: past CACHE_KEEP the least recently
+    used go (here 2 kept after the folders of this module and one new build)."""
+    from cosim.scenario import signals as sg
+    from cosim.ssp import signal_fmu
+    before = list((cache / "signal_fmus").iterdir())
+    assert len(before) >= 5                   # the five signal kinds at least
+    monkeypatch.setattr(signal_fmu, "CACHE_KEEP", 2)
+    s = sg.Ramp("fresh", "", 0.0, 1.0, 0.0, 1.0)
+    signal_fmu.build_signal_fmu(signal_fmu.signal_system(s, 0.5, 0.0, [1.0], [""],
+                                                         "signal_fresh", 1.0), ["linux64"])
+    after = list((cache / "signal_fmus").iterdir())
+    assert len(after) == 2 and any((d / "signal_fresh.fmu").is_file() for d in after)

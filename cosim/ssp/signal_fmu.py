@@ -133,6 +133,20 @@ def cache_dir() -> Path:
     return (Path(base) / "cosim" if base else Path.home() / ".cache" / "cosim") / "signal_fmus"
 
 
+CACHE_KEEP = 64     # signal FMU folders kept (tens of kB each), the most recently used
+
+
+def _evict(cache: Path, keep: Path) -> None:
+    """Keep the CACHE_KEEP most recently used folders of the cache (`keep` is marked used)."""
+    import shutil
+    os.utime(keep)
+    dirs = sorted((d for d in cache.iterdir() if d.is_dir()), key=lambda d: d.stat().st_mtime,
+                  reverse=True)
+    for d in dirs[CACHE_KEEP:]:
+        if d != keep:
+            shutil.rmtree(d, ignore_errors=True)
+
+
 def build_signal_fmu(system, platforms) -> bytes:
     """The FMU's bytes (deterministic: the same system and platforms give the same bytes),
     built once into cache_dir()/<GUID>-<platforms>/ (one folder per content and platform
@@ -143,7 +157,9 @@ def build_signal_fmu(system, platforms) -> bytes:
     guid = generate(system).guid.strip("{}").replace("-", "")
     key = f"{guid[:16]}-{'_'.join(platforms or ['default'])}"
     try:
-        return Path(build_fmu(system, cache_dir() / key, platforms=platforms)).read_bytes()
+        data = Path(build_fmu(system, cache_dir() / key, platforms=platforms)).read_bytes()
+        _evict(cache_dir(), keep=cache_dir() / key)
+        return data
     except OSError:
         with tempfile.TemporaryDirectory(prefix="cosim_signal_") as tmp:
             return Path(build_fmu(system, tmp, platforms=platforms)).read_bytes()
