@@ -18,7 +18,8 @@ signal-source FMU of its own (signal_fmu.py), a component named like the signal,
 where the signal fed. Every component's bindings are one ParameterSet name, PARAMETER_SET,
 so that Ecos applies them all at `init(parameter_set=...)`. A signal that cannot be written
 is refused (ScenarioError naming its line). What SSP 1.0 cannot carry is named in the
-warnings: timed scenario events, records, expectations, the ME solver settings; so is an
+warnings: timed scenario events, the ME solver settings (records, plots and expectations
+stay in the scenario, silently: they are not part of the system); so is an
 exported step beyond a sampled loop's stability bound or a claim's stored coupling margin
 (step_checks.py). Written with xml.etree and zipfile only; entries are written in a fixed
 order with a fixed timestamp, so the same scenario gives the same bytes.
