@@ -362,3 +362,25 @@ def test_the_signal_fmu_cache_keeps_the_most_recently_used(signals_archive, cach
                                                          "signal_fresh", 1.0), ["linux64"])
     after = list((cache / "signal_fmus").iterdir())
     assert len(after) == 2 and any((d / "signal_fresh.fmu").is_file() for d in after)
+
+
+def test_the_jacobi_loop_of_the_lqi_two_ways():
+    """The Jacobi stability check two ways: the design's gain on the plant with the
+    integrators integrated exactly (linear.sampled_spectral_radius) and the controller FMU's
+    own law, its integrators advanced by forward Euler (sampling.loop_spectral_radius),
+    each with the law acting on the states one exchange late. They agree where the loop is
+    unstable (1e-6: they differ by the integrators' discretisation); the exact one says
+    stable at 50 us and, without the delay, at 100 us (the Gauss-Seidel bound is 146 us)."""
+    from cosim.control.designs import load_design
+    from cosim.control.linear import sampled_spectral_radius
+    from cosim.control.sampling import _workspace_module, linear_plant, loop_spectral_radius
+    design = load_design("coaxial_arm_lqi")
+    plant, A, B = linear_plant(design)
+    ctrl = _workspace_module("coaxial_arm_lqi").system(design)
+    K, C = np.asarray(design["K"]), design["C_int"]
+    for T in (8e-5, 1e-4, 1.5e-4):
+        exact = sampled_spectral_radius(A, B, K, T, C_int=C, delay=True)
+        euler = loop_spectral_radius(plant, ctrl, T, delay=True)
+        assert exact > 1 and euler == pytest.approx(exact, rel=1e-6), T
+    assert sampled_spectral_radius(A, B, K, 5e-5, C_int=C, delay=True) < 1
+    assert sampled_spectral_radius(A, B, K, 1e-4, C_int=C) < 1
