@@ -139,6 +139,7 @@ identify: $(STAMP)
 bench: $(STAMP) robots
 	$(PYTHON) -m cosim fmu $(platform_arg) trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
 	$(PYTHON) -m cosim fmu $(platform_arg) --fmi 3 trlm
+	$(PYTHON) bench/contenders.py
 	$(PYTHON) bench/kernel_speed.py
 	$(PYTHON) bench/master_overheads.py
 	$(PYTHON) bench/fmi3_kernel.py
