@@ -137,7 +137,7 @@ identify: $(STAMP)
 # Benchmarks (not tests): the compiled kernel and instance reuse against the Python path,
 # a bare C fmi2DoStep loop and fmpy; lqi_120deg against real time (bench/kernel_speed.py).
 bench: $(STAMP) robots
-	$(PYTHON) -m cosim fmu $(platform_arg) trlm dip_payload dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
+	$(PYTHON) -m cosim fmu $(platform_arg) trlm dip_payload dip_payload_lqr dip_payload_anfis_tuned coaxial_arm coaxial_arm_lqi
 	$(PYTHON) -m cosim fmu $(platform_arg) --fmi 3 trlm
 	$(PYTHON) bench/contenders.py
 	$(PYTHON) bench/kernel_speed.py

@@ -961,6 +961,8 @@ class Master:
                     t = max(t, solver.tret.value)
                 rec_i = self.kernel.K.rec_i
                 k = int(self.kernel.K.k)
+            if self.kernel is None:     # the reference loop indexes them point by point
+                gl, is_rec = gl.list(), is_rec.tolist()
             # the reference loop (the kernel mirrors it; it does not run after the kernel)
             while self.kernel is None:
                 if k >= self._pause_k:      # Session.advance: paused before instant k
@@ -1076,12 +1078,17 @@ class Master:
                 grid = start + grid
             if stop - grid[-1] > 1e-9 * step:
                 grid = np.append(grid, stop)
-            rec_k = [k for k in range(len(grid)) if k % rec_every == 0 or k == len(grid) - 1]
-            is_rec = [False] * len(grid)
-            for kk in rec_k:
-                is_rec[kk] = True
-            cached = self._grid_cache = (key, grid, rec_k, grid.tolist(), is_rec)
-            self._rec_times = grid[np.asarray(rec_k, dtype=np.int64)]   # once, not per run
+            # vectorised: a fresh run of 10^5-10^6 points paid tens of ms here in Python
+            n = len(grid)
+            rec_k = np.arange(0, n, rec_every, dtype=np.int64)
+            rec_t = grid[::rec_every]           # slices: no index arrays of n entries
+            if rec_k[-1] != n - 1:
+                rec_k, rec_t = np.append(rec_k, n - 1), np.append(rec_t, grid[-1])
+            is_rec = np.zeros(n, dtype=np.int8)     # 0/1, the kernel's own array
+            is_rec[::rec_every] = 1
+            is_rec[-1] = 1
+            cached = self._grid_cache = (key, grid, rec_k, GridList(grid), is_rec)
+            self._rec_times = rec_t.copy()      # once, not per run
             self._rec_times.setflags(write=False)
         return cached[1:]
 
@@ -1237,6 +1244,26 @@ def _by_type(keys, group=lambda k: k[0]):
     for k in keys:
         groups.setdefault(group(k), []).append(k)
     return list(groups.items())
+
+
+class GridList:
+    """The grid as Python floats (grid.tolist()), made at the first index: the Python
+    engine and Session.advance index it, a kernel run never does."""
+    __slots__ = ("_grid", "_list")
+
+    def __init__(self, grid):
+        self._grid, self._list = grid, None
+
+    def list(self) -> list:
+        if self._list is None:
+            self._list = self._grid.tolist()
+        return self._list
+
+    def __len__(self):
+        return len(self._grid)
+
+    def __getitem__(self, k):
+        return self.list()[k]
 
 
 def run_plan(plan: Plan, progress=None, engine: str = "c") -> Result:

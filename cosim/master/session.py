@@ -334,7 +334,7 @@ class Session:
         if self._steps is not None and m is not None and m.kernel is not None:
             self._kp = m.paused_k()
             self._K, self._kptr = m.kernel.K, m.kernel.ptr
-            self._advance_fn, self._gl = m.kernel.advance_fn, m._gl
+            self._advance_fn, self._gl = m.kernel.advance_fn, m._gl.list()
             from .fastcall import advance_to_fn
             from .kernel import KPlan
             self._fast_to = advance_to_fn()
