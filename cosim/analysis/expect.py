@@ -38,21 +38,23 @@ def _series(plan, res, ref: Ref, unit):
     return out
 
 
-def evaluate(plan, res):
-    """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers)."""
-    verdicts = [judge(plan, res, e) for e in plan.scenario.expect]
+def evaluate(plan, res, variants: bool = True):
+    """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers).
+    variants=False: no re-judging with the other band or a moved window, so no "fragile"
+    status (a sweep point's row keeps only each verdict's value and whether it holds)."""
+    verdicts = [judge(plan, res, e, variants) for e in plan.scenario.expect]
     _judge_ending(plan, res, verdicts)
     res.verdicts = verdicts
     res.metrics = summary_metrics(plan, res)
     return res.verdicts
 
 
-def judge(plan, res, e):
-    """The verdict dict of one expectation on one run."""
+def judge(plan, res, e, variants: bool = True):
+    """The verdict dict of one expectation on one run (variants: as in evaluate)."""
     value, labels = value_of(plan, res, e)
     holds = _holds(e, value, failed=bool(res.failure))
     variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
-                              lambda a, b: steady_until(plan.scenario, a, b))
+                              lambda a, b: steady_until(plan.scenario, a, b)) if variants else {}
     return verdict(e, value, holds, labels, variants=variants, failed=bool(res.failure))
 
 
@@ -297,13 +299,27 @@ def summary_metrics(plan, res):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
     no numeric measure: it is listed with its type and final text only."""
     out = {}
+    t = res.time
+    d = np.diff(t) if len(t) > 1 else None     # shared by every signal's integrals
     for lab, y in res.signals.items():
         u = res.units.get(lab, "")
         if getattr(y, "dtype", None) == object:
             out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
             continue
-        out[lab] = {"unit": u, "max_abs": M.max_abs(res.time, y), "final": M.final_value(res.time, y),
-                    "iae": M.iae(res.time, y), "ise": M.ise(res.time, y)}
+        if d is None or len(y) != len(t) or getattr(y, "dtype", None) != np.float64:
+            out[lab] = {"unit": u, "max_abs": M.max_abs(t, y), "final": M.final_value(t, y),
+                        "iae": M.iae(t, y), "ise": M.ise(t, y)}
+            continue
+        # metrics.max_abs/iae/ise, operation for operation (np.trapezoid's own formula),
+        # with the finiteness check and |y| done once: the same numbers, a sweep's row faster
+        if not np.isfinite(y).all():
+            out[lab] = {"unit": u, "max_abs": math.inf, "final": float(y[-1]),
+                        "iae": math.inf, "ise": math.inf}
+            continue
+        a, sq = np.abs(y), y * y
+        out[lab] = {"unit": u, "max_abs": float(a.max()), "final": float(y[-1]),
+                    "iae": float(np.add.reduce(d * (a[1:] + a[:-1]) / 2.0)),
+                    "ise": float(np.add.reduce(d * (sq[1:] + sq[:-1]) / 2.0))}
     return out
 
 

@@ -147,7 +147,7 @@ class _Base:
         if self.session is not None:
             res = self.session.run(over)
             if judge or self.plan.scenario.expect:
-                evaluate(self.plan, res)
+                evaluate(self.plan, res, variants=False)    # the row: values and holds
             return res
         return _run(_with_starts(self.plan, over), self.engine)
 
