@@ -1047,6 +1047,8 @@ class Master:
                  "terminated": self.terminated, "terminated_at": self.terminated_at}
         if self._has_loops:
             stats["loops"] = dict(self.loop_stats)
+        if self.kernel is not None and getattr(self.kernel, "lanes", 1) > 1:
+            stats["cs_threads"] = self.kernel.lanes     # communication.threads in use
         if solver is not None:
             stats.update(solver.stats())
             solver.close()

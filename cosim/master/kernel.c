@@ -16,7 +16,10 @@
  * err_* fields and a return code, and Python raises a MasterError with the FMU's message.
  */
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdbool.h>
+#include <stdlib.h>
 #include <stdint.h>
 #include <string.h>
 #include <time.h>
@@ -273,6 +276,9 @@ typedef struct {
     double last_yield;   /* monotonic clock at the last RET_PROGRESS */
     i64 k10;             /* k % 10, counted along (the divergence check's period) */
     i64 loop_jacs, loop_dds;   /* loop Jacobians built; directional-derivative calls */
+    void *pool;          /* communication.threads: the KPool stepping CS components in
+                            parallel (kernel_pool_new), or NULL: one after the other */
+    i64 par_stepped;     /* a parallel round failed: every due component was stepped */
 } KPlan;
 
 #define DIVERGED 1e8
@@ -861,6 +867,157 @@ static int integrate(KPlan *p) {
     return -1;      /* reached t_end */
 }
 
+/* ---- parallel co-simulation steps (communication: {threads: N}) -------------------------
+ * The steps at a communication point are independent (every input was set and every
+ * output sampled before them), so components step on `nlanes` lanes: the caller's (lane
+ * 0) and nlanes - 1 worker threads, each component always on the same lane (kernel.py
+ * assigns them). A round: the caller publishes t and each component's h, bumps `gen`,
+ * steps its own lane, and waits until every worker has finished its lane. Workers and
+ * the caller spin briefly, then sleep on a condition variable (a loaded machine). Each
+ * FMU computes what it would one after the other, so the results are the same bits; a
+ * failure is reported for the first failing component in the serial order. */
+#define POOL_SPIN 4000
+
+typedef struct KPool_ KPool;
+typedef struct { KPool *q; i64 lane; } KLaneArg;
+struct KPool_ {
+    pthread_mutex_t mu;
+    pthread_cond_t go, done;
+    i64 nlanes, ncomp, nthreads;
+    i64 *lane;                  /* per component: its lane (-1: never stepped here) */
+    int *status;                /* per component: its step's status this round */
+    double *h;                  /* per component: its step this round (NaN: not due) */
+    double t;
+    KComp *comps;
+    atomic_long gen, pending;
+    int quit;
+    pthread_t *th;
+    KLaneArg *args;
+};
+
+static void cpu_relax(void) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+static void lane_steps(KPool *q, i64 lane) {
+    i64 i;
+    for (i = 0; i < q->ncomp; i++)
+        if (q->lane[i] == lane && q->h[i] == q->h[i])
+            q->status[i] = do_step(&q->comps[i], q->t, q->h[i]);
+}
+
+static void *lane_worker(void *arg) {
+    KLaneArg *a = (KLaneArg *)arg;
+    KPool *q = a->q;
+    long seen = 0;
+    for (;;) {
+        long g = atomic_load_explicit(&q->gen, memory_order_acquire);
+        int spins = 0;
+        while (g == seen && spins++ < POOL_SPIN) {
+            cpu_relax();
+            g = atomic_load_explicit(&q->gen, memory_order_acquire);
+        }
+        if (g == seen) {
+            pthread_mutex_lock(&q->mu);
+            while ((g = atomic_load(&q->gen)) == seen && !q->quit) pthread_cond_wait(&q->go, &q->mu);
+            pthread_mutex_unlock(&q->mu);
+        }
+        if (q->quit) return NULL;
+        seen = g;
+        lane_steps(q, a->lane);
+        if (atomic_fetch_sub(&q->pending, 1) == 1) {
+            pthread_mutex_lock(&q->mu);
+            pthread_cond_signal(&q->done);
+            pthread_mutex_unlock(&q->mu);
+        }
+    }
+}
+
+static void pool_round(KPool *q) {
+    int spins = 0;
+    atomic_store(&q->pending, (long)q->nthreads);
+    pthread_mutex_lock(&q->mu);
+    atomic_fetch_add_explicit(&q->gen, 1, memory_order_release);
+    pthread_cond_broadcast(&q->go);
+    pthread_mutex_unlock(&q->mu);
+    lane_steps(q, 0);
+    while (atomic_load(&q->pending) > 0 && spins++ < POOL_SPIN) cpu_relax();
+    if (atomic_load(&q->pending) > 0) {
+        pthread_mutex_lock(&q->mu);
+        while (atomic_load(&q->pending) > 0) pthread_cond_wait(&q->done, &q->mu);
+        pthread_mutex_unlock(&q->mu);
+    }
+}
+
+void kernel_pool_free(void *pool) {
+    KPool *q = (KPool *)pool;
+    i64 i;
+    if (!q) return;
+    pthread_mutex_lock(&q->mu);
+    q->quit = 1;
+    pthread_cond_broadcast(&q->go);
+    pthread_mutex_unlock(&q->mu);
+    for (i = 0; i < q->nthreads; i++) pthread_join(q->th[i], NULL);
+    pthread_mutex_destroy(&q->mu);
+    pthread_cond_destroy(&q->go);
+    pthread_cond_destroy(&q->done);
+    free(q->lane); free(q->status); free(q->h); free(q->th); free(q->args); free(q);
+}
+
+/* a pool of nlanes lanes over the plan's components (lane[i]: component i's lane, -1 for
+ * model exchange); NULL if threads cannot be started (the caller steps serially) */
+void *kernel_pool_new(KPlan *p, i64 nlanes, const i64 *lane) {
+    KPool *q = calloc(1, sizeof *q);
+    i64 i, n = p->ncomp;
+    if (!q || nlanes < 2) { free(q); return NULL; }
+    q->nlanes = nlanes, q->ncomp = n, q->comps = p->comps;
+    q->lane = calloc((size_t)n + 1, sizeof *q->lane);
+    q->status = calloc((size_t)n + 1, sizeof *q->status);
+    q->h = calloc((size_t)n + 1, sizeof *q->h);
+    q->th = calloc((size_t)nlanes, sizeof *q->th);
+    q->args = calloc((size_t)nlanes, sizeof *q->args);
+    if (!q->lane || !q->status || !q->h || !q->th || !q->args) { kernel_pool_free(q); return NULL; }
+    for (i = 0; i < n; i++) q->lane[i] = lane[i];
+    pthread_mutex_init(&q->mu, NULL);
+    pthread_cond_init(&q->go, NULL);
+    pthread_cond_init(&q->done, NULL);
+    atomic_init(&q->gen, 0);
+    atomic_init(&q->pending, 0);
+    for (i = 1; i < nlanes; i++) {
+        q->args[i].q = q, q->args[i].lane = i;
+        if (pthread_create(&q->th[q->nthreads], NULL, lane_worker, &q->args[i]) != 0) break;
+        q->nthreads++;
+    }
+    if (q->nthreads != nlanes - 1) { kernel_pool_free(q); return NULL; }
+    return q;
+}
+
+/* the due CS steps at grid point k on the pool: the same t and h as the serial loops */
+static int par_steps(KPlan *p, i64 k, double t, double t_next) {
+    KPool *q = (KPool *)p->pool;
+    i64 i;
+    for (i = 0; i < p->ncomp; i++) {
+        const KComp *c = &p->comps[i];
+        i64 d = c->cs_due, kk;
+        if (c->is_me || !(p->cs_every || k % d == 0)) { q->h[i] = NAN; continue; }
+        kk = k + d < p->last ? k + d : p->last;
+        q->h[i] = (d == 1 ? t_next : p->grid[kk]) - t;
+    }
+    q->t = t;
+    pool_round(q);
+    for (i = 0; i < p->ncomp; i++)
+        if (q->h[i] == q->h[i] && q->status[i] > 1) {
+            fail(p, i, W_DOSTEP, q->status[i]);
+            p->err_t = t;
+            p->err_h = q->h[i];
+            p->par_stepped = 1;
+            return -1;
+        }
+    return 0;
+}
+
 /* engine.py Master._run's loop over the communication grid, from where it was left */
 /* The loop below specialised to co-simulation only, every component stepping every point, no
  * scenario sets pending: the same operations in the same order (the sampled hold, records,
@@ -884,7 +1041,9 @@ static int cs_only(KPlan *p) {
         if ((k10 == 0 || k == last) && diverged(p)) { p->k = k; p->k10 = k10; p->t = t; return RET_DIVERGED; }
         if (k == last) { p->k = k; p->k10 = k10; p->t = t; return RET_END; }
         t_next = grid[k + 1];
-        for (i = 0; i < nc; i++) {
+        if (p->pool) {
+            if (par_steps(p, k, t, t_next)) goto stop_fmu;
+        } else for (i = 0; i < nc; i++) {
             KComp *c = &comps[i];
             int s;
             if (c->is_me) continue;
@@ -973,7 +1132,9 @@ int kernel_advance(KPlan *p) {
             else
                 for (i = 0; i < p->ncomp; i++)
                     if (!p->comps[i].is_me && k % p->comps[i].cs_due == 0) stepping = 1;
-            if (stepping) {
+            if (stepping && p->pool) {
+                if (par_steps(p, k, t, t_next)) return RET_FMU;
+            } else if (stepping) {
                 for (i = 0; i < p->ncomp; i++) {
                     KComp *c = &p->comps[i];
                     i64 d = c->cs_due, kk;

@@ -33,7 +33,8 @@ from .component import FMUCallError
 from .cvode import _FLAGS, CVodeError, sundials_core, sundials_cvode
 
 SRC = Path(__file__).with_name("kernel.c")
-CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11"]
+CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11",
+          "-pthread"]
 
 _P = c_void_p
 _I64P, _DP, _UP = POINTER(c_int64), POINTER(c_double), POINTER(c_uint)
@@ -135,7 +136,7 @@ class KPlan(Structure):
                 [("loop_fail", c_int64), ("loop_err", c_double)] +
                 _f("loop_solves loop_iters loop_evals k_stop", c_int64) +
                 [("last_yield", c_double), ("k10", c_int64)] +
-                _f("loop_jacs loop_dds", c_int64))
+                _f("loop_jacs loop_dds", c_int64) + [("pool", _P), ("par_stepped", c_int64)])
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \
@@ -221,6 +222,10 @@ def library():
         raise KernelUnavailable(f"kernel struct sizes {list(sizes)} != ctypes mirror {want}")
     lib.kernel_advance.argtypes = [c_void_p]
     lib.kernel_advance.restype = c_int
+    lib.kernel_pool_new.argtypes = [c_void_p, c_int64, c_void_p]
+    lib.kernel_pool_new.restype = c_void_p
+    lib.kernel_pool_free.argtypes = [c_void_p]
+    lib.kernel_pool_free.restype = None
     _lib = lib
     return lib
 
@@ -292,6 +297,33 @@ class Kernel:
         K.comm, K.ncomm = self._structs(KOp, comm), len(comm)
         K.loop_fail = -1
         self._after_ops(names, comps, rhs)
+        self.lanes = self._pool(names, getattr(m.sc, "threads", 1))
+
+    def _pool(self, names, threads):
+        """communication.threads: the CS components on `threads` lanes (round robin, in the
+        plan's order), stepped in parallel at each communication point (kernel.c KPool).
+        A component whose FMU declares canBeInstantiatedOnlyOncePerProcess (process-wide
+        state) steps on the caller's lane 0. Returns the number of lanes in use (1: none)."""
+        cs = [i for i, n in enumerate(names) if self.m.comps[n].interface == "cs"]
+        free = [i for i in cs if not getattr(self.m.comps[names[i]].md.coSimulation,
+                                             "canBeInstantiatedOnlyOncePerProcess", False)]
+        nl = min(int(threads or 1), len(free) + (len(free) < len(cs)))
+        if nl < 2:
+            return 1
+        lane = [-1] * len(names)
+        for i in cs:
+            lane[i] = 0
+        first = 0 if len(free) == len(cs) else 1   # lane 0 has the once-per-process ones
+        for j, i in enumerate(free):
+            lane[i] = (first + j) % nl
+        arr = (c_int64 * max(len(lane), 1))(*lane)
+        pool = self.lib.kernel_pool_new(self.ptr, nl, arr)
+        if not pool:
+            return 1            # no threads to be had: the serial loop, the same results
+        self.K.pool = pool
+        import weakref
+        weakref.finalize(self, self.lib.kernel_pool_free, pool)
+        return nl
 
     def _plain_op(self, spec):
         op = KOp()
@@ -545,7 +577,7 @@ class Kernel:
         K.data = ctypes.cast(data.ctypes.data, _DP)
         K.last, K.k, K.rec_i, K.k10 = len(grid) - 1, 0, 0, 0
         K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
-        K.loop_jacs = K.loop_dds = 0
+        K.loop_jacs = K.loop_dds = K.par_stepped = 0
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
             self.comps[i].c = m.comps[n].address     # FMI 1.0 ME: a reset re-instantiates
@@ -632,6 +664,8 @@ class Kernel:
         """fmi2DoStep of the CS components due at K.k that come after `failed` (the one
         that ended the run), in the kernel's order."""
         K, m = self.K, self.m
+        if K.par_stepped:       # a parallel round: every due component was stepped
+            return
         k, t = int(K.k), float(K.t)
         for i in range(failed + 1, len(self.names)):
             kc = self.comps[i]

@@ -183,6 +183,7 @@ class Scenario:
     order: str = "gauss-seidel"
     notes: list = field(default_factory=list)   # how the file was read (an SSP's renames)
     start_time: float = 0.0     # the run's first instant (recorded time starts there)
+    threads: int = 1            # communication.threads: CS steps on this many lanes
 
 
 # communication.adaptive.min_step >= stop_time * MIN_STEP_RATIO (stated in the README)
@@ -231,7 +232,7 @@ TOP_KEYS = {
     "known_disagreement": "where the reproduction disagrees with the paper, and why",
     "gym": "the scenario as a Gymnasium environment: step, observations, actions, reward",
     "communication": "how co-simulation components are coupled and stepped: {order: "
-                     "gauss-seidel|jacobi, adaptive: {tol, min_step, max_step}}",
+                     "gauss-seidel|jacobi, adaptive: {tol, min_step, max_step}, threads: N}",
     "system": "an SSP archive (.ssp) whose components, bindings and connections this runs",
 }
 
@@ -486,7 +487,8 @@ def parse_doc(doc, file: str, base: Path | None = None, stem: str | None = None)
                     _gym(c, doc.get("gym"), L("gym"), step, comps),
                     _communication(c, doc.get("communication"), L("communication"), step, rstep,
                                    stop),
-                    _order(c, doc.get("communication"), L("communication")), notes, start)
+                    _order(c, doc.get("communication"), L("communication")), notes, start,
+                    _threads(c, doc.get("communication")))
 
 
 # The coupling of co-simulation components at a communication point. gauss-seidel: in
@@ -504,6 +506,21 @@ def _order(c, v, line):
         c.fail(v.line_of("order"), f"communication.order must be one of {', '.join(ORDERS)}, "
                f"got {str(o)[:40]!r}")
     return o
+
+
+MAX_THREADS = 64
+
+
+def _threads(c, v):
+    """communication.threads: how many lanes step the co-simulation components of a
+    communication point in parallel (the compiled kernel; 1: one after the other)."""
+    if not isinstance(v, dict) or "threads" not in v:
+        return 1
+    n = v["threads"]
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_THREADS:
+        c.fail(v.line_of("threads"), f"communication.threads must be a whole number from 1 "
+               f"to {MAX_THREADS}, got {str(n)[:40]!r}")
+    return n
 
 
 def _default_times(c, doc, base):
@@ -536,7 +553,7 @@ def _communication(c, v, line, step, rstep, stop):
     if v is None:
         return None
     v = c.mapping(v, line, "communication")
-    c.keys(v, ("adaptive", "order"), "communication")
+    c.keys(v, ("adaptive", "order", "threads"), "communication")
     if "adaptive" not in v:
         return None
     a = c.mapping(v["adaptive"], v.line_of("adaptive"), "communication.adaptive")
