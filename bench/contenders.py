@@ -35,6 +35,8 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
@@ -313,6 +315,42 @@ def dip_ssp(tmp: Path, exe: Path, row: dict):
     row["dip"] = {k: v / sim_s[k] for k, v in b.items()}
 
 
+def threads(tmp: Path, row: dict, n_fmu=4):
+    """communication: {order: jacobi, threads: 2} against the same ring stepped one FMU
+    after the other, for FMUs of growing work per step (tests/fmi_models/c/burn.c: `work`
+    Euler substeps of about 1-2 ns each): where the threads pay."""
+    from tests.fmi_models.c_fmu import build_c_fmu
+    fmu = build_c_fmu("burn")
+    out = {}
+    for work, steps in ((1, 20_000), (100, 10_000), (1_000, 4_000), (10_000, 1_000),
+                        (100_000, 100)):
+        steps = max(10, int(steps * SCALE))
+        ses = {}
+        for th in (1, 2):
+            comps = "\n".join(f"  p{i}: {{fmu: {fmu}, interface: co-simulation, "
+                               f"parameters: {{work: {work}}}}}" for i in range(n_fmu))
+            cons = ", ".join(f"p{i}.y -> p{(i + 1) % n_fmu}.u" for i in range(n_fmu))
+            plan = load_plan(scenario(tmp, f"ring_{work}_{th}", f"""\
+stop_time: {steps * 1e-3:.6e}
+step: 1.0e-3
+communication: {{order: jacobi, threads: {th}}}
+components:
+{comps}
+connections: [{cons}]
+record: [{', '.join(f'p{i}.y' for i in range(n_fmu))}]
+"""))
+            ses[th] = Session(plan)
+            ses[th].run()
+        a, b = ses[1].run(), ses[2].run()
+        assert all(np.array_equal(a.signals[k], b.signals[k]) for k in a.signals)
+        best = rounds({th: (lambda s=s: timed(s.run)) for th, s in ses.items()})
+        for s in ses.values():
+            s.close()
+        out[work] = (best[1] / steps, best[2] / steps)
+    row["threads"] = out
+    row["threads_n"] = n_fmu
+
+
 def sweep_point(row: dict):
     from cosim.batch import spec, sweep, worker
     points = int(200 * (0.25 if QUICK else 1))
@@ -354,7 +392,13 @@ def table(row: dict):
         ("FMI 1.0 step / FMI 2.0 step", row["fmi1_ratio"], 1.05),
         ("sweep point / reused run (dip_anfis_tuned_ic1)", sw["sweep"] / sw["reused"], 1.3),
     ]
-    print(f"\nsweep point {1e3 * sw['sweep']:.2f} ms, reused run {1e3 * sw['reused']:.2f} ms\n")
+    print(f"\nsweep point {1e3 * sw['sweep']:.2f} ms, reused run {1e3 * sw['reused']:.2f} ms")
+    print(f"\nJacobi ring of {row['threads_n']} burn.c FMUs, threads: 2 against 1 (same bits):")
+    print("| work per FMU-step | serial us/step | 2 threads us/step | speed-up |")
+    print("|---|---|---|---|")
+    for work, (a, b) in row["threads"].items():
+        print(f"| {work} substeps | {1e6 * a:.3g} | {1e6 * b:.3g} | {a / b:.2f}x |")
+    print()
     print("| goal | measured | target | met |")
     print("|---|---|---|---|")
     for name, got, want in goals:
@@ -382,6 +426,7 @@ def main():
         trlm(tmp, exe, row)
         dip_ssp(tmp, exe, row)
         chain(tmp, exe, row)
+        threads(tmp, row)
         sweep_point(row)
         print(f"load {os.getloadavg()[0]:.1f} at the end\n")
         table(row)

@@ -52,6 +52,9 @@ def test_threads_give_the_same_bits_as_one_after_the_other(tmp_path, order, thre
     assert serial.stats["engine"] == par.stats["engine"] == "c"
     assert "cs_threads" not in serial.stats
     assert par.stats["cs_threads"] == min(threads, 6)
+    # both ways were taken (the kernel measures which pays), each one's bits compared
+    assert par.stats["cs_rounds_parallel"] >= 2 and par.stats["cs_rounds_serial"] >= 2
+    assert par.stats["cs_rounds_parallel"] + par.stats["cs_rounds_serial"] == 200
     _same(serial, par)
     # the ring of decays moved: the comparison is not between constants
     assert np.ptp(par.signals["p3.y"]) > 0.1

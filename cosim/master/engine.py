@@ -1049,6 +1049,8 @@ class Master:
             stats["loops"] = dict(self.loop_stats)
         if self.kernel is not None and getattr(self.kernel, "lanes", 1) > 1:
             stats["cs_threads"] = self.kernel.lanes     # communication.threads in use
+            # the rounds of steps run on the lanes and, where that was cheaper, serially
+            stats["cs_rounds_serial"], stats["cs_rounds_parallel"] = self.kernel.pool_rounds()
         if solver is not None:
             stats.update(solver.stats())
             solver.close()

@@ -893,7 +893,13 @@ struct KPool_ {
     int quit;
     pthread_t *th;
     KLaneArg *args;
+    /* whether the lanes pay: every PROBE-th round is timed on the other way (serial when
+     * parallel is in use and back); the cheaper way on average steps the rounds between */
+    i64 round, nser, npar, next_probe, probe_every;   /* nser, npar: rounds timed */
+    i64 rounds_ser, rounds_par;                        /* rounds stepped each way */
+    double ser_avg, par_avg;
 };
+#define POOL_PROBE 64
 
 static void cpu_relax(void) {
 #if defined(__x86_64__) || defined(__i386__)
@@ -973,6 +979,7 @@ void *kernel_pool_new(KPlan *p, i64 nlanes, const i64 *lane) {
     i64 i, n = p->ncomp;
     if (!q || nlanes < 2) { free(q); return NULL; }
     q->nlanes = nlanes, q->ncomp = n, q->comps = p->comps;
+    q->probe_every = q->next_probe = POOL_PROBE;
     q->lane = calloc((size_t)n + 1, sizeof *q->lane);
     q->status = calloc((size_t)n + 1, sizeof *q->status);
     q->h = calloc((size_t)n + 1, sizeof *q->h);
@@ -994,6 +1001,53 @@ void *kernel_pool_new(KPlan *p, i64 nlanes, const i64 *lane) {
     return q;
 }
 
+static double mono_now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* one round, on the lanes or on the caller alone (the same calls in both, so the same
+ * bits): the way that has been cheaper (an average of its last rounds), the other now and
+ * then to see whether that changed, less and less often while it keeps losing (cheap steps
+ * on a loaded machine: waking the threads costs more than it saves) */
+static void pool_steps(KPool *q) {
+    int serial, warm = q->nser < 2 || q->npar < 2, probe = !warm && q->round >= q->next_probe;
+    int timed = warm || probe || (q->round & 7) == 0;   /* the clock: 1 round in 8 */
+    double t0 = timed ? mono_now() : 0.0, dt;
+    i64 i;
+    if (warm) serial = q->nser <= q->npar;          /* measure both */
+    else if (probe) serial = !(q->ser_avg < q->par_avg);
+    else serial = q->ser_avg < q->par_avg;
+    if (serial) {
+        for (i = 0; i < q->ncomp; i++)
+            if (q->lane[i] >= 0 && q->h[i] == q->h[i])
+                q->status[i] = do_step(&q->comps[i], q->t, q->h[i]);
+        q->rounds_ser++;
+    } else {
+        pool_round(q);
+        q->rounds_par++;
+    }
+    q->round++;
+    if (!timed) return;
+    dt = mono_now() - t0;
+    if (probe) {        /* the other way lost again: look at it half as often */
+        int won = serial ? dt < q->par_avg : dt < q->ser_avg;
+        q->probe_every = won ? POOL_PROBE : (q->probe_every < (1 << 20) ? 2 * q->probe_every
+                                                                        : q->probe_every);
+        q->next_probe = q->round + q->probe_every;
+    }
+    if (serial) q->ser_avg = q->nser++ ? 0.75 * q->ser_avg + 0.25 * dt : dt;
+    else q->par_avg = q->npar++ ? 0.75 * q->par_avg + 0.25 * dt : dt;
+}
+
+/* rounds stepped so far: out[0] one after the other, out[1] on the lanes */
+void kernel_pool_rounds(void *pool, i64 *out) {
+    KPool *q = (KPool *)pool;
+    out[0] = q ? q->rounds_ser : 0;
+    out[1] = q ? q->rounds_par : 0;
+}
+
 /* the due CS steps at grid point k on the pool: the same t and h as the serial loops */
 static int par_steps(KPlan *p, i64 k, double t, double t_next) {
     KPool *q = (KPool *)p->pool;
@@ -1006,7 +1060,7 @@ static int par_steps(KPlan *p, i64 k, double t, double t_next) {
         q->h[i] = (d == 1 ? t_next : p->grid[kk]) - t;
     }
     q->t = t;
-    pool_round(q);
+    pool_steps(q);
     for (i = 0; i < p->ncomp; i++)
         if (q->h[i] == q->h[i] && q->status[i] > 1) {
             fail(p, i, W_DOSTEP, q->status[i]);

@@ -226,6 +226,8 @@ def library():
     lib.kernel_pool_new.restype = c_void_p
     lib.kernel_pool_free.argtypes = [c_void_p]
     lib.kernel_pool_free.restype = None
+    lib.kernel_pool_rounds.argtypes = [c_void_p, c_void_p]
+    lib.kernel_pool_rounds.restype = None
     _lib = lib
     return lib
 
@@ -323,7 +325,14 @@ class Kernel:
         self.K.pool = pool
         import weakref
         weakref.finalize(self, self.lib.kernel_pool_free, pool)
+        self._rounds0 = (0, 0)
         return nl
+
+    def pool_rounds(self) -> tuple[int, int]:
+        """(rounds one after the other, rounds on the lanes) since this run's start."""
+        out = (c_int64 * 2)()
+        self.lib.kernel_pool_rounds(self.K.pool, out)
+        return out[0] - self._rounds0[0], out[1] - self._rounds0[1]
 
     def _plain_op(self, spec):
         op = KOp()
@@ -578,6 +587,10 @@ class Kernel:
         K.last, K.k, K.rec_i, K.k10 = len(grid) - 1, 0, 0, 0
         K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
         K.loop_jacs = K.loop_dds = K.par_stepped = 0
+        if self.lanes > 1:
+            out = (c_int64 * 2)()
+            self.lib.kernel_pool_rounds(K.pool, out)
+            self._rounds0 = (out[0], out[1])
         K.tol_t = tol_t
         for i, n in enumerate(self.names):
             self.comps[i].c = m.comps[n].address     # FMI 1.0 ME: a reset re-instantiates
