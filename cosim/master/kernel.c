@@ -1072,6 +1072,52 @@ static int par_steps(KPlan *p, i64 k, double t, double t_next) {
     return 0;
 }
 
+/* cs_only's propagation when every operation is a plain FMI 1.0/2.0 get or set (no loop,
+ * no FMI 3.0 element picks): run_op's calls, in the same order, without its dispatch */
+static int plain_ops(const KPlan *p) {
+    i64 i;
+    for (i = 0; i < p->ncomm; i++) {
+        const KOp *o = &p->comm[i];
+        if (o->kind == 2 || o->pick || p->comps[o->comp].fmi == 3) return 0;
+    }
+    return 1;
+}
+
+static int plain_comm(KPlan *p) {
+    i64 i, j;
+    double *V = p->V;
+    for (i = 0; i < p->ncomm; i++) {
+        KOp *o = &p->comm[i];
+        const KComp *c = &p->comps[o->comp];
+        int s;
+        if (o->kind == 0) {
+            s = ((f_real)c->getReal)(c->c, o->vrs, (size_t)o->n, V + o->slot);
+            if (s > 1) return fail(p, o->comp, W_GETREAL, s);
+            continue;
+        }
+        for (j = 0; j < o->n; j++) o->buf[j] = V[o->idx[j]] * o->gain[j];
+        if (o->offset)
+            for (j = 0; j < o->n; j++) o->buf[j] = o->buf[j] + o->offset[j];
+        s = ((f_real)c->setReal)(c->c, o->vrs, (size_t)o->n, o->buf);
+        if (s > 1) return fail(p, o->comp, W_SETREAL, s);
+    }
+    return 0;
+}
+
+/* record() when every recorded column is a V slot (one R_V group): row and data at once */
+static void record_v(KPlan *p) {
+    const KRec *r = p->recs;
+    double *dst = p->data + p->rec_i * p->ncols, *row = p->row;
+    const double *V = p->V;
+    i64 j;
+    for (j = 0; j < r->n; j++) {
+        double v = V[r->src[j]];
+        row[r->col[j]] = v;
+        dst[r->col[j]] = v;
+    }
+    p->rec_i++;
+}
+
 /* engine.py Master._run's loop over the communication grid, from where it was left */
 /* The loop below specialised to co-simulation only, every component stepping every point, no
  * scenario sets pending: the same operations in the same order (the sampled hold, records,
@@ -1083,15 +1129,21 @@ static int cs_only(KPlan *p) {
     const double *grid = p->grid;
     const int8_t *is_rec = p->is_rec;
     KComp *comps = p->comps;
-    const int ops = (int)p->has_ops;
+    const int ops = (int)p->has_ops, nsig = p->nsig > 0;
+    const int plain = ops && plain_ops(p);
+    /* every column a V slot: the group covers all ncols columns (each column is in one) */
+    const int vrec = p->nrec == 1 && p->recs[0].kind == R_V && p->recs[0].n == p->ncols;
     double t = p->t;
     while (k < kstop) {
         double t_next;
         if (ops) {
-            signals(p, t, 0);
-            if (run_comm_ops(p, k)) goto stop_fmu;
+            if (nsig) signals(p, t, 0);
+            if (plain ? plain_comm(p) : run_comm_ops(p, k)) goto stop_fmu;
         }
-        if (is_rec[k] && record(p, t)) goto stop_fmu;
+        if (is_rec[k]) {
+            if (vrec) record_v(p);
+            else if (record(p, t)) goto stop_fmu;
+        }
         if ((k10 == 0 || k == last) && diverged(p)) { p->k = k; p->k10 = k10; p->t = t; return RET_DIVERGED; }
         if (k == last) { p->k = k; p->k10 = k10; p->t = t; return RET_END; }
         t_next = grid[k + 1];
