@@ -15,8 +15,9 @@ simulate_ssp). Cases (issue 25's table):
 - a fresh run's fixed set-up: load_plan + a fresh run_plan of the trivial FMU's scenario
   minus a reused run of it;
 - a sweep point (issue 27): the worker's cost per point of a 200-point sweep of
-  dip_anfis_tuned_ic1 (cosim.batch.worker.run_jobs in this process: one worker without
-  Dask's scheduler) against a reused Session run of the same scenario.
+  dip_anfis_tuned_ic1 over plant.m3 (cosim.batch.worker.run_jobs in this process: one
+  worker without Dask's scheduler) against reused Session runs of the same scenario at the
+  same 200 points.
 Slow contenders run fewer steps (per-step numbers; their cost per step does not depend on
 the run's length once it is long).
 
@@ -357,10 +358,20 @@ def sweep_point(row: dict):
     sw = spec.from_args("dip_anfis_tuned_ic1", [f"plant.m3=0.25:0.6:{points}"])
     jobs, blobs = sweep.plan_jobs(sw)
     worker.run_jobs(jobs[:4], blobs)              # warm: the worker's Session exists
-    ses = Session(load_plan(ROOT / "scenarios" / "dip_anfis_tuned_ic1.yaml"))
+    # the reused run of the same scenario at the same points: a Session of its own, run
+    # with each point's values (what the points cost without the sweep's row and judging)
+    base = worker._base(jobs[0], blobs)
+    overs = [base.overrides(j) for j in jobs]
+    ses = Session(base.plan)
     ses.run()
+
+    def reused():
+        t0 = time.perf_counter()
+        for o in overs:
+            ses.run(o)
+        return (time.perf_counter() - t0) / len(overs)
     b = rounds({"sweep": lambda: timed(lambda: worker.run_jobs(jobs, blobs)) / len(jobs),
-                "reused": lambda: timed(ses.run)})
+                "reused": reused})
     ses.close()
     row["sweep"] = b
 

@@ -61,6 +61,20 @@ def test_summary_metrics_of_a_signal_that_is_not_finite(dip_run):
     assert got["final"] == want["final"]
 
 
+@pytest.mark.parametrize("n", [2, 3, 100, 6001, 8193, 20001])
+def test_summary_metrics_equal_bit_for_bit_on_random_signals(n):
+    """numpy's pairwise sums: each signal summed as a row of a stack gives the bits of the
+    1-D sum, at lengths below, across and above numpy's blocks (8, 128, 8192)."""
+    from cosim.master.engine import Result
+    rng = np.random.default_rng(n)
+    t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+    sig = {f"s{i}": rng.normal(0, 10 ** rng.uniform(-3, 3), n) for i in range(5)}
+    res = Result("r", t, sig, {k: "m" for k in sig})
+    got, want = summary_metrics(None, res), _reference(res)
+    assert all(got[k][m] == want[k][m] for k in sig for m in want[k])
+    assert all(got[k]["unit"] == "m" for k in sig)
+
+
 def test_a_sweep_point_without_variants_keeps_values_and_verdicts(dip_run):
     plan, res = dip_run
     full = [dict(v) for v in evaluate(plan, res)]

@@ -298,28 +298,35 @@ def _compare(kind, value, thr, tol):
 def summary_metrics(plan, res):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
     no numeric measure: it is listed with its type and final text only."""
-    out = {}
-    t = res.time
-    d = np.diff(t) if len(t) > 1 else None     # shared by every signal's integrals
+    out, t = {}, res.time
+    fast = []           # float64 signals over the whole time base: measured all at once
     for lab, y in res.signals.items():
         u = res.units.get(lab, "")
         if getattr(y, "dtype", None) == object:
             out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
-            continue
-        if d is None or len(y) != len(t) or getattr(y, "dtype", None) != np.float64:
+        elif len(t) > 1 and len(y) == len(t) and getattr(y, "dtype", None) == np.float64:
+            out[lab] = None             # filled below, in this order
+            fast.append(lab)
+        else:
             out[lab] = {"unit": u, "max_abs": M.max_abs(t, y), "final": M.final_value(t, y),
                         "iae": M.iae(t, y), "ise": M.ise(t, y)}
-            continue
-        # metrics.max_abs/iae/ise, operation for operation (np.trapezoid's own formula),
-        # with the finiteness check and |y| done once: the same numbers, a sweep's row faster
-        if not np.isfinite(y).all():
-            out[lab] = {"unit": u, "max_abs": math.inf, "final": float(y[-1]),
-                        "iae": math.inf, "ise": math.inf}
-            continue
-        a, sq = np.abs(y), y * y
-        out[lab] = {"unit": u, "max_abs": float(a.max()), "final": float(y[-1]),
-                    "iae": float(np.add.reduce(d * (a[1:] + a[:-1]) / 2.0)),
-                    "ise": float(np.add.reduce(d * (sq[1:] + sq[:-1]) / 2.0))}
+    if fast:
+        # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
+        # signal one contiguous row summed along it): the same numbers, a sweep row faster
+        Y = np.stack([res.signals[lab] for lab in fast])
+        d = np.diff(t)
+        with np.errstate(all="ignore"):     # rows that are not finite are not used
+            fin = np.isfinite(Y).all(axis=1)
+            A, S = np.abs(Y), Y * Y
+            mx = A.max(axis=1)
+            iae = np.add.reduce(d * (A[:, 1:] + A[:, :-1]) / 2.0, axis=1)
+            ise = np.add.reduce(d * (S[:, 1:] + S[:, :-1]) / 2.0, axis=1)
+        for i, lab in enumerate(fast):
+            ok = bool(fin[i])
+            out[lab] = {"unit": res.units.get(lab, ""),
+                        "max_abs": float(mx[i]) if ok else math.inf, "final": float(Y[i, -1]),
+                        "iae": float(iae[i]) if ok else math.inf,
+                        "ise": float(ise[i]) if ok else math.inf}
     return out
 
 
