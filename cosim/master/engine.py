@@ -1084,15 +1084,18 @@ class Master:
                 grid = np.append(grid, stop)
             # vectorised: a fresh run of 10^5-10^6 points paid tens of ms here in Python
             n = len(grid)
-            rec_k = np.arange(0, n, rec_every, dtype=np.int64)
-            rec_t = grid[::rec_every]           # slices: no index arrays of n entries
-            if rec_k[-1] != n - 1:
-                rec_k, rec_t = np.append(rec_k, n - 1), np.append(rec_t, grid[-1])
-            is_rec = np.zeros(n, dtype=np.int8)     # 0/1, the kernel's own array
-            is_rec[::rec_every] = 1
-            is_rec[-1] = 1
+            rec_k = range(0, n, rec_every)      # slices and ranges: no arrays of n indices
+            rec_t = grid[::rec_every]           # a read-only view (the flag is the view's)
+            if (n - 1) % rec_every:
+                rec_k, rec_t = np.append(np.asarray(rec_k), n - 1), np.append(rec_t, grid[-1])
+            if rec_every == 1:
+                is_rec = np.ones(n, dtype=np.int8)      # 0/1, the kernel's own array
+            else:
+                is_rec = np.zeros(n, dtype=np.int8)
+                is_rec[::rec_every] = 1
+                is_rec[-1] = 1
             cached = self._grid_cache = (key, grid, rec_k, GridList(grid), is_rec)
-            self._rec_times = rec_t.copy()      # once, not per run
+            self._rec_times = rec_t[:]          # once, not per run
             self._rec_times.setflags(write=False)
         return cached[1:]
 
