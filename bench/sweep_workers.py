@@ -16,6 +16,7 @@ and 2x; heavier points (falling runs in dip_working_range) scale better.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -47,6 +48,20 @@ def main() -> int:
                 dt = time.perf_counter() - t0
             best[n] = min(best.get(n, float("inf")), dt)
             rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
+    # issue 27: a point against a reused run of the same scenario at the same points (a
+    # Session in this process, each point's values; no row, no judging, no Dask)
+    from cosim.batch import worker
+    from cosim.master import Session
+    base = worker._base(jobs[0], blobs)
+    overs = [base.overrides(j) for j in jobs]
+    with Session(base.plan) as ses:
+        ses.run()
+        reused = math.inf
+        for _ in range(a.rounds):
+            t0 = time.perf_counter()
+            for o in overs:
+                ses.run(o)
+            reused = min(reused, (time.perf_counter() - t0) / len(overs))
     same = rows[1] == rows[2]
     print(f"{a.points}-point sweep of {a.scenario} (best of {a.rounds}, load "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
@@ -55,6 +70,9 @@ def main() -> int:
               f"({best[n] / a.points * 1e3:.1f} ms per point)")
     print(f"  speed-up 2 vs 1 workers: {best[1] / best[2]:.2f}x (target >= 1.7x); "
           f"same rows: {same}")
+    one = best[1] / a.points
+    print(f"  reused Session run at the same points: {reused * 1e3:.2f} ms -> a point on 1 "
+          f"worker costs {one / reused:.2f}x (target <= 1.3x)")
     return 0 if same else 1
 
 
