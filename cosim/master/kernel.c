@@ -893,8 +893,8 @@ struct KPool_ {
     int quit;
     pthread_t *th;
     KLaneArg *args;
-    /* whether the lanes pay: every PROBE-th round is timed on the other way (serial when
-     * parallel is in use and back); the cheaper way on average steps the rounds between */
+    /* whether the lanes pay (pool_steps): averages of timed rounds each way, and when the
+     * way not in use is tried next (every POOL_PROBE rounds, doubling while it loses) */
     i64 round, nser, npar, next_probe, probe_every;   /* nser, npar: rounds timed */
     i64 rounds_ser, rounds_par;                        /* rounds stepped each way */
     double ser_avg, par_avg;
