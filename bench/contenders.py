@@ -52,8 +52,21 @@ SCALE = 0.1 if QUICK else 1.0
 
 
 def best3(fn):
-    """The best of 3 calls: as many samples per round as the bare C driver takes."""
-    return min(timed(fn) for _ in range(3))
+    """The best of 3 calls: as many samples per round as the bare C driver takes. Each
+    after a short sleep: the bare driver is a process just started, which the scheduler
+    lets run a whole time slice; on a loaded machine a busy process is preempted every few
+    ms (runs of 3-4 ms came out as 3.4, 7.5 or 11.5 ms), so ours wakes from a sleep too."""
+    best = float("inf")
+    for _ in range(3):
+        time.sleep(0.005)
+        best = min(best, timed(fn))
+    return best
+
+
+def woken(fn):
+    """One call after a short sleep (see best3)."""
+    time.sleep(0.005)
+    return timed(fn)
 
 
 def rounds(contenders: dict, n=REPEAT) -> dict:
@@ -141,6 +154,7 @@ def ecos_steps(make, n: int):
     def go():
         sim, pset = make()
         sim.init(parameter_set=pset)
+        time.sleep(0.005)           # woken like the others (best3)
         t0 = time.perf_counter()
         sim.step(n)
         dt = time.perf_counter() - t0
@@ -153,6 +167,7 @@ def ecos_steps(make, n: int):
 def libcosim_run(make, n: int, h: float):
     def go():
         ex = make()
+        time.sleep(0.005)
         t0 = time.perf_counter()
         assert ex.simulate_until(round(n * h * 1e9))
         return time.perf_counter() - t0
@@ -213,7 +228,7 @@ def trivial(tmp: Path, exe: Path, row: dict):
         "bare": bare(exe, pf),
         "ecos": ecos_steps(mk_ecos, n),
         "libcosim": libcosim_run(mk_cosim, n_slow, h),
-        "fmpy": lambda: timed(lambda: simulate_fmu(str(fmu), fmi_type="CoSimulation",
+        "fmpy": lambda: woken(lambda: simulate_fmu(str(fmu), fmi_type="CoSimulation",
                                                    stop_time=n_slow * h, output_interval=h,
                                                    output=["y"])),
     })
@@ -246,7 +261,7 @@ def trlm(tmp: Path, exe: Path, row: dict):
         "bare": bare(exe, pf),
         "ecos": ecos_steps(lambda: ecos_structure({"plant": fmu}, [], starts, h), n),
         "libcosim": libcosim_run(lambda: libcosim_network({"plant": fmu}, [], starts, h), n, h),
-        "fmpy": lambda: timed(lambda: simulate_fmu(
+        "fmpy": lambda: woken(lambda: simulate_fmu(
             str(fmu), fmi_type="CoSimulation", stop_time=stop, output_interval=h,
             start_values=x0, output=[f"x[{i}]" for i in range(1, 7)])),
     })
@@ -302,6 +317,7 @@ def dip_ssp(tmp: Path, exe: Path, row: dict):
     def ecos():
         sim = EcosSimulation(ssp_path=str(path), step_size=h)
         sim.init()
+        time.sleep(0.005)
         t0 = time.perf_counter()
         sim.step(n)
         dt = time.perf_counter() - t0
@@ -314,7 +330,7 @@ def dip_ssp(tmp: Path, exe: Path, row: dict):
         "ecos": ecos,
         "libcosim": libcosim_run(lambda: CosimExecution.from_ssp_file(
             str(path), step_size=round(h * 1e9)), n, h),
-        "fmpy": lambda: timed(lambda: simulate_ssp(str(path), stop_time=stop, step_size=h)),
+        "fmpy": lambda: woken(lambda: simulate_ssp(str(path), stop_time=stop, step_size=h)),
     })
     ses.close()
     sim_s = {k: (plan.scenario.stop_time if k in ("ours", "bare") else stop) for k in b}
@@ -349,7 +365,7 @@ record: [{', '.join(f'p{i}.y' for i in range(n_fmu))}]
             ses[th].run()
         a, b = ses[1].run(), ses[2].run()
         assert all(np.array_equal(a.signals[k], b.signals[k]) for k in a.signals)
-        best = rounds({th: (lambda s=s: timed(s.run)) for th, s in ses.items()})
+        best = rounds({th: (lambda s=s: best3(s.run)) for th, s in ses.items()})
         for s in ses.values():
             s.close()
         out[work] = (best[1] / steps, best[2] / steps)
