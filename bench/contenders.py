@@ -24,6 +24,25 @@ the run's length once it is long).
 Goals (issue 25, 27): trivial <= 2x bare C; 32-chain <= 2x bare C per FMU-step; FMU-bound
 (trlm, DIP SSP) <= 1.2x bare C; fixed set-up <= 5 ms; FMI 1.0 step / 2.0 step <= 1.05;
 sweep point <= 1.3x a reused run.
+
+Measured 2026-12-24 03:05 UTC on the shared 2-core machine (load 7, six engineers' jobs),
+best of 5, this script on the round's first commit (before) and after this round's changes:
+
+| case | ours before | ours after | bare C | Ecos | libcosim | fmpy |
+|---|---|---|---|---|---|---|
+| trivial CS FMU, us/step | 0.0140 | 0.0073 | 0.0058 | 0.36 | 11.1 | 8.5 |
+| CS trlm, us/step | 0.70 | 0.58 | 1.00 * | 1.11 | 9.9 | 11.1 |
+| dip_lqr_ic1 SSP, ms per simulated s | 0.64 | 0.59 | 0.55 | 2.83 | 21.1 | 89 |
+| chain of 32 trivial FMUs, us/step | 0.59 | 0.45 | 0.35 | 9.5 | 41.5 | - |
+| fresh run's fixed set-up, ms | 54 ** | 1.3 | | | | |
+| sweep point / reused run | 1.52 | 1.16 | | | | |
+
+ * the bare loop of trlm read 0.6-1.0 us/step from run to run at this load (ratio 0.6-1.0).
+** at load 2.6 the same code measured 22.9 ms (the 200 000-point grid built in Python).
+Ratios after: trivial 1.27, chain 1.29, trlm 0.59, DIP SSP 1.08, FMI 1.0 / 2.0 1.04.
+Threads (a Jacobi ring of 4 burn.c FMUs, 2 threads against 1) at load 7-9: 0.72-0.76x at
+0.05 us a step (the rounds run serially after probing; the remaining cost is the clock and
+the probes), 0.93-1.2x from 2 us to 3 ms a step: no free core to gain from.
 """
 from __future__ import annotations
 
