@@ -1031,10 +1031,14 @@ static void pool_steps(KPool *q) {
     q->round++;
     if (!timed) return;
     dt = mono_now() - t0;
-    if (probe) {        /* the other way lost again: look at it half as often */
-        int won = serial ? dt < q->par_avg : dt < q->ser_avg;
-        q->probe_every = won ? POOL_PROBE : (q->probe_every < (1 << 20) ? 2 * q->probe_every
-                                                                        : q->probe_every);
+    if (probe) {
+        /* the other way lost again: look at it half as often, and at most so often that
+         * the probes cost 1 % (a wake-up of 100 us against steps of 0.1 us: rarely) */
+        double in_use = serial ? q->par_avg : q->ser_avg;
+        int won = dt < in_use;
+        double every = won ? POOL_PROBE : fmax(2.0 * (double)q->probe_every,
+                                               100.0 * dt / fmax(in_use, 1e-12));
+        q->probe_every = (i64)fmin(every, (double)((i64)1 << 40));
         q->next_probe = q->round + q->probe_every;
     }
     if (serial) q->ser_avg = q->nser++ ? 0.75 * q->ser_avg + 0.25 * dt : dt;
