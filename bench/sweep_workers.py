@@ -12,6 +12,11 @@ Measured 19:08 UTC on the 2-core machine (load about 2 from other work), best of
 1 worker 0.49 s (2.4 ms per point), 2 workers 0.29 s (1.4-1.5 ms per point): 1.65-1.70x in
 two runs. With 2-3 ms per point the fixed cost per Dask task is what is left between 1.7x
 and 2x; heavier points (falling runs in dip_working_range) scale better.
+
+Issue 27 (a point <= 1.3x a reused run of the same scenario at the same points), measured
+2026-12-24 03:15 UTC, load 5.6, best of 3: 1 worker 1.3 ms per point against 1.05 ms for
+reused Session runs: 1.22x (the issue's 6.0 ms against 1.9 ms was 3.2x); in this process
+(cosim.batch.worker.run_jobs, no Dask) 1.16x (bench/contenders.py).
 """
 from __future__ import annotations
 
