@@ -197,9 +197,35 @@ class _KeyLink:
         self.dst_comp, self.dst_vr = ln.dst_comp, ln.dst_key
 
 
+# parsed model descriptions by file identity (path, inode, size, mtime): a fresh run of a
+# scenario parsed each FMU's XML again, about 1 ms an FMU; the objects are only read
+_MD_CACHE: dict = {}
+_MD_KEEP = 64
+
+
+def _md_key(p):
+    st = p.stat()
+    return (str(p.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+
+
 def _read_md(comp, file):
-    from fmpy import read_model_description
     p = comp.path if hasattr(comp, "path") else comp.fmu
+    try:
+        key = _md_key(p)
+    except OSError:
+        key = None
+    if key is not None and key in _MD_CACHE:
+        return _MD_CACHE[key]
+    md = _parse_md(comp, file, p)
+    if key is not None:
+        if len(_MD_CACHE) >= _MD_KEEP:
+            _MD_CACHE.pop(next(iter(_MD_CACHE)))
+        _MD_CACHE[key] = md
+    return md
+
+
+def _parse_md(comp, file, p):
+    from fmpy import read_model_description
     if not p.is_file():
         hint = ""
         if p.parent.name == "fmus":

@@ -11,9 +11,25 @@ import zipfile
 from pathlib import Path
 
 
+_TIMES: dict = {}       # by file identity (path, inode, size, mtime): read once
+
+
 def declared_times(fmu: Path) -> tuple[float | None, float | None]:
     """(startTime, stopTime) of the FMU's DefaultExperiment; None where it gives none or
     cannot be read (stage 2 then says what is wrong with the FMU)."""
+    try:
+        st = Path(fmu).stat()
+        key = (str(Path(fmu).resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+    except OSError:
+        return None, None
+    if key not in _TIMES:
+        if len(_TIMES) >= 256:
+            _TIMES.pop(next(iter(_TIMES)))
+        _TIMES[key] = _read_times(fmu)
+    return _TIMES[key]
+
+
+def _read_times(fmu: Path) -> tuple[float | None, float | None]:
     from lxml import etree
     try:
         with zipfile.ZipFile(fmu) as z:
