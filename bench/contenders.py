@@ -464,8 +464,12 @@ def main():
         sys.exit("gcc is needed for the bare C driver")
     tmp = Path(tempfile.mkdtemp(prefix="cosim_contenders_"))
     row: dict = {}
-    from ecospy import EcosLib
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    try:
+        from ecospy import EcosLib
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    except (ImportError, OSError) as e:     # OSError: Ecos without the system's libtbb12
+        sys.exit(f"bench/contenders.py needs the peers ecospy and libcosimpy (the `test` "
+                 f"extra; Ecos also the system library libtbb12): {e}")
     log_output_level(CosimLogLevel.ERROR)
     EcosLib.set_log_level("warn")
     try:

@@ -96,3 +96,30 @@ def test_record_flags_follow_their_definition(step, stop, every):
     assert [k for k in range(n) if is_rec[k]] == want
     assert gl.list() == grid.tolist() and gl[n - 1] == float(grid[-1]) and len(gl) == n
     assert np.array_equal(m._rec_times, grid[want])
+
+
+def test_a_rewritten_fmu_is_read_again(tmp_path):
+    """The model-description cache is keyed by the file's identity: an FMU replaced at the
+    same path (as a rebuild does) gives its own variables, never the old ones."""
+    import shutil
+    import textwrap
+    from tests.fmi_models.c_fmu import build_c_fmu
+    fmu = tmp_path / "m.fmu"
+    shutil.copy(build_c_fmu("decay"), fmu)
+    sc = tmp_path / "s.yaml"
+    sc.write_text(textwrap.dedent(f"""\
+        name: s
+        stop_time: 0.1
+        step: 1.0e-2
+        components:
+          p: {{fmu: {fmu}, interface: co-simulation}}
+        record: [p.y]
+        """))
+    first = load_plan(sc)
+    assert "work" not in first.components["p"].vars
+    tmp = tmp_path / "m.tmp"
+    shutil.copy(build_c_fmu("burn"), tmp)
+    tmp.replace(fmu)                    # a new file at the same path
+    second = load_plan(sc)
+    assert "work" in second.components["p"].vars
+    assert second.components["p"].md.guid != first.components["p"].md.guid
