@@ -462,8 +462,6 @@ def main():
             sys.exit(f"fmus/{f}.fmu missing: run `make fmus` (or `make bench`, which builds it)")
     if shutil.which("gcc") is None:
         sys.exit("gcc is needed for the bare C driver")
-    tmp = Path(tempfile.mkdtemp(prefix="cosim_contenders_"))
-    row: dict = {}
     try:
         from ecospy import EcosLib
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -472,6 +470,8 @@ def main():
                  f"extra; Ecos also the system library libtbb12): {e}")
     log_output_level(CosimLogLevel.ERROR)
     EcosLib.set_log_level("warn")
+    tmp = Path(tempfile.mkdtemp(prefix="cosim_contenders_"))
+    row: dict = {}
     try:
         exe = _driver(tmp)
         load0 = os.getloadavg()[0]
