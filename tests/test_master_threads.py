@@ -108,3 +108,23 @@ def test_bad_threads_get_one_line(tmp_path, bad):
         load_plan(p)
     msg = str(e.value)
     assert "communication.threads" in msg and "bad.yaml:4" in msg and "\n" not in msg
+
+
+def test_a_forked_child_steps_one_after_the_other(tmp_path):
+    """A Session with a pool, used in a forked child (which has the pool but not its
+    threads): the child's run steps serially, gives the same bits, and exits cleanly."""
+    import os
+    plan = _chain(tmp_path, "fork", threads=2)
+    with Session(plan) as s:
+        want = s.run()
+        pid = os.fork()
+        if pid == 0:            # the child: never return into pytest
+            code = 1
+            try:
+                got = s.run()
+                same = all(np.array_equal(got.signals[k], want.signals[k]) for k in want.signals)
+                code = 0 if same and "cs_threads" not in got.stats else 3
+            finally:
+                os._exit(code)
+        _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0

@@ -232,6 +232,13 @@ def library():
     return lib
 
 
+def _free_pool(lib, pool, pid):
+    """Join the pool's threads, in the process that started them (a forked child has none
+    to join: there the memory is left to the process's end)."""
+    if os.getpid() == pid:
+        lib.kernel_pool_free(pool)
+
+
 def _addr(fn) -> int:
     return ctypes.cast(fn, c_void_p).value
 
@@ -323,8 +330,9 @@ class Kernel:
         if not pool:
             return 1            # no threads to be had: the serial loop, the same results
         self.K.pool = pool
+        self._pool_pid = os.getpid()     # a forked child has the pool but not its threads
         import weakref
-        weakref.finalize(self, self.lib.kernel_pool_free, pool)
+        weakref.finalize(self, _free_pool, self.lib, pool, self._pool_pid)
         self._rounds0 = (0, 0)
         return nl
 
@@ -587,6 +595,8 @@ class Kernel:
         K.last, K.k, K.rec_i, K.k10 = len(grid) - 1, 0, 0, 0
         K.loop_fail, K.loop_solves, K.loop_iters, K.loop_evals = -1, 0, 0, 0
         K.loop_jacs = K.loop_dds = K.par_stepped = 0
+        if self.lanes > 1 and os.getpid() != self._pool_pid:
+            K.pool, self.lanes = None, 1         # forked: step one after the other
         if self.lanes > 1:
             out = (c_int64 * 2)()
             self.lib.kernel_pool_rounds(K.pool, out)
