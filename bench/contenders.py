@@ -43,6 +43,9 @@ Ratios after: trivial 1.27, chain 1.29, trlm 0.59, DIP SSP 1.08, FMI 1.0 / 2.0 1
 Threads (a Jacobi ring of 4 burn.c FMUs, 2 threads against 1) at load 7-9: 0.72-0.76x at
 0.05 us a step (the rounds run serially after probing; the remaining cost is the clock and
 the probes), 0.93-1.2x from 2 us to 3 ms a step: no free core to gain from.
+Again at 03:17 UTC (load 6-7, after the model-description cache): trivial 1.23x, chain of 32
+1.08x, trlm 0.95x, DIP SSP 1.05x, fixed set-up 0.73 ms, FMI 1.0 / 2.0 0.97, sweep point
+1.20x; threads 0.75x at 0.04 us a step, 1.07-1.18x at 0.16-1.2 ms a step.
 """
 from __future__ import annotations
 
