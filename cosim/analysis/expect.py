@@ -38,21 +38,23 @@ def _series(plan, res, ref: Ref, unit):
     return out
 
 
-def evaluate(plan, res):
-    """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers)."""
-    verdicts = [judge(plan, res, e) for e in plan.scenario.expect]
+def evaluate(plan, res, variants: bool = True):
+    """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers).
+    variants=False: no re-judging with the other band or a moved window, so no "fragile"
+    status (a sweep point's row keeps only each verdict's value and whether it holds)."""
+    verdicts = [judge(plan, res, e, variants) for e in plan.scenario.expect]
     _judge_ending(plan, res, verdicts)
     res.verdicts = verdicts
     res.metrics = summary_metrics(plan, res)
     return res.verdicts
 
 
-def judge(plan, res, e):
-    """The verdict dict of one expectation on one run."""
+def judge(plan, res, e, variants: bool = True):
+    """The verdict dict of one expectation on one run (variants: as in evaluate)."""
     value, labels = value_of(plan, res, e)
     holds = _holds(e, value, failed=bool(res.failure))
     variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
-                              lambda a, b: steady_until(plan.scenario, a, b))
+                              lambda a, b: steady_until(plan.scenario, a, b)) if variants else {}
     return verdict(e, value, holds, labels, variants=variants, failed=bool(res.failure))
 
 
@@ -296,14 +298,35 @@ def _compare(kind, value, thr, tol):
 def summary_metrics(plan, res):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
     no numeric measure: it is listed with its type and final text only."""
-    out = {}
+    out, t = {}, res.time
+    fast = []           # float64 signals over the whole time base: measured all at once
     for lab, y in res.signals.items():
         u = res.units.get(lab, "")
         if getattr(y, "dtype", None) == object:
             out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
-            continue
-        out[lab] = {"unit": u, "max_abs": M.max_abs(res.time, y), "final": M.final_value(res.time, y),
-                    "iae": M.iae(res.time, y), "ise": M.ise(res.time, y)}
+        elif len(t) > 1 and len(y) == len(t) and getattr(y, "dtype", None) == np.float64:
+            out[lab] = None             # filled below, in this order
+            fast.append(lab)
+        else:
+            out[lab] = {"unit": u, "max_abs": M.max_abs(t, y), "final": M.final_value(t, y),
+                        "iae": M.iae(t, y), "ise": M.ise(t, y)}
+    if fast:
+        # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
+        # signal one contiguous row summed along it): the same numbers, a sweep row faster
+        Y = np.stack([res.signals[lab] for lab in fast])
+        d = np.diff(t)
+        with np.errstate(all="ignore"):     # rows that are not finite are not used
+            fin = np.isfinite(Y).all(axis=1)
+            A, S = np.abs(Y), Y * Y
+            mx = A.max(axis=1)
+            iae = np.add.reduce(d * (A[:, 1:] + A[:, :-1]) / 2.0, axis=1)
+            ise = np.add.reduce(d * (S[:, 1:] + S[:, :-1]) / 2.0, axis=1)
+        for i, lab in enumerate(fast):
+            ok = bool(fin[i])
+            out[lab] = {"unit": res.units.get(lab, ""),
+                        "max_abs": float(mx[i]) if ok else math.inf, "final": float(Y[i, -1]),
+                        "iae": float(iae[i]) if ok else math.inf,
+                        "ise": float(ise[i]) if ok else math.inf}
     return out
 
 
