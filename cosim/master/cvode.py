@@ -110,6 +110,7 @@ class Cvode:
         self._tcur_ref = byref(self._tcur)
         self._tret_ref = byref(self.tret)
         self._last_tcur = t0
+        self.on_close = None        # called before the linear solver is freed
 
     def _on_error(self, line, func, file, msg, code, data, ctx):
         self.last_error = (msg or b"").decode("utf-8", "replace")
@@ -173,6 +174,8 @@ class Cvode:
             m = c_void_p(self.mem)
             _free(byref(m))
             self.mem = None
+            if self.on_close is not None:
+                self.on_close()
             _ls_free(self.LS)
             _mat_destroy(self.A)
             _nv_destroy(self.y)

@@ -273,6 +273,9 @@ typedef struct {
     double last_yield;   /* monotonic clock at the last RET_PROGRESS */
     i64 k10;             /* k % 10, counted along (the divergence check's period) */
     i64 loop_jacs, loop_dds;   /* loop Jacobians built; directional-derivative calls */
+    /* called after each recorded row (NULL in a plain run): the sensitivities record
+     * theirs at the same instant (senslin.c's sens_record); nonzero stops the run */
+    void *rec_hook, *rec_user;
 } KPlan;
 
 #define DIVERGED 1e8
@@ -691,6 +694,8 @@ static int record(KPlan *p, double t) {
         double *dst = p->data + p->rec_i * p->ncols;
         for (g = 0; g < p->ncols; g++) dst[g] = p->row[g];
     }
+    if (p->rec_hook && ((int (*)(void *, double, i64))p->rec_hook)(p->rec_user, t, p->rec_i))
+        return -1;
     p->rec_i++;
     return 0;
 }

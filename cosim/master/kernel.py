@@ -135,7 +135,7 @@ class KPlan(Structure):
                 [("loop_fail", c_int64), ("loop_err", c_double)] +
                 _f("loop_solves loop_iters loop_evals k_stop", c_int64) +
                 [("last_yield", c_double), ("k10", c_int64)] +
-                _f("loop_jacs loop_dds", c_int64))
+                _f("loop_jacs loop_dds", c_int64) + _f("rec_hook rec_user", _P))
 
 
 RET_END, RET_DIVERGED, RET_ROOT, RET_TIME, RET_STEP, RET_CS, RET_SETS, RET_FMU, RET_CVODE, \

@@ -533,6 +533,7 @@ class SensitivityRun:
                            method, sc.solver.max_step, user_data=ud)
             if self.crhs is not None and P:
                 self.clin.use_jacobian(solver)
+                self.clin.use_block_solver(solver, n)
             m._set_domains(0.0)
         self.solver = solver
         self.S = S
@@ -547,8 +548,14 @@ class SensitivityRun:
         last = len(gl) - 1
         t, k, rec_i = 0.0, 0, 0
         diverged = failure = None
+        # the whole run in the kernel's loop where it can be (ME only, every column and
+        # record compiled): Python only for events, as in a plain kernel run
+        in_kernel = (self.crhs is not None and not cs and not self.rec_me and P
+                     and not self.fd_params and not m.rec_strings)
         try:
-            while True:
+            if in_kernel:
+                diverged, failure = self._kernel_loop(grid, is_rec, data, sens, tol_t)
+            while not in_kernel:
                 due = []
                 if self.cosim is not None:
                     due = self.cosim.at_point(k, t, last)
@@ -599,6 +606,62 @@ class SensitivityRun:
     def close(self):
         if self.m is not None:
             self.m.close()
+
+    def _kernel_loop(self, grid, is_rec, data, sens, tol_t):
+        """The run on kernel.c's loop (kernel_advance), the augmented system on its
+        CVODE and each record's sensitivities by its record hook (senslin.c sens_record);
+        events come back here and are handled by the same methods as in the Python loop.
+        Returns (diverged_at, failure)."""
+        from . import interrupt
+        from .kernel import (P_AFTER_EVENT, RET_CVODE, RET_DIVERGED, RET_END, RET_PROGRESS,
+                             RET_ROOT, RET_STEP, RET_TIME)
+        from .cvode import _FLAGS
+        m, solver, kern = self.m, self.solver, self.m.kernel
+        K = kern.K
+        m._me_slots, m._held_me = np.zeros(0, dtype=int), np.zeros(0)   # no CS part
+        kern.start(grid, is_rec, data, self.static_times, {}, solver, math.inf, tol_t)
+        K.rec_hook, K.rec_user = self.clin.recorder(self, solver, sens)
+        K.seg_end = m.seg_end
+        K.k_stop = 2 ** 62                   # no pauses
+        try:
+            while True:
+                kern._to_c()
+                code = kern.advance_fn(kern.ptr)
+                kern._to_py()
+                if code == RET_END:
+                    return None, None
+                if code == RET_DIVERGED:
+                    return float(K.t), None
+                if code == RET_PROGRESS:
+                    interrupt.check()
+                    continue
+                tr = float(K.tr)
+                if code in (RET_ROOT, RET_TIME, RET_STEP):
+                    self._t = tr
+                    self._sync()
+                    m._put_state(tr)
+                    if code == RET_ROOT:
+                        self._state_event(tr, solver.roots())
+                    elif code == RET_TIME:
+                        key = min((x for x in self.sets_at if abs(x - tr) <= tol_t),
+                                  default=None)
+                        sets = self.sets_at.get(key, []) if key is not None else []
+                        self._event(tr, sets, "time event" if not sets else "scenario event")
+                    else:
+                        self._event(tr, (), "step event")
+                    K.phase, K.hard_valid = P_AFTER_EVENT, 0
+                    continue
+                if self.clin.q.failed == 2 or self.crhs.failed:
+                    raise MasterError(f"at t = {tr:.9g} s: fmi2GetDirectionalDerivative "
+                                      f"returned status {int(self.clin.s.status)} in the "
+                                      "sensitivities")
+                if K.cb_err or code != RET_CVODE:
+                    raise MasterError(f"at t = {tr:.9g} s: {kern._fmu_error()}")
+                flag = int(K.cvflag)
+                return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
+                              + f" at t = {tr:.9g} s")
+        finally:
+            K.rec_hook = K.rec_user = None
 
     # ------------------------------------------------------------- callbacks -------
     def _rhs(self, t, y, ydot, _):

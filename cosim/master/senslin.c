@@ -5,6 +5,7 @@
  * parameter columns). Plain data only: the Python side owns every array. */
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef int (*DD)(void *, const unsigned *, size_t, const unsigned *, size_t, const double *,
@@ -77,6 +78,7 @@ typedef struct {
     Lin *lin;
     double *dheld, *dV;
     long n, calls, failed, jacs;
+    long block;                      /* the block solver below reads block 0 only */
 } SensRhs;
 
 long sensrhs_size(void) { return (long)sizeof(SensRhs); }
@@ -116,7 +118,7 @@ int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t
     double *yd = nv(y), *fd = nv(fy), *a = nv(t1), *f1 = nv(t2), *M = ((MatData)r->matdata)(J);
     (void)t3;
     memcpy(a, yd, sizeof(double) * (size_t)N);
-    memset(M, 0, sizeof(double) * (size_t)(N * N));
+    if (!r->block) memset(M, 0, sizeof(double) * (size_t)(N * N));
     for (c = 0; c < n; c++) {
         double h = 1.4901161193847656e-08 * fmax(fabs(yd[c]), 1.0);
         int s;
@@ -126,9 +128,161 @@ int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t
         if (s) return s;
         for (i = 0; i < n; i++) {
             double d = (f1[i] - fd[i]) / h;
-            for (b = 0; b <= P; b++) M[(b * n + c) * N + b * n + i] = d;   /* column-major */
+            for (b = 0; b <= (r->block ? 0 : P); b++) M[(b * n + c) * N + b * n + i] = d;
         }
     }
     r->jacs++;
+    return 0;
+}
+
+/* ---- the Newton systems, block by block ---------------------------------------------
+ * The Newton matrix I - gamma J of the augmented system is block diagonal with 1 + P equal
+ * blocks I - gamma J_x (sens_jac). SUNDIALS' dense solver factors all of it, (n (1 + P))^3;
+ * this one factors the n x n block once and solves every block with it. It takes the place
+ * of the dense solver's setup and solve in that solver's operations table; its content
+ * begins with the dense solver's fields (N, pivots, last_flag), so the dense solver's other
+ * operations (initialize, last flag, space, free) work on it unchanged. */
+typedef struct {
+    long N;                /* SUNDIALS' dense content: N, pivots, last_flag */
+    long *pivots;
+    long last_flag;
+    long n, nb;            /* block size, number of blocks */
+    MatData matdata;
+    double *lu;            /* n x n, column-major, LU with row pivots piv */
+    long *piv;
+} BlockLS;
+
+typedef struct { void *content; void **ops; void *ctx; } GenericLS;
+
+static int block_setup(void *S, void *A) {
+    BlockLS *b = (BlockLS *)((GenericLS *)S)->content;
+    long n = b->n, N = b->N, i, j, k;
+    double *M = b->matdata(A), *lu = b->lu;
+    for (j = 0; j < n; j++)
+        for (i = 0; i < n; i++) lu[j * n + i] = M[j * N + i];
+    for (k = 0; k < n; k++) {         /* partial pivoting, as the dense GETRF */
+        long p = k;
+        double mx = fabs(lu[k * n + k]), piv;
+        for (i = k + 1; i < n; i++)
+            if (fabs(lu[k * n + i]) > mx) { mx = fabs(lu[k * n + i]); p = i; }
+        b->piv[k] = p;
+        if (lu[k * n + p] == 0.0) { b->last_flag = k + 1; return 1; }   /* recoverable */
+        if (p != k)
+            for (j = 0; j < n; j++) {
+                double t = lu[j * n + k];
+                lu[j * n + k] = lu[j * n + p];
+                lu[j * n + p] = t;
+            }
+        piv = 1.0 / lu[k * n + k];
+        for (i = k + 1; i < n; i++) lu[k * n + i] *= piv;
+        for (j = k + 1; j < n; j++) {
+            double a = lu[j * n + k];
+            if (a != 0.0)
+                for (i = k + 1; i < n; i++) lu[j * n + i] -= a * lu[k * n + i];
+        }
+    }
+    b->last_flag = 0;
+    return 0;
+}
+
+static int block_solve(void *S, void *A, void *x, void *bv, double tol) {
+    BlockLS *b = (BlockLS *)((GenericLS *)S)->content;
+    long n = b->n, k, i, blk;
+    NvData nv = *(NvData *)&b->lu[n * n];        /* N_VGetArrayPointer, kept after lu */
+    double *xd = nv(x), *bd = nv(bv), *lu = b->lu;
+    (void)A; (void)tol;
+    if (xd != bd) memcpy(xd, bd, sizeof(double) * (size_t)b->N);
+    for (blk = 0; blk < b->nb; blk++) {
+        double *v = xd + blk * n;
+        for (k = 0; k < n; k++) {
+            long p = b->piv[k];
+            if (p != k) { double t = v[k]; v[k] = v[p]; v[p] = t; }
+        }
+        for (k = 0; k < n; k++)            /* L y = b (unit diagonal) */
+            for (i = k + 1; i < n; i++) v[i] -= lu[k * n + i] * v[k];
+        for (k = n - 1; k >= 0; k--) {     /* U x = y */
+            v[k] /= lu[k * n + k];
+            for (i = 0; i < k; i++) v[i] -= lu[k * n + i] * v[k];
+        }
+    }
+    b->last_flag = 0;
+    return 0;
+}
+
+/* Put the block solver into a dense SUNLinearSolver LS of size N = n nb, whose setup and
+ * solve operations are dense_setup and dense_solve (found in its table, so a different
+ * table layout is refused rather than misread). Returns 0, or -1 (LS left as it was). */
+long block_ls_install(void *LS, void *dense_setup, void *dense_solve, void *matdata, void *nvdata,
+                      long N, long n) {
+    GenericLS *g = (GenericLS *)LS;
+    BlockLS *old = (BlockLS *)g->content, *b;
+    long i, is = -1, iv = -1;
+    if (!g->ops || !old || old->N != N || n <= 0 || N % n) return -1;
+    for (i = 0; i < 24; i++) {
+        if (g->ops[i] == dense_setup) is = i;
+        if (g->ops[i] == dense_solve) iv = i;
+    }
+    if (is < 0 || iv < 0) return -1;
+    b = (BlockLS *)calloc(1, sizeof(BlockLS));
+    if (!b) return -1;
+    b->N = N;
+    b->pivots = old->pivots;            /* freed with the content by the dense free */
+    b->n = n;
+    b->nb = N / n;
+    b->matdata = (MatData)matdata;
+    b->lu = (double *)calloc((size_t)(n * n + 1), sizeof(double));
+    b->piv = (long *)calloc((size_t)n, sizeof(long));
+    if (!b->lu || !b->piv) { free(b->lu); free(b->piv); free(b); return -1; }
+    memcpy(&b->lu[n * n], &nvdata, sizeof(void *));
+    free(old);
+    g->content = b;
+    g->ops[is] = (void *)block_setup;
+    g->ops[iv] = (void *)block_solve;
+    return 0;
+}
+
+/* Before SUNLinSolFree: our buffers (the dense free frees pivots and the content). */
+void block_ls_release(void *LS) {
+    BlockLS *b = (BlockLS *)((GenericLS *)LS)->content;
+    free(b->lu);
+    free(b->piv);
+    b->lu = NULL;
+    b->piv = NULL;
+}
+
+/* ---- records ----------------------------------------------------------------------------
+ * kernel.c's record hook: after the kernel recorded row rec_i at t, the sensitivities of the
+ * recorded labels at t (SensitivityRun._record_sens, the compiled case): the FMUs at the
+ * solver's state with the inputs propagated (kernel_root does exactly that), the linearised
+ * pass without derivatives, then per label the slot it reads (times a gain) or 1 for a
+ * differentiated parameter recorded as itself. */
+typedef struct {
+    SensRhs *r;
+    void *y;                   /* the solver's N_Vector */
+    double *zbuf, *sens;       /* sens: (rows, nlab, P), C order */
+    long nlab, nin, ncs, npar;
+    long *in_i, *in_slot;
+    double *in_gain;
+    long *cs_i, *cs_slot, *par_i, *par_j;
+    long failed;               /* 1 the kernel's pass, 2 a directional derivative */
+} SensRec;
+
+long sensrec_size(void) { return (long)sizeof(SensRec); }
+
+int sens_record(void *user, double t, long rec_i) {
+    SensRec *q = (SensRec *)user;
+    SensRhs *r = q->r;
+    Lin *L = r->lin;
+    long P = L->P, k, j;
+    double *yd = ((NvData)r->nvdata)(q->y), *out = q->sens + rec_i * q->nlab * P;
+    if (((RootFn)r->kroot)(t, q->y, q->zbuf, r->kplan)) { q->failed = 1; return -1; }
+    if (lin_pass(L, yd + r->n, r->dheld, r->dV, NULL)) { q->failed = 2; return -1; }
+    for (k = 0; k < q->nin; k++)
+        for (j = 0; j < P; j++)
+            out[q->in_i[k] * P + j] = q->in_gain[k] * r->dV[j * L->nslot + q->in_slot[k]];
+    for (k = 0; k < q->ncs; k++)
+        for (j = 0; j < P; j++) out[q->cs_i[k] * P + j] = r->dV[j * L->nslot + q->cs_slot[k]];
+    for (k = 0; k < q->npar; k++)
+        out[q->par_i[k] * P + q->par_j[k]] = L->active[q->par_j[k]] ? 1.0 : 0.0;
     return 0;
 }

@@ -39,7 +39,15 @@ class SensRhs(ctypes.Structure):
     _fields_ = [("krhs", c_void_p), ("kplan", c_void_p), ("nvdata", c_void_p),
                 ("kroot", c_void_p), ("matdata", c_void_p), ("lin", c_void_p),
                 ("dheld", c_void_p), ("dV", c_void_p), ("n", c_long),
-                ("calls", c_long), ("failed", c_long), ("jacs", c_long)]
+                ("calls", c_long), ("failed", c_long), ("jacs", c_long), ("block", c_long)]
+
+
+class SensRec(ctypes.Structure):
+    _fields_ = [("r", c_void_p), ("y", c_void_p), ("zbuf", c_void_p), ("sens", c_void_p),
+                ("nlab", c_long), ("nin", c_long), ("ncs", c_long), ("npar", c_long),
+                ("in_i", c_void_p), ("in_slot", c_void_p), ("in_gain", c_void_p),
+                ("cs_i", c_void_p), ("cs_slot", c_void_p), ("par_i", c_void_p),
+                ("par_j", c_void_p), ("failed", c_long)]
 
 
 def library():
@@ -76,6 +84,13 @@ def library():
     lib.sensrhs_size.restype = c_long
     if lib.sensrhs_size() != ctypes.sizeof(SensRhs):
         raise Unavailable("senslin.c's SensRhs differs from its ctypes mirror")
+    lib.sensrec_size.restype = c_long
+    if lib.sensrec_size() != ctypes.sizeof(SensRec):
+        raise Unavailable("senslin.c's SensRec differs from its ctypes mirror")
+    lib.block_ls_install.argtypes = [c_void_p] * 5 + [c_long, c_long]
+    lib.block_ls_install.restype = c_long
+    lib.block_ls_release.argtypes = [c_void_p]
+    lib.block_ls_release.restype = None
     lib.lin_pass.argtypes = [POINTER(Lin), c_void_p, c_void_p, c_void_p, c_void_p]
     lib.lin_pass.restype = ctypes.c_int
     _lib = lib
@@ -188,3 +203,47 @@ class CLin:
         f.argtypes, f.restype = [c_void_p, c_void_p], ctypes.c_int
         if f(solver.mem, ctypes.cast(self.lib.sens_jac, c_void_p).value) < 0:
             raise Unavailable("CVodeSetJacFn failed")
+
+    def use_block_solver(self, solver, n):
+        """The Newton systems solved block by block (senslin.c's block_ls_install) on this
+        solver, whose matrix sens_jac then fills in its first block only. False (the dense
+        solver stays) where the SUNDIALS build's tables are not the ones expected."""
+        from fmpy.sundials.libraries import (sundials_core, sundials_sunlinsoldense,
+                                             sundials_sunmatrixdense)
+
+        def addr(lib, name):
+            return ctypes.cast(lib[name], c_void_p).value
+        ok = self.lib.block_ls_install(
+            solver.LS, addr(sundials_sunlinsoldense, "SUNLinSolSetup_Dense"),
+            addr(sundials_sunlinsoldense, "SUNLinSolSolve_Dense"),
+            addr(sundials_sunmatrixdense, "SUNDenseMatrix_Data"),
+            addr(sundials_core, "N_VGetArrayPointer"), solver.n, n) == 0
+        if ok:
+            self.r.block = 1
+            solver.on_close = lambda: self.lib.block_ls_release(solver.LS)
+        return ok
+
+    def recorder(self, run, solver, sens):
+        """(address of sens_record, its user data) for kernel.c's record hook: each
+        recorded row's sensitivities into sens (rows, labels, P), as run._record_sens."""
+        keep = self.rec_keep = [sens]
+
+        def arr(x, dt):
+            a = np.ascontiguousarray(np.asarray(x, dtype=dt))
+            if a.size == 0:
+                a = np.zeros(1, dtype=dt)
+            keep.append(a)
+            return a.ctypes.data
+        q = self.q = SensRec()
+        q.r, q.y, q.sens = ctypes.addressof(self.r), solver.y, sens.ctypes.data
+        q.zbuf = arr(np.zeros(max(run.m.NZ, 1)), np.float64)
+        q.nlab = sens.shape[1]
+        q.nin, q.ncs, q.npar = len(run.rec_input), len(run.rec_cs), len(run.rec_param)
+        q.in_i = arr([x[0] for x in run.rec_input], np.int64)
+        q.in_slot = arr([x[1] for x in run.rec_input], np.int64)
+        q.in_gain = arr([x[2] for x in run.rec_input], np.float64)
+        q.cs_i = arr([x[0] for x in run.rec_cs], np.int64)
+        q.cs_slot = arr([x[1] for x in run.rec_cs], np.int64)
+        q.par_i = arr([x[0] for x in run.rec_param], np.int64)
+        q.par_j = arr([x[1] for x in run.rec_param], np.int64)
+        return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
