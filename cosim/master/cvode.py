@@ -70,9 +70,11 @@ class Cvode:
     """CVODE with a dense direct linear solver (difference-quotient Jacobian)."""
 
     def __init__(self, n, nz, rhs, root, t0, y0, rtol, atol, method="bdf", max_step=np.inf,
-                 max_num_steps=50_000, user_data=None):
+                 max_num_steps=50_000, user_data=None, block=None):
         """rhs/root: Python callables or addresses of C functions (then `user_data` is the
-        pointer CVODE passes them)."""
+        pointer CVODE passes them). `block`: the Newton matrix is `block` x `block` (a
+        block-diagonal system whose solver, put in afterwards, solves every block with it:
+        senslin.c's block_ls_install)."""
         self.n, self.nz = n, nz
         self.ctx = c_void_p()
         if _ctx_create(0, byref(self.ctx)) != 0:
@@ -97,8 +99,10 @@ class Cvode:
         if nz:
             self._ok(_rootinit(self.mem, nz, self._root), "CVodeRootInit")
             _noinact(self.mem)
-        self.A = _mat(n, n, self.ctx)
-        self.LS = _ls(self.y, self.A, self.ctx)
+        nm = block or n
+        self._yb = _nv_new(nm, self.ctx) if block else None      # only sizes the solver
+        self.A = _mat(nm, nm, self.ctx)
+        self.LS = _ls(self._yb or self.y, self.A, self.ctx)
         self._ok(_setls(self.mem, self.LS, self.A), "CVodeSetLinearSolver")
         if np.isfinite(max_step):
             self._ok(_maxstep(self.mem, max_step), "CVodeSetMaxStep")
@@ -179,6 +183,8 @@ class Cvode:
             _ls_free(self.LS)
             _mat_destroy(self.A)
             _nv_destroy(self.y)
+            if self._yb:
+                _nv_destroy(self._yb)
             _nv_destroy(self.abstol)
             _ctx_free(byref(self.ctx))
 

@@ -529,11 +529,15 @@ class SensitivityRun:
                 self.clin.active[:P] = self.active
                 m.kernel.K.cb_err = 0
                 m.kernel.K.seg_end = m.seg_end
+            block = self.crhs is not None and P
             solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
-                           method, sc.solver.max_step, user_data=ud)
-            if self.crhs is not None and P:
+                           method, sc.solver.max_step, user_data=ud, block=n if block else None)
+            if block and not self.clin.use_block_solver(solver, n):
+                solver.close()          # this SUNDIALS' tables are not the expected ones
+                solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
+                               method, sc.solver.max_step, user_data=ud)
+            if block:
                 self.clin.use_jacobian(solver)
-                self.clin.use_block_solver(solver, n)
             m._set_domains(0.0)
         self.solver = solver
         self.S = S

@@ -18,8 +18,9 @@ typedef struct {
     unsigned *known;
     double *seed;
     long *nx, *xoff;                 /* per component: states and their offset in x */
-    long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der; its entries */
-    long *a, *b;                     /* set: seed position, source slot; get: slot; der: x index */
+    long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der, 3 get + der; its entries */
+    long *a, *b;                     /* set: seed position, source slot; get: slot; der: x index;
+                                      * get + der: slots then x indices, b[first] the slots */
     double *gain;
     unsigned *unk;                   /* get/der: the unknowns' value references */
     long *pcomp, *ppos, *active;     /* per column: the exact parameter's component/seed */
@@ -44,7 +45,12 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
         if (L->pcomp[j] >= 0 && L->active[j]) L->seed[L->koff[L->pcomp[j]] + L->ppos[j]] = 1.0;
         for (o = 0; o < L->nops; o++) {
             long k = L->kind[o], cm = L->comp[o], e = L->aoff[o], m = L->cnt[o];
+            long m1 = m;
             if (k == 2 && !dX) continue;          /* records: no derivatives */
+            if (k == 3) {                          /* a get and its component's derivatives */
+                m1 = L->b[e];
+                if (!dX) m = m1;
+            }
             if (k == 0) {
                 double *sd = L->seed + L->koff[cm];
                 for (i = 0; i < m; i++) sd[L->a[e + i]] = L->gain[e + i] * v[L->b[e + i]];
@@ -56,7 +62,10 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
                     L->status = st;
                     return -1;
                 }
-                if (k == 1) {
+                if (k == 3) {
+                    for (i = 0; i < m1; i++) v[L->a[e + i]] = L->out[i];
+                    for (; i < m; i++) dX[j * L->n + L->a[e + i]] = L->out[i];
+                } else if (k == 1) {
                     for (i = 0; i < m; i++) v[L->a[e + i]] = L->out[i];
                 } else if (dX) {
                     for (i = 0; i < m; i++) dX[j * L->n + L->a[e + i]] = L->out[i];
@@ -119,6 +128,7 @@ int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t
     (void)t3;
     memcpy(a, yd, sizeof(double) * (size_t)N);
     if (!r->block) memset(M, 0, sizeof(double) * (size_t)(N * N));
+    else N = n;                       /* the matrix is the n x n block itself */
     for (c = 0; c < n; c++) {
         double h = 1.4901161193847656e-08 * fmax(fabs(yd[c]), 1.0);
         int s;
@@ -158,8 +168,8 @@ static int block_setup(void *S, void *A) {
     BlockLS *b = (BlockLS *)((GenericLS *)S)->content;
     long n = b->n, N = b->N, i, j, k;
     double *M = b->matdata(A), *lu = b->lu;
-    for (j = 0; j < n; j++)
-        for (i = 0; i < n; i++) lu[j * n + i] = M[j * N + i];
+    (void)N;
+    memcpy(lu, M, sizeof(double) * (size_t)(n * n));
     for (k = 0; k < n; k++) {         /* partial pivoting, as the dense GETRF */
         long p = k;
         double mx = fabs(lu[k * n + k]), piv;
@@ -209,15 +219,16 @@ static int block_solve(void *S, void *A, void *x, void *bv, double tol) {
     return 0;
 }
 
-/* Put the block solver into a dense SUNLinearSolver LS of size N = n nb, whose setup and
- * solve operations are dense_setup and dense_solve (found in its table, so a different
- * table layout is refused rather than misread). Returns 0, or -1 (LS left as it was). */
+/* Put the block solver into a dense SUNLinearSolver LS made for the n x n block (its
+ * matrix is that block: Cvode(block=n)), for vectors of N = n nb; its setup and solve
+ * operations are dense_setup and dense_solve (found in its table, so a different table
+ * layout is refused rather than misread). Returns 0, or -1 (LS left as it was). */
 long block_ls_install(void *LS, void *dense_setup, void *dense_solve, void *matdata, void *nvdata,
                       long N, long n) {
     GenericLS *g = (GenericLS *)LS;
     BlockLS *old = (BlockLS *)g->content, *b;
     long i, is = -1, iv = -1;
-    if (!g->ops || !old || old->N != N || n <= 0 || N % n) return -1;
+    if (!g->ops || !old || old->N != n || n <= 0 || N % n) return -1;
     for (i = 0; i < 24; i++) {
         if (g->ops[i] == dense_setup) is = i;
         if (g->ops[i] == dense_solve) iv = i;

@@ -129,15 +129,28 @@ class CLin:
             B.extend(int(x) for x in (b if b is not None else [0] * len(a)))
             gain.extend(float(x) for x in (g if g is not None else [0.0] * len(a)))
             unk.extend(int(x) for x in (u if u is not None else [0] * len(a)))
-        for k, L, data in run.ops:
+        # a component's last get with no set of it after: its derivatives in the same
+        # call (the seeds are those of the end of the pass): one FMU sweep, not two
+        merged = {}
+        for i, (k, L, data) in enumerate(run.ops):
+            if k == "get" and L.nx:
+                merged[L.comp.name] = i
+            elif k == "set":
+                merged.pop(L.comp.name, None)
+        for i, (k, L, data) in enumerate(run.ops):
             c = index[L.comp.name]
             if k == "set":
                 add(0, c, data[0], data[1], data[2])
+            elif merged.get(L.comp.name) == i:
+                fn, slots, vrs = data
+                xs = list(range(L.off, L.off + L.nx))
+                add(3, c, list(slots) + xs, b=[len(slots)] + [0] * (len(slots) + L.nx - 1),
+                    u=list(vrs) + list(L.dx_vrs))
             else:
                 fn, slots, vrs = data
                 add(1, c, slots, u=vrs)
         for L in comps:
-            if L.nx:
+            if L.nx and L.comp.name not in merged:
                 add(2, index[L.comp.name], range(L.off, L.off + L.nx), u=L.dx_vrs)
         pcomp = [-1] * run.P
         ppos = [0] * run.P
