@@ -45,12 +45,15 @@ def _central(session, spec, names, values, hrel):
     return out
 
 
-def _check_against_differences(plan, spec, names, hrel=1e-4, floor=0.0):
+def _check_against_differences(plan, spec, names, hrel=1e-4, floor=0.0, engine="python"):
     """The gradient and central differences agree to 1e-5 relative per column (columns
-    smaller than `floor` times the largest: relative to that floor)."""
-    with Session(plan, engine="python") as s:
+    smaller than `floor` times the largest: relative to that floor). engine "python": the
+    sensitivities on the Python loop and pass; "c": on kernel.c's loop with senslin.c."""
+    with Session(plan, engine=engine) as s:
         G = s.gradient(spec, names)
         values = s._sens[1].values
+    if engine == "c":
+        assert G.stats["loop"] == "kernel" and G.stats["newton"] == "block", G.stats
     with Session(plan) as s:              # the compiled kernel: an independent engine
         fd = _central(s, spec, names, values, hrel)
     big = max(abs(v) for v in fd.values())
@@ -65,10 +68,14 @@ DIP_F = {"metric": "sum_sq", "signals": ["plant.x[1]", "plant.x[2]", "plant.x[3]
          "window": [0, 5], "scale": 1000}
 
 
-def test_dip_lqr_ic1_F_against_the_six_gains_and_m3():
+ENGINES = pytest.mark.parametrize("engine", ["python", "c"])
+
+
+@ENGINES
+def test_dip_lqr_ic1_F_against_the_six_gains_and_m3(engine):
     plan = _tight(load_plan(ROOT / "scenarios/dip_lqr_ic1.yaml"))
     names = [f"ctrl.K[1,{i}]" for i in range(1, 7)] + ["plant.m3"]
-    G = _check_against_differences(plan, DIP_F, names)
+    G = _check_against_differences(plan, DIP_F, names, engine=engine)
     assert G.how["plant.m3"] == "exact" and G.unit == "m^2"
     # seed 000's F of this run (an independent formula: numpy on the plain run)
     with Session(plan) as s:
@@ -78,21 +85,25 @@ def test_dip_lqr_ic1_F_against_the_six_gains_and_m3():
     assert G.value == pytest.approx(F, rel=1e-8)
 
 
-def test_trlm_pid_step_itae_against_the_nine_gains():
+@ENGINES
+def test_trlm_pid_step_itae_against_the_nine_gains(engine):
     plan = _tight(load_plan(ROOT / "scenarios/trlm_pid_step.yaml"))
     names = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
     spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
             "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
-    G = _check_against_differences(plan, spec, names)
+    G = _check_against_differences(plan, spec, names, engine=engine)
     assert G.unit == "rad.s^2"
 
 
-def test_lqi_120deg_wheel_speed_ise_against_the_lqi_gains():
-    """All 30 gains; the pulse's edges are time events (breakpoints) on the way."""
+@ENGINES
+def test_lqi_120deg_wheel_speed_ise_against_the_lqi_gains(engine):
+    """All 30 gains; the pulse's edges are time events (breakpoints) on the way (on
+    kernel.c's loop: handed back to Python, as in a plain run)."""
     plan = _tight(load_plan(ROOT / "scenarios/lqi_120deg.yaml"))
     names = [f"ctrl.K[{i},{j}]" for i in (1, 2, 3) for j in range(1, 11)]
     spec = {"metric": "ise", "signals": ["plant.phi_dot"], "reference": "wheel_speed_ref"}
-    _check_against_differences(plan, spec, names, hrel=1e-3, floor=1e-3)
+    G = _check_against_differences(plan, spec, names, hrel=1e-3, floor=1e-3, engine=engine)
+    assert G.stats["events"] > 0
 
 
 def _trlm_cs(tmp_path):
@@ -307,14 +318,49 @@ def test_seed000_F_against_the_anfis_scaling_gains():
     assert G.value == pytest.approx(4783.42041467, rel=1e-6)   # the design's F, untuned
 
 
-def test_an_fmi3_component_is_refused_in_one_line(tmp_path, fmu3):
-    """The sensitivities call FMI 2.0 functions: a 3.0 FMU anywhere in the plan is refused
-    before anything runs (its 2.0 twin works)."""
+def _trlm3(tmp_path, fmu3, stop=2.0):
+    """trlm_pid_step with the FMI 3.0 builds of the plant and the PID (arrays: x, u, Kp ...)."""
+    text = (ROOT / "scenarios/trlm_pid_step.yaml").read_text()
+    text = text.replace("fmu: trlm_pid\n", f"fmu: {fmu3('trlm_pid')}\n")
+    text = text.replace("fmu: trlm\n", f"fmu: {fmu3('trlm')}\n")
+    text = text.replace("stop_time: 6\n", f"stop_time: {stop}\n")
+    p = tmp_path / "trlm_pid_step.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_fmi3_components_against_central_differences_and_their_2_0_twins(tmp_path, fmu3):
+    """FMI 3.0 model exchange through fmi3GetDirectionalDerivative (array elements as seeds
+    and sensitivities, parameters as knowns: the cosim.sensitivity Annotation): gains,
+    a plant parameter and a start value, against central differences of whole 3.0 runs and
+    the gradient of the same scenario on the 2.0 FMUs."""
+    spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+            "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+    names = ["ctrl.Kp[1]", "ctrl.Ki[2]", "ctrl.Kd[3]", "plant.m3", "plant.th2"]
+    plan = _tight(load_plan(_trlm3(tmp_path, fmu3)))
+    with Session(plan) as s:
+        G = s.gradient(spec, names)
+        fd = _central(s, spec, names, s._sens[1].values, 1e-4)
+    assert G.how == {**{n: "exact" for n in names[:4]}, "plant.th2": "initial condition"}
+    for w in names:
+        assert abs(G.grad[w] - fd[w]) <= 1e-5 * abs(fd[w]), (w, G.grad[w], fd[w])
+    twin = _tight(load_plan(ROOT / "scenarios/trlm_pid_step.yaml"))
+    twin.scenario.stop_time = 2.0
+    with Session(twin) as s:
+        G2 = s.gradient(spec, names)
+    for w in names:
+        assert G.grad[w] == pytest.approx(G2.grad[w], rel=1e-8), w
+
+
+def test_an_fmi3_co_simulation_component_is_refused_in_one_line(tmp_path, fmu3):
+    """FMI 3.0 co-simulation (the sampled chain rule steps FMI 2.0 FMUs) is refused before
+    anything runs, in one line that names the way out."""
     text = (ROOT / "scenarios/dip_lqr_ic1.yaml").read_text()
-    text = text.replace("ctrl: {fmu: dip_payload_lqr,", f"ctrl: {{fmu: {fmu3('dip_payload_lqr')},")
+    text = text.replace("ctrl: {fmu: dip_payload_lqr, interface: model-exchange}",
+                        f"ctrl: {{fmu: {fmu3('dip_payload_lqr')}, interface: co-simulation}}")
     text = text.replace("plant:\n    fmu: dip_payload", f"plant:\n    fmu: {ROOT / 'fmus/dip_payload.fmu'}")
     p = tmp_path / "dip_lqr_ic1.yaml"
     p.write_text(text)
-    with pytest.raises(GradientError, match="FMI 3.0") as e:
-        SensitivityRun(load_plan(p), ["plant.m3"]).run()
+    with pytest.raises(GradientError, match="FMI 3.0 co-simulation") as e:
+        SensitivityRun(load_plan(p), ["ctrl.K[1,1]"]).run()
     assert "\n" not in str(e.value)

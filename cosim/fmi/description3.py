@@ -259,6 +259,10 @@ def model_description(system: System, token: str, arrays: bool = True) -> str:
     else:
         out.append(f'    <Annotation type="{GENERATION_TOOL}">'
                    f'<DoStepBudget{_attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/></Annotation>')
+    # fmi3GetDirectionalDerivative also takes parameters as knowns, as the 2.0 FMU does
+    # (exact parameter Jacobians for the master's sensitivities)
+    out.append('    <Annotation type="cosim.sensitivity"><ParameterDerivatives '
+               'knowns="parameters"/></Annotation>')
     prov = provenance.of_system(system)
     if prov:
         out.append(f'    <Annotation type="{provenance.TOOL}">{provenance.annotation(prov)}'

@@ -177,6 +177,23 @@ class Component3(Component):
             out.append(e.real_vr)
         return out
 
+    def directional_layout(self, vrs):
+        """A directional-derivative call over the Float64 elements `vrs` (seeds or
+        sensitivities of array elements): the real value references to name (each array
+        once, whole), each element's place in the call's value vector, and its length."""
+        rvs, off, pos, n = [], {}, [], 0
+        for vr in vrs:
+            e = self._elems[vr]
+            if e.ftype != "Float64":
+                raise ValueError(f"{self.name}.{e.name} is {e.ftype}: directional derivatives "
+                                 "are taken of Float64 variables")
+            if e.real_vr not in off:
+                off[e.real_vr] = n
+                rvs.append(e.real_vr)
+                n += e.size
+            pos.append(off[e.real_vr] + e.index)
+        return rvs, pos, n
+
     def _directional_call(self):
         f = self.fmu.dll.fmi3GetDirectionalDerivative      # + nSeed, nSensitivity
         return lambda c, ua, nu, ka, nk, seed, out: f(c, ua, nu, ka, nk, seed, nk, out, nu)

@@ -115,7 +115,9 @@ def _read_pd(path) -> bool:
             text = z.read("modelDescription.xml").decode("utf-8", "replace")
     except (OSError, KeyError, zipfile.BadZipFile):
         return False
-    return f'<Tool name="{TOOL}"><ParameterDerivatives' in text
+    # FMI 2.0: a VendorAnnotations Tool; FMI 3.0: an Annotation of the same name
+    return (f'<Tool name="{TOOL}"><ParameterDerivatives' in text
+            or f'<Annotation type="{TOOL}"><ParameterDerivatives' in text)
 
 
 def split_names(text: str) -> list[str]:
@@ -154,9 +156,10 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
         if name in seen:
             raise GradientError(f"wrt {name!r} is named twice")
         seen.add(name)
-        if str(getattr(cp.md, "fmiVersion", "2")).startswith("3"):
-            raise GradientError(f"wrt {name!r}: {comp} is an FMI 3.0 FMU; sensitivities run "
-                                "over FMI 2.0 components (use its 2.0 twin)")
+        if _is3(cp) and cp.interface != "me":
+            raise GradientError(f"wrt {name!r}: {comp} is an FMI 3.0 co-simulation FMU; "
+                                "sensitivities take FMI 3.0 model-exchange components and "
+                                "FMI 2.0 ones (use its 2.0 twin or its model exchange)")
         if v.type != "Real":
             raise GradientError(f"wrt {name!r} is {v.type}: only Real parameters have "
                                 "derivatives")
@@ -177,12 +180,33 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
     return out
 
 
+def _is3(cp) -> bool:
+    return str(getattr(cp.md, "fmiVersion", "2")).startswith("3")
+
+
+def _state_vrs(cp):
+    """(states, derivatives): the master's references of the continuous states in the
+    order of the FMU's state vector, and of their derivatives (FMI 3.0: array elements)."""
+    if _is3(cp):
+        from . import fmi3vars
+        by_real: dict[int, list] = {}
+        for e in sorted(fmi3vars.elements(cp.md), key=lambda e: e.index):
+            by_real.setdefault(e.real_vr, []).append(e.vr)
+        xs, dxs = [], []
+        for d in cp.md.derivatives:
+            xs += by_real[d.variable.derivative.valueReference]
+            dxs += by_real[d.variable.valueReference]
+        return xs, dxs
+    ders = list(cp.md.derivatives)
+    return ([d.variable.derivative.valueReference for d in ders],
+            [d.variable.valueReference for d in ders])
+
+
 def _state_index(cp) -> dict:
     """{state value reference: index in the component's state vector}."""
     got = getattr(cp, "_sens_states", None)
     if got is None:
-        got = {d.variable.derivative.valueReference: i
-               for i, d in enumerate(cp.md.derivatives)}
+        got = {vr: i for i, vr in enumerate(_state_vrs(cp)[0])}
         cp._sens_states = got
     return got
 
@@ -208,14 +232,42 @@ class _Directional:
         return self.out
 
 
+class _Directional3:
+    """The same over an FMI 3.0 component: seeds and sensitivities of array elements go
+    through fmi3GetDirectionalDerivative on whole arrays (Component3.directional_layout)."""
+
+    def __init__(self, comp, unknowns, known_vrs, seed):
+        self.n = len(unknowns)
+        self.f, self.c, self.check = comp.fmu.dll.fmi3GetDirectionalDerivative, comp.c, comp.check
+        urv, self.upos, self.nu = comp.directional_layout(unknowns)
+        krv, self.kpos, self.nk = comp.directional_layout(known_vrs)
+        self.ua, self.nua = (c_uint * max(len(urv), 1))(*urv), len(urv)
+        self.ka, self.nka = (c_uint * max(len(krv), 1))(*krv), len(krv)
+        self.seed = np.ctypeslib.as_array(seed)[: len(known_vrs)]
+        self.seed_c = (c_double * max(self.nk, 1))()
+        self.seed_full = np.ctypeslib.as_array(self.seed_c)
+        self.buf = (c_double * max(self.nu, 1))()
+        self.sens = np.ctypeslib.as_array(self.buf)
+        self.out = np.zeros(self.n)
+
+    def __call__(self):
+        self.seed_full[:] = 0.0
+        self.seed_full[self.kpos] = self.seed
+        s = self.f(self.c, self.ua, self.nua, self.ka, self.nka, self.seed_c, self.nk,
+                   self.buf, self.nu)
+        if s > 1:
+            self.check(s, "fmi3GetDirectionalDerivative")
+        self.out[:] = self.sens[self.upos]
+        return self.out
+
+
 class _CompLin:
     """The linearisation of one ME component: its knowns and directional calls."""
 
     def __init__(self, comp, cp, off, inputs, params):
         self.comp, self.cp, self.off, self.nx = comp, cp, off, comp.nx
-        ders = list(cp.md.derivatives)
-        self.x_vrs = [d.variable.derivative.valueReference for d in ders]
-        self.dx_vrs = [d.variable.valueReference for d in ders]
+        self.x_vrs, self.dx_vrs = _state_vrs(cp)
+        self._D = _Directional3 if _is3(cp) else _Directional
         self.in_keys = inputs                 # connected Real continuous input keys
         self.params = params                  # [(wrt index, vr)] exact parameter columns
         known = self.x_vrs + [k[1] for k in inputs] + [vr for _, vr in params]
@@ -224,10 +276,10 @@ class _CompLin:
         self.known = known
         self.in_pos = {k: self.nx + i for i, k in enumerate(inputs)}
         self.p_pos = {j: self.nx + len(inputs) + i for i, (j, _) in enumerate(params)}
-        self.der = _Directional(comp, self.dx_vrs, known, self.seed_c) if self.nx else None
+        self.der = self._D(comp, self.dx_vrs, known, self.seed_c) if self.nx else None
 
     def call(self, unknowns):
-        return _Directional(self.comp, unknowns, self.known, self.seed_c)
+        return self._D(self.comp, unknowns, self.known, self.seed_c)
 
 
 class SensitivityRun:
@@ -253,9 +305,10 @@ class SensitivityRun:
         if not m.comps:
             m.open()
         for c in m.comps.values():
-            if getattr(c, "version", "2.0") != "2.0":
-                raise GradientError(f"{c.name}: an FMI 3.0 component; the sensitivities run "
-                                    "over FMI 2.0 components (use its 2.0 twin)")
+            if getattr(c, "version", "2.0") == "3.0" and c.interface != "me":
+                raise GradientError(f"{c.name}: an FMI 3.0 co-simulation component; the "
+                                    "sensitivities take FMI 3.0 model-exchange components and "
+                                    "FMI 2.0 ones (use its 2.0 twin or its model exchange)")
             if not c.provides_directional() and c.interface == "me":
                 raise NoDerivatives(
                     f"{c.name}: its FMU gives no fmi2GetDirectionalDerivative; take central "
@@ -309,7 +362,10 @@ class SensitivityRun:
         self._records()
         # the same pass compiled (senslin.c) where it applies: no loop, no foreign column
         self.clin = None
-        if not any(op[0] == "loop" for op in self.ops) and not any(
+        fmi3 = [c.name for c in m.me if getattr(c, "version", "2.0") == "3.0"]
+        if fmi3:        # senslin.c calls fmi2GetDirectionalDerivative
+            self.notes.append(f"{', '.join(fmi3)}: FMI 3.0; the linearised pass runs in Python")
+        elif not any(op[0] == "loop" for op in self.ops) and not any(
                 w.comp in self.me_names for _, w in self.fd_params) and self.n:
             from .senslin import CLin, Unavailable
             try:
@@ -554,7 +610,7 @@ class SensitivityRun:
         diverged = failure = None
         # the whole run in the kernel's loop where it can be (ME only, every column and
         # record compiled): Python only for events, as in a plain kernel run
-        in_kernel = (self.crhs is not None and not cs and not self.rec_me and P
+        in_kernel = (self.crhs is not None and not cs and P
                      and not self.fd_params and not m.rec_strings)
         try:
             if in_kernel:
@@ -601,6 +657,10 @@ class SensitivityRun:
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": m.n_rhs,
                  "events": len(m.events), "parameters": P, "states": n,
                  "diverged_at": diverged, "failure": failure,
+                 # which stepping loop ran (kernel.c's, or the Python one) and how the
+                 # Newton systems were solved (block by block, or dense)
+                 "loop": "kernel" if in_kernel else "python",
+                 "newton": "block" if self.crhs is not None and self.crhs.block else "dense",
                  "solver": {"method": sc.solver.method, "rtol": self.rtol, "atol": self.atol}}
         if solver is not None:
             solver.close()

@@ -18,7 +18,8 @@ typedef struct {
     unsigned *known;
     double *seed;
     long *nx, *xoff;                 /* per component: states and their offset in x */
-    long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der, 3 get + der; its entries */
+    long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der, 3 get + der, 4 recorded
+                                      * outputs (records only); its entries */
     long *a, *b;                     /* set: seed position, source slot; get: slot; der: x index;
                                       * get + der: slots then x indices, b[first] the slots */
     double *gain;
@@ -26,6 +27,8 @@ typedef struct {
     long *pcomp, *ppos, *active;     /* per column: the exact parameter's component/seed */
     double *out;                     /* scratch */
     long failed_op, status;
+    double *rec_out;                 /* records: kind 4 ops write (P, nrecme) here */
+    long nrecme;
 } Lin;
 
 long senslin_size(void) { return (long)sizeof(Lin); }
@@ -47,6 +50,7 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
             long k = L->kind[o], cm = L->comp[o], e = L->aoff[o], m = L->cnt[o];
             long m1 = m;
             if (k == 2 && !dX) continue;          /* records: no derivatives */
+            if (k == 4 && dX) continue;           /* right-hand side: no record outputs */
             if (k == 3) {                          /* a get and its component's derivatives */
                 m1 = L->b[e];
                 if (!dX) m = m1;
@@ -62,7 +66,9 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
                     L->status = st;
                     return -1;
                 }
-                if (k == 3) {
+                if (k == 4) {
+                    for (i = 0; i < m; i++) L->rec_out[j * L->nrecme + L->a[e + i]] = L->out[i];
+                } else if (k == 3) {
                     for (i = 0; i < m1; i++) v[L->a[e + i]] = L->out[i];
                     for (; i < m; i++) dX[j * L->n + L->a[e + i]] = L->out[i];
                 } else if (k == 1) {
@@ -276,6 +282,8 @@ typedef struct {
     double *in_gain;
     long *cs_i, *cs_slot, *par_i, *par_j;
     long failed;               /* 1 the kernel's pass, 2 a directional derivative */
+    long nme;                  /* outputs read by kind 4 ops: their labels */
+    long *me_i;
 } SensRec;
 
 long sensrec_size(void) { return (long)sizeof(SensRec); }
@@ -293,6 +301,8 @@ int sens_record(void *user, double t, long rec_i) {
             out[q->in_i[k] * P + j] = q->in_gain[k] * r->dV[j * L->nslot + q->in_slot[k]];
     for (k = 0; k < q->ncs; k++)
         for (j = 0; j < P; j++) out[q->cs_i[k] * P + j] = r->dV[j * L->nslot + q->cs_slot[k]];
+    for (k = 0; k < q->nme; k++)
+        for (j = 0; j < P; j++) out[q->me_i[k] * P + j] = L->rec_out[j * L->nrecme + k];
     for (k = 0; k < q->npar; k++)
         out[q->par_i[k] * P + q->par_j[k]] = L->active[q->par_j[k]] ? 1.0 : 0.0;
     return 0;

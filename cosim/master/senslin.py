@@ -28,7 +28,8 @@ FIELDS = [("P", c_long), ("n", c_long), ("nslot", c_long), ("ncomp", c_long),
           ("xoff", c_void_p), ("kind", c_void_p), ("comp", c_void_p), ("cnt", c_void_p),
           ("aoff", c_void_p), ("a", c_void_p), ("b", c_void_p), ("gain", c_void_p),
           ("unk", c_void_p), ("pcomp", c_void_p), ("ppos", c_void_p), ("active", c_void_p),
-          ("out", c_void_p), ("failed_op", c_long), ("status", c_long)]
+          ("out", c_void_p), ("failed_op", c_long), ("status", c_long),
+          ("rec_out", c_void_p), ("nrecme", c_long)]
 
 
 class Lin(ctypes.Structure):
@@ -47,7 +48,7 @@ class SensRec(ctypes.Structure):
                 ("nlab", c_long), ("nin", c_long), ("ncs", c_long), ("npar", c_long),
                 ("in_i", c_void_p), ("in_slot", c_void_p), ("in_gain", c_void_p),
                 ("cs_i", c_void_p), ("cs_slot", c_void_p), ("par_i", c_void_p),
-                ("par_j", c_void_p), ("failed", c_long)]
+                ("par_j", c_void_p), ("failed", c_long), ("nme", c_long), ("me_i", c_void_p)]
 
 
 def library():
@@ -152,6 +153,13 @@ class CLin:
         for L in comps:
             if L.nx and L.comp.name not in merged:
                 add(2, index[L.comp.name], range(L.off, L.off + L.nx), u=L.dx_vrs)
+        # recorded outputs nothing reads (run.rec_me): at the seeds of the pass's end
+        self.rec_me_rows, pos = [], 0
+        for idx, _fn, cname, vrs in run.rec_me:
+            add(4, index[cname], range(pos, pos + len(vrs)), u=vrs)
+            self.rec_me_rows += [int(i) for i in idx]
+            pos += len(vrs)
+        self.rec_out = np.zeros((max(run.P, 1), max(pos, 1)))
         pcomp = [-1] * run.P
         ppos = [0] * run.P
         for L in comps:
@@ -181,6 +189,7 @@ class CLin:
         s.pcomp, s.ppos = arr(pcomp, np.int64), arr(ppos, np.int64)
         s.active = self.active.ctypes.data
         s.out = self.out.ctypes.data
+        s.rec_out, s.nrecme = self.rec_out.ctypes.data, self.rec_out.shape[1]
         self.comps = comps
         self.ref = ctypes.byref(s)
 
@@ -259,4 +268,5 @@ class CLin:
         q.cs_slot = arr([x[1] for x in run.rec_cs], np.int64)
         q.par_i = arr([x[0] for x in run.rec_param], np.int64)
         q.par_j = arr([x[1] for x in run.rec_param], np.int64)
+        q.nme, q.me_i = len(self.rec_me_rows), arr(self.rec_me_rows, np.int64)
         return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
