@@ -304,6 +304,12 @@ class SensitivityRun:
         m = self.m
         if not m.comps:
             m.open()
+        # the wiring below holds the instances' addresses: built once for the same ones
+        # (a Session's runs), again after the master instantiated them anew
+        key = tuple((id(c), c.c) for c in m.comps.values())
+        if getattr(self, "_wired_for", None) == key:
+            return
+        self._wired_for = None
         for c in m.comps.values():
             if getattr(c, "version", "2.0") == "3.0" and c.interface != "me":
                 raise GradientError(f"{c.name}: an FMI 3.0 co-simulation component; the "
@@ -372,6 +378,7 @@ class SensitivityRun:
                 self.clin = CLin(self)
             except Unavailable as e:
                 self.notes.append(f"the linearised pass runs in Python ({e})")
+        self._wired_for = key
 
     def _lin_ops(self, a):
         """The linearised operations of one schedule action of an ME component."""
@@ -533,7 +540,7 @@ class SensitivityRun:
         self.active = [True] * P
         self.crhs = None
         self.fd_me = {}
-        self._gen = 0
+        self._gen = getattr(self, "_gen", 0) + 1     # never reused: loops cache by it
         # the nominal value of each wrt (parameter values read after initialisation)
         self.values = [float(m.comps[w.comp].get_value(w.var)) for w in self.wrt]
         step, stop = sc.step, sc.stop_time
