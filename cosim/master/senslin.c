@@ -19,7 +19,7 @@ typedef struct {
     double *seed;
     long *nx, *xoff;                 /* per component: states and their offset in x */
     long *kind, *comp, *cnt, *aoff;  /* per op: 0 set, 1 get, 2 der, 3 get + der, 4 recorded
-                                      * outputs (records only); its entries */
+                                      * outputs (records only), 5 compressed get; its entries */
     long *a, *b;                     /* set: seed position, source slot; get: slot; der: x index;
                                       * get + der: slots then x indices, b[first] the slots */
     double *gain;
@@ -29,13 +29,52 @@ typedef struct {
     long failed_op, status;
     double *rec_out;                 /* records: kind 4 ops write (P, nrecme) here */
     long nrecme;
+    /* kind 5, a get whose Jacobian is compressed (its outputs' declared dependencies,
+     * structurally orthogonal groups of knowns): per op its groups (b[first entry]: the
+     * first group, b[first + 1]: their number), per group its knowns (known positions);
+     * per entry its dependencies (known position, group) and their values */
+    long *g_cnt, *g_off, *g_pos;
+    long *d_cnt, *d_off, *d_pos, *d_grp;
+    double *d_val;
 } Lin;
 
 long senslin_size(void) { return (long)sizeof(Lin); }
 
 /* Returns 0, or -1 with failed_op/status set (an FMU call returned status > 1). */
+/* The Jacobians of the kind 5 gets at the current point: one call per group, seeded by 1
+ * on every known of the group (a structurally orthogonal set: each output depends on at
+ * most one of them, so each output's derivative along the group is its derivative with
+ * respect to that one known). Columns then need no FMU call for these gets. */
+static int compressed_jacobians(Lin *L) {
+    long o, g, i, k;
+    for (o = 0; o < L->nops; o++) {
+        long cm = L->comp[o], e = L->aoff[o], m = L->cnt[o], g0, ng;
+        double *sd = L->seed + L->koff[cm];
+        if (L->kind[o] != 5) continue;
+        g0 = L->b[e];
+        ng = L->b[e + 1];
+        for (g = g0; g < g0 + ng; g++) {
+            int st;
+            memset(sd, 0, sizeof(double) * (size_t)L->nk[cm]);
+            for (k = 0; k < L->g_cnt[g]; k++) sd[L->g_pos[L->g_off[g] + k]] = 1.0;
+            st = ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
+                                 (size_t)L->nk[cm], sd, L->out);
+            if (st > 1) {
+                L->failed_op = o;
+                L->status = st;
+                return -1;
+            }
+            for (i = 0; i < m; i++)
+                for (k = L->d_off[e + i]; k < L->d_off[e + i] + L->d_cnt[e + i]; k++)
+                    if (L->d_grp[k] == g) L->d_val[k] = L->out[i];
+        }
+    }
+    return 0;
+}
+
 int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *dX) {
     long j, c, o, i;
+    if (L->g_cnt && compressed_jacobians(L)) return -1;
     for (j = 0; j < L->P; j++) {
         double *v = dV + j * L->nslot;
         const double *s = S + j * L->n;
@@ -58,6 +97,15 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
             if (k == 0) {
                 double *sd = L->seed + L->koff[cm];
                 for (i = 0; i < m; i++) sd[L->a[e + i]] = L->gain[e + i] * v[L->b[e + i]];
+            } else if (k == 5) {
+                const double *sd = L->seed + L->koff[cm];
+                for (i = 0; i < m; i++) {
+                    double acc = 0.0;
+                    long q;
+                    for (q = L->d_off[e + i]; q < L->d_off[e + i] + L->d_cnt[e + i]; q++)
+                        acc += L->d_val[q] * sd[L->d_pos[q]];
+                    v[L->a[e + i]] = acc;
+                }
             } else {
                 int st = ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
                                          (size_t)L->nk[cm], L->seed + L->koff[cm], L->out);

@@ -29,7 +29,9 @@ FIELDS = [("P", c_long), ("n", c_long), ("nslot", c_long), ("ncomp", c_long),
           ("aoff", c_void_p), ("a", c_void_p), ("b", c_void_p), ("gain", c_void_p),
           ("unk", c_void_p), ("pcomp", c_void_p), ("ppos", c_void_p), ("active", c_void_p),
           ("out", c_void_p), ("failed_op", c_long), ("status", c_long),
-          ("rec_out", c_void_p), ("nrecme", c_long)]
+          ("rec_out", c_void_p), ("nrecme", c_long)] + [
+              (n, c_void_p) for n in ("g_cnt", "g_off", "g_pos", "d_cnt", "d_off", "d_pos",
+                                      "d_grp", "d_val")]
 
 
 class Lin(ctypes.Structure):
@@ -138,10 +140,22 @@ class CLin:
                 merged[L.comp.name] = i
             elif k == "set":
                 merged.pop(L.comp.name, None)
+        groups, deps = [], {}          # kind 5: [(known positions)], entry -> [(pos, g)]
         for i, (k, L, data) in enumerate(run.ops):
             c = index[L.comp.name]
+            comp5 = None if k != "get" or merged.get(L.comp.name) == i else \
+                _compressed(L, data[2], run.P)
             if k == "set":
                 add(0, c, data[0], data[1], data[2])
+            elif comp5 is not None:
+                fn, slots, vrs = data
+                g_of, per_out = comp5
+                first = len(A)
+                add(5, c, slots, b=[len(groups), len(g_of)] + [0] * (len(slots) - 2),
+                    u=vrs)
+                groups.extend(g_of)
+                for r, row in enumerate(per_out):
+                    deps[first + r] = [(pos, g + len(groups) - len(g_of)) for pos, g in row]
             elif merged.get(L.comp.name) == i:
                 fn, slots, vrs = data
                 xs = list(range(L.off, L.off + L.nx))
@@ -190,6 +204,19 @@ class CLin:
         s.active = self.active.ctypes.data
         s.out = self.out.ctypes.data
         s.rec_out, s.nrecme = self.rec_out.ctypes.data, self.rec_out.shape[1]
+        if groups:
+            s.g_cnt = arr([len(g) for g in groups], np.int64)
+            s.g_off = arr(np.cumsum([0] + [len(g) for g in groups])[:-1], np.int64)
+            s.g_pos = arr([p for g in groups for p in g], np.int64)
+            rows = [deps.get(e, []) for e in range(len(A))]
+            s.d_cnt = arr([len(r) for r in rows], np.int64)
+            s.d_off = arr(np.cumsum([0] + [len(r) for r in rows])[:-1], np.int64)
+            s.d_pos = arr([p for r in rows for p, _ in r], np.int64)
+            s.d_grp = arr([g for r in rows for _, g in r], np.int64)
+            self.d_val = np.zeros(max(sum(len(r) for r in rows), 1))
+            keep.append(self.d_val)
+            s.d_val = self.d_val.ctypes.data
+        self.compressed = len(groups)
         self.comps = comps
         self.ref = ctypes.byref(s)
 
@@ -270,3 +297,34 @@ class CLin:
         q.par_j = arr([x[1] for x in run.rec_param], np.int64)
         q.nme, q.me_i = len(self.rec_me_rows), arr(self.rec_me_rows, np.int64)
         return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
+
+
+def _compressed(L, vrs, P):
+    """A get of outputs whose declared dependencies (the model structure's, exact for our
+    FMUs, which generate them from casadi's sparsity) let fewer FMU calls than columns give
+    its Jacobian: groups of knowns no output depends on two of (greedy colouring), and per
+    output its (known position, group) pairs. None where it does not pay or is not safe:
+    a foreign FMU, parameters of this component among the columns (FMI 2.0 dependencies
+    leave parameters out), or an output without declared dependencies."""
+    from .sensitivity import has_parameter_derivatives
+    if L.params or not has_parameter_derivatives(L.cp.path) or \
+            str(getattr(L.cp.md, "fmiVersion", "2")).startswith("3"):
+        return None
+    outs = {u.variable.valueReference: u for u in L.cp.md.outputs}
+    pos = {vr: i for i, vr in enumerate(L.known)}
+    rows = []
+    for vr in vrs:
+        u = outs.get(vr)
+        if u is None or u.dependencies is None:
+            return None
+        rows.append(sorted({pos[d.valueReference] for d in u.dependencies
+                            if d.valueReference in pos}))
+    colour: dict[int, int] = {}
+    for k in sorted({p for r in rows for p in r}):
+        taken = {colour[q] for r in rows if k in r for q in r if q in colour}
+        colour[k] = next(c for c in range(len(taken) + 1) if c not in taken)
+    ng = max(colour.values(), default=-1) + 1
+    if ng >= P or len(vrs) < 2:
+        return None
+    groups = [[k for k, c in colour.items() if c == g] for g in range(ng)]
+    return groups, [[(p, colour[p]) for p in r] for r in rows]
