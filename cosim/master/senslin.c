@@ -214,6 +214,7 @@ typedef struct {
     MatData matdata;
     double *lu;            /* n x n, column-major, LU with row pivots piv */
     long *piv;
+    double *dinv;          /* 1 / U's diagonal */
 } BlockLS;
 
 typedef struct { void *content; void **ops; void *ctx; } GenericLS;
@@ -238,6 +239,7 @@ static int block_setup(void *S, void *A) {
                 lu[j * n + p] = t;
             }
         piv = 1.0 / lu[k * n + k];
+        b->dinv[k] = piv;
         for (i = k + 1; i < n; i++) lu[k * n + i] *= piv;
         for (j = k + 1; j < n; j++) {
             double a = lu[j * n + k];
@@ -264,8 +266,8 @@ static int block_solve(void *S, void *A, void *x, void *bv, double tol) {
         }
         for (k = 0; k < n; k++)            /* L y = b (unit diagonal) */
             for (i = k + 1; i < n; i++) v[i] -= lu[k * n + i] * v[k];
-        for (k = n - 1; k >= 0; k--) {     /* U x = y */
-            v[k] /= lu[k * n + k];
+        for (k = n - 1; k >= 0; k--) {     /* U x = y (the diagonal's inverses kept) */
+            v[k] *= b->dinv[k];
             for (i = 0; i < k; i++) v[i] -= lu[k * n + i] * v[k];
         }
     }
@@ -297,7 +299,11 @@ long block_ls_install(void *LS, void *dense_setup, void *dense_solve, void *matd
     b->matdata = (MatData)matdata;
     b->lu = (double *)calloc((size_t)(n * n + 1), sizeof(double));
     b->piv = (long *)calloc((size_t)n, sizeof(long));
-    if (!b->lu || !b->piv) { free(b->lu); free(b->piv); free(b); return -1; }
+    b->dinv = (double *)calloc((size_t)n, sizeof(double));
+    if (!b->lu || !b->piv || !b->dinv) {
+        free(b->lu); free(b->piv); free(b->dinv); free(b);
+        return -1;
+    }
     memcpy(&b->lu[n * n], &nvdata, sizeof(void *));
     free(old);
     g->content = b;
@@ -311,8 +317,10 @@ void block_ls_release(void *LS) {
     BlockLS *b = (BlockLS *)((GenericLS *)LS)->content;
     free(b->lu);
     free(b->piv);
+    free(b->dinv);
     b->lu = NULL;
     b->piv = NULL;
+    b->dinv = NULL;
 }
 
 /* ---- records ----------------------------------------------------------------------------
