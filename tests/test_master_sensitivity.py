@@ -95,10 +95,10 @@ def test_trlm_pid_step_itae_against_the_nine_gains(engine):
     assert G.unit == "rad.s^2"
 
 
-@ENGINES
-def test_lqi_120deg_wheel_speed_ise_against_the_lqi_gains(engine):
+def test_lqi_120deg_wheel_speed_ise_against_the_lqi_gains(engine="c"):
     """All 30 gains; the pulse's edges are time events (breakpoints) on the way (on
-    kernel.c's loop: handed back to Python, as in a plain run)."""
+    kernel.c's loop: handed back to Python, as in a plain run; the Python engine's pass,
+    30 columns at rtol 1e-12, takes half a minute: dip and trlm check it)."""
     plan = _tight(load_plan(ROOT / "scenarios/lqi_120deg.yaml"))
     names = [f"ctrl.K[{i},{j}]" for i in (1, 2, 3) for j in range(1, 11)]
     spec = {"metric": "ise", "signals": ["plant.phi_dot"], "reference": "wheel_speed_ref"}

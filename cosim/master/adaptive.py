@@ -68,14 +68,14 @@ def run_adaptive(m, wall0):
     ad = sc.adaptive
     stop = sc.stop_time
     rstep = sc.record_step or sc.step
-    rec_t, _, _, _ = m._grid(rstep, stop, 1)
-    m.grid, m._rec_k = rec_t, list(range(len(rec_t)))
+    rec_t, _, _, _ = m.make_grid(rstep, stop, 1)
+    m.grid = rec_t
     m.data = np.full((len(rec_t), len(m.rec_labels)), np.nan)
     m.str_data = {i: [] for idx, _ in m.rec_strings for i in idx}
     m.n_rhs = 0
-    m._init()
+    m.initialise()
     comps = [m.comps[c.name] for c in plan.cs]
-    comm = m._comm_ops_for([c.name for c in comps])
+    comm = m.comm_ops_for([c.name for c in comps])
     # coupling variables: CS outputs that feed an input (their V slots)
     slots = sorted({m.slot[(ln.src_comp, ln.src_key)] for ln in plan.links
                     if ln.src_comp is not None and ln.src_key[0] != "String"})
@@ -84,7 +84,7 @@ def run_adaptive(m, wall0):
     tol_t = 1e-9 * min(sc.step, rstep)
 
     def exchange(t):
-        m._propagate(t, comm)
+        m.propagate(t, comm)
 
     def step_all(t, h):
         for c in comps:
@@ -98,11 +98,11 @@ def run_adaptive(m, wall0):
     rec_i = 0
     ev_i = 0
     while ev_i < len(events) and events[ev_i][0] <= tol_t:
-        m._apply_sets(events[ev_i][1])
+        m.apply_sets(events[ev_i][1])
         m.events.append((0.0, "scenario event"))
         ev_i += 1
     exchange(0.0)
-    m._record(rec_i, 0.0)
+    m.record(rec_i, 0.0)
     rec_i += 1
     diverged = None
     si = 1
@@ -164,12 +164,12 @@ def run_adaptive(m, wall0):
             h = min(ad.max_step, max(ad.min_step, hh * grow))   # keeps the proposal
         t = t_new
         while ev_i < len(events) and events[ev_i][0] <= t + tol_t:
-            m._apply_sets(events[ev_i][1])
+            m.apply_sets(events[ev_i][1])
             m.events.append((t, "scenario event"))
             exchange(t)
             ev_i += 1
         if rec_i < len(rec_t) and abs(t - rec_t[rec_i]) <= tol_t:
-            m._record(rec_i, t)
+            m.record(rec_i, t)
             rec_i += 1
             if not np.all(np.isfinite(m.row)):
                 diverged = t

@@ -1200,6 +1200,118 @@ class Master:
             off += c.nz
         return ", ".join(names) or "indicator"
 
+    # ------------------------------- the core, as the stepping algorithms drive it ------
+    # The fixed-grid loop (here and kernel.py), the adaptive one (adaptive.py), the
+    # sensitivities (sensitivity.py, sens_cs.py) and Session step a run through these
+    # names; no module but this one touches an underscore attribute of a Master
+    # (tests/test_layers.py checks it). The methods are the private ones themselves.
+    put_state = _put_state                  # (t): time and states into the ME instances
+    propagate = _propagate                  # (t, ops): signals and the schedule's actions
+    read_signals = _signals                 # (t, signals): the signals' values into V
+    read_indicators = _read_z               # (): the event indicators into Z
+    read_states = _read_x                   # (): the instances' states into X
+    event_iteration = _event_iteration      # (t, sets=()): an event at t
+    set_domains = _set_domains              # (t): the indicators' sides after a restart
+    initialise = _init                      # (): instantiate-to-continuous-time, as a run
+    record = _record                        # (k, t): record row k
+    make_grid = _grid                       # (step, stop, rec_every, start=0.0)
+    abstol = _abstol                        # (): the states' absolute tolerances
+    apply_sets = _apply_sets                # (actions): scenario sets
+    apply_due_sets = _apply_due_sets        # (t, pending, tol_t)
+    comm_ops_for = _comm_ops_for            # (names): the actions at a communication point
+    handle_time_event = _handle_time_event  # (t, sets, solver, what)
+    terminate_at = _terminate               # (t, why): an FMU ended the run
+    ends_at = _ends_at                      # (t, tol_t)
+    root_names = _root_names                # (roots): "plant indicator 1, ..."
+    loop_op = _loop_op                      # (recs, keep): an algebraic loop's operation
+
+    @property
+    def links_by_dst(self):
+        """{(destination component, key): Link}."""
+        return self._by_dst
+
+    @property
+    def derivative_calls(self):
+        """[(fmi2GetDerivatives-like function, instance, pointer, n, check)] per ME part."""
+        return self._get_dx
+
+    @property
+    def completing(self):
+        """The ME instances that need fmi2CompletedIntegratorStep."""
+        return self._completing
+
+    @property
+    def op_specs(self):
+        return self._op_specs
+
+    @property
+    def loop_recs(self):
+        return self._loop_recs
+
+    @property
+    def record_times(self):
+        """The record grid's times (read-only, shared by the runs of one grid)."""
+        return self._rec_times
+
+    @property
+    def grid_list(self):
+        """The communication grid of the current run, as a list."""
+        return self._gl
+
+    @property
+    def cs_hold(self):
+        """(V slots of the CS outputs the ME part reads, their values at its last restart:
+        the array the kernel shares)."""
+        return self._me_slots, self._held_me
+
+    @property
+    def pause_k(self):
+        """The grid point a stepped run pauses before (inf: none)."""
+        return self._pause_k
+
+    @pause_k.setter
+    def pause_k(self, k):
+        self._pause_k = k
+
+    @property
+    def kernel_paused(self):
+        """Whether a paused run is paused inside the kernel (its fields are the truth)."""
+        return self._kernel_paused
+
+    @kernel_paused.setter
+    def kernel_paused(self, flag):
+        self._kernel_paused = flag
+
+    @property
+    def paused_at(self):
+        """(k, t, rec_i) of a run paused in Python."""
+        return self._at
+
+    @paused_at.setter
+    def paused_at(self, at):
+        self._at = at
+
+    def hard_stop_changed(self) -> bool:
+        """Whether an event changed the next hard stop since the last call (then cleared)."""
+        if self._hard_cache is None:
+            self._hard_cache = 0.0
+            return True
+        return False
+
+    def begin_run(self, overrides=None):
+        """The per-run state another stepping algorithm starts from, as _run_steps sets it
+        (an ME-only run: no CS hold); then initialise()."""
+        self.overrides = overrides or {}
+        self.events = []
+        self._pause_k = math.inf
+        self.n_rhs = 0
+        self.nx8 = 8 * self.NX
+        self.callback_error = None
+        self._hard_cache = None
+        self._burst = 0
+        self._completing = [c for c in self.me if c.needs_completed_step]
+        self._me_slots, self._held_me = np.zeros(0, dtype=int), np.zeros(0)
+
 
 def _with_overrides(starts, overrides):
     """Start values with each override replacing the entry of the same variable (or

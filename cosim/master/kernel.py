@@ -49,7 +49,7 @@ def _check_types(m):
                 yield from specs(sp[1])
             else:
                 yield sp
-    for sp in specs(m._op_specs):
+    for sp in specs(m.op_specs):
         why = m.comps[sp[1]].kernel_refusal(sp[2], "Float64")
         if why:
             raise KernelUnavailable(why)
@@ -273,7 +273,7 @@ class Kernel:
         K.comps = comps
         full, rhs, comm = [], [], []
         self.loop_names = []           # per loop KOp (its .slot): its unknowns' labels
-        for spec in m._op_specs:
+        for spec in m.op_specs:
             if spec[0] == "loop":
                 op_comm, op_event, op_rhs = self._loop_ops(spec)
                 comm.append(op_comm)
@@ -363,14 +363,14 @@ class Kernel:
         members; its CS components held, i.e. the event variant, when they are not due),
         in event iterations (no CS outputs read) and in right-hand sides (ME members only)."""
         m = self.m
-        specs, names, recs = spec[1], spec[2], m._loop_recs[spec[3]]
+        specs, names, recs = spec[1], spec[2], m.loop_recs[spec[3]]
         get_names = iter(names)
         named = [(x, [next(get_names) for _ in x[2]] if x[0] == "get" else []) for x in specs]
 
         def variant(keep):
             kept = [(x, nm) for x, nm in named if keep(x)]
             # the Python engine's solver of the same members (Master._loop_op: by members)
-            py = m._loop_op(recs, lambda r: keep(r["spec"]))
+            py = m.loop_op(recs, lambda r: keep(r["spec"]))
             return self._loop_op([x for x, _ in kept], [n for _, nms in kept for n in nms],
                                  py if hasattr(py, "jac_ok") else None)
 
@@ -562,11 +562,12 @@ class Kernel:
         K.hard_valid = 0
         # what the ME part reads from CS outputs, and its values at the last restart
         # (the same array Master._cs_restart updates)
-        slots = np.ascontiguousarray(m._me_slots, dtype=np.int64)
+        me_slots, held = m.cs_hold
+        slots = np.ascontiguousarray(me_slots, dtype=np.int64)
         self._run_keep.append(slots)
         K.me_slots = ctypes.cast(slots.ctypes.data, _I64P)
         K.nme = len(slots)
-        K.held = ctypes.cast(m._held_me.ctypes.data, _DP)
+        K.held = ctypes.cast(held.ctypes.data, _DP)
         self.solver = solver
         if solver is not None:
             K.cvmem, K.y = solver.mem, solver.y
@@ -578,9 +579,8 @@ class Kernel:
         K.seg_end = m.seg_end
         if m.terminated:
             K.terminated = 1
-        if m._hard_cache is None:        # an event was handled: the next hard stop changes
+        if m.hard_stop_changed():        # an event was handled: the next hard stop changes
             K.hard_valid = 0
-            m._hard_cache = 0.0
         ne = m.next_event
         for i, n in enumerate(self.next_names):
             self.next_event[i] = ne.get(n, math.inf)
@@ -595,7 +595,7 @@ class Kernel:
         for i, n in enumerate(self.next_names):     # the kernel's event iterations set them
             m.next_event[n] = float(self.next_event[i])
         if K.term_comp >= 0:
-            m._terminate(K.term_t, f"{self.names[K.term_comp]} asked to terminate at t = "
+            m.terminate_at(K.term_t, f"{self.names[K.term_comp]} asked to terminate at t = "
                          f"{K.term_t:.9g} s ({m.comps[self.names[K.term_comp]].COMPLETED})")
             K.term_comp = -1
         if s is not None:
@@ -649,7 +649,7 @@ class Kernel:
 
     def run_loop(self, sets_at, pending_sets, static_times):
         """Master._run's loop on the kernel, a generator like it: it pauses (yields) before
-        grid point m._pause_k. Returns (diverged_at, failure)."""
+        grid point m.pause_k. Returns (diverged_at, failure)."""
         from .engine import MasterError
         m, K, solver, lib = self.m, self.K, self.solver, self.lib
         advance, ptr = self.advance_fn, self.ptr
@@ -662,27 +662,27 @@ class Kernel:
             fast, code = False, None
             while True:
                 if code is None:
-                    K.k_stop = int(min(m._pause_k, 2 ** 62))
+                    K.k_stop = int(min(m.pause_k, 2 ** 62))
                     if not fast:
                         self._to_c()
                     code = advance(ptr)
                 if fast and code == RET_PAUSE:
                     interrupt.check()
-                    m._kernel_paused = True
+                    m.kernel_paused = True
                     code = yield
-                    fast = m._kernel_paused
+                    fast = m.kernel_paused
                     continue
-                m._kernel_paused = False
+                m.kernel_paused = False
                 self._to_py()
                 interrupt.check()        # a signal during the C stretch stops here
                 if code == RET_PAUSE:
-                    m._at = (int(K.k), float(K.t), int(K.rec_i))
-                    m._kernel_paused = True        # the fast path, until Python syncs
+                    m.paused_at = (int(K.k), float(K.t), int(K.rec_i))
+                    m.kernel_paused = True        # the fast path, until Python syncs
                     code = yield
-                    fast = m._kernel_paused
+                    fast = m.kernel_paused
                     if not fast:
-                        K.k, K.t, K.rec_i = m._at[0], m._at[1], m._at[2]
-                        K.k10 = m._at[0] % 10
+                        K.k, K.t, K.rec_i = m.paused_at[0], m.paused_at[1], m.paused_at[2]
+                        K.k10 = m.paused_at[0] % 10
                     continue
                 fast, code, cur = False, None, code
                 if cur == RET_END:
@@ -691,8 +691,8 @@ class Kernel:
                     return K.t, None
                 tr = K.tr
                 if cur == RET_ROOT:
-                    names = m._root_names(solver.roots())
-                    m._handle_time_event(tr, (), solver, what="state event: " + names)
+                    names = m.root_names(solver.roots())
+                    m.handle_time_event(tr, (), solver, what="state event: " + names)
                     K.phase = P_AFTER_EVENT
                 elif cur == RET_TIME:
                     t_key = min((x for x in sets_at if abs(x - tr) <= tol_t), default=None)
@@ -700,13 +700,13 @@ class Kernel:
                     fmu_ev = [n for n, x in m.next_event.items() if abs(x - tr) <= tol_t]
                     what = ", ".join((["time event: " + ", ".join(fmu_ev)] if fmu_ev else [])
                                      + (["scenario event"] if sets else []))
-                    m._handle_time_event(tr, sets, solver, what or "signal breakpoint")
+                    m.handle_time_event(tr, sets, solver, what or "signal breakpoint")
                     K.phase = P_AFTER_EVENT
                 elif cur == RET_STEP:
-                    m._handle_time_event(tr, (), solver, what="step event")
+                    m.handle_time_event(tr, (), solver, what="step event")
                     K.phase = P_AFTER_EVENT
                 elif cur == RET_SETS:
-                    m._apply_due_sets(K.t, pending_sets, tol_t)
+                    m.apply_due_sets(K.t, pending_sets, tol_t)
                     K.next_pending = pending_sets[0][0] if pending_sets else math.inf
                 elif cur == RET_PROGRESS:
                     if m.progress and _time.perf_counter() - last_report > 2.0:
@@ -718,10 +718,10 @@ class Kernel:
                         lt = self.comps[K.err_comp].last_t
                         t_end = c.cs_terminated(None if math.isnan(lt) else lt)
                         if t_end is not None:
-                            m._terminate(t_end, f"{c.name} ended the simulation in {c.DO_STEP}("
+                            m.terminate_at(t_end, f"{c.name} ended the simulation in {c.DO_STEP}("
                                          f"t={K.err_t:.9g}, h={K.err_h:g}) at t = {t_end:.9g} s "
                                          f"({c.ENDED})")
-                            if not m._ends_at(self._run_keep[0][K.k + 1], tol_t):
+                            if not m.ends_at(self._run_keep[0][K.k + 1], tol_t):
                                 break
                             # it reached t_k+1: the other due steps at k, as Master._run
                             # makes them, then on to t_k+1 for the last valid sample

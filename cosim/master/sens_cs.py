@@ -105,12 +105,12 @@ class CoSimSens:
         if not due:
             return []
         key = tuple(c.name for c in due)
-        m._propagate(t, m._comm_ops_for(key))
+        m.propagate(t, m.comm_ops_for(key))
         # the ME part's output sensitivities at t (the sources of the CS inputs)
         P, n = run.P, run.n
         dV = np.zeros((P, run.nslot))
         if run.m.me:
-            m._put_state(t)
+            m.put_state(t)
             if run.fd_params:
                 run._fd_columns(t)
             run._gen += 1
@@ -155,14 +155,14 @@ class CoSimSens:
             dchanged = not np.array_equal(run.dheld[:, self.me_slots], self.dheld_me)
             if changed:
                 self.held[:] = m.V[self.me_slots]
-                m._event_iteration(t)
+                m.event_iteration(t)
             if changed or dchanged:
                 self.dheld_me[:] = run.dheld[:, self.me_slots]
                 run._reinit(t)
         return due
 
     def _h(self, name, k, t, last):
-        gl = self.m._grid_cache[3]
+        gl = self.run.gl
         d = self.cs_due[name]
         return (gl[k + 1] if d == 1 else gl[min(k + d, last)]) - t
 

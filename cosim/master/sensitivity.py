@@ -285,7 +285,11 @@ class _CompLin:
 class SensitivityRun:
     """One run of `plan` with the sensitivities of its records w.r.t. `wrt` (names)."""
 
-    def __init__(self, plan: Plan, wrt, rtol=None, atol=None, master: Master | None = None):
+    def __init__(self, plan: Plan, wrt, rtol=None, atol=None, master: Master | None = None,
+                 engine: str = "c"):
+        """engine "c": the nominal part, the columns and the stepping loop compiled where
+        they apply (kernel.c, senslin.c); "python": all of it on the Python engine (the
+        oracle the compiled path is checked against)."""
         self.plan, self.sc = plan, plan.scenario
         self.wrt = wrt if wrt and isinstance(wrt[0], Wrt) else resolve_wrt(plan, wrt)
         self.rtol = rtol if rtol is not None else self.sc.solver.rtol
@@ -294,13 +298,14 @@ class SensitivityRun:
             raise GradientError(f"{self.sc.name}: error-controlled communication steps "
                                 "(communication: adaptive) have no sensitivities; use fixed steps")
         self.m = master
+        self.engine = engine
         self.notes: list[str] = []
 
     # ---------------------------------------------------------------- wiring -------
     def _open(self):
         if self.m is None:
             # the kernel's compiled right-hand side, where it applies, for the nominal part
-            self.m = Master(self.plan, progress=False, engine="c")
+            self.m = Master(self.plan, progress=False, engine=self.engine)
         m = self.m
         if not m.comps:
             m.open()
@@ -340,7 +345,7 @@ class SensitivityRun:
         # the linearised schedule: (kind, comp, data) in the order of m's rhs_ops
         self.nslot = len(m.V)
         self.ops = []
-        by_dst = m._by_dst
+        by_dst = m.links_by_dst
         for a in plan.schedule():
             if a.kind == "loop":
                 inner = []
@@ -371,7 +376,7 @@ class SensitivityRun:
         fmi3 = [c.name for c in m.me if getattr(c, "version", "2.0") == "3.0"]
         if fmi3:        # senslin.c calls fmi2GetDirectionalDerivative
             self.notes.append(f"{', '.join(fmi3)}: FMI 3.0; the linearised pass runs in Python")
-        elif not any(op[0] == "loop" for op in self.ops) and not any(
+        elif self.engine == "c" and not any(op[0] == "loop" for op in self.ops) and not any(
                 w.comp in self.me_names for _, w in self.fd_params) and self.n:
             from .senslin import CLin, Unavailable
             try:
@@ -387,7 +392,7 @@ class SensitivityRun:
         if a.kind == "set":
             rows = []
             for k in keys:
-                ln = m._by_dst[(a.comp, k)]
+                ln = m.links_by_dst[(a.comp, k)]
                 if ln.dst_discrete or k not in L.in_pos:
                     continue
                 src = None if ln.signal is not None else m.slot.get((ln.src_comp, ln.src_key))
@@ -420,7 +425,7 @@ class SensitivityRun:
                 self.rec_param.append((i, wrt_idx[(r.comp, r.var.vr)]))
                 continue
             if r.var.causality == "input":
-                ln = m._by_dst.get((r.comp, r.var.key))
+                ln = m.links_by_dst.get((r.comp, r.var.key))
                 if ln is None or ln.signal is not None:
                     self.rec_zero.append(i)
                 else:
@@ -522,21 +527,12 @@ class SensitivityRun:
         wall0 = _time.perf_counter()
         self._open()
         m, sc, P, n = self.m, self.sc, self.P, self.n
-        m.overrides = overrides or {}
-        m.events = []
-        m._pause_k = math.inf
-        m.n_rhs = 0
-        m.nx8 = 8 * m.NX
-        m.callback_error = None
-        m._hard_cache = None
-        m._burst = 0
-        m._completing = [c for c in m.me if c.needs_completed_step]
-        if not hasattr(m, "_sens_used"):
-            m._sens_used = True
-        else:
+        m.begin_run(overrides)
+        if getattr(self, "_ran_on", None) is m:     # a run before on these instances
             for c in m.comps.values():
                 c.reset()
-        m._init()
+        self._ran_on = m
+        m.initialise()
         self.active = [True] * P
         self.crhs = None
         self.fd_me = {}
@@ -549,7 +545,8 @@ class SensitivityRun:
         cs = list(m.cs)
         if not cs:
             step, rec_every = rstep, 1
-        grid, rec_k, gl, is_rec = m._grid(step, stop, rec_every)
+        grid, rec_k, gl, is_rec = m.make_grid(step, stop, rec_every)
+        self.gl = gl
         tol_t = 1e-9 * step
         nrec = len(rec_k)
         labels = m.rec_labels
@@ -579,7 +576,7 @@ class SensitivityRun:
         N = n * (1 + P)
         if m.me:
             y0 = np.concatenate([m.X[:n], S[:, :n].ravel()]) if n else np.zeros(1)
-            atol_x = m._abstol()[:max(n, 1)]
+            atol_x = m.abstol()[:max(n, 1)]
             scale = np.array([max(abs(v), 1e-6) if w.kind == "parameter" else 1.0
                               for v, w in zip(self.values, self.wrt)])
             atol = np.concatenate([atol_x] + [atol_x / s for s in scale]) if n else np.ones(1)
@@ -601,7 +598,7 @@ class SensitivityRun:
                                method, sc.solver.max_step, user_data=ud)
             if block:
                 self.clin.use_jacobian(solver)
-            m._set_domains(0.0)
+            m.set_domains(0.0)
         self.solver = solver
         self.S = S
         cs_due = {c.name: max(1, int(round(m.cs_step[c.name] / step))) for c in cs}
@@ -627,7 +624,7 @@ class SensitivityRun:
                 if self.cosim is not None:
                     due = self.cosim.at_point(k, t, last)
                 if is_rec[k]:
-                    m._record(rec_i, t)
+                    m.record(rec_i, t)
                     sens[rec_i] = self._record_sens()
                     rec_i += 1
                 if not (np.all(np.isfinite(m.row[: len(labels)]))
@@ -656,7 +653,7 @@ class SensitivityRun:
             failure = f"solver stopped: {e}"
         if self.cosim is not None:
             self.cosim.close()
-        times = m._rec_times[:nrec]
+        times = m.record_times[:nrec]
         signals = {lab: data[:, i] for i, lab in enumerate(labels)}
         sd = {lab: sens[:, i, :] for i, lab in enumerate(labels)}
         if self.crhs is not None:
@@ -689,7 +686,6 @@ class SensitivityRun:
         from .cvode import _FLAGS
         m, solver, kern = self.m, self.solver, self.m.kernel
         K = kern.K
-        m._me_slots, m._held_me = np.zeros(0, dtype=int), np.zeros(0)   # no CS part
         kern.start(grid, is_rec, data, self.static_times, {}, solver, math.inf, tol_t)
         K.rec_hook, K.rec_user = self.clin.recorder(self, solver, sens)
         K.seg_end = m.seg_end
@@ -710,7 +706,7 @@ class SensitivityRun:
                 if code in (RET_ROOT, RET_TIME, RET_STEP):
                     self._t = tr
                     self._sync()
-                    m._put_state(tr)
+                    m.put_state(tr)
                     if code == RET_ROOT:
                         self._state_event(tr, solver.roots())
                     elif code == RET_TIME:
@@ -742,11 +738,11 @@ class SensitivityRun:
             Y = np.ctypeslib.as_array((c_double * (n * (1 + P))).from_address(_nv_data(y)))
             D = np.ctypeslib.as_array((c_double * (n * (1 + P))).from_address(_nv_data(ydot)))
             m.X[:n] = Y[:n]
-            m._put_state(t)
-            m._signals(t, m.signals_rhs)
+            m.put_state(t)
+            m.read_signals(t, m.signals_rhs)
             for op in m.rhs_ops:
                 op()
-            for f, c, p, nn, chk in m._get_dx:
+            for f, c, p, nn, chk in m.derivative_calls:
                 s = f(c, p, nn)
                 if s > 1:
                     chk(s, "fmi2GetDerivatives")
@@ -774,9 +770,9 @@ class SensitivityRun:
             n = self.n
             Y = np.ctypeslib.as_array((c_double * max(n, 1)).from_address(_nv_data(y)))
             m.X[:n] = Y[:n]
-            m._put_state(t)
-            m._propagate(t, m.rhs_ops)
-            m._read_z()
+            m.put_state(t)
+            m.propagate(t, m.rhs_ops)
+            m.read_indicators()
             np.add(m.Z, m.zoff, out=m.Z)
             ctypes.memmove(gout, m.Z.ctypes.data, 8 * m.NZ)
             return 0
@@ -821,8 +817,8 @@ class SensitivityRun:
         """d(recorded)/d(wrt) at the current instant (after its events)."""
         m, P, n = self.m, self.P, self.n
         out = np.zeros((len(m.rec_labels), P))
-        m._put_state(self._t_now())
-        m._propagate(self._t_now(), m.rhs_ops)
+        m.put_state(self._t_now())
+        m.propagate(self._t_now(), m.rhs_ops)
         if self.fd_params:
             self._fd_columns(self._t_now())
         self._gen += 1
@@ -873,7 +869,7 @@ class SensitivityRun:
         n = self.n
         y = np.concatenate([self.m.X[:n], self.S[:, :n].ravel()]) if n else np.zeros(1)
         self.solver.reinit(t, y)
-        self.m._set_domains(t)
+        self.m.set_domains(t)
 
     def _integrate(self, t, t_end, tol_t, hard_end=False):
         import bisect
@@ -895,11 +891,11 @@ class SensitivityRun:
             flag, tr = solver.advance(tout)
             self._t = tr
             self._sync()
-            m._put_state(tr)
+            m.put_state(tr)
             at_event = abs(tr - th) <= tol_t and th < math.inf
             step_event = False
-            if m._completing and solver.took_step():
-                for c in m._completing:
+            if m.completing and solver.took_step():
+                for c in m.completing:
                     ev, term = c.completed_step()
                     step_event |= ev
             if flag == CV_ROOT_RETURN:
@@ -913,7 +909,7 @@ class SensitivityRun:
                 self._event(tr, (), "step event")
             else:
                 m.seg_end = math.inf
-                m._propagate(tr, m.rhs_ops)
+                m.propagate(tr, m.rhs_ops)
             t = tr
         self._t = t
         return t
@@ -954,18 +950,18 @@ class SensitivityRun:
                 for sgn in (1, -1):
                     self._restore(saved, t)
                     m.X[:n] = x_minus + sgn * eps * d + (0.0 if shift is None else shift)
-                    m._put_state(t)
+                    m.put_state(t)
                     extra = ()
                     if pj is not None:
                         extra = [_Set(pj.var, self.values[j] + sgn * eps)]
-                    m._event_iteration(t, list(extra) + list(sets))
+                    m.event_iteration(t, list(extra) + list(sets))
                     res.append(m.X[:n].copy())
                 cols.append((res[0] - res[1]) / (2 * eps))
         finally:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         return cols
 
     def _event(self, t, sets, what):
@@ -978,8 +974,8 @@ class SensitivityRun:
         if needs_map:
             saved_cols = self._reset_map(t, sets, x_minus,
                                          [(self.S[j, :n], j) for j in range(self.P)])
-        m._put_state(t)
-        m._event_iteration(t, sets)
+        m.put_state(t)
+        m.event_iteration(t, sets)
         m.events.append((t, what))
         if saved_cols is not None:
             for j in range(self.P):
@@ -996,32 +992,32 @@ class SensitivityRun:
         m, n = self.m, self.n
         saved = self._fmu_states()
         try:
-            m._event_iteration(t, list(sets))
+            m.event_iteration(t, list(sets))
             moved = not np.array_equal(m.X[:n], x_minus)
         finally:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         return moved
 
     def _f(self, t):
         """x' at the FMUs' current state (inputs propagated)."""
         m, n = self.m, self.n
-        m._put_state(t)
-        m._signals(t, m.signals_rhs)
+        m.put_state(t)
+        m.read_signals(t, m.signals_rhs)
         for op in m.rhs_ops:
             op()
-        for f, c, p, nn, chk in m._get_dx:
+        for f, c, p, nn, chk in m.derivative_calls:
             chk(f(c, p, nn), "fmi2GetDerivatives")
         return m.DX[:n].copy()
 
     def _z(self, t, x):
         m, n = self.m, self.n
         m.X[:n] = x
-        m._put_state(t)
-        m._propagate(t, m.rhs_ops)
-        m._read_z()
+        m.put_state(t)
+        m.propagate(t, m.rhs_ops)
+        m.read_indicators()
         return m.Z[: m.NZ].copy()
 
     def _state_event(self, t, roots):
@@ -1047,7 +1043,7 @@ class SensitivityRun:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         if P and self._event_changes_state(t, (), x_minus):
             # difference the reset along the switching surface (d_j = s_j + f- tau_j is
             # tangent to it): the perturbed pre-states stay on the event's side, so the
@@ -1059,13 +1055,13 @@ class SensitivityRun:
             # common to both, so it cancels in the central difference
             shift = f_minus * (1e-9 / abs(zf)) if zf else None
             cols = self._reset_map(t, (), x_minus, [(d[j], j) for j in range(P)], shift)
-            m._event_iteration(t, ())
+            m.event_iteration(t, ())
             f_plus = self._f(t)
             for j in range(P):
                 self.S[j, :n] = cols[j] - f_plus * taus[j]
         else:
-            m._event_iteration(t, ())
-        m._read_x()
+            m.event_iteration(t, ())
+        m.read_states()
         m.events.append((t, f"state event: indicator {i + 1}"))
         self._reinit(t)
 

@@ -209,7 +209,8 @@ class Session:
         if sr is None or sr[0] != key:
             if sr is not None:
                 sr[1].close()
-            self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol))
+            self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol,
+                                                   engine=self.engine))
         try:
             return gradients(sr[1], specs, ov)
         except NoDerivatives as e:
@@ -240,7 +241,7 @@ class Session:
         m = self._master
         try:
             m.use_signals(sigs)
-            m._pause_k = 0
+            m.pause_k = 0
             self._steps = m.steps(ov, reset=self._used)
             self._n_of = {}             # advance(dt): grid steps per dt (this run's grid)
             self._last = math.inf
@@ -279,12 +280,12 @@ class Session:
         Returns the time reached."""
         n = self._n_of.get(dt)
         m = self._master
-        if n is not None and m is not None and m._kernel_paused:
+        if n is not None and m is not None and m.kernel_paused:
             # the kernel paused and Python touched nothing since: call it straight from here
             # (a few attribute reads and one C call: this is what an RL loop pays per step)
             k = self._kp + n
             if k < self._last:
-                m._pause_k = k
+                m.pause_k = k
                 fast = self._fast_to
                 if fast is not None:            # fastcall.c: k_stop and the kernel call
                     code = fast(self._fn_addr, self._kptr, self._kstop_off, k)
@@ -313,7 +314,7 @@ class Session:
             n = self._n_of[dt] = int(round(x))
         k = m.paused_k() + n
         # at or past the last grid point: finish (its instant is the run's last record)
-        m._pause_k = k if k < self._last else math.inf
+        m.pause_k = k if k < self._last else math.inf
         return self._resume(self._steps, None)
 
     def _resume(self, steps, code):
@@ -334,7 +335,7 @@ class Session:
         if self._steps is not None and m is not None and m.kernel is not None:
             self._kp = m.paused_k()
             self._K, self._kptr = m.kernel.K, m.kernel.ptr
-            self._advance_fn, self._gl = m.kernel.advance_fn, m._gl
+            self._advance_fn, self._gl = m.kernel.advance_fn, m.grid_list
             from .fastcall import advance_to_fn
             from .kernel import KPlan
             self._fast_to = advance_to_fn()
