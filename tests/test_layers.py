@@ -88,3 +88,25 @@ def test_margins_and_the_report_import_each_other_no_more():
     assert "cosim.content_key" in reached
     assert sorted(m for m in reached if m == "cosim.report" or m.startswith("cosim.report.")) \
         == []
+
+
+def test_no_module_but_the_engine_reads_a_master_underscore_attribute():
+    """The stepping algorithms (kernel.py, adaptive.py, the sensitivities) and Session drive
+    a run through the Master's public names (engine.py's 'the core, as the stepping
+    algorithms drive it'); only engine.py touches the attributes behind them. A Master is
+    named m, master, _master, self.m or run.m across the package."""
+    root = Path(__file__).resolve().parents[1] / "cosim"
+    names = {"m", "master", "_master"}
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        if path == root / "master" / "engine.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not (isinstance(node, ast.Attribute) and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                continue
+            v = node.value
+            if (isinstance(v, ast.Name) and v.id in names) or \
+                    (isinstance(v, ast.Attribute) and v.attr in names):
+                found.append(f"{path.relative_to(root)}:{node.lineno}: .{node.attr}")
+    assert not found, found
