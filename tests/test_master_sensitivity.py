@@ -364,3 +364,29 @@ def test_an_fmi3_co_simulation_component_is_refused_in_one_line(tmp_path, fmu3):
     with pytest.raises(GradientError, match="FMI 3.0 co-simulation") as e:
         SensitivityRun(load_plan(p), ["ctrl.K[1,1]"]).run()
     assert "\n" not in str(e.value)
+
+@pytest.mark.parametrize("name, wrt, spec, bound", [
+    ("dip_lqr_ic1", [f"ctrl.K[1,{i}]" for i in range(1, 7)], DIP_F, 7.0),
+    ("trlm_pid_step", [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")],
+     {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+      "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}, 20.0)])
+def test_what_a_gradient_costs_against_one_run(name, wrt, spec, bound):
+    """The gradient on kernel.c's loop against one kernel run of the same scenario, both
+    on a reused Session: this thread's CPU time (a loaded machine's waiting left out), the
+    best of 7 interleaved rounds. The bounds hold with room; bench/gradient_cost.py states
+    the ratios measured (dip 5.0x, trlm 13.5x; 36.6x and 50.6x before the compiled loop)."""
+    import time
+    with Session(load_plan(ROOT / f"scenarios/{name}.yaml")) as s:
+        G = s.gradient(spec, wrt)
+        assert G.stats["loop"] == "kernel"
+        s.run()
+        tg, tr = [], []
+        for _ in range(7):
+            t0 = time.thread_time()
+            s.gradient(spec, wrt)
+            tg.append(time.thread_time() - t0)
+            t0 = time.thread_time()
+            s.run()
+            tr.append(time.thread_time() - t0)
+    print(f"{name}: gradient {min(tg) / min(tr):.1f}x one run")
+    assert min(tg) <= bound * min(tr), (min(tg), min(tr))
