@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 from cosim.master import Session, load_plan  # noqa: E402
 from cosim.master.gradient import check_measure, value_of  # noqa: E402
 
-REPEAT = 5
+REPEAT = 9
 CASES = {
     "dip_lqr_ic1": ([f"ctrl.K[1,{i}]" for i in range(1, 7)],
                     {"metric": "sum_sq", "signals": ["plant.x[1]", "plant.x[2]", "plant.x[3]"],
@@ -60,19 +60,24 @@ def main():
                     value_of(cs, k.run({w: values[w] + h}))
                     value_of(cs, k.run({w: values[w] - h}))
             best = {"kernel run": [], "python run": [], "gradient": [], "differences": []}
+            cpu = {key: [] for key in best}
             fns = {"kernel run": k.run, "python run": p.run,
                    "gradient": lambda: k.gradient(spec, wrt), "differences": differences}
             p.run()
             for _ in range(REPEAT):
                 for key, fn in fns.items():
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.thread_time()
                     fn()
                     best[key].append(time.perf_counter() - t0)
+                    cpu[key].append(time.thread_time() - c0)
         b = {key: min(v) for key, v in best.items()}
-        print(f"{name}: {len(wrt)} parameters, {G.stats['rhs_evals']} right-hand sides")
+        c = {key: min(v) for key, v in cpu.items()}
+        print(f"{name}: {len(wrt)} parameters, {G.stats['rhs_evals']} right-hand sides, "
+              f"loop {G.stats['loop']}, Newton {G.stats['newton']}")
         for key, v in b.items():
             print(f"  {key:12s} {v * 1e3:9.2f} ms  {v / b['kernel run']:8.1f}x kernel run  "
-                  f"{v / b['python run']:6.2f}x python run")
+                  f"{v / b['python run']:6.2f}x python run   (thread CPU: "
+                  f"{c[key] / c['kernel run']:.1f}x)")
         verdict = "meets" if b["gradient"] <= target * b["kernel run"] else "misses"
         print(f"  target <= {target:g}x one (kernel) run: {verdict}")
 
