@@ -1,8 +1,9 @@
 """Forward sensitivities of a whole scenario run: d(recorded signal)/d(parameter).
 
 The stepping algorithm beside the fixed-grid and adaptive ones. It runs the plan on the
-Python engine's building blocks (the same instances, wiring, event iteration and records as
-`engine.Master`, read through its methods; nothing of the master changes) and integrates,
+master's core (the same instances, wiring, event iteration and records as `engine.Master`,
+through its public names; nothing of the master changes), on kernel.c's loop where every
+part is compiled (README: where it runs), and integrates,
 with the same CVODE from fmpy's SUNDIALS (fmpy ships CVODE, not CVODES), the ODE augmented
 by one sensitivity column per parameter:
 
