@@ -718,6 +718,7 @@ class SensitivityRun:
                     else:
                         self._event(tr, (), "step event")
                     K.phase, K.hard_valid = P_AFTER_EVENT, 0
+                    self.clin.q.stale = 1
                     continue
                 if self.clin.q.failed == 2 or self.crhs.failed:
                     raise MasterError(f"at t = {tr:.9g} s: fmi2GetDirectionalDerivative "

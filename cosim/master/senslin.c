@@ -326,7 +326,8 @@ void block_ls_release(void *LS) {
 /* ---- records ----------------------------------------------------------------------------
  * kernel.c's record hook: after the kernel recorded row rec_i at t, the sensitivities of the
  * recorded labels at t (SensitivityRun._record_sens, the compiled case): the FMUs at the
- * solver's state with the inputs propagated (kernel_root does exactly that), the linearised
+ * solver's state with the inputs propagated (kernel_root does exactly that where Python
+ * acted last), the linearised
  * pass without derivatives, then per label the slot it reads (times a gain) or 1 for a
  * differentiated parameter recorded as itself. */
 typedef struct {
@@ -340,6 +341,8 @@ typedef struct {
     long failed;               /* 1 the kernel's pass, 2 a directional derivative */
     long nme;                  /* outputs read by kind 4 ops: their labels */
     long *me_i;
+    long stale;                /* Python acted on the FMUs since the kernel last put the
+                                * state and propagated (set at the start and after events) */
 } SensRec;
 
 long sensrec_size(void) { return (long)sizeof(SensRec); }
@@ -350,7 +353,12 @@ int sens_record(void *user, double t, long rec_i) {
     Lin *L = r->lin;
     long P = L->P, k, j;
     double *yd = ((NvData)r->nvdata)(q->y), *out = q->sens + rec_i * q->nlab * P;
-    if (((RootFn)r->kroot)(t, q->y, q->zbuf, r->kplan)) { q->failed = 1; return -1; }
+    /* the kernel records right after putting the state and propagating (the end of its
+     * stretch): the FMUs are at t then; after Python's start or events, do it here */
+    if (q->stale) {
+        if (((RootFn)r->kroot)(t, q->y, q->zbuf, r->kplan)) { q->failed = 1; return -1; }
+        q->stale = 0;
+    }
     if (lin_pass(L, yd + r->n, r->dheld, r->dV, NULL)) { q->failed = 2; return -1; }
     for (k = 0; k < q->nin; k++)
         for (j = 0; j < P; j++)

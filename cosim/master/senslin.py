@@ -50,7 +50,8 @@ class SensRec(ctypes.Structure):
                 ("nlab", c_long), ("nin", c_long), ("ncs", c_long), ("npar", c_long),
                 ("in_i", c_void_p), ("in_slot", c_void_p), ("in_gain", c_void_p),
                 ("cs_i", c_void_p), ("cs_slot", c_void_p), ("par_i", c_void_p),
-                ("par_j", c_void_p), ("failed", c_long), ("nme", c_long), ("me_i", c_void_p)]
+                ("par_j", c_void_p), ("failed", c_long), ("nme", c_long), ("me_i", c_void_p),
+                ("stale", c_long)]
 
 
 def library():
@@ -296,6 +297,7 @@ class CLin:
         q.par_i = arr([x[0] for x in run.rec_param], np.int64)
         q.par_j = arr([x[1] for x in run.rec_param], np.int64)
         q.nme, q.me_i = len(self.rec_me_rows), arr(self.rec_me_rows, np.int64)
+        q.stale = 1
         return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
 
 
