@@ -390,3 +390,25 @@ def test_what_a_gradient_costs_against_one_run(name, wrt, spec, bound):
             tr.append(time.thread_time() - t0)
     print(f"{name}: gradient {min(tg) / min(tr):.1f}x one run")
     assert min(tg) <= bound * min(tr), (min(tg), min(tr))
+
+
+def test_the_block_newton_solver_gives_the_dense_solvers_gradient(monkeypatch):
+    """senslin.c's block-by-block Newton solves against SUNDIALS' dense solver over the
+    whole augmented system (the fallback where the solver's tables are not the expected
+    ones): the same gradient within the scenario's rtol 1e-7 (the two factorisations round
+    differently, which moves the Newton iterates and so the steps a little)."""
+    from cosim.master import senslin
+    plan = load_plan(ROOT / "scenarios/trlm_pid_step.yaml")
+    spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+            "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+    names = ["ctrl.Kp[1]", "ctrl.Ki[2]", "ctrl.Kd[3]", "plant.m3"]
+    out = {}
+    for block in (True, False):
+        monkeypatch.setattr(senslin, "BLOCK_SOLVER", block)
+        with Session(plan) as s:
+            G = s.gradient(spec, names)
+        assert G.stats["newton"] == ("block" if block else "dense")
+        out[block] = G
+    for w in names:
+        assert out[True].grad[w] == pytest.approx(out[False].grad[w], rel=1e-7), w
+        assert out[True].grad[w] != 0

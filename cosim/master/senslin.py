@@ -16,6 +16,7 @@ import numpy as np
 SRC = Path(__file__).with_name("senslin.c")
 CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11"]
 _lib = None
+BLOCK_SOLVER = True     # False: SUNDIALS' dense solver over the whole augmented system
 
 
 class Unavailable(RuntimeError):
@@ -260,6 +261,8 @@ class CLin:
         solver stays) where the SUNDIALS build's tables are not the ones expected."""
         from fmpy.sundials.libraries import (sundials_core, sundials_sunlinsoldense,
                                              sundials_sunmatrixdense)
+        if not BLOCK_SOLVER:
+            return False
 
         def addr(lib, name):
             return ctypes.cast(lib[name], c_void_p).value
