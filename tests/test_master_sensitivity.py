@@ -395,10 +395,12 @@ def test_what_a_gradient_costs_against_one_run(name, wrt, spec, bound):
 def test_the_block_newton_solver_gives_the_dense_solvers_gradient(monkeypatch):
     """senslin.c's block-by-block Newton solves against SUNDIALS' dense solver over the
     whole augmented system (the fallback where the solver's tables are not the expected
-    ones): the same gradient within the scenario's rtol 1e-7 (the two factorisations round
-    differently, which moves the Newton iterates and so the steps a little)."""
+    ones), both at rtol 1e-12: the same gradient to 1e-8 of its largest entry (the two
+    factorisations round differently, which moves the Newton iterates and the steps a
+    little; at the scenario's rtol 1e-7 they differ by 3e-7, within that tolerance)."""
     from cosim.master import senslin
-    plan = load_plan(ROOT / "scenarios/trlm_pid_step.yaml")
+    plan = _tight(load_plan(ROOT / "scenarios/trlm_pid_step.yaml"))
+    plan.scenario.stop_time = 2.0
     spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
             "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
     names = ["ctrl.Kp[1]", "ctrl.Ki[2]", "ctrl.Kd[3]", "plant.m3"]
@@ -409,6 +411,7 @@ def test_the_block_newton_solver_gives_the_dense_solvers_gradient(monkeypatch):
             G = s.gradient(spec, names)
         assert G.stats["newton"] == ("block" if block else "dense")
         out[block] = G
+    big = max(abs(v) for v in out[False].grad.values())      # Ki[2] is 2000x smaller
     for w in names:
-        assert out[True].grad[w] == pytest.approx(out[False].grad[w], rel=1e-7), w
+        assert abs(out[True].grad[w] - out[False].grad[w]) <= 1e-8 * big, w
         assert out[True].grad[w] != 0
