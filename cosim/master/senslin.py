@@ -278,7 +278,14 @@ class CLin:
 
     def recorder(self, run, solver, sens):
         """(address of sens_record, its user data) for kernel.c's record hook: each
-        recorded row's sensitivities into sens (rows, labels, P), as run._record_sens."""
+        recorded row's sensitivities into sens (rows, labels, P), as run._record_sens.
+        The maps are built once; each run gives its solver vector and sens array."""
+        q = getattr(self, "q", None)
+        if q is not None:
+            self.rec_keep[0] = sens
+            q.r, q.y, q.sens, q.stale, q.failed = ctypes.addressof(self.r), solver.y, \
+                sens.ctypes.data, 1, 0
+            return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
         keep = self.rec_keep = [sens]
 
         def arr(x, dt):
