@@ -329,18 +329,24 @@ def _trlm3(tmp_path, fmu3, stop=2.0):
     return p
 
 
-def test_fmi3_components_against_central_differences_and_their_2_0_twins(tmp_path, fmu3):
+@ENGINES
+def test_fmi3_components_against_central_differences_and_their_2_0_twins(tmp_path, fmu3,
+                                                                        engine):
     """FMI 3.0 model exchange through fmi3GetDirectionalDerivative (array elements as seeds
     and sensitivities, parameters as knowns: the cosim.sensitivity Annotation): gains,
     a plant parameter and a start value, against central differences of whole 3.0 runs and
-    the gradient of the same scenario on the 2.0 FMUs."""
+    the gradient of the same scenario on the 2.0 FMUs. engine "c": senslin.c's pass on
+    kernel.c's loop; "python": the Python pass."""
     spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
             "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
     names = ["ctrl.Kp[1]", "ctrl.Ki[2]", "ctrl.Kd[3]", "plant.m3", "plant.th2"]
     plan = _tight(load_plan(_trlm3(tmp_path, fmu3)))
-    with Session(plan) as s:
+    with Session(plan, engine=engine) as s:
         G = s.gradient(spec, names)
-        fd = _central(s, spec, names, s._sens[1].values, 1e-4)
+        values = s._sens[1].values
+    assert G.stats["loop"] == ("kernel" if engine == "c" else "python")
+    with Session(plan) as s:
+        fd = _central(s, spec, names, values, 1e-4)
     assert G.how == {**{n: "exact" for n in names[:4]}, "plant.th2": "initial condition"}
     for w in names:
         assert abs(G.grad[w] - fd[w]) <= 1e-5 * abs(fd[w]), (w, G.grad[w], fd[w])

@@ -374,10 +374,7 @@ class SensitivityRun:
         self._records()
         # the same pass compiled (senslin.c) where it applies: no loop, no foreign column
         self.clin = None
-        fmi3 = [c.name for c in m.me if getattr(c, "version", "2.0") == "3.0"]
-        if fmi3:        # senslin.c calls fmi2GetDirectionalDerivative
-            self.notes.append(f"{', '.join(fmi3)}: FMI 3.0; the linearised pass runs in Python")
-        elif self.engine == "c" and not any(op[0] == "loop" for op in self.ops) and not any(
+        if self.engine == "c" and not any(op[0] == "loop" for op in self.ops) and not any(
                 w.comp in self.me_names for _, w in self.fd_params) and self.n:
             from .senslin import CLin, Unavailable
             try:

@@ -10,6 +10,8 @@
 
 typedef int (*DD)(void *, const unsigned *, size_t, const unsigned *, size_t, const double *,
                   double *);
+typedef int (*DD3)(void *, const unsigned *, size_t, const unsigned *, size_t, const double *,
+                   size_t, double *, size_t);
 
 typedef struct {
     long P, n, nslot, ncomp, nops;
@@ -36,7 +38,35 @@ typedef struct {
     long *g_cnt, *g_off, *g_pos;
     long *d_cnt, *d_off, *d_pos, *d_grp;
     double *d_val;
+    /* FMI 3.0 components (fmi3[c] nonzero; NULL: none): fmi3GetDirectionalDerivative on
+     * whole arrays. Per component its knowns' arrays (k3 from k3off[c], nk3[c] of them,
+     * nseed3[c] values) and each known's place among those values (kpos3, indexed as
+     * known[]); per op its unknowns' arrays (u3 from u3off[o], nu3[o], nsens3[o] values)
+     * and each entry's place (upos3, indexed as unk[]) */
+    long *fmi3, *k3off, *nk3, *nseed3, *kpos3, *u3off, *nu3, *nsens3, *upos3;
+    unsigned *k3, *u3;
+    double *seed3, *sens3;
 } Lin;
+
+/* One directional derivative of op o (component cm, entries e .. e + m) seeded by sd, into
+ * L->out: the FMI 2.0 call, or the 3.0 one with the seeds placed in the knowns' arrays and
+ * the entries picked from the unknowns'. */
+static int dd(Lin *L, long o, long cm, long e, long m, const double *sd) {
+    if (L->fmi3 && L->fmi3[cm]) {
+        long i, ko = L->koff[cm];
+        int st;
+        memset(L->seed3, 0, sizeof(double) * (size_t)L->nseed3[cm]);
+        for (i = 0; i < L->nk[cm]; i++) L->seed3[L->kpos3[ko + i]] = sd[i];
+        st = ((DD3)L->cf[cm])(L->cc[cm], L->u3 + L->u3off[o], (size_t)L->nu3[o],
+                              L->k3 + L->k3off[cm], (size_t)L->nk3[cm], L->seed3,
+                              (size_t)L->nseed3[cm], L->sens3, (size_t)L->nsens3[o]);
+        if (st <= 1)
+            for (i = 0; i < m; i++) L->out[i] = L->sens3[L->upos3[e + i]];
+        return st;
+    }
+    return ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
+                           (size_t)L->nk[cm], sd, L->out);
+}
 
 long senslin_size(void) { return (long)sizeof(Lin); }
 
@@ -57,8 +87,7 @@ static int compressed_jacobians(Lin *L) {
             int st;
             memset(sd, 0, sizeof(double) * (size_t)L->nk[cm]);
             for (k = 0; k < L->g_cnt[g]; k++) sd[L->g_pos[L->g_off[g] + k]] = 1.0;
-            st = ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
-                                 (size_t)L->nk[cm], sd, L->out);
+            st = dd(L, o, cm, e, m, sd);
             if (st > 1) {
                 L->failed_op = o;
                 L->status = st;
@@ -107,8 +136,7 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
                     v[L->a[e + i]] = acc;
                 }
             } else {
-                int st = ((DD)L->cf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
-                                         (size_t)L->nk[cm], L->seed + L->koff[cm], L->out);
+                int st = dd(L, o, cm, e, m, L->seed + L->koff[cm]);
                 if (st > 1) {
                     L->failed_op = o;
                     L->status = st;

@@ -32,7 +32,9 @@ FIELDS = [("P", c_long), ("n", c_long), ("nslot", c_long), ("ncomp", c_long),
           ("out", c_void_p), ("failed_op", c_long), ("status", c_long),
           ("rec_out", c_void_p), ("nrecme", c_long)] + [
               (n, c_void_p) for n in ("g_cnt", "g_off", "g_pos", "d_cnt", "d_off", "d_pos",
-                                      "d_grp", "d_val")]
+                                      "d_grp", "d_val", "fmi3", "k3off", "nk3", "nseed3",
+                                      "kpos3", "u3off", "nu3", "nsens3", "upos3", "k3", "u3",
+                                      "seed3", "sens3")]
 
 
 class Lin(ctypes.Structure):
@@ -117,15 +119,23 @@ class CLin:
                 a = np.zeros(1, dtype=dt)
             keep.append(a)
             return a.ctypes.data
+        # FMI 3.0 components: their references are the master's (array elements above the
+        # 32-bit range): the calls name whole arrays (Component3.directional_layout)
+        is3 = [getattr(L.comp, "version", "2.0") == "3.0" for L in comps]
         koff, known, off = [], [], 0
-        for L in comps:
+        for L, three in zip(comps, is3):
             koff.append(off)
-            known += list(L.known)
+            known += [0] * len(L.known) if three else list(L.known)
             off += len(L.known)
         self.seed = np.zeros(max(off, 1))
         kind, comp, cnt, aoff, A, B, gain, unk = [], [], [], [], [], [], [], []
 
+        lay3 = {}           # op index -> the 3.0 layout of its unknowns
+
         def add(k, c, a, b=None, g=None, u=None):
+            if is3[c] and u is not None:
+                lay3[len(kind)] = comps[c].comp.directional_layout(list(u))
+                u = [0] * len(a)
             kind.append(k)
             comp.append(c)
             cnt.append(len(a))
@@ -138,7 +148,7 @@ class CLin:
         # call (the seeds are those of the end of the pass): one FMU sweep, not two
         merged = {}
         for i, (k, L, data) in enumerate(run.ops):
-            if k == "get" and L.nx:
+            if k == "get" and L.nx and not is3[index[L.comp.name]]:   # 3.0: a layout per op
                 merged[L.comp.name] = i
             elif k == "set":
                 merged.pop(L.comp.name, None)
@@ -187,8 +197,10 @@ class CLin:
         nmax = max([len(L.known) for L in comps] + [len(x) for x in [cnt]] + [max(cnt or [1]), 1])
         self.out = np.zeros(max(nmax, max(cnt or [1])) + 1)
         self.cc = (c_void_p * max(len(comps), 1))(*[L.comp.c for L in comps])
-        self.cf = (c_void_p * max(len(comps), 1))(*[
-            ctypes.cast(L.comp.fmu.dll.fmi2GetDirectionalDerivative, c_void_p).value for L in comps])
+        self.cf = (c_void_p * max(len(comps), 1))(*[ctypes.cast(
+            L.comp.fmu.dll.fmi3GetDirectionalDerivative if three else
+            L.comp.fmu.dll.fmi2GetDirectionalDerivative, c_void_p).value
+            for L, three in zip(comps, is3)])
         s = self.s = Lin()
         s.P, s.n, s.nslot, s.ncomp, s.nops = run.P, run.n, run.nslot, len(comps), len(kind)
         s.cc, s.cf = ctypes.cast(self.cc, c_void_p), ctypes.cast(self.cf, c_void_p)
@@ -219,6 +231,32 @@ class CLin:
             keep.append(self.d_val)
             s.d_val = self.d_val.ctypes.data
         self.compressed = len(groups)
+        if any(is3):
+            k3, k3off, nk3, nseed3, kpos3 = [], [], [], [], []
+            for L, three in zip(comps, is3):
+                rvs, pos, nval = L.comp.directional_layout(L.known) if three else ([], [0] * len(L.known), 0)
+                k3off.append(len(k3))
+                k3 += rvs
+                nk3.append(len(rvs))
+                nseed3.append(nval)
+                kpos3 += pos
+            u3, u3off, nu3, nsens3, upos3 = [], [], [], [], [0] * len(A)
+            for o in range(len(kind)):
+                rvs, pos, nval = lay3.get(o, ([], [], 0))
+                u3off.append(len(u3))
+                u3 += rvs
+                nu3.append(len(rvs))
+                nsens3.append(nval)
+                upos3[aoff[o]: aoff[o] + len(pos)] = pos
+            s.fmi3 = arr([int(x) for x in is3], np.int64)
+            s.k3off, s.nk3, s.nseed3 = arr(k3off, np.int64), arr(nk3, np.int64), arr(nseed3, np.int64)
+            s.kpos3, s.k3 = arr(kpos3, np.int64), arr(k3, np.uint32)
+            s.u3off, s.nu3, s.nsens3 = arr(u3off, np.int64), arr(nu3, np.int64), arr(nsens3, np.int64)
+            s.upos3, s.u3 = arr(upos3, np.int64), arr(u3, np.uint32)
+            self.seed3 = np.zeros(max(nseed3 + [1]))
+            self.sens3 = np.zeros(max(nsens3 + [1]))
+            keep += [self.seed3, self.sens3]
+            s.seed3, s.sens3 = self.seed3.ctypes.data, self.sens3.ctypes.data
         self.comps = comps
         self.ref = ctypes.byref(s)
 
@@ -230,7 +268,7 @@ class CLin:
             op = self.s.failed_op
             c = self.comps[int(np.frombuffer((ctypes.c_int64 * self.s.nops).from_address(
                 self.s.comp), dtype=np.int64)[op])].comp
-            c.check(int(self.s.status), "fmi2GetDirectionalDerivative")
+            c.check(int(self.s.status), c.DIRECTIONAL)
 
     def rhs(self, kernel, dheld, dV, n):
         """(address of sens_rhs, its user data): CVODE calls the kernel's right-hand side
