@@ -7,6 +7,7 @@ Exit codes: 0 report written; 2 a scenario or figure file is wrong (file:line: m
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -14,7 +15,7 @@ import sys
 from pathlib import Path
 
 from ..scenario import ScenarioError
-from . import cache, figspec, paperfigs
+from . import cache, figspec, identfigs, paperfigs, tuning
 from .claims_source import claims_rows, paper_key
 from ..atomic import replace_folder, write_bytes as write_atomic
 from .page import write
@@ -245,6 +246,7 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         if why:
             r["stale"] = "; ".join(why)
     heads = workspace_headlines(out_root, names, log)
+    tuned = tuning.load(out_root, log)
     fig_dir = report_dir / "figures"
     papers = []
     keys = sorted({paper_key((d or {}).get("paper", "")) for d in docs.values() if d}
@@ -260,6 +262,16 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
                 _copy_if_changed(fig.image, png)
                 figs.append((fig, png, ""))
                 continue
+            if fig.identification is not None:        # a cosim identify fit
+                png = fig_dir / f"{fig.name}.png"
+                try:
+                    text = identfigs.draw(fig, out_root, png)
+                except LookupError as e:
+                    figs.append((fig, None, str(e)))
+                    continue
+                figs.append((dataclasses.replace(fig, caption=" ".join(
+                    x for x in (fig.caption, text) if x)), png, ""))
+                continue
             runs = {s: load_run(s, out_root, scenarios_dir) if s in names else None
                     for s in fig.runs.values()}       # (left out: scenarios that do not load)
             missing = [s for s, r in runs.items() if r is None]
@@ -274,7 +286,8 @@ def _build_into(out_root, report_dir, scenarios_dir, run, only, log, margins, jo
         if not (figs or scen or prow):
             continue
         papers.append({"key": key, "title": pf.title if pf else "", "rows": prow,
-                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, [])})
+                       "figures": figs, "scenarios": scen, "headlines": heads.get(key, []),
+                       "tuning": tuned.get(key, [])})
     drawn = {png for p in papers for _, png, _ in p["figures"] if png is not None}
     for old in fig_dir.glob("*.png") if fig_dir.is_dir() else []:
         if old not in drawn:            # a figure no longer declared leaves the report
