@@ -4,24 +4,27 @@
    gains. Target (issue 27): <= 3x one run; central differences need 12 runs.
 2. trlm_pid_step: ITAE w.r.t. the 9 PID gains. Target <= 4x one run.
 
-Contenders, best of REPEAT interleaved rounds (the machine is shared): one run on a reused
-Session with the compiled kernel, one on the Python engine (the sensitivities run on the
-Python engine's building blocks), the gradient from the sensitivities (Session.gradient),
-and central differences of whole kernel runs (2 per parameter).
+Contenders, best of REPEAT interleaved rounds (the machine is shared; wall time and this
+thread's CPU time, which leaves a loaded machine's waiting out): one run on a reused
+Session with the compiled kernel, one on the Python engine, the gradient from the
+sensitivities (Session.gradient, on kernel.c's loop with senslin.c: cosim/master/README.md,
+"where it runs"), and central differences of whole kernel runs (2 per parameter).
 
-Measured 2026-12-24 00:46 UTC on the shared 2-core machine (load average ~7), best of 5:
-  dip_lqr_ic1 (6 gains, 684 RHS): kernel run 0.59 ms, Python run 21.8 ms, gradient 29.8 ms
-      (50x the kernel run, 1.4x the Python run), central differences on the kernel 12.2 ms.
-  trlm_pid_step (9 gains, 1313 RHS): kernel 0.96 ms, Python 17.8 ms, gradient 76 ms (79x,
-      4.3x), differences 28 ms.
-  (Before the compiled pass, the kernel's right-hand side and the block-diagonal Newton
-  Jacobian: 209 ms and 1.8 s.) Both targets are missed. CVODE calls the kernel's compiled
-  right-hand side, the C linear pass (senslin.c) and a block-diagonal Jacobian, but each
-  column costs one fmi2GetDirectionalDerivative per action, each a whole casadi forward
-  sweep (trlm's mass-matrix solve included), and records, events and the stepping loop are
-  Python (600 record points). Meeting 3x needs the augmented system stepped inside
-  kernel.c and a multi-direction derivative call in the FMU (casadi's forward mode with all
-  columns in one sweep), which FMI 2.0 does not offer.
+Before this round's compiled loop (2026-12-24 02:37 UTC, load 0.2, best of 5, wall):
+  dip_lqr_ic1 gradient 24.5 ms = 36.6x the kernel run (0.67 ms); trlm_pid_step 56.7 ms =
+  50.6x (1.12 ms). Python's per-record loop dominated dip, the dense LU of the
+  n (1 + P) augmented Newton matrix and the directional calls trlm.
+After (03:00-03:10 UTC, load 6-8; thread CPU time, best of 9):
+  dip_lqr_ic1 (6 gains, 684 augmented right-hand sides): 5.5x one kernel run (3.15 ms wall
+  against 0.57 ms); trlm_pid_step (9 gains, 1289): 13-20x (12.8x as process CPU time of 40
+  gradients against 400 runs, 19.5x here, interleaved with the Python engine's runs).
+  Central differences on the kernel: 14x and 21x.
+  Both targets are still missed. Each column costs a directional FMU sweep per right-hand
+  side (the plant's derivatives at least; the plant's state outputs are one compressed
+  sweep for all columns), so forward sensitivities cost about P sweeps per step whatever
+  the loop. Meeting 3x takes a cost independent of P: adjoint sensitivities (our FMI 3.0
+  FMUs have fmi3GetAdjointDerivative) or several directions per FMU call (casadi's forward
+  mode has them, FMI does not).
 """
 from __future__ import annotations
 
