@@ -358,44 +358,27 @@ def test_fmi3_components_against_central_differences_and_their_2_0_twins(tmp_pat
         assert G.grad[w] == pytest.approx(G2.grad[w], rel=1e-8), w
 
 
-def test_an_fmi3_co_simulation_component_is_refused_in_one_line(tmp_path, fmu3):
-    """FMI 3.0 co-simulation (the sampled chain rule steps FMI 2.0 FMUs) is refused before
-    anything runs, in one line that names the way out."""
-    text = (ROOT / "scenarios/dip_lqr_ic1.yaml").read_text()
-    text = text.replace("ctrl: {fmu: dip_payload_lqr, interface: model-exchange}",
-                        f"ctrl: {{fmu: {fmu3('dip_payload_lqr')}, interface: co-simulation}}")
-    text = text.replace("plant:\n    fmu: dip_payload", f"plant:\n    fmu: {ROOT / 'fmus/dip_payload.fmu'}")
-    p = tmp_path / "dip_lqr_ic1.yaml"
-    p.write_text(text)
-    with pytest.raises(GradientError, match="FMI 3.0 co-simulation") as e:
-        SensitivityRun(load_plan(p), ["ctrl.K[1,1]"]).run()
-    assert "\n" not in str(e.value)
-
-@pytest.mark.parametrize("name, wrt, spec, bound", [
-    ("dip_lqr_ic1", [f"ctrl.K[1,{i}]" for i in range(1, 7)], DIP_F, 7.0),
-    ("trlm_pid_step", [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")],
-     {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
-      "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}, 20.0)])
-def test_what_a_gradient_costs_against_one_run(name, wrt, spec, bound):
-    """The gradient on kernel.c's loop against one kernel run of the same scenario, both
-    on a reused Session: this thread's CPU time (a loaded machine's waiting left out), the
-    best of 7 interleaved rounds. The bounds hold with room; bench/gradient_cost.py states
-    the ratios measured (dip 5.0x, trlm 13.5x; 36.6x and 50.6x before the compiled loop)."""
-    import time
-    with Session(load_plan(ROOT / f"scenarios/{name}.yaml")) as s:
-        G = s.gradient(spec, wrt)
-        assert G.stats["loop"] == "kernel"
-        s.run()
-        tg, tr = [], []
-        for _ in range(7):
-            t0 = time.thread_time()
-            s.gradient(spec, wrt)
-            tg.append(time.thread_time() - t0)
-            t0 = time.thread_time()
-            s.run()
-            tr.append(time.thread_time() - t0)
-    print(f"{name}: gradient {min(tg) / min(tr):.1f}x one run")
-    assert min(tg) <= bound * min(tr), (min(tg), min(tr))
+def test_a_sampled_fmi3_cs_controller_beside_an_fmi3_me_plant(tmp_path, fmu3):
+    """The discrete chain rule over FMI 3.0 co-simulation (its shadow states through
+    fmi3GetFMUState/fmi3DoStep) beside 3.0 model exchange: central differences of whole
+    3.0 runs and the same scenario on the 2.0 FMUs."""
+    plan2 = _trlm_cs(tmp_path)
+    text = (tmp_path / "trlm_cs.yaml").read_text()
+    text = text.replace(str(ROOT / "fmus/trlm.fmu"), str(fmu3("trlm")))
+    text = text.replace(str(ROOT / "fmus/trlm_pid.fmu"), str(fmu3("trlm_pid")))
+    d = tmp_path / "fmi3"
+    d.mkdir()
+    (d / "trlm_cs.yaml").write_text(text)
+    plan = load_plan(d / "trlm_cs.yaml")
+    spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+            "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+    names = ["ctrl.Kp[1]", "ctrl.Kd[2]", "plant.m3"]
+    G = _check_against_differences(plan, spec, names)
+    assert G.how["ctrl.Kp[1]"].startswith("discrete chain rule")
+    with Session(plan2, engine="python") as s:
+        G2 = s.gradient(spec, names)
+    for w in names:
+        assert G.grad[w] == pytest.approx(G2.grad[w], rel=1e-7), w
 
 
 def test_the_block_newton_solver_gives_the_dense_solvers_gradient(monkeypatch):

@@ -327,6 +327,10 @@ class Component:
             self.check(f(c, vra, n, buf), what)
         return write
 
+    def get_state_into(self, st):
+        """Get the FMU state into the existing handle `st` (FMI 2.0/3.0 override)."""
+        self.no_state()
+
     # -- directional derivatives (the Jacobian of an algebraic loop) -------------------------
     def provides_directional(self) -> bool:
         return False

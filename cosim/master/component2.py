@@ -90,6 +90,10 @@ class Component2(Component):
         self.check(self.fmu.dll.fmi2GetFMUstate(self.c, ctypes.byref(st)), "fmi2GetFMUstate")
         return st
 
+    def get_state_into(self, st):
+        """fmi2GetFMUstate into the handle `st` (overwritten: no new allocation)."""
+        self.check(self.fmu.dll.fmi2GetFMUstate(self.c, ctypes.byref(st)), "fmi2GetFMUstate")
+
     def set_state(self, st):
         self.check(self.fmu.dll.fmi2SetFMUstate(self.c, st), "fmi2SetFMUstate")
 

@@ -134,6 +134,10 @@ class Component3(Component):
         self.check(self.dll.fmi3GetFMUState(self.c, byref(st)), "fmi3GetFMUState")
         return st
 
+    def get_state_into(self, st):
+        """fmi3GetFMUState into the handle `st` (overwritten: no new allocation)."""
+        self.check(self.dll.fmi3GetFMUState(self.c, byref(st)), "fmi3GetFMUState")
+
     def set_state(self, st):
         self.check(self.dll.fmi3SetFMUState(self.c, st), "fmi3SetFMUState")
 

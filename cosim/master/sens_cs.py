@@ -143,7 +143,7 @@ class CoSimSens:
                         if s > 1:
                             c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g}) in a sensitivity shadow", s)
                     # the advanced shadow replaces the old one (same handle, overwritten)
-                    c.check(c.fmu.dll.fmi2GetFMUstate(c.c, _byref(st)), "fmi2GetFMUstate")
+                    c.get_state_into(st)
                 dy = (ys[0] - ys[1]) / (2 * self.eps[j])
                 for (v, slot), d in zip(self.outputs[name], dy):
                     run.dheld[j][slot] = d
@@ -174,8 +174,3 @@ class CoSimSens:
             s = c._doStep(c.c, t, h, 1)
             if s > 1:
                 c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g})", s)
-
-
-def _byref(st):
-    import ctypes
-    return ctypes.byref(st)

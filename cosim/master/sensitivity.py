@@ -157,10 +157,6 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
         if name in seen:
             raise GradientError(f"wrt {name!r} is named twice")
         seen.add(name)
-        if _is3(cp) and cp.interface != "me":
-            raise GradientError(f"wrt {name!r}: {comp} is an FMI 3.0 co-simulation FMU; "
-                                "sensitivities take FMI 3.0 model-exchange components and "
-                                "FMI 2.0 ones (use its 2.0 twin or its model exchange)")
         if v.type != "Real":
             raise GradientError(f"wrt {name!r} is {v.type}: only Real parameters have "
                                 "derivatives")
@@ -317,10 +313,6 @@ class SensitivityRun:
             return
         self._wired_for = None
         for c in m.comps.values():
-            if getattr(c, "version", "2.0") == "3.0" and c.interface != "me":
-                raise GradientError(f"{c.name}: an FMI 3.0 co-simulation component; the "
-                                    "sensitivities take FMI 3.0 model-exchange components and "
-                                    "FMI 2.0 ones (use its 2.0 twin or its model exchange)")
             if not c.provides_directional() and c.interface == "me":
                 raise NoDerivatives(
                     f"{c.name}: its FMU gives no fmi2GetDirectionalDerivative; take central "
