@@ -141,14 +141,17 @@ def test_a_sampled_cs_controller_beside_an_me_plant(tmp_path):
     assert G.how["plant.th1"] == "initial condition"
 
 
-def test_bouncing_ball_against_the_analytic_derivatives(tmp_path):
+@ENGINES
+def test_bouncing_ball_against_the_analytic_derivatives(tmp_path, engine):
     """h(t) after k bounces: flights of 2 e^k v1 / g from t1 = sqrt(2 h0 / g); the
-    derivatives in e, g and h0 by hand (below), through four state events."""
+    derivatives in e, g and h0 by hand (below), through four state events (on kernel.c's
+    loop, each handed back to Python: the saltation there)."""
     p = tmp_path / "ball.yaml"
     p.write_text(f"name: ball\nstop_time: 2.1\nstep: 0.01\ncomponents:\n"
                  f"  ball: {{fmu: {build('bouncing_ball')}}}\n"
                  "solver: {rtol: 1.0e-12, atol: 1.0e-12}\nrecord: [\"ball.x[1]\"]\n")
-    r = SensitivityRun(load_plan(p), ["ball.e", "ball.g", "ball.h"]).run()
+    r = SensitivityRun(load_plan(p), ["ball.e", "ball.g", "ball.h"], engine=engine).run()
+    assert r.stats["loop"] == ("kernel" if engine == "c" else "python")
     hits = [t for t, what in r.events if what.startswith("state event")]
     assert len(hits) >= 4
     E, G, H0 = bouncing_ball.E, bouncing_ball.G, bouncing_ball.H0
