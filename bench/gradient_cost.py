@@ -14,11 +14,11 @@ Before this round's compiled loop (2026-12-24 02:37 UTC, load 0.2, best of 5, wa
   dip_lqr_ic1 gradient 24.5 ms = 36.6x the kernel run (0.67 ms); trlm_pid_step 56.7 ms =
   50.6x (1.12 ms). Python's per-record loop dominated dip, the dense LU of the
   n (1 + P) augmented Newton matrix and the directional calls trlm.
-After (03:00-03:10 UTC, load 6-8; thread CPU time, best of 9):
-  dip_lqr_ic1 (6 gains, 684 augmented right-hand sides): 5.5x one kernel run (3.15 ms wall
-  against 0.57 ms); trlm_pid_step (9 gains, 1289): 13-20x (12.8x as process CPU time of 40
-  gradients against 400 runs, 19.5x here, interleaved with the Python engine's runs).
-  Central differences on the kernel: 14x and 21x.
+After (03:18 UTC, load 7, best of 9, wall / this thread's CPU time):
+  dip_lqr_ic1 (6 gains, 684 augmented right-hand sides): gradient 3.35 ms against a
+  0.62 ms kernel run, 5.4x / 5.3x; trlm_pid_step (9 gains, 1289): 16.8 ms against 0.97 ms,
+  17.4x / 13.2x (13-20x from run to run of this script; 12.6x as process CPU time of 40
+  gradients against 400 runs). Central differences on the kernel: 16x / 13.5x, 29x / 20x.
   Both targets are still missed. Each column costs a directional FMU sweep per right-hand
   side (the plant's derivatives at least; the plant's state outputs are one compressed
   sweep for all columns), so forward sensitivities cost about P sweeps per step whatever
