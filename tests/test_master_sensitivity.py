@@ -378,7 +378,7 @@ def test_a_sampled_fmi3_cs_controller_beside_an_fmi3_me_plant(tmp_path, fmu3):
     names = ["ctrl.Kp[1]", "ctrl.Kd[2]", "plant.m3"]
     G = _check_against_differences(plan, spec, names)
     assert G.how["ctrl.Kp[1]"].startswith("discrete chain rule")
-    with Session(plan2, engine="python") as s:
+    with Session(plan2) as s:
         G2 = s.gradient(spec, names)
     for w in names:
         assert G.grad[w] == pytest.approx(G2.grad[w], rel=1e-7), w
