@@ -13,8 +13,9 @@ from __future__ import annotations
 from cosim import provenance
 from cosim.modeling import System
 
-from .mdxml import (GENERATION_TOOL, attr, cosimulation_inside, default_experiment,
-                    log_categories, num, unit_and_bounds, unit_definitions)
+from .mdxml import (GENERATION_TOOL, PARAMETER_DERIVATIVES_TOOL, attr, cosimulation_inside,
+                    default_experiment, log_categories, num, parameter_derivatives,
+                    unit_and_bounds, unit_definitions)
 from .variables import ModelVariables, Scalar, Variable
 
 TYPE = {"float64": "Float64", "int32": "Int32"}
@@ -77,6 +78,9 @@ def model_description(ml: ModelVariables, system: System, token: str,
     out.append("  </ModelStructure>")
     out.append("  <Annotations>")
     out.append(f'    <Annotation type="{GENERATION_TOOL}">{cosimulation_inside(system)}'
+               '</Annotation>')
+    # fmi3GetDirectionalDerivative also takes parameters as knowns, as the 2.0 FMU does
+    out.append(f'    <Annotation type="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives()}'
                '</Annotation>')
     prov = provenance.of_system(system)
     if prov:

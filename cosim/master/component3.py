@@ -134,6 +134,10 @@ class Component3(Component):
         self.check(self.dll.fmi3GetFMUState(self.c, byref(st)), "fmi3GetFMUState")
         return st
 
+    def get_state_into(self, st):
+        """fmi3GetFMUState into the handle `st` (overwritten: no new allocation)."""
+        self.check(self.dll.fmi3GetFMUState(self.c, byref(st)), "fmi3GetFMUState")
+
     def set_state(self, st):
         self.check(self.dll.fmi3SetFMUState(self.c, st), "fmi3SetFMUState")
 
@@ -176,6 +180,23 @@ class Component3(Component):
                 return None
             out.append(e.real_vr)
         return out
+
+    def directional_layout(self, vrs):
+        """A directional-derivative call over the Float64 elements `vrs` (seeds or
+        sensitivities of array elements): the real value references to name (each array
+        once, whole), each element's place in the call's value vector, and its length."""
+        rvs, off, pos, n = [], {}, [], 0
+        for vr in vrs:
+            e = self._elems[vr]
+            if e.ftype != "Float64":
+                raise ValueError(f"{self.name}.{e.name} is {e.ftype}: directional derivatives "
+                                 "are taken of Float64 variables")
+            if e.real_vr not in off:
+                off[e.real_vr] = n
+                rvs.append(e.real_vr)
+                n += e.size
+            pos.append(off[e.real_vr] + e.index)
+        return rvs, pos, n
 
     def _directional_call(self):
         f = self.fmu.dll.fmi3GetDirectionalDerivative      # + nSeed, nSensitivity

@@ -279,6 +279,9 @@ typedef struct {
     void *pool;          /* communication.threads: the KPool stepping CS components in
                             parallel (kernel_pool_new), or NULL: one after the other */
     i64 par_stepped;     /* a parallel round failed: every due component was stepped */
+    /* called after each recorded row (NULL in a plain run): the sensitivities record
+     * theirs at the same instant (senslin.c's sens_record); nonzero stops the run */
+    void *rec_hook, *rec_user;
 } KPlan;
 
 #define DIVERGED 1e8
@@ -697,6 +700,8 @@ static int record(KPlan *p, double t) {
         double *dst = p->data + p->rec_i * p->ncols;
         for (g = 0; g < p->ncols; g++) dst[g] = p->row[g];
     }
+    if (p->rec_hook && ((int (*)(void *, double, i64))p->rec_hook)(p->rec_user, t, p->rec_i))
+        return -1;
     p->rec_i++;
     return 0;
 }

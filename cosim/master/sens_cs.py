@@ -105,12 +105,12 @@ class CoSimSens:
         if not due:
             return []
         key = tuple(c.name for c in due)
-        m._propagate(t, m._comm_ops_for(key))
+        m.propagate(t, m.comm_ops_for(key))
         # the ME part's output sensitivities at t (the sources of the CS inputs)
         P, n = run.P, run.n
         dV = np.zeros((P, run.nslot))
         if run.m.me:
-            m._put_state(t)
+            m.put_state(t)
             if run.fd_params:
                 run._fd_columns(t)
             run._gen += 1
@@ -143,7 +143,7 @@ class CoSimSens:
                         if s > 1:
                             c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g}) in a sensitivity shadow", s)
                     # the advanced shadow replaces the old one (same handle, overwritten)
-                    c.check(c.fmu.dll.fmi2GetFMUstate(c.c, _byref(st)), "fmi2GetFMUstate")
+                    c.get_state_into(st)
                 dy = (ys[0] - ys[1]) / (2 * self.eps[j])
                 for (v, slot), d in zip(self.outputs[name], dy):
                     run.dheld[j][slot] = d
@@ -155,14 +155,14 @@ class CoSimSens:
             dchanged = not np.array_equal(run.dheld[:, self.me_slots], self.dheld_me)
             if changed:
                 self.held[:] = m.V[self.me_slots]
-                m._event_iteration(t)
+                m.event_iteration(t)
             if changed or dchanged:
                 self.dheld_me[:] = run.dheld[:, self.me_slots]
                 run._reinit(t)
         return due
 
     def _h(self, name, k, t, last):
-        gl = self.m._grid_cache[3]
+        gl = self.run.gl
         d = self.cs_due[name]
         return (gl[k + 1] if d == 1 else gl[min(k + d, last)]) - t
 
@@ -174,8 +174,3 @@ class CoSimSens:
             s = c._doStep(c.c, t, h, 1)
             if s > 1:
                 c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g})", s)
-
-
-def _byref(st):
-    import ctypes
-    return ctypes.byref(st)

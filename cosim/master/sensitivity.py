@@ -1,8 +1,9 @@
 """Forward sensitivities of a whole scenario run: d(recorded signal)/d(parameter).
 
 The stepping algorithm beside the fixed-grid and adaptive ones. It runs the plan on the
-Python engine's building blocks (the same instances, wiring, event iteration and records as
-`engine.Master`, read through its methods; nothing of the master changes) and integrates,
+master's core (the same instances, wiring, event iteration and records as `engine.Master`,
+through its public names; nothing of the master changes), on kernel.c's loop where every
+part is compiled (README: where it runs), and integrates,
 with the same CVODE from fmpy's SUNDIALS (fmpy ships CVODE, not CVODES), the ODE augmented
 by one sensitivity column per parameter:
 
@@ -115,7 +116,9 @@ def _read_pd(path) -> bool:
             text = z.read("modelDescription.xml").decode("utf-8", "replace")
     except (OSError, KeyError, zipfile.BadZipFile):
         return False
-    return f'<Tool name="{TOOL}"><ParameterDerivatives' in text
+    # FMI 2.0: a VendorAnnotations Tool; FMI 3.0: an Annotation of the same name
+    return (f'<Tool name="{TOOL}"><ParameterDerivatives' in text
+            or f'<Annotation type="{TOOL}"><ParameterDerivatives' in text)
 
 
 def split_names(text: str) -> list[str]:
@@ -154,9 +157,6 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
         if name in seen:
             raise GradientError(f"wrt {name!r} is named twice")
         seen.add(name)
-        if str(getattr(cp.md, "fmiVersion", "2")).startswith("3"):
-            raise GradientError(f"wrt {name!r}: {comp} is an FMI 3.0 FMU; sensitivities run "
-                                "over FMI 2.0 components (use its 2.0 twin)")
         if v.type != "Real":
             raise GradientError(f"wrt {name!r} is {v.type}: only Real parameters have "
                                 "derivatives")
@@ -177,12 +177,33 @@ def resolve_wrt(plan: Plan, names) -> list[Wrt]:
     return out
 
 
+def _is3(cp) -> bool:
+    return str(getattr(cp.md, "fmiVersion", "2")).startswith("3")
+
+
+def _state_vrs(cp):
+    """(states, derivatives): the master's references of the continuous states in the
+    order of the FMU's state vector, and of their derivatives (FMI 3.0: array elements)."""
+    if _is3(cp):
+        from . import fmi3vars
+        by_real: dict[int, list] = {}
+        for e in sorted(fmi3vars.elements(cp.md), key=lambda e: e.index):
+            by_real.setdefault(e.real_vr, []).append(e.vr)
+        xs, dxs = [], []
+        for d in cp.md.derivatives:
+            xs += by_real[d.variable.derivative.valueReference]
+            dxs += by_real[d.variable.valueReference]
+        return xs, dxs
+    ders = list(cp.md.derivatives)
+    return ([d.variable.derivative.valueReference for d in ders],
+            [d.variable.valueReference for d in ders])
+
+
 def _state_index(cp) -> dict:
     """{state value reference: index in the component's state vector}."""
     got = getattr(cp, "_sens_states", None)
     if got is None:
-        got = {d.variable.derivative.valueReference: i
-               for i, d in enumerate(cp.md.derivatives)}
+        got = {vr: i for i, vr in enumerate(_state_vrs(cp)[0])}
         cp._sens_states = got
     return got
 
@@ -208,14 +229,42 @@ class _Directional:
         return self.out
 
 
+class _Directional3:
+    """The same over an FMI 3.0 component: seeds and sensitivities of array elements go
+    through fmi3GetDirectionalDerivative on whole arrays (Component3.directional_layout)."""
+
+    def __init__(self, comp, unknowns, known_vrs, seed):
+        self.n = len(unknowns)
+        self.f, self.c, self.check = comp.fmu.dll.fmi3GetDirectionalDerivative, comp.c, comp.check
+        urv, self.upos, self.nu = comp.directional_layout(unknowns)
+        krv, self.kpos, self.nk = comp.directional_layout(known_vrs)
+        self.ua, self.nua = (c_uint * max(len(urv), 1))(*urv), len(urv)
+        self.ka, self.nka = (c_uint * max(len(krv), 1))(*krv), len(krv)
+        self.seed = np.ctypeslib.as_array(seed)[: len(known_vrs)]
+        self.seed_c = (c_double * max(self.nk, 1))()
+        self.seed_full = np.ctypeslib.as_array(self.seed_c)
+        self.buf = (c_double * max(self.nu, 1))()
+        self.sens = np.ctypeslib.as_array(self.buf)
+        self.out = np.zeros(self.n)
+
+    def __call__(self):
+        self.seed_full[:] = 0.0
+        self.seed_full[self.kpos] = self.seed
+        s = self.f(self.c, self.ua, self.nua, self.ka, self.nka, self.seed_c, self.nk,
+                   self.buf, self.nu)
+        if s > 1:
+            self.check(s, "fmi3GetDirectionalDerivative")
+        self.out[:] = self.sens[self.upos]
+        return self.out
+
+
 class _CompLin:
     """The linearisation of one ME component: its knowns and directional calls."""
 
     def __init__(self, comp, cp, off, inputs, params):
         self.comp, self.cp, self.off, self.nx = comp, cp, off, comp.nx
-        ders = list(cp.md.derivatives)
-        self.x_vrs = [d.variable.derivative.valueReference for d in ders]
-        self.dx_vrs = [d.variable.valueReference for d in ders]
+        self.x_vrs, self.dx_vrs = _state_vrs(cp)
+        self._D = _Directional3 if _is3(cp) else _Directional
         self.in_keys = inputs                 # connected Real continuous input keys
         self.params = params                  # [(wrt index, vr)] exact parameter columns
         known = self.x_vrs + [k[1] for k in inputs] + [vr for _, vr in params]
@@ -224,16 +273,20 @@ class _CompLin:
         self.known = known
         self.in_pos = {k: self.nx + i for i, k in enumerate(inputs)}
         self.p_pos = {j: self.nx + len(inputs) + i for i, (j, _) in enumerate(params)}
-        self.der = _Directional(comp, self.dx_vrs, known, self.seed_c) if self.nx else None
+        self.der = self._D(comp, self.dx_vrs, known, self.seed_c) if self.nx else None
 
     def call(self, unknowns):
-        return _Directional(self.comp, unknowns, self.known, self.seed_c)
+        return self._D(self.comp, unknowns, self.known, self.seed_c)
 
 
 class SensitivityRun:
     """One run of `plan` with the sensitivities of its records w.r.t. `wrt` (names)."""
 
-    def __init__(self, plan: Plan, wrt, rtol=None, atol=None, master: Master | None = None):
+    def __init__(self, plan: Plan, wrt, rtol=None, atol=None, master: Master | None = None,
+                 engine: str = "c"):
+        """engine "c": the nominal part, the columns and the stepping loop compiled where
+        they apply (kernel.c, senslin.c); "python": all of it on the Python engine (the
+        oracle the compiled path is checked against)."""
         self.plan, self.sc = plan, plan.scenario
         self.wrt = wrt if wrt and isinstance(wrt[0], Wrt) else resolve_wrt(plan, wrt)
         self.rtol = rtol if rtol is not None else self.sc.solver.rtol
@@ -242,20 +295,24 @@ class SensitivityRun:
             raise GradientError(f"{self.sc.name}: error-controlled communication steps "
                                 "(communication: adaptive) have no sensitivities; use fixed steps")
         self.m = master
+        self.engine = engine
         self.notes: list[str] = []
 
     # ---------------------------------------------------------------- wiring -------
     def _open(self):
         if self.m is None:
             # the kernel's compiled right-hand side, where it applies, for the nominal part
-            self.m = Master(self.plan, progress=False, engine="c")
+            self.m = Master(self.plan, progress=False, engine=self.engine)
         m = self.m
         if not m.comps:
             m.open()
+        # the wiring below holds the instances' addresses: built once for the same ones
+        # (a Session's runs), again after the master instantiated them anew
+        key = tuple((id(c), c.c) for c in m.comps.values())
+        if getattr(self, "_wired_for", None) == key:
+            return
+        self._wired_for = None
         for c in m.comps.values():
-            if getattr(c, "version", "2.0") != "2.0":
-                raise GradientError(f"{c.name}: an FMI 3.0 component; the sensitivities run "
-                                    "over FMI 2.0 components (use its 2.0 twin)")
             if not c.provides_directional() and c.interface == "me":
                 raise NoDerivatives(
                     f"{c.name}: its FMU gives no fmi2GetDirectionalDerivative; take central "
@@ -281,7 +338,7 @@ class SensitivityRun:
         # the linearised schedule: (kind, comp, data) in the order of m's rhs_ops
         self.nslot = len(m.V)
         self.ops = []
-        by_dst = m._by_dst
+        by_dst = m.links_by_dst
         for a in plan.schedule():
             if a.kind == "loop":
                 inner = []
@@ -309,13 +366,14 @@ class SensitivityRun:
         self._records()
         # the same pass compiled (senslin.c) where it applies: no loop, no foreign column
         self.clin = None
-        if not any(op[0] == "loop" for op in self.ops) and not any(
+        if self.engine == "c" and not any(op[0] == "loop" for op in self.ops) and not any(
                 w.comp in self.me_names for _, w in self.fd_params) and self.n:
             from .senslin import CLin, Unavailable
             try:
                 self.clin = CLin(self)
             except Unavailable as e:
                 self.notes.append(f"the linearised pass runs in Python ({e})")
+        self._wired_for = key
 
     def _lin_ops(self, a):
         """The linearised operations of one schedule action of an ME component."""
@@ -324,7 +382,7 @@ class SensitivityRun:
         if a.kind == "set":
             rows = []
             for k in keys:
-                ln = m._by_dst[(a.comp, k)]
+                ln = m.links_by_dst[(a.comp, k)]
                 if ln.dst_discrete or k not in L.in_pos:
                     continue
                 src = None if ln.signal is not None else m.slot.get((ln.src_comp, ln.src_key))
@@ -357,7 +415,7 @@ class SensitivityRun:
                 self.rec_param.append((i, wrt_idx[(r.comp, r.var.vr)]))
                 continue
             if r.var.causality == "input":
-                ln = m._by_dst.get((r.comp, r.var.key))
+                ln = m.links_by_dst.get((r.comp, r.var.key))
                 if ln is None or ln.signal is not None:
                     self.rec_zero.append(i)
                 else:
@@ -459,25 +517,16 @@ class SensitivityRun:
         wall0 = _time.perf_counter()
         self._open()
         m, sc, P, n = self.m, self.sc, self.P, self.n
-        m.overrides = overrides or {}
-        m.events = []
-        m._pause_k = math.inf
-        m.n_rhs = 0
-        m.nx8 = 8 * m.NX
-        m.callback_error = None
-        m._hard_cache = None
-        m._burst = 0
-        m._completing = [c for c in m.me if c.needs_completed_step]
-        if not hasattr(m, "_sens_used"):
-            m._sens_used = True
-        else:
+        m.begin_run(overrides)
+        if getattr(self, "_ran_on", None) is m:     # a run before on these instances
             for c in m.comps.values():
                 c.reset()
-        m._init()
+        self._ran_on = m
+        m.initialise()
         self.active = [True] * P
         self.crhs = None
         self.fd_me = {}
-        self._gen = 0
+        self._gen = getattr(self, "_gen", 0) + 1     # never reused: loops cache by it
         # the nominal value of each wrt (parameter values read after initialisation)
         self.values = [float(m.comps[w.comp].get_value(w.var)) for w in self.wrt]
         step, stop = sc.step, sc.stop_time
@@ -486,7 +535,8 @@ class SensitivityRun:
         cs = list(m.cs)
         if not cs:
             step, rec_every = rstep, 1
-        grid, rec_k, gl, is_rec = m._grid(step, stop, rec_every)
+        grid, rec_k, gl, is_rec = m.make_grid(step, stop, rec_every)
+        self.gl = gl
         tol_t = 1e-9 * step
         nrec = len(rec_k)
         labels = m.rec_labels
@@ -516,7 +566,7 @@ class SensitivityRun:
         N = n * (1 + P)
         if m.me:
             y0 = np.concatenate([m.X[:n], S[:, :n].ravel()]) if n else np.zeros(1)
-            atol_x = m._abstol()[:max(n, 1)]
+            atol_x = m.abstol()[:max(n, 1)]
             scale = np.array([max(abs(v), 1e-6) if w.kind == "parameter" else 1.0
                               for v, w in zip(self.values, self.wrt)])
             atol = np.concatenate([atol_x] + [atol_x / s for s in scale]) if n else np.ones(1)
@@ -529,11 +579,16 @@ class SensitivityRun:
                 self.clin.active[:P] = self.active
                 m.kernel.K.cb_err = 0
                 m.kernel.K.seg_end = m.seg_end
+            block = self.crhs is not None and P
             solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
-                           method, sc.solver.max_step, user_data=ud)
-            if self.crhs is not None and P:
+                           method, sc.solver.max_step, user_data=ud, block=n if block else None)
+            if block and not self.clin.use_block_solver(solver, n):
+                solver.close()          # this SUNDIALS' tables are not the expected ones
+                solver = Cvode(max(N, 1), m.NZ, rhs, root, 0.0, y0, self.rtol, atol,
+                               method, sc.solver.max_step, user_data=ud)
+            if block:
                 self.clin.use_jacobian(solver)
-            m._set_domains(0.0)
+            m.set_domains(0.0)
         self.solver = solver
         self.S = S
         cs_due = {c.name: max(1, int(round(m.cs_step[c.name] / step))) for c in cs}
@@ -547,13 +602,19 @@ class SensitivityRun:
         last = len(gl) - 1
         t, k, rec_i = 0.0, 0, 0
         diverged = failure = None
+        # the whole run in the kernel's loop where it can be (ME only, every column and
+        # record compiled): Python only for events, as in a plain kernel run
+        in_kernel = (self.crhs is not None and not cs and P
+                     and not self.fd_params and not m.rec_strings)
         try:
-            while True:
+            if in_kernel:
+                diverged, failure = self._kernel_loop(grid, is_rec, data, sens, tol_t)
+            while not in_kernel:
                 due = []
                 if self.cosim is not None:
                     due = self.cosim.at_point(k, t, last)
                 if is_rec[k]:
-                    m._record(rec_i, t)
+                    m.record(rec_i, t)
                     sens[rec_i] = self._record_sens()
                     rec_i += 1
                 if not (np.all(np.isfinite(m.row[: len(labels)]))
@@ -582,7 +643,7 @@ class SensitivityRun:
             failure = f"solver stopped: {e}"
         if self.cosim is not None:
             self.cosim.close()
-        times = m._rec_times[:nrec]
+        times = m.record_times[:nrec]
         signals = {lab: data[:, i] for i, lab in enumerate(labels)}
         sd = {lab: sens[:, i, :] for i, lab in enumerate(labels)}
         if self.crhs is not None:
@@ -590,6 +651,10 @@ class SensitivityRun:
         stats = {"wall_time_s": _time.perf_counter() - wall0, "rhs_evals": m.n_rhs,
                  "events": len(m.events), "parameters": P, "states": n,
                  "diverged_at": diverged, "failure": failure,
+                 # which stepping loop ran (kernel.c's, or the Python one) and how the
+                 # Newton systems were solved (block by block, or dense)
+                 "loop": "kernel" if in_kernel else "python",
+                 "newton": "block" if self.crhs is not None and self.crhs.block else "dense",
                  "solver": {"method": sc.solver.method, "rtol": self.rtol, "atol": self.atol}}
         if solver is not None:
             solver.close()
@@ -600,6 +665,62 @@ class SensitivityRun:
         if self.m is not None:
             self.m.close()
 
+    def _kernel_loop(self, grid, is_rec, data, sens, tol_t):
+        """The run on kernel.c's loop (kernel_advance), the augmented system on its
+        CVODE and each record's sensitivities by its record hook (senslin.c sens_record);
+        events come back here and are handled by the same methods as in the Python loop.
+        Returns (diverged_at, failure)."""
+        from . import interrupt
+        from .kernel import (P_AFTER_EVENT, RET_CVODE, RET_DIVERGED, RET_END, RET_PROGRESS,
+                             RET_ROOT, RET_STEP, RET_TIME)
+        from .cvode import _FLAGS
+        m, solver, kern = self.m, self.solver, self.m.kernel
+        K = kern.K
+        kern.start(grid, is_rec, data, self.static_times, {}, solver, math.inf, tol_t)
+        K.rec_hook, K.rec_user = self.clin.recorder(self, solver, sens)
+        K.seg_end = m.seg_end
+        K.k_stop = 2 ** 62                   # no pauses
+        try:
+            while True:
+                kern._to_c()
+                code = kern.advance_fn(kern.ptr)
+                kern._to_py()
+                if code == RET_END:
+                    return None, None
+                if code == RET_DIVERGED:
+                    return float(K.t), None
+                if code == RET_PROGRESS:
+                    interrupt.check()
+                    continue
+                tr = float(K.tr)
+                if code in (RET_ROOT, RET_TIME, RET_STEP):
+                    self._t = tr
+                    self._sync()
+                    m.put_state(tr)
+                    if code == RET_ROOT:
+                        self._state_event(tr, solver.roots())
+                    elif code == RET_TIME:
+                        key = min((x for x in self.sets_at if abs(x - tr) <= tol_t),
+                                  default=None)
+                        sets = self.sets_at.get(key, []) if key is not None else []
+                        self._event(tr, sets, "time event" if not sets else "scenario event")
+                    else:
+                        self._event(tr, (), "step event")
+                    K.phase, K.hard_valid = P_AFTER_EVENT, 0
+                    self.clin.q.stale = 1
+                    continue
+                if self.clin.q.failed == 2 or self.crhs.failed:
+                    raise MasterError(f"at t = {tr:.9g} s: fmi2GetDirectionalDerivative "
+                                      f"returned status {int(self.clin.s.status)} in the "
+                                      "sensitivities")
+                if K.cb_err or code != RET_CVODE:
+                    raise MasterError(f"at t = {tr:.9g} s: {kern._fmu_error()}")
+                flag = int(K.cvflag)
+                return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
+                              + f" at t = {tr:.9g} s")
+        finally:
+            K.rec_hook = K.rec_user = None
+
     # ------------------------------------------------------------- callbacks -------
     def _rhs(self, t, y, ydot, _):
         m = self.m
@@ -608,11 +729,11 @@ class SensitivityRun:
             Y = np.ctypeslib.as_array((c_double * (n * (1 + P))).from_address(_nv_data(y)))
             D = np.ctypeslib.as_array((c_double * (n * (1 + P))).from_address(_nv_data(ydot)))
             m.X[:n] = Y[:n]
-            m._put_state(t)
-            m._signals(t, m.signals_rhs)
+            m.put_state(t)
+            m.read_signals(t, m.signals_rhs)
             for op in m.rhs_ops:
                 op()
-            for f, c, p, nn, chk in m._get_dx:
+            for f, c, p, nn, chk in m.derivative_calls:
                 s = f(c, p, nn)
                 if s > 1:
                     chk(s, "fmi2GetDerivatives")
@@ -640,9 +761,9 @@ class SensitivityRun:
             n = self.n
             Y = np.ctypeslib.as_array((c_double * max(n, 1)).from_address(_nv_data(y)))
             m.X[:n] = Y[:n]
-            m._put_state(t)
-            m._propagate(t, m.rhs_ops)
-            m._read_z()
+            m.put_state(t)
+            m.propagate(t, m.rhs_ops)
+            m.read_indicators()
             np.add(m.Z, m.zoff, out=m.Z)
             ctypes.memmove(gout, m.Z.ctypes.data, 8 * m.NZ)
             return 0
@@ -687,8 +808,8 @@ class SensitivityRun:
         """d(recorded)/d(wrt) at the current instant (after its events)."""
         m, P, n = self.m, self.P, self.n
         out = np.zeros((len(m.rec_labels), P))
-        m._put_state(self._t_now())
-        m._propagate(self._t_now(), m.rhs_ops)
+        m.put_state(self._t_now())
+        m.propagate(self._t_now(), m.rhs_ops)
         if self.fd_params:
             self._fd_columns(self._t_now())
         self._gen += 1
@@ -739,7 +860,7 @@ class SensitivityRun:
         n = self.n
         y = np.concatenate([self.m.X[:n], self.S[:, :n].ravel()]) if n else np.zeros(1)
         self.solver.reinit(t, y)
-        self.m._set_domains(t)
+        self.m.set_domains(t)
 
     def _integrate(self, t, t_end, tol_t, hard_end=False):
         import bisect
@@ -761,11 +882,11 @@ class SensitivityRun:
             flag, tr = solver.advance(tout)
             self._t = tr
             self._sync()
-            m._put_state(tr)
+            m.put_state(tr)
             at_event = abs(tr - th) <= tol_t and th < math.inf
             step_event = False
-            if m._completing and solver.took_step():
-                for c in m._completing:
+            if m.completing and solver.took_step():
+                for c in m.completing:
                     ev, term = c.completed_step()
                     step_event |= ev
             if flag == CV_ROOT_RETURN:
@@ -779,7 +900,7 @@ class SensitivityRun:
                 self._event(tr, (), "step event")
             else:
                 m.seg_end = math.inf
-                m._propagate(tr, m.rhs_ops)
+                m.propagate(tr, m.rhs_ops)
             t = tr
         self._t = t
         return t
@@ -820,18 +941,18 @@ class SensitivityRun:
                 for sgn in (1, -1):
                     self._restore(saved, t)
                     m.X[:n] = x_minus + sgn * eps * d + (0.0 if shift is None else shift)
-                    m._put_state(t)
+                    m.put_state(t)
                     extra = ()
                     if pj is not None:
                         extra = [_Set(pj.var, self.values[j] + sgn * eps)]
-                    m._event_iteration(t, list(extra) + list(sets))
+                    m.event_iteration(t, list(extra) + list(sets))
                     res.append(m.X[:n].copy())
                 cols.append((res[0] - res[1]) / (2 * eps))
         finally:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         return cols
 
     def _event(self, t, sets, what):
@@ -844,8 +965,8 @@ class SensitivityRun:
         if needs_map:
             saved_cols = self._reset_map(t, sets, x_minus,
                                          [(self.S[j, :n], j) for j in range(self.P)])
-        m._put_state(t)
-        m._event_iteration(t, sets)
+        m.put_state(t)
+        m.event_iteration(t, sets)
         m.events.append((t, what))
         if saved_cols is not None:
             for j in range(self.P):
@@ -862,32 +983,32 @@ class SensitivityRun:
         m, n = self.m, self.n
         saved = self._fmu_states()
         try:
-            m._event_iteration(t, list(sets))
+            m.event_iteration(t, list(sets))
             moved = not np.array_equal(m.X[:n], x_minus)
         finally:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         return moved
 
     def _f(self, t):
         """x' at the FMUs' current state (inputs propagated)."""
         m, n = self.m, self.n
-        m._put_state(t)
-        m._signals(t, m.signals_rhs)
+        m.put_state(t)
+        m.read_signals(t, m.signals_rhs)
         for op in m.rhs_ops:
             op()
-        for f, c, p, nn, chk in m._get_dx:
+        for f, c, p, nn, chk in m.derivative_calls:
             chk(f(c, p, nn), "fmi2GetDerivatives")
         return m.DX[:n].copy()
 
     def _z(self, t, x):
         m, n = self.m, self.n
         m.X[:n] = x
-        m._put_state(t)
-        m._propagate(t, m.rhs_ops)
-        m._read_z()
+        m.put_state(t)
+        m.propagate(t, m.rhs_ops)
+        m.read_indicators()
         return m.Z[: m.NZ].copy()
 
     def _state_event(self, t, roots):
@@ -913,7 +1034,7 @@ class SensitivityRun:
             self._restore(saved, t)
             self._free(saved)
             m.X[:n] = x_minus
-            m._put_state(t)
+            m.put_state(t)
         if P and self._event_changes_state(t, (), x_minus):
             # difference the reset along the switching surface (d_j = s_j + f- tau_j is
             # tangent to it): the perturbed pre-states stay on the event's side, so the
@@ -925,13 +1046,13 @@ class SensitivityRun:
             # common to both, so it cancels in the central difference
             shift = f_minus * (1e-9 / abs(zf)) if zf else None
             cols = self._reset_map(t, (), x_minus, [(d[j], j) for j in range(P)], shift)
-            m._event_iteration(t, ())
+            m.event_iteration(t, ())
             f_plus = self._f(t)
             for j in range(P):
                 self.S[j, :n] = cols[j] - f_plus * taus[j]
         else:
-            m._event_iteration(t, ())
-        m._read_x()
+            m.event_iteration(t, ())
+        m.read_states()
         m.events.append((t, f"state event: indicator {i + 1}"))
         self._reinit(t)
 
