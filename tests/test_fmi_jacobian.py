@@ -2,6 +2,7 @@
 (DaeBuilder on the unpacked FMU) against the System the FMU came from."""
 from __future__ import annotations
 
+import ctypes as C
 import zipfile
 
 import casadi as ca
@@ -109,3 +110,57 @@ def test_casadi_integrator_on_the_imported_fmu_matches_the_model(name, fmu, tmp_
     b = np.asarray(I_ref(x0=x0, p=u0)["xf"])
     assert np.max(np.abs(b - x0[:, None])) > 1e-3
     assert np.max(np.abs(a - b)) < 1e-8
+
+
+def _jacobian_call(f: RawFMU, unknown, known):
+    fn = f.lib.cosimGetJacobian
+    fn.restype = C.c_int
+    fn.argtypes = [C.c_void_p, C.POINTER(C.c_uint), C.c_size_t, C.POINTER(C.c_uint),
+                   C.c_size_t, C.POINTER(C.c_double)]
+    out = (C.c_double * max(len(unknown) * len(known), 1))()
+    st = fn(f.c, (C.c_uint * max(len(unknown), 1))(*unknown), len(unknown),
+            (C.c_uint * max(len(known), 1))(*known), len(known), out)
+    return st, np.array(out[: len(unknown) * len(known)]).reshape(len(unknown), len(known))
+
+
+@pytest.mark.parametrize("name", ["dip_payload", "trlm", "trlm_pid"])
+def test_vendor_jacobian_equals_the_directional_sweep(fmu, name):
+    """cosimGetJacobian (the vendor function the description declares): the unit-seeded
+    directional derivatives column by column, in states, inputs and parameters, states and
+    outputs among the unknowns; casadi's [A B; C D] for (x, u)."""
+    system = load_any_system(name)
+    path = fmu(name)
+    with zipfile.ZipFile(path) as z:
+        assert 'jacobian="cosimGetJacobian"' in z.read("modelDescription.xml").decode()
+    f = RawFMU(path, ME)
+    f.init()
+    assert f.call("fmi2EnterContinuousTimeMode") == 0
+    vr = f.vr
+    unknown = [vr[f"der({s.name})"] for s in system.states] + \
+        [vr[v.name] for v in system.outputs] + [vr[s.name] for s in system.states[:1]]
+    known = [vr[s.name] for s in system.states] + [vr[v.name] for v in system.inputs] + \
+        [vr[q.name] for q in system.parameters if q.name in vr][:5]
+    xs, us = random_points(system, 20, seed=5)
+    for x, u in zip(xs, us):
+        assert f.set_states(x) == 0
+        assert f.set({v.name: ui for v, ui in zip(system.inputs, u)}) == 0
+        st, J = _jacobian_call(f, unknown, known)
+        assert st == 0, f.last_error()
+        cols = [f.directional(unknown, known, np.eye(len(known))[k]) for k in range(len(known))]
+        D = np.array(cols).T          # the same derivatives, summed in another order
+        assert np.max(np.abs(J - D) / np.maximum(1.0, np.abs(D))) < 1e-10
+        A, B, Cm, D = system.linearize(x, u)
+        nxu = system.nx + system.nu
+        ref = np.block([[A, B], [Cm, D]])
+        assert np.max(np.abs(J[: system.nx + system.ny, :nxu] - ref)
+                      / np.maximum(1.0, np.abs(ref))) < 1e-10
+    # a wrong call: an error status and one logged line, no crash
+    st, _ = _jacobian_call(f, [vr[f"der({system.states[0].name})"]], [10 ** 6])
+    assert st == 3 and "known value reference 1000000" in f.last_error()
+    st, _ = _jacobian_call(f, [10 ** 6], known)
+    assert st == 3 and "unknown value reference 1000000" in f.last_error()
+    f.free()
+    g = RawFMU(path, ME)            # before initialisation: refused
+    st, _ = _jacobian_call(g, unknown, known)
+    assert st == 3 and "cosimGetJacobian" in g.last_error()
+    g.free()

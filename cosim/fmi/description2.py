@@ -12,6 +12,7 @@ from cosim.modeling import System
 from .mdxml import (GENERATION_TOOL, PARAMETER_DERIVATIVES_TOOL, attr, cosimulation_inside,
                     default_experiment, log_categories, num, parameter_derivatives,
                     unit_and_bounds, unit_definitions)
+from . import codegen
 from .variables import ModelVariables
 
 TYPE = {"float64": "Real", "int32": "Integer"}
@@ -41,7 +42,7 @@ def model_description(ml: ModelVariables, system: System, guid: str,
     # a Tool element holds one child in the FMI 2.0 schema, hence a Tool for each
     out.append("  <VendorAnnotations>")
     out.append(f'    <Tool name="{GENERATION_TOOL}">{cosimulation_inside(system)}</Tool>')
-    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives()}</Tool>')
+    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives(codegen.has_jacobian(system))}</Tool>')
     prov = provenance.of_system(system)
     if prov:
         out.append(f'    <Tool name="{provenance.TOOL}">{provenance.annotation(prov)}</Tool>')

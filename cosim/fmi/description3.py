@@ -16,6 +16,7 @@ from cosim.modeling import System
 from .mdxml import (GENERATION_TOOL, PARAMETER_DERIVATIVES_TOOL, attr, cosimulation_inside,
                     default_experiment, log_categories, num, parameter_derivatives,
                     unit_and_bounds, unit_definitions)
+from . import codegen
 from .variables import ModelVariables, Scalar, Variable
 
 TYPE = {"float64": "Float64", "int32": "Int32"}
@@ -80,7 +81,7 @@ def model_description(ml: ModelVariables, system: System, token: str,
     out.append(f'    <Annotation type="{GENERATION_TOOL}">{cosimulation_inside(system)}'
                '</Annotation>')
     # fmi3GetDirectionalDerivative also takes parameters as knowns, as the 2.0 FMU does
-    out.append(f'    <Annotation type="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives()}'
+    out.append(f'    <Annotation type="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives(codegen.has_jacobian(system))}'
                '</Annotation>')
     prov = provenance.of_system(system)
     if prov:

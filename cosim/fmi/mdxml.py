@@ -90,7 +90,10 @@ def cosimulation_inside(system: System) -> str:
     return f'<DoStepBudget{attr(maxInternalStepsPerDoStep=CS_MAX_INTERNAL_STEPS)}/>'
 
 
-def parameter_derivatives() -> str:
+def parameter_derivatives(jacobian: bool = False) -> str:
     """Directional derivatives also take parameters as knowns (exact parameter Jacobians
-    for the master's sensitivities, cosim/master/sensitivity.py)."""
-    return f'<ParameterDerivatives{attr(knowns="parameters")}/>'
+    for the master's sensitivities, cosim/master/sensitivity.py); `jacobian`: the FMU
+    exports the vendor function cosimGetJacobian (c/fmi2_functions.c, fmi3_functions.c;
+    an attribute: a 2.0 Tool holds one element)."""
+    extra = {"jacobian": "cosimGetJacobian"} if jacobian else {}
+    return f'<ParameterDerivatives{attr(knowns="parameters", **extra)}/>'

@@ -46,7 +46,17 @@ typedef struct {
     long *fmi3, *k3off, *nk3, *nseed3, *kpos3, *u3off, *nu3, *nsens3, *upos3;
     unsigned *k3, *u3;
     double *seed3, *sens3;
+    /* our FMUs' cosimGetJacobian (jf[c]; NULL: none, or the jf array NULL): per op its
+     * unknowns' rows over the component's knowns, row-major at jac + joff[o] (-1: none),
+     * once per pass, then kept as each row's nonzeros (values in jac, their knowns in jk,
+     * per entry their number jn); each column is then a sparse product with the seeds */
+    void **jf;
+    long *joff;
+    double *jac;
+    long *jk, *jn;
 } Lin;
+
+typedef int (*JF)(void *, const unsigned *, size_t, const unsigned *, size_t, double *);
 
 /* One directional derivative of op o (component cm, entries e .. e + m) seeded by sd, into
  * L->out: the FMI 2.0 call, or the 3.0 one with the seeds placed in the knowns' arrays and
@@ -69,6 +79,50 @@ static int dd(Lin *L, long o, long cm, long e, long m, const double *sd) {
 }
 
 long senslin_size(void) { return (long)sizeof(Lin); }
+
+/* The Jacobians of this pass's ops on components with cosimGetJacobian (derivatives only
+ * with dX, recorded outputs only without; a get + der's derivative rows only with dX). */
+static int op_jacobians(Lin *L, int with_dx) {
+    long o;
+    for (o = 0; o < L->nops; o++) {
+        long k = L->kind[o], cm = L->comp[o], e = L->aoff[o], m = L->cnt[o];
+        int st;
+        if (L->joff[o] < 0 || !L->jf[cm] || k == 0) continue;
+        if ((k == 2 && !with_dx) || (k == 4 && with_dx)) continue;
+        if (k == 3 && !with_dx) m = L->b[e];
+        double *J = L->jac + L->joff[o];
+        long *jk = L->jk + L->joff[o], nk = L->nk[cm], i, q, w = 0;
+        st = ((JF)L->jf[cm])(L->cc[cm], L->unk + e, (size_t)m, L->known + L->koff[cm],
+                             (size_t)nk, J);
+        if (st > 1) {
+            L->failed_op = o;
+            L->status = st;
+            return -1;
+        }
+        for (i = 0; i < m; i++) {          /* in place: a row's nonzeros, in known order */
+            long w0 = w;
+            for (q = 0; q < nk; q++)
+                if (J[i * nk + q] != 0.0) {
+                    J[w] = J[i * nk + q];
+                    jk[w++] = q;
+                }
+            L->jn[e + i] = w - w0;
+        }
+    }
+    return 0;
+}
+
+/* The directional derivative of op o's first m entries along sd from its Jacobian. */
+static void jac_times(Lin *L, long o, long e, long m, const double *sd) {
+    long i, q = 0, r;
+    const double *J = L->jac + L->joff[o];
+    const long *jk = L->jk + L->joff[o];
+    for (i = 0; i < m; i++) {
+        double acc = 0.0;
+        for (r = q + L->jn[e + i]; q < r; q++) acc += J[q] * sd[jk[q]];
+        L->out[i] = acc;
+    }
+}
 
 /* Returns 0, or -1 with failed_op/status set (an FMU call returned status > 1). */
 /* The Jacobians of the kind 5 gets at the current point: one call per group, seeded by 1
@@ -104,6 +158,7 @@ static int compressed_jacobians(Lin *L) {
 int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *dX) {
     long j, c, o, i;
     if (L->g_cnt && compressed_jacobians(L)) return -1;
+    if (L->jf && op_jacobians(L, dX != NULL)) return -1;
     for (j = 0; j < L->P; j++) {
         double *v = dV + j * L->nslot;
         const double *s = S + j * L->n;
@@ -136,7 +191,11 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
                     v[L->a[e + i]] = acc;
                 }
             } else {
-                int st = dd(L, o, cm, e, m, L->seed + L->koff[cm]);
+                int st = 0;
+                if (L->jf && L->jf[cm] && L->joff[o] >= 0)
+                    jac_times(L, o, e, m, L->seed + L->koff[cm]);
+                else
+                    st = dd(L, o, cm, e, m, L->seed + L->koff[cm]);
                 if (st > 1) {
                     L->failed_op = o;
                     L->status = st;

@@ -17,6 +17,9 @@ SRC = Path(__file__).with_name("senslin.c")
 CFLAGS = ["-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-std=gnu11"]
 _lib = None
 BLOCK_SOLVER = True     # False: SUNDIALS' dense solver over the whole augmented system
+# our FMUs' cosimGetJacobian in place of a directional call per column, from this many
+# columns on (one Jacobian evaluation costs about two directional ones); 0: never
+JACOBIAN_FROM = 2
 
 
 class Unavailable(RuntimeError):
@@ -34,7 +37,7 @@ FIELDS = [("P", c_long), ("n", c_long), ("nslot", c_long), ("ncomp", c_long),
               (n, c_void_p) for n in ("g_cnt", "g_off", "g_pos", "d_cnt", "d_off", "d_pos",
                                       "d_grp", "d_val", "fmi3", "k3off", "nk3", "nseed3",
                                       "kpos3", "u3off", "nu3", "nsens3", "upos3", "k3", "u3",
-                                      "seed3", "sens3")]
+                                      "seed3", "sens3", "jf", "joff", "jac", "jk", "jn")]
 
 
 class Lin(ctypes.Structure):
@@ -152,10 +155,13 @@ class CLin:
                 merged[L.comp.name] = i
             elif k == "set":
                 merged.pop(L.comp.name, None)
+        # components whose FMU exports cosimGetJacobian (FMI 2.0): one call per op and pass
+        jfs = [_jacobian_function(L) if not three and JACOBIAN_FROM and
+               run.P >= JACOBIAN_FROM else None for L, three in zip(comps, is3)]
         groups, deps = [], {}          # kind 5: [(known positions)], entry -> [(pos, g)]
         for i, (k, L, data) in enumerate(run.ops):
             c = index[L.comp.name]
-            comp5 = None if k != "get" or merged.get(L.comp.name) == i else \
+            comp5 = None if k != "get" or merged.get(L.comp.name) == i or jfs[c] else \
                 _compressed(L, data[2], run.P)
             if k == "set":
                 add(0, c, data[0], data[1], data[2])
@@ -231,6 +237,23 @@ class CLin:
             keep.append(self.d_val)
             s.d_val = self.d_val.ctypes.data
         self.compressed = len(groups)
+        self.jacobians = sum(1 for f in jfs if f)
+        if self.jacobians:
+            joff, size = [], 0
+            for o in range(len(kind)):
+                if kind[o] != 0 and jfs[comp[o]]:
+                    joff.append(size)
+                    size += cnt[o] * len(comps[comp[o]].known)
+                else:
+                    joff.append(-1)
+            self.jf = (c_void_p * len(comps))(*[f or None for f in jfs])
+            s.jf = ctypes.cast(self.jf, c_void_p)
+            s.joff = arr(joff, np.int64)
+            self.jac = np.zeros(max(size, 1))
+            keep.append(self.jac)
+            s.jac = self.jac.ctypes.data
+            s.jk = arr(np.zeros(max(size, 1)), np.int64)
+            s.jn = arr(np.zeros(max(len(A), 1)), np.int64)
         if any(is3):
             k3, k3off, nk3, nseed3, kpos3 = [], [], [], [], []
             for L, three in zip(comps, is3):
@@ -347,6 +370,29 @@ class CLin:
         q.nme, q.me_i = len(self.rec_me_rows), arr(self.rec_me_rows, np.int64)
         q.stale = 1
         return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)
+
+
+_JAC_CACHE: dict = {}
+
+
+def _jacobian_function(L):
+    """The address of cosimGetJacobian in L's FMU where its description declares it (our
+    FMI 2.0 FMUs, `<ParameterDerivatives ... jacobian="cosimGetJacobian"/>`), else None."""
+    import zipfile
+    path = str(L.cp.path)
+    if path not in _JAC_CACHE:
+        try:
+            with zipfile.ZipFile(path) as z:
+                text = z.read("modelDescription.xml").decode("utf-8", "replace")
+        except (OSError, KeyError, zipfile.BadZipFile):
+            text = ""
+        _JAC_CACHE[path] = 'jacobian="cosimGetJacobian"' in text
+    if not _JAC_CACHE[path]:
+        return None
+    try:
+        return ctypes.cast(L.comp.fmu.dll.cosimGetJacobian, c_void_p).value
+    except AttributeError:
+        return None
 
 
 def _compressed(L, vrs, P):

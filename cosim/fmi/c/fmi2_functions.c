@@ -196,6 +196,17 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
                                 known, n_known, dknown, dunknown));
 }
 
+/* A vendor function (VendorAnnotations, cosim.sensitivity <Jacobian>): the dense Jacobian,
+ * jacobian[i * nKnown + k] = d unknown_i / d known_k, knowns as in the directional
+ * derivatives (states, inputs, parameters); what nKnown unit-seeded directional calls give,
+ * in one evaluation. */
+FMI2_Export fmi2Status cosimGetJacobian(fmi2Component comp, const fmi2ValueReference unknown[],
+                                        size_t n_unknown, const fmi2ValueReference known[],
+                                        size_t n_known, fmi2Real jacobian[]) {
+    return ST2(core_jacobian(C2(comp), "cosimGetJacobian", unknown, n_unknown, known, n_known,
+                             jacobian));
+}
+
 /* ---- Model Exchange ---------------------------------------------------------------------- */
 fmi2Status fmi2EnterEventMode(fmi2Component comp) {
     return ST2(core_enter_event_mode(C2(comp), "fmi2EnterEventMode"));

@@ -472,6 +472,31 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance inst, const fmi3ValueReference 
     return ST(core_adjoint(c, fn, eu, (size_t)nu, ek, (size_t)nk, seed, sensitivity));
 }
 
+/* A vendor function (Annotations, cosim.sensitivity <Jacobian>): the dense Jacobian of the
+ * unknowns' values in the knowns' values (arrays element by element, as in the directional
+ * derivatives), jacobian[i * nKnownValues + k] = d unknown value i / d known value k; one
+ * evaluation for what nKnownValues directional calls give. */
+FMI3_Export fmi3Status cosimGetJacobian(fmi3Instance inst, const fmi3ValueReference unknowns[],
+                                        size_t n_unknowns, size_t n_unknown_values,
+                                        const fmi3ValueReference knowns[], size_t n_knowns,
+                                        size_t n_known_values, fmi3Float64 jacobian[],
+                                        size_t n_jacobian) {
+    Instance *c = F3(inst);
+    const char *fn = "cosimGetJacobian";
+    unsigned eu[EXPAND_MAX], ek[EXPAND_MAX];
+    long nu, nk;
+    CHECK(fn, M_READABLE, M_READABLE);
+    if ((nu = expand(c, fn, unknowns, n_unknowns, n_unknown_values, eu)) < 0 ||
+        (nk = expand(c, fn, knowns, n_knowns, n_known_values, ek)) < 0)
+        return fmi3Error;
+    if (n_jacobian != (size_t)nu * (size_t)nk) {
+        core_log(c, ST_ERROR, LOG_ERROR, "%s: nJacobian is %zu, the unknowns' and knowns' "
+                 "values make %ld x %ld", fn, n_jacobian, nu, nk);
+        return fmi3Error;
+    }
+    return ST(core_jacobian(c, fn, eu, (size_t)nu, ek, (size_t)nk, jacobian));
+}
+
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference vr[],
                                     size_t nvr, const fmi3Int32 order[], fmi3Float64 values[],
                                     size_t nvalues) {

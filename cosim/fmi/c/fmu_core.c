@@ -755,6 +755,58 @@ CoreStatus core_directional(Instance *c, const char *fn, const ValueRef unknown[
     return ST_OK;
 }
 
+/* The Jacobian of the unknowns (states, derivatives, outputs) in the knowns (states, inputs,
+ * parameters), dense and row-major: what n_known directional calls with unit seeds give,
+ * from one evaluation of casadi's Jacobian (the parameters' part only if asked for). */
+CoreStatus core_jacobian(Instance *c, const char *fn, const ValueRef unknown[],
+                         size_t n_unknown, const ValueRef known[], size_t n_known,
+                         double jac[]) {
+    CHECK(fn, M_READABLE, M_READABLE);
+    {
+#if HAS_JACOBIAN
+    const size_t rows = (size_t)(NX + NY);
+    int want_p = 0;
+    size_t i, k;
+    NONNULL(unknown, n_unknown, fn);
+    NONNULL(known, n_known, fn);
+    if (n_unknown && n_known && !jac) return ERR(c, "%s: NULL jacobian", fn);
+    for (k = 0; k < n_known; k++) {
+        unsigned r = known[k];
+        if (r >= VR_P && r < VR_XS) want_p = 1;
+        else if (!(r < VR_DX || (r >= VR_U && r < VR_Y)))
+            return ERR(c, "%s: known value reference %u is not a state, an input or a "
+                       "parameter", fn, r);
+    }
+    for (i = 0; i < n_unknown; i++) {
+        unsigned r = unknown[i];
+        if (!((r < VR_U) || (r >= VR_Y && r < VR_P)))
+            return ERR(c, "%s: unknown value reference %u is not a state, a derivative or an "
+                       "output", fn, r);
+    }
+    if (model_jxu(c->s.x, c->s.u, c->s.p, c->work.jxu, &c->work) ||
+        (want_p && model_jp(c->s.x, c->s.u, c->s.p, c->work.jp, &c->work)))
+        return ERR(c, "%s: evaluation failed", fn);
+    for (i = 0; i < n_unknown; i++) {
+        unsigned r = unknown[i];
+        size_t row = r < VR_U ? (size_t)(r - VR_DX) : (size_t)NX + (r - VR_Y);
+        double *out = jac + i * n_known;
+        for (k = 0; k < n_known; k++) {
+            unsigned q = known[k];
+            if (r < VR_DX) out[k] = q == r ? 1.0 : 0.0;      /* a state: an identity row */
+            else if (q < VR_DX) out[k] = c->work.jxu[(q - VR_X) * rows + row];
+            else if (q < VR_Y) out[k] = c->work.jxu[(NX + q - VR_U) * rows + row];
+            else out[k] = c->work.jp[(q - VR_P) * rows + row];
+        }
+    }
+    return ST_OK;
+#else
+    (void)unknown; (void)n_unknown; (void)known; (void)n_known; (void)jac;
+    return ERR(c, "%s: this FMU has no Jacobian function (its derivatives are a graph of "
+               "calls); use the directional derivatives", fn);
+#endif
+    }
+}
+
 /* sensitivity[j] = sum_i seed[i] * d unknown_i / d known_j: one casadi reverse sweep. */
 CoreStatus core_adjoint(Instance *c, const char *fn, const ValueRef unknowns[],
                         size_t n_unknowns, const ValueRef knowns[], size_t n_knowns,

@@ -142,6 +142,11 @@ CoreStatus core_deserialize(Instance *c, const char *fn, const unsigned char dat
 CoreStatus core_directional(Instance *c, const char *fn, const ValueRef unknown[],
                             size_t n_unknown, const ValueRef known[], size_t n_known,
                             const double dknown[], double dunknown[]);
+/* jac[i * n_known + k] = d unknown_i / d known_k (row-major), every column from one casadi
+ * Jacobian evaluation: the vendor function cosimGetJacobian (HAS_JACOBIAN; else an error) */
+CoreStatus core_jacobian(Instance *c, const char *fn, const ValueRef unknown[],
+                         size_t n_unknown, const ValueRef known[], size_t n_known,
+                         double jac[]);
 CoreStatus core_adjoint(Instance *c, const char *fn, const ValueRef unknown[],
                         size_t n_unknown, const ValueRef known[], size_t n_known,
                         const double seed[], double sensitivity[]);

@@ -41,6 +41,10 @@ typedef struct {
     long long iw[ATLEAST1(WORK_IW)];
     double w[ATLEAST1(WORK_W)];
     double resets[ATLEAST1(NX * NE)];
+#if HAS_JACOBIAN
+    double jxu[ATLEAST1((NX + NY) * (NX + NU))];   /* cosimGetJacobian's, column-major */
+    double jp[ATLEAST1((NX + NY) * NP)];
+#endif
 } ModelWork;
 
 extern const double X_START[ATLEAST1(NX)];
@@ -88,5 +92,10 @@ int model_jvp(const double *x, const double *u, const double *p, const double *d
 /* Reverse (adjoint) derivative: (bx, bu) = J(x, u, p)^T * (wdx, wy). */
 int model_vjp(const double *x, const double *u, const double *p, const double *wdx,
               const double *wy, double *bx, double *bu, ModelWork *w);
+#if HAS_JACOBIAN
+/* The dense Jacobians of (xdot, y), column-major: in (x, u) and in p. */
+int model_jxu(const double *x, const double *u, const double *p, double *jxu, ModelWork *w);
+int model_jp(const double *x, const double *u, const double *p, double *jp, ModelWork *w);
+#endif
 
 #endif
