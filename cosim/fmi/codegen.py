@@ -6,7 +6,7 @@ contract from a `System`:
 
 - ``model_casadi.c``: casadi's C for f, g, the event indicators z, all reset maps (one
   matrix, a column per event) and the forward and reverse (adjoint) directional derivatives
-  of (f, g) in (x, u), and the dense Jacobians of (f, g) in (x, u) and in p (the vendor
+  of (f, g) in (x, u), and the dense Jacobians of f and g in (x, u) and in p (the vendor
   function cosimGetJacobian: every column in one call, for the master's sensitivities);
 - ``config.h``: sizes, the sample-period parameter, work-memory sizes, the GUID;
 - ``model.c``: start values, names, parameter bounds, event tables, the model description's
@@ -54,8 +54,8 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     if calls is not None:
         return _calls_functions(system, calls, z, R)
     # the whole Jacobian, one casadi sweep sharing the nominal values (P directional calls
-    # would each recompute them); the parameters' part apart: only evaluated when asked for
-    fy = ca.vertcat(system.xdot, system.y)
+    # would each recompute them); in four parts (x' or y, in (x, u) or in p), each only
+    # evaluated when a call asks for it (an output's rows cost far less than x''s)
     return {
         "mdl_f": ca.Function("mdl_f", [x, u, p], [d(system.xdot)]),
         "mdl_g": ca.Function("mdl_g", [x, u, p], [d(system.y)]),
@@ -64,8 +64,10 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
         "mdl_jvp": ca.Function("mdl_jvp", [x, u, p, dx, du, dp], [d(dxdot), d(dy)]),
         "mdl_vjp": ca.Function("mdl_vjp", [x, u, p, wdx, wy],
                                [d(bxu[:system.nx]), d(bxu[system.nx:])]),
-        "mdl_jxu": ca.Function("mdl_jxu", [x, u, p], [d(ca.jacobian(fy, xu))]),
-        "mdl_jp": ca.Function("mdl_jp", [x, u, p], [d(ca.jacobian(fy, p))]),
+        "mdl_jfxu": ca.Function("mdl_jfxu", [x, u, p], [d(ca.jacobian(system.xdot, xu))]),
+        "mdl_jgxu": ca.Function("mdl_jgxu", [x, u, p], [d(ca.jacobian(system.y, xu))]),
+        "mdl_jfp": ca.Function("mdl_jfp", [x, u, p], [d(ca.jacobian(system.xdot, p))]),
+        "mdl_jgp": ca.Function("mdl_jgp", [x, u, p], [d(ca.jacobian(system.y, p))]),
     }
 
 
@@ -162,7 +164,7 @@ def config_h(system: System, funcs: dict[str, ca.Function]) -> str:
         f"#define NY {system.ny}  /* Real outputs */",
         f"#define NP {system.np}  /* parameters */",
         f"#define NZ {len(system.events)}  /* state event indicators */",
-        f"#define HAS_JACOBIAN {int('mdl_jxu' in funcs)}  /* cosimGetJacobian: mdl_jxu, mdl_jp */",
+        f"#define HAS_JACOBIAN {int('mdl_jfxu' in funcs)}  /* cosimGetJacobian: mdl_j* */",
         f"#define NT {len(system.time_events)}  /* time events */",
         f"#define SAMPLE_PERIOD_INDEX {sp_index}  /* parameter index of Ts, -1: continuous CS */",
         f"#define CS_MAX_INTERNAL_STEPS {CS_MAX_INTERNAL_STEPS}L  /* per step */",
@@ -181,7 +183,7 @@ def model_c(system: System, layout) -> str:
            '#include "model.h"\n\n',
            "/* casadi-generated (model_casadi.c) */\n"]
     for fn in ("mdl_f", "mdl_g", "mdl_z", "mdl_resets", "mdl_jvp", "mdl_vjp") + \
-            (("mdl_jxu", "mdl_jp") if has_jacobian(system) else ()):
+            (("mdl_jfxu", "mdl_jgxu", "mdl_jfp", "mdl_jgp") if has_jacobian(system) else ()):
         out.append(f"int {fn}(const double **arg, double **res, long long *iw, double *w, "
                    "int mem);\n")
     out.append("\n")
@@ -293,12 +295,15 @@ int model_vjp(const double *x, const double *u, const double *p, const double *w
 """
 
 _JACOBIAN_SHIMS = r"""
-int model_jxu(const double *x, const double *u, const double *p, double *jxu, ModelWork *w) {
-    return call3(mdl_jxu, x, u, p, jxu, w);
-}
-
-int model_jp(const double *x, const double *u, const double *p, double *jp, ModelWork *w) {
-    return call3(mdl_jp, x, u, p, jp, w);
+int model_jacobian(int part, const double *x, const double *u, const double *p, double *out,
+                   ModelWork *w) {
+    switch (part) {
+    case JAC_F_XU: return call3(mdl_jfxu, x, u, p, out, w);
+    case JAC_G_XU: return call3(mdl_jgxu, x, u, p, out, w);
+    case JAC_F_P: return call3(mdl_jfp, x, u, p, out, w);
+    case JAC_G_P: return call3(mdl_jgp, x, u, p, out, w);
+    default: return 1;
+    }
 }
 """
 

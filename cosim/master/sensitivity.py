@@ -708,6 +708,7 @@ class SensitivityRun:
                         self._event(tr, (), "step event")
                     K.phase, K.hard_valid = P_AFTER_EVENT, 0
                     self.clin.q.stale = 1
+                    self.crhs.jvalid = 0
                     continue
                 if self.clin.q.failed == 2 or self.crhs.failed:
                     raise MasterError(f"at t = {tr:.9g} s: fmi2GetDirectionalDerivative "

@@ -155,11 +155,13 @@ static int compressed_jacobians(Lin *L) {
     return 0;
 }
 
-int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *dX) {
+/* The columns' pass at the FMUs' current point (their Jacobians already taken): ncol
+ * columns of state sensitivities S (n each), held sensitivities dheld (nslot each), the
+ * parameter seeds only with params (0: the columns of J_x, sens_jac's exact Jacobian). */
+static int lin_columns(Lin *L, long ncol, int params, const double *S, const double *dheld,
+                       double *dV, double *dX) {
     long j, c, o, i;
-    if (L->g_cnt && compressed_jacobians(L)) return -1;
-    if (L->jf && op_jacobians(L, dX != NULL)) return -1;
-    for (j = 0; j < L->P; j++) {
+    for (j = 0; j < ncol; j++) {
         double *v = dV + j * L->nslot;
         const double *s = S + j * L->n;
         memcpy(v, dheld + j * L->nslot, sizeof(double) * (size_t)L->nslot);
@@ -168,7 +170,8 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
             memset(sd, 0, sizeof(double) * (size_t)L->nk[c]);
             if (L->nx[c]) memcpy(sd, s + L->xoff[c], sizeof(double) * (size_t)L->nx[c]);
         }
-        if (L->pcomp[j] >= 0 && L->active[j]) L->seed[L->koff[L->pcomp[j]] + L->ppos[j]] = 1.0;
+        if (params && L->pcomp[j] >= 0 && L->active[j])
+            L->seed[L->koff[L->pcomp[j]] + L->ppos[j]] = 1.0;
         for (o = 0; o < L->nops; o++) {
             long k = L->kind[o], cm = L->comp[o], e = L->aoff[o], m = L->cnt[o];
             long m1 = m;
@@ -217,6 +220,12 @@ int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *d
     return 0;
 }
 
+int lin_pass(Lin *L, const double *S, const double *dheld, double *dV, double *dX) {
+    if (L->g_cnt && compressed_jacobians(L)) return -1;
+    if (L->jf && op_jacobians(L, dX != NULL)) return -1;
+    return lin_columns(L, L->P, 1, S, dheld, dV, dX);
+}
+
 /* The whole augmented right-hand side for CVODE: the kernel's nominal right-hand side
  * (kernel.c's kernel_rhs: it reads the first n entries of y and writes the first n of ydot,
  * the same operations as the Python engine), then lin_pass on the sensitivity columns. */
@@ -229,6 +238,16 @@ typedef struct {
     double *dheld, *dV;
     long n, calls, failed, jacs;
     long block;                      /* the block solver below reads block 0 only */
+    /* exact: J_x from the components' cosimGetJacobian (every op has one): the pass over
+     * the n unit columns (jx_s: n x n identity, jx_held: n x nslot zeros, jx_dv: n x nslot
+     * scratch) into jx_out (n x n, column-major: sens_jac's block as it is) */
+    long exact;
+    double *jx_s, *jx_held, *jx_dv, *jx_out;
+    /* reuse (every op has cosimGetJacobian): the ops' Jacobians taken at the first
+     * right-hand side of a time t (a step's predictor) serve its Newton iterations at the
+     * same t; jvalid 0: none kept (set by Python after events, by the record hook) */
+    long reuse, jvalid;
+    double jt;
 } SensRhs;
 
 long sensrhs_size(void) { return (long)sizeof(SensRhs); }
@@ -241,10 +260,21 @@ int sens_rhs(double t, void *y, void *ydot, void *user) {
     yd = ((NvData)r->nvdata)(y);
     dd = ((NvData)r->nvdata)(ydot);
     r->calls++;
-    if (r->lin->P && lin_pass(r->lin, yd + r->n, r->dheld, r->dV, dd + r->n)) {
+    if (!r->lin->P) return 0;
+    if (r->reuse && r->jvalid && t == r->jt) {
+        if (lin_columns(r->lin, r->lin->P, 1, yd + r->n, r->dheld, r->dV, dd + r->n)) {
+            r->failed = 1;
+            return -1;
+        }
+        return 0;
+    }
+    r->jvalid = 0;
+    if (lin_pass(r->lin, yd + r->n, r->dheld, r->dV, dd + r->n)) {
         r->failed = 1;
         return -1;
     }
+    r->jt = t;
+    r->jvalid = 1;
     return 0;
 }
 
@@ -259,7 +289,8 @@ int sens_root(double t, void *y, double *gout, void *user) {
  * simultaneous corrector's usual approximation, as in CVODES: the coupling of the columns
  * through d(J_x s)/dx is left out; it changes Newton's convergence, not the accuracy).
  * J_x by forward differences of the kernel's nominal right-hand side: n calls, not the
- * n (1 + P) of CVODE's own difference quotient over the whole augmented system. */
+ * n (1 + P) of CVODE's own difference quotient over the whole augmented system; or exact,
+ * where every component has cosimGetJacobian: one right-hand side and the pass. */
 typedef double *(*MatData)(void *);
 int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t2, void *t3) {
     SensRhs *r = (SensRhs *)user;
@@ -267,6 +298,20 @@ int sens_jac(double t, void *y, void *fy, void *J, void *user, void *t1, void *t
     long n = r->n, P = r->lin->P, N = n * (1 + P), c, i, b;
     double *yd = nv(y), *fd = nv(fy), *a = nv(t1), *f1 = nv(t2), *M = ((MatData)r->matdata)(J);
     (void)t3;
+    if (r->exact && r->block) {       /* the FMUs put at y, then the unit columns' pass */
+        int s = ((RhsFn)r->krhs)(t, y, t2, r->kplan);
+        if (s) return s;
+        if (op_jacobians(r->lin, 1) ||
+            lin_columns(r->lin, n, 0, r->jx_s, r->jx_held, r->jx_dv, r->jx_out)) {
+            r->failed = 1;
+            return -1;
+        }
+        memcpy(M, r->jx_out, sizeof(double) * (size_t)(n * n));
+        r->jt = t;                     /* the ops' Jacobians at this step's predictor */
+        r->jvalid = 1;
+        r->jacs++;
+        return 0;
+    }
     memcpy(a, yd, sizeof(double) * (size_t)N);
     if (!r->block) memset(M, 0, sizeof(double) * (size_t)(N * N));
     else N = n;                       /* the matrix is the n x n block itself */
@@ -302,6 +347,7 @@ typedef struct {
     double *lu;            /* n x n, column-major, LU with row pivots piv */
     long *piv;
     double *dinv;          /* 1 / U's diagonal */
+    double *w;             /* n x nb: block_solve's right-hand sides, blocks innermost */
 } BlockLS;
 
 typedef struct { void *content; void **ops; void *ctx; } GenericLS;
@@ -338,25 +384,47 @@ static int block_setup(void *S, void *A) {
     return 0;
 }
 
+/* All blocks at once: the right-hand sides gathered (row-permuted) into W, an n x nb
+ * row-major array whose inner dimension runs over the blocks, so that every step of the
+ * triangular solves is one loop over the blocks (independent, contiguous), then scattered
+ * back. The same operations per block as a block-by-block GETRS. */
 static int block_solve(void *S, void *A, void *x, void *bv, double tol) {
     BlockLS *b = (BlockLS *)((GenericLS *)S)->content;
-    long n = b->n, k, i, blk;
+    long n = b->n, nb = b->nb, k, i, blk;
     NvData nv = *(NvData *)&b->lu[n * n];        /* N_VGetArrayPointer, kept after lu */
-    double *xd = nv(x), *bd = nv(bv), *lu = b->lu;
+    double *xd = nv(x), *bd = nv(bv), *lu = b->lu, *W = b->w;
     (void)A; (void)tol;
-    if (xd != bd) memcpy(xd, bd, sizeof(double) * (size_t)b->N);
-    for (blk = 0; blk < b->nb; blk++) {
+    for (blk = 0; blk < nb; blk++) {
+        const double *v = bd + blk * n;
+        for (i = 0; i < n; i++) W[i * nb + blk] = v[i];
+    }
+    for (k = 0; k < n; k++) {              /* the pivots' row swaps, in order */
+        long p = b->piv[k];
+        if (p != k)
+            for (blk = 0; blk < nb; blk++) {
+                double t = W[k * nb + blk];
+                W[k * nb + blk] = W[p * nb + blk];
+                W[p * nb + blk] = t;
+            }
+    }
+    for (k = 0; k < n; k++) {              /* L y = b (unit diagonal) */
+        const double *wk = W + k * nb;
+        for (i = k + 1; i < n; i++) {
+            double l = lu[k * n + i], *wi = W + i * nb;
+            for (blk = 0; blk < nb; blk++) wi[blk] -= l * wk[blk];
+        }
+    }
+    for (k = n - 1; k >= 0; k--) {         /* U x = y (the diagonal's inverses kept) */
+        double d = b->dinv[k], *wk = W + k * nb;
+        for (blk = 0; blk < nb; blk++) wk[blk] *= d;
+        for (i = 0; i < k; i++) {
+            double u = lu[k * n + i], *wi = W + i * nb;
+            for (blk = 0; blk < nb; blk++) wi[blk] -= u * wk[blk];
+        }
+    }
+    for (blk = 0; blk < nb; blk++) {
         double *v = xd + blk * n;
-        for (k = 0; k < n; k++) {
-            long p = b->piv[k];
-            if (p != k) { double t = v[k]; v[k] = v[p]; v[p] = t; }
-        }
-        for (k = 0; k < n; k++)            /* L y = b (unit diagonal) */
-            for (i = k + 1; i < n; i++) v[i] -= lu[k * n + i] * v[k];
-        for (k = n - 1; k >= 0; k--) {     /* U x = y (the diagonal's inverses kept) */
-            v[k] *= b->dinv[k];
-            for (i = 0; i < k; i++) v[i] -= lu[k * n + i] * v[k];
-        }
+        for (i = 0; i < n; i++) v[i] = W[i * nb + blk];
     }
     b->last_flag = 0;
     return 0;
@@ -387,8 +455,9 @@ long block_ls_install(void *LS, void *dense_setup, void *dense_solve, void *matd
     b->lu = (double *)calloc((size_t)(n * n + 1), sizeof(double));
     b->piv = (long *)calloc((size_t)n, sizeof(long));
     b->dinv = (double *)calloc((size_t)n, sizeof(double));
-    if (!b->lu || !b->piv || !b->dinv) {
-        free(b->lu); free(b->piv); free(b->dinv); free(b);
+    b->w = (double *)calloc((size_t)N, sizeof(double));
+    if (!b->lu || !b->piv || !b->dinv || !b->w) {
+        free(b->lu); free(b->piv); free(b->dinv); free(b->w); free(b);
         return -1;
     }
     memcpy(&b->lu[n * n], &nvdata, sizeof(void *));
@@ -405,6 +474,8 @@ void block_ls_release(void *LS) {
     free(b->lu);
     free(b->piv);
     free(b->dinv);
+    free(b->w);
+    b->w = NULL;
     b->lu = NULL;
     b->piv = NULL;
     b->dinv = NULL;
@@ -446,6 +517,7 @@ int sens_record(void *user, double t, long rec_i) {
         if (((RootFn)r->kroot)(t, q->y, q->zbuf, r->kplan)) { q->failed = 1; return -1; }
         q->stale = 0;
     }
+    r->jvalid = 0;                     /* the ops' Jacobians are the record's now */
     if (lin_pass(L, yd + r->n, r->dheld, r->dV, NULL)) { q->failed = 2; return -1; }
     for (k = 0; k < q->nin; k++)
         for (j = 0; j < P; j++)

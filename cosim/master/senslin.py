@@ -20,6 +20,11 @@ BLOCK_SOLVER = True     # False: SUNDIALS' dense solver over the whole augmented
 # our FMUs' cosimGetJacobian in place of a directional call per column, from this many
 # columns on (one Jacobian evaluation costs about two directional ones); 0: never
 JACOBIAN_FROM = 2
+# the Newton matrix's J_x exact from those Jacobians (where every operation has one), not
+# by n differenced right-hand sides
+EXACT_JX = True
+# a step's Newton iterations reuse the ops' Jacobians of its first right-hand side
+REUSE_JACOBIANS = True
 
 
 class Unavailable(RuntimeError):
@@ -48,7 +53,10 @@ class SensRhs(ctypes.Structure):
     _fields_ = [("krhs", c_void_p), ("kplan", c_void_p), ("nvdata", c_void_p),
                 ("kroot", c_void_p), ("matdata", c_void_p), ("lin", c_void_p),
                 ("dheld", c_void_p), ("dV", c_void_p), ("n", c_long),
-                ("calls", c_long), ("failed", c_long), ("jacs", c_long), ("block", c_long)]
+                ("calls", c_long), ("failed", c_long), ("jacs", c_long), ("block", c_long),
+                ("exact", c_long), ("jx_s", c_void_p), ("jx_held", c_void_p),
+                ("jx_dv", c_void_p), ("jx_out", c_void_p), ("reuse", c_long),
+                ("jvalid", c_long), ("jt", c_double)]
 
 
 class SensRec(ctypes.Structure):
@@ -238,6 +246,8 @@ class CLin:
             s.d_val = self.d_val.ctypes.data
         self.compressed = len(groups)
         self.jacobians = sum(1 for f in jfs if f)
+        self.exact_ok = all(kind[o] == 0 or jfs[comp[o]] for o in range(len(kind))) and \
+            not groups and bool(kind)
         if self.jacobians:
             joff, size = [], 0
             for o in range(len(kind)):
@@ -304,7 +314,14 @@ class CLin:
         r.matdata = ctypes.cast(sundials_sunmatrixdense.SUNDenseMatrix_Data, c_void_p).value
         r.lin = ctypes.addressof(self.s)
         r.dheld, r.dV, r.n = dheld.ctypes.data, dV.ctypes.data, n
-        self.rhs_keep = (dheld, dV)
+        self.rhs_keep = [dheld, dV]
+        if EXACT_JX and n and self.exact_ok:
+            nslot = max(int(self.s.nslot), 1)
+            bufs = [np.eye(n), np.zeros((n, nslot)), np.zeros((n, nslot)), np.zeros((n, n))]
+            self.rhs_keep += bufs
+            r.jx_s, r.jx_held, r.jx_dv, r.jx_out = [b.ctypes.data for b in bufs]
+            r.exact = 1
+        r.reuse = int(REUSE_JACOBIANS and self.exact_ok)
         return (ctypes.cast(self.lib.sens_rhs, c_void_p).value,
                 ctypes.cast(self.lib.sens_root, c_void_p).value, ctypes.addressof(r))
 
@@ -344,6 +361,7 @@ class CLin:
         q = getattr(self, "q", None)
         if q is not None:
             self.rec_keep[0] = sens
+            self.r.jvalid = 0
             q.r, q.y, q.sens, q.stale, q.failed = ctypes.addressof(self.r), solver.y, \
                 sens.ctypes.data, 1, 0
             return ctypes.cast(self.lib.sens_record, c_void_p).value, ctypes.addressof(q)

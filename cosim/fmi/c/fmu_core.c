@@ -757,45 +757,55 @@ CoreStatus core_directional(Instance *c, const char *fn, const ValueRef unknown[
 
 /* The Jacobian of the unknowns (states, derivatives, outputs) in the knowns (states, inputs,
  * parameters), dense and row-major: what n_known directional calls with unit seeds give,
- * from one evaluation of casadi's Jacobian (the parameters' part only if asked for). */
+ * from one evaluation of casadi's Jacobians (of x' and of y, in (x, u) and in p: only the
+ * parts the call asks for). */
 CoreStatus core_jacobian(Instance *c, const char *fn, const ValueRef unknown[],
                          size_t n_unknown, const ValueRef known[], size_t n_known,
                          double jac[]) {
     CHECK(fn, M_READABLE, M_READABLE);
     {
 #if HAS_JACOBIAN
-    const size_t rows = (size_t)(NX + NY);
-    int want_p = 0;
+    int want_fxu = 0, want_gxu = 0, want_fp = 0, want_gp = 0, any_p = 0;
+    ModelWork *w = &c->work;
     size_t i, k;
     NONNULL(unknown, n_unknown, fn);
     NONNULL(known, n_known, fn);
     if (n_unknown && n_known && !jac) return ERR(c, "%s: NULL jacobian", fn);
     for (k = 0; k < n_known; k++) {
         unsigned r = known[k];
-        if (r >= VR_P && r < VR_XS) want_p = 1;
+        if (r >= VR_P && r < VR_XS) any_p = 1;
         else if (!(r < VR_DX || (r >= VR_U && r < VR_Y)))
             return ERR(c, "%s: known value reference %u is not a state, an input or a "
                        "parameter", fn, r);
     }
     for (i = 0; i < n_unknown; i++) {
         unsigned r = unknown[i];
-        if (!((r < VR_U) || (r >= VR_Y && r < VR_P)))
+        if (r >= VR_DX && r < VR_U) want_fxu = 1;
+        else if (r >= VR_Y && r < VR_P) want_gxu = 1;
+        else if (!(r < VR_DX))
             return ERR(c, "%s: unknown value reference %u is not a state, a derivative or an "
                        "output", fn, r);
     }
-    if (model_jxu(c->s.x, c->s.u, c->s.p, c->work.jxu, &c->work) ||
-        (want_p && model_jp(c->s.x, c->s.u, c->s.p, c->work.jp, &c->work)))
+    want_fp = want_fxu && any_p;
+    want_gp = want_gxu && any_p;
+    if ((want_fxu && model_jacobian(JAC_F_XU, c->s.x, c->s.u, c->s.p, w->jfxu, w)) ||
+        (want_gxu && model_jacobian(JAC_G_XU, c->s.x, c->s.u, c->s.p, w->jgxu, w)) ||
+        (want_fp && model_jacobian(JAC_F_P, c->s.x, c->s.u, c->s.p, w->jfp, w)) ||
+        (want_gp && model_jacobian(JAC_G_P, c->s.x, c->s.u, c->s.p, w->jgp, w)))
         return ERR(c, "%s: evaluation failed", fn);
     for (i = 0; i < n_unknown; i++) {
         unsigned r = unknown[i];
-        size_t row = r < VR_U ? (size_t)(r - VR_DX) : (size_t)NX + (r - VR_Y);
+        int is_f = r < VR_U;
+        size_t row = is_f ? (size_t)(r - VR_DX) : (size_t)(r - VR_Y);
+        size_t rows = is_f ? (size_t)NX : (size_t)NY;
+        const double *jxu = is_f ? w->jfxu : w->jgxu, *jp = is_f ? w->jfp : w->jgp;
         double *out = jac + i * n_known;
         for (k = 0; k < n_known; k++) {
             unsigned q = known[k];
             if (r < VR_DX) out[k] = q == r ? 1.0 : 0.0;      /* a state: an identity row */
-            else if (q < VR_DX) out[k] = c->work.jxu[(q - VR_X) * rows + row];
-            else if (q < VR_Y) out[k] = c->work.jxu[(NX + q - VR_U) * rows + row];
-            else out[k] = c->work.jp[(q - VR_P) * rows + row];
+            else if (q < VR_DX) out[k] = jxu[(q - VR_X) * rows + row];
+            else if (q < VR_Y) out[k] = jxu[(NX + q - VR_U) * rows + row];
+            else out[k] = jp[(q - VR_P) * rows + row];
         }
     }
     return ST_OK;

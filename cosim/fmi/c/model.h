@@ -42,8 +42,10 @@ typedef struct {
     double w[ATLEAST1(WORK_W)];
     double resets[ATLEAST1(NX * NE)];
 #if HAS_JACOBIAN
-    double jxu[ATLEAST1((NX + NY) * (NX + NU))];   /* cosimGetJacobian's, column-major */
-    double jp[ATLEAST1((NX + NY) * NP)];
+    double jfxu[ATLEAST1(NX * (NX + NU))];   /* cosimGetJacobian's parts, column-major */
+    double jgxu[ATLEAST1(NY * (NX + NU))];
+    double jfp[ATLEAST1(NX * NP)];
+    double jgp[ATLEAST1(NY * NP)];
 #endif
 } ModelWork;
 
@@ -93,9 +95,11 @@ int model_jvp(const double *x, const double *u, const double *p, const double *d
 int model_vjp(const double *x, const double *u, const double *p, const double *wdx,
               const double *wy, double *bx, double *bu, ModelWork *w);
 #if HAS_JACOBIAN
-/* The dense Jacobians of (xdot, y), column-major: in (x, u) and in p. */
-int model_jxu(const double *x, const double *u, const double *p, double *jxu, ModelWork *w);
-int model_jp(const double *x, const double *u, const double *p, double *jp, ModelWork *w);
+/* A dense Jacobian, column-major: part JAC_F_XU d xdot/d(x, u), JAC_G_XU d y/d(x, u),
+ * JAC_F_P d xdot/dp, JAC_G_P d y/dp. */
+enum { JAC_F_XU, JAC_G_XU, JAC_F_P, JAC_G_P };
+int model_jacobian(int part, const double *x, const double *u, const double *p, double *out,
+                   ModelWork *w);
 #endif
 
 #endif
