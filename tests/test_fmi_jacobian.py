@@ -164,3 +164,43 @@ def test_vendor_jacobian_equals_the_directional_sweep(fmu, name):
     st, _ = _jacobian_call(g, unknown, known)
     assert st == 3 and "cosimGetJacobian" in g.last_error()
     g.free()
+
+
+def test_vendor_jacobian_of_the_3_0_fmu_equals_its_directional_sweep(fmu3):
+    """The FMI 3.0 layer's cosimGetJacobian (arrays element by element): the unit-seeded
+    fmi3GetDirectionalDerivative column by column; a wrong count is an error, not a crash."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Model
+    path = fmu3("trlm")
+    md = read_model_description(str(path))
+    assert 'jacobian="cosimGetJacobian"' in zipfile.ZipFile(path).read(
+        "modelDescription.xml").decode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    messages = []
+    f = FMU3Model(guid=md.guid, unzipDirectory=extract(str(path)),
+                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="t")
+    f.instantiate(logMessage=lambda env, st, cat, msg: messages.append((st, msg.decode())))
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.enterContinuousTimeMode()
+    f.setContinuousStates((C.c_double * 6)(0.3, -0.2, 0.5, 0.1, 0.4, -0.6), 6)
+    f.setFloat64([vr["u"]], [1.0, -2.0, 0.5])
+    unknowns = [vr["der(q)"], vr["der(dq)"], vr["tip_x"]]          # 3 + 3 + 1 values
+    knowns = [vr["q"], vr["dq"], vr["u"], vr["m3"]]                  # 3 + 3 + 3 + 1
+    fn = f.dll.cosimGetJacobian
+    fn.restype = C.c_int
+    fn.argtypes = [C.c_void_p, C.POINTER(C.c_uint), C.c_size_t, C.c_size_t,
+                   C.POINTER(C.c_uint), C.c_size_t, C.c_size_t, C.POINTER(C.c_double),
+                   C.c_size_t]
+    out = (C.c_double * 70)()
+    ua, ka = (C.c_uint * 3)(*unknowns), (C.c_uint * 4)(*knowns)
+    assert fn(f.component, ua, 3, 7, ka, 4, 10, out, 70) == 0
+    J = np.array(out[:]).reshape(7, 10)
+    D = np.array([f.getDirectionalDerivative(unknowns, knowns, list(np.eye(10)[k]), 7)
+                  for k in range(10)]).T
+    assert np.any(J[:, 9] != 0)                     # m3 matters
+    assert np.max(np.abs(J - D) / np.maximum(1.0, np.abs(D))) < 1e-10
+    assert fn(f.component, ua, 3, 7, ka, 4, 10, out, 69) == 3
+    assert "nJacobian is 69" in messages[-1][1]
+    f.terminate()
+    f.freeInstance()

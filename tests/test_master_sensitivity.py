@@ -407,3 +407,33 @@ def test_the_block_newton_solver_gives_the_dense_solvers_gradient(monkeypatch):
     for w in names:
         assert abs(out[True].grad[w] - out[False].grad[w]) <= 1e-8 * big, w
         assert out[True].grad[w] != 0
+
+
+@pytest.mark.parametrize("scenario", ["dip_lqr_ic1", "trlm_pid_step"])
+def test_the_fmus_jacobians_give_the_directional_calls_gradient(monkeypatch, scenario):
+    """Our FMUs' cosimGetJacobian (one call per operation and pass, the exact J_x in the
+    Newton matrix, a step's Newton iterations on its predictor's Jacobians) against the
+    directional call per column and the differenced J_x, both at rtol 1e-12: the same
+    gradient to 1e-8 of its largest entry."""
+    from cosim.master import senslin
+    plan = _tight(load_plan(ROOT / f"scenarios/{scenario}.yaml"))
+    plan.scenario.stop_time = 2.0
+    if scenario == "dip_lqr_ic1":
+        spec, names = DIP_F, [f"ctrl.K[1,{i}]" for i in range(1, 7)] + ["plant.m3"]
+    else:
+        spec = {"metric": "itae", "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+                "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]}
+        names = [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")]
+    out = {}
+    for jac in (2, 0):
+        monkeypatch.setattr(senslin, "JACOBIAN_FROM", jac)
+        with Session(plan) as s:
+            G = s.gradient(spec, names)
+            run = s._sens[1]
+            assert run.clin.jacobians == (2 if jac else 0)
+            assert run.crhs.exact == run.crhs.reuse == (1 if jac else 0)
+        out[jac] = G
+    big = max(abs(v) for v in out[0].grad.values())
+    for w in names:
+        assert abs(out[2].grad[w] - out[0].grad[w]) <= 1e-8 * big, w
+        assert out[2].grad[w] != 0

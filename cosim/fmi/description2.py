@@ -42,7 +42,8 @@ def model_description(ml: ModelVariables, system: System, guid: str,
     # a Tool element holds one child in the FMI 2.0 schema, hence a Tool for each
     out.append("  <VendorAnnotations>")
     out.append(f'    <Tool name="{GENERATION_TOOL}">{cosimulation_inside(system)}</Tool>')
-    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives(codegen.has_jacobian(system))}</Tool>')
+    pd = parameter_derivatives(codegen.has_jacobian(system))
+    out.append(f'    <Tool name="{PARAMETER_DERIVATIVES_TOOL}">{pd}</Tool>')
     prov = provenance.of_system(system)
     if prov:
         out.append(f'    <Tool name="{provenance.TOOL}">{provenance.annotation(prov)}</Tool>')

@@ -81,7 +81,8 @@ def model_description(ml: ModelVariables, system: System, token: str,
     out.append(f'    <Annotation type="{GENERATION_TOOL}">{cosimulation_inside(system)}'
                '</Annotation>')
     # fmi3GetDirectionalDerivative also takes parameters as knowns, as the 2.0 FMU does
-    out.append(f'    <Annotation type="{PARAMETER_DERIVATIVES_TOOL}">{parameter_derivatives(codegen.has_jacobian(system))}'
+    pd = parameter_derivatives(codegen.has_jacobian(system))
+    out.append(f'    <Annotation type="{PARAMETER_DERIVATIVES_TOOL}">{pd}'
                '</Annotation>')
     prov = provenance.of_system(system)
     if prov:

@@ -711,7 +711,8 @@ class SensitivityRun:
                     self.crhs.jvalid = 0
                     continue
                 if self.clin.q.failed == 2 or self.crhs.failed:
-                    raise MasterError(f"at t = {tr:.9g} s: fmi2GetDirectionalDerivative "
+                    raise MasterError(f"at t = {tr:.9g} s: a derivative call "
+                                      "(fmi2GetDirectionalDerivative or cosimGetJacobian) "
                                       f"returned status {int(self.clin.s.status)} in the "
                                       "sensitivities")
                 if K.cb_err or code != RET_CVODE:
