@@ -437,3 +437,28 @@ def test_the_fmus_jacobians_give_the_directional_calls_gradient(monkeypatch, sce
     for w in names:
         assert abs(out[2].grad[w] - out[0].grad[w]) <= 1e-8 * big, w
         assert out[2].grad[w] != 0
+
+
+def test_a_gradient_costs_a_few_runs():
+    """bench/gradient_cost.py's ratios, bounded (this thread's CPU time, best of 5
+    interleaved rounds, so that a loaded machine's waiting is left out): the 6-gain
+    gradient of dip_lqr_ic1 and the 9-gain one of trlm_pid_step against one kernel run
+    (measured 3.7x and 7x; central differences need 12 and 18 runs)."""
+    import time
+    cases = {"dip_lqr_ic1": (DIP_F, [f"ctrl.K[1,{i}]" for i in range(1, 7)], 5.5),
+             "trlm_pid_step": ({"metric": "itae",
+                                "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
+                                "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]},
+                               [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")],
+                               10.0)}
+    for name, (spec, names, bound) in cases.items():
+        with Session(load_plan(ROOT / f"scenarios/{name}.yaml")) as s:
+            s.gradient(spec, names)
+            s.run()
+            best = {"run": math.inf, "gradient": math.inf}
+            for _ in range(5):
+                for key, fn in (("run", s.run), ("gradient", lambda: s.gradient(spec, names))):
+                    c0 = time.thread_time()
+                    fn()
+                    best[key] = min(best[key], time.thread_time() - c0)
+        assert best["gradient"] <= bound * best["run"], (name, best)

@@ -56,6 +56,8 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     # the whole Jacobian, one casadi sweep sharing the nominal values (P directional calls
     # would each recompute them); in four parts (x' or y, in (x, u) or in p), each only
     # evaluated when a call asks for it (an output's rows cost far less than x''s)
+    # (common subexpressions merged: a third fewer operations in a pendulum's x' Jacobian)
+    jac = lambda e, wrt: d(ca.cse(ca.jacobian(e, wrt)))  # noqa: E731
     return {
         "mdl_f": ca.Function("mdl_f", [x, u, p], [d(system.xdot)]),
         "mdl_g": ca.Function("mdl_g", [x, u, p], [d(system.y)]),
@@ -64,10 +66,10 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
         "mdl_jvp": ca.Function("mdl_jvp", [x, u, p, dx, du, dp], [d(dxdot), d(dy)]),
         "mdl_vjp": ca.Function("mdl_vjp", [x, u, p, wdx, wy],
                                [d(bxu[:system.nx]), d(bxu[system.nx:])]),
-        "mdl_jfxu": ca.Function("mdl_jfxu", [x, u, p], [d(ca.jacobian(system.xdot, xu))]),
-        "mdl_jgxu": ca.Function("mdl_jgxu", [x, u, p], [d(ca.jacobian(system.y, xu))]),
-        "mdl_jfp": ca.Function("mdl_jfp", [x, u, p], [d(ca.jacobian(system.xdot, p))]),
-        "mdl_jgp": ca.Function("mdl_jgp", [x, u, p], [d(ca.jacobian(system.y, p))]),
+        "mdl_jfxu": ca.Function("mdl_jfxu", [x, u, p], [jac(system.xdot, xu)]),
+        "mdl_jgxu": ca.Function("mdl_jgxu", [x, u, p], [jac(system.y, xu)]),
+        "mdl_jfp": ca.Function("mdl_jfp", [x, u, p], [jac(system.xdot, p)]),
+        "mdl_jgp": ca.Function("mdl_jgp", [x, u, p], [jac(system.y, p)]),
     }
 
 
