@@ -73,15 +73,17 @@ def test_archive_layout_and_sources_rebuild(fmu, tmp_path):
     assert "bob mass" in doc and "&gt; 0" in doc
 
 
-def test_only_fmi2_symbols_are_exported(fmu, tmp_path):
+def test_only_fmi2_symbols_and_the_declared_vendor_function_are_exported(fmu, tmp_path):
     with zipfile.ZipFile(fmu("dip_payload")) as z:
         z.extract("binaries/linux64/dip_payload.so", tmp_path)
     out = subprocess.run(["nm", "-D", "--defined-only",
                           str(tmp_path / "binaries/linux64/dip_payload.so")],
                          capture_output=True, text=True, check=True).stdout
     symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
-    assert len(symbols) == 44  # the whole FMI 2.0 API, both interfaces
-    assert all(s.startswith("fmi2") for s in symbols)
+    # the whole FMI 2.0 API, both interfaces, and the vendor function the description
+    # declares (ParameterDerivatives jacobian="cosimGetJacobian")
+    assert len(symbols) == 45 and "cosimGetJacobian" in symbols
+    assert all(s.startswith("fmi2") for s in symbols if s != "cosimGetJacobian")
 
 
 def test_model_description_names_units_and_structure(fmu):

@@ -15,7 +15,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from cosim.fmi import build_fmu
+from cosim.fmi import build_fmu, codegen
 from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
 from cosim.fmi.platforms import ALL, Platform, compile_line
 from tests.conftest import load_any_system
@@ -28,6 +28,9 @@ def _declared(fmi: int) -> set[str]:
     text = (fmi_headers_dir(fmi) / f"fmi{fmi}Functions.h").read_text()
     return set(re.findall(rf"^\s*FMI{fmi}_Export\s+\w+TYPE\s+(fmi{fmi}\w+);", text, re.M))
 
+
+# The vendor function our FMUs declare (ParameterDerivatives jacobian="cosimGetJacobian").
+VENDOR = {"cosimGetJacobian"}
 
 # Symbols every macOS dylib exports, whatever its source (the linker defines them).
 MACHO_LINKER = {"__mh_dylib_header", "___dso_handle"}
@@ -74,6 +77,7 @@ def every_os(tmp_path_factory):
 def test_every_binary_exports_exactly_the_fmi_api_for_its_cpu(every_os, fmi):
     api = _declared(fmi)
     assert len(api) == (44 if fmi == 2 else 75)
+    api |= VENDOR
     for name in ("dip_payload", "dip_payload_lqr"):
         with zipfile.ZipFile(every_os[fmi, name]) as z:
             binaries = {n.split("/")[1]: z.read(n) for n in z.namelist()
@@ -232,9 +236,10 @@ def test_every_plant_and_controller_for_every_os_validates_and_exports_the_api(f
         except SkipBuild:
             continue
         path = build_fmu(system, tmp_path, fmi=fmi, platforms=ALL)
+        want = api | (VENDOR if codegen.has_jacobian(system) else set())
         assert validate_fmu(str(path)) == [], name
         with zipfile.ZipFile(path) as z:
             for n in z.namelist():
                 if n.startswith("binaries/"):
                     for _, names in _exports(z.read(n))[1]:
-                        assert names == api, (name, n)
+                        assert names == want, (name, n)
