@@ -25,6 +25,13 @@ After (03:18 UTC, load 7, best of 9, wall / this thread's CPU time):
   the loop. Meeting 3x takes a cost independent of P: adjoint sensitivities (our FMI 3.0
   FMUs have fmi3GetAdjointDerivative) or several directions per FMU call (casadi's forward
   mode has them, FMI does not).
+With the FMUs' Jacobians (cosimGetJacobian, one call per operation and pass, a sparse
+product per column; exact J_x; a step's Newton iterations on its predictor's Jacobians; all
+Newton blocks solved at once), 03:42 UTC, load 3.6, best of 9 (wall = thread CPU):
+  dip_lqr_ic1 (684 right-hand sides) 2.39-2.67 ms against 0.56-0.62 ms, 4.2-4.3x (5.1x
+  at 03:21 UTC before, load 4-6, this script); trlm_pid_step (1236) 6.71-7.33 ms against
+  0.91-0.99 ms, 7.4-7.6x (13.3x). Still missed: cosim/master/README.md ("Cost") says what
+  is left.
 """
 from __future__ import annotations
 

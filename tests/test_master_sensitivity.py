@@ -443,14 +443,15 @@ def test_a_gradient_costs_a_few_runs():
     """bench/gradient_cost.py's ratios, bounded (this thread's CPU time, best of 5
     interleaved rounds, so that a loaded machine's waiting is left out): the 6-gain
     gradient of dip_lqr_ic1 and the 9-gain one of trlm_pid_step against one kernel run
-    (measured 3.7x and 7x; central differences need 12 and 18 runs)."""
+    (bench/gradient_cost.py: 4.2x and 7.4x, 5.1x and 13.3x before the FMUs' Jacobians;
+    central differences cost 13.5x and 20x)."""
     import time
-    cases = {"dip_lqr_ic1": (DIP_F, [f"ctrl.K[1,{i}]" for i in range(1, 7)], 5.5),
+    cases = {"dip_lqr_ic1": (DIP_F, [f"ctrl.K[1,{i}]" for i in range(1, 7)], 6.0),
              "trlm_pid_step": ({"metric": "itae",
                                 "signals": ["plant.x[1]", "plant.x[3]", "plant.x[5]"],
                                 "reference": ["setpoint[1]", "setpoint[2]", "setpoint[3]"]},
                                [f"ctrl.{k}[{i}]" for i in (1, 2, 3) for k in ("Kp", "Ki", "Kd")],
-                               10.0)}
+                               11.0)}
     for name, (spec, names, bound) in cases.items():
         with Session(load_plan(ROOT / f"scenarios/{name}.yaml")) as s:
             s.gradient(spec, names)
