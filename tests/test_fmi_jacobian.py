@@ -159,6 +159,11 @@ def test_vendor_jacobian_equals_the_directional_sweep(fmu, name):
     assert st == 3 and "known value reference 1000000" in f.last_error()
     st, _ = _jacobian_call(f, [10 ** 6], known)
     assert st == 3 and "unknown value reference 1000000" in f.last_error()
+    fn = f.lib.cosimGetJacobian
+    ua, ka = (C.c_uint * 1)(unknown[0]), (C.c_uint * 1)(known[0])
+    assert fn(f.c, ua, 1, ka, 1, None) == 3 and "NULL jacobian" in f.last_error()
+    assert fn(f.c, None, 1, ka, 1, (C.c_double * 1)()) == 3 and "NULL" in f.last_error()
+    assert fn(None, ua, 1, ka, 1, (C.c_double * 1)()) == 3       # no instance: no crash
     f.free()
     g = RawFMU(path, ME)            # before initialisation: refused
     st, _ = _jacobian_call(g, unknown, known)
@@ -204,3 +209,25 @@ def test_vendor_jacobian_of_the_3_0_fmu_equals_its_directional_sweep(fmu3):
     assert "nJacobian is 69" in messages[-1][1]
     f.terminate()
     f.freeInstance()
+
+
+def test_a_robot_whose_jacobian_outgrows_it_declares_none_and_refuses_the_call(tmp_path):
+    """A 6-joint chain's x' Jacobian is 12x its x' (codegen.JACOBIAN_SIZE): its FMU does
+    not declare cosimGetJacobian and the exported function returns an error saying so."""
+    from bench.urdf_scaling import chain_urdf
+    from cosim.fmi import build_fmu
+    from cosim.modeling.multibody.urdf import from_urdf
+    p = tmp_path / "chain6.urdf"
+    p.write_text(chain_urdf(6))
+    system = from_urdf(p, name="chain6")
+    path = build_fmu(system, tmp_path / "fmus")
+    with zipfile.ZipFile(path) as z:
+        text = z.read("modelDescription.xml").decode()
+    assert "<ParameterDerivatives" in text and "jacobian=" not in text
+    f = RawFMU(path, ME)
+    f.init()
+    assert f.call("fmi2EnterContinuousTimeMode") == 0
+    st, _ = _jacobian_call(f, [f.vr[f"der({system.states[0].name})"]],
+                           [f.vr[system.states[0].name]])
+    assert st == 3 and "no Jacobian function" in f.last_error()
+    f.free()

@@ -15,7 +15,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from cosim.fmi import build_fmu, codegen
+from cosim.fmi import build_fmu
 from cosim.fmi.build import SOURCE_FILES, fmi_headers_dir
 from cosim.fmi.platforms import ALL, Platform, compile_line
 from tests.conftest import load_any_system
@@ -236,7 +236,7 @@ def test_every_plant_and_controller_for_every_os_validates_and_exports_the_api(f
         except SkipBuild:
             continue
         path = build_fmu(system, tmp_path, fmi=fmi, platforms=ALL)
-        want = api | (VENDOR if codegen.has_jacobian(system) else set())
+        want = api | VENDOR        # exported by all (declared where it works)
         assert validate_fmu(str(path)) == [], name
         with zipfile.ZipFile(path) as z:
             for n in z.namelist():

@@ -15,6 +15,7 @@ contract from a `System`:
 from __future__ import annotations
 
 import re
+import weakref
 
 import casadi as ca
 
@@ -53,12 +54,7 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
     calls = system.extras.get("codegen_xdot")
     if calls is not None:
         return _calls_functions(system, calls, z, R)
-    # the whole Jacobian, one casadi sweep sharing the nominal values (P directional calls
-    # would each recompute them); in four parts (x' or y, in (x, u) or in p), each only
-    # evaluated when a call asks for it (an output's rows cost far less than x''s)
-    # (common subexpressions merged: a third fewer operations in a pendulum's x' Jacobian)
-    jac = lambda e, wrt: d(ca.cse(ca.jacobian(e, wrt)))  # noqa: E731
-    return {
+    funcs = {
         "mdl_f": ca.Function("mdl_f", [x, u, p], [d(system.xdot)]),
         "mdl_g": ca.Function("mdl_g", [x, u, p], [d(system.y)]),
         "mdl_z": ca.Function("mdl_z", [x, u, p], [d(z)]),
@@ -66,17 +62,58 @@ def casadi_functions(system: System) -> dict[str, ca.Function]:
         "mdl_jvp": ca.Function("mdl_jvp", [x, u, p, dx, du, dp], [d(dxdot), d(dy)]),
         "mdl_vjp": ca.Function("mdl_vjp", [x, u, p, wdx, wy],
                                [d(bxu[:system.nx]), d(bxu[system.nx:])]),
+    }
+    return funcs | _jacobian_functions(system, funcs)
+
+
+# The Jacobians at most this many times the directional and adjoint functions together (in
+# casadi's operations; and any of at most JACOBIAN_FLOOR): a multibody x''s Jacobian grows
+# faster than x' (a 6-joint chain's is 12x its x', the seeds' plants' 1.1-4.4x), and past
+# that the FMU's code and compile time would grow with it; such an FMU has no Jacobian
+# function (the master takes the directional derivatives).
+JACOBIAN_SIZE = 2
+JACOBIAN_FLOOR = 2000
+_DECIDED: dict[int, tuple] = {}      # id(system) -> (weak reference, has a Jacobian)
+
+
+def _jacobian_functions(system: System, funcs=None) -> dict[str, ca.Function]:
+    """cosimGetJacobian's functions, {} where the model gets none (has_jacobian)."""
+    if system.extras.get("codegen_xdot") is not None:
+        return {}
+    x, u, p = system.x, system.u, system.p
+    xu = ca.vertcat(x, u)
+    # the whole Jacobian, one casadi sweep sharing the nominal values (P directional calls
+    # would each recompute them); in four parts (x' or y, in (x, u) or in p), each only
+    # evaluated when a call asks for it (an output's rows cost far less than x''s); common
+    # subexpressions merged (a third fewer operations in dip_payload's x' Jacobian)
+    jac = lambda e, wrt: ca.densify(ca.cse(ca.jacobian(e, wrt)))  # noqa: E731
+    out = {
         "mdl_jfxu": ca.Function("mdl_jfxu", [x, u, p], [jac(system.xdot, xu)]),
         "mdl_jgxu": ca.Function("mdl_jgxu", [x, u, p], [jac(system.y, xu)]),
         "mdl_jfp": ca.Function("mdl_jfp", [x, u, p], [jac(system.xdot, p)]),
         "mdl_jgp": ca.Function("mdl_jgp", [x, u, p], [jac(system.y, p)]),
     }
+    size = sum(f.n_instructions() for f in out.values())
+    ref = sum(funcs[k].n_instructions() for k in ("mdl_jvp", "mdl_vjp")) if funcs else None
+    if ref is None:
+        ref = sum(f.n_instructions() for k, f in casadi_functions(system).items()
+                  if k in ("mdl_jvp", "mdl_vjp"))
+    if size > max(JACOBIAN_FLOOR, JACOBIAN_SIZE * ref):
+        out = {}
+    _DECIDED[id(system)] = (weakref.ref(system), bool(out))
+    return out
 
 
 def has_jacobian(system: System) -> bool:
-    """Whether the FMU exports cosimGetJacobian (not a large robot's graph of calls, whose
-    Jacobian as one function would grow with the model)."""
-    return system.extras.get("codegen_xdot") is None
+    """Whether the FMU exports a working cosimGetJacobian and declares it: not a large
+    robot's graph of calls, nor a model whose Jacobians outgrow JACOBIAN_SIZE."""
+    if system.extras.get("codegen_xdot") is not None:
+        return False
+    hit = _DECIDED.get(id(system))
+    if hit is None or hit[0]() is not system:
+        _jacobian_functions(system)
+        hit = _DECIDED[id(system)]
+    return hit[1]
 
 
 def _calls_functions(system: System, xdot: ca.Function, z, R) -> dict[str, ca.Function]:

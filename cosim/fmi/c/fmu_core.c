@@ -811,8 +811,9 @@ CoreStatus core_jacobian(Instance *c, const char *fn, const ValueRef unknown[],
     return ST_OK;
 #else
     (void)unknown; (void)n_unknown; (void)known; (void)n_known; (void)jac;
-    return ERR(c, "%s: this FMU has no Jacobian function (its derivatives are a graph of "
-               "calls); use the directional derivatives", fn);
+    return ERR(c, "%s: this FMU has no Jacobian function (its model description does not "
+               "declare one: the Jacobians would outgrow the model); use the directional "
+               "derivatives", fn);
 #endif
     }
 }
