@@ -314,10 +314,10 @@ def _result_for(arg, out):
     res = _load_csv(name, out)
     if res is None:
         args = argparse.Namespace(scenarios=[arg], out=out, quiet=False)
-        cmd_run(args)
+        rc = cmd_run(args)
         res = _load_csv(name, out)
-    if res is None:
-        raise SystemExit(f"no results for {arg}")
+        if res is None:             # the run said why (one line): its exit code is ours
+            raise Refused(rc or 1)
     return name, res
 
 
@@ -654,6 +654,43 @@ def _defaults(args, ws) -> None:
             setattr(args, k, str(default))
 
 
+# Arguments that name what a verb writes: a folder (--out, --report, init's DIR) or a file
+# (-o, --json, --synthesize) whose folders the verb may create.
+_FOLDER_ARGS, _FILE_ARGS = ("out", "report", "dir"), ("output", "json", "synthesize")
+
+
+def _leaving_nothing(args) -> int:
+    """args.fn(args), but a refusal (exit 2, or an error of bad input) removes every folder
+    that the verb created for its outputs: a verb refused for a bad argument leaves no
+    --out (--report, -o, ...) folder behind (cosim.analysis.results_dir.remove_scaffolding
+    keeps a folder that holds any file)."""
+    from .analysis.results_dir import first_missing, remove_scaffolding
+    paths = [getattr(args, k) for k in _FOLDER_ARGS if isinstance(getattr(args, k, None), str)]
+    paths += [str(Path(getattr(args, k)).parent) for k in _FILE_ARGS
+              if isinstance(getattr(args, k, None), str)]
+    made = {first_missing(p) for p in paths} - {None}
+    ok = False
+    try:
+        rc = args.fn(args)
+        ok = rc != 2
+        return rc
+    except Refused as e:
+        ok = e.code != 2
+        return e.code
+    finally:
+        if not ok:                      # refused, or an exception (one line from main)
+            for top in made:
+                remove_scaffolding(top)
+
+
+class Refused(Exception):
+    """A refusal already said on stderr (one line): main() returns its exit code."""
+
+    def __init__(self, code: int):
+        super().__init__(code)
+        self.code = code
+
+
 def main(argv=None) -> int:
     """The `cosim` command: one parser, one place that turns errors into one line and an
     exit code (2 bad input, 1 failed run, 128 + signal interrupted), one interrupt handler."""
@@ -673,7 +710,7 @@ def main(argv=None) -> int:
         # SIGINT/SIGTERM set a flag the master checks after every solver call (an exception
         # inside a ctypes callback would be dropped); results are then left as they were
         with interrupt.handling():
-            return args.fn(args)
+            return _leaving_nothing(args)
     except (KeyboardInterrupt, interrupt.Interrupted) as e:
         what = getattr(e, "args", None) and e.args[0] or "SIGINT"
         print(f"interrupted ({what}): {args.kept}", file=sys.stderr)

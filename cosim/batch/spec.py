@@ -149,6 +149,9 @@ def from_file(path: Path) -> Sweep:
 def from_args(scenario: str, vary: list[str], samples=None, seed=0, name=None) -> Sweep:
     file = "command line"
     if not vary:
+        if not scenario_path(scenario).is_file():   # neither a sweep file nor a scenario
+            raise ScenarioError(file, 0, f"{ax.clip(scenario, 300)}: no such sweep file "
+                                f"(scenarios/sweeps/<name>.yaml) or scenario")
         raise ScenarioError(file, 0, "give at least one --vary target=values, e.g. "
                             "--vary plant.m3=0:1.2:25")
     axes = []

@@ -36,9 +36,11 @@ def scenario_names(names=None) -> list[str]:
         return available
     unknown = [n for n in names if n not in available]
     if unknown:
-        from cosim.modeling import suggest
-        raise SystemExit("\n".join(f"regress: no scenario {n!r} in {SCENARIOS}"
-                                   + suggest(n, available) for n in unknown))
+        from cosim.scenario import ScenarioError     # bad input: exit 2, one line
+        from cosim.scenario.errors import did_you_mean
+        n = unknown[0]
+        raise ScenarioError(SCENARIOS / f"{n}.yaml", 0, "no such scenario file"
+                            + did_you_mean(n, available))
     return list(names)
 
 

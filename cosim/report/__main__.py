@@ -387,8 +387,21 @@ def add_arguments(ap) -> None:
                          "written whole), the report pages were not rewritten")
 
 
+def _check_names(names) -> None:
+    """Scenarios given by name must be the workspace's (a typo would give a report of none)."""
+    from ..scenario.errors import did_you_mean
+    from ..workspace import current
+    folder = Path(current().scenarios)
+    known = sorted(p.stem for p in folder.glob("*.yaml"))
+    for n in names or ():
+        if n not in known:
+            raise ScenarioError(folder / f"{n}.yaml", 0, "no such scenario file"
+                                + did_you_mean(n, known))
+
+
 def run(args) -> int:
     """`cosim report`: errors of the files are ScenarioError (exit 2, cosim/cli.py)."""
+    _check_names(args.scenarios)
     try:
         page = build(args.out, args.report, run=not args.no_run, only=args.scenarios or None,
                      jobs=args.jobs)
