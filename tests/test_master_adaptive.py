@@ -150,3 +150,36 @@ def test_a_tolerance_never_met_is_said_in_the_results_and_on_the_verdict_line(tm
     assert "warning: communication.adaptive: 200 of 200 steps" in cp.stdout
     doc = json.loads((out / "strict_tol" / "strict_tol.json").read_text())
     assert doc["warnings"] == r.stats["warnings"]
+
+
+def test_the_reports_runs_table_shows_a_tolerance_never_met(tmp_path):
+    """The report's runs table carries the run's warnings beside its verdict (the verdict
+    alone, "1 holds", read as a clean pass)."""
+    from cosim.cli import main
+    from cosim.report.__main__ import build as build_report
+    sc = tmp_path / "scenarios"
+    sc.mkdir()
+    for name, tol in (("strict_tol", "1.0e-300"), ("loose_tol", "1.0")):
+        (sc / f"{name}.yaml").write_text(textwrap.dedent(f"""
+            name: {name}
+            paper: "seed 002 (fixture)"
+            stop_time: 0.02
+            step: 1.0e-3
+            record_step: 1.0e-2
+            components:
+              a: {{fmu: {build("mass_a")}, interface: co-simulation}}
+              b: {{fmu: {build("mass_b")}, interface: co-simulation}}
+            connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]
+            record: [a.x1]
+            communication: {{adaptive: {{tol: {tol}, min_step: 1.0e-4}}}}
+            expect:
+              - {{signal: a.x1, metric: max_abs, below: 1, check: "bounded"}}
+            """))
+        assert main(["run", "-q", str(sc / f"{name}.yaml"), "--out", str(tmp_path / "results")]) == 0
+    page = build_report(tmp_path / "results", tmp_path / "report", sc, run=False, log=lambda m: None)
+    rows = {m.group(1): m.group(2) for m in re.finditer(
+        r"<tr><td>(strict_tol|loose_tol)</td><td>(.*?)</td>", page.read_text())}
+    assert rows["strict_tol"].startswith("1 holds (with 1 warning)"), rows
+    assert "warning: communication.adaptive: 200 of 200 steps were accepted at min_step" \
+        in rows["strict_tol"]
+    assert rows["loose_tol"] == "1 holds"                # a run that met its tolerance: no note

@@ -74,6 +74,22 @@ def counts_line(rows) -> str:
     return s
 
 
+def run_warnings(doc) -> list[str]:
+    """What a run's results JSON says went not as asked, for the runs table: the master's
+    warnings (adaptive steps accepted at min_step above their tolerance), and the count of
+    min_step steps of an adaptive run whose JSON predates that warning."""
+    if not isinstance(doc, dict):
+        return []
+    out = [str(w) for w in doc.get("warnings") or [] if isinstance(doc.get("warnings"), list)]
+    steps = (doc.get("stats") or {}).get("steps") if isinstance(doc.get("stats"), dict) else None
+    forced = steps.get("accepted_at_min_step") if isinstance(steps, dict) else None
+    if isinstance(forced, int) and forced > 0 and not any("min_step" in w for w in out):
+        out.append(f"communication.adaptive: {forced} of {steps.get('accepted')} steps were "
+                   f"accepted at min_step with an error above tol ({steps.get('tol')}/s): the "
+                   "results are not within the tolerance asked for")
+    return out
+
+
 def verdict_label(r) -> str:
     """A row's verdict as shown: its label, and STALE with why when its run is old."""
     lab = outcome.label(r.get("status", ""))
@@ -209,9 +225,13 @@ def write(report_dir: Path, papers, sweeps, versions, fmus, out_root, run_files=
             verdict = outcome.summary_line(doc.get("expectations") or []) if doc else "no results"
             if name in (stale or {}):
                 verdict = f"STALE, was: {verdict} ({stale[name]})"
+            notes = run_warnings(doc)
+            if notes:
+                verdict += f" (with {len(notes)} warning{'s' if len(notes) != 1 else ''})"
             mg = (margins or {}).get(name) or (f"not computed: make report (or python -m cosim "
                                                f"margin {name}) computes it")
-            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}</td><td>{links}</td>'
+            warn = "".join(f'<br><span class="small fails">warning: {_e(w)}</span>' for w in notes)
+            h.append(f'<tr><td>{_e(name)}</td><td>{_e(verdict)}{warn}</td><td>{links}</td>'
                      f'<td class="small">{_e(mg)}</td></tr>')
         h.append('</table>')
     if sweeps or missing_sweeps:
