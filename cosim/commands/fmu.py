@@ -125,9 +125,13 @@ def _build_urdf(args, out) -> int:
         return 2
     locked = {}
     for item in args.lock:
-        joint, _, value = item.partition("=")
+        joint, eq, value = item.partition("=")
+        if not joint.strip():
+            print(f"error: --lock {item}: give a joint name (JOINT or JOINT=VALUE)",
+                  file=sys.stderr)
+            return 2
         try:
-            locked[joint] = float(value) if value else 0.0
+            locked[joint] = float(value) if not eq else float(value or "no value")
         except ValueError:
             print(f"error: --lock {item}: the value after '=' must be a number", file=sys.stderr)
             return 2

@@ -225,8 +225,8 @@ def check_inertia(robot, path, where, children, movable_names):
         mass[l.name] = m
 
     # the mass beyond each link, leaves first (no recursion: chains of any depth)
-    order, stack = [], [l.name for l in robot.links if l.name not in
-                        {j.child for j in robot.joints}]
+    is_child = {j.child for j in robot.joints}          # once: not once per link
+    order, stack = [], [l.name for l in robot.links if l.name not in is_child]
     while stack:
         link = stack.pop()
         order.append(link)
@@ -269,6 +269,14 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         if j.mimic is not None and j.mimic.joint in locked and j.name not in locked:
             locked[j.name] = (_float(j.mimic.multiplier) if j.mimic.multiplier is not None
                               else 1.0) * locked[j.mimic.joint] + _float(j.mimic.offset)
+    for jn, v in locked.items():        # welded where the joint cannot go: refused
+        lim = limits(by_name[jn])
+        if lim is not None and not lim[0] <= float(v) <= lim[1]:
+            how = "" if by_name[jn].mimic is None or by_name[jn].mimic.joint not in locked \
+                else f" (it mimics locked joint {by_name[jn].mimic.joint!r})"
+            raise URDFError(f"{path}:{where.get(('joint', jn), '')}: locked joint {jn!r}: "
+                            f"position {float(v):g}{how} is outside its <limit> "
+                            f"[{lim[0]:g}, {lim[1]:g}]; lock it within")
     movable = [j for j in robot.joints if j.type in MOVABLE and j.mimic is None
                and j.name not in locked]
     mimics = [j for j in robot.joints if j.type in MOVABLE and j.mimic is not None
