@@ -181,3 +181,111 @@ def test_a_joint_locked_outside_its_limits_is_refused(tmp_path, capsys, lock, li
     _cli_refuses(["fmu", "--urdf", str(p), "--lock", lock, "--out", str(tmp_path / "out")],
                  tmp_path, capsys, [f"{p}:{line}:", f"locked joint {line_of!r}",
                                     "outside its <limit>"])
+
+
+# ---- FMI 3.0 import: start strings, dimensions, value references, names ------------------
+BAD_STARTS = {"Float64": ["x", "", "1e400", "nan", "-inf", "1,5", "0x10", "1 2"],
+              "Float32": ["x", "1e39", "-1e39", "inf", "1 2"],
+              "Int8": ["128", "-129", "1.5", "x", "", "1e2", "0x10"],
+              "UInt8": ["-1", "256", "x"], "Int16": ["32768", "-32769"],
+              "UInt16": ["65536", "-1"], "Int32": ["2147483648", "1.0"],
+              "UInt32": ["4294967296", "-1"], "Int64": ["9223372036854775808"],
+              "UInt64": ["18446744073709551616", "-1"],
+              "Boolean": ["yes", "2", "", "True", "1 0"], "Enumeration": ["x", "1.5"]}
+GOOD_STARTS = {"Float64": ["1e308", "-0"], "Float32": ["3.4e38"], "Int8": ["127", "-128"],
+               "UInt8": ["255", "0"], "Int32": ["-2147483648"], "UInt32": ["4294967295"],
+               "Int64": ["-9223372036854775808"], "UInt64": ["18446744073709551615"],
+               "Boolean": ["true", "0"]}
+STARTS = [(t, v) for t, vs in BAD_STARTS.items() for v in vs]
+DIMENSIONS = [["-1"], ["1.5"], ["x"], [""], ["1e3"], ["1e9"], ["2", "-2"], ["1000", "1000"],
+              ["2147483648"], ["100000", "2"], ["1000", "1000", "1000"]]
+STRUCTURAL = ["-1", "1e9", "x", "2.5", "", "4294967296000"]
+IDENTITY = {
+    "vr twice across types": ('<Float64 name="a" valueReference="1" causality="output"/>\n'
+                              '<Int32 name="b" valueReference="1" causality="output"/>', "unique"),
+    "vr of time": ('<Float64 name="a" valueReference="0" causality="output"/>', "unique"),
+    "name of time": ('<Float64 name="time" valueReference="1" causality="output"/>', "twice"),
+    "name twice across types": ('<Float64 name="a" valueReference="1" causality="output"/>\n'
+                                '<Boolean name="a" valueReference="2" causality="output"/>',
+                                "twice"),
+    "vr of an array": ('<Float64 name="a" valueReference="1" causality="output">'
+                       '<Dimension start="3"/></Float64>\n'
+                       '<Float64 name="b" valueReference="1" causality="output"/>', "unique"),
+    "negative vr": ('<Float64 name="a" valueReference="-1" causality="output"/>', "0 to 4294967295"),
+    "vr over 32 bits": ('<Float64 name="a" valueReference="4294967296" causality="output"/>',
+                        "0 to 4294967295"),
+    "vr not a number": ('<Float64 name="a" valueReference="x" causality="output"/>',
+                        "0 to 4294967295"),
+    "empty name": ('<Float64 name="" valueReference="1" causality="output"/>', "empty name"),
+    "blank name": ('<Float64 name="  " valueReference="1" causality="output"/>', "empty name"),
+    "dimension of no variable": ('<Float64 name="A" valueReference="1" causality="output">'
+                                 '<Dimension valueReference="99"/></Float64>', "names no variable"),
+}
+
+
+def _fmi3(tmp_path, variables, name="g"):
+    from tests.test_fmi3_import_hardening import md_fmu, scenario
+    f = md_fmu(tmp_path / f"{name}.fmu", variables)
+    return scenario(tmp_path, f"components:\n  c: {{fmu: {f}, interface: co-simulation}}\n",
+                    name)
+
+
+def _fmi3_refused(p, *words):
+    from cosim.master import load_plan
+    from cosim.scenario.errors import ScenarioError
+    t0 = time.perf_counter()
+    with pytest.raises(ScenarioError) as e:
+        load_plan(p)
+    msg = str(e.value)
+    assert time.perf_counter() - t0 < 5, msg        # nothing expanded
+    assert msg.startswith(f"{p}:5: component 'c': ") and "\n" not in msg, msg
+    assert re.search(r"\(modelDescription\.xml line \d+\)", msg), msg
+    for w in words:
+        assert w in msg, (w, msg)
+    assert "Error" not in msg and "int()" not in msg, msg   # said, not an exception's words
+
+
+@pytest.mark.parametrize("ftype, start", STARTS, ids=[f"{t}={v!r}" for t, v in STARTS])
+def test_a_start_string_that_is_no_value_of_its_type_is_refused(tmp_path, ftype, start):
+    _fmi3_refused(_fmi3(tmp_path, f'<{ftype} name="p" valueReference="1" causality="parameter" '
+                        f'variability="fixed" start="{start}"/>'), "'p'", "start value")
+
+
+@pytest.mark.parametrize("ftype, start", [(t, v) for t, vs in GOOD_STARTS.items() for v in vs])
+def test_the_ends_of_each_types_range_still_load(tmp_path, ftype, start):
+    from cosim.master import load_plan
+    plan = load_plan(_fmi3(tmp_path, f'<{ftype} name="p" valueReference="1" '
+                           f'causality="parameter" variability="fixed" start="{start}"/>'))
+    assert "p" in plan.components["c"].vars
+
+
+@pytest.mark.parametrize("dims", DIMENSIONS, ids=["x".join(d) or "empty" for d in DIMENSIONS])
+def test_a_bad_or_huge_dimension_is_refused_at_its_variable(tmp_path, dims):
+    dim = "".join(f'<Dimension start="{d}"/>' for d in dims)
+    _fmi3_refused(_fmi3(tmp_path, f'<Float64 name="A" valueReference="1" causality="output">'
+                        f'{dim}</Float64>'), "'A'")
+
+
+@pytest.mark.parametrize("start", STRUCTURAL)
+def test_a_dimension_from_a_bad_structural_parameter_is_refused(tmp_path, start):
+    _fmi3_refused(_fmi3(tmp_path, f'<UInt64 name="n" valueReference="2" '
+                        f'causality="structuralParameter" variability="fixed" start="{start}"/>\n'
+                        '<Float64 name="A" valueReference="1" causality="output">'
+                        '<Dimension valueReference="2"/></Float64>'),
+                  "'A'" if start == "4294967296000" else "'n'")     # too big / not a count
+
+
+@pytest.mark.parametrize("case", sorted(IDENTITY))
+def test_value_references_and_names_are_checked(tmp_path, case):
+    decl, words = IDENTITY[case]
+    _fmi3_refused(_fmi3(tmp_path, decl), words)
+
+
+def test_the_limits_of_dimensions_and_references_still_load(tmp_path):
+    from cosim.master import load_plan
+    plan = load_plan(_fmi3(tmp_path, '<Float64 name="E" valueReference="4294967295" '
+                           'causality="output"><Dimension start="0"/></Float64>\n'
+                           '<UInt64 name="n" valueReference="2" causality="structuralParameter" '
+                           'variability="fixed" start="3"/>\n<Float64 name="A" valueReference="1" '
+                           'causality="output"><Dimension valueReference="2"/></Float64>'))
+    assert {"A[1]", "A[2]", "A[3]"} <= set(plan.components["c"].vars)

@@ -8,6 +8,7 @@ and the component both call `elements(md)`, so they agree on every number.
 """
 from __future__ import annotations
 
+import math
 import zipfile
 from dataclasses import dataclass
 from itertools import product
@@ -147,6 +148,11 @@ def refusal(md) -> str | None:
                     "supported (no clocks: use an FMU without Clock variables)")
         if getattr(v, "alias", None) is not None:
             continue            # an <Alias> of a variable: its name and reference, by design
+        if not v.name or not v.name.strip():
+            return f"declares a variable with an empty name{_at(v)}; every variable is named"
+        if not 0 <= v.valueReference < 2**32:
+            return (f"gives {v.name!r}{_at(v)} the value reference {v.valueReference}; a value "
+                    "reference is a whole number from 0 to 4294967295")
         if v.name in seen_name:
             return (f"declares the variable name {v.name!r} twice{_at(seen_name[v.name])}"
                     f"{_at(v).replace(' (', ' and (')}; names are unique in FMI 3.0")
@@ -190,10 +196,71 @@ def _bad_start(v, n, array) -> str | None:
                 if x not in ("true", "false", "1", "0"):
                     raise ValueError
             elif v.type.startswith(("Int", "UInt")) or v.type == "Enumeration":
-                int(x)
+                lo, hi = INT_RANGE[v.type]
+                if not lo <= int(x) <= hi:
+                    return (f"the start value {x[:40]!r}, outside the range of "
+                            f"{v.type} [{lo}, {hi}] (start={s[:60]!r})")
             else:
-                float(x)
+                f = float(x)
+                if not math.isfinite(f) or (v.type == "Float32" and abs(f) > FLOAT32_MAX):
+                    # 1e400 reads as inf: a start that is no number the FMU can hold
+                    return (f"the start value {x[:40]!r}, which is not a finite {v.type} "
+                            f"(start={s[:60]!r})")
         except ValueError:
             return (f"the start value {x[:40]!r}, which is not a{'n' if v.type[0] in 'IUE' else ''} "
                     f"{v.type} (start={s[:60]!r})")
+    return None
+
+
+FLOAT32_MAX = 3.4028234663852886e38
+
+
+def unreadable(path) -> str | None:
+    """Why fmpy could not read this FMU's model description, said at the element (fmpy's
+    own error is int()'s: "invalid literal for int() with base 10: '1.5'"), or None when
+    nothing here explains it: a value reference or a <Dimension> that is not a count, or a
+    <Dimension valueReference> that names no variable, or one whose start is no count."""
+    from lxml import etree
+    try:
+        with zipfile.ZipFile(path) as z:
+            root = etree.fromstring(z.read("modelDescription.xml"),
+                                    etree.XMLParser(resolve_entities=False, no_network=True))
+    except Exception:           # noqa: BLE001 - any damage: the caller's message stands
+        return None
+    mv = root.find("ModelVariables")
+    if mv is None:
+        return None
+
+    def count(text):
+        try:
+            return int(text) if text is not None and text.strip().lstrip("+").isdigit() else None
+        except ValueError:
+            return None
+    by_vr = {}
+    for v in mv:
+        if not isinstance(v.tag, str):
+            continue
+        at = f"{v.get('name')!r} (modelDescription.xml line {v.sourceline})"
+        if v.get("valueReference") is not None and count(v.get("valueReference")) is None:
+            return (f"gives {at} the value reference {v.get('valueReference')[:40]!r}; a value "
+                    "reference is a whole number from 0 to 4294967295")
+        by_vr[v.get("valueReference")] = v
+    for v in mv:
+        if not isinstance(v.tag, str):
+            continue
+        at = f"{v.get('name')!r} (modelDescription.xml line {v.sourceline})"
+        for d in v.findall("Dimension"):
+            if d.get("start") is not None and count(d.get("start")) is None:
+                return (f"gives {at} <Dimension start={d.get('start')[:40]!r}>; a dimension "
+                        "is a whole number >= 0")
+            ref = d.get("valueReference")
+            if ref is not None:
+                sp = by_vr.get(ref.strip())
+                if sp is None:
+                    return (f"gives {at} <Dimension valueReference={ref[:40]!r}>, which names "
+                            "no variable of the model description")
+                if count(sp.get("start")) is None:
+                    return (f"gives {at} a <Dimension> of {sp.get('name')!r} (line "
+                            f"{sp.sourceline}), whose start {sp.get('start')!r} is not a "
+                            "whole number >= 0")
     return None

@@ -209,8 +209,11 @@ def _read_md(comp, file):
     try:
         return read_model_description(str(p), validate=False)
     except (zipfile.BadZipFile, KeyError, OSError, Exception) as e:  # any broken FMU
-        raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} is not a "
-                            f"readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
+        from .fmi3vars import unreadable
+        why = unreadable(p)             # said at its element, where that explains it
+        raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} " + (
+            why or f"is not a readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})")) \
+            from None
 
 
 def resolve(sc: Scenario) -> Plan:
