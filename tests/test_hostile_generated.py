@@ -289,3 +289,91 @@ def test_the_limits_of_dimensions_and_references_still_load(tmp_path):
                            'variability="fixed" start="3"/>\n<Float64 name="A" valueReference="1" '
                            'causality="output"><Dimension valueReference="2"/></Float64>'))
     assert {"A[1]", "A[2]", "A[3]"} <= set(plan.components["c"].vars)
+
+
+# ---- URDF size: the 100 000-link welded chain gets an answer, the limit itself is read -----
+def _welded_chain(n_links: int) -> str:
+    """A root link, one revolute joint, then links welded in a chain: n_links in all."""
+    from tests.test_urdf import LINK
+    links = [LINK.format(n=f"l{k}", c="0 0 0", m=0.001, i=1e-6, iz=1e-6)
+             for k in range(n_links)]
+    joints = ['<joint name="hinge" type="continuous"><parent link="l0"/><child link="l1"/>'
+              '<axis xyz="0 1 0"/></joint>'] + [
+        f'<joint name="w{k}" type="fixed"><parent link="l{k - 1}"/><child link="l{k}"/>'
+        f'<origin xyz="0 0 -0.001"/></joint>' for k in range(2, n_links)]
+    return urdf(joints, links=links, name="welded")
+
+
+def test_a_100000_link_urdf_is_refused_in_seconds_naming_the_limit(tmp_path, capsys):
+    from cosim.modeling.multibody.urdf import MAX_LINKS
+    p = tmp_path / "welded.urdf"
+    p.write_text(_welded_chain(100_000))
+    assert p.stat().st_size > 25e6                     # the hostile round's 25 MB file
+    line = _cli_refuses(["fmu", "--urdf", str(p), "--out", str(tmp_path / "out")], tmp_path,
+                        capsys, [f"link {MAX_LINKS + 1} of 100000", f"at most {MAX_LINKS} links"])
+    assert re.match(rf"error: {re.escape(str(p))}:\d+: ", line), line
+
+
+def test_the_link_limit_itself_is_read_and_one_more_is_refused(tmp_path):
+    from cosim.modeling.multibody.urdf import MAX_LINKS, URDFError, _lines
+    p = tmp_path / "at_limit.urdf"
+    p.write_text(_welded_chain(MAX_LINKS))
+    _, where = _lines(p)
+    assert sum(k == "link" for k, _ in where) == MAX_LINKS
+    p.write_text(_welded_chain(MAX_LINKS + 1))
+    with pytest.raises(URDFError, match=rf"link {MAX_LINKS + 1} of {MAX_LINKS + 1}: a URDF of "
+                                        rf"at most {MAX_LINKS} links"):
+        _lines(p)
+
+
+def test_a_file_over_the_size_limit_is_refused_before_it_is_parsed(tmp_path, capsys):
+    from cosim.modeling.multibody.urdf import MAX_BYTES
+    p = tmp_path / "huge.urdf"
+    with open(p, "w") as f:                 # sparse: no disk is used, no parser would end
+        f.write("<robot name='huge'>")
+        f.truncate(MAX_BYTES + 1)
+    _cli_refuses(["fmu", "--urdf", str(p), "--out", str(tmp_path / "out")], tmp_path, capsys,
+                 [f"{p}: 64 MB", f"at most {MAX_BYTES // 2**20} MB"])
+
+
+# ---- adaptive steps: every setting with every kind of bad value ---------------------------
+ADAPTIVE_BAD = {"tol": ["0", "-1", ".nan", ".inf", "-.inf", "x", "true", "[1]", "{}", "null",
+                        "1e400"],
+                "min_step": ["0", "-1", ".nan", ".inf", "1.0e-300", "0.5", "3", "x", "null"],
+                "max_step": ["0", "-1", ".nan", ".inf", "1.0e-6", "x", "[]"]}
+ADAPTIVE = [(k, v) for k, vs in ADAPTIVE_BAD.items() for v in vs]
+COMMUNICATION_BAD = ["{adaptive: {tol: 1.0e-3, bogus: 1}}", "{adaptive: 1}", "{adaptive: []}",
+                     "{adaptive: {}}", "{adaptive: null}", "{bogus: 1}", "5"]
+
+
+def _two_mass(tmp_path, communication):
+    from tests.master_models import build
+    p = tmp_path / "two_mass.yaml"
+    p.write_text(f"name: two_mass\nstop_time: 2\nstep: 1.0e-2\ncomponents:\n"
+                 f"  a: {{fmu: {build('mass_a')}, interface: co-simulation}}\n"
+                 f"  b: {{fmu: {build('mass_b')}, interface: co-simulation}}\n"
+                 "connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]\n"
+                 f"communication: {communication}\n")
+    return p
+
+
+@pytest.mark.parametrize("key, value", ADAPTIVE, ids=[f"{k}={v}" for k, v in ADAPTIVE])
+def test_every_bad_adaptive_setting_is_refused_at_its_line(tmp_path, key, value):
+    from cosim.master import load_plan
+    from cosim.scenario.errors import ScenarioError
+    ad = {"tol": "1.0e-3", "min_step": "1.0e-4", "max_step": "0.01", key: value}
+    p = _two_mass(tmp_path, "{adaptive: {" + ", ".join(f"{k}: {v}" for k, v in ad.items())
+                  + "}}")
+    with pytest.raises(ScenarioError) as e:
+        load_plan(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}:8: communication.adaptive") and "\n" not in msg, msg
+
+
+@pytest.mark.parametrize("communication", COMMUNICATION_BAD)
+def test_a_bad_communication_section_is_refused_at_its_line(tmp_path, communication):
+    from cosim.master import load_plan
+    from cosim.scenario.errors import ScenarioError
+    p = _two_mass(tmp_path, communication)
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(p))}:8: .*communication"):
+        load_plan(p)

@@ -40,9 +40,24 @@ class URDFError(ModelError):
     """The URDF cannot become a model: the message names file:line, the element and why."""
 
 
+# What a URDF may hold (README, Limits): a bounded answer. Each link is a body of the
+# symbolic model, welded or not; measured on a chain welded to one revolute joint, `cosim
+# fmu --urdf` took 24 s and 0.27 GB at 5000 links, 134 s and 0.36 GB at 10 000 (and 100 000
+# gave no answer in 150 s). A file over MAX_BYTES is refused before it is parsed.
+MAX_LINKS = 5000
+MAX_BYTES = 64 * 2**20
+
+
 def _lines(path: Path):
     """Strict XML parse; line numbers of <link>/<joint> elements by name."""
     from lxml import etree
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        size = 0                        # missing: lxml's message below says so
+    if size > MAX_BYTES:
+        raise URDFError(f"{path}: {size / 2**20:.0f} MB; a URDF of at most "
+                        f"{MAX_BYTES // 2**20} MB is read (and at most {MAX_LINKS} links)")
     try:
         root = etree.parse(str(path), etree.XMLParser(remove_comments=True)).getroot()
     except OSError as e:
@@ -53,8 +68,15 @@ def _lines(path: Path):
     if root.tag != "robot":
         raise URDFError(f"{path}:{root.sourceline}: root element is <{root.tag}>, "
                         "a URDF needs <robot>")
-    where = {}
+    where, count = {}, {"link": 0, "joint": 0}
     for el in root:
+        if el.tag in count:
+            count[el.tag] += 1
+            if count[el.tag] > MAX_LINKS:
+                total = sum(1 for e in root if e.tag == el.tag)
+                raise URDFError(f"{path}:{el.sourceline}: {el.tag} {MAX_LINKS + 1} of {total}: "
+                                f"a URDF of at most {MAX_LINKS} links and {MAX_LINKS} joints "
+                                "is built (each link, welded or not, is a body of the model)")
         if el.tag in ("link", "joint") and el.get("name") is not None:
             key = (el.tag, el.get("name"))
             if key in where:
