@@ -377,3 +377,74 @@ def test_a_bad_communication_section_is_refused_at_its_line(tmp_path, communicat
     p = _two_mass(tmp_path, communication)
     with pytest.raises(ScenarioError, match=rf"^{re.escape(str(p))}:8: .*communication"):
         load_plan(p)
+
+
+# ---- the step API: bad arguments, and every call after close -------------------------------
+BAD_DT = [0, -0.1, 1e-400, 0.005, True, float("nan"), float("inf"), float("-inf"), 1j, "0.1",
+          None, [0.1], {"dt": 0.1}]
+BAD_SET = [("plant.m3", float("nan")), ("plant.m3", float("inf")), ("plant.m3", 1e400),
+           ("plant.m3", "x"), ("plant.m3", None), ("plant.m3", [1, 2]), ("", 0.5),
+           ("plant", 0.5), ("plant.", 0.5), (".m3", 0.5), ("nosuch.m3", 0.5), (None, 0.5),
+           (3, 0.5), ("plant.x[1]", 0.5)]
+BAD_STATE = [None, 1, "x", {}, [], {"session": None}, {"session": 1, "fmus": {}}]
+
+
+@pytest.fixture(scope="module")
+def session():
+    from cosim.master import Session, load_plan
+    from tests.conftest import ROOT, build_fmu_cached
+    build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
+    with Session(load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml")) as s:
+        s.start()
+        yield s
+
+
+def _one_line_error(call, kinds=(ValueError,)):
+    with pytest.raises(kinds) as e:
+        call()
+    assert "\n" not in str(e.value) and str(e.value), repr(e.value)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("dt", BAD_DT, ids=[repr(d) for d in BAD_DT])
+def test_advance_refuses_every_bad_dt_and_the_run_goes_on(session, dt):
+    t = session.time
+    msg = _one_line_error(lambda: session.advance(dt))
+    assert msg.startswith("advance(") and "dt must be" in msg, msg
+    assert session.advance(0.01) == pytest.approx(t + 0.01)
+
+
+@pytest.mark.parametrize("name, value", BAD_SET, ids=[f"{n!r}={v!r}" for n, v in BAD_SET])
+def test_set_and_get_refuse_bad_names_and_values_in_one_line(session, name, value):
+    before = session.get("plant.m3")
+    _one_line_error(lambda: session.set(name, value))
+    if not (isinstance(name, str) and name.startswith("plant.m3")) and name != "plant.x[1]":
+        _one_line_error(lambda: session.get(name))
+    assert session.get("plant.m3") == before            # nothing was set
+
+
+@pytest.mark.parametrize("st", BAD_STATE, ids=[repr(s) for s in BAD_STATE])
+def test_restore_refuses_what_is_not_a_state_of_this_run(session, st):
+    t = session.time
+    assert "not a state of this run" in _one_line_error(lambda: session.restore(st))
+    assert session.time == t
+
+
+def test_every_call_of_a_closed_session_is_one_runtime_error(tmp_path):
+    from cosim.master import Session, load_plan
+    from tests.conftest import ROOT, build_fmu_cached
+    build_fmu_cached("dip_payload"), build_fmu_cached("dip_payload_lqr")
+    s = Session(load_plan(ROOT / "scenarios" / "dip_lqr_ic1.yaml"))
+    s.start()
+    st = s.state()
+    s.close()
+    measure = {"metric": "itae", "signals": ["plant.x[2]"]}
+    calls = {"advance": lambda: s.advance(0.01), "advance_bad": lambda: s.advance([1]),
+             "set": lambda: s.set("plant.m3", 0.5), "get": lambda: s.get("plant.m3"),
+             "state": s.state, "restore": lambda: s.restore(st), "result": s.result,
+             "time": lambda: s.time, "reset": s.reset, "run": s.run, "start": s.start,
+             "gradient": lambda: s.gradient(measure, "plant.m3"),
+             "gradients": lambda: s.gradients({"m": measure}, "plant.m3")}
+    for name, call in calls.items():
+        msg = _one_line_error(call, (RuntimeError, ValueError))
+        assert "closed" in msg, (name, msg)

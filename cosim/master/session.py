@@ -195,6 +195,7 @@ class Session:
         (or, falling back, the same whole-run differences); as gradient() otherwise."""
         from .gradient import check_measure, gradients, whole_run_differences
         from .sensitivity import NoDerivatives, SensitivityRun, resolve_wrt
+        self._need_open()       # a closed session opens no instances again (never freed)
         specs = {n: check_measure(n, m) for n, m in measures.items()}
         ws = resolve_wrt(self.plan, wrt)
         ov = self._overrides(overrides)
@@ -277,7 +278,10 @@ class Session:
         past stop_time the run ends there). Signals, events and records behave as in run():
         advancing to stop_time in pieces of any size gives run()'s result bit for bit.
         Returns the time reached."""
-        n = self._n_of.get(dt)
+        try:
+            n = self._n_of.get(dt)
+        except TypeError:               # unhashable (a list): refused below, in one line
+            n = None
         m = self._master
         if n is not None and m is not None and m._kernel_paused:
             # the kernel paused and Python touched nothing since: call it straight from here
