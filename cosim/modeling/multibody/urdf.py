@@ -42,8 +42,8 @@ class URDFError(ModelError):
 
 # What a URDF may hold (README, Limits): a bounded answer. Each link is a body of the
 # symbolic model, welded or not; measured on a chain welded to one revolute joint, `cosim
-# fmu --urdf` took 24 s and 0.27 GB at 5000 links, 134 s and 0.36 GB at 10 000 (and 100 000
-# gave no answer in 150 s). A file over MAX_BYTES is refused before it is parsed.
+# fmu --urdf` took 24-42 s and 0.27 GB at 5000 links (2 busy cores), 134 s at 10 000, and
+# 100 000 gave no answer in 150 s. A file over MAX_BYTES is refused before it is parsed.
 MAX_LINKS = 5000
 MAX_BYTES = 64 * 2**20
 
