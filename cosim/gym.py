@@ -108,9 +108,16 @@ class ScenarioEnv(gymnasium.Env):
         want = (f"{n} number{'s' if n != 1 else ''} ({', '.join(self.act_names)}), shape "
                 f"({n},)")
         try:
+            raw = np.asarray(action)
+            # numbers only: a string ('0'), a bool, None or a masked value would convert
+            # to a float without a word (None to nan, True to 1.0)
+            if raw.dtype.kind not in "iuf" or (np.ma.isMaskedArray(action)
+                                              and np.ma.getmaskarray(action).any()):
+                raise TypeError
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"step(action): an action is {want}; got {action!r:.60}") from None
+            shown = " ".join(repr(action).split())[:60]     # one line, whatever it is
+            raise ValueError(f"step(action): an action is {want}; got {shown}") from None
         if not (a.shape == (n,) or (a.shape == () and n == 1)):
             raise ValueError(f"step(action): an action is {want}; got shape {a.shape}")
         a = a.reshape(-1)

@@ -448,3 +448,60 @@ def test_every_call_of_a_closed_session_is_one_runtime_error(tmp_path):
     for name, call in calls.items():
         msg = _one_line_error(call, (RuntimeError, ValueError))
         assert "closed" in msg, (name, msg)
+
+
+# ---- the gym environment: actions of every wrong kind, options, after close ----------------
+import numpy as np  # noqa: E402
+
+BAD_ACTIONS = [None, "0", b"0", {"u": 0}, [], np.zeros(0), np.zeros((1, 1)), [[]], [1.0, 2.0],
+               [np.inf], [-np.inf], [float("nan")], [1e400], [True], np.array([True]),
+               np.array(["a"]), [1j], [None], object(),
+               np.ma.masked_array([1.0], mask=[True])]
+BAD_OPTIONS = ["x", 5, [("overrides", {})], {"seed": 1}, {"overides": {}},
+               {"overrides": "plant.theta=0.1"}, {"overrides": {"plant.theta": "x"}},
+               {"overrides": {"plant.theta": float("inf")}}, {"overrides": {"plant.x[1]": 1}},
+               {"overrides": {"nosuch.x": 1}}]
+
+
+@pytest.fixture(scope="module")
+def env():
+    from cosim.gym import ScenarioEnv
+    from tests.conftest import ROOT, build_fmu_cached
+    build_fmu_cached("dip_payload")
+    e = ScenarioEnv(ROOT / "scenarios" / "gym" / "dip_balance.yaml")
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize("action", BAD_ACTIONS,
+                         ids=[" ".join(repr(a).split())[:30] for a in BAD_ACTIONS])
+def test_a_wrong_action_is_one_value_error_and_nothing_advances(env, action):
+    env.reset()
+    t0 = env.session.time
+    msg = _one_line_error(lambda: env.step(action))
+    assert msg.startswith("step(action): an action is 1 number (plant.u[1]), shape (1,)"), msg
+    if action is None or isinstance(action, list) and action == [None]:
+        assert "got [nan]" not in msg, msg          # says what was given, not its float
+    assert env.session.time == t0
+    env.step([0.0])
+    assert env.session.time == pytest.approx(t0 + 0.01)
+
+
+@pytest.mark.parametrize("options", BAD_OPTIONS, ids=[repr(o)[:40] for o in BAD_OPTIONS])
+def test_bad_reset_options_are_one_value_error_and_the_env_is_unharmed(env, options):
+    _one_line_error(lambda: env.reset(options=options))
+    obs, _ = env.reset()
+    assert obs[1] == pytest.approx(0.05)
+
+
+def test_every_call_of_a_closed_env_says_it_is_closed():
+    from cosim.gym import ScenarioEnv
+    from tests.conftest import ROOT, build_fmu_cached
+    build_fmu_cached("dip_payload")
+    e = ScenarioEnv(ROOT / "scenarios" / "gym" / "dip_balance.yaml")
+    e.reset()
+    e.close()
+    for call in (lambda: e.step([0.0]), e.reset, lambda: e.step("x"),
+                 lambda: e.reset(options={"overrides": {}})):
+        assert "closed" in _one_line_error(call, RuntimeError)
+    e.close()
