@@ -505,3 +505,95 @@ def test_every_call_of_a_closed_env_says_it_is_closed():
                  lambda: e.reset(options={"overrides": {}})):
         assert "closed" in _one_line_error(call, RuntimeError)
     e.close()
+
+
+# ---- SSP import: damaged archives, bad numbers, units, duplicates, references ---------------
+def _ssp_v2(**kw):
+    from tests.test_ssp_import_foreign import HEAD
+    v = dict(a="a", b="b", ua="", ub="", lt="", stop="0.5", ann="")
+    v.update(kw)
+    return HEAD.format(**v).replace('name="foreign" version="1.0"',
+                                    'name="foreign" version="2.0"')
+
+
+def _ssp_cases():
+    from tests.test_ssp_import_foreign import HEAD, _encrypted, _flip_crc, archive
+    base = dict(a="a", b="b", ua="", ub="", lt="", stop="0.5", ann="")
+    cases = {}
+
+    def truncated(d, frac):
+        p = archive(d)
+        p.write_bytes(p.read_bytes()[:int(p.stat().st_size * frac)])
+        return p
+
+    def no_ssd(d):
+        import zipfile
+        p = d / "foreign.ssp"
+        with zipfile.ZipFile(p, "w") as z:
+            z.writestr("readme.txt", "no SSD here")
+        return p
+
+    def raw(text):
+        def make(d):
+            p = d / "foreign.ssp"
+            p.write_bytes(text)
+            return p
+        return make
+    for member in ("SystemStructure.ssd", "affine.fmu"):
+        cases[f"crc {member}"] = (lambda d, m=member: _flip_crc(archive(d), m) or d /
+                                  "foreign.ssp", ["damaged"])
+        cases[f"encrypted {member}"] = (lambda d, m=member: _encrypted(archive(d), m) or d /
+                                        "foreign.ssp", [f"'{member}' is encrypted"])
+    for frac in (0.1, 0.5, 0.9, 0.99):
+        cases[f"truncated to {frac}"] = (lambda d, f=frac: truncated(d, f), ["not an SSP archive"])
+    cases["empty file"] = (raw(b""), ["not an SSP archive"])
+    cases["not a zip"] = (raw(b"hello"), ["not an SSP archive"])
+    cases["no SSD"] = (no_ssd, ["no SystemStructure.ssd"])
+    cases["SSD not XML"] = (lambda d: archive(d, ssd="not xml <"), ["SystemStructure.ssd:1:",
+                                                                    "malformed XML"])
+    for v in ("1e999", "nan", "inf", "-inf", "x", ""):
+        for what in ("factor", "offset"):
+            lt = (f'<ssc:LinearTransformation factor="{v}"/>' if what == "factor" else
+                  f'<ssc:LinearTransformation factor="1" offset="{v}"/>')
+            cases[f"{what}={v!r}"] = (lambda d, lt=lt: archive(d, ssd=_ssp_v2(lt=lt)),
+                                      ["SystemStructure.ssd:28:", f"LinearTransformation {what}"])
+    for v in ("soon", "nan", "inf", "-1", "0"):
+        cases[f"stopTime={v!r}"] = (lambda d, v=v: archive(d, ssd=_ssp_v2(stop=v)),
+                                    ["SystemStructure.ssd:31:"])
+    for ua, ub in (("m", "s"), ("furlong", "m"), ("m", "bogus"), ("deg", "m")):
+        cases[f"units {ua}->{ub}"] = (lambda d, ua=ua, ub=ub: archive(d, ua=ua, ub=ub),
+                                      ["SystemStructure.ssd:28:", "does not convert"])
+    cases["duplicate component"] = (lambda d: archive(d, a="a", b="a"),
+                                    ["SystemStructure.ssd:17:", "appears twice"])
+    for src in ("nosuch.fmu", "../affine.fmu", "/etc/passwd", ""):
+        cases[f"source {src!r}"] = (lambda d, s=src: archive(d, ssd=HEAD.format(**base).replace(
+            'source="affine.fmu"', f'source="{s}"', 1)), ["SystemStructure.ssd:8:", "source"])
+    cases["connection to no element"] = (lambda d: archive(d, ssd=HEAD.format(**base).replace(
+        'endElement="b"', 'endElement="zz"')), ["SystemStructure.ssd:28:", "'zz'"])
+    cases["connection to no connector"] = (lambda d: archive(d, ssd=HEAD.format(**base).replace(
+        'endConnector="u"', 'endConnector="zz"')), ["SystemStructure.ssd:28:", "'zz'"])
+    cases["input connected twice"] = (lambda d: archive(d, ssd=HEAD.format(**base).replace(
+        "</ssd:Connections>", '<ssd:Connection startElement="a" startConnector="y" '
+        'endElement="b" endConnector="u"/></ssd:Connections>')),
+        ["SystemStructure.ssd:30:", "already connected on line 28"])
+    return cases
+
+
+SSP_CASES = _ssp_cases()
+
+
+@pytest.mark.parametrize("case", sorted(SSP_CASES))
+def test_a_hostile_ssp_archive_is_one_line_at_its_element(tmp_path, capsys, monkeypatch, case):
+    make, names = SSP_CASES[case]
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    d = tmp_path / "in"
+    d.mkdir()
+    p = make(d)
+    _cli_refuses(["check", str(p)], tmp_path, capsys, [str(p), *names])
+    # nothing of an archive refused for its SSD stays unpacked in the cache; one whose SSD
+    # reads but whose scenario is refused later (units, connections, a stop time <= 0)
+    # stays as any used archive does, within the cache's bounds (README, Limits)
+    later = ("units", "connect", "stopTime='-1'", "stopTime='0'")
+    left = [f for f in (tmp_path / "cache").rglob("*") if f.is_file()] \
+        if (tmp_path / "cache").exists() else []
+    assert left == [] or any(w in case for w in later), left

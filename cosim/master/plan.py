@@ -217,7 +217,7 @@ def _read_md(comp, file):
 
 
 def resolve(sc: Scenario) -> Plan:
-    file = sc.file
+    file = sc.lines_of or sc.file       # messages name what the lines number
     comps: dict[str, CompPlan] = {}
     for spec in sc.components.values():
         md = _read_md(spec, file)
@@ -461,7 +461,7 @@ def check_loops(plan: Plan):
                 if bad:
                     line = ln.line if ln is not None else next(
                         (x.line for x in plan.links if x.src_comp == m.comp and x.src_key == key), 0)
-                    raise ScenarioError(plan.scenario.file, line, f"algebraic loop {path}: "
+                    raise ScenarioError(plan.scenario.lines_of or plan.scenario.file, line, f"algebraic loop {path}: "
                                         f"{names[(m.comp, key)]} is {key[0]}"
                                         f"{' and discrete' if ln is not None and ln.dst_discrete else ''}"
                                         "; a loop is solved over Real continuous variables only "

@@ -183,6 +183,7 @@ class Scenario:
     order: str = "gauss-seidel"
     notes: list = field(default_factory=list)   # how the file was read (an SSP's renames)
     start_time: float = 0.0     # the run's first instant (recorded time starts there)
+    lines_of: str = ""          # what its lines number, when not `file` (an archive's SSD)
 
 
 # communication.adaptive.min_step >= stop_time * MIN_STEP_RATIO (stated in the README)
@@ -372,7 +373,10 @@ def load(path: str | Path) -> Scenario:
     stem = path.stem if path.suffix in (".yaml", ".yml") else None
     if path.suffix == ".ssp":       # an archive made by any SSP tool, run as it is
         from ..ssp.importer import ssp_scenario_doc
-        sc = parse_doc(ssp_scenario_doc(path), file, base=path.parent)
+        # its lines are the SSD's: messages name <archive>:SystemStructure.ssd:<line>
+        sc = parse_doc(ssp_scenario_doc(path), f"{file}:SystemStructure.ssd",
+                       base=path.parent)
+        sc.file, sc.lines_of = file, f"{file}:SystemStructure.ssd"
     elif path.suffix == ".xml":     # libcosim's OspSystemStructure.xml, run as it is
         from ..ssp.osp import osp_scenario_doc
         sc = parse_doc(osp_scenario_doc(path), file, base=path.parent)

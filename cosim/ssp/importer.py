@@ -70,6 +70,7 @@ class SspSystem:
     stop_time: float | None
     step: float | None = None       # OSP baseStepSize or an SSP 2.0 annotation's stepSize
     notes: list = field(default_factory=list)    # what was changed to read it, one line each
+    experiment_line: int = 0        # the SSD line of the DefaultExperiment (0: none)
 
 
 def _cache_root() -> Path:
@@ -115,13 +116,17 @@ def _members(z: zipfile.ZipFile, file: str, names) -> list:
     return infos
 
 
+def _entry(path: Path, names) -> Path:
+    """The cache folder of this archive's referenced files (by content hash)."""
+    h = hashlib.sha256(path.read_bytes())
+    h.update("\0".join(sorted(set(names))).encode())
+    return _cache_root() / h.hexdigest()[:16]
+
+
 def _unpack(path: Path, file: str, names) -> Path:
     """The archive's referenced files (the SSD's component and parameter sources) unpacked
     once, by content hash, so that FMUs get stable paths; nothing else is extracted."""
-    data = path.read_bytes()
-    h = hashlib.sha256(data)
-    h.update("\0".join(sorted(set(names))).encode())
-    root = _cache_root() / h.hexdigest()[:16]
+    root = _entry(path, names)
     if (root / ".complete").is_file():
         os.utime(root / ".complete")        # used now: the last to be evicted
         return root
@@ -232,7 +237,19 @@ def read_ssp(path) -> SspSystem:
                             "read")
     if version == "1.0":
         _validate_1_0(root, ssd)
-    unpacked = _unpack(path, file, _referenced(root))
+    names = _referenced(root)
+    existed = (_entry(path, names) / ".complete").is_file()
+    unpacked = _unpack(path, file, names)
+    try:
+        return _system_of(path, file, ssd, root, version, unpacked)
+    except ScenarioError:       # a refused archive leaves nothing unpacked in the cache
+        if not existed:
+            shutil.rmtree(unpacked, ignore_errors=True)
+        raise
+
+
+def _system_of(path, file, ssd, root, version, unpacked) -> SspSystem:
+    """The SspSystem of a parsed SSD whose referenced files are unpacked in `unpacked`."""
     system = _kid(root, "System")
     if system is None:
         raise ScenarioError(ssd, root.sourceline, "no <System> element")
@@ -318,7 +335,7 @@ def read_ssp(path) -> SspSystem:
             t1 = _number(de.get("stopTime"), ssd, de.sourceline, "DefaultExperiment stopTime")
         step = _annotated_step(de, ssd)
     return SspSystem(file, root.get("name") or path.stem, version, comps, conns, t0, t1, step,
-                     notes)
+                     notes, de.sourceline if de is not None else 0)
 
 
 def _number(text, where, line, what) -> float:
@@ -483,7 +500,7 @@ def _default_step(system: SspSystem) -> float | None:
     return min(steps) if steps else None
 
 
-def merge_system(doc, file: str, base: Path | None):
+def merge_system(doc, file: str, base: Path | None, ssd_lines: bool = False):
     """A scenario document with `system: archive.ssp`: the archive's components, their
     parameter bindings (as start values) and connections, and its DefaultExperiment's stop
     time, under what the scenario itself says (a component entry of the same name adds to
@@ -501,13 +518,17 @@ def merge_system(doc, file: str, base: Path | None):
         system = read_osp(p)
     else:
         system = read_ssp(p)
+    # an archive run by itself (ssd_lines): messages name the SSD's own lines (the file
+    # is then <archive>:SystemStructure.ssd); else the scenario's `system:` line
+    def at(x):
+        return (getattr(x, "line", 0) or line) if ssd_lines else line
     comps = {}
     for name, c in system.components.items():
-        start = {k: (_m({"value": v, "unit": u}, line) if u else v)
+        start = {k: (_m({"value": v, "unit": u}, at(c)) if u else v)
                  for k, (v, u) in c.values.items()}
         comps[name] = _m({"fmu": str(c.fmu), "interface": "co-simulation",
-                          **({"start": _m(start, line)} if start else {}),
-                          **({"step": c.step} if c.step else {})}, line)
+                          **({"start": _m(start, at(c))} if start else {}),
+                          **({"step": c.step} if c.step else {})}, at(c))
     own = doc.get("components")
     if own is not None:
         for name, spec in own.items():
@@ -525,11 +546,13 @@ def merge_system(doc, file: str, base: Path | None):
             else:
                 comps[name] = spec
     doc["components"] = _m(comps, line)
+    if ssd_lines:
+        doc["components"].lines.update({n: at(c) for n, c in system.components.items()})
     conns, lines = [], []
     var_units = _variable_units(system)
     for c in system.connections:
-        conns.append(_connection(system, c, var_units, line))
-        lines.append(line)
+        conns.append(_connection(system, c, var_units, at(c)))
+        lines.append(at(c))
     for i, c in enumerate(doc.get("connections") or []):
         conns.append(c)
         lines.append(doc["connections"].line_of(i))
@@ -542,7 +565,7 @@ def merge_system(doc, file: str, base: Path | None):
                                 "give stop_time in the scenario")
         if system.stop_time is not None:    # an OSP file without EndTime: the FMUs' stop
             doc["stop_time"] = system.stop_time
-            doc.lines["stop_time"] = line
+            doc.lines["stop_time"] = (system.experiment_line or line) if ssd_lines else line
     if "start_time" not in doc and system.start_time and system.start_time > 0:
         doc["start_time"] = system.start_time     # the archive's experiment, as it says
         doc.lines["start_time"] = line
@@ -616,4 +639,4 @@ def ssp_scenario_doc(path: Path):
     if name_problem(name):
         name = "ssp_" + name
     doc = _m({"name": name, "system": str(path)}, 1)
-    return merge_system(doc, str(path), path.parent)
+    return merge_system(doc, str(path), path.parent, ssd_lines=True)
