@@ -43,7 +43,10 @@ def _cli_refuses(argv, tmp_path, capsys, names, code=2):
         assert n in lines[0], (n, lines[0])
     assert took < TIME_LIMIT, took
     assert not (tmp_path / "out").exists()
-    assert set(glob.glob(ours)) - tmp_before == set()
+    # the process's own unpacked FMUs (removed at exit: tests/test_hostile_corpus.py) aside
+    from cosim.master.component import _extract_cache
+    kept = {str(Path(d)) for d in _extract_cache.values()}
+    assert {d for d in set(glob.glob(ours)) - tmp_before if d not in kept} == set()
     return lines[0]
 
 
@@ -473,8 +476,9 @@ def env():
     e.close()
 
 
-@pytest.mark.parametrize("action", BAD_ACTIONS,
-                         ids=[" ".join(repr(a).split())[:30] for a in BAD_ACTIONS])
+@pytest.mark.parametrize("action", BAD_ACTIONS,    # ids the same in every process (xdist)
+                         ids=[re.sub(r" at 0x[0-9a-f]+", "", " ".join(repr(a).split()))[:30]
+                              for a in BAD_ACTIONS])
 def test_a_wrong_action_is_one_value_error_and_nothing_advances(env, action):
     env.reset()
     t0 = env.session.time
@@ -597,3 +601,41 @@ def test_a_hostile_ssp_archive_is_one_line_at_its_element(tmp_path, capsys, monk
     left = [f for f in (tmp_path / "cache").rglob("*") if f.is_file()] \
         if (tmp_path / "cache").exists() else []
     assert left == [] or any(w in case for w in later), left
+
+
+# ---- end stops: a start outside a joint's limits is bad input, at its scenario line ---------
+@pytest.fixture(scope="module")
+def stops_fmu(tmp_path_factory):
+    from cosim.fmi import build_fmu
+    from cosim.modeling.multibody.urdf import from_urdf
+    from tests.test_urdf import JOINTS
+    d = tmp_path_factory.mktemp("stops")
+    (d / "arm.urdf").write_text(urdf(JOINTS))
+    return build_fmu(from_urdf(d / "arm.urdf", name="arm_stops", end_stops=True), d)
+
+
+OUTSIDE = [("elbow", "1.7", "[-1.5, 1.5]"), ("elbow", "-1.6", "[-1.5, 1.5]"),
+           ("elbow", "1.5000001", "[-1.5, 1.5]"), ("elbow", "100", "[-1.5, 1.5]"),
+           ("elbow_start", "1.7", "[-1.5, 1.5]"), ("slide", "0.2", "[-0.1, 0.1]"),
+           ("slide", "-1.0e+9", "[-0.1, 0.1]"), ("slide_start", "-0.11", "[-0.1, 0.1]")]
+
+
+@pytest.mark.parametrize("name, value, limits", OUTSIDE, ids=[f"{n}={v}" for n, v, _ in OUTSIDE])
+def test_a_start_outside_the_stops_is_refused_at_its_line(tmp_path, capsys, stops_fmu, name,
+                                                          value, limits):
+    p = tmp_path / "s.yaml"
+    p.write_text(f"name: s\nstop_time: 0.1\nstep: 0.01\ncomponents:\n  arm: {{fmu: {stops_fmu}, "
+                 f"interface: co-simulation, start: {{{name}: {value}}}}}\nrecord: [arm.elbow]\n")
+    _cli_refuses(["run", "-q", str(p), "--out", str(tmp_path / "out")], tmp_path, capsys,
+                 [f"{p}:5: arm.start.{name} = ", "refuses this start value",
+                  f"outside its limits {limits}"])
+
+
+def test_a_start_on_the_stop_itself_runs(tmp_path, stops_fmu):
+    p = tmp_path / "s.yaml"
+    p.write_text(f"name: s\nstop_time: 0.1\nstep: 0.01\ncomponents:\n  arm: {{fmu: {stops_fmu}, "
+                 "interface: co-simulation, start: {elbow: 1.5, slide: -0.1}}\n"
+                 "record: [arm.elbow, arm.slide]\n")
+    from cosim.runner import run_scenario
+    r = run_scenario(p, progress=False, analyse=False)
+    assert r.signals["arm.elbow"][0] == 1.5 and r.signals["arm.slide"][0] == -0.1

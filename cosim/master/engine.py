@@ -27,6 +27,7 @@ from __future__ import annotations
 import bisect
 import ctypes
 import math
+import re
 import sys
 import time as _time
 from dataclasses import dataclass, field
@@ -652,7 +653,10 @@ class Master:
             c.setup(sc.start_time, sc.stop_time, tol)
             starts = _with_overrides(cp.start_values, self.overrides.get(name, ()))
             if starts:
-                c.set_values(starts, what=f"start value: {c.API}Set")
+                try:
+                    c.set_values(starts, what=f"start value: {c.API}Set")
+                except FMUCallError as e:
+                    raise _start_refused(self.plan, cp, starts, e) from None
         for c in self.comps.values():
             c.enter_init()
         t0 = sc.start_time
@@ -1199,6 +1203,22 @@ class Master:
                     names.append(f"{c.name} indicator {j + 1}")
             off += c.nz
         return ", ".join(names) or "indicator"
+
+
+def _start_refused(plan, cp, starts, e):
+    """The FMU refused a start value of the scenario (outside a joint's limits, ...): bad
+    input, so a ScenarioError at the scenario line of the value it names (exit 2, nothing
+    recorded), rather than a failed run."""
+    from ..scenario.errors import ScenarioError
+    msg = str(e).split("FMU says: ", 1)[-1]
+    named = [(v, x) for v, x in starts if v.name and re.search(
+        rf"(?<![\w.\[]){re.escape(v.name)}(?![\w\[])", msg)] or list(starts)
+    v, x = named[0]
+    line, where = cp.start_lines.get((v.type, v.vr), (cp.line, f"{cp.name}.start.{v.name}"))
+    what = where if (v.type, v.vr) in cp.start_lines else f"{cp.name}.{v.name} (an override)"
+    shown = f"{x:g}" if isinstance(x, (int, float)) else repr(x)
+    return ScenarioError(plan.scenario.lines_of or plan.scenario.file, line,
+                         f"{what} = {shown}: the FMU refuses this start value ({msg.strip()})")
 
 
 def _with_overrides(starts, overrides):

@@ -36,6 +36,7 @@ class CompPlan:
     step: float | None
     feedthrough: dict[tuple, set | None]   # output key -> input keys it depends on (None: all)
     line: int
+    start_lines: dict = field(default_factory=dict)   # (type, vr) -> its scenario line
 
 
 @dataclass
@@ -257,6 +258,7 @@ def resolve(sc: Scenario) -> Plan:
                     raise ScenarioError(file, q.line, f"{spec.name}.{name} cannot be given a "
                                         f"start value: {why}")
                 cp.start_values.append((v, _convert(file, q, v)))
+                cp.start_lines[(v.type, v.vr)] = (q.line, f"{spec.name}.{kind}.{name}")
         comps[spec.name] = cp
 
     links: list[Link] = []
