@@ -95,3 +95,37 @@ def test_a_refused_verb_leaves_nothing(template, tmp_path, monkeypatch, capsys, 
     assert "Traceback" not in err and names in lines[0], err
     assert _tree(tmp_path) - before == set()
     assert set(glob.glob(ours)) - tmp_before == set()
+
+
+def _flag_cases():
+    """For every verb of the parser: an unknown flag, and each typed or choice flag with a
+    value it cannot take (generated from the parser, so a new flag is covered too)."""
+    import argparse
+    from cosim.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    out = []
+    for verb, p in sub.choices.items():
+        out.append([verb, "dummy", "--no-such-flag"])
+        for a in p._actions:
+            if not a.option_strings:
+                continue
+            if a.type is not None and a.type is not str:
+                out.append([verb, a.option_strings[-1], "x", "dummy"])
+            if a.choices:
+                out.append([verb, a.option_strings[-1], "zz", "dummy"])
+    return out
+
+
+FLAGS = _flag_cases()
+
+
+@pytest.mark.parametrize("argv", FLAGS, ids=[" ".join(a[:3:2] if a[1] == "dummy" else a[:2]) for a in FLAGS])
+def test_a_bad_flag_of_any_verb_is_one_line_exit_2(template, tmp_path, monkeypatch, capsys,
+                                                   argv):
+    monkeypatch.chdir(tmp_path)
+    before = _tree(tmp_path)
+    assert main(["--workspace", str(template), *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert any(w in err for w in argv[1:3]) or "are required: " in err, err   # names it
+    assert _tree(tmp_path) == before
