@@ -639,3 +639,28 @@ def test_a_start_on_the_stop_itself_runs(tmp_path, stops_fmu):
     from cosim.runner import run_scenario
     r = run_scenario(p, progress=False, analyse=False)
     assert r.signals["arm.elbow"][0] == 1.5 and r.signals["arm.slide"][0] == -0.1
+
+
+# ---- URDF names: the FMU's file name comes from <robot name> -------------------------------
+ROBOT_NAMES = ["../escape", "a/b", " ", "ünï", ".", "..", "-rf", "1abc", "a b", "a.b", "a\\b",
+               "x" * 100]
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES, ids=[repr(n)[:16] for n in ROBOT_NAMES])
+def test_any_robot_name_becomes_an_ascii_identifier_inside_the_folder(tmp_path, robot):
+    from cosim.modeling.multibody.urdf import from_urdf
+    p = tmp_path / "r.urdf"
+    p.write_text(urdf(JOINTS, name=robot))
+    name = from_urdf(p).name
+    assert re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,99}", name), name
+    assert (tmp_path / f"{name}.fmu").parent == tmp_path        # no separator, no '..'
+
+
+@pytest.mark.parametrize("how", ["robot", "flag"])
+def test_a_name_too_long_for_a_file_is_refused_naming_where_it_came_from(tmp_path, capsys, how):
+    p = tmp_path / "r.urdf"
+    p.write_text(urdf(JOINTS, name="x" * 300 if how == "robot" else "arm"))
+    extra = ["--name", "y" * 101] if how == "flag" else []
+    _cli_refuses(["fmu", "--urdf", str(p), *extra, "--out", str(tmp_path / "out")], tmp_path,
+                 capsys, [f"{p}:", "<robot name>" if how == "robot" else "--name",
+                          "at most 100"])

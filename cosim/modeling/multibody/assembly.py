@@ -37,7 +37,7 @@ class Const:
 
 def ident(name: str) -> str:
     """An FMI-friendly identifier from any component name (URDF names may hold '-', '.')."""
-    s = re.sub(r"\W", "_", str(name))
+    s = re.sub(r"[^A-Za-z0-9_]", "_", str(name))     # ASCII: \W keeps 'ü', C does not
     return s if re.match(r"^[A-Za-z_]", s) else "_" + s
 
 

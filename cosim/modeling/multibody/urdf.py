@@ -45,6 +45,7 @@ class URDFError(ModelError):
 # fmu --urdf` took 24-42 s and 0.27 GB at 5000 links (2 busy cores), 134 s at 10 000, and
 # 100 000 gave no answer in 150 s. A file over MAX_BYTES is refused before it is parsed.
 MAX_LINKS = 5000
+MAX_NAME = 100          # characters of the model (FMU file) name, as scenario names
 MAX_BYTES = 64 * 2**20
 
 
@@ -315,6 +316,10 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
                             f"<limit> lower {float(lim.lower):g} > upper {float(lim.upper):g}")
     check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
     model_name = ident(name or robot.name or path.stem)
+    if len(model_name) > MAX_NAME:      # it names the FMU's file: the file system's limit
+        given = "--name" if name else "<robot name>"
+        raise URDFError(f"{path}: the model name from {given} has {len(model_name)} "
+                        f"characters; an FMU name has at most {MAX_NAME}: give a shorter --name")
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
                  "movable joints", gravity=gravity, parametrise=False,
                  shared_heights=True)   # (fresh copies per body: O(depth) each, and recursive)
