@@ -119,3 +119,42 @@ def test_fmucontainer_ssp_reader_drops_the_bindings(exported, tmp_path):
     assert block[1] == "0 0"                          # no start value for the plant
     res = _simulate_apart(fmu, tmp_path, stop=0.2, output=["dip_payload.x[2]"])
     assert np.all(res["dip_payload.x[2]"] == 0.0)
+
+
+def test_the_container_instantiated_from_8_threads_at_once_gives_one_result(exported, tmp_path):
+    """The crash in fmi2Instantiate (issue 28), looked for in a plain C host: 8 threads
+    instantiate the container (each loads our two FMUs inside) at one barrier, 3 rounds, and
+    step it 50 times; every instance must give the one-thread values to the bit, in a process
+    that exits 0 (tests/fmi_models/fmu_threads.c; tests/test_fmi_threads.py does the same
+    for our FMUs alone, with helgrind)."""
+    from cosim.fmi.build import fmi_headers_dir
+    from fmpy import read_model_description
+    from tests.fmi_models.harness import unpack
+    ssp, _ = exported
+    scen = ssp.parent.parent / "dip_lqr_ic1_cs.yaml"
+    out = tmp_path / "results"
+    done = subprocess.run([sys.executable, "-m", "cosim", "export-ssp", "--out", str(out),
+                           "--fmucontainer", str(scen)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    folder = out / "dip_lqr_ic1_cs" / "fmucontainer"
+    assert _fmucontainer(folder, "dip_lqr_ic1_cs.json").returncode == 0
+    fmu = unpack(folder / "dip_lqr_ic1_cs_container.fmu")
+    md = read_model_description(str(fmu))
+    so = fmu / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    exe = tmp_path / "fmu_threads"
+    subprocess.run(["gcc", "-O1", f"-I{fmi_headers_dir()}", "-o", str(exe),
+                    str(Path(__file__).parent / "fmi_models" / "fmu_threads.c"), "-ldl",
+                    "-lpthread"], check=True)
+    n_real = max(v.valueReference for v in md.modelVariables if v.type == "Real") + 1
+
+    def values(threads, rounds):
+        r = subprocess.run([str(exe), str(so), md.guid, (fmu / "resources").as_uri(),
+                            str(n_real), str(STEP), "50", str(threads), str(rounds)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+        return [tuple(line.split()[2:]) for line in r.stdout.splitlines()]
+    [alone] = values(1, 1)
+    assert float(alone[12]) == pytest.approx(0.1522, abs=1e-3)    # plant.x[1] moved from 0.1
+    got = values(8, 3)
+    assert len(got) == 24 and all(v == alone for v in got)
