@@ -1,8 +1,10 @@
 """Hostile cases generated here, many per class of issue 28 (the corpora of the hostile rounds
 live outside the repository; their classes do not): every numeric URDF attribute with every
-kind of bad number, duplicates and axis errors; FMI 3.0 model descriptions with bad
-dimensions, start strings, duplicates and Binary connections; adaptive-step settings; the
-step API and the gym environment after close or with wrong shapes.
+kind of bad number, negatives, zero axes, duplicates, --lock values, robot names, the link
+and size limits; FMI 3.0 model descriptions with bad start strings, dimensions, value
+references and names; adaptive-step settings; the step API and the gym environment with
+wrong arguments or after close; damaged or inconsistent SSP archives; starts outside a
+joint's end stops.
 
 Each case asserts what the README promises for bad input: exit 2 (1 for a failed run) or a
 one-line exception naming the file and line (or the element, field or argument); exactly
