@@ -129,3 +129,29 @@ def test_a_bad_flag_of_any_verb_is_one_line_exit_2(template, tmp_path, monkeypat
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert any(w in err for w in argv[1:3]) or "are required: " in err, err   # names it
     assert _tree(tmp_path) == before
+
+
+EXISTING_OUT = {
+    "sweep": ["sweep", "cartpole_lqr", "--vary", "plant.m=1:2:2"],
+    "margin": ["margin", "cartpole_lqr"], "export-ssp": ["export-ssp", "cartpole_lqr"],
+    "plot": ["plot", "cartpole_lqr"],
+    "grad": ["grad", "cartpole_lqr", "--measure", "itae:plant.x[1]", "--wrt", "plant.m"],
+}
+
+
+@pytest.mark.parametrize("case", sorted(EXISTING_OUT))
+def test_a_verb_refused_for_its_scenario_adds_nothing_to_an_existing_out(template, tmp_path,
+                                                                        monkeypatch, capsys,
+                                                                        case):
+    """The scenario's FMU is missing (the template workspace has no fmus/): refused, and the
+    --out folder that exists gets nothing (a sweep made results/sweeps/ and its lock before
+    it read the scenario)."""
+    ws = tmp_path / "ws"
+    shutil.copytree(template, ws)
+    monkeypatch.chdir(ws)
+    out = tmp_path / "results"
+    out.mkdir()
+    assert main(["--workspace", str(ws), *EXISTING_OUT[case], "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "cartpole_lqr.yaml:" in err, err
+    assert list(out.iterdir()) == []

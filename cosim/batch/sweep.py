@@ -99,13 +99,25 @@ def run(sweep: Sweep, out_root: Path = Path("results"), engine=None, scheduler=N
     got = {}
     restore = _first_interrupt_only(got)     # Ctrl-C and SIGTERM stop planning too
     try:
+        # planned before the lock: a sweep refused for its scenarios leaves no results/sweeps/
+        planned = _plan(sweep, Path(out_root), engine, log)
         # one sweep of a folder at a time: a second one would mix two tables
         with locked(Path(out_root) / SWEEPS, sweep.name, wait=False, what="sweep"):
             out = _run(sweep, Path(out_root), engine, scheduler, workers, serial, progress,
-                       log, got)
+                       log, got, planned)
     finally:
         restore()
     return out
+
+
+def _plan(sweep, out_root, engine, log):
+    """(jobs, blobs) of the sweep, after checking there is room to plan and cache them."""
+    rows_n, need = estimate(sweep)
+    if rows_n >= 20000:
+        log(f"{sweep.name}: {rows_n} rows to plan: about {need / 1e6:.0f} MB of memory and "
+            f"as much disk for the cache, planning ...")
+    cluster.check_room(need, out_root)
+    return plan_jobs(sweep, engine)
 
 
 ROW_BYTES = 1200            # measured: a planned point (its Job) and its cached row
@@ -117,14 +129,9 @@ def estimate(sweep: Sweep) -> tuple[int, int]:
     return rows, rows * ROW_BYTES
 
 
-def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got):
+def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got, planned):
     from ..analysis.results_dir import old_sweep, sweep_folder
-    rows_n, need = estimate(sweep)
-    if rows_n >= 20000:
-        log(f"{sweep.name}: {rows_n} rows to plan: about {need / 1e6:.0f} MB of memory and "
-            f"as much disk for the cache, planning ...")
-    cluster.check_room(need, out_root)
-    all_jobs, blobs = plan_jobs(sweep, engine)
+    all_jobs, blobs = planned
     out_dir = sweep_folder(out_root, sweep.name)       # never a run's results/<name>/
     old = old_sweep(out_root, sweep.name)
     store = cache.PointStore(out_dir, earlier=old)
