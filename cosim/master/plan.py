@@ -36,6 +36,7 @@ class CompPlan:
     step: float | None
     feedthrough: dict[tuple, set | None]   # output key -> input keys it depends on (None: all)
     line: int
+    start_lines: dict = field(default_factory=dict)   # (type, vr) -> its scenario line
 
 
 @dataclass
@@ -235,12 +236,15 @@ def _parse_md(comp, file, p):
     try:
         return read_model_description(str(p), validate=False)
     except (zipfile.BadZipFile, KeyError, OSError, Exception) as e:  # any broken FMU
-        raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} is not a "
-                            f"readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})") from None
+        from .fmi3vars import unreadable
+        why = unreadable(p)             # said at its element, where that explains it
+        raise ScenarioError(file, comp.line, f"component {comp.name!r}: {p} " + (
+            why or f"is not a readable FMI 1.0, 2.0 or 3.0 FMU ({type(e).__name__}: {e})")) \
+            from None
 
 
 def resolve(sc: Scenario) -> Plan:
-    file = sc.file
+    file = sc.lines_of or sc.file       # messages name what the lines number
     comps: dict[str, CompPlan] = {}
     for spec in sc.components.values():
         md = _read_md(spec, file)
@@ -280,6 +284,7 @@ def resolve(sc: Scenario) -> Plan:
                     raise ScenarioError(file, q.line, f"{spec.name}.{name} cannot be given a "
                                         f"start value: {why}")
                 cp.start_values.append((v, _convert(file, q, v)))
+                cp.start_lines[(v.type, v.vr)] = (q.line, f"{spec.name}.{kind}.{name}")
         comps[spec.name] = cp
 
     links: list[Link] = []
@@ -484,7 +489,7 @@ def check_loops(plan: Plan):
                 if bad:
                     line = ln.line if ln is not None else next(
                         (x.line for x in plan.links if x.src_comp == m.comp and x.src_key == key), 0)
-                    raise ScenarioError(plan.scenario.file, line, f"algebraic loop {path}: "
+                    raise ScenarioError(plan.scenario.lines_of or plan.scenario.file, line, f"algebraic loop {path}: "
                                         f"{names[(m.comp, key)]} is {key[0]}"
                                         f"{' and discrete' if ln is not None and ln.dst_discrete else ''}"
                                         "; a loop is solved over Real continuous variables only "

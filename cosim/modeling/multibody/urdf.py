@@ -40,9 +40,25 @@ class URDFError(ModelError):
     """The URDF cannot become a model: the message names file:line, the element and why."""
 
 
+# What a URDF may hold (README, Limits): a bounded answer. Each link is a body of the
+# symbolic model, welded or not; measured on a chain welded to one revolute joint, `cosim
+# fmu --urdf` took 24-42 s and 0.27 GB at 5000 links (2 busy cores), 134 s at 10 000, and
+# 100 000 gave no answer in 150 s. A file over MAX_BYTES is refused before it is parsed.
+MAX_LINKS = 5000
+MAX_NAME = 100          # characters of the model (FMU file) name, as scenario names
+MAX_BYTES = 64 * 2**20
+
+
 def _lines(path: Path):
     """Strict XML parse; line numbers of <link>/<joint> elements by name."""
     from lxml import etree
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        size = 0                        # missing: lxml's message below says so
+    if size > MAX_BYTES:
+        raise URDFError(f"{path}: {size / 2**20:.0f} MB; a URDF of at most "
+                        f"{MAX_BYTES // 2**20} MB is read (and at most {MAX_LINKS} links)")
     try:
         root = etree.parse(str(path), etree.XMLParser(remove_comments=True)).getroot()
     except OSError as e:
@@ -53,8 +69,15 @@ def _lines(path: Path):
     if root.tag != "robot":
         raise URDFError(f"{path}:{root.sourceline}: root element is <{root.tag}>, "
                         "a URDF needs <robot>")
-    where = {}
+    where, count = {}, {"link": 0, "joint": 0}
     for el in root:
+        if el.tag in count:
+            count[el.tag] += 1
+            if count[el.tag] > MAX_LINKS:
+                total = sum(1 for e in root if e.tag == el.tag)
+                raise URDFError(f"{path}:{el.sourceline}: {el.tag} {MAX_LINKS + 1} of {total}: "
+                                f"a URDF of at most {MAX_LINKS} links and {MAX_LINKS} joints "
+                                "is built (each link, welded or not, is a body of the model)")
         if el.tag in ("link", "joint") and el.get("name") is not None:
             key = (el.tag, el.get("name"))
             if key in where:
@@ -225,8 +248,8 @@ def check_inertia(robot, path, where, children, movable_names):
         mass[l.name] = m
 
     # the mass beyond each link, leaves first (no recursion: chains of any depth)
-    order, stack = [], [l.name for l in robot.links if l.name not in
-                        {j.child for j in robot.joints}]
+    is_child = {j.child for j in robot.joints}          # once: not once per link
+    order, stack = [], [l.name for l in robot.links if l.name not in is_child]
     while stack:
         link = stack.pop()
         order.append(link)
@@ -269,6 +292,14 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
         if j.mimic is not None and j.mimic.joint in locked and j.name not in locked:
             locked[j.name] = (_float(j.mimic.multiplier) if j.mimic.multiplier is not None
                               else 1.0) * locked[j.mimic.joint] + _float(j.mimic.offset)
+    for jn, v in locked.items():        # welded where the joint cannot go: refused
+        lim = limits(by_name[jn])
+        if lim is not None and not lim[0] <= float(v) <= lim[1]:
+            how = "" if by_name[jn].mimic is None or by_name[jn].mimic.joint not in locked \
+                else f" (it mimics locked joint {by_name[jn].mimic.joint!r})"
+            raise URDFError(f"{path}:{where.get(('joint', jn), '')}: locked joint {jn!r}: "
+                            f"position {float(v):g}{how} is outside its <limit> "
+                            f"[{lim[0]:g}, {lim[1]:g}]; lock it within")
     movable = [j for j in robot.joints if j.type in MOVABLE and j.mimic is None
                and j.name not in locked]
     mimics = [j for j in robot.joints if j.type in MOVABLE and j.mimic is not None
@@ -285,6 +316,10 @@ def urdf_assembly(path, name=None, end_stops=False, locked=None, restitution=0.0
                             f"<limit> lower {float(lim.lower):g} > upper {float(lim.upper):g}")
     check_inertia(robot, path, where, children, {j.name for j in movable + mimics})
     model_name = ident(name or robot.name or path.stem)
+    if len(model_name) > MAX_NAME:      # it names the FMU's file: the file system's limit
+        given = "--name" if name else "<robot name>"
+        raise URDFError(f"{path}: the model name from {given} has {len(model_name)} "
+                        f"characters; an FMU name has at most {MAX_NAME}: give a shorter --name")
     a = Assembly(model_name, f"URDF robot {robot.name!r} ({path.name}): {len(movable)} "
                  "movable joints", gravity=gravity, parametrise=False,
                  shared_heights=True)   # (fresh copies per body: O(depth) each, and recursive)
