@@ -55,4 +55,21 @@ def test_readme_transcript_prints_what_the_readme_shows(i, tmp_path):
                        capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stderr[-3000:]
     printed = [ln.rstrip() for ln in p.stdout.splitlines() if not ln.startswith("wrote ")]
-    assert printed == [ln[4:].rstrip() for ln in shown.splitlines()]
+    want = [ln[4:].rstrip() for ln in shown.splitlines()]
+    # the same words; numbers to 1e-6 (the solver's tolerance: a change of its arithmetic
+    # moves the 10th digit)
+    assert [_words(x) for x in printed] == [_words(x) for x in want], (printed, want)
+    for got, exp in zip(printed, want):
+        for a, b in zip(_numbers(got), _numbers(exp)):
+            assert a == pytest.approx(b, rel=1e-6, abs=1e-12), (got, exp)
+
+
+_NUM = re.compile(r"(?<![\w.\[])[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?(?![\w\]])")
+
+
+def _numbers(line):
+    return [float(x) for x in _NUM.findall(line)]
+
+
+def _words(line):
+    return _NUM.sub("#", line).split()
