@@ -29,6 +29,24 @@ class Archive:
     warnings: list
     source_plan: object = None      # the plan of the scenario file's CS form, exported
     not_judged: list = field(default_factory=list)   # expectations on what it cannot hold
+    step_note: str | None = None    # why the archive's step is not the scenario's
+    source_step: float | None = None    # the scenario's own step
+
+
+def stable_step(h: float, limit: float) -> float:
+    """The largest h/n (n whole) at most half of `limit` that is a whole number of
+    nanoseconds (libcosim's clock counts them: any other step drifts from our grid)."""
+    import math
+    ns = round(h * 1e9)
+    n = max(1, math.ceil(h / (limit / 2)))
+    while ns % n and n < ns:
+        n += 1
+    return h / n
+
+
+def own_step(doc: dict) -> set:
+    """The components that set their own `step:` (a sampled law's period as the experiment)."""
+    return {n for n, c in (doc.get("components") or {}).items() if "step" in c}
 
 
 def cs_form_doc(doc: dict) -> dict:
@@ -100,14 +118,47 @@ def archive_doc(cs_doc: dict, path: Path, components: set) -> tuple[dict, list[s
     return doc, left
 
 
-def export(scenario_file: Path, out_root: Path) -> Archive:
+def _bind_periods(cs_doc: dict, plan, h: float) -> None:
+    """Bind each sampled law's period parameter to the step h (as the exporter binds it),
+    so that our master's run of the CS form samples where the archive does (an unbound
+    period is the FMU's own default, the scenario's step when it was built)."""
+    from ..margin import period_parameter
+    for name, cp in plan.components.items():
+        pname, _ = period_parameter(cp.path)
+        spec = cs_doc["components"][name]
+        if pname and "step" not in spec and pname not in (spec.get("parameters") or {}):
+            cs_doc["components"][name] = dict(spec, parameters=dict(
+                spec.get("parameters") or {}, **{pname: h}))
+
+
+def export(scenario_file: Path, out_root: Path, stable: bool = False) -> Archive:
     """Export the CS form into out_root/<name>/<name>.ssp; Refused(why) when the scenario's
-    experiment cannot be carried (the exporter's own words)."""
+    experiment cannot be carried (the exporter's own words). `stable`: when a sampled loop
+    whose period follows the step is unstable at the scenario's step under Jacobi exchange
+    (cosim.ssp.step_checks), the CS form runs at stable_step instead and `step_note` says why
+    (None when the scenario's step is kept)."""
     from ..scenario import ScenarioError
     from ..ssp.export import export_ssp
+    from ..ssp.step_checks import jacobi_step_limit
     cs_doc = cs_form_doc(_doc(scenario_file))
+    note = None
     try:
         source = _plan(cs_doc, f"{scenario_file} (CS form)", scenario_file.parent)
+        h0 = source.scenario.step
+        limit = jacobi_step_limit(source, own_step(cs_doc)) if stable else None
+        if limit is not None:
+            cs_doc["step"] = stable_step(h0, limit[0])
+            note = (f"run at step {cs_doc['step'] * 1e6:.4g} us instead of the scenario's "
+                    f"{h0 * 1e6:.4g} us: {limit[1]}; this step is the largest whole-nanosecond "
+                    f"fraction of the scenario's step at most half that bound (the claims "
+                    f"are about the continuous design, which a small stable step approaches)")
+            _bind_periods(cs_doc, source, cs_doc["step"])
+            source = _plan(cs_doc, f"{scenario_file} (CS form)", scenario_file.parent)
+        elif stable and own_step(cs_doc) and jacobi_step_limit(source) is not None:
+            note = (f"kept at the scenario's step {h0 * 1e6:.4g} us although its sampled loop "
+                    "is unstable there under Jacobi exchange: a component sets its own step "
+                    f"({', '.join(sorted(own_step(cs_doc)))}), the sampled period is the "
+                    "experiment")
         path, warnings = export_ssp(source, out_root)
     except ScenarioError as e:
         raise Refused(f"export refused: {e}") from None
@@ -120,7 +171,7 @@ def export(scenario_file: Path, out_root: Path) -> Archive:
         plan = _plan(doc, f"{path} (as a scenario)", Path(path).parent)
     except ScenarioError as e:
         raise Refused(f"our master cannot import the archive: {e}") from None
-    return Archive(source.scenario.name, plan, Path(path), warnings, source, left)
+    return Archive(source.scenario.name, plan, Path(path), warnings, source, left, note, h0)
 
 
 def bindings(path: Path) -> list[tuple[str, str, str, object]]:

@@ -14,6 +14,8 @@ from .archive import components, export
 from .compare import (grid_index, deviations, engine_result, labels_of, rejudge,
                       verdict_pairs)
 from .pagedata import per_engine, row_notes, summary, versions
+from .stable import (at_scenario_step, from_me, me_note, me_run, me_verdicts,
+                     scenario_step_fact)
 
 ADAPTERS = {"ecos": "cosim.crosscheck.ecos", "libcosim": "cosim.crosscheck.libcosim",
             "fmpy": "cosim.crosscheck.fmpy_ssp"}
@@ -99,7 +101,7 @@ def _last_line(log) -> str:
     return pick[:300]
 
 
-def run_engine(engine: str, archive, res, labels: dict) -> dict:
+def run_engine(engine: str, archive, res, labels: dict, me=None) -> dict:
     """One engine over one archive: a row (ran with its numbers, or refused with why). Any
     failure of the engine is a refusal with its reason, never a traceback."""
     sc = archive.plan.scenario
@@ -128,9 +130,12 @@ def run_engine(engine: str, archive, res, labels: dict) -> dict:
     late = getattr(adapter(engine), "read_after_exchange", lambda _: set())(labels)
     rest = {lab: d for lab, d in devs.items() if lab not in late}
     start = deviations(res, {lab: samples[lab] for lab in rest}, sc.step, upto=START_STEPS)
-    pairs = verdict_pairs(res.verdicts, rejudge(archive.plan,
-                                                engine_result(res, samples, sc.step, engine)))
-    return {"engine": engine, "status": "ran", "seconds": seconds,
+    eres = engine_result(res, samples, sc.step, engine)
+    theirs = rejudge(archive.plan, eres)
+    pairs = verdict_pairs(res.verdicts, theirs)
+    extra = {} if me is None else {     # the scenario's ME run: what the claims are about
+        "from_me": dict(from_me(me, eres, sc.step), verdicts=me_verdicts(me.verdicts, theirs))}
+    return {**extra,"engine": engine, "status": "ran", "seconds": seconds,
             "deviation": devs[worst] if worst else None, "worst": worst,
             # without the outputs the engine reads after its exchange (another observation
             # point, not another coupling): the deviation of what the FMUs computed
@@ -154,7 +159,7 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
     from ..runner import run
     name = scenario_file.stem
     try:
-        archive = export(scenario_file, archives)
+        archive = export(scenario_file, archives, stable=True)
     except Refused as e:
         say(f"crosscheck {name}: refused ({e})")
         return {"name": name, "status": "refused", "why": str(e), "engines": []}
@@ -173,6 +178,15 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
                                 archive.plan.scenario.step)
     except MasterError as e:
         source = {"failed": str(e)}
+    unstable = me = None
+    if archive.step_note and archive.plan.scenario.step != archive.source_step:
+        # the scenario's own step, measured once in every engine
+        unstable = at_scenario_step(scenario_file, engines, archives, isolated)
+        say(f"crosscheck {name}: {archive.step_note}; {scenario_step_fact(unstable)}")
+        try:
+            me = me_run(scenario_file)
+        except MasterError as e:
+            say(f"crosscheck {name}: the scenario's own run failed ({e})")
     has_lt = b"LinearTransformation" in _ssd_bytes(archive.path)
     labels = labels_of(archive.plan, [r.label for r in archive.plan.record],
                        components(archive.path))
@@ -186,18 +200,35 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
            "source_failed": source.get("failed"), "ours_failed": failed,
            "ours": [{"expect": v["expect"], "kind": v.get("kind"), "status": v["status"]}
                     for v in (res.verdicts if res is not None else [])],
+           "step_note": archive.step_note,
+           "scenario_step": archive.source_step,
+           "at_scenario_step": unstable and dict(unstable, fact=scenario_step_fact(unstable)),
            "engines": []}
+    if me is not None and res is not None:      # how far the stable CS run is from ME
+        row["from_me"] = dict(from_me(me, res, archive.plan.scenario.step),
+                              verdicts=me_verdicts(me.verdicts, res.verdicts))
+        say(f"crosscheck {name}: ours at the stable step vs the scenario's ME run: "
+            f"{row['from_me']['deviation']:.2g} of range ({row['from_me']['worst']}), "
+            f"{row['from_me']['verdicts']['equal']}/{row['from_me']['verdicts']['of']} "
+            "verdicts equal")
     for engine in engines:
-        r = run_engine(engine, archive, res, labels)
+        r = run_engine(engine, archive, res, labels,
+                       me if "from_me" in row else None)
         r["notes"] = row_notes(engine, r, has_lt, failed)
+        if archive.step_note:       # one note per row: the step it ran at (or kept), why
+            r["notes"][:0] = [archive.step_note] + ([me_note(r["from_me"])]
+                                                    if r.get("from_me") else [])
         row["engines"].append(r)
         if r["status"] == "ran" and r["deviation"] is None:
             say(f"crosscheck {name}: {engine} ran to t = {r['reached']:g} s where ours "
                 f"failed{'; it said: ' + r['said'] if r.get('said') else ''}")
         elif r["status"] == "ran":
             eq = "verdicts equal" if r["verdicts_equal"] else "VERDICTS DIFFER"
+            me_dev = (f"; vs the ME run {r['from_me']['deviation']:.2g} of range, "
+                      f"{r['from_me']['verdicts']['equal']}/{r['from_me']['verdicts']['of']} "
+                      "verdicts as ME's" if r.get("from_me") else "")
             say(f"crosscheck {name}: {engine} ran, deviation {r['deviation']:.2g} of range "
-                f"({r['worst']}), {eq} ({r['seconds']:.1f} s)")
+                f"({r['worst']}), {eq}{me_dev} ({r['seconds']:.1f} s)")
         else:
             say(f"crosscheck {name}: {engine} refused ({r['why']})")
     return row

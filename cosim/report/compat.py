@@ -44,6 +44,20 @@ def _source(sc) -> str:
     return "" if d is None else f"ours on the archive vs on the file: {d:.2g} of range"
 
 
+def _stable(sc) -> str:
+    """Why the step is not the scenario's, what every engine did at the scenario's step,
+    and how far our run at the stable step is from the scenario's own (ME) run."""
+    out = [f"; <b>{_e(sc['step_note'])}</b>"] if sc.get("step_note") else []
+    if sc.get("at_scenario_step"):
+        out.append(f"; {_e(sc['at_scenario_step']['fact'])}")
+    me = sc.get("from_me")
+    if me and me.get("deviation") is not None:
+        out.append(f"; ours vs the scenario's own (ME) run: {me['deviation']:.2g} of range "
+                   f"({_e(me['worst'])}) within one step of time, {me['verdicts']['equal']} "
+                   f"of {me['verdicts']['of']} verdicts as the ME run's")
+    return "".join(out)
+
+
 def page(out_root) -> str:
     from ..crosscheck.run import load
     doc = load(out_root)
@@ -99,6 +113,7 @@ def page(out_root) -> str:
         for i, r in enumerate(rows):
             first = (f'<td rowspan="{len(rows)}">{_e(sc["name"])}<br><span class="small">'
                      f'step {sc["step"]:g} s, {sc["stop_time"]:g} s; {_e(_source(sc))}'
+                     + _stable(sc)
                      + "".join(f"; not judged: {_e(x)}" for x in sc.get("not_judged") or [])
                      + '</span></td>') if i == 0 else ""
             h.append(f'<tr>{first}<td>{_e(r["engine"])}</td>{_engine_cells(r)}</tr>')

@@ -104,3 +104,40 @@ def margin_warnings(plan, h: float, margins_root) -> list[str]:
 
 def step_warnings(plan, h: float, sampled: dict, margins_root=None) -> list[str]:
     return sampled_warnings(plan, sampled) + margin_warnings(plan, h, margins_root)
+
+
+def jacobi_step_limit(plan, own_step=()) -> tuple[float, str] | None:
+    """(the largest communication step at which every sampled controller whose period
+    follows the step is stable under Jacobi exchange, the controller that sets it and its
+    bound in words), or None when none is unstable at the scenario's step. A controller
+    with its own period (a bound `sample_period`, or its own `step:` in the scenario: the
+    names in `own_step`) is left out: its period is the experiment, which a shorter
+    exchange does not change."""
+    import numpy as np
+    from ..control.designs import DesignFileError, design_path, load_design
+    from ..control.linear import DesignError
+    from ..margin import period_parameter
+    sc = plan.scenario
+    worst = None
+    for cp in plan.components.values():
+        pname, _ = period_parameter(cp.path)
+        if not pname or cp.name in own_step or any(v.name == pname
+                                                    for v, _ in cp.start_values):
+            continue
+        name = Path(cp.path).stem
+        try:
+            if not design_path(name).is_file():
+                continue
+            radius = _radius(name, load_design(name))
+            if radius(sc.step, "jacobi") < 1.0:
+                continue
+            ok, bad = _bound(lambda h: radius(h, "jacobi") < 1.0, sc.step)
+        except (DesignFileError, DesignError, ValueError, np.linalg.LinAlgError):
+            continue
+        if ok is None:
+            continue
+        if worst is None or ok < worst[0]:
+            worst = (ok, f"component {cp.name!r} ({name}) sampled at the communication step "
+                         f"is unstable under Jacobi exchange from {_s(bad)} (stable up to "
+                         f"{_s(ok)})")
+    return worst

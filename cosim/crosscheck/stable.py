@@ -1,0 +1,105 @@
+"""Scenarios whose CS form is unstable at their own step under Jacobi exchange (a sampled
+law whose period follows the step, e.g. seed 002's LQ/LQI/PD at 1 ms): what every engine
+does at that step, measured once (its run stops with the FMU's error, or carries on), and
+how far the run at the stable step the cross-check uses instead is from the scenario's own
+run (model exchange: the continuous design its claims are about)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import Refused
+from .archive import components, export
+from .compare import labels_of
+
+
+def at_scenario_step(scenario_file: Path, engines, archives: Path, isolated) -> dict:
+    """{"step", "ours": its failure or None, "engines": {engine: what it did}} for the
+    archive at the scenario's own step (kept apart from the compared archive)."""
+    from ..master import MasterError
+    from ..runner import run
+    a = export(scenario_file, Path(archives) / "at_scenario_step")
+    sc = a.plan.scenario
+    try:
+        run(a.plan, progress=False, analyse=False)
+        ours = None
+    except MasterError as e:
+        ours = str(e)
+    labels = labels_of(a.plan, [r.label for r in a.plan.record], components(a.path))
+    out = {}
+    for engine in engines:
+        try:
+            samples, said = isolated(engine, a.path, labels, sc.stop_time, sc.step)
+            reached = max((max(k) for k, _ in samples.values()), default=0) * sc.step
+            bad = [lab for lab, (_, v) in samples.items()
+                   if not np.all(np.isfinite(np.asarray(v, dtype=float)))]
+            out[engine] = {"status": "ran", "reached": float(reached),
+                           "said": said or None, "not_finite": sorted(bad)}
+        except Refused as e:
+            out[engine] = {"status": "stopped", "why": str(e)}
+    return {"step": sc.step, "ours": ours, "engines": out}
+
+
+def scenario_step_fact(doc: dict) -> str:
+    """The measured fact in one sentence (what each engine did at the scenario's step)."""
+    parts = [f"our master stops with the FMU's error ({doc['ours'][:160]})" if doc["ours"]
+             else "our master runs to the end"]
+    for e, r in doc["engines"].items():
+        if r["status"] == "stopped":
+            parts.append(f"{e} stops ({r['why'][:120]})")
+        else:
+            parts.append(f"{e} carries on to t = {r['reached']:g} s"
+                         + (f" (printing: {r['said'][:120]})" if r.get("said") else
+                            " without a word"))
+    return f"at the scenario's own step {doc['step'] * 1e3:g} ms: " + "; ".join(parts)
+
+
+def me_run(scenario_file: Path):
+    """The scenario file itself, judged (its own interfaces and solver)."""
+    from ..runner import run
+    return run(Path(scenario_file), progress=False)
+
+
+def from_me(me, res, step: float) -> dict:
+    """How far a run on the CS grid (ours or an engine's, as a Result) is from the ME run, at
+    the ME run's recorded times over the signals both hold, relative to the range of the ME
+    signal (the worst named): `deviation` allows one communication step of time (the CS law
+    acts on the states of one exchange before, so a jump of the reference shows one step
+    late: at the same instant that is the jump's whole size), `same_time` does not."""
+    t_me, t = np.asarray(me.time, dtype=float), np.asarray(res.time, dtype=float)
+    inside = (t_me >= t[0]) & (t_me <= t[-1])
+    tt = t_me[inside]
+    devs, same = {}, {}
+    for lab, y in me.signals.items():
+        if lab not in res.signals:
+            continue
+        y = np.asarray(y, dtype=float)[inside]
+        cs = np.asarray(res.signals[lab], dtype=float)
+        d = [np.abs(np.interp(np.clip(tt + dt, t[0], t[-1]), t, cs) - y)
+             for dt in (0.0, -step, step)]
+        span = float(np.ptp(y)) or max(float(np.max(np.abs(y))), 1.0)
+        ok = all(np.all(np.isfinite(x)) for x in d)
+        devs[lab] = float(np.max(np.min(d, axis=0))) / span if ok else float("inf")
+        same[lab] = float(np.max(d[0])) / span if ok else float("inf")
+    worst = max(devs, key=devs.get) if devs else None
+    at_once = max(same, key=same.get) if same else None
+    return {"deviation": devs[worst] if worst else None, "worst": worst,
+            "same_time": same[at_once] if at_once else None, "same_time_worst": at_once}
+
+
+def me_verdicts(me_verdicts: list, theirs: list) -> dict:
+    """How many of the CS run's statuses are the ME run's (by position, as verdict_pairs)."""
+    same = sum(1 for a, b in zip(me_verdicts, theirs) if a["status"] == b["status"])
+    return {"equal": same, "of": len(me_verdicts),
+            "me": [v["status"] for v in me_verdicts]}
+
+
+def me_note(d: dict) -> str:
+    """A row's distance from the scenario's ME run, in words."""
+    v = d["verdicts"]
+    return (f"vs the scenario's own (model-exchange) run, which its claims are about: "
+            f"{d['deviation']:.2g} of range ({d['worst']}) within one communication step of "
+            f"time, {d['same_time']:.2g} ({d['same_time_worst']}) at the same instant (a "
+            f"reference jump shows one exchange late); {v['equal']} of {v['of']} verdicts "
+            "as the ME run's")
