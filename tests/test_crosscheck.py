@@ -297,3 +297,54 @@ def test_what_the_archive_does_not_hold_is_not_judged_never_guessed(tmp_path):
     assert out["record"] == ["plant.x"] and [e["check"] for e in out["expect"]] == ["small"]
     assert left == ["set-point small: reads setpoint, which the archive does not hold"]
     assert "components" not in out and out["step"] == 1e-3
+
+
+def test_a_loop_unstable_at_its_step_runs_at_a_stable_one(tmp_path):
+    """pd_3deg shortened to 0.3 s (its pulse moved to 0.1 s): its PD law, sampled at the
+    communication step, is unstable under Jacobi exchange from 62.2 us, so the scenario's
+    1 ms is unstable in every engine (measured here: our master, libcosim and fmpy stop with
+    the FMU's error, Ecos carries on) and the cross-check runs at 25 us, the largest whole-
+    nanosecond fraction of 1 ms at most half the bound. There libcosim equals our master to
+    rounding, and the run is within 2e-3 of range of the scenario's own model-exchange run
+    (CVODE on the continuous law: an independent integration) with the same verdicts."""
+    from cosim.control.sampling import check_sampled
+    from cosim.crosscheck.run import crosscheck
+    from cosim.report.compat import page
+    from tests.conftest import ROOT, build_fmu_cached
+    for name in ("coaxial_arm", "coaxial_arm_pd"):
+        build_fmu_cached(name)
+    text = (ROOT / "scenarios" / "pd_3deg.yaml").read_text()
+    for a, b in (("stop_time: 10", "stop_time: 0.3"), ("start: 2, stop: 7", "start: 0.1, stop: 7"),
+                 ("window: [2, 10]", "window: [0.1, 0.3]"), ("name: pd_3deg", "name: pd_short")):
+        assert a in text
+        text = text.replace(a, b)
+    p = tmp_path / "pd_short.yaml"
+    p.write_text(text)
+    lines = []
+    doc = crosscheck([p], out_root=tmp_path, say=lines.append)
+    sc = doc["scenarios"][0]
+    assert sc["scenario_step"] == 1e-3 and sc["step"] == 25e-6
+    # the rule: 2 h is stable under Jacobi; the next larger fraction, 1 ms / 32, is not at 2 h
+    for period, stable in ((25e-6, True), (50e-6, True), (62.5e-6, False), (1e-3, False)):
+        assert check_sampled("coaxial_arm_pd", period, warn=False,
+                             exchange="jacobi").stable is stable, period
+    at = sc["at_scenario_step"]
+    assert at["step"] == 1e-3 and "100000 internal integrator steps" in at["ours"]
+    assert at["engines"]["libcosim"]["status"] == "stopped"
+    assert at["engines"]["fmpy"]["status"] == "stopped"
+    assert at["engines"]["ecos"]["status"] == "ran" and at["engines"]["ecos"]["reached"] > 0.3
+    rows = {r["engine"]: r for r in sc["engines"]}
+    assert sc["ours_failed"] is None and sc["source_deviation"] == 0.0
+    assert rows["libcosim"]["deviation"] <= 1e-12, rows["libcosim"]["worst"]
+    for r in rows.values():
+        assert r["status"] == "ran" and r["verdicts_equal"], r
+        assert r["notes"][0] == sc["step_note"] and "25 us" in sc["step_note"]
+        me = r["from_me"]
+        assert me["deviation"] <= 2e-3 and me["verdicts"]["equal"] == me["verdicts"]["of"] == 4
+        # the reference's jump at 0.1 s shows one exchange late: its whole size at once
+        assert me["same_time"] > 0.5 and me["same_time_worst"].startswith("ctrl.u")
+    assert sc["from_me"]["deviation"] <= 2e-3
+    html = page(tmp_path)
+    assert "run at step 25 us instead of the scenario&#x27;s 1000 us" in html
+    assert "ecos carries on to t = 0.301 s" in html and "libcosim stops" in html
+    assert any("at the scenario's own step 1 ms" in ln for ln in lines)
