@@ -134,7 +134,8 @@ def run_engine(engine: str, archive, res, labels: dict, me=None) -> dict:
     theirs = rejudge(archive.plan, eres)
     pairs = verdict_pairs(res.verdicts, theirs)
     extra = {} if me is None else {     # the scenario's ME run: what the claims are about
-        "from_me": dict(from_me(me, eres, sc.step), verdicts=me_verdicts(me.verdicts, theirs))}
+        "from_me": dict(from_me(me, eres, sc.step),
+                        verdicts=me_verdicts(archive.plan, me, eres))}
     return {**extra,"engine": engine, "status": "ran", "seconds": seconds,
             "deviation": devs[worst] if worst else None, "worst": worst,
             # without the outputs the engine reads after its exchange (another observation
@@ -206,7 +207,7 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
            "engines": []}
     if me is not None and res is not None:      # how far the stable CS run is from ME
         row["from_me"] = dict(from_me(me, res, archive.plan.scenario.step),
-                              verdicts=me_verdicts(me.verdicts, res.verdicts))
+                              verdicts=me_verdicts(archive.plan, me, res))
         say(f"crosscheck {name}: ours at the stable step vs the scenario's ME run: "
             f"{row['from_me']['deviation']:.2g} of range ({row['from_me']['worst']}), "
             f"{row['from_me']['verdicts']['equal']}/{row['from_me']['verdicts']['of']} "

@@ -88,11 +88,29 @@ def from_me(me, res, step: float) -> dict:
             "same_time": same[at_once] if at_once else None, "same_time_worst": at_once}
 
 
-def me_verdicts(me_verdicts: list, theirs: list) -> dict:
-    """How many of the CS run's statuses are the ME run's (by position, as verdict_pairs)."""
-    same = sum(1 for a, b in zip(me_verdicts, theirs) if a["status"] == b["status"])
-    return {"equal": same, "of": len(me_verdicts),
-            "me": [v["status"] for v in me_verdicts]}
+def on_grid(res, t):
+    """A Result on the times t (each signal interpolated there): the CS run judged where the
+    ME run was recorded, so that a verdict differs by the runs, not by the judging grid."""
+    from ..master.engine import Result
+    tr = np.asarray(res.time, dtype=float)
+    return Result(name=res.name, time=np.asarray(t, dtype=float),
+                  signals={lab: np.interp(t, tr, np.asarray(y, dtype=float))
+                           for lab, y in res.signals.items()},
+                  units=dict(res.units), diverged_at=res.diverged_at,
+                  stats={"time_reached": float(tr[-1])})
+
+
+def me_verdicts(plan, me, res) -> dict:
+    """How many of the CS run's statuses, judged on the ME run's recorded times, are the ME
+    run's (by position, as verdict_pairs), with the values of those that differ."""
+    from .compare import _num, rejudge
+    pairs = list(zip(me.verdicts, rejudge(plan, on_grid(res, me.time))))
+    me_verdicts = me.verdicts
+    return {"equal": sum(1 for a, b in pairs if a["status"] == b["status"]),
+            "of": len(me_verdicts), "me": [v["status"] for v in me_verdicts],
+            "differ": [{"expect": a["expect"], "me": a["status"], "value_me": _num(a.get("value")),
+                        "cs": b["status"], "value_cs": _num(b.get("value"))}
+                       for a, b in pairs if a["status"] != b["status"]]}
 
 
 def me_note(d: dict) -> str:
@@ -101,5 +119,7 @@ def me_note(d: dict) -> str:
     return (f"vs the scenario's own (model-exchange) run, which its claims are about: "
             f"{d['deviation']:.2g} of range ({d['worst']}) within one communication step of "
             f"time, {d['same_time']:.2g} ({d['same_time_worst']}) at the same instant (a "
-            f"reference jump shows one exchange late); {v['equal']} of {v['of']} verdicts "
-            "as the ME run's")
+            f"reference jump shows one exchange late); judged at the ME run's recorded times, "
+            f"{v['equal']} of {v['of']} verdicts as the ME run's" + "".join(
+                f"; {x['expect']}: ME {x['me']} ({x['value_me']}), here {x['cs']} "
+                f"({x['value_cs']})" for x in v.get("differ", [])))

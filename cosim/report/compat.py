@@ -84,7 +84,13 @@ def page(out_root) -> str:
         'the same without the outputs an engine reads after its exchange (another '
         'observation point of the same coupling). <b>verdicts</b>: the scenario\'s claims, '
         'fits and checks judged again on the engine\'s signals (resampled to our grid) with '
-        'the code that judges our runs; equal when every status is ours.</p>')
+        'the code that judges our runs; equal when every status is ours. Where a sampled '
+        'law whose period follows the step makes the loop unstable at the scenario\'s step '
+        'under Jacobi exchange, the archive runs at the largest whole-nanosecond fraction of '
+        'that step at most half the bound (the scenario\'s cell and each row say so, with '
+        'what every engine did at the scenario\'s own step, measured once, and how far each '
+        'run is from the scenario\'s own model-exchange run, its verdicts judged at that '
+        'run\'s recorded times).</p>')
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     h.append(f'<p>{s["exported"]} of {s["scenarios"]} scenarios exported; {s["ran"]} of '
              f'{s["runs"]} engine runs ran, {s["verdicts_equal"]} with our verdicts; largest '
