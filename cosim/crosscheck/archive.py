@@ -32,6 +32,16 @@ class Archive:
     step_note: str | None = None    # why the archive's step is not the scenario's
     source_step: float | None = None    # the scenario's own step
 
+    def judging_plan(self):
+        """The archive's plan with the scenario's own signals (which the archive carries as
+        source FMUs): the claims' judge sees where an input changes, and does not move a
+        window's end past it (cosim.analysis.expect.steady_until), as on the scenario."""
+        import dataclasses
+        if self.source_plan is None:
+            return self.plan
+        sc = dataclasses.replace(self.plan.scenario, signals=self.source_plan.scenario.signals)
+        return dataclasses.replace(self.plan, scenario=sc)
+
 
 def stable_step(h: float, limit: float) -> float:
     """The largest h/n (n whole) at most half of `limit` that is a whole number of

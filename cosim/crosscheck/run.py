@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from .. import atomic
+from ..analysis.expect import evaluate
 from . import ENGINES, Refused
 from .archive import components, export
 from .compare import (grid_index, deviations, engine_result, labels_of, rejudge,
@@ -131,11 +132,11 @@ def run_engine(engine: str, archive, res, labels: dict, me=None) -> dict:
     rest = {lab: d for lab, d in devs.items() if lab not in late}
     start = deviations(res, {lab: samples[lab] for lab in rest}, sc.step, upto=START_STEPS)
     eres = engine_result(res, samples, sc.step, engine)
-    theirs = rejudge(archive.plan, eres)
+    theirs = rejudge(archive.judging_plan(), eres)
     pairs = verdict_pairs(res.verdicts, theirs)
     extra = {} if me is None else {     # the scenario's ME run: what the claims are about
         "from_me": dict(from_me(me, eres, sc.step),
-                        verdicts=me_verdicts(archive.plan, me, eres))}
+                        verdicts=me_verdicts(archive.judging_plan(), me, eres))}
     return {**extra,"engine": engine, "status": "ran", "seconds": seconds,
             "deviation": devs[worst] if worst else None, "worst": worst,
             # without the outputs the engine reads after its exchange (another observation
@@ -166,7 +167,8 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
         return {"name": name, "status": "refused", "why": str(e), "engines": []}
     failed = None
     try:
-        res = run(archive.plan, progress=False)
+        res = run(archive.plan, progress=False, analyse=False)
+        evaluate(archive.judging_plan(), res)     # judged as the scenario is (its signals)
     except MasterError as e:        # the engines still run: do they stop where we do?
         res, failed = None, str(e)
         say(f"crosscheck {name}: our master failed on the archive ({e})")
@@ -207,7 +209,7 @@ def crosscheck_one(scenario_file: Path, engines, archives: Path, say=print) -> d
            "engines": []}
     if me is not None and res is not None:      # how far the stable CS run is from ME
         row["from_me"] = dict(from_me(me, res, archive.plan.scenario.step),
-                              verdicts=me_verdicts(archive.plan, me, res))
+                              verdicts=me_verdicts(archive.judging_plan(), me, res))
         say(f"crosscheck {name}: ours at the stable step vs the scenario's ME run: "
             f"{row['from_me']['deviation']:.2g} of range ({row['from_me']['worst']}), "
             f"{row['from_me']['verdicts']['equal']}/{row['from_me']['verdicts']['of']} "
