@@ -346,5 +346,7 @@ def test_a_loop_unstable_at_its_step_runs_at_a_stable_one(tmp_path):
     assert sc["from_me"]["deviation"] <= 2e-3
     html = page(tmp_path)
     assert "run at step 25 us instead of the scenario&#x27;s 1000 us" in html
-    assert "ecos carries on to t = 0.301 s" in html and "libcosim stops" in html
+    assert ("ecos carries on to t = 0.301 s without a word, plant&#x27;s values frozen from "
+            "t = 0.122 s") in html
+    assert "libcosim stops" in html and at["engines"]["ecos"]["largest"] > 1e3
     assert any("at the scenario's own step 1 ms" in ln for ln in lines)

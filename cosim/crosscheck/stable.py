@@ -35,10 +35,33 @@ def at_scenario_step(scenario_file: Path, engines, archives: Path, isolated) -> 
             bad = [lab for lab, (_, v) in samples.items()
                    if not np.all(np.isfinite(np.asarray(v, dtype=float)))]
             out[engine] = {"status": "ran", "reached": float(reached),
-                           "said": said or None, "not_finite": sorted(bad)}
+                           "said": said or None, "not_finite": sorted(bad),
+                           "largest": _largest(samples), "frozen_from": _frozen(samples,
+                                                                                  sc.step)}
         except Refused as e:
             out[engine] = {"status": "stopped", "why": str(e)}
     return {"step": sc.step, "ours": ours, "engines": out}
+
+
+def _largest(samples) -> float:
+    vals = [np.abs(np.asarray(v, dtype=float)) for _, v in samples.values()]
+    return float(max((np.nanmax(v) for v in vals if v.size), default=0.0))
+
+
+def _frozen(samples, step) -> list | None:
+    """[component, time] from which none of that component's recorded signals changes any
+    more (the FMU whose step failed, in an engine that carries on: its values stay as they
+    were), the earliest such; None if every component's signals change to the end."""
+    last, end = {}, 0
+    for lab, (k, v) in samples.items():
+        order = np.argsort(k)
+        k, v = np.asarray(k)[order], np.asarray(v, dtype=float)[order]
+        moved = np.nonzero(np.diff(v) != 0)[0]
+        comp = lab.split(".", 1)[0]
+        last[comp] = max(last.get(comp, 0), int(k[moved[-1] + 1]) if moved.size else 0)
+        end = max(end, int(k[-1]))
+    stopped = sorted((k, c) for c, k in last.items() if k < end)
+    return [stopped[0][1], stopped[0][0] * step] if stopped else None
 
 
 def scenario_step_fact(doc: dict) -> str:
@@ -49,9 +72,12 @@ def scenario_step_fact(doc: dict) -> str:
         if r["status"] == "stopped":
             parts.append(f"{e} stops ({r['why'][:120]})")
         else:
+            frozen = r.get("frozen_from")
             parts.append(f"{e} carries on to t = {r['reached']:g} s"
                          + (f" (printing: {r['said'][:120]})" if r.get("said") else
-                            " without a word"))
+                            " without a word")
+                         + (f", {frozen[0]}'s values frozen from t = {frozen[1]:g} s, at up "
+                            f"to {r['largest']:.2g} in magnitude" if frozen else ""))
     return f"at the scenario's own step {doc['step'] * 1e3:g} ms: " + "; ".join(parts)
 
 
