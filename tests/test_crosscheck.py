@@ -324,6 +324,7 @@ def test_a_loop_unstable_at_its_step_runs_at_a_stable_one(tmp_path):
     doc = crosscheck([p], out_root=tmp_path, say=lines.append)
     sc = doc["scenarios"][0]
     assert sc["scenario_step"] == 1e-3 and sc["step"] == 25e-6
+    assert doc["summary"]["stable_step"] == 1
     # the rule: 2 h is stable under Jacobi; the next larger fraction, 1 ms / 32, is not at 2 h
     for period, stable in ((25e-6, True), (50e-6, True), (62.5e-6, False), (1e-3, False)):
         assert check_sampled("coaxial_arm_pd", period, warn=False,

@@ -55,7 +55,9 @@ def run(args) -> int:
     s = doc["summary"]
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     print(f"crosscheck: {s['exported']} of {s['scenarios']} scenarios exported; {s['ran']} of "
-          f"{s['runs']} engine runs ran, {s['verdicts_equal']} with our verdicts; max deviation "
+          f"{s['runs']} engine runs ran, {s['verdicts_equal']} with our verdicts"
+          + (f" ({s['stable_step']} scenarios at a stable step)" if s.get("stable_step") else "")
+          + "; max deviation "
           f"{dev} of range; {s['unexplained']} with an unexplained difference "
           f"({doc['seconds']:.1f} s) -> {args.out}/crosscheck/crosscheck.json",
           file=sys.stderr if args.quiet else sys.stdout)

@@ -142,5 +142,7 @@ def summary(doc: dict) -> dict:
             "runs": len(rows), "ran": len(ran),
             "verdicts_equal": sum(1 for r in ran if r.get("verdicts_equal")),
             "unexplained": sum(1 for r in ran if unexplained(r)),
+            # run at a stable step: the scenario's own is unstable under Jacobi exchange
+            "stable_step": sum(1 for s in doc["scenarios"] if s.get("at_scenario_step")),
             "max_deviation": max((r["deviation"] for r in ran
                                   if r.get("deviation") is not None), default=None)}

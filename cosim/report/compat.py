@@ -94,7 +94,10 @@ def page(out_root) -> str:
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     h.append(f'<p>{s["exported"]} of {s["scenarios"]} scenarios exported; {s["ran"]} of '
              f'{s["runs"]} engine runs ran, {s["verdicts_equal"]} with our verdicts; largest '
-             f'deviation {dev} of range; {s.get("unexplained", 0)} with a difference no '
+             f'deviation {dev} of range; '
+             + (f'{s["stable_step"]} scenarios run at a stable step (their own is unstable '
+                'under Jacobi exchange: see their rows); ' if s.get("stable_step") else '')
+             + f'{s.get("unexplained", 0)} with a difference no '
              f'note explains. Engines: '
              + ", ".join(_e(v) for v in doc["versions"].values())
              + f'. Whole cross-check: {doc["seconds"]:.0f} s.</p>')
