@@ -44,6 +44,20 @@ def _source(sc) -> str:
     return "" if d is None else f"ours on the archive vs on the file: {d:.2g} of range"
 
 
+def _stable(sc) -> str:
+    """Why the step is not the scenario's, what every engine did at the scenario's step,
+    and how far our run at the stable step is from the scenario's own (ME) run."""
+    out = [f"; <b>{_e(sc['step_note'])}</b>"] if sc.get("step_note") else []
+    if sc.get("at_scenario_step"):
+        out.append(f"; {_e(sc['at_scenario_step']['fact'])}")
+    me = sc.get("from_me")
+    if me and me.get("deviation") is not None:
+        out.append(f"; ours vs the scenario's own (ME) run: {me['deviation']:.2g} of range "
+                   f"({_e(me['worst'])}) within one step of time, {me['verdicts']['equal']} "
+                   f"of {me['verdicts']['of']} verdicts as the ME run's")
+    return "".join(out)
+
+
 def page(out_root) -> str:
     from ..crosscheck.run import load
     doc = load(out_root)
@@ -70,11 +84,20 @@ def page(out_root) -> str:
         'the same without the outputs an engine reads after its exchange (another '
         'observation point of the same coupling). <b>verdicts</b>: the scenario\'s claims, '
         'fits and checks judged again on the engine\'s signals (resampled to our grid) with '
-        'the code that judges our runs; equal when every status is ours.</p>')
+        'the code that judges our runs; equal when every status is ours. Where a sampled '
+        'law whose period follows the step makes the loop unstable at the scenario\'s step '
+        'under Jacobi exchange, the archive runs at the largest whole-nanosecond fraction of '
+        'that step at most half the bound (the scenario\'s cell and each row say so, with '
+        'what every engine did at the scenario\'s own step, measured once, and how far each '
+        'run is from the scenario\'s own model-exchange run, its verdicts judged at that '
+        'run\'s recorded times).</p>')
     dev = "-" if s["max_deviation"] is None else f"{s['max_deviation']:.2g}"
     h.append(f'<p>{s["exported"]} of {s["scenarios"]} scenarios exported; {s["ran"]} of '
              f'{s["runs"]} engine runs ran, {s["verdicts_equal"]} with our verdicts; largest '
-             f'deviation {dev} of range; {s.get("unexplained", 0)} with a difference no '
+             f'deviation {dev} of range; '
+             + (f'{s["stable_step"]} scenarios run at a stable step (their own is unstable '
+                'under Jacobi exchange: see their rows); ' if s.get("stable_step") else '')
+             + f'{s.get("unexplained", 0)} with a difference no '
              f'note explains. Engines: '
              + ", ".join(_e(v) for v in doc["versions"].values())
              + f'. Whole cross-check: {doc["seconds"]:.0f} s.</p>')
@@ -99,6 +122,7 @@ def page(out_root) -> str:
         for i, r in enumerate(rows):
             first = (f'<td rowspan="{len(rows)}">{_e(sc["name"])}<br><span class="small">'
                      f'step {sc["step"]:g} s, {sc["stop_time"]:g} s; {_e(_source(sc))}'
+                     + _stable(sc)
                      + "".join(f"; not judged: {_e(x)}" for x in sc.get("not_judged") or [])
                      + '</span></td>') if i == 0 else ""
             h.append(f'<tr>{first}<td>{_e(r["engine"])}</td>{_engine_cells(r)}</tr>')
