@@ -17,6 +17,7 @@ give a byte-identical file.
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
 import subprocess
 import sys
@@ -266,10 +267,26 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     except OSError as e:
         raise BuildError(f"cannot create output directory {out_dir}: {e}") from None
     sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
+    # one compile per platform (macOS's universal library: two), each in a folder of its
+    # own, as many at once as there are cores: they are independent (a 200-joint robot's
+    # took 105 s one after the other, 53 s on 2 cores)
+    todo = [(path, name) for path, names in wanted.items() if path not in binaries
+            for name in names]
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
-        for path, names in wanted.items():
-            if path not in binaries:
-                binaries[path] = compile_binary(system, sources, Path(tmp), fmi, names)
+        def one(i):
+            work = Path(tmp) / str(i)
+            work.mkdir()
+            return compile_binary(system, sources, work, fmi, (todo[i][1],))
+        if len(todo) > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            with ThreadPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1)) as ex:
+                images = list(ex.map(one, range(len(todo))))
+        else:
+            images = [one(i) for i in range(len(todo))]
+    for path, names in wanted.items():
+        if path not in binaries:
+            parts = [im for (p, _), im in zip(todo, images) if p == path]
+            binaries[path] = parts[0] if len(parts) == 1 else binformat.universal(parts)
     entries = {k: v.encode() for k, v in gen.files.items()}
     entries.update(binaries)
     with atomic.replacing(out, mode=0o644) as tmpname:
