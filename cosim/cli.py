@@ -746,14 +746,25 @@ def entry(argv=None) -> None:
     after a command (during imports, after the results are written) changes nothing."""
     import signal
 
+    fired: list[int] = []
+
     def early(signum, frame):
-        print(f"interrupted ({signal.Signals(signum).name}) outside a run; results, if any, "
-              "are complete", file=sys.stderr)
+        if not fired:
+            print(f"interrupted ({signal.Signals(signum).name}) outside a run; results, if "
+                  "any, are complete", file=sys.stderr)
+        fired.append(signum)
         raise SystemExit(128 + signum)
 
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, early)
-    rc = main(argv)
+    try:
+        rc = main(argv)
+    except BaseException:
+        # the signal came during an import: a compiled module's initialisation turns our
+        # SystemExit into ImportError (scipy's did, in CI), which must not show as a traceback
+        if fired:
+            sys.exit(128 + fired[0])
+        raise
     for s in (signal.SIGINT, signal.SIGTERM):   # done and written: a late signal is moot
         signal.signal(s, signal.SIG_IGN)
     sys.exit(rc)

@@ -228,6 +228,11 @@ def test_an_engine_that_cannot_run_is_refused_with_its_reason(checked, tmp_path,
             raise OSError("libtbb.so.12: cannot open shared object file: No such file or "
                           "directory")
         return real_import(name, *a, **kw)
+    # the import failures reach the engine's child only through a fork of this process
+    import multiprocessing as mp
+
+    from cosim.crosscheck import run as run_mod
+    monkeypatch.setattr(run_mod, "_CTX", mp.get_context("fork"))
     monkeypatch.setattr(builtins, "__import__", no_tbb)
     r = run_engine("ecos", archive, res, labels)
     assert r["status"] == "refused" and "libtbb.so.12" in r["why"] and "install libtbb12" \

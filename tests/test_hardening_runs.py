@@ -307,3 +307,28 @@ def test_staging_folders_of_a_killed_writer_are_cleaned(tmp_path):
     assert not any(d.exists() for d in stale)
     assert live.exists() and other.exists()
     _consistent(out / "loop", "loop")
+
+
+def test_a_signal_during_an_import_is_exit_130_not_a_traceback(monkeypatch, capsys):
+    """A Ctrl-C while a compiled module initialises: its init turns the handler's SystemExit
+    into ImportError (scipy.signal's did in CI, and the traceback showed); entry() still
+    ends with 130 and the one line."""
+    import cosim.cli as cli
+
+    def importing(argv):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)     # the handler raises SystemExit here
+        except SystemExit as e:
+            raise ImportError("initialization failed") from e
+        return 0
+    monkeypatch.setattr(cli, "main", importing)
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(SystemExit) as e:
+            cli.entry([])
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    assert e.value.code == 130
+    assert capsys.readouterr().err.strip() == ("interrupted (SIGINT) outside a run; results, "
+                                               "if any, are complete")

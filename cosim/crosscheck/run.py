@@ -4,6 +4,7 @@ written at once to results/crosscheck/crosscheck.json (cosim.atomic)."""
 from __future__ import annotations
 
 import importlib
+import os
 import shutil
 import time
 from pathlib import Path
@@ -29,13 +30,14 @@ def adapter(engine: str):
     return importlib.import_module(ADAPTERS[engine])
 
 
-def _child(conn, log, tmp, engine, path, labels, stop, step):
+def _child(conn, log_path, tmp, engine, path, labels, stop, step):
     import faulthandler
     import os
     import tempfile
     faulthandler.disable()      # a crash here is the parent's refusal line, not a dump
     os.environ["TMPDIR"] = tmp  # Ecos leaves its extracted archives behind: removed with it
     tempfile.tempdir = None
+    log = open(log_path, "wb")
     for fd in (1, 2):           # the engines' native logging: kept for the refusal's reason
         os.dup2(log.fileno(), fd)
     try:
@@ -51,18 +53,22 @@ def _child(conn, log, tmp, engine, path, labels, stop, step):
 def isolated(engine: str, path, labels: dict, stop: float, step: float,
              timeout: float = TIMEOUT) -> dict:
     """(samples, the first failure line the engine printed) from adapter(engine).run in a
-    child process (forked: nothing to import again), so that an engine that crashes in its
-    native code (Ecos does on an FMU without its binary) or hangs is a refusal with its
-    reason, and the cross-check goes on."""
+    child process, so that an engine that crashes in its native code (Ecos does on an FMU
+    without its binary) or hangs is a refusal with its reason, and the cross-check goes on.
+    The children come from a fork server (one single-threaded process that imported the
+    engines once), never forked from this process: a fork of a process with threads (a
+    pytest-xdist worker's, an engine's) may crash the child, and fmpy did so once in CI."""
     import multiprocessing as mp
     import signal
     import tempfile
-    ctx = mp.get_context("fork")
+    ctx = _context()
     recv, send = ctx.Pipe(duplex=False)
-    log = tempfile.TemporaryFile()
     tmp = tempfile.mkdtemp(prefix=f"cosim-crosscheck-{engine}-")
-    proc = ctx.Process(target=_child, args=(send, log, tmp, engine, path, labels, stop, step),
-                       daemon=True)
+    log_path = os.path.join(tmp, ".engine.log")
+    open(log_path, "wb").close()
+    log = open(log_path, "rb")
+    proc = ctx.Process(target=_child, args=(send, log_path, tmp, engine, path, labels, stop,
+                                            step), daemon=True)
     proc.start()
     send.close()
     try:
@@ -89,6 +95,20 @@ def isolated(engine: str, path, labels: dict, stop: float, step: float,
     if kind != "ok":
         raise Refused(value + (f"; it said: {said}" if said and said not in value else ""))
     return value, said
+
+
+_CTX = None
+
+
+def _context():
+    """The multiprocessing context of the engines' children: a fork server that imported
+    the engines' adapters once (a child then starts in milliseconds)."""
+    global _CTX
+    if _CTX is None:
+        import multiprocessing as mp
+        _CTX = mp.get_context("forkserver")
+        _CTX.set_forkserver_preload(["cosim.crosscheck.run", "fmpy", "numpy"])
+    return _CTX
 
 
 def _last_line(log) -> str:
