@@ -176,7 +176,10 @@ def test_the_animation_loads_shows_the_robot_and_plays_in_a_real_browser(run_dir
     # it plays in real time: the sample shown is the last one at or before the time the
     # wall clock gives at 1x (headless chromium draws few frames: their clock, not the timer's)
     after = got["after"]
-    assert after["playing"] and after["speed"] == 1 and after["time"] > 0.05, got
+    # moved on from the first sample (the probe waits for 0.05 s, but a loaded CI machine
+    # once gave headless chromium only two frames in its whole virtual-time budget)
+    assert after["playing"] and after["speed"] == 1 and after["index"] > 0 \
+        and after["time"] > 0, got
     assert after["time"] <= after["clock"] < after["time"] + 0.01 + 1e-9, got
     shots = {}
     for when in ("0", "end"):
