@@ -883,12 +883,7 @@ class Master:
         tol_t = 1e-9 * step
         self.data = np.full((len(rec_k), len(self.rec_labels)), np.nan)
         self.str_data = {i: [] for idx, _ in self.rec_strings for i in idx}
-        self.n_rhs = 0
-        self.nx8 = 8 * self.NX
-        self.callback_error = None
-        self._hard_cache = None
-        self._burst = 0
-        self._completing = [c for c in self.me if c.needs_completed_step]
+        self._reset_counters()
         self._init()
         # time events known in advance: scenario events, signal breakpoints feeding ME inputs
         sets_at: dict[float, list] = {}
@@ -1322,13 +1317,18 @@ class Master:
         self.overrides = overrides or {}
         self.events = []
         self._pause_k = math.inf
+        self._reset_counters()
+        self._me_slots, self._held_me = np.zeros(0, dtype=int), np.zeros(0)
+
+    def _reset_counters(self):
+        """What every stepping algorithm starts a run from (the fixed grid's _run_steps and
+        begin_run alike): counters, the hard-stop cache, the ME parts to complete."""
         self.n_rhs = 0
         self.nx8 = 8 * self.NX
         self.callback_error = None
         self._hard_cache = None
         self._burst = 0
         self._completing = [c for c in self.me if c.needs_completed_step]
-        self._me_slots, self._held_me = np.zeros(0, dtype=int), np.zeros(0)
 
 
 def _start_refused(plan, cp, starts, e):
