@@ -463,3 +463,15 @@ def test_a_gradient_costs_a_few_runs():
                     fn()
                     best[key] = min(best[key], time.thread_time() - c0)
         assert best["gradient"] <= bound * best["run"], (name, best)
+
+
+def test_a_compound_signal_unit_is_bracketed_in_the_measure_unit():
+    """rad/s squared is (rad/s)^2, not rad/s^2 (an angular acceleration); a plain unit
+    needs no brackets."""
+    from cosim.master.gradient import measure_unit
+    u = {"w": "rad/s", "m": "N.m", "x": "rad"}
+    assert measure_unit({"metric": "ise", "signals": ["w"]}, u) == "(rad/s)^2.s"
+    assert measure_unit({"metric": "itae", "signals": ["w"]}, u) == "(rad/s).s^2"
+    assert measure_unit({"metric": "sum_sq", "signals": ["m"]}, u) == "(N.m)^2"
+    assert measure_unit({"metric": "iae", "signals": ["m"]}, u) == "N.m.s"
+    assert measure_unit({"metric": "ise", "signals": ["x"]}, u) == "rad^2.s"

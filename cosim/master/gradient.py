@@ -163,9 +163,14 @@ def value_of(spec: dict, result) -> float:
 
 
 def measure_unit(spec: dict, units: dict) -> str:
+    """The measure's unit from its first signal's: a compound unit in parentheses where a
+    power or a product would otherwise read wrongly ("(rad/s)^2.s", not "rad/s^2.s")."""
     u = units.get(spec["signals"][0], "") or "1"
     m = spec["metric"]
-    return {"sum_sq": f"{u}^2", "ise": f"{u}^2.s", "iae": f"{u}.s", "itae": f"{u}.s^2"}.get(m, u)
+    pw = f"({u})" if any(c in u for c in "./^") else u       # raised to a power
+    pr = f"({u})" if "/" in u else u                          # times s
+    return {"sum_sq": f"{pw}^2", "ise": f"{pw}^2.s", "iae": f"{pr}.s",
+            "itae": f"{pr}.s^2"}.get(m, u)
 
 
 def _per(a: str, b: str) -> str:
