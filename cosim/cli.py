@@ -546,7 +546,8 @@ def _out_arg(p, what="results folder (default: the workspace's results/)"):
 
 
 def _verb(sub, name, fn, help, kept=None):
-    p = sub.add_parser(name, help=help, description=help)
+    # `help` is %-formatted in the verbs' list, `description` is printed as it is
+    p = sub.add_parser(name, help=help, description=help.replace("%%", "%"))
     p.set_defaults(fn=fn, kept=kept or "results of the interrupted run not written; earlier "
                    "results are unchanged")
     return p

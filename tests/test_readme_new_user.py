@@ -62,6 +62,14 @@ def test_the_fmi_help_gives_its_first_sentence_whole():
         "fmus/" in out
 
 
+def test_no_help_text_shows_a_doubled_percent_sign():
+    """`cosim identify --help` said "95 %% intervals": the verbs' list formats its help
+    text with %, the verb's own description does not."""
+    for verb, text in _helps().items():
+        assert "%%" not in text, (verb, text[:300])
+    assert "95 % intervals" in " ".join(_helps()["identify"].split())
+
+
 def test_list_claims_says_what_it_runs_and_heads_every_column(tmp_path):
     """The first `list --claims` ran every scenario without a word, and scenarios of no
     paper had a column without a header (5 number columns under 4 headers)."""
