@@ -167,3 +167,13 @@ def test_identification_figure_mistakes_name_their_line(body, says):
     with pytest.raises(ScenarioError, match=says) as e:
         figspec.parse("paper: x\nfigures:\n  - name: g\n" + body, "g.yaml")
     assert "g.yaml:" in str(e.value)
+
+
+def test_progress_lines_are_not_repeated(capsys):
+    """The last iterations refine the parameters beyond the 6 digits a progress line shows:
+    ten identical lines said nothing; each line printed differs from the one before."""
+    exps = _experiments()[:1]
+    identify(exps, [(NAMES[0], 0.0, 10 * TRUTH[0])], x0=0.3 * TRUTH[:1], progress=True)
+    lines = [x for x in capsys.readouterr().err.splitlines() if "identify: SSR" in x]
+    assert len(lines) >= 3
+    assert all(a != b for a, b in zip(lines, lines[1:])), lines

@@ -193,6 +193,7 @@ def identify(experiments, parameters, x0=None, rtol=None, progress=True,
                             "(write component.variable, e.g. plant.Cp1)")
     runs = 0
     history = []
+    shown = [""]                 # progress lines printed (an unchanged one is not repeated)
     cache = {}
 
     def evaluate(x):
@@ -222,10 +223,11 @@ def identify(experiments, parameters, x0=None, rtol=None, progress=True,
         cache.clear()
         cache[key] = out
         history.append({"x": x.tolist(), "ssr": float(out[0] @ out[0])})
-        if progress:
-            print(f"  identify: SSR {out[0] @ out[0]:.6g} at "
-                  + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x)),
-                  file=sys.stderr, flush=True)
+        line = (f"  identify: SSR {out[0] @ out[0]:.6g} at "
+                + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x)))
+        if progress and line != shown[-1]:      # the last steps refine beyond 6 digits
+            print(line, file=sys.stderr, flush=True)
+            shown.append(line)
         return out
 
     try:
