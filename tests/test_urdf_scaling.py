@@ -2,13 +2,20 @@
 grow linearly with n (per-link function calls above CALLS_FROM joints), and the FMU built
 that way gives pinocchio's aba and the System's own derivatives (fmpy, Model Exchange,
 values and directional derivatives). Timings over n = 10..200: bench/urdf_scaling.py."""
+import re
+import shutil
+import subprocess
+
+import casadi as ca
 import numpy as np
 import pytest
 
 from bench.urdf_scaling import chain_urdf
-from cosim.fmi import build_fmu, codegen
+from cosim.fmi import build, build_fmu, codegen
+from cosim.fmi.platforms import PLATFORMS, zig_command
 from cosim.modeling.multibody.assembly import CALLS_FROM
 from cosim.modeling.multibody.urdf import from_urdf
+from tests.conftest import load_any_system
 from tests.fmu_me import MEDerivatives
 
 pin = pytest.importorskip("pinocchio")
@@ -66,3 +73,88 @@ def test_a_chain_fmu_built_from_calls_equals_pinocchio(tmp_path):
         np.testing.assert_allclose(np.array(out), A[:, col], rtol=1e-11,
                                    atol=1e-11 * np.max(np.abs(A[:, col])))
     f.close()
+
+
+# -- the wiring functions' optimisation level, on every compiler the build uses -------------
+
+def _sources(tmp_path, n):
+    """The FMU's sources/ of an n-joint chain, written to tmp_path/src."""
+    _, sys_ = chain(tmp_path, n)
+    src = tmp_path / "src"
+    src.mkdir()
+    for name, text in build.generate(sys_).files.items():
+        if name.startswith("sources/"):
+            (src / name[len("sources/"):]).write_text(text)
+    return sys_, src
+
+
+def _functions(code: str) -> tuple[set[str], set[str]]:
+    """(casadi functions marked unoptimised, the others) of a model_casadi.c, by C name."""
+    every = set(re.findall(r"^(?:\S+ )?static int (casadi_f\d+)\(", code, re.M))
+    marked = set(re.findall(rf"^{codegen.UNOPTIMISED} static int (casadi_f\d+)\(", code, re.M))
+    return marked, every - marked
+
+
+def test_clang_compiles_the_wiring_unoptimised_and_the_per_link_functions_optimised(tmp_path):
+    """zig cc (clang: every platform but linux64) must not ignore the mark, as it ignored
+    gcc's optimize attribute (a 200-joint chain's macOS compile took 77 s and 2 GB): its
+    LLVM IR at the build's -O2 gives exactly the marked functions optnone."""
+    _, src = _sources(tmp_path, CALLS_FROM)
+    code = (src / "model_casadi.c").read_text()
+    marked, others = _functions(code)
+    # the wiring (x', its derivatives) is marked; the per-link functions are not
+    heads = dict(re.findall(r"^/\* (\S+?):\(.*\*/\n(?:\S+ )?static int (casadi_f\d+)\(",
+                            code, re.M))
+    by_c = {c: name for name, c in heads.items()}
+    assert {"aba_calls", "fwd1_aba_calls", "adj1_aba_calls"} <= {by_c[f] for f in marked}
+    assert others and all(re.match(r"(fwd1_|adj1_)?aba_(out|in|acc)_", by_c[f]) for f in others)
+    cmd = zig_command() + ["cc", "-target", PLATFORMS["darwin-aarch64"].zig_target, "-O2",
+                           "-std=gnu99", "-I.", "-Werror=unknown-attributes",
+                           "-Werror=ignored-attributes", "-S", "-emit-llvm",
+                           "-o", "model.ll", "model_casadi.c"]
+    res = subprocess.run(cmd, cwd=src, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    ir = (src / "model.ll").read_text()
+    groups = dict(re.findall(r"^attributes #(\d+) = \{(.*)\}$", ir, re.M))
+    defined = {f: groups[g].split() for f, g in
+               re.findall(r"^define internal .*@model_casadi_(f\d+)\(.*#(\d+) ", ir, re.M)}
+    optnone = {"casadi_" + f for f, attrs in defined.items() if "optnone" in attrs}
+    assert optnone == marked, (sorted(optnone ^ marked))
+
+
+def test_gcc_builds_a_large_robots_linux_binary_as_before(tmp_path):
+    """gcc's linux64 library is byte-identical to the one built from the previous spelling
+    of the mark (gcc's optimize("O0") attribute written on each function)."""
+    sys_, src = _sources(tmp_path, CALLS_FROM)
+    code = (src / "model_casadi.c").read_text()
+    old = tmp_path / "old"
+    shutil.copytree(src, old)
+    begin = code.index("/* How to prefix internal symbols */")    # casadi's first line
+    assert codegen.UNOPTIMISED not in code[begin:].split("\n", 1)[0]
+    (old / "model_casadi.c").write_text(code[begin:].replace(
+        codegen.UNOPTIMISED + " static", '__attribute__((optimize("O0"))) static'))
+    assert codegen.UNOPTIMISED not in (old / "model_casadi.c").read_text()
+    libs = []
+    for d in (src, old):
+        cmd = build.compile_command(sys_, str(build.fmi_headers_dir(2)))
+        res = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr[-2000:]
+        libs.append((d / f"{sys_.name}.so").read_bytes())
+    assert libs[0] == libs[1]
+
+
+@pytest.mark.parametrize("which", ["chain", "dip_payload"])
+def test_a_model_below_calls_from_has_casadis_code_unchanged(tmp_path, which):
+    """Small models (one SX expression each, every seed plant) keep casadi's own C, byte for
+    byte (so their FMUs' GUIDs and binaries are those of before the mark)."""
+    sys_ = chain(tmp_path, CALLS_FROM - 1)[1] if which == "chain" else load_any_system(which)
+    assert "codegen_xdot" not in sys_.extras
+    funcs = codegen.casadi_functions(sys_)
+    cg = ca.CodeGenerator("model_casadi.c", {"with_header": False,
+                                             "casadi_int": "long long int",
+                                             "casadi_real": "double"})
+    for f in funcs.values():
+        cg.add(f)
+    code = codegen.casadi_c(funcs)
+    assert code == cg.dump()
+    assert "optnone" not in code and "optimize" not in code

@@ -156,17 +156,32 @@ def casadi_c(funcs: dict[str, ca.Function]) -> str:
 # derivatives: small, shared by all links, worth optimising.
 _PER_LINK = re.compile(r"aba_(out|in|acc)_")
 _HEADER = re.compile(r"(?m)^/\* (\S+?):\(.*\*/\n(static int casadi_f\d+\()")
+# gcc's optimize attribute is gcc's only: clang (zig cc, every platform but linux64) ignores
+# it with a warning, and optimised the wiring at -O2 (one macOS compile of a 200-joint
+# chain's model_casadi.c: 77 s and 2 GB, against 6 s and 0.6 GB with clang's optnone);
+# another compiler (MSVC, from the FMU's sources) compiles them as it compiles the rest
+UNOPTIMISED = "COSIM_UNOPTIMISED"
+_UNOPTIMISED_DEF = f"""/* cosim: functions compiled without optimisation (codegen._wiring_unoptimised) */
+#if defined(__clang__)
+#define {UNOPTIMISED} __attribute__((optnone))
+#elif defined(__GNUC__)
+#define {UNOPTIMISED} __attribute__((optimize("O0")))
+#else
+#define {UNOPTIMISED}
+#endif
+
+"""
 
 
 def _wiring_unoptimised(code: str) -> str:
-    """gcc -O0 for every function but the per-link ones: they wire O(n) calls together
+    """-O0 for every function but the per-link ones: they wire O(n) calls together
     (straight-line code whose register allocation at -O2 grows faster than the code: 31 s
-    and 1.6 GB for an 80-joint chain, against 5 s and 0.3 GB so)."""
+    and 1.6 GB for an 80-joint chain with gcc, against 5 s and 0.3 GB so)."""
     def mark(m):
         if _PER_LINK.search(m.group(1)):
             return m.group(0)
-        return m.group(0).replace(m.group(2), '__attribute__((optimize("O0"))) ' + m.group(2))
-    return _HEADER.sub(mark, code)
+        return m.group(0).replace(m.group(2), f"{UNOPTIMISED} " + m.group(2))
+    return _UNOPTIMISED_DEF + _HEADER.sub(mark, code)
 
 
 def _c_double(v: float) -> str:
