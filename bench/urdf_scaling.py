@@ -3,9 +3,24 @@ generation and compilation) for a serial chain of n revolute joints, n = 10..200
 peak memory (each n in a fresh process, so peaks do not mix).
 
     .venv/bin/python bench/urdf_scaling.py [--n 10 20 40 80 120 200] [--no-fmu]
+                                           [--platforms linux64,win64,...]
 
 The recursive algorithms are O(n); the generated expressions should be too, so both columns
-should grow about linearly (issue 28's bound: 200 joints within 60 s and 1 GB).
+should grow about linearly (issue 28's bound: 200 joints within 60 s and 1 GB, with every
+platform's binary, the default). `--platforms win64` builds that platform's alone (FMI 2.0:
+one macOS brings the other, they share one universal library).
+
+Measured 2026-12-24 on the 2 shared cores (load 1.5-2.5), every platform:
+
+    n           10    20    40    80   120   200
+    FMU build s 5.9   2.9   3.8   5.3  10.1  12.7    (n = 80: 26.1 s before, n = 200: 79.6 s)
+    peak MB     172   142   202   304   321   462    (n = 200: 504 before)
+
+n = 200, one compile of each platform's library by hand (s / MB): linux64 (gcc) 4.3 / 474,
+win64 4.1 / 379, darwin64 4.0 / 380, darwin-aarch64 4.7 / 467; before, when zig's clang
+ignored gcc's optimize("O0") on the wiring functions and optimised them at -O2: 4.6, 30.6,
+29.2 and 48.6 s. Below 16 joints (assembly.CALLS_FROM) the C is one fused expression per
+function, compiled at -O2 throughout: hence the 10-joint column.
 """
 from __future__ import annotations
 
@@ -34,7 +49,7 @@ def chain_urdf(n: int) -> str:
     return '<?xml version="1.0"?>\n<robot name="chain">\n' + "\n".join(links + joints) + "\n</robot>\n"
 
 
-def one(n: int, fmu: bool) -> dict:
+def one(n: int, fmu: bool, platforms: str | None = None) -> dict:
     sys.path.insert(0, str(ROOT))
     from cosim.fmi import build_fmu
     from cosim.modeling.multibody.urdf import from_urdf
@@ -47,7 +62,7 @@ def one(n: int, fmu: bool) -> dict:
         t_fmu = None
         if fmu:
             t = time.perf_counter()
-            build_fmu(s, Path(d) / "fmus", force=True)
+            build_fmu(s, Path(d) / "fmus", force=True, platforms=platforms)
             t_fmu = time.perf_counter() - t
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024     # MB (Linux: kB)
     child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
@@ -58,14 +73,24 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, nargs="+", default=[10, 20, 40, 80, 120, 200])
     ap.add_argument("--no-fmu", action="store_true", help="time from_urdf only")
+    ap.add_argument("--platforms", help="comma-separated platforms to build (default: "
+                    "every platform, or COSIM_PLATFORMS)")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.platforms:
+        sys.path.insert(0, str(ROOT))
+        from cosim.fmi.platforms import parse_platforms
+        try:
+            parse_platforms(args.platforms)
+        except ValueError as e:
+            ap.error(str(e))
     if args.one:
-        print(json.dumps(one(args.one, not args.no_fmu)))
+        print(json.dumps(one(args.one, not args.no_fmu, args.platforms)))
         return 0
     print(f"{'n':>5} {'from_urdf s':>12} {'FMU build s':>12} {'peak MB':>9}")
     for n in args.n:
-        cmd = [sys.executable, __file__, "--one", str(n)] + (["--no-fmu"] if args.no_fmu else [])
+        cmd = [sys.executable, __file__, "--one", str(n)] + (["--no-fmu"] if args.no_fmu else []) \
+            + (["--platforms", args.platforms] if args.platforms else [])
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:
             print(f"{n:>5} failed: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode}")

@@ -269,7 +269,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
     # one compile per platform (macOS's universal library: two), each in a folder of its
     # own, as many at once as there are cores: they are independent (a 200-joint robot's
-    # took 105 s one after the other, 53 s on 2 cores)
+    # four take 17 s one after the other, about 9 s on 2 cores)
     todo = [(path, name) for path, names in wanted.items() if path not in binaries
             for name in names]
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
