@@ -1,10 +1,14 @@
 """Large URDF robots cost in proportion to their joints: the generated functions of a chain
 grow linearly with n (per-link function calls above CALLS_FROM joints), and the FMU built
 that way gives pinocchio's aba and the System's own derivatives (fmpy, Model Exchange,
-values and directional derivatives). Timings over n = 10..200: bench/urdf_scaling.py."""
+values and directional derivatives). The functions wiring the calls are unoptimised under
+gcc and zig's clang alike (clang's LLVM IR, gcc's bytes against the previous spelling),
+small models keep casadi's C as it is, and every OS's build stays reproducible. Timings
+over n = 10..200: bench/urdf_scaling.py."""
 import re
 import shutil
 import subprocess
+import zipfile
 
 import casadi as ca
 import numpy as np
@@ -158,3 +162,17 @@ def test_a_model_below_calls_from_has_casadis_code_unchanged(tmp_path, which):
     code = codegen.casadi_c(funcs)
     assert code == cg.dump()
     assert "optnone" not in code and "optimize" not in code
+
+
+def test_a_large_robots_every_os_fmu_is_byte_identical_twice(tmp_path, fmi=3):
+    """The unoptimised wiring keeps every compiler's output reproducible: two forced builds
+    of a chain built from calls, every platform (FMI 3.0: a binary each), give the same
+    file."""
+    from cosim.fmi.platforms import ALL
+    _, sys_ = chain(tmp_path, CALLS_FROM)
+    a = build_fmu(sys_, tmp_path / "a", fmi=fmi, platforms=ALL).read_bytes()
+    b = build_fmu(sys_, tmp_path / "b", fmi=fmi, platforms=ALL, force=True).read_bytes()
+    assert a == b
+    with zipfile.ZipFile(tmp_path / "a" / f"{sys_.name}.fmu") as z:
+        bins = [n for n in z.namelist() if n.startswith("binaries/")]
+    assert len(bins) == 4, bins
