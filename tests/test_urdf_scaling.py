@@ -176,3 +176,47 @@ def test_a_large_robots_every_os_fmu_is_byte_identical_twice(tmp_path, fmi=3):
     with zipfile.ZipFile(tmp_path / "a" / f"{sys_.name}.fmu") as z:
         bins = [n for n in z.namelist() if n.startswith("binaries/")]
     assert len(bins) == 4, bins
+
+
+def test_a_large_robot_compiled_by_zig_gives_gccs_derivatives(tmp_path):
+    """The unoptimised wiring under clang computes what gcc's does: zig's Linux build of a
+    chain's own sources (the macOS builds' flags) gives the gcc FMU's x' and directional
+    derivatives (the one OS where both run)."""
+    from cosim.fmi.platforms import Platform, SAME_ARITHMETIC, compile_line
+    n = CALLS_FROM
+    _, sys_ = chain(tmp_path, n)
+    gcc_fmu = build_fmu(sys_, tmp_path / "gcc", platforms=["linux64"])
+    src = tmp_path / "src"
+    with zipfile.ZipFile(gcc_fmu) as z:
+        members = {m: z.read(m) for m in z.namelist()}
+        z.extractall(src)
+    zig = Platform("zig-linux", "linux64", "x86_64-linux", "so", "x86_64-linux-gnu",
+                   SAME_ARITHMETIC)
+    cmd = compile_line(zig, build.CFLAGS, [], str(build.fmi_headers_dir(2)), "zig.so",
+                       build.SOURCE_FILES)
+    res = subprocess.run(zig_command() + cmd[1:], cwd=src / "sources", capture_output=True,
+                         text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    lib = f"binaries/linux64/{sys_.name}.so"
+    zig_so = (src / "sources" / "zig.so").read_bytes()
+    assert zig_so != members[lib]                       # really another compiler
+    members[lib] = zig_so
+    zig_fmu = tmp_path / "zig" / gcc_fmu.name
+    zig_fmu.parent.mkdir()
+    with zipfile.ZipFile(zig_fmu, "w") as z:
+        for m, data in members.items():
+            z.writestr(m, data)
+    a, b = MEDerivatives(gcc_fmu), MEDerivatives(zig_fmu)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        x, u = np.r_[rng.uniform(-3, 3, n), rng.uniform(-2, 2, n)], rng.uniform(-5, 5, n)
+        da, db = a(x, u), b(x, u)
+        assert np.max(np.abs(da - db)) <= 1e-12 * np.max(np.abs(da)), (da, db)
+        der = [a.vr[f"der({s.name})"] for s in sys_.states]
+        for col in (0, n + 3):
+            known = [a.vr[sys_.states[col].name]]
+            ja = np.array(a.m.getDirectionalDerivative(der, known, [1.0]))
+            jb = np.array(b.m.getDirectionalDerivative(der, known, [1.0]))
+            assert np.max(np.abs(ja - jb)) <= 1e-12 * np.max(np.abs(ja)), col
+    a.close()
+    b.close()
