@@ -157,9 +157,9 @@ def casadi_c(funcs: dict[str, ca.Function]) -> str:
 _PER_LINK = re.compile(r"aba_(out|in|acc)_")
 _HEADER = re.compile(r"(?m)^/\* (\S+?):\(.*\*/\n(static int casadi_f\d+\()")
 # gcc's optimize attribute is gcc's only: clang (zig cc, every platform but linux64) ignores
-# it with a warning, and optimised the wiring at -O2 (one macOS compile of a 200-joint
-# chain's model_casadi.c: 77 s and 2 GB, against 6 s and 0.6 GB with clang's optnone);
-# another compiler (MSVC, from the FMU's sources) compiles them as it compiles the rest
+# it with a warning, and optimised the wiring at -O2 (a 200-joint chain's arm64 macOS
+# library: 49 s, against 5 s with clang's optnone; win64 31 s, now 4 s); another compiler
+# (MSVC, from the FMU's sources) compiles them as it compiles the rest
 UNOPTIMISED = "COSIM_UNOPTIMISED"
 _UNOPTIMISED_DEF = f"""/* cosim: functions compiled without optimisation (codegen._wiring_unoptimised) */
 #if defined(__clang__)
