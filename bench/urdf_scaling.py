@@ -16,6 +16,13 @@ Measured 2026-12-24 on the 2 shared cores (load 1.5-2.5), every platform:
     FMU build s 5.9   2.9   3.8   5.3  10.1  12.7    (n = 80: 26.1 s before, n = 200: 79.6 s)
     peak MB     172   142   202   304   321   462    (n = 200: 504 before)
 
+"peak MB" is the largest single process; "all MB" the largest sum over this process and
+the compilers running at once, which is what the bound is about. Two compiles at a time
+took the 200-joint build to 12.3 s but 1.05 GB all told; build.py now runs as many as
+BUILD_MEMORY allows (its source's size tells), so large robots' compile one after the other:
+at load 2.9, n = 10 / 80 / 200: 8.5 / 9.9 / 25.4 s, all MB 506 / 695 / 689 (19.9 s at
+load 1.7).
+
 n = 200, one compile of each platform's library by hand (s / MB): linux64 (gcc) 4.3 / 474,
 win64 4.1 / 379, darwin64 4.0 / 380, darwin-aarch64 4.7 / 467; before, when zig's clang
 ignored gcc's optimize("O0") on the wiring functions and optimised them at -O2: 4.6, 30.6,
@@ -60,13 +67,49 @@ def one(n: int, fmu: bool, platforms: str | None = None) -> dict:
         s = from_urdf(p, name=f"chain{n}")
         t_model = time.perf_counter() - t
         t_fmu = None
+        tree = _TreePeak()
         if fmu:
             t = time.perf_counter()
-            build_fmu(s, Path(d) / "fmus", force=True, platforms=platforms)
+            with tree:
+                build_fmu(s, Path(d) / "fmus", force=True, platforms=platforms)
             t_fmu = time.perf_counter() - t
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024     # MB (Linux: kB)
     child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return {"n": n, "from_urdf_s": t_model, "fmu_s": t_fmu, "peak_MB": max(peak, child)}
+    return {"n": n, "from_urdf_s": t_model, "fmu_s": t_fmu, "peak_MB": max(peak, child),
+            "tree_MB": tree.peak / 2 ** 20}
+
+
+class _TreePeak:
+    """The largest sum of resident sets of this process and its children (the compilers
+    running at once), sampled every 20 ms: what the machine must hold, where ru_maxrss
+    gives the largest single process."""
+
+    def __init__(self):
+        self.peak, self._stop = 0, None
+
+    def __enter__(self):
+        import threading
+        import psutil
+        me = psutil.Process()
+
+        def sample():
+            while not self._stop.is_set():
+                total = 0
+                for p in [me] + me.children(recursive=True):
+                    try:
+                        total += p.memory_info().rss
+                    except psutil.Error:
+                        pass
+                self.peak = max(self.peak, total)
+                self._stop.wait(0.02)
+        self._stop = threading.Event()
+        self._th = threading.Thread(target=sample, daemon=True)
+        self._th.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._th.join()
 
 
 def main(argv=None):
@@ -87,7 +130,7 @@ def main(argv=None):
     if args.one:
         print(json.dumps(one(args.one, not args.no_fmu, args.platforms)))
         return 0
-    print(f"{'n':>5} {'from_urdf s':>12} {'FMU build s':>12} {'peak MB':>9}")
+    print(f"{'n':>5} {'from_urdf s':>12} {'FMU build s':>12} {'peak MB':>9} {'all MB':>7}")
     for n in args.n:
         cmd = [sys.executable, __file__, "--one", str(n)] + (["--no-fmu"] if args.no_fmu else []) \
             + (["--platforms", args.platforms] if args.platforms else [])
@@ -97,7 +140,8 @@ def main(argv=None):
             continue
         d = json.loads(r.stdout.strip().splitlines()[-1])
         fmu = f"{d['fmu_s']:.2f}" if d["fmu_s"] is not None else "-"
-        print(f"{n:>5} {d['from_urdf_s']:>12.2f} {fmu:>12} {d['peak_MB']:>9.0f}", flush=True)
+        print(f"{n:>5} {d['from_urdf_s']:>12.2f} {fmu:>12} {d['peak_MB']:>9.0f} "
+              f"{d['tree_MB']:>7.0f}", flush=True)
     return 0
 
 

@@ -220,3 +220,34 @@ def test_a_large_robot_compiled_by_zig_gives_gccs_derivatives(tmp_path):
             assert np.max(np.abs(ja - jb)) <= 1e-12 * np.max(np.abs(ja)), col
     a.close()
     b.close()
+
+
+def test_a_compile_holds_no_more_memory_than_the_build_expects(tmp_path):
+    """build.py runs as many compiles at once as BUILD_MEMORY allows by compiler_memory's
+    estimate: gcc's measured peak on a 16-joint chain's sources stays within it (and above
+    half of it, so small models still compile in parallel); a 200-joint robot's 3.7 MB
+    source compiles one platform at a time, a small model's all at once."""
+    import json as _json
+    import sys
+    _, sys_ = chain(tmp_path, CALLS_FROM)
+    gen = build.generate(sys_, 2)
+    sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
+    src = tmp_path / "sources.json"
+    src.write_text(_json.dumps(sources))
+    (tmp_path / "w").mkdir()
+    code = ("import json, resource, sys\nfrom pathlib import Path\n"
+            "from cosim.fmi import build\n"
+            f"s = json.loads(Path({str(src)!r}).read_text())\n"
+            f"from cosim.modeling.multibody.urdf import from_urdf\n"
+            f"sys_ = from_urdf(Path({str(tmp_path / f'chain{CALLS_FROM}.urdf')!r}), "
+            f"name='chain{CALLS_FROM}')\n"
+            f"build.compile_binary(sys_, s, Path({str(tmp_path / 'w')!r}))\n"
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=str(build.Path(__file__).resolve().parents[1]))
+    assert r.returncode == 0, r.stderr[-2000:]
+    peak = int(r.stdout.split()[-1])
+    expected = build.compiler_memory(sources)
+    assert 0.5 * expected <= peak <= expected, (peak >> 20, expected >> 20)
+    assert build._compiles_in_memory(sources) >= 2
+    assert build._compiles_in_memory({"model_casadi.c": "x" * 3_700_000}) == 1

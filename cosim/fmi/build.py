@@ -42,6 +42,36 @@ CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=gnu99", "-s",
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
+# The build's processes together stay within this (the README's limits: a 200-joint
+# robot's FMU within 1 GB). A compiler's resident set: up to about 96 MB and 130 bytes per
+# byte of its largest source (measured, gcc / zig cc: dip_payload's 171 kB model_casadi.c
+# 73 / 89 MB, a 16-joint chain's 515 kB 118-138 / 114 MB, a 200-joint chain's 3.7 MB
+# 473 / 379 MB).
+BUILD_MEMORY = 1 << 30
+COMPILER_BASE = 96 << 20
+COMPILER_BYTES_PER_SOURCE_BYTE = 130
+
+
+def _own_rss() -> int:
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return 0
+
+
+def _compiles_in_memory(sources: dict) -> int:
+    """How many compiles may run at once within BUILD_MEMORY beside this process (at least
+    one): a small model's all at once, a 200-joint robot's one after the other."""
+    return max(1, (BUILD_MEMORY - _own_rss()) // compiler_memory(sources))
+
+
+def compiler_memory(sources: dict) -> int:
+    """The bytes one compile of these sources is expected to hold at its peak."""
+    return COMPILER_BASE + COMPILER_BYTES_PER_SOURCE_BYTE * max(
+        (len(v.encode() if isinstance(v, str) else v) for v in sources.values()), default=0)
+
+
 class BuildError(RuntimeError):
     """The FMU could not be built (compiler missing or failing, bad output path)."""
 
@@ -268,8 +298,9 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
         raise BuildError(f"cannot create output directory {out_dir}: {e}") from None
     sources = {k[len("sources/"):]: v for k, v in gen.files.items() if k.startswith("sources/")}
     # one compile per platform (macOS's universal library: two), each in a folder of its
-    # own, as many at once as there are cores: they are independent (a 200-joint robot's
-    # four take 17 s one after the other, about 9 s on 2 cores)
+    # own, as many at once as there are cores and BUILD_MEMORY allows: they are
+    # independent (small models' all at once; a 200-joint robot's one after the other,
+    # 21 s and 0.7 GB for all five, against 12 s and 1.05 GB two at a time)
     todo = [(path, name) for path, names in wanted.items() if path not in binaries
             for name in names]
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
@@ -277,9 +308,10 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
             work = Path(tmp) / str(i)
             work.mkdir()
             return compile_binary(system, sources, work, fmi, (todo[i][1],))
-        if len(todo) > 1:
+        jobs = min(len(todo), os.cpu_count() or 1, _compiles_in_memory(sources))
+        if jobs > 1:
             from concurrent.futures import ThreadPoolExecutor
-            with ThreadPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1)) as ex:
+            with ThreadPoolExecutor(max_workers=jobs) as ex:
                 images = list(ex.map(one, range(len(todo))))
         else:
             images = [one(i) for i in range(len(todo))]
