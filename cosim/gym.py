@@ -136,7 +136,7 @@ class ScenarioEnv(gymnasium.Env):
         if s.done:
             raise RuntimeError("step(): the episode is over (terminated or truncated): call "
                                "reset()")
-        if s._steps is None:
+        if not s.paused:
             raise RuntimeError("step(): no episode started: call reset() first")
         a = self._action(action)
         for name, x in zip(self.act_names, a):

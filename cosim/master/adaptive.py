@@ -31,6 +31,19 @@ import math
 import numpy as np
 
 from . import interrupt
+from .stepping import MasterSteps
+
+
+class AdaptiveSteps(MasterSteps):
+    """The stepping algorithm of a scenario with `communication: adaptive` (stepping.py's
+    interface): whole runs only, on the Python engine."""
+
+    name = "adaptive"
+    not_pausable = ("step-by-step runs use fixed communication steps; this scenario "
+                    "chooses its steps (communication.adaptive): use run()")
+
+    def whole(self, wall0):
+        return run_adaptive(self.m, wall0)
 
 
 def check_adaptive(plan):

@@ -620,22 +620,11 @@ class Master:
         self.comps = {}
         self.kernel = None
 
-    def run_again(self, overrides=None, reset=True) -> Result:
-        """A run on the open instances: fmi2Reset (unless `reset` is false: the first run),
-        then the same algorithm as a fresh run. `overrides`: {component: [(Var, value)]}
-        replacing or adding start values. Raises MasterError (then close the instances)."""
-        wall0 = _time.perf_counter()
-        self.overrides = overrides or {}
-        self.events = []
-        try:
-            if reset:
-                for c in self.comps.values():
-                    c.reset()
-            return self._run(wall0)
-        except FMUCallError as e:
-            raise MasterError(str(e)) from None
-        except LoopNotConverged as e:
-            raise MasterError(f"at t = {self._time_now():.9g} s: {e}") from None
+    def reset_instances(self):
+        """fmi2Reset on every instance: the state fmi2Instantiate left (a Session's runs
+        after the first start from here)."""
+        for c in self.comps.values():
+            c.reset()
 
     def _init(self):
         sc = self.sc
@@ -726,13 +715,10 @@ class Master:
                 self.str_data[i].append(x)
 
     def _run(self, wall0) -> Result:
-        """One whole run: the stepping generator without pauses."""
-        self._pause_k = math.inf
-        try:
-            next(self._run_steps(wall0))
-        except StopIteration as e:
-            return e.value
-        raise RuntimeError("a run paused without a pause point")   # pragma: no cover
+        """One whole run, by the plan's stepping algorithm (stepping.select: the fixed grid
+        below, or adaptive.py's steps)."""
+        from .stepping import select
+        return select(self.plan, self).whole(wall0)
 
     def steps(self, overrides=None, reset=True):
         """The run as a generator (Session.start/advance): it pauses at the top of grid
@@ -741,8 +727,7 @@ class Master:
         self.overrides = overrides or {}
         self.events = []
         if reset:
-            for c in self.comps.values():
-                c.reset()
+            self.reset_instances()
         return self._run_steps(_time.perf_counter())
 
     def progress_line(self, t) -> str:
@@ -867,10 +852,9 @@ class Master:
         st["fmus"] = {}
 
     def _run_steps(self, wall0):
+        """The fixed grid's run (stepping.FixedGrid drives it): a generator that pauses
+        before grid point k >= self._pause_k and returns the Result."""
         self._wall0 = wall0
-        if self.sc.adaptive is not None:      # error-controlled CS steps (adaptive.py)
-            from .adaptive import run_adaptive
-            return run_adaptive(self, wall0)
         sc, plan = self.sc, self.plan
         step, stop = sc.step, sc.stop_time
         rstep = sc.record_step or step
@@ -1237,6 +1221,8 @@ class Master:
     ends_at = _ends_at                      # (t, tol_t)
     root_names = _root_names                # (roots): "plant indicator 1, ..."
     loop_op = _loop_op                      # (recs, keep): an algebraic loop's operation
+    run_steps = _run_steps                  # (wall0): the fixed grid's run, a generator
+    time_now = _time_now                    # (): how far the run got
 
     @property
     def links_by_dst(self):

@@ -53,6 +53,7 @@ import numpy as np
 from .cvode import CV_ROOT_RETURN, Cvode, CVodeError, _nv_data
 from .engine import Master, MasterError
 from .plan import Plan, Var
+from .stepping import SteppingAlgorithm
 
 TOOL = "cosim.sensitivity"
 TUNABLE = ("tunable",)
@@ -279,8 +280,12 @@ class _CompLin:
         return self._D(self.comp, unknowns, self.known, self.seed_c)
 
 
-class SensitivityRun:
-    """One run of `plan` with the sensitivities of its records w.r.t. `wrt` (names)."""
+class SensitivityRun(SteppingAlgorithm):
+    """One run of `plan` with the sensitivities of its records w.r.t. `wrt` (names): the
+    stepping algorithm that derivatives select (stepping.py), whole runs only."""
+
+    name = "sensitivities"
+    not_pausable = "a sensitivity run goes to its end in one piece: use run()"
 
     def __init__(self, plan: Plan, wrt, rtol=None, atol=None, master: Master | None = None,
                  engine: str = "c"):

@@ -16,17 +16,14 @@ next run instantiates them anew). FMUs are extracted once per process (component
 """
 from __future__ import annotations
 
-import ctypes
 import itertools
 import math
 
 import numpy as np
 
 from ..scenario import signals as S
+from . import stepping
 from .engine import Master, MasterError, Result
-from .interrupt import _state as _interrupt_state
-from .interrupt import check as _check_interrupt
-from .kernel import RET_PAUSE as _RET_PAUSE
 from .plan import Plan, Var
 
 _RUN_TOKENS = itertools.count(1)     # a step-by-step run's identity (never reused, unlike id())
@@ -41,13 +38,10 @@ class Session:
         self.engine = engine
         self.progress = progress
         self._master: Master | None = None
-        self._used = False
+        self._alg = None             # the plan's stepping algorithm on _master (stepping.py)
         self.runs = 0
         self._constants: dict = {}
-        self._steps = None           # a run step by step (start/advance): its generator
-        self._n_of: dict = {}
-        self._final: Result | None = None
-        self._states: list = []
+        self._n_of: dict = {}        # advance(dt): grid steps per dt (this run's grid)
         self._run_token = None       # this step-by-step run's number; state() carries it
         self._closed = False
 
@@ -141,7 +135,7 @@ class Session:
             except Exception:
                 pass
             raise
-        self._master, self._used = m, False
+        self._master, self._alg = m, stepping.select(self.plan, m)
 
     # -- runs --------------------------------------------------------------------------
     def run(self, overrides=None, signals=None) -> Result:
@@ -156,18 +150,11 @@ class Session:
         ov = self._overrides(overrides)
         sigs = self._signals(signals)
         self._close_steps()
-        self._final = None
         if self._master is None:
             self._open()
-        m = self._master
         try:
-            m.use_signals(sigs)
-            if self._used:
-                res = m.run_again(ov)
-            else:
-                m.overrides = ov
-                self._used = True
-                res = m.run_again(ov, reset=False)
+            self._master.use_signals(sigs)
+            res = self._alg.run(ov)
         except BaseException:
             self._discard()      # an FMU in error state is not reused: instantiate anew
             raise
@@ -194,7 +181,7 @@ class Session:
         """{name: Gradient} of several measures ({name: spec}) from one sensitivity run
         (or, falling back, the same whole-run differences); as gradient() otherwise."""
         from .gradient import check_measure, gradients, whole_run_differences
-        from .sensitivity import NoDerivatives, SensitivityRun, resolve_wrt
+        from .sensitivity import NoDerivatives, resolve_wrt
         self._need_open()       # a closed session opens no instances again (never freed)
         specs = {n: check_measure(n, m) for n, m in measures.items()}
         ws = resolve_wrt(self.plan, wrt)
@@ -210,8 +197,8 @@ class Session:
         if sr is None or sr[0] != key:
             if sr is not None:
                 sr[1].close()
-            self._sens = sr = (key, SensitivityRun(self.plan, ws, rtol, atol,
-                                                   engine=self.engine))
+            self._sens = sr = (key, stepping.select(self.plan, wrt=ws, rtol=rtol, atol=atol,
+                                                    engine=self.engine))
         try:
             return gradients(sr[1], specs, ov)
         except NoDerivatives as e:
@@ -231,31 +218,20 @@ class Session:
         `overrides`, `signals` as for run(). Returns the time (0.0)."""
         self._need_open()
         self._close_steps()
-        if self.plan.scenario.adaptive is not None:
-            raise ValueError("step-by-step runs use fixed communication steps; this scenario "
-                             "chooses its steps (communication.adaptive): use run()")
+        kind = stepping.algorithm_for(self.plan)
+        if not kind.pausable:
+            raise ValueError(kind.not_pausable)
         ov = self._overrides(overrides)
         sigs = self._signals(signals)
         self._start_args = (overrides, signals)
         if self._master is None:
             self._open()
-        m = self._master
         try:
-            m.use_signals(sigs)
-            m.pause_k = 0
-            self._steps = m.steps(ov, reset=self._used)
-            self._n_of = {}             # advance(dt): grid steps per dt (this run's grid)
-            self._last = math.inf
-            self._used = True
-            self._final = None
+            self._master.use_signals(sigs)
+            self._n_of = {}
             self._run_token = next(_RUN_TOKENS)
-            next(self._steps)
-            self._last = len(m.grid) - 1    # the grid exists once the run has begun
-            self._note_pause()
-        except StopIteration as e:          # pragma: no cover - a run has grid point 0
-            self._final, self._steps = e.value, None
+            self._alg.start(ov)
         except BaseException as e:
-            self._steps = None
             self._discard()
             raise _as_master_error(e) from None
         return self.time
@@ -264,87 +240,55 @@ class Session:
     def time(self) -> float:
         """Where the run stands: the instant it is paused before (stop_time once over)."""
         self._need_open()
-        if self._master is None or (self._steps is None and self._final is None):
+        if self._alg is None:
             raise RuntimeError("no run started: call start() first")
-        if self._steps is None:
-            return float(self._final.stats.get("time_reached", self.plan.scenario.stop_time))
-        return self._master.paused_t()
+        return self._alg.time
 
     @property
     def done(self) -> bool:
-        return self._steps is None and self._final is not None
+        if self._closed:
+            return self._done_when_closed
+        return self._alg is not None and self._alg.done
+
+    @property
+    def paused(self) -> bool:
+        """A run begun by start() is paused (advance, set, state, restore apply)."""
+        return self._alg is not None and self._alg.paused
 
     def advance(self, dt: float) -> float:
         """Run the coupled system on by dt seconds (a whole number of communication steps;
         past stop_time the run ends there). Signals, events and records behave as in run():
         advancing to stop_time in pieces of any size gives run()'s result bit for bit.
         Returns the time reached."""
+        alg = self._alg
+        if alg is None or not alg.paused:
+            self._need_paused()
         try:
             n = self._n_of.get(dt)
         except TypeError:               # unhashable (a list): refused below, in one line
             n = None
-        m = self._master
-        if n is not None and m is not None and m.kernel_paused:
-            # the kernel paused and Python touched nothing since: call it straight from here
-            # (a few attribute reads and one C call: this is what an RL loop pays per step)
-            k = self._kp + n
-            if k < self._last:
-                m.pause_k = k
-                fast = self._fast_to
-                if fast is not None:            # fastcall.c: k_stop and the kernel call
-                    code = fast(self._fn_addr, self._kptr, self._kstop_off, k)
-                else:
-                    self._K.k_stop = k
-                    code = self._advance_fn(self._kptr)
-                if code == _RET_PAUSE:
-                    self._kp = k
-                    if _interrupt_state["signal"] is not None:
-                        _check_interrupt()
-                    return self._gl[k]
-                return self._resume(self._steps, code)     # events, errors, the end
-        if self._steps is None:
-            self._need_paused()
         if n is None:
-            h = float(m.grid[1] - m.grid[0]) if len(m.grid) > 1 else self.plan.scenario.step
-            if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(dt):
-                raise ValueError(f"advance({dt!r}): dt must be a finite number of seconds, a "
-                                 f"positive multiple of the step {h:g} s (to run to the end: "
-                                 "while not s.done: s.advance(...), or run())")
-            x = dt / h
-            if not (x > 0.5 and abs(x - round(x)) <= 1e-6 * max(1.0, x)):
-                raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
-                                 f"step {h:g} s")
-            n = self._n_of[dt] = int(round(x))
-        k = m.paused_k() + n
-        # at or past the last grid point: finish (its instant is the run's last record)
-        m.pause_k = k if k < self._last else math.inf
-        return self._resume(self._steps, None)
-
-    def _resume(self, steps, code):
+            n = self._grid_steps(dt, alg.grid)
         try:
-            steps.send(code)
-        except StopIteration as e:
-            self._final, self._steps = e.value, None
+            return alg.advance(n)
         except BaseException as e:
-            self._steps = None
             self._discard()
             raise _as_master_error(e) from None
-        self._note_pause()
-        return self.time
 
-    def _note_pause(self):
-        """Where a paused run stands, for advance's fast path (kernel runs)."""
-        m = self._master
-        if self._steps is not None and m is not None and m.kernel is not None:
-            self._kp = m.paused_k()
-            self._K, self._kptr = m.kernel.K, m.kernel.ptr
-            self._advance_fn, self._gl = m.kernel.advance_fn, m.grid_list.list()
-            from .fastcall import advance_to_fn
-            from .kernel import KPlan
-            self._fast_to = advance_to_fn()
-            self._fn_addr = ctypes.cast(m.kernel.advance_fn, ctypes.c_void_p).value
-            self._kstop_off = KPlan.k_stop.offset
+    def _grid_steps(self, dt, grid) -> int:
+        """advance(dt)'s number of grid steps, or one ValueError saying what dt may be."""
+        h = float(grid[1] - grid[0]) if len(grid) > 1 else self.plan.scenario.step
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) \
+                or not math.isfinite(dt):
+            raise ValueError(f"advance({dt!r}): dt must be a finite number of seconds, a "
+                             f"positive multiple of the step {h:g} s (to run to the end: "
+                             "while not s.done: s.advance(...), or run())")
+        x = dt / h
+        if not (x > 0.5 and abs(x - round(x)) <= 1e-6 * max(1.0, x)):
+            raise ValueError(f"advance({dt!r}): dt must be a positive multiple of the "
+                             f"step {h:g} s")
+        n = self._n_of[dt] = int(round(x))
+        return n
 
     def set(self, name: str, value) -> None:
         """Set an unconnected input or a tunable parameter at the paused instant (in the
@@ -364,9 +308,8 @@ class Session:
                                    v.max is not None and x > v.max):
             raise ValueError(f"{name} = {x:g} is outside its declared range [{v.min}, {v.max}]")
         try:
-            self._master.paused_set([(v, x)])
+            self._alg.set([(v, x)])
         except BaseException as e:
-            self._steps = None
             self._discard()
             raise _as_master_error(e) from None
 
@@ -382,9 +325,8 @@ class Session:
         """The whole coupled system's state at the paused instant (every FMU's
         fmi2GetFMUstate and the master's own); give it to restore()."""
         self._need_paused()
-        st = self._master.paused_state()
+        st = self._alg.state()
         st["session"] = self._run_token
-        self._states.append(st)
         return st
 
     def restore(self, st) -> float:
@@ -397,23 +339,23 @@ class Session:
             raise ValueError("restore(): not a state of this run (a state of an earlier run, "
                              "of another Session or not from state(); take it with state() "
                              "after start())")
-        self._master.paused_restore(st)
+        self._alg.restore(st)
         return self.time
 
     def __repr__(self):
         if self._closed:
             return f"<Session {self.plan.scenario.name}: closed>"
         return f"<Session {self.plan.scenario.name}: " + (
-            f"paused at t = {self.time:g} s>" if self._steps is not None else
-            "run over>" if self._final is not None else "idle>")
+            f"paused at t = {self.time:g} s>" if self.paused else
+            "run over>" if self.done else "idle>")
 
     def result(self) -> Result:
         """What has been recorded so far; after the end, the run's Result."""
         self._need_open()
-        if self._final is not None:
-            return self._final
+        if self.done:
+            return self._alg.result()
         self._need_paused()
-        return self._master.partial_result()
+        return self._alg.result()
 
     def reset(self) -> float:
         """Start the run afresh (start() with the same overrides and signals)."""
@@ -428,30 +370,27 @@ class Session:
 
     def _need_paused(self):
         self._need_open()
-        if self._steps is None:
+        if not self.paused:
             raise RuntimeError("the run is over (result() has it; reset() starts again)"
-                               if self._final is not None else "no run started: call start()")
+                               if self.done else "no run started: call start()")
 
     def _close_steps(self):
-        for st in getattr(self, "_states", []):
-            if self._master is not None:
-                self._master.free_state(st)
-        self._states = []
-        if getattr(self, "_steps", None) is not None:
-            self._steps.close()
-        self._steps = None
+        """End a run begun by start() (its states freed); the instances stay."""
+        if getattr(self, "_alg", None) is not None:
+            self._alg.stop()
 
     def _discard(self):
         if self._master is not None:
-            for st in self._states:
-                self._master.free_state(st)
-            self._states = []
+            self._close_steps()
             self._master.close()
-        self._master = None
+        self._master = self._alg = None
 
     def close(self):
         """Free the instances (fmi2Terminate, fmi2FreeInstance). The Session is then
-        closed: every other call refuses with a RuntimeError (make a new Session)."""
+        closed: every other call refuses with a RuntimeError (make a new Session); `done`
+        still says whether its last stepped run had ended."""
+        if not self._closed:
+            self._done_when_closed = self.done
         self._close_steps()
         self._discard()
         sr = getattr(self, "_sens", None)
