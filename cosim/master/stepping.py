@@ -146,10 +146,12 @@ class FixedGrid(MasterSteps):
 
     name = "fixed-grid"
     pausable = True
+    paused = False              # a plain attribute here (advance reads it every call)
 
     def __init__(self, master):
         super().__init__(master)
         self._gen = None            # a run in pieces: the fixed grid's generator
+        self.paused = False         # == self._gen is not None
         self._final = None
         self._states: list = []     # state()s of this run, freed when it ends
         self._last = math.inf
@@ -175,21 +177,17 @@ class FixedGrid(MasterSteps):
         m.pause_k = 0
         self._gen = m.steps(overrides, reset=self.ran)
         self._last = math.inf
-        self.ran = True
+        self.ran = self.paused = True
         try:
             next(self._gen)
         except StopIteration as e:          # pragma: no cover - a run has grid point 0
-            self._final, self._gen = e.value, None
+            self._final, self._gen, self.paused = e.value, None, False
             return
         except BaseException:
-            self._gen = None
+            self._gen, self.paused = None, False
             raise
         self._last = len(m.grid) - 1    # the grid exists once the run has begun
         self._note_pause()
-
-    @property
-    def paused(self) -> bool:
-        return self._gen is not None
 
     @property
     def done(self) -> bool:
@@ -239,9 +237,9 @@ class FixedGrid(MasterSteps):
         try:
             self._gen.send(code)
         except StopIteration as e:
-            self._final, self._gen = e.value, None
+            self._final, self._gen, self.paused = e.value, None, False
         except BaseException:
-            self._gen = None
+            self._gen, self.paused = None, False
             raise
         self._note_pause()
         return self.time
@@ -284,7 +282,7 @@ class FixedGrid(MasterSteps):
         self._states = []
         if self._gen is not None:
             self._gen.close()
-        self._gen = None
+        self._gen, self.paused = None, False
 
 
 def algorithm_for(plan, wrt=None) -> type:
