@@ -1198,10 +1198,11 @@ class Master:
         return ", ".join(names) or "indicator"
 
     # ------------------------------- the core, as the stepping algorithms drive it ------
-    # The fixed-grid loop (here and kernel.py), the adaptive one (adaptive.py), the
-    # sensitivities (sensitivity.py, sens_cs.py) and Session step a run through these
-    # names; no module but this one touches an underscore attribute of a Master
-    # (tests/test_layers.py checks it). The methods are the private ones themselves.
+    # The stepping algorithms (stepping.py's interface: the fixed grid, here, in kernel.py
+    # and stepping.FixedGrid; adaptive.py; sensitivity.py, sens_cs.py) step a run through
+    # these names, and Session drives the algorithms only; no module but this one touches
+    # an underscore attribute of a Master (tests/test_layers.py checks it). The methods
+    # are the private ones themselves.
     put_state = _put_state                  # (t): time and states into the ME instances
     propagate = _propagate                  # (t, ops): signals and the schedule's actions
     read_signals = _signals                 # (t, signals): the signals' values into V
