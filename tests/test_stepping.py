@@ -261,3 +261,21 @@ def test_session_and_kernel_know_no_algorithm_by_name():
     assert not found, found
     text = (MASTER / "session.py").read_text()
     assert "stepping.select(" in text and "stepping.algorithm_for(" in text
+
+
+def test_no_module_but_the_kernel_reads_a_kernel_underscore_attribute():
+    """The algorithms that drive kernel_advance themselves (the sensitivities' loop) and the
+    core use the Kernel's public names (to_c, to_py, fmu_error, run_loop, ...). A Kernel is
+    named kern, kernel or .kernel across the package."""
+    found = []
+    for path in sorted((ROOT / "cosim").rglob("*.py")):
+        if path == MASTER / "kernel.py":
+            continue
+        for n in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(n, ast.Attribute) and n.attr.startswith("_") and \
+                    not n.attr.startswith("__"):
+                v = n.value
+                if (isinstance(v, ast.Name) and v.id in ("kern", "kernel")) or \
+                        (isinstance(v, ast.Attribute) and v.attr == "kernel"):
+                    found.append(f"{path.relative_to(ROOT)}:{n.lineno}: .{n.attr}")
+    assert not found, found

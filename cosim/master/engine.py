@@ -756,7 +756,7 @@ class Master:
         kernel then takes them back when it resumes)."""
         if self._kernel_paused:
             K = self.kernel.K
-            self.kernel._to_py()
+            self.kernel.to_py()
             self._at = (int(K.k), float(K.t), int(K.rec_i))
             self._kernel_paused = False
 

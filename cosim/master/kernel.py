@@ -705,6 +705,12 @@ class Kernel:
                 if t_end is None:
                     c._fail(f"{c.DO_STEP}(t={t:g}, h={h:g})", st)
 
+    # the names the stepping algorithms that drive kernel_advance themselves use (the
+    # sensitivities' loop; engine.py when Python takes over a paused run)
+    to_c = _to_c                # the Master's per-run fields into the kernel's
+    to_py = _to_py              # and back, after kernel_advance returned
+    fmu_error = _fmu_error      # the FMUCallError (or loop failure) the kernel flagged
+
     def run_loop(self, sets_at, pending_sets, static_times):
         """Master._run's loop on the kernel, a generator like it: it pauses (yields) before
         grid point m.pause_k. Returns (diverged_at, failure)."""

@@ -641,7 +641,7 @@ class SensitivityRun(SteppingAlgorithm):
             if m.callback_error is not None:
                 raise MasterError(f"at t = {t:.9g} s: {m.callback_error}") from None
             if self.crhs is not None and m.kernel.K.cb_err:
-                raise MasterError(f"at t = {t:.9g} s: {m.kernel._fmu_error()}") from None
+                raise MasterError(f"at t = {t:.9g} s: {m.kernel.fmu_error()}") from None
             if self.crhs is not None and self.crhs.failed:
                 raise MasterError(f"at t = {t:.9g} s: fmi2GetDirectionalDerivative returned "
                                   f"status {int(self.clin.s.status)} in the sensitivities")
@@ -687,9 +687,9 @@ class SensitivityRun(SteppingAlgorithm):
         K.k_stop = 2 ** 62                   # no pauses
         try:
             while True:
-                kern._to_c()
+                kern.to_c()
                 code = kern.advance_fn(kern.ptr)
-                kern._to_py()
+                kern.to_py()
                 if code == RET_END:
                     return None, None
                 if code == RET_DIVERGED:
@@ -721,7 +721,7 @@ class SensitivityRun(SteppingAlgorithm):
                                       f"returned status {int(self.clin.s.status)} in the "
                                       "sensitivities")
                 if K.cb_err or code != RET_CVODE:
-                    raise MasterError(f"at t = {tr:.9g} s: {kern._fmu_error()}")
+                    raise MasterError(f"at t = {tr:.9g} s: {kern.fmu_error()}")
                 flag = int(K.cvflag)
                 return None, ("solver stopped: " + _FLAGS.get(flag, f"CVODE flag {flag}")
                               + f" at t = {tr:.9g} s")
