@@ -18,6 +18,8 @@ iteration, records) and differ in how they step it:
 * `sensitivity.SensitivityRun`: the run with forward sensitivities, chosen by whoever asks
   for derivatives (Session.gradient, cosim grad, identify).
 
+In libcosim's words (its `algorithm`: setup, initialize, do_step, state): `start` is setup
+and initialisation, `advance` the steps, `state`/`restore` the state; `run` all of them.
 `select` is the one place that chooses; Session and `Master.run` (run_plan, the kernel's
 path) drive whatever it returns through the methods below and nothing else.
 """
