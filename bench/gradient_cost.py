@@ -62,7 +62,7 @@ def main():
         cs = check_measure("m", spec)
         with Session(plan) as k, Session(plan, engine="python") as p:
             G = k.gradient(spec, wrt)
-            values = dict(zip(wrt, k._sens[1].values))
+            values = dict(G.at)
 
             def differences():
                 for w in wrt:

@@ -119,8 +119,7 @@ def main(args) -> int:
         with Session(plan) as s:
             G = s.gradient(spec, args.wrt, rtol=args.rtol, name=label,
                            differences="auto" if args.differences else "never")
-            sr = getattr(s, "_sens", None)
-            values = {w.label: v for w, v in zip(sr[1].wrt, sr[1].values)} if sr else {}
+            values = dict(G.at)
     except NoDerivatives as e:
         print(f"{e}; or pass --differences for central differences of whole runs",
               file=sys.stderr)
@@ -131,10 +130,6 @@ def main(args) -> int:
     except MasterError as e:
         print(f"{name}: the run failed: {e}", file=sys.stderr)
         return 1
-    if not values:
-        from .master.gradient import nominal
-        from .master.sensitivity import resolve_wrt
-        values = {w.label: nominal(plan, w) for w in resolve_wrt(plan, args.wrt)}
     print(table(G, values, name))
     out = Path(args.json) if args.json else Path(args.out) / name / f"gradient_{label}.json"
     doc = {"scenario": name, "measure_spec": spec, **G.as_dict(),

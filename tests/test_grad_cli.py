@@ -24,6 +24,12 @@ def test_grad_prints_units_and_writes_json_that_matches_the_api(tmp_path, capsys
     with Session(load_plan("scenarios/dip_lqr_ic1.yaml")) as s:
         G = s.gradient(doc["measure_spec"], ["ctrl.K[1,1]", "plant.m3"])
     assert rows["plant.m3"]["value"] == G.grad["plant.m3"] != 0
+    # the values it was taken at: the scenario's payload (0.432 kg) and the FMU's gain
+    assert doc["parameters"]["plant.m3"]["value"] == 0.432 == G.at["plant.m3"]
+    from fmpy import read_model_description
+    md = read_model_description("fmus/dip_payload_lqr.fmu")
+    k11 = next(float(v.start) for v in md.modelVariables if v.name == "K[1,1]")
+    assert doc["parameters"]["ctrl.K[1,1]"]["value"] == k11
     assert not list(tmp_path.glob(".g.json.*"))           # no temporary left
 
 

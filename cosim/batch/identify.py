@@ -160,7 +160,8 @@ def identify(experiments, parameters, x0=None, rtol=None, progress=True,
     from scipy.optimize import least_squares
 
     from ..master import Session, load_plan
-    from ..master.sensitivity import GradientError, SensitivityRun, resolve_wrt
+    from ..master.sensitivity import GradientError, resolve_wrt
+    from ..master.stepping import select
     t0 = _time.perf_counter()
     names = [p[0] for p in parameters]
     lo = np.array([float(p[1]) for p in parameters])
@@ -184,7 +185,7 @@ def identify(experiments, parameters, x0=None, rtol=None, progress=True,
             if lab not in [r.label for r in plan.record]:
                 raise IdentifyError(f"experiment {e.name or plan.scenario.name}: measured "
                                     f"{lab!r} is not recorded by the scenario")
-        setups.append((e, plan, Session(plan), SensitivityRun(plan, ws, rtol), mine))
+        setups.append((e, plan, Session(plan), select(plan, wrt=ws, rtol=rtol), mine))
     missing = [n for n in names if n not in used]
     if missing:
         for _, _, s, sr, _ in setups:

@@ -48,6 +48,7 @@ class Gradient:
     notes: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
     result: object = None       # the SensitivityResult (every record's sensitivities), if any
+    at: dict = field(default_factory=dict)   # wrt label -> the value it was taken at
 
     def as_dict(self):
         return {"measure": self.measure, "value": self.value, "unit": self.unit,
@@ -195,7 +196,8 @@ def gradients(run, specs: dict, overrides=None) -> dict:
         v, g, notes = value_and_gradient(spec, r)
         out[name] = Gradient(name, float(v), {w.label: float(x) for w, x in zip(r.wrt, g)},
                              measure_unit(spec, r.units), {w.label: w.unit for w in r.wrt},
-                             {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats, r)
+                             {w.label: w.how for w in r.wrt}, r.notes + notes, r.stats, r,
+                             {w.label: float(x) for w, x in zip(r.wrt, run.values)})
     return out
 
 
@@ -240,9 +242,9 @@ def whole_run_differences(session, spec, ws, name="measure", overrides=None, why
     base = dict(overrides or {})
     res0 = session.run(base or None)
     v0 = value_of(spec, res0)
-    grad, hs = {}, {}
+    grad, hs, at = {}, {}, {}
     for w in ws:
-        p0 = float(base.get(w.label, nominal(plan, w)))
+        p0 = at[w.label] = float(base.get(w.label, nominal(plan, w)))
         h = math.sqrt(rtol) * max(abs(p0), 1e-2)
         vals = []
         for sgn in (1, -1):
@@ -256,4 +258,5 @@ def whole_run_differences(session, spec, ws, name="measure", overrides=None, why
         f"central differences of whole runs: {2 * len(ws) + 1} runs, h = sqrt(rtol) "
         f"max(|p|, 1e-2) with rtol = {rtol:g} (error about sqrt(rtol) relative)"]
     return Gradient(name, float(v0), grad, measure_unit(spec, res0.units),
-                    {w.label: w.unit for w in ws}, how, notes, {"runs": 2 * len(ws) + 1})
+                    {w.label: w.unit for w in ws}, how, notes, {"runs": 2 * len(ws) + 1},
+                    at=at)
