@@ -51,7 +51,7 @@ def _check_against_differences(plan, spec, names, hrel=1e-4, floor=0.0, engine="
     sensitivities on the Python loop and pass; "c": on kernel.c's loop with senslin.c."""
     with Session(plan, engine=engine) as s:
         G = s.gradient(spec, names)
-        values = s._sens[1].values
+        values = [G.at[w] for w in names]
     if engine == "c":
         assert G.stats["loop"] == "kernel" and G.stats["newton"] == "block", G.stats
     with Session(plan) as s:              # the compiled kernel: an independent engine
@@ -346,7 +346,7 @@ def test_fmi3_components_against_central_differences_and_their_2_0_twins(tmp_pat
     plan = _tight(load_plan(_trlm3(tmp_path, fmu3)))
     with Session(plan, engine=engine) as s:
         G = s.gradient(spec, names)
-        values = s._sens[1].values
+        values = [G.at[w] for w in names]
     assert G.stats["loop"] == ("kernel" if engine == "c" else "python")
     with Session(plan) as s:
         fd = _central(s, spec, names, values, 1e-4)
