@@ -27,6 +27,9 @@ EXACT_JX = True
 REUSE_JACOBIANS = True
 
 
+_SUNDIALS_ADDR: list = []       # the dense solver's functions block_ls_install wraps
+
+
 class Unavailable(RuntimeError):
     pass
 
@@ -341,14 +344,15 @@ class CLin:
                                              sundials_sunmatrixdense)
         if not BLOCK_SOLVER:
             return False
+        if not _SUNDIALS_ADDR:           # looked up once per process
 
-        def addr(lib, name):
-            return ctypes.cast(lib[name], c_void_p).value
-        ok = self.lib.block_ls_install(
-            solver.LS, addr(sundials_sunlinsoldense, "SUNLinSolSetup_Dense"),
-            addr(sundials_sunlinsoldense, "SUNLinSolSolve_Dense"),
-            addr(sundials_sunmatrixdense, "SUNDenseMatrix_Data"),
-            addr(sundials_core, "N_VGetArrayPointer"), solver.n, n) == 0
+            def addr(lib, name):
+                return ctypes.cast(lib[name], c_void_p).value
+            _SUNDIALS_ADDR[:] = [addr(sundials_sunlinsoldense, "SUNLinSolSetup_Dense"),
+                                 addr(sundials_sunlinsoldense, "SUNLinSolSolve_Dense"),
+                                 addr(sundials_sunmatrixdense, "SUNDenseMatrix_Data"),
+                                 addr(sundials_core, "N_VGetArrayPointer")]
+        ok = self.lib.block_ls_install(solver.LS, *_SUNDIALS_ADDR, solver.n, n) == 0
         if ok:
             self.r.block = 1
             solver.on_close = lambda: self.lib.block_ls_release(solver.LS)

@@ -176,6 +176,20 @@ class Session:
         got = self.gradients({name: measure}, wrt, overrides, rtol, atol, differences)
         return got[name]
 
+    def _resolved_wrt(self, wrt, resolve_wrt):
+        """resolve_wrt's answer for these names, kept for the next call with the same names
+        (an optimiser asks with the same ones every time: 0.1 ms of each gradient)."""
+        key = wrt if isinstance(wrt, str) else tuple(wrt)
+        try:
+            hit = self._wrt_cache.get(key)
+        except TypeError:               # names given as unhashable objects
+            return resolve_wrt(self.plan, wrt)
+        except AttributeError:
+            self._wrt_cache, hit = {}, None
+        if hit is None:
+            hit = self._wrt_cache[key] = resolve_wrt(self.plan, wrt)
+        return hit
+
     def gradients(self, measures: dict, wrt, overrides=None, rtol=None, atol=None,
                   differences="auto") -> dict:
         """{name: Gradient} of several measures ({name: spec}) from one sensitivity run
@@ -184,7 +198,7 @@ class Session:
         from .sensitivity import NoDerivatives, resolve_wrt
         self._need_open()       # a closed session opens no instances again (never freed)
         specs = {n: check_measure(n, m) for n, m in measures.items()}
-        ws = resolve_wrt(self.plan, wrt)
+        ws = self._resolved_wrt(wrt, resolve_wrt)
         ov = self._overrides(overrides)
 
         def by_differences(why=""):
