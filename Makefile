@@ -158,7 +158,7 @@ identify: $(STAMP)
 
 # Gradient tuning beside the papers' optimisers (issue 27; fits of ours, never claims): seed
 # 001's 9 PID gains by L-BFGS-B against the DE, seed 000's ANFIS gains against the GA; about
-# 40 s. results/fits/*_gradient_tuning.json, shown by make report.
+# 15 s (2026-12-24, 2 shared cores). results/fits/*_gradient_tuning.json, shown by make report.
 tuning: $(STAMP)
 	$(PYTHON) -m cosim fmu $(platform_arg) trlm trlm_pid dip_payload dip_payload_anfis_tuned
 	$(PYTHON) bench/gradient_tuning.py

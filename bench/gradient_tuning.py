@@ -10,7 +10,9 @@ tune the 9 gains (Kp, Ki, Kd per joint) of trlm_pid in the co-simulation of trlm
 - DE: cosim.batch.optimise.de with the design's options (seed 0, popsize 5, maxiter 18,
   Latin hypercube init, no polish): one whole run per candidate (kernel engine).
 - L-BFGS-B: cosim.batch.optimise.gradient_search, 4 starts of a seeded Latin hypercube of
-  the same box, each gradient one sensitivity run (9 columns).
+  the same box, each gradient one sensitivity run (9 columns); then the same 4 starts with
+  a budget fixed before the search, 10 % of the DE's runs for all of them (issue 27's goal:
+  the DE's cost or lower with at most 10 % of its simulations).
 
 Seed 000 (`--seed000`): the tuned ANFIS's Ke, Kec, Ku by L-BFGS-B on the GA's own problem
 (controllers/dip_payload_anfis_tuned.problem(): F over the two nominal initial states,
@@ -98,15 +100,31 @@ def main():
                      "first_start_runs": g.starts[0]["nfev"], "first_start_cost": g.starts[0]["fun"]}
     print(f"L-BFGS-B ({a.starts} starts): cost {g.fun:.6g} with {g.runs} sensitivity runs "
           f"in {g.wall_time_s:.1f} s", flush=True)
+    # issue 27's goal as a budget fixed before the search: the same starts, all of them
+    # within 10 % of the DE's runs
+    budget = out["de"]["runs"] // 10
+    gb = optimise.gradient_search(problem(), starts=a.starts, method="L-BFGS-B", seed=0,
+                                  maxiter=a.maxiter, max_runs=budget, progress=False)
+    whole_b = float(check([gb.x])[0])
+    out["lbfgsb_budget"] = {"budget_runs": budget, "cost": gb.fun, "cost_whole_run": whole_b,
+                            "x": gb.x.tolist(), "runs": gb.runs,
+                            "wall_time_s": gb.wall_time_s, "starts": gb.starts,
+                            "reaches_de": whole_b <= out["de"]["cost"]}
+    print(f"L-BFGS-B ({a.starts} starts within {budget} runs): cost {whole_b:.6g} with "
+          f"{gb.runs} runs in {gb.wall_time_s:.1f} s: "
+          f"{'reaches' if whole_b <= out['de']['cost'] else 'does not reach'} the DE's cost",
+          flush=True)
     out["note"] = ("fit: gains tuned to a cost on the paper's step; not a reproduced claim. "
                    "Runs: DE whole runs (kernel); L-BFGS-B sensitivity runs (9 columns, "
-                   "Python engine)")
+                   "the compiled kernel)")
     out.update(table("seed 001", "the 9 PID gains of trlm_pid on trlm_pid_step, the design's "
                      "cost J (ITAE of the 3 joints + 1e-4 ISE of the torques, 0-5 s), the DE's box",
                      [("differential evolution (the paper's optimiser; the design's options)",
                        out["de"]["cost"], out["de"]["runs"], out["de"]["wall_time_s"]),
                       (f"L-BFGS-B, exact gradients, {a.starts} starts", whole, g.runs,
                        g.wall_time_s),
+                      (f"L-BFGS-B, the same {a.starts} starts within 10 % of the DE's runs "
+                       f"({budget})", whole_b, gb.runs, gb.wall_time_s),
                       *reached(g, out["de"]["cost"], "the DE's")], out["note"]))
     write_atomic(ROOT / "results/fits/seed001_gradient_tuning.json",
                  (json.dumps(out, indent=1) + "\n").encode())

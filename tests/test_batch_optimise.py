@@ -111,3 +111,21 @@ def test_gradient_search_finds_the_analytic_optimum_in_few_runs(tmp_path, method
     assert all(-0.4 <= h["x"][0] <= 3.0 for h in doc["history"])
     again = optimise.gradient_search(p, starts=2, method=method, seed=1, progress=False)
     assert again.x[0] == res.x[0] and again.runs == res.runs      # deterministic
+
+
+def test_gradient_search_keeps_within_a_run_budget(tmp_path):
+    """max_runs bounds all starts together: with 3 starts and 12 runs, no more than 12
+    runs are made, each start is given its share and keeps its best point so far; the
+    best cost found is what the history's cheapest evaluation says."""
+    p = _problem(tmp_path)
+    (tmp_path / "lag_lq.yaml").write_text(p.scenarios[0][1])
+    free = optimise.gradient_search(p, starts=3, method="L-BFGS-B", seed=1, progress=False)
+    assert free.runs > 12                                   # the budget below binds
+    res = optimise.gradient_search(p, starts=3, method="L-BFGS-B", seed=1, progress=False,
+                                   max_runs=12)
+    assert res.runs <= 12
+    assert len(res.starts) == 3 and all(s["nfev"] >= 1 for s in res.starts)
+    assert res.fun == min(h["fun"] for h in res.history)
+    assert res.fun >= free.fun - 1e-12                      # no better than unbounded
+    with pytest.raises(ValueError, match="too few"):
+        optimise.gradient_search(p, starts=2, seed=1, progress=False, max_runs=0)

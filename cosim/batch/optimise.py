@@ -190,12 +190,14 @@ class GradientResult:
 
 def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
                     seed: int = 0, maxiter: int = 60, initial=None, progress: bool = True,
-                    rtol=None, history_path=None) -> GradientResult:
+                    rtol=None, history_path=None, max_runs=None) -> GradientResult:
     """Multi-start gradient descent within the bounds: `starts` points of a seeded Latin
     hypercube of the box (plus `initial`, if given), each minimised by scipy's L-BFGS-B or
     SLSQP over the box scaled to [0, 1]^n, with the cost's gradient from the sensitivities.
     A run that fails or trips `fail_if` costs `fail_cost` with a zero gradient (the line
-    search backs off). Deterministic for a seed; one progress line per start on stderr."""
+    search backs off). `max_runs`: all starts together use at most this many runs, each
+    start an equal share of what the ones before it left (a start stopped by it keeps its
+    best point so far). Deterministic for a seed; one progress line per start on stderr."""
     import sys
     import time as _t
 
@@ -220,8 +222,12 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
     runs = 0
     history: list = []
 
+    limit = [math.inf]          # the current start's last allowed run (max_runs)
+
     def cost_grad(x, start):
         nonlocal runs
+        if runs + len(sessions) * (2 if fail is not None else 1) > limit[0]:
+            raise _OutOfRuns
         ov = dict(zip(names, (float(v) for v in x)))
         f, g = 0.0, np.zeros(len(x))
         for s in sessions:
@@ -255,20 +261,36 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
             def fz(z, i=i):
                 f, g = cost_grad(lo + z * (hi - lo), i)
                 return f, g * (hi - lo)           # chain rule of the scaling
-            r = minimize(fz, z0, jac=True, method=method, bounds=[(0.0, 1.0)] * len(names),
-                         options={"maxiter": maxiter, **(
-                             {"ftol": 1e-10} if method == "SLSQP" else {})})
-            x = lo + np.clip(r.x, 0, 1) * (hi - lo)
-            out.append({"x0": (lo + z0 * (hi - lo)).tolist(), "x": x.tolist(),
-                        "fun": float(r.fun), "nit": int(r.nit), "nfev": int(r.nfev),
-                        "message": str(r.message)})
+            if max_runs is not None:
+                limit[0] = runs + (max_runs - runs) // (len(x0s) - i)
+            n0 = len(history)
+            try:
+                r = minimize(fz, z0, jac=True, method=method,
+                             bounds=[(0.0, 1.0)] * len(names),
+                             options={"maxiter": maxiter, **(
+                                 {"ftol": 1e-10} if method == "SLSQP" else {})})
+                x = lo + np.clip(r.x, 0, 1) * (hi - lo)
+                got = {"fun": float(r.fun), "nit": int(r.nit), "nfev": int(r.nfev),
+                       "message": str(r.message)}
+            except _OutOfRuns:
+                mine = history[n0:]
+                if not mine:
+                    break                   # the budget is spent: no further start
+                b = min(mine, key=lambda h: h["fun"])
+                x = np.array(b["x"])
+                got = {"fun": float(b["fun"]), "nit": None, "nfev": len(mine),
+                       "message": f"stopped by the budget of {max_runs} runs"}
+            out.append({"x0": (lo + z0 * (hi - lo)).tolist(), "x": x.tolist(), **got})
             if progress:
-                print(f"  {method} start {i + 1}/{len(x0s)}: cost {r.fun:.6g} after "
-                      f"{r.nfev} evaluations ({runs} runs, {_t.perf_counter() - t0:.1f} s)",
+                print(f"  {method} start {i + 1}/{len(x0s)}: cost {got['fun']:.6g} after "
+                      f"{got['nfev']} evaluations ({runs} runs, {_t.perf_counter() - t0:.1f} s)",
                       file=sys.stderr, flush=True)
     finally:
         for s in sessions:
             s.close()
+    if not out:
+        raise ValueError(f"max_runs {max_runs}: too few for one evaluation "
+                         f"({len(sessions)} run(s) each)")
     best = min(out, key=lambda o: o["fun"])
     res = GradientResult(np.array(best["x"]), best["fun"], runs, _t.perf_counter() - t0,
                          out, history, method)
@@ -281,6 +303,10 @@ def gradient_search(problem: Problem, starts: int = 4, method: str = "L-BFGS-B",
              "runs": runs, "wall_time_s": res.wall_time_s, "starts": out,
              "history": history}, indent=1) + "\n").encode())
     return res
+
+
+class _OutOfRuns(Exception):
+    """gradient_search's run budget (max_runs) is spent for this start."""
 
 
 def _plan_from_text(file, text):
