@@ -27,39 +27,73 @@ def _window(res, window):
     return (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
 
 
-def _series(plan, res, ref: Ref, unit):
-    """Recorded arrays for a reference, converted to `unit` (None: as recorded)."""
+def _series(plan, res, ref: Ref, unit, whole=None):
+    """Recorded arrays for a reference, converted to `unit` (None: as recorded); from
+    `whole` (label -> contiguous copy, see _Whole) where it has the signal."""
     out = []
     for rec in plan.expect_signals[ref.text]:
-        y = res.signals[rec.label]
+        y = res.signals[rec.label] if whole is None else whole.row(rec.label)
         if unit:
             y = y * units.factor(rec.unit, unit) if rec.unit else y
         out.append((rec.label, y))
     return out
 
 
+class _Whole:
+    """One run's float signals over the whole time base, stacked once into contiguous rows.
+    A row holds the same numbers, in the same layout, as the copy a window covering the
+    whole run gives (y[mask]), so every metric computed on it is the same; the run's
+    expectations without a window and its summary metrics share it instead of each
+    copying (and summary_metrics measures all rows at once)."""
+
+    def __init__(self, res):
+        t = res.time
+        self.labels = [lab for lab, y in res.signals.items()
+                       if len(t) > 1 and getattr(y, "dtype", None) == np.float64 and
+                       len(y) == len(t)]
+        self.rows = np.array([res.signals[lab] for lab in self.labels], dtype=np.float64) \
+            if self.labels else None
+        self.at = {lab: i for i, lab in enumerate(self.labels)}
+        self.res = res
+
+    def row(self, label):
+        i = self.at.get(label)
+        return self.res.signals[label] if i is None else self.rows[i]
+
+    def has(self, labels) -> bool:
+        return all(lab in self.at for lab in labels)
+
+
 def evaluate(plan, res, variants: bool = True):
     """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers).
     variants=False: no re-judging with the other band or a moved window, so no "fragile"
     status (a sweep point's row keeps only each verdict's value and whether it holds)."""
-    verdicts = [judge(plan, res, e, variants) for e in plan.scenario.expect]
+    whole = _Whole(res)
+    verdicts = [judge(plan, res, e, variants, whole) for e in plan.scenario.expect]
     _judge_ending(plan, res, verdicts)
     res.verdicts = verdicts
-    res.metrics = summary_metrics(plan, res)
+    res.metrics = summary_metrics(plan, res, whole)
     return res.verdicts
 
 
-def judge(plan, res, e, variants: bool = True):
-    """The verdict dict of one expectation on one run (variants: as in evaluate)."""
-    value, labels = value_of(plan, res, e)
+def judge(plan, res, e, variants: bool = True, whole=None):
+    """The verdict dict of one expectation on one run (variants: as in evaluate; whole: the
+    run's _Whole, shared by its expectations)."""
+    value, labels = value_of(plan, res, e, whole=whole)
     holds = _holds(e, value, failed=bool(res.failure))
     variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
                               lambda a, b: steady_until(plan.scenario, a, b)) if variants else {}
     return verdict(e, value, holds, labels, variants=variants, failed=bool(res.failure))
 
 
-def value_of(plan, res, e, band=None):
+def value_of(plan, res, e, band=None, whole=None):
     """(the metric's value, the recorded labels it read) of one expectation on one run."""
+    if e.window is None and whole is not None and res.time.flags.c_contiguous and \
+            whole.has(rec.label for r in e.signals for rec in plan.expect_signals[r.text]):
+        # the whole run: its rows are what the mask would copy (the same numbers, contiguous)
+        series = [(lab, y) for r in e.signals for lab, y in _series(plan, res, r, e.unit, whole)]
+        return (_metric(plan, res, e, res.time, series, slice(None), band=band),
+                [lab for lab, _ in series])
     mask = _window(res, e.window)
     t = res.time[mask]
     series = [(lab, y[mask]) for r in e.signals for lab, y in _series(plan, res, r, e.unit)]
@@ -295,9 +329,10 @@ def _compare(kind, value, thr, tol):
     return False
 
 
-def summary_metrics(plan, res):
+def summary_metrics(plan, res, whole=None):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
-    no numeric measure: it is listed with its type and final text only."""
+    no numeric measure: it is listed with its type and final text only. (whole: the run's
+    _Whole when the caller has it.)"""
     out, t = {}, res.time
     fast = []           # float64 signals over the whole time base: measured all at once
     for lab, y in res.signals.items():
@@ -313,20 +348,26 @@ def summary_metrics(plan, res):
     if fast:
         # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
         # signal one contiguous row summed along it): the same numbers, a sweep row faster
-        Y = np.stack([res.signals[lab] for lab in fast])
-        d = np.diff(t)
+        Y = whole.rows if whole is not None and whole.labels == fast else \
+            np.stack([res.signals[lab] for lab in fast])
+        n, d = len(Y), np.diff(t)
         with np.errstate(all="ignore"):     # rows that are not finite are not used
-            fin = np.isfinite(Y).all(axis=1)
-            A, S = np.abs(Y), Y * Y
-            mx = A.max(axis=1)
-            iae = np.add.reduce(d * (A[:, 1:] + A[:, :-1]) / 2.0, axis=1)
-            ise = np.add.reduce(d * (S[:, 1:] + S[:, :-1]) / 2.0, axis=1)
+            fin = np.isfinite(Y).all(axis=1).tolist()
+            AS = np.empty((2 * n, Y.shape[1]))          # |y| rows, then y * y rows
+            np.abs(Y, out=AS[:n])
+            np.multiply(Y, Y, out=AS[n:])
+            mx = AS[:n].max(axis=1).tolist()
+            q = AS[:, 1:] + AS[:, :-1]                  # d * (a + b) / 2.0, in place
+            q *= d
+            q /= 2.0
+            integral = np.add.reduce(q, axis=1).tolist()    # IAE rows, then ISE rows
+        final = Y[:, -1].tolist()
         for i, lab in enumerate(fast):
-            ok = bool(fin[i])
+            ok = fin[i]
             out[lab] = {"unit": res.units.get(lab, ""),
-                        "max_abs": float(mx[i]) if ok else math.inf, "final": float(Y[i, -1]),
-                        "iae": float(iae[i]) if ok else math.inf,
-                        "ise": float(ise[i]) if ok else math.inf}
+                        "max_abs": mx[i] if ok else math.inf, "final": final[i],
+                        "iae": integral[i] if ok else math.inf,
+                        "ise": integral[n + i] if ok else math.inf}
     return out
 
 

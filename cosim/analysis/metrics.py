@@ -17,7 +17,7 @@ import numpy as np
 
 
 def _finite(y):
-    return bool(np.all(np.isfinite(y)))
+    return bool(np.isfinite(y).all())
 
 
 def settling_time(t, y, target, band=None, rel_band=0.02):
@@ -25,10 +25,10 @@ def settling_time(t, y, target, band=None, rel_band=0.02):
         return math.inf
     d = abs(target - y[0])
     tol = band if band is not None else rel_band * (d if d > 0 else max(abs(target), 1e-12))
-    outside = np.abs(y - target) > tol
-    if not outside.any():
+    outside = (np.abs(y - target) > tol).nonzero()[0]
+    if not len(outside):
         return 0.0
-    last = int(np.nonzero(outside)[0][-1])
+    last = int(outside[-1])
     # settled means staying in the band over at least the window's tail (TAIL), not just
     # entering it at the last samples
     if last == len(y) - 1 or last + 1 > _tail(t):
@@ -127,8 +127,16 @@ def _tail(t, share=TAIL):
 def balanced(t, ys, limit, tol):
     """Stayed upright: every angle within `limit` throughout and within `tol` over the last
     TAIL of the window (a swing that happens to pass 0 at the last sample is not balanced)."""
+    tail = None
     for y in ys:
-        if not _finite(y) or np.max(np.abs(y)) > limit or np.max(np.abs(y[_tail(t):])) > tol:
+        if not _finite(y):
+            return False
+        a = np.abs(y)
+        if a.max() > limit:
+            return False
+        if tail is None:
+            tail = _tail(t)
+        if a[tail:].max() > tol:
             return False
     return True
 

@@ -181,7 +181,7 @@ class Dask:
             for f in as_completed(list(futs)):
                 chunk = futs[f]
                 try:
-                    rows = f.result()
+                    rows = pickle.loads(f.result())      # remote.run_payload's bytes
                 except KilledWorker as e:
                     # every worker that tried these points died (Dask re-ran them on others
                     # first): error rows, not cached (a later run tries again)
@@ -318,9 +318,15 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
             where = f"the cluster at {address}"
         else:
             n = local_workers(workers, log)
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.CRITICAL)
-            client = Client(cluster)
+            import dask
+            # no dashboard, so no use for the workers' statistical profiler (it samples the
+            # running task's stack every 10 ms, taking the GIL from it)
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
+            # the results straight from the workers (all on this machine), not through the
+            # scheduler: one hop less for every finished task
+            client = Client(cluster, direct_to_workers=True)
             where = f"a local cluster of {n} worker{'s' if n > 1 else ''}"
     except ClusterError:
         raise

@@ -5,18 +5,22 @@ Current Dask's scheduler unpickles the task graph too; a task that named `cosim.
 by reference failed there (`No module named 'cosim'`) when `dask scheduler` runs without the
 package, as the README starts it. So the function a task runs is this module's, pickled by
 value (cloudpickle; cluster._task_function makes sure Dask's plain pickle does not name it
-by reference), and its jobs travel as plain pickle bytes, opened on the worker only.
+by reference), and its jobs travel as plain pickle bytes, opened on the worker only (its
+rows come back as pickle bytes, opened by the client only).
 Nothing here imports cosim at module level.
 """
 from __future__ import annotations
 
 
-def run_payload(payload: bytes, blobs: dict) -> list:
-    """Run one task's jobs on a worker (`payload`: pickle of a list of worker.Job)."""
+def run_payload(payload: bytes, blobs: dict) -> bytes:
+    """Run one task's jobs on a worker (`payload`: pickle of a list of worker.Job); their
+    rows go back as one pickle too. As a list of dicts, Dask sized and serialised every row
+    on the worker's event loop (ms a task, taken through the GIL from the next task's run);
+    as bytes it moves one buffer."""
     import pickle
 
     from cosim.batch.worker import run_jobs
-    return run_jobs(pickle.loads(payload), blobs)
+    return pickle.dumps(run_jobs(pickle.loads(payload), blobs))
 
 
 def package_hash():
