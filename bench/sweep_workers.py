@@ -41,38 +41,39 @@ def main() -> int:
     from cosim.batch import cluster, spec, sweep
     sw = spec.from_args(a.scenario, [f"plant.m3=0.25:0.6:{a.points}"])
     jobs, blobs = sweep.plan_jobs(sw)
-    best, rows = {}, {}
-    for _ in range(a.rounds):
-        for n in (1, 2):
-            with cluster.backend(workers=n) as b:
-                b.map(jobs[: 4 * n], blobs)                        # warm-up
-                t0 = time.perf_counter()
-                got = []
-                for _, r in b.stream(sweep.chunks(jobs, b.workers), blobs):
-                    got += r
-                dt = time.perf_counter() - t0
-            best[n] = min(best.get(n, float("inf")), dt)
-            rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
     # issue 27: a point against a reused run of the same scenario at the same points (a
-    # Session in this process, each point's values; no row, no judging, no Dask)
+    # Session in this process, each point's values; no row, no judging, no Dask), measured
+    # in every round right after the 1-worker sweep, so a change of the machine's load
+    # between rounds hits both alike
     from cosim.batch import worker
     from cosim.master import Session
     base = worker._base(jobs[0], blobs)
     overs = [base.overrides(j) for j in jobs]
+    best, rows, reused = {}, {}, math.inf
     with Session(base.plan) as ses:
         ses.run()
-        reused = math.inf
         for _ in range(a.rounds):
-            t0 = time.perf_counter()
-            for o in overs:
-                ses.run(o)
-            reused = min(reused, (time.perf_counter() - t0) / len(overs))
+            for n in (1, 2):
+                with cluster.backend(workers=n) as b:
+                    b.map(jobs[: 4 * n], blobs)                        # warm-up
+                    t0 = time.perf_counter()
+                    got = []
+                    for _, r in b.stream(sweep.chunks(jobs, b.workers), blobs):
+                        got += r
+                    dt = time.perf_counter() - t0
+                best[n] = min(best.get(n, float("inf")), dt)
+                rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
+                if n == 1:
+                    t0 = time.perf_counter()
+                    for o in overs:
+                        ses.run(o)
+                    reused = min(reused, (time.perf_counter() - t0) / len(overs))
     same = rows[1] == rows[2]
     print(f"{a.points}-point sweep of {a.scenario} (best of {a.rounds}, load "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
     for n in (1, 2):
         print(f"  {n} worker{'s' if n > 1 else ' '}: {best[n]:6.2f} s  "
-              f"({best[n] / a.points * 1e3:.1f} ms per point)")
+              f"({best[n] / a.points * 1e3:.2f} ms per point)")
     print(f"  speed-up 2 vs 1 workers: {best[1] / best[2]:.2f}x (target >= 1.7x); "
           f"same rows: {same}")
     one = best[1] / a.points

@@ -9,6 +9,7 @@ import numpy as np
 from ..scenario import units
 from ..scenario.schema import ALT_BAND, DEFAULT_BAND, Ref, band_fraction
 from . import metrics as M
+from .whole_run import WholeRun
 
 # balanced = upright throughout (|angle| <= 45 deg) and back within 3 deg at the end; the
 # run must not diverge. Override with `limit:` and `tol:` (in the expectation's unit).
@@ -27,48 +28,22 @@ def _window(res, window):
     return (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
 
 
-def _series(plan, res, ref: Ref, unit, whole=None):
-    """Recorded arrays for a reference, converted to `unit` (None: as recorded); from
-    `whole` (label -> contiguous copy, see _Whole) where it has the signal."""
+def _series(plan, res, ref: Ref, unit):
+    """Recorded arrays for a reference, converted to `unit` (None: as recorded)."""
     out = []
     for rec in plan.expect_signals[ref.text]:
-        y = res.signals[rec.label] if whole is None else whole.row(rec.label)
+        y = res.signals[rec.label]
         if unit:
             y = y * units.factor(rec.unit, unit) if rec.unit else y
         out.append((rec.label, y))
     return out
 
 
-class _Whole:
-    """One run's float signals over the whole time base, stacked once into contiguous rows.
-    A row holds the same numbers, in the same layout, as the copy a window covering the
-    whole run gives (y[mask]), so every metric computed on it is the same; the run's
-    expectations without a window and its summary metrics share it instead of each
-    copying (and summary_metrics measures all rows at once)."""
-
-    def __init__(self, res):
-        t = res.time
-        self.labels = [lab for lab, y in res.signals.items()
-                       if len(t) > 1 and getattr(y, "dtype", None) == np.float64 and
-                       len(y) == len(t)]
-        self.rows = np.array([res.signals[lab] for lab in self.labels], dtype=np.float64) \
-            if self.labels else None
-        self.at = {lab: i for i, lab in enumerate(self.labels)}
-        self.res = res
-
-    def row(self, label):
-        i = self.at.get(label)
-        return self.res.signals[label] if i is None else self.rows[i]
-
-    def has(self, labels) -> bool:
-        return all(lab in self.at for lab in labels)
-
-
 def evaluate(plan, res, variants: bool = True):
     """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers).
     variants=False: no re-judging with the other band or a moved window, so no "fragile"
     status (a sweep point's row keeps only each verdict's value and whether it holds)."""
-    whole = _Whole(res)
+    whole = WholeRun(res)
     verdicts = [judge(plan, res, e, variants, whole) for e in plan.scenario.expect]
     _judge_ending(plan, res, verdicts)
     res.verdicts = verdicts
@@ -78,7 +53,7 @@ def evaluate(plan, res, variants: bool = True):
 
 def judge(plan, res, e, variants: bool = True, whole=None):
     """The verdict dict of one expectation on one run (variants: as in evaluate; whole: the
-    run's _Whole, shared by its expectations)."""
+    run's WholeRun, shared by its expectations)."""
     value, labels = value_of(plan, res, e, whole=whole)
     holds = _holds(e, value, failed=bool(res.failure))
     variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
@@ -90,9 +65,16 @@ def value_of(plan, res, e, band=None, whole=None):
     """(the metric's value, the recorded labels it read) of one expectation on one run."""
     if e.window is None and whole is not None and res.time.flags.c_contiguous and \
             whole.has(rec.label for r in e.signals for rec in plan.expect_signals[r.text]):
-        # the whole run: its rows are what the mask would copy (the same numbers, contiguous)
-        series = [(lab, y) for r in e.signals for lab, y in _series(plan, res, r, e.unit, whole)]
-        return (_metric(plan, res, e, res.time, series, slice(None), band=band),
+        # the whole run: its rows are what the mask would copy (the same numbers), with
+        # |y| and finiteness known where the signal is used as recorded
+        series, known = [], []
+        for r in e.signals:
+            for rec in plan.expect_signals[r.text]:
+                convert = e.unit and rec.unit
+                y = whole.row(rec.label)
+                series.append((rec.label, y * units.factor(rec.unit, e.unit) if convert else y))
+                known.append(None if convert else whole.known(rec.label))
+        return (_metric(plan, res, e, res.time, series, slice(None), band=band, known=known),
                 [lab for lab, _ in series])
     mask = _window(res, e.window)
     t = res.time[mask]
@@ -247,13 +229,14 @@ def _target(plan, res, e, series, mask):
     return float(ref)
 
 
-def _metric(plan, res, e, t, series, mask, band=None):
+def _metric(plan, res, e, t, series, mask, band=None, known=None):
+    """known: per series entry a metrics.Known (or None), when the caller has them."""
     m = e.metric
     if m == "balanced":
         lim = e.options.get("limit", math.degrees(BALANCE_LIMIT) if e.unit == "deg" else BALANCE_LIMIT)
         tol = e.options.get("tol", math.degrees(BALANCE_TOL) if e.unit == "deg" else BALANCE_TOL)
         ok = res.diverged_at is None and res.failure is None
-        return bool(ok and M.balanced(t, [y for _, y in series], lim, tol))
+        return bool(ok and M.balanced(t, [y for _, y in series], lim, tol, known))
     if m == "event_count":
         return float(sum(y[-1] - (y[0] if e.window else 0) for _, y in series))
     if m == "bound_excess":
@@ -277,8 +260,9 @@ def _metric(plan, res, e, t, series, mask, band=None):
         if m == "settling_time":
             b = band or e.options.get("band", DEFAULT_BAND)
             frac = band_fraction(b)
-            vals.append(M.settling_time(t, y, tgt, None, frac) if frac is not None
-                        else M.settling_time(t, y, tgt, b))
+            k = known[j] if known else None
+            vals.append(M.settling_time(t, y, tgt, None, frac, known=k) if frac is not None
+                        else M.settling_time(t, y, tgt, b, known=k))
         elif m == "overshoot":
             vals.append(M.overshoot(t, y, tgt))
         elif m == "rise_time":
@@ -332,36 +316,31 @@ def _compare(kind, value, thr, tol):
 def summary_metrics(plan, res, whole=None):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
     no numeric measure: it is listed with its type and final text only. (whole: the run's
-    _Whole when the caller has it.)"""
+    WholeRun when the caller has it.)"""
+    whole = whole or WholeRun(res)
     out, t = {}, res.time
-    fast = []           # float64 signals over the whole time base: measured all at once
     for lab, y in res.signals.items():
+        if lab in whole.at:             # float64 over the whole time base: all at once
+            out[lab] = None             # filled below, in this order
+            continue
         u = res.units.get(lab, "")
         if getattr(y, "dtype", None) == object:
             out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
-        elif len(t) > 1 and len(y) == len(t) and getattr(y, "dtype", None) == np.float64:
-            out[lab] = None             # filled below, in this order
-            fast.append(lab)
         else:
             out[lab] = {"unit": u, "max_abs": M.max_abs(t, y), "final": M.final_value(t, y),
                         "iae": M.iae(t, y), "ise": M.ise(t, y)}
+    fast = whole.labels
     if fast:
         # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
         # signal one contiguous row summed along it): the same numbers, a sweep row faster
-        Y = whole.rows if whole is not None and whole.labels == fast else \
-            np.stack([res.signals[lab] for lab in fast])
-        n, d = len(Y), np.diff(t)
+        n, d, fin, mx = len(fast), np.diff(t), whole.finite, whole.abs_max
         with np.errstate(all="ignore"):     # rows that are not finite are not used
-            fin = np.isfinite(Y).all(axis=1).tolist()
-            AS = np.empty((2 * n, Y.shape[1]))          # |y| rows, then y * y rows
-            np.abs(Y, out=AS[:n])
-            np.multiply(Y, Y, out=AS[n:])
-            mx = AS[:n].max(axis=1).tolist()
+            AS = whole.abs_and_squares
             q = AS[:, 1:] + AS[:, :-1]                  # d * (a + b) / 2.0, in place
             q *= d
             q /= 2.0
             integral = np.add.reduce(q, axis=1).tolist()    # IAE rows, then ISE rows
-        final = Y[:, -1].tolist()
+        final = whole.rows[:, -1].tolist()
         for i, lab in enumerate(fast):
             ok = fin[i]
             out[lab] = {"unit": res.units.get(lab, ""),

@@ -12,26 +12,38 @@ of the window (TAIL: too late to tell it stays); NaN samples (a diverged run) ma
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+
+
+class Known(NamedTuple):
+    """What a caller measuring several metrics on one signal y has computed already, as
+    these functions would (cosim.analysis.whole_run): whether y is finite, |y|, max |y| and
+    _tail(t)."""
+    finite: bool
+    abs: np.ndarray
+    abs_max: float
+    tail: int
 
 
 def _finite(y):
     return bool(np.isfinite(y).all())
 
 
-def settling_time(t, y, target, band=None, rel_band=0.02):
-    if not _finite(y):
+def settling_time(t, y, target, band=None, rel_band=0.02, known: Known | None = None):
+    if not (_finite(y) if known is None else known.finite):
         return math.inf
     d = abs(target - y[0])
     tol = band if band is not None else rel_band * (d if d > 0 else max(abs(target), 1e-12))
-    outside = (np.abs(y - target) > tol).nonzero()[0]
+    dev = known.abs if known is not None and target == 0 else np.abs(y - target)  # |y - 0| = |y|
+    outside = (dev > tol).nonzero()[0]
     if not len(outside):
         return 0.0
     last = int(outside[-1])
     # settled means staying in the band over at least the window's tail (TAIL), not just
     # entering it at the last samples
-    if last == len(y) - 1 or last + 1 > _tail(t):
+    if last == len(y) - 1 or last + 1 > (_tail(t) if known is None else known.tail):
         return math.inf
     return float(t[last + 1] - t[0])
 
@@ -124,18 +136,20 @@ def _tail(t, share=TAIL):
     return min(len(t) - 1, int(np.searchsorted(t, t[-1] - share * (t[-1] - t[0]), "left")))
 
 
-def balanced(t, ys, limit, tol):
+def balanced(t, ys, limit, tol, known: list | None = None):
     """Stayed upright: every angle within `limit` throughout and within `tol` over the last
-    TAIL of the window (a swing that happens to pass 0 at the last sample is not balanced)."""
+    TAIL of the window (a swing that happens to pass 0 at the last sample is not balanced).
+    known: a Known (or None) per signal."""
     tail = None
-    for y in ys:
-        if not _finite(y):
+    for j, y in enumerate(ys):
+        k = known[j] if known else None
+        if not (_finite(y) if k is None else k.finite):
             return False
-        a = np.abs(y)
-        if a.max() > limit:
+        a = np.abs(y) if k is None else k.abs
+        if (a.max() if k is None else k.abs_max) > limit:
             return False
         if tail is None:
-            tail = _tail(t)
+            tail = _tail(t) if k is None else k.tail
         if a[tail:].max() > tol:
             return False
     return True
