@@ -171,12 +171,14 @@ class Dask:
     def stream(self, chunks, blobs):
         from distributed import KilledWorker, as_completed
         remote = self._blobs(blobs)
-        futs = {}
-        task = _task_function()
-        for chunk in chunks:
-            # by value and as bytes: the scheduler unpickles it without the cosim package
-            f = self.client.submit(task, pickle.dumps(chunk), remote, pure=False)
-            futs[f] = chunk
+        chunks = list(chunks)
+        # by value and as bytes: the scheduler unpickles them without the cosim package.
+        # One graph for all: submitted one by one, this thread's later submissions held the
+        # GIL that the scheduler (the event loop thread, in this process for a LocalCluster)
+        # needed to send the first task (3-5 ms before a worker started)
+        payloads = [pickle.dumps(chunk) for chunk in chunks]
+        futs = dict(zip(self.client.map(_task_function(), payloads, blobs=remote, pure=False),
+                        chunks))
         try:
             for f in as_completed(list(futs)):
                 chunk = futs[f]
@@ -324,9 +326,7 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
             with dask.config.set({"distributed.worker.profile.enabled": False}):
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                        dashboard_address=None, silence_logs=logging.CRITICAL)
-            # the results straight from the workers (all on this machine), not through the
-            # scheduler: one hop less for every finished task
-            client = Client(cluster, direct_to_workers=True)
+            client = Client(cluster)
             where = f"a local cluster of {n} worker{'s' if n > 1 else ''}"
     except ClusterError:
         raise
