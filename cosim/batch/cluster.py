@@ -156,6 +156,7 @@ class Dask:
         self.client = client
         self.where = where
         self._scattered: dict[str, object] = {}
+        self._held: list = []
 
     @property
     def workers(self) -> int:
@@ -179,6 +180,10 @@ class Dask:
         payloads = [pickle.dumps(chunk) for chunk in chunks]
         futs = dict(zip(self.client.map(_task_function(), payloads, blobs=remote, pure=False),
                         chunks))
+        # the last stream's futures are let go only now, after this graph was sent: let go
+        # when that stream ended, the client's message releasing them held this graph back
+        # for its batch interval (10 ms before a worker started; every optimiser generation)
+        self._held = list(futs)
         try:
             for f in as_completed(list(futs)):
                 chunk = futs[f]
