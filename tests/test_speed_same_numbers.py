@@ -5,6 +5,9 @@
   signal that is not finite and on a record step coarser than the grid;
 - a sweep point judged without variants has each verdict's value and holds of the full
   judgement;
+- expectations judged on a run's whole-run rows (cosim.analysis.whole_run: |y| and
+  finiteness known once) give the values of the same expectations on masked copies, and
+  settling time / balanced follow their definitions written as plain loops;
 - the vectorised record flags record the same instants as the definition (every
   rec_every-th point and the last).
 """
@@ -123,3 +126,91 @@ def test_a_rewritten_fmu_is_read_again(tmp_path):
     second = load_plan(sc)
     assert "work" in second.components["p"].vars
     assert second.components["p"].md.guid != first.components["p"].md.guid
+
+
+def _settling_by_definition(t, y, target, frac):
+    """metrics' settling time, sample by sample: inf if not finite; the band is frac of the
+    step |target - y0| (of |target| if no step); settled from the sample after the last one
+    outside it, unless that is the last sample or lies after the window's last 10 %."""
+    y = [float(v) for v in y]
+    if not all(math.isfinite(v) for v in y):
+        return math.inf
+    d = abs(target - y[0])
+    tol = frac * (d if d > 0 else max(abs(target), 1e-12))
+    out = [i for i, v in enumerate(y) if abs(v - target) > tol]
+    if not out:
+        return 0.0
+    last = out[-1]
+    tail_t = float(t[-1]) - 0.1 * (float(t[-1]) - float(t[0]))
+    tail = min(len(t) - 1, next(i for i, x in enumerate(t) if x >= tail_t))
+    if last == len(y) - 1 or last + 1 > tail:
+        return math.inf
+    return float(t[last + 1]) - float(t[0])
+
+
+def _balanced_by_definition(t, ys, limit, tol):
+    tail_t = float(t[-1]) - 0.1 * (float(t[-1]) - float(t[0]))
+    tail = min(len(t) - 1, next(i for i, x in enumerate(t) if x >= tail_t))
+    return all(all(math.isfinite(v) for v in y) and max(abs(v) for v in y) <= limit and
+               max(abs(v) for v in y[tail:]) <= tol for y in ys)
+
+
+def _variants_of(res):
+    """The run, the run with a sample of link 2 not finite, with link 1 beyond 3 deg at
+    the first sample of the last 10 % only, and with the links 20 times larger (they then
+    leave the 3 deg tail band)."""
+    from cosim.analysis import metrics as M
+    from cosim.master.engine import Result
+    out = [res]
+    for change in ("nan", "spike", "larger"):
+        sig = {k: np.array(v, dtype=float) for k, v in res.signals.items()}
+        if change == "nan":
+            sig["plant.x[3]"][len(res.time) // 3] = np.nan
+        elif change == "spike":
+            sig["plant.x[2]"][M._tail(res.time)] = 0.06
+        else:
+            sig["plant.x[2]"] *= 20.0
+            sig["plant.x[3]"] *= 20.0
+        out.append(Result(res.name, res.time, sig, res.units, res.events, res.diverged_at,
+                          res.failure, res.stats))
+    return out
+
+
+def test_whole_run_values_equal_those_on_masked_copies_and_the_definitions(dip_run):
+    import dataclasses
+    from cosim.analysis import expect as X
+    from cosim.analysis.whole_run import WholeRun
+    plan, res0 = dip_run
+    specs = list(plan.scenario.expect)
+    by = {e.metric: e for e in specs}
+    settle, bal = by["settling_time"], by["balanced"]
+    # the same expectations with the step's own end as target (no reference), in degrees
+    # (converted series: nothing known) and over a window (masked: the plain path)
+    specs += [dataclasses.replace(settle, options={"band": "5%"}),
+              dataclasses.replace(settle, unit="deg", signals=bal.signals),
+              dataclasses.replace(bal, unit="deg"),
+              dataclasses.replace(settle, window=(0.5, 5.5))]
+    seen = set()
+    for res in _variants_of(res0):
+        whole = WholeRun(res)
+        assert whole.usable
+        for e in specs:
+            fast, labels = X.value_of(plan, res, e, whole=whole)
+            plain, labels2 = X.value_of(plan, res, e)
+            assert labels == labels2
+            assert fast == plain or (math.isnan(fast) and math.isnan(plain)), (e.describe(), fast, plain)
+            seen.add((e.metric, fast if isinstance(fast, bool) else math.isinf(fast)))
+            if e.window is None and e.unit is None:
+                ys = [res.signals[lab] for lab in labels]
+                if e.metric == "settling_time":
+                    tgt = e.options.get("reference")
+                    want = max(_settling_by_definition(
+                        res.time, y, float(y[-1]) if tgt is None else float(tgt),
+                        float(e.options["band"][:-1]) / 100) for y in ys)
+                    assert fast == want, (e.describe(), fast, want)
+                elif e.metric == "balanced":
+                    assert fast == _balanced_by_definition(res.time, ys, X.BALANCE_LIMIT,
+                                                           X.BALANCE_TOL)
+    # the cases the known values feed: balanced and not, settled and not (finite or not)
+    assert {("balanced", True), ("balanced", False), ("settling_time", True),
+            ("settling_time", False)} <= seen

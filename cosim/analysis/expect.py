@@ -63,7 +63,7 @@ def judge(plan, res, e, variants: bool = True, whole=None):
 
 def value_of(plan, res, e, band=None, whole=None):
     """(the metric's value, the recorded labels it read) of one expectation on one run."""
-    if e.window is None and whole is not None and res.time.flags.c_contiguous and \
+    if e.window is None and whole is not None and whole.usable and \
             whole.has(rec.label for r in e.signals for rec in plan.expect_signals[r.text]):
         # the whole run: its rows are what the mask would copy (the same numbers), with
         # |y| and finiteness known where the signal is used as recorded

@@ -22,6 +22,9 @@ class WholeRun:
                        len(y) == len(t)]
         self.at = {lab: i for i, lab in enumerate(self.labels)}
         self._signals = res.signals
+        # the whole-run rows stand for y[mask] only on a contiguous time base (t is then
+        # res.time itself, as the mask's copy of it would be)
+        self.usable = bool(self.labels) and bool(t.flags.c_contiguous)
         n = len(self.labels)
         if not n:
             return

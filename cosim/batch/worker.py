@@ -102,9 +102,9 @@ def run_job(job: Job, blobs: dict) -> dict:
     row["passed"] = bool(res.passed) and row["status"] == "ok"
     _verdict_columns(row, res.verdicts, job.names)
     for lab, m in (res.metrics.items() if job.summary else ()):
-        for k in ("max_abs", "final", "iae", "ise"):
+        for k, col in _metric_columns(lab):
             if k in m:
-                row[f"{lab} {k}"] = _float(m[k])
+                row[col] = _float(m[k])
     for name, spec in job.measures:
         try:
             row[name] = measures.evaluate(spec, res)
@@ -218,6 +218,18 @@ def _run(plan, engine):
     if engine is None:
         return run(plan, progress=False)
     return run(plan, progress=False, engine=engine)
+
+
+_COLUMNS: dict = {}
+
+
+def _metric_columns(label: str) -> tuple:
+    """((metric, column), ...) of a recorded signal's summary metrics (names made once)."""
+    got = _COLUMNS.get(label)
+    if got is None:
+        got = _COLUMNS[label] = tuple((k, f"{label} {k}")
+                                      for k in ("max_abs", "final", "iae", "ise"))
+    return got
 
 
 def _verdict_columns(row, verdicts, names=()):
