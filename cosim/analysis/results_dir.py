@@ -334,10 +334,11 @@ def split_header(field: str) -> tuple[str, str]:
     return field[:j], field[j + 1:-1]
 
 
-def refusal_leaves_nothing(out, work) -> int:
+def refusal_leaves_nothing(out, work, codes=(2,)) -> int:
     """work() -> an exit code. A refusal (exit 2, or a ScenarioError/ResultsError raised for
     bad input) removes the folders of `out` that work() created: a command refused for a bad
-    argument leaves no --out folder behind."""
+    argument leaves no --out folder behind. `codes`: the exit codes that do so (the folders
+    go only while they hold nothing but folders and lock files)."""
     from ..scenario import ScenarioError
     made = first_missing(out)
     try:
@@ -345,6 +346,6 @@ def refusal_leaves_nothing(out, work) -> int:
     except (ScenarioError, ResultsError):       # exit 2 from cosim.cli.main: bad input too
         remove_scaffolding(made)
         raise
-    if rc == 2:
+    if rc in codes:
         remove_scaffolding(made)
     return rc

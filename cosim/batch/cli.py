@@ -61,10 +61,11 @@ def check_args(args) -> str | None:
 
 
 def cmd_sweep(args) -> int:
-    """The sweep; refused for a bad argument or file (exit 2), it leaves no --out folder
-    behind that it created."""
+    """The sweep; refused for a bad argument or file (exit 2), or stopped before it wrote
+    anything (exit 1: a cluster it cannot use), it leaves no --out folder behind that it
+    created."""
     from ..analysis.results_dir import refusal_leaves_nothing
-    return refusal_leaves_nothing(args.out, lambda: _sweep(args))
+    return refusal_leaves_nothing(args.out, lambda: _sweep(args), codes=(1, 2))
 
 
 def _sweep(args) -> int:

@@ -268,17 +268,27 @@ def connect(address: str, log=None):
     return client
 
 
+PACKAGE_PLUGIN = "cosim-package"     # one name: a later client's package replaces it
+
+
 def ship_package(client, address, log=None) -> None:
     """Make every worker run this process's cosim: those that cannot import it get the
-    package as a zip (Client.upload_file); a worker with another version is refused."""
+    package as a zip (a worker plugin: workers that join later get it too; the scheduler,
+    which needs no cosim, is not sent it: it imported it on arrival and failed without it);
+    a worker with another version, or without a package a point needs, is refused."""
     mine = _remote.package_hash()
     seen = client.run(_remote.package_hash)
     if any(v[0] is None for v in seen.values()):
+        from distributed.diagnostics.plugin import UploadFile
         zf = package_zip(mine[1])
         if log:
             log(f"{sum(v[0] is None for v in seen.values())} worker(s) of {address} cannot "
                 f"import cosim: sending the package ({zf.stat().st_size // 1024} KB)")
-        client.upload_file(str(zf), load=True)      # load: onto sys.path, imported once
+        try:        # load: onto sys.path, imported once
+            client.register_plugin(UploadFile(str(zf), load=True), name=PACKAGE_PLUGIN)
+        except Exception as e:  # noqa: BLE001 - said in one line
+            raise ClusterError(f"cannot send the cosim package to the workers of {address}: "
+                               f"{type(e).__name__}: {' '.join(str(e).split())[:160]}") from None
         seen = client.run(_remote.package_hash)
     bad = {w: v for w, v in seen.items() if tuple(v) != tuple(mine)}
     if bad:
@@ -287,6 +297,11 @@ def ship_package(client, address, log=None) -> None:
         raise ClusterError(f"worker {w} of {address} runs {what}, this client cosim {mine[0]} "
                            f"({mine[1][:12]}); restart the workers without cosim on their path "
                            "(it is then sent) or with this checkout")
+    lacking = {w: v for w, v in client.run(_remote.missing_module).items() if v}
+    if lacking:
+        w, (name, why) = next(iter(lacking.items()))
+        raise ClusterError(f"worker {w} of {address} cannot import {name} ({why}), which a "
+                           f"sweep point needs: install requirements.lock's packages there")
 
 
 def package_zip(digest: str):

@@ -51,3 +51,20 @@ def package_hash():
                             x.endswith(".py") and "__pycache__" not in x):
                 h.update(n[len("cosim/"):].encode() + b"\0" + z.read(n) + b"\0")
     return cosim.__version__, h.hexdigest()
+
+
+# what a sweep point imports on a worker (cosim.batch.worker.run_job and what it calls)
+POINT_MODULES = ("cosim.batch.worker", "cosim.master.plan", "cosim.master.session",
+                 "cosim.scenario.schema", "cosim.analysis.expect", "cosim.runner")
+
+
+def missing_module():
+    """None when this process can import what a sweep point needs, else (the missing
+    package, the error): a worker without numpy made every point an error row."""
+    import importlib
+    for name in POINT_MODULES:
+        try:
+            importlib.import_module(name)
+        except ImportError as e:
+            return (e.name or name).split(".")[0], f"{type(e).__name__}: {e}"
+    return None
