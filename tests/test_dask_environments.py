@@ -149,16 +149,20 @@ def test_a_worker_with_other_cosim_code_is_refused_in_one_line(scheduler, tmp_pa
     assert not (tmp_path / "new").exists()
 
 
-def test_a_worker_without_numpy_is_refused_in_one_line(scheduler, tmp_path):
+@pytest.mark.parametrize("package", ["numpy", "fmpy"])
+def test_a_worker_without_a_package_a_point_needs_is_refused_in_one_line(
+        scheduler, tmp_path, package):
     """Every point used to become an error row (ModuleNotFoundError), cached as the point's
-    result; now the cluster is refused before a point runs."""
-    w = _start_worker(scheduler, "nonumpy", [WORKER, "numpy"], {"PYTHONPATH": str(ROOT)})
+    result, and the sweep ended in two lines; now the cluster is refused before a point
+    runs."""
+    w = _start_worker(scheduler, f"no-{package}", [WORKER, package], {"PYTHONPATH": str(ROOT)})
     try:
         p, out = _sweep(scheduler, tmp_path)
     finally:
         _stop_worker(scheduler, w)
     line = _one_line(p, rc=1)
     assert line.startswith("worker tcp://127.0.0.1:"), line
-    assert "cannot import numpy (ModuleNotFoundError: No module named 'numpy')" in line, line
+    assert f"cannot import {package} (ModuleNotFoundError: No module named '{package}')" \
+        in line, line
     assert "install requirements.lock's packages there" in line, line
     assert not (tmp_path / "new").exists()

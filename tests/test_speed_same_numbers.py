@@ -198,7 +198,8 @@ def test_whole_run_values_equal_those_on_masked_copies_and_the_definitions(dip_r
             fast, labels = X.value_of(plan, res, e, whole=whole)
             plain, labels2 = X.value_of(plan, res, e)
             assert labels == labels2
-            assert fast == plain or (math.isnan(fast) and math.isnan(plain)), (e.describe(), fast, plain)
+            assert fast == plain or (math.isnan(fast) and math.isnan(plain)), \
+                (e.describe(), fast, plain)
             seen.add((e.metric, fast if isinstance(fast, bool) else math.isinf(fast)))
             if e.window is None and e.unit is None:
                 ys = [res.signals[lab] for lab in labels]
