@@ -46,6 +46,8 @@ the probes), 0.93-1.2x from 2 us to 3 ms a step: no free core to gain from.
 Again at 03:17 UTC (load 6-7, after the model-description cache): trivial 1.23x, chain of 32
 1.08x, trlm 0.95x, DIP SSP 1.05x, fixed set-up 0.73 ms, FMI 1.0 / 2.0 0.97, sweep point
 1.20x; threads 0.75x at 0.04 us a step, 1.07-1.18x at 0.16-1.2 ms a step.
+The sweep point alone (sweep_point) at 05:47 UTC, load 2.1-2.2: 1.144-1.148x after the row's
+judging on whole-run rows (cosim/analysis/whole_run.py), 1.176-1.183x on 444fdb0.
 """
 from __future__ import annotations
 

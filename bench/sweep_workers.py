@@ -17,6 +17,20 @@ Issue 27 (a point <= 1.3x a reused run of the same scenario at the same points),
 2026-12-24 03:15 UTC, load 5.6, best of 3: 1 worker 1.3 ms per point against 1.05 ms for
 reused Session runs: 1.22x (the issue's 6.0 ms against 1.9 ms was 3.2x); in this process
 (cosim.batch.worker.run_jobs, no Dask) 1.16x (bench/contenders.py).
+
+Issue 27 again, 2026-12-24 05:35-05:46 UTC, `nice ... --rounds 5`, the reused runs now timed
+in every round right after the 1-worker sweep (so that a change of load hits both; uptime
+loads as printed): at load 1.0-1.3, 1 worker 1.07-1.09 ms per point against 0.85-0.91 ms
+reused: 1.18-1.28x (the round's first commit 444fdb0, timed the same way: 1.34-1.35x); at
+load 3.1-3.8: 1.25-1.29x (444fdb0: 1.37-1.48x). Where the rest went: judging the row (its
+expectations and summary metrics on one contiguous copy of the run, |y| and finiteness
+computed once: cosim/analysis/whole_run.py; in this process 1.18x -> 1.145x), Dask sizing
+and serialising every row on the worker's event loop (the rows now travel as one pickle),
+the workers' statistical profiler (off: no dashboard), the first task held back 10 ms by the
+client's batched release of the previous stream's futures (now released after the next
+graph), and one submission per chunk (one graph). Left: about 4 ms before the first task
+starts, 2-3 ms after the last ends and 1 ms between tasks (Dask's own hops), and the row's
+judging (about 12 % of a run).
 """
 from __future__ import annotations
 
