@@ -333,12 +333,12 @@ def summary_metrics(plan, res, whole=None):
     if fast:
         # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
         # signal one contiguous row summed along it): the same numbers, a sweep row faster
-        n, d, fin, mx = len(fast), np.diff(t), whole.finite, whole.abs_max
+        n, d, fin, mx = len(fast), t[1:] - t[:-1], whole.finite, whole.abs_max   # np.diff
         with np.errstate(all="ignore"):     # rows that are not finite are not used
             AS = whole.abs_and_squares
             q = AS[:, 1:] + AS[:, :-1]                  # d * (a + b) / 2.0, in place
             q *= d
-            q /= 2.0
+            q *= 0.5            # x * 0.5 is x / 2.0 exactly (the same real number, rounded)
             integral = np.add.reduce(q, axis=1).tolist()    # IAE rows, then ISE rows
         final = whole.rows[:, -1].tolist()
         for i, lab in enumerate(fast):
