@@ -18,11 +18,12 @@ Issue 27 (a point <= 1.3x a reused run of the same scenario at the same points),
 reused Session runs: 1.22x (the issue's 6.0 ms against 1.9 ms was 3.2x); in this process
 (cosim.batch.worker.run_jobs, no Dask) 1.16x (bench/contenders.py).
 
-Issue 27 again, 2026-12-24 05:35-05:46 UTC, `nice ... --rounds 5`, the reused runs now timed
+Issue 27 again, 2026-12-24 05:35-05:50 UTC, `nice ... --rounds 5`, the reused runs now timed
 in every round right after the 1-worker sweep (so that a change of load hits both; uptime
-loads as printed): at load 1.0-1.3, 1 worker 1.07-1.09 ms per point against 0.85-0.91 ms
-reused: 1.18-1.28x (the round's first commit 444fdb0, timed the same way: 1.34-1.35x); at
-load 3.1-3.8: 1.25-1.29x (444fdb0: 1.37-1.48x). Where the rest went: judging the row (its
+loads as printed): at load 1.0-1.3, 1 worker 1.07-1.13 ms per point against 0.89-0.94 ms
+reused: 1.16-1.22x, at 05:50 1.16x, 1.18x, 1.19x (the round's first commit 444fdb0, timed the
+same way: 1.34-1.36x; with its own bench, 1.37x); at load 3.1-3.8: 1.25-1.29x (444fdb0:
+1.37-1.48x). Where the rest went: judging the row (its
 expectations and summary metrics on one contiguous copy of the run, |y| and finiteness
 computed once: cosim/analysis/whole_run.py; in this process 1.18x -> 1.145x), Dask sizing
 and serialising every row on the worker's event loop (the rows now travel as one pickle),
