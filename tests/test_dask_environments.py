@@ -131,11 +131,7 @@ def test_a_worker_without_cosim_under_a_scheduler_without_cosim_numpy_casadi_run
 
 def test_a_worker_with_other_cosim_code_is_refused_in_one_line(scheduler, tmp_path):
     """Another checkout on the worker's path (one comment more): its code hash differs."""
-    other = tmp_path / "other"
-    shutil.copytree(ROOT / "cosim", other / "cosim",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.so"))
-    init = other / "cosim" / "__init__.py"
-    init.write_text(init.read_text() + "# another checkout\n")
+    other = _other_cosim(tmp_path)
     w = _start_worker(scheduler, "other", [WORKER, "nothing"], {"PYTHONPATH": str(other)})
     try:
         p, out = _sweep(scheduler, tmp_path)
@@ -147,6 +143,53 @@ def test_a_worker_with_other_cosim_code_is_refused_in_one_line(scheduler, tmp_pa
     theirs, mine = (x.split("(")[1][:12] for x in line.split(", this client"))
     assert theirs != mine
     assert not (tmp_path / "new").exists()
+
+
+def _other_cosim(tmp_path) -> Path:
+    """A copy of this checkout's cosim with one comment more: other code, another hash."""
+    other = tmp_path / "other"
+    shutil.copytree(ROOT / "cosim", other / "cosim",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.so"))
+    init = other / "cosim" / "__init__.py"
+    init.write_text(init.read_text() + "# another checkout\n")
+    return other
+
+
+def test_a_package_an_earlier_client_sent_is_refused_then_replaced(scheduler, tmp_path):
+    """The scheduler gives workers that join the package an earlier client sent (other
+    code): refused in one line, and the scheduler drops it, so the worker restarted gets
+    this client's package and the sweep runs (it was sent the old one again, refused again)."""
+    import zipfile
+    from cosim.batch.cluster import PACKAGE_PLUGIN
+    from distributed.diagnostics.plugin import UploadFile
+    other = _other_cosim(tmp_path)
+    zf = tmp_path / "cosim-other.zip"
+    with zipfile.ZipFile(zf, "w") as z:
+        for f in sorted((other / "cosim").rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(other).as_posix())
+    client = scheduler[1]
+    client.register_plugin(UploadFile(str(zf), load=True), name=PACKAGE_PLUGIN)
+    try:
+        w = _start_worker(scheduler, "sent-other", [WORKER_WITHOUT_COSIM])
+        try:
+            p, out = _sweep(scheduler, tmp_path)
+        finally:
+            _stop_worker(scheduler, w)
+        line = _one_line(p, rc=1)
+        assert " runs cosim " in line and ", this client cosim " in line, line
+        assert not (tmp_path / "new").exists()
+        w = _start_worker(scheduler, "restarted", [WORKER_WITHOUT_COSIM])
+        try:
+            p, out = _sweep(scheduler, tmp_path)
+        finally:
+            _stop_worker(scheduler, w)
+        assert p.returncode == 0 and "sending the package" in p.stderr, p.stderr
+        rows = _rows(out / "sweeps" / "sweep_lag_loop" / "sweep_lag_loop.csv")
+        assert [r["status"] for r in rows] == ["ok", "ok"]
+    finally:
+        with contextlib.suppress(Exception):
+            client.unregister_worker_plugin(PACKAGE_PLUGIN)
 
 
 @pytest.mark.parametrize("package", ["numpy", "fmpy"])

@@ -16,7 +16,7 @@ import os
 import pickle
 import re
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 
 import cloudpickle
 
@@ -292,6 +292,10 @@ def ship_package(client, address, log=None) -> None:
         seen = client.run(_remote.package_hash)
     bad = {w: v for w, v in seen.items() if tuple(v) != tuple(mine)}
     if bad:
+        # a package an earlier client sent stays with the scheduler for workers that join:
+        # dropped, restarted workers come up without it and get this client's
+        with suppress(Exception):
+            client.unregister_worker_plugin(PACKAGE_PLUGIN)
         w, v = next(iter(bad.items()))
         what = v[1] if v[0] is None else f"cosim {v[0]} ({v[1][:12]})"
         raise ClusterError(f"worker {w} of {address} runs {what}, this client cosim {mine[0]} "
