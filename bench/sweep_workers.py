@@ -17,6 +17,21 @@ Issue 27 (a point <= 1.3x a reused run of the same scenario at the same points),
 2026-12-24 03:15 UTC, load 5.6, best of 3: 1 worker 1.3 ms per point against 1.05 ms for
 reused Session runs: 1.22x (the issue's 6.0 ms against 1.9 ms was 3.2x); in this process
 (cosim.batch.worker.run_jobs, no Dask) 1.16x (bench/contenders.py).
+
+Issue 27 again, 2026-12-24 05:35-05:50 UTC, `nice ... --rounds 5`, the reused runs now timed
+in every round right after the 1-worker sweep (so that a change of load hits both; uptime
+loads as printed): at load 1.0-1.3, 1 worker 1.07-1.13 ms per point against 0.89-0.94 ms
+reused: 1.16-1.22x, at 05:50 1.16x, 1.18x, 1.19x (the round's first commit 444fdb0, timed the
+same way: 1.34-1.36x; with its own bench, 1.37x); at load 3.1-3.8: 1.25-1.29x (444fdb0:
+1.37-1.48x). Where the rest went: judging the row (its
+expectations and summary metrics on one contiguous copy of the run, |y| and finiteness
+computed once: cosim/analysis/whole_run.py; in this process 1.18x -> 1.145x), Dask sizing
+and serialising every row on the worker's event loop (the rows now travel as one pickle),
+the workers' statistical profiler (off: no dashboard), the first task held back 10 ms by the
+client's batched release of the previous stream's futures (now released after the next
+graph), and one submission per chunk (one graph). Left: about 4 ms before the first task
+starts, 2-3 ms after the last ends and 1 ms between tasks (Dask's own hops), and the row's
+judging (about 12 % of a run).
 """
 from __future__ import annotations
 
@@ -41,38 +56,39 @@ def main() -> int:
     from cosim.batch import cluster, spec, sweep
     sw = spec.from_args(a.scenario, [f"plant.m3=0.25:0.6:{a.points}"])
     jobs, blobs = sweep.plan_jobs(sw)
-    best, rows = {}, {}
-    for _ in range(a.rounds):
-        for n in (1, 2):
-            with cluster.backend(workers=n) as b:
-                b.map(jobs[: 4 * n], blobs)                        # warm-up
-                t0 = time.perf_counter()
-                got = []
-                for _, r in b.stream(sweep.chunks(jobs, b.workers), blobs):
-                    got += r
-                dt = time.perf_counter() - t0
-            best[n] = min(best.get(n, float("inf")), dt)
-            rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
     # issue 27: a point against a reused run of the same scenario at the same points (a
-    # Session in this process, each point's values; no row, no judging, no Dask)
+    # Session in this process, each point's values; no row, no judging, no Dask), measured
+    # in every round right after the 1-worker sweep, so a change of the machine's load
+    # between rounds hits both alike
     from cosim.batch import worker
     from cosim.master import Session
     base = worker._base(jobs[0], blobs)
     overs = [base.overrides(j) for j in jobs]
+    best, rows, reused = {}, {}, math.inf
     with Session(base.plan) as ses:
         ses.run()
-        reused = math.inf
         for _ in range(a.rounds):
-            t0 = time.perf_counter()
-            for o in overs:
-                ses.run(o)
-            reused = min(reused, (time.perf_counter() - t0) / len(overs))
+            for n in (1, 2):
+                with cluster.backend(workers=n) as b:
+                    b.map(jobs[: 4 * n], blobs)                        # warm-up
+                    t0 = time.perf_counter()
+                    got = []
+                    for _, r in b.stream(sweep.chunks(jobs, b.workers), blobs):
+                        got += r
+                    dt = time.perf_counter() - t0
+                best[n] = min(best.get(n, float("inf")), dt)
+                rows[n] = sorted((r["point"], r.get("plant.x[2] max_abs")) for r in got)
+                if n == 1:
+                    t0 = time.perf_counter()
+                    for o in overs:
+                        ses.run(o)
+                    reused = min(reused, (time.perf_counter() - t0) / len(overs))
     same = rows[1] == rows[2]
     print(f"{a.points}-point sweep of {a.scenario} (best of {a.rounds}, load "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores):")
     for n in (1, 2):
         print(f"  {n} worker{'s' if n > 1 else ' '}: {best[n]:6.2f} s  "
-              f"({best[n] / a.points * 1e3:.1f} ms per point)")
+              f"({best[n] / a.points * 1e3:.2f} ms per point)")
     print(f"  speed-up 2 vs 1 workers: {best[1] / best[2]:.2f}x (target >= 1.7x); "
           f"same rows: {same}")
     one = best[1] / a.points

@@ -9,6 +9,7 @@ import numpy as np
 from ..scenario import units
 from ..scenario.schema import ALT_BAND, DEFAULT_BAND, Ref, band_fraction
 from . import metrics as M
+from .whole_run import WholeRun
 
 # balanced = upright throughout (|angle| <= 45 deg) and back within 3 deg at the end; the
 # run must not diverge. Override with `limit:` and `tol:` (in the expectation's unit).
@@ -42,24 +43,39 @@ def evaluate(plan, res, variants: bool = True):
     """Fill res.verdicts (list of dicts) and res.metrics (dict of computed numbers).
     variants=False: no re-judging with the other band or a moved window, so no "fragile"
     status (a sweep point's row keeps only each verdict's value and whether it holds)."""
-    verdicts = [judge(plan, res, e, variants) for e in plan.scenario.expect]
+    whole = WholeRun(res)
+    verdicts = [judge(plan, res, e, variants, whole) for e in plan.scenario.expect]
     _judge_ending(plan, res, verdicts)
     res.verdicts = verdicts
-    res.metrics = summary_metrics(plan, res)
+    res.metrics = summary_metrics(plan, res, whole)
     return res.verdicts
 
 
-def judge(plan, res, e, variants: bool = True):
-    """The verdict dict of one expectation on one run (variants: as in evaluate)."""
-    value, labels = value_of(plan, res, e)
+def judge(plan, res, e, variants: bool = True, whole=None):
+    """The verdict dict of one expectation on one run (variants: as in evaluate; whole: the
+    run's WholeRun, shared by its expectations)."""
+    value, labels = value_of(plan, res, e, whole=whole)
     holds = _holds(e, value, failed=bool(res.failure))
     variants = variant_values(e, res.time, lambda ev, band: value_of(plan, res, ev, band)[0],
                               lambda a, b: steady_until(plan.scenario, a, b)) if variants else {}
     return verdict(e, value, holds, labels, variants=variants, failed=bool(res.failure))
 
 
-def value_of(plan, res, e, band=None):
+def value_of(plan, res, e, band=None, whole=None):
     """(the metric's value, the recorded labels it read) of one expectation on one run."""
+    if e.window is None and whole is not None and whole.usable and \
+            whole.has(rec.label for r in e.signals for rec in plan.expect_signals[r.text]):
+        # the whole run: its rows are what the mask would copy (the same numbers), with
+        # |y| and finiteness known where the signal is used as recorded
+        series, known = [], []
+        for r in e.signals:
+            for rec in plan.expect_signals[r.text]:
+                convert = e.unit and rec.unit
+                y = whole.row(rec.label)
+                series.append((rec.label, y * units.factor(rec.unit, e.unit) if convert else y))
+                known.append(None if convert else whole.known(rec.label))
+        return (_metric(plan, res, e, res.time, series, slice(None), band=band, known=known),
+                [lab for lab, _ in series])
     mask = _window(res, e.window)
     t = res.time[mask]
     series = [(lab, y[mask]) for r in e.signals for lab, y in _series(plan, res, r, e.unit)]
@@ -213,13 +229,14 @@ def _target(plan, res, e, series, mask):
     return float(ref)
 
 
-def _metric(plan, res, e, t, series, mask, band=None):
+def _metric(plan, res, e, t, series, mask, band=None, known=None):
+    """known: per series entry a metrics.Known (or None), when the caller has them."""
     m = e.metric
     if m == "balanced":
         lim = e.options.get("limit", math.degrees(BALANCE_LIMIT) if e.unit == "deg" else BALANCE_LIMIT)
         tol = e.options.get("tol", math.degrees(BALANCE_TOL) if e.unit == "deg" else BALANCE_TOL)
         ok = res.diverged_at is None and res.failure is None
-        return bool(ok and M.balanced(t, [y for _, y in series], lim, tol))
+        return bool(ok and M.balanced(t, [y for _, y in series], lim, tol, known))
     if m == "event_count":
         return float(sum(y[-1] - (y[0] if e.window else 0) for _, y in series))
     if m == "bound_excess":
@@ -243,8 +260,9 @@ def _metric(plan, res, e, t, series, mask, band=None):
         if m == "settling_time":
             b = band or e.options.get("band", DEFAULT_BAND)
             frac = band_fraction(b)
-            vals.append(M.settling_time(t, y, tgt, None, frac) if frac is not None
-                        else M.settling_time(t, y, tgt, b))
+            k = known[j] if known else None
+            vals.append(M.settling_time(t, y, tgt, None, frac, known=k) if frac is not None
+                        else M.settling_time(t, y, tgt, b, known=k))
         elif m == "overshoot":
             vals.append(M.overshoot(t, y, tgt))
         elif m == "rise_time":
@@ -295,38 +313,40 @@ def _compare(kind, value, thr, tol):
     return False
 
 
-def summary_metrics(plan, res):
+def summary_metrics(plan, res, whole=None):
     """Per recorded numeric signal: max |y|, final value, IAE, ISE. A String column has
-    no numeric measure: it is listed with its type and final text only."""
+    no numeric measure: it is listed with its type and final text only. (whole: the run's
+    WholeRun when the caller has it.)"""
+    whole = whole or WholeRun(res)
     out, t = {}, res.time
-    fast = []           # float64 signals over the whole time base: measured all at once
     for lab, y in res.signals.items():
+        if lab in whole.at:             # float64 over the whole time base: all at once
+            out[lab] = None             # filled below, in this order
+            continue
         u = res.units.get(lab, "")
         if getattr(y, "dtype", None) == object:
             out[lab] = {"unit": u, "type": "String", "final": str(y[-1]) if len(y) else ""}
-        elif len(t) > 1 and len(y) == len(t) and getattr(y, "dtype", None) == np.float64:
-            out[lab] = None             # filled below, in this order
-            fast.append(lab)
         else:
             out[lab] = {"unit": u, "max_abs": M.max_abs(t, y), "final": M.final_value(t, y),
                         "iae": M.iae(t, y), "ise": M.ise(t, y)}
+    fast = whole.labels
     if fast:
         # metrics.max_abs/iae/ise, element for element (np.trapezoid's own formula, each
         # signal one contiguous row summed along it): the same numbers, a sweep row faster
-        Y = np.stack([res.signals[lab] for lab in fast])
-        d = np.diff(t)
+        n, d, fin, mx = len(fast), t[1:] - t[:-1], whole.finite, whole.abs_max   # np.diff
         with np.errstate(all="ignore"):     # rows that are not finite are not used
-            fin = np.isfinite(Y).all(axis=1)
-            A, S = np.abs(Y), Y * Y
-            mx = A.max(axis=1)
-            iae = np.add.reduce(d * (A[:, 1:] + A[:, :-1]) / 2.0, axis=1)
-            ise = np.add.reduce(d * (S[:, 1:] + S[:, :-1]) / 2.0, axis=1)
+            AS = whole.abs_and_squares
+            q = AS[:, 1:] + AS[:, :-1]                  # d * (a + b) / 2.0, in place
+            q *= d
+            q *= 0.5            # x * 0.5 is x / 2.0 exactly (the same real number, rounded)
+            integral = np.add.reduce(q, axis=1).tolist()    # IAE rows, then ISE rows
+        final = whole.rows[:, -1].tolist()
         for i, lab in enumerate(fast):
-            ok = bool(fin[i])
+            ok = fin[i]
             out[lab] = {"unit": res.units.get(lab, ""),
-                        "max_abs": float(mx[i]) if ok else math.inf, "final": float(Y[i, -1]),
-                        "iae": float(iae[i]) if ok else math.inf,
-                        "ise": float(ise[i]) if ok else math.inf}
+                        "max_abs": mx[i] if ok else math.inf, "final": final[i],
+                        "iae": integral[i] if ok else math.inf,
+                        "ise": integral[n + i] if ok else math.inf}
     return out
 
 

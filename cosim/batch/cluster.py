@@ -16,7 +16,7 @@ import os
 import pickle
 import re
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 
 import cloudpickle
 
@@ -156,6 +156,7 @@ class Dask:
         self.client = client
         self.where = where
         self._scattered: dict[str, object] = {}
+        self._held: list = []
 
     @property
     def workers(self) -> int:
@@ -171,17 +172,23 @@ class Dask:
     def stream(self, chunks, blobs):
         from distributed import KilledWorker, as_completed
         remote = self._blobs(blobs)
-        futs = {}
-        task = _task_function()
-        for chunk in chunks:
-            # by value and as bytes: the scheduler unpickles it without the cosim package
-            f = self.client.submit(task, pickle.dumps(chunk), remote, pure=False)
-            futs[f] = chunk
+        chunks = list(chunks)
+        # by value and as bytes: the scheduler unpickles them without the cosim package.
+        # One graph for all: submitted one by one, this thread's later submissions held the
+        # GIL that the scheduler (the event loop thread, in this process for a LocalCluster)
+        # needed to send the first task (3-5 ms before a worker started)
+        payloads = [pickle.dumps(chunk) for chunk in chunks]
+        futs = dict(zip(self.client.map(_task_function(), payloads, blobs=remote, pure=False),
+                        chunks))
+        # the last stream's futures are let go only now, after this graph was sent: let go
+        # when that stream ended, the client's message releasing them held this graph back
+        # for its batch interval (10 ms before a worker started; every optimiser generation)
+        self._held = list(futs)
         try:
             for f in as_completed(list(futs)):
                 chunk = futs[f]
                 try:
-                    rows = f.result()
+                    rows = pickle.loads(f.result())      # remote.run_payload's bytes
                 except KilledWorker as e:
                     # every worker that tried these points died (Dask re-ran them on others
                     # first): error rows, not cached (a later run tries again)
@@ -261,25 +268,44 @@ def connect(address: str, log=None):
     return client
 
 
+PACKAGE_PLUGIN = "cosim-package"     # one name: a later client's package replaces it
+
+
 def ship_package(client, address, log=None) -> None:
     """Make every worker run this process's cosim: those that cannot import it get the
-    package as a zip (Client.upload_file); a worker with another version is refused."""
+    package as a zip (a worker plugin: workers that join later get it too; the scheduler,
+    which needs no cosim, is not sent it: it imported it on arrival and failed without it);
+    a worker with another version, or without a package a point needs, is refused."""
     mine = _remote.package_hash()
     seen = client.run(_remote.package_hash)
     if any(v[0] is None for v in seen.values()):
+        from distributed.diagnostics.plugin import UploadFile
         zf = package_zip(mine[1])
         if log:
             log(f"{sum(v[0] is None for v in seen.values())} worker(s) of {address} cannot "
                 f"import cosim: sending the package ({zf.stat().st_size // 1024} KB)")
-        client.upload_file(str(zf), load=True)      # load: onto sys.path, imported once
+        try:        # load: onto sys.path, imported once
+            client.register_plugin(UploadFile(str(zf), load=True), name=PACKAGE_PLUGIN)
+        except Exception as e:  # noqa: BLE001 - said in one line
+            raise ClusterError(f"cannot send the cosim package to the workers of {address}: "
+                               f"{type(e).__name__}: {' '.join(str(e).split())[:160]}") from None
         seen = client.run(_remote.package_hash)
     bad = {w: v for w, v in seen.items() if tuple(v) != tuple(mine)}
     if bad:
+        # a package an earlier client sent stays with the scheduler for workers that join:
+        # dropped, restarted workers come up without it and get this client's
+        with suppress(Exception):
+            client.unregister_worker_plugin(PACKAGE_PLUGIN)
         w, v = next(iter(bad.items()))
         what = v[1] if v[0] is None else f"cosim {v[0]} ({v[1][:12]})"
         raise ClusterError(f"worker {w} of {address} runs {what}, this client cosim {mine[0]} "
                            f"({mine[1][:12]}); restart the workers without cosim on their path "
                            "(it is then sent) or with this checkout")
+    lacking = {w: v for w, v in client.run(_remote.missing_module).items() if v}
+    if lacking:
+        w, (name, why) = next(iter(lacking.items()))
+        raise ClusterError(f"worker {w} of {address} cannot import {name} ({why}), which a "
+                           f"sweep point needs: install requirements.lock's packages there")
 
 
 def package_zip(digest: str):
@@ -318,8 +344,12 @@ def backend(scheduler: str | None = None, workers: int | None = None, serial: bo
             where = f"the cluster at {address}"
         else:
             n = local_workers(workers, log)
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.CRITICAL)
+            import dask
+            # no dashboard, so no use for the workers' statistical profiler (it samples the
+            # running task's stack every 10 ms, taking the GIL from it)
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
             client = Client(cluster)
             where = f"a local cluster of {n} worker{'s' if n > 1 else ''}"
     except ClusterError:
