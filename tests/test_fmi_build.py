@@ -2,6 +2,7 @@
 the archive layout, exported symbols and modelDescription content."""
 from __future__ import annotations
 
+import re
 import subprocess
 import zipfile
 import xml.etree.ElementTree as ET
@@ -167,3 +168,19 @@ def test_fmpy_rebuilds_the_binary_from_the_sources_with_its_own_cmake(fmu, tmp_p
                            output_interval=0.01, output=["h", "v", "bounce_count"])
     assert np.array_equal(rebuilt["bounce_count"], original["bounce_count"])
     assert np.abs(rebuilt["h"] - original["h"]).max() < 1e-12
+
+
+def test_a_large_models_build_says_each_compile(tmp_path, monkeypatch, capsys):
+    """From PROGRESS_FROM_SOURCE_BYTES of generated C on (a 200-joint robot builds for
+    20-25 s), the build says how much C, how many compiles at a time, and each compile as it
+    ends; below it, one line at the end as before."""
+    from cosim.fmi import build
+    system = load_any_system("dip_payload")
+    build_fmu(system, tmp_path / "a", force=True, verbose=True, platforms="linux64")
+    assert "compile" not in capsys.readouterr().err
+    monkeypatch.setattr(build, "PROGRESS_FROM_SOURCE_BYTES", 0)
+    out = build_fmu(system, tmp_path / "b", force=True, verbose=True, platforms="linux64")
+    err = capsys.readouterr().err.splitlines()
+    assert re.fullmatch(rf"{re.escape(str(out))}: \d+\.\d MB of C, 1 compile\(s\), 1 at a time",
+                        err[0]), err
+    assert re.fullmatch(r"  linux64: compiled in \d+\.\d s \(1 of 1\)", err[1]), err

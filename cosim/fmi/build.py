@@ -48,6 +48,8 @@ ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 # 73 / 89 MB, a 16-joint chain's 515 kB 118-138 / 114 MB, a 200-joint chain's 3.7 MB
 # 473 / 379 MB).
 BUILD_MEMORY = 1 << 30
+# from this size of generated C on (a robot of about 60 joints), a build says each compile
+PROGRESS_FROM_SOURCE_BYTES = 1 << 20
 COMPILER_BASE = 96 << 20
 COMPILER_BYTES_PER_SOURCE_BYTE = 130
 
@@ -303,12 +305,25 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     # 21 s and 0.7 GB for all five, against 12 s and 1.05 GB two at a time)
     todo = [(path, name) for path, names in wanted.items() if path not in binaries
             for name in names]
+    jobs = min(len(todo), os.cpu_count() or 1, _compiles_in_memory(sources))
+    largest = max((len(v) for v in sources.values()), default=0)
+    # a large robot's compiles take seconds each: say what is going on, one line each
+    talk = verbose and largest >= PROGRESS_FROM_SOURCE_BYTES
+    if talk:
+        print(f"{out}: {largest / 1e6:.1f} MB of C, {len(todo)} compile(s), {jobs} at a time",
+              file=sys.stderr, flush=True)
+    done = []
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
         def one(i):
             work = Path(tmp) / str(i)
             work.mkdir()
-            return compile_binary(system, sources, work, fmi, (todo[i][1],))
-        jobs = min(len(todo), os.cpu_count() or 1, _compiles_in_memory(sources))
+            t1 = time.perf_counter()
+            image = compile_binary(system, sources, work, fmi, (todo[i][1],))
+            done.append(i)
+            if talk:
+                print(f"  {todo[i][1]}: compiled in {time.perf_counter() - t1:.1f} s "
+                      f"({len(done)} of {len(todo)})", file=sys.stderr, flush=True)
+            return image
         if jobs > 1:
             from concurrent.futures import ThreadPoolExecutor
             with ThreadPoolExecutor(max_workers=jobs) as ex:
