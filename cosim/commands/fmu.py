@@ -19,6 +19,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+# from this size on, `cosim fmu --urdf` says it is building the model before it starts (a
+# 4999-link welded chain, 1.3 MB, takes 11-13 s in from_urdf; a 200-joint chain, 68 kB, 2 s)
+LARGE_URDF_BYTES = 512 * 1024
+
 
 def add_arguments(ap) -> None:
     ap.add_argument("names", nargs="*", help="models/<name>.py or controllers/<name>.py")
@@ -141,6 +145,15 @@ def _build_urdf(args, out) -> int:
     frames = [f.strip() for f in args.frames.split(",") if f.strip()]
     if args.jacobians and not frames:
         return _usage("--jacobians needs --frames LINK,...")
+    import time
+    try:
+        size = Path(args.urdf).stat().st_size
+    except OSError:
+        size = 0                    # from_urdf names the file that cannot be read
+    t0 = time.perf_counter()
+    if size >= LARGE_URDF_BYTES:    # a few thousand links take seconds: say so first
+        print(f"{args.urdf}: {size / 1e6:.1f} MB of URDF: building the model (about 3 ms a "
+              "link)", file=sys.stderr, flush=True)
     try:
         system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked,
                            frames=frames, jacobians=args.jacobians,
@@ -148,6 +161,9 @@ def _build_urdf(args, out) -> int:
     except ModelError as e:  # URDFError included: one line, the element and what is wrong
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if size >= LARGE_URDF_BYTES:
+        print(f"{args.urdf}: model built in {time.perf_counter() - t0:.1f} s", file=sys.stderr,
+              flush=True)
     other = _other_model_there(out / f"{system.name}.fmu", system)
     if other and not args.force:
         # the FMU's name comes from <robot name>: never replace another model's FMU by it
