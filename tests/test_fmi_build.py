@@ -173,14 +173,14 @@ def test_fmpy_rebuilds_the_binary_from_the_sources_with_its_own_cmake(fmu, tmp_p
 def test_a_large_models_build_says_each_compile(tmp_path, monkeypatch, capsys):
     """From PROGRESS_FROM_SOURCE_BYTES of generated C on (a 200-joint robot builds for
     20-25 s), the build says how much C, how many compiles at a time, and each compile as it
-    ends; below it, one line at the end as before."""
+    ends (on stdout, as the "built in" line); below it, one line at the end as before."""
     from cosim.fmi import build
     system = load_any_system("dip_payload")
     build_fmu(system, tmp_path / "a", force=True, verbose=True, platforms="linux64")
-    assert "compile" not in capsys.readouterr().err
+    assert "compile" not in capsys.readouterr().out
     monkeypatch.setattr(build, "PROGRESS_FROM_SOURCE_BYTES", 0)
     out = build_fmu(system, tmp_path / "b", force=True, verbose=True, platforms="linux64")
-    err = capsys.readouterr().err.splitlines()
+    err = capsys.readouterr().out.splitlines()
     assert re.fullmatch(rf"{re.escape(str(out))}: \d+\.\d MB of C, 1 compile\(s\), 1 at a time",
                         err[0]), err
     assert re.fullmatch(r"  linux64: compiled in \d+\.\d s \(1 of 1\)", err[1]), err

@@ -255,17 +255,17 @@ def test_a_compile_holds_no_more_memory_than_the_build_expects(tmp_path):
 
 def test_a_large_urdf_says_it_is_building_the_model(tmp_path, monkeypatch, capsys):
     """`cosim fmu --urdf` on a URDF of LARGE_URDF_BYTES or more (a 4999-link welded chain
-    takes 11-13 s in from_urdf) says so before it starts and how long the model took; a
-    small one builds without those lines."""
+    takes 11-13 s in from_urdf) says so before it starts and how long the model took, on
+    stdout (stderr holds only a refusal's one line); a small one builds without them."""
     from cosim.commands import fmu as fmu_cmd
     from cosim.fmi.__main__ import main
     p, _ = chain(tmp_path, 2)
     args = ["--urdf", str(p), "--out", str(tmp_path / "out"), "--platforms", "linux64"]
     assert main(args) == 0
-    assert "building the model" not in capsys.readouterr().err
+    assert "building the model" not in capsys.readouterr().out
     monkeypatch.setattr(fmu_cmd, "LARGE_URDF_BYTES", 0)
     assert main(args + ["--force"]) == 0
-    err = capsys.readouterr().err.splitlines()
+    err = capsys.readouterr().out.splitlines()
     assert re.fullmatch(rf"{re.escape(str(p))}: \d+\.\d MB of URDF: building the model "
                         r"\(about 3 ms a link\)", err[0]), err
     assert re.fullmatch(rf"{re.escape(str(p))}: model built in \d+\.\d s", err[1]), err

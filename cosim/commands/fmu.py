@@ -153,7 +153,7 @@ def _build_urdf(args, out) -> int:
     t0 = time.perf_counter()
     if size >= LARGE_URDF_BYTES:    # a few thousand links take seconds: say so first
         print(f"{args.urdf}: {size / 1e6:.1f} MB of URDF: building the model (about 3 ms a "
-              "link)", file=sys.stderr, flush=True)
+              "link)", flush=True)      # stdout, as "built in": stderr is a refusal's line
     try:
         system = from_urdf(args.urdf, name=args.name, end_stops=args.end_stops, locked=locked,
                            frames=frames, jacobians=args.jacobians,
@@ -162,8 +162,7 @@ def _build_urdf(args, out) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if size >= LARGE_URDF_BYTES:
-        print(f"{args.urdf}: model built in {time.perf_counter() - t0:.1f} s", file=sys.stderr,
-              flush=True)
+        print(f"{args.urdf}: model built in {time.perf_counter() - t0:.1f} s", flush=True)
     other = _other_model_there(out / f"{system.name}.fmu", system)
     if other and not args.force:
         # the FMU's name comes from <robot name>: never replace another model's FMU by it

@@ -311,7 +311,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
     talk = verbose and largest >= PROGRESS_FROM_SOURCE_BYTES
     if talk:
         print(f"{out}: {largest / 1e6:.1f} MB of C, {len(todo)} compile(s), {jobs} at a time",
-              file=sys.stderr, flush=True)
+              flush=True)               # stdout, as "built in" below
     done = []
     with tempfile.TemporaryDirectory(prefix=f"cosim_fmi_{system.name}_") as tmp:
         def one(i):
@@ -322,7 +322,7 @@ def build_fmu(system: System, out_dir="fmus", force: bool = False, verbose: bool
             done.append(i)
             if talk:
                 print(f"  {todo[i][1]}: compiled in {time.perf_counter() - t1:.1f} s "
-                      f"({len(done)} of {len(todo)})", file=sys.stderr, flush=True)
+                      f"({len(done)} of {len(todo)})", flush=True)
             return image
         if jobs > 1:
             from concurrent.futures import ThreadPoolExecutor
