@@ -182,11 +182,13 @@ def _run(sweep, out_root, engine, scheduler, workers, serial, progress, log, got
 
 
 def chunks(todo: list, workers: int) -> list[list]:
-    """Points grouped into tasks: a reused-instance run takes 2-3 ms and a Dask task costs
-    about as much in the scheduler, so points go in groups (4 tasks per worker, at most 64
+    """Points grouped into tasks: a reused-instance run takes 1-3 ms and a Dask task costs
+    about as much in the scheduler, so points go in groups (2 tasks per worker, at most 64
     points each; bench/sweep_workers.py): the workers stay busy and Ctrl-C loses at most
-    the groups in flight."""
-    size = max(1, min(64, len(todo) // (4 * max(1, workers))))
+    the groups in flight. 2 tasks per worker, not 4: a 200-point sweep on 2 workers runs
+    1.71-1.77x as fast as on 1, against 1.61-1.66x (2026-12-24, load 1.1-1.7); with 8,
+    1.55x."""
+    size = max(1, min(64, len(todo) // (2 * max(1, workers))))
     return [todo[i:i + size] for i in range(0, len(todo), size)]
 
 
