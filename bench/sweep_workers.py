@@ -11,7 +11,9 @@ of `--rounds`, alternating 1 and 2 workers. Also checks that both give the same 
 Measured 19:08 UTC on the 2-core machine (load about 2 from other work), best of 3:
 1 worker 0.49 s (2.4 ms per point), 2 workers 0.29 s (1.4-1.5 ms per point): 1.65-1.70x in
 two runs. With 2-3 ms per point the fixed cost per Dask task is what is left between 1.7x
-and 2x; heavier points (falling runs in dip_working_range) scale better.
+and 2x; heavier points (falling runs in dip_working_range) scale better. 2026-12-24 06:30
+UTC (load 1.1-1.7, best of 4), points now about 1 ms: 4 tasks per worker gave 1.61-1.66x,
+2 tasks per worker (sweep.chunks now) 1.71-1.77x, 8 gave 1.55x.
 
 Issue 27 (a point <= 1.3x a reused run of the same scenario at the same points), measured
 2026-12-24 03:15 UTC, load 5.6, best of 3: 1 worker 1.3 ms per point against 1.05 ms for
