@@ -117,13 +117,11 @@ def test_a_default_min_step_never_falls_below_the_floor(tmp_path):
         load(p)
 
 
-def test_a_tolerance_never_met_is_said_in_the_results_and_on_the_verdict_line(tmp_path):
-    import json
-    import subprocess
-    import sys
-    p = tmp_path / "strict_tol.yaml"
-    p.write_text(textwrap.dedent(f"""
-        name: strict_tol
+def _two_masses_at_tol(name, tol, extra=""):
+    """The two masses, 20 ms at adaptive steps of tolerance `tol` (min_step 0.1 ms), one
+    check that holds; `extra`: more top-level lines."""
+    return textwrap.dedent(f"""
+        name: {name}
         stop_time: 0.02
         step: 1.0e-3
         record_step: 1.0e-2
@@ -132,10 +130,18 @@ def test_a_tolerance_never_met_is_said_in_the_results_and_on_the_verdict_line(tm
           b: {{fmu: {build("mass_b")}, interface: co-simulation}}
         connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]
         record: [a.x1]
-        communication: {{adaptive: {{tol: 1.0e-300, min_step: 1.0e-4}}}}
+        communication: {{adaptive: {{tol: {tol}, min_step: 1.0e-4}}}}
         expect:
           - {{signal: a.x1, metric: max_abs, below: 1, check: "bounded"}}
-        """))
+        """) + extra
+
+
+def test_a_tolerance_never_met_is_said_in_the_results_and_on_the_verdict_line(tmp_path):
+    import json
+    import subprocess
+    import sys
+    p = tmp_path / "strict_tol.yaml"
+    p.write_text(_two_masses_at_tol("strict_tol", "1.0e-300"))
     r = run_scenario(p, progress=False, analyse=False)
     st = r.stats["steps"]
     # every step missed a tolerance of 1e-300/s: each was taken at min_step (0.02 / 1e-4)
@@ -160,21 +166,8 @@ def test_the_reports_runs_table_shows_a_tolerance_never_met(tmp_path):
     sc = tmp_path / "scenarios"
     sc.mkdir()
     for name, tol in (("strict_tol", "1.0e-300"), ("loose_tol", "1.0")):
-        (sc / f"{name}.yaml").write_text(textwrap.dedent(f"""
-            name: {name}
-            paper: "seed 002 (fixture)"
-            stop_time: 0.02
-            step: 1.0e-3
-            record_step: 1.0e-2
-            components:
-              a: {{fmu: {build("mass_a")}, interface: co-simulation}}
-              b: {{fmu: {build("mass_b")}, interface: co-simulation}}
-            connections: [a.x1_out -> b.x1, a.v1_out -> b.v1, b.F -> a.F]
-            record: [a.x1]
-            communication: {{adaptive: {{tol: {tol}, min_step: 1.0e-4}}}}
-            expect:
-              - {{signal: a.x1, metric: max_abs, below: 1, check: "bounded"}}
-            """))
+        (sc / f"{name}.yaml").write_text(_two_masses_at_tol(name, tol,
+                                                            'paper: "seed 002 (fixture)"\n'))
         assert main(["run", "-q", str(sc / f"{name}.yaml"), "--out", str(tmp_path / "results")]) == 0
     page = build_report(tmp_path / "results", tmp_path / "report", sc, run=False, log=lambda m: None)
     rows = {m.group(1): m.group(2) for m in re.finditer(

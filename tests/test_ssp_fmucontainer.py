@@ -77,15 +77,21 @@ def _simulate_apart(fmu: Path, tmp_path: Path, stop=None, output=None):
     raise AssertionError("unreachable")
 
 
-def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported, tmp_path):
-    ssp, ours = exported
+def _export_container(ssp, tmp_path):
+    """`cosim export-ssp --fmucontainer` of the exported CS scenario: (its folder, the
+    finished process)."""
     scen = ssp.parent.parent / "dip_lqr_ic1_cs.yaml"
     out = tmp_path / "results"
     done = subprocess.run([sys.executable, "-m", "cosim", "export-ssp", "--out", str(out),
                            "--fmucontainer", str(scen)], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
-    folder = out / "dip_lqr_ic1_cs" / "fmucontainer"
+    return out / "dip_lqr_ic1_cs" / "fmucontainer", done
+
+
+def test_container_from_the_exported_ssp_starts_from_the_initial_state(exported, tmp_path):
+    ssp, ours = exported
+    folder, done = _export_container(ssp, tmp_path)
     assert f"fmucontainer -container dip_lqr_ic1_cs.json -fmu-directory {folder}" in done.stdout
     desc = json.loads((folder / "dip_lqr_ic1_cs.json").read_text())
     assert ["dip_payload.fmu", "theta_start", "0.1"] in desc["start"]
@@ -131,13 +137,7 @@ def test_the_container_instantiated_from_8_threads_at_once_gives_one_result(expo
     from fmpy import read_model_description
     from tests.fmi_models.harness import unpack
     ssp, _ = exported
-    scen = ssp.parent.parent / "dip_lqr_ic1_cs.yaml"
-    out = tmp_path / "results"
-    done = subprocess.run([sys.executable, "-m", "cosim", "export-ssp", "--out", str(out),
-                           "--fmucontainer", str(scen)], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
-    folder = out / "dip_lqr_ic1_cs" / "fmucontainer"
+    folder, done = _export_container(ssp, tmp_path)
     assert _fmucontainer(folder, "dip_lqr_ic1_cs.json").returncode == 0
     fmu = unpack(folder / "dip_lqr_ic1_cs_container.fmu")
     md = read_model_description(str(fmu))

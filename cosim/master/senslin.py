@@ -118,6 +118,16 @@ def library():
     return lib
 
 
+def _pinned(keep: list, x, dt) -> int:
+    """The address of x as a contiguous array of dt (one element at least, so the address
+    is valid), kept alive in `keep` for as long as C holds it."""
+    a = np.ascontiguousarray(np.asarray(x, dtype=dt))
+    if a.size == 0:
+        a = np.zeros(1, dtype=dt)
+    keep.append(a)
+    return a.ctypes.data
+
+
 class CLin:
     """The linearised schedule of a SensitivityRun as plain arrays for lin_pass."""
 
@@ -128,11 +138,7 @@ class CLin:
         keep = self.keep = []
 
         def arr(x, dt):
-            a = np.ascontiguousarray(np.asarray(x, dtype=dt))
-            if a.size == 0:
-                a = np.zeros(1, dtype=dt)
-            keep.append(a)
-            return a.ctypes.data
+            return _pinned(keep, x, dt)
         # FMI 3.0 components: their references are the master's (array elements above the
         # 32-bit range): the calls name whole arrays (Component3.directional_layout)
         is3 = [getattr(L.comp, "version", "2.0") == "3.0" for L in comps]
@@ -372,11 +378,7 @@ class CLin:
         keep = self.rec_keep = [sens]
 
         def arr(x, dt):
-            a = np.ascontiguousarray(np.asarray(x, dtype=dt))
-            if a.size == 0:
-                a = np.zeros(1, dtype=dt)
-            keep.append(a)
-            return a.ctypes.data
+            return _pinned(keep, x, dt)
         q = self.q = SensRec()
         q.r, q.y, q.sens = ctypes.addressof(self.r), solver.y, sens.ctypes.data
         q.zbuf = arr(np.zeros(max(run.m.NZ, 1)), np.float64)
